@@ -1,0 +1,503 @@
+"""The :class:`Design` value, its TOML form and its validation.
+
+A design is everything the controller of Eqs. 13–16 needs to be instantiated:
+the vehicle of Eq. 3 (Table 1), the PD-like gains of every axis (Eq. 14, or
+ω_n and ζ as Eq. 22 writes them), a list of virtual absorbers per axis, and the
+rate and precision of the discrete-time controller.
+
+Units: masses kg, inertias kg·m², lengths m, frequencies rad/s, rates Hz.
+On the angle axes an absorber "mass" is an inertia (kg·m²) and its stiffness
+k_a = m_a·Ω² is in N·m/rad; on the position axes k_a is in N/m.
+
+Examples
+--------
+>>> d = paper_design()
+>>> d.axes["x"].beta0, d.axes["x"].beta1            # Eq. 22: ω_n = 5, ζ = 0.1
+(25.0, 1.0)
+>>> [a.omega for a in d.axes["z"].absorbers]          # Section 4.1: ω_a,z = 20 rad/s
+[20.0]
+>>> round(d.axes["x"].absorbers[0].stiffness, 4)      # k_a = m_a Ω² = (0.98/2)·25
+12.25
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import tomli_w
+
+__all__ = [
+    "ANGLE_AXES",
+    "AXES",
+    "POSITION_AXES",
+    "PRESETS",
+    "Absorber",
+    "AxisLoop",
+    "ConfigError",
+    "ControllerSettings",
+    "Design",
+    "Vehicle",
+    "design_from_dict",
+    "design_to_dict",
+    "design_to_toml",
+    "load_config",
+    "load_design",
+    "paper_design",
+    "resolve_design",
+    "validate_design",
+]
+
+#: Axis names in the order used everywhere (arrays, reports, C structs).
+AXES: tuple[str, ...] = ("x", "y", "z", "phi", "theta", "psi")
+POSITION_AXES: tuple[str, ...] = AXES[:3]
+ANGLE_AXES: tuple[str, ...] = AXES[3:]
+
+#: Top-level TOML tables that belong to other stages and are passed through.
+_PASS_THROUGH = ("scenarios", "build", "tuning")
+
+
+class ConfigError(ValueError):
+    """Bad input: names the offending field and what is allowed.
+
+    The CLI turns it into a one-line message and exit code 2.
+    """
+
+    def __init__(self, field_name: str, message: str):
+        self.field = field_name
+        self.message = message
+        super().__init__(f"{field_name}: {message}")
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    """Quadrotor parameters of Eq. 3 and Table 1.
+
+    Attributes
+    ----------
+    mass : float
+        Total mass m, kg.
+    inertia : tuple of float
+        Diagonal body inertia (J_x, J_y, J_z), kg·m².
+    arm_length : float
+        Distance l from the centre of mass to a rotor axis (Eq. 1), m.
+    g : float
+        Gravitational acceleration, m/s².
+    rotor_inertia : float
+        J_r of the gyroscopic term of Eq. 3, kg·m² (0 disables it).
+    rotor_speed : float
+        Ω_n, the residual rotor speed of Eq. 3, rad/s. The paper does not give
+        it; the default 0 removes the gyroscopic term.
+    drag_coefficient : float
+        Ratio d = τ_M,i / F_i of rotor drag torque to thrust (Eq. 1), m. Used
+        only to map (u, τ) to rotor forces.
+    max_rotor_force : float
+        Per-rotor thrust limit, N; ``inf`` disables the per-rotor limit.
+    """
+
+    mass: float = 0.98
+    inertia: tuple[float, float, float] = (0.012450, 0.012450, 0.024752)
+    arm_length: float = 0.25
+    g: float = 9.81
+    rotor_inertia: float = 0.0
+    rotor_speed: float = 0.0
+    drag_coefficient: float = 0.016
+    max_rotor_force: float = math.inf
+
+    def axis_inertia(self, axis: str) -> float:
+        """The m or J that multiplies ë on ``axis`` (kg or kg·m²)."""
+        if axis in POSITION_AXES:
+            return self.mass
+        return self.inertia[ANGLE_AXES.index(axis)]
+
+
+@dataclass(frozen=True)
+class Absorber:
+    """One virtual dynamic vibration absorber (Eq. 8/14).
+
+    Attributes
+    ----------
+    omega : float
+        Tuning frequency Ω = √(k_a/m_a), rad/s (Eq. 6).
+    mass : float
+        Virtual mass m_a: kg on x, y, z; kg·m² on φ, θ, ψ.
+    """
+
+    omega: float
+    mass: float
+
+    @property
+    def stiffness(self) -> float:
+        """k_a = m_a·Ω² (Eq. 6): N/m on position axes, N·m/rad on angle axes."""
+        return self.mass * self.omega**2
+
+
+@dataclass(frozen=True)
+class AxisLoop:
+    """Gains of one axis of Eq. 14, generalised to N ≥ 0 absorbers.
+
+    v = −β0·e − β1·ė + Σ_k k_a,k (η_k − e).
+
+    Attributes
+    ----------
+    beta0 : float
+        Proportional gain β0: N/m (position) or N·m/rad (angle).
+    beta1 : float
+        Derivative gain β1: N·s/m or N·m·s/rad.
+    absorbers : tuple of Absorber
+        The virtual absorbers of this axis; empty is the PD baseline.
+    """
+
+    beta0: float
+    beta1: float
+    absorbers: tuple[Absorber, ...] = ()
+
+    @classmethod
+    def from_natural(cls, omega_n: float, zeta: float, absorbers=()) -> AxisLoop:
+        """Gains as Eq. 22 writes them: β0 = ω_n², β1 = 2ζω_n (raw, not scaled by m or J)."""
+        return cls(beta0=float(omega_n) ** 2, beta1=2.0 * float(zeta) * float(omega_n),
+                   absorbers=tuple(absorbers))
+
+    def without_absorbers(self) -> AxisLoop:
+        """The same PD loop with every absorber removed (the paper's case 2.2)."""
+        return replace(self, absorbers=())
+
+
+@dataclass(frozen=True)
+class ControllerSettings:
+    """How the controller runs.
+
+    Attributes
+    ----------
+    rate : float
+        Rate of the discrete-time controller, Hz.
+    precision : str
+        ``"double"`` or ``"float"``: the C type ``casadi_real`` of the generated code.
+    attitude_reference : str
+        How φ̇*, φ̈*, θ̇*, θ̈* of Eq. 13 are obtained (the paper is silent):
+        ``"filter"`` passes θ*, φ* of Eqs. 15–16 through a second-order command
+        filter whose states give the reference and its two derivatives;
+        ``"none"`` uses θ*, φ* directly with zero feed-forward derivatives.
+    filter_omega : float
+        Natural frequency of the command filter, rad/s.
+    filter_zeta : float
+        Damping ratio of the command filter.
+    tilt_limit : float
+        Largest |φ|, |θ| (rad) the controller commands and the thrust guard
+        assumes; keeps cos φ cos θ away from zero before the division of Eq. 13.
+    """
+
+    rate: float = 1000.0
+    precision: str = "double"
+    attitude_reference: str = "filter"
+    filter_omega: float = 150.0
+    filter_zeta: float = 1.0
+    tilt_limit: float = 1.2
+
+
+@dataclass(frozen=True)
+class Design:
+    """A complete controller design: vehicle, six axis loops, controller settings."""
+
+    name: str = "paper"
+    vehicle: Vehicle = field(default_factory=Vehicle)
+    axes: Mapping[str, AxisLoop] = field(default_factory=dict)
+    controller: ControllerSettings = field(default_factory=ControllerSettings)
+    tuning: str = "paper"
+
+    def loop(self, axis: str) -> AxisLoop:
+        """The :class:`AxisLoop` of ``axis``."""
+        return self.axes[axis]
+
+    def absorber_counts(self) -> tuple[int, ...]:
+        """Number of absorbers per axis, in :data:`AXES` order."""
+        return tuple(len(self.axes[a].absorbers) for a in AXES)
+
+    def without_absorbers(self) -> Design:
+        """The PD baseline: every absorber removed, gains kept."""
+        return replace(self, name=f"{self.name}-pd",
+                       axes={a: self.axes[a].without_absorbers() for a in AXES})
+
+    def with_axes(self, axes: Mapping[str, AxisLoop], **changes) -> Design:
+        """A copy with new axis loops (and other fields, e.g. ``tuning=``)."""
+        return replace(self, axes={a: axes[a] for a in AXES}, **changes)
+
+
+# --------------------------------------------------------------------------- presets
+
+#: Eq. 22 natural frequencies (rad/s) and damping ratios, used in both scenarios.
+_PAPER_NATURAL = {
+    "x": (5.0, 0.1), "y": (5.0, 0.1), "z": (10.0, 0.5),
+    "phi": (30.0, 0.1), "theta": (50.0, 0.1), "psi": (40.0, 0.5),
+}
+#: Absorber frequencies (rad/s): Section 4.1 (scenario 1) and, tuned at the
+#: disturbance frequencies of Section 4.2.2, scenario 2.
+_PAPER_ABSORBER_OMEGA = {
+    1: {"x": 5.0, "y": 5.0, "z": 20.0, "phi": 100.0, "theta": 80.0, "psi": 30.0},
+    2: {"x": 5.0, "y": 5.0, "z": 10.0, "phi": 30.0, "theta": 50.0, "psi": 40.0},
+}
+
+
+def paper_design(scenario: int = 1) -> Design:
+    """The paper's design: Table 1 vehicle, Eq. 22 gains, m_a = m/2 (J/2 on angles).
+
+    Parameters
+    ----------
+    scenario : {1, 2}
+        Which scenario's absorber frequencies to use (Sections 4.1 and 4.2).
+    """
+    if scenario not in _PAPER_ABSORBER_OMEGA:
+        raise ConfigError("scenario", f"must be 1 or 2, got {scenario!r}")
+    vehicle = Vehicle()
+    axes = {}
+    for axis in AXES:
+        omega_n, zeta = _PAPER_NATURAL[axis]
+        absorber = Absorber(omega=_PAPER_ABSORBER_OMEGA[scenario][axis],
+                            mass=vehicle.axis_inertia(axis) / 2.0)
+        axes[axis] = AxisLoop.from_natural(omega_n, zeta, (absorber,))
+    name = "paper" if scenario == 1 else "paper-2"
+    return Design(name=name, vehicle=vehicle, axes=axes)
+
+
+#: Built-in designs by name.
+PRESETS = {"paper": lambda: paper_design(1), "paper-2": lambda: paper_design(2)}
+
+
+# --------------------------------------------------------------------------- validation
+
+def _check_number(name: str, value: Any, *, low: float | None = 0.0, strict: bool = True,
+                  high: float | None = None, unit: str = "", allow_inf: bool = False) -> float:
+    """Check ``value`` is a finite real in the stated range; return it as float."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ConfigError(name, f"must be a number{unit and ' in ' + unit}, got {value!r}")
+    value = float(value)
+    if math.isnan(value) or (math.isinf(value) and not (allow_inf and value > 0)):
+        raise ConfigError(name, f"must be finite, got {value!r}")
+    if low is not None and (value <= low if strict else value < low):
+        op = ">" if strict else "≥"
+        raise ConfigError(name, f"must be {op} {low:g}{unit and ' ' + unit}, got {value:g}")
+    if high is not None and value >= high:
+        raise ConfigError(name, f"must be < {high:g}{unit and ' ' + unit}, got {value:g}")
+    return value
+
+
+def validate_design(design: Design) -> Design:
+    """Check every field of ``design``; raise :class:`ConfigError` naming the first bad one.
+
+    Allowed ranges: mass, inertias, arm length, g, gains, absorber masses and
+    frequencies > 0; J_r ≥ 0; Ω_n finite; controller rate > 0 Hz with every
+    absorber frequency below the Nyquist frequency π·rate (rad/s); absorber
+    frequencies on one axis distinct (LaSalle's argument needs it, see the
+    proofs); precision ``float`` or ``double``; 0 < tilt limit < π/2.
+
+    Returns
+    -------
+    Design
+        The same design, for chaining.
+    """
+    v = design.vehicle
+    _check_number("vehicle.mass", v.mass, unit="kg")
+    if len(v.inertia) != 3:
+        raise ConfigError("vehicle.inertia", "must be three numbers [Jx, Jy, Jz] in kg·m²")
+    for name, j in zip(("Jx", "Jy", "Jz"), v.inertia, strict=True):
+        _check_number(f"vehicle.inertia.{name}", j, unit="kg·m²")
+    _check_number("vehicle.arm_length", v.arm_length, unit="m")
+    _check_number("vehicle.g", v.g, unit="m/s²")
+    _check_number("vehicle.rotor_inertia", v.rotor_inertia, strict=False, unit="kg·m²")
+    _check_number("vehicle.rotor_speed", v.rotor_speed, low=None, unit="rad/s")
+    _check_number("vehicle.drag_coefficient", v.drag_coefficient, unit="m")
+    _check_number("vehicle.max_rotor_force", v.max_rotor_force, unit="N", allow_inf=True)
+
+    c = design.controller
+    rate = _check_number("controller.rate", c.rate, unit="Hz")
+    if c.precision not in ("float", "double"):
+        raise ConfigError("controller.precision", f"must be 'float' or 'double', got {c.precision!r}")
+    if c.attitude_reference not in ("filter", "none"):
+        raise ConfigError("controller.attitude_reference",
+                          f"must be 'filter' or 'none', got {c.attitude_reference!r}")
+    nyquist = math.pi * rate
+    _check_number("controller.filter_omega", c.filter_omega, high=nyquist, unit="rad/s")
+    _check_number("controller.filter_zeta", c.filter_zeta)
+    _check_number("controller.tilt_limit", c.tilt_limit, high=math.pi / 2, unit="rad")
+
+    missing = [a for a in AXES if a not in design.axes]
+    if missing:
+        raise ConfigError(f"axes.{missing[0]}", "is missing: every axis x, y, z, phi, theta, psi needs gains")
+    extra = sorted(set(design.axes) - set(AXES))
+    if extra:
+        raise ConfigError(f"axes.{extra[0]}", f"unknown axis; allowed: {', '.join(AXES)}")
+    for axis in AXES:
+        loop = design.axes[axis]
+        unit0 = "N/m" if axis in POSITION_AXES else "N·m/rad"
+        _check_number(f"axes.{axis}.beta0", loop.beta0, unit=unit0)
+        _check_number(f"axes.{axis}.beta1", loop.beta1, unit=unit0.replace("/", "·s/"))
+        seen: list[float] = []
+        for k, ab in enumerate(loop.absorbers):
+            where = f"axes.{axis}.absorbers[{k}]"
+            omega = _check_number(f"{where}.omega", ab.omega, high=nyquist, unit="rad/s")
+            _check_number(f"{where}.mass", ab.mass,
+                          unit="kg" if axis in POSITION_AXES else "kg·m²")
+            if any(math.isclose(omega, o, rel_tol=1e-9) for o in seen):
+                raise ConfigError(f"{where}.omega",
+                                  f"duplicates another absorber at {omega:g} rad/s on axis {axis}: "
+                                  "absorber frequencies on one axis must be distinct")
+            seen.append(omega)
+    return design
+
+
+# --------------------------------------------------------------------------- TOML
+
+_VEHICLE_KEYS = {f for f in Vehicle.__dataclass_fields__}
+_CONTROLLER_KEYS = {f for f in ControllerSettings.__dataclass_fields__}
+
+
+def _table(data: Any, name: str) -> dict:
+    if not isinstance(data, dict):
+        raise ConfigError(name, f"must be a table, got {type(data).__name__}")
+    return data
+
+
+def _reject_unknown(data: dict, allowed, where: str) -> None:
+    for key in data:
+        if key not in allowed:
+            raise ConfigError(f"{where}{key}", f"unknown key; allowed: {', '.join(sorted(allowed))}")
+
+
+def _axis_from_dict(axis: str, data: dict) -> AxisLoop:
+    where = f"axes.{axis}"
+    _reject_unknown(data, {"beta0", "beta1", "omega_n", "zeta", "absorbers"}, where + ".")
+    has_beta = "beta0" in data or "beta1" in data
+    has_natural = "omega_n" in data or "zeta" in data
+    if has_beta and has_natural:
+        raise ConfigError(where, "give either beta0 and beta1, or omega_n and zeta, not both")
+    absorbers_raw = data.get("absorbers", [])
+    if not isinstance(absorbers_raw, list):
+        raise ConfigError(f"{where}.absorbers", "must be a list of {omega, mass} tables")
+    absorbers = []
+    for k, ab in enumerate(absorbers_raw):
+        ab = _table(ab, f"{where}.absorbers[{k}]")
+        _reject_unknown(ab, {"omega", "mass"}, f"{where}.absorbers[{k}].")
+        for key in ("omega", "mass"):
+            if key not in ab:
+                raise ConfigError(f"{where}.absorbers[{k}].{key}", "is required")
+        absorbers.append(Absorber(omega=_check_number(f"{where}.absorbers[{k}].omega", ab["omega"],
+                                                      low=None, unit="rad/s"),
+                                  mass=_check_number(f"{where}.absorbers[{k}].mass", ab["mass"],
+                                                     low=None)))
+    if has_natural:
+        for key in ("omega_n", "zeta"):
+            if key not in data:
+                raise ConfigError(f"{where}.{key}", "is required with " +
+                                  ("zeta" if key == "omega_n" else "omega_n"))
+        omega_n = _check_number(f"{where}.omega_n", data["omega_n"], unit="rad/s")
+        zeta = _check_number(f"{where}.zeta", data["zeta"])
+        return AxisLoop.from_natural(omega_n, zeta, absorbers)
+    for key in ("beta0", "beta1"):
+        if key not in data:
+            raise ConfigError(f"{where}.{key}", "is required (or give omega_n and zeta)")
+    return AxisLoop(beta0=_check_number(f"{where}.beta0", data["beta0"], low=None),
+                    beta1=_check_number(f"{where}.beta1", data["beta1"], low=None),
+                    absorbers=tuple(absorbers))
+
+
+def design_from_dict(data: Mapping[str, Any], *, base: Design | None = None) -> Design:
+    """Build and validate a :class:`Design` from a parsed TOML mapping.
+
+    Missing vehicle and controller fields, and missing axes, default to ``base``
+    (the paper's design when not given); unknown keys are errors. The tables
+    ``scenarios``, ``build`` and ``tuning`` belong to other stages and are ignored.
+    """
+    base = base or paper_design()
+    data = dict(data)
+    _reject_unknown(data, {"name", "preset", "vehicle", "controller", "axes", *_PASS_THROUGH}, "")
+    if "preset" in data:
+        preset = data["preset"]
+        if preset not in PRESETS:
+            raise ConfigError("preset", f"unknown preset {preset!r}; allowed: {', '.join(PRESETS)}")
+        base = PRESETS[preset]()
+    vehicle_raw = _table(data.get("vehicle", {}), "vehicle")
+    _reject_unknown(vehicle_raw, _VEHICLE_KEYS, "vehicle.")
+    vehicle_kwargs = dict(vehicle_raw)
+    if "inertia" in vehicle_kwargs:
+        inertia = vehicle_kwargs["inertia"]
+        if not isinstance(inertia, list) or len(inertia) != 3:
+            raise ConfigError("vehicle.inertia", "must be three numbers [Jx, Jy, Jz] in kg·m²")
+        vehicle_kwargs["inertia"] = tuple(inertia)
+    vehicle = replace(base.vehicle, **vehicle_kwargs)
+    controller_raw = _table(data.get("controller", {}), "controller")
+    _reject_unknown(controller_raw, _CONTROLLER_KEYS, "controller.")
+    controller = replace(base.controller, **controller_raw)
+    axes_raw = _table(data.get("axes", {}), "axes")
+    _reject_unknown(axes_raw, set(AXES), "axes.")
+    axes = {a: (_axis_from_dict(a, _table(axes_raw[a], f"axes.{a}")) if a in axes_raw
+                else base.axes[a]) for a in AXES}
+    tuning = data.get("tuning", {})
+    method = tuning.get("method", base.tuning) if isinstance(tuning, dict) else base.tuning
+    design = Design(name=str(data.get("name", base.name)), vehicle=vehicle, axes=axes,
+                    controller=controller, tuning=str(method))
+    return validate_design(design)
+
+
+def design_to_dict(design: Design) -> dict[str, Any]:
+    """The TOML-ready mapping of ``design`` (gains as β0, β1; a valid CONFIG)."""
+    v = design.vehicle
+    vehicle = {
+        "mass": v.mass, "inertia": list(v.inertia), "arm_length": v.arm_length, "g": v.g,
+        "rotor_inertia": v.rotor_inertia, "rotor_speed": v.rotor_speed,
+        "drag_coefficient": v.drag_coefficient,
+    }
+    if math.isfinite(v.max_rotor_force):
+        vehicle["max_rotor_force"] = v.max_rotor_force
+    c = design.controller
+    controller = {k: getattr(c, k) for k in ControllerSettings.__dataclass_fields__}
+    axes = {}
+    for a in AXES:
+        loop = design.axes[a]
+        axes[a] = {"beta0": loop.beta0, "beta1": loop.beta1,
+                   "absorbers": [{"omega": ab.omega, "mass": ab.mass} for ab in loop.absorbers]}
+    return {"name": design.name, "tuning": {"method": design.tuning}, "vehicle": vehicle,
+            "controller": controller, "axes": axes}
+
+
+def design_to_toml(design: Design) -> str:
+    """The design as TOML text that :func:`load_design` reads back to an equal design."""
+    return tomli_w.dumps(design_to_dict(design))
+
+
+def load_config(path: str | Path) -> dict[str, Any]:
+    """Parse a TOML config file; a syntax error is a :class:`ConfigError` on the file."""
+    path = Path(path)
+    try:
+        with path.open("rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError:
+        raise ConfigError("CONFIG", f"no such file or preset: {str(path)!r} "
+                          f"(presets: {', '.join(PRESETS)})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(str(path), f"not valid TOML: {exc}") from None
+
+
+def load_design(path: str | Path) -> Design:
+    """Read and validate a design from a TOML file."""
+    return design_from_dict(load_config(path))
+
+
+def resolve_design(spec: str | Path | None) -> tuple[Design, dict[str, Any]]:
+    """A design from a CONFIG argument: ``None`` (the paper's), a preset name, or a TOML path.
+
+    Returns
+    -------
+    design : Design
+    raw : dict
+        The parsed TOML (empty for a preset), for the stages that read their own tables.
+    """
+    if spec is None:
+        return validate_design(paper_design()), {}
+    if str(spec) in PRESETS and not Path(spec).is_file():
+        return validate_design(PRESETS[str(spec)]()), {}
+    raw = load_config(spec)
+    return design_from_dict(raw), raw
