@@ -10,7 +10,7 @@ Examples
 >>> import sympy as sp
 >>> a3, a2, a1, a0 = sp.symbols("a3 a2 a1 a0")
 >>> [sp.expand(d) for d in hurwitz_determinants([1, a3, a2, a1, a0])][:2]
-[a3, a2*a3 - a1]
+[a3, -a1 + a2*a3]
 >>> is_hurwitz_exact([1, 2, 1])        # (s + 1)²
 True
 >>> is_hurwitz_exact([1, 0, 1])        # s² + 1: roots on the imaginary axis
