@@ -189,6 +189,10 @@ class ControllerSettings:
     tilt_limit : float
         Largest |φ|, |θ| (rad) the controller commands and the thrust guard
         assumes; keeps cos φ cos θ away from zero before the division of Eq. 13.
+    max_thrust : float
+        Saturation of the total thrust u, N (u is also kept ≥ 0).
+    max_torque : tuple of float
+        Saturation of |τ_φ|, |τ_θ|, |τ_ψ|, N·m.
     """
 
     rate: float = 1000.0
@@ -197,6 +201,8 @@ class ControllerSettings:
     filter_omega: float = 150.0
     filter_zeta: float = 1.0
     tilt_limit: float = 1.2
+    max_thrust: float = 40.0
+    max_torque: tuple[float, float, float] = (5.0, 5.0, 5.0)
 
 
 @dataclass(frozen=True)
@@ -323,6 +329,11 @@ def validate_design(design: Design) -> Design:
     _check_number("controller.filter_omega", c.filter_omega, high=nyquist, unit="rad/s")
     _check_number("controller.filter_zeta", c.filter_zeta)
     _check_number("controller.tilt_limit", c.tilt_limit, high=math.pi / 2, unit="rad")
+    _check_number("controller.max_thrust", c.max_thrust, unit="N")
+    if len(c.max_torque) != 3:
+        raise ConfigError("controller.max_torque", "must be three numbers [phi, theta, psi] in N·m")
+    for name, lim in zip(ANGLE_AXES, c.max_torque, strict=True):
+        _check_number(f"controller.max_torque.{name}", lim, unit="N·m")
 
     missing = [a for a in AXES if a not in design.axes]
     if missing:
@@ -351,8 +362,8 @@ def validate_design(design: Design) -> Design:
 
 # --------------------------------------------------------------------------- TOML
 
-_VEHICLE_KEYS = {f for f in Vehicle.__dataclass_fields__}
-_CONTROLLER_KEYS = {f for f in ControllerSettings.__dataclass_fields__}
+_VEHICLE_KEYS = set(Vehicle.__dataclass_fields__)
+_CONTROLLER_KEYS = set(ControllerSettings.__dataclass_fields__)
 
 
 def _table(data: Any, name: str) -> dict:
@@ -430,7 +441,13 @@ def design_from_dict(data: Mapping[str, Any], *, base: Design | None = None) -> 
     vehicle = replace(base.vehicle, **vehicle_kwargs)
     controller_raw = _table(data.get("controller", {}), "controller")
     _reject_unknown(controller_raw, _CONTROLLER_KEYS, "controller.")
-    controller = replace(base.controller, **controller_raw)
+    controller_kwargs = dict(controller_raw)
+    if "max_torque" in controller_kwargs:
+        torque = controller_kwargs["max_torque"]
+        if not isinstance(torque, list) or len(torque) != 3:
+            raise ConfigError("controller.max_torque", "must be three numbers [phi, theta, psi] in N·m")
+        controller_kwargs["max_torque"] = tuple(torque)
+    controller = replace(base.controller, **controller_kwargs)
     axes_raw = _table(data.get("axes", {}), "axes")
     _reject_unknown(axes_raw, set(AXES), "axes.")
     axes = {a: (_axis_from_dict(a, _table(axes_raw[a], f"axes.{a}")) if a in axes_raw
@@ -454,6 +471,7 @@ def design_to_dict(design: Design) -> dict[str, Any]:
         vehicle["max_rotor_force"] = v.max_rotor_force
     c = design.controller
     controller = {k: getattr(c, k) for k in ControllerSettings.__dataclass_fields__}
+    controller["max_torque"] = list(c.max_torque)
     axes = {}
     for a in AXES:
         loop = design.axes[a]
