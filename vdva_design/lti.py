@@ -1,0 +1,93 @@
+"""Each axis loop as a python-control system, built from the one SymPy model.
+
+The error loop of one axis (M ë = v + f with the axis law of Eq. 14) has the
+disturbance f (N or N·m) as input. :func:`axis_statespace` gives it with two
+outputs, the error e (m or rad) and the virtual control v (N or N·m);
+:func:`axis_transfer` gives E(s)/F(s), whose numerator carries the zeros at ±jΩ_k;
+:func:`open_loop_transfer` gives the loop gain L(s) = C(s)/(M s²) broken at the
+plant input, with C(s) = β0 + β1 s + Σ k_a,k s²/(s² + Ω_k²) (η eliminated).
+
+Examples
+--------
+>>> from vdva_design.config import paper_design
+>>> sys = axis_statespace(paper_design(), "x")
+>>> sys.nstates, sys.output_labels
+(4, ['e', 'v'])
+>>> tf = axis_transfer(paper_design(), "x")
+>>> bool(abs(tf(5j)) < 1e-12)        # the notch at Ω = 5 rad/s
+True
+"""
+
+from __future__ import annotations
+
+import functools
+
+import control as ct
+import numpy as np
+import sympy as sp
+
+from .config import Design
+from .loops import axis_loop
+
+__all__ = ["axis_statespace", "axis_transfer", "loop_matrices", "open_loop_transfer"]
+
+
+@functools.cache
+def _matrix_function(axis: str, n: int):
+    """Lambdified (A, B, C) of the loop, C = ∂(e, v)/∂state, in the gain symbols."""
+    loop = axis_loop(axis, n)
+    C = sp.Matrix([[1] + [0] * (len(loop.state) - 1),
+                   [sp.diff(loop.v, x) for x in loop.state]])
+    args = [loop.M, loop.gains.beta0, loop.gains.beta1, *loop.gains.ka, *loop.gains.ma]
+    return sp.lambdify(args, [loop.A, loop.B, C], "numpy")
+
+
+def loop_matrices(design: Design, axis: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(A, B, C) of the error loop of ``axis`` as float arrays.
+
+    State (e, ė, η_1, η̇_1, …), input f, outputs (e, v). Same numbers as
+    :func:`vdva_design.loops.numeric_state_space`, but lambdified once per (axis, N)
+    so the tuner can call it in its inner loop.
+    """
+    loop = design.axes[axis]
+    args = [design.vehicle.axis_inertia(axis), loop.beta0, loop.beta1,
+            *(a.stiffness for a in loop.absorbers), *(a.mass for a in loop.absorbers)]
+    A, B, C = _matrix_function(axis, len(loop.absorbers))(*args)
+    return (np.array(A, dtype=float), np.array(B, dtype=float).reshape(-1, 1),
+            np.array(C, dtype=float))
+
+
+def axis_statespace(design: Design, axis: str) -> ct.StateSpace:
+    """The error loop of ``axis``: input f (N or N·m), outputs e (m or rad) and v (N or N·m)."""
+    A, B, C = loop_matrices(design, axis)
+    n = A.shape[0]
+    names = ["e", "de"] + [f"{p}{k + 1}" for k in range((n - 2) // 2) for p in ("eta", "deta")]
+    return ct.ss(A, B, C, np.zeros((2, 1)), inputs=["f"], outputs=["e", "v"], states=names,
+                 name=f"{axis}_loop")
+
+
+def axis_transfer(design: Design, axis: str) -> ct.TransferFunction:
+    """E(s)/F(s) of ``axis`` (m/N or rad/(N·m)) from the model's symbolic transfer function."""
+    loop_model = axis_loop(axis, len(design.axes[axis].absorbers))
+    num, den = loop_model.transfer
+    sub = loop_model.numeric_subs(design)
+    num_c = [float(c.subs(sub)) for c in num.all_coeffs()]
+    den_c = [float(c.subs(sub)) for c in den.all_coeffs()]
+    return ct.tf(num_c, den_c, inputs=["f"], outputs=["e"], name=f"{axis}_E_over_F")
+
+
+def open_loop_transfer(design: Design, axis: str) -> ct.TransferFunction:
+    """L(s) = C(s)·P(s), P = 1/(M s²): the loop broken at the plant input (for margins).
+
+    C(s) is −V(s)/E(s) of the axis law with η eliminated: derived from the model as
+    1/G(s) − M s², since M s² E = V + F, V = −C E and E/F = G.
+    """
+    M = design.vehicle.axis_inertia(axis)
+    G = axis_transfer(design, axis)
+    num = np.asarray(G.num[0][0], dtype=float)
+    den = np.asarray(G.den[0][0], dtype=float)
+    # C(s) = den/num − M s²  →  L = C/(M s²) = (den − M s² num) / (M s² num)
+    ms2 = np.array([M, 0.0, 0.0])
+    c_num = np.polysub(den, np.polymul(ms2, num))
+    c_num = np.trim_zeros(np.where(np.abs(c_num) < 1e-12 * np.max(np.abs(c_num)), 0.0, c_num), "f")
+    return ct.tf(c_num, np.polymul(ms2, num), name=f"{axis}_L")
