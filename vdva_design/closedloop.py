@@ -1,0 +1,503 @@
+"""The nonlinear closed loop (Eq. 3 + Eqs. 13–16) as CasADi functions, compiled once to C.
+
+Everything is built from the one SymPy model (:mod:`vdva_design.model`) and the
+scenario's SymPy references (:mod:`vdva_design.scenarios`) through
+:func:`vdva_design.casadi_bridge.to_casadi`; nothing here retypes Eq. 3 or the
+control law.
+
+Two modes:
+
+``"continuous"``
+    The controller of :func:`vdva_design.model.build_controller` and the plant
+    integrated together by classical RK4 at the scenario's step (1 ms, as the
+    paper's Section 4). State: plant (12) then controller (absorbers, filter).
+``"sampled"``
+    :func:`vdva_design.controller.discrete_step` — the step the generated C runs —
+    evaluated every controller period T = 1/rate, its outputs held (zero-order
+    hold) while the plant is integrated by RK4 with ⌈T/step⌉ sub-steps.
+
+One step of either mode is a CasADi function (x, t, n) → (x_next, out, aux,
+status): plant-and-controller state, time (s), measurement noise on the pose (6).
+A small C driver (written here, not by CasADi) loops over the CasADi-generated
+step, checks every new state (finite, |φ|, |θ| < π/2) and stops at the first bad
+one. The C file is compiled once with the system compiler and cached by the
+SHA-256 of its text in ``${XDG_CACHE_HOME:-~/.cache}/vdva``; without a compiler
+the same step runs in CasADi's virtual machine.
+
+Examples
+--------
+>>> from vdva_design.config import paper_design
+>>> from vdva_design.scenarios import get_scenario
+>>> loop = closed_loop(paper_design(), get_scenario("paper-1", duration=0.01), backend="vm")
+>>> loop.nx, loop.backend                 # 12 plant + 12 absorber + 4 filter states
+(28, 'vm')
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import math
+import os
+import shutil
+import subprocess
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import sympy as sp
+
+from .casadi_bridge import to_casadi
+from .config import AXES, Design
+from .model import (
+    build_controller,
+    design_substitutions,
+    disturbance_symbols,
+    input_symbols,
+    plant_accelerations,
+)
+from .scenarios import TIME, Scenario, reference_expressions
+
+__all__ = [
+    "AUX_NAMES",
+    "MODES",
+    "OUTPUT_NAMES",
+    "ClosedLoop",
+    "LoopRun",
+    "cache_dir",
+    "closed_loop",
+    "find_compiler",
+    "plant_function",
+    "step_function",
+]
+
+#: Simulation modes.
+MODES = ("continuous", "sampled")
+#: Control inputs recorded every step (N, N·m).
+OUTPUT_NAMES = ("u", "tau_phi", "tau_theta", "tau_psi")
+#: Auxiliary signals recorded every step: the references r (12), the
+#: disturbances (6), the virtual controls v (6), θ*, φ* of Eqs. 15–16 and the
+#: references the attitude loops track (the command-filter states, or θ*, φ*).
+AUX_NAMES = (
+    "x_ref", "dx_ref", "ddx_ref", "y_ref", "dy_ref", "ddy_ref", "z_ref", "dz_ref", "ddz_ref",
+    "psi_ref", "dpsi_ref", "ddpsi_ref",
+    "f_x", "f_y", "f_z", "tau_phi_d", "tau_theta_d", "tau_psi_d",
+    "v_x", "v_y", "v_z", "v_phi", "v_theta", "v_psi",
+    "theta_star", "phi_star", "phi_ref", "theta_ref",
+)
+_VM_CHUNK = 500
+
+
+# --------------------------------------------------------------------------- CasADi pieces
+
+def _scenario_signals(scenario: Scenario, t):
+    """References r(t) (12) and disturbances d(t) (6) as CasADi expressions of ``t``."""
+    memo: dict = {}
+    r = ca.vertcat(*[to_casadi(e, {TIME: t}, _memo=memo) for e in reference_expressions(scenario)])
+    d = [ca.SX(0.0)] * 6
+    for dist in scenario.disturbances:
+        k = AXES.index(dist.axis)
+        d[k] = d[k] + ca.if_else(t > dist.start,
+                                 dist.amplitude * ca.sin(dist.omega * t + dist.phase), 0.0)
+    return r, ca.vertcat(*d)
+
+
+def plant_function(design: Design) -> ca.Function:
+    """Eq. 3 as a CasADi function (x[12], inputs[4], d[6]) → ẋ[12].
+
+    Examples
+    --------
+    >>> from vdva_design.config import paper_design
+    >>> f = plant_function(paper_design())
+    >>> xdot = f([0.0] * 12, [0.98 * 9.81, 0, 0, 0], [0.0] * 6)     # hover thrust
+    >>> float(abs(xdot).full().max())
+    0.0
+    """
+    model = build_controller(design.absorber_counts(),
+                             attitude_reference=design.controller.attitude_reference)
+    consts = design_substitutions(model, design)
+    q = sp.symbols("q_0:12", real=True)
+    inputs, dist = input_symbols(), disturbance_symbols()
+    acc = plant_accelerations(q[:6], q[6:], inputs, dist, model.vehicle)
+    X, U, D = ca.SX.sym("x", 12), ca.SX.sym("u", 4), ca.SX.sym("d", 6)
+    mapping = dict(consts)
+    mapping.update({s: X[i] for i, s in enumerate(q)})
+    mapping.update({s: U[i] for i, s in enumerate(inputs)})
+    mapping.update({s: D[i] for i, s in enumerate(dist)})
+    memo: dict = {}
+    xdot = ca.vertcat(X[6:12], *[to_casadi(a, mapping, _memo=memo) for a in acc])
+    return ca.Function("vdva_plant", [X, U, D], [xdot], ["x", "u", "d"], ["xdot"])
+
+
+def _controller_parts(model, consts, y, r, xi):
+    """Controller outputs, ξ̇ and auxiliaries of the SymPy model at CasADi values."""
+    mapping = dict(consts)
+    mapping.update({s: y[i] for i, s in enumerate(model.y)})
+    mapping.update({s: r[i] for i, s in enumerate(model.r)})
+    mapping.update({s: xi[i] for i, s in enumerate(model.xi)})
+    memo: dict = {}
+
+    def cas(e):
+        return to_casadi(sp.sympify(e), mapping, _memo=memo)
+
+    outs = ca.vertcat(*[cas(o) for o in model.outputs])
+    xi_dot = ca.vertcat(*[cas(e) for e in model.xi_dot]) if model.xi_dot else ca.SX(0, 1)
+    theta_star, phi_star = (cas(e) for e in model.attitude_star)
+    if model.filter_params:   # command-filter states φ_c, θ_c are the last four of ξ
+        n = len(model.xi)
+        phi_ref, theta_ref = xi[n - 4], xi[n - 2]
+    else:
+        phi_ref, theta_ref = phi_star, theta_star
+    v = [cas(model.v[a]) for a in AXES]
+    return outs, xi_dot, ca.vertcat(*v, theta_star, phi_star, phi_ref, theta_ref)
+
+
+def _rk4(f, x, t, h):
+    k1 = f(x, t)
+    k2 = f(x + 0.5 * h * k1, t + 0.5 * h)
+    k3 = f(x + 0.5 * h * k2, t + 0.5 * h)
+    k4 = f(x + h * k3, t + h)
+    return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
+def _period(design: Design, scenario: Scenario, mode: str) -> tuple[float, int]:
+    """(output period in s, RK4 sub-steps per period) of ``mode``."""
+    if mode == "continuous":
+        return scenario.step, 1
+    period = 1.0 / design.controller.rate
+    return period, max(1, math.ceil(period / scenario.step - 1e-9))
+
+
+def step_function(design: Design, scenario: Scenario, mode: str = "continuous") -> ca.Function:
+    """One closed-loop step (x, t, n) → (x_next, out, aux, status) as a CasADi SX function.
+
+    Parameters
+    ----------
+    design : Design
+    scenario : Scenario
+    mode : {"continuous", "sampled"}
+
+    Returns
+    -------
+    casadi.Function
+        ``x``: plant state (x, y, z, φ, θ, ψ and rates; m, rad, m/s, rad/s) then
+        the controller state; ``t``: time at the start of the step, s; ``n``: noise
+        added to the measured pose (6). ``out``: (u, τ_φ, τ_θ, τ_ψ) applied over the
+        step; ``aux``: :data:`AUX_NAMES` at ``t``; ``status``: the controller's
+        status word (0 in continuous mode).
+    """
+    if mode not in MODES:
+        raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+    model = build_controller(design.absorber_counts(),
+                             attitude_reference=design.controller.attitude_reference)
+    consts = design_substitutions(model, design)
+    plant = plant_function(design)
+    nxi = len(model.xi)
+    X, T, N = ca.SX.sym("x", 12 + nxi), ca.SX.sym("t"), ca.SX.sym("n", 6)
+    h, nsub = _period(design, scenario, mode)
+    noise = ca.vertcat(N, ca.SX.zeros(6))
+    r0, d0 = _scenario_signals(scenario, T)
+    y = X[:12] + noise
+    outs, _, aux_c = _controller_parts(model, consts, y, r0, X[12:])
+    aux = ca.vertcat(r0, d0, aux_c)
+
+    if mode == "continuous":
+        xs, ts = ca.SX.sym("xs", 12 + nxi), ca.SX.sym("ts")
+        r, d = _scenario_signals(scenario, ts)
+        u, xi_dot, _ = _controller_parts(model, consts, xs[:12] + noise, r, xs[12:])
+        rhs = ca.Function("rhs", [xs, ts, N], [ca.vertcat(plant(xs[:12], u, d), xi_dot)])
+        x_next = _rk4(lambda x, t: rhs(x, t, N), X, T, h)
+        status = ca.SX(0.0)
+    else:
+        from .controller import discrete_step, step_parameters
+
+        ctrl = discrete_step(design)
+        outs, xi_next, status = ctrl(y, r0, X[12:], step_parameters(design))
+        xp, tp = ca.SX.sym("xp", 12), ca.SX.sym("tp")
+        _, dp = _scenario_signals(scenario, tp)
+        prhs = ca.Function("prhs", [xp, tp], [plant(xp, outs, dp)])
+        hs = h / nsub
+        xk = X[:12]
+        for j in range(nsub):
+            xk = _rk4(prhs, xk, T + j * hs, hs)
+        x_next = ca.vertcat(xk, xi_next)
+    return ca.Function("vdva_loop_step", [X, T, N], [x_next, outs, aux, status],
+                       ["x", "t", "n"], ["x_next", "out", "aux", "status"], {"cse": True})
+
+
+# --------------------------------------------------------------------------- C backend
+
+def cache_dir() -> Path:
+    """The per-user cache folder of compiled loops: ``${XDG_CACHE_HOME:-~/.cache}/vdva``."""
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "vdva"
+
+
+def find_compiler() -> str | None:
+    """The C compiler to use: ``$CC``, else ``cc``, ``gcc`` or ``clang`` on PATH; None if none."""
+    cc = os.environ.get("CC")
+    if cc:
+        return shutil.which(cc)
+    for name in ("cc", "gcc", "clang"):
+        path = shutil.which(name)
+        if path:
+            return path
+    return None
+
+
+_CFLAGS = ("-O2", "-fPIC", "-shared")
+
+_DRIVER = r"""
+/* ---- vdva loop driver (hand-written, around the CasADi-generated step) ---- */
+#define VDVA_NX {nx}
+#define VDVA_NA {na}
+/* Run n steps from X[0..NX-1]; state k+1 goes to X + (k+1)*NX. Returns 0 when every
+   state is finite with |phi|, |theta| < pi/2, else k+1 for the first bad state k+1,
+   or -(k+1) when the step function itself fails. */
+CASADI_SYMBOL_EXPORT long long vdva_run(long long n, const casadi_real* t,
+    const casadi_real* noise, casadi_real* X, casadi_real* U, casadi_real* A,
+    casadi_real* S) {{
+  const casadi_real* arg[{sz_arg}];
+  casadi_real* res[{sz_res}];
+  casadi_int iw[{sz_iw} + 1];
+  casadi_real w[{sz_w} + 1];
+  const casadi_real half_pi = 1.5707963267948966;
+  long long k;
+  int i;
+  for (k = 0; k < n; ++k) {{
+    casadi_real* xn = X + (k + 1) * VDVA_NX;
+    arg[0] = X + k * VDVA_NX;
+    arg[1] = t + k;
+    arg[2] = noise ? noise + 6 * k : 0;
+    res[0] = xn;
+    res[1] = U + 4 * k;
+    res[2] = A + VDVA_NA * k;
+    res[3] = S + k;
+    if (vdva_loop_step(arg, res, iw, w, 0)) return -(k + 1);
+    for (i = 0; i < VDVA_NX; ++i)
+      if (!(xn[i] - xn[i] == 0)) return k + 1;   /* NaN or Inf */
+    if (!(fabs(xn[3]) < half_pi) || !(fabs(xn[4]) < half_pi)) return k + 1;
+  }}
+  return 0;
+}}
+"""
+
+
+def _c_source(step: ca.Function) -> str:
+    with tempfile.TemporaryDirectory() as tmp:
+        cg = ca.CodeGenerator("vdva_loop.c", {"with_header": False, "casadi_real": "double",
+                                              "casadi_int": "long long"})
+        cg.add(step)
+        cg.generate(tmp + os.sep)
+        text = Path(tmp, "vdva_loop.c").read_text()
+    if "#include <math.h>" not in text:
+        text = "#include <math.h>\n" + text
+    return text + _DRIVER.format(nx=step.size1_in(0), na=step.size1_out(2),
+                                 sz_arg=max(step.sz_arg(), 4), sz_res=max(step.sz_res(), 4),
+                                 sz_iw=step.sz_iw(), sz_w=step.sz_w())
+
+
+def _compile(source: str, compiler: str) -> tuple[Path, bool]:
+    """Compile ``source`` to a shared library in the cache; (path, reused)."""
+    key = hashlib.sha256("\0".join([source, Path(compiler).name, *_CFLAGS, ca.__version__])
+                         .encode()).hexdigest()[:20]
+    folder = cache_dir()
+    lib = folder / f"loop-{key}.so"
+    if lib.is_file():
+        return lib, True
+    folder.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=folder, prefix=".build-") as tmp:
+        src = Path(tmp, f"loop-{key}.c")
+        src.write_text(source)
+        out = Path(tmp, lib.name)
+        proc = subprocess.run([compiler, *_CFLAGS, "-o", str(out), str(src), "-lm"],
+                              capture_output=True, text=True, check=False)
+        if proc.returncode != 0:
+            raise RuntimeError(f"compiling the closed loop with {compiler} failed:\n{proc.stderr}")
+        os.replace(src, folder / src.name)    # kept beside the library, for inspection
+        os.replace(out, lib)
+    return lib, False
+
+
+# --------------------------------------------------------------------------- the loop object
+
+@dataclass
+class LoopRun:
+    """Raw arrays of one run (grid of n + 1 points).
+
+    ``stop`` is the grid index of the first non-finite or over-tilted state
+    (``bad_state``), or None; the arrays then hold the rows before it.
+    """
+
+    x: np.ndarray          # (n + 1, nx)
+    out: np.ndarray        # (n + 1, 4)
+    aux: np.ndarray        # (n + 1, len(AUX_NAMES))
+    status: np.ndarray     # (n + 1,)
+    stop: int | None = None
+    bad_state: np.ndarray | None = None
+
+
+@dataclass
+class ClosedLoop:
+    """A closed loop ready to run: the step function and how it is executed.
+
+    Attributes
+    ----------
+    step : casadi.Function
+        One step, see :func:`step_function`.
+    period : float
+        Time between recorded points (the RK4 step, or the controller period), s.
+    substeps : int
+        RK4 sub-steps per period (1 in continuous mode).
+    backend : {"c", "vm"}
+        Compiled C (through the driver) or CasADi's virtual machine.
+    library : Path or None
+        The cached shared library (C backend).
+    cache_hit : bool
+        True when the library was reused from the cache, not compiled now.
+    note : str
+        Why the VM is used, when it is.
+    """
+
+    step: ca.Function
+    period: float
+    substeps: int
+    mode: str
+    backend: str
+    library: Path | None = None
+    cache_hit: bool = False
+    note: str = ""
+    _run_c: object = field(default=None, repr=False)
+    _vm: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def nx(self) -> int:
+        """Number of states (plant 12 + controller)."""
+        return self.step.size1_in(0)
+
+    def run(self, x0, t, noise=None) -> LoopRun:
+        """Run one step per entry of ``t`` (s), from state ``x0``.
+
+        Parameters
+        ----------
+        x0 : array (nx,)
+        t : array (n + 1,)
+            Times of the grid points; step k goes from t[k] to t[k] + period.
+        noise : array (n + 1, 6) or None
+            Noise on the measured pose at every grid point.
+
+        Returns
+        -------
+        LoopRun
+            States at t, and the inputs and auxiliaries applied at t.
+        """
+        t = np.ascontiguousarray(t, dtype=float)
+        m = t.size
+        nx, na = self.nx, len(AUX_NAMES)
+        x = np.empty((m + 1, nx))
+        x[0] = x0
+        out = np.zeros((m, 4))
+        aux = np.zeros((m, na))
+        status = np.zeros(m)
+        if noise is not None:
+            noise = np.ascontiguousarray(noise, dtype=float)
+        if not (np.all(np.isfinite(x0)) and max(abs(x0[3]), abs(x0[4])) < math.pi / 2):
+            return LoopRun(x[:0], out[:0], aux[:0], status[:0], stop=0,
+                           bad_state=np.asarray(x0, dtype=float))
+        if self.backend == "c":
+            stop = self._run_c(m, t, noise, x, out, aux, status)
+        else:
+            stop = self._run_vm(m, t, noise, x, out, aux, status)
+        if stop is not None and stop < m:
+            # rows 0..stop-1 are complete; state ``stop`` is the first bad one
+            return LoopRun(x[:stop], out[:stop], aux[:stop], status[:stop], stop=stop,
+                           bad_state=x[stop].copy())
+        return LoopRun(x[:m], out, aux, status)
+
+    def _run_vm(self, m, t, noise, x, out, aux, status):
+        k = 0
+        while k < m:
+            size = min(_VM_CHUNK, m - k)
+            if size not in self._vm:
+                self._vm[size] = self.step.mapaccum("vm_chunk", size)
+            nz = np.zeros((6, size)) if noise is None else noise[k:k + size].T
+            xn, o, a, s = self._vm[size](x[k], t[k:k + size][None, :], nz)
+            x[k + 1:k + size + 1] = np.asarray(xn).T
+            out[k:k + size] = np.asarray(o).T
+            aux[k:k + size] = np.asarray(a).T
+            status[k:k + size] = np.asarray(s).ravel()
+            block = x[k + 1:k + size + 1]
+            bad = ~(np.isfinite(block).all(axis=1) & (np.abs(block[:, 3]) < math.pi / 2)
+                    & (np.abs(block[:, 4]) < math.pi / 2))
+            if bad.any():
+                return k + 1 + int(np.argmax(bad))
+            k += size
+        return None
+
+
+def _load_c(lib: Path):
+    dll = ctypes.CDLL(str(lib))
+    fn = dll.vdva_run
+    dp = ctypes.POINTER(ctypes.c_double)
+    fn.argtypes = [ctypes.c_longlong, dp, dp, dp, dp, dp, dp]
+    fn.restype = ctypes.c_longlong
+
+    def ptr(a):
+        return None if a is None else a.ctypes.data_as(dp)
+
+    def run(m, t, noise, x, out, aux, status):
+        code = fn(m, ptr(t), ptr(noise), ptr(x), ptr(out), ptr(aux), ptr(status))
+        if code < 0:
+            raise RuntimeError(f"the compiled step failed at step {-code - 1}")
+        return int(code) if code > 0 else None
+
+    run.dll = dll    # keep the library loaded
+    return run
+
+
+_MEMO: dict = {}
+
+
+def closed_loop(design: Design, scenario: Scenario, mode: str = "continuous", *,
+                backend: str = "auto") -> ClosedLoop:
+    """Build (or fetch) the closed loop of ``design`` on ``scenario``.
+
+    Parameters
+    ----------
+    design : Design
+    scenario : Scenario
+    mode : {"continuous", "sampled"}
+    backend : {"auto", "c", "vm"}
+        ``"auto"``: compiled C when a compiler is found (``$CC``, ``cc``, ``gcc``,
+        ``clang``), else the VM; ``"c"`` fails without a compiler.
+
+    Returns
+    -------
+    ClosedLoop
+        Memoised in the process by the design, scenario, mode and backend; the
+        compiled library is cached on disk by the hash of its C text.
+    """
+    if backend not in ("auto", "c", "vm"):
+        raise ValueError(f"backend must be 'auto', 'c' or 'vm', got {backend!r}")
+    from .config import design_to_toml
+
+    key = (design_to_toml(design), repr(scenario), mode, backend)
+    if key in _MEMO:
+        return _MEMO[key]
+    step = step_function(design, scenario, mode)
+    period, nsub = _period(design, scenario, mode)
+    loop = ClosedLoop(step=step, period=period, substeps=nsub, mode=mode, backend="vm")
+    if backend != "vm":
+        compiler = find_compiler()
+        if compiler is None:
+            if backend == "c":
+                raise RuntimeError("no C compiler found ($CC, cc, gcc, clang)")
+            loop.note = "no C compiler found ($CC, cc, gcc, clang): CasADi virtual machine"
+        else:
+            lib, hit = _compile(_c_source(step), compiler)
+            loop.backend, loop.library, loop.cache_hit = "c", lib, hit
+            loop._run_c = _load_c(lib)
+    _MEMO[key] = loop
+    return loop
