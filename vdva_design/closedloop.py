@@ -68,6 +68,7 @@ __all__ = [
     "LoopRun",
     "cache_dir",
     "closed_loop",
+    "continuous_rhs",
     "find_compiler",
     "plant_function",
     "step_function",
@@ -154,6 +155,25 @@ def _controller_parts(model, consts, y, r, xi):
     return outs, xi_dot, ca.vertcat(*v, theta_star, phi_star, phi_ref, theta_ref)
 
 
+def continuous_rhs(design: Design, scenario: Scenario) -> ca.Function:
+    """The continuous closed loop ẋ = f(x, t, n) (plant Eq. 3 + controller Eqs. 13–16).
+
+    ``x``: plant state (12) then controller state; ``t``: time, s; ``n``: noise on
+    the measured pose (6). What :func:`step_function` integrates in continuous mode.
+    """
+    model = build_controller(design.absorber_counts(),
+                             attitude_reference=design.controller.attitude_reference)
+    consts = design_substitutions(model, design)
+    plant = plant_function(design)
+    nxi = len(model.xi)
+    xs, ts, ns = ca.SX.sym("x", 12 + nxi), ca.SX.sym("t"), ca.SX.sym("n", 6)
+    r, d = _scenario_signals(scenario, ts)
+    u, xi_dot, _ = _controller_parts(model, consts, xs[:12] + ca.vertcat(ns, ca.SX.zeros(6)),
+                                     r, xs[12:])
+    return ca.Function("vdva_rhs", [xs, ts, ns], [ca.vertcat(plant(xs[:12], u, d), xi_dot)],
+                       ["x", "t", "n"], ["xdot"])
+
+
 def _rk4(f, x, t, h):
     k1 = f(x, t)
     k2 = f(x + 0.5 * h * k1, t + 0.5 * h)
@@ -204,10 +224,7 @@ def step_function(design: Design, scenario: Scenario, mode: str = "continuous") 
     aux = ca.vertcat(r0, d0, aux_c)
 
     if mode == "continuous":
-        xs, ts = ca.SX.sym("xs", 12 + nxi), ca.SX.sym("ts")
-        r, d = _scenario_signals(scenario, ts)
-        u, xi_dot, _ = _controller_parts(model, consts, xs[:12] + noise, r, xs[12:])
-        rhs = ca.Function("rhs", [xs, ts, N], [ca.vertcat(plant(xs[:12], u, d), xi_dot)])
+        rhs = continuous_rhs(design, scenario)
         x_next = _rk4(lambda x, t: rhs(x, t, N), X, T, h)
         status = ca.SX(0.0)
     else:

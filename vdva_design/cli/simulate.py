@@ -1,0 +1,138 @@
+"""``vdva simulate``: run a scenario on the nonlinear closed loop and write its results.
+
+Writes into ``--out``: ``trajectory.csv`` (columns
+:data:`vdva_design.simulate.TRAJECTORY_COLUMNS`), ``metrics.json`` and the PNG
+figures of :mod:`vdva_design.plots`. Exit 0 on a complete run, 1 when the
+trajectory diverged (what was computed is still written, ``metrics.json`` says
+where and why), 2 on bad input (nothing written).
+"""
+
+from __future__ import annotations
+
+import io
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import click
+import numpy as np
+
+from ._common import atomic_dir, config_argument, fail_on_config_error, load
+
+__all__ = ["command"]
+
+
+def _csv(result) -> str:
+    from ..simulate import TRAJECTORY_COLUMNS
+
+    buf = io.StringIO()
+    np.savetxt(buf, result.trajectory_table(), delimiter=",", fmt="%.10g",
+               header=",".join(TRAJECTORY_COLUMNS), comments="")
+    return buf.getvalue()
+
+
+def _list(raw) -> None:
+    from ..scenarios import list_scenarios
+
+    for name, s in list_scenarios(raw).items():
+        design = s.design or "(CONFIG)"
+        flags = [] if s.absorbers else ["absorbers off"]
+        if s.noise is not None:
+            flags.append(f"noise seed {s.noise.seed}")
+        extra = f" [{', '.join(flags)}]" if flags else ""
+        click.echo(f"{name:20s} {design:9s} {s.duration:6g} s  {s.description}{extra}")
+
+
+@click.command("simulate")
+@config_argument
+@click.option("--scenario", "-s", "scenario_name", default="paper-1-disturbed", show_default=True,
+              metavar="NAME", help="A preset or a [scenarios.NAME] table of CONFIG (see --list).")
+@click.option("--mode", type=click.Choice(["continuous", "sampled"]), default="continuous",
+              show_default=True,
+              help="continuous: controller and plant by RK4; sampled: the discrete "
+                   "controller step at its rate with zero-order hold.")
+@click.option("--out", "-o", type=click.Path(file_okay=False), default=None,
+              help="Output folder [default: vdva-out/simulate/NAME-MODE].")
+@click.option("--duration", type=float, default=None, help="Override the duration, s.")
+@click.option("--step", type=float, default=None, help="Override the integration step, s.")
+@click.option("--baseline/--no-baseline", default=True, show_default=True,
+              help="Also run with every absorber removed, for the attenuation in dB.")
+@click.option("--plots/--no-plots", default=True, show_default=True, help="Write the PNG figures.")
+@click.option("--backend", type=click.Choice(["auto", "c", "vm"]), default="auto",
+              show_default=True, help="Compiled C (cached) or CasADi's virtual machine.")
+@click.option("--list", "list_only", is_flag=True, help="List the scenarios and exit.")
+@fail_on_config_error
+def command(config, scenario_name, mode, out, duration, step, baseline, plots, backend,
+            list_only):
+    """Simulate the nonlinear closed loop (Eq. 3 + Eqs. 13–16) on a scenario.
+
+    Without CONFIG a scenario runs on the design it names (scenario 2: the
+    paper-2 design, absorbers at its disturbance frequencies); with CONFIG, on
+    CONFIG's design.
+    """
+    from ..config import ConfigError
+    from ..metrics import compute_metrics
+    from ..scenarios import get_scenario
+    from ..simulate import SimulationError, scenario_design, simulate
+
+    design, raw = load(config)
+    if list_only:
+        _list(raw)
+        return
+    for name, value in (("--duration", duration), ("--step", step)):
+        if value is not None and not (np.isfinite(value) and value > 0):
+            raise ConfigError(name, f"must be a finite number > 0, got {value:g}")
+    scenario = get_scenario(scenario_name, raw, duration=duration, step=step)
+    design = scenario_design(scenario, design if config is not None else None)
+    out = Path(out) if out else Path("vdva-out", "simulate", f"{scenario.name}-{mode}")
+
+    failure = None
+    try:
+        result = simulate(design, scenario, mode, backend=backend)
+    except SimulationError as exc:
+        failure, result = exc, exc.result
+    base = None
+    note = None
+    if failure is None and baseline and scenario.disturbances and scenario.absorbers \
+            and any(design.absorber_counts()):
+        try:
+            base = simulate(design, replace(scenario, absorbers=False), mode, backend=backend)
+        except SimulationError as exc:
+            note = f"baseline without absorbers diverged: {exc}"
+
+    m = compute_metrics(result, baseline=base) if failure is None else None
+    with atomic_dir(out) as stage:
+        (stage / "trajectory.csv").write_text(_csv(result))
+        info = {"design": result.design.name, "mode": mode, "backend": result.backend,
+                "compiled_cache_hit": result.cache_hit, "duration_s": scenario.duration,
+                "step_s": scenario.step, "samples": int(result.t.size)}
+        if failure is not None:
+            metrics = {"scenario": scenario.name, "status": "diverged", "time_s": failure.time,
+                       "error": str(failure)}
+        else:
+            metrics = {"status": "ok", **m.to_dict()}
+            if note:
+                metrics["baseline_note"] = note
+            if mode == "sampled":
+                from ..controller import STATUS_BITS
+
+                seen = int(np.bitwise_or.reduce(result.status)) if result.status.size else 0
+                metrics["controller_status"] = [msg for bit, msg in STATUS_BITS.items()
+                                                if seen >> bit & 1]
+        metrics["run"] = info
+        (stage / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+        if plots and result.t.size > 1:
+            from ..plots import save_figures
+
+            save_figures(result, stage, baseline=base)
+    if failure is not None:
+        click.echo(f"error: {failure}", err=True)
+        click.echo(f"partial results written to {out}", err=True)
+        raise SystemExit(1)
+    click.echo(f"{scenario.name} ({mode}, {result.backend}): wrote {out}")
+    if base is not None:
+        for a in m.axes:
+            att = m.attenuation(a)
+            if att is not None:
+                click.echo(f"  {a:6s} attenuation {att:7.1f} dB at "
+                           f"{', '.join(f'{w:g}' for w in m.own_frequencies[a])} rad/s")
