@@ -1,0 +1,498 @@
+"""The design check: is a design stable, robust and implementable? Used by every later stage.
+
+Per axis (the linear error loop M ë = v + f of Eq. 14, polynomial Eq. 17):
+
+* closed-loop poles (eigenvalues of the loop's state matrix), their damping
+  ratios and the slowest decay rate, against the proved ceiling (Ω for N = 1);
+* the Hurwitz verdict twice: from the symbolic Routh–Hurwitz determinants of the
+  model's characteristic polynomial evaluated in exact rationals, and from the
+  numeric poles — they must agree;
+* gain, phase and stability margins of the loop broken at the plant input
+  (python-control);
+* rejection depth at each Ω_k — the attenuation |G_PD(jΩ)|/|G(jΩ)| of
+  disturbance-to-error against the same loop without absorbers — and the band
+  around Ω_k where that attenuation is ≥ 20 dB (the mistuning a design tolerates);
+* the sampled loop at the controller rate: plant (double integrator) with
+  zero-order hold, absorbers stepped exactly (e^{AT}, poles at e^{±jΩT}).
+
+And across axes, the time-scale separation of the attitude loops (φ, θ) over
+the position loops (x, y) that Eqs. 15–16 rely on: the smallest pole magnitude of
+φ, θ over the largest of x, y.
+
+Hard checks (``failures``): Hurwitz (both verdicts), verdict agreement, positive
+phase and stability margins, rejection ≥ 20 dB at every Ω_k, sampled-loop
+stability, separation ≥ ``separation_min``. Quality notes (``warnings``): phase
+margin < 30°, stability margin < 0.5, damping < 0.1, decay < 10 % of the ceiling.
+
+Examples
+--------
+>>> from vdva_design.config import paper_design
+>>> chk = check_design(paper_design())
+>>> chk.passed, round(chk.axes["x"].decay_rate, 4)
+(True, 0.1677)
+>>> round(chk.separation, 1)
+11.2
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+import control as ct
+import numpy as np
+import sympy as sp
+from scipy.linalg import expm
+from scipy.optimize import brentq, minimize_scalar
+
+from .ceiling import decay_ceiling
+from .config import AXES, Design, design_to_dict
+from .effort import peak_effort
+from .hurwitz import hurwitz_determinants
+from .loops import axis_loop
+from .lti import axis_transfer, loop_matrices, open_loop_transfer
+from .model import absorber_zoh_update
+
+__all__ = [
+    "NOTCH_CAP_DB",
+    "AxisCheck",
+    "DesignCheck",
+    "Margins",
+    "check_design",
+    "design_json",
+    "hurwitz_verdicts",
+]
+
+#: Rejection depths are reported up to this value, dB (an exact notch is infinite).
+NOTCH_CAP_DB = 300.0
+
+
+@dataclass(frozen=True)
+class Margins:
+    """Stability margins of L(s) = C(s)/(M s²), the loop broken at the plant input.
+
+    Attributes
+    ----------
+    gain_margin : float
+        Factor by which the loop gain may grow before instability (``inf`` if never).
+    gain_margin_lower : float
+        Factor by which it may shrink (0 if never). The phase jumps at the absorber
+        poles ±jΩ_k (|L| = ∞ there) are not crossings and are excluded.
+    phase_margin : float
+        Degrees, the smallest over the gain crossovers.
+    crossover : float
+        Gain-crossover frequency of that phase margin, rad/s.
+    stability_margin : float
+        min_ω |1 + L(jω)|: distance of the Nyquist curve from −1.
+    """
+
+    gain_margin: float
+    gain_margin_lower: float
+    phase_margin: float
+    crossover: float
+    stability_margin: float
+
+
+@dataclass(frozen=True)
+class AxisCheck:
+    """Check results of one axis (see the module notes for each item)."""
+
+    axis: str
+    poles: np.ndarray
+    decay_rate: float
+    damping: float
+    natural_frequencies: np.ndarray
+    ceiling: float | None
+    omegas: tuple[float, ...]
+    hurwitz_symbolic: bool
+    hurwitz_numeric: bool
+    hurwitz_determinants: tuple[float, ...]
+    margins: Margins
+    rejection_db: tuple[float, ...]
+    band_20db: tuple[tuple[float, float], ...]
+    sampled_stable: bool
+    sampled_radius: float
+    effort: float
+
+    @property
+    def hurwitz_agree(self) -> bool:
+        """True iff the symbolic and numeric Hurwitz verdicts agree."""
+        return self.hurwitz_symbolic == self.hurwitz_numeric
+
+    def failures(self, rejection_min_db: float = 20.0) -> list[str]:
+        """Human-readable failed hard checks of this axis."""
+        a, out = self.axis, []
+        if not self.hurwitz_symbolic:
+            out.append(f"{a}: not Hurwitz (Routh–Hurwitz determinants "
+                       f"{', '.join(f'{d:.3g}' for d in self.hurwitz_determinants)})")
+        if not self.hurwitz_numeric:
+            out.append(f"{a}: unstable pole, max Re = {-self.decay_rate:.4g} 1/s")
+        if not self.hurwitz_agree:
+            out.append(f"{a}: symbolic and numeric Hurwitz verdicts disagree "
+                       "(a pole within rounding of the imaginary axis)")
+        m = self.margins
+        if not (m.phase_margin > 0 and m.stability_margin > 0):
+            out.append(f"{a}: no stability margin (phase margin {m.phase_margin:.3g}°, "
+                       f"|1 + L| ≥ {m.stability_margin:.3g})")
+        for w, depth in zip(self.omegas, self.rejection_db, strict=True):
+            if not depth >= rejection_min_db:
+                out.append(f"{a}: rejection at Ω = {w:g} rad/s only {depth:.3g} dB "
+                           f"(< {rejection_min_db:g} dB)")
+        if not self.sampled_stable:
+            out.append(f"{a}: sampled loop unstable at the controller rate "
+                       f"(spectral radius {self.sampled_radius:.6g})")
+        return out
+
+    def warnings(self) -> list[str]:
+        """Quality notes that do not fail the check."""
+        a, out = self.axis, []
+        m = self.margins
+        if self.hurwitz_numeric:
+            if m.phase_margin < 30.0:
+                out.append(f"{a}: phase margin {m.phase_margin:.3g}° < 30°")
+            if m.stability_margin < 0.5:
+                out.append(f"{a}: stability margin |1 + L| ≥ {m.stability_margin:.3g} < 0.5")
+            if self.damping < 0.1:
+                out.append(f"{a}: damping ratio {self.damping:.3g} < 0.1")
+            if self.ceiling and self.decay_rate < 0.1 * self.ceiling:
+                out.append(f"{a}: slowest decay rate {self.decay_rate:.3g} 1/s (e-fold "
+                           f"{1 / self.decay_rate:.3g} s) is {100 * self.decay_rate / self.ceiling:.2g} %"
+                           f" of the ceiling {self.ceiling:g} 1/s")
+        return out
+
+
+
+@dataclass(frozen=True)
+class DesignCheck:
+    """All checks of a design: per-axis results and the cross-axis separation.
+
+    Attributes
+    ----------
+    design : Design
+    axes : dict of AxisCheck
+    separation : float
+        min |pole| of φ, θ divided by max |pole| of x, y.
+    separation_min : float
+    rejection_min_db : float
+    rate : float
+        Controller rate used for the sampled loop, Hz.
+    """
+
+    design: Design
+    axes: dict[str, AxisCheck]
+    separation: float
+    separation_min: float = 5.0
+    rejection_min_db: float = 20.0
+    rate: float = 1000.0
+
+    def failures(self) -> list[str]:
+        """Every failed hard check, one line each; empty iff :attr:`passed`."""
+        out = [f for a in AXES for f in self.axes[a].failures(self.rejection_min_db)]
+        if not self.separation >= self.separation_min:
+            out.append(f"time-scale separation of attitude over position loops is "
+                       f"{self.separation:.3g} (< {self.separation_min:g})")
+        return out
+
+    def warnings(self) -> list[str]:
+        """Quality notes, one line each."""
+        return [w for a in AXES for w in self.axes[a].warnings()]
+
+    @property
+    def passed(self) -> bool:
+        """True iff no hard check fails."""
+        return not self.failures()
+
+
+# --------------------------------------------------------------------------- public
+
+def check_design(design: Design, *, separation_min: float = 5.0,
+                 rejection_min_db: float = 20.0) -> DesignCheck:
+    """Run every check on ``design``.
+
+    Parameters
+    ----------
+    design : Design
+    separation_min : float
+        Required ratio of attitude to position pole magnitudes.
+    rejection_min_db : float
+        Required attenuation at each Ω_k, dB; also the level of the band edges.
+
+    Returns
+    -------
+    DesignCheck
+    """
+    axes = {a: _check_axis(design, a, rejection_min_db) for a in AXES}
+    att = min(float(np.min(np.abs(axes[a].poles))) for a in ("phi", "theta"))
+    pos = max(float(np.max(np.abs(axes[a].poles))) for a in ("x", "y"))
+    return DesignCheck(design=design, axes=axes, separation=att / pos,
+                       separation_min=separation_min, rejection_min_db=rejection_min_db,
+                       rate=design.controller.rate)
+
+
+def design_json(design: Design, check: DesignCheck, tuning=None) -> dict:
+    """The JSON-ready description of ``design`` and its ``check`` (and ``tuning``, if given).
+
+    Schema: ``name``, ``tuning`` {``method``, ``notes``}, ``passed``, ``failures``,
+    ``warnings``, ``separation`` {``ratio``, ``min``}, ``vehicle``, ``controller``,
+    ``axes.<x|y|z|phi|theta|psi>`` with ``beta0``, ``beta1``,
+    ``absorbers`` [{``omega``, ``mass``, ``stiffness``}], ``poles`` [[re, im] …],
+    ``decay_rate``, ``damping``, ``ceiling``, ``hurwitz`` {``symbolic``, ``numeric``},
+    ``margins`` {…}, ``rejection_db`` […], ``band_20db`` [[lo, hi] …],
+    ``sampled`` {``stable``, ``spectral_radius``, ``rate``}, ``effort``. Non-finite
+    numbers become ``null``.
+    """
+    base = design_to_dict(design)
+    axes = {}
+    for a in AXES:
+        loop, c = design.axes[a], check.axes[a]
+        m = c.margins
+        axes[a] = {
+            "beta0": loop.beta0, "beta1": loop.beta1,
+            "absorbers": [{"omega": ab.omega, "mass": ab.mass, "stiffness": ab.stiffness}
+                          for ab in loop.absorbers],
+            "poles": [[float(p.real), float(p.imag)] for p in c.poles],
+            "decay_rate": c.decay_rate, "damping": c.damping, "ceiling": c.ceiling,
+            "hurwitz": {"symbolic": c.hurwitz_symbolic, "numeric": c.hurwitz_numeric},
+            "margins": {"gain_margin": m.gain_margin, "gain_margin_lower": m.gain_margin_lower,
+                        "phase_margin_deg": m.phase_margin, "crossover": m.crossover,
+                        "stability_margin": m.stability_margin},
+            "rejection_db": list(c.rejection_db),
+            "band_20db": [list(b) for b in c.band_20db],
+            "sampled": {"stable": c.sampled_stable, "spectral_radius": c.sampled_radius,
+                        "rate": check.rate},
+            "effort": c.effort,
+        }
+        if tuning is not None and a in tuning.axes:
+            t = tuning.axes[a]
+            axes[a]["tuning"] = {"note": t.note, "residual": t.residual,
+                                 "pole_residual": t.pole_residual, "reachable": t.reachable,
+                                 "certified": t.certified, "binding": list(t.binding),
+                                 "bounds": t.bounds.as_dict()}
+    out = {
+        "name": design.name,
+        "tuning": {"method": design.tuning,
+                   "notes": tuning.notes() if tuning is not None else []},
+        "passed": check.passed, "failures": check.failures(), "warnings": check.warnings(),
+        "separation": {"ratio": check.separation, "min": check.separation_min},
+        "vehicle": base["vehicle"], "controller": base["controller"], "axes": axes,
+    }
+    return _finite(out)
+
+
+def hurwitz_verdicts(axis: str, n: int, gains: np.ndarray,
+                     inertia: float | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Vectorised Hurwitz verdicts for many gain sets of ``axis`` with ``n`` absorbers.
+
+    Parameters
+    ----------
+    gains : ndarray, shape (K, 2 + 2n)
+        Columns β0, β1, k_a,1 … k_a,n, m_a,1 … m_a,n (any signs).
+    inertia : float or ndarray (K,)
+        M (kg or kg·m²).
+
+    Returns
+    -------
+    symbolic, numeric : ndarray of bool, shape (K,)
+        From the symbolic Hurwitz determinants (float evaluation, exact-rational
+        re-evaluation where a determinant is within rounding of zero) and from the
+        numeric roots of the same polynomial.
+    """
+    det_f, coef_f = _symbolic_hurwitz(axis, n)
+    gains = np.asarray(gains, dtype=float)
+    M = np.broadcast_to(np.asarray(inertia, dtype=float), (gains.shape[0],))
+    args = [M, *gains.T]
+    coeffs = np.array([np.broadcast_to(c, M.shape) for c in coef_f(*args)], dtype=float).T
+    dets = np.array([np.broadcast_to(d, M.shape) for d in det_f(*args)], dtype=float).T
+    scale = np.array([np.broadcast_to(d, M.shape) for d in
+                      det_f(np.abs(M), *np.abs(gains.T))], dtype=float).T
+    symbolic = np.all(dets > 0, axis=1)
+    unsure = np.any(np.abs(dets) <= 1e-9 * np.abs(scale), axis=1) | ~np.all(np.isfinite(dets), axis=1)
+    for k in np.flatnonzero(unsure):
+        symbolic[k] = _exact_verdict(axis, n, M[k], gains[k])
+    order = coeffs.shape[1]
+    companion = np.zeros((len(M), order, order))
+    companion[:, 0, :] = -coeffs
+    companion[:, np.arange(1, order), np.arange(order - 1)] = 1.0
+    numeric = np.max(np.linalg.eigvals(companion).real, axis=1) < 0
+    return symbolic, numeric
+
+
+# --------------------------------------------------------------------------- per axis
+
+def _check_axis(design: Design, axis: str, rejection_min_db: float) -> AxisCheck:
+    loop = design.axes[axis]
+    A, _B, C = loop_matrices(design, axis)
+    poles = np.linalg.eigvals(A)
+    poles = poles[np.lexsort((poles.imag, poles.real))]
+    mags = np.abs(poles)
+    decay = float(-np.max(poles.real))
+    damping = float(np.min(-poles.real / np.where(mags > 0, mags, 1.0)))
+    symbolic, dets = _hurwitz_exact(design, axis)
+    numeric = bool(np.max(poles.real) < 0)
+    omegas = tuple(a.omega for a in loop.absorbers)
+    depth, bands = _rejection(design, axis, omegas, rejection_min_db)
+    radius = _sampled_radius(design, axis, A, C)
+    check = AxisCheck(
+        axis=axis, poles=poles, decay_rate=decay, damping=damping, natural_frequencies=mags,
+        ceiling=decay_ceiling(design, axis), omegas=omegas, hurwitz_symbolic=symbolic,
+        hurwitz_numeric=numeric,
+        hurwitz_determinants=dets, margins=_margins(design, axis, omegas),
+        rejection_db=depth, band_20db=bands, sampled_stable=bool(radius < 1.0),
+        sampled_radius=radius, effort=peak_effort(design, axis) if numeric else math.inf)
+    return check
+
+
+@functools.cache
+def _symbolic_hurwitz(axis: str, n: int):
+    """Lambdified Hurwitz determinants and coefficients of the model's polynomial."""
+    loop = axis_loop(axis, n)
+    coeffs = loop.transfer[1].all_coeffs()
+    dets = [sp.cancel(d) for d in hurwitz_determinants(coeffs)]
+    args = [loop.M, loop.gains.beta0, loop.gains.beta1, *loop.gains.ka, *loop.gains.ma]
+    return sp.lambdify(args, dets, "numpy"), sp.lambdify(args, coeffs[1:], "numpy")
+
+
+def _exact_verdict(axis: str, n: int, M: float, gains) -> bool:
+    loop = axis_loop(axis, n)
+    syms = [loop.M, loop.gains.beta0, loop.gains.beta1, *loop.gains.ka, *loop.gains.ma]
+    sub = {s: sp.Rational(float(v)) for s, v in zip(syms, [M, *gains], strict=True)}
+    try:
+        coeffs = [sp.nsimplify(c.subs(sub)) for c in loop.transfer[1].all_coeffs()]
+    except ZeroDivisionError:
+        return False
+    if any(c.has(sp.zoo, sp.nan, sp.oo) for c in coeffs):
+        return False
+    return all(d > 0 for d in hurwitz_determinants(coeffs))
+
+
+def _hurwitz_exact(design: Design, axis: str) -> tuple[bool, tuple[float, ...]]:
+    """Routh–Hurwitz determinants of the model's polynomial, design numbers as exact rationals."""
+    loop_model = axis_loop(axis, len(design.axes[axis].absorbers))
+    sub = {k: sp.Rational(float(v)) for k, v in loop_model.numeric_subs(design).items()}
+    coeffs = [sp.nsimplify(c.subs(sub)) for c in loop_model.transfer[1].all_coeffs()]
+    dets = hurwitz_determinants(coeffs)
+    return bool(all(d > 0 for d in dets)), tuple(float(d) for d in dets)
+
+
+def _margins(design: Design, axis: str, omegas: tuple[float, ...]) -> Margins:
+    L = open_loop_transfer(design, axis)
+    gm, pm, _sm, wpc, wgc, _wms = ct.stability_margins(L, returnall=True)
+    gm, pm, wpc, wgc = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (gm, pm, wpc, wgc))
+    # python-control counts the phase jumps at the absorber poles (|L| = ∞) as
+    # crossings with gain margin ≈ 0; they are not, so drop them.
+    real = [g for g, w in zip(gm, wpc, strict=True) if np.isfinite(g) and w > 0 and
+            not any(abs(w - o) <= 1e-6 * o for o in omegas)]
+    upper = min((g for g in real if g > 1.0), default=math.inf)
+    lower = max((g for g in real if g < 1.0), default=0.0)
+    if pm.size and np.any(np.isfinite(pm)):
+        k = int(np.nanargmin(np.where(np.isfinite(pm), pm, np.inf)))
+        phase, cross = float(pm[k]), float(wgc[k])
+    else:
+        phase, cross = math.inf, math.nan
+    return Margins(gain_margin=float(upper), gain_margin_lower=float(lower),
+                   phase_margin=phase, crossover=cross,
+                   stability_margin=_stability_margin(L, design, axis, omegas))
+
+
+def _stability_margin(L: ct.TransferFunction, design: Design, axis: str, omegas) -> float:
+    """min |1 + L(jω)| = 1/‖S‖∞, on a dense grid refined around the minimum.
+
+    (python-control 0.10.2's ``stability_margins`` returns values > 1 for these
+    loops with imaginary-axis poles, so the sensitivity peak is found directly.)
+    """
+    A, _B, _C = loop_matrices(design, axis)
+    scale = np.abs(np.linalg.eigvals(A))
+    lo = max(min(scale.min(), *(omegas or (scale.min(),))) / 1e3, 1e-6)
+    hi = max(scale.max(), *(omegas or (0.0,))) * 1e3
+    w = np.geomspace(lo, hi, 20000)
+
+    def dist(x):
+        return float(np.abs(1.0 + L(1j * x)))
+
+    vals = np.abs(1.0 + L(1j * w))
+    k = int(np.argmin(vals))
+    a, b = w[max(k - 1, 0)], w[min(k + 1, len(w) - 1)]
+    res = minimize_scalar(dist, bounds=(a, b), method="bounded", options={"xatol": 1e-10 * b})
+    return float(min(vals[k], res.fun))
+
+
+def _attenuation_db(design: Design, axis: str):
+    """20 log10 |G_PD(jω) / G(jω)| as a function of ω (rad/s)."""
+    G = axis_transfer(design, axis)
+    G_pd = axis_transfer(design.without_absorbers(), axis)
+
+    def att(w):
+        g = np.abs(G(1j * np.asarray(w, dtype=float)))
+        g_pd = np.abs(G_pd(1j * np.asarray(w, dtype=float)))
+        with np.errstate(divide="ignore"):
+            return np.minimum(20.0 * np.log10(g_pd / g), NOTCH_CAP_DB)
+
+    return att
+
+
+def _rejection(design: Design, axis: str, omegas: tuple[float, ...], level: float):
+    if not omegas:
+        return (), ()
+    att = _attenuation_db(design, axis)
+    depth = tuple(float(att(w)) for w in omegas)
+    bands = []
+    for w0 in omegas:
+        if att(w0) < level:
+            bands.append((w0, w0))
+            continue
+        edges = []
+        for direction in (-1.0, 1.0):
+            grid = w0 * np.geomspace(1.0, 1e3, 3000) ** direction
+            vals = att(grid) - level
+            below = np.flatnonzero(vals < 0)
+            if not below.size:
+                edges.append(float(grid[-1]))
+                continue
+            k = int(below[0])
+            edges.append(float(brentq(lambda x: float(att(x)) - level, grid[k - 1], grid[k],
+                                      xtol=1e-12 * w0)))
+        bands.append((min(edges), max(edges)))
+    return depth, tuple(bands)
+
+
+def _sampled_radius(design: Design, axis: str, A: np.ndarray, C: np.ndarray) -> float:
+    """Spectral radius of the loop sampled at the controller rate.
+
+    Plant (e, ė) with v held over T: exact ZOH of the double integrator. Each
+    absorber with e held: :func:`vdva_design.model.absorber_zoh_update` (exact
+    e^{AT}); v_k = K z_k with K the v row of the model's loop.
+    """
+    T = 1.0 / design.controller.rate
+    n = A.shape[0]
+    M = design.vehicle.axis_inertia(axis)
+    plant = np.zeros((3, 3))
+    plant[0, 1] = 1.0
+    plant[1, 2] = 1.0 / M
+    E = expm(plant * T)
+    Ad, Bd = E[:2, :2], E[:2, 2]
+    K = C[1]
+    Phi = np.zeros((n, n))
+    Phi[:2, :2] = Ad
+    Phi[:2, :] += np.outer(Bd, K)
+    for k, ab in enumerate(design.axes[axis].absorbers):
+        i = 2 + 2 * k
+        # the update is linear in (η, η̇, e): read its coefficients off unit inputs
+        for col, (eta, deta, e) in ((i, (1.0, 0.0, 0.0)), (i + 1, (0.0, 1.0, 0.0)),
+                                    (0, (0.0, 0.0, 1.0))):
+            h, dh = absorber_zoh_update(eta, deta, e, float(ab.omega), T)
+            Phi[i, col] += float(h)
+            Phi[i + 1, col] += float(dh)
+    return float(np.max(np.abs(np.linalg.eigvals(Phi))))
+
+
+def _finite(obj):
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_finite(v) for v in obj]
+    if isinstance(obj, float | np.floating):
+        return float(obj) if math.isfinite(obj) else None
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    return obj

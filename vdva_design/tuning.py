@@ -1,0 +1,684 @@
+"""Select β0, β1 and the absorbers of every axis: the ``paper``, ``place`` and ``optimal`` methods.
+
+Each absorber's frequency stays at its disturbance frequency Ω_k (Eq. 6); the
+free parameters of an axis are θ = (β0, β1, k_a,1 … k_a,N) with m_a,k = k_a,k/Ω_k².
+The closed-loop polynomial is affine in θ (:mod:`vdva_design.reachable`), so
+
+``paper``
+    Eq. 22 and Section 4: β0 = ω_n², β1 = 2ζω_n as the design gives them (raw, not
+    scaled by M), m_a = M/2 (m/2 on x, y, z; J/2 on φ, θ, ψ), k_a = m_a Ω².
+``place``
+    Poles (or a spec ω_n, ζ) → θ by linear least squares on the coefficients. The
+    reachable set is the affine subspace whose odd part is a multiple of s·Q(s)
+    (N = 1: a1 = Ω² a3), with positive gains; a request in it is placed exactly,
+    otherwise the nearest feasible design is returned with its residual.
+``optimal``
+    Maximise the slowest decay rate (optionally mixed with the smallest damping
+    ratio) under bounds: a floor on β0 (static stiffness), a ceiling on β1, on the
+    peak effort in the disturbed hover (:mod:`vdva_design.effort`), a damping floor.
+    For N = 1 the proved ceiling α ≤ Ω (:mod:`vdva_design.ceiling`) is reached by
+    the quadruple pole at −Ω whenever the bounds admit it; otherwise, and for every
+    N ≠ 1, a seeded multi-start search (Sobol starts, bounded Nelder–Mead) runs.
+
+Default bounds (:func:`default_bounds`): no β0 floor (β0 > 0), β1 ≤ M·ω_s/10 with
+ω_s = 2π·rate (the loop's high-frequency gain β1/M a decade below the sampling
+frequency), no effort ceiling, no damping floor.
+
+Examples
+--------
+>>> from vdva_design.config import paper_design
+>>> res = tune(paper_design(), "optimal")
+>>> round(res.axes["x"].decay_rate, 2), res.axes["x"].certified   # a quadruple pole: ±1e-4
+(5.0, True)
+>>> res.design.axes["x"].beta1 == 4 * 0.98 * 5.0
+True
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment, minimize
+from scipy.stats import qmc
+
+from .ceiling import CeilingProof, decay_ceiling, prove_decay_ceiling
+from .config import AXES, Absorber, AxisLoop, ConfigError, Design, validate_design
+from .effort import peak_effort
+from .reachable import CoefficientMap, coefficient_map
+
+__all__ = [
+    "METHODS",
+    "AxisBounds",
+    "AxisTuning",
+    "CeilingProof",
+    "TuningResult",
+    "decay_ceiling",
+    "default_bounds",
+    "pole_summary",
+    "prove_decay_ceiling",
+    "spec_poles",
+    "tune",
+    "tuning_options",
+]
+
+#: Tuning methods by name.
+METHODS = ("paper", "place", "optimal")
+
+_BOUND_KEYS = ("beta0_min", "beta1_max", "effort_max", "damping_min")
+_EXACT = 1e-10          # relative coefficient residual below which a placement is exact
+
+
+@dataclass(frozen=True)
+class AxisBounds:
+    """Bounds of the ``optimal`` method on one axis.
+
+    Attributes
+    ----------
+    beta0_min : float or None
+        Floor on β0, N/m or N·m/rad (static stiffness: a constant force F leaves
+        an error F/β0). None: β0 > 0 only.
+    beta1_max : float or None
+        Ceiling on β1, N·s/m or N·m·s/rad.
+    effort_max : float or None
+        Ceiling on the peak |v| in the paper's disturbed hover, N or N·m.
+    damping_min : float or None
+        Floor on the smallest damping ratio of the closed-loop poles.
+    """
+
+    beta0_min: float | None = None
+    beta1_max: float | None = None
+    effort_max: float | None = None
+    damping_min: float | None = None
+
+    def as_dict(self) -> dict[str, float]:
+        """The bounds that are set (TOML/JSON-ready)."""
+        return {k: getattr(self, k) for k in _BOUND_KEYS if getattr(self, k) is not None}
+
+
+@dataclass(frozen=True)
+class AxisTuning:
+    """What tuning did on one axis.
+
+    Attributes
+    ----------
+    axis, method : str
+    loop : AxisLoop
+        The gains and absorbers chosen.
+    poles : ndarray of complex
+        Closed-loop poles, 1/s.
+    decay_rate : float
+        −max Re(pole), 1/s.
+    damping : float
+        Smallest damping ratio −Re/|p|.
+    ceiling : float or None
+        Proved ceiling on the decay rate (Ω for N = 1), 1/s.
+    residual : float
+        Relative coefficient residual ‖W(c − d)‖/‖W d‖ of ``place`` (0 otherwise).
+    pole_residual : float or None
+        ``place``: RMS distance (1/s) between requested and achieved poles, matched.
+    reachable : bool or None
+        ``place``: whether the request is in the reachable set.
+    requested : tuple of complex or None
+        ``place``: the poles asked for.
+    bounds : AxisBounds
+        ``optimal``: the bounds used.
+    binding : tuple of str
+        ``optimal``: the bounds active at the optimum.
+    certified : bool
+        ``optimal``: the optimum is proved (the N = 1 ceiling is reached).
+    effort : float
+        Peak |v| in the disturbed hover (N or N·m), linear estimate.
+    starts, evaluations : int
+        ``optimal`` search effort (0 when the ceiling design was feasible).
+    note : str
+        One line for the user.
+    """
+
+    axis: str
+    method: str
+    loop: AxisLoop
+    poles: np.ndarray
+    decay_rate: float
+    damping: float
+    ceiling: float | None
+    effort: float
+    residual: float = 0.0
+    pole_residual: float | None = None
+    reachable: bool | None = None
+    requested: tuple | None = None
+    bounds: AxisBounds = field(default_factory=AxisBounds)
+    binding: tuple[str, ...] = ()
+    certified: bool = False
+    starts: int = 0
+    evaluations: int = 0
+    note: str = ""
+
+
+@dataclass(frozen=True)
+class TuningResult:
+    """Result of :func:`tune`: the tuned design and what was done per axis."""
+
+    design: Design
+    method: str
+    axes: dict[str, AxisTuning]
+
+    @property
+    def residuals(self) -> dict[str, float]:
+        """Relative coefficient residual per axis (non-zero only for unreachable placements)."""
+        return {a: t.residual for a, t in self.axes.items()}
+
+    @property
+    def bounds(self) -> dict[str, AxisBounds]:
+        """Bounds used per axis."""
+        return {a: t.bounds for a, t in self.axes.items()}
+
+    def notes(self) -> list[str]:
+        """One line per axis, prefixed by the axis name."""
+        return [f"{a}: {t.note}" for a, t in self.axes.items() if t.note]
+
+
+# --------------------------------------------------------------------------- public
+
+def default_bounds(design: Design, axis: str) -> AxisBounds:
+    """Default bounds of ``axis``: β1 ≤ M·(2π·rate)/10, nothing else (see module notes)."""
+    M = design.vehicle.axis_inertia(axis)
+    return AxisBounds(beta1_max=M * 2.0 * math.pi * design.controller.rate / 10.0)
+
+
+def spec_poles(omega_n: float, zeta: float, n_absorbers: int, separation: float = 1.0):
+    """Poles of a spec: the dominant pair (ω_n, ζ) and N more pairs at separation·ω_n.
+
+    ``separation = 1`` repeats the pair N + 1 times; with ω_n = Ω, ζ = 1 and N = 1
+    that is the quadruple pole at −Ω (the decay ceiling).
+
+    >>> spec_poles(5.0, 1.0, 1)
+    (np.complex128(-5+0j), np.complex128(-5+0j), np.complex128(-5+0j), np.complex128(-5+0j))
+    """
+    def pair(w):
+        if zeta < 1.0:
+            d = w * math.sqrt(1.0 - zeta**2)
+            return [complex(-zeta * w, d), complex(-zeta * w, -d)]
+        d = w * math.sqrt(zeta**2 - 1.0)
+        return [complex(-zeta * w + d), complex(-zeta * w - d)]
+
+    poles = pair(omega_n)
+    for _ in range(n_absorbers):
+        poles += pair(separation * omega_n)
+    return tuple(np.complex128(p) for p in poles)
+
+
+def pole_summary(poles) -> tuple[float, float]:
+    """(decay rate −max Re p in 1/s, smallest damping ratio −Re p/|p|) of ``poles``."""
+    poles = np.asarray(poles, dtype=complex)
+    mags = np.abs(poles)
+    zeta = np.where(mags > 0, -poles.real / np.where(mags > 0, mags, 1.0), -1.0)
+    return float(-np.max(poles.real)), float(np.min(zeta))
+
+
+def tuning_options(table: Mapping | None) -> dict:
+    """Keyword arguments for :func:`tune` from a config's ``[tuning]`` table.
+
+    The table::
+
+        [tuning]
+        method = "optimal"          # paper | place | optimal
+        damping_weight = 0.0        # optimal: objective (1 − w)·α/α_ref + w·ζ_min
+        starts = 24                 # optimal: multi-start points (seeded)
+        seed = 0
+        [tuning.bounds]             # optimal, every axis …
+        beta1_max = 50.0
+        [tuning.bounds.psi]         # … or one axis
+        beta0_min = 1600.0
+        [tuning.place.x]            # place: poles as [re, im] pairs …
+        poles = [[-4, 0], [-5, 0], [-6, 1], [-6, -1]]
+        [tuning.place.z]            # … or a spec
+        omega_n = 20.0
+        zeta = 1.0
+        separation = 1.0
+
+    Raises
+    ------
+    ConfigError
+        On unknown keys or values out of range, naming the field.
+    """
+    if table is None:
+        return {}
+    if not isinstance(table, Mapping):
+        raise ConfigError("tuning", "must be a table")
+    allowed = {"method", "damping_weight", "starts", "seed", "bounds", "place"}
+    for key in table:
+        if key not in allowed:
+            raise ConfigError(f"tuning.{key}", f"unknown key; allowed: {', '.join(sorted(allowed))}")
+    out: dict = {}
+    if "method" in table:
+        out["method"] = table["method"]
+    for key in ("damping_weight", "starts", "seed", "bounds"):
+        if key in table:
+            out[key] = table[key]
+    if "place" in table:
+        place = table["place"]
+        if not isinstance(place, Mapping):
+            raise ConfigError("tuning.place", "must be a table of axes")
+        poles, spec = {}, {}
+        for axis, req in place.items():
+            where = f"tuning.place.{axis}"
+            if axis not in AXES:
+                raise ConfigError(where, f"unknown axis; allowed: {', '.join(AXES)}")
+            if not isinstance(req, Mapping):
+                raise ConfigError(where, "must be a table with poles, or omega_n and zeta")
+            for key in req:
+                if key not in ("poles", "omega_n", "zeta", "separation"):
+                    raise ConfigError(f"{where}.{key}",
+                                      "unknown key; allowed: omega_n, poles, separation, zeta")
+            if "poles" in req:
+                if set(req) - {"poles"}:
+                    raise ConfigError(where, "give either poles or omega_n and zeta, not both")
+                poles[axis] = _pole_list(req["poles"], f"{where}.poles")
+            else:
+                for key in ("omega_n", "zeta"):
+                    if key not in req:
+                        raise ConfigError(f"{where}.{key}", "is required (or give poles)")
+                spec[axis] = (req["omega_n"], req["zeta"], req.get("separation", 1.0))
+        out["poles"], out["spec"] = poles, spec
+    return out
+
+
+def tune(design: Design, method: str | None = None, *, bounds: Mapping | None = None,
+         poles: Mapping | None = None, spec: Mapping | None = None,
+         damping_weight: float = 0.0, starts: int = 24, seed: int = 0) -> TuningResult:
+    """Tune every axis of ``design`` by ``method`` (default: ``design.tuning``).
+
+    Parameters
+    ----------
+    design : Design
+        Vehicle, absorber frequencies Ω_k (kept) and starting gains.
+    method : {"paper", "place", "optimal"}
+    bounds : mapping, optional
+        ``optimal``: bound name → value for every axis and/or axis name → mapping
+        of bounds (see :class:`AxisBounds`); merged over :func:`default_bounds`.
+    poles : mapping, optional
+        ``place``: axis → 2N + 2 poles (complex, conjugate-closed, Re < 0), 1/s.
+    spec : mapping, optional
+        ``place``: axis → (ω_n rad/s, ζ[, separation]); see :func:`spec_poles`.
+        Axes with neither get (Ω_1, 1) — for N = 1 the quadruple pole at −Ω.
+    damping_weight : float
+        ``optimal``: w in [0, 1); objective (1 − w)·α/α_ref + w·ζ_min.
+    starts : int
+        ``optimal``: Sobol starting points of the global search (seeded by ``seed``).
+    seed : int
+
+    Returns
+    -------
+    TuningResult
+
+    Raises
+    ------
+    ConfigError
+        Unknown method, non-positive bound, a right-half-plane or super-Nyquist
+        pole or spec, a pole count that is not 2N + 2.
+    """
+    method = design.tuning if method is None else method
+    validate_design(design)
+    axis_bounds, weight, starts, seed = _validate_options(design, method, bounds,
+                                                          damping_weight, starts, seed)
+    requests = _validate_requests(design, poles or {}, spec or {}) if method == "place" else {}
+    results = {}
+    for axis in AXES:
+        if method == "paper":
+            results[axis] = _paper_axis(design, axis)
+        elif method == "place":
+            results[axis] = _place_axis(design, axis, requests[axis])
+        else:
+            results[axis] = _optimal_axis(design, axis, axis_bounds[axis], weight, starts, seed)
+    tuned = design.with_axes({a: r.loop for a, r in results.items()}, tuning=method)
+    return TuningResult(design=validate_design(tuned), method=method, axes=results)
+
+
+# --------------------------------------------------------------------------- validation
+
+def _number(value, where: str, *, low: float = 0.0, high: float | None = None,
+            integer: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or (
+            integer and not isinstance(value, int)):
+        kind = "an integer" if integer else "a number"
+        raise ConfigError(where, f"must be {kind}, got {value!r}")
+    value = float(value)
+    if not math.isfinite(value) or value <= low:
+        raise ConfigError(where, f"must be finite and > {low:g}, got {value!r}")
+    if high is not None and value >= high:
+        raise ConfigError(where, f"must be < {high:g}, got {value:g}")
+    return value
+
+
+def _pole_list(raw, where: str) -> list[complex]:
+    if not isinstance(raw, Sequence) or isinstance(raw, str):
+        raise ConfigError(where, "must be a list of poles ([re, im] pairs or numbers)")
+    out = []
+    for k, p in enumerate(raw):
+        if isinstance(p, Sequence) and not isinstance(p, str) and len(p) == 2:
+            re_, im_ = (_real(x, f"{where}[{k}]") for x in p)
+            out.append(complex(re_, im_))
+        elif isinstance(p, complex):
+            out.append(p)
+        else:
+            out.append(complex(_real(p, f"{where}[{k}]"), 0.0))
+    return out
+
+
+def _real(x, where: str) -> float:
+    if isinstance(x, bool) or not isinstance(x, int | float) or not math.isfinite(x):
+        raise ConfigError(where, f"must be a finite number or [re, im] pair, got {x!r}")
+    return float(x)
+
+
+def _validate_options(design, method, bounds, damping_weight, starts, seed):
+    if method not in METHODS:
+        raise ConfigError("method", f"unknown method {method!r}; allowed: {', '.join(METHODS)}")
+    weight = float(damping_weight)
+    if not (0.0 <= weight < 1.0):
+        raise ConfigError("tuning.damping_weight", f"must be in [0, 1), got {damping_weight!r}")
+    starts = int(_number(starts, "tuning.starts", integer=True))
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ConfigError("tuning.seed", f"must be a non-negative integer, got {seed!r}")
+    bounds = dict(bounds or {})
+    common = {}
+    per_axis: dict[str, dict] = {a: {} for a in AXES}
+    for key, value in bounds.items():
+        if key in AXES:
+            if not isinstance(value, Mapping):
+                raise ConfigError(f"tuning.bounds.{key}", "must be a table of bounds")
+            for k2, v2 in value.items():
+                if k2 not in _BOUND_KEYS:
+                    raise ConfigError(f"tuning.bounds.{key}.{k2}",
+                                      f"unknown bound; allowed: {', '.join(_BOUND_KEYS)}")
+                per_axis[key][k2] = _bound(k2, v2, f"tuning.bounds.{key}.{k2}")
+        elif key in _BOUND_KEYS:
+            common[key] = _bound(key, value, f"tuning.bounds.{key}")
+        else:
+            raise ConfigError(f"tuning.bounds.{key}",
+                              f"unknown bound or axis; allowed: {', '.join(_BOUND_KEYS + AXES)}")
+    resolved = {a: replace(default_bounds(design, a), **{**common, **per_axis[a]}) for a in AXES}
+    return resolved, weight, starts, seed
+
+
+def _bound(key: str, value, where: str) -> float:
+    high = 1.0 + 1e-12 if key == "damping_min" else None
+    return _number(value, where, high=high)
+
+
+def _validate_requests(design: Design, poles: Mapping, spec: Mapping) -> dict[str, tuple]:
+    nyquist = math.pi * design.controller.rate
+    for axis in list(poles) + list(spec):
+        if axis not in AXES:
+            raise ConfigError(f"tuning.place.{axis}", f"unknown axis; allowed: {', '.join(AXES)}")
+    out = {}
+    for axis in AXES:
+        n = len(design.axes[axis].absorbers)
+        where = f"tuning.place.{axis}"
+        if axis in poles:
+            req = [complex(p) for p in _pole_list(list(poles[axis]), f"{where}.poles")]
+            if len(req) != 2 * n + 2:
+                raise ConfigError(f"{where}.poles", f"needs {2 * n + 2} poles for {n} absorber(s) "
+                                  f"on axis {axis}, got {len(req)}")
+            for k, p in enumerate(req):
+                if not p.real < 0:
+                    raise ConfigError(f"{where}.poles[{k}]", f"{p:g} is not in the open left "
+                                      "half-plane: only stable poles can be placed")
+                if abs(p) >= nyquist:
+                    raise ConfigError(f"{where}.poles[{k}]", f"|{p:g}| = {abs(p):g} rad/s is at "
+                                      f"or above the controller's Nyquist frequency {nyquist:g} rad/s")
+            _check_conjugates(req, f"{where}.poles")
+            out[axis] = (tuple(req), None)
+        else:
+            if axis in spec:
+                item = tuple(spec[axis])
+                if len(item) not in (2, 3):
+                    raise ConfigError(where, "spec must be (omega_n, zeta[, separation])")
+                omega_n = _number(item[0], f"{where}.omega_n", high=nyquist)
+                zeta = _number(item[1], f"{where}.zeta")
+                sep = _number(item[2], f"{where}.separation") if len(item) == 3 else 1.0
+                if sep * omega_n * max(zeta, 1.0) * 2.0 >= nyquist:
+                    raise ConfigError(f"{where}.separation", "puts poles above the controller's "
+                                      f"Nyquist frequency {nyquist:g} rad/s")
+            else:
+                loop = design.axes[axis]
+                M = design.vehicle.axis_inertia(axis)
+                omega_n = (min(a.omega for a in loop.absorbers) if loop.absorbers
+                           else math.sqrt(loop.beta0 / M))
+                zeta, sep = 1.0, 1.0
+            out[axis] = (spec_poles(omega_n, zeta, n, sep), (omega_n, zeta, sep))
+    return out
+
+
+def _check_conjugates(poles: list[complex], where: str) -> None:
+    pending = sorted(poles, key=lambda p: (p.real, p.imag))
+    scale = max(abs(p) for p in poles)
+    for p in pending:
+        if abs(p.imag) <= 1e-12 * scale:
+            continue
+        if min(abs(q - p.conjugate()) for q in pending) > 1e-9 * scale:
+            raise ConfigError(where, f"{p:g} has no conjugate partner: a real loop needs "
+                              "conjugate pairs")
+
+
+# --------------------------------------------------------------------------- methods
+
+def _summary(design: Design, axis: str, loop: AxisLoop, cmap: CoefficientMap, **fields):
+    poles = _sorted(cmap.poles(cmap.theta_of(loop)))
+    decay, damping = pole_summary(poles)
+    trial = design.with_axes({**design.axes, axis: loop})
+    return AxisTuning(axis=axis, loop=loop, poles=poles, decay_rate=decay, damping=damping,
+                      ceiling=decay_ceiling(design, axis), effort=peak_effort(trial, axis),
+                      **fields)
+
+
+def _sorted(poles) -> np.ndarray:
+    poles = np.asarray(poles, dtype=complex)
+    return poles[np.lexsort((poles.imag, poles.real))]
+
+
+def _paper_axis(design: Design, axis: str) -> AxisTuning:
+    """Eq. 22 gains as given; m_a = M/2 (Section 4.1), k_a = m_a Ω² (Eq. 6)."""
+    loop = design.axes[axis]
+    M = design.vehicle.axis_inertia(axis)
+    absorbers = tuple(Absorber(omega=a.omega, mass=M / 2.0) for a in loop.absorbers)
+    new = replace(loop, absorbers=absorbers)
+    return _summary(design, axis, new, coefficient_map(design, axis), method="paper",
+                    note="Eq. 22 gains, m_a = M/2")
+
+
+def _place_axis(design: Design, axis: str, request) -> AxisTuning:
+    requested, spec = request
+    cmap = coefficient_map(design, axis)
+    target = np.real(np.poly(np.asarray(requested)))[1:]
+    theta_free, resid_free = cmap.least_squares(target, lower=-np.inf)
+    reachable = bool(resid_free < _EXACT and np.all(theta_free > 0))
+    if reachable:
+        theta, resid = theta_free, resid_free
+    else:
+        theta = _nearest_feasible(cmap, target, np.asarray(requested))
+        resid = _coefficient_residual(cmap, theta, target)
+    loop = cmap.loop_of(theta)
+    achieved = cmap.poles(theta)
+    pole_resid = _pole_distance(achieved, np.asarray(requested))
+    what = (f"spec ω_n = {spec[0]:g} rad/s, ζ = {spec[1]:g}" if spec else "requested poles")
+    if reachable:
+        note = f"{what} placed exactly (residual {resid:.1e})"
+    else:
+        why = ("needs a non-positive gain" if resid_free < _EXACT else
+               "is not reachable with Ω fixed (the odd part must be β1/M·s·Π(s²+Ω²)"
+               + (", i.e. a1 = Ω²·a3" if cmap.n == 1 else "") + ")")
+        note = (f"{what} {why}: nearest feasible design, coefficient residual {resid:.2e}, "
+                f"RMS pole distance {pole_resid:.3g} 1/s")
+    return _summary(design, axis, loop, cmap, method="place", residual=float(resid),
+                    pole_residual=float(pole_resid), reachable=reachable,
+                    requested=tuple(requested), note=note)
+
+
+def _coefficient_residual(cmap: CoefficientMap, theta, target) -> float:
+    W = cmap._scaling(target)
+    return float(np.linalg.norm(W * (cmap.coefficients(theta) - target)) / np.linalg.norm(W * target))
+
+
+def _pole_distance(achieved: np.ndarray, requested: np.ndarray) -> float:
+    cost = np.abs(achieved[:, None] - requested[None, :]) ** 2
+    rows, cols = linear_sum_assignment(cost)
+    return float(np.sqrt(cost[rows, cols].mean()))
+
+
+def _nearest_feasible(cmap: CoefficientMap, target, requested) -> np.ndarray:
+    """Positive θ nearest to the request: bounded least squares, then poles matched."""
+    M = cmap.inertia
+    scale = np.array([M * max(abs(target[-1]) ** (1 / len(target)), 1e-9) ** e
+                      for e in (2, 1, *([2] * cmap.n))])
+    theta0, _ = cmap.least_squares(target, lower=0.0)
+    theta0 = np.maximum(theta0, 1e-6 * scale)
+    ref = np.abs(requested).mean()
+
+    def cost(x):
+        return _pole_distance(cmap.poles(np.exp(x)), requested) / ref
+
+    best = minimize(cost, np.log(theta0), method="Nelder-Mead",
+                    options={"xatol": 1e-10, "fatol": 1e-14, "maxiter": 4000, "adaptive": True})
+    return np.exp(best.x) if best.fun < cost(np.log(theta0)) else theta0
+
+
+def _optimal_axis(design: Design, axis: str, bounds: AxisBounds, weight: float,
+                  starts: int, seed: int) -> AxisTuning:
+    cmap = coefficient_map(design, axis)
+    M = cmap.inertia
+    ceiling = decay_ceiling(design, axis)
+    common = {"method": "optimal", "bounds": bounds}
+    if cmap.n == 1:
+        # The proved optimum (quadruple pole at −Ω), when the bounds admit it.
+        w = cmap.omegas[0]
+        theta = np.array([M * w**2, 4 * M * w, 4 * M * w**2])
+        loop = cmap.loop_of(theta)
+        violated = _violations(design, axis, loop, cmap, bounds)
+        if not violated:
+            return _summary(design, axis, loop, cmap, certified=True,
+                            note=f"decay-rate ceiling Ω = {w:g} 1/s reached (quadruple pole "
+                                 "at −Ω); bounds do not bind", **common)
+    search = _GlobalSearch(design, axis, cmap, bounds, weight)
+    theta, n_starts, n_evals = search.run(starts, seed)
+    loop = cmap.loop_of(theta)
+    binding = search.binding(theta)
+    result = _summary(design, axis, loop, cmap, binding=binding, starts=n_starts,
+                      evaluations=n_evals, **common)
+    gap = (f", {100 * result.decay_rate / ceiling:.1f} % of the ceiling {ceiling:g} 1/s"
+           if ceiling else "")
+    note = (f"global search ({n_starts} starts): decay rate {result.decay_rate:.4g} 1/s{gap}; "
+            f"binding: {', '.join(binding) or 'none'}")
+    return replace(result, note=note)
+
+
+def _violations(design, axis, loop: AxisLoop, cmap: CoefficientMap, b: AxisBounds) -> list[str]:
+    out = []
+    if b.beta0_min is not None and loop.beta0 < b.beta0_min * (1 - 1e-12):
+        out.append("beta0_min")
+    if b.beta1_max is not None and loop.beta1 > b.beta1_max * (1 + 1e-12):
+        out.append("beta1_max")
+    if b.damping_min is not None and pole_summary(cmap.poles(cmap.theta_of(loop)))[1] < \
+            b.damping_min - 1e-9:
+        out.append("damping_min")
+    if b.effort_max is not None:
+        trial = design.with_axes({**design.axes, axis: loop})
+        if peak_effort(trial, axis) > b.effort_max:
+            out.append("effort_max")
+    return out
+
+
+class _GlobalSearch:
+    """Seeded multi-start maximisation of the slowest decay rate in log θ."""
+
+    def __init__(self, design: Design, axis: str, cmap: CoefficientMap, bounds: AxisBounds,
+                 weight: float):
+        self.design, self.axis, self.cmap, self.b, self.weight = design, axis, cmap, bounds, weight
+        M = cmap.inertia
+        loop = design.axes[axis]
+        if cmap.n:
+            w_lo, w_hi = min(cmap.omegas), max(cmap.omegas)
+        else:
+            w_lo = w_hi = math.sqrt(loop.beta0 / M)
+        b1_hi = bounds.beta1_max if bounds.beta1_max is not None else M * w_hi * 1e3
+        b0_lo = bounds.beta0_min if bounds.beta0_min is not None else M * w_lo**2 * 1e-4
+        b0_hi = max(M * w_hi**2 * 1e4, 1e2 * b0_lo)
+        lo = [math.log(b0_lo), math.log(min(M * w_lo * 1e-4, b1_hi / 10))]
+        hi = [math.log(b0_hi), math.log(b1_hi)]
+        for w in cmap.omegas:
+            lo.append(math.log(M * w**2 * 1e-4))
+            hi.append(math.log(M * w**2 * 1e4))
+        self.lo, self.hi = np.array(lo), np.array(hi)
+        self.alpha_ref = (min(cmap.omegas) if cmap.n else b1_hi / (2 * M))
+        self.evaluations = 0
+        order = 2 * cmap.n + 2
+        self._companion = np.eye(order, k=-1)
+
+    def score(self, x) -> float:
+        """−objective (to minimise); penalties for damping and effort bounds."""
+        self.evaluations += 1
+        theta = np.exp(np.clip(x, self.lo, self.hi))
+        self._companion[0] = -self.cmap.coefficients(theta)
+        poles = np.linalg.eigvals(self._companion)
+        decay = -float(poles.real.max())
+        damping = float((-poles.real / np.maximum(np.abs(poles), 1e-300)).min())
+        value = (1 - self.weight) * decay / self.alpha_ref + self.weight * damping
+        if self.b.damping_min is not None and damping < self.b.damping_min:
+            value -= 10.0 * (self.b.damping_min - damping)
+        if self.b.effort_max is not None and decay > 0:
+            trial = self.design.with_axes({**self.design.axes, self.axis: self.cmap.loop_of(theta)})
+            excess = peak_effort(trial, self.axis) / self.b.effort_max - 1.0
+            value -= 10.0 * max(excess, 0.0)
+        return -value
+
+    def run(self, starts: int, seed: int) -> tuple[np.ndarray, int, int]:
+        dim = len(self.lo)
+        sobol = qmc.Sobol(d=dim, scramble=True, seed=seed)
+        m = max(4, math.ceil(math.log2(max(starts, 2) * 4)))
+        pts = qmc.scale(sobol.random_base2(m), self.lo, self.hi)
+        heuristics = [self._clip(np.log(self.cmap.theta_of(self.design.axes[self.axis])))]
+        M = self.cmap.inertia
+        w = min(self.cmap.omegas) if self.cmap.n else math.sqrt(math.exp(self.hi[0]) / M)
+        heuristics.append(self._clip(np.log([M * w**2, 4 * M * w,
+                                             *(4 * M * o**2 for o in self.cmap.omegas)])))
+        screened = sorted(pts, key=self.score)[:starts]
+        best_x, best_f = None, math.inf
+        for x0 in [*heuristics, *screened]:
+            res = self._local(x0)
+            if res.fun < best_f:
+                best_x, best_f = res.x, res.fun
+        for _ in range(4):      # polish: restart a tight simplex at the best point
+            res = self._local(best_x, tight=True)
+            if res.fun < best_f - 1e-12:
+                best_x, best_f = res.x, res.fun
+            else:
+                break
+        return np.exp(self._clip(best_x)), len(heuristics) + len(screened), self.evaluations
+
+    def _local(self, x0, *, tight: bool = False):
+        return minimize(self.score, x0, method="Nelder-Mead",
+                        bounds=list(zip(self.lo, self.hi, strict=True)),
+                        options={"xatol": 1e-10 if tight else 1e-6,
+                                 "fatol": 1e-13 if tight else 1e-8,
+                                 "maxiter": (400 if tight else 120) * len(x0), "adaptive": True})
+
+    def _clip(self, x) -> np.ndarray:
+        return np.clip(np.asarray(x, dtype=float), self.lo, self.hi)
+
+    def binding(self, theta) -> tuple[str, ...]:
+        out = []
+        if self.b.beta0_min is not None and theta[0] <= self.b.beta0_min * (1 + 1e-4):
+            out.append("beta0_min")
+        if self.b.beta1_max is not None and theta[1] >= self.b.beta1_max * (1 - 1e-4):
+            out.append("beta1_max")
+        if self.b.damping_min is not None and \
+                pole_summary(self.cmap.poles(theta))[1] <= self.b.damping_min + 1e-4:
+            out.append("damping_min")
+        if self.b.effort_max is not None:
+            trial = self.design.with_axes({**self.design.axes, self.axis: self.cmap.loop_of(theta)})
+            if peak_effort(trial, self.axis) >= self.b.effort_max * (1 - 1e-3):
+                out.append("effort_max")
+        return tuple(out)
