@@ -1,0 +1,56 @@
+"""``vdva codegen``: write the embedded C controller step for a design.
+
+Exit codes: 0 written; 1 the design fails a check (nothing written; ``--force``
+writes it anyway and the header says so); 2 bad input (nothing written).
+"""
+
+from __future__ import annotations
+
+import click
+
+from ..codegen import DesignRejected, generate
+from ._common import atomic_dir, config_argument, fail_on_config_error, load
+
+__all__ = ["command"]
+
+
+@click.command("codegen")
+@config_argument
+@click.option("--precision", type=click.Choice(["float", "double"]), default=None,
+              help="C type of every real (casadi_real). Default: the design's (double).")
+@click.option("--rate", type=float, default=None, metavar="HZ",
+              help="Controller rate in Hz. Default: the design's (1000).")
+@click.option("--prefix", default="vdva", show_default=True,
+              help="Prefix of the files and of every exported C symbol.")
+@click.option("--rotor-forces/--no-rotor-forces", default=True, show_default=True,
+              help="Also output the rotor forces of Eq. 1, clipped to [0, max_rotor_force].")
+@click.option("--out", "out", required=True, type=click.Path(file_okay=False),
+              help="Folder to write (created; files in it are replaced).")
+@click.option("--force", is_flag=True, help="Generate even if a design check fails.")
+@fail_on_config_error
+def command(config, precision, rate, prefix, rotor_forces, out, force):
+    """Generate the embedded C controller step (CasADi) with its header and build files.
+
+    The design is checked first (every axis loop, continuous and sampled at the
+    controller rate); a failing design is refused with exit 1 unless --force.
+    """
+    design, _ = load(config)
+    try:
+        code = generate(design, prefix=prefix, precision=precision, rate=rate,
+                        rotors=rotor_forces, force=force)
+    except DesignRejected as exc:
+        click.echo("error: refusing to generate code: the design fails its checks:", err=True)
+        for line in exc.result.failures:
+            click.echo(f"  - {line}", err=True)
+        click.echo("(use --force to generate it anyway)", err=True)
+        raise SystemExit(1) from None
+    with atomic_dir(out) as stage:
+        for name, text in sorted(code.files.items()):
+            (stage / name).write_text(text, encoding="utf-8", newline="\n")
+    if code.forced:
+        click.echo("warning: design fails its checks; generated with --force:", err=True)
+        for line in code.check.failures:
+            click.echo(f"  - {line}", err=True)
+    it = code.interface
+    click.echo(f"wrote {len(code.files)} files to {out}: {it.prefix}.h, {it.prefix}.c "
+               f"({it.precision}, {code.design.controller.rate:g} Hz)")
