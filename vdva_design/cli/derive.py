@@ -1,0 +1,45 @@
+"""``vdva derive``: prove the design's properties and write them as Markdown."""
+
+from __future__ import annotations
+
+import time
+
+import click
+
+from ..derivations import render_derivations
+from ..proofs import prove_design
+from ._common import atomic_dir, config_argument, fail_on_config_error, load
+
+__all__ = ["command"]
+
+
+@click.command("derive")
+@config_argument
+@click.option("--out", "out", default="vdva-out/derivations", show_default=True,
+              type=click.Path(file_okay=False), help="Folder for the Markdown proofs.")
+@click.option("--flip-coupling", is_flag=True, hidden=True,
+              help="Self-test: prove a controller with the absorber coupling's sign flipped (must fail).")
+@fail_on_config_error
+def command(config, out, flip_coupling):
+    """Prove Eq. 17, Hurwitz, Lyapunov and rejection for CONFIG (default: the paper's design).
+
+    Writes README.md and one Markdown file per proof into --out (LaTeX math as
+    GitHub renders it). Exit 0 when every proof holds, 1 when any fails (the
+    files are still written and say which), 2 on bad input (nothing written).
+    """
+    design, _raw = load(config)
+    t0 = time.perf_counter()
+    result = prove_design(design, coupling_sign=-1 if flip_coupling else 1)
+    files = render_derivations(result)
+    with atomic_dir(out) as stage:
+        for name, text in files.items():
+            (stage / name).write_text(text, encoding="utf-8")
+    seconds = time.perf_counter() - t0
+    n_ok = sum(p.verified for p in result.proofs)
+    click.echo(f"{n_ok}/{len(result.proofs)} proofs hold for design '{design.name}' "
+               f"({seconds:.1f} s); written to {out}/", err=True)
+    if not result.verified:
+        for p in result.failures():
+            click.echo(f"FAILED: {p.title}" + (f" [{p.axis}]" if p.axis else "") + f": {p.reason}",
+                       err=True)
+        raise SystemExit(1)
