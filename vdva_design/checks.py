@@ -50,9 +50,9 @@ from .ceiling import decay_ceiling
 from .config import AXES, Design, design_to_dict
 from .effort import peak_effort
 from .hurwitz import hurwitz_determinants
-from .loops import axis_loop
 from .lti import axis_transfer, loop_matrices, open_loop_transfer
 from .model import absorber_zoh_update
+from .reachable import cached_axis_loop
 
 __all__ = [
     "NOTCH_CAP_DB",
@@ -346,7 +346,7 @@ def _check_axis(design: Design, axis: str, rejection_min_db: float) -> AxisCheck
 @functools.cache
 def _symbolic_hurwitz(axis: str, n: int):
     """Lambdified Hurwitz determinants and coefficients of the model's polynomial."""
-    loop = axis_loop(axis, n)
+    loop = cached_axis_loop(axis, n)
     coeffs = loop.transfer[1].all_coeffs()
     dets = [sp.cancel(d) for d in hurwitz_determinants(coeffs)]
     args = [loop.M, loop.gains.beta0, loop.gains.beta1, *loop.gains.ka, *loop.gains.ma]
@@ -354,11 +354,11 @@ def _symbolic_hurwitz(axis: str, n: int):
 
 
 def _exact_verdict(axis: str, n: int, M: float, gains) -> bool:
-    loop = axis_loop(axis, n)
+    loop = cached_axis_loop(axis, n)
     syms = [loop.M, loop.gains.beta0, loop.gains.beta1, *loop.gains.ka, *loop.gains.ma]
     sub = {s: sp.Rational(float(v)) for s, v in zip(syms, [M, *gains], strict=True)}
     try:
-        coeffs = [sp.nsimplify(c.subs(sub)) for c in loop.transfer[1].all_coeffs()]
+        coeffs = [sp.sympify(c).subs(sub) for c in loop.transfer[1].all_coeffs()]
     except ZeroDivisionError:
         return False
     if any(c.has(sp.zoo, sp.nan, sp.oo) for c in coeffs):
@@ -368,9 +368,9 @@ def _exact_verdict(axis: str, n: int, M: float, gains) -> bool:
 
 def _hurwitz_exact(design: Design, axis: str) -> tuple[bool, tuple[float, ...]]:
     """Routh–Hurwitz determinants of the model's polynomial, design numbers as exact rationals."""
-    loop_model = axis_loop(axis, len(design.axes[axis].absorbers))
+    loop_model = cached_axis_loop(axis, len(design.axes[axis].absorbers))
     sub = {k: sp.Rational(float(v)) for k, v in loop_model.numeric_subs(design).items()}
-    coeffs = [sp.nsimplify(c.subs(sub)) for c in loop_model.transfer[1].all_coeffs()]
+    coeffs = [sp.sympify(c).subs(sub) for c in loop_model.transfer[1].all_coeffs()]
     dets = hurwitz_determinants(coeffs)
     return bool(all(d > 0 for d in dets)), tuple(float(d) for d in dets)
 

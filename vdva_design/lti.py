@@ -27,7 +27,7 @@ import numpy as np
 import sympy as sp
 
 from .config import Design
-from .loops import axis_loop
+from .reachable import cached_axis_loop
 
 __all__ = ["axis_statespace", "axis_transfer", "loop_matrices", "open_loop_transfer"]
 
@@ -35,7 +35,7 @@ __all__ = ["axis_statespace", "axis_transfer", "loop_matrices", "open_loop_trans
 @functools.cache
 def _matrix_function(axis: str, n: int):
     """Lambdified (A, B, C) of the loop, C = ∂(e, v)/∂state, in the gain symbols."""
-    loop = axis_loop(axis, n)
+    loop = cached_axis_loop(axis, n)
     C = sp.Matrix([[1] + [0] * (len(loop.state) - 1),
                    [sp.diff(loop.v, x) for x in loop.state]])
     args = [loop.M, loop.gains.beta0, loop.gains.beta1, *loop.gains.ka, *loop.gains.ma]
@@ -68,12 +68,23 @@ def axis_statespace(design: Design, axis: str) -> ct.StateSpace:
 
 def axis_transfer(design: Design, axis: str) -> ct.TransferFunction:
     """E(s)/F(s) of ``axis`` (m/N or rad/(N·m)) from the model's symbolic transfer function."""
-    loop_model = axis_loop(axis, len(design.axes[axis].absorbers))
-    num, den = loop_model.transfer
-    sub = loop_model.numeric_subs(design)
-    num_c = [float(c.subs(sub)) for c in num.all_coeffs()]
-    den_c = [float(c.subs(sub)) for c in den.all_coeffs()]
+    loop = design.axes[axis]
+    args = [design.vehicle.axis_inertia(axis), loop.beta0, loop.beta1,
+            *(a.stiffness for a in loop.absorbers), *(a.mass for a in loop.absorbers)]
+    num_f, den_f = _transfer_function(axis, len(loop.absorbers))
+    num_c = np.array(np.broadcast_arrays(*num_f(*args)), dtype=float)
+    den_c = np.array(np.broadcast_arrays(*den_f(*args)), dtype=float)
     return ct.tf(num_c, den_c, inputs=["f"], outputs=["e"], name=f"{axis}_E_over_F")
+
+
+@functools.cache
+def _transfer_function(axis: str, n: int):
+    """Lambdified numerator and denominator coefficients of the model's E(s)/F(s)."""
+    loop = cached_axis_loop(axis, n)
+    args = [loop.M, loop.gains.beta0, loop.gains.beta1, *loop.gains.ka, *loop.gains.ma]
+    num, den = loop.transfer
+    return (sp.lambdify(args, num.all_coeffs(), "numpy"),
+            sp.lambdify(args, den.all_coeffs(), "numpy"))
 
 
 def open_loop_transfer(design: Design, axis: str) -> ct.TransferFunction:

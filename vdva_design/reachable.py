@@ -37,7 +37,13 @@ import sympy as sp
 from .config import Absorber, AxisLoop, Design
 from .loops import axis_loop
 
-__all__ = ["CoefficientMap", "coefficient_map", "symbolic_coefficient_map"]
+__all__ = ["CoefficientMap", "cached_axis_loop", "coefficient_map", "symbolic_coefficient_map"]
+
+
+@functools.cache
+def cached_axis_loop(axis: str, n: int):
+    """:func:`vdva_design.loops.axis_loop`, built (and its transfer function solved) once."""
+    return axis_loop(axis, n)
 
 
 @functools.cache
@@ -48,7 +54,7 @@ def symbolic_coefficient_map(axis: str, n: int):
     :func:`~vdva_design.loops.axis_loop` and splits it into c0 + G·θ. Raises
     ``AssertionError`` if the map were not affine in θ (it is, for every N).
     """
-    loop = axis_loop(axis, n)
+    loop = cached_axis_loop(axis, n)
     omegas = sp.symbols(f"Omega_1:{n + 1}", positive=True) if n else ()
     sub = {m: k / w**2 for k, m, w in zip(loop.gains.ka, loop.gains.ma, omegas, strict=True)}
     coeffs = sp.Matrix([sp.cancel(c.subs(sub)) for c in loop.transfer[1].all_coeffs()[1:]])

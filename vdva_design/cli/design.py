@@ -83,10 +83,10 @@ def command(config, method, fmt, out):
         options["method"] = method
     result = tune(design, **options)
     check = check_design(result.design)
-    text = render(result, check, fmt, {k: v for k, v in (table or {}).items()})
-    for note in result.notes():
-        if "nearest feasible" in note:
-            click.echo(f"note: {note}", err=True)
+    text = render(result, check, fmt, dict(table or {}))
+    for axis, t in result.axes.items():
+        if t.reachable is False:        # place: say so when the request was not reachable
+            click.echo(f"note: {axis}: {t.note}", err=True)
     if out:
         atomic_write(out, text)
     else:
