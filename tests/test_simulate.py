@@ -1,0 +1,279 @@
+"""The closed-loop simulator: independent cross-checks, the paper's acceptance numbers, guards.
+
+Tolerances (stated once, used below):
+
+* RHS vs a hand-typed NumPy Eq. 3 / Eq. 13: 1e-9 relative (seeded random states).
+* RK4 at 1 ms vs SciPy DOP853 (rtol 1e-10, atol 1e-12) on paper-2.1, t ∈ [25, 30] s
+  (Lissajous tracking, attitude swinging ±0.7 rad, no switch or onset inside):
+  ≤ 1e-6 on every state, in SI units.
+* Sampled mode at 1 kHz vs continuous mode on paper-1 up to 18 s (smooth: before
+  the ψ̇* jump of Eq. 21 at 6π s, no saturation): pose within 2e-3 m / rad, and
+  the gap shrinks ~10× at 10 kHz (the ZOH error is O(T)).
+"""
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from vdva_design import closedloop
+from vdva_design.closedloop import closed_loop, continuous_rhs, plant_function, step_function
+from vdva_design.config import ConfigError, paper_design
+from vdva_design.metrics import attenuation_db, compute_metrics, harmonic_amplitudes
+from vdva_design.scenarios import Disturbance, Noise, get_scenario
+from vdva_design.simulate import SimulationError, scenario_design, simulate
+
+
+def _rhs_numpy(f):
+    """Fast repeated evaluation of a CasADi function of (x, t, n) through its buffer."""
+    buf, trigger = f.buffer()
+    xb, tb, nb = np.zeros(f.size1_in(0)), np.zeros(1), np.zeros(6)
+    out = np.zeros(f.size1_out(0))
+    buf.set_arg(0, memoryview(xb))
+    buf.set_arg(1, memoryview(tb))
+    buf.set_arg(2, memoryview(nb))
+    buf.set_res(0, memoryview(out))
+
+    def rhs(t, x):
+        # neither the trigger nor the buffer own the other or ``f``: keep all alive
+        assert f is not None and buf is not None
+        xb[:] = x
+        tb[0] = t
+        trigger()
+        return out.copy()
+
+    return rhs
+
+
+# --------------------------------------------------------------------------- independent cross-checks
+
+def test_plant_matches_hand_typed_eq_3():
+    d = replace(paper_design(), vehicle=replace(paper_design().vehicle, rotor_inertia=3e-5,
+                                                rotor_speed=40.0))
+    f = plant_function(d)
+    v = d.vehicle
+    jx, jy, jz = v.inertia
+    jr, om = v.rotor_inertia, v.rotor_speed
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        x = rng.normal(size=12) * 0.5
+        u = np.array([10.0, 0.1, -0.2, 0.05]) + rng.normal(size=4) * 0.1
+        dist = rng.normal(size=6)
+        phi, theta = x[3], x[4]
+        dphi, dtheta, dpsi = x[9], x[10], x[11]
+        acc = np.array([   # Eq. 3, typed from the paper
+            (-u[0] * math.sin(theta) + dist[0]) / v.mass,
+            (u[0] * math.cos(theta) * math.sin(phi) + dist[1]) / v.mass,
+            (u[0] * math.cos(theta) * math.cos(phi) - v.mass * v.g + dist[2]) / v.mass,
+            ((jy - jz) * dtheta * dpsi - jr * om * dtheta + u[1] + dist[3]) / jx,
+            ((jz - jx) * dphi * dpsi + jr * om * dphi + u[2] + dist[4]) / jy,
+            ((jx - jy) * dphi * dtheta + u[3] + dist[5]) / jz,
+        ])
+        got = np.asarray(f(x, u, dist)).ravel()
+        assert np.allclose(got[:6], x[6:], rtol=0, atol=0)
+        assert np.allclose(got[6:], acc, rtol=1e-9, atol=1e-12)
+
+
+def test_closed_loop_rhs_thrust_and_absorber_match_hand_typed_law():
+    """u of Eq. 13 with v_z of Eq. 14, and η̈_z, at seeded random states (paper design)."""
+    d = paper_design()
+    s = get_scenario("paper-1")
+    f = continuous_rhs(d, s)
+    step = step_function(d, s)
+    m, g = d.vehicle.mass, d.vehicle.g
+    lz = d.axes["z"]
+    ab = lz.absorbers[0]
+    rng = np.random.default_rng(7)
+    for t in (0.5, 3.0, 5.5):
+        x = np.zeros(f.size1_in(0))
+        x[:12] = rng.normal(size=12) * 0.2
+        x[12:] = rng.normal(size=x.size - 12) * 0.05
+        r = np.asarray(step(x, t, np.zeros(6))[2]).ravel()[:12]   # aux: the references
+        z_ref, dz_ref, ddz_ref = r[6:9]
+        e, de = x[2] - z_ref, x[8] - dz_ref
+        eta_z = x[12 + 4]          # η of z: third absorber (x, y, z order), position entry
+        vz = -lz.beta0 * e - lz.beta1 * de + ab.stiffness * (eta_z - e)
+        u = (m * ddz_ref + vz + m * g) / (math.cos(x[3]) * math.cos(x[4]))
+        out = np.asarray(step(x, t, np.zeros(6))[1]).ravel()
+        assert out[0] == pytest.approx(u, rel=1e-10)
+        xdot = np.asarray(f(x, t, np.zeros(6))).ravel()
+        assert xdot[12 + 5] == pytest.approx(-(ab.stiffness / ab.mass) * (eta_z - e), rel=1e-10)
+
+
+def test_rk4_agrees_with_dop853():
+    s = get_scenario("paper-2.1")
+    d = scenario_design(s)
+    res = simulate(d, s)
+    i0 = round(25.0 / s.step)
+    i1 = i0 + round(5.0 / s.step)
+    x = np.hstack([res.state, res.controller_state])
+    sol = solve_ivp(_rhs_numpy(continuous_rhs(d, s)), (res.t[i0], res.t[i1]), x[i0],
+                    method="DOP853", rtol=1e-10, atol=1e-12, t_eval=res.t[i0:i1 + 1])
+    assert sol.success
+    err = np.abs(sol.y.T - x[i0:i1 + 1])
+    assert err.max() <= 1e-6, err.max(axis=0)
+    assert np.abs(x[i0:i1 + 1, 3]).max() > 0.3     # the stretch is not trivial: φ swings
+
+
+def test_vm_backend_matches_compiled():
+    s = get_scenario("paper-1-disturbed", duration=1.2)
+    s = replace(s, disturbances=(*s.disturbances, Disturbance("z", 0.5, 7.0, 0.3)))
+    d = scenario_design(s)
+    c = simulate(d, s, backend="c")
+    vm = simulate(d, s, backend="vm")
+    assert c.backend == "c" and vm.backend == "vm"
+    assert np.allclose(c.state, vm.state, rtol=1e-12, atol=1e-12)
+    assert np.allclose(c.inputs, vm.inputs, rtol=1e-12, atol=1e-12)
+
+
+# --------------------------------------------------------------------------- acceptance
+
+@pytest.fixture(scope="module")
+def disturbed_hover():
+    s = get_scenario("paper-1-disturbed")
+    d = scenario_design(s)
+    return simulate(d, s), simulate(d, replace(s, absorbers=False))
+
+
+def test_paper_1_disturbed_attenuation(disturbed_hover):
+    on, off = disturbed_hover
+    att = attenuation_db(on, off, window=(35.0, 40.0))
+    assert att["z"] >= 60.0
+    assert att["x"] >= 40.0 and att["y"] >= 40.0
+    assert att["phi"] > 40.0          # τ_φd at 100 rad/s since 5 s
+    assert att["theta"] > 20.0 and att["psi"] > 0.0   # slower absorber modes (θ at 80, ψ at 30)
+    m = compute_metrics(on, baseline=off)
+    assert m.window == (35.0, 40.0)
+    # regulation around (5, 6, 10) m as Figs. 6–7 show
+    assert abs(on.pose[-1, 0] - 5.0) < 0.01 and abs(on.pose[-1, 1] - 6.0) < 0.01
+    assert abs(on.pose[-1, 2] - 10.0) < 1e-6
+    assert m.peak_tilt < 0.6 and m.peak_inputs["u"] < 20.0   # θ ≈ 0.57 rad: x moves 5 m in 3 s
+
+
+def test_absorbers_off_baseline_has_the_disturbance_in_it(disturbed_hover):
+    _, off = disturbed_hover
+    mask = off.window(35.0, 40.0)
+    amp = harmonic_amplitudes(off.t[mask], off.error("x")[mask], [5.0])[0]
+    # PD loop at 5 rad/s: |1 / (β0 − m Ω² + j β1 Ω)| = 1/|0.5 + 5j| ≈ 0.199 m per N, through θ
+    assert 0.1 < amp < 0.4
+
+
+def test_paper_2_3_beats_paper_2_2():
+    s3, s2 = get_scenario("paper-2.3"), get_scenario("paper-2.2")
+    r3 = simulate(scenario_design(s3), s3)
+    r2 = simulate(scenario_design(s2), s2)
+    assert r2.design.absorber_counts() == (0,) * 6 and r3.design.absorber_counts() == (1,) * 6
+    m = compute_metrics(r3, baseline=r2)
+    for axis in ("x", "y", "z", "psi"):
+        assert m.attenuation(axis) > 20.0, (axis, m.attenuation(axis))
+    # φ, θ: the paper's gains leave the absorber modes at 29.9 and 49.9 rad/s decaying
+    # at only 0.018 and 0.030 1/s (Eq. 17 roots), so the onset transient at 5 s / 20 s
+    # is still ringing by 35–40 s: better than without absorbers, by a few dB only.
+    for axis in ("phi", "theta"):
+        assert 2.0 < m.attenuation(axis) < 20.0, (axis, m.attenuation(axis))
+    assert np.abs(r3.error("x")[r3.window(35, 40)]).max() < 0.05
+
+
+def test_paper_2_4_noise_is_reproducible():
+    s = get_scenario("paper-2.4", duration=3.0)
+    d = scenario_design(s)
+    a, b = simulate(d, s), simulate(d, s)
+    assert np.array_equal(a.state, b.state)
+    assert np.abs(a.noise[:, 3:]).min() >= 0.125
+    c = simulate(d, replace(s, noise=Noise(seed=99)))
+    assert not np.array_equal(a.state, c.state)
+    quiet = simulate(d, replace(s, noise=None))
+    assert np.abs(a.pose[:, 3] - quiet.pose[:, 3]).max() > 1e-4   # noise reaches the vehicle
+
+
+# --------------------------------------------------------------------------- sampled mode
+
+def test_sampled_agrees_with_continuous_on_a_smooth_scenario():
+    s = get_scenario("paper-1", duration=18.0)
+    d = scenario_design(s)
+    cont = simulate(d, s)
+    samp = simulate(d, s, "sampled")
+    assert samp.t.shape == cont.t.shape
+    assert np.all(samp.status == 0)                        # no guard or saturation active
+    assert np.abs(cont.pose - samp.pose).max() <= 2e-3
+    assert np.abs(cont.pose[:, 2] - samp.pose[:, 2]).max() <= 1e-4
+
+
+@pytest.mark.slow
+def test_sampled_gap_shrinks_with_the_period():
+    s = get_scenario("paper-1", duration=12.0, step=1e-4)
+    d = scenario_design(s)
+    cont = simulate(d, s)
+    gaps = []
+    for rate in (1000.0, 10000.0):
+        dr = replace(d, controller=replace(d.controller, rate=rate))
+        samp = simulate(dr, s, "sampled")
+        k = round(samp.t[1] / s.step)
+        gaps.append(np.abs(cont.pose[::k] - samp.pose).max())
+    assert 5.0 < gaps[0] / gaps[1] < 20.0, gaps     # O(T)
+
+
+def test_sampled_substeps_and_grid():
+    s = get_scenario("paper-1", duration=0.5, step=1e-3)
+    d = scenario_design(s)
+    d = replace(d, controller=replace(d.controller, rate=250.0))
+    res = simulate(d, s, "sampled")
+    assert res.t[1] == pytest.approx(4e-3)
+    assert closed_loop(d, s, "sampled").substeps == 4
+    assert res.t[-1] == pytest.approx(0.5)
+
+
+# --------------------------------------------------------------------------- guards
+
+def test_divergence_stops_with_the_time():
+    s = get_scenario("paper-1", duration=6.0)
+    # a 5 kN·m roll torque from t > 2 s: |e_φ| → 5000/β0 ≫ π/2, the vehicle flips
+    s = replace(s, disturbances=(Disturbance("phi", 5000.0, 1e-3, 2.0, math.pi / 2),))
+    with pytest.raises(SimulationError) as info:
+        simulate(scenario_design(s), s)
+    err = info.value
+    assert 2.0 < err.time < 2.1
+    assert "tilt past ±π/2" in err.reason and f"t = {err.time:.6g} s" in str(err)
+    assert err.result.t[-1] < err.time
+    assert np.all(np.abs(err.result.pose[:, 3]) < math.pi / 2)
+
+
+def test_bad_input():
+    d = paper_design()
+    with pytest.raises(ConfigError):
+        simulate(d, replace(get_scenario("paper-1"), duration=-1.0))
+    with pytest.raises(ConfigError):
+        simulate(d, replace(get_scenario("paper-1"), step=50.0))
+    with pytest.raises(ConfigError, match="mode"):
+        simulate(d, get_scenario("paper-1"), mode="hybrid")
+    slow = replace(d, controller=replace(d.controller, rate=20.0))
+    with pytest.raises(ConfigError):
+        simulate(slow, get_scenario("paper-1", duration=0.01), "sampled")
+
+
+# --------------------------------------------------------------------------- compile cache
+
+def test_compiled_loop_is_cached_and_reused(tmp_path, monkeypatch):
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    monkeypatch.setattr(closedloop, "_MEMO", {})
+    s = get_scenario("paper-1", duration=0.1)
+    first = closed_loop(paper_design(), s)
+    assert first.backend == "c" and not first.cache_hit
+    assert first.library.parent == tmp_path / "vdva"
+    monkeypatch.setattr(closedloop, "_MEMO", {})        # a new process, same cache
+    second = closed_loop(paper_design(), s)
+    assert second.cache_hit and second.library == first.library
+    assert len(list((tmp_path / "vdva").glob("*.so"))) == 1
+
+
+def test_falls_back_to_the_vm_without_a_compiler(monkeypatch):
+    monkeypatch.setenv("CC", "/nonexistent/vdva-cc")
+    monkeypatch.setattr(closedloop, "_MEMO", {})
+    s = get_scenario("paper-1", duration=0.05)
+    loop = closed_loop(paper_design(), s)
+    assert loop.backend == "vm" and "no C compiler" in loop.note
+    with pytest.raises(RuntimeError, match="no C compiler"):
+        closed_loop(paper_design(), s, backend="c")
+    assert simulate(paper_design(), s).backend == "vm"
