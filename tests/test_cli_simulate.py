@@ -1,0 +1,133 @@
+"""``vdva simulate``: files written, their content, exit codes, nothing written on bad input."""
+
+import csv
+import json
+
+import pytest
+from click.testing import CliRunner
+
+from vdva_design.cli import main
+from vdva_design.plots import FIGURES
+from vdva_design.simulate import TRAJECTORY_COLUMNS
+
+
+def _run(*args):
+    return CliRunner().invoke(main, ["simulate", *args])
+
+
+def test_list_shows_every_preset():
+    res = _run("--list")
+    assert res.exit_code == 0, res.output
+    for name in ("paper-1", "paper-1-disturbed", "paper-2.1", "paper-2.2", "paper-2.3", "paper-2.4"):
+        assert name in res.output
+    assert "absorbers off" in res.output and "noise seed 23" in res.output
+
+
+def test_writes_trajectory_metrics_and_figures(tmp_path):
+    out = tmp_path / "run"
+    res = _run("--scenario", "paper-1-disturbed", "--duration", "6", "--out", str(out))
+    assert res.exit_code == 0, res.output
+    assert "attenuation" in res.output
+    with (out / "trajectory.csv").open() as fh:
+        rows = list(csv.reader(fh))
+    assert tuple(rows[0]) == TRAJECTORY_COLUMNS
+    assert rows[0][:7] == ["t", "x", "y", "z", "phi", "theta", "psi"]
+    assert rows[0][13:17] == ["u", "tau_phi", "tau_theta", "tau_psi"]
+    assert len(rows) == 1 + 6001
+    assert float(rows[-1][0]) == pytest.approx(6.0)
+    assert float(rows[1][6]) == 0.5 and float(rows[1][12]) == 0.5   # ψ(0) = ψ*(0) = 0.5
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["status"] == "ok" and metrics["scenario"] == "paper-1-disturbed"
+    assert metrics["window_s"] == [1.0, 6.0]
+    assert metrics["axes"]["phi"]["disturbance_rad_s"] == [100.0]
+    assert metrics["axes"]["phi"]["attenuation_db"] > 0.0        # τ_φd on since 5 s
+    assert metrics["run"]["backend"] in ("c", "vm")
+    for name in FIGURES:
+        assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_noisy_run_and_its_figures_are_reproducible(tmp_path):
+    import io
+
+    from vdva_design.plots import plot_attitude, plot_path_3d
+    from vdva_design.scenarios import get_scenario
+    from vdva_design.simulate import scenario_design, simulate
+
+    s = get_scenario("paper-2.4", duration=1.0)
+    pngs = []
+    for _ in range(2):
+        res = simulate(scenario_design(s), s)
+        for fig in (plot_attitude(res), plot_path_3d(res)):
+            buf = io.BytesIO()
+            fig.savefig(buf, format="png", metadata={"Software": None})
+            pngs.append(buf.getvalue())
+    assert pngs[:2] == pngs[2:]
+
+
+def test_sampled_mode_and_config_scenario(tmp_path):
+    cfg = tmp_path / "mine.toml"
+    cfg.write_text("""
+name = "mine"
+[controller]
+rate = 500.0
+[scenarios.hop]
+description = "climb 2 m"
+duration = 3.0
+references.z = [{kind = "bezier", initial = 0.0, final = 2.0, t1 = 0.5, t2 = 2.5}]
+disturbances = [{axis = "z", amplitude = 0.2, omega = 20.0, start = 1.0}]
+""")
+    listing = _run(str(cfg), "--list")
+    assert "hop" in listing.output and "(CONFIG)" in listing.output
+    out = tmp_path / "hop"
+    res = _run(str(cfg), "--scenario", "hop", "--mode", "sampled", "--no-plots", "--out", str(out))
+    assert res.exit_code == 0, res.output
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["mode"] == "sampled" and metrics["run"]["design"] == "mine"
+    assert metrics["controller_status"] == []
+    assert metrics["axes"]["z"]["attenuation_db"] > 0.0
+    rows = (out / "trajectory.csv").read_text().splitlines()
+    assert len(rows) == 1 + 1501                        # one row per 2 ms controller period
+    assert not list(out.glob("*.png"))
+
+
+def test_divergence_exits_1_with_the_time(tmp_path):
+    cfg = tmp_path / "flip.toml"
+    cfg.write_text("""
+[scenarios.flip]
+base = "paper-1"
+duration = 4.0
+disturbances = [{axis = "phi", amplitude = 5000.0, omega = 0.001, start = 2.0, phase = 1.5707963}]
+""")
+    out = tmp_path / "flip"
+    res = _run(str(cfg), "--scenario", "flip", "--no-plots", "--out", str(out))
+    assert res.exit_code == 1
+    assert "simulation stopped at t = 2.0" in res.output and "tilt" in res.output
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["status"] == "diverged" and 2.0 < metrics["time_s"] < 2.1
+
+
+@pytest.mark.parametrize(("args", "toml", "message"), [
+    (["--scenario", "paper-3"], None, "unknown scenario 'paper-3'"),
+    (["--scenario", "paper-1", "--duration", "-1"], None, "--duration"),
+    (["--scenario", "paper-1", "--duration", "1", "--step", "2"], None, "larger than the duration"),
+    (["--scenario", "paper-1", "--duration", "nan"], None, "--duration"),
+    (["--scenario", "bad"], '[scenarios.bad]\ndisturbances = [{axis = "x", amplitude = 1.0, '
+     'omega = inf}]\n', "scenarios.bad.disturbances[0].omega: must be finite"),
+    (["--scenario", "bad"], '[scenarios.bad]\nduration = -3.0\n', "scenarios.bad.duration"),
+    (["--scenario", "bad"], '[scenarios.bad]\nstep = 100.0\n', "scenarios.bad.step"),
+    (["--scenario", "bad"], '[scenarios.bad]\nreferences.x = [{kind = "cosine", amplitude = 1.0, '
+     'omega = nan}]\n', "scenarios.bad.references.x[0].omega"),
+])
+def test_bad_input_exits_2_and_writes_nothing(tmp_path, args, toml, message):
+    out = tmp_path / "out"
+    cfg = []
+    if toml is not None:
+        path = tmp_path / "bad.toml"
+        path.write_text(toml)
+        cfg = [str(path)]
+    res = _run(*cfg, *args, "--out", str(out))
+    assert res.exit_code == 2, res.output
+    assert message in res.output
+    assert res.output.startswith("error: ")
+    assert not out.exists()
+    assert [p.name for p in tmp_path.iterdir()] == (["bad.toml"] if toml else [])
