@@ -30,8 +30,6 @@ True
 
 from __future__ import annotations
 
-import importlib
-import importlib.util
 import re
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -40,7 +38,7 @@ import casadi as ca
 import numpy as np
 
 from . import ctemplates
-from .config import AXES, ConfigError, Design, validate_design
+from .config import ConfigError, Design, validate_design
 from .controller import state_names
 from .rotors import EMBEDDED_STATUS_BITS, embedded_parameter_names, embedded_parameters, embedded_step
 
@@ -177,65 +175,13 @@ def interface(design: Design, *, prefix: str = "vdva", rotors: bool = True) -> C
 # --------------------------------------------------------------------------- design checks
 
 def check_for_codegen(design: Design) -> CheckResult:
-    """Run every check of ``design`` (the sampled loop included) before generating code.
+    """Run every check of ``design`` (:func:`vdva_design.checks.check_design`, the sampled
+    loop at the controller rate included) before generating code."""
+    from .checks import check_design
 
-    Uses :func:`vdva_design.checks.check_design` when that module exists; otherwise a
-    minimal check of this module: the continuous error loop of every axis Hurwitz and
-    the loop sampled at the controller rate (plant held over T, absorbers by their exact
-    ZOH map) Schur stable.
-    """
-    if importlib.util.find_spec("vdva_design.checks") is not None:
-        checks = importlib.import_module("vdva_design.checks")
-        result = checks.check_design(design)
-        return CheckResult(passed=bool(result.passed), failures=tuple(result.failures()),
-                           source="vdva_design.checks")
-    return _minimal_check(design)
-
-
-def _sampled_axis_matrix(design: Design, axis: str) -> np.ndarray:
-    """One period of the sampled error loop of ``axis``: state (e, ė, η_k, η̇_k).
-
-    M ë = v with v held over T (zero-order hold); v from Eq. 14 at the sample;
-    absorbers advanced by their exact ZOH map with e held.
-    """
-    loop = design.axes[axis]
-    M = design.vehicle.axis_inertia(axis)
-    T = 1.0 / design.controller.rate
-    n = 2 + 2 * len(loop.absorbers)
-    K = np.zeros(n)                       # v = K · state
-    K[0], K[1] = -loop.beta0, -loop.beta1
-    for k, ab in enumerate(loop.absorbers):
-        K[0] -= ab.stiffness
-        K[2 + 2 * k] = ab.stiffness
-    A = np.zeros((n, n))
-    A[0, :] = T**2 / (2 * M) * K
-    A[0, 0] += 1.0
-    A[0, 1] += T
-    A[1, :] = T / M * K
-    A[1, 1] += 1.0
-    for k, ab in enumerate(loop.absorbers):
-        c, s, om = np.cos(ab.omega * T), np.sin(ab.omega * T), ab.omega
-        i = 2 + 2 * k
-        A[i, 0], A[i, i], A[i, i + 1] = 1.0 - c, c, s / om
-        A[i + 1, 0], A[i + 1, i], A[i + 1, i + 1] = om * s, -om * s, c
-    return A
-
-
-def _minimal_check(design: Design) -> CheckResult:
-    from .loops import numeric_state_space
-
-    failures = []
-    for axis in AXES:
-        A, _ = numeric_state_space(design, axis)
-        worst = float(np.max(np.linalg.eigvals(A).real))
-        if not worst < 0.0:
-            failures.append(f"axis {axis}: continuous error loop not Hurwitz "
-                            f"(largest pole real part {worst:.4g} 1/s)")
-        radius = float(np.max(np.abs(np.linalg.eigvals(_sampled_axis_matrix(design, axis)))))
-        if not radius < 1.0:
-            failures.append(f"axis {axis}: loop sampled at {design.controller.rate:g} Hz not stable "
-                            f"(spectral radius {radius:.6g} ≥ 1)")
-    return CheckResult(passed=not failures, failures=tuple(failures), source="vdva_design.codegen")
+    result = check_design(design)
+    return CheckResult(passed=bool(result.passed), failures=tuple(result.failures()),
+                       source="vdva_design.checks")
 
 
 # --------------------------------------------------------------------------- CasADi → C

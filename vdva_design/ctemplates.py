@@ -380,7 +380,7 @@ def test_program(ctx: Context) -> str:
         _array("case_xi", real, cs["xi"] if nxi else np.zeros((n, 1)), it.precision),
         _array("want_out", "double", cs["out"], "double"),
         _array("want_xi", "double", cs["xi_next"] if nxi else np.zeros((n, 1)), "double"),
-        _array("want_forces", "double", cs["forces"] if it.rotors else np.zeros((n, 1)), "double"),
+        _array("want_forces", "double", cs["forces"], "double") if it.rotors else "",
     ])
     status = ", ".join(f"{int(s)}u" for s in cs["status"])
     forces_check = ("    for (i = 0; i < 4; ++i) fails += check(\"rotor_force\", k, o.rotor_force[i], "

@@ -1,0 +1,72 @@
+"""Shared helpers of the code-generation tests: tools, seeded envelope inputs, the reference."""
+
+from __future__ import annotations
+
+import os
+import shutil
+
+import numpy as np
+import pytest
+
+#: Relative error bound of the C step against the CasADi reference step, per precision:
+#: |c − ref| ≤ TOL · max(1, |ref|), element by element.
+TOL = {"double": 1e-12, "float": 1e-4}
+
+
+def require_tool(name: str) -> str:
+    """Path of ``name``; skip the test without it, or fail when ``CI`` is set."""
+    path = shutil.which(name)
+    if path is None:
+        message = f"{name} not found on PATH"
+        if os.environ.get("CI"):
+            pytest.fail(f"{message} (CI is set: tool-dependent tests must run)")
+        pytest.skip(message)
+    return path
+
+
+def envelope_inputs(rng: np.random.Generator, n: int, nxi: int, tilt: float = 1.2):
+    """``n`` seeded (y, r, xi) across the flight envelope (rows), SI units.
+
+    Setpoints anywhere (±10 m, ±3 m/s, ±4 m/s², any yaw). The deviations from them
+    come in three equal groups scaled by 0.0003, 0.03 and 1: at full scale position
+    errors ±3 m, velocities ±4 m/s, roll/pitch ±tilt (every tenth sample to ±1.5 rad,
+    past the tilt limit), yaw error ±1 rad, rates ±6 rad/s, absorber and filter states
+    ±1. So the nominal law, the thrust floor, the tilt guards and the saturations are
+    all visited.
+    """
+    scale = np.array([3e-4, 0.03, 1.0])[np.arange(n) % 3][:, None]
+    y = np.empty((n, 12))
+    r = np.empty((n, 12))
+    r[:, [0, 3, 6]] = rng.uniform(-10, 10, (n, 3))
+    r[:, [1, 4, 7]] = rng.uniform(-3, 3, (n, 3))
+    r[:, [2, 5, 8]] = rng.uniform(-4, 4, (n, 3)) * scale
+    r[:, 9] = rng.uniform(-np.pi, np.pi, n)
+    r[:, 10] = rng.uniform(-1, 1, n)
+    r[:, 11] = rng.uniform(-2, 2, n) * scale[:, 0]
+    y[:, :3] = r[:, [0, 3, 6]] + rng.uniform(-3, 3, (n, 3)) * scale
+    y[:, 3:5] = rng.uniform(-tilt, tilt, (n, 2)) * scale
+    wide = rng.random(n) < 0.1
+    y[wide, 3:5] = rng.uniform(-1.5, 1.5, (int(wide.sum()), 2))
+    y[:, 5] = r[:, 9] + rng.uniform(-1, 1, n) * scale[:, 0]
+    y[:, 6:9] = r[:, [1, 4, 7]] + rng.uniform(-4, 4, (n, 3)) * scale
+    y[:, 9:12] = rng.uniform(-6, 6, (n, 3)) * scale
+    y[:, 11] += r[:, 10]
+    xi = rng.uniform(-1, 1, (n, nxi)) * scale
+    return y, r, xi
+
+
+def reference(fn, Y, R, XI, p):
+    """The CasADi step on every row: (out, xi_next, status, forces) as (n, ·) arrays."""
+    n = len(Y)
+    res = fn.map(n)(Y.T, R.T, XI.T, np.tile(np.asarray(p, float)[:, None], (1, n)))
+    res = [np.array(a).T for a in res]
+    forces = res[3] if len(res) > 3 else np.zeros((n, 0))
+    return res[0], res[1].reshape(n, -1), res[2].ravel().astype(np.int64), forces
+
+
+def rel_err(got, want) -> float:
+    """max |got − want| / max(1, |want|) over all entries (0 for empty arrays)."""
+    got, want = np.asarray(got, float), np.asarray(want, float)
+    if got.size == 0:
+        return 0.0
+    return float(np.max(np.abs(got - want) / np.maximum(1.0, np.abs(want))))
