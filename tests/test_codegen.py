@@ -101,7 +101,7 @@ def test_nan_in_every_combination_of_input_groups(built):
 
 def test_c_self_test_and_strict_builds(built, tmp_path):
     """The generated C test passes; gcc and clang, -O0 and -O2, strict flags, no warnings."""
-    code, _, folder = built
+    _, _, folder = built
     compilers = ["gcc", require_tool("clang")]
     for cc, opt in itertools.product(compilers, ("-O0", "-O2")):
         res = make(folder, "check", build=tmp_path / f"{Path(cc).name}{opt}", cc=cc,
