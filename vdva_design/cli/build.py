@@ -1,0 +1,49 @@
+"""``vdva build``: the main job — derive, design, codegen, simulate, report into one folder."""
+
+from __future__ import annotations
+
+import time
+
+import click
+
+from ._common import config_argument, fail_on_config_error, load
+
+__all__ = ["command"]
+
+
+@click.command("build")
+@config_argument
+@click.option("--out", "out", default="vdva-out", show_default=True, type=click.Path(file_okay=False),
+              help="Output folder (derivations/, design/, codegen/, simulations/, reports/).")
+@click.option("--reference", is_flag=True,
+              help="Write only derivations/, codegen/ and reports/ — the repository's committed "
+                   "reference artifacts (`vdva build --reference --out .`).")
+@fail_on_config_error
+def command(config, out, reference):
+    """Run every stage on CONFIG (default: the paper's design and scenarios).
+
+    Stages: design (tuning by the CONFIG's [tuning] method, and checks), derive
+    (symbolic proofs), codegen (embedded C), simulate (the configured scenarios,
+    [build] scenarios = [...]; without CONFIG the paper's), report (Markdown).
+    Nothing appears in --out until every stage has finished; an interrupted build
+    leaves no half-written file. Exit 0 only when every proof and check holds.
+    """
+    from ..pipeline import build
+
+    design, raw = load(config)
+    t0 = time.perf_counter()
+    result = build(design, raw, out, config_given=config is not None, reference=reference,
+                   progress=lambda msg: click.echo(msg, err=True))
+    seconds = time.perf_counter() - t0
+    click.echo(f"\nvdva build finished in {seconds:.0f} s: "
+               f"{'every proof and check holds' if result.ok else 'FAILURES (see below)'}", err=True)
+    click.echo(f"  {out}/reports/README.md    the stability report (start here)", err=True)
+    click.echo(f"  {out}/derivations/         the symbolic proofs", err=True)
+    click.echo(f"  {out}/codegen/             the embedded C (make -C {out}/codegen)", err=True)
+    if not reference:
+        click.echo(f"  {out}/design/              design.toml (a valid CONFIG), design.json", err=True)
+        click.echo(f"  {out}/simulations/         trajectory.csv and metrics.json per scenario", err=True)
+    for f in result.failures:
+        click.echo(f"FAILED: {f}", err=True)
+    if not result.ok:
+        raise SystemExit(1)

@@ -1,0 +1,267 @@
+"""The stages of ``vdva build``: derive, design, codegen, simulate, report — into one folder.
+
+Each stage is a function that takes a design (and the raw CONFIG) and returns
+plain results; :func:`build` runs them in order, writing into a staging folder
+that is moved into place only at the end (an interrupted build leaves no
+half-written file). Progress goes to a callback, never to stdout.
+
+Output layout (``--out``, default ``vdva-out``)::
+
+    derivations/   the proofs (Markdown + LaTeX)             [reference]
+    codegen/       the generated C, Makefile, CMakeLists.txt  [reference]
+    reports/       README.md, the stability report, + figures [reference]
+    design/        design.toml (a valid CONFIG), design.json
+    simulations/   <scenario>/trajectory.csv, metrics.json
+
+``reference=True`` writes only the three folders marked [reference]: exactly the
+committed artifacts of this repository (``vdva build --reference --out .``).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+from .checks import check_design, design_json
+from .config import ConfigError, Design, design_to_toml
+from .derivations import render_derivations
+from .proofs import prove_design
+from .report import CodeSummary, ReportInputs, ScenarioRun, render_report
+
+__all__ = ["PAPER_SCENARIOS", "BuildResult", "build", "configured_scenarios", "reference_command"]
+
+#: The paper's scenarios run by a build without CONFIG (2.2 is 2.3's absorbers-off baseline).
+PAPER_SCENARIOS = ("paper-1", "paper-1-disturbed", "paper-2.1", "paper-2.3", "paper-2.4")
+
+#: The one command that regenerates the committed reference artifacts.
+REFERENCE_COMMAND = "vdva build --reference --out ."
+
+
+def reference_command() -> str:
+    """The documented command that regenerates ``derivations/``, ``codegen/``, ``reports/``."""
+    return REFERENCE_COMMAND
+
+
+@dataclass
+class BuildResult:
+    """What a build produced and whether everything holds."""
+
+    out: Path
+    proofs_ok: bool
+    checks_ok: bool
+    codegen_ok: bool
+    simulations_ok: bool
+    files: list[str] = field(default_factory=list)
+    failures: list[str] = field(default_factory=list)
+
+    @property
+    def ok(self) -> bool:
+        """True iff every proof and check holds (exit code 0)."""
+        return self.proofs_ok and self.checks_ok and self.codegen_ok and self.simulations_ok
+
+
+def configured_scenarios(raw: dict, config_given: bool) -> list[str]:
+    """Scenario names a build runs: ``[build] scenarios``, else the CONFIG's own, else the paper's.
+
+    With a CONFIG that names none, the disturbed hover ``paper-1-disturbed`` runs on it.
+    """
+    table = raw.get("build", {}) if isinstance(raw, dict) else {}
+    if not isinstance(table, dict):
+        raise ConfigError("build", "must be a table")
+    for key in table:
+        if key != "scenarios":
+            raise ConfigError(f"build.{key}", "unknown key; allowed: scenarios")
+    if "scenarios" in table:
+        names = table["scenarios"]
+        if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+            raise ConfigError("build.scenarios", "must be a list of scenario names")
+        return list(names)
+    own = list(raw.get("scenarios", {})) if isinstance(raw.get("scenarios", {}), dict) else []
+    if own:
+        return own
+    return list(PAPER_SCENARIOS) if not config_given else ["paper-1-disturbed"]
+
+
+# --------------------------------------------------------------------------- stages
+
+def _tune(design: Design, raw: dict):
+    from .tuning import tune, tuning_options
+
+    options = tuning_options(raw.get("tuning"))
+    result = tune(design, **options)
+    return result, result.design
+
+
+def _simulate_stage(design: Design, raw: dict, names: list[str], config_given: bool, stage: Path,
+                    *, write_data: bool, progress) -> tuple[list[ScenarioRun], list, list[str]]:
+    from .metrics import compute_metrics
+    from .plots import save_figures
+    from .scenarios import get_scenario
+    from .simulate import SimulationError, scenario_design, simulate
+
+    runs, failures, comparisons = [], [], []
+    checked: dict[str, bool] = {}
+    fig_root = stage / "reports" / "figures"
+    scenarios = [get_scenario(n, raw) for n in names]      # all validated before any run
+    for scenario in scenarios:
+        t0 = time.perf_counter()
+        sdesign = scenario_design(scenario, design if config_given else None)
+        if sdesign.name not in checked:
+            checked[sdesign.name] = check_design(sdesign).passed
+        run = ScenarioRun(name=scenario.name, description=scenario.description, mode="continuous",
+                          design_name=sdesign.name + ("" if scenario.absorbers else " without absorbers"),
+                          design_passed=checked[sdesign.name])
+        try:
+            result = simulate(sdesign, scenario, "continuous")
+        except SimulationError as exc:
+            run.error = str(exc)
+            failures.append(f"scenario {scenario.name}: {exc}")
+            runs.append(run)
+            continue
+        base = None
+        if scenario.disturbances and scenario.absorbers and any(sdesign.absorber_counts()):
+            try:
+                base = simulate(sdesign, replace(scenario, absorbers=False), "continuous")
+                run.note = "Attenuation against the same run with every absorber removed."
+            except SimulationError as exc:
+                run.note = f"The absorbers-off baseline diverged ({exc}), so no attenuation is given."
+        run.metrics = compute_metrics(result, baseline=base)
+        folder = fig_root / scenario.name
+        paths = save_figures(result, folder, baseline=base)
+        wanted = {"tracking.png": "Tracking", "attitude.png": "Attitude and torques",
+                  "inputs.png": "Control inputs", "errors.png": "Tracking errors",
+                  "path_xy.png": "Horizontal path"}
+        run.figures = [(f"{scenario.name}: {wanted[p.name]}", f"figures/{scenario.name}/{p.name}")
+                       for p in paths if p.name in wanted]
+        if write_data:
+            from .cli.simulate import _csv
+
+            data = stage / "simulations" / scenario.name
+            data.mkdir(parents=True, exist_ok=True)
+            (data / "trajectory.csv").write_text(_csv(result))
+            metrics_json = json.dumps(run.metrics.to_dict(), indent=2, sort_keys=True)
+            (data / "metrics.json").write_text(metrics_json + "\n")
+        runs.append(run)
+        progress(f"  {scenario.name}: {time.perf_counter() - t0:.1f} s")
+        if scenario.name == "paper-1-disturbed" and base is not None:
+            # the paper is silent on φ̇*, θ̇*: compare the command filter with zero feed-forward,
+            # and the continuous controller with the sampled one the C implements.
+            alt = replace(sdesign, controller=replace(
+                sdesign.controller,
+                attitude_reference="none" if sdesign.controller.attitude_reference == "filter" else "filter"))
+            try:
+                m_alt = compute_metrics(simulate(alt, scenario), baseline=simulate(
+                    alt, replace(scenario, absorbers=False)))
+                comparisons.append((f"attitude derivatives: {sdesign.controller.attitude_reference} "
+                                    f"vs {alt.controller.attitude_reference}", run.metrics, m_alt))
+            except SimulationError as exc:
+                failures.append(f"scenario {scenario.name} with {alt.controller.attitude_reference}: {exc}")
+            try:
+                m_s = compute_metrics(simulate(sdesign, scenario, "sampled"),
+                                      baseline=simulate(sdesign, replace(scenario, absorbers=False),
+                                                        "sampled"))
+                comparisons.append((f"continuous vs sampled at {sdesign.controller.rate:g} Hz",
+                                    run.metrics, m_s))
+            except SimulationError as exc:
+                failures.append(f"scenario {scenario.name} sampled: {exc}")
+    return runs, comparisons, failures
+
+
+def _codegen_stage(design: Design, stage: Path) -> tuple[CodeSummary | None, list[str]]:
+    from .codegen import DesignRejected, generate, write_code
+    from .codemetrics import measure
+
+    try:
+        code = generate(design)
+    except DesignRejected as exc:
+        return None, [f"codegen refused: {exc}"]
+    folder = stage / "codegen"
+    write_code(code, folder)
+    prefix = code.interface.prefix
+    metrics = measure(folder, prefix)
+    instr = metrics.instructions
+    if instr is not None:          # 2 significant figures: libm variants differ in the last digits
+        digits = len(str(instr)) - 2
+        instr = int(round(instr, -digits)) if digits > 0 else instr
+    return CodeSummary(link="../codegen/", prefix=prefix, precision=code.interface.precision,
+                       rate=design.controller.rate, files=sorted(code.files),
+                       operations=int(code.function.n_instructions()), arm=metrics.arm,
+                       instructions=instr, forced=code.forced, notes=metrics.notes), []
+
+
+def build(design: Design, raw: dict, out: str | Path, *, config_given: bool, reference: bool = False,
+          progress: Callable[[str], None] = lambda msg: None) -> BuildResult:
+    """Run every stage for ``design`` into ``out`` (see the module notes for the layout).
+
+    Parameters
+    ----------
+    design : Design
+        As read from CONFIG (tuned here by its ``[tuning]`` method).
+    raw : dict
+        The parsed CONFIG (``[tuning]``, ``[scenarios.*]``, ``[build]`` tables).
+    out : path
+    config_given : bool
+        Without CONFIG each paper scenario runs the design it names.
+    reference : bool
+        Write only ``derivations/``, ``codegen/`` and ``reports/``.
+    progress : callable
+        Receives one line per stage.
+    """
+    from .cli._common import atomic_dir
+
+    names = configured_scenarios(raw, config_given)
+    failures: list[str] = []
+    with atomic_dir(out) as stage:
+        t0 = time.perf_counter()
+        progress("[1/5] design: tuning and checks")
+        tuning, design = _tune(design, raw)
+        check = check_design(design)
+        failures += check.failures()
+        if not reference:
+            (stage / "design").mkdir()
+            (stage / "design" / "design.toml").write_text(design_to_toml(design))
+            (stage / "design" / "design.json").write_text(
+                json.dumps(design_json(design, check, tuning), indent=2, sort_keys=True) + "\n")
+        progress(f"      {'pass' if check.passed else 'FAIL'} ({time.perf_counter() - t0:.1f} s)")
+
+        t0 = time.perf_counter()
+        progress("[2/5] derive: symbolic proofs")
+        proofs = prove_design(design)
+        (stage / "derivations").mkdir()
+        for name, text in render_derivations(proofs, command=REFERENCE_COMMAND).items():
+            (stage / "derivations" / name).write_text(text)
+        failures += [f"proof {p.key}" + (f" [{p.axis}]" if p.axis else "") + f": {p.reason}"
+                     for p in proofs.failures()]
+        progress(f"      {sum(p.verified for p in proofs.proofs)}/{len(proofs.proofs)} hold "
+                 f"({time.perf_counter() - t0:.1f} s)")
+
+        t0 = time.perf_counter()
+        progress("[3/5] codegen: embedded C")
+        code, code_failures = _codegen_stage(design, stage)
+        failures += code_failures
+        progress(f"      {'written' if code else 'refused'} ({time.perf_counter() - t0:.1f} s)")
+
+        t0 = time.perf_counter()
+        progress(f"[4/5] simulate: {', '.join(names)}")
+        runs, comparisons, sim_failures = _simulate_stage(design, raw, names, config_given, stage,
+                                                          write_data=not reference, progress=progress)
+        failures += sim_failures
+        progress(f"      done ({time.perf_counter() - t0:.1f} s)")
+
+        t0 = time.perf_counter()
+        progress("[5/5] report")
+        from .report_figures import save_design_figures
+
+        figs = save_design_figures(design, check, stage / "reports" / "figures")
+        inputs = ReportInputs(design=design, proofs=proofs, check=check, tuning=tuning, runs=runs,
+                              comparisons=comparisons, code=code,
+                              design_figures={p.name: f"figures/{p.name}" for p in figs})
+        (stage / "reports" / "README.md").write_text(render_report(inputs))
+        progress(f"      written ({time.perf_counter() - t0:.1f} s)")
+        files = sorted(str(p.relative_to(stage)) for p in stage.rglob("*") if p.is_file())
+    return BuildResult(out=Path(out), proofs_ok=proofs.verified, checks_ok=check.passed,
+                       codegen_ok=code is not None, simulations_ok=not sim_failures,
+                       files=files, failures=failures)
