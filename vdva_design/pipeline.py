@@ -20,6 +20,7 @@ committed artifacts of this repository (``vdva build --reference --out .``).
 from __future__ import annotations
 
 import json
+import shutil
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
@@ -193,7 +194,7 @@ def _codegen_stage(design: Design, stage: Path) -> tuple[CodeSummary | None, lis
 
 
 def build(design: Design, raw: dict, out: str | Path, *, config_given: bool, reference: bool = False,
-          progress: Callable[[str], None] = lambda msg: None) -> BuildResult:
+          report_only: bool = False, progress: Callable[[str], None] = lambda msg: None) -> BuildResult:
     """Run every stage for ``design`` into ``out`` (see the module notes for the layout).
 
     Parameters
@@ -207,6 +208,10 @@ def build(design: Design, raw: dict, out: str | Path, *, config_given: bool, ref
         Without CONFIG each paper scenario runs the design it names.
     reference : bool
         Write only ``derivations/``, ``codegen/`` and ``reports/``.
+    report_only : bool
+        ``vdva report``: write the report itself (``README.md``, ``figures/``) at the top of
+        ``out`` with the proofs it links to in ``derivations/``; the C is generated only to
+        be measured.
     progress : callable
         Receives one line per stage.
     """
@@ -220,7 +225,7 @@ def build(design: Design, raw: dict, out: str | Path, *, config_given: bool, ref
         tuning, design = _tune(design, raw)
         check = check_design(design)
         failures += check.failures()
-        if not reference:
+        if not (reference or report_only):
             (stage / "design").mkdir()
             (stage / "design" / "design.toml").write_text(design_to_toml(design))
             (stage / "design" / "design.json").write_text(
@@ -247,7 +252,8 @@ def build(design: Design, raw: dict, out: str | Path, *, config_given: bool, ref
         t0 = time.perf_counter()
         progress(f"[4/5] simulate: {', '.join(names)}")
         runs, comparisons, sim_failures = _simulate_stage(design, raw, names, config_given, stage,
-                                                          write_data=not reference, progress=progress)
+                                                          write_data=not (reference or report_only),
+                                                          progress=progress)
         failures += sim_failures
         progress(f"      done ({time.perf_counter() - t0:.1f} s)")
 
@@ -256,10 +262,20 @@ def build(design: Design, raw: dict, out: str | Path, *, config_given: bool, ref
         from .report_figures import save_design_figures
 
         figs = save_design_figures(design, check, stage / "reports" / "figures")
+        if report_only and code is not None:
+            code = replace(code, link="", notes=[*code.notes, "Measured on a temporary copy; "
+                                                 "`vdva codegen --out DIR` writes the C."])
+            shutil.rmtree(stage / "codegen")
         inputs = ReportInputs(design=design, proofs=proofs, check=check, tuning=tuning, runs=runs,
                               comparisons=comparisons, code=code,
-                              design_figures={p.name: f"figures/{p.name}" for p in figs})
+                              design_figures={p.name: f"figures/{p.name}" for p in figs},
+                              derivations_link="derivations/README.md" if report_only
+                              else "../derivations/README.md")
         (stage / "reports" / "README.md").write_text(render_report(inputs))
+        if report_only:
+            for item in (stage / "reports").iterdir():
+                item.rename(stage / item.name)
+            (stage / "reports").rmdir()
         progress(f"      written ({time.perf_counter() - t0:.1f} s)")
         files = sorted(str(p.relative_to(stage)) for p in stage.rglob("*") if p.is_file())
     return BuildResult(out=Path(out), proofs_ok=proofs.verified, checks_ok=check.passed,

@@ -375,7 +375,8 @@ def _code_section(code: CodeSummary | None) -> list[str]:
     lines = ["## Generated code", ""]
     if code is None:
         return [*lines, "Not generated in this run."]
-    lines += [f"[{code.link}]({code.link}): prefix `{code.prefix}`, `casadi_real` = `{code.precision}`, "
+    where = f"[{code.link}]({code.link})" if code.link else "The generated C"
+    lines += [f"{where}: prefix `{code.prefix}`, `casadi_real` = `{code.precision}`, "
               f"{_g(code.rate)} Hz" + (" — **generated with --force despite failing checks**" if code.forced else "")
               + ".", "",
               "| metric | value |", "|---|---|",
