@@ -124,7 +124,8 @@ def test_nm_no_heap_and_every_global_prefixed(built, tmp_path):
     assert defined == {"vdva_init", "vdva_step"}
     assert not undefined & {"malloc", "calloc", "realloc", "free"}
     suffix = "f" if code.interface.precision == "float" else ""
-    assert undefined <= {f + suffix for f in ("atan", "cos", "fmax", "fmin", "fabs", "sin")}
+    assert undefined <= {f + suffix for f in ("atan", "cos", "fmax", "fmin", "fabs", "sin")} | {
+        "memcpy", "memset"}                       # a compiler may call these for struct copies
 
 
 def test_generation_is_deterministic_and_path_free(tmp_path):

@@ -190,6 +190,7 @@ _HELPER_RE = re.compile(r"^casadi_real (casadi_\w+)\(", re.M)
 _FLOAT_MATH = ("fabs", "fmax", "fmin", "atan2", "atan", "asin", "acos", "sinh", "cosh", "tanh",
                "sin", "cos", "tan", "sqrt", "exp", "log", "floor", "ceil", "pow", "fmod")
 _FLOAT_MATH_RE = re.compile(r"(?<![\w.])(" + "|".join(_FLOAT_MATH) + r")\(")
+_FLOAT_LITERAL_RE = re.compile(r"(?<![\w.])(\d+\.\d*(?:[eE][+-]?\d+)?|\d+[eE][+-]?\d+)(?![\w.])")
 
 
 def _cut(text: str, start: str, end: str) -> str:
@@ -232,8 +233,9 @@ def _casadi_section(fn: ca.Function, cg_prefix: str, precision: str) -> str:
     lines.insert(k, "  (void)iw; (void)w; (void)mem;")
     body = "\n".join(lines)
     code = head + "\n\n" + body
-    if precision == "float":
+    if precision == "float":      # single-precision functions and constants: no double left
         code = _FLOAT_MATH_RE.sub(r"\1f(", code)
+        code = _FLOAT_LITERAL_RE.sub(r"\1f", code)
     for leftover in ("CASADI_SYMBOL_EXPORT", "casadi_s0", "extern \"C\""):
         if leftover in code:
             raise RuntimeError(f"unexpected CasADi output: {leftover} left (CasADi {ca.__version__})")

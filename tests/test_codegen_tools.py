@@ -1,0 +1,235 @@
+"""Generated C under the tools a flight-code review uses: sanitizers, the Cortex-M4F
+cross compiler, CMake, and the compiled C controller in the closed loop.
+
+These need clang, arm-none-eabi-gcc (with newlib), cmake: without them they skip,
+or fail when ``CI`` is set.
+"""
+
+from __future__ import annotations
+
+import math
+import subprocess
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pytest
+from codegen_support import envelope_inputs, require_tool
+
+from vdva_design.closedloop import plant_function
+from vdva_design.codegen import generate, write_code
+from vdva_design.config import AXES, paper_design
+from vdva_design.controller import initial_state
+from vdva_design.cstep import STRICT_CFLAGS, CompiledStep, build_shared, make
+from vdva_design.rotors import embedded_parameters
+from vdva_design.scenarios import get_scenario, noise_samples, reference_values
+from vdva_design.simulate import scenario_design, simulate
+
+pytestmark = [pytest.mark.slow, pytest.mark.tools]
+
+DRIVER = Path(__file__).parent / "c" / "step_driver.c"
+ARM_FLAGS = "-mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard -Os"
+
+
+def _generated(tmp_path, precision):
+    code = generate(paper_design(), precision=precision, check=False)
+    folder = tmp_path / f"gen-{precision}"
+    write_code(code, folder)
+    return code, folder
+
+
+# --------------------------------------------------------------------------- sanitizers
+
+def _hostile_records(code, rng):
+    """Inputs for the sanitizers: envelope, NaN/±Inf per group and in every combination,
+    ±90° (and beyond) tilt, zero and negative thrust demand, extreme finite values."""
+    nxi = len(code.interface.state_names)
+    p0 = embedded_parameters(code.design)
+    rows = []
+
+    def add(y, r, xi, p=p0, kind=""):
+        rows.append((np.asarray(y, float), np.asarray(r, float), np.asarray(xi, float),
+                     np.asarray(p, float), kind))
+
+    Y, R, XI = envelope_inputs(rng, 3000, nxi)
+    for k in range(len(Y)):
+        add(Y[k], R[k], XI[k])
+    big = 1e30 if code.interface.precision == "float" else 1e300
+    for mask in range(1, 16):
+        for bad in (np.nan, np.inf, -np.inf):
+            y, r, xi, p = Y[mask].copy(), R[mask].copy(), XI[mask].copy(), p0.copy()
+            for g, arr in enumerate((y, r, xi, p)):
+                if mask >> g & 1:          # p: a step parameter (the rotor ones set bit 10)
+                    arr[rng.integers(arr.size - (3 if g == 3 else 0))] = bad
+            add(y, r, xi, p, kind=f"nan{mask}")
+    for tilt in (math.pi / 2, -math.pi / 2, math.pi, -math.pi, 1e3):
+        for i in (3, 4):
+            y = np.zeros(12)
+            y[i] = tilt
+            add(y, np.zeros(12), np.zeros(nxi))
+        y = np.zeros(12)
+        y[3] = y[4] = tilt
+        add(y, np.zeros(12), np.zeros(nxi))
+    for ddz in (-9.81, -9.81 * 0.9, -100.0, -1e6):          # thrust demand zero or below
+        r = np.zeros(12)
+        r[8] = ddz
+        add(np.zeros(12), r, np.zeros(nxi))
+    for scale in (big, -big):
+        add(np.full(12, scale), np.full(12, -scale), np.full(nxi, scale))
+    return rows
+
+
+def _run_driver(exe, rows, code):
+    nxi = len(code.interface.state_names)
+    blob = np.concatenate([np.concatenate([y, r, xi, p]) for y, r, xi, p, _ in rows]).astype("<f8")
+    res = subprocess.run([str(exe)], input=blob.tobytes(), capture_output=True, check=False)
+    width = code.interface.n_output + nxi + 1
+    out = np.frombuffer(res.stdout, dtype="<f8").reshape(-1, width)
+    return res, out
+
+
+@pytest.mark.parametrize("cc,precision", [("clang", "double"), ("clang", "float"), ("gcc", "double")])
+def test_sanitizers_report_nothing(tmp_path, cc, precision):
+    """ASan + UBSan (float-divide-by-zero, float-cast-overflow too) over hostile inputs:
+    no report; outputs finite; non-finite input groups flagged."""
+    cc = require_tool(cc)
+    code, folder = _generated(tmp_path, precision)
+    exe = tmp_path / "driver"
+    flags = (f"{STRICT_CFLAGS} -O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined,"
+             "float-divide-by-zero,float-cast-overflow -fno-sanitize-recover=all")
+    subprocess.run([cc, *flags.split(), f"-I{folder}", str(DRIVER), str(folder / "vdva.c"), "-lm",
+                    "-o", str(exe)], check=True, capture_output=True, text=True)
+    rows = _hostile_records(code, np.random.default_rng(11))
+    res, out = _run_driver(exe, rows, code)
+    stderr = res.stderr.decode()
+    assert res.returncode == 0, stderr
+    assert "runtime error" not in stderr and "AddressSanitizer" not in stderr, stderr
+    assert f"{len(rows)} records" in stderr
+    n_out = code.interface.n_output
+    assert np.isfinite(out[:, :n_out]).all()
+    status = out[:, -1].astype(np.int64)
+    for k, (*_, kind) in enumerate(rows):
+        if kind.startswith("nan"):
+            mask = int(kind[3:])
+            for g, bit in enumerate((1, 2, 4, 128)):
+                assert bool(status[k] & bit) == bool(mask >> g & 1), (kind, status[k])
+            assert np.isfinite(out[k]).all()
+
+
+# --------------------------------------------------------------------------- Cortex-M4F
+
+def test_cortex_m4f_build_without_warnings(tmp_path):
+    """arm-none-eabi-gcc, float: strict flags + -Wdouble-promotion, no warning, no software
+    double (no __aeabi_d*), no heap, bounded static stack; it links against newlib's libm."""
+    cc = require_tool("arm-none-eabi-gcc")
+    nm = require_tool("arm-none-eabi-nm")
+    code, folder = _generated(tmp_path, "float")
+    build = tmp_path / "arm"
+    flags = f"{STRICT_CFLAGS} {ARM_FLAGS} -Wdouble-promotion -ffunction-sections -fdata-sections -fstack-usage"
+    res = make(folder, "lib", build=build, cc=cc, cflags=flags, AR="arm-none-eabi-ar")
+    assert "warning" not in (res.stdout + res.stderr).lower()
+    syms = subprocess.run([nm, str(build / "libvdva.a")], check=True, capture_output=True,
+                          text=True).stdout
+    undefined = {line.split()[-1] for line in syms.splitlines() if " U " in line}
+    # <math.h> only, and memcpy/memset that GCC may emit for struct assignment
+    assert undefined <= {"atanf", "cosf", "fmaxf", "fminf", "fabsf", "memcpy", "memset"}, undefined
+    su = (build / "vdva.su").read_text()
+    step_line = next(line for line in su.splitlines() if ":vdva_step\t" in line)
+    stack = int(step_line.split("\t")[1])
+    assert "static" in step_line and stack < 2048, step_line
+    main = tmp_path / "main.c"
+    main.write_text('#include "vdva.h"\nint main(void) {\n  vdva_params p; vdva_state s;\n'
+                    '  vdva_measurement m = {0}; vdva_setpoint r = {0}; vdva_output o;\n'
+                    '  vdva_init(&p, &s);\n  return (int)vdva_step(&p, &s, &m, &r, &o);\n}\n')
+    subprocess.run([cc, *STRICT_CFLAGS.split(), *ARM_FLAGS.split(), "--specs=nosys.specs",
+                    "-Wl,--gc-sections", f"-I{folder}", str(main), str(build / "libvdva.a"), "-lm",
+                    "-o", str(tmp_path / "fw.elf")], check=True, capture_output=True, text=True)
+    # the double build compiles cleanly too (software double on this FPU: not recommended)
+    code_d, folder_d = _generated(tmp_path, "double")
+    res = make(folder_d, "lib", build=tmp_path / "arm-d", cc=cc, cflags=f"{STRICT_CFLAGS} {ARM_FLAGS}",
+               AR="arm-none-eabi-ar")
+    assert "warning" not in (res.stdout + res.stderr).lower()
+
+
+def test_cmake_builds_and_ctest_passes(tmp_path):
+    cmake = require_tool("cmake")
+    require_tool("ctest")
+    _, folder = _generated(tmp_path, "double")
+    build = tmp_path / "cmake-build"
+    subprocess.run([cmake, "-S", str(folder), "-B", str(build), f"-DCMAKE_C_FLAGS={STRICT_CFLAGS}"],
+                   check=True, capture_output=True, text=True)
+    subprocess.run([cmake, "--build", str(build)], check=True, capture_output=True, text=True)
+    res = subprocess.run(["ctest", "--test-dir", str(build), "--output-on-failure"],
+                         capture_output=True, text=True, check=False)
+    assert res.returncode == 0, res.stdout + res.stderr
+
+
+# --------------------------------------------------------------------------- in the loop
+
+def _period_function(design, scenario):
+    """RK4 of Eq. 3 over one controller period with the input held: (x, u, t) → x(t + T),
+    sub-stepped exactly as the simulator's sampled mode."""
+    plant = plant_function(design)
+    period = 1.0 / design.controller.rate
+    nsub = max(1, math.ceil(period / scenario.step - 1e-9))
+    hs = period / nsub
+    X, U, T = ca.SX.sym("x", 12), ca.SX.sym("u", 4), ca.SX.sym("t")
+
+    def f(x, t):
+        d = [ca.SX(0.0)] * 6
+        for dist in scenario.disturbances:
+            k = AXES.index(dist.axis)
+            d[k] = d[k] + ca.if_else(t > dist.start, dist.amplitude * ca.sin(dist.omega * t + dist.phase),
+                                     0.0)
+        return plant(x, U, ca.vertcat(*d))
+
+    x = X
+    for j in range(nsub):
+        t = T + j * hs
+        k1 = f(x, t)
+        k2 = f(x + 0.5 * hs * k1, t + 0.5 * hs)
+        k3 = f(x + 0.5 * hs * k2, t + 0.5 * hs)
+        k4 = f(x + hs * k3, t + hs)
+        x = x + (hs / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    return ca.Function("period", [X, U, T], [x]), period
+
+
+def test_compiled_c_in_the_loop_equals_sampled_mode(tmp_path):
+    """The paper's disturbed hover with the compiled C controller (ctypes) in the loop equals
+    the simulator's sampled mode to ≤ 1e-9, and rejects the disturbances as it does."""
+    require_tool("gcc")
+    scenario = get_scenario("paper-1-disturbed")
+    design = scenario_design(scenario)
+    code = generate(design, check=False, rotors=False)
+    write_code(code, tmp_path / "gen")
+    step = CompiledStep(build_shared(tmp_path / "gen", tmp_path / "build", cc="gcc"), code.interface)
+    F, period = _period_function(design, scenario)
+    n = round(scenario.duration / period)
+    t = np.arange(n + 1) * period
+    sampled = simulate(design, scenario, mode="sampled")
+    # the references the sampled mode fed its controller (its CasADi evaluation of the SymPy
+    # references differs from NumPy's by ~1e-13 near the Bézier ends, which the attitude
+    # loops' gains amplify to ~1e-9 in the torques): the comparison is of the controllers
+    refs = sampled.reference.T
+    np.testing.assert_allclose(refs, reference_values(scenario, t), rtol=0, atol=1e-10)
+    noise = noise_samples(scenario, n + 1)
+    x, xi = scenario.initial_state().astype(float), initial_state(design)
+    states, inputs = np.zeros((n + 1, 12)), np.zeros((n + 1, 4))
+    for k in range(n + 1):
+        states[k] = x
+        y = x + np.concatenate([noise[:, k], np.zeros(6)])
+        out, xi, _, _ = step(y, refs[:, k], xi)
+        inputs[k] = out
+        if k < n:
+            x = np.array(F(x, out, t[k])).ravel()
+    assert sampled.state.shape == states.shape
+    assert np.max(np.abs(states - sampled.state)) <= 1e-9
+    assert np.max(np.abs(inputs - sampled.inputs)) <= 1e-9
+    # rejection: after the disturbances start (t > 20 s) the late errors are those of the
+    # sampled mode and far below the PD baseline's (absorbers removed)
+    late = t > 30.0
+    pd = simulate(design.without_absorbers(), scenario, mode="sampled")
+    for i, axis in enumerate(("x", "y", "z")):
+        err_c = np.abs(states[late, i] - refs[3 * i, late]).max()
+        assert err_c == pytest.approx(np.abs(sampled.error(axis)[late]).max(), abs=1e-9)
+        assert err_c < 0.1 * np.abs(pd.error(axis)[late]).max(), axis
