@@ -123,9 +123,10 @@ def test_cortex_m4f_build_without_warnings(tmp_path):
     double (no __aeabi_d*), no heap, bounded static stack; it links against newlib's libm."""
     cc = require_tool("arm-none-eabi-gcc")
     nm = require_tool("arm-none-eabi-nm")
-    code, folder = _generated(tmp_path, "float")
+    _, folder = _generated(tmp_path, "float")
     build = tmp_path / "arm"
-    flags = f"{STRICT_CFLAGS} {ARM_FLAGS} -Wdouble-promotion -ffunction-sections -fdata-sections -fstack-usage"
+    flags = (f"{STRICT_CFLAGS} {ARM_FLAGS} -Wdouble-promotion -ffunction-sections -fdata-sections "
+             "-fstack-usage")
     res = make(folder, "lib", build=build, cc=cc, cflags=flags, AR="arm-none-eabi-ar")
     assert "warning" not in (res.stdout + res.stderr).lower()
     syms = subprocess.run([nm, str(build / "libvdva.a")], check=True, capture_output=True,
@@ -145,7 +146,7 @@ def test_cortex_m4f_build_without_warnings(tmp_path):
                     "-Wl,--gc-sections", f"-I{folder}", str(main), str(build / "libvdva.a"), "-lm",
                     "-o", str(tmp_path / "fw.elf")], check=True, capture_output=True, text=True)
     # the double build compiles cleanly too (software double on this FPU: not recommended)
-    code_d, folder_d = _generated(tmp_path, "double")
+    _, folder_d = _generated(tmp_path, "double")
     res = make(folder_d, "lib", build=tmp_path / "arm-d", cc=cc, cflags=f"{STRICT_CFLAGS} {ARM_FLAGS}",
                AR="arm-none-eabi-ar")
     assert "warning" not in (res.stdout + res.stderr).lower()
