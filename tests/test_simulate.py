@@ -37,8 +37,8 @@ def _rhs_numpy(f):
     buf.set_res(0, memoryview(out))
 
     def rhs(t, x):
-        # neither the trigger nor the buffer own the other or ``f``: keep all alive
-        assert f is not None and buf is not None
+        # the buffer holds raw pointers and owns nothing: keep f, buf and nb alive
+        assert f is not None and buf is not None and nb is not None
         xb[:] = x
         tb[0] = t
         trigger()
@@ -277,3 +277,36 @@ def test_falls_back_to_the_vm_without_a_compiler(monkeypatch):
     with pytest.raises(RuntimeError, match="no C compiler"):
         closed_loop(paper_design(), s, backend="c")
     assert simulate(paper_design(), s).backend == "vm"
+
+
+# --------------------------------------------------------------------------- design variants
+
+def test_zero_feedforward_attitude_reference_in_both_modes():
+    s = get_scenario("paper-1", duration=12.0)
+    d = scenario_design(s)
+    d = replace(d, controller=replace(d.controller, attitude_reference="none"))
+    cont = simulate(d, s)
+    samp = simulate(d, s, "sampled")
+    assert cont.controller_state.shape[1] == 12             # no filter states
+    # without the filter the loops track θ*, φ* of Eqs. 15–16 themselves
+    assert np.array_equal(cont.pose_ref[:, 3], cont.attitude_star[:, 1])
+    assert abs(cont.pose[-1, 0] - 5.0) < 0.05 and abs(samp.pose[-1, 0] - 5.0) < 0.05
+    assert np.abs(cont.pose - samp.pose).max() < 5e-3
+
+
+def test_two_absorbers_on_one_axis_reject_both_frequencies():
+    from vdva_design.config import Absorber
+
+    base = paper_design()
+    m = base.vehicle.mass
+    z2 = replace(base.axes["z"], absorbers=(Absorber(10.0, m / 2), Absorber(20.0, m / 2)))
+    d = base.with_axes({**base.axes, "z": z2})
+    s = replace(get_scenario("paper-1", duration=14.0),
+                disturbances=(Disturbance("z", 1.0, 10.0, 2.0), Disturbance("z", 1.0, 20.0, 2.0)),
+                metrics_window=(10.0, 14.0))
+    on = simulate(d, s)
+    off = simulate(d, replace(s, absorbers=False))
+    m_on = compute_metrics(on, baseline=off)
+    assert on.controller_state.shape[1] == 14 + 4
+    assert m_on.axes["z"].attenuation_db[10.0] > 40.0
+    assert m_on.axes["z"].attenuation_db[20.0] > 40.0

@@ -97,12 +97,17 @@ def _scenario_signals(scenario: Scenario, t):
     """References r(t) (12) and disturbances d(t) (6) as CasADi expressions of ``t``."""
     memo: dict = {}
     r = ca.vertcat(*[to_casadi(e, {TIME: t}, _memo=memo) for e in reference_expressions(scenario)])
+    return r, _disturbances(scenario, t)
+
+
+def _disturbances(scenario: Scenario, t):
+    """(f_x, f_y, f_z, τ_φd, τ_θd, τ_ψd) at ``t`` as CasADi expressions (N, N·m)."""
     d = [ca.SX(0.0)] * 6
     for dist in scenario.disturbances:
         k = AXES.index(dist.axis)
         d[k] = d[k] + ca.if_else(t > dist.start,
                                  dist.amplitude * ca.sin(dist.omega * t + dist.phase), 0.0)
-    return r, ca.vertcat(*d)
+    return ca.vertcat(*d)
 
 
 def plant_function(design: Design) -> ca.Function:
@@ -232,9 +237,9 @@ def step_function(design: Design, scenario: Scenario, mode: str = "continuous") 
 
         ctrl = discrete_step(design)
         outs, xi_next, status = ctrl(y, r0, X[12:], step_parameters(design))
-        xp, tp = ca.SX.sym("xp", 12), ca.SX.sym("tp")
-        _, dp = _scenario_signals(scenario, tp)
-        prhs = ca.Function("prhs", [xp, tp], [plant(xp, outs, dp)])
+        def prhs(xp, tp):   # plant with the inputs held (zero-order hold)
+            return plant(xp, outs, _disturbances(scenario, tp))
+
         hs = h / nsub
         xk = X[:12]
         for j in range(nsub):
@@ -415,9 +420,9 @@ class ClosedLoop:
         nx, na = self.nx, len(AUX_NAMES)
         x = np.empty((m + 1, nx))
         x[0] = x0
-        out = np.zeros((m, 4))
-        aux = np.zeros((m, na))
-        status = np.zeros(m)
+        out = np.empty((m, 4))          # every row is written by the loop
+        aux = np.empty((m, na))
+        status = np.empty(m)
         if noise is not None:
             noise = np.ascontiguousarray(noise, dtype=float)
         if not (np.all(np.isfinite(x0)) and max(abs(x0[3]), abs(x0[4])) < math.pi / 2):
@@ -475,6 +480,7 @@ def _load_c(lib: Path):
 
 
 _MEMO: dict = {}
+_MEMO_SIZE = 32
 
 
 def closed_loop(design: Design, scenario: Scenario, mode: str = "continuous", *,
@@ -498,9 +504,7 @@ def closed_loop(design: Design, scenario: Scenario, mode: str = "continuous", *,
     """
     if backend not in ("auto", "c", "vm"):
         raise ValueError(f"backend must be 'auto', 'c' or 'vm', got {backend!r}")
-    from .config import design_to_toml
-
-    key = (design_to_toml(design), repr(scenario), mode, backend)
+    key = (repr(design), repr(scenario), mode, backend)    # frozen dataclasses: exact reprs
     if key in _MEMO:
         return _MEMO[key]
     step = step_function(design, scenario, mode)
@@ -516,5 +520,7 @@ def closed_loop(design: Design, scenario: Scenario, mode: str = "continuous", *,
             lib, hit = _compile(_c_source(step), compiler)
             loop.backend, loop.library, loop.cache_hit = "c", lib, hit
             loop._run_c = _load_c(lib)
+    if len(_MEMO) >= _MEMO_SIZE:
+        _MEMO.pop(next(iter(_MEMO)))
     _MEMO[key] = loop
     return loop

@@ -354,15 +354,20 @@ class Scenario:
 
     def initial_state(self) -> np.ndarray:
         """The plant state (pose, rates) at t = 0, 12 entries."""
-        if self.initial_pose is not None:
-            pose = list(self.initial_pose)
-        else:
-            r = reference_values(self, [0.0])[:, 0]
-            pose = [r[0], r[3], r[6], 0.0, 0.0, r[9]]
-        return np.array([*pose, *self.initial_rates], dtype=float)
+        return np.array(_initial_state(self))
 
 
 # --------------------------------------------------------------------------- evaluation
+
+@lru_cache(maxsize=64)
+def _initial_state(scenario: Scenario) -> tuple[float, ...]:
+    if scenario.initial_pose is not None:
+        pose = [float(v) for v in scenario.initial_pose]
+    else:
+        r = reference_values(scenario, [0.0])[:, 0]
+        pose = [float(r[0]), float(r[3]), float(r[6]), 0.0, 0.0, float(r[9])]
+    return (*pose, *(float(v) for v in scenario.initial_rates))
+
 
 @lru_cache(maxsize=64)
 def reference_expressions(scenario: Scenario) -> tuple[sp.Expr, ...]:

@@ -36,6 +36,7 @@ TRAJECTORY_COLUMNS = ("t", *AXES, *(f"{a}_ref" for a in AXES), *OUTPUT_NAMES,
                       "phi_star", "theta_star")
 
 _AUX = {name: k for k, name in enumerate(AUX_NAMES)}
+_POSE_REF = [_AUX[f"{a}_ref"] for a in AXES]
 
 
 @dataclass
@@ -212,10 +213,8 @@ def simulate(design: Design, scenario: Scenario, mode: str = "continuous", *,
     result = SimulationResult(
         t=t[:m], state=run.x[:, :12], controller_state=run.x[:, 12:], inputs=run.out,
         reference=aux[:, :12],
-        pose_ref=np.column_stack([aux[:, _AUX["x_ref"]], aux[:, _AUX["y_ref"]],
-                                  aux[:, _AUX["z_ref"]], aux[:, _AUX["phi_ref"]],
-                                  aux[:, _AUX["theta_ref"]], aux[:, _AUX["psi_ref"]]]),
-        attitude_star=aux[:, [_AUX["theta_star"], _AUX["phi_star"]]],
+        pose_ref=aux[:, _POSE_REF],
+        attitude_star=aux[:, _AUX["theta_star"]:_AUX["phi_star"] + 1],
         virtual_control=aux[:, _AUX["v_x"]:_AUX["v_psi"] + 1],
         disturbance=aux[:, _AUX["f_x"]:_AUX["tau_psi_d"] + 1],
         noise=np.zeros((m, 6)) if noise is None else noise[:m],

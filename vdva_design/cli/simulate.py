@@ -84,6 +84,9 @@ def command(config, scenario_name, mode, out, duration, step, baseline, plots, b
             raise ConfigError(name, f"must be a finite number > 0, got {value:g}")
     scenario = get_scenario(scenario_name, raw, duration=duration, step=step)
     design = scenario_design(scenario, design if config is not None else None)
+    if config is not None and scenario.design not in (None, design.name):
+        click.echo(f"note: scenario {scenario.name} names design {scenario.design!r}; "
+                   f"running CONFIG's design {design.name!r}", err=True)
     out = Path(out) if out else Path("vdva-out", "simulate", f"{scenario.name}-{mode}")
 
     failure = None
