@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from vdva_design import closedloop
-from vdva_design.closedloop import continuous_rhs, find_compiler
+from vdva_design.closedloop import find_compiler, numpy_rhs
 from vdva_design.scenarios import get_scenario
 from vdva_design.simulate import scenario_design, simulate
 
@@ -193,26 +193,6 @@ def _plain_c(design, workdir: Path):
     return run
 
 
-def _numpy_rhs(design, scenario):
-    f = continuous_rhs(design, scenario)
-    buf, trigger = f.buffer()
-    xb, tb, nb = np.zeros(f.size1_in(0)), np.zeros(1), np.zeros(6)
-    out = np.zeros(f.size1_out(0))
-    for k, arr in enumerate((xb, tb, nb)):
-        buf.set_arg(k, memoryview(arr))
-    buf.set_res(0, memoryview(out))
-    keep = (f, buf, nb)    # the buffer holds raw pointers: keep its owners alive
-
-    def rhs(t, x):
-        assert keep
-        xb[:] = x
-        tb[0] = t
-        trigger()
-        return out.copy()
-
-    return rhs
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="skip python-control and solve_ivp")
@@ -276,7 +256,7 @@ def main(argv=None) -> int:
     if not args.quick:
         from scipy.integrate import solve_ivp
 
-        rhs = _numpy_rhs(design, scenario)
+        rhs = numpy_rhs(design, scenario)
         t_eval = res.t
         t0 = time.perf_counter()
         sol = solve_ivp(rhs, (0.0, scenario.duration), x_ref[0], method="RK45", max_step=h,

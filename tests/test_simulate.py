@@ -19,33 +19,17 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from vdva_design import closedloop
-from vdva_design.closedloop import closed_loop, continuous_rhs, plant_function, step_function
+from vdva_design.closedloop import (
+    closed_loop,
+    continuous_rhs,
+    numpy_rhs,
+    plant_function,
+    step_function,
+)
 from vdva_design.config import ConfigError, paper_design
 from vdva_design.metrics import attenuation_db, compute_metrics, harmonic_amplitudes
 from vdva_design.scenarios import Disturbance, Noise, get_scenario
 from vdva_design.simulate import SimulationError, scenario_design, simulate
-
-
-def _rhs_numpy(f):
-    """Fast repeated evaluation of a CasADi function of (x, t, n) through its buffer."""
-    buf, trigger = f.buffer()
-    xb, tb, nb = np.zeros(f.size1_in(0)), np.zeros(1), np.zeros(6)
-    out = np.zeros(f.size1_out(0))
-    buf.set_arg(0, memoryview(xb))
-    buf.set_arg(1, memoryview(tb))
-    buf.set_arg(2, memoryview(nb))
-    buf.set_res(0, memoryview(out))
-
-    def rhs(t, x):
-        # the buffer holds raw pointers and owns nothing: keep f, buf and nb alive
-        assert f is not None and buf is not None and nb is not None
-        xb[:] = x
-        tb[0] = t
-        trigger()
-        return out.copy()
-
-    return rhs
-
 
 # --------------------------------------------------------------------------- independent cross-checks
 
@@ -109,7 +93,7 @@ def test_rk4_agrees_with_dop853():
     i0 = round(25.0 / s.step)
     i1 = i0 + round(5.0 / s.step)
     x = np.hstack([res.state, res.controller_state])
-    sol = solve_ivp(_rhs_numpy(continuous_rhs(d, s)), (res.t[i0], res.t[i1]), x[i0],
+    sol = solve_ivp(numpy_rhs(d, s), (res.t[i0], res.t[i1]), x[i0],
                     method="DOP853", rtol=1e-10, atol=1e-12, t_eval=res.t[i0:i1 + 1])
     assert sol.success
     err = np.abs(sol.y.T - x[i0:i1 + 1])

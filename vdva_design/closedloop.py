@@ -70,6 +70,7 @@ __all__ = [
     "closed_loop",
     "continuous_rhs",
     "find_compiler",
+    "numpy_rhs",
     "plant_function",
     "step_function",
 ]
@@ -177,6 +178,40 @@ def continuous_rhs(design: Design, scenario: Scenario) -> ca.Function:
                                      r, xs[12:])
     return ca.Function("vdva_rhs", [xs, ts, ns], [ca.vertcat(plant(xs[:12], u, d), xi_dot)],
                        ["x", "t", "n"], ["xdot"])
+
+
+def numpy_rhs(design: Design, scenario: Scenario):
+    """The continuous closed loop as a fast NumPy callable ``f(t, x) -> ẋ`` (no noise).
+
+    For SciPy's ``solve_ivp`` and other integrators: the CasADi function of
+    :func:`continuous_rhs` evaluated through a preallocated buffer.
+
+    Examples
+    --------
+    >>> from vdva_design.config import paper_design
+    >>> from vdva_design.scenarios import get_scenario
+    >>> f = numpy_rhs(paper_design(), get_scenario("paper-1"))
+    >>> x = np.zeros(28); x[5] = 0.5
+    >>> float(f(0.0, x)[8])          # hover thrust: no vertical acceleration
+    0.0
+    """
+    fun = continuous_rhs(design, scenario)
+    buf, trigger = fun.buffer()
+    xb, tb, nb = np.zeros(fun.size1_in(0)), np.zeros(1), np.zeros(6)
+    out = np.zeros(fun.size1_out(0))
+    for k, arr in enumerate((xb, tb, nb)):
+        buf.set_arg(k, memoryview(arr))
+    buf.set_res(0, memoryview(out))
+    owners = (fun, buf, xb, tb, nb, out)    # the buffer holds raw pointers into these
+
+    def rhs(t, x):
+        assert owners
+        xb[:] = x
+        tb[0] = t
+        trigger()
+        return out.copy()
+
+    return rhs
 
 
 def _rk4(f, x, t, h):
