@@ -223,3 +223,17 @@ def test_unknown_scenario_and_bad_overrides():
         get_scenario("paper-1", duration=0.5, step=1.0)
     with pytest.raises(ConfigError):
         validate_scenario(replace(PRESETS["paper-1"], duration=math.inf))
+
+
+def test_module_docstring_toml_example_parses():
+    import tomllib
+
+    from vdva_design import scenarios
+
+    doc = scenarios.__doc__
+    block = doc[doc.index("[scenarios.gusty-hover]"):doc.index("Examples\n")]
+    block = "\n".join(line.removeprefix("    ") for line in block.splitlines())
+    sc = scenarios_from_config(tomllib.loads(block))["gusty-hover"]
+    assert sc.design is None and sc.window() == (25.0, 30.0)
+    assert sc.description.startswith("based on paper-1")
+    assert [d.omega for d in sc.disturbances] == [7.0, 40.0]

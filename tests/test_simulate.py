@@ -224,6 +224,17 @@ def test_divergence_stops_with_the_time():
     assert np.all(np.abs(err.result.pose[:, 3]) < math.pi / 2)
 
 
+@pytest.mark.parametrize("mode", ["continuous", "sampled"])
+def test_non_finite_state_stops_with_the_time(mode):
+    s = replace(get_scenario("paper-1", duration=3.0),
+                disturbances=(Disturbance("x", 1e308, 1e-3, 1.0, math.pi / 2),))
+    with pytest.raises(SimulationError) as info:
+        simulate(scenario_design(s), s, mode)
+    assert info.value.time == pytest.approx(1.001)
+    assert "non-finite state (dx)" in info.value.reason
+    assert np.all(np.isfinite(info.value.result.state))
+
+
 def test_bad_input():
     d = paper_design()
     with pytest.raises(ConfigError):

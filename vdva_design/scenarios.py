@@ -12,6 +12,22 @@ References are piecewise, built from :class:`Constant`, :class:`Bezier` (Eqs.
 :class:`Lissajous` (Table 2) segments. Their first and second derivatives are
 derived by SymPy from the position expressions, never typed by hand.
 
+A user's scenario is a ``[scenarios.NAME]`` table of the CONFIG (see
+:func:`scenario_from_dict`), e.g.::
+
+    [scenarios.gusty-hover]
+    base = "paper-1"              # start from a preset (optional)
+    design = "config"             # run CONFIG's design (or a preset: "paper", "paper-2")
+    duration = 30.0               # s
+    step = 0.001                  # s, RK4 step
+    metrics_window = [25.0, 30.0] # s
+    references.z = [{kind = "bezier", initial = 0.0, final = 5.0, t1 = 1.0, t2 = 6.0}]
+    references.psi = [{kind = "constant", value = 0.0},
+                      {kind = "cosine", amplitude = 0.2, omega = 0.5, start = 10.0}]
+    disturbances = [{axis = "x", amplitude = 0.5, omega = 7.0, start = 12.0},
+                    {axis = "psi", amplitude = 0.2, omega = 40.0, start = 15.0, phase = 0.0}]
+    noise = {amplitude = 0.01, axes = ["phi", "theta"], seed = 1}
+
 Examples
 --------
 >>> s = get_scenario("paper-2.3")
@@ -633,8 +649,10 @@ def scenario_from_dict(name: str, data: Mapping[str, Any], *,
             raise ConfigError(f"{w}.base", f"unknown scenario {data['base']!r}; "
                               f"presets: {', '.join(PRESETS)}")
         base = PRESETS[data["base"]]
-    base = base or Scenario(name=name, design=None)
     changes: dict[str, Any] = {"name": name}
+    if "base" in data:
+        changes["description"] = f"based on {data['base']}: {base.description}"
+    base = base or Scenario(name=name, design=None)
     for key in ("description", "design", "absorbers", "duration", "step"):
         if key in data:
             changes[key] = data[key]

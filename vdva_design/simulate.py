@@ -13,6 +13,7 @@ True
 
 from __future__ import annotations
 
+import io
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -117,6 +118,16 @@ class SimulationResult:
         """The :data:`TRAJECTORY_COLUMNS` as an (n, 21) array."""
         return np.column_stack([self.t, self.pose, self.pose_ref, self.inputs,
                                 self.attitude_star[:, 1], self.attitude_star[:, 0]])
+
+    def to_csv(self) -> str:
+        """``trajectory.csv``: a header of :data:`TRAJECTORY_COLUMNS`, one row per time.
+
+        SI units (s, m, rad, N, N·m), 10 significant digits, ``\\n`` line ends.
+        """
+        buf = io.StringIO()
+        np.savetxt(buf, self.trajectory_table(), delimiter=",", fmt="%.10g",
+                   header=",".join(TRAJECTORY_COLUMNS), comments="")
+        return buf.getvalue()
 
 
 class SimulationError(RuntimeError):

@@ -9,7 +9,6 @@ where and why), 2 on bad input (nothing written).
 
 from __future__ import annotations
 
-import io
 import json
 from dataclasses import replace
 from pathlib import Path
@@ -23,12 +22,8 @@ __all__ = ["command"]
 
 
 def _csv(result) -> str:
-    from ..simulate import TRAJECTORY_COLUMNS
-
-    buf = io.StringIO()
-    np.savetxt(buf, result.trajectory_table(), delimiter=",", fmt="%.10g",
-               header=",".join(TRAJECTORY_COLUMNS), comments="")
-    return buf.getvalue()
+    """``trajectory.csv`` text of a result (kept for ``vdva build``)."""
+    return result.to_csv()
 
 
 def _list(raw) -> None:
