@@ -81,7 +81,7 @@ def _design_lines(design: Design) -> list[str]:
     return lines
 
 
-def render_derivations(result: DesignProofs, *, command: str = "vdva derive") -> dict[str, str]:
+def render_derivations(result: DesignProofs) -> dict[str, str]:
     """All Markdown files of the derivations: ``README.md`` (index) and one file a proof.
 
     Returns
@@ -104,7 +104,8 @@ def render_derivations(result: DesignProofs, *, command: str = "vdva derive") ->
              "$e = i - i^*$; $\\Omega_k^2 = k_{a,k}/m_{a,k}$ (Eq. 6).",
              "- Proofs 2–6 are symbolic for all positive parameters (and distinct absorber "
              "frequencies) where stated; each also evaluates the design's own numbers exactly.",
-             f"- Regenerate with `{command}`.", ""]
+             "- Written by `vdva derive` (and by `vdva build`, which regenerates the repository's "
+             "copy with `vdva build --reference --out .`).", ""]
     files = {"README.md": "\n".join(index)}
     for key, (fname, heading) in PROOF_FILES.items():
         proofs = result.by_key(key)

@@ -41,11 +41,6 @@ PAPER_SCENARIOS = ("paper-1", "paper-1-disturbed", "paper-2.1", "paper-2.3", "pa
 REFERENCE_COMMAND = "vdva build --reference --out ."
 
 
-def reference_command() -> str:
-    """The documented command that regenerates ``derivations/``, ``codegen/``, ``reports/``."""
-    return REFERENCE_COMMAND
-
-
 @dataclass
 class BuildResult:
     """What a build produced and whether everything holds."""
@@ -236,7 +231,7 @@ def build(design: Design, raw: dict, out: str | Path, *, config_given: bool, ref
         progress("[2/5] derive: symbolic proofs")
         proofs = prove_design(design)
         (stage / "derivations").mkdir()
-        for name, text in render_derivations(proofs, command=REFERENCE_COMMAND).items():
+        for name, text in render_derivations(proofs).items():
             (stage / "derivations" / name).write_text(text)
         failures += [f"proof {p.key}" + (f" [{p.axis}]" if p.axis else "") + f": {p.reason}"
                      for p in proofs.failures()]

@@ -1,0 +1,146 @@
+"""`vdva build` and `vdva report`: the main job end to end, reproducibility, interruption."""
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from vdva_design.checks import check_design
+from vdva_design.cli import main
+from vdva_design.config import AXES, paper_design
+from vdva_design.report import _g
+
+ROOT = Path(__file__).resolve().parents[1]
+REFERENCE = ("derivations", "codegen", "reports")
+TEXT_SUFFIXES = {".md", ".c", ".h", ".txt", ".toml", ".json", ".csv", ""}
+
+
+def _text_files(folder: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*"))
+            if p.is_file() and p.suffix in TEXT_SUFFIXES}
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    out = tmp_path_factory.mktemp("build") / "vdva-out"
+    result = CliRunner().invoke(main, ["build", "--out", str(out)])
+    return result, out
+
+
+def test_build_exit_0_and_summary(built):
+    result, out = built
+    assert result.exit_code == 0, result.output
+    assert "every proof and check holds" in result.output
+    for stage in ("[1/5]", "[2/5]", "[3/5]", "[4/5]", "[5/5]"):
+        assert stage in result.output
+    for folder in ("derivations", "codegen", "reports", "design", "simulations"):
+        assert (out / folder).is_dir(), folder
+    assert (out / "simulations" / "paper-1-disturbed" / "trajectory.csv").is_file()
+
+
+def test_report_figures_all_exist(built):
+    _, out = built
+    report = (out / "reports" / "README.md").read_text()
+    links = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", report)
+    assert len(links) >= 3 + 5 * 4
+    for link in links:
+        assert (out / "reports" / link).is_file(), link
+    for link in re.findall(r"\]\((\.\./[^)#]+)\)", report):
+        assert (out / "reports" / link).resolve().exists(), link
+
+
+def test_verdict_table_matches_design_check(built):
+    _, out = built
+    report = (out / "reports" / "README.md").read_text()
+    chk = check_design(paper_design())
+    rows = {line.split("|")[1].strip(): line for line in report.splitlines()
+            if line.startswith("| ") and "stable (ρ" in line}
+    names = {"x": "x", "y": "y", "z": "z", "phi": "φ", "theta": "θ", "psi": "ψ"}
+    for a in AXES:
+        c = chk.axes[a]
+        cells = [x.strip() for x in rows[names[a]].split("|")[1:-1]]
+        assert cells[1] == ("yes" if c.hurwitz_numeric and c.hurwitz_symbolic else "**NO**")
+        assert cells[2] == _g(c.decay_rate)
+        assert cells[5] == f"{_g(c.margins.phase_margin)}°"
+        assert cells[9].startswith("stable" if c.sampled_stable else "**UNSTABLE**")
+
+
+def test_committed_reference_artifacts_are_current(built):
+    """derivations/, codegen/ and reports/ are what `vdva build --reference --out .` writes now."""
+    _, out = built
+    for folder in REFERENCE:
+        fresh, committed = _text_files(out / folder), _text_files(ROOT / folder)
+        assert sorted(fresh) == sorted(committed), folder
+        stale = [name for name in fresh if fresh[name] != committed[name]]
+        assert not stale, f"{folder}: stale {stale}; regenerate with `vdva build --reference --out .`"
+        pngs = sorted(p.relative_to(out / folder) for p in (out / folder).rglob("*.png"))
+        assert pngs == sorted(p.relative_to(ROOT / folder) for p in (ROOT / folder).rglob("*.png"))
+
+
+@pytest.mark.slow
+def test_build_twice_is_byte_identical(built, tmp_path):
+    _, out = built
+    again = tmp_path / "again"
+    result = CliRunner().invoke(main, ["build", "--out", str(again)])
+    assert result.exit_code == 0, result.output
+    assert _text_files(out) == _text_files(again)
+
+
+def test_bad_config_exit_2_nothing_written(tmp_path):
+    cfg = tmp_path / "bad.toml"
+    cfg.write_text("[axes.z]\nbeta0 = -100.0\nbeta1 = 10.0\n")
+    out = tmp_path / "out"
+    result = CliRunner().invoke(main, ["build", str(cfg), "--out", str(out)])
+    assert result.exit_code == 2
+    assert "axes.z.beta0" in result.output
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.toml"]
+
+
+def test_unknown_build_scenario_exit_2(tmp_path):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text('[build]\nscenarios = ["no-such-scenario"]\n')
+    result = CliRunner().invoke(main, ["build", str(cfg), "--out", str(tmp_path / "o")])
+    assert result.exit_code == 2
+    assert "no-such-scenario" in result.output
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.slow
+def test_sigint_leaves_nothing_half_written_then_build_completes(tmp_path):
+    out = tmp_path / "vdva-out"
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    proc = subprocess.Popen([sys.executable, "-m", "vdva_design", "build", "--out", str(out)],
+                            cwd=tmp_path, stderr=subprocess.PIPE, text=True, env=env)
+    # interrupt in the middle of the simulations
+    for line in proc.stderr:
+        if line.startswith("[4/5]"):
+            break
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGINT)
+    proc.communicate(timeout=120)
+    assert proc.returncode != 0
+    assert not out.exists() or not any(out.rglob("*"))
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
+    result = CliRunner().invoke(main, ["build", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    assert (out / "reports" / "README.md").is_file()
+
+
+def test_report_command_writes_report_with_its_derivations(tmp_path):
+    cfg = tmp_path / "quick.toml"
+    cfg.write_text('[build]\nscenarios = ["paper-1-disturbed"]\n')
+    out = tmp_path / "rep"
+    result = CliRunner().invoke(main, ["report", str(cfg), "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    text = (out / "README.md").read_text()
+    assert text.startswith("# Stability report")
+    assert "(derivations/README.md)" in text and (out / "derivations" / "README.md").is_file()
+    for link in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text):
+        assert (out / link).is_file(), link
+    assert not (out / "codegen").exists()
