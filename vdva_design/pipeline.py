@@ -32,7 +32,7 @@ from .derivations import render_derivations
 from .proofs import prove_design
 from .report import CodeSummary, ReportInputs, ScenarioRun, render_report
 
-__all__ = ["PAPER_SCENARIOS", "BuildResult", "build", "configured_scenarios", "reference_command"]
+__all__ = ["PAPER_SCENARIOS", "REFERENCE_COMMAND", "BuildResult", "build", "configured_scenarios"]
 
 #: The paper's scenarios run by a build without CONFIG (2.2 is 2.3's absorbers-off baseline).
 PAPER_SCENARIOS = ("paper-1", "paper-1-disturbed", "paper-2.1", "paper-2.3", "paper-2.4")
