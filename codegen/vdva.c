@@ -1412,48 +1412,42 @@ static void vdva_params_get(const vdva_params *q, vdva_real *v) {
   v[58] = q->max_rotor_force;
 }
 
-static vdva_real vdva_state_get(const vdva_state *s, int i) {
-  switch (i) {
-    case 0: return s->eta_x_0;
-    case 1: return s->deta_x_0;
-    case 2: return s->eta_y_0;
-    case 3: return s->deta_y_0;
-    case 4: return s->eta_z_0;
-    case 5: return s->deta_z_0;
-    case 6: return s->eta_phi_0;
-    case 7: return s->deta_phi_0;
-    case 8: return s->eta_theta_0;
-    case 9: return s->deta_theta_0;
-    case 10: return s->eta_psi_0;
-    case 11: return s->deta_psi_0;
-    case 12: return s->phi_c;
-    case 13: return s->dphi_c;
-    case 14: return s->theta_c;
-    case 15: return s->dtheta_c;
-    default: return 0;
-  }
+static void vdva_state_get(const vdva_state *s, vdva_real *v) {
+  v[0] = s->eta_x_0;
+  v[1] = s->deta_x_0;
+  v[2] = s->eta_y_0;
+  v[3] = s->deta_y_0;
+  v[4] = s->eta_z_0;
+  v[5] = s->deta_z_0;
+  v[6] = s->eta_phi_0;
+  v[7] = s->deta_phi_0;
+  v[8] = s->eta_theta_0;
+  v[9] = s->deta_theta_0;
+  v[10] = s->eta_psi_0;
+  v[11] = s->deta_psi_0;
+  v[12] = s->phi_c;
+  v[13] = s->dphi_c;
+  v[14] = s->theta_c;
+  v[15] = s->dtheta_c;
 }
 
-static void vdva_state_set(vdva_state *s, int i, vdva_real v) {
-  switch (i) {
-    case 0: s->eta_x_0 = v; break;
-    case 1: s->deta_x_0 = v; break;
-    case 2: s->eta_y_0 = v; break;
-    case 3: s->deta_y_0 = v; break;
-    case 4: s->eta_z_0 = v; break;
-    case 5: s->deta_z_0 = v; break;
-    case 6: s->eta_phi_0 = v; break;
-    case 7: s->deta_phi_0 = v; break;
-    case 8: s->eta_theta_0 = v; break;
-    case 9: s->deta_theta_0 = v; break;
-    case 10: s->eta_psi_0 = v; break;
-    case 11: s->deta_psi_0 = v; break;
-    case 12: s->phi_c = v; break;
-    case 13: s->dphi_c = v; break;
-    case 14: s->theta_c = v; break;
-    case 15: s->dtheta_c = v; break;
-    default: break;
-  }
+static void vdva_state_set(vdva_state *s, const vdva_real *v) {
+  s->eta_x_0 = v[0];
+  s->deta_x_0 = v[1];
+  s->eta_y_0 = v[2];
+  s->deta_y_0 = v[3];
+  s->eta_z_0 = v[4];
+  s->deta_z_0 = v[5];
+  s->eta_phi_0 = v[6];
+  s->deta_phi_0 = v[7];
+  s->eta_theta_0 = v[8];
+  s->deta_theta_0 = v[9];
+  s->eta_psi_0 = v[10];
+  s->deta_psi_0 = v[11];
+  s->phi_c = v[12];
+  s->dphi_c = v[13];
+  s->theta_c = v[14];
+  s->dtheta_c = v[15];
 }
 
 void vdva_init(vdva_params *params, vdva_state *state) {
@@ -1475,7 +1469,7 @@ uint32_t vdva_step(const vdva_params *params, vdva_state *state, const vdva_meas
   vdva_measurement_get(meas, y);
   vdva_setpoint_get(setp, r);
   vdva_params_get(params, par);
-  for (i = 0; i < VDVA_N_STATE; ++i) xi[i] = vdva_state_get(state, i);
+  vdva_state_get(state, xi);
   arg[0] = y;
   arg[1] = r;
   arg[2] = xi;
@@ -1490,7 +1484,7 @@ uint32_t vdva_step(const vdva_params *params, vdva_state *state, const vdva_meas
   out->tau_theta = wrench[2];
   out->tau_psi = wrench[3];
   for (i = 0; i < 4; ++i) out->rotor_force[i] = forces[i];
-  for (i = 0; i < VDVA_N_STATE; ++i) vdva_state_set(state, i, xi_next[i]);
+  vdva_state_set(state, xi_next);
   (void)i;
   return (uint32_t)status;
 }

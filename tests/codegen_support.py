@@ -9,7 +9,9 @@ import numpy as np
 import pytest
 
 #: Relative error bound of the C step against the CasADi reference step, per precision:
-#: |c − ref| ≤ TOL · max(1, |ref|), element by element.
+#: |c − ref| ≤ TOL · max(1, |ref|), element by element; for the rotor forces, a sum of
+#: the wrench with factors up to 1/(4d) ≈ 16, |ref| is the sum of the magnitudes of its
+#: terms (see :func:`force_scale`), the scale of a floating-point sum.
 TOL = {"double": 1e-12, "float": 1e-4}
 
 
@@ -64,9 +66,19 @@ def reference(fn, Y, R, XI, p):
     return res[0], res[1].reshape(n, -1), res[2].ravel().astype(np.int64), forces
 
 
-def rel_err(got, want) -> float:
-    """max |got − want| / max(1, |want|) over all entries (0 for empty arrays)."""
+def force_scale(wrench, arm_length, drag_coefficient):
+    """Σ_j |M⁻¹_ij w_j| for each rotor force F_i = Σ_j M⁻¹_ij w_j of Eq. 1, rows of ``wrench``."""
+    w = np.abs(np.atleast_2d(wrench))
+    a, b = 0.5 / arm_length, 0.25 / drag_coefficient
+    q = 0.25 * w[:, 0]
+    return np.column_stack([q + a * w[:, 2] + b * w[:, 3], q + a * w[:, 1] + b * w[:, 3],
+                            q + a * w[:, 2] + b * w[:, 3], q + a * w[:, 1] + b * w[:, 3]])
+
+
+def rel_err(got, want, scale=None) -> float:
+    """max |got − want| / max(1, |scale|) over all entries (``scale`` defaults to ``want``)."""
     got, want = np.asarray(got, float), np.asarray(want, float)
     if got.size == 0:
         return 0.0
-    return float(np.max(np.abs(got - want) / np.maximum(1.0, np.abs(want))))
+    scale = want if scale is None else np.asarray(scale, float)
+    return float(np.max(np.abs(got - want) / np.maximum(1.0, np.abs(scale))))

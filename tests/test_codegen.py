@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from codegen_support import TOL, envelope_inputs, reference, rel_err, require_tool
+from codegen_support import TOL, envelope_inputs, force_scale, reference, rel_err, require_tool
 
 from vdva_design.cli import main
 from vdva_design.codegen import DesignRejected, generate, write_code
@@ -58,7 +58,7 @@ def test_equivalence_random_envelope(built, n):
     ref = reference(code.function, Y, R, XI, p)
     tol = TOL[code.interface.precision]
     errors = {"out": rel_err(out, ref[0]), "xi_next": rel_err(xi_next, ref[1]),
-              "forces": rel_err(forces, ref[3])}
+              "forces": rel_err(forces, ref[3], force_scale(ref[0], p[-3], p[-2]))}
     assert all(np.isfinite(a).all() for a in (out, xi_next, forces))
     assert max(errors.values()) <= tol, errors
     mismatched = np.count_nonzero(status != ref[2])

@@ -234,3 +234,19 @@ def test_compiled_c_in_the_loop_equals_sampled_mode(tmp_path):
         err_c = np.abs(states[late, i] - refs[3 * i, late]).max()
         assert err_c == pytest.approx(np.abs(sampled.error(axis)[late]).max(), abs=1e-9)
         assert err_c < 0.1 * np.abs(pd.error(axis)[late]).max(), axis
+
+
+# --------------------------------------------------------------------------- benchmark
+
+def test_benchmark_script_runs_and_hand_step_agrees():
+    """benchmarks/bench_codegen.py prints the side-by-side table; its hand-written step is
+    the same step (so the comparison is fair)."""
+    for tool in ("gcc", "valgrind", "callgrind_annotate", "arm-none-eabi-gcc"):
+        require_tool(tool)
+    script = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_codegen.py"
+    res = subprocess.run(["python3", str(script)], capture_output=True, text=True, check=False)
+    assert res.returncode == 0, res.stderr
+    err = float(res.stdout.split("max rel. error ")[1].split(",")[0])
+    assert err <= 1e-12 and "status mismatches 0 /" in res.stdout
+    for label in ("Cortex-M4F object .text", "stack of the step function", "host instructions per step"):
+        assert label in res.stdout

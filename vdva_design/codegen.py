@@ -330,7 +330,7 @@ def generate(design: Design, *, prefix: str = "vdva", precision: str | None = No
     files = {
         f"{prefix}.h": ctemplates.header(ctx),
         f"{prefix}.c": ctemplates.source(ctx, casadi_code),
-        f"{prefix}_test.c": ctemplates.test_program(ctx),
+        f"{prefix}_test.c": ctemplates.c_test_program(ctx),
         "Makefile": ctemplates.makefile(ctx),
         "CMakeLists.txt": ctemplates.cmakelists(ctx),
         "README.md": ctemplates.readme(ctx),

@@ -72,19 +72,22 @@ class CompiledStep:
         A shared library built from the generated folder (:func:`build_shared`).
     iface : CInterface
         :func:`vdva_design.codegen.interface` of the same generation.
+    symbol : str, optional
+        Another function with the step's signature to call (default ``<prefix>_step``),
+        e.g. a hand-written step linked into the same library.
 
     Calling it, ``step(y, r, xi, p=None)`` → ``(out, xi_next, status, forces)``: NumPy
     float64 arrays (out of 4, the wrench; forces of 4 or 0) and the status word.
     ``p=None`` uses the design's parameters from ``<prefix>_init``.
     """
 
-    def __init__(self, library: str | os.PathLike, iface):
+    def __init__(self, library: str | os.PathLike, iface, symbol: str | None = None):
         self.iface = iface
         self.library = Path(library)
         self._lib = ctypes.CDLL(str(self.library))
         self.dtype = np.float32 if iface.precision == "float" else np.float64
         ptr = ctypes.c_void_p
-        self._step = getattr(self._lib, f"{iface.prefix}_step")
+        self._step = getattr(self._lib, symbol or f"{iface.prefix}_step")
         self._step.argtypes = [ptr, ptr, ptr, ptr, ptr]
         self._step.restype = ctypes.c_uint32
         init = getattr(self._lib, f"{iface.prefix}_init")
