@@ -94,21 +94,42 @@ _VM_CHUNK = 500
 
 # --------------------------------------------------------------------------- CasADi pieces
 
-def _scenario_signals(scenario: Scenario, t):
-    """References r(t) (12) and disturbances d(t) (6) as CasADi expressions of ``t``."""
+def _references(scenario: Scenario, t):
+    """References r(t) (12) as CasADi expressions of ``t``."""
     memo: dict = {}
-    r = ca.vertcat(*[to_casadi(e, {TIME: t}, _memo=memo) for e in reference_expressions(scenario)])
-    return r, _disturbances(scenario, t)
+    return ca.vertcat(*[to_casadi(e, {TIME: t}, _memo=memo)
+                        for e in reference_expressions(scenario)])
+
+
+class _Disturbances:
+    """(f_x, f_y, f_z, τ_φd, τ_θd, τ_ψd) at t0 + δ (N, N·m) for numeric offsets δ.
+
+    sin and cos of Ω t0 + phase are computed once and shifted by the angle-addition
+    formula, so an RK4 step needs two trigonometric calls per disturbance, not three.
+    """
+
+    def __init__(self, scenario: Scenario, t0):
+        self.t0 = t0
+        self.items = [(AXES.index(d.axis), d, ca.sin(d.omega * t0 + d.phase),
+                       ca.cos(d.omega * t0 + d.phase)) for d in scenario.disturbances]
+
+    def at(self, delta: float = 0.0):
+        out = [ca.SX(0.0)] * 6
+        for k, dist, s0, c0 in self.items:
+            wave = s0 if delta == 0.0 else (s0 * math.cos(dist.omega * delta)
+                                            + c0 * math.sin(dist.omega * delta))
+            out[k] = out[k] + ca.if_else(self.t0 + delta > dist.start, dist.amplitude * wave, 0.0)
+        return ca.vertcat(*out)
 
 
 def _disturbances(scenario: Scenario, t):
-    """(f_x, f_y, f_z, τ_φd, τ_θd, τ_ψd) at ``t`` as CasADi expressions (N, N·m)."""
-    d = [ca.SX(0.0)] * 6
+    """The disturbances at ``t`` (directly, without the angle addition)."""
+    out = [ca.SX(0.0)] * 6
     for dist in scenario.disturbances:
         k = AXES.index(dist.axis)
-        d[k] = d[k] + ca.if_else(t > dist.start,
-                                 dist.amplitude * ca.sin(dist.omega * t + dist.phase), 0.0)
-    return ca.vertcat(*d)
+        out[k] = out[k] + ca.if_else(t > dist.start,
+                                     dist.amplitude * ca.sin(dist.omega * t + dist.phase), 0.0)
+    return ca.vertcat(*out)
 
 
 def plant_function(design: Design) -> ca.Function:
@@ -161,23 +182,30 @@ def _controller_parts(model, consts, y, r, xi):
     return outs, xi_dot, ca.vertcat(*v, theta_star, phi_star, phi_ref, theta_ref)
 
 
+def _loop_parts(design: Design):
+    model = build_controller(design.absorber_counts(),
+                             attitude_reference=design.controller.attitude_reference)
+    return model, design_substitutions(model, design), plant_function(design)
+
+
+def _xdot(parts, x, r, d, n):
+    """ẋ of the continuous closed loop at state ``x``, references ``r``, disturbances ``d``."""
+    model, consts, plant = parts
+    u, xi_dot, _ = _controller_parts(model, consts, x[:12] + ca.vertcat(n, ca.SX.zeros(6)), r,
+                                     x[12:])
+    return ca.vertcat(plant(x[:12], u, d), xi_dot)
+
+
 def continuous_rhs(design: Design, scenario: Scenario) -> ca.Function:
     """The continuous closed loop ẋ = f(x, t, n) (plant Eq. 3 + controller Eqs. 13–16).
 
     ``x``: plant state (12) then controller state; ``t``: time, s; ``n``: noise on
     the measured pose (6). What :func:`step_function` integrates in continuous mode.
     """
-    model = build_controller(design.absorber_counts(),
-                             attitude_reference=design.controller.attitude_reference)
-    consts = design_substitutions(model, design)
-    plant = plant_function(design)
-    nxi = len(model.xi)
-    xs, ts, ns = ca.SX.sym("x", 12 + nxi), ca.SX.sym("t"), ca.SX.sym("n", 6)
-    r, d = _scenario_signals(scenario, ts)
-    u, xi_dot, _ = _controller_parts(model, consts, xs[:12] + ca.vertcat(ns, ca.SX.zeros(6)),
-                                     r, xs[12:])
-    return ca.Function("vdva_rhs", [xs, ts, ns], [ca.vertcat(plant(xs[:12], u, d), xi_dot)],
-                       ["x", "t", "n"], ["xdot"])
+    parts = _loop_parts(design)
+    xs, ts, ns = ca.SX.sym("x", 12 + len(parts[0].xi)), ca.SX.sym("t"), ca.SX.sym("n", 6)
+    xdot = _xdot(parts, xs, _references(scenario, ts), _disturbances(scenario, ts), ns)
+    return ca.Function("vdva_rhs", [xs, ts, ns], [xdot], ["x", "t", "n"], ["xdot"])
 
 
 def numpy_rhs(design: Design, scenario: Scenario):
@@ -214,14 +242,6 @@ def numpy_rhs(design: Design, scenario: Scenario):
     return rhs
 
 
-def _rk4(f, x, t, h):
-    k1 = f(x, t)
-    k2 = f(x + 0.5 * h * k1, t + 0.5 * h)
-    k3 = f(x + 0.5 * h * k2, t + 0.5 * h)
-    k4 = f(x + h * k3, t + h)
-    return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-
-
 def _period(design: Design, scenario: Scenario, mode: str) -> tuple[float, int]:
     """(output period in s, RK4 sub-steps per period) of ``mode``."""
     if mode == "continuous":
@@ -250,35 +270,39 @@ def step_function(design: Design, scenario: Scenario, mode: str = "continuous") 
     """
     if mode not in MODES:
         raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
-    model = build_controller(design.absorber_counts(),
-                             attitude_reference=design.controller.attitude_reference)
-    consts = design_substitutions(model, design)
-    plant = plant_function(design)
-    nxi = len(model.xi)
-    X, T, N = ca.SX.sym("x", 12 + nxi), ca.SX.sym("t"), ca.SX.sym("n", 6)
+    parts = _loop_parts(design)
+    model, consts, plant = parts
+    X, T, N = ca.SX.sym("x", 12 + len(model.xi)), ca.SX.sym("t"), ca.SX.sym("n", 6)
     h, nsub = _period(design, scenario, mode)
-    noise = ca.vertcat(N, ca.SX.zeros(6))
-    r0, d0 = _scenario_signals(scenario, T)
-    y = X[:12] + noise
+    dist = _Disturbances(scenario, T)
+    r0, d0 = _references(scenario, T), dist.at(0.0)
+    y = X[:12] + ca.vertcat(N, ca.SX.zeros(6))
     outs, _, aux_c = _controller_parts(model, consts, y, r0, X[12:])
     aux = ca.vertcat(r0, d0, aux_c)
 
-    if mode == "continuous":
-        rhs = continuous_rhs(design, scenario)
-        x_next = _rk4(lambda x, t: rhs(x, t, N), X, T, h)
+    if mode == "continuous":    # classical RK4, references and disturbances at t, t + h/2, t + h
+        r_half, r_end = _references(scenario, T + 0.5 * h), _references(scenario, T + h)
+        d_half, d_end = dist.at(0.5 * h), dist.at(h)
+        k1 = _xdot(parts, X, r0, d0, N)
+        k2 = _xdot(parts, X + 0.5 * h * k1, r_half, d_half, N)
+        k3 = _xdot(parts, X + 0.5 * h * k2, r_half, d_half, N)
+        k4 = _xdot(parts, X + h * k3, r_end, d_end, N)
+        x_next = X + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         status = ca.SX(0.0)
     else:
         from .controller import discrete_step, step_parameters
 
         ctrl = discrete_step(design)
         outs, xi_next, status = ctrl(y, r0, X[12:], step_parameters(design))
-        def prhs(xp, tp):   # plant with the inputs held (zero-order hold)
-            return plant(xp, outs, _disturbances(scenario, tp))
-
         hs = h / nsub
         xk = X[:12]
-        for j in range(nsub):
-            xk = _rk4(prhs, xk, T + j * hs, hs)
+        for j in range(nsub):   # RK4 sub-steps of the plant, inputs held (zero-order hold)
+            t0 = j * hs
+            k1 = plant(xk, outs, dist.at(t0))
+            k2 = plant(xk + 0.5 * hs * k1, outs, dist.at(t0 + 0.5 * hs))
+            k3 = plant(xk + 0.5 * hs * k2, outs, dist.at(t0 + 0.5 * hs))
+            k4 = plant(xk + hs * k3, outs, dist.at(t0 + hs))
+            xk = xk + (hs / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         x_next = ca.vertcat(xk, xi_next)
     return ca.Function("vdva_loop_step", [X, T, N], [x_next, outs, aux, status],
                        ["x", "t", "n"], ["x_next", "out", "aux", "status"], {"cse": True})

@@ -143,16 +143,19 @@ class Bezier:
     def derivatives(self, t, order: int = 2) -> list:
         """[Γ*, Γ̇*, Γ̈*, …] up to ``order``: SymPy derivatives in τ, in Horner form.
 
-        d/dt = (1/(t2 − t1))·d/dτ; Horner's form in τ keeps the compiled
-        polynomial short and free of the cancellation of an expansion in t.
+        d/dt = (1/(t2 − t1))·d/dτ. Each derivative in τ is put in factored form
+        (B' = 1260 τ⁴(1 − τ)⁵, …; the step itself in Horner's form): short
+        compiled code whose powers of τ and 1 − τ are shared, free of the
+        cancellation of an expansion in t.
         """
         tau = sp.Symbol("tau", real=True)
         scale = 1.0 / (self.t2 - self.t1)
         poly = self.initial + (self.final - self.initial) * bezier_polynomial(tau)
         out = []
         for k in range(order + 1):
-            inner = (scale**k * sp.horner(sp.expand(sp.diff(poly, tau, k)))).subs(
-                tau, (t - self.t1) * scale)
+            dk = sp.expand(sp.diff(poly, tau, k))
+            dk = sp.horner(dk) if k == 0 else sp.factor(dk)
+            inner = (scale**k * dk).subs(tau, (t - self.t1) * scale)
             before, after = (self.initial, self.final) if k == 0 else (0.0, 0.0)
             out.append(sp.Piecewise((sp.Float(before), t < self.t1), (inner, t <= self.t2),
                                     (sp.Float(after), True)))
