@@ -15,12 +15,12 @@ import pytest
 TOL = {"double": 1e-12, "float": 1e-4}
 
 
-def require_tool(name: str) -> str:
-    """Path of ``name``; skip the test without it, or fail when ``CI`` is set."""
+def require_tool(name: str, *, ci: bool = True) -> str:
+    """Path of ``name``; skip the test without it, or fail when ``CI`` is set (and ``ci``)."""
     path = shutil.which(name)
     if path is None:
         message = f"{name} not found on PATH"
-        if os.environ.get("CI"):
+        if ci and os.environ.get("CI"):
             pytest.fail(f"{message} (CI is set: tool-dependent tests must run)")
         pytest.skip(message)
     return path
