@@ -61,9 +61,15 @@ def command(config, scenario_name, mode, out, duration, step, baseline, plots, b
             list_only):
     """Simulate the nonlinear closed loop (Eq. 3 + Eqs. 13–16) on a scenario.
 
+    Writes trajectory.csv, metrics.json (errors, amplitudes at the disturbance
+    frequencies, attenuation in dB against the absorbers-off run, peak inputs,
+    tilt) and PNG figures after the paper's Figs. 3–19 into --out.
+
     Without CONFIG a scenario runs on the design it names (scenario 2: the
     paper-2 design, absorbers at its disturbance frequencies); with CONFIG, on
-    CONFIG's design.
+    CONFIG's design. Exit 0: done; 1: the trajectory diverged (what was
+    computed is written, metrics.json says when and why); 2: bad input
+    (nothing written).
     """
     from ..config import ConfigError
     from ..metrics import compute_metrics
