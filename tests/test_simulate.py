@@ -305,3 +305,15 @@ def test_two_absorbers_on_one_axis_reject_both_frequencies():
     assert on.controller_state.shape[1] == 14 + 4
     assert m_on.axes["z"].attenuation_db[10.0] > 40.0
     assert m_on.axes["z"].attenuation_db[20.0] > 40.0
+
+
+def test_falls_back_to_the_vm_when_the_cache_is_unwritable(tmp_path, monkeypatch):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(blocker))     # cache_dir() cannot be created
+    monkeypatch.setattr(closedloop, "_MEMO", {})
+    s = get_scenario("paper-1", duration=0.05)
+    loop = closed_loop(paper_design(), s)
+    assert loop.backend == "vm" and "C backend unavailable" in loop.note
+    with pytest.raises(OSError):
+        closed_loop(paper_design(), s, backend="c")

@@ -576,9 +576,16 @@ def closed_loop(design: Design, scenario: Scenario, mode: str = "continuous", *,
                 raise RuntimeError("no C compiler found ($CC, cc, gcc, clang)")
             loop.note = "no C compiler found ($CC, cc, gcc, clang): CasADi virtual machine"
         else:
-            lib, hit = _compile(_c_source(step), compiler)
-            loop.backend, loop.library, loop.cache_hit = "c", lib, hit
-            loop._run_c = _load_c(lib)
+            try:
+                lib, hit = _compile(_c_source(step), compiler)
+                run_c = _load_c(lib)
+            except (OSError, RuntimeError) as exc:   # unwritable cache, broken toolchain
+                if backend == "c":
+                    raise
+                loop.note = f"C backend unavailable ({exc}): CasADi virtual machine"
+            else:
+                loop.backend, loop.library, loop.cache_hit = "c", lib, hit
+                loop._run_c = run_c
     if len(_MEMO) >= _MEMO_SIZE:
         _MEMO.pop(next(iter(_MEMO)))
     _MEMO[key] = loop
