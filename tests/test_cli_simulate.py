@@ -131,3 +131,19 @@ def test_bad_input_exits_2_and_writes_nothing(tmp_path, args, toml, message):
     assert res.output.startswith("error: ")
     assert not out.exists()
     assert [p.name for p in tmp_path.iterdir()] == (["bad.toml"] if toml else [])
+
+
+def test_every_panel_has_units_and_a_legend():
+    from vdva_design.scenarios import get_scenario
+    from vdva_design.simulate import scenario_design, simulate
+
+    s = get_scenario("paper-2.3", duration=0.5)
+    res = simulate(scenario_design(s), s)
+    for name, func in FIGURES.items():
+        fig = func(res)
+        for ax in fig.axes:
+            labels = [ax.get_xlabel(), ax.get_ylabel()]
+            if hasattr(ax, "get_zlabel"):
+                labels.append(ax.get_zlabel())
+            assert all("(" in lab and lab.endswith(")") for lab in labels), (name, labels)
+            assert ax.get_legend() is not None, name

@@ -10,9 +10,9 @@ metadata). Panels have axis labels with units and legends.
 =================== ===========================================================
 file                 content (paper figure)
 =================== ===========================================================
-tracking.png         z, ψ, x, y against their references (Figs. 3, 6, 9–10, 12, 15–16)
-attitude.png         φ, θ, ψ tracking and τ_φ, τ_θ, τ_ψ (Figs. 4, 7, 8, 11, 14, 19)
-inputs.png           u, τ_ψ, τ_φ, τ_θ (Figs. 5, 6b)
+tracking.png         z, ψ, x, y against their references (Figs. 3, 6a/c/d, 10a, 12a, 15a)
+attitude.png         φ, θ, ψ tracking and τ_φ, τ_θ, τ_ψ (Figs. 4, 7, 8, 11, 14, 19a/c/e)
+inputs.png           u, τ_ψ, τ_φ, τ_θ (Figs. 5, 6b, 10b, 12b, 15b)
 virtual_controls.png x, y tracking and v_x, v_y (Figs. 9, 13, 16)
 errors.png           tracking error per axis, with the absorbers-off baseline if given
 path_xy.png          horizontal path (Fig. 17, 19f)
