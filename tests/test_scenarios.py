@@ -237,3 +237,14 @@ def test_module_docstring_toml_example_parses():
     assert sc.design is None and sc.window() == (25.0, 30.0)
     assert sc.description.startswith("based on paper-1")
     assert [d.omega for d in sc.disturbances] == [7.0, 40.0]
+
+
+def test_describe_scenario_states_every_open_choice():
+    from vdva_design.scenarios import describe_scenario
+
+    text = describe_scenario(PRESETS["paper-1-disturbed"])
+    assert "[7, 18.85] s; from 18.85 s: 0.5·cos(0.25 t) (Eq. 21)" in text
+    assert "phi: 0.3·sin(100 t) for t > 5 s" in text and "[35, 40] s" in text
+    text2 = describe_scenario(PRESETS["paper-2.4"])
+    assert "from 9.425 s: Lissajous (Table 2)" in text2 and "seed 23" in text2
+    assert describe_scenario(PRESETS["paper-2.2"]).count("| absorbers | removed |") == 1

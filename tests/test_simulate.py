@@ -136,6 +136,14 @@ def test_paper_1_disturbed_attenuation(disturbed_hover):
     assert m.peak_tilt < 0.6 and m.peak_inputs["u"] < 20.0   # θ ≈ 0.57 rad: x moves 5 m in 3 s
 
 
+def test_paper_1_disturbed_attenuation_in_sampled_mode():
+    s = get_scenario("paper-1-disturbed")
+    d = scenario_design(s)
+    att = attenuation_db(simulate(d, s, "sampled"),
+                         simulate(d, replace(s, absorbers=False), "sampled"))
+    assert att["z"] >= 60.0 and att["x"] >= 40.0 and att["y"] >= 40.0
+
+
 def test_absorbers_off_baseline_has_the_disturbance_in_it(disturbed_hover):
     _, off = disturbed_hover
     mask = off.window(35.0, 40.0)

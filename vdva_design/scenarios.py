@@ -65,6 +65,7 @@ __all__ = [
     "Noise",
     "Scenario",
     "bezier_polynomial",
+    "describe_scenario",
     "disturbance_values",
     "get_scenario",
     "list_scenarios",
@@ -436,6 +437,64 @@ def noise_samples(scenario: Scenario, count: int) -> np.ndarray:
     for row, axis in zip(vals, nz.axes, strict=True):
         out[AXES.index(axis)] = row
     return out
+
+
+# --------------------------------------------------------------------------- description
+
+def _segment_text(seg) -> str:
+    if isinstance(seg, Constant):
+        return f"{seg.value:g}"
+    if isinstance(seg, Bezier):
+        return (f"Bézier step (Eqs. 19–20) {seg.initial:g} → {seg.final:g} on "
+                f"[{seg.t1:.4g}, {seg.t2:.4g}] s")
+    if isinstance(seg, Cosine):
+        text = f"{seg.amplitude:g}·cos({seg.omega:g} t"
+        text += f" + {seg.phase:g})" if seg.phase else ")"
+        return text + (f" + {seg.offset:g}" if seg.offset else "") + " (Eq. 21)"
+    trig = "cos" if seg.component == "cos" else "sin"
+    return (f"Lissajous (Table 2) {seg.amplitude:g}·cos({seg.k:.4g}·T)·{trig}(T), "
+            f"T = {seg.time_scale:g}·t")
+
+
+def describe_scenario(scenario: Scenario) -> str:
+    """A Markdown table of every field of ``scenario``, for reports.
+
+    Examples
+    --------
+    >>> print(describe_scenario(PRESETS["paper-2.4"]).splitlines()[2])
+    | design | paper-2 |
+    """
+    label = {"x": "x* (m)", "y": "y* (m)", "z": "z* (m)", "psi": "ψ* (rad)"}
+    rows = [("design", scenario.design or "(the caller's)"),
+            ("absorbers", "on" if scenario.absorbers else "removed"),
+            ("duration, step", f"{scenario.duration:g} s, {scenario.step * 1e3:g} ms (RK4)")]
+    for axis in REFERENCE_AXES:
+        segs = scenario.reference(axis).segments
+        parts = []
+        for k, seg in enumerate(segs):
+            text = _segment_text(seg)
+            parts.append(text if k == 0 else f"from {seg.start:.4g} s: {text}")
+        rows.append((label[axis], "; ".join(parts)))
+    rows.append(("φ*, θ*", "online, Eqs. 15–16"))
+    if scenario.disturbances:
+        dist = [f"{d.axis}: {d.amplitude:g}·sin({d.omega:g} t"
+                + (f" + {d.phase:g}" if d.phase else "") + f") for t > {d.start:g} s"
+                for d in scenario.disturbances]
+        rows.append(("disturbances (N, N·m)", "; ".join(dist)))
+    else:
+        rows.append(("disturbances", "none"))
+    nz = scenario.noise
+    rows.append(("noise (Eq. 23)", "none" if nz is None else
+                 f"Γ = {nz.amplitude:g} on {', '.join(nz.axes)}, seed {nz.seed}, one sample "
+                 "per controller evaluation"))
+    x0 = scenario.initial_state()
+    rows.append(("initial pose", "the references at t = 0" if scenario.initial_pose is None
+                 else ", ".join(f"{v:g}" for v in x0[:6])))
+    t0, t1 = scenario.window()
+    rows.append(("metrics window", f"[{t0:g}, {t1:g}] s"))
+    lines = [f"| {scenario.name} | {scenario.description} |", "| --- | --- |"]
+    lines += [f"| {k} | {v} |" for k, v in rows]
+    return "\n".join(lines)
 
 
 # --------------------------------------------------------------------------- presets
