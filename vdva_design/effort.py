@@ -61,7 +61,8 @@ PAPER_HOVER_DISTURBANCES: dict[str, Disturbance] = {
 
 
 def peak_effort(design: Design, axis: str, disturbance: Disturbance | None = None, *,
-                horizon: float | None = None) -> float:
+                horizon: float | None = None, samples_per_period: int = 60,
+                max_horizon: float = 200.0) -> float:
     """Peak |v| (N or N·m) of the linear loop of ``axis`` driven from rest by ``disturbance``.
 
     Parameters
@@ -74,7 +75,11 @@ def peak_effort(design: Design, axis: str, disturbance: Disturbance | None = Non
         when it has absorbers.
     horizon : float, optional
         Simulated time after switch-on, s. Default: twelve time constants of the
-        slowest pole (at least ten disturbance periods, at most 200 s).
+        slowest pole (at least ten disturbance periods, at most ``max_horizon``).
+    samples_per_period : int
+        Time steps per period of the fastest of disturbance and loop (at most 1 ms).
+    max_horizon : float
+        Cap on the default horizon, s.
 
     Returns
     -------
@@ -92,7 +97,7 @@ def peak_effort(design: Design, axis: str, disturbance: Disturbance | None = Non
         return math.inf
     w = disturbance.omega
     if horizon is None:
-        horizon = min(max(12.0 / alpha, 20.0 * math.pi / w), 200.0)
+        horizon = min(max(12.0 / alpha, 20.0 * math.pi / w), max_horizon)
     n = A.shape[0]
     # Augmented system: loop states, then (s_w, c_w) with f = F·s_w, s_w = sin(w t).
     Aa = np.zeros((n + 2, n + 2))
@@ -104,16 +109,17 @@ def peak_effort(design: Design, axis: str, disturbance: Disturbance | None = Non
     z0[n] = math.sin(w * disturbance.onset)
     z0[n + 1] = math.cos(w * disturbance.onset)
     fastest = float(np.max(np.abs(np.linalg.eigvals(A))))
-    dt = min(1e-3, 2.0 * math.pi / max(w, fastest) / 60.0)
+    dt = min(1e-3, 2.0 * math.pi / max(w, fastest) / samples_per_period)
     steps = math.ceil(horizon / dt)
     block = 512
     Phi = expm(Aa * dt)
     # Columns Φ^0 z0 … Φ^(block−1) z0, then advance whole blocks with Φ^block.
-    Z = np.empty((n + 2, block))
-    Z[:, 0] = z0
-    for k in range(1, block):
-        Z[:, k] = Phi @ Z[:, k - 1]
-    Phi_block = np.linalg.matrix_power(Phi, block)
+    Z = z0[:, None]
+    P = Phi
+    while Z.shape[1] < block:           # doubling: [Z, Φ^m Z] with m = width of Z
+        Z = np.hstack((Z, P @ Z))
+        P = P @ P
+    Phi_block = P
     cv = C[1]
     peak = 0.0
     for _ in range(max(1, math.ceil(steps / block))):

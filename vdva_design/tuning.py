@@ -18,7 +18,8 @@ The closed-loop polynomial is affine in θ (:mod:`vdva_design.reachable`), so
     peak effort in the disturbed hover (:mod:`vdva_design.effort`), a damping floor.
     For N = 1 the proved ceiling α ≤ Ω (:mod:`vdva_design.ceiling`) is reached by
     the quadruple pole at −Ω whenever the bounds admit it; otherwise, and for every
-    N ≠ 1, a seeded multi-start search (Sobol starts, bounded Nelder–Mead) runs.
+    N ≠ 1, a seeded multi-start search runs (:mod:`vdva_design.search`: SLSQP on the
+    factored polynomial from Sobol starts, then a Nelder–Mead polish).
 
 Default bounds (:func:`default_bounds`): no β0 floor (β0 > 0), β1 ≤ M·ω_s/10 with
 ω_s = 2π·rate (the loop's high-frequency gain β1/M a decade below the sampling
@@ -42,12 +43,12 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment, minimize
-from scipy.stats import qmc
 
 from .ceiling import CeilingProof, decay_ceiling, prove_decay_ceiling
 from .config import AXES, Absorber, AxisLoop, ConfigError, Design, validate_design
 from .effort import peak_effort
 from .reachable import CoefficientMap, coefficient_map
+from .search import maximise_decay
 
 __all__ = [
     "METHODS",
@@ -226,7 +227,7 @@ def tuning_options(table: Mapping | None) -> dict:
         [tuning]
         method = "optimal"          # paper | place | optimal
         damping_weight = 0.0        # optimal: objective (1 − w)·α/α_ref + w·ζ_min
-        starts = 24                 # optimal: multi-start points (seeded)
+        starts = 16                 # optimal: multi-start points (seeded)
         seed = 0
         [tuning.bounds]             # optimal, every axis …
         beta1_max = 50.0
@@ -288,7 +289,7 @@ def tuning_options(table: Mapping | None) -> dict:
 
 def tune(design: Design, method: str | None = None, *, bounds: Mapping | None = None,
          poles: Mapping | None = None, spec: Mapping | None = None,
-         damping_weight: float = 0.0, starts: int = 24, seed: int = 0) -> TuningResult:
+         damping_weight: float = 0.0, starts: int = 16, seed: int = 0) -> TuningResult:
     """Tune every axis of ``design`` by ``method`` (default: ``design.tuning``).
 
     Parameters
@@ -562,12 +563,15 @@ def _optimal_axis(design: Design, axis: str, bounds: AxisBounds, weight: float,
             return _summary(design, axis, loop, cmap, certified=True,
                             note=f"decay-rate ceiling Ω = {w:g} 1/s reached (quadruple pole "
                                  "at −Ω); bounds do not bind", **common)
-    search = _GlobalSearch(design, axis, cmap, bounds, weight)
-    theta, n_starts, n_evals = search.run(starts, seed)
-    loop = cmap.loop_of(theta)
-    binding = search.binding(theta)
+    found = maximise_decay(design, axis, cmap, beta0_min=bounds.beta0_min,
+                           beta1_max=bounds.beta1_max, effort_max=bounds.effort_max,
+                           damping_min=bounds.damping_min, damping_weight=weight,
+                           starts=starts, seed=seed)
+    loop = cmap.loop_of(found.theta)
+    binding = found.binding
+    n_starts = found.starts
     result = _summary(design, axis, loop, cmap, binding=binding, starts=n_starts,
-                      evaluations=n_evals, **common)
+                      evaluations=found.evaluations, **common)
     gap = (f", {100 * result.decay_rate / ceiling:.1f} % of the ceiling {ceiling:g} 1/s"
            if ceiling else "")
     note = (f"global search ({n_starts} starts): decay rate {result.decay_rate:.4g} 1/s{gap}; "
@@ -589,96 +593,3 @@ def _violations(design, axis, loop: AxisLoop, cmap: CoefficientMap, b: AxisBound
         if peak_effort(trial, axis) > b.effort_max:
             out.append("effort_max")
     return out
-
-
-class _GlobalSearch:
-    """Seeded multi-start maximisation of the slowest decay rate in log θ."""
-
-    def __init__(self, design: Design, axis: str, cmap: CoefficientMap, bounds: AxisBounds,
-                 weight: float):
-        self.design, self.axis, self.cmap, self.b, self.weight = design, axis, cmap, bounds, weight
-        M = cmap.inertia
-        loop = design.axes[axis]
-        if cmap.n:
-            w_lo, w_hi = min(cmap.omegas), max(cmap.omegas)
-        else:
-            w_lo = w_hi = math.sqrt(loop.beta0 / M)
-        b1_hi = bounds.beta1_max if bounds.beta1_max is not None else M * w_hi * 1e3
-        b0_lo = bounds.beta0_min if bounds.beta0_min is not None else M * w_lo**2 * 1e-4
-        b0_hi = max(M * w_hi**2 * 1e4, 1e2 * b0_lo)
-        lo = [math.log(b0_lo), math.log(min(M * w_lo * 1e-4, b1_hi / 10))]
-        hi = [math.log(b0_hi), math.log(b1_hi)]
-        for w in cmap.omegas:
-            lo.append(math.log(M * w**2 * 1e-4))
-            hi.append(math.log(M * w**2 * 1e4))
-        self.lo, self.hi = np.array(lo), np.array(hi)
-        self.alpha_ref = (min(cmap.omegas) if cmap.n else b1_hi / (2 * M))
-        self.evaluations = 0
-        order = 2 * cmap.n + 2
-        self._companion = np.eye(order, k=-1)
-
-    def score(self, x) -> float:
-        """−objective (to minimise); penalties for damping and effort bounds."""
-        self.evaluations += 1
-        theta = np.exp(np.clip(x, self.lo, self.hi))
-        self._companion[0] = -self.cmap.coefficients(theta)
-        poles = np.linalg.eigvals(self._companion)
-        decay = -float(poles.real.max())
-        damping = float((-poles.real / np.maximum(np.abs(poles), 1e-300)).min())
-        value = (1 - self.weight) * decay / self.alpha_ref + self.weight * damping
-        if self.b.damping_min is not None and damping < self.b.damping_min:
-            value -= 10.0 * (self.b.damping_min - damping)
-        if self.b.effort_max is not None and decay > 0:
-            trial = self.design.with_axes({**self.design.axes, self.axis: self.cmap.loop_of(theta)})
-            excess = peak_effort(trial, self.axis) / self.b.effort_max - 1.0
-            value -= 10.0 * max(excess, 0.0)
-        return -value
-
-    def run(self, starts: int, seed: int) -> tuple[np.ndarray, int, int]:
-        dim = len(self.lo)
-        sobol = qmc.Sobol(d=dim, scramble=True, seed=seed)
-        m = max(4, math.ceil(math.log2(max(starts, 2) * 4)))
-        pts = qmc.scale(sobol.random_base2(m), self.lo, self.hi)
-        heuristics = [self._clip(np.log(self.cmap.theta_of(self.design.axes[self.axis])))]
-        M = self.cmap.inertia
-        w = min(self.cmap.omegas) if self.cmap.n else math.sqrt(math.exp(self.hi[0]) / M)
-        heuristics.append(self._clip(np.log([M * w**2, 4 * M * w,
-                                             *(4 * M * o**2 for o in self.cmap.omegas)])))
-        screened = sorted(pts, key=self.score)[:starts]
-        best_x, best_f = None, math.inf
-        for x0 in [*heuristics, *screened]:
-            res = self._local(x0)
-            if res.fun < best_f:
-                best_x, best_f = res.x, res.fun
-        for _ in range(4):      # polish: restart a tight simplex at the best point
-            res = self._local(best_x, tight=True)
-            if res.fun < best_f - 1e-12:
-                best_x, best_f = res.x, res.fun
-            else:
-                break
-        return np.exp(self._clip(best_x)), len(heuristics) + len(screened), self.evaluations
-
-    def _local(self, x0, *, tight: bool = False):
-        return minimize(self.score, x0, method="Nelder-Mead",
-                        bounds=list(zip(self.lo, self.hi, strict=True)),
-                        options={"xatol": 1e-10 if tight else 1e-6,
-                                 "fatol": 1e-13 if tight else 1e-8,
-                                 "maxiter": (400 if tight else 120) * len(x0), "adaptive": True})
-
-    def _clip(self, x) -> np.ndarray:
-        return np.clip(np.asarray(x, dtype=float), self.lo, self.hi)
-
-    def binding(self, theta) -> tuple[str, ...]:
-        out = []
-        if self.b.beta0_min is not None and theta[0] <= self.b.beta0_min * (1 + 1e-4):
-            out.append("beta0_min")
-        if self.b.beta1_max is not None and theta[1] >= self.b.beta1_max * (1 - 1e-4):
-            out.append("beta1_max")
-        if self.b.damping_min is not None and \
-                pole_summary(self.cmap.poles(theta))[1] <= self.b.damping_min + 1e-4:
-            out.append("damping_min")
-        if self.b.effort_max is not None:
-            trial = self.design.with_axes({**self.design.axes, self.axis: self.cmap.loop_of(theta)})
-            if peak_effort(trial, self.axis) >= self.b.effort_max * (1 - 1e-3):
-                out.append("effort_max")
-        return tuple(out)

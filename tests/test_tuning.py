@@ -1,0 +1,250 @@
+"""Tuning: paper gains, the reachable set, pole placement, the optimiser and its ceiling."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import differential_evolution
+
+from vdva_design.ceiling import prove_decay_ceiling
+from vdva_design.checks import check_design
+from vdva_design.config import AXES, Absorber, AxisLoop, ConfigError, paper_design
+from vdva_design.effort import peak_effort
+from vdva_design.loops import numeric_polynomial
+from vdva_design.reachable import coefficient_map
+from vdva_design.tuning import AxisBounds, default_bounds, spec_poles, tune, tuning_options
+
+PAPER = paper_design()
+
+
+def _with(design, **axes):
+    return design.with_axes({**design.axes, **axes})
+
+
+# --------------------------------------------------------------------------- paper
+
+def test_paper_method_reproduces_eq22_and_section4():
+    res = tune(PAPER, "paper")
+    natural = {"x": (5, 0.1), "y": (5, 0.1), "z": (10, 0.5), "phi": (30, 0.1),
+               "theta": (50, 0.1), "psi": (40, 0.5)}
+    omega = {"x": 5, "y": 5, "z": 20, "phi": 100, "theta": 80, "psi": 30}
+    for axis in AXES:
+        loop = res.design.axes[axis]
+        w_n, zeta = natural[axis]
+        M = PAPER.vehicle.axis_inertia(axis)
+        assert loop.beta0 == w_n**2 and loop.beta1 == pytest.approx(2 * zeta * w_n, abs=0)
+        (ab,) = loop.absorbers
+        assert ab.omega == omega[axis] and ab.mass == M / 2
+        assert ab.stiffness == pytest.approx(M / 2 * omega[axis] ** 2, rel=1e-15)
+    assert res.design == PAPER.with_axes(PAPER.axes, tuning="paper")
+
+
+# --------------------------------------------------------------------------- reachable set
+
+@pytest.mark.parametrize("n", [0, 1, 2, 3])
+def test_coefficient_map_equals_model_polynomial(n):
+    rng = np.random.default_rng(n)
+    omegas = [3.0, 7.0, 11.0][:n]
+    loop = AxisLoop(beta0=float(rng.uniform(1, 50)), beta1=float(rng.uniform(0.1, 5)),
+                    absorbers=tuple(Absorber(w, float(rng.uniform(0.1, 2))) for w in omegas))
+    design = _with(PAPER, theta=loop)
+    cmap = coefficient_map(design, "theta")
+    np.testing.assert_allclose(cmap.polynomial(cmap.theta_of(loop)),
+                               numeric_polynomial(design, "theta"), rtol=1e-12)
+
+
+def test_reachable_set_is_odd_part_multiple_of_sQ():
+    cmap = coefficient_map(PAPER, "x")           # Ω = 5
+    # (s + 5)⁴ has a1 = 500 = Ω²·a3 = 25·20: reachable
+    assert cmap.odd_defect(np.poly([-5.0] * 4)[1:]) < 1e-15
+    # (s + 1)(s + 2)(s + 3)(s + 4): a3 = 10, a1 = 50 ≠ 250: not reachable
+    assert cmap.odd_defect(np.poly([-1.0, -2.0, -3.0, -4.0])[1:]) > 1e-2
+    # N = 2: odd part must be a3·s·(s² + Ω1²)(s² + Ω2²)
+    two = coefficient_map(_with(PAPER, x=AxisLoop(1.0, 1.0, (Absorber(5, 1), Absorber(9, 1)))),
+                          "x")
+    rng = np.random.default_rng(3)
+    theta = rng.uniform(0.5, 20, size=4)
+    c = two.polynomial(theta)
+    odd = c[1::2]                                 # coefficients of s⁵, s³, s¹
+    np.testing.assert_allclose(odd, odd[0] * np.array([1.0, 25 + 81, 25 * 81]), rtol=1e-13)
+    assert two.odd_defect(c[1:]) < 1e-14
+
+
+def test_ceiling_proof_holds_on_every_axis():
+    for axis in AXES:
+        proof = prove_decay_ceiling(axis)
+        assert proof.holds, proof.to_markdown()
+        assert len(proof.steps) == 6
+    assert "b_{1} d_{2} + b_{2} d_{1}" in prove_decay_ceiling("x").to_markdown()
+
+
+# --------------------------------------------------------------------------- place
+
+def test_place_reachable_poles_exactly():
+    # Any pair of factors with b1(c2 − Ω²) + b2(c1 − Ω²) = 0 is reachable; Ω = 5:
+    # (s² + 2 s + 9)(s² + b2 s + 36) with 2·(36 − 25) + b2·(9 − 25) = 0 → b2 = 11/8
+    poles = np.concatenate([np.roots([1, 2, 9]), np.roots([1, 11 / 8, 36])])
+    res = tune(PAPER, "place", poles={"x": poles})
+    x = res.axes["x"]
+    assert x.reachable and x.residual < 1e-12
+    got = np.sort_complex(np.roots(numeric_polynomial(res.design, "x")))
+    np.testing.assert_allclose(got, np.sort_complex(poles), atol=1e-9)
+    assert "placed exactly" in x.note
+
+
+def test_place_unreachable_returns_nearest_feasible_with_residual():
+    poles = [-1.0, -2.0, -3.0, -4.0]
+    res = tune(PAPER, "place", poles={"x": poles})
+    x = res.axes["x"]
+    assert x.reachable is False and x.residual > 1e-3 and x.pole_residual > 1e-3
+    assert "not reachable" in x.note and "nearest feasible" in x.note
+    assert all(v > 0 for v in (x.loop.beta0, x.loop.beta1, x.loop.absorbers[0].mass))
+    # nearer than the least-squares start and still stable
+    assert x.decay_rate > 0
+    # the structure holds for what was returned
+    cmap = coefficient_map(res.design, "x")
+    assert cmap.odd_defect(cmap.coefficients(cmap.theta_of(x.loop))) < 1e-14
+
+
+def test_place_spec_at_omega_is_the_ceiling_design():
+    res = tune(PAPER, "place")                     # default spec (Ω, ζ = 1)
+    for axis in AXES:
+        M = PAPER.vehicle.axis_inertia(axis)
+        w = PAPER.axes[axis].absorbers[0].omega
+        loop = res.design.axes[axis]
+        assert loop.beta0 == pytest.approx(M * w**2, rel=1e-12)
+        assert loop.beta1 == pytest.approx(4 * M * w, rel=1e-12)
+        assert loop.absorbers[0].mass == pytest.approx(4 * M, rel=1e-12)
+        assert res.axes[axis].reachable
+    off = tune(PAPER, "place", spec={"z": (10.0, 0.7)})
+    assert off.axes["z"].reachable is False and off.axes["z"].residual > 0
+    assert len(spec_poles(10.0, 0.7, 2, separation=3.0)) == 6
+
+
+# --------------------------------------------------------------------------- optimal
+
+def test_optimal_reaches_the_ceiling_when_bounds_allow():
+    res = tune(PAPER, "optimal")
+    paper = tune(PAPER, "paper")
+    for axis in AXES:
+        t = res.axes[axis]
+        assert t.certified and not t.binding
+        assert t.decay_rate == pytest.approx(t.ceiling, rel=1e-2)
+    assert min(res.axes["x"].decay_rate, res.axes["y"].decay_rate) >= 1.7
+    assert paper.axes["x"].decay_rate == pytest.approx(0.1677, abs=1e-4)
+    assert res.axes["psi"].decay_rate >= 10 * paper.axes["psi"].decay_rate
+    assert check_design(res.design).passed
+    # the defaults: only a β1 ceiling, M·2π·rate/10
+    assert default_bounds(PAPER, "x") == AxisBounds(beta1_max=0.98 * 2 * math.pi * 100)
+
+
+def test_optimal_effort_cost_in_disturbed_hover():
+    opt = tune(PAPER, "optimal").design
+    effort = {a: (peak_effort(PAPER, a), peak_effort(opt, a)) for a in AXES}
+    assert effort["x"][0] == pytest.approx(1.782, abs=2e-3)     # paper: 1.78 N for a 1 N force
+    assert effort["x"][1] == pytest.approx(1.072, abs=2e-3)     # ceiling design: 1.07 N
+    for a in AXES:                                               # never below the amplitude
+        amp = {"phi": 0.3, "theta": 0.3}.get(a, 1.0)
+        assert effort[a][1] >= amp * (1 - 1e-3)
+
+
+def _de_optimum(M, w, beta0_min, beta1_max):
+    """Independent global optimum by differential evolution (N = 1)."""
+    def negdecay(x):
+        b0, b1, k = np.exp(x) / M
+        return float(np.max(np.roots([1, b1, b0 + w * w + k, b1 * w * w, b0 * w * w]).real))
+
+    bnds = [(math.log(beta0_min), math.log(beta0_min) + 8), (math.log(1e-3), math.log(beta1_max)),
+            (math.log(M * w * w * 1e-3), math.log(M * w * w * 1e3))]
+    return -differential_evolution(negdecay, bnds, seed=1, tol=1e-10, maxiter=200).fun
+
+
+def test_optimal_with_binding_bounds_matches_independent_search():
+    bounds = {"psi": {"beta0_min": 1600.0, "beta1_max": 100.0}, "x": {"beta0_min": 25.0}}
+    res = tune(PAPER, "optimal", bounds=bounds, starts=8)
+    psi, x = res.axes["psi"], res.axes["x"]
+    assert set(psi.binding) == {"beta0_min", "beta1_max"} and not psi.certified
+    assert psi.loop.beta0 >= 1600.0 * (1 - 1e-12) and psi.loop.beta1 <= 100.0 * (1 + 1e-12)
+    assert x.binding == ("beta0_min",)
+    ref_psi = _de_optimum(0.024752, 30.0, 1600.0, 100.0)
+    ref_x = _de_optimum(0.98, 5.0, 25.0, 0.98 * 2 * math.pi * 100)
+    assert psi.decay_rate >= ref_psi * (1 - 1e-3)
+    assert x.decay_rate >= ref_x * (1 - 1e-3)
+    assert psi.decay_rate == pytest.approx(7.0559, abs=1e-3)
+    assert x.decay_rate == pytest.approx(4.2625, abs=1e-3)
+    assert "% of the ceiling" in x.note
+    assert tune(PAPER, "optimal", bounds=bounds, starts=8).design == res.design   # seeded
+
+
+def test_optimal_damping_and_effort_bounds():
+    res = tune(PAPER, "optimal", bounds={"z": {"effort_max": 1.05}, "x": {"damping_min": 0.5}},
+               starts=4)
+    z = res.axes["z"]
+    assert "effort_max" in z.binding and z.effort <= 1.05 * (1 + 2e-3)
+    assert z.decay_rate == pytest.approx(12.22, abs=0.05)    # the ceiling design costs 1.113 N
+    assert res.axes["x"].certified           # ζ = 1 at the ceiling: the floor does not bind
+
+
+def test_optimal_two_absorbers_global_search():
+    two = _with(PAPER, x=AxisLoop(25.0, 1.0, (Absorber(5.0, 0.49), Absorber(8.0, 0.49))))
+    res = tune(two, "optimal", starts=4)
+    x = res.axes["x"]
+    assert x.ceiling is None and not x.certified and x.starts >= 4
+    paper_decay = check_design(two).axes["x"].decay_rate
+    assert x.decay_rate > 10 * paper_decay
+    # the same optimum from a different seed and more starts: a global, not a local, answer
+    again = tune(two, "optimal", starts=8, seed=5).axes["x"]
+    assert x.decay_rate == pytest.approx(again.decay_rate, rel=1e-5)
+    assert x.decay_rate == pytest.approx(2.598, abs=1e-3)
+    assert x.decay_rate < 5.0            # below the smallest Ω, as for N = 1
+    assert check_design(res.design).passed
+    # better than the best of 2000 seeded random gain sets
+    rng = np.random.default_rng(7)
+    cmap = coefficient_map(two, "x")
+    samples = np.exp(rng.uniform(np.log([1, 0.1, 1, 1]), np.log([500, 100, 500, 500]),
+                                 size=(2000, 4)))
+    best_random = max(-np.max(cmap.poles(t).real) for t in samples)
+    assert x.decay_rate >= best_random
+
+
+# --------------------------------------------------------------------------- bad input
+
+@pytest.mark.parametrize(("kwargs", "field"), [
+    ({"method": "fastest"}, "method"),
+    ({"method": "optimal", "bounds": {"beta1_max": 0.0}}, "tuning.bounds.beta1_max"),
+    ({"method": "optimal", "bounds": {"psi": {"beta0_min": -1.0}}}, "tuning.bounds.psi.beta0_min"),
+    ({"method": "optimal", "bounds": {"beta2_max": 1.0}}, "tuning.bounds.beta2_max"),
+    ({"method": "optimal", "bounds": {"x": {"damping_min": 1.5}}}, "tuning.bounds.x.damping_min"),
+    ({"method": "place", "poles": {"x": [-1, -2, 3, -4]}}, "tuning.place.x.poles[2]"),
+    ({"method": "place", "poles": {"x": [-1, -2, -3]}}, "tuning.place.x.poles"),
+    ({"method": "place", "poles": {"x": [-1, -2, -3 + 1j, -3 + 2j]}}, "tuning.place.x.poles"),
+    ({"method": "place", "poles": {"x": [-1, -2, -3, -5000]}}, "tuning.place.x.poles[3]"),
+    ({"method": "place", "spec": {"z": (5000.0, 1.0)}}, "tuning.place.z.omega_n"),
+    ({"method": "place", "spec": {"q": (5.0, 1.0)}}, "tuning.place.q"),
+])
+def test_bad_input_names_the_field(kwargs, field):
+    with pytest.raises(ConfigError) as err:
+        tune(PAPER, **kwargs)
+    assert err.value.field == field
+
+
+def test_tuning_table_parsing():
+    table = {"method": "place", "seed": 3,
+             "place": {"x": {"poles": [[-4, 0], [-5, 0], [-6, 1], [-6, -1]]},
+                       "z": {"omega_n": 20.0, "zeta": 1.0}},
+             "bounds": {"beta1_max": 50.0, "psi": {"beta0_min": 1600.0}}}
+    opts = tuning_options(table)
+    assert opts["method"] == "place" and opts["seed"] == 3
+    assert opts["poles"]["x"][2] == complex(-6, 1)
+    assert opts["spec"]["z"] == (20.0, 1.0, 1.0)
+    res = tune(PAPER, **opts)
+    assert res.axes["z"].reachable and res.axes["x"].requested[2] == complex(-6, 1)
+    for bad, field in [({"metod": "x"}, "tuning.metod"),
+                       ({"place": {"x": {"poles": [], "zeta": 1}}}, "tuning.place.x"),
+                       ({"place": {"x": {"omega_n": 3.0}}}, "tuning.place.x.zeta"),
+                       ({"place": {"x": {"poles": [["a", 0]]}}}, "tuning.place.x.poles[0]")]:
+        with pytest.raises(ConfigError) as err:
+            tuning_options(bad)
+        assert err.value.field == field
