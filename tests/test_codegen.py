@@ -232,3 +232,35 @@ def test_library_refusal_names_the_failure(tmp_path):
     d = d.with_axes({**d.axes, "x": AxisLoop(25.0, 0.01, d.axes["x"].absorbers)})
     with pytest.raises(DesignRejected, match="x"):
         generate(d)
+
+
+def test_no_recursion_and_static_stack(built, tmp_path):
+    """gcc's call graph (-fcallgraph-info, -O0 so nothing is inlined) is acyclic, every frame
+    is static (no VLA, no alloca), and the only external calls are <math.h> functions."""
+    code, _, folder = built
+    obj = tmp_path / "vdva.o"
+    subprocess.run(["gcc", *STRICT_CFLAGS.split(), "-O0", "-fcallgraph-info=su", "-c",
+                    str(folder / "vdva.c"), "-o", str(obj)], check=True, cwd=tmp_path)
+    graph = (tmp_path / "vdva.ci").read_text()
+    nodes = dict(re.findall(r'node: \{ title: "([^"]+)" label: "[^"]*?\\n([^"]*)"', graph))
+    edges = set(re.findall(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"', graph))
+    defined = {n for n, label in nodes.items() if "bytes" in label}
+    assert len(defined) >= 5 and any(s == "vdva_step" and t.endswith("vdva_cg_f0") for s, t in edges)
+    assert all("(static)" in nodes[n] for n in defined)
+    suffix = "f" if code.interface.precision == "float" else ""
+    external = {t for _, t in edges} - defined
+    assert external <= {f + suffix for f in ("atan", "cos", "fmax", "fmin", "fabs", "sin")}
+    calls = {n: {t for s, t in edges if s == n and t in defined} for n in defined}
+    seen, done = set(), set()
+
+    def visit(n):                  # depth-first search: a back edge is recursion
+        assert n not in seen - done, f"recursion through {n}"
+        if n in done:
+            return
+        seen.add(n)
+        for m in calls[n]:
+            visit(m)
+        done.add(n)
+
+    for n in defined:
+        visit(n)
