@@ -325,3 +325,16 @@ def test_falls_back_to_the_vm_when_the_cache_is_unwritable(tmp_path, monkeypatch
     assert loop.backend == "vm" and "C backend unavailable" in loop.note
     with pytest.raises(OSError):
         closed_loop(paper_design(), s, backend="c")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("mode", ["continuous", "sampled"])
+@pytest.mark.parametrize("name", ["paper-1", "paper-1-disturbed", "paper-2.1", "paper-2.2",
+                                  "paper-2.3", "paper-2.4"])
+def test_every_preset_runs_to_the_end(name, mode):
+    s = get_scenario(name)
+    res = simulate(scenario_design(s), s, mode)
+    assert res.t[-1] == pytest.approx(40.0)
+    m = compute_metrics(res)
+    assert m.peak_tilt < 1.2                                  # inside the tilt limit
+    assert m.axes["z"].rms < 0.05 and m.axes["x"].rms < 0.1   # tracking holds, even with noise
