@@ -197,22 +197,21 @@ def _period_function(design, scenario):
     return ca.Function("period", [X, U, T], [x]), period
 
 
-def test_compiled_c_in_the_loop_equals_sampled_mode(tmp_path):
-    """The paper's disturbed hover with the compiled C controller (ctypes) in the loop equals
-    the simulator's sampled mode to ≤ 1e-9, and rejects the disturbances as it does."""
-    require_tool("gcc")
-    scenario = get_scenario("paper-1-disturbed")
-    design = scenario_design(scenario)
-    code = generate(design, check=False, rotors=False)
-    write_code(code, tmp_path / "gen")
-    step = CompiledStep(build_shared(tmp_path / "gen", tmp_path / "build", cc="gcc"), code.interface)
+def _c_in_the_loop(tmp_path, design, scenario, sampled, precision):
+    """Closed loop with the compiled C step (ctypes) every period and the plant by RK4.
+
+    The references are those the sampled mode fed its controller (its CasADi evaluation
+    of the SymPy references differs from NumPy's by ~1e-13 near the Bézier ends, which
+    the attitude loops' gains amplify to ~1e-9 in the torques): the comparison is of the
+    controllers.
+    """
+    code = generate(design, check=False, rotors=False, precision=precision)
+    write_code(code, tmp_path / f"gen-{precision}")
+    step = CompiledStep(build_shared(tmp_path / f"gen-{precision}", tmp_path / f"build-{precision}",
+                                     cc="gcc"), code.interface)
     F, period = _period_function(design, scenario)
     n = round(scenario.duration / period)
     t = np.arange(n + 1) * period
-    sampled = simulate(design, scenario, mode="sampled")
-    # the references the sampled mode fed its controller (its CasADi evaluation of the SymPy
-    # references differs from NumPy's by ~1e-13 near the Bézier ends, which the attitude
-    # loops' gains amplify to ~1e-9 in the torques): the comparison is of the controllers
     refs = sampled.reference.T
     np.testing.assert_allclose(refs, reference_values(scenario, t), rtol=0, atol=1e-10)
     noise = noise_samples(scenario, n + 1)
@@ -225,17 +224,51 @@ def test_compiled_c_in_the_loop_equals_sampled_mode(tmp_path):
         inputs[k] = out
         if k < n:
             x = np.array(F(x, out, t[k])).ravel()
+    return t, refs, states, inputs
+
+
+@pytest.fixture(scope="module")
+def disturbed_hover():
+    scenario = get_scenario("paper-1-disturbed")
+    design = scenario_design(scenario)
+    sampled = simulate(design, scenario, mode="sampled")
+    pd = simulate(design.without_absorbers(), scenario, mode="sampled")
+    return scenario, design, sampled, pd
+
+
+def _late_errors(t, refs, states):
+    late = t > 30.0
+    return [np.abs(states[late, i] - refs[3 * i, late]).max() for i in range(3)]
+
+
+def test_compiled_c_in_the_loop_equals_sampled_mode(tmp_path, disturbed_hover):
+    """The paper's disturbed hover with the compiled C controller (double, ctypes) in the loop
+    equals the simulator's sampled mode to ≤ 1e-9, and rejects the disturbances as it does."""
+    require_tool("gcc")
+    scenario, design, sampled, pd = disturbed_hover
+    t, refs, states, inputs = _c_in_the_loop(tmp_path, design, scenario, sampled, "double")
     assert sampled.state.shape == states.shape
     assert np.max(np.abs(states - sampled.state)) <= 1e-9
     assert np.max(np.abs(inputs - sampled.inputs)) <= 1e-9
     # rejection: after the disturbances start (t > 20 s) the late errors are those of the
     # sampled mode and far below the PD baseline's (absorbers removed)
     late = t > 30.0
-    pd = simulate(design.without_absorbers(), scenario, mode="sampled")
-    for i, axis in enumerate(("x", "y", "z")):
-        err_c = np.abs(states[late, i] - refs[3 * i, late]).max()
+    for axis, err_c in zip(("x", "y", "z"), _late_errors(t, refs, states), strict=True):
         assert err_c == pytest.approx(np.abs(sampled.error(axis)[late]).max(), abs=1e-9)
         assert err_c < 0.1 * np.abs(pd.error(axis)[late]).max(), axis
+
+
+def test_float_c_in_the_loop_flies_the_same_hover(tmp_path, disturbed_hover):
+    """The float build in the same loop stays within 0.1 mm / 0.1 mrad of the double sampled
+    mode (6e-6 measured) and rejects the disturbances as well."""
+    require_tool("gcc")
+    scenario, design, sampled, pd = disturbed_hover
+    t, refs, states, _ = _c_in_the_loop(tmp_path, design, scenario, sampled, "float")
+    assert np.max(np.abs(states[:, :6] - sampled.state[:, :6])) <= 1e-4
+    late = t > 30.0
+    for axis, err_c in zip(("x", "y", "z"), _late_errors(t, refs, states), strict=True):
+        err_ref = np.abs(sampled.error(axis)[late]).max()
+        assert abs(err_c - err_ref) <= 1e-4 and err_c < 0.1 * np.abs(pd.error(axis)[late]).max()
 
 
 # --------------------------------------------------------------------------- benchmark
