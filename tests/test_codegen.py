@@ -99,6 +99,7 @@ def test_nan_in_every_combination_of_input_groups(built):
             assert rel_err(out, ref[0][0]) <= TOL[code.interface.precision]
 
 
+@pytest.mark.tools
 def test_c_self_test_and_strict_builds(built, tmp_path):
     """The generated C test passes; gcc and clang, -O0 and -O2, strict flags, no warnings."""
     _, _, folder = built
