@@ -1,7 +1,8 @@
 """Code size, stack use and instructions per step of the generated C, beside a hand-written C.
 
 Run: ``python benchmarks/bench_codegen.py``. Needs gcc, valgrind, arm-none-eabi-gcc
-(with newlib). Prints one table; every figure is measured here, on this machine:
+(with newlib). Prints one table; every figure is measured here, on this machine, by
+:func:`vdva_design.cmetrics.measure`:
 
 * code size: ``arm-none-eabi-size`` of the object, Cortex-M4F, float,
   ``-mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard -Os``; and the flash of a
@@ -9,7 +10,7 @@ Run: ``python benchmarks/bench_codegen.py``. Needs gcc, valgrind, arm-none-eabi-
 * stack: ``-fstack-usage`` of the step function and of every function in its object
   (their sum bounds any call chain inside the object; libm not included);
 * instructions: valgrind callgrind, instructions executed per call of the step on the
-  host (x86-64, gcc -O2, double), libm calls included, averaged over 1000 near-hover steps.
+  host (x86-64, gcc -O2, double), with and without libm, averaged over 1000 near-hover steps.
 
 The hand-written step (``benchmarks/hand_step.c``) implements the same step for the
 paper's design layout; it is first checked against the CasADi reference step.
@@ -17,7 +18,6 @@ paper's design layout; it is first checked against the CasADi reference step.
 
 from __future__ import annotations
 
-import re
 import shutil
 import subprocess
 import sys
@@ -26,17 +26,13 @@ from pathlib import Path
 
 import numpy as np
 
+from vdva_design.cmetrics import measure
 from vdva_design.codegen import generate, write_code
 from vdva_design.config import paper_design
 from vdva_design.cstep import STRICT_CFLAGS, CompiledStep
 
 HERE = Path(__file__).resolve().parent
-ARM = "-mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard -Os -ffunction-sections -fdata-sections"
-STEPS = 1000
-
-
-def _run(*args, **kw):
-    return subprocess.run([str(a) for a in args], check=True, capture_output=True, text=True, **kw)
+TOOLS = ("gcc", "valgrind", "callgrind_annotate", "arm-none-eabi-gcc", "arm-none-eabi-size")
 
 
 def _equivalence(folder: Path, code, tmp: Path) -> tuple[float, int]:
@@ -45,8 +41,9 @@ def _equivalence(folder: Path, code, tmp: Path) -> tuple[float, int]:
     from codegen_support import envelope_inputs, reference, rel_err
 
     lib = tmp / "libboth.so"
-    _run("gcc", *STRICT_CFLAGS.split(), "-O2", "-fPIC", "-shared", f"-I{folder}", folder / "vdva.c",
-         HERE / "hand_step.c", "-lm", "-o", lib)
+    subprocess.run(["gcc", *STRICT_CFLAGS.split(), "-O2", "-fPIC", "-shared", f"-I{folder}",
+                    str(folder / "vdva.c"), str(HERE / "hand_step.c"), "-lm", "-o", str(lib)],
+                   check=True, capture_output=True, text=True)
     hand = CompiledStep(lib, code.interface, symbol="hand_step")
     Y, R, XI = envelope_inputs(np.random.default_rng(1), 20_000, len(code.interface.state_names))
     got = hand.run_batch(Y, R, XI)
@@ -55,63 +52,8 @@ def _equivalence(folder: Path, code, tmp: Path) -> tuple[float, int]:
     return err, int(np.count_nonzero(got[2] != ref[2]))
 
 
-def _callgrind(folder: Path, tmp: Path) -> dict:
-    exe = tmp / "bench"
-    _run("gcc", *STRICT_CFLAGS.split(), "-O2", "-g", f"-I{folder}", HERE / "bench_main.c",
-         folder / "vdva.c", HERE / "hand_step.c", "-lm", "-o", exe)
-    out = {}
-    for impl, fn in (("gen", "vdva_step"), ("hand", "hand_step")):
-        log = tmp / f"cg-{impl}.out"
-        _run("valgrind", "--tool=callgrind", f"--callgrind-out-file={log}", f"--toggle-collect={fn}",
-             exe, impl, STEPS)
-        text = log.read_text()
-        total = int(re.search(r"^(?:summary|totals):\s+(\d+)", text, re.M).group(1))
-        annotated = _run("callgrind_annotate", "--inclusive=no", log).stdout
-        own = sum(int(m.group(1).replace(",", "")) for m in
-                  re.finditer(r"^\s*([\d,]+) \([^)]*\)\s+\S*(?:vdva|hand_step)\.c:", annotated, re.M))
-        out[impl] = (total / STEPS, own / STEPS)
-    return out
-
-
-def _stack(su: Path, step: str) -> tuple[int, int]:
-    frames = {}
-    for line in su.read_text().splitlines():
-        where, size, _kind = line.split("\t")
-        frames[where.rsplit(":", 1)[1]] = int(size)
-    return frames[step], sum(frames.values())
-
-
-def _arm(folder: Path, tmp: Path) -> dict:
-    cc, size = "arm-none-eabi-gcc", "arm-none-eabi-size"
-    res = {}
-    impls = (("gen", folder / "vdva.c", "vdva_step"), ("hand", HERE / "hand_step.c", "hand_step"))
-    for impl, src, fn in impls:
-        obj = tmp / f"{impl}.o"
-        _run(cc, *STRICT_CFLAGS.split(), *ARM.split(), "-Wdouble-promotion", "-fstack-usage",
-             "-DHAND_FLOAT", f"-I{folder}", "-c", src, "-o", obj, cwd=tmp)
-        text, data, bss = (int(v) for v in _run(size, obj).stdout.splitlines()[1].split()[:3])
-        frame, total = _stack(obj.with_suffix(".su"), fn)
-        res[impl] = {"text": text, "data": data + bss, "frame": frame, "stack_sum": total}
-    main = tmp / "fw.c"
-    for impl, fn in (("gen", "vdva_step"), ("hand", "hand_step")):
-        main.write_text('#include "vdva.h"\n'
-                        "uint32_t hand_step(const vdva_params *, vdva_state *, const vdva_measurement *,"
-                        " const vdva_setpoint *, vdva_output *);\n"
-                        "int main(void) {\n  vdva_params p; vdva_state s; vdva_measurement m = {0};\n"
-                        f"  vdva_setpoint r = {{0}}; vdva_output o;\n  vdva_init(&p, &s);\n"
-                        f"  return (int){fn}(&p, &s, &m, &r, &o);\n}}\n")
-        elf = tmp / f"fw-{impl}.elf"
-        _run(cc, *ARM.split(), "--specs=nano.specs", "--specs=nosys.specs", "-Wl,--gc-sections",
-             f"-I{folder}", main, tmp / "gen.o", *([tmp / "hand.o"] if impl == "hand" else []),
-             "-lm", "-o", elf)
-        text, data, _ = (int(v) for v in _run(size, elf).stdout.splitlines()[1].split()[:3])
-        res[impl]["flash"] = text + data
-    return res
-
-
 def main() -> int:
-    missing = [t for t in ("gcc", "valgrind", "callgrind_annotate", "arm-none-eabi-gcc")
-               if shutil.which(t) is None]
+    missing = [t for t in TOOLS if shutil.which(t) is None]
     if missing:
         print(f"missing tools: {', '.join(missing)}", file=sys.stderr)
         return 2
@@ -122,28 +64,28 @@ def main() -> int:
         write_code(code_d, tmp / "double")
         write_code(code_f, tmp / "float")
         err, mism = _equivalence(tmp / "double", code_d, tmp)
-        ir = _callgrind(tmp / "double", tmp)
-        arm = _arm(tmp / "float", tmp)
-    n_sx = code_d.function.n_instructions()
+        gen = measure(tmp / "double", arm_folder=tmp / "float",
+                      sx_instructions=code_d.function.n_instructions())
+        hand = measure(tmp / "double", sources=[tmp / "double" / "vdva.c", HERE / "hand_step.c"],
+                       function="hand_step", arm_folder=tmp / "float", arm_flags=("-DHAND_FLOAT",))
     print("vdva controller step: CasADi-generated vs hand-written C (paper's design)")
     print(f"hand-written step vs CasADi reference: max rel. error {err:.2e}, "
           f"status mismatches {mism} / 20000")
-    print(f"CasADi SX instructions of the step: {n_sx}")
+    print(f"CasADi SX instructions of the step: {gen.sx_instructions}")
     rows = [
-        ("Cortex-M4F object .text, bytes (float, -Os)", "text"),
-        ("Cortex-M4F object .data+.bss, bytes", "data"),
-        ("Cortex-M4F firmware flash incl. libm, bytes", "flash"),
-        ("stack of the step function, bytes (-fstack-usage)", "frame"),
-        ("stack, all functions of the object, bytes", "stack_sum"),
+        ("Cortex-M4F object .text, bytes (float, -Os)", "arm_text", "d"),
+        ("Cortex-M4F object .data+.bss, bytes", "arm_data", "d"),
+        ("Cortex-M4F firmware flash incl. libm, bytes", "arm_flash", "d"),
+        ("stack of the step function, bytes (-fstack-usage)", "arm_stack_step", "d"),
+        ("stack, all functions of the object, bytes", "arm_stack_all", "d"),
+        ("host instructions per step (callgrind, -O2, double)", "host_instructions", ".0f"),
+        ("  of which in the step itself (libm excluded)", "host_instructions_own", ".0f"),
     ]
     print(f"{'':52s} {'generated':>10s} {'hand':>10s} {'ratio':>7s}")
-    for label, key in rows:
-        g, h = arm["gen"][key], arm["hand"][key]
-        print(f"{label:52s} {g:10d} {h:10d} {g / h if h else float('nan'):7.2f}")
-    for k, label in enumerate(("host instructions per step (callgrind, -O2, double)",
-                               "  of which in the step itself (libm excluded)")):
-        g, h = ir["gen"][k], ir["hand"][k]
-        print(f"{label:52s} {g:10.0f} {h:10.0f} {g / h:7.2f}")
+    for label, key, fmt in rows:
+        g, h = getattr(gen, key), getattr(hand, key)
+        ratio = f"{g / h:7.2f}" if h else f"{'-':>7s}"
+        print(f"{label:52s} {g:10{fmt}} {h:10{fmt}} {ratio}")
     return 0
 
 

@@ -1,0 +1,195 @@
+"""Code metrics of a generated controller: Cortex-M4F size and stack, host instructions per step.
+
+What a flight-software review asks of the C: how much flash (``arm-none-eabi-size``), how
+much stack (``-fstack-usage``, every frame static), how many instructions one step executes
+(valgrind callgrind). Used by ``benchmarks/bench_codegen.py`` and available to the report.
+A missing tool leaves its figures ``None`` and is listed in ``missing``.
+
+Examples
+--------
+>>> m = CodeMetrics(sx_instructions=1164)
+>>> m.arm_text is None
+True
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+__all__ = ["ARM_CFLAGS", "CodeMetrics", "measure"]
+
+#: Cortex-M4F with its single-precision FPU, optimised for size.
+ARM_CFLAGS = ("-mcpu=cortex-m4", "-mthumb", "-mfpu=fpv4-sp-d16", "-mfloat-abi=hard", "-Os",
+              "-ffunction-sections", "-fdata-sections")
+_STRICT = ("-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror")
+
+
+@dataclass(frozen=True)
+class CodeMetrics:
+    """Size, stack and instruction figures of one step implementation.
+
+    Attributes
+    ----------
+    sx_instructions : int
+        Operations of the CasADi SX function (0 for a hand-written step).
+    arm_text, arm_data : int or None
+        ``.text`` and ``.data + .bss`` of the Cortex-M4F object, bytes.
+    arm_flash : int or None
+        Flash of a minimal firmware (init + step, newlib nano/nosys, --gc-sections),
+        libm included, bytes.
+    arm_stack_step : int or None
+        Stack frame of the step function (``-fstack-usage``), bytes.
+    arm_stack_all : int or None
+        Sum of the frames of every function of the object: bounds any call chain in it
+        (libm excluded), bytes.
+    host_instructions : float or None
+        Instructions per step on the host (callgrind, gcc -O2), libm included.
+    host_instructions_own : float or None
+        The same, in the step's own source files only (libm excluded).
+    missing : tuple of str
+        Tools that were not found.
+    """
+
+    sx_instructions: int = 0
+    arm_text: int | None = None
+    arm_data: int | None = None
+    arm_flash: int | None = None
+    arm_stack_step: int | None = None
+    arm_stack_all: int | None = None
+    host_instructions: float | None = None
+    host_instructions_own: float | None = None
+    missing: tuple[str, ...] = ()
+
+
+def _run(*args, **kw) -> subprocess.CompletedProcess:
+    return subprocess.run([str(a) for a in args], check=True, capture_output=True, text=True, **kw)
+
+
+_DRIVER = """\
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "{p}.h"
+uint32_t {fn}(const {p}_params *, {p}_state *, const {p}_measurement *, const {p}_setpoint *,
+              {p}_output *);
+int main(int argc, char **argv) {{
+  {p}_params p; {p}_state s; {p}_measurement m; {p}_setpoint r; {p}_output o;
+  long n = argc > 1 ? atol(argv[1]) : 1, k;
+  uint32_t acc = 0;
+  double sum = 0;
+  {p}_init(&p, &s);
+  memset(&m, 0, sizeof m);
+  memset(&r, 0, sizeof r);
+  for (k = 0; k < n; ++k) {{      /* near-hover inputs: the nominal path */
+    m.x = ({p}_real)(1e-4 * (double)(k % 7));
+    m.phi = ({p}_real)(1e-5 * (double)(k % 5));
+    m.dz = ({p}_real)(-1e-4 * (double)(k % 3));
+    acc |= {fn}(&p, &s, &m, &r, &o);
+    sum += (double)o.u;
+  }}
+  printf("%lu %.17g\\n", (unsigned long)acc, sum);
+  return 0;
+}}
+"""
+
+
+_FIRMWARE = """\
+#include "{p}.h"
+uint32_t {fn}(const {p}_params *, {p}_state *, const {p}_measurement *, const {p}_setpoint *,
+              {p}_output *);
+int main(void) {{
+  {p}_params p; {p}_state s; {p}_measurement m = {{0}}; {p}_setpoint r = {{0}}; {p}_output o;
+  {p}_init(&p, &s);
+  return (int){fn}(&p, &s, &m, &r, &o);
+}}
+"""
+
+
+def _arm(folder: Path, prefix: str, sources, fn: str, tmp: Path, extra_flags) -> dict:
+    cc, size = "arm-none-eabi-gcc", "arm-none-eabi-size"
+    objs, out = [], {}
+    for src in sources:
+        obj = tmp / f"arm-{Path(src).stem}.o"
+        _run(cc, *_STRICT, *ARM_CFLAGS, *extra_flags, "-fstack-usage", f"-I{folder}", "-c", src,
+             "-o", obj, cwd=tmp)
+        objs.append(obj)
+    main_obj = objs[-1]
+    text, data, bss = (int(v) for v in _run(size, main_obj).stdout.splitlines()[1].split()[:3])
+    frames = {}
+    for line in main_obj.with_suffix(".su").read_text().splitlines():
+        where, nbytes, _kind = line.split("\t")
+        frames[where.rsplit(":", 1)[1]] = int(nbytes)
+    out.update(arm_text=text, arm_data=data + bss, arm_stack_step=frames[fn],
+               arm_stack_all=sum(frames.values()))
+    fw = tmp / "fw.c"
+    fw.write_text(_FIRMWARE.format(p=prefix, fn=fn))
+    elf = tmp / "fw.elf"
+    _run(cc, *ARM_CFLAGS, "--specs=nano.specs", "--specs=nosys.specs", "-Wl,--gc-sections",
+         f"-I{folder}", fw, *objs, "-lm", "-o", elf)
+    text, data, _ = (int(v) for v in _run(size, elf).stdout.splitlines()[1].split()[:3])
+    out["arm_flash"] = text + data
+    return out
+
+
+def _host(folder: Path, prefix: str, sources, fn: str, tmp: Path, steps: int) -> dict:
+    drv = tmp / "driver.c"
+    drv.write_text(_DRIVER.format(p=prefix, fn=fn))
+    exe = tmp / "driver"
+    _run("gcc", *_STRICT, "-O2", "-g", f"-I{folder}", drv, *sources, "-lm", "-o", exe)
+    log = tmp / "callgrind.out"
+    _run("valgrind", "--tool=callgrind", f"--callgrind-out-file={log}", f"--toggle-collect={fn}",
+         exe, steps)
+    total = int(re.search(r"^(?:summary|totals):\s+(\d+)", log.read_text(), re.M).group(1))
+    annotated = _run("callgrind_annotate", "--inclusive=no", log).stdout
+    stems = "|".join(re.escape(Path(s).name) for s in sources)
+    own = sum(int(m.group(1).replace(",", "")) for m in
+              re.finditer(rf"^\s*([\d,]+) \([^)]*\)\s+\S*(?:{stems}):", annotated, re.M))
+    return {"host_instructions": total / steps, "host_instructions_own": own / steps}
+
+
+def measure(folder: str | Path, prefix: str = "vdva", *, sources=None, function: str | None = None,
+            arm_folder: str | Path | None = None, arm_flags=(), sx_instructions: int = 0,
+            steps: int = 1000) -> CodeMetrics:
+    """Measure the step of a generated folder (or another step with the same signature).
+
+    Parameters
+    ----------
+    folder : path
+        A generated folder (double precision is usual on the host).
+    prefix : str
+        Its prefix.
+    sources : sequence of paths, optional
+        C files to build (default ``<folder>/<prefix>.c``); the last one holds ``function``.
+    function : str, optional
+        The step function to measure (default ``<prefix>_step``).
+    arm_folder : path, optional
+        The folder whose header the Cortex-M4F build uses (a float generation is usual
+        there); default ``folder``. ``sources`` inside ``folder`` are taken from it.
+    arm_flags : sequence of str
+        Extra flags of the Cortex-M4F compilation (``-Wdouble-promotion`` is always on).
+    sx_instructions : int
+        Reported as is (CasADi's ``n_instructions()`` of the generated function).
+    steps : int
+        Steps averaged over for the instruction count.
+    """
+    folder = Path(folder)
+    arm_folder = Path(arm_folder) if arm_folder is not None else folder
+    sources = [Path(s) for s in sources] if sources is not None else [folder / f"{prefix}.c"]
+    fn = function or f"{prefix}_step"
+    missing = tuple(t for t in ("gcc", "valgrind", "callgrind_annotate", "arm-none-eabi-gcc",
+                                "arm-none-eabi-size") if shutil.which(t) is None)
+    figures: dict = {}
+    with tempfile.TemporaryDirectory() as tmp_name:
+        tmp = Path(tmp_name)
+        if not {"gcc", "valgrind", "callgrind_annotate"} & set(missing):
+            figures.update(_host(folder, prefix, sources, fn, tmp, steps))
+        if not {"arm-none-eabi-gcc", "arm-none-eabi-size"} & set(missing):
+            arm_sources = [arm_folder / s.name if s.parent == folder else s for s in sources]
+            extra = ("-Wdouble-promotion", *arm_flags)
+            figures.update(_arm(arm_folder, prefix, arm_sources, fn, tmp, extra))
+    return CodeMetrics(sx_instructions=sx_instructions, missing=missing, **figures)
