@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import itertools
 import re
+import shutil
 import subprocess
 from dataclasses import replace
 from pathlib import Path
@@ -270,8 +271,6 @@ def test_no_recursion_and_static_stack(built, tmp_path):
 def test_committed_folder_builds_with_its_own_makefile(tmp_path):
     """`make -C codegen-copy check`: the committed folder as a reader gets it, default flags."""
     require_tool("gcc")
-    import shutil
-
     folder = tmp_path / "codegen"
     shutil.copytree(ROOT / "codegen", folder, ignore=shutil.ignore_patterns("build"))
     res = subprocess.run(["make", "-C", str(folder), "check"], capture_output=True, text=True,
