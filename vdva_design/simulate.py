@@ -187,6 +187,8 @@ def simulate(design: Design, scenario: Scenario, mode: str = "continuous", *,
     Returns
     -------
     SimulationResult
+        On the grid t_k = k·period, k = 0 … round(duration / period), where the
+        period is ``scenario.step`` (continuous) or 1/rate (sampled).
 
     Raises
     ------
