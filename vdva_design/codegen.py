@@ -16,7 +16,9 @@ The pipeline builds the function first, then writes every file in one place:
    ``README.md`` and ``.gitignore``.
 
 The output is deterministic: no time stamps, no paths; the same vdva, CasADi and
-NumPy versions regenerate it byte for byte.
+NumPy versions regenerate it byte for byte. :mod:`vdva_design.cstep` builds the folder
+and calls its step from Python; :mod:`vdva_design.cmetrics` measures its size, stack and
+instructions per step.
 
 Examples
 --------
@@ -40,6 +42,7 @@ import numpy as np
 from . import ctemplates
 from .config import ConfigError, Design, validate_design
 from .controller import state_names
+from .ctemplates import MEASUREMENT_NAMES, OUTPUT_NAMES, SETPOINT_NAMES
 from .rotors import EMBEDDED_STATUS_BITS, embedded_parameter_names, embedded_parameters, embedded_step
 
 __all__ = [
@@ -56,13 +59,6 @@ __all__ = [
     "validate_prefix",
     "write_code",
 ]
-
-#: Members of ``<prefix>_measurement`` (the step's ``y``): m, rad, m/s, rad/s.
-MEASUREMENT_NAMES = ("x", "y", "z", "phi", "theta", "psi", "dx", "dy", "dz", "dphi", "dtheta", "dpsi")
-#: Members of ``<prefix>_setpoint`` (the step's ``r``).
-SETPOINT_NAMES = ("x", "dx", "ddx", "y", "dy", "ddy", "z", "dz", "ddz", "psi", "dpsi", "ddpsi")
-#: Wrench members of ``<prefix>_output``: N, N·m.
-OUTPUT_NAMES = ("u", "tau_phi", "tau_theta", "tau_psi")
 
 _PREFIX_RE = re.compile(r"[a-z][a-z0-9_]{0,23}\Z")
 _C_KEYWORDS = {"auto", "break", "case", "char", "const", "continue", "default", "do", "double",

@@ -49,6 +49,13 @@ class Context:
 
 # --------------------------------------------------------------------------- names and units
 
+#: Members of ``<prefix>_measurement`` (the step's ``y``): m, rad, m/s, rad/s.
+MEASUREMENT_NAMES = ("x", "y", "z", "phi", "theta", "psi", "dx", "dy", "dz", "dphi", "dtheta", "dpsi")
+#: Members of ``<prefix>_setpoint`` (the step's ``r``).
+SETPOINT_NAMES = ("x", "dx", "ddx", "y", "dy", "ddy", "z", "dz", "ddz", "psi", "dpsi", "ddpsi")
+#: Wrench members of ``<prefix>_output``: N, N·m.
+OUTPUT_NAMES = ("u", "tau_phi", "tau_theta", "tau_psi")
+
 _MEAS_DOC = {"x": "m", "y": "m", "z": "m", "phi": "rad, roll", "theta": "rad, pitch",
              "psi": "rad, yaw", "dx": "m/s", "dy": "m/s", "dz": "m/s", "dphi": "rad/s",
              "dtheta": "rad/s", "dpsi": "rad/s"}
@@ -196,17 +203,17 @@ typedef {it.real} {p}_real;
 
 /** Measured state (Eq. 3 order). */
 typedef struct {{
-{_members(MEASUREMENT_NAMES_, _MEAS_DOC.get)}
+{_members(MEASUREMENT_NAMES, _MEAS_DOC.get)}
 }} {p}_measurement;
 
 /** Setpoint: planned x, y, z, psi with their first and second derivatives. */
 typedef struct {{
-{_members(SETPOINT_NAMES_, _SET_DOC.get)}
+{_members(SETPOINT_NAMES, _SET_DOC.get)}
 }} {p}_setpoint;
 
 /** Controller output, held until the next step. */
 typedef struct {{
-{_members(OUTPUT_NAMES_, _OUT_DOC.get)}{forces}
+{_members(OUTPUT_NAMES, _OUT_DOC.get)}{forces}
 }} {p}_output;
 
 /** Controller state: absorbers (exact ZOH) and command filter; zero at rest. */
@@ -250,10 +257,6 @@ def _status_macro(bit: int) -> str:
     return _STATUS_MACROS.get(bit, f"BIT{bit}")
 
 
-# names repeated here to keep this module free of an import cycle with codegen
-MEASUREMENT_NAMES_ = ("x", "y", "z", "phi", "theta", "psi", "dx", "dy", "dz", "dphi", "dtheta", "dpsi")
-SETPOINT_NAMES_ = ("x", "dx", "ddx", "y", "dy", "ddy", "z", "dz", "ddz", "psi", "dpsi", "ddpsi")
-OUTPUT_NAMES_ = ("u", "tau_phi", "tau_theta", "tau_psi")
 
 
 # --------------------------------------------------------------------------- source
@@ -348,7 +351,7 @@ def _accessors(ctx: Context) -> str:
         return (f"static void {p}_{kind}_get(const {p}_{kind} *{arg}, {p}_real *v) {{\n"
                 f"{body}\n}}\n")
 
-    parts = [getter("measurement", MEASUREMENT_NAMES_, "m"), getter("setpoint", SETPOINT_NAMES_, "s"),
+    parts = [getter("measurement", MEASUREMENT_NAMES, "m"), getter("setpoint", SETPOINT_NAMES, "s"),
              getter("params", it.parameter_names, "q")]
     if it.state_names:
         parts.append(getter("state", it.state_names, "s"))
