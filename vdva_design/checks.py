@@ -41,6 +41,7 @@ import math
 from dataclasses import dataclass
 
 import control as ct
+import mpmath
 import numpy as np
 import sympy as sp
 from scipy.linalg import expm
@@ -314,8 +315,59 @@ def hurwitz_verdicts(axis: str, n: int, gains: np.ndarray,
     companion = np.zeros((len(M), order, order))
     companion[:, 0, :] = -coeffs
     companion[:, np.arange(1, order), np.arange(order - 1)] = 1.0
-    numeric = np.max(np.linalg.eigvals(companion).real, axis=1) < 0
+    roots = np.linalg.eigvals(companion)
+    lead = np.max(roots.real, axis=1)
+    numeric = lead < 0
+    for k in np.flatnonzero(_marginal(lead, roots)):
+        numeric[k] = _precise_stable([1.0, *coeffs[k]], roots[k])
     return symbolic, numeric
+
+
+def _marginal(lead, roots) -> np.ndarray:
+    """Where double precision cannot resolve the sign of the leading real part."""
+    scale = np.max(np.abs(roots), axis=-1)
+    return np.abs(lead) <= 1e-7 * np.maximum(scale, 1e-300)
+
+
+def _precise_stable(coeffs, guesses=None) -> bool:
+    """Numeric verdict again in 40-digit arithmetic (mpmath), for marginal polynomials.
+
+    Each double-precision root is polished by Newton's method on the exact (binary)
+    coefficients; if two polished roots coincide (a cluster Newton cannot split),
+    all roots are recomputed with :func:`mpmath.polyroots`.
+    """
+    if guesses is None:
+        guesses = np.roots(np.asarray(coeffs, dtype=float))
+    guesses = np.asarray(guesses, dtype=complex)
+    near = np.abs(guesses.real) <= 1e-6 * max(float(np.max(np.abs(guesses))), 1e-300)
+    if np.any(guesses[~near].real > 0):
+        return False                      # a root is clearly in the right half-plane
+    with mpmath.workdps(40):
+        c = [mpmath.mpf(float(x)) for x in coeffs]
+        refined = []
+        for r0 in guesses[near]:
+            z = mpmath.mpc(complex(r0))
+            for _ in range(100):
+                p, dp = c[0], mpmath.mpf(0)
+                for coef in c[1:]:
+                    dp = dp * z + p
+                    p = p * z + coef
+                if dp == 0:
+                    break
+                step = p / dp
+                z -= step
+                if abs(step) <= mpmath.mpf(10) ** -36 * max(abs(z), mpmath.mpf(10) ** -300):
+                    break
+            refined.append(z)
+        scale = max((abs(z) for z in refined), default=mpmath.mpf(1)) or mpmath.mpf(1)
+        distinct = all(abs(a - b) > mpmath.mpf(10) ** -25 * scale
+                       for i, a in enumerate(refined) for b in refined[i + 1:])
+        if not distinct:
+            try:
+                refined = mpmath.polyroots(c, maxsteps=500, extraprec=400)
+            except mpmath.libmp.NoConvergence:
+                return False
+        return bool(max(mpmath.re(r) for r in refined) < 0)
 
 
 # --------------------------------------------------------------------------- per axis
@@ -330,6 +382,8 @@ def _check_axis(design: Design, axis: str, rejection_min_db: float) -> AxisCheck
     damping = float(np.min(-poles.real / np.where(mags > 0, mags, 1.0)))
     symbolic, dets = _hurwitz_exact(design, axis)
     numeric = bool(np.max(poles.real) < 0)
+    if _marginal(np.max(poles.real), poles):
+        numeric = _precise_stable(_coefficients(design, axis), poles)
     omegas = tuple(a.omega for a in loop.absorbers)
     depth, bands = _rejection(design, axis, omegas, rejection_min_db)
     radius = _sampled_radius(design, axis, A, C)
@@ -364,6 +418,15 @@ def _exact_verdict(axis: str, n: int, M: float, gains) -> bool:
     if any(c.has(sp.zoo, sp.nan, sp.oo) for c in coeffs):
         return False
     return all(d > 0 for d in hurwitz_determinants(coeffs))
+
+
+def _coefficients(design: Design, axis: str) -> list[float]:
+    """Monic coefficients of the model's characteristic polynomial for ``design``."""
+    loop = design.axes[axis]
+    _det_f, coef_f = _symbolic_hurwitz(axis, len(loop.absorbers))
+    args = [design.vehicle.axis_inertia(axis), loop.beta0, loop.beta1,
+            *(a.stiffness for a in loop.absorbers), *(a.mass for a in loop.absorbers)]
+    return [1.0, *(float(c) for c in coef_f(*args))]
 
 
 def _hurwitz_exact(design: Design, axis: str) -> tuple[bool, tuple[float, ...]]:
