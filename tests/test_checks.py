@@ -94,7 +94,7 @@ def test_unstable_design_fails_and_says_why():
 def test_sampled_loop_matches_independent_discretisation():
     design = tune(PAPER, "optimal").design
     for axis in ("x", "phi"):
-        A, B, C = loop_matrices(design, axis)
+        _A, _B, C = loop_matrices(design, axis)
         T = 1.0 / design.controller.rate
         M = design.vehicle.axis_inertia(axis)
         # independent route: hybrid system [plant (e, ė) | absorber (η, η̇) | held e, held v]
