@@ -8,6 +8,7 @@ or fail when ``CI`` is set.
 from __future__ import annotations
 
 import math
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -285,3 +286,21 @@ def test_benchmark_script_runs_and_hand_step_agrees():
     assert err <= 1e-12 and "status mismatches 0 /" in res.stdout
     for label in ("Cortex-M4F object .text", "stack of the step function", "host instructions per step"):
         assert label in res.stdout
+
+
+# --------------------------------------------------------------------------- valgrind memcheck
+
+@pytest.mark.parametrize("precision", ["double", "float"])
+def test_memcheck_clean(tmp_path, precision):
+    """valgrind memcheck on the generated C test: no invalid access, no uninitialised value
+    used; the one heap block is stdio's buffer for printf (the step never allocates)."""
+    valgrind = require_tool("valgrind")
+    _, folder = _generated(tmp_path, precision)
+    build = tmp_path / "b"
+    make(folder, "all", build=build, cc="gcc", cflags=f"{STRICT_CFLAGS} -O0 -g")
+    res = subprocess.run([valgrind, "--error-exitcode=3", "--track-origins=yes", str(build / "vdva_test")],
+                         capture_output=True, text=True, check=False)
+    assert res.returncode == 0, res.stderr
+    assert "ERROR SUMMARY: 0 errors" in res.stderr
+    assert re.search(r"total heap usage: [01] allocs", res.stderr), res.stderr
+    assert "0 checks" not in res.stdout and " 0 failures" in res.stdout
