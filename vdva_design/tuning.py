@@ -507,13 +507,13 @@ def _place_axis(design: Design, axis: str, request) -> AxisTuning:
     pole_resid = _pole_distance(achieved, np.asarray(requested))
     what = (f"spec ω_n = {spec[0]:g} rad/s, ζ = {spec[1]:g}" if spec else "requested poles")
     if reachable:
-        note = f"{what} placed exactly (residual {resid:.1e})"
+        note = f"{what}: placed exactly (residual {resid:.1e})"
     else:
-        why = ("needs a non-positive gain" if resid_free < _EXACT else
-               "is not reachable with Ω fixed (the odd part must be β1/M·s·Π(s²+Ω²)"
+        why = ("reachable only with a non-positive gain" if resid_free < _EXACT else
+               "not reachable with Ω fixed (the odd part must be β1/M·s·Π(s²+Ω²)"
                + (", i.e. a1 = Ω²·a3" if cmap.n == 1 else "") + ")")
-        note = (f"{what} {why}: nearest feasible design, coefficient residual {resid:.2e}, "
-                f"RMS pole distance {pole_resid:.3g} 1/s")
+        note = (f"{what}: {why}; nearest feasible design returned, coefficient residual "
+                f"{resid:.2e}, RMS pole distance {pole_resid:.3g} 1/s")
     return _summary(design, axis, loop, cmap, method="place", residual=float(resid),
                     pole_residual=float(pole_resid), reachable=reachable,
                     requested=tuple(requested), note=note)
