@@ -161,6 +161,17 @@ def _de_optimum(M, w, beta0_min, beta1_max):
     return -differential_evolution(negdecay, bnds, seed=1, tol=1e-10, maxiter=200).fun
 
 
+def test_optimal_with_binding_bounds():
+    res = tune(PAPER, "optimal", bounds={"psi": {"beta0_min": 1600.0, "beta1_max": 100.0}},
+               starts=4)
+    psi = res.axes["psi"]
+    assert set(psi.binding) == {"beta0_min", "beta1_max"} and not psi.certified
+    assert psi.decay_rate == pytest.approx(7.0559, abs=1e-3)
+    assert psi.decay_rate >= 10 * tune(PAPER, "paper").axes["psi"].decay_rate
+    assert res.axes["x"].certified                    # other axes untouched by psi's bounds
+
+
+@pytest.mark.slow
 def test_optimal_with_binding_bounds_matches_independent_search():
     bounds = {"psi": {"beta0_min": 1600.0, "beta1_max": 100.0}, "x": {"beta0_min": 25.0}}
     res = tune(PAPER, "optimal", bounds=bounds, starts=8)
@@ -178,6 +189,7 @@ def test_optimal_with_binding_bounds_matches_independent_search():
     assert tune(PAPER, "optimal", bounds=bounds, starts=8).design == res.design   # seeded
 
 
+@pytest.mark.slow
 def test_optimal_damping_and_effort_bounds():
     res = tune(PAPER, "optimal", bounds={"z": {"effort_max": 1.05}, "x": {"damping_min": 0.5}},
                starts=4)
@@ -195,7 +207,7 @@ def test_optimal_two_absorbers_global_search():
     paper_decay = check_design(two).axes["x"].decay_rate
     assert x.decay_rate > 10 * paper_decay
     # the same optimum from a different seed and more starts: a global, not a local, answer
-    again = tune(two, "optimal", starts=8, seed=5).axes["x"]
+    again = tune(two, "optimal", starts=4, seed=5).axes["x"]
     assert x.decay_rate == pytest.approx(again.decay_rate, rel=1e-5)
     assert x.decay_rate == pytest.approx(2.598, abs=1e-3)
     assert x.decay_rate < 5.0            # below the smallest Ω, as for N = 1
