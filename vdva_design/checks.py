@@ -51,7 +51,7 @@ from .ceiling import decay_ceiling
 from .config import AXES, Design, design_to_dict
 from .effort import peak_effort
 from .hurwitz import hurwitz_determinants
-from .lti import axis_transfer, loop_matrices, open_loop_transfer
+from .lti import axis_transfer, gain_arguments, loop_matrices, open_loop_transfer
 from .model import absorber_zoh_update
 from .reachable import cached_axis_loop
 
@@ -422,11 +422,8 @@ def _exact_verdict(axis: str, n: int, M: float, gains) -> bool:
 
 def _coefficients(design: Design, axis: str) -> list[float]:
     """Monic coefficients of the model's characteristic polynomial for ``design``."""
-    loop = design.axes[axis]
-    _det_f, coef_f = _symbolic_hurwitz(axis, len(loop.absorbers))
-    args = [design.vehicle.axis_inertia(axis), loop.beta0, loop.beta1,
-            *(a.stiffness for a in loop.absorbers), *(a.mass for a in loop.absorbers)]
-    return [1.0, *(float(c) for c in coef_f(*args))]
+    _det_f, coef_f = _symbolic_hurwitz(axis, len(design.axes[axis].absorbers))
+    return [1.0, *(float(c) for c in coef_f(*gain_arguments(design, axis)))]
 
 
 def _hurwitz_exact(design: Design, axis: str) -> tuple[bool, tuple[float, ...]]:

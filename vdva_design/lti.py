@@ -29,7 +29,16 @@ import sympy as sp
 from .config import Design
 from .reachable import cached_axis_loop
 
-__all__ = ["axis_statespace", "axis_transfer", "loop_matrices", "open_loop_transfer"]
+__all__ = ["axis_statespace", "axis_transfer", "gain_arguments", "loop_matrices",
+           "open_loop_transfer"]
+
+
+def gain_arguments(design: Design, axis: str) -> list[float]:
+    """(M, β0, β1, k_a,1 … k_a,N, m_a,1 … m_a,N) of ``axis``: the order of every lambdified
+    function of the model's loop in this package."""
+    loop = design.axes[axis]
+    return [design.vehicle.axis_inertia(axis), loop.beta0, loop.beta1,
+            *(a.stiffness for a in loop.absorbers), *(a.mass for a in loop.absorbers)]
 
 
 @functools.cache
@@ -49,10 +58,8 @@ def loop_matrices(design: Design, axis: str) -> tuple[np.ndarray, np.ndarray, np
     :func:`vdva_design.loops.numeric_state_space`, but lambdified once per (axis, N)
     so the tuner can call it in its inner loop.
     """
-    loop = design.axes[axis]
-    args = [design.vehicle.axis_inertia(axis), loop.beta0, loop.beta1,
-            *(a.stiffness for a in loop.absorbers), *(a.mass for a in loop.absorbers)]
-    A, B, C = _matrix_function(axis, len(loop.absorbers))(*args)
+    n = len(design.axes[axis].absorbers)
+    A, B, C = _matrix_function(axis, n)(*gain_arguments(design, axis))
     return (np.array(A, dtype=float), np.array(B, dtype=float).reshape(-1, 1),
             np.array(C, dtype=float))
 
@@ -68,10 +75,8 @@ def axis_statespace(design: Design, axis: str) -> ct.StateSpace:
 
 def axis_transfer(design: Design, axis: str) -> ct.TransferFunction:
     """E(s)/F(s) of ``axis`` (m/N or rad/(N·m)) from the model's symbolic transfer function."""
-    loop = design.axes[axis]
-    args = [design.vehicle.axis_inertia(axis), loop.beta0, loop.beta1,
-            *(a.stiffness for a in loop.absorbers), *(a.mass for a in loop.absorbers)]
-    num_f, den_f = _transfer_function(axis, len(loop.absorbers))
+    args = gain_arguments(design, axis)
+    num_f, den_f = _transfer_function(axis, len(design.axes[axis].absorbers))
     num_c = np.array(np.broadcast_arrays(*num_f(*args)), dtype=float)
     den_c = np.array(np.broadcast_arrays(*den_f(*args)), dtype=float)
     return ct.tf(num_c, den_c, inputs=["f"], outputs=["e"], name=f"{axis}_E_over_F")
