@@ -187,3 +187,4 @@ def test_design_json_schema(optimal_check):
         assert ab["stiffness"] == pytest.approx(ab["mass"] * ab["omega"] ** 2)
         assert all(len(p) == 2 for p in a["poles"]) and len(a["poles"]) == 4
         assert a["margins"]["gain_margin"] is None          # infinite → null
+        assert a["ceiling_proved"] is True and a["ceiling"] == ab["omega"]

@@ -3,7 +3,8 @@
 Per axis (the linear error loop M ë = v + f of Eq. 14, polynomial Eq. 17):
 
 * closed-loop poles (eigenvalues of the loop's state matrix), their damping
-  ratios and the slowest decay rate, against the proved ceiling (Ω for N = 1);
+  ratios and the slowest decay rate, against the ceiling (Ω for N = 1, proved by
+  :func:`vdva_design.ceiling.prove_decay_ceiling` on the axis' own polynomial);
 * the Hurwitz verdict twice: from the symbolic Routh–Hurwitz determinants of the
   model's characteristic polynomial evaluated in exact rationals, and from the
   numeric poles — they must agree;
@@ -47,7 +48,7 @@ import sympy as sp
 from scipy.linalg import expm
 from scipy.optimize import brentq, minimize_scalar
 
-from .ceiling import decay_ceiling
+from .ceiling import decay_ceiling, prove_decay_ceiling
 from .config import AXES, Design, design_to_dict
 from .effort import peak_effort
 from .hurwitz import hurwitz_determinants
@@ -105,6 +106,7 @@ class AxisCheck:
     damping: float
     natural_frequencies: np.ndarray
     ceiling: float | None
+    ceiling_proved: bool | None
     omegas: tuple[float, ...]
     hurwitz_symbolic: bool
     hurwitz_numeric: bool
@@ -140,6 +142,8 @@ class AxisCheck:
             if not depth >= rejection_min_db:
                 out.append(f"{a}: rejection at Ω = {w:g} rad/s only {depth:.3g} dB "
                            f"(< {rejection_min_db:g} dB)")
+        if self.ceiling_proved is False:
+            out.append(f"{a}: the SymPy proof of the decay-rate ceiling did not verify")
         if not self.sampled_stable:
             out.append(f"{a}: sampled loop unstable at the controller rate "
                        f"(spectral radius {self.sampled_radius:.6g})")
@@ -238,7 +242,7 @@ def design_json(design: Design, check: DesignCheck, tuning=None) -> dict:
     ``warnings``, ``separation`` {``ratio``, ``min``}, ``vehicle``, ``controller``,
     ``axes.<x|y|z|phi|theta|psi>`` with ``beta0``, ``beta1``,
     ``absorbers`` [{``omega``, ``mass``, ``stiffness``}], ``poles`` [[re, im] …],
-    ``decay_rate``, ``damping``, ``ceiling``, ``hurwitz`` {``symbolic``, ``numeric``},
+    ``decay_rate``, ``damping``, ``ceiling``, ``ceiling_proved``, ``hurwitz`` {``symbolic``, ``numeric``},
     ``margins`` {…}, ``rejection_db`` […], ``band_20db`` [[lo, hi] …],
     ``sampled`` {``stable``, ``spectral_radius``, ``rate``}, ``effort``. Non-finite
     numbers become ``null``.
@@ -254,6 +258,7 @@ def design_json(design: Design, check: DesignCheck, tuning=None) -> dict:
                           for ab in loop.absorbers],
             "poles": [[float(p.real), float(p.imag)] for p in c.poles],
             "decay_rate": c.decay_rate, "damping": c.damping, "ceiling": c.ceiling,
+            "ceiling_proved": c.ceiling_proved,
             "hurwitz": {"symbolic": c.hurwitz_symbolic, "numeric": c.hurwitz_numeric},
             "margins": {"gain_margin": m.gain_margin, "gain_margin_lower": m.gain_margin_lower,
                         "phase_margin_deg": m.phase_margin, "crossover": m.crossover,
@@ -387,9 +392,11 @@ def _check_axis(design: Design, axis: str, rejection_min_db: float) -> AxisCheck
     omegas = tuple(a.omega for a in loop.absorbers)
     depth, bands = _rejection(design, axis, omegas, rejection_min_db)
     radius = _sampled_radius(design, axis, A, C)
+    ceiling = decay_ceiling(design, axis)
     check = AxisCheck(
         axis=axis, poles=poles, decay_rate=decay, damping=damping, natural_frequencies=mags,
-        ceiling=decay_ceiling(design, axis), omegas=omegas, hurwitz_symbolic=symbolic,
+        ceiling=ceiling, ceiling_proved=prove_decay_ceiling(axis).holds if ceiling else None,
+        omegas=omegas, hurwitz_symbolic=symbolic,
         hurwitz_numeric=numeric,
         hurwitz_determinants=dets, margins=_margins(design, axis, omegas),
         rejection_db=depth, band_20db=bands, sampled_stable=bool(radius < 1.0),

@@ -23,7 +23,15 @@ The closed-loop polynomial is affine in θ (:mod:`vdva_design.reachable`), so
 
 Default bounds (:func:`default_bounds`): no β0 floor (β0 > 0), β1 ≤ M·ω_s/10 with
 ω_s = 2π·rate (the loop's high-frequency gain β1/M a decade below the sampling
-frequency), no effort ceiling, no damping floor.
+frequency), no effort ceiling, no damping floor. On the paper's vehicle at 1 kHz
+they do not bind, and every axis gets the quadruple pole at −Ω. What that costs,
+paper → optimal: peak |v| in the disturbed hover (linear estimate,
+:mod:`vdva_design.effort`) x, y 1.78 → 1.07 N, z 1.38 → 1.11 N, φ 0.332 → 0.325 N·m,
+θ 0.330 → 0.334 N·m, ψ 1.009 → 1.074 N·m; static stiffness β0 rises on x, y, z only
+at Ω ≥ ω_n (z: 100 → 392 N/m) and falls on the angle axes (φ 900 → 124.5, θ 2500 →
+79.7, ψ 1600 → 22.3 N·m/rad); the ≥ 20 dB band narrows (x: 0.88 → 0.50 rad/s).
+Give ``beta0_min`` to keep the paper's stiffness; the decay rate then falls below
+the ceiling (ψ with β0 ≥ 1600 and β1 ≤ 100: 7.06 1/s).
 
 Examples
 --------
@@ -378,12 +386,15 @@ def _real(x, where: str) -> float:
 def _validate_options(design, method, bounds, damping_weight, starts, seed):
     if method not in METHODS:
         raise ConfigError("method", f"unknown method {method!r}; allowed: {', '.join(METHODS)}")
-    weight = float(damping_weight)
-    if not (0.0 <= weight < 1.0):
+    if isinstance(damping_weight, bool) or not isinstance(damping_weight, int | float) or not (
+            0.0 <= damping_weight < 1.0):
         raise ConfigError("tuning.damping_weight", f"must be in [0, 1), got {damping_weight!r}")
+    weight = float(damping_weight)
     starts = int(_number(starts, "tuning.starts", integer=True))
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ConfigError("tuning.seed", f"must be a non-negative integer, got {seed!r}")
+    if bounds is not None and not isinstance(bounds, Mapping):
+        raise ConfigError("tuning.bounds", "must be a table of bounds and/or axes")
     bounds = dict(bounds or {})
     common = {}
     per_axis: dict[str, dict] = {a: {} for a in AXES}
