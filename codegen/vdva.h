@@ -49,7 +49,7 @@ typedef double vdva_real;
 #define VDVA_STATUS_TILT_GUARDED (1u << 4) /* measured tilt beyond the tilt limit (thrust denominator guarded) */
 #define VDVA_STATUS_THRUST_SATURATED (1u << 5) /* thrust saturated */
 #define VDVA_STATUS_TORQUE_SATURATED (1u << 6) /* torque saturated */
-#define VDVA_STATUS_PARAMS_NONFINITE (1u << 7) /* parameters not finite: safe output, state held */
+#define VDVA_STATUS_PARAMS_NONFINITE (1u << 7) /* parameters not finite (or m, g, an Ω not > 0): safe output, state held */
 #define VDVA_STATUS_THRUST_FLOOR (1u << 8) /* vertical force command of Eqs. 15-16 below 0.1 m g: raised to it */
 #define VDVA_STATUS_ROTOR_CLIPPED (1u << 9) /* a rotor force clipped to [0, max_rotor_force] */
 #define VDVA_STATUS_ROTOR_PARAMS_INVALID (1u << 10) /* rotor parameters invalid (arm length, drag ratio not in (0, inf), max force not > 0): design values used */

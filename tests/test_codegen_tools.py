@@ -155,8 +155,7 @@ def test_cortex_m4f_build_without_warnings(tmp_path):
 
 
 def test_cmake_builds_and_ctest_passes(tmp_path):
-    # cmake is not (yet) among the packages .ci/run installs: skip without it, even in CI
-    cmake = require_tool("cmake", ci=False)
+    cmake = require_tool("cmake")
     ctest = require_tool("ctest", ci=False)
     _, folder = _generated(tmp_path, "double")
     build = tmp_path / "cmake-build"

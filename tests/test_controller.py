@@ -121,3 +121,16 @@ def _cached_step(d):
 def test_parameter_vector_names_match():
     d = paper_design()
     assert len(parameter_names(d)) == len(step_parameters(d))
+
+
+@pytest.mark.parametrize("name", ["m", "g", "omega_z_0"])
+def test_zero_divisor_parameter_gives_safe_output_and_flag(name):
+    d = paper_design()
+    F = _cached_step(d)
+    p = step_parameters(d)
+    p[parameter_names(d).index(name)] = 0.0
+    y, r, xi = _random_inputs(np.random.default_rng(5), len(state_names(d)))
+    out, xi_next, status = F(y, r, xi, p)
+    assert int(status) & 128
+    np.testing.assert_allclose(np.array(out).ravel(), [d.vehicle.mass * d.vehicle.g, 0, 0, 0])
+    np.testing.assert_array_equal(np.array(xi_next).ravel(), xi)

@@ -70,7 +70,7 @@ STATUS_BITS = {
     4: "measured tilt beyond the tilt limit (thrust denominator guarded)",
     5: "thrust saturated",
     6: "torque saturated",
-    7: "parameters not finite: safe output, state held",
+    7: "parameters not finite (or m, g, an Ω not > 0): safe output, state held",
     8: "vertical force command of Eqs. 15-16 below 0.1 m g: raised to it",
 }
 
@@ -158,12 +158,15 @@ def initial_state(design: Design) -> np.ndarray:
 
 
 def _all_finite(x):
-    """1 where every entry of ``x`` is finite (NaN and ±Inf fail |x| < ∞)."""
-    flags = [ca.fabs(x[i]) < ca.inf for i in range(x.shape[0])]
-    out = 1
-    for f in flags:
-        out = ca.logic_and(out, f)
-    return out
+    """1 where every entry of ``x`` is finite.
+
+    One sum instead of a test per entry: a NaN or ±Inf entry makes the sum NaN or
+    ±Inf, which fails |Σ| < ∞. (Finite entries whose sum overflows, |Σ| > 1.8e308,
+    are also refused — conservative, and far outside any flight envelope.)
+    """
+    if x.shape[0] == 0:
+        return 1
+    return ca.fabs(ca.sum1(x)) < ca.inf
 
 
 def discrete_step(design: Design, *, name: str = "vdva_step") -> ca.Function:
@@ -182,7 +185,11 @@ def discrete_step(design: Design, *, name: str = "vdva_step") -> ca.Function:
     P = ca.SX.sym("p", len(pnames))
     par = {n: P[i] for i, n in enumerate(pnames)}
 
-    ok_y, ok_r, ok_xi, ok_p = _all_finite(Y), _all_finite(R), _all_finite(XI), _all_finite(P)
+    ok_y, ok_r, ok_xi = _all_finite(Y), _all_finite(R), _all_finite(XI)
+    # Parameters: finite, and the ones the step divides by (m, g via the 0.1 m g floor of
+    # Eqs. 15-16, every Ω of the absorber ZOH map) strictly positive.
+    divisors = [P[pnames.index(n)] for n in pnames if n in ("m", "g") or n.startswith("omega_")]
+    ok_p = ca.logic_and(_all_finite(P), ca.mmin(ca.vertcat(*divisors)) > 0)
     # Sanitise before any arithmetic, so no NaN or division by zero is ever evaluated.
     zeros12 = ca.SX.zeros(12)
     y_s = ca.if_else(ok_y, Y, zeros12)

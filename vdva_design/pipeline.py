@@ -133,11 +133,9 @@ def _simulate_stage(design: Design, raw: dict, names: list[str], config_given: b
         run.figures = [(f"{scenario.name}: {wanted[p.name]}", f"figures/{scenario.name}/{p.name}")
                        for p in paths if p.name in wanted]
         if write_data:
-            from .cli.simulate import _csv
-
             data = stage / "simulations" / scenario.name
             data.mkdir(parents=True, exist_ok=True)
-            (data / "trajectory.csv").write_text(_csv(result))
+            (data / "trajectory.csv").write_text(result.to_csv())
             metrics_json = json.dumps(run.metrics.to_dict(), indent=2, sort_keys=True)
             (data / "metrics.json").write_text(metrics_json + "\n")
         runs.append(run)
@@ -166,9 +164,19 @@ def _simulate_stage(design: Design, raw: dict, names: list[str], config_given: b
     return runs, comparisons, failures
 
 
+def _round2(x: float | None) -> int | None:
+    """Two significant figures: libm variants differ in the last digits of a count."""
+    if x is None:
+        return None
+    digits = len(str(round(x))) - 2
+    return int(round(x, -digits)) if digits > 0 else round(x)
+
+
 def _codegen_stage(design: Design, stage: Path) -> tuple[CodeSummary | None, list[str]]:
+    import tempfile
+
+    from .cmetrics import measure
     from .codegen import DesignRejected, generate, write_code
-    from .codemetrics import measure
 
     try:
         code = generate(design)
@@ -177,15 +185,20 @@ def _codegen_stage(design: Design, stage: Path) -> tuple[CodeSummary | None, lis
     folder = stage / "codegen"
     write_code(code, folder)
     prefix = code.interface.prefix
-    metrics = measure(folder, prefix)
-    instr = metrics.instructions
-    if instr is not None:          # 2 significant figures: libm variants differ in the last digits
-        digits = len(str(instr)) - 2
-        instr = int(round(instr, -digits)) if digits > 0 else instr
+    with tempfile.TemporaryDirectory(prefix="vdva-m4f-") as tmp:
+        # the Cortex-M4F figures are of a float build, as that FPU runs it
+        write_code(generate(design, precision="float", check=False), tmp)
+        m = measure(folder, prefix, arm_folder=tmp,
+                    sx_instructions=int(code.function.n_instructions()))
+    arm = None if m.arm_text is None else {"text": m.arm_text, "data": m.arm_data, "flash": m.arm_flash,
+                                           "stack": m.arm_stack_step}
+    notes = [f"not measured: {', '.join(m.missing)} not installed"] if m.missing else []
     return CodeSummary(link="../codegen/", prefix=prefix, precision=code.interface.precision,
                        rate=design.controller.rate, files=sorted(code.files),
-                       operations=int(code.function.n_instructions()), arm=metrics.arm,
-                       instructions=instr, forced=code.forced, notes=metrics.notes), []
+                       operations=m.sx_instructions, arm=arm,
+                       instructions=_round2(m.host_instructions),
+                       instructions_own=_round2(m.host_instructions_own),
+                       forced=code.forced, notes=notes), []
 
 
 def build(design: Design, raw: dict, out: str | Path, *, config_given: bool, reference: bool = False,

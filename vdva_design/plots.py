@@ -58,9 +58,47 @@ _INPUT_LABEL = ("u (N)", "τ_φ (N·m)", "τ_θ (N·m)", "τ_ψ (N·m)")
 _INPUT_NAME = ("u", "τ_φ", "τ_θ", "τ_ψ")
 
 
+#: Largest number of time buckets a drawn time series keeps (2 points each).
+MAX_BUCKETS = 500
+
+
+def _envelope(t: np.ndarray, y: np.ndarray, buckets: int = MAX_BUCKETS) -> tuple[np.ndarray, np.ndarray]:
+    """Min–max decimation of a time series for drawing.
+
+    Each of ``buckets`` equal slices of the samples contributes its minimum and
+    maximum in time order, so every peak a pixel column could show survives
+    while Agg draws ~3,000 points instead of 40,000 (a 40 s run at 1 kHz).
+    """
+    n = t.size
+    if n <= 2 * buckets:
+        return t, y
+    size = n // buckets                      # whole buckets; the tail is kept as it is
+    body = y[: size * buckets].reshape(buckets, size)
+    base = np.arange(buckets) * size
+    i, j = base + np.argmin(body, axis=1), base + np.argmax(body, axis=1)
+    idx = np.unique(np.concatenate([np.minimum(i, j), np.maximum(i, j),
+                                    np.arange(size * buckets, n)]))
+    return t[idx], y[idx]
+
+
+def _tplot(ax, t, y, *args, **kwargs):
+    """``ax.plot`` of a time series through :func:`_envelope`."""
+    return ax.plot(*_envelope(np.asarray(t), np.asarray(y)), *args, **kwargs)
+
+
+def _stride(*cols: np.ndarray, points: int = 4000) -> list[np.ndarray]:
+    """Every k-th sample of smooth path coordinates, at most ``points`` of them."""
+    step = max(1, cols[0].size // points)
+    return [c[::step] for c in cols]
+
+
 def _figure(rows: int, cols: int, title: str, size=(10.0, 7.0)) -> tuple[Figure, np.ndarray]:
-    fig = Figure(figsize=size, layout="constrained")
+    # Fixed margins instead of a layout engine: constrained layout doubles the drawing time
+    # of these grids, and every panel here has the same one-line labels.
+    fig = Figure(figsize=size)
     axs = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.6 / size[1], top=1.0 - 0.55 / size[1],
+                        wspace=0.25, hspace=0.38)
     fig.suptitle(title)
     return fig, axs
 
@@ -71,11 +109,11 @@ def _title(result: SimulationResult) -> str:
 
 def _track(ax, result: SimulationResult, axis: str) -> None:
     k = AXES.index(axis)
-    ax.plot(result.t, result.pose_ref[:, k], "--", color="tab:orange", label=_REF_LABEL[axis])
-    ax.plot(result.t, result.pose[:, k], color="tab:blue", lw=1.0, label=axis)
+    _tplot(ax, result.t, result.pose_ref[:, k], "--", color="tab:orange", label=_REF_LABEL[axis])
+    _tplot(ax, result.t, result.pose[:, k], color="tab:blue", lw=1.0, label=axis)
     if axis in ("phi", "theta"):
         star = result.attitude_star[:, 1 if axis == "phi" else 0]
-        ax.plot(result.t, star, ":", color="tab:green", lw=0.8,
+        _tplot(ax, result.t, star, ":", color="tab:green", lw=0.8,
                 label=f"{'φ' if axis == 'phi' else 'θ'}* (Eqs. 15–16)")
     ax.set_xlabel("t (s)")
     ax.set_ylabel(_LABEL[axis])
@@ -84,7 +122,7 @@ def _track(ax, result: SimulationResult, axis: str) -> None:
 
 
 def _input(ax, result: SimulationResult, k: int) -> None:
-    ax.plot(result.t, result.inputs[:, k], color="tab:red", lw=0.8, label=_INPUT_NAME[k])
+    _tplot(ax, result.t, result.inputs[:, k], color="tab:red", lw=0.8, label=_INPUT_NAME[k])
     ax.set_xlabel("t (s)")
     ax.set_ylabel(_INPUT_LABEL[k])
     ax.legend(loc="best", fontsize="small")
@@ -122,7 +160,7 @@ def plot_virtual_controls(result: SimulationResult) -> Figure:
     for row, axis in enumerate(("x", "y")):
         _track(axs[2 * row], result, axis)
         ax = axs[2 * row + 1]
-        ax.plot(result.t, result.virtual_control[:, row], color="tab:purple", lw=0.8,
+        _tplot(ax, result.t, result.virtual_control[:, row], color="tab:purple", lw=0.8,
                 label=f"v_{axis}")
         ax.set_xlabel("t (s)")
         ax.set_ylabel(f"v_{axis} (N)")
@@ -136,9 +174,9 @@ def plot_errors(result: SimulationResult, baseline: SimulationResult | None = No
     fig, axs = _figure(3, 2, f"Tracking errors — {_title(result)}", size=(10.0, 9.0))
     for ax, axis in zip(axs, AXES, strict=True):
         if baseline is not None:
-            ax.plot(baseline.t, baseline.error(axis), color="tab:gray", lw=0.6,
+            _tplot(ax, baseline.t, baseline.error(axis), color="tab:gray", lw=0.6,
                     label="absorbers off")
-        ax.plot(result.t, result.error(axis), color="tab:blue", lw=0.8,
+        _tplot(ax, result.t, result.error(axis), color="tab:blue", lw=0.8,
                 label="absorbers on" if result.design.absorber_counts() != (0,) * 6
                 else "no absorbers")
         ax.set_xlabel("t (s)")
@@ -152,9 +190,9 @@ def plot_path_xy(result: SimulationResult) -> Figure:
     """Path on the horizontal plane (Fig. 17)."""
     fig = Figure(figsize=(6.0, 6.0), layout="constrained")
     ax = fig.add_subplot()
-    ax.plot(result.pose_ref[:, 0], result.pose_ref[:, 1], "--", color="tab:orange",
+    ax.plot(*_stride(result.pose_ref[:, 0], result.pose_ref[:, 1]), "--", color="tab:orange",
             label="(x*, y*)")
-    ax.plot(result.pose[:, 0], result.pose[:, 1], color="tab:blue", lw=1.0, label="(x, y)")
+    ax.plot(*_stride(result.pose[:, 0], result.pose[:, 1]), color="tab:blue", lw=1.0, label="(x, y)")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_aspect("equal", adjustable="datalim")
@@ -168,10 +206,8 @@ def plot_path_3d(result: SimulationResult) -> Figure:
     """Path in 3-D space (Fig. 18)."""
     fig = Figure(figsize=(7.0, 6.0), layout="constrained")
     ax = fig.add_subplot(projection="3d")
-    ax.plot(result.pose_ref[:, 0], result.pose_ref[:, 1], result.pose_ref[:, 2], "--",
-            color="tab:orange", label="(x*, y*, z*)")
-    ax.plot(result.pose[:, 0], result.pose[:, 1], result.pose[:, 2], color="tab:blue",
-            lw=1.0, label="(x, y, z)")
+    ax.plot(*_stride(*result.pose_ref[:, :3].T), "--", color="tab:orange", label="(x*, y*, z*)")
+    ax.plot(*_stride(*result.pose[:, :3].T), color="tab:blue", lw=1.0, label="(x, y, z)")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_zlabel("z (m)")

@@ -69,11 +69,13 @@ class CodeSummary:
     operations : int
         Elementary operations of the CasADi step (SX instructions).
     arm : dict or None
-        Cortex-M4F build (``text``, ``data``, ``bss`` bytes, ``stack`` bytes of
-        ``<prefix>_step``) or None when the cross compiler is absent.
-    instructions : int or None
-        Host instructions of one step (valgrind callgrind), rounded to 2 significant
-        figures so the text does not change with the last digits of libm.
+        Cortex-M4F float build: ``text`` and ``data`` (data + bss) of the object,
+        ``flash`` of a minimal firmware with libm, ``stack`` of ``<prefix>_step``,
+        bytes; None when the cross compiler is absent.
+    instructions, instructions_own : int or None
+        Host instructions of one step (valgrind callgrind), libm included / the
+        step's own code only, rounded to 2 significant figures so the text does not
+        change with the last digits of libm.
     notes : list of str
     """
 
@@ -85,6 +87,7 @@ class CodeSummary:
     operations: int
     arm: dict | None = None
     instructions: int | None = None
+    instructions_own: int | None = None
     forced: bool = False
     notes: list[str] = field(default_factory=list)
 
@@ -383,11 +386,13 @@ def _code_section(code: CodeSummary | None) -> list[str]:
               f"| files | {', '.join(f'`{f}`' for f in code.files)} |",
               f"| CasADi operations per step | {code.operations} |"]
     if code.arm:
-        lines += [f"| Cortex-M4F (-Os, float ABI hard): text / data / bss | {code.arm['text']} / "
-                  f"{code.arm['data']} / {code.arm['bss']} bytes |",
-                  f"| stack of `{code.prefix}_step` (-fstack-usage) | {code.arm.get('stack', '—')} bytes |"]
+        lines += [f"| Cortex-M4F, float, -Os: object .text / .data+.bss | {code.arm['text']:,} / "
+                  f"{code.arm['data']:,} bytes |",
+                  f"| Cortex-M4F firmware flash (init + step + libm) | {code.arm['flash']:,} bytes |",
+                  f"| stack frame of `{code.prefix}_step` (-fstack-usage) | {code.arm['stack']:,} bytes |"]
     if code.instructions is not None:
-        lines.append(f"| host instructions per step (valgrind callgrind) | ≈ {code.instructions:,} |")
+        lines.append(f"| host instructions per step, {code.precision} (callgrind; with libm / own code) | "
+                     f"≈ {code.instructions:,} / ≈ {code.instructions_own:,} |")
     lines += [""] + [f"- {n}" for n in code.notes] if code.notes else []
     return lines
 
