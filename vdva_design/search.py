@@ -42,7 +42,7 @@ from .config import Design
 from .effort import peak_effort
 from .reachable import CoefficientMap
 
-__all__ = ["SearchResult", "maximise_decay"]
+__all__ = ["SearchResult", "decay_floor", "maximise_decay", "nearest_reachable"]
 
 
 @dataclass(frozen=True)
@@ -106,16 +106,73 @@ def maximise_decay(design: Design, axis: str, cmap: CoefficientMap, *,
                         evaluations=problem.evaluations)
 
 
+def nearest_reachable(cmap: CoefficientMap, requested) -> np.ndarray:
+    """Positive gains θ whose poles are nearest to ``requested`` (an unreachable set).
+
+    Works on the factored polynomial (see the module notes): the requested poles
+    are paired into factors s² + 2a*_i s + c*_i, and the reachable factors nearest
+    to them (in a_i/ω, √c_i/ω) are found by SLSQP under Im p(jΩ_k) = 0, positive
+    gains and a decay floor (:func:`decay_floor`) that keeps the answer away from
+    the degenerate, marginally stable designs (an absorber switched off leaves
+    poles at ±jΩ), starting from the request itself.
+
+    Returns
+    -------
+    ndarray
+        θ = (β0, β1, k_a,1 …) in SI units.
+    """
+    requested = np.asarray(requested, dtype=complex)
+    ref = float(np.exp(np.mean(np.log(np.abs(requested)))))
+    problem = _Problem(None, None, cmap, None, None, None, None, 0.0, ref=ref)
+    target = problem._from_poles(requested / ref)
+    a_t, c_t = target[1::2], target[2::2]
+    m = problem.m
+
+    def distance(x):
+        a, c = x[1:1 + 2 * m:2], x[2:2 + 2 * m:2]
+        return float(np.sum((a - a_t) ** 2) + np.sum((np.sqrt(np.maximum(c, 0)) - np.sqrt(c_t)) ** 2))
+
+    floor = decay_floor(cmap, requested) / ref
+
+    def ineq(x):
+        a, c = x[1:1 + 2 * m:2], x[2:2 + 2 * m:2]
+        b0, _a3, kappa = problem.gains_scaled(problem.poly(x))
+        return np.concatenate((a - floor, c - 2 * a * floor + floor**2, [b0], kappa))
+
+    cons = [{"type": "ineq", "fun": ineq}]
+    if cmap.n:
+        cons.append({"type": "eq", "fun": lambda x: np.array(
+            [np.polyval(problem.poly(x), 1j * o).imag / o for o in problem.om])})
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        res = minimize(distance, target, method="SLSQP", constraints=cons,
+                       options={"maxiter": 500, "ftol": 1e-14})
+    return problem.theta(res.x)
+
+
+def decay_floor(cmap: CoefficientMap, requested) -> float:
+    """Least decay rate (1/s) a nearest-feasible placement must keep.
+
+    Half the requested slowest decay rate, but at most Ω_min/4 (reachable for
+    every N tried; the N = 1 ceiling is Ω).
+    """
+    alpha = float(-np.max(np.real(requested)))
+    return min(0.5 * alpha, 0.25 * min(cmap.omegas)) if cmap.n else 0.5 * alpha
+
+
 class _Problem:
     """The programme in scaled units: s = ω_ref·σ, variables (α, a_1, c_1, …, [ζ])."""
 
-    def __init__(self, design, axis, cmap, beta0_min, beta1_max, effort_max, damping_min, w):
+    def __init__(self, design, axis, cmap, beta0_min, beta1_max, effort_max, damping_min, w,
+                 ref=None):
         self.design, self.axis, self.cmap = design, axis, cmap
         self.b0_min, self.b1_max, self.e_max, self.z_min, self.w = (
             beta0_min, beta1_max, effort_max, damping_min, w)
         self.M = cmap.inertia
-        loop = design.axes[axis]
-        self.ref = (min(cmap.omegas) if cmap.n else math.sqrt(loop.beta0 / self.M))
+        if ref is None:
+            ref = (min(cmap.omegas) if cmap.n else
+                   math.sqrt(design.axes[axis].beta0 / self.M))
+        self.ref = ref
         self.om = np.array(cmap.omegas) / self.ref          # scaled Ω_k
         self.m = cmap.n + 1                                  # quadratic factors
         self.evaluations = 0

@@ -46,6 +46,7 @@ True
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 
@@ -56,7 +57,7 @@ from .ceiling import CeilingProof, decay_ceiling, prove_decay_ceiling
 from .config import AXES, Absorber, AxisLoop, Design, validate_design
 from .effort import peak_effort
 from .reachable import CoefficientMap, coefficient_map
-from .search import maximise_decay
+from .search import decay_floor, maximise_decay, nearest_reachable
 from .tuning_config import (
     METHODS,
     AxisBounds,
@@ -294,7 +295,28 @@ def _pole_distance(achieved: np.ndarray, requested: np.ndarray) -> float:
 
 
 def _nearest_feasible(cmap: CoefficientMap, target, requested) -> np.ndarray:
-    """Positive θ nearest to the request: bounded least squares, then poles matched."""
+    """Positive θ nearest to the request (RMS pole distance), best of two routes.
+
+    (a) the reachable stable factors nearest to the requested ones
+    (:func:`vdva_design.search.nearest_reachable`); (b) bounded least squares on the
+    coefficients, refined by Nelder–Mead on the matched pole distance. A candidate
+    that keeps the decay floor (:func:`vdva_design.search.decay_floor`) is
+    preferred to one that does not.
+    """
+    candidates = [_pole_matched(cmap, target, requested)]
+    with contextlib.suppress(ValueError, np.linalg.LinAlgError):
+        candidates.append(nearest_reachable(cmap, requested))
+    floor = decay_floor(cmap, requested)
+
+    def rank(theta):
+        poles = cmap.poles(theta)
+        return (bool(-np.max(poles.real) < floor * (1 - 1e-6)), _pole_distance(poles, requested))
+
+    return min((t for t in candidates if np.all(t > 0)), key=rank, default=candidates[0])
+
+
+def _pole_matched(cmap: CoefficientMap, target, requested) -> np.ndarray:
+    """Bounded least squares on the coefficients, then Nelder–Mead on the pole distance."""
     M = cmap.inertia
     scale = np.array([M * max(abs(target[-1]) ** (1 / len(target)), 1e-9) ** e
                       for e in (2, 1, *([2] * cmap.n))])
