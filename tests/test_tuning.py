@@ -119,7 +119,12 @@ def test_place_spec_at_omega_is_the_ceiling_design():
         assert loop.absorbers[0].mass == pytest.approx(4 * M, rel=1e-12)
         assert res.axes[axis].reachable
     off = tune(PAPER, "place", spec={"z": (10.0, 0.7)})
-    assert off.axes["z"].reachable is False and off.axes["z"].residual > 0
+    z = off.axes["z"]
+    assert z.reachable is False and z.residual > 0
+    # nearest feasible, not degenerate: the absorber stays connected and the requested
+    # real part (−7) is kept, the pair moving out to |p| ≈ 20 = Ω
+    assert z.decay_rate == pytest.approx(7.0, abs=1e-3) and z.loop.absorbers[0].mass > 0.1
+    assert check_design(off.design).passed
     assert len(spec_poles(10.0, 0.7, 2, separation=3.0)) == 6
 
 
