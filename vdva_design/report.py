@@ -139,13 +139,16 @@ def _err(x, unit: str) -> str:
     return f"{_g(x)} {unit}"
 
 
-def _db(x) -> str:
-    from .checks import NOTCH_CAP_DB
+#: Depths beyond this are an exact notch evaluated in floating point (|G(jΩ)| at round-off):
+#: their digits depend on the machine's libm, so they print as "≥ 200".
+EXACT_NOTCH_DB = 200.0
 
+
+def _db(x) -> str:
     if x is None or (isinstance(x, float) and math.isnan(x)):
         return "—"
-    if x >= NOTCH_CAP_DB:
-        return f"≥ {NOTCH_CAP_DB:.0f}"
+    if x >= EXACT_NOTCH_DB:
+        return f"≥ {EXACT_NOTCH_DB:.0f}"
     return f"{x:.1f}"
 
 
@@ -185,7 +188,8 @@ def _verdict(inp: ReportInputs) -> list[str]:
               f"attitude over the position loops: {_g(chk.separation)} (required ≥ {_g(chk.separation_min)}). "
               "Margins are of the loop broken at the plant input, $L(s) = C(s)/(Ms^2)$; stability margin "
               "$= \\min_\\omega|1 + L(j\\omega)|$. Rejection is $|G_{PD}(j\\Omega)|/|G(j\\Omega)|$ against "
-              "the same gains without absorbers (an exact notch is infinite; shown as ≥ 300)."]
+              "the same gains without absorbers (an exact notch is infinite; beyond 200 dB the floating-point "
+              "evaluation is at round-off, shown as ≥ 200)."]
     fails = chk.failures() + [f"{p.title}" + (f" [{p.axis}]" if p.axis else "") + f": {p.reason}"
                               for p in inp.proofs.failures()]
     fails += [f"scenario {r.name}: {r.error}" for r in inp.runs if r.error]

@@ -1,0 +1,36 @@
+"""The README stays true: its config example is valid and its verdict excerpt is the report's."""
+
+import re
+import tomllib
+from pathlib import Path
+
+from vdva_design.config import design_from_dict
+from vdva_design.pipeline import configured_scenarios
+from vdva_design.scenarios import get_scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+README = (ROOT / "README.md").read_text()
+
+
+def test_config_example_is_a_valid_config():
+    block = re.search(r"```toml\n(.*?)```", README, re.S).group(1)
+    raw = tomllib.loads(block)
+    design = design_from_dict(raw)
+    assert design.name == "my-quad" and design.controller.rate == 500.0
+    assert len(design.axes["z"].absorbers) == 2
+    for name in configured_scenarios(raw, config_given=True):
+        assert get_scenario(name, raw).name == name
+
+
+def test_verdict_excerpt_matches_committed_report():
+    report = (ROOT / "reports" / "README.md").read_text()
+    rows = [line for line in README.splitlines() if line.startswith("| ") and "stable (ρ" in line]
+    assert len(rows) == 3
+    for row in rows:
+        assert row in report, row
+
+
+def test_quick_start_commands():
+    block = re.search(r"## Quick start\n\n```sh\n(.*?)```", README, re.S).group(1).splitlines()
+    assert block == ["python3 -m pip install -e '.[test]' && vdva build", "python3 -m pytest"]
+    assert "python3 -m pytest\n" in (ROOT / ".ci" / "run").read_text()
