@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from vdva_design.checks import check_design, design_json, hurwitz_verdicts
+from vdva_design.checks import check_design, design_from_json, design_json, hurwitz_verdicts
 from vdva_design.config import AXES, Absorber, AxisLoop, paper_design
 from vdva_design.lti import axis_statespace, axis_transfer, loop_matrices, open_loop_transfer
 from vdva_design.tuning import tune
@@ -188,3 +188,4 @@ def test_design_json_schema(optimal_check):
         assert all(len(p) == 2 for p in a["poles"]) and len(a["poles"]) == 4
         assert a["margins"]["gain_margin"] is None          # infinite → null
         assert a["ceiling_proved"] is True and a["ceiling"] == ab["omega"]
+    assert design_from_json(back) == optimal_check.design          # scripts can read it back

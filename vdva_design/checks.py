@@ -46,7 +46,7 @@ from scipy.linalg import expm
 from scipy.optimize import brentq, minimize_scalar
 
 from .ceiling import decay_ceiling, prove_decay_ceiling
-from .config import AXES, Design, design_to_dict
+from .config import AXES, ConfigError, Design, design_from_dict, design_to_dict
 from .effort import peak_effort
 from .lti import axis_transfer, loop_matrices, open_loop_transfer
 from .model import absorber_zoh_update
@@ -58,6 +58,7 @@ __all__ = [
     "DesignCheck",
     "Margins",
     "check_design",
+    "design_from_json",
     "design_json",
     "hurwitz_verdicts",
 ]
@@ -417,6 +418,30 @@ def _sampled_radius(design: Design, axis: str, A: np.ndarray, C: np.ndarray) -> 
             Phi[i, col] += float(h)
             Phi[i + 1, col] += float(dh)
     return float(np.max(np.abs(np.linalg.eigvals(Phi))))
+
+
+def design_from_json(data: dict) -> Design:
+    """Read a design back from :func:`design_json` output (checks and poles are ignored).
+
+    Raises
+    ------
+    ConfigError
+        When a field is missing or out of range, naming it.
+    """
+    if not isinstance(data, dict) or "axes" not in data:
+        raise ConfigError("axes", "is missing: not a vdva design JSON")
+    axes = {}
+    for axis, entry in data["axes"].items():
+        if not isinstance(entry, dict):
+            raise ConfigError(f"axes.{axis}", "must be an object")
+        axes[axis] = {k: entry[k] for k in ("beta0", "beta1") if k in entry}
+        axes[axis]["absorbers"] = [{k: ab[k] for k in ("omega", "mass") if k in ab}
+                                   for ab in entry.get("absorbers", [])]
+    vehicle = {k: v for k, v in data.get("vehicle", {}).items() if v is not None}
+    table = {"name": data.get("name", "design"), "vehicle": vehicle,
+             "controller": data.get("controller", {}), "axes": axes,
+             "tuning": {"method": data.get("tuning", {}).get("method", "paper")}}
+    return design_from_dict(table)
 
 
 def _finite(obj):

@@ -8,7 +8,8 @@ The method comes from ``--method``, else the config's ``[tuning] method``, else
 ``paper``; bounds and place requests from the config's ``[tuning]`` table (see
 :func:`vdva_design.tuning.tuning_options`). TOML output is a valid CONFIG for every
 other command (with the checks as comments); JSON output follows
-:func:`vdva_design.checks.design_json`. Exit 0 when every check passes, 1 when one
+:func:`vdva_design.checks.design_json` (read back with
+:func:`~vdva_design.checks.design_from_json`). Exit 0 when every check passes, 1 when one
 fails (the design is still printed, marked as failing), 2 on bad input (nothing
 written).
 """
