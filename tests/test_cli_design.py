@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import tomllib
 
 import numpy as np
 import pytest
@@ -74,6 +75,31 @@ def test_toml_output_is_a_config(tmp_path):
     # reading it back and re-tuning gives the same design
     rerun = json.loads(_run(str(out), "--format", "json").stdout)
     assert rerun["axes"]["x"]["beta0"] == pytest.approx(design.axes["x"].beta0, rel=1e-12)
+
+
+def test_toml_output_keeps_other_tables(tmp_path):
+    cfg = tmp_path / "in.toml"
+    cfg.write_text("[tuning]\nmethod = \"optimal\"\n[tuning.bounds.psi]\nbeta0_min = 1600.0\n"
+                   "[build]\nanything = 1\n")
+    out = tmp_path / "out.toml"
+    assert _run(str(cfg), "--out", str(out)).exit_code == 0
+    data = tomllib.loads(out.read_text())
+    assert data["build"] == {"anything": 1}
+    assert data["tuning"]["bounds"]["psi"] == {"beta0_min": 1600.0}
+    assert data["axes"]["psi"]["beta0"] == pytest.approx(1600.0)
+
+
+def test_user_bounds_that_break_the_sampled_loop_are_flagged(tmp_path):
+    # β1 ≤ 100 overrides the default ceiling J·2π·rate/10 = 15.6: the optimum puts a pole
+    # near −β1/J ≈ −4000 1/s, beyond what a 1 kHz controller can sample
+    cfg = tmp_path / "in.toml"
+    cfg.write_text("[tuning]\nmethod = \"optimal\"\n[tuning.bounds.psi]\nbeta0_min = 1600.0\n"
+                   "beta1_max = 100.0\n")
+    result = _run(str(cfg), "--format", "json")
+    out = json.loads(result.stdout)
+    assert result.exit_code == 1 and out["passed"] is False
+    assert out["failures"] == [f for f in out["failures"] if f.startswith("psi: sampled loop")]
+    assert out["axes"]["psi"]["decay_rate"] == pytest.approx(7.056, abs=1e-3)
 
 
 def test_place_from_config(tmp_path):

@@ -32,7 +32,10 @@ paper → optimal: peak |v| in the disturbed hover (linear estimate,
 at Ω ≥ ω_n (z: 100 → 392 N/m) and falls on the angle axes (φ 900 → 124.5, θ 2500 →
 79.7, ψ 1600 → 22.3 N·m/rad); the ≥ 20 dB band narrows (x: 0.88 → 0.50 rad/s).
 Give ``beta0_min`` to keep the paper's stiffness; the decay rate then falls below
-the ceiling (ψ with β0 ≥ 1600 and β1 ≤ 100: 7.06 1/s).
+the ceiling: with β0 ≥ the paper's on every axis, x, y 4.26, z 20 (not binding),
+φ 11.3, θ 2.52, ψ 1.10 1/s, and every check passes. Raising ``beta1_max`` above the
+default buys decay (ψ with β1 ≤ 100: 7.06 1/s) but can break the sampled loop —
+:func:`vdva_design.checks.check_design` says so.
 
 Examples
 --------

@@ -29,18 +29,28 @@ from ._common import atomic_write, config_argument, fail_on_config_error, load
 __all__ = ["command", "render"]
 
 _FORMATS = ("toml", "json")
+#: Tables of other stages that the TOML output carries over from the input.
+_PASS_THROUGH = ("scenarios", "build")
 
 
-def render(result: TuningResult, check: DesignCheck, fmt: str, tuning_table: dict | None = None
-           ) -> str:
-    """The text ``vdva design`` prints for ``result`` and ``check`` in format ``fmt``."""
+def render(result: TuningResult, check: DesignCheck, fmt: str, raw: dict | None = None) -> str:
+    """The text ``vdva design`` prints for ``result`` and ``check`` in format ``fmt``.
+
+    ``raw`` is the parsed input config: its ``[tuning]`` table (bounds, place
+    requests) and the tables of other stages (``[scenarios]``, ``[build]``) are
+    carried into the TOML output, so it configures every command as the input did.
+    """
     if fmt == "json":
         return json.dumps(design_json(result.design, check, result), indent=2,
                           ensure_ascii=False, allow_nan=False) + "\n"
+    raw = raw or {}
     data = design_to_dict(result.design)
-    table = dict(tuning_table or {})
+    table = dict(raw.get("tuning") or {})
     table["method"] = result.method
     data["tuning"] = table
+    for key in _PASS_THROUGH:
+        if key in raw:
+            data[key] = raw[key]
     return _toml_header(result, check) + tomli_w.dumps(data)
 
 
@@ -78,13 +88,12 @@ def command(config, method, fmt, out):
     if fmt not in _FORMATS:
         raise ConfigError("--format", f"unknown format {fmt!r}; allowed: {', '.join(_FORMATS)}")
     design, raw = load(config)
-    table = raw.get("tuning") if isinstance(raw, dict) else None
-    options = tuning_options(table)
+    options = tuning_options(raw.get("tuning"))
     if method is not None:
         options["method"] = method
     result = tune(design, **options)
     check = check_design(result.design)
-    text = render(result, check, fmt, dict(table or {}))
+    text = render(result, check, fmt, raw)
     for axis, t in result.axes.items():
         if t.reachable is False:        # place: say so when the request was not reachable
             click.echo(f"note: {axis}: {t.note}", err=True)
