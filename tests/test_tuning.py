@@ -176,6 +176,18 @@ def test_optimal_with_binding_bounds():
     assert res.axes["x"].certified                    # other axes untouched by psi's bounds
 
 
+def test_optimal_keeping_the_papers_stiffness():
+    floors = {a: {"beta0_min": PAPER.axes[a].beta0} for a in AXES}
+    res = tune(PAPER, "optimal", bounds=floors, starts=4)
+    decay = {a: t.decay_rate for a, t in res.axes.items()}
+    assert decay["x"] == pytest.approx(4.2625, abs=1e-3) and decay["x"] >= 1.7
+    assert res.axes["z"].certified                   # 392 N/m ≥ 100 N/m: the floor is slack
+    assert decay["psi"] >= 10 * tune(PAPER, "paper").axes["psi"].decay_rate
+    for a in ("phi", "theta", "psi"):
+        assert set(res.axes[a].binding) == {"beta0_min", "beta1_max"}
+    assert check_design(res.design).passed
+
+
 @pytest.mark.slow
 def test_optimal_with_binding_bounds_matches_independent_search():
     bounds = {"psi": {"beta0_min": 1600.0, "beta1_max": 100.0}, "x": {"beta0_min": 25.0}}
