@@ -61,6 +61,12 @@ def test_reachable_set_is_odd_part_multiple_of_sQ():
     assert cmap.odd_defect(np.poly([-5.0] * 4)[1:]) < 1e-15
     # (s + 1)(s + 2)(s + 3)(s + 4): a3 = 10, a1 = 50 ≠ 250: not reachable
     assert cmap.odd_defect(np.poly([-1.0, -2.0, -3.0, -4.0])[1:]) > 1e-2
+    assert cmap.is_reachable(np.poly([-5.0] * 4)[1:])
+    assert not cmap.is_reachable(np.poly([-1.0, -2.0, -3.0, -4.0])[1:])
+    # structurally reachable but not by positive gains: (s² + 2s + 9)(s² + b2 s + 16) needs
+    # 2(16 − 25) + b2(9 − 25) = 0 → b2 = −9/8; then k_a/M = a2 − a0/Ω² − Ω² = −8.01 < 0
+    c = np.convolve([1, 2, 9], [1, -9 / 8, 16])[1:]
+    assert cmap.odd_defect(c) < 1e-14 and not cmap.is_reachable(c)
     # N = 2: odd part must be a3·s·(s² + Ω1²)(s² + Ω2²)
     two = coefficient_map(_with(PAPER, x=AxisLoop(1.0, 1.0, (Absorber(5, 1), Absorber(9, 1)))),
                           "x")

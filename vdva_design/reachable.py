@@ -136,6 +136,18 @@ class CoefficientMap:
         sol, *_ = np.linalg.lstsq(A, rhs, rcond=None)
         return float(np.linalg.norm(A @ sol - rhs) / max(np.linalg.norm(W * d), 1e-300))
 
+    def is_reachable(self, coeffs, *, tol: float = 1e-10) -> bool:
+        """True iff ``coeffs`` (below the leading 1) are reached by positive gains.
+
+        The structural condition (:meth:`odd_defect` ≤ ``tol``) and β0, β1, every
+        k_a > 0. For example (N = 1, Ω = 5) (s + 5)⁴ is reachable, (s + 1)(s + 2)(s + 3)(s + 4)
+        is not (a1 = 50 ≠ Ω² a3 = 250).
+        """
+        if self.odd_defect(coeffs) > tol:
+            return False
+        theta, _ = self.least_squares(coeffs, lower=-np.inf)
+        return bool(np.all(theta > 0))
+
     def least_squares(self, coeffs, *, lower: float = 0.0) -> tuple[np.ndarray, float]:
         """θ ≥ ``lower`` nearest to ``coeffs`` in scaled coefficient space, and the residual.
 
