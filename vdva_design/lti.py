@@ -29,8 +29,8 @@ import sympy as sp
 from .config import Design
 from .reachable import cached_axis_loop
 
-__all__ = ["axis_statespace", "axis_transfer", "gain_arguments", "loop_matrices",
-           "open_loop_transfer"]
+__all__ = ["axis_statespace", "axis_transfer", "characteristic_coefficients", "gain_arguments",
+           "loop_matrices", "open_loop_transfer"]
 
 
 def gain_arguments(design: Design, axis: str) -> list[float]:
@@ -80,6 +80,16 @@ def axis_transfer(design: Design, axis: str) -> ct.TransferFunction:
     num_c = np.array(np.broadcast_arrays(*num_f(*args)), dtype=float)
     den_c = np.array(np.broadcast_arrays(*den_f(*args)), dtype=float)
     return ct.tf(num_c, den_c, inputs=["f"], outputs=["e"], name=f"{axis}_E_over_F")
+
+
+def characteristic_coefficients(design: Design, axis: str) -> np.ndarray:
+    """Monic coefficients (highest power first) of the error polynomial (Eq. 17 for N = 1).
+
+    The denominator of :func:`axis_transfer`, lambdified from the model; the same
+    numbers as :func:`vdva_design.loops.numeric_polynomial`, without a SymPy substitution.
+    """
+    _num_f, den_f = _transfer_function(axis, len(design.axes[axis].absorbers))
+    return np.array(np.broadcast_arrays(*den_f(*gain_arguments(design, axis))), dtype=float)
 
 
 @functools.cache

@@ -26,7 +26,7 @@ import sympy as sp
 
 from .config import Design
 from .hurwitz import hurwitz_determinants
-from .lti import gain_arguments, loop_matrices
+from .lti import characteristic_coefficients, loop_matrices
 from .reachable import cached_axis_loop
 
 __all__ = ["axis_verdicts", "hurwitz_verdicts"]
@@ -42,7 +42,7 @@ def axis_verdicts(design: Design, axis: str, poles=None) -> tuple[bool, bool, tu
     symbolic, dets = _hurwitz_exact(design, axis)
     numeric = bool(np.max(poles.real) < 0)
     if _marginal(np.max(poles.real), poles):
-        numeric = _precise_stable(_coefficients(design, axis), poles)
+        numeric = _precise_stable(characteristic_coefficients(design, axis), poles)
     return symbolic, numeric, dets
 
 
@@ -156,12 +156,6 @@ def _exact_verdict(axis: str, n: int, M: float, gains) -> bool:
     if any(c.has(sp.zoo, sp.nan, sp.oo) for c in coeffs):
         return False
     return all(d > 0 for d in hurwitz_determinants(coeffs))
-
-
-def _coefficients(design: Design, axis: str) -> list[float]:
-    """Monic coefficients of the model's characteristic polynomial for ``design``."""
-    _det_f, coef_f = _symbolic_hurwitz(axis, len(design.axes[axis].absorbers))
-    return [1.0, *(float(c) for c in coef_f(*gain_arguments(design, axis)))]
 
 
 def _hurwitz_exact(design: Design, axis: str) -> tuple[bool, tuple[float, ...]]:
