@@ -100,6 +100,7 @@ def test_user_bounds_that_break_the_sampled_loop_are_flagged(tmp_path):
     assert result.exit_code == 1 and out["passed"] is False
     assert out["failures"] == [f for f in out["failures"] if f.startswith("psi: sampled loop")]
     assert out["axes"]["psi"]["decay_rate"] == pytest.approx(7.056, abs=1e-3)
+    assert "WARNING: unstable when sampled at 1000 Hz" in out["axes"]["psi"]["tuning"]["note"]
 
 
 def test_place_from_config(tmp_path):

@@ -61,6 +61,7 @@ __all__ = [
     "design_from_json",
     "design_json",
     "hurwitz_verdicts",
+    "sampled_radius",
 ]
 
 #: Rejection depths are reported up to this value, dB (an exact notch is infinite).
@@ -287,7 +288,7 @@ def design_json(design: Design, check: DesignCheck, tuning=None) -> dict:
 
 def _check_axis(design: Design, axis: str, rejection_min_db: float) -> AxisCheck:
     loop = design.axes[axis]
-    A, _B, C = loop_matrices(design, axis)
+    A, _B, _C = loop_matrices(design, axis)
     poles = np.linalg.eigvals(A)
     poles = poles[np.lexsort((poles.imag, poles.real))]
     mags = np.abs(poles)
@@ -296,7 +297,7 @@ def _check_axis(design: Design, axis: str, rejection_min_db: float) -> AxisCheck
     symbolic, numeric, dets = axis_verdicts(design, axis, poles)
     omegas = tuple(a.omega for a in loop.absorbers)
     depth, bands = _rejection(design, axis, omegas, rejection_min_db)
-    radius = _sampled_radius(design, axis, A, C)
+    radius = sampled_radius(design, axis)
     ceiling = decay_ceiling(design, axis)
     check = AxisCheck(
         axis=axis, poles=poles, decay_rate=decay, damping=damping, natural_frequencies=mags,
@@ -390,13 +391,14 @@ def _rejection(design: Design, axis: str, omegas: tuple[float, ...], level: floa
     return depth, tuple(bands)
 
 
-def _sampled_radius(design: Design, axis: str, A: np.ndarray, C: np.ndarray) -> float:
-    """Spectral radius of the loop sampled at the controller rate.
+def sampled_radius(design: Design, axis: str) -> float:
+    """Spectral radius of the loop of ``axis`` sampled at the controller rate (< 1: stable).
 
     Plant (e, ė) with v held over T: exact ZOH of the double integrator. Each
     absorber with e held: :func:`vdva_design.model.absorber_zoh_update` (exact
     e^{AT}); v_k = K z_k with K the v row of the model's loop.
     """
+    A, _B, C = loop_matrices(design, axis)
     T = 1.0 / design.controller.rate
     n = A.shape[0]
     M = design.vehicle.axis_inertia(axis)

@@ -57,6 +57,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment, minimize
 
 from .ceiling import CeilingProof, decay_ceiling, prove_decay_ceiling
+from .checks import sampled_radius
 from .config import AXES, Absorber, AxisLoop, Design, validate_design
 from .effort import peak_effort
 from .reachable import CoefficientMap, coefficient_map
@@ -364,6 +365,10 @@ def _optimal_axis(design: Design, axis: str, bounds: AxisBounds, weight: float,
            if ceiling else "")
     note = (f"global search ({n_starts} starts): decay rate {result.decay_rate:.4g} 1/s{gap}; "
             f"binding: {', '.join(binding) or 'none'}")
+    radius = sampled_radius(design.with_axes({**design.axes, axis: loop}), axis)
+    if not radius < 1.0:
+        note += (f"; WARNING: unstable when sampled at {design.controller.rate:g} Hz "
+                 f"(spectral radius {radius:.4g}) — lower beta1_max")
     return replace(result, note=note)
 
 
