@@ -203,7 +203,7 @@ class _Problem:
         p = self.poly(x)
         n = len(p) - 1
         target = p[1:] * self.ref ** np.arange(1, n + 1)
-        theta, _ = self.cmap.least_squares(target, lower=0.0)
+        theta, _ = self.cmap.least_squares(target, lower=1e-12)
         return theta
 
     # ---- programme --------------------------------------------------------------------
@@ -226,9 +226,9 @@ class _Problem:
             out = [a - alpha, c - 2 * a * alpha + alpha**2, c]
             p = self.poly(x)
             b0, a3, kappa = self.gains_scaled(p)
-            out.append(np.atleast_1d(b0))
+            out.append(np.atleast_1d(b0 - 1e-9))          # β0 > 0, every k_a > 0 (m_a > 0)
             if self.cmap.n:
-                out.append(kappa)
+                out.append(kappa - 1e-9)
             if self.b0_min is not None:
                 out.append(np.atleast_1d(b0 * self.ref**2 * self.M / self.b0_min - 1.0))
             if self.b1_max is not None:
