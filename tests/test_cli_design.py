@@ -68,6 +68,7 @@ def test_toml_output_is_a_config(tmp_path):
     assert result.exit_code == 0 and result.stdout == ""
     text = out.read_text()
     assert text.startswith("# vdva design: method optimal; every check passes")
+    assert "# bounds x: beta1_max = 615.752" in text          # the default: M·2π·rate/10
     design = load_design(out)
     again, _raw = resolve_design(str(out))
     assert design == again and design.tuning == "optimal"

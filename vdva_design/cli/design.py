@@ -68,6 +68,10 @@ def _toml_header(result: TuningResult, check: DesignCheck) -> str:
         lines.append(f"#   decay {c.decay_rate:.4g} 1/s{ceiling}, damping {c.damping:.3g}, "
                      f"phase margin {c.margins.phase_margin:.3g}°, ≥20 dB band {bands} rad/s, "
                      f"sampled radius {c.sampled_radius:.6g}")
+    if result.method == "optimal":
+        for a in AXES:
+            used = ", ".join(f"{k} = {v:.6g}" for k, v in result.axes[a].bounds.as_dict().items())
+            lines.append(f"# bounds {a}: {used or 'none'}")
     lines += [f"# FAIL {f}" for f in check.failures()]
     lines += [f"# warning {w}" for w in check.warnings()]
     lines += [f"# note {n}" for n in result.notes()]
