@@ -90,18 +90,20 @@ def test_toml_output_keeps_other_tables(tmp_path):
     assert data["axes"]["psi"]["beta0"] == pytest.approx(1600.0)
 
 
-def test_user_bounds_that_break_the_sampled_loop_are_flagged(tmp_path):
-    # β1 ≤ 100 overrides the default ceiling J·2π·rate/10 = 15.6: the optimum puts a pole
-    # near −β1/J ≈ −4000 1/s, beyond what a 1 kHz controller can sample
+def test_user_bounds_looser_than_the_sampling_allows(tmp_path):
+    # β1 ≤ 100 overrides the default ceiling J·2π·rate/10 = 15.6; unconstrained, the optimum
+    # would put a pole near −β1/J ≈ −4000 1/s, beyond what a 1 kHz controller can sample.
+    # The search holds the sampled loop at spectral radius 0.999 instead.
     cfg = tmp_path / "in.toml"
     cfg.write_text("[tuning]\nmethod = \"optimal\"\n[tuning.bounds.psi]\nbeta0_min = 1600.0\n"
                    "beta1_max = 100.0\n")
     result = _run(str(cfg), "--format", "json")
     out = json.loads(result.stdout)
-    assert result.exit_code == 1 and out["passed"] is False
-    assert out["failures"] == [f for f in out["failures"] if f.startswith("psi: sampled loop")]
-    assert out["axes"]["psi"]["decay_rate"] == pytest.approx(7.056, abs=1e-3)
-    assert "WARNING: unstable when sampled at 1000 Hz" in out["axes"]["psi"]["tuning"]["note"]
+    assert result.exit_code == 0 and out["passed"] is True
+    psi = out["axes"]["psi"]
+    assert psi["sampled"]["spectral_radius"] == pytest.approx(0.999, abs=1e-5)
+    assert "sampled_stability" in psi["tuning"]["binding"]
+    assert psi["decay_rate"] == pytest.approx(3.491, abs=2e-3)
 
 
 def test_place_from_config(tmp_path):

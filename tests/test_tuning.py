@@ -176,10 +176,13 @@ def test_optimal_with_binding_bounds():
     res = tune(PAPER, "optimal", bounds={"psi": {"beta0_min": 1600.0, "beta1_max": 100.0}},
                starts=4)
     psi = res.axes["psi"]
-    assert set(psi.binding) == {"beta0_min", "beta1_max"} and not psi.certified
-    assert psi.decay_rate == pytest.approx(7.0559, abs=1e-3)
+    # β1 ≤ 100 is looser than the default (15.6): the sampled loop binds first, at ρ = 0.999
+    assert set(psi.binding) == {"beta0_min", "sampled_stability"} and not psi.certified
+    assert psi.decay_rate == pytest.approx(3.491, abs=2e-3)
     assert psi.decay_rate >= 10 * tune(PAPER, "paper").axes["psi"].decay_rate
     assert res.axes["x"].certified                    # other axes untouched by psi's bounds
+    check = check_design(res.design)
+    assert check.passed and check.axes["psi"].sampled_radius == pytest.approx(0.999, abs=1e-5)
 
 
 def test_optimal_keeping_the_papers_stiffness():
@@ -196,17 +199,17 @@ def test_optimal_keeping_the_papers_stiffness():
 
 @pytest.mark.slow
 def test_optimal_with_binding_bounds_matches_independent_search():
-    bounds = {"psi": {"beta0_min": 1600.0, "beta1_max": 100.0}, "x": {"beta0_min": 25.0}}
+    bounds = {"psi": {"beta0_min": 1600.0, "beta1_max": 15.0}, "x": {"beta0_min": 25.0}}
     res = tune(PAPER, "optimal", bounds=bounds, starts=8)
     psi, x = res.axes["psi"], res.axes["x"]
     assert set(psi.binding) == {"beta0_min", "beta1_max"} and not psi.certified
-    assert psi.loop.beta0 >= 1600.0 * (1 - 1e-12) and psi.loop.beta1 <= 100.0 * (1 + 1e-12)
+    assert psi.loop.beta0 >= 1600.0 * (1 - 1e-12) and psi.loop.beta1 <= 15.0 * (1 + 1e-12)
     assert x.binding == ("beta0_min",)
-    ref_psi = _de_optimum(0.024752, 30.0, 1600.0, 100.0)
+    ref_psi = _de_optimum(0.024752, 30.0, 1600.0, 15.0)
     ref_x = _de_optimum(0.98, 5.0, 25.0, 0.98 * 2 * math.pi * 100)
     assert psi.decay_rate >= ref_psi * (1 - 1e-3)
     assert x.decay_rate >= ref_x * (1 - 1e-3)
-    assert psi.decay_rate == pytest.approx(7.0559, abs=1e-3)
+    assert psi.decay_rate == pytest.approx(1.058, abs=1e-3)
     assert x.decay_rate == pytest.approx(4.2625, abs=1e-3)
     assert "% of the ceiling" in x.note
     assert tune(PAPER, "optimal", bounds=bounds, starts=8).design == res.design   # seeded

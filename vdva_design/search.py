@@ -11,7 +11,9 @@ All roots decay at rate ≥ α iff every shifted factor has non-negative
 coefficients: a_i ≥ α and c_i − 2 a_i α + α² ≥ 0 — polynomial, smooth. The
 reachable set (:mod:`vdva_design.reachable`) adds N equalities Im p(jΩ_k) = 0 and
 positive gains; the bounds are β0 = M·p(0)/Q(0) ≥ β0_min, β1 = M·Σ 2a_i ≤ β1_max,
-a damping floor a_i² ≥ ζ_min² c_i, and the peak effort. Maximising α is then a
+a damping floor a_i² ≥ ζ_min² c_i, the peak effort, and — when looser bounds
+would allow otherwise — stability of the loop sampled at the controller rate
+(spectral radius ≤ 0.999, :func:`vdva_design.checks.sampled_radius`). Maximising α is then a
 smooth nonlinear programme, solved by SLSQP from Sobol starts (seeded) and
 heuristic ones; the best point is mapped back to gains by the exact
 least-squares solve of the affine map and polished by a bounded Nelder–Mead in
@@ -23,9 +25,9 @@ Examples
 >>> from vdva_design.reachable import coefficient_map
 >>> d = paper_design()
 >>> res = maximise_decay(d, "psi", coefficient_map(d, "psi"), beta0_min=1600.0,
-...                      beta1_max=100.0, starts=4)
+...                      beta1_max=15.0, starts=4)
 >>> round(res.decay_rate, 3), res.binding
-(7.056, ('beta0_min', 'beta1_max'))
+(1.058, ('beta0_min', 'beta1_max'))
 """
 
 from __future__ import annotations
@@ -38,11 +40,15 @@ import numpy as np
 from scipy.optimize import minimize
 from scipy.stats import qmc
 
+from .checks import sampled_radius
 from .config import Design
 from .effort import peak_effort
 from .reachable import CoefficientMap
 
 __all__ = ["SearchResult", "decay_floor", "maximise_decay", "nearest_reachable"]
+
+#: Largest spectral radius accepted for the loop sampled at the controller rate.
+_RHO_MAX = 0.999
 
 
 @dataclass(frozen=True)
@@ -177,6 +183,7 @@ class _Problem:
         self.m = cmap.n + 1                                  # quadratic factors
         self.evaluations = 0
         self.use_effort = False
+        self.use_sampling = False
         order = 2 * cmap.n + 2
         self._companion = np.eye(order, k=-1)
 
@@ -239,6 +246,8 @@ class _Problem:
                 out.append(a**2 - x[-1] ** 2 * c)
             if self.use_effort and self.e_max is not None:
                 out.append(np.atleast_1d(1.0 - self.effort(self.theta(x)) / self.e_max))
+            if self.use_sampling:
+                out.append(np.atleast_1d(_RHO_MAX - self.radius(self.theta(x))))
             return np.concatenate(out)
 
         cons = [{"type": "ineq", "fun": ineq}]
@@ -246,6 +255,12 @@ class _Problem:
             cons.append({"type": "eq", "fun": lambda x: np.array(
                 [np.polyval(self.poly(x), 1j * o).imag / o for o in self.om])})
         return cons
+
+    def radius(self, theta) -> float:
+        """Spectral radius of the loop sampled at the controller rate."""
+        trial = self.design.with_axes({**self.design.axes,
+                                       self.axis: self.cmap.loop_of(np.maximum(theta, 1e-300))})
+        return sampled_radius(trial, self.axis)
 
     def effort(self, theta) -> float:
         trial = self.design.with_axes({**self.design.axes,
@@ -313,13 +328,20 @@ class _Problem:
     def multistart(self, count: int, seed: int) -> tuple[np.ndarray, int]:
         pts = self._starts(count, seed)
         best = self._run(pts)
+        n = len(pts)
         if self.e_max is not None and self.effort(self.theta(best)) > self.e_max:
             # The effort ceiling binds: re-solve with it, from the unconstrained optimum
             # and from the starting design.
             self.use_effort = True
             best = self._run([best, pts[-2]])
-            return best, len(pts) + 2
-        return best, len(pts)
+            n += 2
+        if self.radius(self.theta(best)) > _RHO_MAX:
+            # The sampled loop would be unstable (bounds looser than the defaults):
+            # re-solve with ρ ≤ ρ_max, from the optimum so far and the starting design.
+            self.use_sampling = True
+            best = self._run([best, pts[-2], *pts[:2]])
+            n += 4
+        return best, n
 
     def _run(self, pts) -> np.ndarray:
         best_x, best_v = pts[0], -math.inf
@@ -348,6 +370,8 @@ class _Problem:
         if self.b1_max is not None and theta[1] > self.b1_max * (1 + tol):
             return False
         if self.z_min is not None and self.summary(theta)[1] < self.z_min - 1e-6:
+            return False
+        if self.use_sampling and self.radius(theta) > _RHO_MAX + 1e-6:
             return False
         return not (self.use_effort and self.e_max is not None
                     and self.effort(theta) > self.e_max * (1 + 1e-3))
@@ -393,4 +417,6 @@ class _Problem:
             trial = self.design.with_axes({**self.design.axes, self.axis: self.cmap.loop_of(theta)})
             if peak_effort(trial, self.axis) >= self.e_max * (1 - 1e-2):
                 out.append("effort_max")
+        if self.use_sampling and self.radius(theta) >= _RHO_MAX - 1e-4:
+            out.append("sampled_stability")
         return tuple(out)

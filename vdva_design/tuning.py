@@ -34,8 +34,10 @@ at Ω ≥ ω_n (z: 100 → 392 N/m) and falls on the angle axes (φ 900 → 124.
 Give ``beta0_min`` to keep the paper's stiffness; the decay rate then falls below
 the ceiling: with β0 ≥ the paper's on every axis, x, y 4.26, z 20 (not binding),
 φ 11.3, θ 2.52, ψ 1.10 1/s, and every check passes. Raising ``beta1_max`` above the
-default buys decay (ψ with β1 ≤ 100: 7.06 1/s) but can break the sampled loop —
-:func:`vdva_design.checks.check_design` says so.
+default buys decay until the loop sampled at the controller rate nears instability,
+which the search then holds at spectral radius 0.999 (ψ with β1 ≤ 100: 3.49 1/s at
+β1 = 49.5, bound ``sampled_stability``; without that constraint 7.06 1/s, unstable
+when sampled at 1 kHz).
 
 Examples
 --------
