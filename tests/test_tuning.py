@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -10,7 +11,14 @@ from scipy.optimize import differential_evolution
 
 from vdva_design.ceiling import prove_decay_ceiling
 from vdva_design.checks import check_design
-from vdva_design.config import AXES, Absorber, AxisLoop, ConfigError, paper_design
+from vdva_design.config import (
+    AXES,
+    Absorber,
+    AxisLoop,
+    ConfigError,
+    ControllerSettings,
+    paper_design,
+)
 from vdva_design.effort import peak_effort
 from vdva_design.loops import numeric_polynomial
 from vdva_design.reachable import coefficient_map
@@ -195,6 +203,20 @@ def test_optimal_keeping_the_papers_stiffness():
     for a in ("phi", "theta", "psi"):
         assert set(res.axes[a].binding) == {"beta0_min", "beta1_max"}
     assert check_design(res.design).passed
+
+
+@pytest.mark.slow
+def test_optimal_at_a_slow_controller_rate():
+    slow = replace(PAPER, controller=ControllerSettings(rate=40.0, filter_omega=100.0))
+    res = tune(slow, "optimal", starts=2)
+    assert res.axes["x"].certified                         # Ω = 5 rad/s: ΩT = 0.125, fine
+    psi = res.axes["psi"]                                  # Ω = 30 rad/s: held at ρ = 0.999
+    assert "sampled_stability" in psi.binding and psi.decay_rate < 30.0
+    check = check_design(res.design)
+    assert check.axes["psi"].sampled_stable and check.axes["x"].sampled_stable
+    # Ω = 100 rad/s at 40 Hz (ΩT = 2.5 rad): nothing stable found, and the note says so
+    assert "no design found that is stable when sampled at 40 Hz" in res.axes["phi"].note
+    assert not check.axes["phi"].sampled_stable and not check.passed
 
 
 @pytest.mark.slow

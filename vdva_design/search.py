@@ -417,6 +417,6 @@ class _Problem:
             trial = self.design.with_axes({**self.design.axes, self.axis: self.cmap.loop_of(theta)})
             if peak_effort(trial, self.axis) >= self.e_max * (1 - 1e-2):
                 out.append("effort_max")
-        if self.use_sampling and self.radius(theta) >= _RHO_MAX - 1e-4:
+        if self.use_sampling and _RHO_MAX - 1e-4 <= self.radius(theta) < 1.0:
             out.append("sampled_stability")
         return tuple(out)

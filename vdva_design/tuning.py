@@ -369,8 +369,9 @@ def _optimal_axis(design: Design, axis: str, bounds: AxisBounds, weight: float,
             f"binding: {', '.join(binding) or 'none'}")
     radius = sampled_radius(design.with_axes({**design.axes, axis: loop}), axis)
     if not radius < 1.0:
-        note += (f"; WARNING: unstable when sampled at {design.controller.rate:g} Hz "
-                 f"(spectral radius {radius:.4g}) — lower beta1_max")
+        note += (f"; WARNING: no design found that is stable when sampled at "
+                 f"{design.controller.rate:g} Hz (spectral radius {radius:.4g}): raise the "
+                 "controller rate")
     return replace(result, note=note)
 
 
@@ -383,8 +384,9 @@ def _violations(design, axis, loop: AxisLoop, cmap: CoefficientMap, b: AxisBound
     if b.damping_min is not None and pole_summary(cmap.poles(cmap.theta_of(loop)))[1] < \
             b.damping_min - 1e-9:
         out.append("damping_min")
-    if b.effort_max is not None:
-        trial = design.with_axes({**design.axes, axis: loop})
-        if peak_effort(trial, axis) > b.effort_max:
-            out.append("effort_max")
+    trial = design.with_axes({**design.axes, axis: loop})
+    if b.effort_max is not None and peak_effort(trial, axis) > b.effort_max:
+        out.append("effort_max")
+    if sampled_radius(trial, axis) > 0.999:
+        out.append("sampled_stability")
     return out
