@@ -91,17 +91,15 @@ def _tune(design: Design, raw: dict):
     return result, result.design
 
 
-def _simulate_stage(design: Design, raw: dict, names: list[str], config_given: bool, stage: Path,
+def _simulate_stage(design: Design, scenarios: list, config_given: bool, stage: Path,
                     *, write_data: bool, progress) -> tuple[list[ScenarioRun], list, list[str]]:
     from .metrics import compute_metrics
     from .plots import save_figures
-    from .scenarios import get_scenario
     from .simulate import SimulationError, scenario_design, simulate
 
     runs, failures, comparisons = [], [], []
     checked: dict[str, bool] = {}
     fig_root = stage / "reports" / "figures"
-    scenarios = [get_scenario(n, raw) for n in names]      # all validated before any run
     for scenario in scenarios:
         t0 = time.perf_counter()
         sdesign = scenario_design(scenario, design if config_given else None)
@@ -224,8 +222,13 @@ def build(design: Design, raw: dict, out: str | Path, *, config_given: bool, ref
         Receives one line per stage.
     """
     from .cli._common import atomic_dir
+    from .scenarios import get_scenario
+    from .tuning import tuning_options
 
+    # All input is validated before any stage runs: bad input fails in a second.
     names = configured_scenarios(raw, config_given)
+    scenarios = [get_scenario(n, raw) for n in names]
+    tuning_options(raw.get("tuning"))
     failures: list[str] = []
     with atomic_dir(out) as stage:
         t0 = time.perf_counter()
@@ -259,7 +262,7 @@ def build(design: Design, raw: dict, out: str | Path, *, config_given: bool, ref
 
         t0 = time.perf_counter()
         progress(f"[4/5] simulate: {', '.join(names)}")
-        runs, comparisons, sim_failures = _simulate_stage(design, raw, names, config_given, stage,
+        runs, comparisons, sim_failures = _simulate_stage(design, scenarios, config_given, stage,
                                                           write_data=not (reference or report_only),
                                                           progress=progress)
         failures += sim_failures
