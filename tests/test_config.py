@@ -70,3 +70,8 @@ def test_non_numbers_rejected(value):
     d = paper_design()
     with pytest.raises(ConfigError, match=r"vehicle\.mass"):
         validate_design(replace(d, vehicle=replace(d.vehicle, mass=value)))
+
+
+def test_unknown_tuning_method_rejected():
+    with pytest.raises(ConfigError, match=r"tuning\.method: unknown method 'fastest'"):
+        design_from_dict({"tuning": {"method": "fastest"}})

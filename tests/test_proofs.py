@@ -161,3 +161,19 @@ def test_numeric_helpers_agree_on_the_paper_design():
         A, _ = numeric_state_space(d, a)
         np.testing.assert_allclose(np.sort_complex(np.roots(numeric_polynomial(d, a))),
                                    np.sort_complex(np.linalg.eigvals(A)), rtol=1e-9)
+
+
+@pytest.mark.slow
+def test_three_absorbers_on_every_axis_still_proves():
+    """N = 3 everywhere: the symbolic Hurwitz step gives way to the design's exact numbers
+    (proof 3 scope "design"); everything else stays symbolic and every proof holds."""
+    d = paper_design()
+    axes = {}
+    for a in AXES:
+        loop = d.axes[a]
+        w, m = loop.absorbers[0].omega, loop.absorbers[0].mass
+        three = (Absorber(w, m), Absorber(1.5 * w, m / 2), Absorber(2.2 * w, m / 3))
+        axes[a] = replace(loop, absorbers=three)
+    result = prove_design(d.with_axes(axes))
+    assert result.verified, [(p.key, p.axis, p.reason) for p in result.failures()]
+    assert {p.scope for p in result.by_key("hurwitz")} == {"design"}

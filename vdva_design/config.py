@@ -36,6 +36,7 @@ __all__ = [
     "AXES",
     "POSITION_AXES",
     "PRESETS",
+    "TUNING_METHODS",
     "Absorber",
     "AxisLoop",
     "ConfigError",
@@ -56,6 +57,9 @@ __all__ = [
 AXES: tuple[str, ...] = ("x", "y", "z", "phi", "theta", "psi")
 POSITION_AXES: tuple[str, ...] = AXES[:3]
 ANGLE_AXES: tuple[str, ...] = AXES[3:]
+
+#: Tuning methods of :func:`vdva_design.tuning.tune` (the ``[tuning] method`` of a config).
+TUNING_METHODS = ("paper", "place", "optimal")
 
 #: Top-level TOML tables that belong to other stages and are passed through.
 _PASS_THROUGH = ("scenarios", "build", "tuning")
@@ -452,8 +456,10 @@ def design_from_dict(data: Mapping[str, Any], *, base: Design | None = None) -> 
     _reject_unknown(axes_raw, set(AXES), "axes.")
     axes = {a: (_axis_from_dict(a, _table(axes_raw[a], f"axes.{a}")) if a in axes_raw
                 else base.axes[a]) for a in AXES}
-    tuning = data.get("tuning", {})
-    method = tuning.get("method", base.tuning) if isinstance(tuning, dict) else base.tuning
+    tuning = _table(data.get("tuning", {}), "tuning")
+    method = tuning.get("method", base.tuning)
+    if method not in TUNING_METHODS:
+        raise ConfigError("tuning.method", f"unknown method {method!r}; allowed: {', '.join(TUNING_METHODS)}")
     design = Design(name=str(data.get("name", base.name)), vehicle=vehicle, axes=axes,
                     controller=controller, tuning=str(method))
     return validate_design(design)

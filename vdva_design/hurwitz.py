@@ -52,14 +52,20 @@ def hurwitz_determinants(coeffs: Sequence) -> list[sp.Expr]:
     return [H[:k, :k].det(method="bareiss") for k in range(1, n + 1)]
 
 
+def _exact(x) -> sp.Expr:
+    """``x`` as an exact number: a float (Python or SymPy) becomes its binary value exactly."""
+    if isinstance(x, sp.Basic):
+        return sp.Rational(float(x)) if x.is_Float else x
+    return sp.Rational(float(x)) if isinstance(x, float) else sp.sympify(x)
+
+
 def is_hurwitz_exact(coeffs: Sequence) -> bool:
     """Hurwitz verdict in exact rational arithmetic (floats are converted exactly).
 
     Requires the leading coefficient to be positive; returns True iff every
     Hurwitz determinant is strictly positive.
     """
-    exact = [sp.Rational(x) if not isinstance(x, sp.Basic) else sp.nsimplify(x, rational=True)
-             if x.is_Float else x for x in coeffs]
+    exact = [_exact(x) for x in coeffs]
     if not exact[0] > 0:
         return False
     return all(d > 0 for d in hurwitz_determinants(exact))

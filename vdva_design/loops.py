@@ -21,6 +21,7 @@ True
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -30,7 +31,7 @@ import sympy as sp
 from .config import Design
 from .model import AxisSymbols, axis_law, axis_symbols, vehicle_symbols
 
-__all__ = ["AxisLoopModel", "axis_loop", "numeric_polynomial", "numeric_state_space"]
+__all__ = ["AxisLoopModel", "axis_loop", "cached_axis_loop", "numeric_polynomial", "numeric_state_space"]
 
 
 @dataclass
@@ -140,19 +141,18 @@ def axis_loop(axis: str, n: int, *, coupling_sign: int = 1) -> AxisLoopModel:
                          s=sp.Symbol("s"))
 
 
-_LOOP_CACHE: dict = {}
+@functools.cache
+def cached_axis_loop(axis: str, n: int, coupling_sign: int = 1) -> AxisLoopModel:
+    """:func:`axis_loop`, built once per (axis, N, sign); its transfer function is solved once too.
 
-
-def _cached_loop(axis: str, n: int) -> AxisLoopModel:
-    key = (axis, n)
-    if key not in _LOOP_CACHE:
-        _LOOP_CACHE[key] = axis_loop(axis, n)
-    return _LOOP_CACHE[key]
+    Share it read-only: callers must not mutate the returned model.
+    """
+    return axis_loop(axis, n, coupling_sign=coupling_sign)
 
 
 def numeric_state_space(design: Design, axis: str) -> tuple[np.ndarray, np.ndarray]:
     """(A, B) of the error loop of ``axis`` for the numbers of ``design`` (float arrays)."""
-    loop = _cached_loop(axis, len(design.axes[axis].absorbers))
+    loop = cached_axis_loop(axis, len(design.axes[axis].absorbers))
     sub = loop.numeric_subs(design)
     A = np.array(loop.A.subs(sub).evalf(), dtype=float)
     B = np.array(loop.B.subs(sub).evalf(), dtype=float)
@@ -161,7 +161,7 @@ def numeric_state_space(design: Design, axis: str) -> tuple[np.ndarray, np.ndarr
 
 def numeric_polynomial(design: Design, axis: str) -> np.ndarray:
     """Coefficients (highest power first, monic) of the error polynomial of ``axis``."""
-    loop = _cached_loop(axis, len(design.axes[axis].absorbers))
+    loop = cached_axis_loop(axis, len(design.axes[axis].absorbers))
     sub = loop.numeric_subs(design)
     den = loop.transfer[1]
     return np.array([float(c.subs(sub)) for c in den.all_coeffs()], dtype=float)

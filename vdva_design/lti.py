@@ -27,7 +27,7 @@ import numpy as np
 import sympy as sp
 
 from .config import Design
-from .reachable import cached_axis_loop
+from .loops import cached_axis_loop
 
 __all__ = ["axis_statespace", "axis_transfer", "characteristic_coefficients", "gain_arguments",
            "loop_matrices", "open_loop_transfer"]

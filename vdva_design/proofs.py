@@ -27,7 +27,7 @@ import sympy as sp
 
 from .config import AXES, Design
 from .hurwitz import hurwitz_determinants, is_hurwitz_exact
-from .loops import AxisLoopModel, axis_loop
+from .loops import AxisLoopModel, cached_axis_loop
 from .model import (
     attitude_references,
     control_inputs,
@@ -353,7 +353,8 @@ def prove_hurwitz(loop: AxisLoopModel, design: Design | None = None) -> Proof:
                      "of proof 4. Here the determinants are evaluated for the design's numbers.")
     if design is not None:
         sub = loop.numeric_subs(design)
-        exact = [sp.nsimplify(sp.Float(float(c.subs(sub)), 17), rational=True) for c in coeffs]
+        exact_sub = {k: sp.Rational(float(v)) for k, v in sub.items()}   # the design's floats, exactly
+        exact = [sp.expand(c.subs(exact_sub)) for c in coeffs]
         values = hurwitz_determinants(exact)
         design_ok = all(v > 0 for v in values) and exact[0] > 0 and is_hurwitz_exact(exact)
         steps.append("For this design (exact rationals of its floats): $"
@@ -473,7 +474,7 @@ def prove_lyapunov(loop: AxisLoopModel, design: Design | None = None) -> Proof:
             reasons.append("equal-frequency counterexample not reproduced")
     if design is not None:
         sub = loop.numeric_subs(design)
-        a_num = A.subs(sub).applyfunc(lambda z: sp.nsimplify(sp.Float(float(z), 17), rational=True))
+        a_num = A.subs({k: sp.Rational(float(v)) for k, v in sub.items()})
         rank = observability(a_num).rank()
         full = rank == A.shape[0]
         steps.append(f"For this design: rank of the observability matrix of $(A, \\dot e)$ "
@@ -581,7 +582,7 @@ def prove_design(design: Design, *, coupling_sign: int = 1) -> DesignProofs:
     proofs = [prove_feedback_linearisation()]
     for a in AXES:
         n = len(design.axes[a].absorbers)
-        loop = axis_loop(a, n, coupling_sign=coupling_sign)
+        loop = cached_axis_loop(a, n, coupling_sign)
         hur = prove_hurwitz(loop, design)
         proofs += [prove_error_polynomial(loop), hur, prove_lyapunov(loop, design),
                    prove_rejection(loop, hur), prove_internal_model(loop)]

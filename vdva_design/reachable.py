@@ -35,15 +35,9 @@ import numpy as np
 import sympy as sp
 
 from .config import Absorber, AxisLoop, Design
-from .loops import axis_loop
+from .loops import cached_axis_loop
 
-__all__ = ["CoefficientMap", "cached_axis_loop", "coefficient_map", "symbolic_coefficient_map"]
-
-
-@functools.cache
-def cached_axis_loop(axis: str, n: int):
-    """:func:`vdva_design.loops.axis_loop`, built (and its transfer function solved) once."""
-    return axis_loop(axis, n)
+__all__ = ["CoefficientMap", "coefficient_map", "symbolic_coefficient_map"]
 
 
 @functools.cache

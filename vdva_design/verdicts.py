@@ -26,8 +26,8 @@ import sympy as sp
 
 from .config import Design
 from .hurwitz import hurwitz_determinants
+from .loops import cached_axis_loop
 from .lti import characteristic_coefficients, loop_matrices
-from .reachable import cached_axis_loop
 
 __all__ = ["axis_verdicts", "hurwitz_verdicts"]
 
