@@ -98,16 +98,17 @@ def _simulate_stage(design: Design, scenarios: list, config_given: bool, stage: 
     from .simulate import SimulationError, scenario_design, simulate
 
     runs, failures, comparisons = [], [], []
-    checked: dict[str, bool] = {}
+    checked: dict[str, list[str]] = {}
     fig_root = stage / "reports" / "figures"
     for scenario in scenarios:
         t0 = time.perf_counter()
         sdesign = scenario_design(scenario, design if config_given else None)
         if sdesign.name not in checked:
-            checked[sdesign.name] = check_design(sdesign).passed
+            checked[sdesign.name] = check_design(sdesign).failures()
         run = ScenarioRun(name=scenario.name, description=scenario.description, mode="continuous",
                           design_name=sdesign.name + ("" if scenario.absorbers else " without absorbers"),
-                          design_passed=checked[sdesign.name])
+                          design_passed=not checked[sdesign.name],
+                          design_failures=checked[sdesign.name])
         try:
             result = simulate(sdesign, scenario, "continuous")
         except SimulationError as exc:
@@ -147,16 +148,17 @@ def _simulate_stage(design: Design, scenarios: list, config_given: bool, stage: 
             try:
                 m_alt = compute_metrics(simulate(alt, scenario), baseline=simulate(
                     alt, replace(scenario, absorbers=False)))
-                comparisons.append((f"attitude derivatives: {sdesign.controller.attitude_reference} "
-                                    f"vs {alt.controller.attitude_reference}", run.metrics, m_alt))
+                comparisons.append(("φ̇*, θ̇* feed-forward (Eq. 13)",
+                                    (sdesign.controller.attitude_reference, run.metrics),
+                                    (alt.controller.attitude_reference, m_alt)))
             except SimulationError as exc:
                 failures.append(f"scenario {scenario.name} with {alt.controller.attitude_reference}: {exc}")
             try:
                 m_s = compute_metrics(simulate(sdesign, scenario, "sampled"),
                                       baseline=simulate(sdesign, replace(scenario, absorbers=False),
                                                         "sampled"))
-                comparisons.append((f"continuous vs sampled at {sdesign.controller.rate:g} Hz",
-                                    run.metrics, m_s))
+                comparisons.append(("controller", ("continuous", run.metrics),
+                                    (f"sampled at {sdesign.controller.rate:g} Hz", m_s)))
             except SimulationError as exc:
                 failures.append(f"scenario {scenario.name} sampled: {exc}")
     return runs, comparisons, failures

@@ -35,6 +35,8 @@ class ScenarioRun:
         The design it ran (scenario 2 runs ``paper-2``).
     design_passed : bool
         That design's check verdict.
+    design_failures : list of str
+        Its failed checks, when it is not the report's own design.
     metrics : Metrics or None
         With attenuation against the absorbers-off baseline when there is one.
     error : str
@@ -48,6 +50,7 @@ class ScenarioRun:
     mode: str
     design_name: str
     design_passed: bool
+    design_failures: list[str] = field(default_factory=list)
     metrics: object | None = None
     error: str = ""
     figures: list[tuple[str, str]] = field(default_factory=list)
@@ -101,7 +104,7 @@ class ReportInputs:
     check: DesignCheck
     tuning: object | None = None
     runs: list[ScenarioRun] = field(default_factory=list)
-    comparisons: list[tuple[str, object, object]] = field(default_factory=list)
+    comparisons: list[tuple[str, tuple[str, object], tuple[str, object]]] = field(default_factory=list)
     code: CodeSummary | None = None
     design_figures: dict[str, str] = field(default_factory=dict)
     derivations_link: str = "../derivations/README.md"
@@ -128,14 +131,22 @@ def _g(x, digits: int = 3) -> str:
     text = f"{x:.{digits}g}"
     if "e" in text:
         mant, exp = text.split("e")
-        text = f"{mant}·10^{int(exp)}"
+        text = f"{mant}·10{_superscript(int(exp))}"
     return text.replace("-", "−")
+
+
+_SUPERSCRIPT = str.maketrans("0123456789-", "⁰¹²³⁴⁵⁶⁷⁸⁹⁻")
+
+
+def _superscript(n: int) -> str:
+    """``-9`` → ``⁻⁹``."""
+    return str(n).translate(_SUPERSCRIPT)
 
 
 def _err(x, unit: str) -> str:
     """An error magnitude; below 10⁻⁹ it is integration round-off, shown as such."""
     if x is not None and abs(float(x)) < 1e-9:
-        return f"< 10^−9 {unit}"
+        return f"< 10⁻⁹ {unit}"
     return f"{_g(x)} {unit}"
 
 
@@ -234,6 +245,17 @@ def _design_section(inp: ReportInputs) -> list[str]:
     return lines
 
 
+#: What each proof claims, for every axis at once (the derivations state it per axis).
+_CLAIMS = {
+    "error-polynomial": "Eliminating $\\eta$ gives a monic error polynomial of degree $2 + 2N$; "
+                        "for $N = 1$ it is Eq. 17.",
+    "hurwitz": "The error polynomial is Hurwitz for every positive $\\beta_0, \\beta_1, k_{a,k}, m_{a,k}$ "
+               "(distinct $\\Omega_k$ for $N \\ge 2$).",
+    "lyapunov": "$\\dot V = -c\\,y_2^2$ for Eq. 10 along Eq. 9 ($N = 1$); the loop energy has "
+                "$\\dot E = -\\beta_1\\dot e^2$ and LaSalle gives $e, \\dot e, \\eta_k \\to 0$.",
+}
+
+
 def _proofs_section(inp: ReportInputs) -> list[str]:
     lines = ["## Proofs", "",
              f"Derived by SymPy from the one model; full derivations in [derivations]({inp.derivations_link}).",
@@ -244,7 +266,7 @@ def _proofs_section(inp: ReportInputs) -> list[str]:
         proofs = inp.proofs.by_key(key)
         if not proofs:
             continue
-        claim = proofs[0].statement.replace("|", "\\|")
+        claim = _CLAIMS.get(key, proofs[0].statement).replace("|", "\\|")
         if proofs[0].axis is None:
             cells = [verdict_word(proofs[0].verified)] * len(AXES)
         else:
@@ -326,7 +348,8 @@ def _simulation_section(inp: ReportInputs) -> list[str]:
     for run in inp.runs:
         lines += ["", f"### {run.name} ({run.mode})", "",
                   f"{run.description.rstrip('.')}. Design: `{run.design_name}` "
-                  f"(checks {'pass' if run.design_passed else 'FAIL'})." + (f" {run.note}" if run.note else "")]
+                  f"(checks {'pass' if run.design_passed else 'FAIL: ' + '; '.join(run.design_failures)})."
+                  + (f" {run.note}" if run.note else "")]
         if run.error:
             lines += ["", f"**Stopped: {run.error}**"]
         if run.metrics is not None:
@@ -336,8 +359,8 @@ def _simulation_section(inp: ReportInputs) -> list[str]:
     if inp.comparisons:
         lines += ["", "### Choices compared", "",
                   "| comparison | variant | worst attenuation x, y, z (dB) | RMS x, y, z (m) |", "|---|---|---|---|"]
-        for label, m_a, m_b in inp.comparisons:
-            for variant, m in (("default", m_a), ("alternative", m_b)):
+        for label, (name_a, m_a), (name_b, m_b) in inp.comparisons:
+            for variant, m in ((f"{name_a} (default)", m_a), (name_b, m_b)):
                 att = ", ".join(_db(m.attenuation(a)) if m.has_baseline else "—" for a in POSITION_AXES)
                 rms = ", ".join(_err(m.axes[a].rms, "") .strip() for a in POSITION_AXES)
                 lines.append(f"| {label} | {variant} | {att} | {rms} |")
@@ -357,7 +380,8 @@ _ERRATA = [
      "where $x^* = y^* = 0$ (the reference velocity still jumps there)."),
     ("Scenario 1 timings are vague (“in 10 and 15 s”, yaw “near 19 s”)",
      "named, configurable fields of each scenario (`vdva simulate --list`); the yaw cosine "
-     "$0.5\\cos(0.25t)$ starts at $6\\pi \\approx 18.85$ s, where it is continuous with the Bézier end value."),
+     "$0.5\\cos(0.25t)$ starts at $6\\pi \\approx 18.85$ s, where its value meets the Bézier end value "
+     "but its rate jumps by 0.125 rad/s (the τ_ψ spike there)."),
     ("β0 = ω_n², β1 = 2ζω_n are raw gains, not scaled by m or J",
      "kept as the paper does; the effective damping of each loop differs from ζ, so the report shows "
      "the real poles."),
