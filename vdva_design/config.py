@@ -382,6 +382,19 @@ def _reject_unknown(data: dict, allowed, where: str) -> None:
             raise ConfigError(f"{where}{key}", f"unknown key; allowed: {', '.join(sorted(allowed))}")
 
 
+def _merge_table(base_obj, data: Mapping, name: str, allowed, triples: Mapping[str, str]):
+    """``base_obj`` with the fields of table ``data[name]``; ``triples`` are 3-number lists."""
+    kwargs = dict(_table(data.get(name, {}), name))
+    _reject_unknown(kwargs, allowed, f"{name}.")
+    for key, what in triples.items():
+        if key in kwargs:
+            value = kwargs[key]
+            if not isinstance(value, list) or len(value) != 3:
+                raise ConfigError(f"{name}.{key}", f"must be three numbers {what}")
+            kwargs[key] = tuple(value)
+    return replace(base_obj, **kwargs)
+
+
 def _axis_from_dict(axis: str, data: dict) -> AxisLoop:
     where = f"axes.{axis}"
     _reject_unknown(data, {"beta0", "beta1", "omega_n", "zeta", "absorbers"}, where + ".")
@@ -434,24 +447,10 @@ def design_from_dict(data: Mapping[str, Any], *, base: Design | None = None) -> 
         if preset not in PRESETS:
             raise ConfigError("preset", f"unknown preset {preset!r}; allowed: {', '.join(PRESETS)}")
         base = PRESETS[preset]()
-    vehicle_raw = _table(data.get("vehicle", {}), "vehicle")
-    _reject_unknown(vehicle_raw, _VEHICLE_KEYS, "vehicle.")
-    vehicle_kwargs = dict(vehicle_raw)
-    if "inertia" in vehicle_kwargs:
-        inertia = vehicle_kwargs["inertia"]
-        if not isinstance(inertia, list) or len(inertia) != 3:
-            raise ConfigError("vehicle.inertia", "must be three numbers [Jx, Jy, Jz] in kg·m²")
-        vehicle_kwargs["inertia"] = tuple(inertia)
-    vehicle = replace(base.vehicle, **vehicle_kwargs)
-    controller_raw = _table(data.get("controller", {}), "controller")
-    _reject_unknown(controller_raw, _CONTROLLER_KEYS, "controller.")
-    controller_kwargs = dict(controller_raw)
-    if "max_torque" in controller_kwargs:
-        torque = controller_kwargs["max_torque"]
-        if not isinstance(torque, list) or len(torque) != 3:
-            raise ConfigError("controller.max_torque", "must be three numbers [phi, theta, psi] in N·m")
-        controller_kwargs["max_torque"] = tuple(torque)
-    controller = replace(base.controller, **controller_kwargs)
+    vehicle = _merge_table(base.vehicle, data, "vehicle", _VEHICLE_KEYS,
+                           {"inertia": "[Jx, Jy, Jz] in kg·m²"})
+    controller = _merge_table(base.controller, data, "controller", _CONTROLLER_KEYS,
+                              {"max_torque": "[phi, theta, psi] in N·m"})
     axes_raw = _table(data.get("axes", {}), "axes")
     _reject_unknown(axes_raw, set(AXES), "axes.")
     axes = {a: (_axis_from_dict(a, _table(axes_raw[a], f"axes.{a}")) if a in axes_raw
