@@ -29,6 +29,7 @@ from pathlib import Path
 from .checks import check_design, design_json
 from .config import ConfigError, Design, design_to_toml
 from .derivations import render_derivations
+from .fileio import atomic_dir
 from .proofs import prove_design
 from .report import CodeSummary, ReportInputs, ScenarioRun, render_report
 
@@ -223,7 +224,6 @@ def build(design: Design, raw: dict, out: str | Path, *, config_given: bool, ref
     progress : callable
         Receives one line per stage.
     """
-    from .cli._common import atomic_dir
     from .scenarios import get_scenario
     from .tuning import tuning_options
 
