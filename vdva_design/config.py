@@ -49,6 +49,7 @@ __all__ = [
     "load_config",
     "load_design",
     "paper_design",
+    "reject_unknown_keys",
     "resolve_design",
     "validate_design",
 ]
@@ -376,16 +377,26 @@ def _table(data: Any, name: str) -> dict:
     return data
 
 
-def _reject_unknown(data: dict, allowed, where: str) -> None:
-    for key in data:
+def reject_unknown_keys(table: Mapping, allowed, where: str = "") -> None:
+    """Raise :class:`ConfigError` ``WHERE.KEY: unknown key; allowed: …`` for a key not in ``allowed``.
+
+    Examples
+    --------
+    >>> reject_unknown_keys({"mass": 1.0, "masss": 2.0}, {"mass"}, "vehicle")
+    Traceback (most recent call last):
+    ...
+    vdva_design.config.ConfigError: vehicle.masss: unknown key; allowed: mass
+    """
+    for key in table:
         if key not in allowed:
-            raise ConfigError(f"{where}{key}", f"unknown key; allowed: {', '.join(sorted(allowed))}")
+            raise ConfigError(f"{where}.{key}" if where else str(key),
+                              f"unknown key; allowed: {', '.join(sorted(allowed))}")
 
 
 def _merge_table(base_obj, data: Mapping, name: str, allowed, triples: Mapping[str, str]):
     """``base_obj`` with the fields of table ``data[name]``; ``triples`` are 3-number lists."""
     kwargs = dict(_table(data.get(name, {}), name))
-    _reject_unknown(kwargs, allowed, f"{name}.")
+    reject_unknown_keys(kwargs, allowed, name)
     for key, what in triples.items():
         if key in kwargs:
             value = kwargs[key]
@@ -397,7 +408,7 @@ def _merge_table(base_obj, data: Mapping, name: str, allowed, triples: Mapping[s
 
 def _axis_from_dict(axis: str, data: dict) -> AxisLoop:
     where = f"axes.{axis}"
-    _reject_unknown(data, {"beta0", "beta1", "omega_n", "zeta", "absorbers"}, where + ".")
+    reject_unknown_keys(data, {"beta0", "beta1", "omega_n", "zeta", "absorbers"}, where)
     has_beta = "beta0" in data or "beta1" in data
     has_natural = "omega_n" in data or "zeta" in data
     if has_beta and has_natural:
@@ -408,7 +419,7 @@ def _axis_from_dict(axis: str, data: dict) -> AxisLoop:
     absorbers = []
     for k, ab in enumerate(absorbers_raw):
         ab = _table(ab, f"{where}.absorbers[{k}]")
-        _reject_unknown(ab, {"omega", "mass"}, f"{where}.absorbers[{k}].")
+        reject_unknown_keys(ab, {"omega", "mass"}, f"{where}.absorbers[{k}]")
         for key in ("omega", "mass"):
             if key not in ab:
                 raise ConfigError(f"{where}.absorbers[{k}].{key}", "is required")
@@ -441,7 +452,7 @@ def design_from_dict(data: Mapping[str, Any], *, base: Design | None = None) -> 
     """
     base = base or paper_design()
     data = dict(data)
-    _reject_unknown(data, {"name", "preset", "vehicle", "controller", "axes", *_PASS_THROUGH}, "")
+    reject_unknown_keys(data, {"name", "preset", "vehicle", "controller", "axes", *_PASS_THROUGH})
     if "preset" in data:
         preset = data["preset"]
         if preset not in PRESETS:
@@ -452,7 +463,7 @@ def design_from_dict(data: Mapping[str, Any], *, base: Design | None = None) -> 
     controller = _merge_table(base.controller, data, "controller", _CONTROLLER_KEYS,
                               {"max_torque": "[phi, theta, psi] in N·m"})
     axes_raw = _table(data.get("axes", {}), "axes")
-    _reject_unknown(axes_raw, set(AXES), "axes.")
+    reject_unknown_keys(axes_raw, set(AXES), "axes")
     axes = {a: (_axis_from_dict(a, _table(axes_raw[a], f"axes.{a}")) if a in axes_raw
                 else base.axes[a]) for a in AXES}
     tuning = _table(data.get("tuning", {}), "tuning")

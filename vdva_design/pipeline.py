@@ -27,7 +27,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from .checks import check_design, design_json
-from .config import ConfigError, Design, design_to_toml
+from .config import ConfigError, Design, design_to_toml, reject_unknown_keys
 from .derivations import render_derivations
 from .fileio import atomic_dir
 from .proofs import prove_design
@@ -68,9 +68,7 @@ def configured_scenarios(raw: dict, config_given: bool) -> list[str]:
     table = raw.get("build", {}) if isinstance(raw, dict) else {}
     if not isinstance(table, dict):
         raise ConfigError("build", "must be a table")
-    for key in table:
-        if key != "scenarios":
-            raise ConfigError(f"build.{key}", "unknown key; allowed: scenarios")
+    reject_unknown_keys(table, {"scenarios"}, "build")
     if "scenarios" in table:
         names = table["scenarios"]
         if not isinstance(names, list) or not all(isinstance(n, str) for n in names):

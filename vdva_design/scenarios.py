@@ -51,7 +51,7 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from .config import AXES, ConfigError
+from .config import AXES, ConfigError, reject_unknown_keys
 from .references import (
     SEGMENT_KINDS,
     TIME,
@@ -512,10 +512,7 @@ def scenario_from_dict(name: str, data: Mapping[str, Any], *,
     w = f"scenarios.{name}"
     if not isinstance(data, Mapping):
         raise ConfigError(w, "must be a table")
-    for key in data:
-        if key not in _SCENARIO_KEYS:
-            raise ConfigError(f"{w}.{key}",
-                              f"unknown key; allowed: {', '.join(sorted(_SCENARIO_KEYS))}")
+    reject_unknown_keys(data, _SCENARIO_KEYS, w)
     if "base" in data:
         if data["base"] not in PRESETS:
             raise ConfigError(f"{w}.base", f"unknown scenario {data['base']!r}; "
@@ -555,10 +552,7 @@ def scenario_from_dict(name: str, data: Mapping[str, Any], *,
             dw = f"{w}.disturbances[{k}]"
             if not isinstance(d, Mapping):
                 raise ConfigError(dw, "must be a table {axis, amplitude, omega, start, phase}")
-            for key in d:
-                if key not in allowed:
-                    raise ConfigError(f"{dw}.{key}",
-                                      f"unknown key; allowed: {', '.join(sorted(allowed))}")
+            reject_unknown_keys(d, allowed, dw)
             for key in ("axis", "amplitude", "omega"):
                 if key not in d:
                     raise ConfigError(f"{dw}.{key}", "is required")
@@ -570,10 +564,7 @@ def scenario_from_dict(name: str, data: Mapping[str, Any], *,
             changes["noise"] = None
         elif isinstance(raw, Mapping):
             allowed = {f.name for f in fields(Noise)}
-            for key in raw:
-                if key not in allowed:
-                    raise ConfigError(f"{w}.noise.{key}",
-                                      f"unknown key; allowed: {', '.join(sorted(allowed))}")
+            reject_unknown_keys(raw, allowed, f"{w}.noise")
             kw = dict(raw)
             if "axes" in kw:
                 if not isinstance(kw["axes"], list):

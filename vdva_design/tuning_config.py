@@ -22,7 +22,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .config import AXES, ConfigError, Design
+from .config import AXES, ConfigError, Design, reject_unknown_keys
 
 __all__ = ["BOUND_KEYS", "METHODS", "AxisBounds", "default_bounds", "spec_poles",
            "tuning_options", "validate_options", "validate_requests"]
@@ -120,9 +120,7 @@ def tuning_options(table: Mapping | None) -> dict:
     if not isinstance(table, Mapping):
         raise ConfigError("tuning", "must be a table")
     allowed = {"method", "damping_weight", "starts", "seed", "bounds", "place"}
-    for key in table:
-        if key not in allowed:
-            raise ConfigError(f"tuning.{key}", f"unknown key; allowed: {', '.join(sorted(allowed))}")
+    reject_unknown_keys(table, allowed, "tuning")
     out: dict = {}
     if "method" in table:
         out["method"] = table["method"]
@@ -140,10 +138,7 @@ def tuning_options(table: Mapping | None) -> dict:
                 raise ConfigError(where, f"unknown axis; allowed: {', '.join(AXES)}")
             if not isinstance(req, Mapping):
                 raise ConfigError(where, "must be a table with poles, or omega_n and zeta")
-            for key in req:
-                if key not in ("poles", "omega_n", "zeta", "separation"):
-                    raise ConfigError(f"{where}.{key}",
-                                      "unknown key; allowed: omega_n, poles, separation, zeta")
+            reject_unknown_keys(req, {"poles", "omega_n", "zeta", "separation"}, where)
             if "poles" in req:
                 if set(req) - {"poles"}:
                     raise ConfigError(where, "give either poles or omega_n and zeta, not both")
