@@ -11,7 +11,7 @@ import re
 from .config import AXES, Design
 from .proofs import DesignProofs, Proof
 
-__all__ = ["PROOF_FILES", "render_derivations", "render_proof_section", "verdict_word"]
+__all__ = ["PROOF_FILES", "proof_cells", "render_derivations", "render_proof_section", "verdict_word"]
 
 #: proof key → (file name, heading), in the order of the issue's list.
 PROOF_FILES = {
@@ -52,6 +52,19 @@ def render_proof_section(proof: Proof, level: int = 3) -> str:
     return "\n".join(lines).rstrip() + "\n"
 
 
+def proof_cells(proofs: list[Proof], *, mark: str = "") -> list[str]:
+    """One verdict per axis in :data:`AXES` order for the proofs of one key.
+
+    A whole-vehicle proof (``axis`` None) fills every cell; ``mark`` is appended to the
+    verdict of a proof checked only on the design's numbers (scope ``"design"``).
+    """
+    if proofs[0].axis is None:
+        return [verdict_word(proofs[0].verified)] * len(AXES)
+    by_axis = {p.axis: p for p in proofs}
+    return [verdict_word(by_axis[a].verified) + (mark if by_axis[a].scope != "symbolic" else "")
+            if a in by_axis else "—" for a in AXES]
+
+
 def _summary_table(result: DesignProofs) -> list[str]:
     header = "| proof | " + " | ".join(_AXIS_NAME[a] for a in AXES) + " |"
     lines = [header, "|---|" + "---|" * len(AXES)]
@@ -59,12 +72,7 @@ def _summary_table(result: DesignProofs) -> list[str]:
         proofs = result.by_key(key)
         if not proofs:
             continue
-        if proofs[0].axis is None:
-            cells = [verdict_word(proofs[0].verified)] * len(AXES)
-        else:
-            by_axis = {p.axis: p for p in proofs}
-            cells = [verdict_word(by_axis[a].verified) if a in by_axis else "—" for a in AXES]
-        lines.append(f"| [{heading}]({fname}) | " + " | ".join(cells) + " |")
+        lines.append(f"| [{heading}]({fname}) | " + " | ".join(proof_cells(proofs)) + " |")
     return lines
 
 

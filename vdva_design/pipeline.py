@@ -90,24 +90,26 @@ def _tune(design: Design, raw: dict):
     return result, result.design
 
 
-def _simulate_stage(design: Design, scenarios: list, config_given: bool, stage: Path,
-                    *, write_data: bool, progress) -> tuple[list[ScenarioRun], list, list[str]]:
+def _simulate_stage(design: Design, check_failures: list[str], scenarios: list, config_given: bool,
+                    stage: Path, *, write_data: bool, progress) -> tuple[list[ScenarioRun], list, list[str]]:
     from .metrics import compute_metrics
     from .plots import save_figures
     from .simulate import SimulationError, scenario_design, simulate
 
     runs, failures, comparisons = [], [], []
-    checked: dict[str, list[str]] = {}
+    checked: list[tuple[Design, list[str]]] = [(design, check_failures)]   # design stage's check reused
     fig_root = stage / "reports" / "figures"
     for scenario in scenarios:
         t0 = time.perf_counter()
         sdesign = scenario_design(scenario, design if config_given else None)
-        if sdesign.name not in checked:
-            checked[sdesign.name] = check_design(sdesign).failures()
+        found = [f for d, f in checked if d == sdesign]
+        if not found:
+            found = [check_design(sdesign).failures()]
+            checked.append((sdesign, found[0]))
+        sdesign_failures = found[0]
         run = ScenarioRun(name=scenario.name, description=scenario.description, mode="continuous",
                           design_name=sdesign.name + ("" if scenario.absorbers else " without absorbers"),
-                          design_passed=not checked[sdesign.name],
-                          design_failures=checked[sdesign.name])
+                          design_passed=not sdesign_failures, design_failures=sdesign_failures)
         try:
             result = simulate(sdesign, scenario, "continuous")
         except SimulationError as exc:
@@ -262,7 +264,8 @@ def build(design: Design, raw: dict, out: str | Path, *, config_given: bool, ref
 
         t0 = time.perf_counter()
         progress(f"[4/5] simulate: {', '.join(names)}")
-        runs, comparisons, sim_failures = _simulate_stage(design, scenarios, config_given, stage,
+        runs, comparisons, sim_failures = _simulate_stage(design, check.failures(), scenarios,
+                                                          config_given, stage,
                                                           write_data=not (reference or report_only),
                                                           progress=progress)
         failures += sim_failures

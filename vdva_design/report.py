@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 from .checks import DesignCheck
 from .config import AXES, POSITION_AXES, Design
-from .derivations import PROOF_FILES, verdict_word
+from .derivations import PROOF_FILES, proof_cells
 from .proofs import DesignProofs
 
 __all__ = ["CodeSummary", "ReportInputs", "ScenarioRun", "render_report"]
@@ -267,12 +267,7 @@ def _proofs_section(inp: ReportInputs) -> list[str]:
         if not proofs:
             continue
         claim = _CLAIMS.get(key, proofs[0].statement).replace("|", "\\|")
-        if proofs[0].axis is None:
-            cells = [verdict_word(proofs[0].verified)] * len(AXES)
-        else:
-            by_axis = {p.axis: p for p in proofs}
-            cells = [verdict_word(by_axis[a].verified) + ("" if by_axis[a].scope == "symbolic" else "¹")
-                     for a in AXES]
+        cells = proof_cells(proofs, mark="¹")
         lines.append(f"| [{heading}]({base}/{fname}) | {claim} | " + " | ".join(cells) + " |")
     if any(p.scope != "symbolic" for p in inp.proofs.proofs):
         lines += ["", "¹ for this design's numbers in exact arithmetic (symbolic determinants too large)."]
