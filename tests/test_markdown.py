@@ -1,8 +1,10 @@
 """The committed Markdown renders as GitHub would show it: tables, math, images, links.
 
 Parsed with markdown-it-py (CommonMark + GFM tables) and its dollar-math plugin, the
-same syntax GitHub renders: every table has as many cells per row as its header, every
-``$…$``/``$$…$$`` closes, every image and relative link points at a file.
+same syntax GitHub renders: every ``$…$``/``$$…$$`` closes, every image and relative
+link points at a file. Table widths are counted on the source lines, as GFM splits
+them (the parser pads a short row and drops a long row's extra cells, so its tokens
+cannot show a missing or extra cell): every row has as many cells as its header.
 """
 
 import itertools
@@ -22,6 +24,56 @@ def _parser() -> MarkdownIt:
     return MarkdownIt("commonmark").enable("table").use(dollarmath_plugin, double_inline=True)
 
 
+def row_cells(line: str) -> list[str]:
+    """The cells of a GFM table row: split on every ``|`` not escaped by a backslash.
+
+    GFM splits a row before any inline parsing, so a ``|`` inside a code span or
+    ``$…$`` math splits the cell too unless written ``\\|``; the optional leading and
+    trailing pipes open and close the row.
+    """
+    text = line.strip()
+    cells, cell, escaped = [], [], False
+    for ch in text:
+        if ch == "|" and not escaped:
+            cells.append("".join(cell))
+            cell = []
+        else:
+            cell.append(ch)
+        escaped = ch == "\\" and not escaped
+    cells.append("".join(cell))
+    if text.startswith("|"):
+        cells = cells[1:]
+    if len(cells) > 1 and text.endswith("|") and not cell:
+        cells = cells[:-1]
+    return [c.strip() for c in cells]
+
+
+def source_tables(text: str) -> list[list[tuple[int, str]]]:
+    """Each table of the page as its (line number, line) rows: the header, the delimiter
+    row and every line up to the next blank line (GFM continues a table until one)."""
+    lines = [*text.splitlines(), ""]
+    tables = []
+    for k, (a, b) in enumerate(itertools.pairwise(lines)):
+        if a.startswith("|") and re.match(r"\|\s*:?-{3,}", b):
+            end = next(j for j in range(k + 2, len(lines)) if not lines[j].strip())
+            tables.append([(j + 1, lines[j]) for j in range(k, end)])
+    return tables
+
+
+def test_row_cells_sees_a_missing_or_an_extra_cell():
+    """The width check can fail: rows one cell short or long are counted as such."""
+    assert len(row_cells("| a | b | c |")) == 3
+    assert len(row_cells("| a | b |")) == 2
+    assert len(row_cells("| a | b | c | d |")) == 4
+    assert len(row_cells("a | b | c")) == 3                     # pipes at the ends optional
+    assert row_cells(r"| `--method paper\|place` | x |") == [r"`--method paper\|place`", "x"]
+    assert len(row_cells("| `a|b` | $|x|$ |")) == 5             # GFM splits these too
+    assert len(row_cells("| a | |")) == 2                         # an empty last cell counts
+    broken = "| a | b | c |\n|---|---|---|\n| 1 | 2 | 3 |\n| 1 | 2 |\n"
+    (table,) = source_tables(broken)
+    assert [len(row_cells(line)) for _, line in table] == [3, 3, 3, 2]
+
+
 def _walk(tokens):
     for tok in tokens:
         yield tok
@@ -33,23 +85,15 @@ def _walk(tokens):
 def test_page_renders(page):
     text = page.read_text()
     tokens = list(_walk(_parser().parse(text)))
-    # tables: one table token per source table, rows as wide as the header
-    lines = text.splitlines()
-    source_tables = sum(1 for a, b in itertools.pairwise(lines)
-                        if a.startswith("|") and re.match(r"\|\s*:?-{3,}", b))
-    assert sum(t.type == "table_open" for t in tokens) == source_tables
-    header = width = None
-    for tok in tokens:
-        if tok.type == "table_open":
-            header = None
-        elif tok.type == "tr_open":
-            width = 0
-        elif tok.type in ("th_open", "td_open"):
-            width += 1
-        elif tok.type == "tr_close":
-            if header is None:
-                header = width
-            assert width == header, f"{page.name}: a row of {width} cells under a header of {header}"
+    # tables: one table token per source table, every source row as wide as its header
+    tables = source_tables(text)
+    assert sum(t.type == "table_open" for t in tokens) == len(tables)
+    for table in tables:
+        (_, header), *rows = table
+        width = len(row_cells(header))
+        for number, line in rows:
+            assert len(row_cells(line)) == width, (
+                f"{page.name}:{number}: a row of {len(row_cells(line))} cells under a header of {width}")
     # math: no stray dollar left in the text once math is parsed
     for tok in tokens:
         if tok.type == "text":
