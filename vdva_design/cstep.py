@@ -7,14 +7,24 @@ source checks it at compile time), so NumPy buffers are passed as the structs.
 
 Examples
 --------
->>> import tempfile, numpy as np
+At the setpoint the paper's controller holds the hover: thrust m·g (0.98 kg · 9.81 m/s²,
+in N), no torque, a quarter of the thrust on each rotor, status 0 (this needs ``make`` and
+a C compiler).
+
+>>> import shutil, tempfile, numpy as np
 >>> from vdva_design.codegen import generate, write_code
 >>> from vdva_design.config import paper_design
+>>> if not (shutil.which("make") and shutil.which("cc")):
+...     import pytest; pytest.skip("needs make and a C compiler")
 >>> code = generate(paper_design(), check=False)
->>> with tempfile.TemporaryDirectory() as tmp:       # doctest: +SKIP
-...     write_code(code, tmp)
+>>> with tempfile.TemporaryDirectory() as tmp:
+...     files = write_code(code, tmp)
 ...     step = CompiledStep(build_shared(tmp), code.interface)
 ...     out, xi_next, status, forces = step(np.zeros(12), np.zeros(12), np.zeros(16))
+>>> (out + 0.0).round(9).tolist(), status
+([9.6138, 0.0, 0.0, 0.0], 0)
+>>> forces.round(9).tolist()
+[2.40345, 2.40345, 2.40345, 2.40345]
 """
 
 from __future__ import annotations
