@@ -43,6 +43,7 @@ from . import ctemplates
 from .config import ConfigError, Design, validate_design
 from .controller import state_names
 from .ctemplates import MEASUREMENT_NAMES, OUTPUT_NAMES, SETPOINT_NAMES
+from .resolve import design_fingerprint
 from .rotors import EMBEDDED_STATUS_BITS, embedded_parameter_names, embedded_parameters, embedded_step
 
 __all__ = [
@@ -133,6 +134,9 @@ class GeneratedCode:
         The design failed its checks and was generated anyway; the header says so.
     function : casadi.Function
         The step that was generated (the reference for every test of the C).
+    fingerprint : str
+        :func:`vdva_design.resolve.design_fingerprint` of ``design``, written in the
+        header (``design fingerprint: …``) and the README.
     """
 
     files: dict
@@ -141,6 +145,7 @@ class GeneratedCode:
     check: CheckResult | None
     forced: bool
     function: ca.Function
+    fingerprint: str = ""
 
 
 class DesignRejected(RuntimeError):
@@ -319,8 +324,9 @@ def generate(design: Design, *, prefix: str = "vdva", precision: str | None = No
     iface = interface(design, prefix=prefix, rotors=rotors)
     fn = embedded_step(design, rotors=rotors, name=f"{prefix}_cg_step")
     casadi_code = _casadi_section(fn, f"{prefix}_cg", iface.precision)
+    fingerprint = design_fingerprint(design)
     ctx = ctemplates.Context(design=design, iface=iface, check=result, forced=forced,
-                             casadi_version=ca.__version__,
+                             casadi_version=ca.__version__, fingerprint=fingerprint,
                              parameter_values=embedded_parameters(design, rotors=rotors),
                              cases=_reference_cases(design, fn, iface))
     files = {
@@ -333,7 +339,7 @@ def generate(design: Design, *, prefix: str = "vdva", precision: str | None = No
         ".gitignore": "build/\n",
     }
     return GeneratedCode(files=files, interface=iface, design=design, check=result,
-                         forced=forced, function=fn)
+                         forced=forced, function=fn, fingerprint=fingerprint)
 
 
 def write_code(code: GeneratedCode, out: str | Path) -> list[Path]:

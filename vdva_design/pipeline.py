@@ -1,9 +1,11 @@
 """The stages of ``vdva build``: derive, design, codegen, simulate, report — into one folder.
 
-Each stage is a function that takes a design (and the raw CONFIG) and returns
-plain results; :func:`build` runs them in order, writing into a staging folder
-that is moved into place only at the end (an interrupted build leaves no
-half-written file). Progress goes to a callback, never to stdout.
+Each stage is a function that takes the resolved design
+(:class:`vdva_design.resolve.ResolvedDesign`: the CONFIG tuned once, by its
+``[tuning]`` table, as every command resolves it) and returns plain results;
+:func:`build` runs them in order, writing into a staging folder that is moved into
+place only at the end (an interrupted build leaves no half-written file). Progress
+goes to a callback, never to stdout.
 
 Output layout (``--out``, default ``vdva-out``)::
 
@@ -12,6 +14,11 @@ Output layout (``--out``, default ``vdva-out``)::
     reports/       README.md, the stability report, + figures [reference]
     design/        design.toml (a valid CONFIG), design.json
     simulations/   <scenario>/trajectory.csv, metrics.json
+
+Every artifact names its design by :func:`vdva_design.resolve.design_fingerprint`:
+``codegen/vdva.h`` (``design fingerprint: …``), ``design.json`` (``fingerprint``),
+``design.toml`` (a header comment), each ``metrics.json`` (``design_fingerprint``)
+and the report (``Design fingerprint: …`` near the top).
 
 ``reference=True`` writes only the three folders marked [reference]: exactly the
 committed artifacts of this repository (``vdva build --reference --out .``).
@@ -26,12 +33,14 @@ from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from .checks import check_design, design_json
-from .config import ConfigError, Design, design_to_toml, reject_unknown_keys
+from .checks import check_design
+from .config import ConfigError, Design, reject_unknown_keys
 from .derivations import render_derivations
+from .design_output import render_design, scenario_metrics
 from .fileio import atomic_dir
 from .proofs import prove_design
 from .report import CodeSummary, ReportInputs, ScenarioRun, render_report
+from .resolve import ResolvedDesign, resolve_scenario
 
 __all__ = ["PAPER_SCENARIOS", "REFERENCE_COMMAND", "BuildResult", "build", "configured_scenarios"]
 
@@ -82,30 +91,23 @@ def configured_scenarios(raw: dict, config_given: bool) -> list[str]:
 
 # --------------------------------------------------------------------------- stages
 
-def _tune(design: Design, raw: dict):
-    from .tuning import tune, tuning_options
-
-    options = tuning_options(raw.get("tuning"))
-    result = tune(design, **options)
-    return result, result.design
-
-
-def _simulate_stage(design: Design, check_failures: list[str], scenarios: list, config_given: bool,
+def _simulate_stage(resolved: ResolvedDesign, check_failures: list[str], scenarios: list,
                     stage: Path, *, write_data: bool, progress) -> tuple[list[ScenarioRun], list, list[str]]:
     from .metrics import compute_metrics
     from .plots import save_figures
-    from .simulate import SimulationError, scenario_design, simulate
+    from .simulate import SimulationError, simulate
 
     runs, failures, comparisons = [], [], []
-    checked: list[tuple[Design, list[str]]] = [(design, check_failures)]   # design stage's check reused
+    checked: list[tuple[str, list[str]]] = [(resolved.fingerprint, check_failures)]  # design stage's
     fig_root = stage / "reports" / "figures"
     for scenario in scenarios:
         t0 = time.perf_counter()
-        sdesign = scenario_design(scenario, design if config_given else None)
-        found = [f for d, f in checked if d == sdesign]
+        sresolved = resolve_scenario(scenario, resolved)
+        sdesign = sresolved.design
+        found = [f for fp, f in checked if fp == sresolved.fingerprint]
         if not found:
             found = [check_design(sdesign).failures()]
-            checked.append((sdesign, found[0]))
+            checked.append((sresolved.fingerprint, found[0]))
         sdesign_failures = found[0]
         run = ScenarioRun(name=scenario.name, description=scenario.description, mode="continuous",
                           design_name=sdesign.name + ("" if scenario.absorbers else " without absorbers"),
@@ -136,7 +138,9 @@ def _simulate_stage(design: Design, check_failures: list[str], scenarios: list, 
             data = stage / "simulations" / scenario.name
             data.mkdir(parents=True, exist_ok=True)
             (data / "trajectory.csv").write_text(result.to_csv())
-            metrics_json = json.dumps(run.metrics.to_dict(), indent=2, sort_keys=True)
+            metrics_json = json.dumps(scenario_metrics(run.metrics.to_dict(), sresolved,
+                                                       sdesign_failures, scenario.absorbers),
+                                      indent=2, sort_keys=True)
             (data / "metrics.json").write_text(metrics_json + "\n")
         runs.append(run)
         progress(f"  {scenario.name}: {time.perf_counter() - t0:.1f} s")
@@ -202,19 +206,18 @@ def _codegen_stage(design: Design, stage: Path) -> tuple[CodeSummary | None, lis
                        forced=code.forced, notes=notes), []
 
 
-def build(design: Design, raw: dict, out: str | Path, *, config_given: bool, reference: bool = False,
+def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
           report_only: bool = False, progress: Callable[[str], None] = lambda msg: None) -> BuildResult:
-    """Run every stage for ``design`` into ``out`` (see the module notes for the layout).
+    """Run every stage for ``resolved`` into ``out`` (see the module notes for the layout).
 
     Parameters
     ----------
-    design : Design
-        As read from CONFIG (tuned here by its ``[tuning]`` method).
-    raw : dict
-        The parsed CONFIG (``[tuning]``, ``[scenarios.*]``, ``[build]`` tables).
+    resolved : ResolvedDesign
+        The CONFIG resolved to its tuned design (:func:`vdva_design.resolve.resolve`);
+        every stage uses ``resolved.design`` as it is, nothing is re-tuned. Its ``raw``
+        holds the ``[scenarios.*]`` and ``[build]`` tables; without CONFIG
+        (``config_given`` False) each paper scenario runs the design it names.
     out : path
-    config_given : bool
-        Without CONFIG each paper scenario runs the design it names.
     reference : bool
         Write only ``derivations/``, ``codegen/`` and ``reports/``.
     report_only : bool
@@ -225,24 +228,24 @@ def build(design: Design, raw: dict, out: str | Path, *, config_given: bool, ref
         Receives one line per stage.
     """
     from .scenarios import get_scenario
-    from .tuning import tuning_options
 
+    raw, design, tuning = resolved.raw, resolved.design, resolved.tuning
     # All input is validated before any stage runs: bad input fails in a second.
-    names = configured_scenarios(raw, config_given)
+    names = configured_scenarios(raw, resolved.config_given)
     scenarios = [get_scenario(n, raw) for n in names]
-    tuning_options(raw.get("tuning"))
+    for scenario in scenarios:
+        resolve_scenario(scenario, resolved)
     failures: list[str] = []
     with atomic_dir(out) as stage:
         t0 = time.perf_counter()
-        progress("[1/5] design: tuning and checks")
-        tuning, design = _tune(design, raw)
+        progress(f"[1/5] design: checks (method {resolved.method}, "
+                 f"fingerprint {resolved.fingerprint})")
         check = check_design(design)
         failures += check.failures()
         if not (reference or report_only):
             (stage / "design").mkdir()
-            (stage / "design" / "design.toml").write_text(design_to_toml(design))
-            (stage / "design" / "design.json").write_text(
-                json.dumps(design_json(design, check, tuning), indent=2, sort_keys=True) + "\n")
+            (stage / "design" / "design.toml").write_text(render_design(resolved, check, "toml"))
+            (stage / "design" / "design.json").write_text(render_design(resolved, check, "json"))
         progress(f"      {'pass' if check.passed else 'FAIL'} ({time.perf_counter() - t0:.1f} s)")
 
         t0 = time.perf_counter()
@@ -264,9 +267,8 @@ def build(design: Design, raw: dict, out: str | Path, *, config_given: bool, ref
 
         t0 = time.perf_counter()
         progress(f"[4/5] simulate: {', '.join(names)}")
-        runs, comparisons, sim_failures = _simulate_stage(design, check.failures(), scenarios,
-                                                          config_given, stage,
-                                                          write_data=not (reference or report_only),
+        runs, comparisons, sim_failures = _simulate_stage(resolved, check.failures(), scenarios,
+                                                          stage, write_data=not (reference or report_only),
                                                           progress=progress)
         failures += sim_failures
         progress(f"      done ({time.perf_counter() - t0:.1f} s)")

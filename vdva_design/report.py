@@ -18,6 +18,7 @@ from .checks import DesignCheck
 from .config import AXES, POSITION_AXES, Design
 from .derivations import PROOF_FILES, proof_cells
 from .proofs import DesignProofs
+from .resolve import design_fingerprint
 
 __all__ = ["CodeSummary", "ReportInputs", "ScenarioRun", "render_report"]
 
@@ -424,6 +425,8 @@ def render_report(inp: ReportInputs) -> str:
     """The report as Markdown text (see the module notes)."""
     d = inp.design
     parts = [[f"# Stability report: design `{d.name}`", "",
+              f"Design fingerprint: `{design_fingerprint(d)}` (method {d.tuning}; the same in "
+              "`vdva design`'s output, the C header and every `metrics.json` of this design).", "",
               "Virtual dynamic vibration absorbers in a feedback-linearising quadrotor controller "
               "(Beltran-Carbajal et al., *Mathematics* 10(2):235, 2022); equation numbers are the paper's.",
               "", "## Verdict", "", *_verdict(inp)],

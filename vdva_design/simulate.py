@@ -20,7 +20,8 @@ from pathlib import Path
 import numpy as np
 
 from .closedloop import AUX_NAMES, OUTPUT_NAMES, closed_loop
-from .config import AXES, PRESETS, ConfigError, Design, paper_design, validate_design
+from .config import AXES, ConfigError, Design, validate_design
+from .resolve import resolve_scenario
 from .scenarios import Scenario, noise_samples, validate_scenario
 
 __all__ = [
@@ -153,17 +154,13 @@ def scenario_design(scenario: Scenario, design: Design | None = None) -> Design:
     """The design a scenario runs on: ``design`` if given, else the scenario's preset.
 
     Scenario 2 names ``"paper-2"`` (absorbers at its own disturbance frequencies);
-    a scenario without a design name runs the paper's design.
+    a scenario without a design name runs the paper's design. The preset is resolved
+    as every command resolves a design (:func:`vdva_design.resolve.resolve_scenario`,
+    method ``paper``).
     """
     if design is not None:
         return design
-    if scenario.design is None:
-        return paper_design()
-    if scenario.design not in PRESETS:
-        raise ConfigError(f"scenarios.{scenario.name}.design",
-                          f"unknown design preset {scenario.design!r}; "
-                          f"allowed: {', '.join(PRESETS)}")
-    return PRESETS[scenario.design]()
+    return resolve_scenario(scenario).design
 
 
 def simulate(design: Design, scenario: Scenario, mode: str = "continuous", *,

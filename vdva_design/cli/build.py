@@ -30,13 +30,13 @@ def command(config, out, reference):
     """
     from ..pipeline import build
 
-    design, raw = load(config)
+    resolved = load(config)
     t0 = time.perf_counter()
-    result = build(design, raw, out, config_given=config is not None, reference=reference,
-                   progress=lambda msg: click.echo(msg, err=True))
+    result = build(resolved, out, reference=reference, progress=lambda msg: click.echo(msg, err=True))
     seconds = time.perf_counter() - t0
     click.echo(f"\nvdva build finished in {seconds:.0f} s: "
                f"{'every proof and check holds' if result.ok else 'FAILURES (see below)'}", err=True)
+    click.echo(f"  design fingerprint {resolved.fingerprint} (method {resolved.method})", err=True)
     click.echo(f"  {out}/reports/README.md    the stability report (start here)", err=True)
     click.echo(f"  {out}/derivations/         the symbolic proofs", err=True)
     click.echo(f"  {out}/codegen/             the embedded C (make -C {out}/codegen)", err=True)

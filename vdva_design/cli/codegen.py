@@ -31,12 +31,13 @@ __all__ = ["command"]
 def command(config, precision, rate, prefix, rotor_forces, out, force):
     """Generate the embedded C controller step (CasADi) with its header and build files.
 
-    The design is checked first (every axis loop, continuous and sampled at the
-    controller rate); a failing design is refused with exit 1 unless --force.
+    The design is CONFIG's, tuned by its [tuning] table as every command resolves
+    it, and checked first (every axis loop, continuous and sampled at the controller
+    rate); a failing design is refused with exit 1 unless --force.
     """
-    design, _ = load(config)
+    resolved = load(config)
     try:
-        code = generate(design, prefix=prefix, precision=precision, rate=rate,
+        code = generate(resolved.design, prefix=prefix, precision=precision, rate=rate,
                         rotors=rotor_forces, force=force)
     except DesignRejected as exc:
         click.echo("error: refusing to generate code: the design fails its checks:", err=True)
@@ -53,4 +54,4 @@ def command(config, precision, rate, prefix, rotor_forces, out, force):
             click.echo(f"  - {line}", err=True)
     it = code.interface
     click.echo(f"wrote {len(code.files)} files to {out}: {it.prefix}.h, {it.prefix}.c "
-               f"({it.precision}, {code.design.controller.rate:g} Hz)")
+               f"({it.precision}, {code.design.controller.rate:g} Hz; design fingerprint {code.fingerprint})")

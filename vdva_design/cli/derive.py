@@ -27,7 +27,7 @@ def command(config, out, flip_coupling):
     GitHub renders it). Exit 0 when every proof holds, 1 when any fails (the
     files are still written and say which), 2 on bad input (nothing written).
     """
-    design, _raw = load(config)
+    design = load(config).design
     t0 = time.perf_counter()
     result = prove_design(design, coupling_sign=-1 if flip_coupling else 1)
     files = render_derivations(result)

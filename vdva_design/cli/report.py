@@ -26,10 +26,10 @@ def command(config, out):
     """
     from ..pipeline import build
 
-    design, raw = load(config)
-    result = build(design, raw, out, config_given=config is not None, report_only=True,
-                   progress=lambda msg: click.echo(msg, err=True))
-    click.echo(f"report written to {out}/README.md", err=True)
+    resolved = load(config)
+    result = build(resolved, out, report_only=True, progress=lambda msg: click.echo(msg, err=True))
+    click.echo(f"report written to {out}/README.md (design fingerprint {resolved.fingerprint})",
+               err=True)
     for f in result.failures:
         click.echo(f"FAILED: {f}", err=True)
     if not result.ok:

@@ -2,9 +2,14 @@
 
 Writes into ``--out``: ``trajectory.csv`` (columns
 :data:`vdva_design.simulate.TRAJECTORY_COLUMNS`), ``metrics.json`` and the PNG
-figures of :mod:`vdva_design.plots`. Exit 0 on a complete run, 1 when the
-trajectory diverged (what was computed is still written, ``metrics.json`` says
-where and why), 2 on bad input (nothing written).
+figures of :mod:`vdva_design.plots`. The design is resolved as by every command
+(:func:`vdva_design.resolve.resolve`: CONFIG tuned by its ``[tuning]`` table);
+``metrics.json`` names it (``design_fingerprint``, ``design``) and its checks
+(``design_passed``, ``design_failures``). Exit 0 when the design passes its checks
+and the run completes; 1 when the design fails a check (said on stderr before the
+run; the run still happens and is written) or the trajectory diverged (what was
+computed is still written, ``metrics.json`` says where and why); 2 on bad input
+(nothing written).
 """
 
 from __future__ import annotations
@@ -67,16 +72,21 @@ def command(config, scenario_name, mode, out, duration, step, baseline, plots, b
 
     Without CONFIG a scenario runs on the design it names (scenario 2: the
     paper-2 design, absorbers at its disturbance frequencies); with CONFIG, on
-    CONFIG's design. Exit 0: done; 1: the trajectory diverged (what was
-    computed is written, metrics.json says when and why); 2: bad input
-    (nothing written).
+    CONFIG's design, tuned by its [tuning] table. Exit 0: the design passes its
+    checks and the run completed; 1: the design fails a check (said first; the
+    run is still done and written) or the trajectory diverged (what was computed
+    is written, metrics.json says when and why); 2: bad input (nothing written).
     """
+    from ..checks import check_design
     from ..config import ConfigError
+    from ..design_output import scenario_metrics
     from ..metrics import compute_metrics
+    from ..resolve import resolve_scenario
     from ..scenarios import get_scenario
-    from ..simulate import SimulationError, scenario_design, simulate
+    from ..simulate import SimulationError, simulate
 
-    design, raw = load(config)
+    resolved = load(config)
+    raw = resolved.raw
     if list_only:
         _list(raw)
         return
@@ -84,11 +94,19 @@ def command(config, scenario_name, mode, out, duration, step, baseline, plots, b
         if value is not None and not (np.isfinite(value) and value > 0):
             raise ConfigError(name, f"must be a finite number > 0, got {value:g}")
     scenario = get_scenario(scenario_name, raw, duration=duration, step=step)
-    design = scenario_design(scenario, design if config is not None else None)
+    sresolved = resolve_scenario(scenario, resolved)
+    design = sresolved.design
     if config is not None and scenario.design not in (None, design.name):
         click.echo(f"note: scenario {scenario.name} names design {scenario.design!r}; "
                    f"running CONFIG's design {design.name!r}", err=True)
     out = Path(out) if out else Path("vdva-out", "simulate", f"{scenario.name}-{mode}")
+    design_failures = check_design(design).failures()
+    if design_failures:
+        click.echo("error: design fails its checks:", err=True)
+        for line in design_failures:
+            click.echo(f"  - {line}", err=True)
+        click.echo(f"(design {design.name!r}, fingerprint {sresolved.fingerprint}: simulated "
+                   "anyway, results written, exit 1)", err=True)
 
     failure = None
     try:
@@ -124,6 +142,7 @@ def command(config, scenario_name, mode, out, duration, step, baseline, plots, b
                 metrics["controller_status"] = [msg for bit, msg in STATUS_BITS.items()
                                                 if seen >> bit & 1]
         metrics["run"] = info
+        metrics = scenario_metrics(metrics, sresolved, design_failures, scenario.absorbers)
         (stage / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
         if plots and result.t.size > 1:
             from ..plots import save_figures
@@ -133,10 +152,14 @@ def command(config, scenario_name, mode, out, duration, step, baseline, plots, b
         click.echo(f"error: {failure}", err=True)
         click.echo(f"partial results written to {out}", err=True)
         raise SystemExit(1)
-    click.echo(f"{scenario.name} ({mode}, {result.backend}): wrote {out}")
+    click.echo(f"{scenario.name} ({mode}, {result.backend}): wrote {out} "
+               f"(design fingerprint {sresolved.fingerprint})")
     if base is not None:
         for a in m.axes:
             att = m.attenuation(a)
             if att is not None:
                 click.echo(f"  {a:6s} attenuation {att:7.1f} dB at "
                            f"{', '.join(f'{w:g}' for w in m.own_frequencies[a])} rad/s")
+    if design_failures:
+        click.echo(f"FAILED: design {design.name!r} fails its checks (see above); exit 1", err=True)
+        raise SystemExit(1)
