@@ -8,8 +8,8 @@ Per axis (the linear error loop M ë = v + f of Eq. 14, polynomial Eq. 17):
 * the Hurwitz verdict twice (:mod:`vdva_design.verdicts`): from the symbolic
   Routh–Hurwitz determinants of the model's characteristic polynomial evaluated in
   exact rationals, and from the numeric poles — they must agree;
-* gain, phase and stability margins of the loop broken at the plant input
-  (python-control);
+* gain, phase and stability margins of the loop broken at the plant input, over
+  every crossover, for any N (:func:`vdva_design.margins.loop_margins`);
 * rejection depth at each Ω_k — the attenuation |G_PD(jΩ)|/|G(jΩ)| of
   disturbance-to-error against the same loop without absorbers — and the band
   around Ω_k where that attenuation is ≥ 20 dB (the mistuning a design tolerates);
@@ -40,15 +40,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import control as ct
 import numpy as np
 from scipy.linalg import expm
-from scipy.optimize import brentq, minimize_scalar
+from scipy.optimize import brentq
 
 from .ceiling import decay_ceiling, prove_decay_ceiling
 from .config import AXES, ConfigError, Design, design_from_dict, design_to_dict
 from .effort import peak_effort
-from .lti import axis_transfer, loop_matrices, open_loop_transfer
+from .lti import axis_transfer, loop_matrices
+from .margins import Margins, loop_margins
 from .model import absorber_zoh_update
 from .verdicts import axis_verdicts, hurwitz_verdicts
 
@@ -66,32 +66,6 @@ __all__ = [
 
 #: Rejection depths are reported up to this value, dB (an exact notch is infinite).
 NOTCH_CAP_DB = 300.0
-
-
-@dataclass(frozen=True)
-class Margins:
-    """Stability margins of L(s) = C(s)/(M s²), the loop broken at the plant input.
-
-    Attributes
-    ----------
-    gain_margin : float
-        Factor by which the loop gain may grow before instability (``inf`` if never).
-    gain_margin_lower : float
-        Factor by which it may shrink (0 if never). The phase jumps at the absorber
-        poles ±jΩ_k (|L| = ∞ there) are not crossings and are excluded.
-    phase_margin : float
-        Degrees, the smallest over the gain crossovers.
-    crossover : float
-        Gain-crossover frequency of that phase margin, rad/s.
-    stability_margin : float
-        min_ω |1 + L(jω)|: distance of the Nyquist curve from −1.
-    """
-
-    gain_margin: float
-    gain_margin_lower: float
-    phase_margin: float
-    crossover: float
-    stability_margin: float
 
 
 @dataclass(frozen=True)
@@ -304,52 +278,10 @@ def _check_axis(design: Design, axis: str, rejection_min_db: float) -> AxisCheck
         ceiling=ceiling, ceiling_proved=prove_decay_ceiling(axis).holds if ceiling else None,
         omegas=omegas, hurwitz_symbolic=symbolic,
         hurwitz_numeric=numeric,
-        hurwitz_determinants=dets, margins=_margins(design, axis, omegas),
+        hurwitz_determinants=dets, margins=loop_margins(design, axis),
         rejection_db=depth, band_20db=bands, sampled_stable=bool(radius < 1.0),
         sampled_radius=radius, effort=peak_effort(design, axis) if numeric else math.inf)
     return check
-
-
-def _margins(design: Design, axis: str, omegas: tuple[float, ...]) -> Margins:
-    L = open_loop_transfer(design, axis)
-    gm, pm, _sm, wpc, wgc, _wms = ct.stability_margins(L, returnall=True)
-    gm, pm, wpc, wgc = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (gm, pm, wpc, wgc))
-    # python-control counts the phase jumps at the absorber poles (|L| = ∞) as
-    # crossings with gain margin ≈ 0; they are not, so drop them.
-    real = [g for g, w in zip(gm, wpc, strict=True) if np.isfinite(g) and w > 0 and
-            not any(abs(w - o) <= 1e-6 * o for o in omegas)]
-    upper = min((g for g in real if g > 1.0), default=math.inf)
-    lower = max((g for g in real if g < 1.0), default=0.0)
-    if pm.size and np.any(np.isfinite(pm)):
-        k = int(np.nanargmin(np.where(np.isfinite(pm), pm, np.inf)))
-        phase, cross = float(pm[k]), float(wgc[k])
-    else:
-        phase, cross = math.inf, math.nan
-    return Margins(gain_margin=float(upper), gain_margin_lower=float(lower),
-                   phase_margin=phase, crossover=cross,
-                   stability_margin=_stability_margin(L, design, axis, omegas))
-
-
-def _stability_margin(L: ct.TransferFunction, design: Design, axis: str, omegas) -> float:
-    """min |1 + L(jω)| = 1/‖S‖∞, on a dense grid refined around the minimum.
-
-    (python-control 0.10.2's ``stability_margins`` returns values > 1 for these
-    loops with imaginary-axis poles, so the sensitivity peak is found directly.)
-    """
-    A, _B, _C = loop_matrices(design, axis)
-    scale = np.abs(np.linalg.eigvals(A))
-    lo = max(min(scale.min(), *(omegas or (scale.min(),))) / 1e3, 1e-6)
-    hi = max(scale.max(), *(omegas or (0.0,))) * 1e3
-    w = np.geomspace(lo, hi, 20000)
-
-    def dist(x):
-        return float(np.abs(1.0 + L(1j * x)))
-
-    vals = np.abs(1.0 + L(1j * w))
-    k = int(np.argmin(vals))
-    a, b = w[max(k - 1, 0)], w[min(k + 1, len(w) - 1)]
-    res = minimize_scalar(dist, bounds=(a, b), method="bounded", options={"xatol": 1e-10 * b})
-    return float(min(vals[k], res.fun))
 
 
 def _attenuation_db(design: Design, axis: str):
