@@ -80,7 +80,8 @@ class SearchResult:
 def maximise_decay(design: Design, axis: str, cmap: CoefficientMap, *,
                    beta0_min: float | None = None, beta1_max: float | None = None,
                    effort_max: float | None = None, damping_min: float | None = None,
-                   damping_weight: float = 0.0, starts: int = 16, seed: int = 0) -> SearchResult:
+                   pole_max: float | None = None, damping_weight: float = 0.0, starts: int = 16,
+                   seed: int = 0) -> SearchResult:
     """Maximise (1 − w)·α/ω_ref + w·ζ_min over the gains of ``axis`` under the bounds.
 
     Parameters
@@ -92,6 +93,10 @@ def maximise_decay(design: Design, axis: str, cmap: CoefficientMap, *,
         :func:`vdva_design.reachable.coefficient_map` of ``design`` and ``axis``.
     beta0_min, beta1_max, effort_max, damping_min : float, optional
         Bounds (SI units; effort as :func:`vdva_design.effort.peak_effort`).
+    pole_max : float, optional
+        Largest closed-loop pole magnitude allowed, rad/s: the time-scale separation
+        of the cascade (:mod:`vdva_design.cascade`) on a position axis. Per factor
+        s² + 2a s + c both roots lie in |s| ≤ R iff c ≤ R², a ≤ R and R² − 2aR + c ≥ 0.
     damping_weight : float
         w in [0, 1).
     starts : int
@@ -102,7 +107,7 @@ def maximise_decay(design: Design, axis: str, cmap: CoefficientMap, *,
     SearchResult
     """
     problem = _Problem(design, axis, cmap, beta0_min, beta1_max, effort_max, damping_min,
-                       damping_weight)
+                       damping_weight, pole_max=pole_max)
     x_best, n_starts = problem.multistart(starts, seed)
     theta = problem.theta(x_best)
     theta = problem.polish(theta)
@@ -170,7 +175,7 @@ class _Problem:
     """The programme in scaled units: s = ω_ref·σ, variables (α, a_1, c_1, …, [ζ])."""
 
     def __init__(self, design, axis, cmap, beta0_min, beta1_max, effort_max, damping_min, w,
-                 ref=None):
+                 ref=None, pole_max=None):
         self.design, self.axis, self.cmap = design, axis, cmap
         self.b0_min, self.b1_max, self.e_max, self.z_min, self.w = (
             beta0_min, beta1_max, effort_max, damping_min, w)
@@ -179,6 +184,7 @@ class _Problem:
             ref = (min(cmap.omegas) if cmap.n else
                    math.sqrt(design.axes[axis].beta0 / self.M))
         self.ref = ref
+        self.r_max = None if pole_max is None else pole_max / ref   # scaled |pole| ceiling
         self.om = np.array(cmap.omegas) / self.ref          # scaled Ω_k
         self.m = cmap.n + 1                                  # quadratic factors
         self.evaluations = 0
@@ -242,6 +248,9 @@ class _Problem:
                 out.append(np.atleast_1d(1.0 - a3 * self.ref * self.M / self.b1_max))
             if self.z_min is not None:
                 out.append(a**2 - self.z_min**2 * c)
+            if self.r_max is not None:
+                r = self.r_max
+                out += [(r**2 - c) / r**2, (r - a) / r, (r**2 - 2 * a * r + c) / r**2]
             if self.z_var:
                 out.append(a**2 - x[-1] ** 2 * c)
             if self.use_effort and self.e_max is not None:
@@ -362,6 +371,11 @@ class _Problem:
         mags = np.maximum(np.abs(poles), 1e-300)
         return -float(poles.real.max()), float((-poles.real / mags).min())
 
+    def pole_magnitude(self, theta) -> float:
+        """Largest closed-loop pole magnitude of ``theta``, rad/s."""
+        self._companion[0] = -self.cmap.coefficients(theta)
+        return float(np.abs(np.linalg.eigvals(self._companion)).max())
+
     def feasible(self, theta, tol: float = 1e-9) -> bool:
         if np.any(theta <= 0):
             return False
@@ -370,6 +384,8 @@ class _Problem:
         if self.b1_max is not None and theta[1] > self.b1_max * (1 + tol):
             return False
         if self.z_min is not None and self.summary(theta)[1] < self.z_min - 1e-6:
+            return False
+        if self.r_max is not None and self.pole_magnitude(theta) > self.r_max * self.ref * (1 + 1e-6):
             return False
         if self.use_sampling and self.radius(theta) > _RHO_MAX + 1e-6:
             return False
@@ -419,4 +435,6 @@ class _Problem:
                 out.append("effort_max")
         if self.use_sampling and _RHO_MAX - 1e-4 <= self.radius(theta) < 1.0:
             out.append("sampled_stability")
+        if self.r_max is not None and self.pole_magnitude(theta) >= self.r_max * self.ref * (1 - 1e-4):
+            out.append("separation")
         return tuple(out)

@@ -52,15 +52,25 @@ True
 from __future__ import annotations
 
 import contextlib
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment, minimize
 
+from .cascade import (
+    SEPARATION_MIN,
+    attitude_bandwidth,
+    cluster_centroids,
+    default_attitude_bandwidth,
+    pd_loop,
+    position_bandwidth,
+    position_pole_max,
+)
 from .ceiling import CeilingProof, decay_ceiling, prove_decay_ceiling
 from .checks import sampled_radius
-from .config import AXES, Absorber, AxisLoop, Design, validate_design
+from .config import ANGLE_AXES, AXES, POSITION_AXES, Absorber, AxisLoop, Design, validate_design
 from .effort import peak_effort
 from .reachable import CoefficientMap, coefficient_map
 from .search import decay_floor, maximise_decay, nearest_reachable
@@ -223,16 +233,99 @@ def tune(design: Design, method: str | None = None, *, bounds: Mapping | None = 
     axis_bounds, weight, starts, seed = validate_options(design, method, bounds,
                                                           damping_weight, starts, seed)
     requests = validate_requests(design, poles or {}, spec or {}) if method == "place" else {}
-    results = {}
-    for axis in AXES:
-        if method == "paper":
-            results[axis] = _paper_axis(design, axis)
-        elif method == "place":
-            results[axis] = _place_axis(design, axis, requests[axis])
-        else:
-            results[axis] = _optimal_axis(design, axis, axis_bounds[axis], weight, starts, seed)
+    if method == "paper":
+        results = {axis: _paper_axis(design, axis) for axis in AXES}
+    elif method == "place":
+        given = set(poles or {}) | set(spec or {})
+        results = _place_vehicle(design, requests, given, axis_bounds)
+    else:
+        results = _optimal_vehicle(design, axis_bounds, weight, starts, seed)
+    results = {a: results[a] for a in AXES}
     tuned = design.with_axes({a: r.loop for a, r in results.items()}, tuning=method)
     return TuningResult(design=validate_design(tuned), method=method, axes=results)
+
+
+# --------------------------------------------------------------------------- the vehicle
+
+def _optimal_vehicle(design: Design, bounds: Mapping[str, AxisBounds], weight: float,
+                     starts: int, seed: int) -> dict[str, AxisTuning]:
+    """``optimal`` in the cascade's order (:mod:`vdva_design.cascade`)."""
+    n = {a: len(design.axes[a].absorbers) for a in AXES}
+    out: dict[str, AxisTuning] = {}
+
+    def optimal(axis, pole_max=None):
+        return _optimal_axis(design, axis, bounds[axis], weight, starts, seed, pole_max=pole_max)
+
+    for axis in ("phi", "theta", "psi", "z"):            # 1. loops with absorbers, inner first
+        if n[axis]:
+            out[axis] = optimal(axis)
+    omega_att = attitude_bandwidth({a: out[a].poles for a in ("phi", "theta") if a in out})
+    if omega_att is None:                                # 2. no attitude absorber: set from x, y
+        for axis in ("x", "y"):
+            if n[axis]:
+                out[axis] = optimal(axis)
+        tuned = [float(np.max(np.abs(cluster_centroids(out[a].poles)))) for a in ("x", "y") if a in out]
+        omega_att = default_attitude_bandwidth(design.controller.rate, max(tuned, default=None))
+    for axis in ANGLE_AXES:                              # 4. PD attitude axes at ω_att
+        if not n[axis]:
+            out[axis] = _pd_axis(design, axis, omega_att, bounds[axis], "attitude")
+    omega_att = attitude_bandwidth({a: out[a].poles for a in ("phi", "theta")})
+    pole_max = position_pole_max(omega_att)
+    for axis in ("x", "y"):                              # 3. position loops inside the cascade
+        if n[axis] and axis not in out:
+            out[axis] = optimal(axis, pole_max=pole_max)
+    for axis in POSITION_AXES:                           # 4. PD position axes at ω_pos
+        if not n[axis]:
+            out[axis] = _pd_axis(design, axis, position_bandwidth(omega_att), bounds[axis],
+                                 "position", pole_max=pole_max if axis != "z" else None)
+    return out
+
+
+def _place_vehicle(design: Design, requests, given: set[str],
+                   bounds: Mapping[str, AxisBounds]) -> dict[str, AxisTuning]:
+    """``place``: the requested axes as asked; unspecified PD axes inside the cascade."""
+    out = {a: _place_axis(design, a, requests[a]) for a in AXES
+           if a in given or design.axes[a].absorbers}
+    omega_att = attitude_bandwidth({a: out[a].poles for a in ("phi", "theta") if a in out})
+    if omega_att is None:
+        tuned = [float(np.max(np.abs(cluster_centroids(out[a].poles)))) for a in ("x", "y") if a in out]
+        omega_att = default_attitude_bandwidth(design.controller.rate, max(tuned, default=None))
+    for axis in ANGLE_AXES:
+        if axis not in out:
+            out[axis] = _pd_axis(design, axis, omega_att, bounds[axis], "attitude",
+                                 method="place")
+    omega_att = attitude_bandwidth({a: out[a].poles for a in ("phi", "theta")})
+    for axis in POSITION_AXES:
+        if axis not in out:
+            out[axis] = _pd_axis(design, axis, position_bandwidth(omega_att), bounds[axis],
+                                 "position", method="place")
+    return out
+
+
+def _pd_axis(design: Design, axis: str, omega: float, bounds: AxisBounds, role: str, *,
+             pole_max: float | None = None, method: str = "optimal") -> AxisTuning:
+    """An axis without absorbers: the double pole at −ω (:func:`vdva_design.cascade.pd_loop`).
+
+    ω is clipped to what the bounds allow: β0 = Mω² ≥ β0_min, β1 = 2Mω ≤ β1_max.
+    """
+    M = design.vehicle.axis_inertia(axis)
+    wanted = omega
+    if bounds.beta1_max is not None:
+        omega = min(omega, bounds.beta1_max / (2.0 * M))
+    if bounds.beta0_min is not None:
+        omega = max(omega, math.sqrt(bounds.beta0_min / M))
+    cmap = coefficient_map(design, axis)
+    loop = pd_loop(M, omega)
+    violated = [v for v in _violations(design, axis, loop, cmap, bounds, pole_max=pole_max)
+                if v != "damping_min"]
+    note = (f"no absorber: critically damped double pole at −{omega:.4g} 1/s, the cascade's "
+            f"{role} bandwidth")
+    if omega != wanted:
+        note += f" ({wanted:.4g} 1/s wanted; clipped by the bounds)"
+    if violated:
+        note += f"; FAILS {', '.join(violated)}"
+    return _summary(design, axis, loop, cmap, method=method, bounds=bounds,
+                    binding=tuple(violated), note=note)
 
 
 # --------------------------------------------------------------------------- methods
@@ -339,7 +432,7 @@ def _pole_matched(cmap: CoefficientMap, target, requested) -> np.ndarray:
 
 
 def _optimal_axis(design: Design, axis: str, bounds: AxisBounds, weight: float,
-                  starts: int, seed: int) -> AxisTuning:
+                  starts: int, seed: int, *, pole_max: float | None = None) -> AxisTuning:
     cmap = coefficient_map(design, axis)
     M = cmap.inertia
     ceiling = decay_ceiling(design, axis)
@@ -349,15 +442,22 @@ def _optimal_axis(design: Design, axis: str, bounds: AxisBounds, weight: float,
         w = cmap.omegas[0]
         theta = np.array([M * w**2, 4 * M * w, 4 * M * w**2])
         loop = cmap.loop_of(theta)
-        violated = _violations(design, axis, loop, cmap, bounds)
+        violated = _violations(design, axis, loop, cmap, bounds, pole_max=pole_max)
         if not violated:
             return _summary(design, axis, loop, cmap, certified=True,
                             note=f"decay-rate ceiling Ω = {w:g} 1/s reached (quadruple pole "
                                  "at −Ω); bounds do not bind", **common)
+        if pole_max is not None and w > pole_max:
+            # every N = 1 loop has a pole of magnitude ≥ Ω (cascade module notes): infeasible
+            return _summary(design, axis, loop, cmap, binding=("separation",), **common,
+                            note=f"no design meets the time-scale separation: one absorber at "
+                                 f"Ω = {w:g} rad/s puts a pole at |s| ≥ Ω, above the "
+                                 f"{pole_max:.4g} rad/s the attitude loops allow (ω_att/"
+                                 f"{SEPARATION_MIN:g}); lower Ω or speed up the attitude loops")
     found = maximise_decay(design, axis, cmap, beta0_min=bounds.beta0_min,
                            beta1_max=bounds.beta1_max, effort_max=bounds.effort_max,
-                           damping_min=bounds.damping_min, damping_weight=weight,
-                           starts=starts, seed=seed)
+                           damping_min=bounds.damping_min, pole_max=pole_max,
+                           damping_weight=weight, starts=starts, seed=seed)
     loop = cmap.loop_of(found.theta)
     binding = found.binding
     n_starts = found.starts
@@ -372,11 +472,20 @@ def _optimal_axis(design: Design, axis: str, bounds: AxisBounds, weight: float,
         note += (f"; WARNING: no design found that is stable when sampled at "
                  f"{design.controller.rate:g} Hz (spectral radius {radius:.4g}): raise the "
                  "controller rate")
+    if pole_max is not None and np.max(np.abs(result.poles)) > pole_max * (1 + 1e-6):
+        note += (f"; no design found inside the time-scale separation (largest pole "
+                 f"{np.max(np.abs(result.poles)):.4g} rad/s > {pole_max:.4g} rad/s = "
+                 f"ω_att/{SEPARATION_MIN:g})")
+        result = replace(result, binding=tuple(dict.fromkeys((*result.binding, "separation"))))
     return replace(result, note=note)
 
 
-def _violations(design, axis, loop: AxisLoop, cmap: CoefficientMap, b: AxisBounds) -> list[str]:
+def _violations(design, axis, loop: AxisLoop, cmap: CoefficientMap, b: AxisBounds, *,
+                pole_max: float | None = None) -> list[str]:
     out = []
+    if pole_max is not None and np.max(np.abs(cluster_centroids(cmap.poles(cmap.theta_of(loop))))) > \
+            pole_max * (1 + 1e-9):
+        out.append("separation")
     if b.beta0_min is not None and loop.beta0 < b.beta0_min * (1 - 1e-12):
         out.append("beta0_min")
     if b.beta1_max is not None and loop.beta1 > b.beta1_max * (1 + 1e-12):
