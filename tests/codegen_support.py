@@ -15,12 +15,20 @@ import pytest
 TOL = {"double": 1e-12, "float": 1e-4}
 
 
+def in_ci() -> bool:
+    """Whether the ``CI`` environment variable is set (to anything but "", 0, false, no).
+
+    In CI the tool-dependent tests must run: a missing tool fails them instead of skipping.
+    """
+    return os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no")
+
+
 def require_tool(name: str, *, ci: bool = True) -> str:
-    """Path of ``name``; skip the test without it, or fail when ``CI`` is set (and ``ci``)."""
+    """Path of ``name``; skip the test without it, or fail when in CI (:func:`in_ci`, and ``ci``)."""
     path = shutil.which(name)
     if path is None:
         message = f"{name} not found on PATH"
-        if ci and os.environ.get("CI"):
+        if ci and in_ci():
             pytest.fail(f"{message} (CI is set: tool-dependent tests must run)")
         pytest.skip(message)
     return path

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
+from codegen_support import require_tool
 
 from vdva_design.checks import check_design
 from vdva_design.cli import main
@@ -19,6 +20,17 @@ from vdva_design.report import _g
 ROOT = Path(__file__).resolve().parents[1]
 REFERENCE = ("derivations", "codegen", "reports")
 TEXT_SUFFIXES = {".md", ".c", ".h", ".txt", ".toml", ".json", ".csv", ""}
+#: The report's code metrics measured with the C tools (vdva_design.cmetrics): rows of its
+#: "Generated code" table present only where the tools are, with values that depend on
+#: their versions (GCC, newlib, glibc); and the note a build without them writes instead.
+METRIC_FOLDER, METRIC_PAGE = "reports", "README.md"
+METRIC_REPORT = f"{METRIC_FOLDER}/{METRIC_PAGE}"
+METRIC_ROWS = ("| Cortex-M4F", "| stack frame of ", "| host instructions per step")
+METRIC_NOTE = "- not measured: "
+METRIC_TOOLS = ("gcc", "valgrind", "callgrind_annotate", "arm-none-eabi-gcc", "arm-none-eabi-size")
+#: Relative tolerance of a code metric against the committed report: the figures of
+#: Debian 12's toolchain are equal; newer compilers and C libraries shift them slightly.
+METRIC_RTOL = 0.15
 
 
 def _text_files(folder: Path) -> dict[str, bytes]:
@@ -71,16 +83,67 @@ def test_verdict_table_matches_design_check(built):
         assert cells[9].startswith("stable" if c.sampled_stable else "**UNSTABLE**")
 
 
+def _without_metrics(text: bytes) -> bytes:
+    """The report without its tool-measured rows and note (blank-line runs and the end closed up)."""
+    lines = [line for line in text.decode().split("\n")
+             if not line.startswith((*METRIC_ROWS, METRIC_NOTE))]
+    return (re.sub(r"\n{3,}", "\n\n", "\n".join(lines)).rstrip("\n") + "\n").encode()
+
+
+def _metric_rows(text: str) -> dict[str, list[float]]:
+    """label → the numbers of each tool-measured row of the report's code table."""
+    rows = {}
+    for line in text.splitlines():
+        if line.startswith(METRIC_ROWS):
+            label, value = (c.strip() for c in line.strip("|").split("|"))
+            rows[label] = [float(x.replace(",", "")) for x in re.findall(r"\d[\d,]*(?:\.\d+)?", value)]
+    return rows
+
+
 def test_committed_reference_artifacts_are_current(built):
-    """derivations/, codegen/ and reports/ are what `vdva build --reference --out .` writes now."""
+    """derivations/, codegen/ and reports/ are what `vdva build --reference --out .` writes now,
+    but for the tool-measured code metrics of the report (see the next test), so that this
+    holds on a machine without the optional C tools too."""
     _, out = built
     for folder in REFERENCE:
         fresh, committed = _text_files(out / folder), _text_files(ROOT / folder)
         assert sorted(fresh) == sorted(committed), folder
+        if folder == METRIC_FOLDER:
+            for files in (fresh, committed):
+                files[METRIC_PAGE] = _without_metrics(files[METRIC_PAGE])
         stale = [name for name in fresh if fresh[name] != committed[name]]
         assert not stale, f"{folder}: stale {stale}; regenerate with `vdva build --reference --out .`"
         pngs = sorted(p.relative_to(out / folder) for p in (out / folder).rglob("*.png"))
         assert pngs == sorted(p.relative_to(ROOT / folder) for p in (ROOT / folder).rglob("*.png"))
+
+
+def test_mask_hides_only_the_metrics():
+    """The drift test's mask removes the tool-measured rows and note, nothing else."""
+    committed = (ROOT / METRIC_REPORT).read_bytes()
+    masked = _without_metrics(committed)
+    rows = _metric_rows(committed.decode())
+    assert len(rows) == 4 and all(rows.values())         # two Cortex-M4F rows, stack, host
+    assert _metric_rows(masked.decode()) == {}
+    assert masked.count(b"\n") == committed.count(b"\n") - len(rows)
+    edited = committed.replace(b"CasADi operations per step |", b"CasADi operations per step | 1")
+    assert _without_metrics(edited) != masked
+
+
+@pytest.mark.tools
+def test_committed_code_metrics_are_current(built):
+    """With the C tools, the report measures the code metrics the committed report shows,
+    each figure within METRIC_RTOL of it (the same rows, the same values on Debian 12)."""
+    for tool in METRIC_TOOLS:
+        require_tool(tool)
+    _, out = built
+    fresh_text = (out / METRIC_REPORT).read_text()
+    assert METRIC_NOTE not in fresh_text
+    fresh, committed = _metric_rows(fresh_text), _metric_rows((ROOT / METRIC_REPORT).read_text())
+    assert sorted(fresh) == sorted(committed) and len(fresh) == 4
+    for label, values in fresh.items():
+        assert len(values) == len(committed[label]), label
+        for got, want in zip(values, committed[label], strict=True):
+            assert abs(got - want) <= METRIC_RTOL * max(abs(want), 1.0), (label, got, want)
 
 
 @pytest.mark.slow
