@@ -80,8 +80,11 @@ disturbances = [{axis = "z", amplitude = 0.2, omega = 20.0, start = 1.0}]
     assert "hop" in listing.output and "(CONFIG)" in listing.output
     out = tmp_path / "hop"
     res = _run(str(cfg), "--scenario", "hop", "--mode", "sampled", "--no-plots", "--out", str(out))
-    assert res.exit_code == 0, res.output
+    # the paper's ψ gains fail their check at 500 Hz: the run completes and is written, exit 1
+    assert res.exit_code == 1, res.output
+    assert "error: design fails its checks:" in res.stderr and "psi: sampled loop unstable" in res.stderr
     metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["status"] == "ok" and metrics["design_passed"] is False
     assert metrics["mode"] == "sampled" and metrics["run"]["design"] == "mine"
     assert metrics["controller_status"] == []
     assert metrics["axes"]["z"]["attenuation_db"] > 0.0
