@@ -105,10 +105,10 @@ def _reference_tf(design, axis) -> ct.TransferFunction:
     return C / (M * s**2)
 
 
-def _python_control(design, axis):
+def _python_control(design, axis, L):
     """(smallest phase margin °, crossovers rad/s, stability margin, gain margins) by python-control."""
     omegas = [ab.omega for ab in design.axes[axis].absorbers]
-    gm, pm, sm, w180, wc, _ws = ct.stability_margins(_reference_tf(design, axis), returnall=True)
+    gm, pm, sm, w180, wc, _ws = ct.stability_margins(L, returnall=True)
     genuine = [g for g, w in zip(np.atleast_1d(gm), np.atleast_1d(w180), strict=True)
                if w > 0 and not any(abs(w - o) <= 1e-6 * o for o in omegas)]
     pm, wc = np.atleast_1d(pm), np.atleast_1d(wc)
@@ -116,16 +116,17 @@ def _python_control(design, axis):
             min(float(np.min(sm)) if np.size(sm) else math.inf, 1.0), genuine)
 
 
-def _grid(design, axis):
+def _grid(design, axis, L_tf):
     """(smallest phase margin °, crossovers rad/s, min |1 + L|) on a dense grid."""
     loop, M = design.axes[axis], design.vehicle.axis_inertia(axis)
-    closed = ct.feedback(_reference_tf(design, axis), 1).poles()
+    closed = ct.feedback(L_tf, 1).poles()
     centres = [ab.omega for ab in loop.absorbers] + [abs(p) for p in closed if abs(p) > 0]
     delta = np.geomspace(1e-12, 0.1, 600)
     w = np.concatenate([np.geomspace(1e-3, 1e7, 200_001),
                         *(c * (1 + sg * delta) for c in centres for sg in (-1.0, 1.0))])
     w = np.unique(w)
-    w = w[np.all([np.abs(w - ab.omega) > 1e-13 * ab.omega for ab in loop.absorbers], axis=0)]
+    for ab in loop.absorbers:                              # never on a pole itself
+        w = w[np.abs(w - ab.omega) > 1e-13 * ab.omega]
     C = loop.beta0 + 1j * loop.beta1 * w
     for ab in loop.absorbers:
         C = C - ab.stiffness * w**2 / (ab.omega**2 - w**2)
@@ -143,8 +144,9 @@ def _grid(design, axis):
 
 def _assert_agree(design, axis):
     m = loop_margins(design, axis)
-    ct_pm, ct_wc, ct_sm, ct_gm = _python_control(design, axis)
-    g_pm, g_wc, g_sm = _grid(design, axis)
+    L = _reference_tf(design, axis)
+    ct_pm, ct_wc, ct_sm, ct_gm = _python_control(design, axis, L)
+    g_pm, g_wc, g_sm = _grid(design, axis, L)
     where = f"{axis}, N = {len(design.axes[axis].absorbers)}: {design.axes[axis]}"
     assert m.phase_margin == pytest.approx(ct_pm, abs=0.1), where
     assert m.phase_margin == pytest.approx(g_pm, abs=0.1), where

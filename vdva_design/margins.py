@@ -194,7 +194,7 @@ def loop_polynomials(design: Design, axis: str) -> LoopPolynomials:
     num, den = num / norm, den / norm
     nz = np.trim_zeros(num, "b")
     zeros = np.abs(P.polyroots(nz)) * w0 if len(nz) > 1 else np.array([])
-    features = sorted({float(f) for f in (*scales, *zeros) if math.isfinite(f) and f > 0})
+    features = sorted({float(f) for f in (*scales, *zeros) if math.isfinite(f) and f > 0}) or [w0]
     return LoopPolynomials(num=num, den=den, scale=w0, omegas=omegas, features=tuple(features))
 
 
@@ -267,6 +267,9 @@ def _grid(lp: LoopPolynomials) -> np.ndarray:
     base = np.geomspace(lo, hi, math.ceil(decades * _PER_DECADE) + 1)
     local = [f * (1.0 + s * _REFINE) for f in lp.features for s in (-1.0, 1.0)]
     w = np.unique(np.concatenate([base, *local]))
+    # coincident features (a pole magnitude equal to √(β0/M), say) give near-duplicate
+    # points, which would leave a zero-width bracket around a minimum
+    w = w[np.concatenate([[True], np.diff(w) > 1e-13 * w[1:]])]
     # never sample a pole ±jΩ_k itself (D = 0): its neighbours ±1e-10 relative are kept
     keep = np.ones(w.shape, dtype=bool)
     for o in lp.omegas:
@@ -292,7 +295,7 @@ def _min_distance(lp: LoopPolynomials, w, re, im, d) -> tuple[float, float]:
         dist = np.hypot(re + d, im) / np.abs(d)
     dist = np.where(np.isfinite(dist), dist, np.inf)
 
-    def fn(x):
+    def at(x):
         a, b, c = (float(v) for v in lp.parts(x))
         return math.hypot(a + c, b) / abs(c) if c != 0 else math.inf
 
@@ -304,10 +307,13 @@ def _min_distance(lp: LoopPolynomials, w, re, im, d) -> tuple[float, float]:
     for i in candidates:
         if dist[i] < best:
             best, where = float(dist[i]), float(w[i])
-        a, b = float(w[max(i - 1, 0)]), float(w[min(i + 1, len(w) - 1)])
+        # minimise over the offset t from w[i], so that Brent's relative tolerance
+        # √eps·|t| resolves minima far narrower than √eps·ω
+        c = float(w[i])
+        a, b = float(w[max(i - 1, 0)]) - c, float(w[min(i + 1, len(w) - 1)]) - c
         if b > a:
-            res = minimize_scalar(fn, bounds=(a, b), method="bounded",
-                                  options={"xatol": 1e-12 * b})
+            res = minimize_scalar(lambda t, c=c: at(c + t), bounds=(a, b), method="bounded",
+                                  options={"xatol": 1e-15 * c})
             if res.fun < best:
-                best, where = float(res.fun), float(res.x)
+                best, where = float(res.fun), c + float(res.x)
     return best, where
