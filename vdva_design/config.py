@@ -280,89 +280,214 @@ PRESETS = {"paper": lambda: paper_design(1), "paper-2": lambda: paper_design(2)}
 
 # --------------------------------------------------------------------------- validation
 
+#: Ranges of :func:`validate_design` (SI units; see its docstring for the reasons).
+MASS_RANGE = (1e-3, 1e4)                 # kg
+INERTIA_RANGE = (1e-9, 1e3)              # kg·m²
+ARM_RANGE = (1e-3, 100.0)                # m
+G_RANGE = (1e-2, 100.0)                  # m/s²
+ROTOR_SPEED_MAX = 1e5                    # rad/s
+DRAG_RANGE = (1e-6, 10.0)                # m
+FORCE_MAX = 1e7                          # N
+TORQUE_RANGE = (1e-9, 1e6)               # N·m
+RATE_RANGE = (1.0, 1e6)                  # Hz
+FREQUENCY_MIN = 1e-3                     # rad/s: slowest meaningful loop or absorber frequency
+LOOP_FREQUENCY_FACTOR = 10.0             # loop frequencies ≤ this × the sampling frequency 2π·rate
+FILTER_ZETA_RANGE = (1e-2, 100.0)
+TILT_RANGE = (1e-2, 1.5)                 # rad
+ABSORBER_MASS_RATIO = (1e-6, 1e6)        # m_a / M
+ABSORBER_SEPARATION = 1e-3               # smallest relative gap between two Ω of one axis
+MAX_ABSORBERS = 6                        # per axis
+
+
 def _check_number(name: str, value: Any, *, low: float | None = 0.0, strict: bool = True,
-                  high: float | None = None, unit: str = "", allow_inf: bool = False) -> float:
+                  high: float | None = None, unit: str = "", allow_inf: bool = False,
+                  high_strict: bool = True) -> float:
     """Check ``value`` is a finite real in the stated range; return it as float."""
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise ConfigError(name, f"must be a number{unit and ' in ' + unit}, got {value!r}")
     value = float(value)
     if math.isnan(value) or (math.isinf(value) and not (allow_inf and value > 0)):
         raise ConfigError(name, f"must be finite, got {value!r}")
+    if allow_inf and math.isinf(value):
+        return value
+    u = unit and " " + unit
     if low is not None and (value <= low if strict else value < low):
         op = ">" if strict else "≥"
-        raise ConfigError(name, f"must be {op} {low:g}{unit and ' ' + unit}, got {value:g}")
-    if high is not None and value >= high:
-        raise ConfigError(name, f"must be < {high:g}{unit and ' ' + unit}, got {value:g}")
+        raise ConfigError(name, f"must be {op} {low:g}{u}, got {value:g}")
+    if high is not None and (value >= high if high_strict else value > high):
+        op = "<" if high_strict else "≤"
+        raise ConfigError(name, f"must be {op} {high:g}{u}, got {value:g}")
     return value
+
+
+def _check_range(name: str, value: Any, bounds: tuple[float, float], unit: str = "") -> float:
+    """Check ``bounds[0] ≤ value ≤ bounds[1]``; the message states the range and unit."""
+    value = _check_number(name, value, low=None, unit=unit)
+    low, high = bounds
+    if not low <= value <= high:
+        raise ConfigError(name, f"must be in {low:g}..{high:g}{unit and ' ' + unit}, got {value:g}")
+    return value
+
+
+def _check_frequency(name: str, what: str, omega: float, high: float, why: str) -> None:
+    """Check a loop's characteristic frequency ``omega`` (rad/s) is in FREQUENCY_MIN..high."""
+    if not FREQUENCY_MIN <= omega <= high:
+        raise ConfigError(name, f"gives {what} = {omega:g} rad/s; it must be in "
+                          f"{FREQUENCY_MIN:g}..{high:g} rad/s ({why})")
 
 
 def validate_design(design: Design) -> Design:
     """Check every field of ``design``; raise :class:`ConfigError` naming the first bad one.
 
-    Allowed ranges: mass, inertias, arm length, g, gains, absorber masses and
-    frequencies > 0; J_r ≥ 0; Ω_n finite; controller rate > 0 Hz with every
-    absorber frequency below the Nyquist frequency π·rate (rad/s); absorber
-    frequencies on one axis distinct (LaSalle's argument needs it, see the
-    proofs); precision ``float`` or ``double``; 0 < tilt limit < π/2.
+    Every number must be finite and in a range a control engineer finds
+    meaningful, so that no later stage overflows, divides by zero or runs for
+    ever. M is the axis' m (kg) or J (kg·m²); ω_s = 2π·rate is the sampling
+    frequency (rad/s).
+
+    ================================  ===============================  ==========================
+    field                             allowed                          why
+    ================================  ===============================  ==========================
+    vehicle.mass                      1e-3 .. 1e4 kg                   1 g micro drone .. 10 t
+    vehicle.inertia (each)            1e-9 .. 1e3 kg·m²                pico drone .. heavy lift
+    vehicle.arm_length                1e-3 .. 100 m
+    vehicle.g                         1e-2 .. 100 m/s²                 comets .. beyond Jupiter
+    vehicle.rotor_inertia             0 .. J_z kg·m²                   the rotors are part of J_z
+    vehicle.rotor_speed               |Ω_n| ≤ 1e5 rad/s                ~1e6 rpm
+    vehicle.drag_coefficient          1e-6 .. 10 m
+    vehicle.max_rotor_force           4·F > m·g .. 1e7 N, or inf       four rotors lift the weight
+    controller.rate                   1 .. 1e6 Hz
+    controller.precision              "float" or "double"
+    controller.attitude_reference     "filter" or "none"
+    controller.filter_omega           1e-3 rad/s .. < π·rate           below Nyquist
+    controller.filter_zeta            1e-2 .. 100
+    controller.tilt_limit             1e-2 .. 1.5 rad                  keeps cos φ cos θ ≥ 0.005
+    controller.max_thrust             > m·g .. 1e7 N                   hover must be possible
+    controller.max_torque (each)      1e-9 .. 1e6 N·m
+    axes.A.beta0                      √(β0/M) in 1e-3 .. 10·ω_s rad/s  loop frequencies a decade
+    axes.A.beta1                      β1/M in 1e-3 .. 10·ω_s rad/s     at most above sampling
+    axes.A.absorbers                  at most 6 per axis               symbolic proofs stay fast
+    axes.A.absorbers[k].omega         1e-3 rad/s .. < π·rate           below Nyquist; distinct
+                                                                       by ≥ 0.1 % on one axis
+    axes.A.absorbers[k].mass          1e-6·M .. 1e6·M, and             (LaSalle needs distinct Ω)
+                                      √(k_a/M) ≤ 10·ω_s, k_a = m_a·Ω²
+    ================================  ===============================  ==========================
+
+    With 10·ω_s ≤ 6.3e7 rad/s every product the later stages form (M·ω², β0·Ω²,
+    the coefficients of Eq. 17 with six absorbers) stays far from overflow.
 
     Returns
     -------
     Design
         The same design, for chaining.
+
+    Examples
+    --------
+    >>> from dataclasses import replace
+    >>> d = paper_design()
+    >>> validate_design(replace(d, vehicle=replace(d.vehicle, mass=1e308)))
+    Traceback (most recent call last):
+    ...
+    vdva_design.config.ConfigError: vehicle.mass: must be in 0.001..10000 kg, got 1e+308
     """
     v = design.vehicle
-    _check_number("vehicle.mass", v.mass, unit="kg")
-    if len(v.inertia) != 3:
+    mass = _check_range("vehicle.mass", v.mass, MASS_RANGE, "kg")
+    if not isinstance(v.inertia, tuple | list) or len(v.inertia) != 3:
         raise ConfigError("vehicle.inertia", "must be three numbers [Jx, Jy, Jz] in kg·m²")
     for name, j in zip(("Jx", "Jy", "Jz"), v.inertia, strict=True):
-        _check_number(f"vehicle.inertia.{name}", j, unit="kg·m²")
-    _check_number("vehicle.arm_length", v.arm_length, unit="m")
-    _check_number("vehicle.g", v.g, unit="m/s²")
-    _check_number("vehicle.rotor_inertia", v.rotor_inertia, strict=False, unit="kg·m²")
-    _check_number("vehicle.rotor_speed", v.rotor_speed, low=None, unit="rad/s")
-    _check_number("vehicle.drag_coefficient", v.drag_coefficient, unit="m")
-    _check_number("vehicle.max_rotor_force", v.max_rotor_force, unit="N", allow_inf=True)
+        _check_range(f"vehicle.inertia.{name}", j, INERTIA_RANGE, "kg·m²")
+    _check_range("vehicle.arm_length", v.arm_length, ARM_RANGE, "m")
+    g = _check_range("vehicle.g", v.g, G_RANGE, "m/s²")
+    weight = mass * g
+    jr = _check_number("vehicle.rotor_inertia", v.rotor_inertia, strict=False, unit="kg·m²")
+    if jr > v.inertia[2]:
+        raise ConfigError("vehicle.rotor_inertia", f"must be ≤ J_z = {v.inertia[2]:g} kg·m² "
+                          f"(the rotors are part of the vehicle), got {jr:g}")
+    _check_range("vehicle.rotor_speed", v.rotor_speed, (-ROTOR_SPEED_MAX, ROTOR_SPEED_MAX), "rad/s")
+    _check_range("vehicle.drag_coefficient", v.drag_coefficient, DRAG_RANGE, "m")
+    f_max = _check_number("vehicle.max_rotor_force", v.max_rotor_force, high=FORCE_MAX,
+                          high_strict=False, unit="N", allow_inf=True)
+    if 4.0 * f_max <= weight:
+        raise ConfigError("vehicle.max_rotor_force", f"four rotors must lift the weight "
+                          f"m·g = {weight:g} N: needs > {weight / 4.0:g} N, got {f_max:g}")
 
     c = design.controller
-    rate = _check_number("controller.rate", c.rate, unit="Hz")
+    rate = _check_range("controller.rate", c.rate, RATE_RANGE, "Hz")
     if c.precision not in ("float", "double"):
         raise ConfigError("controller.precision", f"must be 'float' or 'double', got {c.precision!r}")
     if c.attitude_reference not in ("filter", "none"):
         raise ConfigError("controller.attitude_reference",
                           f"must be 'filter' or 'none', got {c.attitude_reference!r}")
     nyquist = math.pi * rate
-    _check_number("controller.filter_omega", c.filter_omega, high=nyquist, unit="rad/s")
-    _check_number("controller.filter_zeta", c.filter_zeta)
-    _check_number("controller.tilt_limit", c.tilt_limit, high=math.pi / 2, unit="rad")
-    _check_number("controller.max_thrust", c.max_thrust, unit="N")
-    if len(c.max_torque) != 3:
+    omega_max = LOOP_FREQUENCY_FACTOR * 2.0 * math.pi * rate
+    _check_number("controller.filter_omega", c.filter_omega, low=FREQUENCY_MIN, strict=False,
+                  high=nyquist, unit="rad/s")
+    _check_range("controller.filter_zeta", c.filter_zeta, FILTER_ZETA_RANGE)
+    _check_range("controller.tilt_limit", c.tilt_limit, TILT_RANGE, "rad")
+    thrust = _check_number("controller.max_thrust", c.max_thrust, high=FORCE_MAX,
+                           high_strict=False, unit="N")
+    if thrust <= weight:
+        raise ConfigError("controller.max_thrust", f"must exceed the weight m·g = {weight:g} N "
+                          f"(the vehicle cannot hover otherwise), got {thrust:g}")
+    if not isinstance(c.max_torque, tuple | list) or len(c.max_torque) != 3:
         raise ConfigError("controller.max_torque", "must be three numbers [phi, theta, psi] in N·m")
     for name, lim in zip(ANGLE_AXES, c.max_torque, strict=True):
-        _check_number(f"controller.max_torque.{name}", lim, unit="N·m")
+        _check_range(f"controller.max_torque.{name}", lim, TORQUE_RANGE, "N·m")
 
+    if not isinstance(design.axes, Mapping):
+        raise ConfigError("axes", "must be a table of axes")
     missing = [a for a in AXES if a not in design.axes]
     if missing:
         raise ConfigError(f"axes.{missing[0]}", "is missing: every axis x, y, z, phi, theta, psi needs gains")
-    extra = sorted(set(design.axes) - set(AXES))
+    extra = sorted(map(str, set(design.axes) - set(AXES)))
     if extra:
         raise ConfigError(f"axes.{extra[0]}", f"unknown axis; allowed: {', '.join(AXES)}")
+    band = f"up to {LOOP_FREQUENCY_FACTOR:g}× the sampling frequency 2π·{rate:g} Hz"
     for axis in AXES:
-        loop = design.axes[axis]
-        unit0 = "N/m" if axis in POSITION_AXES else "N·m/rad"
-        _check_number(f"axes.{axis}.beta0", loop.beta0, unit=unit0)
-        _check_number(f"axes.{axis}.beta1", loop.beta1, unit=unit0.replace("/", "·s/"))
-        seen: list[float] = []
-        for k, ab in enumerate(loop.absorbers):
-            where = f"axes.{axis}.absorbers[{k}]"
-            omega = _check_number(f"{where}.omega", ab.omega, high=nyquist, unit="rad/s")
-            _check_number(f"{where}.mass", ab.mass,
-                          unit="kg" if axis in POSITION_AXES else "kg·m²")
-            if any(math.isclose(omega, o, rel_tol=1e-9) for o in seen):
-                raise ConfigError(f"{where}.omega",
-                                  f"duplicates another absorber at {omega:g} rad/s on axis {axis}: "
-                                  "absorber frequencies on one axis must be distinct")
-            seen.append(omega)
+        _validate_axis(axis, design.axes[axis], design.vehicle.axis_inertia(axis),
+                       nyquist, omega_max, band)
     return design
+
+
+def _validate_axis(axis: str, loop: AxisLoop, M: float, nyquist: float, omega_max: float,
+                   band: str) -> None:
+    """The ranges of :func:`validate_design` for one axis' gains and absorbers."""
+    position = axis in POSITION_AXES
+    unit0 = "N/m" if position else "N·m/rad"
+    sym = "M" if position else "J"
+    beta0 = _check_number(f"axes.{axis}.beta0", loop.beta0, unit=unit0)
+    beta1 = _check_number(f"axes.{axis}.beta1", loop.beta1, unit=unit0.replace("/", "·s/"))
+    _check_frequency(f"axes.{axis}.beta0", f"√(β0/{sym})", math.sqrt(beta0 / M), omega_max, band)
+    _check_frequency(f"axes.{axis}.beta1", f"β1/{sym}", beta1 / M, omega_max, band)
+    if not isinstance(loop.absorbers, tuple | list):
+        raise ConfigError(f"axes.{axis}.absorbers", "must be a list of {omega, mass} tables")
+    if len(loop.absorbers) > MAX_ABSORBERS:
+        raise ConfigError(f"axes.{axis}.absorbers", f"at most {MAX_ABSORBERS} absorbers per axis, "
+                          f"got {len(loop.absorbers)}")
+    seen: list[float] = []
+    lo, hi = (r * M for r in ABSORBER_MASS_RATIO)
+    for k, ab in enumerate(loop.absorbers):
+        where = f"axes.{axis}.absorbers[{k}]"
+        if not isinstance(ab, Absorber):
+            raise ConfigError(where, "must be a table {omega, mass}")
+        omega = _check_number(f"{where}.omega", ab.omega, high=nyquist, unit="rad/s")
+        if omega < FREQUENCY_MIN:
+            raise ConfigError(f"{where}.omega", f"must be ≥ {FREQUENCY_MIN:g} rad/s, got {omega:g}")
+        mass = _check_number(f"{where}.mass", ab.mass, unit="kg" if position else "kg·m²")
+        if not lo <= mass <= hi:
+            raise ConfigError(f"{where}.mass", f"must be in {lo:.4g}..{hi:.4g} "
+                              f"{'kg' if position else 'kg·m²'} (1e-6..1e6 × {sym} = {M:g}), "
+                              f"got {mass:g}")
+        ka_frequency = omega * math.sqrt(mass / M)
+        if ka_frequency > omega_max:
+            raise ConfigError(f"{where}.mass", f"gives √(k_a/{sym}) = Ω·√(m_a/{sym}) = "
+                              f"{ka_frequency:g} rad/s; it must be ≤ {omega_max:g} rad/s ({band})")
+        close = [o for o in seen if abs(omega - o) < ABSORBER_SEPARATION * max(omega, o)]
+        if close:
+            raise ConfigError(f"{where}.omega",
+                              f"duplicates another absorber at {close[0]:g} rad/s on axis {axis}: "
+                              "absorber frequencies on one axis must be distinct (by ≥ "
+                              f"{100 * ABSORBER_SEPARATION:g} %)")
+        seen.append(omega)
 
 
 # --------------------------------------------------------------------------- TOML
@@ -406,9 +531,19 @@ def _merge_table(base_obj, data: Mapping, name: str, allowed, triples: Mapping[s
     return replace(base_obj, **kwargs)
 
 
-def _axis_from_dict(axis: str, data: dict) -> AxisLoop:
+def _axis_from_dict(axis: str, data: dict, *, placeholder: AxisLoop, M: float, method: str,
+                    placeholders: set[str]) -> AxisLoop:
+    """The :class:`AxisLoop` of table ``[axes.AXIS]``.
+
+    With ``method`` ``"place"`` or ``"optimal"`` the tuner chooses β0, β1 and every
+    m_a, so they may be omitted: the gains of ``placeholder`` and m_a = M/2 stand in
+    (their field names are added to ``placeholders``). With ``"paper"`` they are
+    required.
+    """
     where = f"axes.{axis}"
     reject_unknown_keys(data, {"beta0", "beta1", "omega_n", "zeta", "absorbers"}, where)
+    chosen = method in ("place", "optimal")
+    why = (f"required with [tuning] method = {method!r}; 'place' and 'optimal' choose it")
     has_beta = "beta0" in data or "beta1" in data
     has_natural = "omega_n" in data or "zeta" in data
     if has_beta and has_natural:
@@ -416,17 +551,25 @@ def _axis_from_dict(axis: str, data: dict) -> AxisLoop:
     absorbers_raw = data.get("absorbers", [])
     if not isinstance(absorbers_raw, list):
         raise ConfigError(f"{where}.absorbers", "must be a list of {omega, mass} tables")
+    if len(absorbers_raw) > MAX_ABSORBERS:
+        raise ConfigError(f"{where}.absorbers", f"at most {MAX_ABSORBERS} absorbers per axis, "
+                          f"got {len(absorbers_raw)}")
     absorbers = []
     for k, ab in enumerate(absorbers_raw):
-        ab = _table(ab, f"{where}.absorbers[{k}]")
-        reject_unknown_keys(ab, {"omega", "mass"}, f"{where}.absorbers[{k}]")
-        for key in ("omega", "mass"):
-            if key not in ab:
-                raise ConfigError(f"{where}.absorbers[{k}].{key}", "is required")
-        absorbers.append(Absorber(omega=_check_number(f"{where}.absorbers[{k}].omega", ab["omega"],
-                                                      low=None, unit="rad/s"),
-                                  mass=_check_number(f"{where}.absorbers[{k}].mass", ab["mass"],
-                                                     low=None)))
+        at = f"{where}.absorbers[{k}]"
+        ab = _table(ab, at)
+        reject_unknown_keys(ab, {"omega", "mass"}, at)
+        if "omega" not in ab:
+            raise ConfigError(f"{at}.omega", "is required")
+        if "mass" not in ab and not chosen:
+            raise ConfigError(f"{at}.mass", f"is {why}")
+        omega = _check_number(f"{at}.omega", ab["omega"], low=None, unit="rad/s")
+        if "mass" in ab:
+            mass = _check_number(f"{at}.mass", ab["mass"], low=None)
+        else:
+            mass = M / 2.0
+            placeholders.add(f"{at}.mass")
+        absorbers.append(Absorber(omega=omega, mass=mass))
     if has_natural:
         for key in ("omega_n", "zeta"):
             if key not in data:
@@ -435,9 +578,15 @@ def _axis_from_dict(axis: str, data: dict) -> AxisLoop:
         omega_n = _check_number(f"{where}.omega_n", data["omega_n"], unit="rad/s")
         zeta = _check_number(f"{where}.zeta", data["zeta"])
         return AxisLoop.from_natural(omega_n, zeta, absorbers)
-    for key in ("beta0", "beta1"):
+    if not has_beta and chosen:
+        placeholders.update({f"{where}.beta0", f"{where}.beta1"})
+        return AxisLoop(beta0=placeholder.beta0, beta1=placeholder.beta1,
+                        absorbers=tuple(absorbers))
+    for key, other in (("beta0", "beta1"), ("beta1", "beta0")):
         if key not in data:
-            raise ConfigError(f"{where}.{key}", "is required (or give omega_n and zeta)")
+            if other in data:
+                raise ConfigError(f"{where}.{key}", f"is required with {other}")
+            raise ConfigError(f"{where}.{key}", f"is {why} (or give omega_n and zeta)")
     return AxisLoop(beta0=_check_number(f"{where}.beta0", data["beta0"], low=None),
                     beta1=_check_number(f"{where}.beta1", data["beta1"], low=None),
                     absorbers=tuple(absorbers))
@@ -448,31 +597,73 @@ def design_from_dict(data: Mapping[str, Any], *, base: Design | None = None) -> 
 
     Missing vehicle and controller fields, and missing axes, default to ``base``
     (the paper's design when not given); unknown keys are errors. The tables
-    ``scenarios``, ``build`` and ``tuning`` belong to other stages and are ignored.
+    ``scenarios`` and ``build`` belong to other stages and are ignored; of
+    ``tuning`` only ``method`` is read here (the rest is
+    :func:`vdva_design.tuning_config.tuning_options`).
+
+    When ``[tuning] method`` is ``"place"`` or ``"optimal"`` the tuner chooses β0,
+    β1 and every absorber mass, so an ``[axes.NAME]`` table may give only
+    ``absorbers = [{omega = …}, …]``: the design then holds ``base``'s gains and
+    m_a = M/2 as placeholders, which the tuner overwrites. With ``"paper"``
+    (the default) they are required.
+
+    Examples
+    --------
+    >>> d = design_from_dict({"tuning": {"method": "optimal"},
+    ...                       "axes": {"x": {"absorbers": [{"omega": 3.0}]}}})
+    >>> d.axes["x"].beta0, d.axes["x"].absorbers[0].mass       # placeholders
+    (25.0, 0.49)
     """
     base = base or paper_design()
-    data = dict(data)
+    data = _table(data, "CONFIG")
     reject_unknown_keys(data, {"name", "preset", "vehicle", "controller", "axes", *_PASS_THROUGH})
     if "preset" in data:
         preset = data["preset"]
-        if preset not in PRESETS:
+        if not isinstance(preset, str) or preset not in PRESETS:
             raise ConfigError("preset", f"unknown preset {preset!r}; allowed: {', '.join(PRESETS)}")
         base = PRESETS[preset]()
+    name = data.get("name", base.name)
+    if not isinstance(name, str) or not 0 < len(name) <= 200:
+        raise ConfigError("name", f"must be a string of 1..200 characters, got {name!r}")
+    tuning = _table(data.get("tuning", {}), "tuning")
+    method = tuning.get("method", base.tuning)
+    if not isinstance(method, str) or method not in TUNING_METHODS:
+        raise ConfigError("tuning.method", f"unknown method {method!r}; allowed: {', '.join(TUNING_METHODS)}")
     vehicle = _merge_table(base.vehicle, data, "vehicle", _VEHICLE_KEYS,
                            {"inertia": "[Jx, Jy, Jz] in kg·m²"})
     controller = _merge_table(base.controller, data, "controller", _CONTROLLER_KEYS,
                               {"max_torque": "[phi, theta, psi] in N·m"})
     axes_raw = _table(data.get("axes", {}), "axes")
     reject_unknown_keys(axes_raw, set(AXES), "axes")
-    axes = {a: (_axis_from_dict(a, _table(axes_raw[a], f"axes.{a}")) if a in axes_raw
-                else base.axes[a]) for a in AXES}
-    tuning = _table(data.get("tuning", {}), "tuning")
-    method = tuning.get("method", base.tuning)
-    if method not in TUNING_METHODS:
-        raise ConfigError("tuning.method", f"unknown method {method!r}; allowed: {', '.join(TUNING_METHODS)}")
-    design = Design(name=str(data.get("name", base.name)), vehicle=vehicle, axes=axes,
-                    controller=controller, tuning=str(method))
-    return validate_design(design)
+    placeholders: set[str] = set()
+    axes = {}
+    for a in AXES:
+        if a in axes_raw:
+            axes[a] = _axis_from_dict(a, _table(axes_raw[a], f"axes.{a}"), placeholder=base.axes[a],
+                                      M=_axis_inertia_or_nan(vehicle, a), method=method,
+                                      placeholders=placeholders)
+        else:
+            axes[a] = base.axes[a]
+            placeholders.add(f"axes.{a}")
+    design = Design(name=name, vehicle=vehicle, axes=axes, controller=controller, tuning=method)
+    try:
+        return validate_design(design)
+    except ConfigError as exc:
+        if not any(exc.field == p or exc.field.startswith((p + ".", p + "["))
+                   for p in placeholders):
+            raise
+        table = ".".join(exc.field.split(".")[:2]).split("[")[0]
+        raise ConfigError(exc.field, f"{exc.message} (this config does not set it; the value "
+                          f"is the {base.name!r} design's: set it in [{table}])") from None
+
+
+def _axis_inertia_or_nan(vehicle: Vehicle, axis: str) -> float:
+    """M of ``axis`` as a float, NaN when the vehicle is invalid (validation then names it)."""
+    try:
+        M = float(vehicle.axis_inertia(axis))
+    except (TypeError, ValueError, IndexError):
+        return math.nan
+    return M
 
 
 def design_to_dict(design: Design) -> dict[str, Any]:

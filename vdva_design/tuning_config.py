@@ -22,16 +22,32 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .config import AXES, ConfigError, Design, reject_unknown_keys
+from .config import (
+    AXES,
+    FREQUENCY_MIN,
+    LOOP_FREQUENCY_FACTOR,
+    MAX_ABSORBERS,
+    ConfigError,
+    Design,
+    reject_unknown_keys,
+)
 
-__all__ = ["BOUND_KEYS", "METHODS", "AxisBounds", "default_bounds", "spec_poles",
-           "tuning_options", "validate_options", "validate_requests"]
+__all__ = ["BOUND_KEYS", "EFFORT_RANGE", "METHODS", "SEED_MAX", "SEPARATION_RANGE", "STARTS_MAX",
+           "ZETA_RANGE", "AxisBounds", "default_bounds", "spec_poles", "tuning_options",
+           "validate_options", "validate_requests"]
 
 #: Tuning methods by name.
 METHODS = ("paper", "place", "optimal")
 
 #: Bounds of the ``optimal`` method.
 BOUND_KEYS = ("beta0_min", "beta1_max", "effort_max", "damping_min")
+
+#: Ranges of the ``[tuning]`` options (see :func:`tuning_options`).
+STARTS_MAX = 256
+SEED_MAX = 2**63 - 1
+EFFORT_RANGE = (1e-9, 1e9)               # N or N·m
+ZETA_RANGE = (1e-2, 100.0)
+SEPARATION_RANGE = (1e-3, 1e3)
 
 
 @dataclass(frozen=True)
@@ -110,6 +126,26 @@ def tuning_options(table: Mapping | None) -> dict:
         zeta = 1.0
         separation = 1.0
 
+    Allowed values (M is the axis' m or J, ω_s = 2π·rate the sampling frequency):
+
+    ==============================  ==============================================
+    option                          allowed
+    ==============================  ==============================================
+    method                          "paper", "place" or "optimal"
+    damping_weight                  0 ≤ w < 1
+    starts                          integer 1..256
+    seed                            integer 0..2⁶³ − 1
+    bounds.beta0_min                √(β0_min/M) in 1e-3 .. 10·ω_s rad/s
+    bounds.beta1_max                β1_max/M in 1e-3 .. 10·ω_s rad/s
+    bounds.effort_max               1e-9 .. 1e9 N (N·m on angle axes)
+    bounds.damping_min              0 < ζ_min ≤ 1
+    place.A.poles                   2N + 2 poles, conjugate-closed,
+                                    −Re p ≥ 1e-3 1/s, |p| < π·rate
+    place.A.omega_n                 1e-3 rad/s .. < π·rate
+    place.A.zeta                    0.01 .. 100
+    place.A.separation              1e-3 .. 1e3, every pole below π·rate
+    ==============================  ==============================================
+
     Raises
     ------
     ConfigError
@@ -155,28 +191,45 @@ def tuning_options(table: Mapping | None) -> dict:
 # --------------------------------------------------------------------------- validation
 
 def _number(value, where: str, *, low: float = 0.0, high: float | None = None,
-            integer: bool = False) -> float:
+            integer: bool = False, unit: str = "") -> float:
+    """``value`` as a float if it is a finite number with low < value < high (``high`` open)."""
     if isinstance(value, bool) or not isinstance(value, int | float) or (
             integer and not isinstance(value, int)):
         kind = "an integer" if integer else "a number"
         raise ConfigError(where, f"must be {kind}, got {value!r}")
     value = float(value)
+    u = unit and " " + unit
     if not math.isfinite(value) or value <= low:
-        raise ConfigError(where, f"must be finite and > {low:g}, got {value!r}")
+        raise ConfigError(where, f"must be finite and > {low:g}{u}, got {value!r}")
     if high is not None and value >= high:
-        raise ConfigError(where, f"must be < {high:g}, got {value:g}")
+        raise ConfigError(where, f"must be < {high:g}{u}, got {value:g}")
+    return value
+
+
+def _in_range(value, where: str, bounds: tuple[float, float], unit: str = "") -> float:
+    """``value`` as a float if it is a finite number in the closed range ``bounds``."""
+    value = _number(value, where, low=-math.inf)
+    if not bounds[0] <= value <= bounds[1]:
+        raise ConfigError(where, f"must be in {bounds[0]:g}..{bounds[1]:g}"
+                          f"{unit and ' ' + unit}, got {value:g}")
     return value
 
 
 def _pole_list(raw, where: str) -> list[complex]:
     if not isinstance(raw, Sequence) or isinstance(raw, str):
         raise ConfigError(where, "must be a list of poles ([re, im] pairs or numbers)")
+    if len(raw) > 2 * MAX_ABSORBERS + 2:
+        raise ConfigError(where, f"at most {2 * MAX_ABSORBERS + 2} poles ({MAX_ABSORBERS} "
+                          f"absorbers), got {len(raw)}")
     out = []
     for k, p in enumerate(raw):
         if isinstance(p, Sequence) and not isinstance(p, str) and len(p) == 2:
             re_, im_ = (_real(x, f"{where}[{k}]") for x in p)
             out.append(complex(re_, im_))
-        elif isinstance(p, complex):
+        elif isinstance(p, complex | np.complexfloating):
+            p = complex(p)
+            if not (math.isfinite(p.real) and math.isfinite(p.imag)):
+                raise ConfigError(f"{where}[{k}]", f"must be finite, got {p!r}")
             out.append(p)
         else:
             out.append(complex(_real(p, f"{where}[{k}]"), 0.0))
@@ -184,26 +237,35 @@ def _pole_list(raw, where: str) -> list[complex]:
 
 
 def _real(x, where: str) -> float:
-    if isinstance(x, bool) or not isinstance(x, int | float) or not math.isfinite(x):
+    if isinstance(x, bool) or not isinstance(x, int | float | np.floating | np.integer) or \
+            not math.isfinite(x):
         raise ConfigError(where, f"must be a finite number or [re, im] pair, got {x!r}")
     return float(x)
 
 
 def validate_options(design, method, bounds, damping_weight, starts, seed):
-    if method not in METHODS:
+    """Check the options of :func:`~vdva_design.tuning.tune`; return them resolved.
+
+    Returns
+    -------
+    bounds : dict
+        Axis → :class:`AxisBounds`, the user's merged over :func:`default_bounds`.
+    damping_weight : float
+    starts, seed : int
+    """
+    if not isinstance(method, str) or method not in METHODS:
         raise ConfigError("method", f"unknown method {method!r}; allowed: {', '.join(METHODS)}")
     if isinstance(damping_weight, bool) or not isinstance(damping_weight, int | float) or not (
             0.0 <= damping_weight < 1.0):
         raise ConfigError("tuning.damping_weight", f"must be in [0, 1), got {damping_weight!r}")
     weight = float(damping_weight)
-    starts = int(_number(starts, "tuning.starts", integer=True))
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise ConfigError("tuning.seed", f"must be a non-negative integer, got {seed!r}")
+    starts = int(_number(starts, "tuning.starts", integer=True, high=STARTS_MAX + 1))
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= SEED_MAX:
+        raise ConfigError("tuning.seed", f"must be an integer in 0..2^63 − 1, got {seed!r}")
     if bounds is not None and not isinstance(bounds, Mapping):
         raise ConfigError("tuning.bounds", "must be a table of bounds and/or axes")
     bounds = dict(bounds or {})
-    common = {}
-    per_axis: dict[str, dict] = {a: {} for a in AXES}
+    common, per_axis = {}, {a: {} for a in AXES}
     for key, value in bounds.items():
         if key in AXES:
             if not isinstance(value, Mapping):
@@ -212,23 +274,52 @@ def validate_options(design, method, bounds, damping_weight, starts, seed):
                 if k2 not in BOUND_KEYS:
                     raise ConfigError(f"tuning.bounds.{key}.{k2}",
                                       f"unknown bound; allowed: {', '.join(BOUND_KEYS)}")
-                per_axis[key][k2] = _bound(k2, v2, f"tuning.bounds.{key}.{k2}")
+                per_axis[key][k2] = (v2, f"tuning.bounds.{key}.{k2}")
         elif key in BOUND_KEYS:
-            common[key] = _bound(key, value, f"tuning.bounds.{key}")
+            common[key] = (value, f"tuning.bounds.{key}")
         else:
             raise ConfigError(f"tuning.bounds.{key}",
                               f"unknown bound or axis; allowed: {', '.join(BOUND_KEYS + AXES)}")
-    resolved = {a: replace(default_bounds(design, a), **{**common, **per_axis[a]}) for a in AXES}
+    for key, (value, where) in common.items():          # the common bounds first, by name
+        _bound(key, value, where)
+    resolved = {}
+    for a in AXES:
+        given = {**common, **per_axis[a]}
+        checked = {k: _bound(k, v, where, design, a) for k, (v, where) in given.items()}
+        resolved[a] = replace(default_bounds(design, a), **checked)
     return resolved, weight, starts, seed
 
 
-def _bound(key: str, value, where: str) -> float:
+def _bound(key: str, value, where: str, design: Design | None = None,
+           axis: str | None = None) -> float:
+    """One bound, checked for type and sign, and for magnitude on ``axis`` of ``design``."""
     high = 1.0 + 1e-12 if key == "damping_min" else None
-    return _number(value, where, high=high)
+    value = _number(value, where, high=high)
+    if key == "effort_max":
+        return _in_range(value, where, EFFORT_RANGE, "N or N·m")
+    if design is None or key == "damping_min":
+        return value
+    M = design.vehicle.axis_inertia(axis)
+    omega_max = LOOP_FREQUENCY_FACTOR * 2.0 * math.pi * design.controller.rate
+    omega, what = ((math.sqrt(value / M), "√(beta0_min/M)") if key == "beta0_min"
+                   else (value / M, "beta1_max/M"))
+    if not FREQUENCY_MIN <= omega <= omega_max:
+        raise ConfigError(where, f"gives {what} = {omega:g} rad/s on axis {axis} (M = {M:g}); it "
+                          f"must be in {FREQUENCY_MIN:g}..{omega_max:g} rad/s, the range "
+                          "validate_design allows for the gains")
+    return value
 
 
 def validate_requests(design: Design, poles: Mapping, spec: Mapping) -> dict[str, tuple]:
+    """Check the ``place`` requests; return axis → (poles, spec or None).
+
+    Axes with neither poles nor a spec get (Ω_1, ζ = 1), or ω_n = √(β0/M)
+    without absorbers.
+    """
     nyquist = math.pi * design.controller.rate
+    for what, req in (("poles", poles), ("spec", spec)):
+        if not isinstance(req, Mapping):
+            raise ConfigError(f"tuning.place ({what})", "must be a mapping axis → request")
     for axis in list(poles) + list(spec):
         if axis not in AXES:
             raise ConfigError(f"tuning.place.{axis}", f"unknown axis; allowed: {', '.join(AXES)}")
@@ -237,7 +328,9 @@ def validate_requests(design: Design, poles: Mapping, spec: Mapping) -> dict[str
         n = len(design.axes[axis].absorbers)
         where = f"tuning.place.{axis}"
         if axis in poles:
-            req = [complex(p) for p in _pole_list(list(poles[axis]), f"{where}.poles")]
+            raw = poles[axis]
+            raw = raw.tolist() if isinstance(raw, np.ndarray) else raw
+            req = _pole_list(raw, f"{where}.poles")
             if len(req) != 2 * n + 2:
                 raise ConfigError(f"{where}.poles", f"needs {2 * n + 2} poles for {n} absorber(s) "
                                   f"on axis {axis}, got {len(req)}")
@@ -245,6 +338,9 @@ def validate_requests(design: Design, poles: Mapping, spec: Mapping) -> dict[str
                 if not p.real < 0:
                     raise ConfigError(f"{where}.poles[{k}]", f"{p:g} is not in the open left "
                                       "half-plane: only stable poles can be placed")
+                if -p.real < FREQUENCY_MIN:
+                    raise ConfigError(f"{where}.poles[{k}]", f"{p:g} decays at {-p.real:g} 1/s: "
+                                      f"place poles with −Re p ≥ {FREQUENCY_MIN:g} 1/s")
                 if abs(p) >= nyquist:
                     raise ConfigError(f"{where}.poles[{k}]", f"|{p:g}| = {abs(p):g} rad/s is at "
                                       f"or above the controller's Nyquist frequency {nyquist:g} rad/s")
@@ -252,15 +348,25 @@ def validate_requests(design: Design, poles: Mapping, spec: Mapping) -> dict[str
             out[axis] = (tuple(req), None)
         else:
             if axis in spec:
-                item = tuple(spec[axis])
-                if len(item) not in (2, 3):
+                item = spec[axis]
+                if not isinstance(item, Sequence) or isinstance(item, str) or \
+                        len(item) not in (2, 3):
                     raise ConfigError(where, "spec must be (omega_n, zeta[, separation])")
-                omega_n = _number(item[0], f"{where}.omega_n", high=nyquist)
-                zeta = _number(item[1], f"{where}.zeta")
-                sep = _number(item[2], f"{where}.separation") if len(item) == 3 else 1.0
+                omega_n = _number(item[0], f"{where}.omega_n", high=nyquist, unit="rad/s")
+                if omega_n < FREQUENCY_MIN:
+                    raise ConfigError(f"{where}.omega_n", f"must be ≥ {FREQUENCY_MIN:g} rad/s, "
+                                      f"got {omega_n:g}")
+                zeta = _in_range(item[1], f"{where}.zeta", ZETA_RANGE)
+                sep = (_in_range(item[2], f"{where}.separation", SEPARATION_RANGE)
+                       if len(item) == 3 else 1.0)
                 if sep * omega_n * max(zeta, 1.0) * 2.0 >= nyquist:
                     raise ConfigError(f"{where}.separation", "puts poles above the controller's "
                                       f"Nyquist frequency {nyquist:g} rad/s")
+                slowest = -max(p.real for p in spec_poles(omega_n, zeta, n, sep))
+                if slowest < FREQUENCY_MIN:
+                    raise ConfigError(f"{where}.omega_n", f"the spec gives a pole decaying at "
+                                      f"{slowest:g} 1/s: every pole needs −Re p ≥ "
+                                      f"{FREQUENCY_MIN:g} 1/s")
             else:
                 loop = design.axes[axis]
                 M = design.vehicle.axis_inertia(axis)
