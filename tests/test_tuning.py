@@ -135,9 +135,11 @@ def test_place_spec_at_omega_is_the_ceiling_design():
     off = tune(PAPER, "place", spec={"z": (10.0, 0.7)})
     z = off.axes["z"]
     assert z.reachable is False and z.residual > 0
-    # nearest feasible, not degenerate: the absorber stays connected and the requested
-    # real part (−7) is kept, the pair moving out to |p| ≈ 20 = Ω
-    assert z.decay_rate == pytest.approx(7.0, abs=1e-3) and z.loop.absorbers[0].mass > 0.1
+    # nearest feasible, not degenerate: the absorber stays connected, and no reachable design
+    # is nearer than the requested damping at ω_n = Ω (a repeated pair −14 ± 14.28j, RMS
+    # distance 10 1/s, reachable for N = 1); a property, not one optimiser's path
+    assert z.pole_residual == pytest.approx(10.0, rel=1e-6) and z.loop.absorbers[0].mass > 0.1
+    assert z.decay_rate >= 3.5
     assert check_design(off.design).passed
     assert len(spec_poles(10.0, 0.7, 2, separation=3.0)) == 6
 

@@ -150,15 +150,37 @@ def nearest_reachable(cmap: CoefficientMap, requested) -> np.ndarray:
         b0, _a3, kappa = problem.gains_scaled(problem.poly(x))
         return np.concatenate((a - floor, c - 2 * a * floor + floor**2, [b0], kappa))
 
+    def equality(x):
+        return np.array([np.polyval(problem.poly(x), 1j * o).imag / o for o in problem.om])
+
     cons = [{"type": "ineq", "fun": ineq}]
     if cmap.n:
-        cons.append({"type": "eq", "fun": lambda x: np.array(
-            [np.polyval(problem.poly(x), 1j * o).imag / o for o in problem.om])})
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        res = minimize(distance, target, method="SLSQP", constraints=cons,
-                       options={"maxiter": 500, "ftol": 1e-14})
-    return problem.theta(res.x)
+        cons.append({"type": "eq", "fun": equality})
+    # Deterministic multi-start: the request itself, and the request with one of its
+    # factors moved out to each absorber frequency (|p| = Ω_k, same real part), where the
+    # structural constraint Im p(jΩ_k) = 0 is nearly met. The best feasible local
+    # optimum wins; near-ties (1e-9 relative) go to the earlier start, so the answer
+    # does not hang on which local optimum one machine's rounding reached first.
+    starts = [target]
+    for i in range(m):
+        for o in problem.om:
+            x = target.copy()
+            x[2 + 2 * i] = max(o**2, x[1 + 2 * i] ** 2 * 1.0001)
+            starts.append(x)
+    best, best_d = None, math.inf
+    for x0 in starts:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            res = minimize(distance, x0, method="SLSQP", constraints=cons,
+                           options={"maxiter": 500, "ftol": 1e-14})
+        x = res.x
+        if not np.all(np.isfinite(x)) or np.min(ineq(x)) < -1e-7 or (
+                cmap.n and np.max(np.abs(equality(x))) > 1e-7):
+            continue
+        d = distance(x)
+        if d < best_d * (1 - 1e-9):
+            best, best_d = x, d
+    return problem.theta(target if best is None else best)
 
 
 def decay_floor(cmap: CoefficientMap, requested) -> float:

@@ -394,32 +394,44 @@ def _pole_distance(achieved: np.ndarray, requested: np.ndarray) -> float:
 
 
 def _nearest_feasible(cmap: CoefficientMap, target, requested) -> np.ndarray:
-    """Positive θ nearest to the request (RMS pole distance), best of two routes.
+    """Positive θ nearest to the request (RMS pole distance), best of a fixed set of routes.
 
     (a) the reachable stable factors nearest to the requested ones
     (:func:`vdva_design.search.nearest_reachable`); (b) bounded least squares on the
-    coefficients, refined by Nelder–Mead on the matched pole distance. A candidate
-    that keeps the decay floor (:func:`vdva_design.search.decay_floor`) is
-    preferred to one that does not.
+    coefficients, refined by Nelder–Mead on the matched pole distance, started from the
+    request and from the request scaled to each absorber frequency (the same damping at
+    ω = Ω_k: for N = 1 a repeated pair at |p| = Ω is always reachable). A candidate that
+    keeps the decay floor (:func:`vdva_design.search.decay_floor`) is preferred to one that
+    does not; among those, the smallest distance, near-ties (1e-9 relative) going to the
+    earlier route, so the choice does not depend on last-bit differences between machines.
     """
-    candidates = [_pole_matched(cmap, target, requested)]
+    requested = np.asarray(requested, dtype=complex)
+    starts = [target]
+    w_geo = float(np.exp(np.mean(np.log(np.abs(requested)))))
+    for w in cmap.omegas:
+        starts.append(np.real(np.poly(requested * (w / w_geo)))[1:])
+    candidates = [_pole_matched(cmap, start, requested) for start in starts]
     with contextlib.suppress(ValueError, np.linalg.LinAlgError):
         candidates.append(nearest_reachable(cmap, requested))
     floor = decay_floor(cmap, requested)
 
-    def rank(theta):
+    best, best_key = candidates[0], (True, math.inf)
+    for theta in candidates:
+        if not np.all(theta > 0):
+            continue
         poles = cmap.poles(theta)
-        return (bool(-np.max(poles.real) < floor * (1 - 1e-6)), _pole_distance(poles, requested))
+        key = (bool(-np.max(poles.real) < floor * (1 - 1e-6)), _pole_distance(poles, requested))
+        if key[0] < best_key[0] or (key[0] == best_key[0] and key[1] < best_key[1] * (1 - 1e-9)):
+            best, best_key = theta, key
+    return best
 
-    return min((t for t in candidates if np.all(t > 0)), key=rank, default=candidates[0])
 
-
-def _pole_matched(cmap: CoefficientMap, target, requested) -> np.ndarray:
-    """Bounded least squares on the coefficients, then Nelder–Mead on the pole distance."""
+def _pole_matched(cmap: CoefficientMap, start, requested) -> np.ndarray:
+    """Bounded least squares on the coefficients ``start``, then Nelder–Mead on the pole distance."""
     M = cmap.inertia
-    scale = np.array([M * max(abs(target[-1]) ** (1 / len(target)), 1e-9) ** e
+    scale = np.array([M * max(abs(start[-1]) ** (1 / len(start)), 1e-9) ** e
                       for e in (2, 1, *([2] * cmap.n))])
-    theta0, _ = cmap.least_squares(target, lower=0.0)
+    theta0, _ = cmap.least_squares(start, lower=0.0)
     theta0 = np.maximum(theta0, 1e-6 * scale)
     ref = np.abs(requested).mean()
 
