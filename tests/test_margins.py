@@ -78,8 +78,9 @@ def _regression_design():
 def _random_design(rng, axis, n, kind):
     """A seeded random loop on ``axis`` with ``n`` absorbers.
 
-    ``kind``: 0 all gains positive (stable), 1 β1 < 0, 2 β0 < 0 (unstable).
-    Magnitudes log-uniform; absorber frequencies ≥ 5 % apart.
+    ``kind``: 0 all gains positive (stable), 1 β1 < 0, 2 β0 < 0 (unstable), 3 the first
+    absorber's mass (and stiffness) negative. Magnitudes log-uniform; absorber
+    frequencies ≥ 5 % apart.
     """
     M = PAPER.vehicle.axis_inertia(axis)
     wn = 10 ** rng.uniform(0.0, 3.0)
@@ -90,6 +91,8 @@ def _random_design(rng, axis, n, kind):
         if n < 2 or np.min(omegas[1:] / omegas[:-1]) > 1.05:
             break
     masses = M * 10 ** rng.uniform(-1.0, 0.5, n)
+    if kind == 3 and n:
+        masses[0] = -masses[0]
     beta0, beta1 = (-beta0 if kind == 2 else beta0), (-beta1 if kind == 1 else beta1)
     return _with_axis(PAPER, axis, beta0, beta1, zip(omegas, masses, strict=True))
 
@@ -224,7 +227,7 @@ def test_random_sweep(n):
     rng = np.random.default_rng(1000 + n)
     for trial in range(60):
         axis = AXES[trial % len(AXES)]
-        _assert_agree(_random_design(rng, axis, n, trial % 3), axis)
+        _assert_agree(_random_design(rng, axis, n, trial % 4), axis)
 
 
 def test_paper_design_every_axis():

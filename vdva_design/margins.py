@@ -174,7 +174,7 @@ def loop_polynomials(design: Design, axis: str) -> LoopPolynomials:
     A, _B, _C = loop_matrices(design, axis)        # the model's loop: closed-loop poles
     poles = np.abs(np.linalg.eigvals(A))
     scales = [*omegas, *poles, math.sqrt(abs(loop.beta0) / M), abs(loop.beta1) / M,
-              math.sqrt((abs(loop.beta0) + sum(ks)) / M)]
+              math.sqrt((abs(loop.beta0) + sum(map(abs, ks))) / M)]
     scales = [s for s in scales if math.isfinite(s) and s > 0]
     w0 = math.sqrt(min(scales) * max(scales)) if scales else 1.0
     factors = [np.array([(w / w0) ** 2, 0.0, 1.0]) for w in omegas]   # ζ² + r_k²
