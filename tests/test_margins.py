@@ -42,7 +42,7 @@ from vdva_design import margins
 from vdva_design.checks import Margins, check_design
 from vdva_design.config import AXES, Absorber, paper_design
 from vdva_design.lti import axis_statespace, characteristic_coefficients, loop_matrices
-from vdva_design.margins import loop_margins, loop_polynomials
+from vdva_design.margins import LoopPolynomials, loop_margins, loop_polynomials, polynomial_margins
 from vdva_design.tuning import tune
 
 PAPER = paper_design()
@@ -266,6 +266,34 @@ def test_absorber_poles_are_not_crossings():
         assert np.all(np.abs(lp(o * (1 + np.array([-1e-9, 1e-9])))) > 1e6)
     m = loop_margins(design, "theta")
     assert m.phase_crossovers == () and math.isinf(m.gain_margin)
+
+
+@pytest.mark.parametrize("gain", [0.5, 2.0, 20.0])
+def test_genuine_phase_crossovers_give_the_gain_margins(gain):
+    """The gain-margin path, on a loop that has phase crossovers (axis loops have none):
+    L = 4K/((s + 1)⁴(s² + 4)), a pole pair at ±2j and ∠L = −180° at ω = 1 (gain margin
+    3/K), given as polynomials with an even D by multiplying through by (s − 1)⁴."""
+    s = ct.tf("s")
+    L = 4 * gain / ((s + 1) ** 4 * (s**2 + 4))
+    extra = np.poly([1.0, 1.0, 1.0, 1.0])                       # (s − 1)⁴
+    num = np.polymul(np.asarray(L.num[0][0], float), extra)[::-1]
+    den = np.polymul(np.asarray(L.den[0][0], float), extra)[::-1]
+    lp = LoopPolynomials(num=np.concatenate([num, np.zeros(len(den) - len(num))]), den=den,
+                         scale=1.0, omegas=(2.0,), features=(1.0, 2.0, gain))
+    m = polynomial_margins(lp)
+    assert m.phase_crossovers == pytest.approx((1.0,), rel=1e-12)
+    assert (m.gain_margin if gain < 3 else m.gain_margin_lower) == pytest.approx(3 / gain)
+    gm, pm, sm, w180, wc, _ws = ct.stability_margins(L, returnall=True)
+    keep = [(g, w) for g, w in zip(gm, w180, strict=True) if w > 0 and abs(w - 2.0) > 1e-6]
+    assert keep                                                 # the path is exercised
+    np.testing.assert_allclose(m.phase_crossovers, sorted(w for _g, w in keep), rtol=1e-8)
+    gms = [g for g, _w in keep]
+    assert m.gain_margin == pytest.approx(min((g for g in gms if g > 1), default=math.inf))
+    assert m.gain_margin_lower == pytest.approx(max((g for g in gms if g < 1), default=0.0))
+    if np.size(pm):
+        assert m.phase_margin == pytest.approx(float(np.min(pm)), abs=1e-6)
+    np.testing.assert_allclose(m.crossovers, np.sort(wc), rtol=1e-8)
+    assert m.stability_margin == pytest.approx(min(float(np.min(sm)), 1.0), abs=1e-6)
 
 
 def test_margins_importable_from_checks():

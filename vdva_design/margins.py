@@ -59,7 +59,7 @@ from scipy.optimize import brentq, minimize_scalar
 from .config import Design
 from .lti import loop_matrices
 
-__all__ = ["LoopPolynomials", "Margins", "loop_margins", "loop_polynomials"]
+__all__ = ["LoopPolynomials", "Margins", "loop_margins", "loop_polynomials", "polynomial_margins"]
 
 #: Relative half-widths of the grid refinement around each feature frequency.
 _REFINE = np.geomspace(1e-10, 0.5, 160)
@@ -213,7 +213,25 @@ def loop_margins(design: Design, axis: str) -> Margins:
     -------
     Margins
     """
-    lp = loop_polynomials(design, axis)
+    return polynomial_margins(loop_polynomials(design, axis))
+
+
+def polynomial_margins(lp: LoopPolynomials) -> Margins:
+    """The margins of any strictly proper loop N(jω)/D(jω) with D even (real on the jω axis).
+
+    The method of :func:`loop_margins`, for loops given directly as
+    :class:`LoopPolynomials` (e.g. a test loop with genuine phase crossovers).
+
+    Parameters
+    ----------
+    lp : LoopPolynomials
+
+    Returns
+    -------
+    Margins
+    """
+    if np.any(lp.den[1::2]):
+        raise ValueError("D must be even: its odd coefficients must vanish")
     w = _grid(lp)
     re, im, d = lp.parts(w)
     mag_n = np.hypot(re, im)
@@ -284,8 +302,9 @@ def _roots(fn, w: np.ndarray, vals: np.ndarray) -> list[float]:
     for i in np.flatnonzero(s[:-1] * s[1:] < 0):
         a, b = float(w[i]), float(w[i + 1])
         out.append(float(brentq(fn, a, b, xtol=1e-15 * b, rtol=4 * np.finfo(float).eps)))
-    for i in np.flatnonzero(s == 0):                   # a grid point on a root
-        out.append(float(w[i]))
+    for i in np.flatnonzero(s[1:-1] == 0) + 1:         # a grid point on an isolated root
+        if s[i - 1] * s[i + 1] < 0:
+            out.append(float(w[i]))
     return sorted(set(out))
 
 
