@@ -47,6 +47,10 @@ def test_paper_method_reproduces_eq22_and_section4():
         assert ab.omega == omega[axis] and ab.mass == M / 2
         assert ab.stiffness == pytest.approx(M / 2 * omega[axis] ** 2, rel=1e-15)
     assert res.design == PAPER.with_axes(PAPER.axes, tuning="paper")
+    # a config's own absorber masses are kept: "paper" chooses nothing
+    own = PAPER.with_axes({**PAPER.axes, "x": replace(PAPER.axes["x"], absorbers=(
+        replace(PAPER.axes["x"].absorbers[0], mass=0.6),))})
+    assert tune(own, "paper").design.axes["x"].absorbers[0].mass == 0.6
 
 
 # --------------------------------------------------------------------------- reachable set

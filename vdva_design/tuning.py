@@ -5,8 +5,9 @@ free parameters of an axis are θ = (β0, β1, k_a,1 … k_a,N) with m_a,k = k_a
 The closed-loop polynomial is affine in θ (:mod:`vdva_design.reachable`), so
 
 ``paper``
-    Eq. 22 and Section 4: β0 = ω_n², β1 = 2ζω_n as the design gives them (raw, not
-    scaled by M), m_a = M/2 (m/2 on x, y, z; J/2 on φ, θ, ψ), k_a = m_a Ω².
+    The gains and absorbers as the config gives them: Eq. 22's β0 = ω_n², β1 = 2ζω_n
+    (raw, not scaled by M) and, in the paper's presets, m_a = M/2 (m/2 on x, y, z; J/2
+    on φ, θ, ψ), k_a = m_a Ω².
 ``place``
     Poles (or a spec ω_n, ζ) → θ by linear least squares on the coefficients. The
     reachable set is the affine subspace whose odd part is a multiple of s·Q(s)
@@ -70,7 +71,7 @@ from .cascade import (
 )
 from .ceiling import CeilingProof, decay_ceiling, prove_decay_ceiling
 from .checks import sampled_radius
-from .config import ANGLE_AXES, AXES, POSITION_AXES, Absorber, AxisLoop, Design, validate_design
+from .config import ANGLE_AXES, AXES, POSITION_AXES, AxisLoop, Design, validate_design
 from .effort import peak_effort
 from .reachable import CoefficientMap, coefficient_map
 from .search import decay_floor, maximise_decay, nearest_reachable
@@ -345,13 +346,16 @@ def _sorted(poles) -> np.ndarray:
 
 
 def _paper_axis(design: Design, axis: str) -> AxisTuning:
-    """Eq. 22 gains as given; m_a = M/2 (Section 4.1), k_a = m_a Ω² (Eq. 6)."""
+    """The gains and absorbers as the design gives them (Eq. 22 and m_a = M/2 in the presets).
+
+    ``paper`` chooses nothing: a config's own β0, β1 and m_a are kept, so every command
+    flies exactly what the config says (the paper's presets carry m_a = M/2, Section 4.1).
+    """
     loop = design.axes[axis]
     M = design.vehicle.axis_inertia(axis)
-    absorbers = tuple(Absorber(omega=a.omega, mass=M / 2.0) for a in loop.absorbers)
-    new = replace(loop, absorbers=absorbers)
-    return _summary(design, axis, new, coefficient_map(design, axis), method="paper",
-                    note="Eq. 22 gains, m_a = M/2")
+    halves = all(math.isclose(a.mass, M / 2.0, rel_tol=1e-12) for a in loop.absorbers)
+    note = "gains as given" + (", m_a = M/2 (Section 4.1)" if loop.absorbers and halves else "")
+    return _summary(design, axis, loop, coefficient_map(design, axis), method="paper", note=note)
 
 
 def _place_axis(design: Design, axis: str, request) -> AxisTuning:
