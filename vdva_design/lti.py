@@ -103,17 +103,21 @@ def _transfer_function(axis: str, n: int):
 
 
 def open_loop_transfer(design: Design, axis: str) -> ct.TransferFunction:
-    """L(s) = C(s)·P(s), P = 1/(M s²): the loop broken at the plant input (for margins).
+    """L(s) = C(s)·P(s), P = 1/(M s²): the loop broken at the plant input.
 
-    C(s) is −V(s)/E(s) of the axis law with η eliminated: derived from the model as
-    1/G(s) − M s², since M s² E = V + F, V = −C E and E/F = G.
+    C(s) = β0 + β1 s + Σ_k k_a,k s²/(s² + Ω_k²) is the axis law of Eq. 14 with η
+    eliminated, built from the gains by products and sums: (β0 + β1 s)·Q(s) +
+    Σ_k k_a,k s² Q(s)/(s² + Ω_k²) over M s² Q(s), Q = Π (s² + Ω_k²). (Deriving it as
+    1/G − M s² from E/F cancels badly for N ≥ 3.) The margins themselves are
+    :func:`vdva_design.margins.loop_margins`, which works in a scaled variable.
     """
+    loop = design.axes[axis]
     M = design.vehicle.axis_inertia(axis)
-    G = axis_transfer(design, axis)
-    num = np.asarray(G.num[0][0], dtype=float)
-    den = np.asarray(G.den[0][0], dtype=float)
-    # C(s) = den/num − M s²  →  L = C/(M s²) = (den − M s² num) / (M s² num)
-    ms2 = np.array([M, 0.0, 0.0])
-    c_num = np.polysub(den, np.polymul(ms2, num))
-    c_num = np.trim_zeros(np.where(np.abs(c_num) < 1e-12 * np.max(np.abs(c_num)), 0.0, c_num), "f")
-    return ct.tf(c_num, np.polymul(ms2, num), name=f"{axis}_L")
+    factors = [np.array([1.0, 0.0, float(a.omega) ** 2]) for a in loop.absorbers]
+    Q = functools.reduce(np.polymul, factors, np.array([1.0]))
+    num = np.polymul([loop.beta1, loop.beta0], Q)
+    for k, ab in enumerate(loop.absorbers):
+        others = functools.reduce(np.polymul, [f for j, f in enumerate(factors) if j != k],
+                                  np.array([1.0]))
+        num = np.polyadd(num, float(ab.stiffness) * np.polymul([1.0, 0.0, 0.0], others))
+    return ct.tf(num, np.polymul([M, 0.0, 0.0], Q), name=f"{axis}_L")
