@@ -75,3 +75,56 @@ def test_non_numbers_rejected(value):
 def test_unknown_tuning_method_rejected():
     with pytest.raises(ConfigError, match=r"tuning\.method: unknown method 'fastest'"):
         design_from_dict({"tuning": {"method": "fastest"}})
+
+
+@pytest.mark.parametrize(("table", "field", "text"), [
+    ({"vehicle": {"mass": 1e308}}, "vehicle.mass", "0.001..10000 kg"),
+    ({"vehicle": {"inertia": [1e-300, 0.01, 0.02]}}, "vehicle.inertia.Jx", "kg·m²"),
+    ({"vehicle": {"arm_length": 1e5}}, "vehicle.arm_length", "0.001..100 m"),
+    ({"vehicle": {"g": 1e308}}, "vehicle.g", "m/s²"),
+    ({"vehicle": {"rotor_inertia": 1.0}}, "vehicle.rotor_inertia", "J_z"),
+    ({"vehicle": {"rotor_speed": -1e9}}, "vehicle.rotor_speed", "rad/s"),
+    ({"vehicle": {"max_rotor_force": 1.0}}, "vehicle.max_rotor_force", "m·g"),
+    ({"controller": {"rate": 1e9}}, "controller.rate", "1..1e+06 Hz"),
+    ({"controller": {"max_thrust": 5.0}}, "controller.max_thrust", "must exceed the weight m·g"),
+    ({"controller": {"max_torque": [1e308, 1.0, 1.0]}}, "controller.max_torque.phi", "N·m"),
+    ({"controller": {"tilt_limit": 1.5707}}, "controller.tilt_limit", "rad"),
+    ({"controller": {"filter_zeta": 1e-300}}, "controller.filter_zeta", "0.01..100"),
+    ({"axes": {"x": {"beta0": 1e308, "beta1": 1.0}}}, "axes.x.beta0", "√(β0/M)"),
+    ({"axes": {"x": {"beta0": 25.0, "beta1": 1e-300}}}, "axes.x.beta1", "β1/M"),
+    ({"axes": {"phi": {"beta0": 900.0, "beta1": 1e5}}}, "axes.phi.beta1", "β1/J"),
+    ({"axes": {"x": {"omega_n": 1e308, "zeta": 0.1}}}, "axes.x.omega_n", "rad/s"),
+    ({"axes": {"x": {"beta0": 25.0, "beta1": 1.0, "absorbers": [{"omega": 5.0, "mass": 1e9}]}}},
+     "axes.x.absorbers[0].mass", "× M"),
+    ({"axes": {"x": {"beta0": 25.0, "beta1": 1.0, "absorbers": [{"omega": 1e-300, "mass": 1.0}]}}},
+     "axes.x.absorbers[0].omega", "rad/s"),
+    ({"axes": {"x": {"beta0": 25.0, "beta1": 1.0,
+                     "absorbers": [{"omega": 5.0, "mass": 0.5}, {"omega": 5.000001, "mass": 0.5}]}}},
+     "axes.x.absorbers[1].omega", "distinct"),
+    ({"axes": {"x": {"beta0": 25.0, "beta1": 1.0,
+                     "absorbers": [{"omega": 1.0 + k, "mass": 0.5} for k in range(7)]}}},
+     "axes.x.absorbers", "at most 6"),
+    ({"vehicle": {"mass": 5.0}}, "controller.max_thrust", "49.05 N"),
+])
+def test_magnitudes_rejected_with_range_and_unit(table, field, text):
+    with pytest.raises(ConfigError) as err:
+        design_from_dict(table)
+    assert err.value.field == field and text in err.value.message, str(err.value)
+
+
+def test_light_and_heavy_vehicles_are_valid():
+    small = design_from_dict({"vehicle": {"mass": 0.025, "inertia": [1.4e-5, 1.4e-5, 2.2e-5]},
+                              "controller": {"max_thrust": 0.6},
+                              "tuning": {"method": "optimal"},
+                              "axes": {a: {"absorbers": [{"omega": 5.0}]} for a in AXES}})
+    assert small.vehicle.mass == 0.025
+    heavy = design_from_dict({"vehicle": {"mass": 8.0, "inertia": [0.3, 0.3, 0.5]},
+                              "controller": {"max_thrust": 160.0}})
+    assert heavy.vehicle.mass == 8.0
+
+
+def test_placeholder_gain_out_of_range_says_so():
+    with pytest.raises(ConfigError) as err:
+        design_from_dict({"vehicle": {"inertia": [1e-8, 1e-8, 2e-8]}, "controller": {"rate": 100.0}})
+    assert err.value.field.startswith("axes.phi.") and "this config does not set it" in \
+        err.value.message and "[axes.phi]" in err.value.message

@@ -294,7 +294,7 @@ FREQUENCY_MIN = 1e-3                     # rad/s: slowest meaningful loop or abs
 LOOP_FREQUENCY_FACTOR = 10.0             # loop frequencies ≤ this × the sampling frequency 2π·rate
 FILTER_ZETA_RANGE = (1e-2, 100.0)
 TILT_RANGE = (1e-2, 1.5)                 # rad
-ABSORBER_MASS_RATIO = (1e-6, 1e6)        # m_a / M
+ABSORBER_MASS_RATIO = (1e-12, 1e6)       # m_a / M (the tuner may make an absorber vanish)
 ABSORBER_SEPARATION = 1e-3               # smallest relative gap between two Ω of one axis
 MAX_ABSORBERS = 6                        # per axis
 
@@ -368,7 +368,7 @@ def validate_design(design: Design) -> Design:
     axes.A.absorbers                  at most 6 per axis               symbolic proofs stay fast
     axes.A.absorbers[k].omega         1e-3 rad/s .. < π·rate           below Nyquist; distinct
                                                                        by ≥ 0.1 % on one axis
-    axes.A.absorbers[k].mass          1e-6·M .. 1e6·M, and             (LaSalle needs distinct Ω)
+    axes.A.absorbers[k].mass          1e-12·M .. 1e6·M, and            (LaSalle needs distinct Ω)
                                       √(k_a/M) ≤ 10·ω_s, k_a = m_a·Ω²
     ================================  ===============================  ==========================
 
@@ -475,7 +475,7 @@ def _validate_axis(axis: str, loop: AxisLoop, M: float, nyquist: float, omega_ma
         mass = _check_number(f"{where}.mass", ab.mass, unit="kg" if position else "kg·m²")
         if not lo <= mass <= hi:
             raise ConfigError(f"{where}.mass", f"must be in {lo:.4g}..{hi:.4g} "
-                              f"{'kg' if position else 'kg·m²'} (1e-6..1e6 × {sym} = {M:g}), "
+                              f"{'kg' if position else 'kg·m²'} (1e-12..1e6 × {sym} = {M:g}), "
                               f"got {mass:g}")
         ka_frequency = omega * math.sqrt(mass / M)
         if ka_frequency > omega_max:
@@ -575,8 +575,11 @@ def _axis_from_dict(axis: str, data: dict, *, placeholder: AxisLoop, M: float, m
             if key not in data:
                 raise ConfigError(f"{where}.{key}", "is required with " +
                                   ("zeta" if key == "omega_n" else "omega_n"))
-        omega_n = _check_number(f"{where}.omega_n", data["omega_n"], unit="rad/s")
-        zeta = _check_number(f"{where}.zeta", data["zeta"])
+        # Eq. 22 is raw (β0 = ω_n², not M·ω_n²): the ranges only keep the squares finite;
+        # validate_design bounds the loop frequencies √(β0/M), β1/M.
+        omega_n = _check_number(f"{where}.omega_n", data["omega_n"], high=1e8, high_strict=False,
+                                unit="rad/s")
+        zeta = _check_number(f"{where}.zeta", data["zeta"], high=1e3, high_strict=False)
         return AxisLoop.from_natural(omega_n, zeta, absorbers)
     if not has_beta and chosen:
         placeholders.update({f"{where}.beta0", f"{where}.beta1"})
@@ -603,9 +606,12 @@ def design_from_dict(data: Mapping[str, Any], *, base: Design | None = None) -> 
 
     When ``[tuning] method`` is ``"place"`` or ``"optimal"`` the tuner chooses β0,
     β1 and every absorber mass, so an ``[axes.NAME]`` table may give only
-    ``absorbers = [{omega = …}, …]``: the design then holds ``base``'s gains and
-    m_a = M/2 as placeholders, which the tuner overwrites. With ``"paper"``
-    (the default) they are required.
+    ``absorbers = [{omega = …}, …]``: the design then holds placeholders, which
+    the tuner overwrites: ``base``'s gains scaled by M/M_base (the same loop
+    frequencies β0/M, β1/M on this vehicle; ``base``'s gains themselves on the
+    paper's vehicle) and m_a = M/2. Axes not given at all get ``base``'s loop,
+    scaled likewise. With ``"paper"`` (the default) gains and masses are
+    required, and axes not given keep ``base``'s gains as they are (Eq. 22).
 
     Examples
     --------
@@ -638,12 +644,16 @@ def design_from_dict(data: Mapping[str, Any], *, base: Design | None = None) -> 
     placeholders: set[str] = set()
     axes = {}
     for a in AXES:
+        M = _axis_inertia_or_nan(vehicle, a)
+        placeholder = base.axes[a]
+        if method in ("place", "optimal"):
+            # the tuner overwrites these: keep base's loop frequencies on this vehicle
+            placeholder = _scaled(placeholder, M / base.vehicle.axis_inertia(a))
         if a in axes_raw:
-            axes[a] = _axis_from_dict(a, _table(axes_raw[a], f"axes.{a}"), placeholder=base.axes[a],
-                                      M=_axis_inertia_or_nan(vehicle, a), method=method,
-                                      placeholders=placeholders)
+            axes[a] = _axis_from_dict(a, _table(axes_raw[a], f"axes.{a}"), placeholder=placeholder,
+                                      M=M, method=method, placeholders=placeholders)
         else:
-            axes[a] = base.axes[a]
+            axes[a] = placeholder
             placeholders.add(f"axes.{a}")
     design = Design(name=name, vehicle=vehicle, axes=axes, controller=controller, tuning=method)
     try:
@@ -655,6 +665,12 @@ def design_from_dict(data: Mapping[str, Any], *, base: Design | None = None) -> 
         table = ".".join(exc.field.split(".")[:2]).split("[")[0]
         raise ConfigError(exc.field, f"{exc.message} (this config does not set it; the value "
                           f"is the {base.name!r} design's: set it in [{table}])") from None
+
+
+def _scaled(loop: AxisLoop, ratio: float) -> AxisLoop:
+    """``loop`` with β0, β1 and every m_a times ``ratio`` (same poles on M·ratio)."""
+    return AxisLoop(beta0=loop.beta0 * ratio, beta1=loop.beta1 * ratio,
+                    absorbers=tuple(replace(a, mass=a.mass * ratio) for a in loop.absorbers))
 
 
 def _axis_inertia_or_nan(vehicle: Vehicle, axis: str) -> float:
