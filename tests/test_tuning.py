@@ -253,19 +253,24 @@ def test_optimal_damping_and_effort_bounds():
     assert res.axes["x"].certified           # ζ = 1 at the ceiling: the floor does not bind
 
 
-def test_optimal_two_absorbers_global_search():
+def test_optimal_two_absorbers_reach_the_proved_ceiling():
     two = _with(PAPER, x=AxisLoop(25.0, 1.0, (Absorber(5.0, 0.49), Absorber(8.0, 0.49))))
     res = tune(two, "optimal", starts=4)
     x = res.axes["x"]
-    assert x.ceiling is None and not x.certified and x.starts >= 4
+    # Ω2/Ω1 = 1.6 ≤ 3: the ceiling √3(Ω2 − Ω1)/2, reached by the triple pole pair (ceiling2)
+    assert x.ceiling == pytest.approx(math.sqrt(3) / 2 * 3.0, rel=1e-12) and x.certified
+    assert x.decay_rate == pytest.approx(x.ceiling, rel=1e-2)
     paper_decay = check_design(two).axes["x"].decay_rate
     assert x.decay_rate > 10 * paper_decay
-    # the same optimum from a different seed and more starts: a global, not a local, answer
-    again = tune(two, "optimal", starts=4, seed=5).axes["x"]
-    assert x.decay_rate == pytest.approx(again.decay_rate, rel=1e-5)
-    assert x.decay_rate == pytest.approx(2.598, abs=1e-3)
-    assert x.decay_rate < 5.0            # below the smallest Ω, as for N = 1
     assert check_design(res.design).passed
+    # with β1 capped below the ceiling design's, the global search answers, under the ceiling
+    capped = tune(two, "optimal", bounds={"x": {"beta1_max": 0.5 * x.loop.beta1}}, starts=4)
+    cx = capped.axes["x"]
+    assert "beta1_max" in cx.binding and not cx.certified and cx.starts >= 4
+    assert 0.3 * x.ceiling < cx.decay_rate <= x.ceiling * (1 + 1e-9)
+    again = tune(two, "optimal", bounds={"x": {"beta1_max": 0.5 * x.loop.beta1}}, starts=4,
+                 seed=5).axes["x"]
+    assert again.decay_rate == pytest.approx(cx.decay_rate, rel=1e-3)   # a global answer
     # better than the best of 2000 seeded random gain sets
     rng = np.random.default_rng(7)
     cmap = coefficient_map(two, "x")

@@ -31,10 +31,9 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
-from .config import Design
 from .reachable import symbolic_coefficient_map
 
-__all__ = ["CeilingProof", "ProofStep", "decay_ceiling", "prove_decay_ceiling"]
+__all__ = ["CeilingProof", "ProofStep", "prove_decay_ceiling"]
 
 
 @dataclass(frozen=True)
@@ -138,15 +137,3 @@ def prove_decay_ceiling(axis: str = "x") -> CeilingProof:
     else:
         steps.append(ProofStep("(s + Ω)⁴ is reachable", sp.Integer(0), False))
     return CeilingProof(axis=axis, steps=steps, gains=gains)
-
-
-def decay_ceiling(design: Design, axis: str) -> float | None:
-    """The proved ceiling on the slowest decay rate of ``axis`` (1/s), or None.
-
-    For one absorber it is Ω (:func:`prove_decay_ceiling`); for N = 0 the PD loop
-    has no ceiling, and for N ≥ 2 none is proved here (the tuner searches globally).
-    """
-    absorbers = design.axes[axis].absorbers
-    if len(absorbers) == 1:
-        return float(absorbers[0].omega)
-    return None

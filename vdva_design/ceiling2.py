@@ -51,11 +51,11 @@ import numpy as np
 import sympy as sp
 from scipy.optimize import brentq
 
-from .ceiling import ProofStep
-from .config import ConfigError
+from .ceiling import ProofStep, prove_decay_ceiling
+from .config import ConfigError, Design
 
-__all__ = ["CeilingN2", "TwoAbsorberProof", "prove_two_absorber_ceiling",
-           "two_absorber_ceiling"]
+__all__ = ["CeilingN2", "TwoAbsorberProof", "ceiling_proved", "decay_ceiling",
+           "prove_two_absorber_ceiling", "two_absorber_ceiling"]
 
 #: Frequency ratio Ω2/Ω1 up to which the triple pair is optimal.
 RATIO_TRIPLE_PAIR = 3.0
@@ -382,3 +382,29 @@ def prove_two_absorber_ceiling() -> TwoAbsorberProof:
     steps.append(ProofStep("r = 2 + √5: tan²(π/5) = 5 − 2√5, tan²(2π/5) = 5 + 2√5, ratio (2 + √5)²",
                            sp.expand(ratio_sq), _zero(ratio_sq) and tan_sq))
     return TwoAbsorberProof(steps=steps)
+
+
+def decay_ceiling(design: Design, axis: str) -> float | None:
+    """The proved ceiling on the slowest decay rate of ``axis`` (1/s), or None.
+
+    N = 1: Ω (:func:`vdva_design.ceiling.prove_decay_ceiling`); N = 2:
+    :func:`two_absorber_ceiling` (the sup, attained or not); N = 0 has no ceiling (the
+    PD decay rate β1/(2M) grows without bound) and N ≥ 3 none is proved here (the tuner
+    searches globally).
+    """
+    absorbers = design.axes[axis].absorbers
+    if len(absorbers) == 1:
+        return float(absorbers[0].omega)
+    if len(absorbers) == 2:
+        return two_absorber_ceiling(absorbers[0].omega, absorbers[1].omega).value
+    return None
+
+
+def ceiling_proved(design: Design, axis: str) -> bool | None:
+    """Whether the SymPy proof behind :func:`decay_ceiling` of ``axis`` holds (None: no ceiling)."""
+    n = len(design.axes[axis].absorbers)
+    if n == 1:
+        return prove_decay_ceiling(axis).holds
+    if n == 2:
+        return prove_two_absorber_ceiling().holds
+    return None

@@ -3,8 +3,9 @@
 Per axis (the linear error loop M ë = v + f of Eq. 14, polynomial Eq. 17):
 
 * closed-loop poles (eigenvalues of the loop's state matrix), their damping
-  ratios and the slowest decay rate, against the ceiling (Ω for N = 1, proved by
-  :func:`vdva_design.ceiling.prove_decay_ceiling` on the axis' own polynomial);
+  ratios and the slowest decay rate, against the proved ceiling (Ω for N = 1,
+  :func:`vdva_design.ceiling.prove_decay_ceiling` on the axis' own polynomial; N = 2,
+  :func:`vdva_design.ceiling2.two_absorber_ceiling`);
 * the Hurwitz verdict twice (:mod:`vdva_design.verdicts`): from the symbolic
   Routh–Hurwitz determinants of the model's characteristic polynomial evaluated in
   exact rationals, and from the numeric poles — they must agree;
@@ -44,7 +45,7 @@ import numpy as np
 from scipy.linalg import expm
 from scipy.optimize import brentq
 
-from .ceiling import decay_ceiling, prove_decay_ceiling
+from .ceiling2 import ceiling_proved, decay_ceiling
 from .config import AXES, ConfigError, Design, design_from_dict, design_to_dict
 from .effort import peak_effort
 from .lti import axis_transfer, loop_matrices
@@ -275,7 +276,7 @@ def _check_axis(design: Design, axis: str, rejection_min_db: float) -> AxisCheck
     ceiling = decay_ceiling(design, axis)
     check = AxisCheck(
         axis=axis, poles=poles, decay_rate=decay, damping=damping, natural_frequencies=mags,
-        ceiling=ceiling, ceiling_proved=prove_decay_ceiling(axis).holds if ceiling else None,
+        ceiling=ceiling, ceiling_proved=ceiling_proved(design, axis),
         omegas=omegas, hurwitz_symbolic=symbolic,
         hurwitz_numeric=numeric,
         hurwitz_determinants=dets, margins=loop_margins(design, axis),

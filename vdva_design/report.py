@@ -192,7 +192,8 @@ def _verdict(inp: ReportInputs) -> list[str]:
         rej = ", ".join(f"{_db(d)} at {_g(w)}" for w, d in zip(c.omegas, c.rejection_db, strict=True)) or "—"
         band = ", ".join(f"{_g(hi - lo)} ({_g(lo, 4)}–{_g(hi, 4)})" for lo, hi in c.band_20db) or "—"
         gm = "∞" if math.isinf(m.gain_margin) else _g(m.gain_margin)
-        lines.append(f"| {_NAME[a]} | {_ok(stable)} | {_g(c.decay_rate)} | {_g(c.ceiling)} | {gm} | "
+        ceiling = "—" if c.ceiling is None else f"{_g(c.ceiling)} ({'proved' if c.ceiling_proved else 'computed'})"
+        lines.append(f"| {_NAME[a]} | {_ok(stable)} | {_g(c.decay_rate)} | {ceiling} | {gm} | "
                      f"{_g(m.phase_margin)}° | {_g(m.stability_margin)} | {rej} | {band} | "
                      f"{'stable' if c.sampled_stable else '**UNSTABLE**'} (ρ = {c.sampled_radius:.6f}) |")
     lines += ["", f"Sampled loop at {_g(chk.rate)} Hz: spectral radius ρ of the discrete loop (plant with "
@@ -202,6 +203,7 @@ def _verdict(inp: ReportInputs) -> list[str]:
               "$= \\min_\\omega|1 + L(j\\omega)|$. Rejection is $|G_{PD}(j\\Omega)|/|G(j\\Omega)|$ against "
               "the same gains without absorbers (an exact notch is infinite; beyond 200 dB the floating-point "
               "evaluation is at round-off, shown as ≥ 200)."]
+    lines += ["", *_ceiling_lines(chk)]
     fails = chk.failures() + [f"{p.title}" + (f" [{p.axis}]" if p.axis else "") + f": {p.reason}"
                               for p in inp.proofs.failures()]
     fails += [f"scenario {r.name}: {r.error}" for r in inp.runs if r.error]
@@ -434,3 +436,27 @@ def render_report(inp: ReportInputs) -> str:
              _simulation_section(inp), _errata_section(), _code_section(inp.code)]
     text = "\n\n".join("\n".join(p).strip() for p in parts if p)
     return "\n".join(line.rstrip() for line in text.split("\n")) + "\n"
+
+
+def _ceiling_lines(chk) -> list[str]:
+    """What the ceiling column rests on, per number of absorbers present."""
+    counts = {a: len(chk.axes[a].omegas) for a in AXES}
+    out = ["Ceiling: the largest slowest decay rate any gains reach with the absorber frequencies "
+           "fixed. One absorber: Ω, reached by the quadruple pole at −Ω (proved by SymPy on the axis' "
+           "own polynomial)."]
+    two = [a for a in AXES if counts[a] == 2]
+    if two:
+        out[0] += (" Two absorbers at Ω1 < Ω2: √3(Ω2 − Ω1)/2 for Ω2/Ω1 ≤ 3 (a triple pole pair), else "
+                   "the root of H(α) = 2π (Hermite–Biehler phase counting; attained up to Ω2/Ω1 = 2 + √5, "
+                   "a supremum beyond) — proved step by step with SymPy:")
+        for a in two:
+            c = chk.axes[a]
+            w1, w2 = sorted(c.omegas)
+            out.append(f"- {_NAME[a]}: Ω = {_g(w1)}, {_g(w2)} rad/s → ceiling {_g(c.ceiling)} 1/s "
+                       f"({'proved' if c.ceiling_proved else 'computed'}); the design decays at "
+                       f"{_g(c.decay_rate)} 1/s ({_g(100 * c.decay_rate / c.ceiling, 3)} % of it).")
+        out.insert(1, "")
+    if any(n >= 3 for n in counts.values()):
+        out.append("")
+        out.append("Three or more absorbers: no ceiling is proved; the tuner searches globally.")
+    return out

@@ -69,7 +69,7 @@ from .cascade import (
     position_bandwidth,
     position_pole_max,
 )
-from .ceiling import CeilingProof, decay_ceiling, prove_decay_ceiling
+from .ceiling2 import decay_ceiling, two_absorber_ceiling
 from .checks import sampled_radius
 from .config import ANGLE_AXES, AXES, POSITION_AXES, AxisLoop, Design, validate_design
 from .effort import peak_effort
@@ -89,12 +89,9 @@ __all__ = [
     "METHODS",
     "AxisBounds",
     "AxisTuning",
-    "CeilingProof",
     "TuningResult",
-    "decay_ceiling",
     "default_bounds",
     "pole_summary",
-    "prove_decay_ceiling",
     "spec_poles",
     "tune",
     "tuning_options",
@@ -470,6 +467,17 @@ def _optimal_axis(design: Design, axis: str, bounds: AxisBounds, weight: float,
                                  f"Ω = {w:g} rad/s puts a pole at |s| ≥ Ω, above the "
                                  f"{pole_max:.4g} rad/s the attitude loops allow (ω_att/"
                                  f"{SEPARATION_MIN:g}); lower Ω or speed up the attitude loops")
+    if cmap.n == 2:
+        # The proved N = 2 ceiling (ceiling2): its design when the sup is attained and
+        # the bounds admit it; otherwise the search below, measured against the ceiling.
+        best = two_absorber_ceiling(*cmap.omegas)
+        loop = cmap.loop_of(best.theta(M))
+        if not _violations(design, axis, loop, cmap, bounds, pole_max=pole_max):
+            reached = ("reached" if best.attained else
+                       f"approached to {100 * best.rel_gap:.2g} % (a supremum, not attained)")
+            return _summary(design, axis, loop, cmap, certified=best.proved and best.attained,
+                            **common, note=f"decay-rate ceiling {best.value:.6g} 1/s {reached} "
+                                           f"({best.method}); bounds do not bind")
     found = maximise_decay(design, axis, cmap, beta0_min=bounds.beta0_min,
                            beta1_max=bounds.beta1_max, effort_max=bounds.effort_max,
                            damping_min=bounds.damping_min, pole_max=pole_max,
