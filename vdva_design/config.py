@@ -34,6 +34,8 @@ import tomli_w
 __all__ = [
     "ANGLE_AXES",
     "AXES",
+    "FREQUENCY_MAX",
+    "FREQUENCY_MIN",
     "POSITION_AXES",
     "PRESETS",
     "TUNING_METHODS",
@@ -46,6 +48,7 @@ __all__ = [
     "design_from_dict",
     "design_to_dict",
     "design_to_toml",
+    "frequency_limits",
     "load_config",
     "load_design",
     "paper_design",
@@ -291,12 +294,28 @@ FORCE_MAX = 1e7                          # N
 TORQUE_RANGE = (1e-9, 1e6)               # N·m
 RATE_RANGE = (1.0, 1e6)                  # Hz
 FREQUENCY_MIN = 1e-3                     # rad/s: slowest meaningful loop or absorber frequency
+FREQUENCY_MAX = 1e5                      # rad/s (16 kHz): fastest loop, absorber or filter frequency
 LOOP_FREQUENCY_FACTOR = 10.0             # loop frequencies ≤ this × the sampling frequency 2π·rate
 FILTER_ZETA_RANGE = (1e-2, 100.0)
 TILT_RANGE = (1e-2, 1.5)                 # rad
 ABSORBER_MASS_RATIO = (1e-12, 1e6)       # m_a / M (the tuner may make an absorber vanish)
 ABSORBER_SEPARATION = 1e-3               # smallest relative gap between two Ω of one axis
 MAX_ABSORBERS = 6                        # per axis
+
+
+def frequency_limits(rate: float) -> tuple[float, float]:
+    """(largest loop frequency, bound on absorber and filter frequencies), rad/s, at ``rate`` Hz.
+
+    Loop frequencies (√(β0/M), β1/M, √(k_a/M)) may reach ten times the sampling
+    frequency 2π·rate (the checks then flag the sampled loop); absorber and filter
+    frequencies must stay below Nyquist, π·rate. Both are capped at
+    :data:`FREQUENCY_MAX`.
+
+    >>> [round(w, 1) for w in frequency_limits(1000.0)]
+    [62831.9, 3141.6]
+    """
+    return (min(LOOP_FREQUENCY_FACTOR * 2.0 * math.pi * rate, FREQUENCY_MAX),
+            min(math.pi * rate, FREQUENCY_MAX))
 
 
 def _check_number(name: str, value: Any, *, low: float | None = 0.0, strict: bool = True,
@@ -358,22 +377,24 @@ def validate_design(design: Design) -> Design:
     controller.rate                   1 .. 1e6 Hz
     controller.precision              "float" or "double"
     controller.attitude_reference     "filter" or "none"
-    controller.filter_omega           1e-3 rad/s .. < π·rate           below Nyquist
+    controller.filter_omega           1e-3 rad/s .. < min(π·rate, 1e5)  below Nyquist
     controller.filter_zeta            1e-2 .. 100
     controller.tilt_limit             1e-2 .. 1.5 rad                  keeps cos φ cos θ ≥ 0.005
     controller.max_thrust             > m·g .. 1e7 N                   hover must be possible
     controller.max_torque (each)      1e-9 .. 1e6 N·m
-    axes.A.beta0                      √(β0/M) in 1e-3 .. 10·ω_s rad/s  loop frequencies a decade
-    axes.A.beta1                      β1/M in 1e-3 .. 10·ω_s rad/s     at most above sampling
+    axes.A.beta0                      √(β0/M) in 1e-3 .. ω_max rad/s   ω_max = min(10·ω_s, 1e5):
+    axes.A.beta1                      β1/M in 1e-3 .. ω_max rad/s      a decade above sampling
     axes.A.absorbers                  at most 6 per axis               symbolic proofs stay fast
-    axes.A.absorbers[k].omega         1e-3 rad/s .. < π·rate           below Nyquist; distinct
+    axes.A.absorbers[k].omega         1e-3 .. < min(π·rate, 1e5) rad/s below Nyquist; distinct
                                                                        by ≥ 0.1 % on one axis
     axes.A.absorbers[k].mass          1e-12·M .. 1e6·M, and            (LaSalle needs distinct Ω)
-                                      √(k_a/M) ≤ 10·ω_s, k_a = m_a·Ω²
+                                      √(k_a/M) ≤ ω_max, k_a = m_a·Ω²
     ================================  ===============================  ==========================
 
-    With 10·ω_s ≤ 6.3e7 rad/s every product the later stages form (M·ω², β0·Ω²,
-    the coefficients of Eq. 17 with six absorbers) stays far from overflow.
+    With every frequency ≤ 1e5 rad/s every product the later stages form (M·ω²,
+    β0·Ω², the coefficients of Eq. 17 with six absorbers) stays far from
+    overflow, and the time grids of the effort estimate (steps ∝ fastest/slowest
+    frequency) stay affordable.
 
     Returns
     -------
@@ -417,8 +438,7 @@ def validate_design(design: Design) -> Design:
     if c.attitude_reference not in ("filter", "none"):
         raise ConfigError("controller.attitude_reference",
                           f"must be 'filter' or 'none', got {c.attitude_reference!r}")
-    nyquist = math.pi * rate
-    omega_max = LOOP_FREQUENCY_FACTOR * 2.0 * math.pi * rate
+    omega_max, nyquist = frequency_limits(rate)
     _check_number("controller.filter_omega", c.filter_omega, low=FREQUENCY_MIN, strict=False,
                   high=nyquist, unit="rad/s")
     _check_range("controller.filter_zeta", c.filter_zeta, FILTER_ZETA_RANGE)
@@ -441,7 +461,8 @@ def validate_design(design: Design) -> Design:
     extra = sorted(map(str, set(design.axes) - set(AXES)))
     if extra:
         raise ConfigError(f"axes.{extra[0]}", f"unknown axis; allowed: {', '.join(AXES)}")
-    band = f"up to {LOOP_FREQUENCY_FACTOR:g}× the sampling frequency 2π·{rate:g} Hz"
+    band = (f"up to {LOOP_FREQUENCY_FACTOR:g}× the sampling frequency 2π·{rate:g} Hz and "
+            f"{FREQUENCY_MAX:g} rad/s")
     for axis in AXES:
         _validate_axis(axis, design.axes[axis], design.vehicle.axis_inertia(axis),
                        nyquist, omega_max, band)

@@ -25,10 +25,10 @@ import numpy as np
 from .config import (
     AXES,
     FREQUENCY_MIN,
-    LOOP_FREQUENCY_FACTOR,
     MAX_ABSORBERS,
     ConfigError,
     Design,
+    frequency_limits,
     reject_unknown_keys,
 )
 
@@ -126,7 +126,8 @@ def tuning_options(table: Mapping | None) -> dict:
         zeta = 1.0
         separation = 1.0
 
-    Allowed values (M is the axis' m or J, ω_s = 2π·rate the sampling frequency):
+    Allowed values (M is the axis' m or J, ω_max = min(10·2π·rate, 1e5) rad/s as in
+    :func:`~vdva_design.config.frequency_limits`):
 
     ==============================  ==============================================
     option                          allowed
@@ -135,13 +136,13 @@ def tuning_options(table: Mapping | None) -> dict:
     damping_weight                  0 ≤ w < 1
     starts                          integer 1..256
     seed                            integer 0..2⁶³ − 1
-    bounds.beta0_min                √(β0_min/M) in 1e-3 .. 10·ω_s rad/s
-    bounds.beta1_max                β1_max/M in 1e-3 .. 10·ω_s rad/s
+    bounds.beta0_min                √(β0_min/M) in 1e-3 .. ω_max rad/s
+    bounds.beta1_max                β1_max/M in 1e-3 .. ω_max rad/s
     bounds.effort_max               1e-9 .. 1e9 N (N·m on angle axes)
     bounds.damping_min              0 < ζ_min ≤ 1
     place.A.poles                   2N + 2 poles, conjugate-closed,
-                                    −Re p ≥ 1e-3 1/s, |p| < π·rate
-    place.A.omega_n                 1e-3 rad/s .. < π·rate
+                                    −Re p ≥ 1e-3 1/s, |p| < min(π·rate, 1e5)
+    place.A.omega_n                 1e-3 rad/s .. < min(π·rate, 1e5)
     place.A.zeta                    0.01 .. 100
     place.A.separation              1e-3 .. 1e3, every pole below π·rate
     ==============================  ==============================================
@@ -300,7 +301,7 @@ def _bound(key: str, value, where: str, design: Design | None = None,
     if design is None or key == "damping_min":
         return value
     M = design.vehicle.axis_inertia(axis)
-    omega_max = LOOP_FREQUENCY_FACTOR * 2.0 * math.pi * design.controller.rate
+    omega_max, _ = frequency_limits(design.controller.rate)
     omega, what = ((math.sqrt(value / M), "√(beta0_min/M)") if key == "beta0_min"
                    else (value / M, "beta1_max/M"))
     if not FREQUENCY_MIN <= omega <= omega_max:
@@ -316,7 +317,7 @@ def validate_requests(design: Design, poles: Mapping, spec: Mapping) -> dict[str
     Axes with neither poles nor a spec get (Ω_1, ζ = 1), or ω_n = √(β0/M)
     without absorbers.
     """
-    nyquist = math.pi * design.controller.rate
+    _, nyquist = frequency_limits(design.controller.rate)   # π·rate, at most 1e5 rad/s
     for what, req in (("poles", poles), ("spec", spec)):
         if not isinstance(req, Mapping):
             raise ConfigError(f"tuning.place ({what})", "must be a mapping axis → request")
@@ -343,7 +344,8 @@ def validate_requests(design: Design, poles: Mapping, spec: Mapping) -> dict[str
                                       f"place poles with −Re p ≥ {FREQUENCY_MIN:g} 1/s")
                 if abs(p) >= nyquist:
                     raise ConfigError(f"{where}.poles[{k}]", f"|{p:g}| = {abs(p):g} rad/s is at "
-                                      f"or above the controller's Nyquist frequency {nyquist:g} rad/s")
+                                      f"or above {nyquist:g} rad/s (the controller's Nyquist "
+                                      "frequency π·rate, at most 1e5 rad/s)")
             _check_conjugates(req, f"{where}.poles")
             out[axis] = (tuple(req), None)
         else:
