@@ -216,8 +216,14 @@ def test_optimal_at_a_slow_controller_rate():
     slow = replace(PAPER, controller=ControllerSettings(rate=40.0, filter_omega=100.0))
     res = tune(slow, "optimal", starts=2)
     assert res.axes["x"].certified                         # Ω = 5 rad/s: ΩT = 0.125, fine
-    psi = res.axes["psi"]                                  # Ω = 30 rad/s: held at ρ = 0.999
-    assert "sampled_stability" in psi.binding and psi.decay_rate < 30.0
+    psi = res.axes["psi"]                                  # Ω = 30 rad/s, ΩT = 0.75 rad
+    # β1/J = 2(a1 + a2) for the two factors, so α ≤ min a_i ≤ β1_max/(4J): the optimum is
+    # at that bound unless the sampled loop (ρ ≤ 0.999) binds first — either is a valid
+    # answer, and which one a given optimiser path hits is not the property under test
+    bound = psi.bounds.beta1_max / (4 * slow.vehicle.inertia[2])
+    assert psi.decay_rate <= bound * (1 + 1e-9) and psi.decay_rate < 30.0
+    assert psi.decay_rate >= 0.99 * bound or "sampled_stability" in psi.binding
+    assert set(psi.binding) & {"beta1_max", "sampled_stability"}
     check = check_design(res.design)
     assert check.axes["psi"].sampled_stable and check.axes["x"].sampled_stable
     # Ω = 100 rad/s at 40 Hz (ΩT = 2.5 rad): nothing stable found, and the note says so
