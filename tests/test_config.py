@@ -102,8 +102,8 @@ def test_unknown_tuning_method_rejected():
                      "absorbers": [{"omega": 5.0, "mass": 0.5}, {"omega": 5.000001, "mass": 0.5}]}}},
      "axes.x.absorbers[1].omega", "distinct"),
     ({"axes": {"x": {"beta0": 25.0, "beta1": 1.0,
-                     "absorbers": [{"omega": 1.0 + k, "mass": 0.5} for k in range(7)]}}},
-     "axes.x.absorbers", "at most 6"),
+                     "absorbers": [{"omega": 1.0 + k, "mass": 0.5} for k in range(5)]}}},
+     "axes.x.absorbers", "at most 4"),
     ({"vehicle": {"mass": 5.0}}, "controller.max_thrust", "49.05 N"),
 ])
 def test_magnitudes_rejected_with_range_and_unit(table, field, text):

@@ -99,7 +99,7 @@ def _mutate(rng: random.Random, cfg: dict) -> None:
             ([] if isinstance(value, dict) else {}, 3.0, "table", [[1.0]], [{"a": 1}]))
     elif kind == "huge":
         axis = rng.choice(AXES)
-        n = rng.choice((7, 50, 1000))
+        n = rng.choice((5, 50, 1000))
         big = rng.choice((
             ("axes", axis, "absorbers", [{"omega": 1.0 + k, "mass": 0.1} for k in range(n)]),
             ("vehicle", "inertia", [0.01] * n),

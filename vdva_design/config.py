@@ -300,7 +300,7 @@ FILTER_ZETA_RANGE = (1e-2, 100.0)
 TILT_RANGE = (1e-2, 1.5)                 # rad
 ABSORBER_MASS_RATIO = (1e-12, 1e6)       # m_a / M (the tuner may make an absorber vanish)
 ABSORBER_SEPARATION = 1e-3               # smallest relative gap between two Ω of one axis
-MAX_ABSORBERS = 6                        # per axis
+MAX_ABSORBERS = 4                        # per axis (the symbolic loop of N = 6 takes minutes)
 
 
 def frequency_limits(rate: float) -> tuple[float, float]:
@@ -384,7 +384,7 @@ def validate_design(design: Design) -> Design:
     controller.max_torque (each)      1e-9 .. 1e6 N·m
     axes.A.beta0                      √(β0/M) in 1e-3 .. ω_max rad/s   ω_max = min(10·ω_s, 1e5):
     axes.A.beta1                      β1/M in 1e-3 .. ω_max rad/s      a decade above sampling
-    axes.A.absorbers                  at most 6 per axis               symbolic proofs stay fast
+    axes.A.absorbers                  at most 4 per axis               symbolic proofs stay fast
     axes.A.absorbers[k].omega         1e-3 .. < min(π·rate, 1e5) rad/s below Nyquist; distinct
                                                                        by ≥ 0.1 % on one axis
     axes.A.absorbers[k].mass          1e-12·M .. 1e6·M, and            (LaSalle needs distinct Ω)
@@ -392,7 +392,7 @@ def validate_design(design: Design) -> Design:
     ================================  ===============================  ==========================
 
     With every frequency ≤ 1e5 rad/s every product the later stages form (M·ω²,
-    β0·Ω², the coefficients of Eq. 17 with six absorbers) stays far from
+    β0·Ω², the coefficients of Eq. 17 with four absorbers) stays far from
     overflow, and the time grids of the effort estimate (steps ∝ fastest/slowest
     frequency) stay affordable.
 
