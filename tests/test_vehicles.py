@@ -1,0 +1,105 @@
+"""The vehicle-level tuner on four vehicles from 25 g to 5 kg (tests/vehicles/*.toml).
+
+Each config gives only the vehicle, the controller limits and the absorber frequencies
+(several axes, two absorbers on one axis, an attitude absorber below 50 rad/s); the
+``optimal`` method chooses every gain. The design must pass every check, keep the
+cascade's time-scale separation, and not depend on round-off: perturbing every input
+by 1e-12 (relative) gives the same design to 1e-6. The slow test runs ``vdva build``
+on each and reads the attenuation at every tuned frequency from ``metrics.json``.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from vdva_design.cascade import SEPARATION_MIN
+from vdva_design.checks import check_design
+from vdva_design.cli import main
+from vdva_design.config import AXES, Absorber, resolve_design
+from vdva_design.resolve import resolve
+
+VEHICLES = sorted(Path(__file__).with_name("vehicles").glob("*.toml"))
+NAMES = [p.stem for p in VEHICLES]
+
+
+@pytest.fixture(scope="module", params=VEHICLES, ids=NAMES)
+def resolved(request):
+    return resolve(str(request.param))
+
+
+def test_the_vehicles_span_the_range():
+    designs = [resolve_design(str(p))[0] for p in VEHICLES]
+    masses = sorted(d.vehicle.mass for d in designs)
+    assert len(designs) >= 4 and masses[0] <= 0.025 and masses[-1] >= 5.0
+    assert any(max(d.absorber_counts()) >= 2 for d in designs)      # two absorbers on one axis
+    assert any(ab.omega < 50.0 for d in designs for a in ("phi", "theta")
+               for ab in d.axes[a].absorbers)                       # a slow attitude absorber
+
+
+def test_optimal_designs_every_vehicle(resolved):
+    design = resolved.design
+    check = check_design(design)
+    assert check.passed, check.failures()
+    assert check.separation >= SEPARATION_MIN
+    for axis in AXES:
+        t = resolved.tuning.axes[axis]
+        assert "separation" not in t.binding
+        if not design.axes[axis].absorbers:
+            # a PD axis sits inside the cascade, critically damped — not at its β1 ceiling
+            poles = t.poles
+            assert np.all(poles.real < 0) and t.damping == pytest.approx(1.0, abs=1e-3)
+            assert t.loop.beta1 < 0.5 * t.bounds.beta1_max
+
+
+def _perturbed(design, eps: float):
+    v = design.vehicle
+    vehicle = replace(v, mass=v.mass * (1 + eps), arm_length=v.arm_length * (1 - eps),
+                      inertia=tuple(j * (1 + eps * (k + 1)) for k, j in enumerate(v.inertia)))
+    axes = {a: replace(design.axes[a], absorbers=tuple(
+        Absorber(omega=ab.omega * (1 - eps), mass=ab.mass) for ab in design.axes[a].absorbers))
+        for a in AXES}
+    controller = replace(design.controller, rate=design.controller.rate * (1 + eps))
+    return replace(design, vehicle=vehicle, controller=controller, axes=axes)
+
+
+def test_the_design_does_not_depend_on_round_off(resolved):
+    """Every input × (1 ± 1e-12) → the same gains to 1e-6 (relative)."""
+    from vdva_design.tuning import tune, tuning_options
+
+    base = resolved.design
+    again = tune(_perturbed(base, 1e-12), **tuning_options(resolved.raw.get("tuning")))
+    for axis in AXES:
+        a, b = base.axes[axis], again.design.axes[axis]
+        assert b.beta0 == pytest.approx(a.beta0, rel=1e-6), axis
+        assert b.beta1 == pytest.approx(a.beta1, rel=1e-6), axis
+        for x, y in zip(a.absorbers, b.absorbers, strict=True):
+            assert y.mass == pytest.approx(x.mass, rel=1e-6), axis
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("path", VEHICLES, ids=NAMES)
+def test_build_flies_every_vehicle(path, tmp_path):
+    out = tmp_path / "out"
+    result = CliRunner().invoke(main, ["build", str(path), "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    design = resolve(str(path)).design
+    tuned = {a: [ab.omega for ab in design.axes[a].absorbers] for a in AXES}
+    runs = sorted((out / "simulations").iterdir())
+    assert runs
+    for run in runs:
+        metrics = json.loads((run / "metrics.json").read_text())
+        for axis, omegas in tuned.items():
+            for omega in omegas:
+                att = _attenuation_at(metrics, axis, omega)
+                assert att is not None and att >= 40.0, (run.name, axis, omega, att)
+
+
+def _attenuation_at(metrics: dict, axis: str, omega: float) -> float | None:
+    """The attenuation (dB, against the absorbers-off run) of ``axis`` at ``omega`` rad/s."""
+    return metrics["axes"][axis]["attenuation_db_at_rad_s"].get(f"{omega:g}")
