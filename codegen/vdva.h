@@ -4,6 +4,7 @@
  * Quadrotor motion control with virtual dynamic vibration absorbers
  * (Beltran-Carbajal et al., Mathematics 10(2):235, 2022, Eqs. 1, 3, 13-16).
  *
+ * design fingerprint: 1614f971d885 (vdva design prints the same for this design)
  * Design: rate 1000 Hz, double precision, absorbers per axis: x 1, y 1, z 1, phi 1, theta 1, psi 1;
  * attitude-reference derivatives: filter; rotor forces of Eq. 1.
  * Design checks: all passed (vdva_design.checks).
