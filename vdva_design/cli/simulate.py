@@ -47,10 +47,12 @@ def _list(raw) -> None:
 @config_argument
 @click.option("--scenario", "-s", "scenario_name", default="paper-1-disturbed", show_default=True,
               metavar="NAME", help="A preset or a [scenarios.NAME] table of CONFIG (see --list).")
-@click.option("--mode", type=click.Choice(["continuous", "sampled"]), default="continuous",
+@click.option("--mode", type=click.Choice(["continuous", "sampled", "c"]), default="continuous",
               show_default=True,
               help="continuous: controller and plant by RK4; sampled: the discrete "
-                   "controller step at its rate with zero-order hold.")
+                   "controller step at its rate with zero-order hold; c: the generated C "
+                   "step (compiled, loaded) in the loop, same plant and disturbances as "
+                   "sampled.")
 @click.option("--out", "-o", type=click.Path(file_okay=False), default=None,
               help="Output folder [default: vdva-out/simulate/NAME-MODE].")
 @click.option("--duration", type=float, default=None, help="Override the duration, s.")
