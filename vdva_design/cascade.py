@@ -6,8 +6,9 @@ the design check requires the time-scale separation
 
     s = min |pole| of φ, θ  /  max |pole| of x, y   ≥   s_min = 5
 
-(:data:`SEPARATION_MIN`). A vehicle is therefore tuned in the cascade's order, with
-the separation a constraint of the search and not a check after it:
+(:data:`SEPARATION_MIN`, from the check's table :data:`vdva_design.thresholds.THRESHOLDS`).
+A vehicle is therefore tuned in the cascade's order, with the separation a constraint of
+the search and not a check after it:
 
 1. the attitude axes φ, θ, ψ and z that carry absorbers, each at its own optimum
    (the decay ceiling where the bounds allow);
@@ -42,6 +43,7 @@ import math
 import numpy as np
 
 from .config import AxisLoop
+from .thresholds import THRESHOLDS
 
 __all__ = [
     "CASCADE_MARGIN",
@@ -54,8 +56,9 @@ __all__ = [
     "position_pole_max",
 ]
 
-#: Required ratio of attitude to position pole magnitudes (the design check's threshold).
-SEPARATION_MIN = 5.0
+#: Required ratio of attitude to position pole magnitudes: the design check's threshold
+#: :attr:`vdva_design.thresholds.Thresholds.separation_min` (reason and units there).
+SEPARATION_MIN = THRESHOLDS.separation_min
 #: PD-only axes are placed this factor inside the separation, so the check holds with room.
 CASCADE_MARGIN = 2.0
 #: The search keeps position poles this fraction inside ω_att/s_min (the check is "≥ s_min").

@@ -23,8 +23,11 @@ the position loops (x, y) that Eqs. 15–16 rely on: the smallest pole magnitude
 
 Hard checks (``failures``): Hurwitz (both verdicts), verdict agreement, positive
 phase and stability margins, rejection ≥ 20 dB at every Ω_k, sampled-loop
-stability, separation ≥ ``separation_min``. Quality notes (``warnings``): phase
-margin < 30°, stability margin < 0.5, damping < 0.1, decay < 10 % of the ceiling.
+stability, separation ≥ 5. Quality notes (``warnings``): phase margin < 30°,
+stability margin < 0.5, damping < 0.1, decay < 10 % of the ceiling. Those numbers
+are the fields of :class:`vdva_design.thresholds.Thresholds` (units and the reason
+for each value there); :func:`check_design` applies the default table
+:data:`~vdva_design.thresholds.THRESHOLDS` unless given another.
 
 Examples
 --------
@@ -51,6 +54,7 @@ from .effort import peak_effort
 from .lti import axis_transfer, loop_matrices
 from .margins import Margins, loop_margins
 from .model import absorber_zoh_update
+from .thresholds import THRESHOLDS, Thresholds
 from .verdicts import axis_verdicts, hurwitz_verdicts
 
 __all__ = [
@@ -71,7 +75,54 @@ NOTCH_CAP_DB = 300.0
 
 @dataclass(frozen=True)
 class AxisCheck:
-    """Check results of one axis (see the module notes for each item)."""
+    """Check results of one axis (see the module notes for each item).
+
+    Attributes
+    ----------
+    axis : str
+        One of :data:`~vdva_design.config.AXES`.
+    poles : ndarray of complex
+        Closed-loop poles of the axis' error loop (eigenvalues of its state matrix),
+        1/s, sorted by real then imaginary part; 2 + 2N of them for N absorbers.
+    decay_rate : float
+        Slowest decay rate α = −max Re p, 1/s (e-fold time 1/α s); negative if unstable.
+    damping : float
+        Smallest damping ratio −Re p/|p| over the poles, dimensionless.
+    natural_frequencies : ndarray of float
+        |p| of each pole, rad/s, in the order of ``poles``.
+    ceiling : float or None
+        Proved ceiling on ``decay_rate``, 1/s (Ω for N = 1, the N = 2 bound of
+        :mod:`vdva_design.ceiling2`); None for N = 0 (no ceiling) and N ≥ 3 (none proved).
+    ceiling_proved : bool or None
+        Whether the SymPy proof behind ``ceiling`` verified; None when there is no ceiling.
+    omegas : tuple of float
+        The absorber frequencies Ω_k of the axis, rad/s.
+    hurwitz_symbolic : bool
+        Routh–Hurwitz verdict: every symbolic determinant, evaluated in exact
+        rationals at the design's numbers, is positive.
+    hurwitz_numeric : bool
+        Numeric verdict: every pole in ``poles`` has Re p < 0.
+    hurwitz_determinants : tuple of float
+        The Routh–Hurwitz determinants Δ_1 … Δ_n of the characteristic polynomial,
+        evaluated (units: products of its coefficients).
+    margins : Margins
+        Gain (dimensionless factor), phase (degrees) and stability (dimensionless)
+        margins of the loop broken at the plant input, crossovers in rad/s.
+    rejection_db : tuple of float
+        Attenuation of disturbance-to-error at each Ω_k against the same loop without
+        absorbers, dB, capped at :data:`NOTCH_CAP_DB` (an exact notch is infinite).
+    band_20db : tuple of (float, float)
+        Per Ω_k, the interval (lo, hi), rad/s, around it where the attenuation is at
+        least ``Thresholds.rejection_min_db`` (20 dB by default); (Ω_k, Ω_k) when
+        Ω_k itself falls short.
+    sampled_stable : bool
+        ``sampled_radius < 1``: the loop sampled at the controller rate is stable.
+    sampled_radius : float
+        Spectral radius of that sampled loop (:func:`sampled_radius`), dimensionless.
+    effort : float
+        Peak |v| in the paper's disturbed hover, N on x, y, z and N·m on φ, θ, ψ
+        (:func:`vdva_design.effort.peak_effort`); ``inf`` when the loop is unstable.
+    """
 
     axis: str
     poles: np.ndarray
@@ -96,9 +147,10 @@ class AxisCheck:
         """True iff the symbolic and numeric Hurwitz verdicts agree."""
         return self.hurwitz_symbolic == self.hurwitz_numeric
 
-    def failures(self, rejection_min_db: float = 20.0) -> list[str]:
-        """Human-readable failed hard checks of this axis."""
+    def failures(self, thresholds: Thresholds = THRESHOLDS) -> list[str]:
+        """Human-readable failed hard checks of this axis, against ``thresholds``."""
         a, out = self.axis, []
+        rejection_min_db = thresholds.rejection_min_db
         if not self.hurwitz_symbolic:
             out.append(f"{a}: not Hurwitz (Routh–Hurwitz determinants "
                        f"{', '.join(f'{d:.3g}' for d in self.hurwitz_determinants)})")
@@ -122,23 +174,23 @@ class AxisCheck:
                        f"(spectral radius {self.sampled_radius:.6g})")
         return out
 
-    def warnings(self) -> list[str]:
-        """Quality notes that do not fail the check."""
-        a, out = self.axis, []
+    def warnings(self, thresholds: Thresholds = THRESHOLDS) -> list[str]:
+        """Quality notes that do not fail the check (the soft ``thresholds``)."""
+        a, out, t = self.axis, [], thresholds
         m = self.margins
         if self.hurwitz_numeric:
-            if m.phase_margin < 30.0:
-                out.append(f"{a}: phase margin {m.phase_margin:.3g}° < 30°")
-            if m.stability_margin < 0.5:
-                out.append(f"{a}: stability margin |1 + L| ≥ {m.stability_margin:.3g} < 0.5")
-            if self.damping < 0.1:
-                out.append(f"{a}: damping ratio {self.damping:.3g} < 0.1")
-            if self.ceiling and self.decay_rate < 0.1 * self.ceiling:
+            if m.phase_margin < t.phase_margin_min_deg:
+                out.append(f"{a}: phase margin {m.phase_margin:.3g}° < {t.phase_margin_min_deg:g}°")
+            if m.stability_margin < t.stability_margin_min:
+                out.append(f"{a}: stability margin |1 + L| ≥ {m.stability_margin:.3g} "
+                           f"< {t.stability_margin_min:g}")
+            if self.damping < t.damping_min:
+                out.append(f"{a}: damping ratio {self.damping:.3g} < {t.damping_min:g}")
+            if self.ceiling and self.decay_rate < t.decay_fraction_min * self.ceiling:
                 out.append(f"{a}: slowest decay rate {self.decay_rate:.3g} 1/s (e-fold "
                            f"{1 / self.decay_rate:.3g} s) is {100 * self.decay_rate / self.ceiling:.2g} %"
                            f" of the ceiling {self.ceiling:g} 1/s")
         return out
-
 
 
 @dataclass(frozen=True)
@@ -149,10 +201,12 @@ class DesignCheck:
     ----------
     design : Design
     axes : dict of AxisCheck
+    axes : dict of AxisCheck
+        Per axis name.
     separation : float
-        min |pole| of φ, θ divided by max |pole| of x, y.
-    separation_min : float
-    rejection_min_db : float
+        min |pole| of φ, θ divided by max |pole| of x, y, dimensionless.
+    thresholds : Thresholds
+        The table the results were judged against (units and reasons there).
     rate : float
         Controller rate used for the sampled loop, Hz.
     """
@@ -160,13 +214,22 @@ class DesignCheck:
     design: Design
     axes: dict[str, AxisCheck]
     separation: float
-    separation_min: float = 5.0
-    rejection_min_db: float = 20.0
+    thresholds: Thresholds = THRESHOLDS
     rate: float = 1000.0
+
+    @property
+    def separation_min(self) -> float:
+        """Required :attr:`separation` (``thresholds.separation_min``), dimensionless."""
+        return self.thresholds.separation_min
+
+    @property
+    def rejection_min_db(self) -> float:
+        """Required attenuation at each Ω_k (``thresholds.rejection_min_db``), dB."""
+        return self.thresholds.rejection_min_db
 
     def failures(self) -> list[str]:
         """Every failed hard check, one line each; empty iff :attr:`passed`."""
-        out = [f for a in AXES for f in self.axes[a].failures(self.rejection_min_db)]
+        out = [f for a in AXES for f in self.axes[a].failures(self.thresholds)]
         if not self.separation >= self.separation_min:
             out.append(f"time-scale separation of attitude over position loops is "
                        f"{self.separation:.3g} (< {self.separation_min:g})")
@@ -174,7 +237,7 @@ class DesignCheck:
 
     def warnings(self) -> list[str]:
         """Quality notes, one line each."""
-        return [w for a in AXES for w in self.axes[a].warnings()]
+        return [w for a in AXES for w in self.axes[a].warnings(self.thresholds)]
 
     @property
     def passed(self) -> bool:
@@ -184,27 +247,25 @@ class DesignCheck:
 
 # --------------------------------------------------------------------------- public
 
-def check_design(design: Design, *, separation_min: float = 5.0,
-                 rejection_min_db: float = 20.0) -> DesignCheck:
+def check_design(design: Design, *, thresholds: Thresholds = THRESHOLDS) -> DesignCheck:
     """Run every check on ``design``.
 
     Parameters
     ----------
     design : Design
-    separation_min : float
-        Required ratio of attitude to position pole magnitudes.
-    rejection_min_db : float
-        Required attenuation at each Ω_k, dB; also the level of the band edges.
+    thresholds : Thresholds
+        The hard and soft limits (:class:`vdva_design.thresholds.Thresholds`: required
+        separation, rejection depth in dB — also the level of the band edges — and
+        the quality-note levels).
 
     Returns
     -------
     DesignCheck
     """
-    axes = {a: _check_axis(design, a, rejection_min_db) for a in AXES}
+    axes = {a: _check_axis(design, a, thresholds.rejection_min_db) for a in AXES}
     att = min(float(np.min(np.abs(axes[a].poles))) for a in ("phi", "theta"))
     pos = max(float(np.max(np.abs(axes[a].poles))) for a in ("x", "y"))
-    return DesignCheck(design=design, axes=axes, separation=att / pos,
-                       separation_min=separation_min, rejection_min_db=rejection_min_db,
+    return DesignCheck(design=design, axes=axes, separation=att / pos, thresholds=thresholds,
                        rate=design.controller.rate)
 
 

@@ -13,7 +13,8 @@ reachable set (:mod:`vdva_design.reachable`) adds N equalities Im p(jΩ_k) = 0 a
 positive gains; the bounds are β0 = M·p(0)/Q(0) ≥ β0_min, β1 = M·Σ 2a_i ≤ β1_max,
 a damping floor a_i² ≥ ζ_min² c_i, the peak effort, and — when looser bounds
 would allow otherwise — stability of the loop sampled at the controller rate
-(spectral radius ≤ 0.999, :func:`vdva_design.checks.sampled_radius`). Maximising α is then a
+(spectral radius ≤ 0.999, :func:`vdva_design.checks.sampled_radius`; the bound is
+``THRESHOLDS.tuner_radius_max`` of :mod:`vdva_design.thresholds`). Maximising α is then a
 smooth nonlinear programme, solved by SLSQP from Sobol starts (seeded) and
 heuristic ones; the best point is mapped back to gains by the exact
 least-squares solve of the affine map and polished by a bounded Nelder–Mead in
@@ -44,11 +45,13 @@ from .checks import sampled_radius
 from .config import Design
 from .effort import peak_effort
 from .reachable import CoefficientMap
+from .thresholds import THRESHOLDS
 
 __all__ = ["SearchResult", "decay_floor", "maximise_decay", "nearest_reachable"]
 
-#: Largest spectral radius accepted for the loop sampled at the controller rate.
-_RHO_MAX = 0.999
+#: Largest spectral radius accepted for the loop sampled at the controller rate: the tuner
+#: constraint :attr:`vdva_design.thresholds.Thresholds.tuner_radius_max` (why 0.999 there).
+_RHO_MAX = THRESHOLDS.tuner_radius_max
 
 
 @dataclass(frozen=True)
