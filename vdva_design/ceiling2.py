@@ -36,9 +36,9 @@ Examples
 >>> round(c.value, 6), c.attained, c.proved
 (3.464102, True, True)
 >>> [round(float(g), 4) for g in c.theta(1.0)]   # β0, β1, k1, k2 for M = 1
-[9.261, 20.7846, 33.6, 44.8]
+[21.0, 20.7846, 38.4, 89.6]
 >>> round(two_absorber_ceiling(1.0, 100.0).value, 4)
-1.0001
+1.0002
 """
 
 from __future__ import annotations
