@@ -1,7 +1,11 @@
 """Figures of a closed-loop run, after the paper's Figures 3–19.
 
-Plain :class:`matplotlib.figure.Figure` objects rendered by the Agg canvas: no
-pyplot, no global backend switch, safe in notebooks and headless CI.
+The plot half of python-control's response/plot split: every ``plot_*`` function
+draws a computed :class:`vdva_design.simulate.SimulationResult` (its trajectories,
+inputs, φ*, θ* and virtual controls) and derives nothing from the design. Plain
+:class:`matplotlib.figure.Figure` objects, saved through the Agg canvas
+(:class:`~matplotlib.backends.backend_agg.FigureCanvasAgg`): no pyplot, no global
+backend switch, safe in notebooks and headless CI.
 
 Each ``plot_*`` function returns a :class:`matplotlib.figure.Figure`; :func:`save_figures`
 writes them all as PNG. The PNGs are reproducible byte for byte (no software or date
@@ -34,6 +38,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from .config import AXES
@@ -237,6 +242,6 @@ def save_figures(result: SimulationResult, folder, *, baseline: SimulationResult
     for name, func in FIGURES.items():
         fig = func(result, baseline) if func is plot_errors else func(result)
         path = folder / name
-        fig.savefig(path, dpi=dpi, metadata={"Software": None})
+        FigureCanvasAgg(fig).print_figure(path, dpi=dpi, metadata={"Software": None})
         paths.append(path)
     return paths

@@ -1,29 +1,39 @@
 """Design-level figures of the stability report: notch Bode plots, mistuning, pole maps.
 
-All figures are drawn from the per-axis loops of :mod:`vdva_design.lti` (the
-model's E(s)/F(s)), beside the PD baseline (same gains, absorbers removed).
-Saved PNGs carry no timestamp or software tag, so they are reproducible.
+The plot half of python-control's response/plot split: every ``plot_*`` function
+draws a :class:`vdva_design.responses.DesignResponses` (the per-axis loops of
+:mod:`vdva_design.lti`, the model's E(s)/F(s), beside the PD baseline — same gains,
+absorbers removed — and the poles of the design check) and computes nothing.
+:func:`save_design_figures` computes the responses once, draws each figure on a
+plain :class:`matplotlib.figure.Figure` and saves it through the Agg canvas: no
+pyplot, no global backend switch. Saved PNGs carry no timestamp or software tag,
+so they are reproducible.
+
+Examples
+--------
+>>> from vdva_design.checks import check_design
+>>> from vdva_design.config import paper_design
+>>> from vdva_design.responses import design_responses
+>>> d = paper_design()
+>>> fig = plot_pole_maps(design_responses(d, check_design(d)))
+>>> [ax.get_xlabel() for ax in fig.axes][:2]
+['Re s (1/s)', 'Re s (1/s)']
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
 
 from .checks import DesignCheck
 from .config import AXES, POSITION_AXES, Design
-from .lti import axis_transfer
+from .responses import DesignResponses, design_responses
 
 __all__ = [
     "DESIGN_FIGURES",
-    "frequency_grid",
-    "mistuning_attenuation",
     "plot_disturbance_bode",
     "plot_mistuning",
     "plot_pole_maps",
@@ -31,80 +41,49 @@ __all__ = [
 ]
 
 _LABEL = {"x": "x", "y": "y", "z": "z", "phi": "φ", "theta": "θ", "psi": "ψ"}
+#: Attenuation drawn in the mistuning figure is clipped here, dB (an exact notch is infinite).
+_MISTUNING_CLIP_DB = 120.0
 
 
 def _unit(axis: str) -> str:
     return "m/N" if axis in POSITION_AXES else "rad/(N·m)"
 
 
-def frequency_grid(omegas, lo: float | None = None, hi: float | None = None) -> np.ndarray:
-    """A log grid (rad/s) refined around each Ω so the notches are resolved."""
-    omegas = [w for w in omegas if w > 0]
-    ref = omegas or [1.0]
-    lo = lo or 0.05 * min(ref)
-    hi = hi or 20.0 * max(ref)
-    grid = [np.logspace(np.log10(lo), np.log10(hi), 1500)]
-    for w in omegas:
-        d = np.logspace(-5, -0.7, 200)
-        grid += [w * (1 - d), w * (1 + d)]
-    return np.unique(np.concatenate(grid))
-
-
-def _magnitude(design: Design, axis: str, w: np.ndarray) -> np.ndarray:
-    G = axis_transfer(design, axis)
-    return np.abs(G(1j * w))
-
-
-def plot_disturbance_bode(design: Design):
+def plot_disturbance_bode(responses: DesignResponses) -> Figure:
     """|E(jω)/F(jω)| per axis in dB, with absorbers and for the PD baseline; Ω marked."""
-    pd = design.without_absorbers()
-    fig, axs = plt.subplots(2, 3, figsize=(12.0, 6.5), constrained_layout=True)
+    fig = Figure(figsize=(12.0, 6.5), layout="constrained")
+    axs = fig.subplots(2, 3)
     for ax, a in zip(axs.ravel(), AXES, strict=True):
-        omegas = [ab.omega for ab in design.axes[a].absorbers]
-        w = frequency_grid(omegas)
-        with np.errstate(divide="ignore"):
-            ax.semilogx(w, 20 * np.log10(_magnitude(pd, a, w)), color="0.55", ls="--",
-                        label="PD baseline")
-            ax.semilogx(w, 20 * np.log10(_magnitude(design, a, w)), color="C0",
-                        label="with absorbers")
-        for k, om in enumerate(omegas):
+        r = responses.axes[a]
+        ax.semilogx(r.frequencies, r.baseline_db, color="0.55", ls="--", label="PD baseline")
+        ax.semilogx(r.frequencies, r.magnitude_db, color="C0", label="with absorbers")
+        for k, om in enumerate(r.omegas):
             ax.axvline(om, color="C3", lw=0.8, ls=":", label="Ω_k" if k == 0 else None)
         ax.set_title(f"{_LABEL[a]}: disturbance to error")
         ax.set_xlabel("ω (rad/s)")
         ax.set_ylabel(f"|E/F| (dB re 1 {_unit(a)})")
-        lo = np.nanmin(20 * np.log10(_magnitude(pd, a, w)))
-        ax.set_ylim(lo - 60.0, None)
+        ax.set_ylim(np.nanmin(r.baseline_db) - 60.0, None)
         ax.grid(True, which="both", lw=0.3)
         ax.legend(fontsize=7, loc="lower left")
-    fig.suptitle(f"Design {design.name}: notches of the virtual absorbers (depth clipped)")
+    fig.suptitle(f"Design {responses.name}: notches of the virtual absorbers (depth clipped)")
     return fig
 
 
-def mistuning_attenuation(design: Design, axis: str, ratios: np.ndarray) -> np.ndarray:
-    """Attenuation (dB) against the PD baseline of a disturbance at ratio·Ω_1 (first absorber)."""
-    om = design.axes[axis].absorbers[0].omega
-    w = ratios * om
-    with np.errstate(divide="ignore"):
-        return 20 * np.log10(_magnitude(design.without_absorbers(), axis, w)
-                             / _magnitude(design, axis, w))
-
-
-def plot_mistuning(design: Design):
+def plot_mistuning(responses: DesignResponses) -> Figure:
     """Attenuation vs the mistuning Ω_d/ω_a of the disturbance, per axis with absorbers."""
-    fig, ax = plt.subplots(figsize=(8.0, 4.8), constrained_layout=True)
-    ratios = np.unique(np.concatenate([np.linspace(0.5, 1.5, 801),
-                                       1 + np.logspace(-5, -1, 120), 1 - np.logspace(-5, -1, 120)]))
+    fig = Figure(figsize=(8.0, 4.8), layout="constrained")
+    ax = fig.subplots()
     plotted = False
     for k, a in enumerate(AXES):
-        if not design.axes[a].absorbers:
+        r = responses.axes[a]
+        if r.mistuning_db is None:
             continue
-        att = np.minimum(mistuning_attenuation(design, a, ratios), 120.0)
-        om = design.axes[a].absorbers[0].omega
-        ax.plot(ratios, att, color=f"C{k}", label=f"{_LABEL[a]} (ω_a = {om:g} rad/s)")
+        ax.plot(responses.ratios, np.minimum(r.mistuning_db, _MISTUNING_CLIP_DB), color=f"C{k}",
+                label=f"{_LABEL[a]} (ω_a = {r.omegas[0]:g} rad/s)")
         plotted = True
     ax.axhline(20.0, color="k", lw=0.8, ls="--", label="20 dB")
     ax.set_xlabel("disturbance frequency / absorber tuning, Ω_d/ω_a (–)")
-    ax.set_ylabel("attenuation vs PD baseline (dB, clipped at 120)")
+    ax.set_ylabel(f"attenuation vs PD baseline (dB, clipped at {_MISTUNING_CLIP_DB:g})")
     ax.set_title("Tolerance to mistuning (first absorber of each axis)")
     ax.grid(True, lw=0.3)
     if plotted:
@@ -112,48 +91,48 @@ def plot_mistuning(design: Design):
     return fig
 
 
-def plot_pole_maps(design: Design, check: DesignCheck):
+def plot_pole_maps(responses: DesignResponses) -> Figure:
     """Closed-loop poles of every axis (×) beside the PD baseline (○); the Ω ceiling dashed."""
-    from .lti import loop_matrices
-
-    pd = design.without_absorbers()
-    fig, axs = plt.subplots(2, 3, figsize=(12.0, 6.5), constrained_layout=True)
+    fig = Figure(figsize=(12.0, 6.5), layout="constrained")
+    axs = fig.subplots(2, 3)
     for ax, a in zip(axs.ravel(), AXES, strict=True):
-        p = check.axes[a].poles
-        A0, _, _ = loop_matrices(pd, a)
-        p0 = np.linalg.eigvals(A0)
+        r = responses.axes[a]
+        p, p0 = r.poles, r.baseline_poles
         ax.plot(p0.real, p0.imag, "o", mfc="none", color="0.5", label="PD baseline")
         ax.plot(p.real, p.imag, "x", color="C0", ms=8, label="with absorbers")
-        ceiling = check.axes[a].ceiling
-        if ceiling:
-            ax.axvline(-ceiling, color="C3", lw=0.8, ls="--", label=f"ceiling −{ceiling:g} 1/s")
+        if r.ceiling:
+            ax.axvline(-r.ceiling, color="C3", lw=0.8, ls="--", label=f"ceiling −{r.ceiling:g} 1/s")
         ax.axvline(0.0, color="k", lw=0.6)
-        ax.set_title(f"{_LABEL[a]}: slowest decay {check.axes[a].decay_rate:.3g} 1/s")
+        ax.set_title(f"{_LABEL[a]}: slowest decay {r.decay_rate:.3g} 1/s")
         ax.set_xlabel("Re s (1/s)")
         ax.set_ylabel("Im s (rad/s)")
         ax.grid(True, lw=0.3)
         ax.legend(fontsize=7)
-    fig.suptitle(f"Design {design.name}: closed-loop poles of the error loops")
+    fig.suptitle(f"Design {responses.name}: closed-loop poles of the error loops")
     return fig
 
 
-#: file name → drawing function (design, check) → Figure.
+#: file name → drawing function (responses) → Figure.
 DESIGN_FIGURES = {
-    "bode-disturbance.png": lambda d, c: plot_disturbance_bode(d),
-    "mistuning.png": lambda d, c: plot_mistuning(d),
+    "bode-disturbance.png": plot_disturbance_bode,
+    "mistuning.png": plot_mistuning,
     "poles.png": plot_pole_maps,
 }
 
 
 def save_design_figures(design: Design, check: DesignCheck, folder, *, dpi: int = 100) -> list[Path]:
-    """Write :data:`DESIGN_FIGURES` into ``folder``; the paths written."""
+    """Write :data:`DESIGN_FIGURES` of ``design`` into ``folder``; the paths written.
+
+    The responses are computed once (:func:`vdva_design.responses.design_responses`,
+    with the poles of ``check``), then drawn and saved as PNG by the Agg canvas.
+    """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
+    responses = design_responses(design, check)
     paths = []
     for name, draw in DESIGN_FIGURES.items():
-        fig = draw(design, check)
+        fig = draw(responses)
         path = folder / name
-        fig.savefig(path, dpi=dpi, metadata={"Software": None})
-        plt.close(fig)
+        FigureCanvasAgg(fig).print_figure(path, dpi=dpi, metadata={"Software": None})
         paths.append(path)
     return paths
