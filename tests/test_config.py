@@ -128,3 +128,14 @@ def test_placeholder_gain_out_of_range_says_so():
         design_from_dict({"vehicle": {"inertia": [1e-8, 1e-8, 2e-8]}, "controller": {"rate": 100.0}})
     assert err.value.field.startswith("axes.phi.") and "this config does not set it" in \
         err.value.message and "[axes.phi]" in err.value.message
+
+
+def test_method_override_decides_which_gains_are_required():
+    """``vdva design --method optimal`` on a config that gives only absorber frequencies."""
+    raw = {"axes": {"x": {"absorbers": [{"omega": 4.0}]}}}
+    with pytest.raises(ConfigError, match="required with"):
+        design_from_dict(raw)                              # [tuning] method defaults to paper
+    design = design_from_dict(raw, method="optimal")
+    assert design.tuning == "optimal" and design.axes["x"].absorbers[0].omega == 4.0
+    with pytest.raises(ConfigError, match="--method"):
+        design_from_dict(raw, method="fastest")

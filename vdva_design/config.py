@@ -616,7 +616,8 @@ def _axis_from_dict(axis: str, data: dict, *, placeholder: AxisLoop, M: float, m
                     absorbers=tuple(absorbers))
 
 
-def design_from_dict(data: Mapping[str, Any], *, base: Design | None = None) -> Design:
+def design_from_dict(data: Mapping[str, Any], *, base: Design | None = None,
+                     method: str | None = None) -> Design:
     """Build and validate a :class:`Design` from a parsed TOML mapping.
 
     Missing vehicle and controller fields, and missing axes, default to ``base``
@@ -653,9 +654,10 @@ def design_from_dict(data: Mapping[str, Any], *, base: Design | None = None) -> 
     if not isinstance(name, str) or not 0 < len(name) <= 200:
         raise ConfigError("name", f"must be a string of 1..200 characters, got {name!r}")
     tuning = _table(data.get("tuning", {}), "tuning")
-    method = tuning.get("method", base.tuning)
+    where = "tuning.method" if method is None else "--method"
+    method = tuning.get("method", base.tuning) if method is None else method
     if not isinstance(method, str) or method not in TUNING_METHODS:
-        raise ConfigError("tuning.method", f"unknown method {method!r}; allowed: {', '.join(TUNING_METHODS)}")
+        raise ConfigError(where, f"unknown method {method!r}; allowed: {', '.join(TUNING_METHODS)}")
     vehicle = _merge_table(base.vehicle, data, "vehicle", _VEHICLE_KEYS,
                            {"inertia": "[Jx, Jy, Jz] in kg·m²"})
     controller = _merge_table(base.controller, data, "controller", _CONTROLLER_KEYS,
@@ -748,8 +750,11 @@ def load_design(path: str | Path) -> Design:
     return design_from_dict(load_config(path))
 
 
-def resolve_design(spec: str | Path | None) -> tuple[Design, dict[str, Any]]:
+def resolve_design(spec: str | Path | None, *, method: str | None = None) -> tuple[Design, dict[str, Any]]:
     """A design from a CONFIG argument: ``None`` (the paper's), a preset name, or a TOML path.
+
+    ``method`` overrides the config's ``[tuning] method`` (``vdva design --method``), also
+    for which gains the config must give (none with ``place`` or ``optimal``).
 
     Returns
     -------
@@ -762,4 +767,4 @@ def resolve_design(spec: str | Path | None) -> tuple[Design, dict[str, Any]]:
     if str(spec) in PRESETS and not Path(spec).is_file():
         return validate_design(PRESETS[str(spec)]()), {}
     raw = load_config(spec)
-    return design_from_dict(raw), raw
+    return design_from_dict(raw, method=method), raw

@@ -178,7 +178,7 @@ def resolve(spec: str | Path | None, *, method: str | None = None) -> ResolvedDe
     if method is None and (spec is None or (str(spec) in PRESETS and not Path(spec).is_file())):
         resolved = resolve_preset("paper" if spec is None else str(spec))
         return replace(resolved, config_given=spec is not None)
-    design, raw = resolve_design(spec)
+    design, raw = resolve_design(spec, method=method)
     return resolve_loaded(design, raw, method=method, config_given=spec is not None)
 
 
