@@ -1,4 +1,4 @@
-"""Code size, stack use and instructions per step of the generated C, beside a hand-written C.
+"""Code size, stack use and instructions per step of the generated C, beside a hand-written baseline.
 
 Run: ``python benchmarks/bench_codegen.py``. Needs gcc, valgrind, arm-none-eabi-gcc
 (with newlib). Prints one table; every figure is measured here, on this machine, by
@@ -12,8 +12,15 @@ Run: ``python benchmarks/bench_codegen.py``. Needs gcc, valgrind, arm-none-eabi-
 * instructions: valgrind callgrind, instructions executed per call of the step on the
   host (x86-64, gcc -O2, double), with and without libm, averaged over 1000 near-hover steps.
 
-The hand-written step (``benchmarks/hand_step.c``) implements the same step for the
-paper's design layout; it is first checked against the CasADi reference step.
+The hand-written step (``benchmarks/hand_step.c``) is a **deliberate baseline of the
+same structure**, not the anchor: the same discrete step
+(:func:`vdva_design.controller.discrete_step` and the rotor forces) typed by hand in
+this repository against the generated ``vdva.h`` types, for the paper's design layout,
+and first checked against the CasADi reference step. Its ratio says what the generator
+costs over hand-typing the same computation; it is not independent of vdva (it shares
+the step's structure, the header and the parameter layout). The independent anchor is
+``../shared/anchors/cstep/`` (a controller step written outside the project, with its
+own measurement scripts and headline figures; see ``../shared/anchors/README.md``).
 """
 
 from __future__ import annotations
@@ -69,6 +76,8 @@ def main() -> int:
         hand = measure(tmp / "double", sources=[tmp / "double" / "vdva.c", HERE / "hand_step.c"],
                        function="hand_step", arm_folder=tmp / "float", arm_flags=("-DHAND_FLOAT",))
     print("vdva controller step: CasADi-generated vs hand-written C (paper's design)")
+    print("hand = a deliberate baseline of the same structure (benchmarks/hand_step.c), "
+          "not the anchor; the independent anchor is ../shared/anchors/cstep/")
     print(f"hand-written step vs CasADi reference: max rel. error {err:.2e}, "
           f"status mismatches {mism} / 20000")
     print(f"CasADi SX instructions of the step: {gen.sx_instructions}")

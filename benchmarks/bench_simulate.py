@@ -8,12 +8,20 @@ on the same closed loop — the paper's design (one absorber per axis, command f
   as NumPy arrays (warm: the compiled loop memoised in the process; cold: a fresh
   build with the library reused from the disk cache; compile: an empty cache);
 * ``vdva-vm``: the same through CasADi's virtual machine (the no-compiler fallback);
-* ``plain C``: a hand-written C RK4 loop of Eq. 3 + Eqs. 13–16 with the same
-  references and disturbances (typed here only as the benchmark's baseline, and
-  checked against vdva's trajectory before it is timed);
+* ``plain C``: a C RK4 loop of Eq. 3 + Eqs. 13–16 with the same references and
+  disturbances, typed by hand in this script (checked against vdva's trajectory
+  before it is timed);
 * ``python-control``: ``control.input_output_response`` on a ``NonlinearIOSystem``
   whose update function is vdva's CasADi right-hand side, RK45 with max_step 1 ms;
 * ``solve_ivp``: ``scipy.integrate.solve_ivp`` with the same right-hand side and settings.
+
+The plain C loop is a **deliberate baseline of the same structure**, not an anchor:
+it retypes vdva's own closed loop (same equations, same RK4, same design numbers) to
+measure what the generated and compiled CasADi loop costs over a plain loop of the
+same work. It is not independent of vdva — an error in the model would be in both.
+The independent reference is the anchor ``../shared/anchors/cstep/`` (a controller
+step written outside the project, with its own measurement scripts; see
+``../shared/anchors/README.md``).
 
 Run: ``python benchmarks/bench_simulate.py [--quick]`` (``--quick`` skips the two
 slow Python integrators).
@@ -31,7 +39,9 @@ import tempfile
 import time
 from pathlib import Path
 
+import control as ct
 import numpy as np
+from scipy.integrate import solve_ivp
 
 from vdva_design import closedloop
 from vdva_design.closedloop import find_compiler, numpy_rhs
@@ -40,9 +50,11 @@ from vdva_design.simulate import scenario_design, simulate
 
 PLAIN_C = r"""
 #include <math.h>
-/* Hand-written closed loop: Eq. 3 plant, Eqs. 13-16 controller (one absorber per
-   axis, second-order command filter on phi*, theta*), paper-1-disturbed references
-   and disturbances, classical RK4. p[] holds the design's numbers. */
+/* Deliberate baseline of the same structure, not the anchor: vdva's closed loop retyped
+   by hand (Eq. 3 plant, Eqs. 13-16 controller, one absorber per axis, second-order
+   command filter on phi*, theta*), paper-1-disturbed references and disturbances,
+   classical RK4. p[] holds the design's numbers. The independent anchor is
+   ../shared/anchors/cstep/. */
 enum { NX = 28 };
 static double P[64];
 #define M P[0]
@@ -203,6 +215,8 @@ def main(argv=None) -> int:
     design = scenario_design(scenario)
     n = round(scenario.duration / scenario.step)
     h = scenario.step
+    print("plain C = a deliberate baseline of the same structure (vdva's loop retyped in C), "
+          "not the anchor; the independent anchor is ../shared/anchors/cstep/")
     print(f"closed loop: {design.name} on {scenario.name}, {scenario.duration:g} s, RK4 at "
           f"{h * 1e3:g} ms, {n + 1} points, CasADi {closedloop.ca.__version__}, "
           f"compiler {find_compiler()}")
@@ -254,8 +268,6 @@ def main(argv=None) -> int:
     times["vdva-vm"] = _best(lambda: simulate(design, scenario, backend="vm"), 2)
 
     if not args.quick:
-        from scipy.integrate import solve_ivp
-
         rhs = numpy_rhs(design, scenario)
         t_eval = res.t
         t0 = time.perf_counter()
@@ -264,8 +276,6 @@ def main(argv=None) -> int:
         times["solve_ivp"] = time.perf_counter() - t0
         print(f"solve_ivp (RK45, max_step {h:g}) vs vdva: max pose difference "
               f"{np.abs(sol.y[:6].T - res.pose).max():.2e}, {sol.nfev} RHS evaluations")
-
-        import control as ct
 
         sys_io = ct.nlsys(lambda t, x, u, params: rhs(t, x), None, inputs=0,
                           states=x_ref.shape[1], outputs=x_ref.shape[1], name="vdva")
@@ -286,7 +296,7 @@ def main(argv=None) -> int:
     if "plain C" in times:
         ratio = v / times["plain C"]
         print(f"  vdva / plain C          = {ratio:6.2f}   (target ≤ 2)   "
-              f"{'ok' if ratio <= 2 else 'MISSED'}")
+              f"{'ok' if ratio <= 2 else 'MISSED'}   (plain C: same-structure baseline)")
     print(f"  vdva-vm / vdva          = {times['vdva-vm'] / v:6.1f}")
     for name in ("solve_ivp", "python-control"):
         if name in times:

@@ -2,9 +2,15 @@
  * forces of vdva_design.rotors), written by hand in C99 for the paper's design layout
  * (one absorber per axis, command filter, rotor forces), against the generated vdva.h types.
  *
- * Only for benchmarks/bench_codegen.py: the same step, to compare code size, stack use and
- * instructions per step with the CasADi-generated one. Compile with -DHAND_FLOAT against a
- * float vdva.h (single-precision <math.h> functions), without it against a double one. Equations as in the paper: Eq. 14 (v), Eqs. 15-16
+ * A DELIBERATE BASELINE OF THE SAME STRUCTURE, NOT THE ANCHOR: it follows the discrete
+ * step's ordering and the generated header's types and parameter layout, so it is not
+ * independent of vdva. Only for benchmarks/bench_codegen.py: the same step, to compare code
+ * size, stack use and instructions per step with the CasADi-generated one. The independent
+ * anchor is ../shared/anchors/cstep/ (written outside the project; see
+ * ../shared/anchors/README.md).
+ *
+ * Compile with -DHAND_FLOAT against a float vdva.h (single-precision <math.h> functions),
+ * without it against a double one. Equations as in the paper: Eq. 14 (v), Eqs. 15-16
  * (theta*, phi*), Eq. 13 (u, tau), Eq. 1 (rotor forces).
  */
 #include <math.h>
