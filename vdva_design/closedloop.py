@@ -12,9 +12,10 @@ Two modes:
     integrated together by classical RK4 at the scenario's step (1 ms, as the
     paper's Section 4). State: plant (12) then controller (absorbers, filter).
 ``"sampled"``
-    :func:`vdva_design.controller.discrete_step` — the step the generated C runs —
-    evaluated every controller period T = 1/rate, its outputs held (zero-order
-    hold) while the plant is integrated by RK4 with ⌈T/step⌉ sub-steps.
+    :func:`vdva_design.controller.discrete_controller` — the step the generated C
+    runs — evaluated every controller period T = 1/rate, its outputs held
+    (zero-order hold) while the plant is integrated by RK4 with ⌈T/step⌉ sub-steps.
+    The recorded v, θ*, φ* and attitude references are the step's own signals.
 
 One step of either mode is a CasADi function (x, t, n) → (x_next, out, aux,
 status): plant-and-controller state, time (s), measurement noise on the pose (6).
@@ -43,6 +44,7 @@ import sympy as sp
 
 from .casadi_bridge import to_casadi
 from .config import AXES, Design
+from .controller import discrete_controller
 from .loop_compiler import c_source, cache_dir, compile_cached, find_compiler, load_driver
 from .model import (
     build_controller,
@@ -62,9 +64,11 @@ __all__ = [
     "cache_dir",
     "closed_loop",
     "continuous_rhs",
+    "exogenous_function",
     "find_compiler",
     "numpy_rhs",
     "plant_function",
+    "plant_period_function",
     "step_function",
 ]
 
@@ -243,6 +247,42 @@ def _period(design: Design, scenario: Scenario, mode: str) -> tuple[float, int]:
     return period, max(1, math.ceil(period / scenario.step - 1e-9))
 
 
+def _plant_period(plant, x, u, dist: _Disturbances, h: float, nsub: int):
+    """Eq. 3 over one controller period of ``h`` s by ``nsub`` RK4 sub-steps, ``u`` held (ZOH)."""
+    hs = h / nsub
+    for j in range(nsub):
+        t0 = j * hs
+        k1 = plant(x, u, dist.at(t0))
+        k2 = plant(x + 0.5 * hs * k1, u, dist.at(t0 + 0.5 * hs))
+        k3 = plant(x + 0.5 * hs * k2, u, dist.at(t0 + 0.5 * hs))
+        k4 = plant(x + hs * k3, u, dist.at(t0 + hs))
+        x = x + (hs / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    return x
+
+
+def plant_period_function(design: Design, scenario: Scenario) -> ca.Function:
+    """The plant of the sampled loop over one period: (x[12], t, u[4]) → x_next[12].
+
+    Eq. 3 integrated over one controller period 1/rate from ``t`` (s) with the inputs
+    ``u`` (N, N·m) held, by the RK4 sub-steps and the disturbances of sampled mode
+    (:func:`step_function`). What the C-in-the-loop mode (:mod:`vdva_design.cloop`)
+    steps around the compiled controller.
+    """
+    X, T, U = ca.SX.sym("x", 12), ca.SX.sym("t"), ca.SX.sym("u", 4)
+    h, nsub = _period(design, scenario, "sampled")
+    x_next = _plant_period(plant_function(design), X, U, _Disturbances(scenario, T), h, nsub)
+    return ca.Function("vdva_plant_period", [X, T, U], [x_next], ["x", "t", "u"], ["x_next"],
+                       {"cse": True})
+
+
+def exogenous_function(scenario: Scenario) -> ca.Function:
+    """t → (r[12], d[6]): the references and disturbances the sampled loop sees at ``t`` (s)."""
+    T = ca.SX.sym("t")
+    return ca.Function("vdva_exogenous", [T], [_references(scenario, T),
+                                                _Disturbances(scenario, T).at(0.0)],
+                       ["t"], ["r", "d"], {"cse": True})
+
+
 def step_function(design: Design, scenario: Scenario, mode: str = "continuous") -> ca.Function:
     """One closed-loop step (x, t, n) → (x_next, out, aux, status) as a CasADi SX function.
 
@@ -270,8 +310,6 @@ def step_function(design: Design, scenario: Scenario, mode: str = "continuous") 
     dist = _Disturbances(scenario, T)
     r0, d0 = _references(scenario, T), dist.at(0.0)
     y = X[:12] + ca.vertcat(N, ca.SX.zeros(6))
-    outs, _, aux_c = _controller_parts(model, consts, y, r0, X[12:])
-    aux = ca.vertcat(r0, d0, aux_c)
 
     if mode == "continuous":    # classical RK4, references and disturbances at t, t + h/2, t + h
         r_half, r_end = _references(scenario, T + 0.5 * h), _references(scenario, T + h)
@@ -282,21 +320,13 @@ def step_function(design: Design, scenario: Scenario, mode: str = "continuous") 
         k4 = _xdot(parts, X + h * k3, r_end, d_end, N)
         x_next = X + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         status = ca.SX(0.0)
-    else:
-        from .controller import discrete_step, step_parameters
-
-        ctrl = discrete_step(design)
-        outs, xi_next, status = ctrl(y, r0, X[12:], step_parameters(design))
-        hs = h / nsub
-        xk = X[:12]
-        for j in range(nsub):   # RK4 sub-steps of the plant, inputs held (zero-order hold)
-            t0 = j * hs
-            k1 = plant(xk, outs, dist.at(t0))
-            k2 = plant(xk + 0.5 * hs * k1, outs, dist.at(t0 + 0.5 * hs))
-            k3 = plant(xk + 0.5 * hs * k2, outs, dist.at(t0 + 0.5 * hs))
-            k4 = plant(xk + hs * k3, outs, dist.at(t0 + hs))
-            xk = xk + (hs / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        x_next = ca.vertcat(xk, xi_next)
+        outs, _, aux_c = _controller_parts(model, consts, y, r0, X[12:])
+        aux = ca.vertcat(r0, d0, aux_c)
+    else:   # the discrete controller's own outputs and signals, then the held-input plant
+        ctrl = discrete_controller(design)
+        outs, xi_next, status, v, star, att = ctrl.signals(y, r0, X[12:], ctrl.parameters)
+        aux = ca.vertcat(r0, d0, v, star, att)
+        x_next = ca.vertcat(_plant_period(plant, X[:12], outs, dist, h, nsub), xi_next)
     return ca.Function("vdva_loop_step", [X, T, N], [x_next, outs, aux, status],
                        ["x", "t", "n"], ["x_next", "out", "aux", "status"], {"cse": True})
 

@@ -33,6 +33,7 @@ status   bit field, see :data:`STATUS_BITS`
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
@@ -52,7 +53,10 @@ from .model import (
 )
 
 __all__ = [
+    "SIGNAL_NAMES",
     "STATUS_BITS",
+    "DiscreteController",
+    "discrete_controller",
     "discrete_step",
     "filter_zoh",
     "initial_state",
@@ -73,6 +77,13 @@ STATUS_BITS = {
     7: "parameters not finite (or m, g, an Ω not > 0): safe output, state held",
     8: "vertical force command of Eqs. 15-16 below 0.1 m g: raised to it",
 }
+
+
+#: Outputs of :attr:`DiscreteController.signals` beyond the step's three, with their sizes:
+#: the virtual controls v_x … v_ψ of Eq. 14 (N, N·m), the attitude references (θ*, φ*)
+#: of Eqs. 15–16 after the tilt limit (rad), and the references the φ and θ loops track
+#: (φ_ref, θ_ref: the command-filter states, or φ*, θ* without the filter; rad).
+SIGNAL_NAMES = (("v", 6), ("attitude_star", 2), ("attitude_ref", 2))
 
 
 def _counts(design: Design) -> tuple[int, ...]:
@@ -169,11 +180,63 @@ def _all_finite(x):
     return ca.fabs(ca.sum1(x)) < ca.inf
 
 
+@dataclass(frozen=True)
+class DiscreteController:
+    """The one discrete controller of a design: what the C runs and what the simulator records.
+
+    Both functions are built from the same CasADi expressions, so the signals are the
+    step's own values, never a recomputation.
+
+    Attributes
+    ----------
+    design : Design
+    step : casadi.Function
+        (y, r, xi, p) → (out, xi_next, status): the step the generated C runs
+        (:func:`vdva_design.rotors.embedded_step`, the C reference cases).
+    signals : casadi.Function
+        (y, r, xi, p) → (out, xi_next, status, v, attitude_star, attitude_ref): the same
+        step with the internal signals of :data:`SIGNAL_NAMES` as extra outputs; the
+        sampled simulation runs this one. Never generated to C.
+    parameters : ndarray
+        ``p`` of ``design`` (:func:`step_parameters`).
+    initial_state : ndarray
+        ``xi`` at rest (:func:`initial_state`).
+    """
+
+    design: Design
+    step: ca.Function
+    signals: ca.Function
+    parameters: np.ndarray
+    initial_state: np.ndarray
+
+
 def discrete_step(design: Design, *, name: str = "vdva_step") -> ca.Function:
     """The controller step of ``design`` as a CasADi SX function (y, r, xi, p) → (out, xi_next, status).
 
     The gains and limits are inputs (``p``), so one compiled step serves any
-    design with the same absorber counts and filter choice.
+    design with the same absorber counts and filter choice. The
+    :attr:`DiscreteController.step` of :func:`discrete_controller`.
+    """
+    return discrete_controller(design, name=name).step
+
+
+def discrete_controller(design: Design, *, name: str = "vdva_step") -> DiscreteController:
+    """The :class:`DiscreteController` of ``design``; its step function is called ``name``.
+
+    Examples
+    --------
+    >>> from vdva_design.config import paper_design
+    >>> ctrl = discrete_controller(paper_design())
+    >>> ctrl.signals.name_out()
+    ['out', 'xi_next', 'status', 'v', 'attitude_star', 'attitude_ref']
+    >>> y = np.zeros(12); y[0] = 0.01              # 1 cm off in x
+    >>> out, _, status, v, star, _ = ctrl.signals(y, np.zeros(12), ctrl.initial_state,
+    ...                                           ctrl.parameters)
+    >>> loop = paper_design().axes["x"]          # v_x = −(β0 + k_a) e_x at η = 0 (N)
+    >>> bool(abs(float(v[0]) + (loop.beta0 + loop.absorbers[0].stiffness) * 0.01) < 1e-12)
+    True
+    >>> bool(star[0] > 0), float(star[1])          # θ* > 0 steers back to x* = 0, φ* = 0
+    (True, 0.0)
     """
     counts = _counts(design)
     use_filter = design.controller.attitude_reference == "filter"
@@ -270,6 +333,7 @@ def discrete_step(design: Design, *, name: str = "vdva_step") -> ca.Function:
 
     xi_next = []
     att = {}
+    signal_star = ca.vertcat(theta_star, phi_star)
     if use_filter:
         base = offset
         f_next = []
@@ -324,5 +388,13 @@ def discrete_step(design: Design, *, name: str = "vdva_step") -> ca.Function:
     status = (ca.logic_not(ok_y) * 1 + ca.logic_not(ok_r) * 2 + ca.logic_not(ok_xi) * 4
               + good * (star_limited * 8 + tilt_guarded * 16 + thrust_sat * 32 + torque_sat * 64)
               + ca.logic_not(ok_p) * 128 + good * den_guarded * 256)
-    return ca.Function(name, [Y, R, XI, P], [out, xi_next_v, status],
+    step = ca.Function(name, [Y, R, XI, P], [out, xi_next_v, status],
                        ["y", "r", "xi", "p"], ["out", "xi_next", "status"])
+    signal_v = ca.vertcat(*[v[a] for a in AXES])
+    signal_ref = ca.vertcat(att["phi"][0], att["theta"][0])
+    signals = ca.Function(f"{name}_signals", [Y, R, XI, P],
+                          [out, xi_next_v, status, signal_v, signal_star, signal_ref],
+                          ["y", "r", "xi", "p"],
+                          ["out", "xi_next", "status", *(n for n, _ in SIGNAL_NAMES)])
+    return DiscreteController(design=design, step=step, signals=signals,
+                              parameters=step_parameters(design), initial_state=initial_state(design))

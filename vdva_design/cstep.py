@@ -1,6 +1,6 @@
 """Build the generated C with ``make`` and call its step from Python (ctypes).
 
-For tests, the simulator's C-in-the-loop mode and notebooks: the same
+For tests, the simulator's C-in-the-loop mode (:mod:`vdva_design.cloop`) and notebooks: the same
 ``<prefix>_step`` a flight controller links, on NumPy arrays. Every struct of the
 generated header is an array of ``<prefix>_real`` in member order (the generated
 source checks it at compile time), so NumPy buffers are passed as the structs.
@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["CompiledStep", "build_shared", "make"]
+__all__ = ["STRICT_CFLAGS", "CompiledStep", "build_shared", "compile_shared", "make"]
 
 STRICT_CFLAGS = "-std=c99 -pedantic -Wall -Wextra -Werror"
 
@@ -71,6 +71,27 @@ def build_shared(folder: str | os.PathLike, build: str | os.PathLike | None = No
     if len(libs) != 1:
         raise FileNotFoundError(f"expected one shared library in {build}, found {libs}")
     return libs[0]
+
+
+def compile_shared(folder: str | os.PathLike, out: str | os.PathLike, compiler: str, *,
+                   prefix: str = "vdva", cflags: str = f"{STRICT_CFLAGS} -O2") -> Path:
+    """Compile ``<prefix>.c`` of a generated folder into the shared library ``out``, without make.
+
+    The recipe of the generated Makefile's ``shared`` target: ``compiler CFLAGS -fPIC
+    -shared <prefix>.c -lm -o out``.
+
+    Raises
+    ------
+    RuntimeError
+        The compiler failed (its output in the message).
+    """
+    folder = Path(folder)
+    proc = subprocess.run([compiler, *cflags.split(), "-fPIC", "-shared", f"-I{folder}",
+                           str(folder / f"{prefix}.c"), "-lm", "-o", str(out)],
+                          capture_output=True, text=True, check=False)
+    if proc.returncode != 0:
+        raise RuntimeError(f"compiling the generated step with {compiler} failed:\n{proc.stderr}")
+    return Path(out)
 
 
 class CompiledStep:
@@ -110,6 +131,7 @@ class CompiledStep:
         self._xi = np.zeros(iface.n_state_storage, self.dtype)
         self._p = self.default_params.copy()
         self._out = np.zeros(iface.n_output, self.dtype)
+        self._ptrs = tuple(a.ctypes.data for a in (self._p, self._xi, self._y, self._r, self._out))
 
     def __call__(self, y, r, xi, p=None):
         nxi = len(self.iface.state_names)
@@ -118,8 +140,7 @@ class CompiledStep:
         if nxi:
             self._xi[:] = xi
         self._p[:] = self.default_params if p is None else p
-        status = self._step(self._p.ctypes.data, self._xi.ctypes.data, self._y.ctypes.data,
-                            self._r.ctypes.data, self._out.ctypes.data)
+        status = self._step(*self._ptrs)
         out = self._out.astype(np.float64)
         return out[:4], self._xi[:nxi].astype(np.float64), int(status), out[4:]
 

@@ -19,18 +19,24 @@ from pathlib import Path
 
 import numpy as np
 
+from .cloop import c_loop
 from .closedloop import AUX_NAMES, OUTPUT_NAMES, closed_loop
 from .config import AXES, ConfigError, Design, validate_design
+from .controller import initial_state
 from .resolve import resolve_scenario
 from .scenarios import Scenario, noise_samples, validate_scenario
 
 __all__ = [
+    "SIMULATION_MODES",
     "TRAJECTORY_COLUMNS",
     "SimulationError",
     "SimulationResult",
     "scenario_design",
     "simulate",
 ]
+
+#: The modes of :func:`simulate`.
+SIMULATION_MODES = ("continuous", "sampled", "c")
 
 #: Columns of ``trajectory.csv``: time, pose, the pose references, the inputs,
 #: then the online attitude references θ*, φ* of Eqs. 15–16.
@@ -70,15 +76,16 @@ class SimulationResult:
     noise : ndarray (n, 6)
         Noise added to the measured pose (Eq. 23), m and rad.
     status : ndarray (n,) of int
-        Controller status word (sampled mode; 0 in continuous mode).
+        Controller status word (sampled and c modes; 0 in continuous mode).
     design : Design
         The design actually simulated (absorbers removed if the scenario says so).
     scenario : Scenario
     mode : str
     backend : str
-        ``"c"`` (compiled, cached) or ``"vm"`` (CasADi's virtual machine).
+        ``"c"`` (compiled, cached) or ``"vm"`` (CasADi's virtual machine); ``"c"`` in
+        mode ``"c"``.
     cache_hit : bool
-        The compiled loop was found in the cache.
+        The compiled loop (mode ``"c"``: the compiled generated step) was found in the cache.
     library : Path or None
     """
 
@@ -173,13 +180,17 @@ def simulate(design: Design, scenario: Scenario, mode: str = "continuous", *,
         The controller and vehicle. If ``scenario.absorbers`` is False every
         absorber is removed first (case 2.2).
     scenario : Scenario
-    mode : {"continuous", "sampled"}
+    mode : {"continuous", "sampled", "c"}
         ``"continuous"``: plant and the continuous controller by RK4 at
         ``scenario.step``. ``"sampled"``: the discrete controller step at
         ``design.controller.rate`` with zero-order hold, the plant sub-stepped by
-        RK4 at ≤ ``scenario.step``; one row per controller period.
+        RK4 at ≤ ``scenario.step``; one row per controller period. ``"c"``: as
+        ``"sampled"``, the step being the generated C (compiled at the design's
+        precision, loaded by ctypes; :mod:`vdva_design.cloop`); same plant
+        integration, disturbances and noise.
     backend : {"auto", "c", "vm"}
-        See :func:`vdva_design.closedloop.closed_loop`.
+        How the CasADi loop runs, see :func:`vdva_design.closedloop.closed_loop`
+        (not used by mode ``"c"``).
 
     Returns
     -------
@@ -190,18 +201,20 @@ def simulate(design: Design, scenario: Scenario, mode: str = "continuous", *,
     Raises
     ------
     ConfigError
-        Invalid scenario, or a grid period longer than the scenario.
+        Invalid scenario, a grid period longer than the scenario, or mode ``"c"``
+        without a C compiler (field ``mode``).
     SimulationError
         A state became non-finite or |φ| or |θ| reached π/2; carries the time and
         the trajectory so far.
     """
-    if mode not in ("continuous", "sampled"):
-        raise ConfigError("mode", f"must be 'continuous' or 'sampled', got {mode!r}")
+    if mode not in SIMULATION_MODES:
+        raise ConfigError("mode", f"must be 'continuous', 'sampled' or 'c', got {mode!r}")
     validate_scenario(scenario, "scenario")
     if not scenario.absorbers:
         design = design.without_absorbers()
     validate_design(design)
-    loop = closed_loop(design, scenario, mode, backend=backend)
+    loop = c_loop(design, scenario) if mode == "c" else closed_loop(design, scenario, mode,
+                                                                     backend=backend)
     period = loop.period
     if period > scenario.duration:
         field_name = "scenario.step" if mode == "continuous" else "controller.rate"
@@ -210,12 +223,7 @@ def simulate(design: Design, scenario: Scenario, mode: str = "continuous", *,
     n = round(scenario.duration / period)
     t = np.arange(n + 1) * period
     noise = noise_samples(scenario, n + 1).T if scenario.noise is not None else None
-    if mode == "continuous":
-        xi0 = np.zeros(loop.nx - 12)
-    else:
-        from .controller import initial_state
-
-        xi0 = initial_state(design)
+    xi0 = np.zeros(loop.nx - 12) if mode == "continuous" else initial_state(design)
     x0 = np.concatenate([scenario.initial_state(), xi0])
     run = loop.run(x0, t, noise)
     m = run.x.shape[0]
