@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from .ceiling2 import prove_two_absorber_ceiling
 from .checks import DesignCheck
 from .config import AXES, POSITION_AXES, Design
 from .derivations import PROOF_FILES, proof_cells
@@ -452,10 +453,12 @@ def _ceiling_lines(chk) -> list[str]:
         for a in two:
             c = chk.axes[a]
             w1, w2 = sorted(c.omegas)
-            out.append(f"- {_NAME[a]}: Ω = {_g(w1)}, {_g(w2)} rad/s → ceiling {_g(c.ceiling)} 1/s "
+            out.append(f"- {_NAME[a]}: Ω = {_g(w1)}, {_g(w2)} rad/s → ceiling {_g(c.ceiling, 6)} 1/s "
                        f"({'proved' if c.ceiling_proved else 'computed'}); the design decays at "
-                       f"{_g(c.decay_rate)} 1/s ({_g(100 * c.decay_rate / c.ceiling, 3)} % of it).")
+                       f"{_g(c.decay_rate, 6)} 1/s ({_g(100 * c.decay_rate / c.ceiling, 4)} % of it).")
         out.insert(1, "")
+        out += ["", "<details><summary>The N = 2 ceiling, step by step</summary>", "",
+                prove_two_absorber_ceiling().to_markdown().replace("### ", "#### "), "</details>"]
     if any(n >= 3 for n in counts.values()):
         out.append("")
         out.append("Three or more absorbers: no ceiling is proved; the tuner searches globally.")
