@@ -1,5 +1,6 @@
 """Generated C under the tools a flight-code review uses: sanitizers, the Cortex-M4F
-cross compiler, CMake, and the compiled C controller in the closed loop.
+cross compiler, CMake, and the compiled C controller in the closed loop (``simulate``'s
+mode ``"c"`` against mode ``"sampled"``).
 
 These need clang, arm-none-eabi-gcc (with newlib), cmake: without them they skip,
 or fail when ``CI`` is set.
@@ -11,20 +12,18 @@ import math
 import re
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
-import casadi as ca
 import numpy as np
 import pytest
 from codegen_support import envelope_inputs, require_tool
 
-from vdva_design.closedloop import plant_function
 from vdva_design.codegen import generate, write_code
-from vdva_design.config import AXES, paper_design
-from vdva_design.controller import initial_state
-from vdva_design.cstep import STRICT_CFLAGS, CompiledStep, build_shared, make
+from vdva_design.config import paper_design
+from vdva_design.cstep import STRICT_CFLAGS, make
 from vdva_design.rotors import embedded_parameters
-from vdva_design.scenarios import get_scenario, noise_samples, reference_values
+from vdva_design.scenarios import get_scenario
 from vdva_design.simulate import scenario_design, simulate
 
 pytestmark = [pytest.mark.slow, pytest.mark.tools]
@@ -169,64 +168,6 @@ def test_cmake_builds_and_ctest_passes(tmp_path):
 
 # --------------------------------------------------------------------------- in the loop
 
-def _period_function(design, scenario):
-    """RK4 of Eq. 3 over one controller period with the input held: (x, u, t) → x(t + T),
-    sub-stepped exactly as the simulator's sampled mode."""
-    plant = plant_function(design)
-    period = 1.0 / design.controller.rate
-    nsub = max(1, math.ceil(period / scenario.step - 1e-9))
-    hs = period / nsub
-    X, U, T = ca.SX.sym("x", 12), ca.SX.sym("u", 4), ca.SX.sym("t")
-
-    def f(x, t):
-        d = [ca.SX(0.0)] * 6
-        for dist in scenario.disturbances:
-            k = AXES.index(dist.axis)
-            d[k] = d[k] + ca.if_else(t > dist.start, dist.amplitude * ca.sin(dist.omega * t + dist.phase),
-                                     0.0)
-        return plant(x, U, ca.vertcat(*d))
-
-    x = X
-    for j in range(nsub):
-        t = T + j * hs
-        k1 = f(x, t)
-        k2 = f(x + 0.5 * hs * k1, t + 0.5 * hs)
-        k3 = f(x + 0.5 * hs * k2, t + 0.5 * hs)
-        k4 = f(x + hs * k3, t + hs)
-        x = x + (hs / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-    return ca.Function("period", [X, U, T], [x]), period
-
-
-def _c_in_the_loop(tmp_path, design, scenario, sampled, precision):
-    """Closed loop with the compiled C step (ctypes) every period and the plant by RK4.
-
-    The references are those the sampled mode fed its controller (its CasADi evaluation
-    of the SymPy references differs from NumPy's by ~1e-13 near the Bézier ends, which
-    the attitude loops' gains amplify to ~1e-9 in the torques): the comparison is of the
-    controllers.
-    """
-    code = generate(design, check=False, rotors=False, precision=precision)
-    write_code(code, tmp_path / f"gen-{precision}")
-    step = CompiledStep(build_shared(tmp_path / f"gen-{precision}", tmp_path / f"build-{precision}",
-                                     cc="gcc"), code.interface)
-    F, period = _period_function(design, scenario)
-    n = round(scenario.duration / period)
-    t = np.arange(n + 1) * period
-    refs = sampled.reference.T
-    np.testing.assert_allclose(refs, reference_values(scenario, t), rtol=0, atol=1e-10)
-    noise = noise_samples(scenario, n + 1)
-    x, xi = scenario.initial_state().astype(float), initial_state(design)
-    states, inputs = np.zeros((n + 1, 12)), np.zeros((n + 1, 4))
-    for k in range(n + 1):
-        states[k] = x
-        y = x + np.concatenate([noise[:, k], np.zeros(6)])
-        out, xi, _, _ = step(y, refs[:, k], xi)
-        inputs[k] = out
-        if k < n:
-            x = np.array(F(x, out, t[k])).ravel()
-    return t, refs, states, inputs
-
-
 @pytest.fixture(scope="module")
 def disturbed_hover():
     scenario = get_scenario("paper-1-disturbed")
@@ -236,39 +177,45 @@ def disturbed_hover():
     return scenario, design, sampled, pd
 
 
-def _late_errors(t, refs, states):
-    late = t > 30.0
-    return [np.abs(states[late, i] - refs[3 * i, late]).max() for i in range(3)]
+def _late_errors(result):
+    late = result.t > 30.0
+    return [np.abs(result.error(a)[late]).max() for a in ("x", "y", "z")]
 
 
-def test_compiled_c_in_the_loop_equals_sampled_mode(tmp_path, disturbed_hover):
-    """The paper's disturbed hover with the compiled C controller (double, ctypes) in the loop
-    equals the simulator's sampled mode to ≤ 1e-9, and rejects the disturbances as it does."""
+def _with_precision(design, precision):
+    return replace(design, controller=replace(design.controller, precision=precision))
+
+
+def test_compiled_c_in_the_loop_equals_sampled_mode(disturbed_hover):
+    """``simulate(..., "c")``: the paper's disturbed hover with the generated C step (double,
+    compiled, ctypes) in the loop equals sampled mode to ≤ 1e-9 in every recorded signal
+    (4e-12 measured), status words included, and rejects the disturbances as it does."""
     require_tool("gcc")
     scenario, design, sampled, pd = disturbed_hover
-    t, refs, states, inputs = _c_in_the_loop(tmp_path, design, scenario, sampled, "double")
-    assert sampled.state.shape == states.shape
-    assert np.max(np.abs(states - sampled.state)) <= 1e-9
-    assert np.max(np.abs(inputs - sampled.inputs)) <= 1e-9
+    c = simulate(_with_precision(design, "double"), scenario, mode="c")
+    assert c.mode == "c" and c.library is not None and c.state.shape == sampled.state.shape
+    for name in ("state", "controller_state", "inputs", "reference", "pose_ref", "attitude_star",
+                 "virtual_control", "disturbance"):
+        assert np.max(np.abs(getattr(c, name) - getattr(sampled, name))) <= 1e-9, name
+    np.testing.assert_array_equal(c.status, sampled.status)
     # rejection: after the disturbances start (t > 20 s) the late errors are those of the
     # sampled mode and far below the PD baseline's (absorbers removed)
-    late = t > 30.0
-    for axis, err_c in zip(("x", "y", "z"), _late_errors(t, refs, states), strict=True):
-        assert err_c == pytest.approx(np.abs(sampled.error(axis)[late]).max(), abs=1e-9)
-        assert err_c < 0.1 * np.abs(pd.error(axis)[late]).max(), axis
+    for axis, err_c, err_s, err_pd in zip(("x", "y", "z"), _late_errors(c), _late_errors(sampled),
+                                          _late_errors(pd), strict=True):
+        assert err_c == pytest.approx(err_s, abs=1e-9)
+        assert err_c < 0.1 * err_pd, axis
 
 
-def test_float_c_in_the_loop_flies_the_same_hover(tmp_path, disturbed_hover):
+def test_float_c_in_the_loop_flies_the_same_hover(disturbed_hover):
     """The float build in the same loop stays within 0.1 mm / 0.1 mrad of the double sampled
     mode (6e-6 measured) and rejects the disturbances as well."""
     require_tool("gcc")
     scenario, design, sampled, pd = disturbed_hover
-    t, refs, states, _ = _c_in_the_loop(tmp_path, design, scenario, sampled, "float")
-    assert np.max(np.abs(states[:, :6] - sampled.state[:, :6])) <= 1e-4
-    late = t > 30.0
-    for axis, err_c in zip(("x", "y", "z"), _late_errors(t, refs, states), strict=True):
-        err_ref = np.abs(sampled.error(axis)[late]).max()
-        assert abs(err_c - err_ref) <= 1e-4 and err_c < 0.1 * np.abs(pd.error(axis)[late]).max()
+    c = simulate(_with_precision(design, "float"), scenario, mode="c")
+    assert np.max(np.abs(c.pose - sampled.pose)) <= 1e-4
+    for err_c, err_s, err_pd in zip(_late_errors(c), _late_errors(sampled), _late_errors(pd),
+                                    strict=True):
+        assert abs(err_c - err_s) <= 1e-4 and err_c < 0.1 * err_pd
 
 
 # --------------------------------------------------------------------------- benchmark
