@@ -195,9 +195,40 @@ def test_sigint_leaves_nothing_half_written_then_build_completes(tmp_path):
     assert (out / "reports" / "README.md").is_file()
 
 
+def test_simulate_writes_what_the_build_writes(built, tmp_path):
+    """One scenario run, one writer: `vdva simulate` and `vdva build` write the same
+    metrics.json (one schema) and trajectory.csv, byte for byte."""
+    _, out = built
+    sim = tmp_path / "sim"
+    res = CliRunner().invoke(main, ["simulate", "--scenario", "paper-1-disturbed", "--no-plots",
+                                    "--out", str(sim)])
+    assert res.exit_code == 0, res.output
+    for name in ("metrics.json", "trajectory.csv"):
+        assert (sim / name).read_bytes() == (out / "simulations" / "paper-1-disturbed" / name).read_bytes()
+
+
+@pytest.mark.parametrize(("build", "message"), [
+    ('comparisons = ["sampled", "hover"]', "build.comparisons: unknown comparison 'hover'"),
+    ('comparisons = "sampled"', "build.comparisons: must be a list"),
+    ('comparisons = ["sampled", "sampled"]', "build.comparisons: names a comparison twice"),
+    ('scenarios = ["paper-1"]\ncompare_on = "paper-1-disturbed"', "build.compare_on: 'paper-1-disturbed'"),
+    ('scenarios = ["paper-1"]\ncompare_on = "paper-1"', "build.compare_on: scenario 'paper-1' has no"),
+    ('compare_on = 3', "build.compare_on: must be a scenario name"),
+])
+def test_bad_build_options_exit_2_nothing_written(tmp_path, build, message):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(f"[build]\n{build}\n")
+    result = CliRunner().invoke(main, ["build", str(cfg), "--out", str(tmp_path / "o")])
+    assert result.exit_code == 2, result.output
+    assert message in result.output
+    assert not (tmp_path / "o").exists()
+
+
 def test_report_command_writes_report_with_its_derivations(tmp_path):
     cfg = tmp_path / "quick.toml"
-    cfg.write_text('[build]\nscenarios = ["paper-1-disturbed"]\n')
+    # the comparisons are a [build] option: only the sampled one, on this scenario
+    cfg.write_text('[build]\nscenarios = ["paper-1-disturbed"]\ncomparisons = ["sampled"]\n'
+                   'compare_on = "paper-1-disturbed"\n')
     out = tmp_path / "rep"
     result = CliRunner().invoke(main, ["report", str(cfg), "--out", str(out)])
     assert result.exit_code == 0, result.output
@@ -207,3 +238,5 @@ def test_report_command_writes_report_with_its_derivations(tmp_path):
     for link in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text):
         assert (out / link).is_file(), link
     assert not (out / "codegen").exists()
+    assert "| controller | sampled at 1000 Hz |" in text
+    assert "feed-forward (Eq. 13) |" not in text

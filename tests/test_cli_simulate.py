@@ -6,6 +6,7 @@ import json
 import pytest
 from click.testing import CliRunner
 
+from vdva_design import scenario_run
 from vdva_design.cli import main
 from vdva_design.plots import FIGURES
 from vdva_design.simulate import TRAJECTORY_COLUMNS
@@ -42,6 +43,11 @@ def test_writes_trajectory_metrics_and_figures(tmp_path):
     assert metrics["axes"]["phi"]["disturbance_rad_s"] == [100.0]
     assert metrics["axes"]["phi"]["attenuation_db"] > 0.0        # τ_φd on since 5 s
     assert metrics["run"]["backend"] in ("c", "vm")
+    assert metrics["error"] is None and metrics["time_s"] is None
+    assert metrics["baseline_error"] is None and metrics["absorbers_removed"] is False
+    assert metrics["controller_status"] == []               # continuous mode raises none
+    assert "compiled_cache_hit" not in metrics["run"]        # nothing cache-dependent
+    _assert_documented(metrics)
     for name in FIGURES:
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
@@ -107,6 +113,21 @@ disturbances = [{axis = "phi", amplitude = 5000.0, omega = 0.001, start = 2.0, p
     assert "simulation stopped at t = 2.0" in res.output and "tilt" in res.output
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["status"] == "diverged" and 2.0 < metrics["time_s"] < 2.1
+    assert metrics["error"].startswith("simulation stopped at t = 2.0")
+    assert "window_s" not in metrics and "axes" not in metrics     # the metrics of a full run only
+    assert metrics["design_passed"] is True and metrics["run"]["samples"] > 2000
+    _assert_documented(metrics)
+
+
+def _assert_documented(metrics: dict) -> None:
+    """Every key of a metrics.json (and of its ``run``, ``axes.<a>``) is in the schema table."""
+    doc = scenario_run.__doc__
+    for key in metrics:
+        assert f"``{key}``" in doc or f"``{key}." in doc, key
+    for key in metrics["run"]:
+        assert f"``run.{key}``" in doc, key
+    for key in metrics.get("axes", {}).get("x", {}):
+        assert f"``axes.<a>.{key}``" in doc, key
 
 
 @pytest.mark.parametrize(("args", "toml", "message"), [

@@ -1,5 +1,6 @@
 """What the artifacts say about a resolved design: ``vdva design``'s output, ``design.toml``,
-``design.json`` and the design entries of every ``metrics.json``.
+``design.json`` (their one renderer is :func:`render_design`; :func:`write_design` writes
+both into a folder) and the design entries of every ``metrics.json`` (:func:`design_summary`).
 
 TOML output is a valid CONFIG for every other command: the tuned design, its
 ``[tuning]`` table (method, bounds, place requests) and the tables of other stages
@@ -11,6 +12,7 @@ plus the key ``fingerprint`` (read back with :func:`~vdva_design.checks.design_f
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import tomli_w
 
@@ -18,7 +20,7 @@ from .checks import DesignCheck, design_json
 from .config import AXES, ConfigError, design_to_dict
 from .resolve import ResolvedDesign, design_gains
 
-__all__ = ["FORMATS", "render_design", "scenario_metrics"]
+__all__ = ["FORMATS", "design_summary", "render_design", "write_design"]
 
 #: Output formats of :func:`render_design`.
 FORMATS = ("toml", "json")
@@ -50,6 +52,24 @@ def render_design(resolved: ResolvedDesign, check: DesignCheck, fmt: str = "toml
     return _toml_header(resolved, check) + tomli_w.dumps(data)
 
 
+def write_design(resolved: ResolvedDesign, check: DesignCheck, folder: str | Path) -> list[Path]:
+    """Write ``design.toml`` and ``design.json`` of ``resolved`` into ``folder`` (created).
+
+    Returns
+    -------
+    list of Path
+        The files written, one per format of :data:`FORMATS`.
+    """
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for fmt in FORMATS:
+        path = folder / f"design.{fmt}"
+        path.write_text(render_design(resolved, check, fmt), encoding="utf-8", newline="\n")
+        paths.append(path)
+    return paths
+
+
 def _toml_header(resolved: ResolvedDesign, check: DesignCheck) -> str:
     result = resolved.tuning
     verdict = "every check passes" if check.passed else "UNSTABLE or FAILING — see below"
@@ -76,19 +96,16 @@ def _toml_header(resolved: ResolvedDesign, check: DesignCheck) -> str:
     return "\n".join(lines) + "\n\n"
 
 
-def scenario_metrics(metrics: dict, resolved: ResolvedDesign, failures: list[str],
-                     absorbers: bool = True) -> dict:
-    """``metrics.json`` of a run: ``metrics`` plus the design it ran on and its verdict.
+def design_summary(resolved: ResolvedDesign, failures: list[str]) -> dict:
+    """The design entries of a ``metrics.json``: the design a run used and its verdict.
 
-    Adds ``design_fingerprint``, ``design`` (β0, β1 and absorbers per axis, see
-    :func:`vdva_design.resolve.design_gains`), ``design_passed``, ``design_failures``
-    and, when the scenario removes them, ``absorbers_removed``. The fingerprint and
-    gains are those of the resolved design, as ``vdva design`` prints it.
+    Keys: ``design_fingerprint`` (:func:`vdva_design.resolve.design_fingerprint`),
+    ``design`` (``name``, tuning ``method`` and ``axes``: β0, β1 and absorbers per axis,
+    see :func:`vdva_design.resolve.design_gains`), ``design_passed`` (bool) and
+    ``design_failures`` (the failed checks). The fingerprint and gains are those of the
+    resolved design, as ``vdva design`` prints it.
     """
-    out = {**metrics, "design_fingerprint": resolved.fingerprint,
-           "design": {"name": resolved.design.name, "method": resolved.method,
-                      "axes": design_gains(resolved.design)},
-           "design_passed": not failures, "design_failures": list(failures)}
-    if not absorbers:
-        out["absorbers_removed"] = True
-    return out
+    return {"design_fingerprint": resolved.fingerprint,
+            "design": {"name": resolved.design.name, "method": resolved.method,
+                       "axes": design_gains(resolved.design)},
+            "design_passed": not failures, "design_failures": list(failures)}

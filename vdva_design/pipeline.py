@@ -15,6 +15,22 @@ Output layout (``--out``, default ``vdva-out``)::
     design/        design.toml (a valid CONFIG), design.json
     simulations/   <scenario>/trajectory.csv, metrics.json
 
+Each scenario is one :func:`vdva_design.scenario_run.run_scenario` (continuous mode,
+with its absorbers-off baseline), written by :func:`vdva_design.scenario_run.write_run`
+— the same files, in the same ``metrics.json`` schema, as ``vdva simulate`` writes.
+
+The ``[build]`` table of a CONFIG (:func:`build_options`)::
+
+    [build]
+    scenarios = ["paper-1-disturbed", "gusty"]   # default: the CONFIG's own, else paper-1-disturbed
+    comparisons = ["feed-forward", "sampled"]    # default: both (COMPARISONS); [] for none
+    compare_on = "paper-1-disturbed"             # the scenario they run on (the default)
+
+The report's comparisons (:data:`COMPARISONS`) run on the ``compare_on`` scenario
+when it is among the build's scenarios and its run has an absorbers-off baseline.
+By default that is ``paper-1-disturbed`` when the build runs it (the paper's
+build does); a ``compare_on`` given must be among the scenarios and have a baseline.
+
 Every artifact names its design by :func:`vdva_design.resolve.design_fingerprint`:
 ``codegen/vdva.h`` (``design fingerprint: …``), ``design.json`` (``fingerprint``),
 ``design.toml`` (a header comment), each ``metrics.json`` (``design_fingerprint``)
@@ -26,7 +42,6 @@ committed artifacts of this repository (``vdva build --reference --out .``).
 
 from __future__ import annotations
 
-import json
 import shutil
 import time
 from collections.abc import Callable
@@ -36,16 +51,28 @@ from pathlib import Path
 from .checks import check_design
 from .config import ConfigError, Design, reject_unknown_keys
 from .derivations import render_derivations
-from .design_output import render_design, scenario_metrics
+from .design_output import write_design
 from .fileio import atomic_dir
+from .plots import save_figures
 from .proofs import prove_design
 from .report import CodeSummary, ReportInputs, ScenarioRun, render_report
-from .resolve import ResolvedDesign, resolve_scenario
+from .resolve import ResolvedDesign, design_fingerprint, resolve_scenario
+from .scenario_run import ScenarioOutcome, needs_baseline, run_scenario, write_run
+from .scenarios import get_scenario
 
-__all__ = ["PAPER_SCENARIOS", "REFERENCE_COMMAND", "BuildResult", "build", "configured_scenarios"]
+__all__ = ["COMPARISONS", "DEFAULT_COMPARE_ON", "PAPER_SCENARIOS", "REFERENCE_COMMAND",
+           "BuildOptions", "BuildResult", "build", "build_options", "configured_scenarios"]
 
 #: The paper's scenarios run by a build without CONFIG (2.2 is 2.3's absorbers-off baseline).
 PAPER_SCENARIOS = ("paper-1", "paper-1-disturbed", "paper-2.1", "paper-2.3", "paper-2.4")
+
+#: Comparisons the report can show, each on one scenario: ``feed-forward`` (the φ̇*, θ̇*
+#: command filter of Eq. 13 against zero feed-forward) and ``sampled`` (the continuous
+#: controller against the sampled one the C implements). ``[build] comparisons`` picks them.
+COMPARISONS = ("feed-forward", "sampled")
+
+#: The scenario the comparisons run on unless ``[build] compare_on`` names another.
+DEFAULT_COMPARE_ON = "paper-1-disturbed"
 
 #: The one command that regenerates the committed reference artifacts.
 REFERENCE_COMMAND = "vdva build --reference --out ."
@@ -74,99 +101,154 @@ def configured_scenarios(raw: dict, config_given: bool) -> list[str]:
 
     With a CONFIG that names none, the disturbed hover ``paper-1-disturbed`` runs on it.
     """
+    return build_options(raw, config_given).scenarios
+
+
+@dataclass(frozen=True)
+class BuildOptions:
+    """The ``[build]`` table of a CONFIG, validated.
+
+    Attributes
+    ----------
+    scenarios : list of str
+        Scenario names to run (see :func:`configured_scenarios`).
+    comparisons : tuple of str
+        Comparisons of :data:`COMPARISONS` to run, in this order.
+    compare_on : str
+        The scenario they run on (it needs an absorbers-off baseline).
+    compare_on_given : bool
+        ``compare_on`` was set: then it must be among ``scenarios`` and have a baseline;
+        by default the comparisons run only when :data:`DEFAULT_COMPARE_ON` is among them.
+    """
+
+    scenarios: list[str]
+    comparisons: tuple[str, ...] = ()
+    compare_on: str = ""
+    compare_on_given: bool = False
+
+
+def build_options(raw: dict, config_given: bool) -> BuildOptions:
+    """Validate the ``[build]`` table of ``raw`` (keys ``scenarios``, ``comparisons``, ``compare_on``).
+
+    Raises
+    ------
+    ConfigError
+        Not a table, an unknown key, a value of the wrong type, an unknown comparison
+        or a ``compare_on`` that is not among the scenarios.
+    """
     table = raw.get("build", {}) if isinstance(raw, dict) else {}
     if not isinstance(table, dict):
         raise ConfigError("build", "must be a table")
-    reject_unknown_keys(table, {"scenarios"}, "build")
+    reject_unknown_keys(table, {"scenarios", "comparisons", "compare_on"}, "build")
     if "scenarios" in table:
         names = table["scenarios"]
         if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
             raise ConfigError("build.scenarios", "must be a list of scenario names")
-        return list(names)
-    own = list(raw.get("scenarios", {})) if isinstance(raw.get("scenarios", {}), dict) else []
-    if own:
-        return own
-    return list(PAPER_SCENARIOS) if not config_given else ["paper-1-disturbed"]
+        names = list(names)
+    else:
+        own = list(raw.get("scenarios", {})) if isinstance(raw.get("scenarios", {}), dict) else []
+        names = own or (list(PAPER_SCENARIOS) if not config_given else ["paper-1-disturbed"])
+    comparisons = table.get("comparisons", list(COMPARISONS))
+    if not isinstance(comparisons, list) or not all(isinstance(c, str) for c in comparisons):
+        raise ConfigError("build.comparisons", f"must be a list of {', '.join(COMPARISONS)}")
+    for c in comparisons:
+        if c not in COMPARISONS:
+            raise ConfigError("build.comparisons",
+                              f"unknown comparison {c!r}; allowed: {', '.join(COMPARISONS)}")
+    if len(set(comparisons)) != len(comparisons):
+        raise ConfigError("build.comparisons", "names a comparison twice")
+    compare_on = table.get("compare_on", DEFAULT_COMPARE_ON)
+    if not isinstance(compare_on, str):
+        raise ConfigError("build.compare_on", "must be a scenario name")
+    given = "compare_on" in table
+    if given and compare_on not in names:
+        raise ConfigError("build.compare_on", f"{compare_on!r} is not among the build's scenarios "
+                          f"({', '.join(names)})")
+    return BuildOptions(scenarios=names, comparisons=tuple(comparisons), compare_on=compare_on,
+                        compare_on_given=given)
 
 
 # --------------------------------------------------------------------------- stages
 
 def _simulate_stage(resolved: ResolvedDesign, check_failures: list[str], scenarios: list,
-                    stage: Path, *, write_data: bool, progress) -> tuple[list[ScenarioRun], list, list[str]]:
-    from .metrics import compute_metrics
-    from .plots import save_figures
-    from .simulate import SimulationError, simulate
-
+                    options: BuildOptions, stage: Path, *, write_data: bool,
+                    progress) -> tuple[list[ScenarioRun], list, list[str]]:
     runs, failures, comparisons = [], [], []
-    checked: list[tuple[str, list[str]]] = [(resolved.fingerprint, check_failures)]  # design stage's
+    checked = {resolved.fingerprint: check_failures}            # the design stage's
     fig_root = stage / "reports" / "figures"
     for scenario in scenarios:
         t0 = time.perf_counter()
         sresolved = resolve_scenario(scenario, resolved)
-        sdesign = sresolved.design
-        found = [f for fp, f in checked if fp == sresolved.fingerprint]
-        if not found:
-            found = [check_design(sdesign).failures()]
-            checked.append((sresolved.fingerprint, found[0]))
-        sdesign_failures = found[0]
-        run = ScenarioRun(name=scenario.name, description=scenario.description, mode="continuous",
-                          design_name=sdesign.name + ("" if scenario.absorbers else " without absorbers"),
-                          design_passed=not sdesign_failures, design_failures=sdesign_failures)
-        try:
-            result = simulate(sdesign, scenario, "continuous")
-        except SimulationError as exc:
-            run.error = str(exc)
-            failures.append(f"scenario {scenario.name}: {exc}")
-            runs.append(run)
-            continue
-        base = None
-        if scenario.disturbances and scenario.absorbers and any(sdesign.absorber_counts()):
-            try:
-                base = simulate(sdesign, replace(scenario, absorbers=False), "continuous")
-                run.note = "Attenuation against the same run with every absorber removed."
-            except SimulationError as exc:
-                run.note = f"The absorbers-off baseline diverged ({exc}), so no attenuation is given."
-        run.metrics = compute_metrics(result, baseline=base)
-        folder = fig_root / scenario.name
-        paths = save_figures(result, folder, baseline=base)
-        wanted = {"tracking.png": "Tracking", "attitude.png": "Attitude and torques",
-                  "inputs.png": "Control inputs", "errors.png": "Tracking errors",
-                  "path_xy.png": "Horizontal path"}
-        run.figures = [(f"{scenario.name}: {wanted[p.name]}", f"figures/{scenario.name}/{p.name}")
-                       for p in paths if p.name in wanted]
+        if sresolved.fingerprint not in checked:
+            checked[sresolved.fingerprint] = check_design(sresolved.design).failures()
+        outcome = run_scenario(sresolved, scenario, "continuous",
+                               failures=checked[sresolved.fingerprint])
         if write_data:
-            data = stage / "simulations" / scenario.name
-            data.mkdir(parents=True, exist_ok=True)
-            (data / "trajectory.csv").write_text(result.to_csv())
-            metrics_json = json.dumps(scenario_metrics(run.metrics.to_dict(), sresolved,
-                                                       sdesign_failures, scenario.absorbers),
-                                      indent=2, sort_keys=True)
-            (data / "metrics.json").write_text(metrics_json + "\n")
+            write_run(outcome, stage / "simulations" / scenario.name)
+        run = ScenarioRun(name=scenario.name, description=scenario.description, mode="continuous",
+                          design_name=sresolved.design.name
+                          + ("" if scenario.absorbers else " without absorbers"),
+                          design_passed=outcome.design_passed,
+                          design_failures=outcome.design_failures)
         runs.append(run)
+        if not outcome.completed:
+            run.error = str(outcome.error)
+            failures.append(f"scenario {scenario.name}: {outcome.error}")
+            continue
+        if outcome.baseline is not None:
+            run.note = "Attenuation against the same run with every absorber removed."
+        elif outcome.baseline_error is not None:
+            run.note = (f"The absorbers-off baseline diverged ({outcome.baseline_error}), "
+                        "so no attenuation is given.")
+        run.metrics = outcome.metrics
+        paths = save_figures(outcome.result, fig_root / scenario.name, baseline=outcome.baseline)
+        run.figures = [(f"{scenario.name}: {_FIGURE_CAPTIONS[p.name]}", f"figures/{scenario.name}/{p.name}")
+                       for p in paths if p.name in _FIGURE_CAPTIONS]
         progress(f"  {scenario.name}: {time.perf_counter() - t0:.1f} s")
-        if scenario.name == "paper-1-disturbed" and base is not None:
-            # the paper is silent on φ̇*, θ̇*: compare the command filter with zero feed-forward,
-            # and the continuous controller with the sampled one the C implements.
-            alt = replace(sdesign, controller=replace(
-                sdesign.controller,
-                attitude_reference="none" if sdesign.controller.attitude_reference == "filter" else "filter"))
-            try:
-                m_alt = compute_metrics(simulate(alt, scenario), baseline=simulate(
-                    alt, replace(scenario, absorbers=False)))
-                comparisons.append(("φ̇*, θ̇* feed-forward (Eq. 13)",
-                                    (sdesign.controller.attitude_reference, run.metrics),
-                                    (alt.controller.attitude_reference, m_alt)))
-            except SimulationError as exc:
-                failures.append(f"scenario {scenario.name} with {alt.controller.attitude_reference}: {exc}")
-            try:
-                m_s = compute_metrics(simulate(sdesign, scenario, "sampled"),
-                                      baseline=simulate(sdesign, replace(scenario, absorbers=False),
-                                                        "sampled"))
-                comparisons.append(("controller", ("continuous", run.metrics),
-                                    (f"sampled at {sdesign.controller.rate:g} Hz", m_s)))
-            except SimulationError as exc:
-                failures.append(f"scenario {scenario.name} sampled: {exc}")
+        if scenario.name == options.compare_on and outcome.baseline is not None:
+            found, why = _comparisons(outcome, options.comparisons)
+            comparisons += found
+            failures += why
     return runs, comparisons, failures
+
+
+#: Captions of the figures of a run that the report shows.
+_FIGURE_CAPTIONS = {"tracking.png": "Tracking", "attitude.png": "Attitude and torques",
+                    "inputs.png": "Control inputs", "errors.png": "Tracking errors",
+                    "path_xy.png": "Horizontal path"}
+
+
+def _comparisons(outcome: ScenarioOutcome, kinds: tuple[str, ...]) -> tuple[list, list[str]]:
+    """The report's comparisons of ``kinds`` on the run ``outcome`` (continuous, with a baseline).
+
+    ``feed-forward``: the paper is silent on φ̇*, θ̇* (Eq. 13): the command filter against
+    zero feed-forward. ``sampled``: the continuous controller against the sampled one the
+    C implements.
+    """
+    scenario, sresolved = outcome.scenario, outcome.resolved
+    sdesign = sresolved.design
+    found, failures = [], []
+    for kind in kinds:
+        if kind == "feed-forward":
+            ref = sdesign.controller.attitude_reference
+            alt = replace(sdesign, controller=replace(
+                sdesign.controller, attitude_reference="none" if ref == "filter" else "filter"))
+            other = run_scenario(replace(sresolved, design=alt, fingerprint=design_fingerprint(alt)),
+                                 scenario, "continuous")
+            entry = ("φ̇*, θ̇* feed-forward (Eq. 13)", (ref, outcome.metrics),
+                     (alt.controller.attitude_reference, other.metrics))
+            label = f"with {alt.controller.attitude_reference}"
+        else:
+            other = run_scenario(sresolved, scenario, "sampled", failures=outcome.design_failures)
+            entry = ("controller", ("continuous", outcome.metrics),
+                     (f"sampled at {sdesign.controller.rate:g} Hz", other.metrics))
+            label = "sampled"
+        error = other.error or other.baseline_error
+        if error is not None:
+            failures.append(f"scenario {scenario.name} {label}: {error}")
+        else:
+            found.append(entry)
+    return found, failures
 
 
 def _round2(x: float | None) -> int | None:
@@ -227,14 +309,17 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
     progress : callable
         Receives one line per stage.
     """
-    from .scenarios import get_scenario
-
     raw, design, tuning = resolved.raw, resolved.design, resolved.tuning
     # All input is validated before any stage runs: bad input fails in a second.
-    names = configured_scenarios(raw, resolved.config_given)
+    options = build_options(raw, resolved.config_given)
+    names = options.scenarios
     scenarios = [get_scenario(n, raw) for n in names]
     for scenario in scenarios:
-        resolve_scenario(scenario, resolved)
+        sdesign = resolve_scenario(scenario, resolved).design
+        if options.compare_on_given and scenario.name == options.compare_on \
+                and options.comparisons and not needs_baseline(sdesign, scenario):
+            raise ConfigError("build.compare_on", f"scenario {scenario.name!r} has no absorbers-off "
+                              "baseline (it needs disturbances and a design with absorbers)")
     failures: list[str] = []
     with atomic_dir(out) as stage:
         t0 = time.perf_counter()
@@ -243,9 +328,7 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
         check = check_design(design)
         failures += check.failures()
         if not (reference or report_only):
-            (stage / "design").mkdir()
-            (stage / "design" / "design.toml").write_text(render_design(resolved, check, "toml"))
-            (stage / "design" / "design.json").write_text(render_design(resolved, check, "json"))
+            write_design(resolved, check, stage / "design")
         progress(f"      {'pass' if check.passed else 'FAIL'} ({time.perf_counter() - t0:.1f} s)")
 
         t0 = time.perf_counter()
@@ -268,7 +351,8 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
         t0 = time.perf_counter()
         progress(f"[4/5] simulate: {', '.join(names)}")
         runs, comparisons, sim_failures = _simulate_stage(resolved, check.failures(), scenarios,
-                                                          stage, write_data=not (reference or report_only),
+                                                          options, stage,
+                                                          write_data=not (reference or report_only),
                                                           progress=progress)
         failures += sim_failures
         progress(f"      done ({time.perf_counter() - t0:.1f} s)")

@@ -1,39 +1,37 @@
 """``vdva simulate``: run a scenario on the nonlinear closed loop and write its results.
 
 Writes into ``--out``: ``trajectory.csv`` (columns
-:data:`vdva_design.simulate.TRAJECTORY_COLUMNS`), ``metrics.json`` and the PNG
-figures of :mod:`vdva_design.plots`. The design is resolved as by every command
-(:func:`vdva_design.resolve.resolve`: CONFIG tuned by its ``[tuning]`` table);
-``metrics.json`` names it (``design_fingerprint``, ``design``) and its checks
-(``design_passed``, ``design_failures``). Exit 0 when the design passes its checks
-and the run completes; 1 when the design fails a check (said on stderr before the
-run; the run still happens and is written) or the trajectory diverged (what was
-computed is still written, ``metrics.json`` says where and why); 2 on bad input
-(nothing written).
+:data:`vdva_design.simulate.TRAJECTORY_COLUMNS`) and ``metrics.json`` (the schema of
+:mod:`vdva_design.scenario_run`, the same as ``vdva build`` writes), both by
+:func:`vdva_design.scenario_run.write_run`, and the PNG figures of
+:mod:`vdva_design.plots`. The run is :func:`vdva_design.scenario_run.run_scenario`
+on the design resolved as by every command (:func:`vdva_design.resolve.resolve`:
+CONFIG tuned by its ``[tuning]`` table); this module only parses the options and
+prints. Exit 0 when the design passes its checks and the run completes; 1 when the
+design fails a check (said on stderr before the run; the run still happens and is
+written) or the trajectory diverged (what was computed is still written,
+``metrics.json`` says where and why); 2 on bad input (nothing written).
 """
 
 from __future__ import annotations
 
-import json
-from dataclasses import replace
 from pathlib import Path
 
 import click
 import numpy as np
 
+from ..checks import check_design
+from ..config import ConfigError
+from ..plots import save_figures
+from ..resolve import resolve_scenario
+from ..scenario_run import run_scenario, write_run
+from ..scenarios import get_scenario, list_scenarios
 from ._common import atomic_dir, config_argument, fail_on_config_error, load
 
 __all__ = ["command"]
 
 
-def _csv(result) -> str:
-    """``trajectory.csv`` text of a result (kept for ``vdva build``)."""
-    return result.to_csv()
-
-
 def _list(raw) -> None:
-    from ..scenarios import list_scenarios
-
     for name, s in list_scenarios(raw).items():
         design = s.design or "(CONFIG)"
         flags = [] if s.absorbers else ["absorbers off"]
@@ -70,7 +68,8 @@ def command(config, scenario_name, mode, out, duration, step, baseline, plots, b
 
     Writes trajectory.csv, metrics.json (errors, amplitudes at the disturbance
     frequencies, attenuation in dB against the absorbers-off run, peak inputs,
-    tilt) and PNG figures after the paper's Figs. 3–19 into --out.
+    tilt; schema in vdva_design.scenario_run, the same as vdva build writes)
+    and PNG figures after the paper's Figs. 3–19 into --out.
 
     Without CONFIG a scenario runs on the design it names (scenario 2: the
     paper-2 design, absorbers at its disturbance frequencies); with CONFIG, on
@@ -79,14 +78,6 @@ def command(config, scenario_name, mode, out, duration, step, baseline, plots, b
     run is still done and written) or the trajectory diverged (what was computed
     is written, metrics.json says when and why); 2: bad input (nothing written).
     """
-    from ..checks import check_design
-    from ..config import ConfigError
-    from ..design_output import scenario_metrics
-    from ..metrics import compute_metrics
-    from ..resolve import resolve_scenario
-    from ..scenarios import get_scenario
-    from ..simulate import SimulationError, simulate
-
     resolved = load(config)
     raw = resolved.raw
     if list_only:
@@ -110,58 +101,31 @@ def command(config, scenario_name, mode, out, duration, step, baseline, plots, b
         click.echo(f"(design {design.name!r}, fingerprint {sresolved.fingerprint}: simulated "
                    "anyway, results written, exit 1)", err=True)
 
-    failure = None
-    try:
-        result = simulate(design, scenario, mode, backend=backend)
-    except SimulationError as exc:
-        failure, result = exc, exc.result
-    base = None
-    note = None
-    if failure is None and baseline and scenario.disturbances and scenario.absorbers \
-            and any(design.absorber_counts()):
-        try:
-            base = simulate(design, replace(scenario, absorbers=False), mode, backend=backend)
-        except SimulationError as exc:
-            note = f"baseline without absorbers diverged: {exc}"
-
-    m = compute_metrics(result, baseline=base) if failure is None else None
+    outcome = run_scenario(sresolved, scenario, mode, baseline=baseline, backend=backend,
+                           failures=design_failures)
+    result = outcome.result
     with atomic_dir(out) as stage:
-        (stage / "trajectory.csv").write_text(_csv(result))
-        info = {"design": result.design.name, "mode": mode, "backend": result.backend,
-                "compiled_cache_hit": result.cache_hit, "duration_s": scenario.duration,
-                "step_s": scenario.step, "samples": int(result.t.size)}
-        if failure is not None:
-            metrics = {"scenario": scenario.name, "status": "diverged", "time_s": failure.time,
-                       "error": str(failure)}
-        else:
-            metrics = {"status": "ok", **m.to_dict()}
-            if note:
-                metrics["baseline_note"] = note
-            if mode == "sampled":
-                from ..controller import STATUS_BITS
-
-                seen = int(np.bitwise_or.reduce(result.status)) if result.status.size else 0
-                metrics["controller_status"] = [msg for bit, msg in STATUS_BITS.items()
-                                                if seen >> bit & 1]
-        metrics["run"] = info
-        metrics = scenario_metrics(metrics, sresolved, design_failures, scenario.absorbers)
-        (stage / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+        write_run(outcome, stage)
         if plots and result.t.size > 1:
-            from ..plots import save_figures
-
-            save_figures(result, stage, baseline=base)
-    if failure is not None:
-        click.echo(f"error: {failure}", err=True)
+            save_figures(result, stage, baseline=outcome.baseline)
+    if not outcome.completed:
+        click.echo(f"error: {outcome.error}", err=True)
         click.echo(f"partial results written to {out}", err=True)
         raise SystemExit(1)
     click.echo(f"{scenario.name} ({mode}, {result.backend}): wrote {out} "
                f"(design fingerprint {sresolved.fingerprint})")
-    if base is not None:
+    if outcome.baseline_error is not None:
+        click.echo(f"note: the absorbers-off baseline diverged ({outcome.baseline_error}); "
+                   "no attenuation given", err=True)
+    m = outcome.metrics
+    if outcome.baseline is not None:
         for a in m.axes:
             att = m.attenuation(a)
             if att is not None:
                 click.echo(f"  {a:6s} attenuation {att:7.1f} dB at "
                            f"{', '.join(f'{w:g}' for w in m.own_frequencies[a])} rad/s")
+    for msg in outcome.controller_status:
+        click.echo(f"  controller status: {msg}")
     if design_failures:
         click.echo(f"FAILED: design {design.name!r} fails its checks (see above); exit 1", err=True)
         raise SystemExit(1)
