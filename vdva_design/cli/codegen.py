@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import click
 
-from ..codegen import DesignRejected, generate
+from ..codegen import DesignRejected, generate, write_code
 from ._common import atomic_dir, config_argument, fail_on_config_error, load
 
 __all__ = ["command"]
@@ -46,8 +46,7 @@ def command(config, precision, rate, prefix, rotor_forces, out, force):
         click.echo("(use --force to generate it anyway)", err=True)
         raise SystemExit(1) from None
     with atomic_dir(out) as stage:
-        for name, text in sorted(code.files.items()):
-            (stage / name).write_text(text, encoding="utf-8", newline="\n")
+        write_code(code, stage)
     if code.forced:
         click.echo("warning: design fails its checks; generated with --force:", err=True)
         for line in code.check.failures:
