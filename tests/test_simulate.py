@@ -9,6 +9,9 @@ Tolerances (stated once, used below):
 * Sampled mode at 1 kHz vs continuous mode on paper-1 up to 18 s (smooth: before
   the ψ̇* jump of Eq. 21 at 6π s, no saturation): pose within 2e-3 m / rad, and
   the gap shrinks ~10× at 10 kHz (the ZOH error is O(T)).
+* Mode c (the generated C step, double) vs sampled mode: ≤ 1e-9 in every recorded
+  signal, SI units (~1e-12 measured); the CSV written by the CLI (10 significant
+  digits) to 1e-9 absolute + 1e-9 relative.
 """
 
 import math
@@ -16,9 +19,11 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from click.testing import CliRunner
 from scipy.integrate import solve_ivp
 
 from vdva_design import closedloop
+from vdva_design.cli import main
 from vdva_design.closedloop import (
     closed_loop,
     continuous_rhs,
@@ -27,9 +32,10 @@ from vdva_design.closedloop import (
     step_function,
 )
 from vdva_design.config import ConfigError, paper_design
+from vdva_design.loop_compiler import find_compiler
 from vdva_design.metrics import attenuation_db, compute_metrics, harmonic_amplitudes
 from vdva_design.scenarios import Disturbance, Noise, get_scenario
-from vdva_design.simulate import SimulationError, scenario_design, simulate
+from vdva_design.simulate import TRAJECTORY_COLUMNS, SimulationError, scenario_design, simulate
 
 # --------------------------------------------------------------------------- independent cross-checks
 
@@ -217,6 +223,86 @@ def test_sampled_substeps_and_grid():
     assert res.t[-1] == pytest.approx(0.5)
 
 
+def test_sampled_mode_records_the_steps_own_signals():
+    """With the tilt limit active (status bit 3) the recorded θ*, φ* are the step's limited
+    ones, not the continuous law's on the sampled state; v_x is the step's Eq. 14."""
+    s = get_scenario("paper-1", duration=8.0)
+    d = scenario_design(s)
+    d = replace(d, controller=replace(d.controller, tilt_limit=0.02))
+    res = simulate(d, s, "sampled")
+    limited = (res.status & 8) > 0
+    assert limited.sum() > 100
+    assert np.abs(res.attitude_star).max() <= 0.02 + 1e-15
+    assert np.abs(res.attitude_star[limited]).max(axis=1) == pytest.approx(0.02, abs=1e-15)
+    loop = d.axes["x"]
+    eta, deta = res.controller_state[:, 0], res.controller_state[:, 1]
+    assert deta.shape == eta.shape
+    e, de = res.error("x"), res.state[:, 6] - res.reference[:, 1]
+    v_x = -loop.beta0 * e - loop.beta1 * de + loop.absorbers[0].stiffness * (eta - e)
+    np.testing.assert_allclose(res.virtual_control[:, 0], v_x, rtol=0, atol=1e-12)
+
+
+# --------------------------------------------------------------------------- mode c
+
+def _require_compiler():
+    if find_compiler() is None:
+        pytest.skip("mode c needs a C compiler")
+
+
+def test_c_mode_equals_sampled_mode_with_noise_and_no_controller_state():
+    """The generated C (double) in the loop equals sampled mode to ≤ 1e-9 on the noisy
+    Lissajous case, also for a step without state (no absorber, no command filter).
+
+    Noise Γ = 5 mrad: at the paper's Γ = 0.25 rad the torques saturate throughout and
+    the loop amplifies last-bit differences (1e-15) to 1e-9 within 1.2 s.
+    """
+    _require_compiler()
+    s = replace(get_scenario("paper-2.4", duration=3.0), noise=Noise(amplitude=0.005))
+    d = scenario_design(s)
+    bare = replace(d.without_absorbers(), controller=replace(d.controller, attitude_reference="none"))
+    for design in (d, bare):
+        samp, c = simulate(design, s, "sampled"), simulate(design, s, "c")
+        assert c.mode == "c" and c.backend == "c" and c.t.shape == samp.t.shape
+        assert c.controller_state.shape == samp.controller_state.shape
+        assert np.abs(c.noise).max() > 0.0
+        for name in ("state", "controller_state", "inputs", "attitude_star", "virtual_control",
+                     "pose_ref"):
+            np.testing.assert_allclose(getattr(c, name), getattr(samp, name), rtol=0, atol=1e-9,
+                                       err_msg=name)
+        np.testing.assert_array_equal(c.status, samp.status)
+
+
+def test_c_mode_without_a_compiler_is_a_config_error(monkeypatch):
+    monkeypatch.setenv("CC", "/nonexistent/vdva-cc")
+    with pytest.raises(ConfigError, match="C compiler") as info:
+        simulate(paper_design(), get_scenario("paper-1", duration=0.05), "c")
+    assert info.value.field == "mode" and "--mode sampled" in str(info.value)
+
+
+def test_c_mode_library_is_cached(tmp_path, monkeypatch):
+    _require_compiler()
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    s = get_scenario("paper-1", duration=0.05)
+    first, second = simulate(paper_design(), s, "c"), simulate(paper_design(), s, "c")
+    assert not first.cache_hit and second.cache_hit and first.library == second.library
+    assert first.library.parent == tmp_path / "vdva"
+
+
+def test_cli_simulate_mode_c_agrees_with_sampled(tmp_path):
+    """``vdva simulate --mode c --duration 2 --no-plots`` exits 0 and its trajectory.csv
+    agrees with ``--mode sampled`` to 1e-9 (+ 1e-9 relative: the CSV's 10 digits)."""
+    _require_compiler()
+    tables = {}
+    for mode in ("sampled", "c"):
+        out = tmp_path / mode
+        res = CliRunner().invoke(main, ["simulate", "--mode", mode, "--duration", "2",
+                                        "--no-plots", "--out", str(out)])
+        assert res.exit_code == 0, res.output
+        tables[mode] = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)
+    assert tables["c"].shape == tables["sampled"].shape == (2001, len(TRAJECTORY_COLUMNS))
+    np.testing.assert_allclose(tables["c"], tables["sampled"], rtol=1e-9, atol=1e-9)
+
+
 # --------------------------------------------------------------------------- guards
 
 def test_divergence_stops_with_the_time():
@@ -232,8 +318,10 @@ def test_divergence_stops_with_the_time():
     assert np.all(np.abs(err.result.pose[:, 3]) < math.pi / 2)
 
 
-@pytest.mark.parametrize("mode", ["continuous", "sampled"])
+@pytest.mark.parametrize("mode", ["continuous", "sampled", "c"])
 def test_non_finite_state_stops_with_the_time(mode):
+    if mode == "c" and find_compiler() is None:
+        pytest.skip("mode c needs a C compiler")
     s = replace(get_scenario("paper-1", duration=3.0),
                 disturbances=(Disturbance("x", 1e308, 1e-3, 1.0, math.pi / 2),))
     with pytest.raises(SimulationError) as info:
