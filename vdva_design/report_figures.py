@@ -81,7 +81,8 @@ def plot_mistuning(responses: DesignResponses) -> Figure:
         ax.plot(responses.ratios, np.minimum(r.mistuning_db, _MISTUNING_CLIP_DB), color=f"C{k}",
                 label=f"{_LABEL[a]} (ω_a = {r.omegas[0]:g} rad/s)")
         plotted = True
-    ax.axhline(20.0, color="k", lw=0.8, ls="--", label="20 dB")
+    level = responses.rejection_min_db                    # the check's required depth
+    ax.axhline(level, color="k", lw=0.8, ls="--", label=f"{level:g} dB")
     ax.set_xlabel("disturbance frequency / absorber tuning, Ω_d/ω_a (–)")
     ax.set_ylabel(f"attenuation vs PD baseline (dB, clipped at {_MISTUNING_CLIP_DB:g})")
     ax.set_title("Tolerance to mistuning (first absorber of each axis)")

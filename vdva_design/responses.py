@@ -103,11 +103,14 @@ class DesignResponses:
     axes : dict of AxisResponse
     ratios : ndarray
         Mistuning ratios Ω_d/ω_a (dimensionless) of every ``mistuning_db``.
+    rejection_min_db : float
+        The check's required attenuation, dB (``DesignCheck.rejection_min_db``).
     """
 
     name: str
     axes: dict[str, AxisResponse]
     ratios: np.ndarray
+    rejection_min_db: float
 
 
 def frequency_grid(omegas, lo: float | None = None, hi: float | None = None) -> np.ndarray:
@@ -172,4 +175,5 @@ def design_responses(design: Design, check: DesignCheck,
             baseline_poles=np.linalg.eigvals(A0), poles=c.poles, decay_rate=c.decay_rate,
             ceiling=c.ceiling,
             mistuning_db=mistuning_attenuation(design, a, ratios) if omegas else None)
-    return DesignResponses(name=design.name, axes=axes, ratios=ratios)
+    return DesignResponses(name=design.name, axes=axes, ratios=ratios,
+                           rejection_min_db=check.rejection_min_db)
