@@ -8,6 +8,8 @@ import sympy as sp
 
 from vdva_design.config import paper_design
 from vdva_design.controller import (
+    SIGNAL_NAMES,
+    discrete_controller,
     discrete_step,
     filter_zoh,
     initial_state,
@@ -54,6 +56,47 @@ def test_outputs_equal_continuous_law(setup):
         got, _, status = F(y, r, xi, p)
         assert int(status) == 0          # no guard active: the law itself is compared
         np.testing.assert_allclose(np.array(got).ravel(), ref, rtol=1e-12, atol=1e-12)
+
+
+def test_signals_are_the_steps_own(setup):
+    """The signals function returns the step's (out, xi_next, status) bit for bit, and its
+    v, θ*, φ* are the continuous law's at the same state when no guard is active."""
+    d, F, cm = setup
+    ctrl = discrete_controller(d)
+    assert ctrl.signals.name_out()[3:] == [n for n, _ in SIGNAL_NAMES]
+    assert [ctrl.signals.size1_out(k) for k in range(3, 6)] == [n for _, n in SIGNAL_NAMES]
+    np.testing.assert_array_equal(ctrl.parameters, step_parameters(d))
+    rng = np.random.default_rng(1)       # as above: no guard active at these inputs
+    sub = design_substitutions(cm, d)
+    v_exprs = [cm.v[a].subs(sub) for a in ("x", "y", "z", "phi", "theta", "psi")]
+    star_exprs = [e.subs(sub) for e in cm.attitude_star]
+    for _ in range(5):
+        y, r, xi = _random_inputs(rng, len(cm.xi))
+        out, xi_next, status, v, star, ref = ctrl.signals(y, r, xi, ctrl.parameters)
+        for a, b in zip((out, xi_next, status), F(y, r, xi, ctrl.parameters), strict=True):
+            np.testing.assert_array_equal(np.array(a), np.array(b))
+        assert int(status) == 0
+        vals = dict(zip(cm.y, y, strict=True)) | dict(zip(cm.r, r, strict=True))
+        vals |= dict(zip(cm.xi, xi, strict=True))
+        np.testing.assert_allclose(np.array(v).ravel(), [float(e.subs(vals)) for e in v_exprs],
+                                   rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(np.array(star).ravel(),
+                                   [float(e.subs(vals)) for e in star_exprs], rtol=1e-12, atol=1e-15)
+        # the φ and θ loops track the command-filter states (φ_c, θ_c), or φ*, θ* themselves
+        expected = [xi[-4], xi[-2]] if cm.filter_params else np.array(star).ravel()[::-1]
+        np.testing.assert_array_equal(np.array(ref).ravel(), expected)
+
+
+def test_signals_show_the_tilt_limit():
+    """When Eqs. 15–16 ask for more than the tilt limit (status bit 3) the recorded θ*, φ*
+    are the limited values the step uses."""
+    ctrl = discrete_controller(paper_design())
+    limit = paper_design().controller.tilt_limit
+    y = np.zeros(12)
+    y[0], y[1] = 50.0, -50.0                       # 50 m off in x and y: |θ*|, |φ*| → limit
+    _, _, status, _, star, _ = ctrl.signals(y, np.zeros(12), ctrl.initial_state, ctrl.parameters)
+    assert int(status) & 8
+    np.testing.assert_allclose(np.abs(np.array(star).ravel()), [limit, limit], rtol=0, atol=0)
 
 
 def test_absorber_update_is_exact_zoh():
