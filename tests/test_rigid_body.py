@@ -10,8 +10,16 @@ import numpy as np
 import pytest
 import sympy as sp
 
+from vdva_design.casadi_bridge import to_casadi
 from vdva_design.config import ConfigError, paper_design
-from vdva_design.model import disturbance_symbols, input_symbols, plant_accelerations, state_symbols
+from vdva_design.model import (
+    build_controller,
+    design_substitutions,
+    disturbance_symbols,
+    input_symbols,
+    plant_accelerations,
+    state_symbols,
+)
 from vdva_design.rigid_body import (
     RigidBodyParameters,
     allocation_matrix,
@@ -281,3 +289,62 @@ def test_parameters_from_design_and_bad_input():
         with pytest.raises(ConfigError) as err:
             RigidBodyParameters.from_design(DESIGN, **kwargs)
         assert err.value.field == field_name
+
+
+# --------------------------------------------------------------------------- closed loop
+
+def _textbook_measurement(q, w):
+    """Textbook ZYX angles of the body-to-world rotation, R = R_z(ψ)R_y(θ)R_x(φ), and their rates."""
+    R = rotation_matrix(q)
+    phi = ca.atan2(R[2, 1], R[2, 2])
+    theta = ca.atan2(-R[2, 0], ca.sqrt(R[2, 1] ** 2 + R[2, 2] ** 2))
+    psi = ca.atan2(R[1, 0], R[0, 0])
+    sf, cf, tt = ca.sin(phi), ca.cos(phi), ca.tan(theta)
+    return ca.vertcat(phi, theta, psi, w[0] + sf * tt * w[1] + cf * tt * w[2], cf * w[1] - sf * w[2],
+                      (sf * w[1] + cf * w[2]) / ca.cos(theta))
+
+
+def _fly_hover(textbook: bool, seconds: float = 5.0) -> np.ndarray:
+    """The paper's continuous controller (Eqs. 13–16) on the rigid body, RK4 at 1 ms, from a near-hover.
+
+    ``textbook``: measure textbook angles and apply M_B = +τ (forces of −τ through Eq. 1).
+    Returns the measured Eq. 3 state over time (12 × steps).
+    """
+    model = build_controller(DESIGN.absorber_counts(),
+                             attitude_reference=DESIGN.controller.attitude_reference)
+    X = ca.SX.sym("X", 17 + len(model.xi))
+    x, xi = X[:17], X[17:]
+    ang = (_textbook_measurement if textbook else measurement_expressions)(x[6:10], x[10:13])
+    y = ca.vertcat(x[0:3], ang[0:3], x[3:6], ang[3:6])
+    mapping = dict(design_substitutions(model, DESIGN))
+    mapping.update({s: y[i] for i, s in enumerate(model.y)})
+    mapping.update(dict.fromkeys(model.r, 0.0))                     # hold the origin, ψ* = 0
+    mapping.update({s: xi[i] for i, s in enumerate(model.xi)})
+    memo: dict = {}
+    u = [to_casadi(sp.sympify(o), mapping, _memo=memo) for o in model.outputs]
+    if textbook:
+        u = [u[0], -u[1], -u[2], -u[3]]
+    forces = ca.vertcat(*rotor_forces(*u, VEH.arm_length, VEH.drag_coefficient))
+    xi_dot = ca.vertcat(*[to_casadi(sp.sympify(e), mapping, _memo=memo) for e in model.xi_dot])
+    rhs = ca.Function("rhs", [X], [ca.vertcat(F0(x, forces, ca.DM.zeros(6))[0], xi_dot)])
+    h = 1e-3
+    k1 = rhs(X)
+    k2 = rhs(X + h / 2 * k1)
+    k3 = rhs(X + h / 2 * k2)
+    k4 = rhs(X + h * k3)
+    n = round(seconds / h)
+    step = ca.Function("step", [X], [X + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)])
+    start = rigid_body_state(P0, [0, 0, 0, 1e-4, -1e-4, 1e-5, 1e-3, -1e-3, 1e-3, 0, 0, 0])
+    path = step.mapaccum(n)(np.concatenate([start, np.zeros(len(model.xi))]))
+    return ca.Function("y", [X], [y]).map(n)(path).full()
+
+
+def test_paper_controller_holds_hover_on_the_rigid_body_only_in_this_convention():
+    """Near-hover start, 5 s: with these angles and M_B = −τ the paper's loop settles (pose < 1e-3);
+    textbook body-to-world ZYX angles with M_B = +τ diverge (non-finite or |angle| > 1 rad)."""
+    ours = _fly_hover(textbook=False)
+    assert np.all(np.isfinite(ours))
+    assert np.max(np.abs(ours[:6, -1])) < 1e-3
+    assert np.max(np.abs(ours[3:6])) < 2e-3
+    textbook = _fly_hover(textbook=True)
+    assert not np.all(np.isfinite(textbook)) or np.nanmax(np.abs(textbook[3:6])) > 1.0

@@ -188,8 +188,10 @@ class RigidBodyParameters:
 
     def __post_init__(self):
         def positive(name, value, *, allow_zero=False, allow_inf=False):
-            ok = (value >= 0 if allow_zero else value > 0) and (allow_inf or math.isfinite(value))
-            if not (isinstance(value, int | float) and not math.isnan(value) and ok):
+            number = isinstance(value, int | float) and not isinstance(value, bool)
+            ok = number and not math.isnan(value) and (value >= 0 if allow_zero else value > 0) \
+                and (allow_inf or math.isfinite(value))
+            if not ok:
                 raise ConfigError(name, f"must be {'≥' if allow_zero else '>'} 0 and "
                                         f"{'not NaN' if allow_inf else 'finite'}, got {value!r}")
         for name in ("mass", "arm_length", "g", "thrust_coefficient", "torque_coefficient"):
