@@ -257,14 +257,17 @@ def lag_limit(lp: LoopPolynomials, delay: float) -> tuple[float, float]:
         t = np.sqrt(np.where(inside, n2 - d2, 0.0) / d2) / w
         h = ((re + 1j * im) / d * np.exp(-1j * w * delay) / (1.0 + 1j * w * t)).imag
     s = np.sign(np.where(inside, h, 0.0))
-    best, where = math.inf, math.nan
     poles = np.asarray(lp.omegas, dtype=float)
+    candidates = [float(w[i]) for i in np.flatnonzero(inside[1:-1] & (s[1:-1] == 0)) + 1
+                  if s[i - 1] * s[i + 1] < 0]          # a grid point on a root
     for i in np.flatnonzero((s[:-1] * s[1:] < 0) & inside[:-1] & inside[1:]):
         a, b = float(w[i]), float(w[i + 1])
         if np.any((poles > a) & (poles < b)):
             continue                                   # the sign flip of L at a pole ±jΩ_k
-        x = float(brentq(lambda t: fvalue(t)[0].imag, a, b, xtol=1e-15 * b,
-                         rtol=4 * np.finfo(float).eps))
+        candidates.append(float(brentq(lambda t: fvalue(t)[0].imag, a, b, xtol=1e-15 * b,
+                                       rtol=4 * np.finfo(float).eps)))
+    best, where = math.inf, math.nan
+    for x in candidates:
         value, t = fvalue(x)
         if abs(value + 1.0) < 1e-6 and t < best:       # F = −1, not +1
             best, where = t, x

@@ -1,0 +1,206 @@
+"""Delay margin and motor-lag limit (vdva_design.robustness) against independent computations.
+
+The independent side is python-control alone: L(s) from the gains (tf products),
+the half-sample delay as a Padé(3,3) approximant, the lag 1/(τ s + 1), closed by
+``ct.feedback``, realised as a state space, stability from the eigenvalues of its A.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from functools import cache
+
+import control as ct
+import numpy as np
+import pytest
+
+from vdva_design.config import AXES, Absorber, AxisLoop, ConfigError, paper_design
+from vdva_design.margins import loop_margins, loop_polynomials
+from vdva_design.robustness import axis_robustness, delay_margin, design_robustness, lag_limit
+from vdva_design.tuning import tune
+
+#: The 0.5 kg vehicle of issue 11 (tests/vehicles/quad-500g.toml).
+SMALL_INERTIA = (2.3e-3, 2.3e-3, 4.0e-3)
+#: Absorber frequencies of that design, rad/s (None: a PD axis).
+SMALL_OMEGAS = {"x": 5.0, "y": None, "z": 12.0, "phi": 60.0, "theta": None, "psi": None}
+
+
+def _loop_tf(design, axis) -> ct.TransferFunction:
+    """L(s) = C(s)/(M s²) built from the gains by python-control tf arithmetic."""
+    loop = design.axes[axis]
+    M = design.vehicle.axis_inertia(axis)
+    s = ct.tf("s")
+    C = loop.beta0 + loop.beta1 * s
+    for ab in loop.absorbers:
+        C = C + ab.stiffness * s**2 / (s**2 + ab.omega**2)
+    return C / (M * s**2)
+
+
+def _stable(design, axis, tau, order=3) -> bool:
+    """Closed loop of e^{−sT/2} (Padé) · L · 1/(τ s + 1): every eigenvalue of A in Re < 0."""
+    num, den = ct.pade(0.5 / design.controller.rate, order)
+    G = _loop_tf(design, axis) * ct.tf(num, den) * ct.tf([1.0], [tau, 1.0])
+    A = ct.ss(ct.feedback(G, 1)).A
+    return bool(np.max(np.linalg.eigvals(A).real) < 0)
+
+
+def _bisect_tau(design, axis, steps=16) -> float:
+    """The largest stable lag by doubling then bisection on :func:`_stable`, s (±2e-5 relative)."""
+    lo, hi = 0.0, 1e-3
+    while _stable(design, axis, hi):
+        lo, hi = hi, 2.0 * hi
+    for _ in range(steps):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if _stable(design, axis, mid) else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+@cache
+def small_design():
+    """The 0.5 kg vehicle with absorbers on x, z, φ (φ at 60 rad/s), tuned by ``optimal``."""
+    base = paper_design()
+    vehicle = replace(base.vehicle, mass=0.5, inertia=SMALL_INERTIA, arm_length=0.17,
+                      drag_coefficient=0.012)
+    axes = {}
+    for a in AXES:
+        M, ratio = vehicle.axis_inertia(a), vehicle.axis_inertia(a) / base.vehicle.axis_inertia(a)
+        w = SMALL_OMEGAS[a]
+        axes[a] = AxisLoop(base.axes[a].beta0 * ratio, base.axes[a].beta1 * ratio,
+                           () if w is None else (Absorber(omega=w, mass=M / 2.0),))
+    controller = replace(base.controller, rate=1000.0, max_thrust=12.0, max_torque=(0.5, 0.5, 0.2))
+    design = replace(base, name="quad-500g", vehicle=vehicle, axes=axes, controller=controller)
+    return tune(design, "optimal").design
+
+
+@cache
+def paper_optimal():
+    return tune(paper_design(), "optimal").design
+
+
+# --------------------------------------------------------------------------- (a) τ_max
+
+
+@pytest.mark.parametrize("which, axis", [
+    ("paper", "x"), ("paper", "phi"), ("small", "phi"), ("paper-pd", "theta"),
+    pytest.param("paper", "z", marks=pytest.mark.slow),
+    pytest.param("paper", "psi", marks=pytest.mark.slow),
+    pytest.param("small", "z", marks=pytest.mark.slow)])
+def test_tau_max_agrees_with_pade_state_space_bisection(which, axis):
+    """Exact-delay D-decomposition vs. Padé(3,3) eigenvalue bisection: within 2 %."""
+    design = {"paper": paper_design, "small": small_design,
+              "paper-pd": lambda: paper_design().without_absorbers()}[which]()
+    r = axis_robustness(design, axis)
+    assert r.tau_max == pytest.approx(_bisect_tau(design, axis), rel=0.02)
+    assert r.tau_max_pd == pytest.approx(_bisect_tau(design.without_absorbers(), axis), rel=0.02)
+
+
+@pytest.mark.parametrize("which, axis", [("paper", "phi"), ("paper", "theta"), ("small", "phi"),
+                                         ("small", "x"), ("optimal", "phi")])
+def test_stable_just_below_tau_max_unstable_just_above(which, axis):
+    """Monotonicity at the limit, by the independent realisation: ±1 % around τ_max."""
+    design = {"paper": paper_design, "small": small_design, "optimal": paper_optimal}[which]()
+    r = axis_robustness(design, axis)
+    assert 0 < r.tau_max < math.inf
+    assert _stable(design, axis, 0.99 * r.tau_max)
+    assert not _stable(design, axis, 1.01 * r.tau_max)
+    pd = design.without_absorbers()
+    assert _stable(pd, axis, 0.99 * r.tau_max_pd)
+    assert not _stable(pd, axis, 1.01 * r.tau_max_pd)
+
+
+def test_pd_lag_limit_without_delay_is_beta1_over_beta0():
+    """M τ s³ + M s² + β1 s + β0 is Hurwitz iff τ < β1/β0: the closed form, rel 1e-9."""
+    for design in (paper_design(), small_design()):
+        pd = design.without_absorbers()
+        for a in AXES:
+            loop = pd.axes[a]
+            tau, w = lag_limit(loop_polynomials(pd, a), 0.0)
+            assert tau == pytest.approx(loop.beta1 / loop.beta0, rel=1e-9)
+            # there the s³ polynomial has its roots ±j√(β0/M)
+            M = pd.vehicle.axis_inertia(a)
+            assert w == pytest.approx(math.sqrt(loop.beta0 / M), rel=1e-6)
+
+
+def test_delay_beyond_the_margin_leaves_no_lag():
+    """A delay past the delay margin makes τ_max = 0; a rate that slow fails covers(0)."""
+    lp = loop_polynomials(paper_design(), "phi")
+    dm, _ = delay_margin(lp)
+    assert lag_limit(lp, 1.01 * dm)[0] == 0.0
+    assert lag_limit(lp, 0.99 * dm)[0] > 0.0
+    slow = replace(paper_design(), controller=replace(paper_design().controller, rate=150.0))
+    r = axis_robustness(slow, "phi")
+    assert r.delay_margin_left < 0 and r.tau_max == 0.0 and not r.covers(0.0)
+
+
+# --------------------------------------------------------------------------- (b) delay margin
+
+
+@pytest.mark.parametrize("which", ["paper", "small", "optimal"])
+def test_delay_margin_agrees_with_python_control_margins(which):
+    """min over crossovers of (PM mod 360°)/ω_gc, from ct.stability_margins: rel 1e-6."""
+    design = {"paper": paper_design, "small": small_design, "optimal": paper_optimal}[which]()
+    for a in AXES:
+        for tau_m in (0.0, 0.003):
+            L = _loop_tf(design, a) * ct.tf([1.0], [tau_m, 1.0])
+            _gm, pm, _sm, _wpc, wgc, _wms = ct.stability_margins(L, returnall=True)
+            expected = float(np.min(np.deg2rad(np.mod(pm, 360.0)) / wgc))
+            r = axis_robustness(design, a, motor_time_constant=tau_m)
+            assert r.delay_margin == pytest.approx(expected, rel=1e-6)
+            assert r.delay_margin_left == pytest.approx(expected - 0.5e-3, rel=1e-6)
+
+
+def test_delay_margin_without_lag_matches_loop_margins():
+    """With τ_m = 0, the delay margin at the phase margin's crossover (one crossover: PM/ω_c)."""
+    design = paper_design()
+    m = loop_margins(design, "phi")
+    r = axis_robustness(design, "phi")
+    assert r.crossover == pytest.approx(m.crossover, rel=1e-9)
+    assert r.delay_margin == pytest.approx(math.radians(m.phase_margin) / m.crossover, rel=1e-9)
+
+
+# --------------------------------------------------------------------------- (c) absorbers cost phase
+
+
+def test_absorbers_cost_motor_lag_on_the_small_vehicle():
+    """Issue 11's vehicle: φ absorber at 60 rad/s, tuned optimal; numbers in ms, ±1 %.
+
+    The φ loop tolerates 9.80 ms with the absorber, 58.2 ms with the same gains without
+    it: a 5 ms motor passes, a 20 ms motor does not, while the PD baseline does.
+    """
+    r = axis_robustness(small_design(), "phi")
+    assert r.tau_max < r.tau_max_pd and r.delay_margin < r.delay_margin_pd
+    assert r.tau_max == pytest.approx(9.80e-3, rel=0.01)
+    assert r.tau_max_pd == pytest.approx(58.2e-3, rel=0.01)
+    assert r.covers(0.005) and not r.covers(0.020) and r.tau_max_pd > 0.020
+    assert r.tau_cost == pytest.approx(r.tau_max_pd - r.tau_max)
+    for a in ("x", "z"):                       # the other absorbers cost lag tolerance too
+        ra = axis_robustness(small_design(), a)
+        assert ra.tau_max < ra.tau_max_pd
+
+
+def test_pd_axes_are_their_own_baseline():
+    for a in ("y", "theta", "psi"):
+        r = axis_robustness(small_design(), a)
+        assert r.tau_max == r.tau_max_pd and r.delay_margin == r.delay_margin_pd
+
+
+def test_design_robustness_every_axis_and_the_paper_numbers():
+    """The paper's design: φ 4.32 ms (PD 4.68), θ 2.07 ms, ψ 4.92 ms, x 19.8 ms; ±1 %."""
+    out = design_robustness(paper_design(), 0.002)
+    assert tuple(out) == AXES
+    assert all(r.motor_time_constant == 0.002 and r.sample_delay == 0.5e-3 for r in out.values())
+    expected = {"x": 19.76e-3, "z": 15.46e-3, "phi": 4.323e-3, "theta": 2.066e-3, "psi": 4.920e-3}
+    for a, tau in expected.items():
+        assert out[a].tau_max == pytest.approx(tau, rel=0.01)
+    assert out["phi"].tau_max_pd == pytest.approx(4.684e-3, rel=0.01)
+    assert not out["phi"].covers(0.005)
+    opt = design_robustness(paper_optimal())
+    assert opt["phi"].tau_max == pytest.approx(5.250e-3, rel=0.01)
+    assert opt["phi"].tau_max < opt["phi"].tau_max_pd
+
+
+@pytest.mark.parametrize("bad", [-1e-3, math.nan, math.inf, "5 ms", True])
+def test_bad_motor_time_constant_is_a_config_error(bad):
+    with pytest.raises(ConfigError, match="motor_time_constant"):
+        axis_robustness(paper_design(), "x", motor_time_constant=bad)
