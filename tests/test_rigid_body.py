@@ -147,6 +147,24 @@ def test_angular_acceleration_differs_from_eq3_by_the_stated_terms():
     assert worst_eq3_gap > 0.1            # rad/s²: the terms are real, not rounding
 
 
+def test_rotor_gyroscopic_moment_is_eq3s_with_signed_rotor_speed_sum():
+    """With J_r > 0, the rigid body adds −J_r Ω_n θ̇/J_x to φ̈ and +J_r Ω_n φ̇/J_y to θ̈ (θ = ψ = 0),
+    Eq. 3's terms, with Ω_n = −ω_1 + ω_2 − ω_3 + ω_4 (spin about z_B), to 1e-12 rad/s²."""
+    P = RigidBodyParameters.from_design(DESIGN, rotor_inertia=3e-5)
+    f = rigid_body_function(P)
+    acc_with, acc_without = _euler_acceleration_function(f), EULER_ACC
+    rng = np.random.default_rng(17)
+    for _ in range(50):
+        ideal, forces, dist = _random_case(rng, angle_scale=1.3)
+        ideal[4] = 0.0
+        x = rigid_body_state(P, ideal)
+        gap = (acc_with(x, forces, dist)[0] - acc_without(x, forces, dist)[0]).full().ravel()
+        omega_n = float(np.dot([-1, 1, -1, 1], np.sqrt(forces / P.thrust_coefficient)))
+        expected = [-P.rotor_inertia * omega_n * ideal[10] / P.inertia[0],
+                    P.rotor_inertia * omega_n * ideal[9] / P.inertia[1], 0.0]
+        assert np.max(np.abs(gap - expected)) < 1e-12
+
+
 # --------------------------------------------------------------------------- (2) hover
 
 @pytest.mark.parametrize("tau_m", [0.0, 0.02])

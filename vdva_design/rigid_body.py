@@ -58,7 +58,10 @@ rates (any φ). At θ = ψ = 0 with rates, the rigid body gives::
 against Eq. 3's (J_y − J_z) θ̇ ψ̇ etc.: the ω × Jω terms are quadratic in the rates
 and so keep their sign while the rates flip, and the last terms are the
 Euler-rate-versus-body-rate kinematics (Ẇ ė) that Eq. 3 omits by treating Euler
-rates as body rates. Away from θ = ψ = 0 the moments also mix through W⁻¹.
+rates as body rates. Away from θ = ψ = 0 the moments also mix through W⁻¹. The
+rotor gyroscopic moment (J_r > 0) agrees with Eq. 3's −J_r Ω_n θ̇ and +J_r Ω_n φ̇
+(at θ = ψ = 0) when Ω_n = −ω_1 + ω_2 − ω_3 + ω_4, the rotor speeds signed by their
+spin about z_B.
 
 State, inputs, integration
 --------------------------
