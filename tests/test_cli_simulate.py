@@ -9,6 +9,9 @@ from click.testing import CliRunner
 from vdva_design import scenario_run
 from vdva_design.cli import main
 from vdva_design.plots import FIGURES
+from vdva_design.resolve import resolve_scenario
+from vdva_design.scenario_run import metrics_json, needs_baseline, run_scenario
+from vdva_design.scenarios import get_scenario
 from vdva_design.simulate import TRAJECTORY_COLUMNS
 
 
@@ -171,3 +174,18 @@ def test_every_panel_has_units_and_a_legend():
                 labels.append(ax.get_zlabel())
             assert all("(" in lab and lab.endswith(")") for lab in labels), (name, labels)
             assert ax.get_legend() is not None, name
+
+
+def test_run_scenario_runs_the_baseline_only_where_the_rule_says():
+    off = get_scenario("paper-2.2", duration=2.0)               # 2.3 with every absorber removed
+    on = get_scenario("paper-2.3", duration=2.0)
+    design = resolve_scenario(on).design
+    assert needs_baseline(design, on) and not needs_baseline(design, off)
+    assert not needs_baseline(design.without_absorbers(), on)
+    run = run_scenario(resolve_scenario(off), off, failures=[])
+    data = metrics_json(run)
+    assert run.baseline is None and data["baseline"] is None and data["absorbers_removed"] is True
+    assert "attenuation_db" not in data["axes"]["x"]
+    run = run_scenario(resolve_scenario(on), on, baseline=False)
+    assert run.baseline is None and run.metrics is not None and not run.metrics.has_baseline
+    assert run.design_passed and metrics_json(run)["design_failures"] == []

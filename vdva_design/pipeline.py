@@ -43,12 +43,15 @@ committed artifacts of this repository (``vdva build --reference --out .``).
 from __future__ import annotations
 
 import shutil
+import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from .checks import check_design
+from .cmetrics import measure
+from .codegen import DesignRejected, generate, write_code
 from .config import ConfigError, Design, reject_unknown_keys
 from .derivations import render_derivations
 from .design_output import write_design
@@ -56,6 +59,7 @@ from .fileio import atomic_dir
 from .plots import save_figures
 from .proofs import prove_design
 from .report import CodeSummary, ReportInputs, ScenarioRun, render_report
+from .report_figures import save_design_figures
 from .resolve import ResolvedDesign, design_fingerprint, resolve_scenario
 from .scenario_run import ScenarioOutcome, needs_baseline, run_scenario, write_run
 from .scenarios import get_scenario
@@ -260,11 +264,6 @@ def _round2(x: float | None) -> int | None:
 
 
 def _codegen_stage(design: Design, stage: Path) -> tuple[CodeSummary | None, list[str]]:
-    import tempfile
-
-    from .cmetrics import measure
-    from .codegen import DesignRejected, generate, write_code
-
     try:
         code = generate(design)
     except DesignRejected as exc:
@@ -359,8 +358,6 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
 
         t0 = time.perf_counter()
         progress("[5/5] report")
-        from .report_figures import save_design_figures
-
         figs = save_design_figures(design, check, stage / "reports" / "figures")
         if report_only and code is not None:
             code = replace(code, link="", notes=[*code.notes, "Measured on a temporary copy; "

@@ -48,9 +48,15 @@ baseline was run.
 ``run.duration_s``, ``run.step_s``     scenario duration and integration step, s
 ``run.samples``                        rows of ``trajectory.csv``
 ``absorbers_removed``                  true when the scenario removes every absorber
-``design_fingerprint``, ``design``,    the design and its checks, see
-``design_passed``,                     :func:`vdva_design.design_output.design_summary`
-``design_failures``
+``design_fingerprint``                 :func:`vdva_design.resolve.design_fingerprint` of the
+                                       design that ran
+``design.name``, ``design.method``     its name and tuning method (paper, place, optimal)
+``design.axes.<a>``                    ``beta0`` (N/m or N·m/rad), ``beta1`` (N·s/m or
+                                       N·m·s/rad), ``absorbers``: [{``omega`` rad/s,
+                                       ``mass`` kg or kg·m², ``stiffness`` N/m or N·m/rad}]
+``design_passed``                      true iff it passes every check
+``design_failures``                    its failed checks (see
+                                       :func:`vdva_design.design_output.design_summary`)
 ====================================== =====================================================
 
 The file holds nothing that depends on a cache or a clock: two runs of the same
@@ -138,7 +144,15 @@ def needs_baseline(design: Design, scenario: Scenario) -> bool:
 
 
 def decode_status(status: np.ndarray) -> list[str]:
-    """The messages of the :data:`~vdva_design.controller.STATUS_BITS` set in any word of ``status``."""
+    """The messages of the :data:`~vdva_design.controller.STATUS_BITS` set in any word of ``status``.
+
+    Examples
+    --------
+    >>> decode_status(np.zeros(4, dtype=np.int64))
+    []
+    >>> [STATUS_BITS[5], STATUS_BITS[3]] == decode_status(np.array([0, 1 << 5, 1 << 3, 1 << 5]))[::-1]
+    True
+    """
     seen = int(np.bitwise_or.reduce(status)) if status.size else 0
     return [msg for bit, msg in STATUS_BITS.items() if seen >> bit & 1]
 

@@ -6,6 +6,7 @@ import time
 
 import click
 
+from ..pipeline import build
 from ._common import config_argument, fail_on_config_error, load
 
 __all__ = ["command"]
@@ -28,8 +29,6 @@ def command(config, out, reference):
     Nothing appears in --out until every stage has finished; an interrupted build
     leaves no half-written file. Exit 0 only when every proof and check holds.
     """
-    from ..pipeline import build
-
     resolved = load(config)
     t0 = time.perf_counter()
     result = build(resolved, out, reference=reference, progress=lambda msg: click.echo(msg, err=True))

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import click
 
+from ..pipeline import build
 from ._common import config_argument, fail_on_config_error, load
 
 __all__ = ["command"]
@@ -24,8 +25,6 @@ def command(config, out):
     the choices where the paper is silent, and the generated code's size.
     Exit 0 when every proof and check holds, 1 otherwise, 2 on bad input.
     """
-    from ..pipeline import build
-
     resolved = load(config)
     result = build(resolved, out, report_only=True, progress=lambda msg: click.echo(msg, err=True))
     click.echo(f"report written to {out}/README.md (design fingerprint {resolved.fingerprint})",
