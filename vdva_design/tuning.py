@@ -75,6 +75,7 @@ from .config import ANGLE_AXES, AXES, POSITION_AXES, AxisLoop, Design, validate_
 from .effort import peak_effort
 from .reachable import CoefficientMap, coefficient_map
 from .search import decay_floor, maximise_decay, nearest_reachable
+from .thresholds import THRESHOLDS
 from .tuning_config import (
     METHODS,
     AxisBounds,
@@ -520,6 +521,6 @@ def _violations(design, axis, loop: AxisLoop, cmap: CoefficientMap, b: AxisBound
     trial = design.with_axes({**design.axes, axis: loop})
     if b.effort_max is not None and peak_effort(trial, axis) > b.effort_max:
         out.append("effort_max")
-    if sampled_radius(trial, axis) > 0.999:
+    if sampled_radius(trial, axis) > THRESHOLDS.tuner_radius_max:
         out.append("sampled_stability")
     return out
