@@ -188,4 +188,6 @@ def test_run_scenario_runs_the_baseline_only_where_the_rule_says():
     assert "attenuation_db" not in data["axes"]["x"]
     run = run_scenario(resolve_scenario(on), on, baseline=False)
     assert run.baseline is None and run.metrics is not None and not run.metrics.has_baseline
-    assert run.design_passed and metrics_json(run)["design_failures"] == []
+    # checked here when the caller gives no verdict: paper-2's loops are only 4.2x apart
+    assert not run.design_passed and any("time-scale separation" in f for f in run.design_failures)
+    assert metrics_json(run)["design_failures"] == run.design_failures
