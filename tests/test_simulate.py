@@ -416,10 +416,12 @@ def test_falls_back_to_the_vm_when_the_cache_is_unwritable(tmp_path, monkeypatch
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("mode", ["continuous", "sampled"])
+@pytest.mark.parametrize("mode", ["continuous", "sampled", "c"])
 @pytest.mark.parametrize("name", ["paper-1", "paper-1-disturbed", "paper-2.1", "paper-2.2",
                                   "paper-2.3", "paper-2.4"])
 def test_every_preset_runs_to_the_end(name, mode):
+    if mode == "c":
+        _require_compiler()
     s = get_scenario(name)
     res = simulate(scenario_design(s), s, mode)
     assert res.t[-1] == pytest.approx(40.0)
