@@ -1,8 +1,12 @@
 """Delay margin and motor-lag limit (vdva_design.robustness) against independent computations.
 
-The independent side is python-control alone: L(s) from the gains (tf products),
-the half-sample delay as a Padé(3,3) approximant, the lag 1/(τ s + 1), closed by
-``ct.feedback``, realised as a state space, stability from the eigenvalues of its A.
+* python-control alone: L(s) from the gains (tf products), the half-sample delay as
+  a Padé(3,3) approximant, the lag 1/(τ s + 1), closed by ``ct.feedback``, realised
+  as a state space, stability from the eigenvalues of its A;
+* the exact sampled-data loop (no T/2 approximation): plant and motor lag under a
+  zero-order hold, absorbers stepped exactly, stability from the spectral radius;
+* (slow) the independent rigid-body plant (:mod:`vdva_design.rigid_body`, rotors with
+  ω̇ = (ω_cmd − ω)/τ_m) flown under the attitude and altitude laws of Eq. 14 at 1 kHz.
 """
 
 from __future__ import annotations
@@ -14,10 +18,15 @@ from functools import cache
 import control as ct
 import numpy as np
 import pytest
+from scipy.linalg import expm
 
 from vdva_design.config import AXES, Absorber, AxisLoop, ConfigError, paper_design
+from vdva_design.lti import loop_matrices
 from vdva_design.margins import loop_margins, loop_polynomials
+from vdva_design.model import absorber_zoh_update
+from vdva_design.rigid_body import RigidBodyParameters, ideal_state, rigid_body_function, rigid_body_state
 from vdva_design.robustness import axis_robustness, delay_margin, design_robustness, lag_limit
+from vdva_design.rotors import rotor_forces
 from vdva_design.tuning import tune
 
 #: The 0.5 kg vehicle of issue 11 (tests/vehicles/quad-500g.toml).
@@ -204,3 +213,100 @@ def test_design_robustness_every_axis_and_the_paper_numbers():
 def test_bad_motor_time_constant_is_a_config_error(bad):
     with pytest.raises(ConfigError, match="motor_time_constant"):
         axis_robustness(paper_design(), "x", motor_time_constant=bad)
+
+
+# --------------------------------------------------------------------------- exact sampled data
+
+
+def _sampled_radius_with_lag(design, axis, tau) -> float:
+    """Spectral radius of the loop sampled at the controller rate with the motor lag in the plant.
+
+    Plant (e, ė, f): M ë = f, τ ḟ = v − f, v held over T (exact ZOH by expm); absorbers
+    stepped exactly with e held (as :func:`vdva_design.checks.sampled_radius`).
+    """
+    A, _B, C = loop_matrices(design, axis)
+    T, n, M = 1.0 / design.controller.rate, A.shape[0], design.vehicle.axis_inertia(axis)
+    plant = np.zeros((4, 4))
+    plant[0, 1], plant[1, 2], plant[2, 2], plant[2, 3] = 1.0, 1.0 / M, -1.0 / tau, 1.0 / tau
+    E = expm(plant * T)
+    Phi = np.zeros((n + 1, n + 1))                      # (e, ė, η_1, η̇_1, …, f)
+    rows = [0, 1, n]
+    for i, r in enumerate(rows):
+        for j, c in enumerate(rows):
+            Phi[r, c] += E[i, j]
+        Phi[r, :n] += E[i, 3] * C[1]
+    for k, ab in enumerate(design.axes[axis].absorbers):
+        i = 2 + 2 * k
+        for col, (eta, deta, e) in ((i, (1.0, 0.0, 0.0)), (i + 1, (0.0, 1.0, 0.0)),
+                                    (0, (0.0, 0.0, 1.0))):
+            h, dh = absorber_zoh_update(eta, deta, e, float(ab.omega), T)
+            Phi[i, col] += float(h)
+            Phi[i + 1, col] += float(dh)
+    return float(np.max(np.abs(np.linalg.eigvals(Phi))))
+
+
+@pytest.mark.parametrize("which, axis", [("small", "phi"), ("small", "z"), ("small", "x"),
+                                         ("paper", "phi")])
+def test_half_sample_delay_estimate_holds_for_the_exact_sampled_loop(which, axis):
+    """The T/2 estimate of τ_max vs. the exact sampled-data loop: stable at −1 %, unstable at +1 %.
+
+    (Measured: small φ 9.801 vs 9.756 ms, z 55.53 vs 55.46, x 135.6 vs 135.5; paper φ
+    4.323 vs 4.327 ms. Where ω T is larger the T/2 estimate is off by more: paper z
+    −1.7 %, ψ +4.8 %.)
+    """
+    design = {"paper": paper_design, "small": small_design}[which]()
+    r = axis_robustness(design, axis)
+    assert _sampled_radius_with_lag(design, axis, 0.99 * r.tau_max) < 1.0
+    assert _sampled_radius_with_lag(design, axis, 1.01 * r.tau_max) > 1.0
+
+
+# --------------------------------------------------------------------------- (slow) rigid body
+
+
+def _fly_attitude(design, tau_m, *, seconds=4.0, phi0=0.02, substeps=5):
+    """Fly the rigid-body plant under Eq. 14's φ, θ, ψ, z laws from φ = ``phi0`` rad.
+
+    Returns the largest |φ| over the last second (rad), or ``inf`` once |φ| > 1 rad.
+    """
+    P = RigidBodyParameters.from_design(design, motor_time_constant=tau_m)
+    f = rigid_body_function(P)
+    x = rigid_body_state(P, [0.0, 0.0, 1.0, phi0, 0.0, 0.0] + [0.0] * 6)
+    T = 1.0 / design.controller.rate
+    h = T / substeps
+    index = {"z": (2, 8, 1.0), "phi": (3, 9, 0.0), "theta": (4, 10, 0.0), "psi": (5, 11, 0.0)}
+    eta = {a: [[0.0, 0.0] for _ in design.axes[a].absorbers] for a in index}
+    steps, last, dist = round(seconds / T), [], np.zeros(6)
+    for k in range(steps):
+        s = ideal_state(x)
+        v = {}
+        for a, (i, j, ref) in index.items():
+            loop, e = design.axes[a], s[i] - ref
+            v[a] = -loop.beta0 * e - loop.beta1 * s[j]
+            for ab, st in zip(loop.absorbers, eta[a], strict=True):
+                v[a] += ab.stiffness * (st[0] - e)
+                st[:] = [float(q) for q in absorber_zoh_update(st[0], st[1], e, ab.omega, T)]
+        u = (P.mass * P.g + v["z"]) / max(math.cos(s[3]) * math.cos(s[4]), 0.2)
+        F = np.asarray(rotor_forces(u, v["phi"], v["theta"], v["psi"], design.vehicle.arm_length,
+                                    design.vehicle.drag_coefficient), dtype=float).ravel()
+        for _ in range(substeps):                       # RK4 with the forces held
+            k1 = np.asarray(f(x, F, dist)[0]).ravel()
+            k2 = np.asarray(f(x + h / 2 * k1, F, dist)[0]).ravel()
+            k3 = np.asarray(f(x + h / 2 * k2, F, dist)[0]).ravel()
+            k4 = np.asarray(f(x + h * k3, F, dist)[0]).ravel()
+            x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        if not (np.all(np.isfinite(x)) and abs(s[3]) < 1.0):
+            return math.inf
+        if k >= steps - round(1.0 / T):
+            last.append(abs(s[3]))
+    return max(last)
+
+
+@pytest.mark.slow
+def test_rigid_body_flight_changes_at_tau_max():
+    """The 0.5 kg vehicle on the rigid body: φ decays at 0.9 τ_max, diverges at 1.1 τ_max
+    (τ_max = 9.8 ms), and the same gains without absorbers stay bounded at 20 ms."""
+    design = small_design()
+    tau = axis_robustness(design, "phi").tau_max
+    assert _fly_attitude(design, 0.9 * tau) < 1e-3
+    assert _fly_attitude(design, 1.1 * tau) > 0.1
+    assert _fly_attitude(design.without_absorbers(), 0.020) < 1e-3
