@@ -43,9 +43,11 @@ from scipy.linalg import expm
 from .casadi_bridge import to_casadi
 from .config import ANGLE_AXES, AXES, POSITION_AXES, Design
 from .model import (
+    absorber_zoh_map,
     attitude_references,
     axis_law,
     axis_symbols,
+    command_filter,
     control_inputs,
     reference_symbols,
     state_symbols,
@@ -120,9 +122,15 @@ def state_names(design: Design) -> list[str]:
 
 
 def filter_zoh(omega: float, zeta: float, period: float) -> tuple[np.ndarray, np.ndarray]:
-    """Exact ZOH map (A_d, B_d) of the command filter ẍ = ω²(u − x) − 2ζω ẋ over ``period`` s."""
-    A = np.array([[0.0, 1.0], [-omega**2, -2.0 * zeta * omega]])
-    B = np.array([[0.0], [omega**2]])
+    """Exact ZOH map (A_d, B_d) of the command filter ẍ = ω²(u − x) − 2ζω ẋ over ``period`` s.
+
+    A and B are read off the model's filter (:func:`vdva_design.model.command_filter`,
+    linear in its input and state).
+    """
+    w2, damping = omega**2, 2.0 * zeta * omega
+    A = np.array([[0.0, 1.0], [command_filter(0.0, 1.0, 0.0, w2, damping),
+                               command_filter(0.0, 0.0, 1.0, w2, damping)]])
+    B = np.array([[0.0], [command_filter(1.0, 0.0, 0.0, w2, damping)]])
     M = np.zeros((3, 3))
     M[:2, :2] = A * period
     M[:2, 2:] = B * period
@@ -339,7 +347,7 @@ def discrete_controller(design: Design, *, name: str = "vdva_step") -> DiscreteC
         f_next = []
         for j, (a, star) in enumerate((("phi", phi_star), ("theta", theta_star))):
             c, dc = xi_s[base + 2 * j], xi_s[base + 2 * j + 1]
-            ddc = par["filter_w2"] * (star - c) - par["filter_2zw"] * dc
+            ddc = command_filter(star, c, dc, par["filter_w2"], par["filter_2zw"])
             att[a] = (c, dc, ddc)
             f_next += [par["filter_a11"] * c + par["filter_a12"] * dc + par["filter_b1"] * star,
                        par["filter_a21"] * c + par["filter_a22"] * dc + par["filter_b2"] * star]
@@ -372,12 +380,11 @@ def discrete_controller(design: Design, *, name: str = "vdva_step") -> DiscreteC
     torque_sat = ca.logic_or(ca.logic_or(ca.fabs(taus[0]) > lims[0], ca.fabs(taus[1]) > lims[1]),
                              ca.fabs(taus[2]) > lims[2])
 
-    # Absorbers: exact ZOH map with the error e held over the step.
+    # Absorbers: the model's exact ZOH map with the error e held over the step.
     for a in AXES:
         for k, (h, dh) in enumerate(eta[a]):
-            om, cs, sn = par[f"omega_{a}_{k}"], par[f"cos_{a}_{k}"], par[f"sin_{a}_{k}"]
-            d = h - errors[a]
-            xi_next += [errors[a] + d * cs + dh * sn / om, -d * om * sn + dh * cs]
+            xi_next += absorber_zoh_map(h, dh, errors[a], par[f"omega_{a}_{k}"],
+                                        par[f"cos_{a}_{k}"], par[f"sin_{a}_{k}"])
     if use_filter:
         xi_next += f_next
 

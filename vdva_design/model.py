@@ -38,11 +38,13 @@ __all__ = [
     "AxisSymbols",
     "ControllerModel",
     "VehicleSymbols",
+    "absorber_zoh_map",
     "absorber_zoh_update",
     "attitude_references",
     "axis_law",
     "axis_symbols",
     "build_controller",
+    "command_filter",
     "control_inputs",
     "design_substitutions",
     "disturbance_symbols",
@@ -240,6 +242,28 @@ def control_inputs(q, dq, v: dict, dd_ref: dict, p: VehicleSymbols) -> list[sp.E
     return [u, tphi, ttheta, tpsi]
 
 
+def command_filter(star, c, dc, omega_sq, damping):
+    """φ̈_c of the second-order command filter φ̈_c = ω_f² (φ* − φ_c) − 2 ζ_f ω_f φ̇_c.
+
+    Parameters
+    ----------
+    star : expression
+        The filter's input φ* (or θ*), rad.
+    c, dc : expression
+        Its state φ_c (rad) and φ̇_c (rad/s).
+    omega_sq, damping : expression
+        ω_f² (1/s²) and 2 ζ_f ω_f (1/s).
+
+    Works on SymPy, CasADi or floats alike.
+
+    Examples
+    --------
+    >>> command_filter(0.1, 0.0, 0.0, 150.0**2, 2 * 150.0)      # rad/s², from rest
+    2250.0
+    """
+    return omega_sq * (star - c) - damping * dc
+
+
 # --------------------------------------------------------------------------- assembled controller
 
 @dataclass
@@ -330,7 +354,7 @@ def build_controller(counts: Sequence[int], *, attitude_reference: str = "filter
         filter_params = (wf, zf)
         for a, star in (("phi", phi_star), ("theta", theta_star)):
             c, dc = sp.Symbol(f"{_TEX[a]}_c", real=True), sp.Symbol(rf"\dot{{{_TEX[a]}}}_c", real=True)
-            ddc = wf**2 * (star - c) - 2 * zf * wf * dc
+            ddc = command_filter(star, c, dc, wf**2, 2 * zf * wf)
             att_ref[a] = (c, dc, ddc)
             filter_states += [c, dc]
             filter_dot += [dc, ddc]
@@ -416,5 +440,20 @@ def absorber_zoh_update(eta, deta, e, omega, period):
     c, s = sp.cos(omega * period), sp.sin(omega * period)
     if all(isinstance(z, int | float) for z in (eta, deta, e, omega, period)):
         c, s = float(c), float(s)
+    return absorber_zoh_map(eta, deta, e, omega, c, s)
+
+
+def absorber_zoh_map(eta, deta, e, omega, cos_wt, sin_wt):
+    """:func:`absorber_zoh_update` given cos ΩT and sin ΩT, on any arithmetic (SymPy, CasADi).
+
+    The discrete controller step passes cos ΩT and sin ΩT as parameters, so its
+    generated C never evaluates a trigonometric function for the absorbers.
+
+    Examples
+    --------
+    >>> import math
+    >>> absorber_zoh_map(1.0, 0.0, 0.0, 2.0, math.cos(math.pi / 2), 1.0)[1]
+    -2.0
+    """
     d = eta - e
-    return e + d * c + deta * s / omega, -d * omega * s + deta * c
+    return e + d * cos_wt + deta * sin_wt / omega, -d * omega * sin_wt + deta * cos_wt
