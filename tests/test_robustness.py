@@ -54,8 +54,8 @@ def _stable(design, axis, tau, order=3) -> bool:
     return bool(np.max(np.linalg.eigvals(A).real) < 0)
 
 
-def _bisect_tau(design, axis, steps=16) -> float:
-    """The largest stable lag by doubling then bisection on :func:`_stable`, s (±2e-5 relative)."""
+def _bisect_tau(design, axis, steps=10) -> float:
+    """The largest stable lag by doubling then bisection on :func:`_stable`, s (±1e-3 relative)."""
     lo, hi = 0.0, 1e-3
     while _stable(design, axis, hi):
         lo, hi = hi, 2.0 * hi
