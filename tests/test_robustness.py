@@ -25,7 +25,13 @@ from vdva_design.lti import loop_matrices
 from vdva_design.margins import loop_margins, loop_polynomials
 from vdva_design.model import absorber_zoh_update
 from vdva_design.rigid_body import RigidBodyParameters, ideal_state, rigid_body_function, rigid_body_state
-from vdva_design.robustness import axis_robustness, delay_margin, design_robustness, lag_limit
+from vdva_design.robustness import (
+    axis_robustness,
+    delay_margin,
+    design_robustness,
+    lag_limit,
+    sampled_lag_radius,
+)
 from vdva_design.rotors import rotor_forces
 from vdva_design.tuning import tune
 
@@ -246,18 +252,27 @@ def _sampled_radius_with_lag(design, axis, tau) -> float:
 
 
 @pytest.mark.parametrize("which, axis", [("small", "phi"), ("small", "z"), ("small", "x"),
-                                         ("paper", "phi")])
-def test_half_sample_delay_estimate_holds_for_the_exact_sampled_loop(which, axis):
-    """The T/2 estimate of τ_max vs. the exact sampled-data loop: stable at −1 %, unstable at +1 %.
+                                         ("paper", "phi"), ("paper", "psi")])
+def test_sampled_limit_against_an_expm_realisation(which, axis):
+    """τ_max of the exact sampled loop: the expm realisation above is stable at −0.1 %,
+    unstable at +0.1 %; the module's closed-form map equals it (1e-12); and the T/2
+    estimate is within 2 % of it (5 % on the paper's ψ, crossing at ωT = 0.56).
 
-    (Measured: small φ 9.801 vs 9.756 ms, z 55.53 vs 55.46, x 135.6 vs 135.5; paper φ
-    4.323 vs 4.327 ms. Where ω T is larger the T/2 estimate is off by more: paper z
-    −1.7 %, ψ +4.8 %.)
+    (Measured, ms: small φ 9.801 (T/2) vs 9.756 (sampled), z 55.53 vs 55.46, x 135.6 vs
+    135.5; paper φ 4.323 vs 4.327, ψ 4.920 vs 5.158.)
     """
     design = {"paper": paper_design, "small": small_design}[which]()
     r = axis_robustness(design, axis)
-    assert _sampled_radius_with_lag(design, axis, 0.99 * r.tau_max) < 1.0
-    assert _sampled_radius_with_lag(design, axis, 1.01 * r.tau_max) > 1.0
+    assert _sampled_radius_with_lag(design, axis, 0.999 * r.tau_max_sampled) < 1.0
+    assert _sampled_radius_with_lag(design, axis, 1.001 * r.tau_max_sampled) > 1.0
+    for tau in (1e-4, r.tau_max_sampled, 0.5):
+        assert sampled_lag_radius(design, axis, tau) == pytest.approx(
+            _sampled_radius_with_lag(design, axis, tau), rel=1e-12)
+    rel = 0.05 if axis == "psi" else 0.02
+    assert r.tau_max == pytest.approx(r.tau_max_sampled, rel=rel)
+    pd = design.without_absorbers()
+    assert _sampled_radius_with_lag(pd, axis, 0.999 * r.tau_max_pd_sampled) < 1.0
+    assert _sampled_radius_with_lag(pd, axis, 1.001 * r.tau_max_pd_sampled) > 1.0
 
 
 # --------------------------------------------------------------------------- (slow) rigid body

@@ -35,7 +35,17 @@ Per axis this module reports
     s = 0 (the characteristic value there is β0 Π Ω_k² > 0) nor at ±jΩ_k (there it
     is N(jΩ_k) ≠ 0), so every loss of stability is one of those crossings.
 
-and the same two numbers for the PD baseline (the same gains, absorbers removed:
+``tau_max_sampled``
+    The same limit for the sampled-data loop itself, without the T/2 approximation:
+    plant M ë = f and motor lag τ ḟ = v − f under a zero-order hold (exact, in closed
+    form), absorbers stepped exactly with e held (as
+    :func:`vdva_design.checks.sampled_radius`); stable iff the spectral radius of the
+    one-period map is below 1 (:func:`sampled_lag_radius`). Found by bisection on τ,
+    bracketed around ``tau_max`` (the T/2 estimate): the first loss of stability near
+    it. The two agree within 2 % while ω T ≲ 0.3 at the crossing (the paper's ψ,
+    crossing at 556 rad/s: 4.92 vs. 5.16 ms).
+
+and the same numbers for the PD baseline (the same gains, absorbers removed:
 :meth:`vdva_design.config.Design.without_absorbers`). An absorber adds phase lag
 below its Ω_k (C(s) gains the term k_a s²/(s² + Ω²), negative real below Ω), so it
 costs delay margin and motor-lag tolerance at crossovers below Ω.
@@ -52,6 +62,8 @@ Examples
 (2.5, 2.0)
 >>> round(r.tau_max * 1e3, 2), round(r.tau_max_pd * 1e3, 2)              # ms
 (4.32, 4.68)
+>>> round(r.tau_max_sampled * 1e3, 2)         # the exact sampled loop, ms
+4.33
 >>> r.covers(0.004), r.covers(0.005)          # the paper's φ does not tolerate a 5 ms motor
 (True, False)
 >>> lp = loop_polynomials(paper_design().without_absorbers(), "phi")
@@ -70,9 +82,12 @@ from scipy.optimize import brentq
 
 from .config import AXES, ConfigError, Design
 from .hurwitz import is_hurwitz_exact
+from .lti import loop_matrices
 from .margins import LoopPolynomials, loop_polynomials
+from .model import absorber_zoh_update
 
-__all__ = ["AxisRobustness", "axis_robustness", "delay_margin", "design_robustness", "lag_limit"]
+__all__ = ["AxisRobustness", "axis_robustness", "delay_margin", "design_robustness", "lag_limit",
+           "sampled_lag_limit", "sampled_lag_radius"]
 
 #: Grid points per decade of the frequency scans.
 _PER_DECADE = 400
@@ -109,6 +124,9 @@ class AxisRobustness:
         rad/s: where that root crosses (``nan`` if ``tau_max`` is 0 or ``inf``).
     delay_margin_pd, delay_margin_pd_left, tau_max_pd : float
         s: the same for the PD baseline (absorbers removed, gains kept).
+    tau_max_sampled, tau_max_pd_sampled : float
+        s: ``tau_max`` and ``tau_max_pd`` of the exact sampled-data loop
+        (:func:`sampled_lag_limit`), no half-sample approximation.
     """
 
     axis: str
@@ -122,6 +140,8 @@ class AxisRobustness:
     delay_margin_pd: float
     delay_margin_pd_left: float
     tau_max_pd: float
+    tau_max_sampled: float = math.nan
+    tau_max_pd_sampled: float = math.nan
 
     def covers(self, tau_m: float) -> bool:
         """True iff the loop with absorbers is stable at motor time constant ``tau_m`` (s)."""
@@ -165,10 +185,13 @@ def axis_robustness(design: Design, axis: str, *, motor_time_constant: float = 0
     dm_pd, _ = delay_margin(lp_pd, tau_m)
     tau, w_tau = lag_limit(lp, half)
     tau_pd, _ = lag_limit(lp_pd, half)
+    pd = design.without_absorbers()
     return AxisRobustness(axis=axis, sample_delay=half, motor_time_constant=tau_m,
                           delay_margin=dm, delay_margin_left=dm - half, crossover=wc,
                           tau_max=tau, tau_frequency=w_tau, delay_margin_pd=dm_pd,
-                          delay_margin_pd_left=dm_pd - half, tau_max_pd=tau_pd)
+                          delay_margin_pd_left=dm_pd - half, tau_max_pd=tau_pd,
+                          tau_max_sampled=sampled_lag_limit(design, axis, estimate=tau),
+                          tau_max_pd_sampled=sampled_lag_limit(pd, axis, estimate=tau_pd))
 
 
 def design_robustness(design: Design, motor_time_constant: float = 0.0) -> dict[str, AxisRobustness]:
@@ -274,7 +297,128 @@ def lag_limit(lp: LoopPolynomials, delay: float) -> tuple[float, float]:
     return best, where
 
 
+def sampled_lag_radius(design: Design, axis: str, tau: float) -> float:
+    """Spectral radius of the loop of ``axis`` sampled at the controller rate, motor lag τ (s).
+
+    State (e, ė, η_1, η̇_1, …, f): plant M ë = f with τ ḟ = v − f and v held over T
+    (the exact ZOH in closed form), v_k = K z_k with K the v row of the
+    model's loop (:func:`vdva_design.lti.loop_matrices`), each absorber stepped by
+    :func:`vdva_design.model.absorber_zoh_update`. Stable iff < 1.
+
+    Parameters
+    ----------
+    design : Design
+    axis : str
+    tau : float
+        Motor time constant, s (> 0).
+
+    Returns
+    -------
+    float
+        Dimensionless.
+    """
+    return _sampled_map(design, axis)(tau)
+
+
+def sampled_lag_limit(design: Design, axis: str, *, estimate: float | None = None) -> float:
+    """The largest motor time constant, s, for which the exact sampled loop stays stable.
+
+    Bisection (relative width 1e-7) on :func:`sampled_lag_radius` < 1, from a bracket
+    [estimate/1.25, 1.25·estimate] around the T/2 estimate (:func:`lag_limit`), widened
+    by factors of 2 until it brackets a loss of stability.
+
+    Parameters
+    ----------
+    design : Design
+    axis : str
+    estimate : float, optional
+        The T/2 estimate, s (computed when not given).
+
+    Returns
+    -------
+    float
+        s; 0 when the loop is unstable at the smallest lag tried (estimate/1e3, or
+        the estimate is 0), ``inf`` when still stable at 1e3 × the estimate.
+    """
+    if estimate is None:
+        estimate = lag_limit(loop_polynomials(design, axis), 0.5 / float(design.controller.rate))[0]
+    if not (estimate > 0 and math.isfinite(estimate)):
+        return float(estimate) if estimate == math.inf else 0.0
+
+    radius = _sampled_map(design, axis)
+
+    def stable(t):
+        return radius(t) < 1.0
+
+    lo, hi = estimate / 1.25, estimate * 1.25
+    while not stable(lo):
+        lo, hi = lo / 2.0, lo
+        if lo < estimate * 1e-3:
+            return 0.0
+    while stable(hi):
+        lo, hi = hi, hi * 2.0
+        if hi > estimate * 1e3:
+            return math.inf
+    while hi - lo > 1e-7 * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if stable(mid) else (lo, mid)
+    return lo
+
+
 # --------------------------------------------------------------------------- internals
+
+def _sampled_map(design: Design, axis: str):
+    """τ ↦ spectral radius of the one-period map of :func:`sampled_lag_radius`.
+
+    The absorber rows do not depend on τ and are built once.
+    """
+    A, _B, C = loop_matrices(design, axis)
+    T, n, M = 1.0 / float(design.controller.rate), A.shape[0], design.vehicle.axis_inertia(axis)
+    base = np.zeros((n + 1, n + 1))                    # (e, ė, η_1, η̇_1, …, f)
+    for k, ab in enumerate(design.axes[axis].absorbers):
+        i = 2 + 2 * k
+        # the update is linear in (η, η̇, e): read its coefficients off unit inputs
+        for col, (eta, deta, e) in ((i, (1.0, 0.0, 0.0)), (i + 1, (0.0, 1.0, 0.0)),
+                                    (0, (0.0, 0.0, 1.0))):
+            h, dh = absorber_zoh_update(eta, deta, e, float(ab.omega), T)
+            base[i, col] += float(h)
+            base[i + 1, col] += float(dh)
+    rows = (0, 1, n)
+    K = C[1]
+
+    def radius(tau: float) -> float:
+        E = _lag_zoh(M, tau, T)
+        phi = base.copy()
+        for i, r in enumerate(rows):
+            for j, c in enumerate(rows):
+                phi[r, c] += E[i, j]
+            phi[r, :n] += E[i, 3] * K
+        return float(np.max(np.abs(np.linalg.eigvals(phi))))
+
+    return radius
+
+
+def _lag_zoh(M: float, tau: float, T: float) -> np.ndarray:
+    """One period of M ë = f, τ ḟ = v − f with v held: rows e, ė, f; columns e, ė, f, v.
+
+    The exact zero-order hold in closed form, with x = T/τ and the functions
+    φ_k(x) = Σ_j (−x)^j/(j + k)! (:func:`_phi`): the matrix exponential without
+    its cancellation at τ ≫ T.
+    """
+    x = T / tau
+    p1, p2, p3 = _phi(1, x), _phi(2, x), _phi(3, x)
+    return np.array([[1.0, T, T * T * p2 / M, T * T * x * p3 / M],
+                     [0.0, 1.0, T * p1 / M, T * x * p2 / M],
+                     [0.0, 0.0, math.exp(-x), x * p1]])
+
+
+def _phi(k: int, x: float) -> float:
+    """φ_k(x) = (e^{−x} − Σ_{n<k} (−x)^n/n!)·(−1)^k/x^k = Σ_j (−x)^j/(j + k)!, x ≥ 0."""
+    if x < 0.1:                                        # the series: 12 terms, error < 1e-25
+        return sum((-x) ** j / math.factorial(j + k) for j in range(12))
+    head = sum((-x) ** n / math.factorial(n) for n in range(k))
+    return (math.exp(-x) - head) * (-1) ** k / x**k
+
 
 def _stable(lp: LoopPolynomials, tau: float) -> bool:
     """Exact Routh–Hurwitz verdict on D(ζ)(1 + τ ω0 ζ) + N(ζ), the loop closed without delay."""
