@@ -42,13 +42,16 @@ Per axis this module reports
     :func:`vdva_design.checks.sampled_radius`); stable iff the spectral radius of the
     one-period map is below 1 (:func:`sampled_lag_radius`). Found by bisection on τ,
     bracketed around ``tau_max`` (the T/2 estimate): the first loss of stability near
-    it. The two agree within 2 % while ω T ≲ 0.3 at the crossing (the paper's ψ,
-    crossing at 556 rad/s: 4.92 vs. 5.16 ms).
+    it. On the designs tested the two agree within 2 %, except the paper's ψ (crossing
+    at 556 rad/s, ωT = 0.56: 4.92 ms by T/2, 5.16 ms sampled).
 
 and the same numbers for the PD baseline (the same gains, absorbers removed:
-:meth:`vdva_design.config.Design.without_absorbers`). An absorber adds phase lag
-below its Ω_k (C(s) gains the term k_a s²/(s² + Ω²), negative real below Ω), so it
-costs delay margin and motor-lag tolerance at crossovers below Ω.
+:meth:`vdva_design.config.Design.without_absorbers`). On the jω axis an absorber adds
+the real term k_a ω²/(ω² − Ω_k²) to C: positive above Ω_k, tending to k_a, so at a
+crossover above Ω_k it raises Re C against the same β1 ω and lowers the phase lead
+of C. The tuned designs cross over there (``optimal`` with one absorber: a quadruple
+pole at −Ω, k_a = 4 M Ω² against β0 = M Ω²), so the absorbers cost delay margin and
+motor-lag tolerance.
 
 For the PD loop alone the lag limit without delay is exact in closed form:
 M τ s³ + M s² + β1 s + β0 is Hurwitz iff τ < β1/β0.
@@ -113,7 +116,7 @@ class AxisRobustness:
         crossovers of (PM_i mod 360°)/ω_i; 0 when the loop is unstable without delay.
     delay_margin_left : float
         s: ``delay_margin`` − ``sample_delay``, what the sample-and-hold leaves
-        (negative: the sampled loop with that lag is unstable).
+        (≤ 0: the loop with the lag τ_m and the half-sample delay is unstable).
     crossover : float
         rad/s: the gain crossover where ``delay_margin`` is reached (``nan`` if none).
     tau_max : float
@@ -140,12 +143,18 @@ class AxisRobustness:
     delay_margin_pd: float
     delay_margin_pd_left: float
     tau_max_pd: float
-    tau_max_sampled: float = math.nan
-    tau_max_pd_sampled: float = math.nan
+    tau_max_sampled: float
+    tau_max_pd_sampled: float
+
+    @property
+    def tau_limit(self) -> float:
+        """min(``tau_max``, ``tau_max_sampled``), s: the smaller of the two estimates."""
+        return min(self.tau_max, self.tau_max_sampled)
 
     def covers(self, tau_m: float) -> bool:
-        """True iff the loop with absorbers is stable at motor time constant ``tau_m`` (s)."""
-        return bool(tau_m < self.tau_max)
+        """True iff the loop with absorbers is stable at motor time constant ``tau_m`` (s)
+        by both estimates: ``tau_m`` < :attr:`tau_limit`."""
+        return bool(tau_m < self.tau_limit)
 
     @property
     def tau_cost(self) -> float:
