@@ -10,10 +10,11 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from vdva_design.checks import check_design, design_from_json, design_json, hurwitz_verdicts
+from vdva_design.checks import check_design, design_from_json, design_json
 from vdva_design.config import AXES, Absorber, AxisLoop, paper_design
 from vdva_design.lti import axis_statespace, axis_transfer, loop_matrices, open_loop_transfer
 from vdva_design.tuning import tune
+from vdva_design.verdicts import hurwitz_verdicts
 
 PAPER = paper_design()
 

@@ -39,10 +39,10 @@ import numpy as np
 import pytest
 
 from vdva_design import margins
-from vdva_design.checks import Margins, check_design
+from vdva_design.checks import check_design
 from vdva_design.config import AXES, Absorber, paper_design
 from vdva_design.lti import axis_statespace, characteristic_coefficients, loop_matrices
-from vdva_design.margins import LoopPolynomials, loop_margins, loop_polynomials, polynomial_margins
+from vdva_design.margins import LoopPolynomials, Margins, loop_margins, loop_polynomials, polynomial_margins
 from vdva_design.tuning import tune
 
 PAPER = paper_design()

@@ -55,17 +55,16 @@ from .lti import axis_transfer, loop_matrices
 from .margins import Margins, loop_margins
 from .model import absorber_zoh_update
 from .thresholds import THRESHOLDS, Thresholds
-from .verdicts import axis_verdicts, hurwitz_verdicts
+from .verdicts import axis_verdicts
 
 __all__ = [
     "NOTCH_CAP_DB",
     "AxisCheck",
     "DesignCheck",
-    "Margins",
+    "attenuation_db",
     "check_design",
     "design_from_json",
     "design_json",
-    "hurwitz_verdicts",
     "sampled_radius",
 ]
 
@@ -346,16 +345,21 @@ def _check_axis(design: Design, axis: str, rejection_min_db: float) -> AxisCheck
     return check
 
 
-def _attenuation_db(design: Design, axis: str):
-    """20 log10 |G_PD(jω) / G(jω)| as a function of ω (rad/s)."""
+def attenuation_db(design: Design, axis: str, *, cap: float | None = NOTCH_CAP_DB):
+    """20 log10 |G_PD(jω) / G(jω)| (dB) as a function of ω (rad/s), at most ``cap`` dB.
+
+    The attenuation of disturbance-to-error by the absorbers against the same gains
+    without them (the PD baseline); ``cap=None`` leaves an exact notch infinite.
+    """
     G = axis_transfer(design, axis)
     G_pd = axis_transfer(design.without_absorbers(), axis)
+    ceiling = math.inf if cap is None else cap
 
     def att(w):
         g = np.abs(G(1j * np.asarray(w, dtype=float)))
         g_pd = np.abs(G_pd(1j * np.asarray(w, dtype=float)))
         with np.errstate(divide="ignore"):
-            return np.minimum(20.0 * np.log10(g_pd / g), NOTCH_CAP_DB)
+            return np.minimum(20.0 * np.log10(g_pd / g), ceiling)
 
     return att
 
@@ -363,7 +367,7 @@ def _attenuation_db(design: Design, axis: str):
 def _rejection(design: Design, axis: str, omegas: tuple[float, ...], level: float):
     if not omegas:
         return (), ()
-    att = _attenuation_db(design, axis)
+    att = attenuation_db(design, axis)
     depth = tuple(float(att(w)) for w in omegas)
     bands = []
     for w0 in omegas:

@@ -46,6 +46,7 @@ from .model import (
     absorber_zoh_map,
     attitude_references,
     axis_law,
+    axis_numbers,
     axis_symbols,
     command_filter,
     control_inputs,
@@ -159,9 +160,10 @@ def step_parameters(design: Design) -> np.ndarray:
     p = [v.mass, v.g, *v.inertia, v.rotor_inertia, v.rotor_speed]
     for a in AXES:
         loop = design.axes[a]
-        p += [loop.beta0, loop.beta1]
-        for ab in loop.absorbers:
-            p += [ab.stiffness, ab.omega, math.cos(ab.omega * period), math.sin(ab.omega * period)]
+        _M, beta0, beta1, *rest = axis_numbers(design, a)
+        p += [beta0, beta1]
+        for ab, ka in zip(loop.absorbers, rest[:len(loop.absorbers)], strict=True):
+            p += [ka, ab.omega, math.cos(ab.omega * period), math.sin(ab.omega * period)]
     c = design.controller
     if c.attitude_reference == "filter":
         Ad, Bd = filter_zoh(c.filter_omega, c.filter_zeta, period)

@@ -22,42 +22,22 @@ Examples
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import replace
 
 import numpy as np
 from scipy.linalg import expm
 
 from .config import Design
 from .lti import loop_matrices
+from .scenarios import PRESETS as SCENARIO_PRESETS
+from .scenarios import Disturbance
 
-__all__ = ["PAPER_HOVER_DISTURBANCES", "Disturbance", "peak_effort"]
-
-
-@dataclass(frozen=True)
-class Disturbance:
-    """f(t) = amplitude·sin(omega·t) for t > onset.
-
-    Attributes
-    ----------
-    amplitude : float
-        N on x, y, z; N·m on φ, θ, ψ.
-    omega : float
-        rad/s.
-    onset : float
-        Switch-on time, s.
-    """
-
-    amplitude: float
-    omega: float
-    onset: float
+__all__ = ["PAPER_HOVER_DISTURBANCES", "peak_effort"]
 
 
-#: Scenario 1 (Section 4.1) disturbances per axis.
+#: Scenario 1 (Section 4.1) disturbances per axis: the ``paper-1-disturbed`` preset's own.
 PAPER_HOVER_DISTURBANCES: dict[str, Disturbance] = {
-    "x": Disturbance(1.0, 5.0, 20.0), "y": Disturbance(1.0, 5.0, 20.0),
-    "z": Disturbance(1.0, 20.0, 20.0), "phi": Disturbance(0.3, 100.0, 5.0),
-    "theta": Disturbance(0.3, 80.0, 20.0), "psi": Disturbance(1.0, 30.0, 16.0),
-}
+    d.axis: d for d in SCENARIO_PRESETS["paper-1-disturbed"].disturbances}
 
 
 def peak_effort(design: Design, axis: str, disturbance: Disturbance | None = None, *,
@@ -90,7 +70,7 @@ def peak_effort(design: Design, axis: str, disturbance: Disturbance | None = Non
         base = PAPER_HOVER_DISTURBANCES[axis]
         absorbers = design.axes[axis].absorbers
         omega = absorbers[0].omega if absorbers else base.omega
-        disturbance = Disturbance(base.amplitude, omega, base.onset)
+        disturbance = replace(base, omega=omega)
     A, B, C = loop_matrices(design, axis)
     alpha = -float(np.max(np.linalg.eigvals(A).real))
     if not alpha > 0:
@@ -106,8 +86,8 @@ def peak_effort(design: Design, axis: str, disturbance: Disturbance | None = Non
     Aa[n, n + 1] = w
     Aa[n + 1, n] = -w
     z0 = np.zeros(n + 2)
-    z0[n] = math.sin(w * disturbance.onset)
-    z0[n + 1] = math.cos(w * disturbance.onset)
+    z0[n] = math.sin(w * disturbance.start + disturbance.phase)
+    z0[n + 1] = math.cos(w * disturbance.start + disturbance.phase)
     fastest = float(np.max(np.abs(np.linalg.eigvals(A))))
     dt = min(1e-3, 2.0 * math.pi / max(w, fastest) / samples_per_period)
     steps = math.ceil(horizon / dt)

@@ -29,7 +29,7 @@ import numpy as np
 import sympy as sp
 
 from .config import Design
-from .model import AxisSymbols, axis_law, axis_symbols, vehicle_symbols
+from .model import AxisSymbols, axis_law, axis_numbers, axis_symbols, vehicle_symbols
 
 __all__ = ["AxisLoopModel", "axis_loop", "cached_axis_loop", "numeric_polynomial", "numeric_state_space"]
 
@@ -112,14 +112,9 @@ class AxisLoopModel:
         return self.transfer[1].as_expr()
 
     def numeric_subs(self, design: Design) -> dict:
-        """Numbers of ``design`` for this loop's symbols."""
-        loop = design.axes[self.axis]
-        sub = {self.M: design.vehicle.axis_inertia(self.axis), self.gains.beta0: loop.beta0,
-               self.gains.beta1: loop.beta1}
-        for k_sym, m_sym, ab in zip(self.gains.ka, self.gains.ma, loop.absorbers, strict=True):
-            sub[k_sym] = ab.stiffness
-            sub[m_sym] = ab.mass
-        return sub
+        """Numbers of ``design`` for this loop's symbols (:func:`~vdva_design.model.axis_numbers`)."""
+        symbols = (self.M, self.gains.beta0, self.gains.beta1, *self.gains.ka, *self.gains.ma)
+        return dict(zip(symbols, axis_numbers(design, self.axis), strict=True))
 
 
 def axis_loop(axis: str, n: int, *, coupling_sign: int = 1) -> AxisLoopModel:

@@ -28,17 +28,10 @@ import sympy as sp
 
 from .config import Design
 from .loops import cached_axis_loop
+from .model import axis_numbers
 
-__all__ = ["axis_statespace", "axis_transfer", "characteristic_coefficients", "gain_arguments",
+__all__ = ["axis_statespace", "axis_transfer", "characteristic_coefficients",
            "loop_matrices", "open_loop_transfer"]
-
-
-def gain_arguments(design: Design, axis: str) -> list[float]:
-    """(M, β0, β1, k_a,1 … k_a,N, m_a,1 … m_a,N) of ``axis``: the order of every lambdified
-    function of the model's loop in this package."""
-    loop = design.axes[axis]
-    return [design.vehicle.axis_inertia(axis), loop.beta0, loop.beta1,
-            *(a.stiffness for a in loop.absorbers), *(a.mass for a in loop.absorbers)]
 
 
 @functools.cache
@@ -59,7 +52,7 @@ def loop_matrices(design: Design, axis: str) -> tuple[np.ndarray, np.ndarray, np
     so the tuner can call it in its inner loop.
     """
     n = len(design.axes[axis].absorbers)
-    A, B, C = _matrix_function(axis, n)(*gain_arguments(design, axis))
+    A, B, C = _matrix_function(axis, n)(*axis_numbers(design, axis))
     return (np.array(A, dtype=float), np.array(B, dtype=float).reshape(-1, 1),
             np.array(C, dtype=float))
 
@@ -75,7 +68,7 @@ def axis_statespace(design: Design, axis: str) -> ct.StateSpace:
 
 def axis_transfer(design: Design, axis: str) -> ct.TransferFunction:
     """E(s)/F(s) of ``axis`` (m/N or rad/(N·m)) from the model's symbolic transfer function."""
-    args = gain_arguments(design, axis)
+    args = axis_numbers(design, axis)
     num_f, den_f = _transfer_function(axis, len(design.axes[axis].absorbers))
     num_c = np.array(np.broadcast_arrays(*num_f(*args)), dtype=float)
     den_c = np.array(np.broadcast_arrays(*den_f(*args)), dtype=float)
@@ -89,7 +82,7 @@ def characteristic_coefficients(design: Design, axis: str) -> np.ndarray:
     numbers as :func:`vdva_design.loops.numeric_polynomial`, without a SymPy substitution.
     """
     _num_f, den_f = _transfer_function(axis, len(design.axes[axis].absorbers))
-    return np.array(np.broadcast_arrays(*den_f(*gain_arguments(design, axis))), dtype=float)
+    return np.array(np.broadcast_arrays(*den_f(*axis_numbers(design, axis))), dtype=float)
 
 
 @functools.cache

@@ -42,6 +42,7 @@ __all__ = [
     "absorber_zoh_update",
     "attitude_references",
     "axis_law",
+    "axis_numbers",
     "axis_symbols",
     "build_controller",
     "command_filter",
@@ -386,6 +387,23 @@ def build_controller(counts: Sequence[int], *, attitude_reference: str = "filter
                            filter_params=filter_params, absorber_slices=slices)
 
 
+def axis_numbers(design: Design, axis: str) -> tuple[float, ...]:
+    """(M, β0, β1, k_a,1 … k_a,N, m_a,1 … m_a,N) of ``axis`` in ``design`` (SI units).
+
+    The one map from a design to the numbers of an axis loop: the order of every
+    lambdified function of the loop (:mod:`vdva_design.lti`), of the loop's symbols
+    (:meth:`vdva_design.loops.AxisLoopModel.numeric_subs`) and of the axis entries of
+    :func:`design_substitutions` and the discrete step's parameter vector.
+
+    >>> from vdva_design.config import paper_design
+    >>> axis_numbers(paper_design(), "x")                # m, Eq. 22, k_a = m_a Ω², m_a = m/2
+    (0.98, 25.0, 1.0, 12.25, 0.49)
+    """
+    loop = design.axes[axis]
+    return (float(design.vehicle.axis_inertia(axis)), float(loop.beta0), float(loop.beta1),
+            *(float(a.stiffness) for a in loop.absorbers), *(float(a.mass) for a in loop.absorbers))
+
+
 def design_substitutions(model: ControllerModel, design: Design) -> dict[sp.Symbol, float]:
     """Map every parameter symbol of ``model`` to its number in ``design`` (SI units)."""
     vh = design.vehicle
@@ -393,14 +411,11 @@ def design_substitutions(model: ControllerModel, design: Design) -> dict[sp.Symb
     sub = {p.m: vh.mass, p.g: vh.g, p.Jx: vh.inertia[0], p.Jy: vh.inertia[1],
            p.Jz: vh.inertia[2], p.Jr: vh.rotor_inertia, p.Omega_n: vh.rotor_speed}
     for a in AXES:
-        s, loop = model.axes[a], design.axes[a]
-        if len(s.ka) != len(loop.absorbers):
-            raise ValueError(f"model has {len(s.ka)} absorbers on {a}, design {len(loop.absorbers)}")
-        sub[s.beta0] = loop.beta0
-        sub[s.beta1] = loop.beta1
-        for k_sym, m_sym, ab in zip(s.ka, s.ma, loop.absorbers, strict=True):
-            sub[k_sym] = ab.stiffness
-            sub[m_sym] = ab.mass
+        s, n = model.axes[a], len(design.axes[a].absorbers)
+        if len(s.ka) != n:
+            raise ValueError(f"model has {len(s.ka)} absorbers on {a}, design {n}")
+        _M, *numbers = axis_numbers(design, a)
+        sub.update(zip((s.beta0, s.beta1, *s.ka, *s.ma), numbers, strict=True))
     if model.filter_params:
         sub[model.filter_params[0]] = design.controller.filter_omega
         sub[model.filter_params[1]] = design.controller.filter_zeta

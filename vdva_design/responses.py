@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .checks import DesignCheck
+from .checks import DesignCheck, attenuation_db
 from .config import AXES, Design
 from .lti import axis_transfer, loop_matrices
 
@@ -139,10 +139,7 @@ def _db(magnitude: np.ndarray) -> np.ndarray:
 def mistuning_attenuation(design: Design, axis: str, ratios: np.ndarray) -> np.ndarray:
     """Attenuation (dB) against the PD baseline of a disturbance at ratio·Ω_1 (first absorber)."""
     om = design.axes[axis].absorbers[0].omega
-    w = ratios * om
-    with np.errstate(divide="ignore"):
-        return 20 * np.log10(_magnitude(design.without_absorbers(), axis, w)
-                             / _magnitude(design, axis, w))
+    return attenuation_db(design, axis, cap=None)(ratios * om)
 
 
 def design_responses(design: Design, check: DesignCheck,
