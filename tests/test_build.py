@@ -184,7 +184,8 @@ def test_sigint_leaves_nothing_half_written_then_build_completes(tmp_path):
     for line in proc.stderr:
         if line.startswith("[4/5]"):
             break
-    time.sleep(1.0)
+    time.sleep(0.2)
+    assert proc.poll() is None, "the build ended before it could be interrupted"
     proc.send_signal(signal.SIGINT)
     proc.communicate(timeout=120)
     assert proc.returncode != 0
