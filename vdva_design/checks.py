@@ -53,7 +53,7 @@ from .config import AXES, ConfigError, Design, design_from_dict, design_to_dict
 from .effort import peak_effort
 from .lti import axis_transfer, loop_matrices
 from .margins import Margins, loop_margins
-from .model import absorber_zoh_update
+from .model import absorber_zoh_matrix
 from .thresholds import THRESHOLDS, Thresholds
 from .verdicts import axis_verdicts
 
@@ -393,7 +393,7 @@ def sampled_radius(design: Design, axis: str) -> float:
     """Spectral radius of the loop of ``axis`` sampled at the controller rate (< 1: stable).
 
     Plant (e, ė) with v held over T: exact ZOH of the double integrator. Each
-    absorber with e held: :func:`vdva_design.model.absorber_zoh_update` (exact
+    absorber with e held: :func:`vdva_design.model.absorber_zoh_matrix` (exact
     e^{AT}); v_k = K z_k with K the v row of the model's loop.
     """
     A, _B, C = loop_matrices(design, axis)
@@ -411,12 +411,9 @@ def sampled_radius(design: Design, axis: str) -> float:
     Phi[:2, :] += np.outer(Bd, K)
     for k, ab in enumerate(design.axes[axis].absorbers):
         i = 2 + 2 * k
-        # the update is linear in (η, η̇, e): read its coefficients off unit inputs
-        for col, (eta, deta, e) in ((i, (1.0, 0.0, 0.0)), (i + 1, (0.0, 1.0, 0.0)),
-                                    (0, (0.0, 0.0, 1.0))):
-            h, dh = absorber_zoh_update(eta, deta, e, float(ab.omega), T)
-            Phi[i, col] += float(h)
-            Phi[i + 1, col] += float(dh)
+        Z = absorber_zoh_matrix(ab.omega, T)           # columns (η, η̇, e)
+        Phi[i:i + 2, i:i + 2] += Z[:, :2]
+        Phi[i:i + 2, 0] += Z[:, 2]
     return float(np.max(np.abs(np.linalg.eigvals(Phi))))
 
 

@@ -30,6 +30,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
+import numpy as np
 import sympy as sp
 
 from .config import ANGLE_AXES, AXES, POSITION_AXES, Design
@@ -39,6 +40,7 @@ __all__ = [
     "ControllerModel",
     "VehicleSymbols",
     "absorber_zoh_map",
+    "absorber_zoh_matrix",
     "absorber_zoh_update",
     "attitude_references",
     "axis_law",
@@ -456,6 +458,20 @@ def absorber_zoh_update(eta, deta, e, omega, period):
     if all(isinstance(z, int | float) for z in (eta, deta, e, omega, period)):
         c, s = float(c), float(s)
     return absorber_zoh_map(eta, deta, e, omega, c, s)
+
+
+def absorber_zoh_matrix(omega: float, period: float) -> np.ndarray:
+    """The 2 × 3 matrix of :func:`absorber_zoh_update`: (η, η̇)_next = Φ·(η, η̇, e).
+
+    The update is linear in (η, η̇, e); its columns are read off unit inputs, so the
+    sampled-loop analyses use the very map the model defines.
+
+    >>> absorber_zoh_matrix(2.0, 0.0).tolist()              # T = 0: the identity on (η, η̇)
+    [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]
+    """
+    cols = [absorber_zoh_update(*unit, float(omega), period)
+            for unit in ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))]
+    return np.array([[float(h) for h, _ in cols], [float(dh) for _, dh in cols]])
 
 
 def absorber_zoh_map(eta, deta, e, omega, cos_wt, sin_wt):

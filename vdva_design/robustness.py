@@ -87,7 +87,7 @@ from .config import AXES, ConfigError, Design
 from .hurwitz import is_hurwitz_exact
 from .lti import loop_matrices
 from .margins import LoopPolynomials, loop_polynomials
-from .model import absorber_zoh_update
+from .model import absorber_zoh_matrix
 
 __all__ = ["AxisRobustness", "axis_robustness", "delay_margin", "design_robustness", "lag_limit",
            "sampled_lag_limit", "sampled_lag_radius"]
@@ -312,7 +312,7 @@ def sampled_lag_radius(design: Design, axis: str, tau: float) -> float:
     State (e, ė, η_1, η̇_1, …, f): plant M ë = f with τ ḟ = v − f and v held over T
     (the exact ZOH in closed form), v_k = K z_k with K the v row of the
     model's loop (:func:`vdva_design.lti.loop_matrices`), each absorber stepped by
-    :func:`vdva_design.model.absorber_zoh_update`. Stable iff < 1.
+    :func:`vdva_design.model.absorber_zoh_matrix`. Stable iff < 1.
 
     Parameters
     ----------
@@ -386,12 +386,9 @@ def _sampled_map(design: Design, axis: str):
     base = np.zeros((n + 1, n + 1))                    # (e, ė, η_1, η̇_1, …, f)
     for k, ab in enumerate(design.axes[axis].absorbers):
         i = 2 + 2 * k
-        # the update is linear in (η, η̇, e): read its coefficients off unit inputs
-        for col, (eta, deta, e) in ((i, (1.0, 0.0, 0.0)), (i + 1, (0.0, 1.0, 0.0)),
-                                    (0, (0.0, 0.0, 1.0))):
-            h, dh = absorber_zoh_update(eta, deta, e, float(ab.omega), T)
-            base[i, col] += float(h)
-            base[i + 1, col] += float(dh)
+        Z = absorber_zoh_matrix(ab.omega, T)           # columns (η, η̇, e)
+        base[i:i + 2, i:i + 2] += Z[:, :2]
+        base[i:i + 2, 0] += Z[:, 2]
     rows = (0, 1, n)
     K = C[1]
 
