@@ -2,7 +2,7 @@
 
 Run: ``python benchmarks/bench_codegen.py``. Needs gcc, valgrind, arm-none-eabi-gcc
 (with newlib). Prints one table; every figure is measured here, on this machine, by
-:func:`vdva_design.cmetrics.measure`:
+:func:`vdva_design.codegen.code_metrics.measure`:
 
 * code size: ``arm-none-eabi-size`` of the object, Cortex-M4F, float,
   ``-mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard -Os``; and the flash of a
@@ -14,7 +14,7 @@ Run: ``python benchmarks/bench_codegen.py``. Needs gcc, valgrind, arm-none-eabi-
 
 The hand-written step (``benchmarks/hand_step.c``) is a **deliberate baseline of the
 same structure**, not the anchor: the same discrete step
-(:func:`vdva_design.controller.discrete_step` and the rotor forces) typed by hand in
+(:func:`vdva_design.model.discrete_controller.discrete_step` and the rotor forces) typed by hand in
 this repository against the generated ``vdva.h`` types, for the paper's design layout,
 and first checked against the CasADi reference step. Its ratio says what the generator
 costs over hand-typing the same computation; it is not independent of vdva (it shares
@@ -33,10 +33,10 @@ from pathlib import Path
 
 import numpy as np
 
-from vdva_design.cmetrics import measure
-from vdva_design.codegen import generate, write_code
-from vdva_design.config import paper_design
-from vdva_design.cstep import STRICT_CFLAGS, CompiledStep
+from vdva_design.codegen.code_metrics import measure
+from vdva_design.codegen.ctypes_step import STRICT_CFLAGS, CompiledStep
+from vdva_design.codegen.generate import generate, write_code
+from vdva_design.design import paper_design
 
 HERE = Path(__file__).resolve().parent
 TOOLS = ("gcc", "valgrind", "callgrind_annotate", "arm-none-eabi-gcc", "arm-none-eabi-size")

@@ -4,7 +4,7 @@ A script, not a test: it prints times and ratios measured side by side in one ru
 on the same closed loop — the paper's design (one absorber per axis, command filter,
 28 states) on ``paper-1-disturbed`` (40 s, RK4 at 1 ms, 40 001 points):
 
-* ``vdva``: :func:`vdva_design.simulate.simulate` through the public API, trajectory
+* ``vdva``: :func:`vdva_design.sim.simulate.simulate` through the public API, trajectory
   as NumPy arrays (warm: the compiled loop memoised in the process; cold: a fresh
   build with the library reused from the disk cache; compile: an empty cache);
 * ``vdva-vm``: the same through CasADi's virtual machine (the no-compiler fallback);
@@ -43,10 +43,11 @@ import control as ct
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from vdva_design import closedloop
-from vdva_design.closedloop import find_compiler, numpy_rhs
-from vdva_design.scenarios import get_scenario
-from vdva_design.simulate import scenario_design, simulate
+from vdva_design.scenarios.parse import get_scenario
+from vdva_design.sim import closed_loop as closedloop
+from vdva_design.sim.compiler import find_compiler
+from vdva_design.sim.loop_functions import numpy_rhs
+from vdva_design.sim.simulate import scenario_design, simulate
 
 PLAIN_C = r"""
 #include <math.h>

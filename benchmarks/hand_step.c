@@ -1,5 +1,5 @@
-/* hand_step.c: the controller step of vdva_design.controller.discrete_step (plus the rotor
- * forces of vdva_design.rotors), written by hand in C99 for the paper's design layout
+/* hand_step.c: the controller step of vdva_design.model.discrete_controller.discrete_step (plus the rotor
+ * forces of vdva_design.model.rotors), written by hand in C99 for the paper's design layout
  * (one absorber per axis, command filter, rotor forces), against the generated vdva.h types.
  *
  * A DELIBERATE BASELINE OF THE SAME STRUCTURE, NOT THE ANCHOR: it follows the discrete

@@ -7,7 +7,7 @@
  * design fingerprint: 1614f971d885 (vdva design prints the same for this design)
  * Design: rate 1000 Hz, double precision, absorbers per axis: x 1, y 1, z 1, phi 1, theta 1, psi 1;
  * attitude-reference derivatives: filter; rotor forces of Eq. 1.
- * Design checks: all passed (vdva_design.checks).
+ * Design checks: all passed (vdva_design.analysis.checks).
  *
  * Use: call vdva_init() once, then vdva_step() every 0.001 s with the latest
  * measurement and setpoint; apply the returned output until the next step.

@@ -12,15 +12,15 @@ import pytest
 from click.testing import CliRunner
 from codegen_support import require_tool
 
-from vdva_design.checks import check_design
+from vdva_design.analysis.checks import check_design
 from vdva_design.cli import main
-from vdva_design.config import AXES, paper_design
-from vdva_design.report import _g
+from vdva_design.design import AXES, paper_design
+from vdva_design.report.markdown import _g
 
 ROOT = Path(__file__).resolve().parents[1]
 REFERENCE = ("derivations", "codegen", "reports")
 TEXT_SUFFIXES = {".md", ".c", ".h", ".txt", ".toml", ".json", ".csv", ""}
-#: The report's code metrics measured with the C tools (vdva_design.cmetrics): rows of its
+#: The report's code metrics measured with the C tools (vdva_design.codegen.code_metrics): rows of its
 #: "Generated code" table present only where the tools are, with values that depend on
 #: their versions (GCC, newlib, glibc); and the note a build without them writes instead.
 METRIC_FOLDER, METRIC_PAGE = "reports", "README.md"

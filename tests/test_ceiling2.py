@@ -1,13 +1,13 @@
-"""The N = 2 decay-rate ceiling (vdva_design.ceiling2) against independent numerics."""
+"""The N = 2 decay-rate ceiling (vdva_design.proofs.two_absorber_ceiling) against independent numerics."""
 
 import numpy as np
 import pytest
 import sympy as sp
 from scipy.optimize import minimize
 
-from vdva_design.ceiling2 import prove_two_absorber_ceiling, two_absorber_ceiling
-from vdva_design.config import ConfigError
-from vdva_design.reachable import symbolic_coefficient_map
+from vdva_design.design import ConfigError
+from vdva_design.model.coefficient_map import symbolic_coefficient_map
+from vdva_design.proofs.two_absorber_ceiling import prove_two_absorber_ceiling, two_absorber_ceiling
 
 # Independent reference: SLSQP multi-start (200 seeded starts) maximising α over three
 # quadratic factors with roots ≤ −α subject to Im p(jΩ1) = Im p(jΩ2) = 0 (Ω1 = 1).

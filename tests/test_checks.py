@@ -10,11 +10,12 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from vdva_design.checks import check_design, design_from_json, design_json
-from vdva_design.config import AXES, Absorber, AxisLoop, paper_design
-from vdva_design.lti import axis_statespace, axis_transfer, loop_matrices, open_loop_transfer
-from vdva_design.tuning import tune
-from vdva_design.verdicts import hurwitz_verdicts
+from vdva_design.analysis.check_json import design_from_json, design_json
+from vdva_design.analysis.checks import check_design
+from vdva_design.analysis.hurwitz_verdicts import hurwitz_verdicts
+from vdva_design.analysis.linear_loop import axis_statespace, axis_transfer, loop_matrices, open_loop_transfer
+from vdva_design.design import AXES, Absorber, AxisLoop, paper_design
+from vdva_design.tuning.tune import tune
 
 PAPER = paper_design()
 

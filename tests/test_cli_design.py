@@ -10,7 +10,8 @@ import pytest
 from click.testing import CliRunner
 
 from vdva_design.cli import main
-from vdva_design.config import AXES, load_design, paper_design, resolve_design
+from vdva_design.config import load_design, resolve_design
+from vdva_design.design import AXES, paper_design
 
 
 def _run(*args):

@@ -6,13 +6,13 @@ import json
 import pytest
 from click.testing import CliRunner
 
-from vdva_design import scenario_run
 from vdva_design.cli import main
-from vdva_design.plots import FIGURES
-from vdva_design.resolve import resolve_scenario
-from vdva_design.scenario_run import metrics_json, needs_baseline, run_scenario
-from vdva_design.scenarios import get_scenario
-from vdva_design.simulate import TRAJECTORY_COLUMNS
+from vdva_design.pipeline import scenario_run
+from vdva_design.pipeline.scenario_run import metrics_json, needs_baseline, run_scenario
+from vdva_design.scenarios.parse import get_scenario
+from vdva_design.sim.plots import FIGURES
+from vdva_design.sim.simulate import TRAJECTORY_COLUMNS
+from vdva_design.tuning.resolve import resolve_scenario
 
 
 def _run(*args):
@@ -58,9 +58,9 @@ def test_writes_trajectory_metrics_and_figures(tmp_path):
 def test_noisy_run_and_its_figures_are_reproducible(tmp_path):
     import io
 
-    from vdva_design.plots import plot_attitude, plot_path_3d
-    from vdva_design.scenarios import get_scenario
-    from vdva_design.simulate import scenario_design, simulate
+    from vdva_design.scenarios.parse import get_scenario
+    from vdva_design.sim.plots import plot_attitude, plot_path_3d
+    from vdva_design.sim.simulate import scenario_design, simulate
 
     s = get_scenario("paper-2.4", duration=1.0)
     pngs = []
@@ -161,8 +161,8 @@ def test_bad_input_exits_2_and_writes_nothing(tmp_path, args, toml, message):
 
 
 def test_every_panel_has_units_and_a_legend():
-    from vdva_design.scenarios import get_scenario
-    from vdva_design.simulate import scenario_design, simulate
+    from vdva_design.scenarios.parse import get_scenario
+    from vdva_design.sim.simulate import scenario_design, simulate
 
     s = get_scenario("paper-2.3", duration=0.5)
     res = simulate(scenario_design(s), s)

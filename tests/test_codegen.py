@@ -20,10 +20,10 @@ from click.testing import CliRunner
 from codegen_support import TOL, envelope_inputs, force_scale, reference, rel_err, require_tool
 
 from vdva_design.cli import main
-from vdva_design.codegen import DesignRejected, generate, write_code
-from vdva_design.config import AxisLoop, paper_design
-from vdva_design.cstep import STRICT_CFLAGS, CompiledStep, build_shared, make
-from vdva_design.rotors import embedded_parameters
+from vdva_design.codegen.ctypes_step import STRICT_CFLAGS, CompiledStep, build_shared, make
+from vdva_design.codegen.generate import DesignRejected, generate, write_code
+from vdva_design.design import AxisLoop, paper_design
+from vdva_design.model.rotors import embedded_parameters
 
 ROOT = Path(__file__).resolve().parents[1]
 N_RANDOM = 100_000

@@ -19,12 +19,12 @@ import numpy as np
 import pytest
 from codegen_support import envelope_inputs, require_tool
 
-from vdva_design.codegen import generate, write_code
-from vdva_design.config import paper_design
-from vdva_design.cstep import STRICT_CFLAGS, make
-from vdva_design.rotors import embedded_parameters
-from vdva_design.scenarios import get_scenario
-from vdva_design.simulate import scenario_design, simulate
+from vdva_design.codegen.ctypes_step import STRICT_CFLAGS, make
+from vdva_design.codegen.generate import generate, write_code
+from vdva_design.design import paper_design
+from vdva_design.model.rotors import embedded_parameters
+from vdva_design.scenarios.parse import get_scenario
+from vdva_design.sim.simulate import scenario_design, simulate
 
 pytestmark = [pytest.mark.slow, pytest.mark.tools]
 

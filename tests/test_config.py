@@ -6,16 +6,9 @@ from dataclasses import replace
 
 import pytest
 
-from vdva_design.config import (
-    AXES,
-    Absorber,
-    AxisLoop,
-    ConfigError,
-    design_from_dict,
-    design_to_toml,
-    paper_design,
-    validate_design,
-)
+from vdva_design.config import design_from_dict, design_to_toml
+from vdva_design.design import AXES, Absorber, AxisLoop, ConfigError, paper_design
+from vdva_design.validation import validate_design
 
 
 def test_paper_preset_matches_section_4():

@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from vdva_design.config import paper_design
-from vdva_design.controller import (
+from vdva_design.design import paper_design
+from vdva_design.model.absorber_zoh import absorber_zoh_update
+from vdva_design.model.discrete_controller import (
     SIGNAL_NAMES,
     discrete_controller,
     discrete_step,
@@ -17,7 +18,8 @@ from vdva_design.controller import (
     state_names,
     step_parameters,
 )
-from vdva_design.model import absorber_zoh_update, build_controller, design_substitutions
+from vdva_design.model.equations import build_controller
+from vdva_design.model.numbers import design_substitutions
 
 
 @pytest.fixture(scope="module", params=["filter", "none"])

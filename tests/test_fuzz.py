@@ -21,15 +21,9 @@ import tomli_w
 from click.testing import CliRunner
 
 from vdva_design.cli import main
-from vdva_design.config import (
-    AXES,
-    ConfigError,
-    design_from_dict,
-    design_to_dict,
-    design_to_toml,
-    paper_design,
-)
-from vdva_design.tuning_config import tuning_options, validate_options, validate_requests
+from vdva_design.config import design_from_dict, design_to_dict, design_to_toml
+from vdva_design.design import AXES, ConfigError, paper_design
+from vdva_design.tuning.options import tuning_options, validate_options, validate_requests
 
 ROOT = Path(__file__).resolve().parents[1]
 COUNT = 1000

@@ -1,7 +1,7 @@
 """Loop margins for any number of absorbers, against python-control and a dense grid.
 
 References, both built from the design's gains independently of
-:mod:`vdva_design.margins`:
+:mod:`vdva_design.analysis.margins`:
 
 * python-control: ``control.stability_margins`` of L(s) = C(s)/(M s²) formed by
   transfer-function arithmetic, C = β0 + β1 s + Σ k_k s²/(s² + Ω_k²). Where it is
@@ -38,18 +38,17 @@ import control as ct
 import numpy as np
 import pytest
 
-from vdva_design import margins
-from vdva_design.checks import check_design
-from vdva_design.config import AXES, Absorber, paper_design
-from vdva_design.lti import axis_statespace, characteristic_coefficients, loop_matrices
-from vdva_design.margins import LoopPolynomials, Margins, loop_margins, loop_polynomials, polynomial_margins
-from vdva_design.tuning import tune
+from vdva_design.analysis.checks import check_design
+from vdva_design.analysis.linear_loop import axis_statespace, characteristic_coefficients, loop_matrices
+from vdva_design.analysis.margins import LoopPolynomials, loop_margins, loop_polynomials, polynomial_margins
+from vdva_design.design import AXES, Absorber, paper_design
+from vdva_design.tuning.tune import tune
 
 PAPER = paper_design()
 
 #: Gains of the issue-9 regression case: the paper vehicle with three absorbers on φ
 #: (100, 130, 160 rad/s) and θ (80, 110, 140 rad/s), tuned by
-#: ``vdva_design.tuning.tune(design, "optimal")`` (default bounds, seed 0) at commit
+#: ``vdva_design.tuning.tune.tune(design, "optimal")`` (default bounds, seed 0) at commit
 #: 4d3b2cb (37 s, so hard-coded; :func:`test_regression_case_tuned_afresh` re-tunes).
 #: axis → (β0, β1, ((Ω_k, m_a,k), …)).
 REGRESSION_GAINS = {
@@ -296,7 +295,6 @@ def test_genuine_phase_crossovers_give_the_gain_margins(gain):
     assert m.stability_margin == pytest.approx(min(float(np.min(sm)), 1.0), abs=1e-6)
 
 
-def test_margins_importable_from_checks():
-    assert Margins is margins.Margins
+def test_sensitivity_peak_is_the_inverse_stability_margin():
     m = loop_margins(PAPER, "z")
     assert m.sensitivity_peak == pytest.approx(1.0 / m.stability_margin)

@@ -7,18 +7,17 @@ import pytest
 import sympy as sp
 from scipy.optimize import linear_sum_assignment
 
-from vdva_design.config import AXES, Absorber, paper_design
-from vdva_design.hurwitz import hurwitz_determinants
-from vdva_design.loops import axis_loop, numeric_polynomial, numeric_state_space
-from vdva_design.proofs import (
-    prove_design,
+from vdva_design.design import AXES, Absorber, paper_design
+from vdva_design.model.axis_loop import axis_loop, numeric_polynomial, numeric_state_space
+from vdva_design.proofs.design_proofs import prove_design
+from vdva_design.proofs.error_dynamics import (
     prove_error_polynomial,
     prove_feedback_linearisation,
-    prove_hurwitz,
     prove_internal_model,
-    prove_lyapunov,
     prove_rejection,
 )
+from vdva_design.proofs.routh_hurwitz import hurwitz_determinants
+from vdva_design.proofs.stability import prove_hurwitz, prove_lyapunov
 
 
 @pytest.fixture(scope="module")

@@ -5,8 +5,8 @@ import tomllib
 from pathlib import Path
 
 from vdva_design.config import design_from_dict
-from vdva_design.pipeline import configured_scenarios
-from vdva_design.scenarios import get_scenario
+from vdva_design.pipeline.build import configured_scenarios
+from vdva_design.scenarios.parse import get_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text()

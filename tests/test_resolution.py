@@ -16,9 +16,9 @@ import pytest
 from click.testing import CliRunner
 
 from vdva_design.cli import main
-from vdva_design.config import AXES, paper_design
-from vdva_design.resolve import design_fingerprint, resolve, resolve_scenario
-from vdva_design.scenarios import get_scenario
+from vdva_design.design import AXES, paper_design
+from vdva_design.scenarios.parse import get_scenario
+from vdva_design.tuning.resolve import design_fingerprint, resolve, resolve_scenario
 
 #: Both configs carry a 2 s scenario so that ``vdva report`` (which simulates
 #: the configured scenarios) stays short.

@@ -10,32 +10,33 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from vdva_design.casadi_bridge import to_casadi
-from vdva_design.config import ConfigError, paper_design
-from vdva_design.model import (
+from vdva_design.design import ConfigError, paper_design
+from vdva_design.model.attitude import (
+    body_rates_from_euler_rates,
+    euler_rates_from_body_rates,
+    measurement_expressions,
+    measurement_from_quaternion,
+    quaternion_from_angles,
+    rotation_matrix,
+)
+from vdva_design.model.casadi_bridge import to_casadi
+from vdva_design.model.equations import (
     build_controller,
-    design_substitutions,
     disturbance_symbols,
     input_symbols,
     plant_accelerations,
     state_symbols,
 )
-from vdva_design.rigid_body import (
-    RigidBodyParameters,
-    allocation_matrix,
+from vdva_design.model.numbers import design_substitutions
+from vdva_design.model.rotors import rotor_allocation, rotor_forces
+from vdva_design.sim.rigid_body import (
     body_disturbance,
-    body_rates_from_euler_rates,
-    euler_rates_from_body_rates,
     hover_state,
     ideal_state,
-    measurement_expressions,
-    measurement_from_quaternion,
-    quaternion_from_angles,
     rigid_body_function,
     rigid_body_state,
-    rotation_matrix,
 )
-from vdva_design.rotors import rotor_allocation, rotor_forces
+from vdva_design.sim.rigid_body_parameters import RigidBodyParameters, allocation_matrix
 
 DESIGN = paper_design()
 VEH = DESIGN.vehicle
@@ -44,7 +45,7 @@ F0 = rigid_body_function(P0)
 
 
 def _eq3():
-    """Eq. 3 of the project's model (vdva_design.model) as a NumPy callable of (q, dq, in, d)."""
+    """Eq. 3 of the project's model (vdva_design.model.equations) as a NumPy callable of (q, dq, in, d)."""
     s, u, d = state_symbols(), input_symbols(), disturbance_symbols()
     p = SimpleNamespace(m=VEH.mass, g=VEH.g, Jx=VEH.inertia[0], Jy=VEH.inertia[1], Jz=VEH.inertia[2],
                         Jr=VEH.rotor_inertia, Omega_n=VEH.rotor_speed)

@@ -1,11 +1,11 @@
-"""Delay margin and motor-lag limit (vdva_design.robustness) against independent computations.
+"""Delay margin and motor-lag limit (vdva_design.analysis.robustness) against independent computations.
 
 * python-control alone: L(s) from the gains (tf products), the half-sample delay as
   a Padé(3,3) approximant, the lag 1/(τ s + 1), closed by ``ct.feedback``, realised
   as a state space, stability from the eigenvalues of its A;
 * the exact sampled-data loop (no T/2 approximation): plant and motor lag under a
   zero-order hold, absorbers stepped exactly, stability from the spectral radius;
-* (slow) the independent rigid-body plant (:mod:`vdva_design.rigid_body`, rotors with
+* (slow) the independent rigid-body plant (:mod:`vdva_design.sim.rigid_body`, rotors with
   ω̇ = (ω_cmd − ω)/τ_m) flown under the attitude and altitude laws of Eq. 14 at 1 kHz.
 """
 
@@ -20,20 +20,17 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from vdva_design.config import AXES, Absorber, AxisLoop, ConfigError, paper_design
-from vdva_design.lti import loop_matrices
-from vdva_design.margins import loop_margins, loop_polynomials
-from vdva_design.model import absorber_zoh_update
-from vdva_design.rigid_body import RigidBodyParameters, ideal_state, rigid_body_function, rigid_body_state
-from vdva_design.robustness import (
-    axis_robustness,
-    delay_margin,
-    design_robustness,
-    lag_limit,
-    sampled_lag_radius,
-)
-from vdva_design.rotors import rotor_forces
-from vdva_design.tuning import tune
+from vdva_design.analysis.delay_margin import delay_margin, lag_limit
+from vdva_design.analysis.linear_loop import loop_matrices
+from vdva_design.analysis.margins import loop_margins, loop_polynomials
+from vdva_design.analysis.robustness import axis_robustness, design_robustness
+from vdva_design.analysis.sampled_lag import sampled_lag_radius
+from vdva_design.design import AXES, Absorber, AxisLoop, ConfigError, paper_design
+from vdva_design.model.absorber_zoh import absorber_zoh_update
+from vdva_design.model.rotors import rotor_forces
+from vdva_design.sim.rigid_body import ideal_state, rigid_body_function, rigid_body_state
+from vdva_design.sim.rigid_body_parameters import RigidBodyParameters
+from vdva_design.tuning.tune import tune
 
 #: The 0.5 kg vehicle of issue 11 (tests/vehicles/quad-500g.toml).
 SMALL_INERTIA = (2.3e-3, 2.3e-3, 4.0e-3)
@@ -231,7 +228,7 @@ def _sampled_radius_with_lag(design, axis, tau) -> float:
     """Spectral radius of the loop sampled at the controller rate with the motor lag in the plant.
 
     Plant (e, ė, f): M ë = f, τ ḟ = v − f, v held over T (exact ZOH by expm); absorbers
-    stepped exactly with e held (as :func:`vdva_design.checks.sampled_radius`).
+    stepped exactly with e held (as :func:`vdva_design.analysis.checks.sampled_radius`).
     """
     A, _B, C = loop_matrices(design, axis)
     T, n, M = 1.0 / design.controller.rate, A.shape[0], design.vehicle.axis_inertia(axis)

@@ -1,37 +1,37 @@
 """Scenarios: the corrected Bézier step, Table 2 derived by SymPy, Eq. 21, presets, noise, TOML."""
 
 import math
+import tomllib
 from dataclasses import replace
 
 import numpy as np
 import pytest
 import sympy as sp
 
-from vdva_design.config import ConfigError
-from vdva_design.scenarios import (
-    PRESETS,
-    TIME,
-    AxisReference,
-    Bezier,
-    Cosine,
-    Disturbance,
-    Lissajous,
-    Noise,
-    disturbance_values,
+from vdva_design.design import ConfigError
+from vdva_design.scenarios import parse as scenario_parse
+from vdva_design.scenarios.parse import (
     get_scenario,
     list_scenarios,
-    noise_samples,
-    reference_expressions,
-    reference_values,
     scenario_from_dict,
     scenarios_from_config,
     validate_scenario,
+)
+from vdva_design.scenarios.presets import PRESETS
+from vdva_design.scenarios.references import TIME, AxisReference, Bezier, Cosine, Lissajous
+from vdva_design.scenarios.scenario import (
+    Disturbance,
+    Noise,
+    disturbance_values,
+    noise_samples,
+    reference_expressions,
+    reference_values,
 )
 
 
 def test_bezier_step_is_smooth_and_monotone():
     tau = sp.Symbol("tau")
-    from vdva_design.scenarios import bezier_polynomial
+    from vdva_design.scenarios.references import bezier_polynomial
 
     b = bezier_polynomial(tau)
     assert sp.Poly(b, tau).degree() == 10
@@ -55,7 +55,7 @@ def test_bezier_reference_values_and_derivatives():
 
 
 def test_bezier_midpoint_is_319_over_512():
-    from vdva_design.scenarios import bezier_polynomial
+    from vdva_design.scenarios.references import bezier_polynomial
 
     assert bezier_polynomial(sp.Rational(1, 2)) == sp.Rational(319, 512)
     p = AxisReference("z", (Bezier(0.0, 10.0, 1.0, 7.0),)).expression()
@@ -226,11 +226,7 @@ def test_unknown_scenario_and_bad_overrides():
 
 
 def test_module_docstring_toml_example_parses():
-    import tomllib
-
-    from vdva_design import scenarios
-
-    doc = scenarios.__doc__
+    doc = scenario_parse.__doc__
     block = doc[doc.index("[scenarios.gusty-hover]"):doc.index("Examples\n")]
     block = "\n".join(line.removeprefix("    ") for line in block.splitlines())
     sc = scenarios_from_config(tomllib.loads(block))["gusty-hover"]
@@ -240,7 +236,7 @@ def test_module_docstring_toml_example_parses():
 
 
 def test_describe_scenario_states_every_open_choice():
-    from vdva_design.scenarios import describe_scenario
+    from vdva_design.scenarios.scenario import describe_scenario
 
     text = describe_scenario(PRESETS["paper-1-disturbed"])
     assert "[7, 18.85] s; from 18.85 s: 0.5·cos(0.25 t) (Eq. 21)" in text

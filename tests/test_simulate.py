@@ -22,20 +22,16 @@ import pytest
 from click.testing import CliRunner
 from scipy.integrate import solve_ivp
 
-from vdva_design import closedloop
 from vdva_design.cli import main
-from vdva_design.closedloop import (
-    closed_loop,
-    continuous_rhs,
-    numpy_rhs,
-    plant_function,
-    step_function,
-)
-from vdva_design.config import ConfigError, paper_design
-from vdva_design.loop_compiler import find_compiler
-from vdva_design.metrics import attenuation_db, compute_metrics, harmonic_amplitudes
-from vdva_design.scenarios import Disturbance, Noise, get_scenario
-from vdva_design.simulate import TRAJECTORY_COLUMNS, SimulationError, scenario_design, simulate
+from vdva_design.design import ConfigError, paper_design
+from vdva_design.scenarios.parse import get_scenario
+from vdva_design.scenarios.scenario import Disturbance, Noise
+from vdva_design.sim import closed_loop as closedloop
+from vdva_design.sim.closed_loop import closed_loop
+from vdva_design.sim.compiler import find_compiler
+from vdva_design.sim.loop_functions import continuous_rhs, numpy_rhs, plant_function, step_function
+from vdva_design.sim.metrics import attenuation_db, compute_metrics, harmonic_amplitudes
+from vdva_design.sim.simulate import TRAJECTORY_COLUMNS, SimulationError, scenario_design, simulate
 
 # --------------------------------------------------------------------------- independent cross-checks
 
@@ -386,7 +382,7 @@ def test_zero_feedforward_attitude_reference_in_both_modes():
 
 
 def test_two_absorbers_on_one_axis_reject_both_frequencies():
-    from vdva_design.config import Absorber
+    from vdva_design.design import Absorber
 
     base = paper_design()
     m = base.vehicle.mass

@@ -8,12 +8,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from vdva_design.cascade import SEPARATION_MIN
-from vdva_design.checks import NOTCH_CAP_DB, check_design
-from vdva_design.config import AXES, paper_design
-from vdva_design.report_figures import DESIGN_FIGURES
-from vdva_design.responses import design_responses
-from vdva_design.thresholds import THRESHOLDS
+from vdva_design.analysis.checks import NOTCH_CAP_DB, check_design
+from vdva_design.analysis.responses import design_responses
+from vdva_design.analysis.thresholds import THRESHOLDS
+from vdva_design.design import AXES, paper_design
+from vdva_design.report.figures import DESIGN_FIGURES
+from vdva_design.tuning.cascade import SEPARATION_MIN
 
 PAPER = paper_design()
 
@@ -54,7 +54,7 @@ def test_figures_draw_the_responses_they_are_given(paper_check):
 def test_figure_modules_switch_no_backend_and_load_no_pyplot():
     # python-control loads pyplot itself, so the test is the modules' own names and the
     # backend the user chose (MPLBACKEND), which importing them must leave alone
-    code = ("import sys, types, matplotlib, vdva_design.plots as a, vdva_design.report_figures as b; "
+    code = ("import sys, types, matplotlib, vdva_design.sim.plots as a, vdva_design.report.figures as b; "
             "assert not any(v is sys.modules.get('matplotlib.pyplot') for m in (a, b) "
             "for v in vars(m).values() if isinstance(v, types.ModuleType)); "
             "assert matplotlib.rcParams['backend'] == 'svg'")

@@ -9,20 +9,14 @@ import numpy as np
 import pytest
 from scipy.optimize import differential_evolution
 
-from vdva_design.ceiling import prove_decay_ceiling
-from vdva_design.checks import check_design
-from vdva_design.config import (
-    AXES,
-    Absorber,
-    AxisLoop,
-    ConfigError,
-    ControllerSettings,
-    paper_design,
-)
-from vdva_design.effort import peak_effort
-from vdva_design.loops import numeric_polynomial
-from vdva_design.reachable import coefficient_map
-from vdva_design.tuning import AxisBounds, default_bounds, spec_poles, tune, tuning_options
+from vdva_design.analysis.checks import check_design
+from vdva_design.analysis.peak_effort import peak_effort
+from vdva_design.design import AXES, Absorber, AxisLoop, ConfigError, ControllerSettings, paper_design
+from vdva_design.model.axis_loop import numeric_polynomial
+from vdva_design.model.coefficient_map import coefficient_map
+from vdva_design.proofs.decay_ceiling import prove_decay_ceiling
+from vdva_design.tuning.options import AxisBounds, default_bounds, spec_poles, tuning_options
+from vdva_design.tuning.tune import tune
 
 PAPER = paper_design()
 

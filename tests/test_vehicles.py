@@ -18,11 +18,12 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from vdva_design.cascade import SEPARATION_MIN
-from vdva_design.checks import check_design
+from vdva_design.analysis.checks import check_design
 from vdva_design.cli import main
-from vdva_design.config import AXES, Absorber, resolve_design
-from vdva_design.resolve import resolve
+from vdva_design.config import resolve_design
+from vdva_design.design import AXES, Absorber
+from vdva_design.tuning.cascade import SEPARATION_MIN
+from vdva_design.tuning.resolve import resolve
 
 VEHICLES = sorted(Path(__file__).with_name("vehicles").glob("*.toml"))
 NAMES = [p.stem for p in VEHICLES]
@@ -70,7 +71,8 @@ def _perturbed(design, eps: float):
 
 def test_the_design_does_not_depend_on_round_off(resolved):
     """Every input × (1 ± 1e-12) → the same gains to 1e-6 (relative)."""
-    from vdva_design.tuning import tune, tuning_options
+    from vdva_design.tuning.options import tuning_options
+    from vdva_design.tuning.tune import tune
 
     base = resolved.design
     again = tune(_perturbed(base, 1e-12), **tuning_options(resolved.raw.get("tuning")))

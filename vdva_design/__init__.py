@@ -7,7 +7,7 @@ Mathematics 10(2):235 (2022). Equation numbers in this package are the paper's.
 The library never prints; :mod:`vdva_design.cli` is a thin layer over it.
 """
 
-from .config import AXES, Absorber, AxisLoop, ConfigError, Design, Vehicle, paper_design
+from vdva_design.design import AXES, Absorber, AxisLoop, ConfigError, Design, Vehicle, paper_design
 
 __all__ = ["AXES", "Absorber", "AxisLoop", "ConfigError", "Design", "Vehicle", "paper_design"]
 __version__ = "0.1.0"

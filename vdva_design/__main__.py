@@ -1,5 +1,5 @@
 """``python -m vdva_design`` is the ``vdva`` command."""
 
-from .cli import main
+from vdva_design.cli import main
 
 main()

@@ -6,17 +6,16 @@ import functools
 
 import click
 
-from ..config import ConfigError
-from ..fileio import atomic_dir, atomic_write
-from ..resolve import ResolvedDesign, resolve
+from vdva_design.design import ConfigError
+from vdva_design.tuning.resolve import ResolvedDesign, resolve
 
-__all__ = ["atomic_dir", "atomic_write", "config_argument", "fail_on_config_error", "load"]
+__all__ = ["config_argument", "fail_on_config_error", "load"]
 
 config_argument = click.argument("config", required=False, metavar="[CONFIG]")
 
 
 def load(config, *, method: str | None = None) -> ResolvedDesign:
-    """The CONFIG argument resolved to its tuned design (:func:`vdva_design.resolve.resolve`).
+    """The CONFIG argument resolved to its tuned design (:func:`vdva_design.tuning.resolve.resolve`).
 
     Every command calls this, so they all work on the same design. Raises
     :class:`ConfigError` on bad input.

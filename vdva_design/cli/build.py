@@ -6,8 +6,8 @@ import time
 
 import click
 
-from ..pipeline import build
-from ._common import config_argument, fail_on_config_error, load
+from vdva_design.cli._common import config_argument, fail_on_config_error, load
+from vdva_design.pipeline.build import build
 
 __all__ = ["command"]
 

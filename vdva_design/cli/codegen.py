@@ -8,8 +8,9 @@ from __future__ import annotations
 
 import click
 
-from ..codegen import DesignRejected, generate, write_code
-from ._common import atomic_dir, config_argument, fail_on_config_error, load
+from vdva_design.cli._common import config_argument, fail_on_config_error, load
+from vdva_design.codegen.generate import DesignRejected, generate, write_code
+from vdva_design.fileio import atomic_dir
 
 __all__ = ["command"]
 

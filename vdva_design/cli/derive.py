@@ -6,9 +6,10 @@ import time
 
 import click
 
-from ..derivations import render_derivations
-from ..proofs import prove_design
-from ._common import atomic_dir, config_argument, fail_on_config_error, load
+from vdva_design.cli._common import config_argument, fail_on_config_error, load
+from vdva_design.fileio import atomic_dir
+from vdva_design.proofs.design_proofs import prove_design
+from vdva_design.proofs.markdown import render_derivations
 
 __all__ = ["command"]
 

@@ -4,13 +4,13 @@ Usage::
 
     vdva design [CONFIG] [--method paper|place|optimal] [--format toml|json] [--out FILE]
 
-The design is resolved as by every other command (:func:`vdva_design.resolve.resolve`):
+The design is resolved as by every other command (:func:`vdva_design.tuning.resolve.resolve`):
 the method comes from ``--method``, else the config's ``[tuning] method``, else
 ``paper``; bounds and place requests from the config's ``[tuning]`` table (see
-:func:`vdva_design.tuning.tuning_options`). TOML output is a valid CONFIG for every
+:func:`vdva_design.tuning.options.tuning_options`). TOML output is a valid CONFIG for every
 other command (with the fingerprint and the checks as comments); JSON output follows
-:func:`vdva_design.checks.design_json` plus ``fingerprint`` (see
-:mod:`vdva_design.design_output`). Exit 0 when every check passes, 1 when one fails
+:func:`vdva_design.analysis.check_json.design_json` plus ``fingerprint`` (see
+:mod:`vdva_design.report.design_files`). Exit 0 when every check passes, 1 when one fails
 (the design is still printed, marked as failing), 2 on bad input (nothing written).
 """
 
@@ -18,10 +18,11 @@ from __future__ import annotations
 
 import click
 
-from ..checks import check_design
-from ..config import ConfigError
-from ..design_output import FORMATS, render_design
-from ._common import atomic_write, config_argument, fail_on_config_error, load
+from vdva_design.analysis.checks import check_design
+from vdva_design.cli._common import config_argument, fail_on_config_error, load
+from vdva_design.design import ConfigError
+from vdva_design.fileio import atomic_write
+from vdva_design.report.design_files import FORMATS, render_design
 
 __all__ = ["command"]
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import click
 
-from ..pipeline import build
-from ._common import config_argument, fail_on_config_error, load
+from vdva_design.cli._common import config_argument, fail_on_config_error, load
+from vdva_design.pipeline.build import build
 
 __all__ = ["command"]
 

@@ -1,11 +1,11 @@
 """``vdva simulate``: run a scenario on the nonlinear closed loop and write its results.
 
 Writes into ``--out``: ``trajectory.csv`` (columns
-:data:`vdva_design.simulate.TRAJECTORY_COLUMNS`) and ``metrics.json`` (the schema of
-:mod:`vdva_design.scenario_run`, the same as ``vdva build`` writes), both by
-:func:`vdva_design.scenario_run.write_run`, and the PNG figures of
-:mod:`vdva_design.plots`. The run is :func:`vdva_design.scenario_run.run_scenario`
-on the design resolved as by every command (:func:`vdva_design.resolve.resolve`:
+:data:`vdva_design.sim.simulate.TRAJECTORY_COLUMNS`) and ``metrics.json`` (the schema of
+:mod:`vdva_design.pipeline.scenario_run`, the same as ``vdva build`` writes), both by
+:func:`vdva_design.pipeline.scenario_run.write_run`, and the PNG figures of
+:mod:`vdva_design.sim.plots`. The run is :func:`vdva_design.pipeline.scenario_run.run_scenario`
+on the design resolved as by every command (:func:`vdva_design.tuning.resolve.resolve`:
 CONFIG tuned by its ``[tuning]`` table); this module only parses the options and
 prints. Exit 0 when the design passes its checks and the run completes; 1 when the
 design fails a check (said on stderr before the run; the run still happens and is
@@ -20,13 +20,14 @@ from pathlib import Path
 import click
 import numpy as np
 
-from ..checks import check_design
-from ..config import ConfigError
-from ..plots import save_figures
-from ..resolve import resolve_scenario
-from ..scenario_run import run_scenario, write_run
-from ..scenarios import get_scenario, list_scenarios
-from ._common import atomic_dir, config_argument, fail_on_config_error, load
+from vdva_design.analysis.checks import check_design
+from vdva_design.cli._common import config_argument, fail_on_config_error, load
+from vdva_design.design import ConfigError
+from vdva_design.fileio import atomic_dir
+from vdva_design.pipeline.scenario_run import run_scenario, write_run
+from vdva_design.scenarios.parse import get_scenario, list_scenarios
+from vdva_design.sim.plots import save_figures
+from vdva_design.tuning.resolve import resolve_scenario
 
 __all__ = ["command"]
 
@@ -68,7 +69,7 @@ def command(config, scenario_name, mode, out, duration, step, baseline, plots, b
 
     Writes trajectory.csv, metrics.json (errors, amplitudes at the disturbance
     frequencies, attenuation in dB against the absorbers-off run, peak inputs,
-    tilt; schema in vdva_design.scenario_run, the same as vdva build writes)
+    tilt; schema in vdva_design.pipeline.scenario_run, the same as vdva build writes)
     and PNG figures after the paper's Figs. 3–19 into --out.
 
     Without CONFIG a scenario runs on the design it names (scenario 2: the

@@ -1,0 +1,3 @@
+"""Numeric analysis of a design: linear loops, Hurwitz verdicts, margins, effort,
+robustness, the design check and its thresholds, frequency responses.
+"""

@@ -1,0 +1,88 @@
+"""The JSON form of a :class:`~vdva_design.analysis.checks.DesignCheck` (``design.json``).
+"""
+
+from __future__ import annotations
+
+from vdva_design.analysis.checks import DesignCheck, _finite
+from vdva_design.config import design_from_dict, design_to_dict
+from vdva_design.design import AXES, ConfigError, Design
+
+__all__ = [
+    "design_from_json",
+    "design_json",
+]
+
+
+def design_json(design: Design, check: DesignCheck, tuning=None) -> dict:
+    """The JSON-ready description of ``design`` and its ``check`` (and ``tuning``, if given).
+
+    Schema: ``name``, ``tuning`` {``method``, ``notes``}, ``passed``, ``failures``,
+    ``warnings``, ``separation`` {``ratio``, ``min``}, ``vehicle``, ``controller``,
+    ``axes.<x|y|z|phi|theta|psi>`` with ``beta0``, ``beta1``,
+    ``absorbers`` [{``omega``, ``mass``, ``stiffness``}], ``poles`` [[re, im] …],
+    ``decay_rate``, ``damping``, ``ceiling``, ``ceiling_proved``, ``hurwitz`` {``symbolic``, ``numeric``},
+    ``margins`` {…}, ``rejection_db`` […], ``band_20db`` [[lo, hi] …],
+    ``sampled`` {``stable``, ``spectral_radius``, ``rate``}, ``effort``. Non-finite
+    numbers become ``null``.
+    """
+    base = design_to_dict(design)
+    axes = {}
+    for a in AXES:
+        loop, c = design.axes[a], check.axes[a]
+        m = c.margins
+        axes[a] = {
+            "beta0": loop.beta0, "beta1": loop.beta1,
+            "absorbers": [{"omega": ab.omega, "mass": ab.mass, "stiffness": ab.stiffness}
+                          for ab in loop.absorbers],
+            "poles": [[float(p.real), float(p.imag)] for p in c.poles],
+            "decay_rate": c.decay_rate, "damping": c.damping, "ceiling": c.ceiling,
+            "ceiling_proved": c.ceiling_proved,
+            "hurwitz": {"symbolic": c.hurwitz_symbolic, "numeric": c.hurwitz_numeric},
+            "margins": {"gain_margin": m.gain_margin, "gain_margin_lower": m.gain_margin_lower,
+                        "phase_margin_deg": m.phase_margin, "crossover": m.crossover,
+                        "stability_margin": m.stability_margin},
+            "rejection_db": list(c.rejection_db),
+            "band_20db": [list(b) for b in c.band_20db],
+            "sampled": {"stable": c.sampled_stable, "spectral_radius": c.sampled_radius,
+                        "rate": check.rate},
+            "effort": c.effort,
+        }
+        if tuning is not None and a in tuning.axes:
+            t = tuning.axes[a]
+            axes[a]["tuning"] = {"note": t.note, "residual": t.residual,
+                                 "pole_residual": t.pole_residual, "reachable": t.reachable,
+                                 "certified": t.certified, "binding": list(t.binding),
+                                 "bounds": t.bounds.as_dict()}
+    out = {
+        "name": design.name,
+        "tuning": {"method": design.tuning,
+                   "notes": tuning.notes() if tuning is not None else []},
+        "passed": check.passed, "failures": check.failures(), "warnings": check.warnings(),
+        "separation": {"ratio": check.separation, "min": check.separation_min},
+        "vehicle": base["vehicle"], "controller": base["controller"], "axes": axes,
+    }
+    return _finite(out)
+
+
+def design_from_json(data: dict) -> Design:
+    """Read a design back from :func:`design_json` output (checks and poles are ignored).
+
+    Raises
+    ------
+    ConfigError
+        When a field is missing or out of range, naming it.
+    """
+    if not isinstance(data, dict) or "axes" not in data:
+        raise ConfigError("axes", "is missing: not a vdva design JSON")
+    axes = {}
+    for axis, entry in data["axes"].items():
+        if not isinstance(entry, dict):
+            raise ConfigError(f"axes.{axis}", "must be an object")
+        axes[axis] = {k: entry[k] for k in ("beta0", "beta1") if k in entry}
+        axes[axis]["absorbers"] = [{k: ab[k] for k in ("omega", "mass") if k in ab}
+                                   for ab in entry.get("absorbers", [])]
+    vehicle = {k: v for k, v in data.get("vehicle", {}).items() if v is not None}
+    table = {"name": data.get("name", "design"), "vehicle": vehicle,
+             "controller": data.get("controller", {}), "axes": axes,
+             "tuning": {"method": data.get("tuning", {}).get("method", "paper")}}
+    return design_from_dict(table)

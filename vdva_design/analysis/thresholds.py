@@ -1,0 +1,96 @@
+"""The thresholds of the design check, in one documented table.
+
+Every number the design check (:func:`vdva_design.analysis.checks.check_design`) compares a
+result against, and the one tuner constraint derived from the check, lives in
+:class:`Thresholds`; :data:`THRESHOLDS` is the default every stage uses. The module
+imports nothing of the package, so the check (:mod:`vdva_design.analysis.checks`) and the
+tuners (:mod:`vdva_design.tuning.cascade`, :mod:`vdva_design.tuning.search`) read the same values
+without importing each other.
+
+======================== ======= ===== ===============================================
+field                    value   kind  unit, meaning
+======================== ======= ===== ===============================================
+``rejection_min_db``     20      hard  dB: attenuation at every Ω_k (and band level)
+``separation_min``       5       hard  –: min |pole| of φ, θ over max |pole| of x, y
+``phase_margin_min_deg`` 30      soft  degrees: phase margin at every gain crossover
+``stability_margin_min`` 0.5     soft  –: inf_ω |1 + L(jω)| = 1/‖S‖∞
+``damping_min``          0.1     soft  –: smallest damping ratio −Re p/|p| of a pole
+``decay_fraction_min``   0.1     soft  –: slowest decay rate over the proved ceiling
+``tuner_radius_max``     0.999   tuner –: spectral radius the tuners allow, sampled loop
+======================== ======= ===== ===============================================
+
+*Hard* thresholds fail the check (``DesignCheck.failures``); *soft* ones are quality
+notes (``DesignCheck.warnings``). The hard checks that are definitions, not choices,
+have no entry: both Hurwitz verdicts, phase and stability margin > 0 (Nyquist), and
+the sampled loop's spectral radius < 1.
+
+Examples
+--------
+>>> THRESHOLDS.separation_min, THRESHOLDS.rejection_min_db
+(5.0, 20.0)
+>>> from dataclasses import replace
+>>> replace(THRESHOLDS, phase_margin_min_deg=45.0).phase_margin_min_deg
+45.0
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = ["THRESHOLDS", "Thresholds"]
+
+
+@dataclass(frozen=True)
+class Thresholds:
+    """The thresholds of the design check and the tuners' sampled-loop bound.
+
+    Attributes
+    ----------
+    rejection_min_db : float
+        dB, hard. Required attenuation |G_PD(jΩ_k)|/|G(jΩ_k)| of disturbance-to-error
+        at every absorber frequency, against the same loop without absorbers; also the
+        level whose crossings are the edges of the reported band around Ω_k. 20 dB is a
+        factor 10 in error amplitude: the least attenuation for which a virtual absorber
+        is worth its two extra states and the phase lag it adds below Ω_k.
+    separation_min : float
+        Dimensionless, hard. Required time-scale separation of the attitude loops
+        (φ, θ) over the position loops (x, y): min |pole| of φ, θ over max |pole| of
+        x, y. Eqs. 15–16 assume θ = θ*, φ = φ*; the usual cascade rule puts the inner
+        loop 3–10 times faster than the outer, and 5 sits inside that range. The tuners hold it
+        as a constraint (:mod:`vdva_design.tuning.cascade`).
+    phase_margin_min_deg : float
+        Degrees, soft. Below 30° a loop is close to oscillatory and a small extra lag
+        (the sample-and-hold delay T/2 costs ω_c·T/2 rad, an actuator lag more) takes
+        the margin away; 30°–60° is the textbook design range.
+    stability_margin_min : float
+        Dimensionless, soft. s_m = inf_ω |1 + L(jω)| = 1/M_s. s_m ≥ 0.5 (M_s ≤ 2, the
+        upper end of the usual range) guarantees a gain margin ≥ 1/(1 − s_m) = 2 and a
+        phase margin ≥ 2 arcsin(s_m/2) ≈ 29° at once, whatever the loop's shape.
+    damping_min : float
+        Dimensionless, soft. Smallest damping ratio ζ = −Re p/|p| over the closed-loop
+        poles. Below 0.1 a mode needs more than 1/(2πζ) ≈ 1.6 oscillation periods per
+        e-fold of its envelope, and a second-order step overshoots by more than 73 %.
+    decay_fraction_min : float
+        Dimensionless, soft. Slowest decay rate α = −max Re p over the proved decay
+        ceiling of the axis (Ω for one absorber): below a tenth the tuning leaves more
+        than a factor 10 of convergence speed unused (the paper's x, y: 0.17 of 5 1/s).
+    tuner_radius_max : float
+        Dimensionless, a constraint of the tuners (:mod:`vdva_design.tuning.search`), not a
+        check. Largest spectral radius of the loop sampled at the controller rate that
+        a tuned design may have, when looser bounds would allow more. The check's hard
+        limit is ρ < 1; 0.999 keeps the optimum a margin inside it, so rounding and the
+        polishing step cannot put it on the unit circle. At 1 kHz it is a discrete
+        decay of −ln(0.999)·rate ≈ 1.0 1/s.
+    """
+
+    rejection_min_db: float = 20.0
+    separation_min: float = 5.0
+    phase_margin_min_deg: float = 30.0
+    stability_margin_min: float = 0.5
+    damping_min: float = 0.1
+    decay_fraction_min: float = 0.1
+    tuner_radius_max: float = 0.999
+
+
+#: The thresholds every stage applies (the check, the cascade, the decay search).
+THRESHOLDS = Thresholds()

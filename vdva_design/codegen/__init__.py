@@ -1,0 +1,3 @@
+"""Embedded C of the discrete controller: generation, the C texts, the ctypes loader
+and the code metrics.
+"""

@@ -1,0 +1,358 @@
+"""Text of the generated files: header, source around CasADi's step, C test, build files.
+
+Everything here is a pure function of a :class:`Context` (no time stamps, no paths),
+so regeneration is byte-identical. :mod:`vdva_design.codegen.generate` builds the context.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from vdva_design.design import POSITION_AXES, Design
+
+__all__ = [
+    "Context",
+    "describe_parameter",
+    "header",
+    "source",
+]
+
+
+@dataclass(frozen=True)
+class Context:
+    """What the templates need: the design, its C interface and the reference cases."""
+
+    design: Design
+    iface: Any                      # codegen.CInterface
+    check: Any                      # codegen.CheckResult or None
+    forced: bool
+    casadi_version: str
+    parameter_values: np.ndarray
+    cases: dict
+    fingerprint: str = ""           # resolve.design_fingerprint(design)
+
+    @property
+    def p(self) -> str:
+        return self.iface.prefix
+
+    @property
+    def P(self) -> str:
+        return self.iface.prefix.upper()
+
+
+# --------------------------------------------------------------------------- names and units
+
+#: Members of ``<prefix>_measurement`` (the step's ``y``): m, rad, m/s, rad/s.
+MEASUREMENT_NAMES = ("x", "y", "z", "phi", "theta", "psi", "dx", "dy", "dz", "dphi", "dtheta", "dpsi")
+#: Members of ``<prefix>_setpoint`` (the step's ``r``).
+SETPOINT_NAMES = ("x", "dx", "ddx", "y", "dy", "ddy", "z", "dz", "ddz", "psi", "dpsi", "ddpsi")
+#: Wrench members of ``<prefix>_output``: N, N·m.
+OUTPUT_NAMES = ("u", "tau_phi", "tau_theta", "tau_psi")
+
+_MEAS_DOC = {"x": "m", "y": "m", "z": "m", "phi": "rad, roll", "theta": "rad, pitch",
+             "psi": "rad, yaw", "dx": "m/s", "dy": "m/s", "dz": "m/s", "dphi": "rad/s",
+             "dtheta": "rad/s", "dpsi": "rad/s"}
+_SET_DOC = {"x": "x*, m", "dx": "d(x*)/dt, m/s", "ddx": "d2(x*)/dt2, m/s^2", "y": "y*, m",
+            "dy": "d(y*)/dt, m/s", "ddy": "d2(y*)/dt2, m/s^2", "z": "z*, m", "dz": "d(z*)/dt, m/s",
+            "ddz": "d2(z*)/dt2, m/s^2", "psi": "psi*, rad", "dpsi": "d(psi*)/dt, rad/s",
+            "ddpsi": "d2(psi*)/dt2, rad/s^2"}
+_OUT_DOC = {"u": "total thrust, N (Eq. 13)", "tau_phi": "roll torque, N m",
+            "tau_theta": "pitch torque, N m", "tau_psi": "yaw torque, N m"}
+_FIXED = {
+    "m": "vehicle mass, kg", "g": "gravitational acceleration, m/s^2",
+    "Jx": "inertia about x, kg m^2", "Jy": "inertia about y, kg m^2", "Jz": "inertia about z, kg m^2",
+    "Jr": "rotor inertia of the gyroscopic term of Eq. 3, kg m^2",
+    "Omega_n": "residual rotor speed of Eq. 3, rad/s",
+    "filter_a11": "command filter ZOH map A_d[0][0], -", "filter_a12": "command filter A_d[0][1], s",
+    "filter_a21": "command filter A_d[1][0], 1/s", "filter_a22": "command filter A_d[1][1], -",
+    "filter_b1": "command filter B_d[0], -", "filter_b2": "command filter B_d[1], 1/s",
+    "filter_w2": "command filter omega^2, 1/s^2", "filter_2zw": "command filter 2 zeta omega, 1/s",
+    "tilt_limit": "largest |phi|, |theta| commanded and assumed by the thrust guard, rad",
+    "max_thrust": "thrust saturation (u in [0, max]), N",
+    "max_torque_phi": "|tau_phi| saturation, N m", "max_torque_theta": "|tau_theta| saturation, N m",
+    "max_torque_psi": "|tau_psi| saturation, N m",
+    "arm_length": "arm length l of Eq. 1, m",
+    "drag_coefficient": "rotor drag-to-thrust ratio d of Eq. 1, m",
+    "max_rotor_force": "per-rotor thrust limit, N (INFINITY: none)",
+}
+
+
+def describe_parameter(name: str) -> str:
+    """A one-line meaning and unit of step parameter ``name`` (for the C comments)."""
+    if name in _FIXED:
+        return _FIXED[name]
+    kind, axis, *rest = name.split("_")
+    pos = axis in POSITION_AXES
+    k = f" {int(rest[0]) + 1}" if rest else ""
+    return {
+        "beta0": f"axis {axis} proportional gain beta0 (Eq. 14), " + ("N/m" if pos else "N m/rad"),
+        "beta1": f"axis {axis} derivative gain beta1, " + ("N s/m" if pos else "N m s/rad"),
+        "ka": f"axis {axis} absorber{k} stiffness k_a = m_a Omega^2, " + ("N/m" if pos else "N m/rad"),
+        "omega": f"axis {axis} absorber{k} frequency Omega, rad/s",
+        "cos": f"axis {axis} absorber{k} cos(Omega T) of its ZOH map, -",
+        "sin": f"axis {axis} absorber{k} sin(Omega T) of its ZOH map, -",
+    }[kind]
+
+
+def _describe_state(name: str) -> str:
+    if name in ("phi_c", "theta_c"):
+        return f"command filter output {name[:-2]}_c, rad"
+    if name in ("dphi_c", "dtheta_c"):
+        return f"command filter rate {name[1:-2]}_c', rad/s"
+    kind, axis, k = name.split("_")
+    unit = "m" if axis in POSITION_AXES else "rad"
+    what = "displacement eta" if kind == "eta" else "rate deta/dt"
+    return f"axis {axis} absorber {int(k) + 1} {what}, {unit}" + ("" if kind == "eta" else "/s")
+
+
+def _literal(value: float, precision: str) -> str:
+    """A C literal of ``value``, exact in ``precision`` (INFINITY for +inf)."""
+    value = float(value)
+    if math.isinf(value):
+        return "INFINITY" if value > 0 else "-INFINITY"
+    if precision == "float":
+        return f"{float(np.float32(value)):.9e}f"
+    return repr(value) if ("e" in repr(value) or "." in repr(value)) else repr(value) + ".0"
+
+
+def _comment(text: str) -> str:
+    return text.replace("*/", "* /")
+
+
+def _members(names, docs, indent="    ") -> str:
+    width = max(len(n) for n in names) + 1
+    return "\n".join(f"{indent}@REAL@ {(n + ';').ljust(width)} /* {_comment(docs(n))} */"
+                     for n in names)
+
+
+# --------------------------------------------------------------------------- header
+
+def header(ctx: Context) -> str:
+    """``<prefix>.h``: the stable API (types, sizes, status bits, init and step)."""
+    p, P, it, d = ctx.p, ctx.P, ctx.iface, ctx.design
+    c = d.controller
+    counts = ", ".join(f"{a} {n}" for a, n in zip(("x", "y", "z", "phi", "theta", "psi"),
+                                                   d.absorber_counts(), strict=True))
+    if ctx.check is None:
+        check = " * Design checks: not run.\n"
+    elif ctx.check.passed:
+        check = f" * Design checks: all passed ({_comment(ctx.check.source)}).\n"
+    else:
+        check = (" * FORCED: this design FAILS its checks and was generated with --force:\n" +
+                 "".join(f" *   - {_comment(f)}\n" for f in ctx.check.failures))
+    status = "\n".join(f"#define {P}_STATUS_{_status_macro(b)} (1u << {b}) /* {_comment(t)} */"
+                       for b, t in sorted(it.status_bits.items()))
+    state_members = (_members(it.state_names, _describe_state) if it.state_names else
+                     "    @REAL@ reserved; /* the design has no controller state */")
+    forces = ("\n    @REAL@ rotor_force[4]; /* F_1..F_4 of Eq. 1, each in [0, max_rotor_force], N */"
+              if it.rotors else "")
+    forced_macro = f"#define {P}_FORCED {1 if ctx.forced else 0}"
+    text = f"""\
+/* {p}.h: embedded controller step of the vdva design "{_comment(d.name)}".
+ *
+ * Generated by vdva (vdva codegen) with CasADi {ctx.casadi_version}; do not edit.
+ * Quadrotor motion control with virtual dynamic vibration absorbers
+ * (Beltran-Carbajal et al., Mathematics 10(2):235, 2022, Eqs. 1, 3, 13-16).
+ *
+ * design fingerprint: {ctx.fingerprint} (vdva design prints the same for this design)
+ * Design: rate {c.rate:g} Hz, {it.real} precision, absorbers per axis: {counts};
+ * attitude-reference derivatives: {c.attitude_reference}{'; rotor forces of Eq. 1' if it.rotors else ''}.
+{check} *
+ * Use: call {p}_init() once, then {p}_step() every {1.0 / c.rate:g} s with the latest
+ * measurement and setpoint; apply the returned output until the next step.
+ *
+ *     {p}_params params;  {p}_state state;  {p}_output out;
+ *     {p}_init(&params, &state);
+ *     for (;;) {{ uint32_t status = {p}_step(&params, &state, &meas, &setp, &out); ... }}
+ *
+ * The step is one flat function: no heap, no recursion, no global state (all of it is
+ * in {p}_state, owned by the caller), reentrant; only <math.h> is needed.
+ * Non-finite inputs give the safe output u = m g, tau = 0 with the state held (or reset
+ * if it is itself non-finite), flagged in the returned status word. Every real is a
+ * {p}_real; every struct is an array of them in member order (checked in {p}.c).
+ * The function signatures are stable; the members of {p}_params and {p}_state
+ * follow the design (absorbers per axis, command filter).
+ */
+#ifndef {P}_H
+#define {P}_H
+
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {{
+#endif
+
+/** The real type of the generated code (CasADi's casadi_real). */
+typedef {it.real} {p}_real;
+
+{forced_macro} /* 1: generated with --force although a design check failed */
+#define {P}_RATE_HZ {_literal(c.rate, 'double')} /* controller rate, Hz */
+#define {P}_N_PARAMS {len(it.parameter_names)}
+#define {P}_N_STATE {len(it.state_names)}
+#define {P}_N_OUTPUT {it.n_output}
+
+/* Bits of the status word returned by {p}_step(). */
+{status}
+#define {P}_STATUS_NULL_ARGUMENT (1u << 15) /* a NULL pointer was passed: nothing done */
+
+/** Measured state (Eq. 3 order). */
+typedef struct {{
+{_members(MEASUREMENT_NAMES, _MEAS_DOC.get)}
+}} {p}_measurement;
+
+/** Setpoint: planned x, y, z, psi with their first and second derivatives. */
+typedef struct {{
+{_members(SETPOINT_NAMES, _SET_DOC.get)}
+}} {p}_setpoint;
+
+/** Controller output, held until the next step. */
+typedef struct {{
+{_members(OUTPUT_NAMES, _OUT_DOC.get)}{forces}
+}} {p}_output;
+
+/** Controller state: absorbers (exact ZOH) and command filter; zero at rest. */
+typedef struct {{
+{state_members}
+}} {p}_state;
+
+/** Step parameters: the design's values from {p}_init(); derived entries
+ *  (cos, sin of Omega T, the filter map) must stay consistent with the rate. */
+typedef struct {{
+{_members(it.parameter_names, describe_parameter)}
+}} {p}_params;
+
+/** Fill *params with the design's values and set *state to rest (zero).
+ *  Either pointer may be NULL to skip it. */
+void {p}_init({p}_params *params, {p}_state *state);
+
+/** One controller step (period 1/{P}_RATE_HZ s).
+ *  Reads *params, *meas, *setp and *state; writes *out and the next *state
+ *  (*state may be updated in place). Returns the status word ({P}_STATUS_* bits;
+ *  0 = nominal). Outputs are always finite for finite parameters. */
+uint32_t {p}_step(const {p}_params *params, {p}_state *state, const {p}_measurement *meas,
+{' ' * (len(p) + 15)}const {p}_setpoint *setp, {p}_output *out);
+
+#ifdef __cplusplus
+}}
+#endif
+
+#endif /* {P}_H */
+"""
+    return text.replace("@REAL@", f"{p}_real")
+
+
+_STATUS_MACROS = {0: "MEASUREMENT_NONFINITE", 1: "SETPOINT_NONFINITE", 2: "STATE_NONFINITE",
+                  3: "ATTITUDE_LIMITED", 4: "TILT_GUARDED", 5: "THRUST_SATURATED",
+                  6: "TORQUE_SATURATED", 7: "PARAMS_NONFINITE", 8: "THRUST_FLOOR",
+                  9: "ROTOR_CLIPPED", 10: "ROTOR_PARAMS_INVALID"}
+
+
+def _status_macro(bit: int) -> str:
+    return _STATUS_MACROS.get(bit, f"BIT{bit}")
+
+
+
+
+# --------------------------------------------------------------------------- source
+
+def source(ctx: Context, casadi_code: str) -> str:
+    """``<prefix>.c``: CasADi's step (all static) and the API of ``<prefix>.h`` around it."""
+    p, P, it = ctx.p, ctx.P, ctx.iface
+    nxi, npar, nout = len(it.state_names), len(it.parameter_names), it.n_output
+    defaults = ",\n".join(f"    {_literal(v, it.precision)} /* {n} */"
+                          for n, v in zip(it.parameter_names, ctx.parameter_values, strict=True))
+    n_out_args = 4 if it.rotors else 3
+    zero_xi = "" if nxi else "  xi[0] = 0;  /* no controller state: a dummy input */\n"
+    forces_res = "  res[3] = forces;\n" if it.rotors else ""
+    forces_decl = f"  {p}_real forces[4];\n" if it.rotors else ""
+    forces_copy = ("  for (i = 0; i < 4; ++i) out->rotor_force[i] = forces[i];\n" if it.rotors else "")
+    state_in = f"  {p}_state_get(state, xi);\n" if nxi else ""
+    state_out = f"  {p}_state_set(state, xi_next);\n" if nxi else ""
+    return f"""\
+/* {p}.c: the controller step behind {p}.h. Generated by vdva; do not edit.
+ *
+ * Part 1 is CasADi's C for the step (CasADi {ctx.casadi_version}, casadi_real = {it.real}),
+ * post-processed by vdva: every CasADi symbol made static, CasADi's external-function
+ * API (checkout, sparsity, names) dropped, unused parameters voided{
+        ', single-precision <math.h> functions' if it.precision == 'float' else ''}.
+ * Part 2 is the API: {p}_init and {p}_step.
+ */
+#include "{p}.h"
+
+#define casadi_real {p}_real
+#define casadi_int int
+
+/* ===== Part 1: CasADi-generated step ======================================= */
+
+{casadi_code}
+
+/* ===== Part 2: API ========================================================= */
+
+/* Every struct is an array of {p}_real in member order (no padding): checked here. */
+typedef char {p}_check_measurement[sizeof({p}_measurement) == 12 * sizeof({p}_real) ? 1 : -1];
+typedef char {p}_check_setpoint[sizeof({p}_setpoint) == 12 * sizeof({p}_real) ? 1 : -1];
+typedef char {p}_check_output[sizeof({p}_output) == {nout} * sizeof({p}_real) ? 1 : -1];
+typedef char {p}_check_state[sizeof({p}_state) == {it.n_state_storage} * sizeof({p}_real) ? 1 : -1];
+typedef char {p}_check_params[sizeof({p}_params) == {npar} * sizeof({p}_real) ? 1 : -1];
+
+static const {p}_params {p}_design_params = {{
+{defaults}
+}};
+
+{_accessors(ctx)}
+void {p}_init({p}_params *params, {p}_state *state) {{
+  if (params) *params = {p}_design_params;
+  if (state) {{
+    static const {p}_state rest;   /* zero-initialised */
+    *state = rest;
+  }}
+}}
+
+uint32_t {p}_step(const {p}_params *params, {p}_state *state, const {p}_measurement *meas,
+{' ' * (len(p) + 15)}const {p}_setpoint *setp, {p}_output *out) {{
+  const {p}_real *arg[4];
+  {p}_real *res[{n_out_args}];
+  {p}_real y[12], r[12], xi[{max(nxi, 1)}], par[{npar}], wrench[4], xi_next[{max(nxi, 1)}], status;
+{forces_decl}  int i;
+  if (!params || !state || !meas || !setp || !out) return {P}_STATUS_NULL_ARGUMENT;
+  {p}_measurement_get(meas, y);
+  {p}_setpoint_get(setp, r);
+  {p}_params_get(params, par);
+{state_in}  arg[0] = y;
+  arg[1] = r;
+  arg[2] = xi;
+  arg[3] = par;
+  res[0] = wrench;
+  res[1] = xi_next;
+  res[2] = &status;
+{forces_res}{zero_xi}  casadi_f0(arg, res, 0, 0, 0);
+  out->u = wrench[0];
+  out->tau_phi = wrench[1];
+  out->tau_theta = wrench[2];
+  out->tau_psi = wrench[3];
+{forces_copy}{state_out}  (void)i;
+  return (uint32_t)status;
+}}
+"""
+
+
+def _accessors(ctx: Context) -> str:
+    """Member-by-member copies between the structs and CasADi's input vectors."""
+    p, it = ctx.p, ctx.iface
+
+    def getter(kind, names, arg):
+        body = "\n".join(f"  v[{i}] = {arg}->{n};" for i, n in enumerate(names))
+        return (f"static void {p}_{kind}_get(const {p}_{kind} *{arg}, {p}_real *v) {{\n"
+                f"{body}\n}}\n")
+
+    parts = [getter("measurement", MEASUREMENT_NAMES, "m"), getter("setpoint", SETPOINT_NAMES, "s"),
+             getter("params", it.parameter_names, "q")]
+    if it.state_names:
+        parts.append(getter("state", it.state_names, "s"))
+        body = "\n".join(f"  s->{n} = v[{i}];" for i, n in enumerate(it.state_names))
+        parts.append(f"static void {p}_state_set({p}_state *s, const {p}_real *v) {{\n{body}\n}}\n")
+    return "\n".join(parts)

@@ -1,0 +1,361 @@
+"""Embedded C for the controller step: CasADi code generation behind a small header.
+
+The pipeline builds the function first, then writes every file in one place:
+
+1. :func:`vdva_design.model.rotors.embedded_step` — the discrete step of
+   :mod:`vdva_design.model.discrete_controller` (exact ZOH absorbers, command filter, tilt limit
+   before 1/(cos φ cos θ), saturation, non-finite guards) plus the optional rotor
+   forces of Eq. 1 — as one flat CasADi SX function;
+2. CasADi's C for it (``casadi_real`` = ``float`` or ``double``), post-processed by
+   :func:`_casadi_section` so that every CasADi symbol is ``static`` and the file is
+   clean at ``-std=c99 -pedantic -Wall -Wextra -Werror`` (unused parameters voided;
+   in float the single-precision ``atanf``, ``cosf``, … so no double arithmetic is left);
+3. the files of :func:`generate`: ``<prefix>.h`` (the stable API), ``<prefix>.c``
+   (CasADi's step and the API around it), ``<prefix>_test.c`` (a C test with
+   reference vectors from the CasADi step), ``Makefile``, ``CMakeLists.txt``,
+   ``README.md`` and ``.gitignore``.
+
+The output is deterministic: no time stamps, no paths; the same vdva, CasADi and
+NumPy versions regenerate it byte for byte. :mod:`vdva_design.codegen.ctypes_step` builds the folder
+and calls its step from Python; :mod:`vdva_design.codegen.code_metrics` measures its size, stack and
+instructions per step.
+
+Examples
+--------
+>>> from vdva_design.design import paper_design
+>>> code = generate(paper_design(), check=False)
+>>> sorted(code.files)
+['.gitignore', 'CMakeLists.txt', 'Makefile', 'README.md', 'vdva.c', 'vdva.h', 'vdva_test.c']
+>>> "uint32_t vdva_step(" in code.files["vdva.h"]
+True
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from vdva_design.analysis.checks import check_design
+from vdva_design.codegen.c_project import c_test_program, cmakelists, makefile, readme
+from vdva_design.codegen.c_sources import (
+    Context,
+    header,
+    source,
+)
+from vdva_design.design import ConfigError, Design
+from vdva_design.model.discrete_controller import state_names
+from vdva_design.model.rotors import (
+    EMBEDDED_STATUS_BITS,
+    embedded_parameter_names,
+    embedded_parameters,
+    embedded_step,
+)
+from vdva_design.tuning.resolve import design_fingerprint
+from vdva_design.validation import validate_design
+
+__all__ = [
+    "CInterface",
+    "CheckResult",
+    "DesignRejected",
+    "GeneratedCode",
+    "check_for_codegen",
+    "generate",
+    "interface",
+    "validate_prefix",
+    "write_code",
+]
+
+_PREFIX_RE = re.compile(r"[a-z][a-z0-9_]{0,23}\Z")
+_C_KEYWORDS = {"auto", "break", "case", "char", "const", "continue", "default", "do", "double",
+               "else", "enum", "extern", "float", "for", "goto", "if", "inline", "int", "long",
+               "register", "restrict", "return", "short", "signed", "sizeof", "static", "struct",
+               "switch", "typedef", "union", "unsigned", "void", "volatile", "while"}
+
+
+@dataclass(frozen=True)
+class CheckResult:
+    """Outcome of the design checks that gate code generation.
+
+    Attributes
+    ----------
+    passed : bool
+    failures : tuple of str
+        One line per failing check.
+    source : str
+        Which checker ran (``vdva_design.analysis.checks`` or the minimal one of this module).
+    """
+
+    passed: bool
+    failures: tuple[str, ...] = ()
+    source: str = ""
+
+
+@dataclass(frozen=True)
+class CInterface:
+    """The C interface of a generated step: names and sizes, in struct member order.
+
+    Every struct holds ``<prefix>_real`` members only, in these orders, so its
+    memory is the step's input vector (the generated source checks the sizes).
+    """
+
+    prefix: str
+    precision: str
+    rotors: bool
+    parameter_names: tuple[str, ...]
+    state_names: tuple[str, ...]
+    status_bits: dict = field(default_factory=dict)
+
+    @property
+    def real(self) -> str:
+        """The C type of every real: ``float`` or ``double``."""
+        return self.precision
+
+    @property
+    def n_output(self) -> int:
+        """Reals in ``<prefix>_output``: the wrench, then F_1..F_4 with rotors."""
+        return 4 + (4 if self.rotors else 0)
+
+    @property
+    def n_state_storage(self) -> int:
+        """Reals in ``<prefix>_state`` (one reserved member when the state is empty)."""
+        return max(1, len(self.state_names))
+
+
+@dataclass(frozen=True)
+class GeneratedCode:
+    """Files of one ``vdva codegen`` run and what they were made from.
+
+    Attributes
+    ----------
+    files : dict
+        File name → text.
+    interface : CInterface
+    design : Design
+        The design after the --precision/--rate overrides.
+    check : CheckResult or None
+        None when checks were skipped (``check=False``).
+    forced : bool
+        The design failed its checks and was generated anyway; the header says so.
+    function : casadi.Function
+        The step that was generated (the reference for every test of the C).
+    fingerprint : str
+        :func:`vdva_design.tuning.resolve.design_fingerprint` of ``design``, written in the
+        header (``design fingerprint: …``) and the README.
+    """
+
+    files: dict
+    interface: CInterface
+    design: Design
+    check: CheckResult | None
+    forced: bool
+    function: ca.Function
+    fingerprint: str = ""
+
+
+class DesignRejected(RuntimeError):
+    """The design failed a check; ``vdva codegen`` exits 1 unless ``--force``."""
+
+    def __init__(self, result: CheckResult):
+        self.result = result
+        super().__init__("design fails its checks: " + "; ".join(result.failures))
+
+
+def validate_prefix(prefix: str) -> str:
+    """Check ``prefix`` is a lower-case C identifier (≤ 24 chars, not a keyword)."""
+    if not isinstance(prefix, str) or not _PREFIX_RE.match(prefix) or prefix in _C_KEYWORDS:
+        raise ConfigError("--prefix", "must be a lower-case C identifier of at most 24 characters "
+                          f"(letters, digits, _; starting with a letter; not a keyword), got {prefix!r}")
+    return prefix
+
+
+def interface(design: Design, *, prefix: str = "vdva", rotors: bool = True) -> CInterface:
+    """The :class:`CInterface` of the step generated for ``design``."""
+    bits = EMBEDDED_STATUS_BITS if rotors else {
+        k: v for k, v in EMBEDDED_STATUS_BITS.items() if k < 9}
+    return CInterface(prefix=validate_prefix(prefix), precision=design.controller.precision,
+                      rotors=rotors, parameter_names=tuple(embedded_parameter_names(design, rotors=rotors)),
+                      state_names=tuple(state_names(design)), status_bits=dict(bits))
+
+
+# --------------------------------------------------------------------------- design checks
+
+def check_for_codegen(design: Design) -> CheckResult:
+    """Run every check of ``design`` (:func:`vdva_design.analysis.checks.check_design`, the sampled
+    loop at the controller rate included) before generating code."""
+
+    result = check_design(design)
+    return CheckResult(passed=bool(result.passed), failures=tuple(result.failures()),
+                       source="vdva_design.analysis.checks")
+
+
+# --------------------------------------------------------------------------- CasADi → C
+
+_HELPER_RE = re.compile(r"^casadi_real (casadi_\w+)\(", re.M)
+_FLOAT_MATH = ("fabs", "fmax", "fmin", "atan2", "atan", "asin", "acos", "sinh", "cosh", "tanh",
+               "sin", "cos", "tan", "sqrt", "exp", "log", "floor", "ceil", "pow", "fmod")
+_FLOAT_MATH_RE = re.compile(r"(?<![\w.])(" + "|".join(_FLOAT_MATH) + r")\(")
+_FLOAT_LITERAL_RE = re.compile(r"(?<![\w.])(\d+\.\d*(?:[eE][+-]?\d+)?|\d+[eE][+-]?\d+)(?![\w.])")
+
+
+def _cut(text: str, start: str, end: str) -> str:
+    """``text`` without the first block from line ``start`` to line ``end`` (both must exist)."""
+    i = text.index(start)
+    j = text.index(end, i) + len(end)
+    return text[:i] + text[j:]
+
+
+def _casadi_section(fn: ca.Function, cg_prefix: str, precision: str) -> str:
+    """CasADi's C for ``fn``, reduced to its ``static`` step ``casadi_f0`` and helpers.
+
+    CasADi's external-function API (checkout, sparsity, names, version) is dropped:
+    the header of this module is the interface. Every edit is asserted, so a CasADi
+    release that changes its output fails here rather than generating different C.
+    """
+    cg = ca.CodeGenerator(f"{cg_prefix}.c", {"casadi_real": precision, "casadi_int": "int",
+                                               "prefix": cg_prefix, "with_header": False})
+    cg.add(fn)
+    text = cg.dump()
+    marker = f"/* {fn.name()}:("
+    head, body = text[:text.index(marker)], text[text.index(marker):]
+    body = body[:body.index("\n}\n") + 3]          # casadi_f0 ends at its first column-0 brace
+    head = _cut(head, "/* Symbol visibility in DLLs */", "  #endif\n#endif\n")
+    head = _cut(head, "/* Configuration this file was compiled with */",
+                "return (int) sizeof(casadi_real); }\n")
+    head = re.sub(r"^static const casadi_int casadi_s\d+\[\d+\] = \{[^}]*\};\n", "", head, flags=re.M)
+    head = re.sub(r"^#define casadi_s\d+ CASADI_PREFIX\(s\d+\)\n", "", head, flags=re.M)
+    head = _HELPER_RE.sub(r"static casadi_real \1(", head)
+    head = re.sub(r"\n{3,}", "\n\n", head).strip("\n")
+    signature = ("static int casadi_f0(const casadi_real** arg, casadi_real** res, "
+                 "casadi_int* iw, casadi_real* w, int mem) {\n")
+    if signature not in body or re.search(r"\b(w|iw)\[", body):
+        raise RuntimeError("unexpected CasADi output: the step is not a plain SX function "
+                           f"(CasADi {ca.__version__})")
+    lines = body.split("\n")
+    k = lines.index(signature.rstrip("\n")) + 1
+    while lines[k].startswith("  casadi_real "):
+        k += 1
+    lines.insert(k, "  (void)iw; (void)w; (void)mem;")
+    body = "\n".join(lines)
+    code = head + "\n\n" + body
+    if precision == "float":      # single-precision functions and constants: no double left
+        code = _FLOAT_MATH_RE.sub(r"\1f(", code)
+        code = _FLOAT_LITERAL_RE.sub(r"\1f", code)
+    for leftover in ("CASADI_SYMBOL_EXPORT", "casadi_s0", "extern \"C\""):
+        if leftover in code:
+            raise RuntimeError(f"unexpected CasADi output: {leftover} left (CasADi {ca.__version__})")
+    return code
+
+
+# --------------------------------------------------------------------------- generation
+
+def _apply_overrides(design: Design, precision: str | None, rate: float | None) -> Design:
+    changes = {}
+    if precision is not None:
+        changes["precision"] = precision
+    if rate is not None:
+        changes["rate"] = rate
+    if changes:
+        design = replace(design, controller=replace(design.controller, **changes))
+    return validate_design(design)
+
+
+def _reference_cases(design: Design, fn: ca.Function, iface: CInterface, count: int = 8):
+    """Seeded inputs across the envelope, one NaN case, and the CasADi step's outputs for them."""
+    rng = np.random.default_rng(20220235)     # Mathematics 10(2):235
+    nxi = len(iface.state_names)
+    y = np.column_stack([rng.uniform(-2, 2, (count, 3)), rng.uniform(-0.5, 0.5, (count, 3)),
+                         rng.uniform(-2, 2, (count, 3)), rng.uniform(-3, 3, (count, 3))])
+    r = rng.uniform(-2, 2, (count, 12))
+    xi = rng.uniform(-0.5, 0.5, (count, nxi))
+    y[0], r[0], xi[0] = 0.0, 0.0, 0.0            # hover at rest
+    y[-1, 3] = np.nan                            # a NaN measurement: safe output, state held
+    p = embedded_parameters(design, rotors=iface.rotors)
+    dtype = np.float32 if iface.precision == "float" else np.float64
+    y, r, xi, p = (a.astype(dtype).astype(np.float64) for a in (y, r, xi, p))
+    outs = [[], [], [], []]
+    for k in range(count):
+        res = fn(y[k], r[k], xi[k], p)
+        for i in range(fn.n_out()):
+            outs[i].append(np.array(res[i]).ravel())
+    return {"y": y, "r": r, "xi": xi, "p": p,
+            "out": np.array(outs[0]), "xi_next": np.array(outs[1]).reshape(count, nxi),
+            "status": np.array(outs[2]).ravel().astype(int),
+            "forces": np.array(outs[3]) if iface.rotors else np.zeros((count, 0))}
+
+
+def generate(design: Design, *, prefix: str = "vdva", precision: str | None = None,
+             rate: float | None = None, rotors: bool = True, check: bool = True,
+             force: bool = False) -> GeneratedCode:
+    """Generate the embedded C of the controller step of ``design``.
+
+    Parameters
+    ----------
+    design : Design
+    prefix : str
+        Prefix of every exported C symbol, file and macro (upper case for macros).
+    precision : {"float", "double"}, optional
+        Overrides ``design.controller.precision`` (the C type of every real).
+    rate : float, optional
+        Overrides ``design.controller.rate``, Hz.
+    rotors : bool
+        Also output the rotor forces of Eq. 1, clipped to [0, max_rotor_force].
+    check : bool
+        Run :func:`check_for_codegen` first.
+    force : bool
+        Generate even if a check fails; the header then says so.
+
+    Returns
+    -------
+    GeneratedCode
+        Nothing is written; see :func:`write_code`.
+
+    Raises
+    ------
+    ConfigError
+        Bad prefix, precision or rate.
+    DesignRejected
+        A check failed and ``force`` is False.
+    """
+    validate_prefix(prefix)
+    if precision is not None and precision not in ("float", "double"):
+        raise ConfigError("--precision", f"must be 'float' or 'double', got {precision!r}")
+    design = _apply_overrides(design, precision, rate)
+    result = check_for_codegen(design) if check else None
+    forced = bool(result is not None and not result.passed)
+    if forced and not force:
+        raise DesignRejected(result)
+    iface = interface(design, prefix=prefix, rotors=rotors)
+    fn = embedded_step(design, rotors=rotors, name=f"{prefix}_cg_step")
+    casadi_code = _casadi_section(fn, f"{prefix}_cg", iface.precision)
+    fingerprint = design_fingerprint(design)
+    ctx = Context(design=design, iface=iface, check=result, forced=forced,
+                             casadi_version=ca.__version__, fingerprint=fingerprint,
+                             parameter_values=embedded_parameters(design, rotors=rotors),
+                             cases=_reference_cases(design, fn, iface))
+    files = {
+        f"{prefix}.h": header(ctx),
+        f"{prefix}.c": source(ctx, casadi_code),
+        f"{prefix}_test.c": c_test_program(ctx),
+        "Makefile": makefile(ctx),
+        "CMakeLists.txt": cmakelists(ctx),
+        "README.md": readme(ctx),
+        ".gitignore": "build/\n",
+    }
+    return GeneratedCode(files=files, interface=iface, design=design, check=result,
+                         forced=forced, function=fn, fingerprint=fingerprint)
+
+
+def write_code(code: GeneratedCode, out: str | Path) -> list[Path]:
+    """Write the files of ``code`` into folder ``out`` (created); return their paths."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name in sorted(code.files):
+        path = out / name
+        path.write_text(code.files[name], encoding="utf-8", newline="\n")
+        paths.append(path)
+    return paths

@@ -1,0 +1,130 @@
+"""Rotor forces from Eq. 1 and the embedded controller step built on the discrete step.
+
+Eq. 1 relates the four rotor thrusts F_1..F_4 (N) to the inputs of Eq. 13:
+
+    u = F_1 + F_2 + F_3 + F_4,   τ_φ = l (F_2 − F_4),   τ_θ = l (F_3 − F_1),
+    τ_ψ = Σ τ_M,i = d (−F_1 + F_2 − F_3 + F_4).
+
+The paper gives τ_ψ only as Σ τ_M,i. Rotors 1 and 3 spin counter-clockwise
+(Section 2), so their drag torque on the body is clockwise: τ_M,i = −d F_i for
+i = 1, 3 and +d F_i for i = 2, 4, with d = τ_M,i / F_i the drag-to-thrust ratio
+(``Vehicle.drag_coefficient``, m). This sign choice is a documented decision.
+
+:func:`embedded_step` is what ``vdva codegen`` compiles: the reference step of
+:func:`vdva_design.model.discrete_controller.discrete_step`, unchanged, plus (optionally) the
+rotor forces of the saturated (u, τ), each clipped to [0, F_max]. The forces are
+an extra output; the wrench outputs stay the commanded ones, so the step equals
+the simulator's sampled mode exactly.
+
+Examples
+--------
+>>> import numpy as np
+>>> F = rotor_forces(9.81, 0.0, 0.0, 0.0, 0.25, 0.016)
+>>> np.allclose(F, 9.81 / 4)
+True
+>>> wrench = np.array(rotor_allocation(0.25, 0.016)) @ rotor_forces(10.0, 0.1, -0.2, 0.01, 0.25, 0.016)
+>>> np.allclose(wrench, [10.0, 0.1, -0.2, 0.01])
+True
+"""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+
+from vdva_design.design import Design
+from vdva_design.model.discrete_controller import STATUS_BITS, discrete_step, parameter_names, step_parameters
+
+__all__ = [
+    "EMBEDDED_STATUS_BITS",
+    "ROTOR_PARAMETER_NAMES",
+    "embedded_parameter_names",
+    "embedded_parameters",
+    "embedded_step",
+    "rotor_allocation",
+    "rotor_forces",
+]
+
+#: Parameters appended to the step's ``p`` when rotor forces are generated.
+ROTOR_PARAMETER_NAMES = ("arm_length", "drag_coefficient", "max_rotor_force")
+
+#: Status bits of the embedded step: those of the discrete step, then the rotor bits.
+EMBEDDED_STATUS_BITS = {
+    **STATUS_BITS,
+    9: "a rotor force clipped to [0, max_rotor_force]",
+    10: "rotor parameters invalid (arm length, drag ratio not in (0, inf), max force not > 0): "
+        "design values used",
+}
+
+
+def rotor_allocation(arm_length, drag_coefficient):
+    """The 4×4 matrix M of Eq. 1: (u, τ_φ, τ_θ, τ_ψ) = M (F_1, F_2, F_3, F_4)."""
+    l, d = arm_length, drag_coefficient
+    return [[1.0, 1.0, 1.0, 1.0],
+            [0.0, l, 0.0, -l],
+            [-l, 0.0, l, 0.0],
+            [-d, d, -d, d]]
+
+
+def rotor_forces(u, tau_phi, tau_theta, tau_psi, arm_length, drag_coefficient):
+    """M⁻¹ (u, τ_φ, τ_θ, τ_ψ): the rotor thrusts F_1..F_4 (N) of Eq. 1, unclipped.
+
+    Works on floats and on CasADi expressions.
+    """
+    a, b = 0.5 / arm_length, 0.25 / drag_coefficient
+    q = 0.25 * u
+    return [q - a * tau_theta - b * tau_psi,
+            q + a * tau_phi + b * tau_psi,
+            q + a * tau_theta - b * tau_psi,
+            q - a * tau_phi + b * tau_psi]
+
+
+def embedded_parameter_names(design: Design, *, rotors: bool = True) -> list[str]:
+    """Names of the entries of the embedded step's ``p``: the step's, then the rotor ones."""
+    return parameter_names(design) + (list(ROTOR_PARAMETER_NAMES) if rotors else [])
+
+
+def embedded_parameters(design: Design, *, rotors: bool = True) -> np.ndarray:
+    """The embedded step's parameter vector for ``design`` (``inf`` = no per-rotor limit)."""
+    p = step_parameters(design)
+    if not rotors:
+        return p
+    v = design.vehicle
+    return np.concatenate([p, [v.arm_length, v.drag_coefficient, v.max_rotor_force]])
+
+
+def embedded_step(design: Design, *, rotors: bool = True, name: str = "vdva_embedded_step") -> ca.Function:
+    """(y, r, xi, p) → (out, xi_next, status[, forces]): the step that ``vdva codegen`` compiles.
+
+    Without ``rotors`` this is :func:`~vdva_design.model.discrete_controller.discrete_step` itself.
+    With them, ``p`` gains :data:`ROTOR_PARAMETER_NAMES` and a fourth output holds
+    F_1..F_4 (N) from Eq. 1, each clipped to [0, max_rotor_force]; status bits 9 and
+    10 of :data:`EMBEDDED_STATUS_BITS` report clipping and invalid rotor parameters.
+    """
+    if not rotors:
+        return discrete_step(design, name=name)
+    step = discrete_step(design, name=f"{name}_core")
+    n_core = len(parameter_names(design))
+    args = [ca.SX.sym(n, step.size1_in(i)) for i, n in enumerate(step.name_in())]
+    P = ca.SX.sym("p", n_core + len(ROTOR_PARAMETER_NAMES))
+    args[3] = P
+    out, xi_next, status = step(args[0], args[1], args[2], P[:n_core])
+    l, d, fmax = P[n_core], P[n_core + 1], P[n_core + 2]
+    v = design.vehicle
+    # Guard before dividing by l and d; NaN fails every comparison, so it is caught too.
+    ok = ca.logic_and(ca.logic_and(ca.logic_and(l > 0, l < ca.inf),
+                                   ca.logic_and(d > 0, d < ca.inf)), fmax > 0)
+    l_s = ca.if_else(ok, l, v.arm_length)
+    d_s = ca.if_else(ok, d, v.drag_coefficient)
+    f_s = ca.if_else(ok, fmax, v.max_rotor_force if math.isfinite(v.max_rotor_force) else ca.inf)
+    raw = rotor_forces(out[0], out[1], out[2], out[3], l_s, d_s)
+    clipped = [ca.fmin(ca.fmax(f, 0.0), f_s) for f in raw]
+    limited = 0
+    for f in raw:
+        limited = ca.logic_or(limited, ca.logic_or(f < 0.0, f > f_s))
+    status = status + limited * (1 << 9) + ca.logic_not(ok) * (1 << 10)
+    # calling an SX function on SX symbols inlines it: one flat graph to generate
+    return ca.Function(name, [*args[:3], P], [out, xi_next, status, ca.vertcat(*clipped)],
+                       ["y", "r", "xi", "p"], ["out", "xi_next", "status", "forces"])

@@ -1,0 +1,247 @@
+"""One scenario run — the run, its absorbers-off baseline, metrics, verdict — and its files.
+
+:func:`run_scenario` is the one service behind ``vdva simulate`` and the simulate
+stage of ``vdva build``: it simulates a resolved design on a scenario, adds the
+baseline when the scenario asks for one (:func:`needs_baseline`), computes the
+metrics (:func:`vdva_design.sim.metrics.compute_metrics`), decodes the controller
+status bits (:data:`vdva_design.model.discrete_controller.STATUS_BITS`) and keeps a divergence
+as data. :func:`write_run` is the one writer of a run's ``trajectory.csv``
+(columns :data:`vdva_design.sim.simulate.TRAJECTORY_COLUMNS`) and ``metrics.json``
+(:func:`metrics_json`).
+
+``metrics.json``
+----------------
+One JSON object, keys sorted, the same from ``vdva simulate`` and ``vdva build``
+(``simulations/<scenario>/metrics.json``). Keys marked *ok* are present only when
+the run completed (``status`` is ``"ok"``); *baseline* only when an absorbers-off
+baseline was run.
+
+====================================== =====================================================
+``status``                             ``"ok"``, or ``"diverged"`` (the run stopped early)
+``scenario``                           scenario name
+``mode``                               ``"continuous"``, ``"sampled"`` or ``"c"``
+``error``                              null, or why the run stopped (diverged)
+``time_s``                             null, or when the run stopped, s (diverged)
+``window_s``                           [t0, t1] of the metrics window, s (*ok*)
+``axes.<a>.unit``                      ``"m"`` (x, y, z) or ``"rad"`` (phi, theta, psi) (*ok*)
+``axes.<a>.rms``, ``axes.<a>.peak``    RMS and max abs of the tracking error over the
+                                       window, in ``unit`` (*ok*)
+``axes.<a>.amplitude_at_rad_s``        {"Ω": amplitude of the error at Ω rad/s, in
+                                       ``unit``} for every disturbance frequency (*ok*)
+``axes.<a>.disturbance_rad_s``         frequencies of the disturbances acting on axis
+                                       ``a``, rad/s (*ok*)
+``axes.<a>.attenuation_db_at_rad_s``   {"Ω": 20·log10(baseline amplitude / amplitude), dB,
+                                       null if undefined} (*ok*, *baseline*)
+``axes.<a>.attenuation_db``            the smallest of those at the axis's own
+                                       frequencies, dB, or null (*ok*, *baseline*)
+``peak_inputs``                        max abs over the run: ``u_N`` (N), ``tau_phi_Nm``,
+                                       ``tau_theta_Nm``, ``tau_psi_Nm`` (N·m) (*ok*)
+``peak_tilt_rad``                      max of arccos(cos φ cos θ) over the run, rad (*ok*)
+``peak_phi_rad``, ``peak_theta_rad``   max abs φ, θ over the run, rad (*ok*)
+``baseline``                           ``"same scenario, absorbers removed"`` or null (*ok*)
+``baseline_error``                     null, or why the absorbers-off baseline diverged
+                                       (then no attenuation is given)
+``controller_status``                  the status bits the controller raised at any step,
+                                       decoded (``[]`` in continuous mode)
+``run.design``                         name of the design simulated
+``run.backend``                        ``"c"`` (compiled) or ``"vm"`` (CasADi's VM)
+``run.duration_s``, ``run.step_s``     scenario duration and integration step, s
+``run.samples``                        rows of ``trajectory.csv``
+``absorbers_removed``                  true when the scenario removes every absorber
+``design_fingerprint``                 :func:`vdva_design.tuning.resolve.design_fingerprint` of the
+                                       design that ran
+``design.name``, ``design.method``     its name and tuning method (paper, place, optimal)
+``design.axes.<a>``                    ``beta0`` (N/m or N·m/rad), ``beta1`` (N·s/m or
+                                       N·m·s/rad), ``absorbers``: [{``omega`` rad/s,
+                                       ``mass`` kg or kg·m², ``stiffness`` N/m or N·m/rad}]
+``design_passed``                      true iff it passes every check
+``design_failures``                    its failed checks (see
+                                       :func:`vdva_design.report.design_files.design_summary`)
+====================================== =====================================================
+
+The file holds nothing that depends on a cache or a clock: two runs of the same
+inputs on one machine write the same bytes.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from vdva_design.analysis.checks import check_design
+from vdva_design.design import Design
+from vdva_design.model.discrete_controller import STATUS_BITS
+from vdva_design.report.design_files import design_summary
+from vdva_design.scenarios.scenario import Scenario
+from vdva_design.sim.metrics import Metrics, compute_metrics
+from vdva_design.sim.simulate import SimulationError, SimulationResult, simulate
+from vdva_design.tuning.resolve import ResolvedDesign
+
+__all__ = ["ScenarioOutcome", "decode_status", "metrics_json", "needs_baseline", "run_scenario",
+           "write_run"]
+
+
+@dataclass
+class ScenarioOutcome:
+    """One scenario run on one resolved design.
+
+    Attributes
+    ----------
+    scenario : Scenario
+    mode : str
+        ``"continuous"``, ``"sampled"`` or ``"c"`` (see :func:`vdva_design.sim.simulate.simulate`).
+    resolved : ResolvedDesign
+        The design that ran, as resolved (fingerprint, tuning method).
+    design_failures : list of str
+        Its failed checks (:meth:`vdva_design.analysis.checks.DesignCheck.failures`); empty if it passes.
+    result : SimulationResult
+        The run; after a divergence, the trajectory up to the stop.
+    baseline : SimulationResult or None
+        The same scenario with every absorber removed, when it was run and completed.
+    metrics : Metrics or None
+        Metrics of ``result`` (attenuation against ``baseline`` when there is one);
+        None when the run diverged.
+    error : SimulationError or None
+        Why the run stopped early.
+    baseline_error : SimulationError or None
+        Why the baseline stopped early (no attenuation then).
+    controller_status : list of str
+        Messages of :data:`~vdva_design.model.discrete_controller.STATUS_BITS` raised at any step.
+    """
+
+    scenario: Scenario
+    mode: str
+    resolved: ResolvedDesign
+    design_failures: list[str]
+    result: SimulationResult
+    baseline: SimulationResult | None = None
+    metrics: Metrics | None = None
+    error: SimulationError | None = None
+    baseline_error: SimulationError | None = None
+    controller_status: list[str] = field(default_factory=list)
+
+    @property
+    def design_passed(self) -> bool:
+        """True iff the design that ran passes every check."""
+        return not self.design_failures
+
+    @property
+    def completed(self) -> bool:
+        """True iff the run reached the end of the scenario."""
+        return self.error is None
+
+
+def needs_baseline(design: Design, scenario: Scenario) -> bool:
+    """Whether a run of ``design`` on ``scenario`` has an absorbers-off baseline.
+
+    It has one when the scenario is disturbed, keeps the absorbers and the design has some:
+    the attenuation of an axis is then against the same run with every absorber removed.
+    """
+    return bool(scenario.disturbances) and scenario.absorbers and any(design.absorber_counts())
+
+
+def decode_status(status: np.ndarray) -> list[str]:
+    """The messages of the status bits set in any word of ``status``.
+
+    The bits are :data:`~vdva_design.model.discrete_controller.STATUS_BITS`.
+
+    Examples
+    --------
+    >>> decode_status(np.zeros(4, dtype=np.int64))
+    []
+    >>> [STATUS_BITS[5], STATUS_BITS[3]] == decode_status(np.array([0, 1 << 5, 1 << 3, 1 << 5]))[::-1]
+    True
+    """
+    seen = int(np.bitwise_or.reduce(status)) if status.size else 0
+    return [msg for bit, msg in STATUS_BITS.items() if seen >> bit & 1]
+
+
+def run_scenario(resolved: ResolvedDesign, scenario: Scenario, mode: str = "continuous", *,
+                 baseline: bool = True, backend: str = "auto",
+                 failures: list[str] | None = None) -> ScenarioOutcome:
+    """Run ``resolved.design`` on ``scenario``, with its baseline, metrics and verdict.
+
+    Parameters
+    ----------
+    resolved : ResolvedDesign
+        The design the scenario runs on (:func:`vdva_design.tuning.resolve.resolve_scenario`).
+    scenario : Scenario
+    mode : {"continuous", "sampled", "c"}
+        Passed to :func:`vdva_design.sim.simulate.simulate` unchanged.
+    baseline : bool
+        Also run the absorbers-off baseline when :func:`needs_baseline` says there is one.
+    backend : {"auto", "c", "vm"}
+        See :func:`vdva_design.sim.closed_loop.closed_loop`.
+    failures : list of str, optional
+        The design's failed checks when the caller has them; else it is checked here.
+
+    Returns
+    -------
+    ScenarioOutcome
+        A divergence of the run or of its baseline is recorded, never raised.
+
+    Raises
+    ------
+    ConfigError
+        Invalid mode, backend or scenario.
+    """
+    design = resolved.design
+    if failures is None:
+        failures = check_design(design).failures()
+    try:
+        result, error = simulate(design, scenario, mode, backend=backend), None
+    except SimulationError as exc:
+        result, error = exc.result, exc
+    outcome = ScenarioOutcome(scenario=scenario, mode=mode, resolved=resolved,
+                              design_failures=list(failures), result=result, error=error,
+                              controller_status=decode_status(result.status))
+    if error is not None:
+        return outcome
+    if baseline and needs_baseline(design, scenario):
+        try:
+            outcome.baseline = simulate(design, replace(scenario, absorbers=False), mode,
+                                        backend=backend)
+        except SimulationError as exc:
+            outcome.baseline_error = exc
+    outcome.metrics = compute_metrics(result, baseline=outcome.baseline)
+    return outcome
+
+
+def metrics_json(outcome: ScenarioOutcome) -> dict:
+    """The ``metrics.json`` object of ``outcome`` (schema in the module notes)."""
+    result, scenario, error = outcome.result, outcome.scenario, outcome.error
+    data = {"status": "ok" if error is None else "diverged", "scenario": scenario.name,
+            "mode": outcome.mode,
+            "error": None if error is None else str(error),
+            "time_s": None if error is None else error.time}
+    if outcome.metrics is not None:
+        data.update(outcome.metrics.to_dict())
+    data.update({
+        "baseline_error": None if outcome.baseline_error is None else str(outcome.baseline_error),
+        "controller_status": list(outcome.controller_status),
+        "run": {"design": result.design.name, "backend": result.backend,
+                "duration_s": scenario.duration, "step_s": scenario.step,
+                "samples": int(result.t.size)},
+        "absorbers_removed": not scenario.absorbers,
+        **design_summary(outcome.resolved, outcome.design_failures)})
+    return data
+
+
+def write_run(outcome: ScenarioOutcome, folder: str | Path) -> list[Path]:
+    """Write ``trajectory.csv`` and ``metrics.json`` of ``outcome`` into ``folder`` (created).
+
+    Returns
+    -------
+    list of Path
+        The two files written.
+    """
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    csv_path, json_path = folder / "trajectory.csv", folder / "metrics.json"
+    csv_path.write_text(outcome.result.to_csv(), encoding="utf-8", newline="\n")
+    text = json.dumps(metrics_json(outcome), indent=2, sort_keys=True, allow_nan=False)
+    json_path.write_text(text + "\n", encoding="utf-8", newline="\n")
+    return [csv_path, json_path]

@@ -1,0 +1,2 @@
+"""What a reviewer reads: the Markdown report, the design figures and the design files.
+"""

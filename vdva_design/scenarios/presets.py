@@ -1,0 +1,77 @@
+"""The paper's scenarios (Section 4) as presets: :data:`PRESETS`.
+
+Every choice the paper leaves open (timings, phases, noise seed) is a named field of
+the :class:`~vdva_design.scenarios.scenario.Scenario`; see DESIGN.md, "Gaps and errata".
+"""
+
+from __future__ import annotations
+
+import math
+
+from vdva_design.scenarios.references import AxisReference, Bezier, Constant, Cosine, Lissajous
+from vdva_design.scenarios.scenario import Disturbance, Noise, Scenario
+
+__all__ = [
+    "PRESETS",
+]
+
+
+# --------------------------------------------------------------------------- presets
+
+#: Scenario 1 timings the paper leaves vague ("in 10 and 15 s", "near 19 s"):
+#: z rises on [1, 7] s; x reaches 5 m at 10 s and y 6 m at 15 s, both starting
+#: at 7 s; ψ goes 0.5 → 0 on [7, 6π] s, where 0.5 cos(0.25 t) = 0, then Eq. 21.
+_S1_YAW_SWITCH = 6.0 * math.pi
+
+
+def _scenario_1(name: str, disturbed: bool) -> Scenario:
+    refs = (
+        AxisReference("x", (Bezier(0.0, 5.0, 7.0, 10.0),)),
+        AxisReference("y", (Bezier(0.0, 6.0, 7.0, 15.0),)),
+        AxisReference("z", (Bezier(0.0, 10.0, 1.0, 7.0),)),
+        AxisReference("psi", (Bezier(0.5, 0.0, 7.0, _S1_YAW_SWITCH),
+                              Cosine(0.5, 0.25, start=_S1_YAW_SWITCH))),
+    )
+    dist = ()
+    if disturbed:   # Section 4.1; forces from t > 20 s (DESIGN.md)
+        dist = (Disturbance("x", 1.0, 5.0, 20.0), Disturbance("y", 1.0, 5.0, 20.0),
+                Disturbance("z", 1.0, 20.0, 20.0), Disturbance("phi", 0.3, 100.0, 5.0),
+                Disturbance("theta", 0.3, 80.0, 20.0), Disturbance("psi", 1.0, 30.0, 16.0))
+    desc = ("Scenario 1 (Section 4.1): hover, " +
+            ("with the harmonic forces and torques of Figs. 6–7" if disturbed
+             else "no disturbance (Figs. 3–5)"))
+    return Scenario(name=name, description=desc, design="paper", references=refs,
+                    disturbances=dist)
+
+
+_S2_DISTURBANCES = (   # Section 4.2.2
+    Disturbance("x", 0.5, 5.0, 20.0), Disturbance("y", 0.5, 5.0, 20.0),
+    Disturbance("z", 1.0, 10.0, 20.0), Disturbance("phi", 0.3, 30.0, 5.0),
+    Disturbance("theta", 0.5, 50.0, 20.0), Disturbance("psi", 1.0, 40.0, 16.0),
+)
+
+
+def _scenario_2(case: int) -> Scenario:
+    refs = (
+        AxisReference("x", (Constant(0.0), Lissajous(component="cos"))),
+        AxisReference("y", (Constant(0.0), Lissajous(component="sin"))),
+        AxisReference("z", (Bezier(0.0, 10.0, 1.0, 7.0),)),
+        AxisReference("psi", (Bezier(0.0, 0.72, 1.0, 7.0),)),
+    )
+    text = {1: "unperturbed (Figs. 8–10)", 2: "disturbed, absorbers off (Figs. 11–13)",
+            3: "disturbed, absorbers on (Figs. 14–18)",
+            4: "disturbed, absorbers on, noisy angles, Eq. 23 (Fig. 19)"}[case]
+    return Scenario(name=f"paper-2.{case}",
+                    description="Scenario 2 (Section 4.2), Lissajous tracking, "
+                                f"case 2.{case}: {text}",
+                    design="paper-2", absorbers=case != 2, references=refs,
+                    disturbances=() if case == 1 else _S2_DISTURBANCES,
+                    noise=Noise() if case == 4 else None)
+
+
+#: Built-in scenarios by name.
+PRESETS: dict[str, Scenario] = {
+    "paper-1": _scenario_1("paper-1", False),
+    "paper-1-disturbed": _scenario_1("paper-1-disturbed", True),
+    **{f"paper-2.{k}": _scenario_2(k) for k in (1, 2, 3, 4)},
+}

@@ -1,0 +1,224 @@
+"""The nonlinear closed loop (Eq. 3 + Eqs. 13–16) as CasADi functions, compiled once to C.
+
+Everything is built from the one SymPy model (:mod:`vdva_design.model.equations`) and the
+scenario's SymPy references (:mod:`vdva_design.scenarios.presets`) through
+:func:`vdva_design.model.casadi_bridge.to_casadi`; nothing here retypes Eq. 3 or the
+control law.
+
+Two modes:
+
+``"continuous"``
+    The controller of :func:`vdva_design.model.equations.build_controller` and the plant
+    integrated together by classical RK4 at the scenario's step (1 ms, as the
+    paper's Section 4). State: plant (12) then controller (absorbers, filter).
+``"sampled"``
+    :func:`vdva_design.model.discrete_controller.discrete_controller` — the step the generated C
+    runs — evaluated every controller period T = 1/rate, its outputs held
+    (zero-order hold) while the plant is integrated by RK4 with ⌈T/step⌉ sub-steps.
+    The recorded v, θ*, φ* and attitude references are the step's own signals.
+
+One step of either mode is a CasADi function (x, t, n) → (x_next, out, aux,
+status): plant-and-controller state, time (s), measurement noise on the pose (6).
+The step is compiled once to C with a small loop driver and cached by content
+hash (:mod:`vdva_design.sim.compiler`); without a compiler the same step runs in
+CasADi's virtual machine, in chunks of a ``mapaccum``.
+
+Examples
+--------
+>>> from vdva_design.design import paper_design
+>>> from vdva_design.scenarios.parse import get_scenario
+>>> loop = closed_loop(paper_design(), get_scenario("paper-1", duration=0.01), backend="vm")
+>>> loop.nx, loop.backend                 # 12 plant + 12 absorber + 4 filter states
+(28, 'vm')
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from vdva_design.design import Design
+from vdva_design.scenarios.scenario import Scenario
+from vdva_design.sim.compiler import c_source, compile_cached, find_compiler, load_driver
+from vdva_design.sim.loop_functions import AUX_NAMES, _period, step_function
+
+__all__ = [
+    "ClosedLoop",
+    "LoopRun",
+    "closed_loop",
+]
+_VM_CHUNK = 500
+
+
+# --------------------------------------------------------------------------- the loop object
+
+@dataclass
+class LoopRun:
+    """Raw arrays of one run (grid of n + 1 points).
+
+    ``stop`` is the grid index of the first non-finite or over-tilted state
+    (``bad_state``), or None; the arrays then hold the rows before it.
+    """
+
+    x: np.ndarray          # (n + 1, nx)
+    out: np.ndarray        # (n + 1, 4)
+    aux: np.ndarray        # (n + 1, len(AUX_NAMES))
+    status: np.ndarray     # (n + 1,)
+    stop: int | None = None
+    bad_state: np.ndarray | None = None
+
+
+@dataclass
+class ClosedLoop:
+    """A closed loop ready to run: the step function and how it is executed.
+
+    Attributes
+    ----------
+    step : casadi.Function
+        One step, see :func:`step_function`.
+    period : float
+        Time between recorded points (the RK4 step, or the controller period), s.
+    substeps : int
+        RK4 sub-steps per period (1 in continuous mode).
+    backend : {"c", "vm"}
+        Compiled C (through the driver) or CasADi's virtual machine.
+    library : Path or None
+        The cached shared library (C backend).
+    cache_hit : bool
+        True when the library was reused from the cache, not compiled now.
+    note : str
+        Why the VM is used, when it is.
+    """
+
+    step: ca.Function
+    period: float
+    substeps: int
+    mode: str
+    backend: str
+    library: Path | None = None
+    cache_hit: bool = False
+    note: str = ""
+    _run_c: object = field(default=None, repr=False)
+    _vm: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def nx(self) -> int:
+        """Number of states (plant 12 + controller)."""
+        return self.step.size1_in(0)
+
+    def run(self, x0, t, noise=None) -> LoopRun:
+        """Run one step per entry of ``t`` (s), from state ``x0``.
+
+        Parameters
+        ----------
+        x0 : array (nx,)
+        t : array (n + 1,)
+            Times of the grid points; step k goes from t[k] to t[k] + period.
+        noise : array (n + 1, 6) or None
+            Noise on the measured pose at every grid point.
+
+        Returns
+        -------
+        LoopRun
+            States at t, and the inputs and auxiliaries applied at t.
+        """
+        t = np.ascontiguousarray(t, dtype=float)
+        m = t.size
+        nx, na = self.nx, len(AUX_NAMES)
+        x = np.empty((m + 1, nx))
+        x[0] = x0
+        out = np.empty((m, 4))          # every row is written by the loop
+        aux = np.empty((m, na))
+        status = np.empty(m)
+        if noise is not None:
+            noise = np.ascontiguousarray(noise, dtype=float)
+        if not (np.all(np.isfinite(x0)) and max(abs(x0[3]), abs(x0[4])) < math.pi / 2):
+            return LoopRun(x[:0], out[:0], aux[:0], status[:0], stop=0,
+                           bad_state=np.asarray(x0, dtype=float))
+        if self.backend == "c":
+            stop = self._run_c(m, t, noise, x, out, aux, status)
+        else:
+            stop = self._run_vm(m, t, noise, x, out, aux, status)
+        if stop is not None and stop < m:
+            # rows 0..stop-1 are complete; state ``stop`` is the first bad one
+            return LoopRun(x[:stop], out[:stop], aux[:stop], status[:stop], stop=stop,
+                           bad_state=x[stop].copy())
+        return LoopRun(x[:m], out, aux, status)
+
+    def _run_vm(self, m, t, noise, x, out, aux, status):
+        k = 0
+        while k < m:
+            size = min(_VM_CHUNK, m - k)
+            if size not in self._vm:
+                self._vm[size] = self.step.mapaccum("vm_chunk", size)
+            nz = np.zeros((6, size)) if noise is None else noise[k:k + size].T
+            xn, o, a, s = self._vm[size](x[k], t[k:k + size][None, :], nz)
+            x[k + 1:k + size + 1] = np.asarray(xn).T
+            out[k:k + size] = np.asarray(o).T
+            aux[k:k + size] = np.asarray(a).T
+            status[k:k + size] = np.asarray(s).ravel()
+            block = x[k + 1:k + size + 1]
+            bad = ~(np.isfinite(block).all(axis=1) & (np.abs(block[:, 3]) < math.pi / 2)
+                    & (np.abs(block[:, 4]) < math.pi / 2))
+            if bad.any():
+                return k + 1 + int(np.argmax(bad))
+            k += size
+        return None
+
+
+_MEMO: dict = {}
+_MEMO_SIZE = 32
+
+
+def closed_loop(design: Design, scenario: Scenario, mode: str = "continuous", *,
+                backend: str = "auto") -> ClosedLoop:
+    """Build (or fetch) the closed loop of ``design`` on ``scenario``.
+
+    Parameters
+    ----------
+    design : Design
+    scenario : Scenario
+    mode : {"continuous", "sampled"}
+    backend : {"auto", "c", "vm"}
+        ``"auto"``: compiled C when a compiler is found (``$CC``, ``cc``, ``gcc``,
+        ``clang``), else the VM; ``"c"`` fails without a compiler.
+
+    Returns
+    -------
+    ClosedLoop
+        Memoised in the process by the design, scenario, mode and backend; the
+        compiled library is cached on disk by the hash of its C text.
+    """
+    if backend not in ("auto", "c", "vm"):
+        raise ValueError(f"backend must be 'auto', 'c' or 'vm', got {backend!r}")
+    key = (repr(design), repr(scenario), mode, backend)    # frozen dataclasses: exact reprs
+    if key in _MEMO:
+        return _MEMO[key]
+    step = step_function(design, scenario, mode)
+    period, nsub = _period(design, scenario, mode)
+    loop = ClosedLoop(step=step, period=period, substeps=nsub, mode=mode, backend="vm")
+    if backend != "vm":
+        compiler = find_compiler()
+        if compiler is None:
+            if backend == "c":
+                raise RuntimeError("no C compiler found ($CC, cc, gcc, clang)")
+            loop.note = "no C compiler found ($CC, cc, gcc, clang): CasADi virtual machine"
+        else:
+            try:
+                lib, hit = compile_cached(c_source(step), compiler)
+                run_c = load_driver(lib)
+            except (OSError, RuntimeError) as exc:   # unwritable cache, broken toolchain
+                if backend == "c":
+                    raise
+                loop.note = f"C backend unavailable ({exc}): CasADi virtual machine"
+            else:
+                loop.backend, loop.library, loop.cache_hit = "c", lib, hit
+                loop._run_c = run_c
+    if len(_MEMO) >= _MEMO_SIZE:
+        _MEMO.pop(next(iter(_MEMO)))
+    _MEMO[key] = loop
+    return loop

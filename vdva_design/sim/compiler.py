@@ -1,0 +1,151 @@
+"""The C backend of the closed loop: a loop driver, the system compiler, a content-hash cache.
+
+The CasADi-generated step function (:func:`vdva_design.sim.loop_functions.step_function`)
+is written to C together with a small hand-written driver, ``vdva_run``, that
+loops over the step n times, checks every new state (finite, |φ|, |θ| < π/2) and
+stops at the first bad one. (CasADi's own ``mapaccum`` would unroll the n calls
+into n copies in the generated C.) The file is compiled once with the system C
+compiler into a shared library cached under ``${XDG_CACHE_HOME:-~/.cache}/vdva``,
+named by the SHA-256 of the C text, the compiler, the flags and the CasADi
+version, and loaded with ctypes.
+
+Examples
+--------
+>>> cache_dir().name
+'vdva'
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+import casadi as ca
+
+__all__ = ["CFLAGS", "c_source", "cache_dir", "compile_cached", "find_compiler", "load_driver"]
+
+def cache_dir() -> Path:
+    """The per-user cache folder of compiled loops: ``${XDG_CACHE_HOME:-~/.cache}/vdva``."""
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "vdva"
+
+
+def find_compiler() -> str | None:
+    """The C compiler to use: ``$CC``, else ``cc``, ``gcc`` or ``clang`` on PATH; None if none."""
+    cc = os.environ.get("CC")
+    if cc:
+        return shutil.which(cc)
+    for name in ("cc", "gcc", "clang"):
+        path = shutil.which(name)
+        if path:
+            return path
+    return None
+
+
+#: Compiler flags of the cached library.
+CFLAGS = ("-O2", "-fPIC", "-shared")
+
+_DRIVER = r"""
+/* ---- vdva loop driver (hand-written, around the CasADi-generated step) ---- */
+#define VDVA_NX {nx}
+#define VDVA_NA {na}
+/* Run n steps from X[0..NX-1]; state k+1 goes to X + (k+1)*NX. Returns 0 when every
+   state is finite with |phi|, |theta| < pi/2, else k+1 for the first bad state k+1,
+   or -(k+1) when the step function itself fails. */
+CASADI_SYMBOL_EXPORT long long vdva_run(long long n, const casadi_real* t,
+    const casadi_real* noise, casadi_real* X, casadi_real* U, casadi_real* A,
+    casadi_real* S) {{
+  const casadi_real* arg[{sz_arg}];
+  casadi_real* res[{sz_res}];
+  casadi_int iw[{sz_iw} + 1];
+  casadi_real w[{sz_w} + 1];
+  const casadi_real half_pi = 1.5707963267948966;
+  long long k;
+  int i;
+  for (k = 0; k < n; ++k) {{
+    casadi_real* xn = X + (k + 1) * VDVA_NX;
+    arg[0] = X + k * VDVA_NX;
+    arg[1] = t + k;
+    arg[2] = noise ? noise + 6 * k : 0;
+    res[0] = xn;
+    res[1] = U + 4 * k;
+    res[2] = A + VDVA_NA * k;
+    res[3] = S + k;
+    if (vdva_loop_step(arg, res, iw, w, 0)) return -(k + 1);
+    for (i = 0; i < VDVA_NX; ++i)
+      if (!(xn[i] - xn[i] == 0)) return k + 1;   /* NaN or Inf */
+    if (!(fabs(xn[3]) < half_pi) || !(fabs(xn[4]) < half_pi)) return k + 1;
+  }}
+  return 0;
+}}
+"""
+
+
+def c_source(step: ca.Function) -> str:
+    """The C text of ``step`` (CasADi codegen) followed by the ``vdva_run`` driver."""
+    with tempfile.TemporaryDirectory() as tmp:
+        cg = ca.CodeGenerator("vdva_loop.c", {"with_header": False, "casadi_real": "double",
+                                              "casadi_int": "long long"})
+        cg.add(step)
+        cg.generate(tmp + os.sep)
+        text = Path(tmp, "vdva_loop.c").read_text()
+    if "#include <math.h>" not in text:
+        text = "#include <math.h>\n" + text
+    return text + _DRIVER.format(nx=step.size1_in(0), na=step.size1_out(2),
+                                 sz_arg=max(step.sz_arg(), 4), sz_res=max(step.sz_res(), 4),
+                                 sz_iw=step.sz_iw(), sz_w=step.sz_w())
+
+
+def compile_cached(source: str, compiler: str) -> tuple[Path, bool]:
+    """Compile ``source`` to a shared library in the cache; (path, reused from the cache).
+
+    Built in a private folder and moved in with an atomic rename, so concurrent
+    runs never load a half-written library.
+    """
+    key = hashlib.sha256("\0".join([source, Path(compiler).name, *CFLAGS, ca.__version__])
+                         .encode()).hexdigest()[:20]
+    folder = cache_dir()
+    lib = folder / f"loop-{key}.so"
+    if lib.is_file():
+        return lib, True
+    folder.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=folder, prefix=".build-") as tmp:
+        src = Path(tmp, f"loop-{key}.c")
+        src.write_text(source)
+        out = Path(tmp, lib.name)
+        proc = subprocess.run([compiler, *CFLAGS, "-o", str(out), str(src), "-lm"],
+                              capture_output=True, text=True, check=False)
+        if proc.returncode != 0:
+            raise RuntimeError(f"compiling the closed loop with {compiler} failed:\n{proc.stderr}")
+        os.replace(src, folder / src.name)    # kept beside the library, for inspection
+        os.replace(out, lib)
+    return lib, False
+
+
+def load_driver(lib: Path):
+    """``run(m, t, noise, x, out, aux, status)`` calling ``vdva_run`` of ``lib`` on NumPy arrays.
+
+    Returns the grid index of the first bad state, or None.
+    """
+    dll = ctypes.CDLL(str(lib))
+    fn = dll.vdva_run
+    dp = ctypes.POINTER(ctypes.c_double)
+    fn.argtypes = [ctypes.c_longlong, dp, dp, dp, dp, dp, dp]
+    fn.restype = ctypes.c_longlong
+
+    def ptr(a):
+        return None if a is None else a.ctypes.data_as(dp)
+
+    def run(m, t, noise, x, out, aux, status):
+        code = fn(m, ptr(t), ptr(noise), ptr(x), ptr(out), ptr(aux), ptr(status))
+        if code < 0:
+            raise RuntimeError(f"the compiled step failed at step {-code - 1}")
+        return int(code) if code > 0 else None
+
+    run.dll = dll    # keep the library loaded
+    return run

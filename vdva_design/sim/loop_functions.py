@@ -1,0 +1,293 @@
+"""The CasADi functions of the closed loop: plant, exogenous signals, one step of each mode.
+"""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+import sympy as sp
+
+from vdva_design.design import AXES, Design
+from vdva_design.model.casadi_bridge import to_casadi
+from vdva_design.model.discrete_controller import discrete_controller
+from vdva_design.model.equations import (
+    build_controller,
+    disturbance_symbols,
+    input_symbols,
+    plant_accelerations,
+)
+from vdva_design.model.numbers import design_substitutions
+from vdva_design.scenarios.references import TIME
+from vdva_design.scenarios.scenario import Scenario, reference_expressions
+
+__all__ = [
+    "AUX_NAMES",
+    "MODES",
+    "OUTPUT_NAMES",
+    "continuous_rhs",
+    "exogenous_function",
+    "numpy_rhs",
+    "plant_function",
+    "plant_period_function",
+    "step_function",
+]
+
+MODES = ("continuous", "sampled")
+#: Control inputs recorded every step (N, N·m).
+OUTPUT_NAMES = ("u", "tau_phi", "tau_theta", "tau_psi")
+#: Auxiliary signals recorded every step: the references r (12), the
+#: disturbances (6), the virtual controls v (6), θ*, φ* of Eqs. 15–16 and the
+#: references the attitude loops track (the command-filter states, or θ*, φ*).
+AUX_NAMES = (
+    "x_ref", "dx_ref", "ddx_ref", "y_ref", "dy_ref", "ddy_ref", "z_ref", "dz_ref", "ddz_ref",
+    "psi_ref", "dpsi_ref", "ddpsi_ref",
+    "f_x", "f_y", "f_z", "tau_phi_d", "tau_theta_d", "tau_psi_d",
+    "v_x", "v_y", "v_z", "v_phi", "v_theta", "v_psi",
+    "theta_star", "phi_star", "phi_ref", "theta_ref",
+)
+
+
+# --------------------------------------------------------------------------- CasADi pieces
+
+def _references(scenario: Scenario, t):
+    """References r(t) (12) as CasADi expressions of ``t``."""
+    memo: dict = {}
+    return ca.vertcat(*[to_casadi(e, {TIME: t}, _memo=memo)
+                        for e in reference_expressions(scenario)])
+
+
+class _Disturbances:
+    """(f_x, f_y, f_z, τ_φd, τ_θd, τ_ψd) at t0 + δ (N, N·m) for numeric offsets δ.
+
+    sin and cos of Ω t0 + phase are computed once and shifted by the angle-addition
+    formula, so an RK4 step needs two trigonometric calls per disturbance, not three.
+    """
+
+    def __init__(self, scenario: Scenario, t0):
+        self.t0 = t0
+        self.items = [(AXES.index(d.axis), d, ca.sin(d.omega * t0 + d.phase),
+                       ca.cos(d.omega * t0 + d.phase)) for d in scenario.disturbances]
+
+    def at(self, delta: float = 0.0):
+        out = [ca.SX(0.0)] * 6
+        for k, dist, s0, c0 in self.items:
+            wave = s0 if delta == 0.0 else (s0 * math.cos(dist.omega * delta)
+                                            + c0 * math.sin(dist.omega * delta))
+            out[k] = out[k] + ca.if_else(self.t0 + delta > dist.start, dist.amplitude * wave, 0.0)
+        return ca.vertcat(*out)
+
+
+def _disturbances(scenario: Scenario, t):
+    """The disturbances at ``t`` (directly, without the angle addition)."""
+    out = [ca.SX(0.0)] * 6
+    for dist in scenario.disturbances:
+        k = AXES.index(dist.axis)
+        out[k] = out[k] + ca.if_else(t > dist.start,
+                                     dist.amplitude * ca.sin(dist.omega * t + dist.phase), 0.0)
+    return ca.vertcat(*out)
+
+
+def plant_function(design: Design) -> ca.Function:
+    """Eq. 3 as a CasADi function (x[12], inputs[4], d[6]) → ẋ[12].
+
+    Examples
+    --------
+    >>> from vdva_design.design import paper_design
+    >>> f = plant_function(paper_design())
+    >>> xdot = f([0.0] * 12, [0.98 * 9.81, 0, 0, 0], [0.0] * 6)     # hover thrust
+    >>> float(abs(xdot).full().max())
+    0.0
+    """
+    model = build_controller(design.absorber_counts(),
+                             attitude_reference=design.controller.attitude_reference)
+    consts = design_substitutions(model, design)
+    q = sp.symbols("q_0:12", real=True)
+    inputs, dist = input_symbols(), disturbance_symbols()
+    acc = plant_accelerations(q[:6], q[6:], inputs, dist, model.vehicle)
+    X, U, D = ca.SX.sym("x", 12), ca.SX.sym("u", 4), ca.SX.sym("d", 6)
+    mapping = dict(consts)
+    mapping.update({s: X[i] for i, s in enumerate(q)})
+    mapping.update({s: U[i] for i, s in enumerate(inputs)})
+    mapping.update({s: D[i] for i, s in enumerate(dist)})
+    memo: dict = {}
+    xdot = ca.vertcat(X[6:12], *[to_casadi(a, mapping, _memo=memo) for a in acc])
+    return ca.Function("vdva_plant", [X, U, D], [xdot], ["x", "u", "d"], ["xdot"])
+
+
+def _controller_parts(model, consts, y, r, xi):
+    """Controller outputs, ξ̇ and auxiliaries of the SymPy model at CasADi values."""
+    mapping = dict(consts)
+    mapping.update({s: y[i] for i, s in enumerate(model.y)})
+    mapping.update({s: r[i] for i, s in enumerate(model.r)})
+    mapping.update({s: xi[i] for i, s in enumerate(model.xi)})
+    memo: dict = {}
+
+    def cas(e):
+        return to_casadi(sp.sympify(e), mapping, _memo=memo)
+
+    outs = ca.vertcat(*[cas(o) for o in model.outputs])
+    xi_dot = ca.vertcat(*[cas(e) for e in model.xi_dot]) if model.xi_dot else ca.SX(0, 1)
+    theta_star, phi_star = (cas(e) for e in model.attitude_star)
+    if model.filter_params:   # command-filter states φ_c, θ_c are the last four of ξ
+        n = len(model.xi)
+        phi_ref, theta_ref = xi[n - 4], xi[n - 2]
+    else:
+        phi_ref, theta_ref = phi_star, theta_star
+    v = [cas(model.v[a]) for a in AXES]
+    return outs, xi_dot, ca.vertcat(*v, theta_star, phi_star, phi_ref, theta_ref)
+
+
+def _loop_parts(design: Design):
+    model = build_controller(design.absorber_counts(),
+                             attitude_reference=design.controller.attitude_reference)
+    return model, design_substitutions(model, design), plant_function(design)
+
+
+def _xdot(parts, x, r, d, n):
+    """ẋ of the continuous closed loop at state ``x``, references ``r``, disturbances ``d``."""
+    model, consts, plant = parts
+    u, xi_dot, _ = _controller_parts(model, consts, x[:12] + ca.vertcat(n, ca.SX.zeros(6)), r,
+                                     x[12:])
+    return ca.vertcat(plant(x[:12], u, d), xi_dot)
+
+
+def continuous_rhs(design: Design, scenario: Scenario) -> ca.Function:
+    """The continuous closed loop ẋ = f(x, t, n) (plant Eq. 3 + controller Eqs. 13–16).
+
+    ``x``: plant state (12) then controller state; ``t``: time, s; ``n``: noise on
+    the measured pose (6). What :func:`step_function` integrates in continuous mode.
+    """
+    parts = _loop_parts(design)
+    xs, ts, ns = ca.SX.sym("x", 12 + len(parts[0].xi)), ca.SX.sym("t"), ca.SX.sym("n", 6)
+    xdot = _xdot(parts, xs, _references(scenario, ts), _disturbances(scenario, ts), ns)
+    return ca.Function("vdva_rhs", [xs, ts, ns], [xdot], ["x", "t", "n"], ["xdot"])
+
+
+def numpy_rhs(design: Design, scenario: Scenario):
+    """The continuous closed loop as a fast NumPy callable ``f(t, x) -> ẋ`` (no noise).
+
+    For SciPy's ``solve_ivp`` and other integrators: the CasADi function of
+    :func:`continuous_rhs` evaluated through a preallocated buffer.
+
+    Examples
+    --------
+    >>> from vdva_design.design import paper_design
+    >>> from vdva_design.scenarios.parse import get_scenario
+    >>> f = numpy_rhs(paper_design(), get_scenario("paper-1"))
+    >>> x = np.zeros(28); x[5] = 0.5
+    >>> float(f(0.0, x)[8])          # hover thrust: no vertical acceleration
+    0.0
+    """
+    fun = continuous_rhs(design, scenario)
+    buf, trigger = fun.buffer()
+    xb, tb, nb = np.zeros(fun.size1_in(0)), np.zeros(1), np.zeros(6)
+    out = np.zeros(fun.size1_out(0))
+    for k, arr in enumerate((xb, tb, nb)):
+        buf.set_arg(k, memoryview(arr))
+    buf.set_res(0, memoryview(out))
+    owners = (fun, buf, xb, tb, nb, out)    # the buffer holds raw pointers into these
+
+    def rhs(t, x):
+        assert owners
+        xb[:] = x
+        tb[0] = t
+        trigger()
+        return out.copy()
+
+    return rhs
+
+
+def _period(design: Design, scenario: Scenario, mode: str) -> tuple[float, int]:
+    """(output period in s, RK4 sub-steps per period) of ``mode``."""
+    if mode == "continuous":
+        return scenario.step, 1
+    period = 1.0 / design.controller.rate
+    return period, max(1, math.ceil(period / scenario.step - 1e-9))
+
+
+def _plant_period(plant, x, u, dist: _Disturbances, h: float, nsub: int):
+    """Eq. 3 over one controller period of ``h`` s by ``nsub`` RK4 sub-steps, ``u`` held (ZOH)."""
+    hs = h / nsub
+    for j in range(nsub):
+        t0 = j * hs
+        k1 = plant(x, u, dist.at(t0))
+        k2 = plant(x + 0.5 * hs * k1, u, dist.at(t0 + 0.5 * hs))
+        k3 = plant(x + 0.5 * hs * k2, u, dist.at(t0 + 0.5 * hs))
+        k4 = plant(x + hs * k3, u, dist.at(t0 + hs))
+        x = x + (hs / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    return x
+
+
+def plant_period_function(design: Design, scenario: Scenario) -> ca.Function:
+    """The plant of the sampled loop over one period: (x[12], t, u[4]) → x_next[12].
+
+    Eq. 3 integrated over one controller period 1/rate from ``t`` (s) with the inputs
+    ``u`` (N, N·m) held, by the RK4 sub-steps and the disturbances of sampled mode
+    (:func:`step_function`). What the C-in-the-loop mode (:mod:`vdva_design.sim.c_in_the_loop`)
+    steps around the compiled controller.
+    """
+    X, T, U = ca.SX.sym("x", 12), ca.SX.sym("t"), ca.SX.sym("u", 4)
+    h, nsub = _period(design, scenario, "sampled")
+    x_next = _plant_period(plant_function(design), X, U, _Disturbances(scenario, T), h, nsub)
+    return ca.Function("vdva_plant_period", [X, T, U], [x_next], ["x", "t", "u"], ["x_next"],
+                       {"cse": True})
+
+
+def exogenous_function(scenario: Scenario) -> ca.Function:
+    """t → (r[12], d[6]): the references and disturbances the sampled loop sees at ``t`` (s)."""
+    T = ca.SX.sym("t")
+    return ca.Function("vdva_exogenous", [T], [_references(scenario, T),
+                                                _Disturbances(scenario, T).at(0.0)],
+                       ["t"], ["r", "d"], {"cse": True})
+
+
+def step_function(design: Design, scenario: Scenario, mode: str = "continuous") -> ca.Function:
+    """One closed-loop step (x, t, n) → (x_next, out, aux, status) as a CasADi SX function.
+
+    Parameters
+    ----------
+    design : Design
+    scenario : Scenario
+    mode : {"continuous", "sampled"}
+
+    Returns
+    -------
+    casadi.Function
+        ``x``: plant state (x, y, z, φ, θ, ψ and rates; m, rad, m/s, rad/s) then
+        the controller state; ``t``: time at the start of the step, s; ``n``: noise
+        added to the measured pose (6). ``out``: (u, τ_φ, τ_θ, τ_ψ) applied over the
+        step; ``aux``: :data:`AUX_NAMES` at ``t``; ``status``: the controller's
+        status word (0 in continuous mode).
+    """
+    if mode not in MODES:
+        raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+    parts = _loop_parts(design)
+    model, consts, plant = parts
+    X, T, N = ca.SX.sym("x", 12 + len(model.xi)), ca.SX.sym("t"), ca.SX.sym("n", 6)
+    h, nsub = _period(design, scenario, mode)
+    dist = _Disturbances(scenario, T)
+    r0, d0 = _references(scenario, T), dist.at(0.0)
+    y = X[:12] + ca.vertcat(N, ca.SX.zeros(6))
+
+    if mode == "continuous":    # classical RK4, references and disturbances at t, t + h/2, t + h
+        r_half, r_end = _references(scenario, T + 0.5 * h), _references(scenario, T + h)
+        d_half, d_end = dist.at(0.5 * h), dist.at(h)
+        k1 = _xdot(parts, X, r0, d0, N)
+        k2 = _xdot(parts, X + 0.5 * h * k1, r_half, d_half, N)
+        k3 = _xdot(parts, X + 0.5 * h * k2, r_half, d_half, N)
+        k4 = _xdot(parts, X + h * k3, r_end, d_end, N)
+        x_next = X + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        status = ca.SX(0.0)
+        outs, _, aux_c = _controller_parts(model, consts, y, r0, X[12:])
+        aux = ca.vertcat(r0, d0, aux_c)
+    else:   # the discrete controller's own outputs and signals, then the held-input plant
+        ctrl = discrete_controller(design)
+        outs, xi_next, status, v, star, att = ctrl.signals(y, r0, X[12:], ctrl.parameters)
+        aux = ca.vertcat(r0, d0, v, star, att)
+        x_next = ca.vertcat(_plant_period(plant, X[:12], outs, dist, h, nsub), xi_next)
+    return ca.Function("vdva_loop_step", [X, T, N], [x_next, outs, aux, status],
+                       ["x", "t", "n"], ["x_next", "out", "aux", "status"], {"cse": True})
+
+#: Simulation modes.

@@ -1,0 +1,230 @@
+"""Metrics of a closed-loop run: tracking errors, harmonic amplitudes, attenuation, effort, tilt.
+
+The amplitude of an error at a frequency Ω is a least-squares fit over the
+metrics window of c0 + c1·t + Σ_k (a_k sin Ω_k t + b_k cos Ω_k t), all the
+scenario's disturbance frequencies at once (so one does not leak into another,
+and a slow drift does not leak into any): amplitude √(a² + b²). The attenuation
+of an axis at Ω is 20·log10 of the amplitude without absorbers over the amplitude
+with them, in the same scenario and window.
+
+Examples
+--------
+>>> t = np.linspace(0.0, 5.0, 5001)
+>>> e = 0.3 * np.sin(5.0 * t + 0.4) + 1e-3 * np.sin(20.0 * t) + 0.01 * t
+>>> np.round(harmonic_amplitudes(t, e, [5.0, 20.0]), 6)
+array([0.3  , 0.001])
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from vdva_design.design import AXES, POSITION_AXES
+from vdva_design.sim.simulate import SimulationResult
+
+__all__ = [
+    "AxisMetrics",
+    "Metrics",
+    "attenuation_db",
+    "compute_metrics",
+    "disturbance_frequencies",
+    "harmonic_amplitudes",
+]
+
+
+def harmonic_amplitudes(t, signal, omegas) -> np.ndarray:
+    """Amplitudes of ``signal`` at the angular frequencies ``omegas`` (rad/s).
+
+    Parameters
+    ----------
+    t : array (n,)
+        Times, s.
+    signal : array (n,)
+    omegas : sequence of float
+        Distinct frequencies > 0, rad/s.
+
+    Returns
+    -------
+    ndarray (len(omegas),)
+        Amplitudes in the unit of ``signal``. Joint least squares with an offset
+        and a linear trend.
+    """
+    t = np.asarray(t, dtype=float)
+    signal = np.asarray(signal, dtype=float)
+    omegas = [float(w) for w in omegas]
+    if not omegas:
+        return np.zeros(0)
+    tc = t - t.mean()
+    cols = [np.ones_like(t), tc]
+    for w in omegas:
+        cols += [np.sin(w * t), np.cos(w * t)]
+    basis = np.column_stack(cols)
+    coef = np.linalg.lstsq(basis, signal, rcond=None)[0]
+    return np.hypot(coef[2::2], coef[3::2])
+
+
+def disturbance_frequencies(result: SimulationResult, axis: str | None = None) -> list[float]:
+    """Distinct disturbance frequencies (rad/s) of the run, or of those acting on ``axis``."""
+    omegas = sorted({float(d.omega) for d in result.scenario.disturbances
+                     if d.omega > 0 and (axis is None or d.axis == axis)})
+    return omegas
+
+
+@dataclass
+class AxisMetrics:
+    """Tracking metrics of one axis over the window.
+
+    Attributes
+    ----------
+    axis : str
+    unit : str
+        ``"m"`` or ``"rad"``.
+    rms, peak : float
+        RMS and largest |e| of the error e = i − i_ref.
+    amplitudes : dict
+        Error amplitude at every disturbance frequency (rad/s → unit).
+    attenuation_db : dict
+        20·log10(baseline amplitude / amplitude) per frequency, when a baseline
+        (absorbers removed) was given.
+    """
+
+    axis: str
+    unit: str
+    rms: float
+    peak: float
+    amplitudes: dict[float, float] = field(default_factory=dict)
+    attenuation_db: dict[float, float] = field(default_factory=dict)
+
+    def own_attenuation_db(self, own: list[float]) -> float | None:
+        """The smallest attenuation (dB) at the frequencies in ``own`` (None if none)."""
+        vals = [self.attenuation_db[w] for w in own if w in self.attenuation_db]
+        return min(vals) if vals else None
+
+
+@dataclass
+class Metrics:
+    """Metrics of one run.
+
+    Attributes
+    ----------
+    scenario, mode : str
+    window : tuple of float
+        [t0, t1], s.
+    axes : dict
+        :class:`AxisMetrics` per axis.
+    own_frequencies : dict
+        Frequencies (rad/s) of the disturbances acting on each axis.
+    peak_inputs : dict
+        max |u|, |τ_φ|, |τ_θ|, |τ_ψ| over the whole run: N, N·m.
+    peak_tilt : float
+        Largest angle between the thrust axis and the vertical, arccos(cos φ cos θ), rad.
+    peak_phi, peak_theta : float
+        Largest |φ|, |θ| over the run, rad.
+    """
+
+    scenario: str
+    mode: str
+    window: tuple[float, float]
+    axes: dict[str, AxisMetrics]
+    own_frequencies: dict[str, list[float]]
+    peak_inputs: dict[str, float]
+    peak_tilt: float
+    peak_phi: float
+    peak_theta: float
+    has_baseline: bool = False
+
+    def attenuation(self, axis: str) -> float | None:
+        """Attenuation (dB) of ``axis`` at its own disturbance frequencies (worst one)."""
+        return self.axes[axis].own_attenuation_db(self.own_frequencies[axis])
+
+    def to_dict(self) -> dict:
+        """A JSON-ready mapping (frequencies as strings, units in the keys)."""
+        def freq_map(d):
+            return {f"{w:g}": _json_float(v) for w, v in d.items()}
+
+        axes = {}
+        for a, m in self.axes.items():
+            entry = {"unit": m.unit, "rms": m.rms, "peak": m.peak,
+                     "amplitude_at_rad_s": freq_map(m.amplitudes),
+                     "disturbance_rad_s": self.own_frequencies[a]}
+            if self.has_baseline:
+                entry["attenuation_db_at_rad_s"] = freq_map(m.attenuation_db)
+                entry["attenuation_db"] = _json_float(self.attenuation(a))
+            axes[a] = entry
+        return {"scenario": self.scenario, "mode": self.mode,
+                "window_s": list(self.window), "axes": axes,
+                "peak_inputs": {"u_N": self.peak_inputs["u"],
+                                "tau_phi_Nm": self.peak_inputs["tau_phi"],
+                                "tau_theta_Nm": self.peak_inputs["tau_theta"],
+                                "tau_psi_Nm": self.peak_inputs["tau_psi"]},
+                "peak_tilt_rad": self.peak_tilt, "peak_phi_rad": self.peak_phi,
+                "peak_theta_rad": self.peak_theta,
+                "baseline": "same scenario, absorbers removed" if self.has_baseline else None}
+
+
+def compute_metrics(result: SimulationResult, *, window: tuple[float, float] | None = None,
+                    baseline: SimulationResult | None = None) -> Metrics:
+    """Metrics of ``result`` over ``window`` (default: the scenario's metrics window).
+
+    Parameters
+    ----------
+    result : SimulationResult
+    window : (t0, t1), optional
+        s.
+    baseline : SimulationResult, optional
+        The same scenario with all absorbers removed; gives the attenuation.
+
+    Returns
+    -------
+    Metrics
+    """
+    t0, t1 = window if window is not None else result.scenario.window()
+    mask = result.window(t0, t1)
+    if mask.sum() < 8:
+        raise ValueError(f"the window [{t0:g}, {t1:g}] s holds fewer than 8 samples")
+    omegas = disturbance_frequencies(result)
+    base_mask = baseline.window(t0, t1) if baseline is not None else None
+    axes = {}
+    for a in AXES:
+        e = result.error(a)[mask]
+        amps = harmonic_amplitudes(result.t[mask], e, omegas)
+        m = AxisMetrics(axis=a, unit="m" if a in POSITION_AXES else "rad",
+                        rms=float(np.sqrt(np.mean(e**2))), peak=float(np.max(np.abs(e))),
+                        amplitudes=dict(zip(omegas, map(float, amps), strict=True)))
+        if baseline is not None:
+            b = harmonic_amplitudes(baseline.t[base_mask], baseline.error(a)[base_mask], omegas)
+            m.attenuation_db = {w: _db(bw, aw) for w, aw, bw in zip(omegas, amps, b, strict=True)}
+        axes[a] = m
+    phi, theta = result.state[:, 3], result.state[:, 4]
+    tilt = np.arccos(np.clip(np.cos(phi) * np.cos(theta), -1.0, 1.0))
+    peaks = np.max(np.abs(result.inputs), axis=0)
+    own = {a: disturbance_frequencies(result, a) for a in AXES}
+    return Metrics(scenario=result.scenario.name, mode=result.mode, window=(float(t0), float(t1)),
+                   axes=axes, own_frequencies=own,
+                   peak_inputs=dict(zip(("u", "tau_phi", "tau_theta", "tau_psi"),
+                                        map(float, peaks), strict=True)),
+                   peak_tilt=float(tilt.max()), peak_phi=float(np.abs(phi).max()),
+                   peak_theta=float(np.abs(theta).max()), has_baseline=baseline is not None)
+
+
+def attenuation_db(result: SimulationResult, baseline: SimulationResult, *,
+                   window: tuple[float, float] | None = None) -> dict[str, float | None]:
+    """Attenuation (dB) of every axis at its own disturbance frequencies (worst one).
+
+    ``None`` for an axis without a disturbance.
+    """
+    m = compute_metrics(result, window=window, baseline=baseline)
+    return {a: m.attenuation(a) for a in AXES}
+
+
+def _db(baseline_amp: float, amp: float) -> float:
+    if amp <= 0.0 or baseline_amp <= 0.0:
+        return math.nan
+    return float(20.0 * math.log10(baseline_amp / amp))
+
+
+def _json_float(v):
+    return float(v) if v is not None and math.isfinite(v) else None

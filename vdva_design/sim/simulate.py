@@ -1,0 +1,258 @@
+"""Simulate a design on a scenario: the public entry point, trajectories as NumPy arrays.
+
+Examples
+--------
+>>> from vdva_design.scenarios.parse import get_scenario
+>>> s = get_scenario("paper-1", duration=2.0)
+>>> res = simulate(scenario_design(s), s)
+>>> res.t.shape, res.state.shape, res.inputs.shape
+((2001,), (2001, 12), (2001, 4))
+>>> bool(abs(res.error("z")).max() < 1e-3)          # z* is tracked during the climb
+True
+"""
+
+from __future__ import annotations
+
+import io
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from vdva_design.design import AXES, ConfigError, Design
+from vdva_design.model.discrete_controller import initial_state
+from vdva_design.scenarios.parse import validate_scenario
+from vdva_design.scenarios.scenario import Scenario, noise_samples
+from vdva_design.sim.c_in_the_loop import c_loop
+from vdva_design.sim.closed_loop import closed_loop
+from vdva_design.sim.loop_functions import AUX_NAMES, OUTPUT_NAMES
+from vdva_design.tuning.resolve import resolve_scenario
+from vdva_design.validation import validate_design
+
+__all__ = [
+    "SIMULATION_MODES",
+    "TRAJECTORY_COLUMNS",
+    "SimulationError",
+    "SimulationResult",
+    "scenario_design",
+    "simulate",
+]
+
+#: The modes of :func:`simulate`.
+SIMULATION_MODES = ("continuous", "sampled", "c")
+
+#: Columns of ``trajectory.csv``: time, pose, the pose references, the inputs,
+#: then the online attitude references θ*, φ* of Eqs. 15–16.
+TRAJECTORY_COLUMNS = ("t", *AXES, *(f"{a}_ref" for a in AXES), *OUTPUT_NAMES,
+                      "phi_star", "theta_star")
+
+_AUX = {name: k for k, name in enumerate(AUX_NAMES)}
+_POSE_REF = [_AUX[f"{a}_ref"] for a in AXES]
+
+
+@dataclass
+class SimulationResult:
+    """A closed-loop trajectory on a uniform grid (one row per time).
+
+    Attributes
+    ----------
+    t : ndarray (n,)
+        Time, s.
+    state : ndarray (n, 12)
+        Plant state (x, y, z, φ, θ, ψ, ẋ, ẏ, ż, φ̇, θ̇, ψ̇): m, rad, m/s, rad/s.
+    controller_state : ndarray (n, n_ξ)
+        Absorber states (η_k, η̇_k in :data:`~vdva_design.design.AXES` order), then the
+        command filter (φ_c, φ̇_c, θ_c, θ̇_c) when used.
+    inputs : ndarray (n, 4)
+        (u, τ_φ, τ_θ, τ_ψ) applied from each time on: N, N·m.
+    reference : ndarray (n, 12)
+        The planned references (x*, ẋ*, ẍ*, …, ψ̈*) the controller sees.
+    pose_ref : ndarray (n, 6)
+        (x*, y*, z*, φ_ref, θ_ref, ψ*): the references of the six loops; φ_ref and
+        θ_ref are the command-filter outputs (or φ*, θ* without the filter).
+    attitude_star : ndarray (n, 2)
+        (θ*, φ*) of Eqs. 15–16, rad.
+    virtual_control : ndarray (n, 6)
+        v_x … v_ψ of Eq. 14: N or N·m.
+    disturbance : ndarray (n, 6)
+        (f_x, f_y, f_z, τ_φd, τ_θd, τ_ψd): N, N·m.
+    noise : ndarray (n, 6)
+        Noise added to the measured pose (Eq. 23), m and rad.
+    status : ndarray (n,) of int
+        Controller status word (sampled and c modes; 0 in continuous mode).
+    design : Design
+        The design actually simulated (absorbers removed if the scenario says so).
+    scenario : Scenario
+    mode : str
+    backend : str
+        ``"c"`` (compiled, cached) or ``"vm"`` (CasADi's virtual machine); ``"c"`` in
+        mode ``"c"``.
+    cache_hit : bool
+        The compiled loop (mode ``"c"``: the compiled generated step) was found in the cache.
+    library : Path or None
+    """
+
+    t: np.ndarray
+    state: np.ndarray
+    controller_state: np.ndarray
+    inputs: np.ndarray
+    reference: np.ndarray
+    pose_ref: np.ndarray
+    attitude_star: np.ndarray
+    virtual_control: np.ndarray
+    disturbance: np.ndarray
+    noise: np.ndarray
+    status: np.ndarray
+    design: Design
+    scenario: Scenario
+    mode: str
+    backend: str = "c"
+    cache_hit: bool = False
+    library: Path | None = None
+
+    @property
+    def pose(self) -> np.ndarray:
+        """(n, 6) pose (x, y, z, φ, θ, ψ): m, rad."""
+        return self.state[:, :6]
+
+    def error(self, axis: str) -> np.ndarray:
+        """Tracking error e = i − i_ref of ``axis`` (m or rad), as the loop sees it without noise."""
+        k = AXES.index(axis)
+        return self.state[:, k] - self.pose_ref[:, k]
+
+    def window(self, t0: float, t1: float) -> np.ndarray:
+        """Boolean mask of the rows with t0 ≤ t ≤ t1 (s)."""
+        eps = 1e-9 * max(1.0, abs(t1))
+        return (self.t >= t0 - eps) & (self.t <= t1 + eps)
+
+    def trajectory_table(self) -> np.ndarray:
+        """The :data:`TRAJECTORY_COLUMNS` as an (n, 21) array."""
+        return np.column_stack([self.t, self.pose, self.pose_ref, self.inputs,
+                                self.attitude_star[:, 1], self.attitude_star[:, 0]])
+
+    def to_csv(self) -> str:
+        """``trajectory.csv``: a header of :data:`TRAJECTORY_COLUMNS`, one row per time.
+
+        SI units (s, m, rad, N, N·m), 10 significant digits, ``\\n`` line ends.
+        """
+        buf = io.StringIO()
+        np.savetxt(buf, self.trajectory_table(), delimiter=",", fmt="%.10g",
+                   header=",".join(TRAJECTORY_COLUMNS), comments="")
+        return buf.getvalue()
+
+
+class SimulationError(RuntimeError):
+    """The trajectory left the model's domain (non-finite, or |φ| or |θ| ≥ π/2).
+
+    Attributes
+    ----------
+    time : float
+        When it happened, s.
+    reason : str
+    result : SimulationResult
+        The trajectory up to (not including) that time.
+    """
+
+    def __init__(self, time: float, reason: str, result: SimulationResult):
+        self.time = time
+        self.reason = reason
+        self.result = result
+        super().__init__(f"simulation stopped at t = {time:.6g} s: {reason}")
+
+
+def scenario_design(scenario: Scenario, design: Design | None = None) -> Design:
+    """The design a scenario runs on: ``design`` if given, else the scenario's preset.
+
+    Scenario 2 names ``"paper-2"`` (absorbers at its own disturbance frequencies);
+    a scenario without a design name runs the paper's design. The preset is resolved
+    as every command resolves a design (:func:`vdva_design.tuning.resolve.resolve_scenario`,
+    method ``paper``).
+    """
+    if design is not None:
+        return design
+    return resolve_scenario(scenario).design
+
+
+def simulate(design: Design, scenario: Scenario, mode: str = "continuous", *,
+             backend: str = "auto") -> SimulationResult:
+    """Simulate the nonlinear closed loop of ``design`` on ``scenario``.
+
+    Parameters
+    ----------
+    design : Design
+        The controller and vehicle. If ``scenario.absorbers`` is False every
+        absorber is removed first (case 2.2).
+    scenario : Scenario
+    mode : {"continuous", "sampled", "c"}
+        ``"continuous"``: plant and the continuous controller by RK4 at
+        ``scenario.step``. ``"sampled"``: the discrete controller step at
+        ``design.controller.rate`` with zero-order hold, the plant sub-stepped by
+        RK4 at ≤ ``scenario.step``; one row per controller period. ``"c"``: as
+        ``"sampled"``, the step being the generated C (compiled at the design's
+        precision, loaded by ctypes; :mod:`vdva_design.sim.c_in_the_loop`); same plant
+        integration, disturbances and noise.
+    backend : {"auto", "c", "vm"}
+        How the CasADi loop runs, see :func:`vdva_design.sim.closed_loop.closed_loop`
+        (not used by mode ``"c"``).
+
+    Returns
+    -------
+    SimulationResult
+        On the grid t_k = k·period, k = 0 … round(duration / period), where the
+        period is ``scenario.step`` (continuous) or 1/rate (sampled).
+
+    Raises
+    ------
+    ConfigError
+        Invalid scenario, a grid period longer than the scenario, or mode ``"c"``
+        without a C compiler (field ``mode``).
+    SimulationError
+        A state became non-finite or |φ| or |θ| reached π/2; carries the time and
+        the trajectory so far.
+    """
+    if mode not in SIMULATION_MODES:
+        raise ConfigError("mode", f"must be 'continuous', 'sampled' or 'c', got {mode!r}")
+    validate_scenario(scenario, "scenario")
+    if not scenario.absorbers:
+        design = design.without_absorbers()
+    validate_design(design)
+    loop = c_loop(design, scenario) if mode == "c" else closed_loop(design, scenario, mode,
+                                                                     backend=backend)
+    period = loop.period
+    if period > scenario.duration:
+        field_name = "scenario.step" if mode == "continuous" else "controller.rate"
+        raise ConfigError(field_name, f"a period of {period:g} s is longer than the scenario "
+                          f"({scenario.duration:g} s)")
+    n = round(scenario.duration / period)
+    t = np.arange(n + 1) * period
+    noise = noise_samples(scenario, n + 1).T if scenario.noise is not None else None
+    xi0 = np.zeros(loop.nx - 12) if mode == "continuous" else initial_state(design)
+    x0 = np.concatenate([scenario.initial_state(), xi0])
+    run = loop.run(x0, t, noise)
+    m = run.x.shape[0]
+    aux = run.aux
+    result = SimulationResult(
+        t=t[:m], state=run.x[:, :12], controller_state=run.x[:, 12:], inputs=run.out,
+        reference=aux[:, :12],
+        pose_ref=aux[:, _POSE_REF],
+        attitude_star=aux[:, _AUX["theta_star"]:_AUX["phi_star"] + 1],
+        virtual_control=aux[:, _AUX["v_x"]:_AUX["v_psi"] + 1],
+        disturbance=aux[:, _AUX["f_x"]:_AUX["tau_psi_d"] + 1],
+        noise=np.zeros((m, 6)) if noise is None else noise[:m],
+        status=run.status.astype(np.int64), design=design, scenario=scenario, mode=mode,
+        backend=loop.backend, cache_hit=loop.cache_hit, library=loop.library)
+    if run.stop is not None:
+        raise SimulationError(float(t[run.stop]) if run.stop < t.size else float(n * period),
+                              _reason(run.bad_state), result)
+    return result
+
+
+def _reason(x: np.ndarray) -> str:
+    if not np.all(np.isfinite(x)):
+        names = [*AXES, *(f"d{a}" for a in AXES)]
+        bad = [names[k] if k < 12 else f"controller[{k - 12}]"
+               for k in np.flatnonzero(~np.isfinite(x))]
+        return f"non-finite state ({', '.join(bad[:4])})"
+    phi, theta = x[3], x[4]
+    return (f"tilt past ±π/2 (φ = {phi:.4g} rad, θ = {theta:.4g} rad): the model of Eq. 3 "
+            "and the thrust of Eq. 13 are singular there")

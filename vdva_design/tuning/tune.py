@@ -1,0 +1,182 @@
+"""Select β0, β1 and the absorbers of every axis: the ``paper``, ``place`` and ``optimal`` methods.
+
+Each absorber's frequency stays at its disturbance frequency Ω_k (Eq. 6); the
+free parameters of an axis are θ = (β0, β1, k_a,1 … k_a,N) with m_a,k = k_a,k/Ω_k².
+The closed-loop polynomial is affine in θ (:mod:`vdva_design.model.coefficient_map`), so
+
+``paper``
+    The gains and absorbers as the config gives them: Eq. 22's β0 = ω_n², β1 = 2ζω_n
+    (raw, not scaled by M) and, in the paper's presets, m_a = M/2 (m/2 on x, y, z; J/2
+    on φ, θ, ψ), k_a = m_a Ω².
+``place``
+    Poles (or a spec ω_n, ζ) → θ by linear least squares on the coefficients. The
+    reachable set is the affine subspace whose odd part is a multiple of s·Q(s)
+    (N = 1: a1 = Ω² a3), with positive gains; a request in it is placed exactly,
+    otherwise the nearest feasible design is returned with its residual.
+``optimal``
+    Maximise the slowest decay rate (optionally mixed with the smallest damping
+    ratio) under bounds: a floor on β0 (static stiffness), a ceiling on β1, on the
+    peak effort in the disturbed hover (:mod:`vdva_design.analysis.peak_effort`), a damping floor.
+    For N = 1 the proved ceiling α ≤ Ω (:mod:`vdva_design.proofs.decay_ceiling`) is reached by
+    the quadruple pole at −Ω whenever the bounds admit it; otherwise, and for every
+    N ≠ 1, a seeded multi-start search runs (:mod:`vdva_design.tuning.search`: SLSQP on the
+    factored polynomial from Sobol starts, then a Nelder–Mead polish).
+
+Options and the ``[tuning]`` table are validated in :mod:`vdva_design.tuning.options`.
+Default bounds (:func:`default_bounds`): no β0 floor (β0 > 0), β1 ≤ M·ω_s/10 with
+ω_s = 2π·rate (the loop's high-frequency gain β1/M a decade below the sampling
+frequency), no effort ceiling, no damping floor. On the paper's vehicle at 1 kHz
+they do not bind, and every axis gets the quadruple pole at −Ω. What that costs,
+paper → optimal: peak |v| in the disturbed hover (linear estimate,
+:mod:`vdva_design.analysis.peak_effort`) x, y 1.78 → 1.07 N, z 1.38 → 1.11 N, φ 0.332 → 0.325 N·m,
+θ 0.330 → 0.334 N·m, ψ 1.009 → 1.074 N·m; static stiffness β0 rises on x, y, z only
+at Ω ≥ ω_n (z: 100 → 392 N/m) and falls on the angle axes (φ 900 → 124.5, θ 2500 →
+79.7, ψ 1600 → 22.3 N·m/rad); the ≥ 20 dB band narrows (x: 0.88 → 0.50 rad/s).
+Give ``beta0_min`` to keep the paper's stiffness; the decay rate then falls below
+the ceiling: with β0 ≥ the paper's on every axis, x, y 4.26, z 20 (not binding),
+φ 11.3, θ 2.52, ψ 1.10 1/s, and every check passes. Raising ``beta1_max`` above the
+default buys decay until the loop sampled at the controller rate nears instability,
+which the search then holds at spectral radius 0.999 (ψ with β1 ≤ 100: 3.49 1/s at
+β1 = 49.5, bound ``sampled_stability``; without that constraint 7.06 1/s, unstable
+when sampled at 1 kHz).
+
+Examples
+--------
+>>> from vdva_design.design import paper_design
+>>> res = tune(paper_design(), "optimal")
+>>> round(res.axes["x"].decay_rate, 2), res.axes["x"].certified   # a quadruple pole: ±1e-4
+(5.0, True)
+>>> res.design.axes["x"].beta1 == 4 * 0.98 * 5.0
+True
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from vdva_design.design import ANGLE_AXES, AXES, POSITION_AXES, Design
+from vdva_design.tuning.axis_methods import _optimal_axis, _paper_axis, _pd_axis, _place_axis
+from vdva_design.tuning.cascade import (
+    attitude_bandwidth,
+    cluster_centroids,
+    default_attitude_bandwidth,
+    position_bandwidth,
+    position_pole_max,
+)
+from vdva_design.tuning.options import AxisBounds, validate_options, validate_requests
+from vdva_design.tuning.result import AxisTuning, TuningResult
+from vdva_design.validation import validate_design
+
+__all__ = [
+    "tune",
+]
+
+
+def tune(design: Design, method: str | None = None, *, bounds: Mapping | None = None,
+         poles: Mapping | None = None, spec: Mapping | None = None,
+         damping_weight: float = 0.0, starts: int = 16, seed: int = 0) -> TuningResult:
+    """Tune every axis of ``design`` by ``method`` (default: ``design.tuning``).
+
+    Parameters
+    ----------
+    design : Design
+        Vehicle, absorber frequencies Ω_k (kept) and starting gains.
+    method : {"paper", "place", "optimal"}
+    bounds : mapping, optional
+        ``optimal``: bound name → value for every axis and/or axis name → mapping
+        of bounds (see :class:`AxisBounds`); merged over :func:`default_bounds`.
+    poles : mapping, optional
+        ``place``: axis → 2N + 2 poles (complex, conjugate-closed, Re < 0), 1/s.
+    spec : mapping, optional
+        ``place``: axis → (ω_n rad/s, ζ[, separation]); see :func:`spec_poles`.
+        Axes with neither get (Ω_1, 1) — for N = 1 the quadruple pole at −Ω.
+    damping_weight : float
+        ``optimal``: w in [0, 1); objective (1 − w)·α/α_ref + w·ζ_min.
+    starts : int
+        ``optimal``: Sobol starting points of the global search (seeded by ``seed``).
+    seed : int
+
+    Returns
+    -------
+    TuningResult
+
+    Raises
+    ------
+    ConfigError
+        Unknown method, non-positive bound, a right-half-plane or super-Nyquist
+        pole or spec, a pole count that is not 2N + 2.
+    """
+    method = design.tuning if method is None else method
+    validate_design(design)
+    axis_bounds, weight, starts, seed = validate_options(design, method, bounds,
+                                                          damping_weight, starts, seed)
+    requests = validate_requests(design, poles or {}, spec or {}) if method == "place" else {}
+    if method == "paper":
+        results = {axis: _paper_axis(design, axis) for axis in AXES}
+    elif method == "place":
+        given = set(poles or {}) | set(spec or {})
+        results = _place_vehicle(design, requests, given, axis_bounds)
+    else:
+        results = _optimal_vehicle(design, axis_bounds, weight, starts, seed)
+    results = {a: results[a] for a in AXES}
+    tuned = design.with_axes({a: r.loop for a, r in results.items()}, tuning=method)
+    return TuningResult(design=validate_design(tuned), method=method, axes=results)
+
+
+# --------------------------------------------------------------------------- the vehicle
+
+def _optimal_vehicle(design: Design, bounds: Mapping[str, AxisBounds], weight: float,
+                     starts: int, seed: int) -> dict[str, AxisTuning]:
+    """``optimal`` in the cascade's order (:mod:`vdva_design.tuning.cascade`)."""
+    n = {a: len(design.axes[a].absorbers) for a in AXES}
+    out: dict[str, AxisTuning] = {}
+
+    def optimal(axis, pole_max=None):
+        return _optimal_axis(design, axis, bounds[axis], weight, starts, seed, pole_max=pole_max)
+
+    for axis in ("phi", "theta", "psi", "z"):            # 1. loops with absorbers, inner first
+        if n[axis]:
+            out[axis] = optimal(axis)
+    omega_att = attitude_bandwidth({a: out[a].poles for a in ("phi", "theta") if a in out})
+    if omega_att is None:                                # 2. no attitude absorber: set from x, y
+        for axis in ("x", "y"):
+            if n[axis]:
+                out[axis] = optimal(axis)
+        tuned = [float(np.max(np.abs(cluster_centroids(out[a].poles)))) for a in ("x", "y") if a in out]
+        omega_att = default_attitude_bandwidth(design.controller.rate, max(tuned, default=None))
+    for axis in ANGLE_AXES:                              # 4. PD attitude axes at ω_att
+        if not n[axis]:
+            out[axis] = _pd_axis(design, axis, omega_att, bounds[axis], "attitude")
+    omega_att = attitude_bandwidth({a: out[a].poles for a in ("phi", "theta")})
+    pole_max = position_pole_max(omega_att)
+    for axis in ("x", "y"):                              # 3. position loops inside the cascade
+        if n[axis] and axis not in out:
+            out[axis] = optimal(axis, pole_max=pole_max)
+    for axis in POSITION_AXES:                           # 4. PD position axes at ω_pos
+        if not n[axis]:
+            out[axis] = _pd_axis(design, axis, position_bandwidth(omega_att), bounds[axis],
+                                 "position", pole_max=pole_max if axis != "z" else None)
+    return out
+
+
+def _place_vehicle(design: Design, requests, given: set[str],
+                   bounds: Mapping[str, AxisBounds]) -> dict[str, AxisTuning]:
+    """``place``: the requested axes as asked; unspecified PD axes inside the cascade."""
+    out = {a: _place_axis(design, a, requests[a]) for a in AXES
+           if a in given or design.axes[a].absorbers}
+    omega_att = attitude_bandwidth({a: out[a].poles for a in ("phi", "theta") if a in out})
+    if omega_att is None:
+        tuned = [float(np.max(np.abs(cluster_centroids(out[a].poles)))) for a in ("x", "y") if a in out]
+        omega_att = default_attitude_bandwidth(design.controller.rate, max(tuned, default=None))
+    for axis in ANGLE_AXES:
+        if axis not in out:
+            out[axis] = _pd_axis(design, axis, omega_att, bounds[axis], "attitude",
+                                 method="place")
+    omega_att = attitude_bandwidth({a: out[a].poles for a in ("phi", "theta")})
+    for axis in POSITION_AXES:
+        if axis not in out:
+            out[axis] = _pd_axis(design, axis, position_bandwidth(omega_att), bounds[axis],
+                                 "position", method="place")
+    return out

@@ -1,0 +1,251 @@
+"""Validation of a :class:`~vdva_design.design.Design`: every field in its physical range.
+
+Each range is a named constant in SI units; an out-of-range field raises
+:class:`~vdva_design.design.ConfigError` naming the field and the allowed range.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+from vdva_design.design import ANGLE_AXES, AXES, POSITION_AXES, Absorber, AxisLoop, ConfigError, Design
+
+__all__ = [
+    "FREQUENCY_MAX",
+    "FREQUENCY_MIN",
+    "frequency_limits",
+    "validate_design",
+]
+
+
+# --------------------------------------------------------------------------- validation
+
+#: Ranges of :func:`validate_design` (SI units; see its docstring for the reasons).
+MASS_RANGE = (1e-3, 1e4)                 # kg
+INERTIA_RANGE = (1e-9, 1e3)              # kg·m²
+ARM_RANGE = (1e-3, 100.0)                # m
+G_RANGE = (1e-2, 100.0)                  # m/s²
+ROTOR_SPEED_MAX = 1e5                    # rad/s
+DRAG_RANGE = (1e-6, 10.0)                # m
+FORCE_MAX = 1e7                          # N
+TORQUE_RANGE = (1e-9, 1e6)               # N·m
+RATE_RANGE = (1.0, 1e6)                  # Hz
+FREQUENCY_MIN = 1e-3                     # rad/s: slowest meaningful loop or absorber frequency
+FREQUENCY_MAX = 1e5                      # rad/s (16 kHz): fastest loop, absorber or filter frequency
+LOOP_FREQUENCY_FACTOR = 10.0             # loop frequencies ≤ this × the sampling frequency 2π·rate
+FILTER_ZETA_RANGE = (1e-2, 100.0)
+TILT_RANGE = (1e-2, 1.5)                 # rad
+ABSORBER_MASS_RATIO = (1e-12, 1e6)       # m_a / M (the tuner may make an absorber vanish)
+ABSORBER_SEPARATION = 1e-3               # smallest relative gap between two Ω of one axis
+MAX_ABSORBERS = 4                        # per axis (the symbolic loop of N = 6 takes minutes)
+
+
+def frequency_limits(rate: float) -> tuple[float, float]:
+    """(largest loop frequency, bound on absorber and filter frequencies), rad/s, at ``rate`` Hz.
+
+    Loop frequencies (√(β0/M), β1/M, √(k_a/M)) may reach ten times the sampling
+    frequency 2π·rate (the checks then flag the sampled loop); absorber and filter
+    frequencies must stay below Nyquist, π·rate. Both are capped at
+    :data:`FREQUENCY_MAX`.
+
+    >>> [round(w, 1) for w in frequency_limits(1000.0)]
+    [62831.9, 3141.6]
+    """
+    return (min(LOOP_FREQUENCY_FACTOR * 2.0 * math.pi * rate, FREQUENCY_MAX),
+            min(math.pi * rate, FREQUENCY_MAX))
+
+
+def _check_number(name: str, value: Any, *, low: float | None = 0.0, strict: bool = True,
+                  high: float | None = None, unit: str = "", allow_inf: bool = False,
+                  high_strict: bool = True) -> float:
+    """Check ``value`` is a finite real in the stated range; return it as float."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ConfigError(name, f"must be a number{unit and ' in ' + unit}, got {value!r}")
+    value = float(value)
+    if math.isnan(value) or (math.isinf(value) and not (allow_inf and value > 0)):
+        raise ConfigError(name, f"must be finite, got {value!r}")
+    if allow_inf and math.isinf(value):
+        return value
+    u = unit and " " + unit
+    if low is not None and (value <= low if strict else value < low):
+        op = ">" if strict else "≥"
+        raise ConfigError(name, f"must be {op} {low:g}{u}, got {value:g}")
+    if high is not None and (value >= high if high_strict else value > high):
+        op = "<" if high_strict else "≤"
+        raise ConfigError(name, f"must be {op} {high:g}{u}, got {value:g}")
+    return value
+
+
+def _check_range(name: str, value: Any, bounds: tuple[float, float], unit: str = "") -> float:
+    """Check ``bounds[0] ≤ value ≤ bounds[1]``; the message states the range and unit."""
+    value = _check_number(name, value, low=None, unit=unit)
+    low, high = bounds
+    if not low <= value <= high:
+        raise ConfigError(name, f"must be in {low:g}..{high:g}{unit and ' ' + unit}, got {value:g}")
+    return value
+
+
+def _check_frequency(name: str, what: str, omega: float, high: float, why: str) -> None:
+    """Check a loop's characteristic frequency ``omega`` (rad/s) is in FREQUENCY_MIN..high."""
+    if not FREQUENCY_MIN <= omega <= high:
+        raise ConfigError(name, f"gives {what} = {omega:g} rad/s; it must be in "
+                          f"{FREQUENCY_MIN:g}..{high:g} rad/s ({why})")
+
+
+def validate_design(design: Design) -> Design:
+    """Check every field of ``design``; raise :class:`ConfigError` naming the first bad one.
+
+    Every number must be finite and in a range a control engineer finds
+    meaningful, so that no later stage overflows, divides by zero or runs for
+    ever. M is the axis' m (kg) or J (kg·m²); ω_s = 2π·rate is the sampling
+    frequency (rad/s).
+
+    ================================  ===============================  ==========================
+    field                             allowed                          why
+    ================================  ===============================  ==========================
+    vehicle.mass                      1e-3 .. 1e4 kg                   1 g micro drone .. 10 t
+    vehicle.inertia (each)            1e-9 .. 1e3 kg·m²                pico drone .. heavy lift
+    vehicle.arm_length                1e-3 .. 100 m
+    vehicle.g                         1e-2 .. 100 m/s²                 comets .. beyond Jupiter
+    vehicle.rotor_inertia             0 .. J_z kg·m²                   the rotors are part of J_z
+    vehicle.rotor_speed               |Ω_n| ≤ 1e5 rad/s                ~1e6 rpm
+    vehicle.drag_coefficient          1e-6 .. 10 m
+    vehicle.max_rotor_force           4·F > m·g .. 1e7 N, or inf       four rotors lift the weight
+    controller.rate                   1 .. 1e6 Hz
+    controller.precision              "float" or "double"
+    controller.attitude_reference     "filter" or "none"
+    controller.filter_omega           1e-3 rad/s .. < min(π·rate, 1e5)  below Nyquist
+    controller.filter_zeta            1e-2 .. 100
+    controller.tilt_limit             1e-2 .. 1.5 rad                  keeps cos φ cos θ ≥ 0.005
+    controller.max_thrust             > m·g .. 1e7 N                   hover must be possible
+    controller.max_torque (each)      1e-9 .. 1e6 N·m
+    axes.A.beta0                      √(β0/M) in 1e-3 .. ω_max rad/s   ω_max = min(10·ω_s, 1e5):
+    axes.A.beta1                      β1/M in 1e-3 .. ω_max rad/s      a decade above sampling
+    axes.A.absorbers                  at most 4 per axis               symbolic proofs stay fast
+    axes.A.absorbers[k].omega         1e-3 .. < min(π·rate, 1e5) rad/s below Nyquist; distinct
+                                                                       by ≥ 0.1 % on one axis
+    axes.A.absorbers[k].mass          1e-12·M .. 1e6·M, and            (LaSalle needs distinct Ω)
+                                      √(k_a/M) ≤ ω_max, k_a = m_a·Ω²
+    ================================  ===============================  ==========================
+
+    With every frequency ≤ 1e5 rad/s every product the later stages form (M·ω²,
+    β0·Ω², the coefficients of Eq. 17 with four absorbers) stays far from
+    overflow, and the time grids of the effort estimate (steps ∝ fastest/slowest
+    frequency) stay affordable.
+
+    Returns
+    -------
+    Design
+        The same design, for chaining.
+
+    Examples
+    --------
+    >>> from dataclasses import replace
+    >>> from vdva_design.design import paper_design
+    >>> d = paper_design()
+    >>> validate_design(replace(d, vehicle=replace(d.vehicle, mass=1e308)))
+    Traceback (most recent call last):
+    ...
+    vdva_design.design.ConfigError: vehicle.mass: must be in 0.001..10000 kg, got 1e+308
+    """
+    v = design.vehicle
+    mass = _check_range("vehicle.mass", v.mass, MASS_RANGE, "kg")
+    if not isinstance(v.inertia, tuple | list) or len(v.inertia) != 3:
+        raise ConfigError("vehicle.inertia", "must be three numbers [Jx, Jy, Jz] in kg·m²")
+    for name, j in zip(("Jx", "Jy", "Jz"), v.inertia, strict=True):
+        _check_range(f"vehicle.inertia.{name}", j, INERTIA_RANGE, "kg·m²")
+    _check_range("vehicle.arm_length", v.arm_length, ARM_RANGE, "m")
+    g = _check_range("vehicle.g", v.g, G_RANGE, "m/s²")
+    weight = mass * g
+    jr = _check_number("vehicle.rotor_inertia", v.rotor_inertia, strict=False, unit="kg·m²")
+    if jr > v.inertia[2]:
+        raise ConfigError("vehicle.rotor_inertia", f"must be ≤ J_z = {v.inertia[2]:g} kg·m² "
+                          f"(the rotors are part of the vehicle), got {jr:g}")
+    _check_range("vehicle.rotor_speed", v.rotor_speed, (-ROTOR_SPEED_MAX, ROTOR_SPEED_MAX), "rad/s")
+    _check_range("vehicle.drag_coefficient", v.drag_coefficient, DRAG_RANGE, "m")
+    f_max = _check_number("vehicle.max_rotor_force", v.max_rotor_force, high=FORCE_MAX,
+                          high_strict=False, unit="N", allow_inf=True)
+    if 4.0 * f_max <= weight:
+        raise ConfigError("vehicle.max_rotor_force", f"four rotors must lift the weight "
+                          f"m·g = {weight:g} N: needs > {weight / 4.0:g} N, got {f_max:g}")
+
+    c = design.controller
+    rate = _check_range("controller.rate", c.rate, RATE_RANGE, "Hz")
+    if c.precision not in ("float", "double"):
+        raise ConfigError("controller.precision", f"must be 'float' or 'double', got {c.precision!r}")
+    if c.attitude_reference not in ("filter", "none"):
+        raise ConfigError("controller.attitude_reference",
+                          f"must be 'filter' or 'none', got {c.attitude_reference!r}")
+    omega_max, nyquist = frequency_limits(rate)
+    _check_number("controller.filter_omega", c.filter_omega, low=FREQUENCY_MIN, strict=False,
+                  high=nyquist, unit="rad/s")
+    _check_range("controller.filter_zeta", c.filter_zeta, FILTER_ZETA_RANGE)
+    _check_range("controller.tilt_limit", c.tilt_limit, TILT_RANGE, "rad")
+    thrust = _check_number("controller.max_thrust", c.max_thrust, high=FORCE_MAX,
+                           high_strict=False, unit="N")
+    if thrust <= weight:
+        raise ConfigError("controller.max_thrust", f"must exceed the weight m·g = {weight:g} N "
+                          f"(the vehicle cannot hover otherwise), got {thrust:g}")
+    if not isinstance(c.max_torque, tuple | list) or len(c.max_torque) != 3:
+        raise ConfigError("controller.max_torque", "must be three numbers [phi, theta, psi] in N·m")
+    for name, lim in zip(ANGLE_AXES, c.max_torque, strict=True):
+        _check_range(f"controller.max_torque.{name}", lim, TORQUE_RANGE, "N·m")
+
+    if not isinstance(design.axes, Mapping):
+        raise ConfigError("axes", "must be a table of axes")
+    missing = [a for a in AXES if a not in design.axes]
+    if missing:
+        raise ConfigError(f"axes.{missing[0]}", "is missing: every axis x, y, z, phi, theta, psi needs gains")
+    extra = sorted(map(str, set(design.axes) - set(AXES)))
+    if extra:
+        raise ConfigError(f"axes.{extra[0]}", f"unknown axis; allowed: {', '.join(AXES)}")
+    band = (f"up to {LOOP_FREQUENCY_FACTOR:g}× the sampling frequency 2π·{rate:g} Hz and "
+            f"{FREQUENCY_MAX:g} rad/s")
+    for axis in AXES:
+        _validate_axis(axis, design.axes[axis], design.vehicle.axis_inertia(axis),
+                       nyquist, omega_max, band)
+    return design
+
+
+def _validate_axis(axis: str, loop: AxisLoop, M: float, nyquist: float, omega_max: float,
+                   band: str) -> None:
+    """The ranges of :func:`validate_design` for one axis' gains and absorbers."""
+    position = axis in POSITION_AXES
+    unit0 = "N/m" if position else "N·m/rad"
+    sym = "M" if position else "J"
+    beta0 = _check_number(f"axes.{axis}.beta0", loop.beta0, unit=unit0)
+    beta1 = _check_number(f"axes.{axis}.beta1", loop.beta1, unit=unit0.replace("/", "·s/"))
+    _check_frequency(f"axes.{axis}.beta0", f"√(β0/{sym})", math.sqrt(beta0 / M), omega_max, band)
+    _check_frequency(f"axes.{axis}.beta1", f"β1/{sym}", beta1 / M, omega_max, band)
+    if not isinstance(loop.absorbers, tuple | list):
+        raise ConfigError(f"axes.{axis}.absorbers", "must be a list of {omega, mass} tables")
+    if len(loop.absorbers) > MAX_ABSORBERS:
+        raise ConfigError(f"axes.{axis}.absorbers", f"at most {MAX_ABSORBERS} absorbers per axis, "
+                          f"got {len(loop.absorbers)}")
+    seen: list[float] = []
+    lo, hi = (r * M for r in ABSORBER_MASS_RATIO)
+    for k, ab in enumerate(loop.absorbers):
+        where = f"axes.{axis}.absorbers[{k}]"
+        if not isinstance(ab, Absorber):
+            raise ConfigError(where, "must be a table {omega, mass}")
+        omega = _check_number(f"{where}.omega", ab.omega, high=nyquist, unit="rad/s")
+        if omega < FREQUENCY_MIN:
+            raise ConfigError(f"{where}.omega", f"must be ≥ {FREQUENCY_MIN:g} rad/s, got {omega:g}")
+        mass = _check_number(f"{where}.mass", ab.mass, unit="kg" if position else "kg·m²")
+        if not lo <= mass <= hi:
+            raise ConfigError(f"{where}.mass", f"must be in {lo:.4g}..{hi:.4g} "
+                              f"{'kg' if position else 'kg·m²'} (1e-12..1e6 × {sym} = {M:g}), "
+                              f"got {mass:g}")
+        ka_frequency = omega * math.sqrt(mass / M)
+        if ka_frequency > omega_max:
+            raise ConfigError(f"{where}.mass", f"gives √(k_a/{sym}) = Ω·√(m_a/{sym}) = "
+                              f"{ka_frequency:g} rad/s; it must be ≤ {omega_max:g} rad/s ({band})")
+        close = [o for o in seen if abs(omega - o) < ABSORBER_SEPARATION * max(omega, o)]
+        if close:
+            raise ConfigError(f"{where}.omega",
+                              f"duplicates another absorber at {close[0]:g} rad/s on axis {axis}: "
+                              "absorber frequencies on one axis must be distinct (by ≥ "
+                              f"{100 * ABSORBER_SEPARATION:g} %)")
+        seen.append(omega)
