@@ -37,7 +37,8 @@ from typing import Any
 from vdva_design.config import reject_unknown_keys
 from vdva_design.design import ConfigError
 
-__all__ = ["DELAY_SAMPLES_MAX", "PLANT_MODELS", "RELATIVE_ERROR_MAX", "PlantSpec", "plant_from_dict", "validate_plant"]
+__all__ = ["DELAY_SAMPLES_MAX", "PLANT_MODELS", "RELATIVE_ERROR_MAX", "PlantSpec", "plant_from_dict",
+           "validate_plant"]
 
 #: The plant models.
 PLANT_MODELS = ("ideal", "rigid-body")
