@@ -28,6 +28,13 @@ A user's scenario is a ``[scenarios.NAME]`` table of the CONFIG (see
     disturbances = [{axis = "x", amplitude = 0.5, omega = 7.0, start = 12.0},
                     {axis = "psi", amplitude = 0.2, omega = 40.0, start = 15.0, phase = 0.0}]
     noise = {amplitude = 0.01, axes = ["phi", "theta"], seed = 1}
+    plant = {model = "rigid-body", mass_error = 0.1}   # the plant it flies (optional)
+
+The plant (:class:`~vdva_design.scenarios.plant.PlantSpec`): a CONFIG's top-level
+``[plant]`` table applies to every scenario run from that CONFIG (presets included); a
+scenario's own ``plant`` table is read key by key over it (field names
+``scenarios.NAME.plant.KEY``). Without either, the ideal plant (Eq. 3, the design's
+parameters).
 
 Examples
 --------
@@ -53,11 +60,13 @@ from typing import Any
 
 from vdva_design.config import reject_unknown_keys
 from vdva_design.design import AXES, ConfigError
+from vdva_design.scenarios.plant import PlantSpec, plant_from_dict, validate_plant
 from vdva_design.scenarios.presets import PRESETS
 from vdva_design.scenarios.references import SEGMENT_KINDS, AxisReference, Bezier, Lissajous
 from vdva_design.scenarios.scenario import REFERENCE_AXES, Disturbance, Noise, Scenario
 
 __all__ = [
+    "config_plant",
     "get_scenario",
     "list_scenarios",
     "scenario_from_dict",
@@ -87,7 +96,7 @@ def validate_scenario(s: Scenario, where: str | None = None) -> Scenario:
     Duration and step > 0 and finite, step ≤ duration; every amplitude, time and
     frequency finite; Bézier t1 < t2; segment starts increasing; references only
     on x, y, z, ψ; disturbances on one of the six axes; metrics window inside
-    [0, duration].
+    [0, duration]; the plant (:func:`~vdva_design.scenarios.plant.validate_plant`).
 
     Returns
     -------
@@ -161,6 +170,10 @@ def validate_scenario(s: Scenario, where: str | None = None) -> Scenario:
             raise ConfigError(f"{w}.metrics_window",
                               f"must satisfy 0 ≤ t0 < t1 ≤ duration = {duration:g} s, "
                               f"got [{t0:g}, {t1:g}]")
+    if s.plant is not None:
+        if not isinstance(s.plant, PlantSpec):
+            raise ConfigError(f"{w}.plant", f"must be a PlantSpec, got {s.plant!r}")
+        validate_plant(s.plant, f"{w}.plant")
     return s
 
 
@@ -191,14 +204,17 @@ def _segment_from_dict(data: Any, where: str):
 
 
 def scenario_from_dict(name: str, data: Mapping[str, Any], *,
-                       base: Scenario | None = None) -> Scenario:
+                       base: Scenario | None = None, plant: PlantSpec | None = None) -> Scenario:
     """Build and validate a :class:`Scenario` from a ``[scenarios.NAME]`` TOML table.
 
     Keys are the :class:`Scenario` fields plus ``base`` (a preset to start from).
     ``references`` maps an axis to a list of segment tables with a ``kind``
     (``constant``, ``bezier``, ``cosine``, ``lissajous``); ``disturbances`` is a
     list of {axis, amplitude, omega, start, phase}; ``noise`` a table
-    {amplitude, axes, seed} (or ``false``).
+    {amplitude, axes, seed} (or ``false``); ``plant`` a ``[plant]`` table
+    (:func:`~vdva_design.scenarios.plant.plant_from_dict`) read over ``plant`` (the
+    CONFIG's), else over the base scenario's plant. Without a ``plant`` key the scenario
+    keeps ``plant`` (or its base's).
 
     Examples
     --------
@@ -276,7 +292,26 @@ def scenario_from_dict(name: str, data: Mapping[str, Any], *,
             if not isinstance(data[key], list):
                 raise ConfigError(f"{w}.{key}", "must be a list of numbers")
             changes[key] = tuple(data[key])
+    plant = plant if plant is not None else base.plant
+    if "plant" in data:
+        plant = plant_from_dict(data["plant"], base=plant, where=f"{w}.plant")
+    changes["plant"] = plant
     return validate_scenario(replace(base, **changes), w)
+
+
+def config_plant(raw: Mapping[str, Any] | None) -> PlantSpec | None:
+    """The CONFIG's top-level ``[plant]`` table as a :class:`PlantSpec`, or None without one.
+
+    Examples
+    --------
+    >>> config_plant({"plant": {"model": "rigid-body"}}).model
+    'rigid-body'
+    >>> config_plant({}) is None
+    True
+    """
+    if raw is None or "plant" not in raw:
+        return None
+    return plant_from_dict(raw["plant"], where="plant")
 
 
 def scenarios_from_config(raw: Mapping[str, Any] | None) -> dict[str, Scenario]:
@@ -284,12 +319,20 @@ def scenarios_from_config(raw: Mapping[str, Any] | None) -> dict[str, Scenario]:
     table = (raw or {}).get("scenarios", {})
     if not isinstance(table, Mapping):
         raise ConfigError("scenarios", "must be a table of [scenarios.NAME] tables")
-    return {name: scenario_from_dict(name, data) for name, data in table.items()}
+    plant = config_plant(raw)
+    return {name: scenario_from_dict(name, data, plant=plant) for name, data in table.items()}
 
 
 def list_scenarios(raw: Mapping[str, Any] | None = None) -> dict[str, Scenario]:
-    """Every scenario available: the presets, then (overriding) the config's own."""
-    return {**PRESETS, **scenarios_from_config(raw)}
+    """Every scenario available: the presets, then (overriding) the config's own.
+
+    The CONFIG's ``[plant]`` table (:func:`config_plant`) is the plant of every scenario
+    without its own.
+    """
+    plant = config_plant(raw)
+    presets = PRESETS if plant is None else {
+        k: s if s.plant is not None else replace(s, plant=plant) for k, s in PRESETS.items()}
+    return {**presets, **scenarios_from_config(raw)}
 
 
 def get_scenario(name: str, raw: Mapping[str, Any] | None = None, **overrides) -> Scenario:

@@ -8,13 +8,14 @@ initial state, the duration and the integration step. Units: s, m, rad, N, N·m.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from functools import lru_cache
 
 import numpy as np
 import sympy as sp
 
 from vdva_design.design import AXES
+from vdva_design.scenarios.plant import PlantSpec
 from vdva_design.scenarios.references import TIME, AxisReference, segment_text
 
 __all__ = [
@@ -22,6 +23,7 @@ __all__ = [
     "Disturbance",
     "Noise",
     "Scenario",
+    "describe_plant",
     "describe_scenario",
     "disturbance_values",
     "noise_samples",
@@ -109,6 +111,10 @@ class Scenario:
         m/s and rad/s.
     metrics_window : tuple of 2 float or None
         [t0, t1] in s for the metrics; ``None``: the last 5 s (or the whole run if shorter).
+    plant : PlantSpec or None
+        The plant it flies (:mod:`vdva_design.scenarios.plant`); ``None``: the CONFIG's
+        ``[plant]`` table when run from a CONFIG, else the ideal plant (Eq. 3 with the
+        design's parameters).
     """
 
     name: str
@@ -123,6 +129,7 @@ class Scenario:
     initial_pose: tuple[float, ...] | None = None
     initial_rates: tuple[float, ...] = (0.0,) * 6
     metrics_window: tuple[float, float] | None = None
+    plant: PlantSpec | None = None
 
     def reference(self, axis: str) -> AxisReference:
         """The :class:`AxisReference` of ``axis`` (held at 0 when not given)."""
@@ -206,6 +213,28 @@ def noise_samples(scenario: Scenario, count: int) -> np.ndarray:
 
 # --------------------------------------------------------------------------- description
 
+def describe_plant(plant: PlantSpec) -> str:
+    """One line naming ``plant``'s model and every field that differs from the default.
+
+    Examples
+    --------
+    >>> describe_plant(PlantSpec("rigid-body", mass_error=0.1, delay_samples=2))
+    'rigid-body (mass_error = 0.1, delay_samples = 2)'
+    >>> describe_plant(PlantSpec())
+    'ideal'
+    """
+    default = PlantSpec(plant.model)
+    diff = [f"{f.name} = {_plain(getattr(plant, f.name))}" for f in fields(PlantSpec)
+            if f.name != "model" and getattr(plant, f.name) != getattr(default, f.name)]
+    return plant.model + (f" ({', '.join(diff)})" if diff else "")
+
+
+def _plain(value) -> str:
+    if isinstance(value, tuple):
+        return "[" + ", ".join(f"{v:g}" for v in value) + "]"
+    return f"{value:g}" if isinstance(value, float) else str(value)
+
+
 def describe_scenario(scenario: Scenario) -> str:
     """A Markdown table of every field of ``scenario``, for reports.
 
@@ -243,6 +272,8 @@ def describe_scenario(scenario: Scenario) -> str:
                  else ", ".join(f"{v:g}" for v in x0[:6])))
     t0, t1 = scenario.window()
     rows.append(("metrics window", f"[{t0:g}, {t1:g}] s"))
+    if scenario.plant is not None:      # absent: the ideal plant (the committed reports)
+        rows.append(("plant", describe_plant(scenario.plant)))
     lines = [f"| {scenario.name} | {scenario.description} |", "| --- | --- |"]
     lines += [f"| {k} | {v} |" for k, v in rows]
     return "\n".join(lines)

@@ -12,6 +12,10 @@ while the plant is integrated by the RK4 sub-steps and disturbances of sampled m
 (:func:`vdva_design.sim.loop_functions.plant_period_function`). The two modes differ only in who
 evaluates the controller step: CasADi (``"sampled"``) or the compiled C (``"c"``).
 
+With another plant (:mod:`vdva_design.sim.plant_functions`) the plant period is
+:func:`vdva_design.sim.plant_functions.plant_period_function`, and the measurement is
+``measure(x) + (bias + noise)`` through the same delay buffer as sampled mode.
+
 The C outputs the wrench, its state and the status word; the recorded v, θ*, φ* and
 attitude references are the discrete controller's
 (:attr:`vdva_design.model.discrete_controller.DiscreteController.signals`) at the same inputs.
@@ -36,10 +40,18 @@ from vdva_design.codegen.ctypes_step import STRICT_CFLAGS, CompiledStep, compile
 from vdva_design.codegen.generate import generate
 from vdva_design.design import ConfigError, Design
 from vdva_design.model.discrete_controller import discrete_controller
+from vdva_design.scenarios.plant import PlantSpec
 from vdva_design.scenarios.scenario import Scenario
 from vdva_design.sim.closed_loop import LoopRun
 from vdva_design.sim.compiler import cache_dir, find_compiler
 from vdva_design.sim.loop_functions import AUX_NAMES, exogenous_function, plant_period_function
+from vdva_design.sim.plant_functions import (
+    LoopPlant,
+    is_plain_ideal,
+    loop_plant,
+    states_ok,
+)
+from vdva_design.sim.plant_functions import plant_period_function as loop_plant_period
 
 __all__ = ["CFLAGS", "CLoop", "c_loop", "compiled_step"]
 
@@ -109,11 +121,17 @@ class CLoop:
     backend: str = "c"
     note: str = ""
     nxi: int = field(default=0)
+    plant_model: LoopPlant | None = None
+
+    @property
+    def _sizes(self) -> tuple[int, int]:
+        lp = self.plant_model
+        return (12, 0) if lp is None else (lp.nx, lp.n_buffer)
 
     @property
     def nx(self) -> int:
-        """Number of states (plant 12 + controller)."""
-        return 12 + self.nxi
+        """Number of states (plant, delay buffer, controller)."""
+        return sum(self._sizes) + self.nxi
 
     def run(self, x0, t, noise=None) -> LoopRun:
         """One controller period per entry of ``t`` (s) from ``x0``; see ``ClosedLoop.run``."""
@@ -122,10 +140,15 @@ class CLoop:
         x = np.empty((m + 1, self.nx))
         x[0] = x0
         out, status, aux = np.empty((m, 4)), np.empty(m), np.empty((m, len(AUX_NAMES)))
-        if not (np.all(np.isfinite(x0)) and max(abs(x0[3]), abs(x0[4])) < _HALF_PI):
+        lp = self.plant_model
+        if not states_ok(lp, x0)[0]:
             return LoopRun(x[:0], out[:0], aux[:0], status[:0], stop=0,
                            bad_state=np.asarray(x0, dtype=float))
+        npl, nb = self._sizes
+        nc = npl + nb
         exo, plant, sig = (_Buffered(f) for f in (self.exogenous, self.plant, self.signals))
+        mfun = None if lp is None else _Buffered(lp.measure)
+        offset = np.zeros(12) if lp is None else lp.bias
         r, d = exo.res
         sig.args[3][:] = self.parameters
         meas = sig.args[0]
@@ -133,19 +156,37 @@ class CLoop:
         for k in range(m):
             exo.args[0][0] = t[k]
             exo()
-            meas[:] = x[k, :12]
-            if noise is not None:
-                meas[:6] += noise[k]
-            out[k], x[k + 1, 12:], status[k], _ = self.step(meas, r, x[k, 12:])
+            if mfun is None:
+                meas[:] = x[k, :12]
+                if noise is not None:
+                    meas[:6] += noise[k]
+            else:       # as plant_step_function: measure(x) + (bias + noise), then the delay
+                mfun.args[0][:] = x[k, :npl]
+                mfun()
+                off = offset.copy()
+                if noise is not None:
+                    off[:6] += noise[k]
+                fresh = mfun.res[0] + off
+                if nb:
+                    meas[:] = x[k, nc - 12:nc]
+                    x[k + 1, npl + 12:nc] = x[k, npl:nc - 12]
+                    x[k + 1, npl:npl + 12] = fresh
+                else:
+                    meas[:] = fresh
+            out[k], x[k + 1, nc:], status[k], _ = self.step(meas, r, x[k, nc:])
             # the signals the C does not output: the discrete controller's at the same inputs
-            sig.args[1][:], sig.args[2][:] = r, x[k, 12:]
+            sig.args[1][:], sig.args[2][:] = r, x[k, nc:]
             sig()
             aux[k] = np.concatenate([r, d, *sig.res[3:]])
-            plant.args[0][:], plant.args[1][0], plant.args[2][:] = x[k, :12], t[k], out[k]
+            plant.args[0][:], plant.args[1][0], plant.args[2][:] = x[k, :npl], t[k], out[k]
             plant()
-            x[k + 1, :12] = plant.res[0]
+            x[k + 1, :npl] = plant.res[0]
             new = x[k + 1]
-            if not (np.isfinite(new).all() and abs(new[3]) < _HALF_PI and abs(new[4]) < _HALF_PI):
+            if lp is None:
+                ok = np.isfinite(new).all() and abs(new[3]) < _HALF_PI and abs(new[4]) < _HALF_PI
+            else:
+                ok = states_ok(lp, new)[0]
+            if not ok:
                 stop = k + 1
                 break
         if stop is not None and stop < m:
@@ -170,8 +211,10 @@ class _Buffered:
         self._trigger()
 
 
-def c_loop(design: Design, scenario: Scenario) -> CLoop:
+def c_loop(design: Design, scenario: Scenario, plant: PlantSpec | None = None) -> CLoop:
     """The closed loop of ``design`` on ``scenario`` with the compiled generated C step.
+
+    ``plant``: the plant flown (None or the plain ideal one: Eq. 3, as sampled mode).
 
     Raises
     ------
@@ -181,7 +224,10 @@ def c_loop(design: Design, scenario: Scenario) -> CLoop:
     step, hit = compiled_step(design)
     ctrl = discrete_controller(design)
     period = 1.0 / design.controller.rate
-    return CLoop(step=step, plant=plant_period_function(design, scenario),
+    lp = None if is_plain_ideal(plant) else loop_plant(design, plant)
+    period_fn = (plant_period_function(design, scenario) if lp is None
+                 else loop_plant_period(design, scenario, lp))
+    return CLoop(step=step, plant=period_fn, plant_model=lp,
                  exogenous=exogenous_function(scenario), signals=ctrl.signals,
                  parameters=ctrl.parameters, period=period, library=step.library,
                  cache_hit=hit, nxi=ctrl.initial_state.size)

@@ -34,7 +34,6 @@ Examples
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -42,9 +41,18 @@ import casadi as ca
 import numpy as np
 
 from vdva_design.design import Design
+from vdva_design.scenarios.plant import PlantSpec
 from vdva_design.scenarios.scenario import Scenario
 from vdva_design.sim.compiler import c_source, compile_cached, find_compiler, load_driver
 from vdva_design.sim.loop_functions import AUX_NAMES, _period, step_function
+from vdva_design.sim.plant_functions import (
+    LoopPlant,
+    is_plain_ideal,
+    loop_plant,
+    plant_step_function,
+    states_ok,
+    tilt_check_c,
+)
 
 __all__ = [
     "ClosedLoop",
@@ -92,6 +100,9 @@ class ClosedLoop:
         True when the library was reused from the cache, not compiled now.
     note : str
         Why the VM is used, when it is.
+    plant : LoopPlant or None
+        The plant of the loop (:mod:`vdva_design.sim.plant_functions`); None: the paper's
+        (Eq. 3, no delay, no bias), state = 12 plant then controller.
     """
 
     step: ca.Function
@@ -102,12 +113,13 @@ class ClosedLoop:
     library: Path | None = None
     cache_hit: bool = False
     note: str = ""
+    plant: LoopPlant | None = None
     _run_c: object = field(default=None, repr=False)
     _vm: dict = field(default_factory=dict, repr=False)
 
     @property
     def nx(self) -> int:
-        """Number of states (plant 12 + controller)."""
+        """Number of states (plant, delay buffer, controller)."""
         return self.step.size1_in(0)
 
     def run(self, x0, t, noise=None) -> LoopRun:
@@ -136,7 +148,7 @@ class ClosedLoop:
         status = np.empty(m)
         if noise is not None:
             noise = np.ascontiguousarray(noise, dtype=float)
-        if not (np.all(np.isfinite(x0)) and max(abs(x0[3]), abs(x0[4])) < math.pi / 2):
+        if not states_ok(self.plant, x0)[0]:
             return LoopRun(x[:0], out[:0], aux[:0], status[:0], stop=0,
                            bad_state=np.asarray(x0, dtype=float))
         if self.backend == "c":
@@ -162,8 +174,7 @@ class ClosedLoop:
             aux[k:k + size] = np.asarray(a).T
             status[k:k + size] = np.asarray(s).ravel()
             block = x[k + 1:k + size + 1]
-            bad = ~(np.isfinite(block).all(axis=1) & (np.abs(block[:, 3]) < math.pi / 2)
-                    & (np.abs(block[:, 4]) < math.pi / 2))
+            bad = ~states_ok(self.plant, block)
             if bad.any():
                 return k + 1 + int(np.argmax(bad))
             k += size
@@ -175,7 +186,7 @@ _MEMO_SIZE = 32
 
 
 def closed_loop(design: Design, scenario: Scenario, mode: str = "continuous", *,
-                backend: str = "auto") -> ClosedLoop:
+                backend: str = "auto", plant: PlantSpec | None = None) -> ClosedLoop:
     """Build (or fetch) the closed loop of ``design`` on ``scenario``.
 
     Parameters
@@ -186,21 +197,27 @@ def closed_loop(design: Design, scenario: Scenario, mode: str = "continuous", *,
     backend : {"auto", "c", "vm"}
         ``"auto"``: compiled C when a compiler is found (``$CC``, ``cc``, ``gcc``,
         ``clang``), else the VM; ``"c"`` fails without a compiler.
+    plant : PlantSpec, optional
+        The plant flown (:mod:`vdva_design.scenarios.plant`); None or the plain ideal one:
+        the paper's loop of :func:`~vdva_design.sim.loop_functions.step_function`.
 
     Returns
     -------
     ClosedLoop
-        Memoised in the process by the design, scenario, mode and backend; the
+        Memoised in the process by the design, scenario, mode, backend and plant; the
         compiled library is cached on disk by the hash of its C text.
     """
     if backend not in ("auto", "c", "vm"):
         raise ValueError(f"backend must be 'auto', 'c' or 'vm', got {backend!r}")
-    key = (repr(design), repr(scenario), mode, backend)    # frozen dataclasses: exact reprs
-    if key in _MEMO:
+    plain = is_plain_ideal(plant)
+    key = (repr(design), repr(scenario), mode, backend, None if plain else repr(plant))
+    if key in _MEMO:       # frozen dataclasses: exact reprs
         return _MEMO[key]
-    step = step_function(design, scenario, mode)
+    lp = None if plain else loop_plant(design, plant)
+    step = step_function(design, scenario, mode) if plain else plant_step_function(
+        design, scenario, mode, lp)
     period, nsub = _period(design, scenario, mode)
-    loop = ClosedLoop(step=step, period=period, substeps=nsub, mode=mode, backend="vm")
+    loop = ClosedLoop(step=step, period=period, substeps=nsub, mode=mode, backend="vm", plant=lp)
     if backend != "vm":
         compiler = find_compiler()
         if compiler is None:
@@ -209,7 +226,7 @@ def closed_loop(design: Design, scenario: Scenario, mode: str = "continuous", *,
             loop.note = "no C compiler found ($CC, cc, gcc, clang): CasADi virtual machine"
         else:
             try:
-                lib, hit = compile_cached(c_source(step), compiler)
+                lib, hit = compile_cached(c_source(step, tilt_check_c(lp)), compiler)
                 run_c = load_driver(lib)
             except (OSError, RuntimeError) as exc:   # unwritable cache, broken toolchain
                 if backend == "c":

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import casadi as ca
 
-__all__ = ["CFLAGS", "c_source", "cache_dir", "compile_cached", "find_compiler", "load_driver"]
+__all__ = ["CFLAGS", "TILT_CHECK", "c_source", "cache_dir", "compile_cached", "find_compiler", "load_driver"]
 
 def cache_dir() -> Path:
     """The per-user cache folder of compiled loops: ``${XDG_CACHE_HOME:-~/.cache}/vdva``."""
@@ -79,15 +79,23 @@ CASADI_SYMBOL_EXPORT long long vdva_run(long long n, const casadi_real* t,
     if (vdva_loop_step(arg, res, iw, w, 0)) return -(k + 1);
     for (i = 0; i < VDVA_NX; ++i)
       if (!(xn[i] - xn[i] == 0)) return k + 1;   /* NaN or Inf */
-    if (!(fabs(xn[3]) < half_pi) || !(fabs(xn[4]) < half_pi)) return k + 1;
+    if ({check}) return k + 1;
   }}
   return 0;
 }}
 """
 
 
-def c_source(step: ca.Function) -> str:
-    """The C text of ``step`` (CasADi codegen) followed by the ``vdva_run`` driver."""
+#: The driver's domain check on the new state ``xn`` of the ideal loop: |φ|, |θ| < π/2.
+TILT_CHECK = "!(fabs(xn[3]) < half_pi) || !(fabs(xn[4]) < half_pi)"
+
+
+def c_source(step: ca.Function, check: str | None = None) -> str:
+    """The C text of ``step`` (CasADi codegen) followed by the ``vdva_run`` driver.
+
+    ``check``: a C condition on the new state ``xn`` that stops the run (true: out of the
+    model's domain); default :data:`TILT_CHECK`.
+    """
     with tempfile.TemporaryDirectory() as tmp:
         cg = ca.CodeGenerator("vdva_loop.c", {"with_header": False, "casadi_real": "double",
                                               "casadi_int": "long long"})
@@ -97,6 +105,7 @@ def c_source(step: ca.Function) -> str:
     if "#include <math.h>" not in text:
         text = "#include <math.h>\n" + text
     return text + _DRIVER.format(nx=step.size1_in(0), na=step.size1_out(2),
+                                 check=check or TILT_CHECK,
                                  sz_arg=max(step.sz_arg(), 4), sz_res=max(step.sz_res(), 4),
                                  sz_iw=step.sz_iw(), sz_w=step.sz_w())
 

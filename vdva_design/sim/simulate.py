@@ -20,12 +20,16 @@ from pathlib import Path
 import numpy as np
 
 from vdva_design.design import AXES, ConfigError, Design
+from vdva_design.model.attitude import measurement_from_quaternion
 from vdva_design.model.discrete_controller import initial_state
 from vdva_design.scenarios.parse import validate_scenario
+from vdva_design.scenarios.plant import PlantSpec, validate_plant
 from vdva_design.scenarios.scenario import Scenario, noise_samples
 from vdva_design.sim.c_in_the_loop import c_loop
 from vdva_design.sim.closed_loop import closed_loop
 from vdva_design.sim.loop_functions import AUX_NAMES, OUTPUT_NAMES
+from vdva_design.sim.plant_functions import initial_plant_state, true_state
+from vdva_design.sim.rigid_body import STATE_NAMES
 from vdva_design.tuning.resolve import resolve_scenario
 from vdva_design.validation import validate_design
 
@@ -59,7 +63,10 @@ class SimulationResult:
     t : ndarray (n,)
         Time, s.
     state : ndarray (n, 12)
-        Plant state (x, y, z, φ, θ, ψ, ẋ, ẏ, ż, φ̇, θ̇, ψ̇): m, rad, m/s, rad/s.
+        Plant state (x, y, z, φ, θ, ψ, ẋ, ẏ, ż, φ̇, θ̇, ψ̇): m, rad, m/s, rad/s, in the
+        controller's convention, of the *true* state (without the measurement's bias,
+        noise and delay). For the rigid-body plant: the ZYX angles of the world-to-body
+        rotation and the Euler rates (:mod:`vdva_design.model.attitude`).
     controller_state : ndarray (n, n_ξ)
         Absorber states (η_k, η̇_k in :data:`~vdva_design.design.AXES` order), then the
         command filter (φ_c, φ̇_c, θ_c, θ̇_c) when used.
@@ -90,6 +97,12 @@ class SimulationResult:
     cache_hit : bool
         The compiled loop (mode ``"c"``: the compiled generated step) was found in the cache.
     library : Path or None
+    plant : PlantSpec
+        The plant flown (:mod:`vdva_design.scenarios.plant`).
+    plant_state : ndarray (n, n_p) or None
+        The plant's own state: for ``"rigid-body"`` the 17 entries of
+        :data:`~vdva_design.sim.rigid_body.STATE_NAMES` (m, m/s, quaternion, rad/s, rotor
+        speeds rad/s); for ``"ideal"`` the same 12 entries as ``state``.
     """
 
     t: np.ndarray
@@ -109,6 +122,8 @@ class SimulationResult:
     backend: str = "c"
     cache_hit: bool = False
     library: Path | None = None
+    plant: PlantSpec = PlantSpec()
+    plant_state: np.ndarray | None = None
 
     @property
     def pose(self) -> np.ndarray:
@@ -174,7 +189,7 @@ def scenario_design(scenario: Scenario, design: Design | None = None) -> Design:
 
 
 def simulate(design: Design, scenario: Scenario, mode: str = "continuous", *,
-             backend: str = "auto") -> SimulationResult:
+             backend: str = "auto", plant: PlantSpec | None = None) -> SimulationResult:
     """Simulate the nonlinear closed loop of ``design`` on ``scenario``.
 
     Parameters
@@ -194,6 +209,12 @@ def simulate(design: Design, scenario: Scenario, mode: str = "continuous", *,
     backend : {"auto", "c", "vm"}
         How the CasADi loop runs, see :func:`vdva_design.sim.closed_loop.closed_loop`
         (not used by mode ``"c"``).
+    plant : PlantSpec, optional
+        The plant flown; default ``scenario.plant``, else the ideal plant (Eq. 3 with the
+        design's parameters: the paper's loop, unchanged). ``"rigid-body"``: the 6-DoF
+        plant of :mod:`vdva_design.sim.plant_functions`, every mode. A measurement delay
+        (``delay_samples`` > 0) counts controller periods and exists only in modes
+        ``"sampled"`` and ``"c"``.
 
     Returns
     -------
@@ -204,8 +225,9 @@ def simulate(design: Design, scenario: Scenario, mode: str = "continuous", *,
     Raises
     ------
     ConfigError
-        Invalid scenario, a grid period longer than the scenario, or mode ``"c"``
-        without a C compiler (field ``mode``).
+        Invalid scenario or plant, a grid period longer than the scenario, mode ``"c"``
+        without a C compiler (field ``mode``), or a measurement delay in continuous
+        mode (field ``plant.delay_samples``).
     SimulationError
         A state became non-finite or |φ| or |θ| reached π/2; carries the time and
         the trajectory so far.
@@ -213,11 +235,19 @@ def simulate(design: Design, scenario: Scenario, mode: str = "continuous", *,
     if mode not in SIMULATION_MODES:
         raise ConfigError("mode", f"must be 'continuous', 'sampled' or 'c', got {mode!r}")
     validate_scenario(scenario, "scenario")
+    spec = plant if plant is not None else (scenario.plant or PlantSpec())
+    if not isinstance(spec, PlantSpec):
+        raise ConfigError("plant", f"must be a PlantSpec, got {spec!r}")
+    validate_plant(spec, "plant")
+    if mode == "continuous" and spec.delay_samples:
+        raise ConfigError("plant.delay_samples", "a measurement delay counts controller periods; "
+                          "continuous mode has none (use mode sampled or c)")
     if not scenario.absorbers:
         design = design.without_absorbers()
     validate_design(design)
-    loop = c_loop(design, scenario) if mode == "c" else closed_loop(design, scenario, mode,
-                                                                     backend=backend)
+    loop = c_loop(design, scenario, spec) if mode == "c" else closed_loop(
+        design, scenario, mode, backend=backend, plant=spec)
+    lp = loop.plant_model if mode == "c" else loop.plant
     period = loop.period
     if period > scenario.duration:
         field_name = "scenario.step" if mode == "continuous" else "controller.rate"
@@ -226,13 +256,16 @@ def simulate(design: Design, scenario: Scenario, mode: str = "continuous", *,
     n = round(scenario.duration / period)
     t = np.arange(n + 1) * period
     noise = noise_samples(scenario, n + 1).T if scenario.noise is not None else None
-    xi0 = np.zeros(loop.nx - 12) if mode == "continuous" else initial_state(design)
-    x0 = np.concatenate([scenario.initial_state(), xi0])
+    x0p = scenario.initial_state() if lp is None else initial_plant_state(lp, scenario.initial_state())
+    xi0 = np.zeros(loop.nx - x0p.size) if mode == "continuous" else initial_state(design)
+    x0 = np.concatenate([x0p, xi0])
     run = loop.run(x0, t, noise)
     m = run.x.shape[0]
     aux = run.aux
+    npl = 12 if lp is None else lp.nx
+    state = run.x[:, :12] if lp is None else true_state(lp, run.x)
     result = SimulationResult(
-        t=t[:m], state=run.x[:, :12], controller_state=run.x[:, 12:], inputs=run.out,
+        t=t[:m], state=state, controller_state=run.x[:, x0p.size:], inputs=run.out,
         reference=aux[:, :12],
         pose_ref=aux[:, _POSE_REF],
         attitude_star=aux[:, _AUX["theta_star"]:_AUX["phi_star"] + 1],
@@ -240,17 +273,21 @@ def simulate(design: Design, scenario: Scenario, mode: str = "continuous", *,
         disturbance=aux[:, _AUX["f_x"]:_AUX["tau_psi_d"] + 1],
         noise=np.zeros((m, 6)) if noise is None else noise[:m],
         status=run.status.astype(np.int64), design=design, scenario=scenario, mode=mode,
-        backend=loop.backend, cache_hit=loop.cache_hit, library=loop.library)
+        backend=loop.backend, cache_hit=loop.cache_hit, library=loop.library, plant=spec,
+        plant_state=run.x[:, :npl])
     if run.stop is not None:
         raise SimulationError(float(t[run.stop]) if run.stop < t.size else float(n * period),
-                              _reason(run.bad_state), result)
+                              _reason(run.bad_state, npl), result)
     return result
 
 
-def _reason(x: np.ndarray) -> str:
+def _reason(x: np.ndarray, npl: int = 12) -> str:
+    if npl == 17 and np.all(np.isfinite(x)):      # the rigid body: the controller's angles
+        angles = measurement_from_quaternion(x[6:10], x[10:13])
+        x = np.array([0.0, 0.0, 0.0, *angles[:3]])
     if not np.all(np.isfinite(x)):
-        names = [*AXES, *(f"d{a}" for a in AXES)]
-        bad = [names[k] if k < 12 else f"controller[{k - 12}]"
+        names = ([*AXES, *(f"d{a}" for a in AXES)] if npl == 12 else list(STATE_NAMES))
+        bad = [names[k] if k < npl else f"controller[{k - npl}]"
                for k in np.flatnonzero(~np.isfinite(x))]
         return f"non-finite state ({', '.join(bad[:4])})"
     phi, theta = x[3], x[4]
