@@ -57,9 +57,9 @@ import numpy as np
 
 from vdva_design.design import Design
 from vdva_design.model.attitude import measurement_expressions
+from vdva_design.model.discrete_controller import discrete_controller
 from vdva_design.model.rotors import rotor_forces
 from vdva_design.scenarios.plant import PlantSpec
-from vdva_design.model.discrete_controller import discrete_controller
 from vdva_design.scenarios.scenario import Scenario
 from vdva_design.sim.loop_functions import (
     MODES,

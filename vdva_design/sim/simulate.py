@@ -50,6 +50,9 @@ SIMULATION_MODES = ("continuous", "sampled", "c")
 TRAJECTORY_COLUMNS = ("t", *AXES, *(f"{a}_ref" for a in AXES), *OUTPUT_NAMES,
                       "phi_star", "theta_star")
 
+#: The default plant of a result.
+_IDEAL = PlantSpec()
+
 _AUX = {name: k for k, name in enumerate(AUX_NAMES)}
 _POSE_REF = [_AUX[f"{a}_ref"] for a in AXES]
 
@@ -122,7 +125,7 @@ class SimulationResult:
     backend: str = "c"
     cache_hit: bool = False
     library: Path | None = None
-    plant: PlantSpec = PlantSpec()
+    plant: PlantSpec = _IDEAL
     plant_state: np.ndarray | None = None
 
     @property
