@@ -15,6 +15,7 @@ written) or the trajectory diverged (what was computed is still written,
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import click
@@ -26,6 +27,7 @@ from vdva_design.design import ConfigError
 from vdva_design.fileio import atomic_dir
 from vdva_design.pipeline.scenario_run import run_scenario, write_run
 from vdva_design.scenarios.parse import get_scenario, list_scenarios
+from vdva_design.scenarios.plant import PLANT_MODELS, PlantSpec
 from vdva_design.sim.plots import save_figures
 from vdva_design.tuning.resolve import resolve_scenario
 
@@ -52,6 +54,12 @@ def _list(raw) -> None:
                    "controller step at its rate with zero-order hold; c: the generated C "
                    "step (compiled, loaded) in the loop, same plant and disturbances as "
                    "sampled.")
+@click.option("--plant", "plant_model", type=click.Choice(PLANT_MODELS), default=None,
+              help="The plant flown, overriding the model of the scenario's plant table "
+                   "(and CONFIG's [plant]): ideal = Eq. 3 with the design's parameters (the "
+                   "paper's runs; the default); rigid-body = the 6-DoF rigid body, rotors "
+                   "through Eq. 1 with thrust k_f ω², motor lag and speed limits, the "
+                   "measurement derived from the true attitude.")
 @click.option("--out", "-o", type=click.Path(file_okay=False), default=None,
               help="Output folder [default: vdva-out/simulate/NAME-MODE].")
 @click.option("--duration", type=float, default=None, help="Override the duration, s.")
@@ -63,14 +71,18 @@ def _list(raw) -> None:
               show_default=True, help="Compiled C (cached) or CasADi's virtual machine.")
 @click.option("--list", "list_only", is_flag=True, help="List the scenarios and exit.")
 @fail_on_config_error
-def command(config, scenario_name, mode, out, duration, step, baseline, plots, backend,
-            list_only):
+def command(config, scenario_name, mode, plant_model, out, duration, step, baseline, plots,
+            backend, list_only):
     """Simulate the nonlinear closed loop (Eq. 3 + Eqs. 13–16) on a scenario.
 
     Writes trajectory.csv, metrics.json (errors, amplitudes at the disturbance
     frequencies, attenuation in dB against the absorbers-off run, peak inputs,
     tilt; schema in vdva_design.pipeline.scenario_run, the same as vdva build writes)
     and PNG figures after the paper's Figs. 3–19 into --out.
+
+    The plant is the scenario's plant table, else CONFIG's [plant] table, else
+    ideal (Eq. 3 with the design's parameters); --plant overrides its model.
+    metrics.json names the plant ("plant").
 
     Without CONFIG a scenario runs on the design it names (scenario 2: the
     paper-2 design, absorbers at its disturbance frequencies); with CONFIG, on
@@ -88,6 +100,8 @@ def command(config, scenario_name, mode, out, duration, step, baseline, plots, b
         if value is not None and not (np.isfinite(value) and value > 0):
             raise ConfigError(name, f"must be a finite number > 0, got {value:g}")
     scenario = get_scenario(scenario_name, raw, duration=duration, step=step)
+    if plant_model is not None:
+        scenario = replace(scenario, plant=replace(scenario.plant or PlantSpec(), model=plant_model))
     sresolved = resolve_scenario(scenario, resolved)
     design = sresolved.design
     if config is not None and scenario.design not in (None, design.name):
@@ -113,7 +127,8 @@ def command(config, scenario_name, mode, out, duration, step, baseline, plots, b
         click.echo(f"error: {outcome.error}", err=True)
         click.echo(f"partial results written to {out}", err=True)
         raise SystemExit(1)
-    click.echo(f"{scenario.name} ({mode}, {result.backend}): wrote {out} "
+    plant_note = "" if result.plant.model == "ideal" else f", plant {result.plant.model}"
+    click.echo(f"{scenario.name} ({mode}, {result.backend}{plant_note}): wrote {out} "
                f"(design fingerprint {sresolved.fingerprint})")
     if outcome.baseline_error is not None:
         click.echo(f"note: the absorbers-off baseline diverged ({outcome.baseline_error}); "

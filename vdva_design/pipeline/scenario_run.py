@@ -43,6 +43,11 @@ baseline was run.
                                        (then no attenuation is given)
 ``controller_status``                  the status bits the controller raised at any step,
                                        decoded (``[]`` in continuous mode)
+``plant``                              the plant flown (:mod:`vdva_design.scenarios.plant`):
+                                       ``model`` (``"ideal"`` or ``"rigid-body"``) and every
+                                       :class:`~vdva_design.scenarios.plant.PlantSpec` field
+                                       in its units (``motor_time_constant`` null: the
+                                       vehicle's; ``rotor_speed_max`` null: no own limit)
 ``run.design``                         name of the design simulated
 ``run.backend``                        ``"c"`` (compiled) or ``"vm"`` (CasADi's VM)
 ``run.duration_s``, ``run.step_s``     scenario duration and integration step, s
@@ -66,7 +71,8 @@ inputs on one machine write the same bytes.
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field, replace
+import math
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 
 import numpy as np
@@ -75,13 +81,14 @@ from vdva_design.analysis.checks import check_design
 from vdva_design.design import Design
 from vdva_design.model.discrete_controller import STATUS_BITS
 from vdva_design.report.design_files import design_summary
+from vdva_design.scenarios.plant import PlantSpec
 from vdva_design.scenarios.scenario import Scenario
 from vdva_design.sim.metrics import Metrics, compute_metrics
 from vdva_design.sim.simulate import SimulationError, SimulationResult, simulate
 from vdva_design.tuning.resolve import ResolvedDesign
 
-__all__ = ["ScenarioOutcome", "decode_status", "metrics_json", "needs_baseline", "run_scenario",
-           "write_run"]
+__all__ = ["ScenarioOutcome", "decode_status", "metrics_json", "needs_baseline", "plant_json",
+           "run_scenario", "write_run"]
 
 
 @dataclass
@@ -210,6 +217,26 @@ def run_scenario(resolved: ResolvedDesign, scenario: Scenario, mode: str = "cont
     return outcome
 
 
+def plant_json(plant: PlantSpec) -> dict:
+    """The ``plant`` entry of ``metrics.json``: every field, tuples as lists, ``inf`` as null.
+
+    Examples
+    --------
+    >>> p = plant_json(PlantSpec())
+    >>> p["model"], p["delay_samples"], p["rotor_speed_max"], p["bias"][:2]
+    ('ideal', 0, None, [0.0, 0.0])
+    """
+    out = {}
+    for f in fields(PlantSpec):
+        value = getattr(plant, f.name)
+        if isinstance(value, tuple):
+            value = [float(v) for v in value]
+        elif isinstance(value, float) and math.isinf(value):
+            value = None
+        out[f.name] = value
+    return out
+
+
 def metrics_json(outcome: ScenarioOutcome) -> dict:
     """The ``metrics.json`` object of ``outcome`` (schema in the module notes)."""
     result, scenario, error = outcome.result, outcome.scenario, outcome.error
@@ -222,6 +249,7 @@ def metrics_json(outcome: ScenarioOutcome) -> dict:
     data.update({
         "baseline_error": None if outcome.baseline_error is None else str(outcome.baseline_error),
         "controller_status": list(outcome.controller_status),
+        "plant": plant_json(result.plant),
         "run": {"design": result.design.name, "backend": result.backend,
                 "duration_s": scenario.duration, "step_s": scenario.step,
                 "samples": int(result.t.size)},
