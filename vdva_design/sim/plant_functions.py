@@ -40,7 +40,7 @@ Examples
 >>> p.nx, p.delay, p.n_buffer
 (17, 0, 0)
 >>> x0 = initial_plant_state(p, [0.0, 0.0, 1.0, 0.0, 0.0, 0.3] + [0.0] * 6)
->>> [round(float(v), 12) for v in p.measure(x0).full().ravel()[:6]]
+>>> [round(float(v), 12) + 0.0 for v in p.measure(x0).full().ravel()[:6]]
 [0.0, 0.0, 1.0, 0.0, 0.0, 0.3]
 >>> float(abs(p.dynamics(x0, [0.98 * 9.81, 0, 0, 0], [0.0] * 6)).full().max()) < 1e-12
 True
