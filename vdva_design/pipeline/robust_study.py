@@ -1,0 +1,352 @@
+"""Running a Monte Carlo study: one run per index, in a loop, a process pool or a Dask cluster.
+
+Run k (:func:`run_one`) draws its parameters (:func:`vdva_design.pipeline.robust_spec.sample_run`),
+builds its scenario (disturbance Ω and A scaled by the drawn relative errors, with
+:func:`dataclasses.replace`) and its :class:`~vdva_design.scenarios.plant.PlantSpec`, flies the
+design through :func:`vdva_design.sim.simulate.simulate` and reduces the trajectory to
+per-axis numbers (:class:`AxisRun`). It depends on (context, k) only, so a study gives the
+same records, bit for bit, in a loop, a pool of processes or threads, or a Dask cluster, in
+any batching and order.
+
+Per run and axis
+----------------
+bounded
+    The run reached the end (no :class:`~vdva_design.sim.simulate.SimulationError`: the state
+    stayed finite and |φ|, |θ| < π/2) and max |e| over the whole run is at most
+    ``bound_position`` (x, y, z, m) or ``bound_angle`` (φ, θ, ψ, rad). A diverged run is
+    unbounded on every axis.
+rms
+    RMS of e over the scenario's metrics window (:func:`vdva_design.sim.metrics.compute_metrics`).
+attenuation_db
+    At each of the axis's disturbance frequencies — the run's *true* Ω (1 + ε), where the
+    error has its energy, the absorber staying tuned to the nominal Ω — 20·log10(baseline
+    amplitude / amplitude of e), the smallest over the axis's frequencies (as
+    ``metrics.json``). The amplitude is the joint harmonic fit of
+    :func:`~vdva_design.sim.metrics.harmonic_amplitudes`. The baseline is:
+
+    ``"linear"`` (default, free)
+        |Σ A_d e^{jφ_d}| · |E/F(jΩ)| of the design's absorbers-off axis loop
+        (:func:`vdva_design.analysis.linear_loop.axis_transfer`), driven by the run's own
+        disturbances. No second simulation. On the paper's nominal runs it equals the
+        simulated baseline within 0.1 dB on z, φ, θ, ψ; on x and y the nonlinear
+        absorbers-off run is ≈ 3 dB worse than the decoupled linear loop (attitude
+        coupling), so there the linear figure is conservative.
+    ``"simulated"``
+        The same run (plant, disturbances) with every absorber removed, as
+        :func:`vdva_design.pipeline.scenario_run.run_scenario` does: exact, twice the cost.
+
+Execution
+---------
+``executor="serial"`` is an in-process loop; ``"processes"`` a
+:class:`~concurrent.futures.ProcessPoolExecutor` (``forkserver`` context: a worker
+imports vdva once and keeps its compiled loops); ``"threads"`` a thread pool (the
+compiled loop runs in C through ctypes, which releases the GIL); ``scheduler`` a Dask
+distributed :class:`~distributed.Client`, an address, or ``"local:N"`` (a
+:class:`~distributed.LocalCluster` of N one-thread worker processes started here).
+Indices are sent in contiguous chunks. Every worker keeps the loops it built
+(:func:`vdva_design.sim.closed_loop.closed_loop` memoises them; the compiled C is cached
+on disk by content hash, :func:`vdva_design.sim.compiler.cache_dir`), so runs that fly
+the same loop compile it once per machine and load it once per worker.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import inspect
+import math
+import multiprocessing
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from vdva_design.analysis.linear_loop import axis_transfer
+from vdva_design.design import AXES, POSITION_AXES, ConfigError, Design
+from vdva_design.pipeline.robust_spec import RobustSpec, sample_run
+from vdva_design.scenarios.plant import PlantSpec, validate_plant
+from vdva_design.scenarios.scenario import Scenario
+from vdva_design.sim.metrics import compute_metrics
+from vdva_design.sim.simulate import SimulationError, simulate
+
+__all__ = ["EXECUTORS", "PLANT_AWARE", "AxisRun", "RunRecord", "StudyContext", "make_context",
+           "run_chunk", "run_indices", "run_one"]
+
+#: Local executors of :func:`run_indices`.
+EXECUTORS = ("auto", "serial", "threads", "processes")
+
+#: Whether :func:`~vdva_design.sim.simulate.simulate` takes a ``plant`` (the rigid-body plant).
+PLANT_AWARE = "plant" in inspect.signature(simulate).parameters
+
+_PLANT_FIELDS = ("mass_error", "arm_length_error", "motor_time_constant", "delay_samples")
+
+
+@dataclass(frozen=True)
+class StudyContext:
+    """Everything a run needs besides its index (picklable, sent once to each worker).
+
+    Attributes
+    ----------
+    design : Design
+    scenario : Scenario
+        The nominal scenario (duration applied).
+    plant : PlantSpec
+        The nominal plant (model from the spec).
+    spec : RobustSpec
+    backend : str
+        Passed to :func:`~vdva_design.sim.simulate.simulate`.
+    frequencies : tuple of float
+        Distinct nominal disturbance frequencies, ascending, rad/s.
+    baseline_tf : dict
+        Axis → (numerator, denominator) coefficients of E/F of the absorbers-off loop.
+    """
+
+    design: Design
+    scenario: Scenario
+    plant: PlantSpec
+    spec: RobustSpec
+    backend: str
+    frequencies: tuple[float, ...]
+    baseline_tf: dict
+
+
+@dataclass(frozen=True)
+class AxisRun:
+    """One axis of one run (see the module notes); values in m or rad, dB; None if undefined."""
+
+    bounded: bool
+    peak: float | None
+    rms: float | None
+    attenuation_db: float | None
+
+
+@dataclass(frozen=True)
+class RunRecord:
+    """One run: its index, drawn parameters, why it stopped (or None) and its axes."""
+
+    index: int
+    parameters: dict
+    error: str | None
+    time_s: float | None
+    baseline_error: str | None
+    axes: dict[str, AxisRun]
+
+    @property
+    def bounded(self) -> bool:
+        """Bounded on every axis."""
+        return all(a.bounded for a in self.axes.values())
+
+
+def make_context(design: Design, scenario: Scenario, plant: PlantSpec, spec: RobustSpec, *,
+                 backend: str = "auto") -> StudyContext:
+    """The :class:`StudyContext` of a study; checks the simulator can fly the plant.
+
+    Raises
+    ------
+    ConfigError
+        A plant other than the default ideal one (or a drawn plant parameter) when the
+        simulator has no ``plant`` argument yet.
+    """
+    plant_drawn = any(n in spec.distributions for n in (*_PLANT_FIELDS, "inertia_error"))
+    if not PLANT_AWARE and (plant != PlantSpec() or plant_drawn):
+        raise ConfigError("robust.plant", "this simulator flies only the ideal plant with the "
+                          "design's parameters (no plant argument): draw only "
+                          "disturbance_omega_error and disturbance_amplitude_error")
+    freqs = tuple(sorted({float(d.omega) for d in scenario.disturbances}))
+    off = design.without_absorbers()
+    tfs = {}
+    for a in AXES:
+        tf = axis_transfer(off, a)
+        tfs[a] = (np.asarray(tf.num[0][0], dtype=float), np.asarray(tf.den[0][0], dtype=float))
+    return StudyContext(design=design, scenario=scenario, plant=plant, spec=spec,
+                        backend=backend, frequencies=freqs, baseline_tf=tfs)
+
+
+def _run_inputs(ctx: StudyContext, params: dict) -> tuple[Scenario, PlantSpec]:
+    """Run's scenario and plant from its drawn parameters."""
+    dists = ctx.scenario.disturbances
+    w_err = dict(zip(ctx.frequencies, params.get("disturbance_omega_error",
+                                                 [0.0] * len(ctx.frequencies)), strict=True))
+    a_err = params.get("disturbance_amplitude_error", [0.0] * len(dists))
+    new = tuple(replace(d, omega=d.omega * (1.0 + w_err[float(d.omega)]),
+                        amplitude=d.amplitude * (1.0 + e)) for d, e in zip(dists, a_err, strict=True))
+    scenario = replace(ctx.scenario, disturbances=new)
+    changes = {k: params[k] for k in _PLANT_FIELDS if k in params}
+    if "inertia_error" in params:
+        changes["inertia_error"] = tuple(params["inertia_error"])
+    plant = validate_plant(replace(ctx.plant, **changes), "robust.plant")
+    return scenario, plant
+
+
+def _simulate(ctx: StudyContext, scenario: Scenario, plant: PlantSpec):
+    kwargs = {"plant": plant} if PLANT_AWARE else {}
+    return simulate(ctx.design, scenario, ctx.spec.mode, backend=ctx.backend, **kwargs)
+
+
+def _linear_attenuation(ctx: StudyContext, scenario: Scenario, axis: str, amplitudes: dict):
+    """Smallest 20·log10(linear absorbers-off amplitude / amplitude) at the axis's frequencies."""
+    num, den = ctx.baseline_tf[axis]
+    worst = None
+    for w in sorted({float(d.omega) for d in scenario.disturbances if d.axis == axis}):
+        force = abs(sum(d.amplitude * np.exp(1j * d.phase) for d in scenario.disturbances
+                        if d.axis == axis and float(d.omega) == w))
+        base = force * abs(np.polyval(num, 1j * w) / np.polyval(den, 1j * w))
+        amp = amplitudes.get(w, 0.0)
+        if not (amp > 0.0 and base > 0.0):
+            return None
+        att = float(20.0 * math.log10(base / amp))
+        worst = att if worst is None else min(worst, att)
+    return worst
+
+
+def run_one(ctx: StudyContext, k: int) -> RunRecord:
+    """Run ``k`` of the study (0 ≤ k < runs); a divergence is a record, never an exception."""
+    spec = ctx.spec
+    params = sample_run(spec, k, n_frequencies=len(ctx.frequencies),
+                        n_disturbances=len(ctx.scenario.disturbances))
+    scenario, plant = _run_inputs(ctx, params)
+    try:
+        result = _simulate(ctx, scenario, plant)
+    except SimulationError as exc:
+        down = AxisRun(bounded=False, peak=None, rms=None, attenuation_db=None)
+        return RunRecord(index=k, parameters=params, error=exc.reason, time_s=exc.time,
+                         baseline_error=None, axes=dict.fromkeys(AXES, down))
+    baseline, baseline_error = None, None
+    if spec.attenuation == "simulated" and scenario.disturbances and scenario.absorbers:
+        try:
+            baseline = _simulate(ctx, replace(scenario, absorbers=False), plant)
+        except SimulationError as exc:
+            baseline_error = exc.reason
+    metrics = compute_metrics(result, baseline=baseline)
+    axes = {}
+    for a in AXES:
+        peak = float(np.max(np.abs(result.error(a))))
+        bound = spec.bound_position if a in POSITION_AXES else spec.bound_angle
+        if spec.attenuation == "simulated":
+            att = metrics.attenuation(a) if baseline is not None else None
+            att = None if att is None or not math.isfinite(att) else float(att)
+        else:
+            att = _linear_attenuation(ctx, scenario, a, metrics.axes[a].amplitudes)
+        axes[a] = AxisRun(bounded=peak <= bound, peak=peak, rms=metrics.axes[a].rms,
+                          attenuation_db=att)
+    return RunRecord(index=k, parameters=params, error=None, time_s=None,
+                     baseline_error=baseline_error, axes=axes)
+
+
+def run_chunk(ctx: StudyContext, indices: Sequence[int]) -> list[RunRecord]:
+    """:func:`run_one` over ``indices``, in order (the unit of work sent to a worker)."""
+    return [run_one(ctx, k) for k in indices]
+
+
+def _chunks(runs: int, workers: int, chunk: int | None) -> list[range]:
+    size = chunk or max(1, min(25, math.ceil(runs / (4 * max(1, workers)))))
+    return [range(i, min(runs, i + size)) for i in range(0, runs, size)]
+
+
+def _local_cluster(n: int):
+    from distributed import LocalCluster  # optional dependency, imported when used
+
+    return LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                        dashboard_address=None)
+
+
+def _parse_local(address: str) -> int | None:
+    if not address.startswith("local:"):
+        return None
+    tail = address[len("local:"):]
+    if not tail.isdigit() or not 1 <= int(tail) <= 256:
+        raise ConfigError("--scheduler", f"'local:N' needs 1 ≤ N ≤ 256 workers, got {address!r}")
+    return int(tail)
+
+
+def _run_dask(ctx, chunks, scheduler, progress):
+    from distributed import Client, as_completed  # optional dependency
+
+    owned = []
+    if isinstance(scheduler, str):
+        n = _parse_local(scheduler)
+        if n is not None:
+            cluster = _local_cluster(n)
+            owned.append(cluster)
+            client = Client(cluster)
+        else:
+            try:
+                client = Client(scheduler, timeout=30)
+            except (OSError, TimeoutError) as exc:
+                raise ConfigError("--scheduler", f"cannot reach {scheduler!r}: {exc}") from None
+        owned.insert(0, client)
+    else:
+        client = scheduler
+    try:
+        ctx_future = client.scatter(ctx, broadcast=True)
+        futures = client.map(run_chunk, [ctx_future] * len(chunks), [list(c) for c in chunks],
+                             pure=False)
+        done = 0
+        for fut in as_completed(futures):
+            done += len(fut.result())
+            progress(done)
+        return [r for f in futures for r in f.result()]
+    finally:
+        for obj in owned:
+            obj.close()
+
+
+def run_indices(ctx: StudyContext, *, executor: str = "auto", workers: int | None = None,
+                scheduler=None, chunk: int | None = None,
+                progress: Callable[[int, int], None] | None = None) -> list[RunRecord]:
+    """Every run of ``ctx.spec``, ordered by index.
+
+    Parameters
+    ----------
+    ctx : StudyContext
+    executor : {"auto", "serial", "threads", "processes"}
+        How to run locally (``"auto"``: processes when ``workers`` > 1, else serial);
+        ignored with ``scheduler``.
+    workers : int, optional
+        Local workers (default: the CPU count).
+    scheduler : str or distributed.Client, optional
+        A Dask scheduler address, ``"local:N"``, or a client.
+    chunk : int, optional
+        Runs per task (default: about runs / (4 workers), at most 25). The records do not
+        depend on it.
+    progress : callable, optional
+        ``progress(done, total)`` after every finished task.
+
+    Returns
+    -------
+    list of RunRecord
+    """
+    if executor not in EXECUTORS:
+        raise ConfigError("--executor", f"must be one of {', '.join(EXECUTORS)}, got {executor!r}")
+    runs = ctx.spec.runs
+    workers = workers or multiprocessing.cpu_count()
+    if workers < 1:
+        raise ConfigError("--workers", f"must be ≥ 1, got {workers}")
+
+    def tick(done):
+        if progress is not None:
+            progress(done, runs)
+
+    if scheduler is not None:
+        records = _run_dask(ctx, _chunks(runs, workers, chunk), scheduler, tick)
+        return sorted(records, key=lambda r: r.index)
+    if executor == "auto":
+        executor = "processes" if workers > 1 and runs > 1 else "serial"
+    chunks = _chunks(runs, workers, chunk)
+    if executor == "serial":
+        records, done = [], 0
+        for c in chunks:
+            records += run_chunk(ctx, c)
+            done += len(c)
+            tick(done)
+        return records
+    if executor == "threads":
+        pool = cf.ThreadPoolExecutor(workers)
+    else:
+        pool = cf.ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("forkserver"))
+    with pool:
+        futures = [pool.submit(run_chunk, ctx, list(c)) for c in chunks]
+        done = 0
+        for fut in cf.as_completed(futures):
+            done += len(fut.result())
+            tick(done)
+        return [r for f in futures for r in f.result()]
