@@ -2,4 +2,5 @@
 
 from vdva_design.cli import main
 
-main()
+if __name__ == "__main__":     # not when a spawned worker (multiprocessing, Dask) re-imports it
+    main()

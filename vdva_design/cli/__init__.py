@@ -23,6 +23,7 @@ _COMMANDS = {
     "simulate": ("vdva_design.cli.simulate", "Simulate the nonlinear closed loop on a scenario."),
     "codegen": ("vdva_design.cli.codegen", "Generate the embedded C controller with CasADi."),
     "report": ("vdva_design.cli.report", "Write the Markdown stability report."),
+    "robust": ("vdva_design.cli.robust", "Monte Carlo robustness: bounded fraction, RMS, attenuation."),
     "build": ("vdva_design.cli.build", "Derive, design, codegen, simulate and report into one folder."),
 }
 

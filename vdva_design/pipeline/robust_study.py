@@ -38,8 +38,9 @@ attenuation_db
 Execution
 ---------
 ``executor="serial"`` is an in-process loop; ``"processes"`` a
-:class:`~concurrent.futures.ProcessPoolExecutor` (``forkserver`` context: a worker
-imports vdva once and keeps its compiled loops); ``"threads"`` a thread pool (the
+:class:`~concurrent.futures.ProcessPoolExecutor` (``fork`` where there is one: a
+worker starts with the parent's loaded loops, imports nothing again and does not re-run
+``__main__``; else ``spawn``); ``"threads"`` a thread pool (the
 compiled loop runs in C through ctypes, which releases the GIL); ``scheduler`` a Dask
 distributed :class:`~distributed.Client`, an address, or ``"local:N"`` (a
 :class:`~distributed.LocalCluster` of N one-thread worker processes started here).
@@ -340,13 +341,17 @@ def run_indices(ctx: StudyContext, *, executor: str = "auto", workers: int | Non
             tick(done)
         return records
     if executor == "threads":
-        pool = cf.ThreadPoolExecutor(workers)
-    else:
-        pool = cf.ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("forkserver"))
+        pool, first = cf.ThreadPoolExecutor(workers), []
+    else:   # the first chunk here: the forked workers start with its loop loaded
+        first = run_chunk(ctx, chunks[0])
+        tick(len(first))
+        chunks = chunks[1:]
+        method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
+        pool = cf.ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context(method))
     with pool:
         futures = [pool.submit(run_chunk, ctx, list(c)) for c in chunks]
-        done = 0
+        done = len(first)
         for fut in cf.as_completed(futures):
             done += len(fut.result())
             tick(done)
-        return [r for f in futures for r in f.result()]
+        return first + [r for f in futures for r in f.result()]
