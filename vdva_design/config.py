@@ -55,7 +55,7 @@ __all__ = [
 ]
 
 #: Top-level TOML tables that belong to other stages and are passed through.
-_PASS_THROUGH = ("scenarios", "build", "tuning")
+_PASS_THROUGH = ("scenarios", "build", "tuning", "robust")
 
 
 # --------------------------------------------------------------------------- TOML
