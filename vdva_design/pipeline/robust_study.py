@@ -66,7 +66,7 @@ from vdva_design.design import AXES, POSITION_AXES, ConfigError, Design
 from vdva_design.pipeline.robust_spec import RobustSpec, sample_run
 from vdva_design.scenarios.plant import PlantSpec, validate_plant
 from vdva_design.scenarios.scenario import Scenario
-from vdva_design.sim.metrics import compute_metrics
+from vdva_design.sim.metrics import compute_metrics, harmonic_amplitudes
 from vdva_design.sim.simulate import SimulationError, simulate
 
 __all__ = ["EXECUTORS", "PLANT_AWARE", "AxisRun", "RunRecord", "StudyContext", "make_context",
@@ -217,17 +217,27 @@ def run_one(ctx: StudyContext, k: int) -> RunRecord:
             baseline = _simulate(ctx, replace(scenario, absorbers=False), plant)
         except SimulationError as exc:
             baseline_error = exc.reason
-    metrics = compute_metrics(result, baseline=baseline)
+    if spec.attenuation == "simulated":
+        metrics = compute_metrics(result, baseline=baseline)
+        rms = {a: metrics.axes[a].rms for a in AXES}
+    else:   # one joint fit of the six errors (one SVD, not six): harmonic_amplitudes on (n, 6)
+        t0, t1 = scenario.window()
+        mask = result.window(t0, t1)
+        errors = np.column_stack([result.error(a)[mask] for a in AXES])
+        omegas = sorted({float(d.omega) for d in scenario.disturbances if d.omega > 0})
+        amps = harmonic_amplitudes(result.t[mask], errors, omegas).reshape(len(omegas), 6)
+        rms = {a: float(np.sqrt(np.mean(errors[:, i] ** 2))) for i, a in enumerate(AXES)}
     axes = {}
-    for a in AXES:
+    for i, a in enumerate(AXES):
         peak = float(np.max(np.abs(result.error(a))))
         bound = spec.bound_position if a in POSITION_AXES else spec.bound_angle
         if spec.attenuation == "simulated":
             att = metrics.attenuation(a) if baseline is not None else None
             att = None if att is None or not math.isfinite(att) else float(att)
         else:
-            att = _linear_attenuation(ctx, scenario, a, metrics.axes[a].amplitudes)
-        axes[a] = AxisRun(bounded=peak <= bound, peak=peak, rms=metrics.axes[a].rms,
+            att = _linear_attenuation(ctx, scenario, a,
+                                      {w: float(amps[j, i]) for j, w in enumerate(omegas)})
+        axes[a] = AxisRun(bounded=peak <= bound, peak=peak, rms=rms[a],
                           attenuation_db=att)
     return RunRecord(index=k, parameters=params, error=None, time_s=None,
                      baseline_error=baseline_error, axes=axes)
