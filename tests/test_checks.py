@@ -57,7 +57,10 @@ def test_paper_design_passes_with_warnings(paper_check):
 
 
 def test_optimal_design_passes_without_warnings(optimal_check):
-    assert optimal_check.passed and not optimal_check.warnings()
+    # the only note: the motor time constant is not stated (the paper's ideal actuators)
+    notes = optimal_check.warnings()
+    assert optimal_check.passed and len(notes) == 1, notes
+    assert notes[0].startswith("vehicle.motor_time_constant is not stated")
     assert optimal_check.separation == pytest.approx(16.0, rel=1e-3)   # min(100, 80)/5
     for axis in AXES:
         c = optimal_check.axes[axis]

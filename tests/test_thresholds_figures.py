@@ -34,7 +34,8 @@ def test_the_check_applies_the_table_it_is_given(paper_check):
     lax = replace(THRESHOLDS, phase_margin_min_deg=0.0, stability_margin_min=0.0,
                   damping_min=0.0, decay_fraction_min=0.0)
     strict = replace(THRESHOLDS, separation_min=2.0 * paper_check.separation)
-    assert check_design(PAPER, thresholds=lax).warnings() == []
+    notes = check_design(PAPER, thresholds=lax).warnings()     # τ_m not stated: one note
+    assert len(notes) == 1 and notes[0].startswith("vehicle.motor_time_constant is not stated")
     failures = check_design(PAPER, thresholds=strict).failures()
     assert paper_check.passed and len(failures) == 1 and "time-scale separation" in failures[0]
 

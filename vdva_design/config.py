@@ -258,7 +258,7 @@ def design_to_dict(design: Design) -> dict[str, Any]:
     vehicle = {
         "mass": v.mass, "inertia": list(v.inertia), "arm_length": v.arm_length, "g": v.g,
         "rotor_inertia": v.rotor_inertia, "rotor_speed": v.rotor_speed,
-        "drag_coefficient": v.drag_coefficient,
+        "drag_coefficient": v.drag_coefficient, "motor_time_constant": v.motor_time_constant,
     }
     if math.isfinite(v.max_rotor_force):
         vehicle["max_rotor_force"] = v.max_rotor_force

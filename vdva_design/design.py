@@ -86,6 +86,12 @@ class Vehicle:
         only to map (u, τ) to rotor forces.
     max_rotor_force : float
         Per-rotor thrust limit, N; ``inf`` disables the per-rotor limit.
+    motor_time_constant : float
+        τ_m, s: the rotors' first-order lag 1/(τ_m s + 1) from commanded to actual
+        thrust. 0 (the default) means "not stated": ideal actuators, the paper's
+        model (Eq. 3). When stated, the design check requires every axis loop to
+        stay stable with this lag and the controller's sample-and-hold
+        (:mod:`vdva_design.analysis.robustness`), and the tuners respect it.
     """
 
     mass: float = 0.98
@@ -96,6 +102,7 @@ class Vehicle:
     rotor_speed: float = 0.0
     drag_coefficient: float = 0.016
     max_rotor_force: float = math.inf
+    motor_time_constant: float = 0.0
 
     def axis_inertia(self, axis: str) -> float:
         """The m or J that multiplies ë on ``axis`` (kg or kg·m²)."""

@@ -29,6 +29,7 @@ ARM_RANGE = (1e-3, 100.0)                # m
 G_RANGE = (1e-2, 100.0)                  # m/s²
 ROTOR_SPEED_MAX = 1e5                    # rad/s
 DRAG_RANGE = (1e-6, 10.0)                # m
+MOTOR_TIME_CONSTANT_RANGE = (0.0, 1.0)   # s (0: not stated, ideal actuators)
 FORCE_MAX = 1e7                          # N
 TORQUE_RANGE = (1e-9, 1e6)               # N·m
 RATE_RANGE = (1.0, 1e6)                  # Hz
@@ -113,6 +114,7 @@ def validate_design(design: Design) -> Design:
     vehicle.rotor_speed               |Ω_n| ≤ 1e5 rad/s                ~1e6 rpm
     vehicle.drag_coefficient          1e-6 .. 10 m
     vehicle.max_rotor_force           4·F > m·g .. 1e7 N, or inf       four rotors lift the weight
+    vehicle.motor_time_constant       0 .. 1 s (0: not stated)         ESCs 5–100 ms; 1 s is no rotor
     controller.rate                   1 .. 1e6 Hz
     controller.precision              "float" or "double"
     controller.attitude_reference     "filter" or "none"
@@ -170,6 +172,7 @@ def validate_design(design: Design) -> Design:
     if 4.0 * f_max <= weight:
         raise ConfigError("vehicle.max_rotor_force", f"four rotors must lift the weight "
                           f"m·g = {weight:g} N: needs > {weight / 4.0:g} N, got {f_max:g}")
+    _check_range("vehicle.motor_time_constant", v.motor_time_constant, MOTOR_TIME_CONSTANT_RANGE, "s")
 
     c = design.controller
     rate = _check_range("controller.rate", c.rate, RATE_RANGE, "Hz")

@@ -3,7 +3,11 @@
 
 from __future__ import annotations
 
-from vdva_design.analysis.checks import DesignCheck, _finite
+import math
+
+import numpy as np
+
+from vdva_design.analysis.checks import DesignCheck
 from vdva_design.config import design_from_dict, design_to_dict
 from vdva_design.design import AXES, ConfigError, Design
 
@@ -22,8 +26,12 @@ def design_json(design: Design, check: DesignCheck, tuning=None) -> dict:
     ``absorbers`` [{``omega``, ``mass``, ``stiffness``}], ``poles`` [[re, im] …],
     ``decay_rate``, ``damping``, ``ceiling``, ``ceiling_proved``, ``hurwitz`` {``symbolic``, ``numeric``},
     ``margins`` {…}, ``rejection_db`` […], ``band_20db`` [[lo, hi] …],
-    ``sampled`` {``stable``, ``spectral_radius``, ``rate``}, ``effort``. Non-finite
-    numbers become ``null``.
+    ``sampled`` {``stable``, ``spectral_radius``, ``rate``}, ``effort``,
+    ``robustness`` {``motor_time_constant``, ``delay_margin``, ``delay_margin_left``,
+    ``delay_margin_pd``, ``tau_limit``, ``tau_limit_pd`` (all s), ``covered``}: the
+    fields of :class:`~vdva_design.analysis.checks.AxisCheck` (the model: linear loop
+    + first-order motor lag + sample-and-hold). Non-finite numbers become ``null``
+    (``tau_limit`` ``null``: no lag destabilises the loop).
     """
     base = design_to_dict(design)
     axes = {}
@@ -46,6 +54,12 @@ def design_json(design: Design, check: DesignCheck, tuning=None) -> dict:
             "sampled": {"stable": c.sampled_stable, "spectral_radius": c.sampled_radius,
                         "rate": check.rate},
             "effort": c.effort,
+            "robustness": {"motor_time_constant": c.motor_time_constant,
+                           "delay_margin": c.delay_margin,
+                           "delay_margin_left": c.delay_margin_left,
+                           "delay_margin_pd": c.delay_margin_pd,
+                           "tau_limit": c.tau_limit, "tau_limit_pd": c.tau_limit_pd,
+                           "covered": c.lag_covered},
         }
         if tuning is not None and a in tuning.axes:
             t = tuning.axes[a]
@@ -86,3 +100,15 @@ def design_from_json(data: dict) -> Design:
              "controller": data.get("controller", {}), "axes": axes,
              "tuning": {"method": data.get("tuning", {}).get("method", "paper")}}
     return design_from_dict(table)
+
+
+def _finite(obj):
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_finite(v) for v in obj]
+    if isinstance(obj, float | np.floating):
+        return float(obj) if math.isfinite(obj) else None
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    return obj

@@ -24,7 +24,14 @@ the position loops (x, y) that Eqs. 15–16 rely on: the smallest pole magnitude
 Hard checks (``failures``): Hurwitz (both verdicts), verdict agreement, positive
 phase and stability margins, rejection ≥ 20 dB at every Ω_k, sampled-loop
 stability, separation ≥ 5. Quality notes (``warnings``): phase margin < 30°,
-stability margin < 0.5, damping < 0.1, decay < 10 % of the ceiling. Those numbers
+stability margin < 0.5, damping < 0.1, decay < 10 % of the ceiling.
+
+And per axis the robustness to the actuators (:mod:`vdva_design.analysis.robustness`):
+the delay margin with the vehicle's motor lag τ_m (``vehicle.motor_time_constant``),
+what the sample-and-hold's T/2 leaves of it, and the largest motor time constant the
+loop tolerates (``tau_limit``), with absorbers and for the PD baseline. When τ_m is
+stated (> 0) an axis with ``tau_limit`` ≤ τ_m fails; with τ_m = 0 (not stated) a note
+names the weakest axis' limit. Those numbers
 are the fields of :class:`vdva_design.analysis.thresholds.Thresholds` (units and the reason
 for each value there); :func:`check_design` applies the default table
 :data:`~vdva_design.analysis.thresholds.THRESHOLDS` unless given another.
@@ -52,6 +59,7 @@ from vdva_design.analysis.hurwitz_verdicts import axis_verdicts
 from vdva_design.analysis.linear_loop import axis_transfer, loop_matrices
 from vdva_design.analysis.margins import Margins, loop_margins
 from vdva_design.analysis.peak_effort import peak_effort
+from vdva_design.analysis.robustness import MODEL, axis_robustness, lag_failure, lag_note, ms
 from vdva_design.analysis.thresholds import THRESHOLDS, Thresholds
 from vdva_design.design import AXES, Design
 from vdva_design.model.absorber_zoh import absorber_zoh_matrix
@@ -138,6 +146,18 @@ class AxisCheck:
     sampled_stable: bool
     sampled_radius: float
     effort: float
+    motor_time_constant: float = 0.0
+    delay_margin: float = math.nan
+    delay_margin_left: float = math.nan
+    delay_margin_pd: float = math.nan
+    tau_limit: float = math.nan
+    tau_limit_pd: float = math.nan
+
+    @property
+    def lag_covered(self) -> bool:
+        """True iff the loop is stable with the vehicle's motor lag: τ_m < ``tau_limit``
+        (:meth:`vdva_design.analysis.robustness.AxisRobustness.covers`); True when τ_m = 0."""
+        return not self.motor_time_constant > 0 or bool(self.motor_time_constant < self.tau_limit)
 
     @property
     def hurwitz_agree(self) -> bool:
@@ -169,6 +189,9 @@ class AxisCheck:
         if not self.sampled_stable:
             out.append(f"{a}: sampled loop unstable at the controller rate "
                        f"(spectral radius {self.sampled_radius:.6g})")
+        line = lag_failure(a, self.motor_time_constant, self.tau_limit, self.tau_limit_pd)
+        if line:
+            out.append(line)
         return out
 
     def warnings(self, thresholds: Thresholds = THRESHOLDS) -> list[str]:
@@ -187,6 +210,9 @@ class AxisCheck:
                 out.append(f"{a}: slowest decay rate {self.decay_rate:.3g} 1/s (e-fold "
                            f"{1 / self.decay_rate:.3g} s) is {100 * self.decay_rate / self.ceiling:.2g} %"
                            f" of the ceiling {self.ceiling:g} 1/s")
+        line = lag_note(a, self.motor_time_constant, self.tau_limit, t.motor_lag_factor_min)
+        if line:
+            out.append(line)
         return out
 
 
@@ -233,8 +259,24 @@ class DesignCheck:
         return out
 
     def warnings(self) -> list[str]:
-        """Quality notes, one line each."""
-        return [w for a in AXES for w in self.axes[a].warnings(self.thresholds)]
+        """Quality notes, one line each.
+
+        With the motor time constant not stated (τ_m = 0) the last note names the
+        weakest axis' largest tolerated τ_m, so a user sees what the actuators must do.
+        """
+        out = [w for a in AXES for w in self.axes[a].warnings(self.thresholds)]
+        if not self.design.vehicle.motor_time_constant > 0:
+            weak = self.weakest_axis
+            c = self.axes[weak]
+            out.append(f"vehicle.motor_time_constant is not stated (0: ideal actuators); the "
+                       f"weakest axis, {weak}, stays stable only for a motor time constant below "
+                       f"{ms(c.tau_limit)} (PD baseline {ms(c.tau_limit_pd)}; {MODEL})")
+        return out
+
+    @property
+    def weakest_axis(self) -> str:
+        """The axis with the smallest ``tau_limit`` (the first in AXES order on a tie)."""
+        return min(AXES, key=lambda a: (self.axes[a].tau_limit, AXES.index(a)))
 
     @property
     def passed(self) -> bool:
@@ -281,6 +323,8 @@ def _check_axis(design: Design, axis: str, rejection_min_db: float) -> AxisCheck
     depth, bands = _rejection(design, axis, omegas, rejection_min_db)
     radius = sampled_radius(design, axis)
     ceiling = decay_ceiling(design, axis)
+    tau_m = float(design.vehicle.motor_time_constant)
+    rob = axis_robustness(design, axis, motor_time_constant=tau_m)
     check = AxisCheck(
         axis=axis, poles=poles, decay_rate=decay, damping=damping, natural_frequencies=mags,
         ceiling=ceiling, ceiling_proved=ceiling_proved(design, axis),
@@ -288,7 +332,10 @@ def _check_axis(design: Design, axis: str, rejection_min_db: float) -> AxisCheck
         hurwitz_numeric=numeric,
         hurwitz_determinants=dets, margins=loop_margins(design, axis),
         rejection_db=depth, band_20db=bands, sampled_stable=bool(radius < 1.0),
-        sampled_radius=radius, effort=peak_effort(design, axis) if numeric else math.inf)
+        sampled_radius=radius, effort=peak_effort(design, axis) if numeric else math.inf,
+        motor_time_constant=tau_m, delay_margin=rob.delay_margin,
+        delay_margin_left=rob.delay_margin_left, delay_margin_pd=rob.delay_margin_pd,
+        tau_limit=rob.tau_limit, tau_limit_pd=rob.tau_limit_pd)
     return check
 
 
@@ -363,14 +410,3 @@ def sampled_radius(design: Design, axis: str) -> float:
         Phi[i:i + 2, 0] += Z[:, 2]
     return float(np.max(np.abs(np.linalg.eigvals(Phi))))
 
-
-def _finite(obj):
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_finite(v) for v in obj]
-    if isinstance(obj, float | np.floating):
-        return float(obj) if math.isfinite(obj) else None
-    if isinstance(obj, np.bool_):
-        return bool(obj)
-    return obj

@@ -87,10 +87,18 @@ from vdva_design.analysis.sampled_lag import sampled_lag_limit
 from vdva_design.design import AXES, ConfigError, Design
 
 __all__ = [
+    "MODEL",
     "AxisRobustness",
     "axis_robustness",
     "design_robustness",
+    "lag_failure",
+    "lag_note",
+    "ms",
 ]
+
+
+#: The model the motor-lag limits are computed for, in words (failure lines, the report).
+MODEL = "linear loop + first-order motor lag + sample-and-hold"
 
 
 @dataclass(frozen=True)
@@ -150,6 +158,15 @@ class AxisRobustness:
         return bool(tau_m < self.tau_limit)
 
     @property
+    def tau_limit_pd(self) -> float:
+        """min(``tau_max_pd``, ``tau_max_pd_sampled``), s: :attr:`tau_limit` of the PD baseline."""
+        return min(self.tau_max_pd, self.tau_max_pd_sampled)
+
+    def covers_pd(self, tau_m: float) -> bool:
+        """True iff the PD baseline (absorbers removed) is stable at ``tau_m`` (s): < :attr:`tau_limit_pd`."""
+        return bool(tau_m < self.tau_limit_pd)
+
+    @property
     def tau_cost(self) -> float:
         """``tau_max_pd`` − ``tau_max``, s: the motor-lag tolerance the absorbers cost."""
         return self.tau_max_pd - self.tau_max
@@ -199,3 +216,62 @@ def axis_robustness(design: Design, axis: str, *, motor_time_constant: float = 0
 def design_robustness(design: Design, motor_time_constant: float = 0.0) -> dict[str, AxisRobustness]:
     """:func:`axis_robustness` of every axis, in :data:`~vdva_design.design.AXES` order."""
     return {a: axis_robustness(design, a, motor_time_constant=motor_time_constant) for a in AXES}
+
+
+def ms(seconds: float) -> str:
+    """``seconds`` in ms to 3 significant digits (``inf`` and 0 spelled out).
+
+    >>> ms(0.0043225), ms(float("inf")), ms(0.0)
+    ('4.32 ms', 'inf', '0 ms')
+    """
+    if math.isinf(seconds):
+        return "inf"
+    return f"{1e3 * seconds:.3g} ms"
+
+
+def lag_failure(axis: str, tau_m: float, tau_limit: float, tau_limit_pd: float) -> str | None:
+    """The failure line of ``axis`` when the vehicle's motor time constant is not covered.
+
+    Parameters
+    ----------
+    axis : str
+    tau_m : float
+        The vehicle's τ_m, s (0: not stated, never a failure).
+    tau_limit, tau_limit_pd : float
+        :attr:`AxisRobustness.tau_limit` and :attr:`AxisRobustness.tau_limit_pd`, s.
+
+    Returns
+    -------
+    str or None
+        None when τ_m is 0 or τ_m < ``tau_limit`` (:meth:`AxisRobustness.covers`). The
+        line says whether the PD baseline (same gains, absorbers removed) would
+        tolerate τ_m: if so, the absorbers cost the phase.
+
+    Examples
+    --------
+    >>> from vdva_design.design import paper_design
+    >>> r = axis_robustness(paper_design(), "phi")
+    >>> line = lag_failure("phi", 0.005, r.tau_limit, r.tau_limit_pd)
+    >>> line.split(" (")[0]
+    'phi: unstable with the motor lag τ_m = 5 ms: the loop tolerates up to 4.32 ms'
+    >>> line.split("; ")[1]
+    'the PD baseline (absorbers removed) would not either (4.68 ms): the gains are too fast for this motor'
+    >>> lag_failure("phi", 0.004, r.tau_limit, r.tau_limit_pd) is None
+    True
+    """
+    if not tau_m > 0 or tau_m < tau_limit:
+        return None
+    pd = (f"the PD baseline (absorbers removed) would tolerate it (up to {ms(tau_limit_pd)}): "
+          "the absorbers cost the phase" if tau_m < tau_limit_pd else
+          f"the PD baseline (absorbers removed) would not either ({ms(tau_limit_pd)}): "
+          "the gains are too fast for this motor")
+    return (f"{axis}: unstable with the motor lag τ_m = {ms(tau_m)}: the loop tolerates up to "
+            f"{ms(tau_limit)} ({MODEL}); {pd}")
+
+
+def lag_note(axis: str, tau_m: float, tau_limit: float, factor: float) -> str | None:
+    """The quality note of ``axis`` when τ_m (s, > 0) is covered, but by less than ``factor``·τ_m."""
+    if not tau_m > 0 or not tau_m < tau_limit or tau_limit >= factor * tau_m:
+        return None
+    return (f"{axis}: largest tolerated motor time constant {ms(tau_limit)} is within "
+            f"{factor:g}× the vehicle's τ_m = {ms(tau_m)} ({MODEL})")

@@ -17,12 +17,17 @@ field                    value   kind  unit, meaning
 ``damping_min``          0.1     soft  –: smallest damping ratio −Re p/|p| of a pole
 ``decay_fraction_min``   0.1     soft  –: slowest decay rate over the proved ceiling
 ``tuner_radius_max``     0.999   tuner –: spectral radius the tuners allow, sampled loop
+``motor_lag_factor_min`` 1.25    soft  –: largest tolerated τ_m over the vehicle's τ_m
+``tuner_lag_factor``     1.3     tuner –: the motor lag the tuners hold, over τ_m
 ======================== ======= ===== ===============================================
 
 *Hard* thresholds fail the check (``DesignCheck.failures``); *soft* ones are quality
 notes (``DesignCheck.warnings``). The hard checks that are definitions, not choices,
-have no entry: both Hurwitz verdicts, phase and stability margin > 0 (Nyquist), and
-the sampled loop's spectral radius < 1.
+have no entry: both Hurwitz verdicts, phase and stability margin > 0 (Nyquist),
+the sampled loop's spectral radius < 1, and — when the vehicle states its motor time
+constant τ_m — every axis stable with that lag: τ_m below the axis' ``tau_limit``
+(:class:`vdva_design.analysis.robustness.AxisRobustness`), with no safety factor, so the
+verdict predicts the divergence of the flown loop, not a conservative guess of it.
 
 Examples
 --------
@@ -81,6 +86,21 @@ class Thresholds:
         limit is ρ < 1; 0.999 keeps the optimum a margin inside it, so rounding and the
         polishing step cannot put it on the unit circle. At 1 kHz it is a discrete
         decay of −ln(0.999)·rate ≈ 1.0 1/s.
+    motor_lag_factor_min : float
+        Dimensionless, soft. When the vehicle states τ_m, an axis whose largest
+        tolerated motor time constant (``tau_limit``, s) is below this factor times τ_m
+        gets a quality note. The hard limit is ``tau_limit`` > τ_m (no factor: the
+        number is a prediction of where the flown loop diverges, and the acceptance
+        compares it with simulation). 1.25 leaves room for what the linear model
+        omits — an ESC's lag is only roughly first order and grows as the battery
+        sags, and τ_m is usually measured to ±20 %.
+    tuner_lag_factor : float
+        Dimensionless, a constraint of the tuners (:mod:`vdva_design.tuning.search`,
+        :mod:`vdva_design.tuning.axis_methods`), not a check. The tuners require every
+        loop to stay stable with a motor lag of this factor times τ_m (the sampled
+        loop's spectral radius ≤ ``tuner_radius_max`` at that lag): a little above
+        ``motor_lag_factor_min``, so a tuned design carries no note, the T/2 and exact
+        sampled estimates (within 2 % on the designs tested) both clearing it.
     """
 
     rejection_min_db: float = 20.0
@@ -90,6 +110,8 @@ class Thresholds:
     damping_min: float = 0.1
     decay_fraction_min: float = 0.1
     tuner_radius_max: float = 0.999
+    motor_lag_factor_min: float = 1.25
+    tuner_lag_factor: float = 1.3
 
 
 #: The thresholds every stage applies (the check, the cascade, the decay search).
