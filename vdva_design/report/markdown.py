@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 
+from vdva_design.analysis.robustness import MODEL
 from vdva_design.design import AXES, POSITION_AXES
 from vdva_design.proofs.markdown import PROOF_FILES, proof_cells
 from vdva_design.proofs.two_absorber_ceiling import prove_two_absorber_ceiling
@@ -98,8 +99,9 @@ def _verdict(inp: ReportInputs) -> list[str]:
              f"design checks: {'pass' if chk.passed else 'FAIL'}; "
              f"simulations: {sum(not r.error for r in inp.runs)}/{len(inp.runs)} complete.", "",
              "| axis | stable | slowest decay (1/s) | ceiling (1/s) | gain margin | phase margin | "
-             "stability margin | rejection at Ω (dB) | ≥ 20 dB band (rad/s) | sampled loop |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "stability margin | rejection at Ω (dB) | ≥ 20 dB band (rad/s) | sampled loop | "
+             "largest τ_m (ms): absorbers / PD |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for a in AXES:
         c = chk.axes[a]
         stable = c.hurwitz_symbolic and c.hurwitz_numeric
@@ -110,14 +112,16 @@ def _verdict(inp: ReportInputs) -> list[str]:
         ceiling = "—" if c.ceiling is None else f"{_g(c.ceiling)} ({'proved' if c.ceiling_proved else 'computed'})"
         lines.append(f"| {_NAME[a]} | {_ok(stable)} | {_g(c.decay_rate)} | {ceiling} | {gm} | "
                      f"{_g(m.phase_margin)}° | {_g(m.stability_margin)} | {rej} | {band} | "
-                     f"{'stable' if c.sampled_stable else '**UNSTABLE**'} (ρ = {c.sampled_radius:.6f}) |")
+                     f"{'stable' if c.sampled_stable else '**UNSTABLE**'} (ρ = {c.sampled_radius:.6f}) | "
+                     f"{_lag_cell(c)} |")
     lines += ["", f"Sampled loop at {_g(chk.rate)} Hz: spectral radius ρ of the discrete loop (plant with "
               "zero-order hold, absorbers stepped exactly); stable iff ρ < 1. Time-scale separation of the "
               f"attitude over the position loops: {_g(chk.separation)} (required ≥ {_g(chk.separation_min)}). "
               "Margins are of the loop broken at the plant input, $L(s) = C(s)/(Ms^2)$; stability margin "
               "$= \\min_\\omega|1 + L(j\\omega)|$. Rejection is $|G_{PD}(j\\Omega)|/|G(j\\Omega)|$ against "
               "the same gains without absorbers (an exact notch is infinite; beyond 200 dB the floating-point "
-              "evaluation is at round-off, shown as ≥ 200)."]
+              "evaluation is at round-off, shown as ≥ 200).",
+              "", _lag_sentence(chk)]
     lines += ["", *_ceiling_lines(chk)]
     fails = chk.failures() + [f"{p.title}" + (f" [{p.axis}]" if p.axis else "") + f": {p.reason}"
                               for p in inp.proofs.failures()]
@@ -131,6 +135,27 @@ def _verdict(inp: ReportInputs) -> list[str]:
     return lines
 
 
+def _lag_cell(c) -> str:
+    """Largest motor time constant, ms, with absorbers / for the PD baseline; bold if not covered."""
+    def one(t):
+        return "∞" if math.isinf(t) else f"{1e3 * t:.3g}"
+    cell = f"{one(c.tau_limit)} / {one(c.tau_limit_pd)}"
+    return cell if c.lag_covered else f"**{cell}**"
+
+
+def _lag_sentence(chk) -> str:
+    tau_m = chk.design.vehicle.motor_time_constant
+    stated = (f"the vehicle's motor time constant τ_m = {1e3 * tau_m:.3g} ms must be below it on "
+              "every axis (bold: it is not)" if tau_m > 0 else
+              "the vehicle states no motor time constant (`vehicle.motor_time_constant` = 0: ideal "
+              "actuators, the paper's model), so it is reported, not required")
+    return ("Largest τ_m: the largest motor time constant for which the axis loop stays stable, "
+            f"computed for the {MODEL} model (linear loop of Eq. 14, the rotors' lag "
+            "1/(τ_m s + 1) in series, the controller's zero-order hold at the controller rate; the "
+            "smaller of the half-sample-delay and the exact sampled-data estimates), with the "
+            f"absorbers and for the PD baseline (same gains, absorbers removed); {stated}.")
+
+
 def _design_section(inp: ReportInputs) -> list[str]:
     d = inp.design
     v, c = d.vehicle, d.controller
@@ -142,6 +167,9 @@ def _design_section(inp: ReportInputs) -> list[str]:
              f"| arm length $l$ | {_g(v.arm_length)} m |",
              f"| $g$ | {_g(v.g, 4)} m/s² |",
              f"| gyroscopic $J_r\\Omega_n$ | {_g(v.rotor_inertia)} kg·m² × {_g(v.rotor_speed)} rad/s |",
+             "| motor time constant τ_m | "
+             + (f"{_g(1e3 * v.motor_time_constant)} ms |" if v.motor_time_constant > 0 else
+                "not stated (ideal actuators) |"),
              "", "| controller | value |", "|---|---|",
              f"| rate | {_g(c.rate)} Hz |", f"| precision | {c.precision} |",
              f"| attitude-reference derivatives | {c.attitude_reference}"

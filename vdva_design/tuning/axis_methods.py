@@ -13,6 +13,8 @@ from scipy.optimize import linear_sum_assignment, minimize
 
 from vdva_design.analysis.checks import sampled_radius
 from vdva_design.analysis.peak_effort import peak_effort
+from vdva_design.analysis.robustness import axis_robustness, ms
+from vdva_design.analysis.sampled_lag import sampled_lag_radius
 from vdva_design.analysis.thresholds import THRESHOLDS
 from vdva_design.design import AxisLoop, Design
 from vdva_design.model.coefficient_map import CoefficientMap, coefficient_map
@@ -29,29 +31,55 @@ _EXACT = 1e-10          # relative coefficient residual below which a placement 
 
 
 def _pd_axis(design: Design, axis: str, omega: float, bounds: AxisBounds, role: str, *,
-             pole_max: float | None = None, method: str = "optimal") -> AxisTuning:
+             pole_max: float | None = None, method: str = "optimal",
+             lag: float | None = None) -> AxisTuning:
     """An axis without absorbers: the double pole at −ω (:func:`vdva_design.tuning.cascade.pd_loop`).
 
-    ω is clipped to what the bounds allow: β0 = Mω² ≥ β0_min, β1 = 2Mω ≤ β1_max.
+    ω is clipped to what the bounds allow: β0 = Mω² ≥ β0_min, β1 = 2Mω ≤ β1_max; and,
+    with a motor ``lag`` (s), to a bandwidth whose sampled loop tolerates it
+    (:func:`_lag_bandwidth`).
     """
     M = design.vehicle.axis_inertia(axis)
     wanted = omega
     if bounds.beta1_max is not None:
         omega = min(omega, bounds.beta1_max / (2.0 * M))
+    if lag is not None:
+        omega = _lag_bandwidth(design, axis, omega, lag)
     if bounds.beta0_min is not None:
         omega = max(omega, math.sqrt(bounds.beta0_min / M))
     cmap = coefficient_map(design, axis)
     loop = pd_loop(M, omega)
-    violated = [v for v in _violations(design, axis, loop, cmap, bounds, pole_max=pole_max)
-                if v != "damping_min"]
+    violated = [v for v in _violations(design, axis, loop, cmap, bounds, pole_max=pole_max,
+                                       lag=lag) if v != "damping_min"]
     note = (f"no absorber: critically damped double pole at −{omega:.4g} 1/s, the cascade's "
             f"{role} bandwidth")
     if omega != wanted:
-        note += f" ({wanted:.4g} 1/s wanted; clipped by the bounds)"
+        by = "the motor lag" if lag is not None and omega < wanted and (
+            bounds.beta1_max is None or omega < bounds.beta1_max / (2.0 * M)) else "the bounds"
+        note += f" ({wanted:.4g} 1/s wanted; clipped by {by})"
     if violated:
         note += f"; FAILS {', '.join(violated)}"
     return _summary(design, axis, loop, cmap, method=method, bounds=bounds,
                     binding=tuple(violated), note=note)
+
+
+def _lag_bandwidth(design: Design, axis: str, omega: float, lag: float) -> float:
+    """The largest ω ≤ ``omega`` (rad/s) of the PD double pole whose loop sampled at the
+    controller rate tolerates the motor ``lag`` (s): spectral radius ≤ ``tuner_radius_max``.
+
+    Without the sample-and-hold, M(τs + 1)s² + 2Mωs + Mω² is Hurwitz iff τ < 2/ω; the
+    search starts at ω = 2/(τ + 2T) (the T/2 delay counted as a lag 4× its size) and
+    steps down by 2 % until the sampled loop is stable with the lag.
+    """
+    M = design.vehicle.axis_inertia(axis)
+    T = 1.0 / design.controller.rate
+    omega = min(omega, 2.0 / (lag + 2.0 * T))
+    for _ in range(200):
+        trial = design.with_axes({**design.axes, axis: pd_loop(M, omega)})
+        if sampled_lag_radius(trial, axis, lag) <= THRESHOLDS.tuner_radius_max:
+            break
+        omega *= 0.98
+    return omega
 
 
 def _paper_axis(design: Design, axis: str) -> AxisTuning:
@@ -157,17 +185,38 @@ def _pole_matched(cmap: CoefficientMap, start, requested) -> np.ndarray:
 
 
 def _optimal_axis(design: Design, axis: str, bounds: AxisBounds, weight: float,
-                  starts: int, seed: int, *, pole_max: float | None = None) -> AxisTuning:
+                  starts: int, seed: int, *, pole_max: float | None = None,
+                  pole_min: float | None = None, lag: float | None = None,
+                  method: str = "optimal") -> AxisTuning:
+    result = _optimal_search(design, axis, bounds, weight, starts, seed, pole_max=pole_max,
+                             pole_min=pole_min, lag=lag, method=method)
+    if lag is None:
+        return result
+    tau_m = float(design.vehicle.motor_time_constant)
+    rob = axis_robustness(design.with_axes({**design.axes, axis: result.loop}), axis)
+    if rob.covers(tau_m):
+        return result
+    return replace(result, binding=tuple(dict.fromkeys((*result.binding, "motor_lag"))),
+                   note=result.note + f"; no design found that tolerates the motor time constant "
+                        f"τ_m = {ms(tau_m)} (this one: up to {ms(rob.tau_limit)}, PD baseline "
+                        f"{ms(rob.tau_limit_pd)}): lower Ω or use faster motors")
+
+
+def _optimal_search(design: Design, axis: str, bounds: AxisBounds, weight: float,
+                    starts: int, seed: int, *, pole_max: float | None = None,
+                    pole_min: float | None = None, lag: float | None = None,
+                    method: str = "optimal") -> AxisTuning:
     cmap = coefficient_map(design, axis)
     M = cmap.inertia
     ceiling = decay_ceiling(design, axis)
-    common = {"method": "optimal", "bounds": bounds}
+    common = {"method": method, "bounds": bounds}
+    limits = {"pole_max": pole_max, "pole_min": pole_min, "lag": lag}
     if cmap.n == 1:
         # The proved optimum (quadruple pole at −Ω), when the bounds admit it.
         w = cmap.omegas[0]
         theta = np.array([M * w**2, 4 * M * w, 4 * M * w**2])
         loop = cmap.loop_of(theta)
-        violated = _violations(design, axis, loop, cmap, bounds, pole_max=pole_max)
+        violated = _violations(design, axis, loop, cmap, bounds, **limits)
         if not violated:
             return _summary(design, axis, loop, cmap, certified=True,
                             note=f"decay-rate ceiling Ω = {w:g} 1/s reached (quadruple pole "
@@ -184,7 +233,7 @@ def _optimal_axis(design: Design, axis: str, bounds: AxisBounds, weight: float,
         # the bounds admit it; otherwise the search below, measured against the ceiling.
         best = two_absorber_ceiling(*cmap.omegas)
         loop = cmap.loop_of(best.theta(M))
-        if not _violations(design, axis, loop, cmap, bounds, pole_max=pole_max):
+        if not _violations(design, axis, loop, cmap, bounds, **limits):
             reached = ("reached" if best.attained else
                        f"approached to {100 * best.rel_gap:.2g} % (a supremum, not attained)")
             return _summary(design, axis, loop, cmap, certified=best.proved and best.attained,
@@ -192,7 +241,7 @@ def _optimal_axis(design: Design, axis: str, bounds: AxisBounds, weight: float,
                                            f"({best.method}); bounds do not bind")
     found = maximise_decay(design, axis, cmap, beta0_min=bounds.beta0_min,
                            beta1_max=bounds.beta1_max, effort_max=bounds.effort_max,
-                           damping_min=bounds.damping_min, pole_max=pole_max,
+                           damping_min=bounds.damping_min, **limits,
                            damping_weight=weight, starts=starts, seed=seed)
     loop = cmap.loop_of(found.theta)
     binding = found.binding
@@ -217,10 +266,12 @@ def _optimal_axis(design: Design, axis: str, bounds: AxisBounds, weight: float,
 
 
 def _violations(design, axis, loop: AxisLoop, cmap: CoefficientMap, b: AxisBounds, *,
-                pole_max: float | None = None) -> list[str]:
+                pole_max: float | None = None, pole_min: float | None = None,
+                lag: float | None = None) -> list[str]:
     out = []
-    if pole_max is not None and np.max(np.abs(cluster_centroids(cmap.poles(cmap.theta_of(loop))))) > \
-            pole_max * (1 + 1e-9):
+    mags = np.abs(cluster_centroids(cmap.poles(cmap.theta_of(loop))))
+    if (pole_max is not None and np.max(mags) > pole_max * (1 + 1e-9)) or (
+            pole_min is not None and np.min(mags) < pole_min * (1 - 1e-9)):
         out.append("separation")
     if b.beta0_min is not None and loop.beta0 < b.beta0_min * (1 - 1e-12):
         out.append("beta0_min")
@@ -234,4 +285,6 @@ def _violations(design, axis, loop: AxisLoop, cmap: CoefficientMap, b: AxisBound
         out.append("effort_max")
     if sampled_radius(trial, axis) > THRESHOLDS.tuner_radius_max:
         out.append("sampled_stability")
+    if lag is not None and sampled_lag_radius(trial, axis, lag) > THRESHOLDS.tuner_radius_max:
+        out.append("motor_lag")
     return out

@@ -24,6 +24,15 @@ the search and not a check after it:
    β0 = Mω², β1 = 2Mω, :func:`pd_loop`) at its bandwidth — ω_att on φ, θ, ψ and
    ω_pos = ω_att/(``CASCADE_MARGIN``·s_min) on x, y, z — clipped to the user's bounds.
 
+With a stated motor time constant τ_m (``vehicle.motor_time_constant`` > 0) every loop
+must also stay stable, sampled at the controller rate, with the lag
+``tuner_lag_factor``·τ_m (:func:`motor_lag`; the check fails at τ_m): a constraint of the
+absorber axes' search, a bandwidth cap of the PD axes, and on φ, θ a floor on the pole
+magnitudes (:func:`attitude_pole_floor`) so the slowed attitude loops still leave the
+x, y absorbers their separation. Each tuned axis is verified afterwards with
+:func:`vdva_design.analysis.robustness.axis_robustness`; one that does not cover τ_m
+says so in its note (bound ``motor_lag``) and the design check fails.
+
 A PD axis is not pushed to its β1 ceiling: maximising its decay rate has no finite
 optimum (α = β1/(2M) grows with β1), and a position loop that fast breaks the cascade.
 
@@ -47,10 +56,13 @@ from vdva_design.design import AxisLoop
 
 __all__ = [
     "CASCADE_MARGIN",
+    "LAG_FLOOR_MARGIN",
     "SEPARATION_MIN",
     "attitude_bandwidth",
+    "attitude_pole_floor",
     "cluster_centroids",
     "default_attitude_bandwidth",
+    "motor_lag",
     "pd_loop",
     "position_bandwidth",
     "position_pole_max",
@@ -61,6 +73,9 @@ __all__ = [
 SEPARATION_MIN = THRESHOLDS.separation_min
 #: PD-only axes are placed this factor inside the separation, so the check holds with room.
 CASCADE_MARGIN = 2.0
+#: With a motor lag the attitude loops are held this factor above the slowest pole the
+#: position absorbers force (:func:`attitude_pole_floor`).
+LAG_FLOOR_MARGIN = 1.2
 #: The search keeps position poles this fraction inside ω_att/s_min (the check is "≥ s_min").
 _POLE_MAX_SLACK = 0.99
 
@@ -140,3 +155,27 @@ def default_attitude_bandwidth(rate: float, position_max: float | None) -> float
     if position_max is not None:
         return CASCADE_MARGIN * SEPARATION_MIN * position_max
     return 2.0 * math.pi * rate / 100.0
+
+
+def motor_lag(design) -> float | None:
+    """The motor lag the tuners hold, s: ``tuner_lag_factor``·τ_m, None when τ_m = 0.
+
+    (:attr:`vdva_design.analysis.thresholds.Thresholds.tuner_lag_factor`, reason there.)
+    """
+    tau_m = float(design.vehicle.motor_time_constant)
+    return THRESHOLDS.tuner_lag_factor * tau_m if tau_m > 0 else None
+
+
+def attitude_pole_floor(design) -> float | None:
+    """Least pole magnitude (rad/s) of φ, θ that leaves the x, y absorbers room, or None.
+
+    Every N = 1 loop has a pole of magnitude ≥ Ω (module notes), so x, y with
+    absorbers need ω_att ≥ s_min·max Ω_k/0.99; the attitude loops are held
+    ``LAG_FLOOR_MARGIN`` above that. Used only with a motor lag, which otherwise pulls
+    the attitude poles down towards the position loops (the decay-optimal lag-tolerant
+    loop has a real pole at its decay rate). None when x, y carry no absorber.
+    """
+    omegas = [ab.omega for a in ("x", "y") for ab in design.axes[a].absorbers]
+    if not omegas:
+        return None
+    return LAG_FLOOR_MARGIN * SEPARATION_MIN * max(omegas) / _POLE_MAX_SLACK

@@ -81,7 +81,8 @@ class SearchResult:
 def maximise_decay(design: Design, axis: str, cmap: CoefficientMap, *,
                    beta0_min: float | None = None, beta1_max: float | None = None,
                    effort_max: float | None = None, damping_min: float | None = None,
-                   pole_max: float | None = None, damping_weight: float = 0.0, starts: int = 16,
+                   pole_max: float | None = None, pole_min: float | None = None,
+                   lag: float | None = None, damping_weight: float = 0.0, starts: int = 16,
                    seed: int = 0) -> SearchResult:
     """Maximise (1 − w)·α/ω_ref + w·ζ_min over the gains of ``axis`` under the bounds.
 
@@ -98,6 +99,16 @@ def maximise_decay(design: Design, axis: str, cmap: CoefficientMap, *,
         Largest closed-loop pole magnitude allowed, rad/s: the time-scale separation
         of the cascade (:mod:`vdva_design.tuning.cascade`) on a position axis. Per factor
         s² + 2a s + c both roots lie in |s| ≤ R iff c ≤ R², a ≤ R and R² − 2aR + c ≥ 0.
+    pole_min : float, optional
+        Smallest closed-loop pole magnitude allowed, rad/s: the separation from the
+        attitude side, when the motor lag slows the attitude loops (both roots of a
+        factor have |s| ≥ r iff c ≥ r² and c − 2ar + r² ≥ 0).
+    lag : float, optional
+        A motor time constant, s, the loop must tolerate: when the optimum does not,
+        the search is re-solved with the spectral radius of the loop sampled at the
+        controller rate *with* that first-order lag
+        (:func:`vdva_design.analysis.sampled_lag.sampled_lag_radius`) ≤ 0.999, bound
+        ``motor_lag``.
     damping_weight : float
         w in [0, 1).
     starts : int
@@ -108,7 +119,7 @@ def maximise_decay(design: Design, axis: str, cmap: CoefficientMap, *,
     SearchResult
     """
     problem = _Problem(design, axis, cmap, beta0_min, beta1_max, effort_max, damping_min,
-                       damping_weight, pole_max=pole_max)
+                       damping_weight, pole_max=pole_max, pole_min=pole_min, lag=lag)
     x_best, n_starts = problem.multistart(starts, seed)
     theta = problem.theta(x_best)
     theta = problem.polish(theta)

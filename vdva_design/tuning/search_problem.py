@@ -13,6 +13,7 @@ from scipy.stats import qmc
 
 from vdva_design.analysis.checks import sampled_radius
 from vdva_design.analysis.peak_effort import peak_effort
+from vdva_design.analysis.sampled_lag import sampled_lag_radius
 from vdva_design.analysis.thresholds import THRESHOLDS
 
 __all__ = [
@@ -27,7 +28,7 @@ class _Problem:
     """The programme in scaled units: s = ω_ref·σ, variables (α, a_1, c_1, …, [ζ])."""
 
     def __init__(self, design, axis, cmap, beta0_min, beta1_max, effort_max, damping_min, w,
-                 ref=None, pole_max=None):
+                 ref=None, pole_max=None, pole_min=None, lag=None):
         self.design, self.axis, self.cmap = design, axis, cmap
         self.b0_min, self.b1_max, self.e_max, self.z_min, self.w = (
             beta0_min, beta1_max, effort_max, damping_min, w)
@@ -37,6 +38,9 @@ class _Problem:
                    math.sqrt(design.axes[axis].beta0 / self.M))
         self.ref = ref
         self.r_max = None if pole_max is None else pole_max / ref   # scaled |pole| ceiling
+        self.r_min = None if pole_min is None else pole_min / ref   # scaled |pole| floor
+        self.lag = lag                                       # motor lag to hold, s (None: off)
+        self.use_lag = False
         self.om = np.array(cmap.omegas) / self.ref          # scaled Ω_k
         self.m = cmap.n + 1                                  # quadratic factors
         self.evaluations = 0
@@ -103,12 +107,18 @@ class _Problem:
             if self.r_max is not None:
                 r = self.r_max
                 out += [(r**2 - c) / r**2, (r - a) / r, (r**2 - 2 * a * r + c) / r**2]
+            if self.r_min is not None:
+                # both roots of s² + 2a s + c have |s| ≥ r iff c ≥ r² and c − 2ar + r² ≥ 0
+                r = self.r_min
+                out += [(c - r**2) / r**2, (c - 2 * a * r + r**2) / r**2]
             if self.z_var:
                 out.append(a**2 - x[-1] ** 2 * c)
             if self.use_effort and self.e_max is not None:
                 out.append(np.atleast_1d(1.0 - self.effort(self.theta(x)) / self.e_max))
             if self.use_sampling:
                 out.append(np.atleast_1d(_RHO_MAX - self.radius(self.theta(x))))
+            if self.use_lag:
+                out.append(np.atleast_1d(_RHO_MAX - self.lag_radius(self.theta(x))))
             return np.concatenate(out)
 
         cons = [{"type": "ineq", "fun": ineq}]
@@ -122,6 +132,12 @@ class _Problem:
         trial = self.design.with_axes({**self.design.axes,
                                        self.axis: self.cmap.loop_of(np.maximum(theta, 1e-300))})
         return sampled_radius(trial, self.axis)
+
+    def lag_radius(self, theta) -> float:
+        """Spectral radius of the sampled loop with the motor lag :attr:`lag` (< 1: stable)."""
+        trial = self.design.with_axes({**self.design.axes,
+                                       self.axis: self.cmap.loop_of(np.maximum(theta, 1e-300))})
+        return sampled_lag_radius(trial, self.axis, self.lag)
 
     def effort(self, theta) -> float:
         trial = self.design.with_axes({**self.design.axes,
@@ -202,6 +218,13 @@ class _Problem:
             self.use_sampling = True
             best = self._run([best, pts[-2], *pts[:2]])
             n += 4
+        if self.lag is not None and self.lag_radius(self.theta(best)) > _RHO_MAX:
+            # The loop would not tolerate the vehicle's motor lag: re-solve with the lagged
+            # sampled loop's ρ ≤ ρ_max, from the optimum so far, the starting design and
+            # the first Sobol points.
+            self.use_lag = True
+            best = self._run([best, pts[-2], *pts[:4]])
+            n += 6
         return best, n
 
     def _run(self, pts) -> np.ndarray:
@@ -223,10 +246,11 @@ class _Problem:
         mags = np.maximum(np.abs(poles), 1e-300)
         return -float(poles.real.max()), float((-poles.real / mags).min())
 
-    def pole_magnitude(self, theta) -> float:
-        """Largest closed-loop pole magnitude of ``theta``, rad/s."""
+    def pole_magnitude(self, theta, smallest: bool = False) -> float:
+        """Largest (``smallest``: least) closed-loop pole magnitude of ``theta``, rad/s."""
         self._companion[0] = -self.cmap.coefficients(theta)
-        return float(np.abs(np.linalg.eigvals(self._companion)).max())
+        mags = np.abs(np.linalg.eigvals(self._companion))
+        return float(mags.min() if smallest else mags.max())
 
     def feasible(self, theta, tol: float = 1e-9) -> bool:
         if np.any(theta <= 0):
@@ -240,6 +264,11 @@ class _Problem:
         if self.r_max is not None and self.pole_magnitude(theta) > self.r_max * self.ref * (1 + 1e-6):
             return False
         if self.use_sampling and self.radius(theta) > _RHO_MAX + 1e-6:
+            return False
+        if self.r_min is not None and self.pole_magnitude(theta, smallest=True) < \
+                self.r_min * self.ref * (1 - 1e-6):
+            return False
+        if self.use_lag and self.lag_radius(theta) > _RHO_MAX + 1e-6:
             return False
         return not (self.use_effort and self.e_max is not None
                     and self.effort(theta) > self.e_max * (1 + 1e-3))
@@ -289,4 +318,9 @@ class _Problem:
             out.append("sampled_stability")
         if self.r_max is not None and self.pole_magnitude(theta) >= self.r_max * self.ref * (1 - 1e-4):
             out.append("separation")
+        if self.r_min is not None and self.pole_magnitude(theta, smallest=True) <= \
+                self.r_min * self.ref * (1 + 1e-4):
+            out.append("separation")
+        if self.use_lag and self.lag_radius(theta) >= _RHO_MAX - 1e-4:
+            out.append("motor_lag")
         return tuple(out)

@@ -53,15 +53,20 @@ True
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import replace
 
 import numpy as np
 
+from vdva_design.analysis.sampled_lag import sampled_lag_radius
+from vdva_design.analysis.thresholds import THRESHOLDS
 from vdva_design.design import ANGLE_AXES, AXES, POSITION_AXES, Design
 from vdva_design.tuning.axis_methods import _optimal_axis, _paper_axis, _pd_axis, _place_axis
 from vdva_design.tuning.cascade import (
     attitude_bandwidth,
+    attitude_pole_floor,
     cluster_centroids,
     default_attitude_bandwidth,
+    motor_lag,
     position_bandwidth,
     position_pole_max,
 )
@@ -113,13 +118,14 @@ def tune(design: Design, method: str | None = None, *, bounds: Mapping | None = 
     axis_bounds, weight, starts, seed = validate_options(design, method, bounds,
                                                           damping_weight, starts, seed)
     requests = validate_requests(design, poles or {}, spec or {}) if method == "place" else {}
+    lag = motor_lag(design)
     if method == "paper":
         results = {axis: _paper_axis(design, axis) for axis in AXES}
     elif method == "place":
         given = set(poles or {}) | set(spec or {})
-        results = _place_vehicle(design, requests, given, axis_bounds)
+        results = _place_vehicle(design, requests, given, axis_bounds, lag, weight, starts, seed)
     else:
-        results = _optimal_vehicle(design, axis_bounds, weight, starts, seed)
+        results = _optimal_vehicle(design, axis_bounds, weight, starts, seed, lag)
     results = {a: results[a] for a in AXES}
     tuned = design.with_axes({a: r.loop for a, r in results.items()}, tuning=method)
     return TuningResult(design=validate_design(tuned), method=method, axes=results)
@@ -128,17 +134,19 @@ def tune(design: Design, method: str | None = None, *, bounds: Mapping | None = 
 # --------------------------------------------------------------------------- the vehicle
 
 def _optimal_vehicle(design: Design, bounds: Mapping[str, AxisBounds], weight: float,
-                     starts: int, seed: int) -> dict[str, AxisTuning]:
+                     starts: int, seed: int, lag: float | None) -> dict[str, AxisTuning]:
     """``optimal`` in the cascade's order (:mod:`vdva_design.tuning.cascade`)."""
     n = {a: len(design.axes[a].absorbers) for a in AXES}
     out: dict[str, AxisTuning] = {}
+    floor = attitude_pole_floor(design) if lag is not None else None
 
-    def optimal(axis, pole_max=None):
-        return _optimal_axis(design, axis, bounds[axis], weight, starts, seed, pole_max=pole_max)
+    def optimal(axis, pole_max=None, pole_min=None):
+        return _optimal_axis(design, axis, bounds[axis], weight, starts, seed, pole_max=pole_max,
+                             pole_min=pole_min, lag=lag)
 
     for axis in ("phi", "theta", "psi", "z"):            # 1. loops with absorbers, inner first
         if n[axis]:
-            out[axis] = optimal(axis)
+            out[axis] = optimal(axis, pole_min=floor if axis in ("phi", "theta") else None)
     omega_att = attitude_bandwidth({a: out[a].poles for a in ("phi", "theta") if a in out})
     if omega_att is None:                                # 2. no attitude absorber: set from x, y
         for axis in ("x", "y"):
@@ -148,7 +156,7 @@ def _optimal_vehicle(design: Design, bounds: Mapping[str, AxisBounds], weight: f
         omega_att = default_attitude_bandwidth(design.controller.rate, max(tuned, default=None))
     for axis in ANGLE_AXES:                              # 4. PD attitude axes at ω_att
         if not n[axis]:
-            out[axis] = _pd_axis(design, axis, omega_att, bounds[axis], "attitude")
+            out[axis] = _pd_axis(design, axis, omega_att, bounds[axis], "attitude", lag=lag)
     omega_att = attitude_bandwidth({a: out[a].poles for a in ("phi", "theta")})
     pole_max = position_pole_max(omega_att)
     for axis in ("x", "y"):                              # 3. position loops inside the cascade
@@ -157,15 +165,31 @@ def _optimal_vehicle(design: Design, bounds: Mapping[str, AxisBounds], weight: f
     for axis in POSITION_AXES:                           # 4. PD position axes at ω_pos
         if not n[axis]:
             out[axis] = _pd_axis(design, axis, position_bandwidth(omega_att), bounds[axis],
-                                 "position", pole_max=pole_max if axis != "z" else None)
+                                 "position", pole_max=pole_max if axis != "z" else None, lag=lag)
     return out
 
 
-def _place_vehicle(design: Design, requests, given: set[str],
-                   bounds: Mapping[str, AxisBounds]) -> dict[str, AxisTuning]:
-    """``place``: the requested axes as asked; unspecified PD axes inside the cascade."""
+def _place_vehicle(design: Design, requests, given: set[str], bounds: Mapping[str, AxisBounds],
+                   lag: float | None, weight: float, starts: int,
+                   seed: int) -> dict[str, AxisTuning]:
+    """``place``: the requested axes as asked; unspecified PD axes inside the cascade.
+
+    With a motor lag, an axis with absorbers but no request whose default placement
+    (the (Ω_1, 1) spec) does not tolerate it gets the lag-constrained ``optimal`` design
+    instead; a requested placement is kept, and fails the check if it does not tolerate it.
+    """
     out = {a: _place_axis(design, a, requests[a]) for a in AXES
            if a in given or design.axes[a].absorbers}
+    floor = attitude_pole_floor(design) if lag is not None else None
+    for a in list(out):
+        if lag is None or a in given:
+            continue
+        trial = design.with_axes({**design.axes, a: out[a].loop})
+        if sampled_lag_radius(trial, a, lag) > THRESHOLDS.tuner_radius_max:
+            res = _optimal_axis(design, a, bounds[a], weight, starts, seed, lag=lag,
+                                pole_min=floor if a in ("phi", "theta") else None, method="place")
+            out[a] = replace(res, note="the default placement (Ω_1, ζ = 1) does not tolerate "
+                                       f"the motor lag; the lag-constrained optimum: {res.note}")
     omega_att = attitude_bandwidth({a: out[a].poles for a in ("phi", "theta") if a in out})
     if omega_att is None:
         tuned = [float(np.max(np.abs(cluster_centroids(out[a].poles)))) for a in ("x", "y") if a in out]
@@ -173,10 +197,10 @@ def _place_vehicle(design: Design, requests, given: set[str],
     for axis in ANGLE_AXES:
         if axis not in out:
             out[axis] = _pd_axis(design, axis, omega_att, bounds[axis], "attitude",
-                                 method="place")
+                                 method="place", lag=lag)
     omega_att = attitude_bandwidth({a: out[a].poles for a in ("phi", "theta")})
     for axis in POSITION_AXES:
         if axis not in out:
             out[axis] = _pd_axis(design, axis, position_bandwidth(omega_att), bounds[axis],
-                                 "position", method="place")
+                                 "position", method="place", lag=lag)
     return out
