@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 
 import control as ct
 import numpy as np
@@ -194,3 +195,51 @@ def test_design_json_schema(optimal_check):
         assert a["margins"]["gain_margin"] is None          # infinite → null
         assert a["ceiling_proved"] is True and a["ceiling"] == ab["omega"]
     assert design_from_json(back) == optimal_check.design          # scripts can read it back
+
+
+def _with_tau(design, tau_m):
+    return replace(design, vehicle=replace(design.vehicle, motor_time_constant=tau_m))
+
+
+def test_paper_design_fails_a_5ms_motor_on_the_attitude_axes(paper_check):
+    # robustness.py: the paper's φ tolerates 4.32 ms, θ 2.07 ms, ψ 4.92 ms (± 0.01 ms)
+    assert paper_check.axes["phi"].tau_limit == pytest.approx(4.32e-3, abs=1e-5)
+    assert paper_check.axes["theta"].tau_limit == pytest.approx(2.07e-3, abs=1e-5)
+    chk = check_design(_with_tau(paper_design(), 0.005))
+    assert not chk.passed
+    lag = [f for f in chk.failures() if "motor lag" in f]
+    assert [f.split(":")[0] for f in lag] == ["phi", "theta", "psi"]
+    assert "τ_m = 5 ms" in lag[0] and "up to 4.32 ms" in lag[0]
+    assert "PD baseline" in lag[0] and "sample-and-hold" in lag[0]
+    assert all(chk.axes[a].lag_covered for a in ("x", "y", "z"))
+    assert len(chk.failures()) == 3                          # nothing else changes
+
+
+def test_paper_design_passes_without_a_motor_time_constant_with_a_note(paper_check):
+    assert paper_check.passed
+    note = paper_check.warnings()[-1]
+    assert note.startswith("vehicle.motor_time_constant is not stated")
+    assert "theta" in note and "2.07 ms" in note            # the weakest axis
+    assert paper_check.weakest_axis == "theta"
+
+
+def test_a_covered_motor_lag_near_the_limit_is_a_note_not_a_failure():
+    chk = check_design(_with_tau(paper_design(), 0.0018))   # θ: 2.07 ms < 1.25 × 1.8 ms
+    assert chk.passed
+    assert any(w.startswith("theta: largest tolerated motor time constant 2.07 ms") for w in chk.warnings())
+    assert not any("not stated" in w for w in chk.warnings())
+
+
+def test_design_json_carries_the_robustness_numbers(paper_check):
+    data = design_json(paper_design(), paper_check)
+    rob = data["axes"]["phi"]["robustness"]
+    assert rob["tau_limit"] == pytest.approx(paper_check.axes["phi"].tau_limit, rel=1e-12)
+    assert rob["delay_margin_left"] == pytest.approx(rob["delay_margin"] - 5e-4, rel=1e-9)
+    assert rob["motor_time_constant"] == 0.0 and rob["covered"] is True
+    assert set(rob) == {"motor_time_constant", "delay_margin", "delay_margin_left",
+                        "delay_margin_pd", "tau_limit", "tau_limit_pd", "covered"}
+    assert json.loads(json.dumps(data)) == data
+    assert design_from_json(data) == paper_design()
+    d5 = _with_tau(paper_design(), 0.005)
+    back = design_from_json(design_json(d5, check_design(d5)))
+    assert back.vehicle.motor_time_constant == 0.005

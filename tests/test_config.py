@@ -132,3 +132,20 @@ def test_method_override_decides_which_gains_are_required():
     assert design.tuning == "optimal" and design.axes["x"].absorbers[0].omega == 4.0
     with pytest.raises(ConfigError, match="--method"):
         design_from_dict(raw, method="fastest")
+
+
+def test_motor_time_constant_default_round_trip_and_toml():
+    assert paper_design().vehicle.motor_time_constant == 0.0     # not stated: ideal actuators
+    d = design_from_dict({"vehicle": {"motor_time_constant": 0.02}})
+    assert d.vehicle.motor_time_constant == 0.02
+    again = design_from_dict(tomllib.loads(design_to_toml(d)))
+    assert again == d and again.vehicle.motor_time_constant == 0.02
+
+
+@pytest.mark.parametrize("value", [-1e-3, 1.5, math.inf, math.nan, "fast", True])
+def test_motor_time_constant_out_of_range_names_the_field(value):
+    with pytest.raises(ConfigError) as exc:
+        design_from_dict({"vehicle": {"motor_time_constant": value}})
+    assert exc.value.field == "vehicle.motor_time_constant"
+    if isinstance(value, float) and math.isfinite(value):
+        assert "0..1 s" in exc.value.message

@@ -319,3 +319,42 @@ def test_tuning_table_parsing():
         with pytest.raises(ConfigError) as err:
             tuning_options(bad)
         assert err.value.field == field
+
+
+@pytest.mark.parametrize("method", ["optimal", "place"])
+def test_a_tuned_design_tolerates_the_stated_motor_lag(method):
+    """0.5 kg vehicle, τ_m = 20 ms: the ceiling designs do not tolerate it (φ at Ω = 60 rad/s:
+    ≈ 9.8 ms); the tuner holds 1.3 τ_m and the check passes."""
+    from vdva_design.analysis.robustness import axis_robustness
+    from vdva_design.config import design_from_dict
+
+    d = design_from_dict({"vehicle": {"mass": 0.5, "inertia": [2.3e-3, 2.3e-3, 4.0e-3],
+                                      "arm_length": 0.17, "motor_time_constant": 0.02},
+                          "controller": {"max_thrust": 12.0, "max_torque": [0.5, 0.5, 0.2]},
+                          "tuning": {"method": method},
+                          "axes": {"x": {"absorbers": [{"omega": 5.0}]},
+                                   "y": {"absorbers": []}, "z": {"absorbers": []},
+                                   "phi": {"absorbers": [{"omega": 60.0}]},
+                                   "theta": {"absorbers": []}, "psi": {"absorbers": []}}})
+    res = tune(d, method)
+    chk = check_design(res.design)
+    assert chk.passed, chk.failures()
+    for axis in AXES:
+        r = axis_robustness(res.design, axis)
+        assert r.covers(0.02) and r.tau_limit >= 1.25 * 0.02, (axis, r.tau_limit)
+        assert "motor_lag" not in res.axes[axis].binding or r.covers(0.02)
+    assert "motor_lag" in res.axes["phi"].binding            # the lag shaped φ
+    ideal = tune(replace(d, vehicle=replace(d.vehicle, motor_time_constant=0.0)), method)
+    assert not axis_robustness(ideal.design, "phi").covers(0.02)
+
+
+def test_an_infeasible_motor_lag_is_said_and_fails_the_check():
+    """A 1 s motor (the largest accepted) on the paper's vehicle: no loop tolerates it."""
+    from vdva_design.config import design_from_dict
+
+    d = design_from_dict({"vehicle": {"motor_time_constant": 1.0}, "tuning": {"method": "optimal"},
+                          "axes": {"phi": {"absorbers": [{"omega": 100.0}]}}})
+    res = tune(d, "optimal", starts=2)
+    assert "motor_lag" in res.axes["phi"].binding
+    assert "no design found that tolerates the motor time constant" in res.axes["phi"].note
+    assert not check_design(res.design).passed

@@ -270,9 +270,10 @@ def _violations(design, axis, loop: AxisLoop, cmap: CoefficientMap, b: AxisBound
                 lag: float | None = None) -> list[str]:
     out = []
     mags = np.abs(cluster_centroids(cmap.poles(cmap.theta_of(loop))))
-    if (pole_max is not None and np.max(mags) > pole_max * (1 + 1e-9)) or (
-            pole_min is not None and np.min(mags) < pole_min * (1 - 1e-9)):
+    if pole_max is not None and np.max(mags) > pole_max * (1 + 1e-9):
         out.append("separation")
+    if pole_min is not None and np.min(mags) < pole_min * (1 - 1e-9):
+        out.append("pole_floor")
     if b.beta0_min is not None and loop.beta0 < b.beta0_min * (1 - 1e-12):
         out.append("beta0_min")
     if b.beta1_max is not None and loop.beta1 > b.beta1_max * (1 + 1e-12):

@@ -102,7 +102,7 @@ def maximise_decay(design: Design, axis: str, cmap: CoefficientMap, *,
     pole_min : float, optional
         Smallest closed-loop pole magnitude allowed, rad/s: the separation from the
         attitude side, when the motor lag slows the attitude loops (both roots of a
-        factor have |s| ≥ r iff c ≥ r² and c − 2ar + r² ≥ 0).
+        factor have |s| ≥ r iff c ≥ r² and c − 2ar + r² ≥ 0); bound ``pole_floor``.
     lag : float, optional
         A motor time constant, s, the loop must tolerate: when the optimum does not,
         the search is re-solved with the spectral radius of the loop sampled at the

@@ -145,7 +145,7 @@ class _Problem:
         return peak_effort(trial, self.axis, samples_per_period=20, max_horizon=5.0)
 
     def _solve(self, x0):
-        maxiter = 60 if self.use_effort else 200
+        maxiter = 60 if self.use_effort else 100 if self.use_lag else 200
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
             return minimize(self.objective, x0, method="SLSQP", constraints=self.constraints(),
@@ -221,10 +221,10 @@ class _Problem:
         if self.lag is not None and self.lag_radius(self.theta(best)) > _RHO_MAX:
             # The loop would not tolerate the vehicle's motor lag: re-solve with the lagged
             # sampled loop's ρ ≤ ρ_max, from the optimum so far, the starting design and
-            # the first Sobol points.
+            # the first two Sobol points.
             self.use_lag = True
-            best = self._run([best, pts[-2], *pts[:4]])
-            n += 6
+            best = self._run([best, pts[-2], *pts[:2]])
+            n += 4
         return best, n
 
     def _run(self, pts) -> np.ndarray:
@@ -320,7 +320,7 @@ class _Problem:
             out.append("separation")
         if self.r_min is not None and self.pole_magnitude(theta, smallest=True) <= \
                 self.r_min * self.ref * (1 + 1e-4):
-            out.append("separation")
+            out.append("pole_floor")
         if self.use_lag and self.lag_radius(theta) >= _RHO_MAX - 1e-4:
             out.append("motor_lag")
         return tuple(out)
