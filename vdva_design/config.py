@@ -265,6 +265,8 @@ def design_to_dict(design: Design) -> dict[str, Any]:
     c = design.controller
     controller = {k: getattr(c, k) for k in ControllerSettings.__dataclass_fields__}
     controller["max_torque"] = list(c.max_torque)
+    if c.attitude_model == "paper":   # the default: omitted, so older designs keep their fingerprint
+        del controller["attitude_model"]
     axes = {}
     for a in AXES:
         loop = design.axes[a]

@@ -182,6 +182,13 @@ class ControllerSettings:
         Saturation of the total thrust u, N (u is also kept ≥ 0).
     max_torque : tuple of float
         Saturation of |τ_φ|, |τ_θ|, |τ_ψ|, N·m.
+    attitude_model : str
+        Which rotational dynamics the torques of Eq. 13 invert: ``"paper"`` (Eq. 3's
+        rotational rows, Euler rates treated as body rates: the paper's law) or
+        ``"rigid-body"`` (the exact inversion of the rigid body in the angle convention
+        of :mod:`vdva_design.model.attitude`, with M_B = −τ; each angle then obeys the
+        same per-axis error dynamics, Eq. 17: :mod:`vdva_design.model.attitude_law`).
+        The thrust u is the same in both (Eq. 3's translational rows are exact).
     """
 
     rate: float = 1000.0
@@ -192,6 +199,7 @@ class ControllerSettings:
     tilt_limit: float = 1.2
     max_thrust: float = 40.0
     max_torque: tuple[float, float, float] = (5.0, 5.0, 5.0)
+    attitude_model: str = "paper"
 
 
 @dataclass(frozen=True)

@@ -13,6 +13,7 @@ from typing import Any
 from vdva_design.design import ANGLE_AXES, AXES, POSITION_AXES, Absorber, AxisLoop, ConfigError, Design
 
 __all__ = [
+    "ATTITUDE_MODELS",
     "FREQUENCY_MAX",
     "FREQUENCY_MIN",
     "frequency_limits",
@@ -39,6 +40,9 @@ FILTER_ZETA_RANGE = (1e-2, 100.0)
 TILT_RANGE = (1e-2, 1.5)                 # rad
 ABSORBER_MASS_RATIO = (1e-12, 1e6)       # m_a / M (the tuner may make an absorber vanish)
 ABSORBER_SEPARATION = 1e-3               # smallest relative gap between two Ω of one axis
+#: Allowed ``controller.attitude_model`` values: which rotational dynamics Eq. 13's torques
+#: invert (``"paper"``: Eq. 3's rows; ``"rigid-body"``: the exact rigid body, model.attitude_law).
+ATTITUDE_MODELS = ("paper", "rigid-body")
 MAX_ABSORBERS = 4                        # per axis (the symbolic loop of N = 6 takes minutes)
 
 
@@ -121,6 +125,7 @@ def validate_design(design: Design) -> Design:
     controller.tilt_limit             1e-2 .. 1.5 rad                  keeps cos φ cos θ ≥ 0.005
     controller.max_thrust             > m·g .. 1e7 N                   hover must be possible
     controller.max_torque (each)      1e-9 .. 1e6 N·m
+    controller.attitude_model         "paper" or "rigid-body"          ATTITUDE_MODELS
     axes.A.beta0                      √(β0/M) in 1e-3 .. ω_max rad/s   ω_max = min(10·ω_s, 1e5):
     axes.A.beta1                      β1/M in 1e-3 .. ω_max rad/s      a decade above sampling
     axes.A.absorbers                  at most 4 per axis               symbolic proofs stay fast
@@ -192,6 +197,10 @@ def validate_design(design: Design) -> Design:
         raise ConfigError("controller.max_torque", "must be three numbers [phi, theta, psi] in N·m")
     for name, lim in zip(ANGLE_AXES, c.max_torque, strict=True):
         _check_range(f"controller.max_torque.{name}", lim, TORQUE_RANGE, "N·m")
+    if c.attitude_model not in ATTITUDE_MODELS:
+        raise ConfigError("controller.attitude_model",
+                          f"must be one of {', '.join(repr(m) for m in ATTITUDE_MODELS)}, "
+                          f"got {c.attitude_model!r}")
 
     if not isinstance(design.axes, Mapping):
         raise ConfigError("axes", "must be a table of axes")

@@ -367,7 +367,8 @@ def discrete_controller(design: Design, *, name: str = "vdva_step") -> DiscreteC
     v_syms = {a: sp.Symbol(f"v_{a}_s", real=True) for a in ("z", "phi", "theta", "psi")}
     dd_syms = {a: sp.Symbol(f"dd_{a}_s", real=True) for a in ("z", "phi", "theta", "psi")}
     qs, dqs = ysym[:6], ysym[6:]
-    outs_e = control_inputs(qs, dqs, v_syms, dd_syms, vs)
+    outs_e = control_inputs(qs, dqs, v_syms, dd_syms, vs,
+                            attitude_model=design.controller.attitude_model)
     extra = {s: v[a] for a, s in v_syms.items()}
     extra.update({s: dd_ref[a] for a, s in dd_syms.items()})
     extra.update({qs[3]: phi_meas, qs[4]: theta_meas})

@@ -33,6 +33,8 @@ from dataclasses import dataclass, field
 import sympy as sp
 
 from vdva_design.design import ANGLE_AXES, AXES, POSITION_AXES
+from vdva_design.model.attitude_law import rigid_body_torques
+from vdva_design.validation import ATTITUDE_MODELS
 
 __all__ = [
     "AxisSymbols",
@@ -216,7 +218,8 @@ def attitude_references(vx, vy, vz, ddx_ref, ddy_ref, ddz_ref, phi, p: VehicleSy
     return theta_star, phi_star
 
 
-def control_inputs(q, dq, v: dict, dd_ref: dict, p: VehicleSymbols) -> list[sp.Expr]:
+def control_inputs(q, dq, v: dict, dd_ref: dict, p: VehicleSymbols, *,
+                   attitude_model: str = "paper") -> list[sp.Expr]:
     """The feedback-linearising inputs (u, τ_φ, τ_θ, τ_ψ) of Eq. 13.
 
     Parameters
@@ -227,10 +230,19 @@ def control_inputs(q, dq, v: dict, dd_ref: dict, p: VehicleSymbols) -> list[sp.E
         Virtual controls v_z, v_φ, v_θ, v_ψ keyed by axis name.
     dd_ref : dict
         Second derivatives z̈*, φ̈*, θ̈*, ψ̈* keyed by axis name.
+    attitude_model : {"paper", "rigid-body"}
+        ``"paper"``: Eq. 13's torques, exact on Eq. 3. ``"rigid-body"``: the torques
+        that give the rigid body the same angle accelerations ë_i = ë_i* + v_i/J_i
+        (:func:`vdva_design.model.attitude_law.rigid_body_torques`). u is Eq. 13's in both.
     """
     _x, _y, _z, phi, theta, _psi = q
     _dx, _dy, _dz, dphi, dtheta, dpsi = dq
     u = (p.m * dd_ref["z"] + v["z"] + p.m * p.g) / (sp.cos(phi) * sp.cos(theta))
+    if attitude_model == "rigid-body":
+        dd_des = [dd_ref[a] + v[a] / p.axis_inertia(a) for a in ANGLE_AXES]
+        return [u, *rigid_body_torques(q[3:6], dq[3:6], dd_des, p)]
+    if attitude_model != "paper":
+        raise ValueError(f"attitude_model must be one of {ATTITUDE_MODELS}, got {attitude_model!r}")
     tphi = (p.Jx * dd_ref["phi"] + v["phi"] - (p.Jy - p.Jz) * dtheta * dpsi
             + p.Jr * dtheta * p.Omega_n)
     ttheta = (p.Jy * dd_ref["theta"] + v["theta"] - (p.Jz - p.Jx) * dphi * dpsi
@@ -299,7 +311,7 @@ class ControllerModel:
 
 
 def build_controller(counts: Sequence[int], *, attitude_reference: str = "filter",
-                     coupling_sign: int = 1) -> ControllerModel:
+                     coupling_sign: int = 1, attitude_model: str = "paper") -> ControllerModel:
     """Assemble Eqs. 13–16 for ``counts[i]`` absorbers on axis ``AXES[i]``.
 
     With ``attitude_reference="filter"`` the references of the φ and θ loops are
@@ -309,6 +321,7 @@ def build_controller(counts: Sequence[int], *, attitude_reference: str = "filter
 
     whose states supply φ_c, φ̇_c and φ̈_c to Eq. 13. With ``"none"`` the loops
     track φ*, θ* directly with φ̇* = φ̈* = θ̇* = θ̈* = 0 in the feed-forward.
+    ``attitude_model`` selects the torques of :func:`control_inputs`.
     """
     p = vehicle_symbols()
     y = state_symbols()
@@ -372,7 +385,7 @@ def build_controller(counts: Sequence[int], *, attitude_reference: str = "filter
         dd_ref[a] = ddref
     xi += filter_states
     xi_dot += filter_dot
-    outputs = control_inputs(q, dq, v, dd_ref, p)
+    outputs = control_inputs(q, dq, v, dd_ref, p, attitude_model=attitude_model)
     params = [p.m, p.g, p.Jx, p.Jy, p.Jz, p.Jr, p.Omega_n]
     for a in AXES:
         s = axes[a]
