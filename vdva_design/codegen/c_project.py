@@ -245,7 +245,8 @@ and every `metrics.json` of this design).
 
 | file | what |
 | --- | --- |
-| `{p}.h` | the API: `{p}_init`, `{p}_step`, parameter/state/IO structs, status bits |
+| `{p}.h` | the API: `{p}_init`, `{p}_step`, `{p}_measurement_from_quaternion`, parameter/state/IO \
+structs, status bits, the angle convention |
 | `{p}.c` | CasADi's C for the step (all static) and the API around it |
 | `{p}_test.c` | checks the C against reference vectors of the CasADi step |
 | `Makefile`, `CMakeLists.txt` | static library `lib{p}.a` and the test program |
@@ -254,6 +255,12 @@ Build and test: `make check` (or `cmake -S . -B build && cmake --build build && 
 Cross build for a Cortex-M4F: `make lib CC=arm-none-eabi-gcc AR=arm-none-eabi-ar
 CFLAGS="-std=c99 -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard -Os"` (float precision
 recommended there: `vdva codegen --precision float`).
+
+Angles: φ, θ, ψ are the ZYX Euler angles of the world-to-body rotation (the attitude
+quaternion (w, x, y, z) is body-to-world); the measurement holds their rates, not the body
+rates; the applied body moment is M_B = −(τ_φ, τ_θ, τ_ψ). `{p}_measurement_from_quaternion`
+converts an estimator's quaternion and gyro rates (details in `{p}.h`). Attitude model:
+`{d.controller.attitude_model}`.
 
 Rate {d.controller.rate:g} Hz, `{d.controller.precision}` reals; no heap, no recursion, no
 global state; every exported symbol starts with `{p}_`.

@@ -5,7 +5,9 @@ The pipeline builds the function first, then writes every file in one place:
 1. :func:`vdva_design.model.rotors.embedded_step` — the discrete step of
    :mod:`vdva_design.model.discrete_controller` (exact ZOH absorbers, command filter, tilt limit
    before 1/(cos φ cos θ), saturation, non-finite guards) plus the optional rotor
-   forces of Eq. 1 — as one flat CasADi SX function;
+   forces of Eq. 1 — as one flat CasADi SX function, and the attitude conversion
+   :func:`vdva_design.model.attitude.measurement_function` (unit quaternion and body
+   rates → φ, θ, ψ, φ̇, θ̇, ψ̇) as a second one;
 2. CasADi's C for it (``casadi_real`` = ``float`` or ``double``), post-processed by
    :func:`_casadi_section` so that every CasADi symbol is ``static`` and the file is
    clean at ``-std=c99 -pedantic -Wall -Wextra -Werror`` (unused parameters voided;
@@ -47,6 +49,7 @@ from vdva_design.codegen.c_sources import (
     source,
 )
 from vdva_design.design import ConfigError, Design
+from vdva_design.model.attitude import measurement_function
 from vdva_design.model.discrete_controller import state_names
 from vdva_design.model.rotors import (
     EMBEDDED_STATUS_BITS,
@@ -145,6 +148,9 @@ class GeneratedCode:
     fingerprint : str
         :func:`vdva_design.tuning.resolve.design_fingerprint` of ``design``, written in the
         header (``design fingerprint: …``) and the README.
+    measurement : casadi.Function or None
+        ``(q[4], w[3]) -> y[6]``, :func:`vdva_design.model.attitude.measurement_function`:
+        what ``<prefix>_measurement_from_quaternion`` computes.
     """
 
     files: dict
@@ -154,6 +160,7 @@ class GeneratedCode:
     forced: bool
     function: ca.Function
     fingerprint: str = ""
+    measurement: ca.Function | None = None
 
 
 class DesignRejected(RuntimeError):
@@ -208,20 +215,22 @@ def _cut(text: str, start: str, end: str) -> str:
     return text[:i] + text[j:]
 
 
-def _casadi_section(fn: ca.Function, cg_prefix: str, precision: str) -> str:
-    """CasADi's C for ``fn``, reduced to its ``static`` step ``casadi_f0`` and helpers.
+def _casadi_section(fns: ca.Function | list, cg_prefix: str, precision: str) -> str:
+    """CasADi's C for ``fns``: the ``static`` functions ``casadi_f0``, ``casadi_f1``, … (in
+    the order given) and their shared helpers.
 
     CasADi's external-function API (checkout, sparsity, names, version) is dropped:
     the header of this module is the interface. Every edit is asserted, so a CasADi
     release that changes its output fails here rather than generating different C.
     """
+    fns = [fns] if isinstance(fns, ca.Function) else list(fns)
     cg = ca.CodeGenerator(f"{cg_prefix}.c", {"casadi_real": precision, "casadi_int": "int",
                                                "prefix": cg_prefix, "with_header": False})
-    cg.add(fn)
+    for fn in fns:
+        cg.add(fn)
     text = cg.dump()
-    marker = f"/* {fn.name()}:("
-    head, body = text[:text.index(marker)], text[text.index(marker):]
-    body = body[:body.index("\n}\n") + 3]          # casadi_f0 ends at its first column-0 brace
+    head = text[:text.index(f"/* {fns[0].name()}:(")]
+    bodies = [_casadi_body(text, fn, k) for k, fn in enumerate(fns)]
     head = _cut(head, "/* Symbol visibility in DLLs */", "  #endif\n#endif\n")
     head = _cut(head, "/* Configuration this file was compiled with */",
                 "return (int) sizeof(casadi_real); }\n")
@@ -229,18 +238,7 @@ def _casadi_section(fn: ca.Function, cg_prefix: str, precision: str) -> str:
     head = re.sub(r"^#define casadi_s\d+ CASADI_PREFIX\(s\d+\)\n", "", head, flags=re.M)
     head = _HELPER_RE.sub(r"static casadi_real \1(", head)
     head = re.sub(r"\n{3,}", "\n\n", head).strip("\n")
-    signature = ("static int casadi_f0(const casadi_real** arg, casadi_real** res, "
-                 "casadi_int* iw, casadi_real* w, int mem) {\n")
-    if signature not in body or re.search(r"\b(w|iw)\[", body):
-        raise RuntimeError("unexpected CasADi output: the step is not a plain SX function "
-                           f"(CasADi {ca.__version__})")
-    lines = body.split("\n")
-    k = lines.index(signature.rstrip("\n")) + 1
-    while lines[k].startswith("  casadi_real "):
-        k += 1
-    lines.insert(k, "  (void)iw; (void)w; (void)mem;")
-    body = "\n".join(lines)
-    code = head + "\n\n" + body
+    code = head + "\n\n" + "\n\n".join(bodies)
     if precision == "float":      # single-precision functions and constants: no double left
         code = _FLOAT_MATH_RE.sub(r"\1f(", code)
         code = _FLOAT_LITERAL_RE.sub(r"\1f", code)
@@ -248,6 +246,24 @@ def _casadi_section(fn: ca.Function, cg_prefix: str, precision: str) -> str:
         if leftover in code:
             raise RuntimeError(f"unexpected CasADi output: {leftover} left (CasADi {ca.__version__})")
     return code
+
+
+def _casadi_body(text: str, fn: ca.Function, k: int) -> str:
+    """``static int casadi_f<k>`` of ``fn`` in CasADi's dump ``text``, unused parameters voided."""
+    body = text[text.index(f"/* {fn.name()}:("):]
+    body = body[:body.index("\n}\n") + 3]          # it ends at its first column-0 brace
+    signature = (f"static int casadi_f{k}(const casadi_real** arg, casadi_real** res, "
+                 "casadi_int* iw, casadi_real* w, int mem) {\n")
+    code = body.split("\n", 1)[1]                   # past the comment naming the inputs
+    if signature not in body or re.search(r"\b(w|iw)\[", code):
+        raise RuntimeError(f"unexpected CasADi output: {fn.name()} is not a plain SX function "
+                           f"(CasADi {ca.__version__})")
+    lines = body.split("\n")
+    i = lines.index(signature.rstrip("\n")) + 1
+    while lines[i].startswith("  casadi_real "):
+        i += 1
+    lines.insert(i, "  (void)iw; (void)w; (void)mem;")
+    return "\n".join(lines)
 
 
 # --------------------------------------------------------------------------- generation
@@ -330,7 +346,8 @@ def generate(design: Design, *, prefix: str = "vdva", precision: str | None = No
         raise DesignRejected(result)
     iface = interface(design, prefix=prefix, rotors=rotors)
     fn = embedded_step(design, rotors=rotors, name=f"{prefix}_cg_step")
-    casadi_code = _casadi_section(fn, f"{prefix}_cg", iface.precision)
+    measurement = measurement_function(name=f"{prefix}_cg_measurement")
+    casadi_code = _casadi_section([fn, measurement], f"{prefix}_cg", iface.precision)
     fingerprint = design_fingerprint(design)
     ctx = Context(design=design, iface=iface, check=result, forced=forced,
                              casadi_version=ca.__version__, fingerprint=fingerprint,
@@ -346,7 +363,8 @@ def generate(design: Design, *, prefix: str = "vdva", precision: str | None = No
         ".gitignore": "build/\n",
     }
     return GeneratedCode(files=files, interface=iface, design=design, check=result,
-                         forced=forced, function=fn, fingerprint=fingerprint)
+                         forced=forced, function=fn, fingerprint=fingerprint,
+                         measurement=measurement)
 
 
 def write_code(code: GeneratedCode, out: str | Path) -> list[Path]:

@@ -122,8 +122,11 @@ def measurement_expressions(q, body_rates):
     return ca.vertcat(phi, theta, psi, *_euler_rates(theta, psi, body_rates, ca))
 
 
-def measurement_function() -> ca.Function:
-    """CasADi ``(q[4], w[3]) -> y[6]``: :func:`measurement_expressions` as a function."""
+def measurement_function(name: str = "vdva_rigid_measurement") -> ca.Function:
+    """CasADi ``(q[4], w[3]) -> y[6]``: :func:`measurement_expressions` as a function.
+
+    What ``vdva codegen`` generates as ``<prefix>_measurement_from_quaternion``.
+    """
     q, w = ca.SX.sym("q", 4), ca.SX.sym("w", 3)
-    return ca.Function("vdva_rigid_measurement", [q, w], [measurement_expressions(q, w)],
+    return ca.Function(name, [q, w], [measurement_expressions(q, w)],
                        ["q", "w"], ["y"])
