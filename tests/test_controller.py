@@ -22,16 +22,21 @@ from vdva_design.model.equations import build_controller
 from vdva_design.model.numbers import design_substitutions
 
 
-@pytest.fixture(scope="module", params=["filter", "none"])
+@pytest.fixture(scope="module", params=[("filter", "paper"), ("none", "paper"),
+                                        ("filter", "rigid-body")],
+                ids=["filter", "none", "filter-rigid-body"])
 def setup(request):
     from dataclasses import replace
 
+    reference, attitude_model = request.param
     d = paper_design()
     # limits wide open: this test compares the unsaturated law
-    d = replace(d, controller=replace(d.controller, attitude_reference=request.param,
+    d = replace(d, controller=replace(d.controller, attitude_reference=reference,
+                                      attitude_model=attitude_model,
                                       max_thrust=1e6, max_torque=(1e6, 1e6, 1e6)))
     return d, discrete_step(d), build_controller(d.absorber_counts(),
-                                                 attitude_reference=request.param)
+                                                 attitude_reference=reference,
+                                                 attitude_model=attitude_model)
 
 
 def _random_inputs(rng, n_xi):

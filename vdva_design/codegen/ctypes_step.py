@@ -110,6 +110,7 @@ class CompiledStep:
     Calling it, ``step(y, r, xi, p=None)`` → ``(out, xi_next, status, forces)``: NumPy
     float64 arrays (out of 4, the wrench; forces of 4 or 0) and the status word.
     ``p=None`` uses the design's parameters from ``<prefix>_init``.
+    :meth:`measurement_from_quaternion` calls the generated attitude conversion.
     """
 
     def __init__(self, library: str | os.PathLike, iface, symbol: str | None = None):
@@ -143,6 +144,25 @@ class CompiledStep:
         status = self._step(*self._ptrs)
         out = self._out.astype(np.float64)
         return out[:4], self._xi[:nxi].astype(np.float64), int(status), out[4:]
+
+    def measurement_from_quaternion(self, q, omega_body) -> np.ndarray:
+        """``<prefix>_measurement_from_quaternion``: (φ, θ, ψ, φ̇, θ̇, ψ̇), rad and rad/s (float64).
+
+        ``q``: body-to-world quaternion (w, x, y, z); ``omega_body``: body rates, rad/s.
+        Both are rounded to the C real type first.
+        """
+        if not hasattr(self, "_convert"):
+            ptr = ctypes.c_void_p
+            self._convert = getattr(self._lib, f"{self.iface.prefix}_measurement_from_quaternion")
+            self._convert.argtypes = [ptr, ptr, ptr]
+            self._convert.restype = None
+        qa = np.ascontiguousarray(q, dtype=self.dtype)
+        wa = np.ascontiguousarray(omega_body, dtype=self.dtype)
+        if qa.shape != (4,) or wa.shape != (3,):
+            raise ValueError(f"needs q of 4 and omega_body of 3 values, got {qa.shape}, {wa.shape}")
+        out = np.zeros(6, self.dtype)
+        self._convert(qa.ctypes.data, wa.ctypes.data, out.ctypes.data)
+        return out.astype(np.float64)
 
     def run_batch(self, Y, R, XI, P=None):
         """Step every row of ``Y`` (n, 12), ``R`` (n, 12), ``XI`` (n, n_ξ) independently.
