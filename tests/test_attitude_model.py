@@ -23,7 +23,7 @@ import pytest
 import sympy as sp
 
 from vdva_design.config import design_from_dict, design_to_dict
-from vdva_design.design import ANGLE_AXES, ConfigError, paper_design
+from vdva_design.design import ANGLE_AXES, AXES, ConfigError, paper_design
 from vdva_design.model.attitude import measurement_expressions
 from vdva_design.model.casadi_bridge import to_casadi
 from vdva_design.model.equations import (
@@ -38,13 +38,14 @@ from vdva_design.model.rotors import rotor_forces
 from vdva_design.scenarios.presets import PRESETS
 from vdva_design.scenarios.references import TIME
 from vdva_design.scenarios.scenario import reference_expressions
-from vdva_design.sim.rigid_body import rigid_body_function, rigid_body_state
+from vdva_design.sim.rigid_body import body_disturbance, rigid_body_function, rigid_body_state
 from vdva_design.sim.rigid_body_parameters import ROTOR_SPIN, RigidBodyParameters
 from vdva_design.tuning.resolve import design_fingerprint
 from vdva_design.validation import ATTITUDE_MODELS, validate_design
 
 DESIGN = paper_design()
 VEH = DESIGN.vehicle
+SCENARIO = PRESETS["paper-1"]
 
 
 def _rigid(design=DESIGN):
@@ -182,14 +183,24 @@ def test_rigid_body_law_symbolically():
 
 # --------------------------------------------------------------------------- closed loop
 
-SCENARIO = PRESETS["paper-1"]
+def _disturbance(scenario, t):
+    """Eq. 3's (f_x, f_y, f_z, τ_φd, τ_θd, τ_ψd) of ``scenario`` at CasADi time ``t``, N and N·m."""
+    out = [ca.SX(0.0)] * 6
+    for dist in scenario.disturbances:
+        k = AXES.index(dist.axis)
+        out[k] = out[k] + ca.if_else(t > dist.start,
+                                     dist.amplitude * ca.sin(dist.omega * t + dist.phase), 0.0)
+    return ca.vertcat(*out)
 
 
-def fly(plant: str, attitude_model: str, seconds: float, h: float = 1e-3) -> dict:
+def fly(plant: str, attitude_model: str, seconds: float, h: float = 1e-3,
+        scenario=SCENARIO) -> dict:
     """The continuous law (Eqs. 13–16, ``attitude_model``) on ``plant`` ("eq3" or "rigid",
-    the design's own parameters, no motor lag) through scenario 1 from its initial state,
-    fixed-step RK4 of ``h`` s. Returns the time and the tracking errors (rows: x, y, z
-    (m); φ − φ_c, θ − θ_c, ψ − ψ* (rad)) and the smallest rotor force (N)."""
+    the design's own parameters, no motor lag) through ``scenario`` (default paper-1) from
+    its initial state, fixed-step RK4 of ``h`` s. On the rigid body Eq. 3's disturbance
+    torques act as the body moment −τ_d (:func:`~vdva_design.sim.rigid_body.body_disturbance`).
+    Returns the time (s), the tracking errors (rows: x, y, z (m); φ − φ_c, θ − θ_c,
+    ψ − ψ* (rad)) and the smallest commanded rotor force (N), at the end of each step."""
     model = build_controller(DESIGN.absorber_counts(),
                              attitude_reference=DESIGN.controller.attitude_reference,
                              attitude_model=attitude_model)
@@ -202,7 +213,8 @@ def fly(plant: str, attitude_model: str, seconds: float, h: float = 1e-3) -> dic
     else:
         y = x
     memo: dict = {}
-    r = ca.vertcat(*[to_casadi(e, {TIME: t}, _memo=memo) for e in reference_expressions(SCENARIO)])
+    r = ca.vertcat(*[to_casadi(e, {TIME: t}, _memo=memo) for e in reference_expressions(scenario)])
+    dist = _disturbance(scenario, t)
     mapping = dict(design_substitutions(model, DESIGN))
     mapping.update({s: y[i] for i, s in enumerate(model.y)})
     mapping.update({s: r[i] for i, s in enumerate(model.r)})
@@ -212,15 +224,17 @@ def fly(plant: str, attitude_model: str, seconds: float, h: float = 1e-3) -> dic
     xi_dot = ca.vertcat(*[to_casadi(sp.sympify(e), mapping, _memo=memo) for e in model.xi_dot])
     forces = ca.vertcat(*rotor_forces(*u, VEH.arm_length, VEH.drag_coefficient))
     if plant == "rigid":
-        x_dot = rigid_body_function(RigidBodyParameters.from_design(DESIGN))(x, forces, ca.DM.zeros(6))[0]
+        x_dot = rigid_body_function(RigidBodyParameters.from_design(DESIGN))(
+            x, forces, body_disturbance(dist))[0]
     else:
         p = model.vehicle
         sub = {p.m: VEH.mass, p.g: VEH.g, p.Jx: VEH.inertia[0], p.Jy: VEH.inertia[1],
                p.Jz: VEH.inertia[2], p.Jr: VEH.rotor_inertia, p.Omega_n: VEH.rotor_speed}
         s = state_symbols()
-        acc = plant_accelerations(s[:6], s[6:], list(sp.symbols("u0:4")), [0] * 6, p)
+        d_sym = list(sp.symbols("d0:6"))
+        acc = plant_accelerations(s[:6], s[6:], list(sp.symbols("u0:4")), d_sym, p)
         amap = dict(sub) | {si: x[i] for i, si in enumerate(s)} | {
-            sp.Symbol(f"u{k}"): u[k] for k in range(4)}
+            sp.Symbol(f"u{k}"): u[k] for k in range(4)} | {d_sym[k]: dist[k] for k in range(6)}
         x_dot = ca.vertcat(x[6:12], *[to_casadi(sp.sympify(a), amap) for a in acc])
     rhs = ca.Function("rhs", [X], [ca.vertcat(1.0, x_dot, xi_dot)])
     k1 = rhs(X)
@@ -229,11 +243,46 @@ def fly(plant: str, attitude_model: str, seconds: float, h: float = 1e-3) -> dic
     k4 = rhs(X + h * k3)
     step = ca.Function("step", [X], [X + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)])
     n = round(seconds / h)
-    s0 = SCENARIO.initial_state()
+    s0 = scenario.initial_state()
     x0 = rigid_body_state(RigidBodyParameters.from_design(DESIGN), s0) if plant == "rigid" else s0
     path = step.mapaccum(n)(np.concatenate([[0.0], x0, np.zeros(len(model.xi))]))
     n_xi = len(model.xi)       # the command filter's φ_c, θ_c are ξ's entries n_ξ − 4 and n_ξ − 2
     err = ca.vertcat(y[0:3] - ca.vertcat(r[0], r[3], r[6]), y[3] - xi[n_xi - 4],
                      y[4] - xi[n_xi - 2], y[5] - r[9])
     out = ca.Function("out", [X], [err, ca.mmin(forces)]).map(n)(path)
-    return {"t": path[0, :].full().ravel(), "error": out[0].full(), "min_force": float(ca.mmin(out[1]))}
+    return {"t": path[0, :].full().ravel(), "error": out[0].full(),
+            "min_force": out[1].full().ravel()}
+
+
+@pytest.fixture(scope="module")
+def scenario_1_runs():
+    """Scenario 1's first 12 s (yaw 0.5 rad while x and y start moving at 7 s), RK4 at 1 ms
+    (the ψ loop's fast pole, β1/J_z ≈ 1600 1/s, needs h < 1.7 ms): the paper law on Eq. 3,
+    and both laws on the rigid body."""
+    return {(plant, law): fly(plant, law, 12.0)
+            for plant, law in (("eq3", "paper"), ("rigid", "rigid-body"), ("rigid", "paper"))}
+
+
+def test_rigid_body_law_on_the_rigid_body_is_the_paper_law_on_eq3(scenario_1_runs):
+    """Same closed loop: every tracking error of the rigid-body law on the rigid body equals
+    that of the paper law on Eq. 3 within 1e-8 (m, rad), no rotor force clipped; the angle
+    errors stay below 1e-8 rad, as Eq. 17 from rest without disturbance predicts (zero)."""
+    ref = scenario_1_runs[("eq3", "paper")]
+    run = scenario_1_runs[("rigid", "rigid-body")]
+    assert run["min_force"].min() > 1.0
+    assert np.abs(run["error"] - ref["error"]).max() <= 1e-8
+    assert np.abs(run["error"][3:]).max() <= 1e-8
+    assert np.abs(ref["error"][0]).max() > 1e-3           # the manoeuvre happened
+
+
+def test_paper_law_departs_on_the_rigid_body_at_yaw(scenario_1_runs):
+    """The paper law on the rigid body at ψ = 0.5 rad: the roll error grows past 1e-5 rad
+    once x, y move (t > 7 s), 1000× the rigid-body law's, and y departs from Eq. 3's path."""
+    t = scenario_1_runs[("eq3", "paper")]["t"]
+    paper = scenario_1_runs[("rigid", "paper")]["error"]
+    rigid = scenario_1_runs[("rigid", "rigid-body")]["error"]
+    assert np.abs(paper[3, t < 7.0]).max() <= 1e-9         # at rest the two agree
+    assert np.abs(paper[3]).max() > 1e-5
+    assert np.abs(paper[3]).max() > 1e3 * np.abs(rigid[3]).max()
+    y_gap = np.abs(paper[1] - scenario_1_runs[("eq3", "paper")]["error"][1]).max()
+    assert y_gap > 1e-6
