@@ -27,6 +27,9 @@ from vdva_design.model.rotors import embedded_parameters
 
 ROOT = Path(__file__).resolve().parents[1]
 N_RANDOM = 100_000
+#: The <math.h> functions the generated C may call: the step's, and atan2, sqrt, tan of the
+#: attitude conversion (<prefix>_measurement_from_quaternion).
+MATH_FUNCTIONS = ("atan", "atan2", "cos", "fmax", "fmin", "fabs", "sin", "sqrt", "tan")
 
 
 @pytest.fixture(scope="module", params=["double", "float"])
@@ -123,11 +126,13 @@ def test_nm_no_heap_and_every_global_prefixed(built, tmp_path):
     syms = [line.split()[-2:] for line in lines if re.match(r"^\s*[0-9a-f]*\s+[A-Za-z]\s", line)]
     defined = {name for kind, name in syms if kind in "TDRBCGS"}
     undefined = {name for kind, name in syms if kind == "U"}
-    assert defined == {"vdva_init", "vdva_step"}
+    assert defined == {"vdva_init", "vdva_step", "vdva_measurement_from_quaternion",
+                       "vdva_measurement_set_attitude"}
     assert not undefined & {"malloc", "calloc", "realloc", "free"}
     suffix = "f" if code.interface.precision == "float" else ""
-    assert undefined <= {f + suffix for f in ("atan", "cos", "fmax", "fmin", "fabs", "sin")} | {
-        "memcpy", "memset"}                       # a compiler may call these for struct copies
+    # a compiler may call memcpy, memset for struct copies; gcc -O2 fuses sin(a), cos(a) of
+    # the conversion's ψ into sincos where the C library has it (glibc)
+    assert undefined <= {f + suffix for f in (*MATH_FUNCTIONS, "sincos")} | {"memcpy", "memset"}
 
 
 def test_generation_is_deterministic_and_path_free(tmp_path):
@@ -251,7 +256,7 @@ def test_no_recursion_and_static_stack(built, tmp_path):
     assert all("(static)" in nodes[n] for n in defined)
     suffix = "f" if code.interface.precision == "float" else ""
     external = {t for _, t in edges} - defined
-    assert external <= {f + suffix for f in ("atan", "cos", "fmax", "fmin", "fabs", "sin")}
+    assert external <= {f + suffix for f in MATH_FUNCTIONS}
     calls = {n: {t for s, t in edges if s == n and t in defined} for n in defined}
     seen, done = set(), set()
 
