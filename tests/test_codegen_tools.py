@@ -134,7 +134,9 @@ def test_cortex_m4f_build_without_warnings(tmp_path):
                           text=True).stdout
     undefined = {line.split()[-1] for line in syms.splitlines() if " U " in line}
     # <math.h> only, and memcpy/memset that GCC may emit for struct assignment
-    assert undefined <= {"atanf", "cosf", "fmaxf", "fminf", "fabsf", "memcpy", "memset"}, undefined
+    # (atan2f, sqrtf, sinf, tanf: the attitude conversion, vdva_measurement_from_quaternion)
+    assert undefined <= {"atanf", "atan2f", "cosf", "fmaxf", "fminf", "fabsf", "sinf", "sqrtf",
+                         "tanf", "sincosf", "memcpy", "memset"}, undefined
     su = (build / "vdva.su").read_text()
     step_line = next(line for line in su.splitlines() if ":vdva_step\t" in line)
     stack = int(step_line.split("\t")[1])
@@ -142,7 +144,9 @@ def test_cortex_m4f_build_without_warnings(tmp_path):
     main = tmp_path / "main.c"
     main.write_text('#include "vdva.h"\nint main(void) {\n  vdva_params p; vdva_state s;\n'
                     '  vdva_measurement m = {0}; vdva_setpoint r = {0}; vdva_output o;\n'
-                    '  vdva_init(&p, &s);\n  return (int)vdva_step(&p, &s, &m, &r, &o);\n}\n')
+                    '  const vdva_real q[4] = {1.0f, 0.0f, 0.0f, 0.0f}, w[3] = {0.0f, 0.0f, 0.0f};\n'
+                    '  vdva_init(&p, &s);\n  vdva_measurement_set_attitude(&m, q, w);\n'
+                    '  return (int)vdva_step(&p, &s, &m, &r, &o);\n}\n')
     subprocess.run([cc, *STRICT_CFLAGS.split(), *ARM_FLAGS.split(), "--specs=nosys.specs",
                     "-Wl,--gc-sections", f"-I{folder}", str(main), str(build / "libvdva.a"), "-lm",
                     "-o", str(tmp_path / "fw.elf")], check=True, capture_output=True, text=True)
