@@ -35,6 +35,7 @@ from vdva_design.model.equations import (
 )
 from vdva_design.model.numbers import design_substitutions
 from vdva_design.model.rotors import rotor_forces
+from vdva_design.proofs.design_proofs import prove_design
 from vdva_design.scenarios.presets import PRESETS
 from vdva_design.scenarios.references import TIME
 from vdva_design.scenarios.scenario import reference_expressions
@@ -179,6 +180,23 @@ def test_rigid_body_law_symbolically():
     dd_des = sp.Matrix([dd[a] + v[a] / p.axis_inertia(a) for a in ANGLE_AXES])
     residual = -w_dot - W_dot * de - W * dd_des          # W ë = −ω̇ − Ẇ ė, ë := ë_des
     assert all(sp.simplify(sp.expand(r)) == 0 for r in residual)
+
+
+# --------------------------------------------------------------------------- the proofs
+
+@pytest.mark.slow
+def test_proofs_do_not_depend_on_the_attitude_model():
+    """prove_design gives the same 31 proofs, statements, steps and verdicts for both attitude
+    models: the proofs are per axis on Eq. 17, which both laws produce on their plant
+    (model.attitude_law, module docstring)."""
+    paper = prove_design(DESIGN)
+    rigid = prove_design(replace(DESIGN, controller=replace(DESIGN.controller,
+                                                            attitude_model="rigid-body")))
+    assert len(paper.proofs) == len(rigid.proofs) == 31
+    for a, b in zip(paper.proofs, rigid.proofs, strict=True):
+        assert (a.key, a.axis, a.statement, a.steps, a.verified) == \
+            (b.key, b.axis, b.statement, b.steps, b.verified)
+        assert a.verified
 
 
 # --------------------------------------------------------------------------- closed loop

@@ -17,11 +17,13 @@ from __future__ import annotations
 
 import ctypes
 import math
+from dataclasses import replace
 
 import casadi as ca
 import numpy as np
 import pytest
-from codegen_support import require_tool
+from codegen_support import TOL as STEP_TOL
+from codegen_support import envelope_inputs, force_scale, reference, rel_err, require_tool
 
 from vdva_design.codegen.ctypes_step import CompiledStep, build_shared
 from vdva_design.codegen.generate import generate, write_code
@@ -38,6 +40,7 @@ from vdva_design.sim.rigid_body_parameters import RigidBodyParameters
 
 TOL = {"double": 1e-12, "float": 1e-5}
 N = 2000
+DESIGN = paper_design()
 
 
 def _elementary(axis: int, a: float) -> np.ndarray:
@@ -185,3 +188,34 @@ def test_euler_rates_are_the_angle_derivatives_along_the_plant():
         got = np.array(angle_rate(qu, wi, q_dot)).ravel()
         want = np.array(measurement_from_quaternion(qu, wi)[3:])
         assert (np.abs(got - want) / np.maximum(1.0, np.abs(want))).max() <= 1e-10
+
+
+# --------------------------------------------------------------------------- the rigid-body step in C
+
+@pytest.mark.parametrize("precision", ["double", "float"])
+def test_rigid_body_step_in_c_equals_its_casadi_step(tmp_path, precision):
+    """``attitude_model = "rigid-body"``: the generated C step equals the CasADi step it was
+    generated from on 3000 seeded envelope inputs (codegen_support.TOL), same status words
+    in double; its header says which attitude model it runs."""
+    require_tool("gcc")
+    design = replace(DESIGN, controller=replace(DESIGN.controller, attitude_model="rigid-body"))
+    code = generate(design, precision=precision, check=False)
+    assert "attitude model: rigid-body" in code.files["vdva.h"]
+    write_code(code, tmp_path)
+    step = CompiledStep(build_shared(tmp_path, tmp_path / "build", cc="gcc"), code.interface)
+    dtype = np.float32 if precision == "float" else np.float64
+    nxi = len(code.interface.state_names)
+    Y, R, XI = (a.astype(dtype).astype(float)
+                for a in envelope_inputs(np.random.default_rng(21), 3000, nxi))
+    p = step.default_params.astype(np.float64)
+    out, xi_next, status, forces = step.run_batch(Y, R, XI)
+    ref = reference(code.function, Y, R, XI, p)
+    errors = {"out": rel_err(out, ref[0]), "xi_next": rel_err(xi_next, ref[1]),
+              "forces": rel_err(forces, ref[3], force_scale(ref[0], p[-3], p[-2]))}
+    assert max(errors.values()) <= STEP_TOL[precision], errors
+    if precision == "double":
+        assert np.array_equal(status, ref[2])
+    # and it is another law than the paper's at these inputs (ψ ≠ 0, rates ≠ 0)
+    paper = reference(generate(DESIGN, precision="double", check=False).function, Y, R, XI, p)
+    assert np.abs(paper[0][:, 1:] - ref[0][:, 1:]).max() > 1e-2
+
