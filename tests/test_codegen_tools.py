@@ -253,4 +253,4 @@ def test_memcheck_clean(tmp_path, precision):
     assert res.returncode == 0, res.stderr
     assert "ERROR SUMMARY: 0 errors" in res.stderr
     assert re.search(r"total heap usage: [01] allocs", res.stderr), res.stderr
-    assert "0 checks" not in res.stdout and " 0 failures" in res.stdout
+    assert re.search(r"vdva_test: [1-9]\d* checks, 0 failures", res.stdout), res.stdout

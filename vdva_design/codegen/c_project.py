@@ -45,7 +45,10 @@ def c_test_program(ctx: Context) -> str:
         _array("want_out", "double", cs["out"], "double"),
         _array("want_xi", "double", cs["xi_next"] if nxi else np.zeros((n, 1)), "double"),
         _array("want_forces", "double", cs["forces"], "double") if it.rotors else "",
+        _array("att_q", real, cs["att_q"], it.precision), _array("att_w", real, cs["att_w"], it.precision),
+        _array("want_att", "double", cs["att_out"], "double"),
     ])
+    n_att = cs["att_q"].shape[0]
     status = ", ".join(f"{int(s)}u" for s in cs["status"])
     forces_check = ("    for (i = 0; i < 4; ++i) fails += check(\"rotor_force\", k, o.rotor_force[i], "
                     "want_forces[k][i]);\n" if it.rotors else "")
@@ -56,7 +59,8 @@ def c_test_program(ctx: Context) -> str:
  * The reference vectors below were computed by CasADi from the same function the
  * C was generated from ({n} seeded cases; the last one has a NaN measurement).
  * Pass: |c - ref| <= {tol} * max(1, |ref|) for every output and next state,
- * the same status word, and finite outputs for NaN in every input group.
+ * the same status word, and finite outputs for NaN in every input group; and
+ * {p}_measurement_from_quaternion against {n_att} CasADi reference conversions (same TOL).
  */
 #include <math.h>
 #include <stdio.h>
@@ -138,6 +142,12 @@ int main(void) {{
   }}
   if ({p}_step(0, &s, &m, &sp, &o) != {P}_STATUS_NULL_ARGUMENT) ++fails;
   ++checks;
+  for (k = 0; k < {n_att}; ++k) {{   /* the attitude conversion */
+    {real} att[6];
+    {p}_measurement_from_quaternion(att_q[k], att_w[k], att);
+    for (i = 0; i < 6; ++i) fails += check("attitude", k, att[i], want_att[k][i]);
+    ++checks;
+  }}
   printf("{p}_test: %d checks, %d failures\\n", checks, fails);
   return fails != 0;
 }}

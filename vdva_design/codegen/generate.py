@@ -34,6 +34,7 @@ True
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -49,7 +50,7 @@ from vdva_design.codegen.c_sources import (
     source,
 )
 from vdva_design.design import ConfigError, Design
-from vdva_design.model.attitude import measurement_function
+from vdva_design.model.attitude import measurement_function, quaternion_from_angles
 from vdva_design.model.discrete_controller import state_names
 from vdva_design.model.rotors import (
     EMBEDDED_STATUS_BITS,
@@ -303,6 +304,20 @@ def _reference_cases(design: Design, fn: ca.Function, iface: CInterface, count: 
             "forces": np.array(outs[3]) if iface.rotors else np.zeros((count, 0))}
 
 
+def _attitude_cases(fn: ca.Function, iface: CInterface, count: int = 8):
+    """Seeded quaternions (any yaw, |θ| up to 80°, norms 0.5–2) and body rates, with the
+    CasADi conversion's (φ, θ, ψ, φ̇, θ̇, ψ̇) for them: the C test's attitude reference cases."""
+    rng = np.random.default_rng(20220236)
+    angles = rng.uniform([-math.pi, -1.39, -math.pi], [math.pi, 1.39, math.pi], (count, 3))
+    angles[0], angles[1, 1], angles[2, 1] = 0.0, 1.39, -1.39
+    q = np.array([quaternion_from_angles(*a) for a in angles]) * rng.uniform(0.5, 2.0, (count, 1))
+    w = rng.uniform(-5, 5, (count, 3))
+    dtype = np.float32 if iface.precision == "float" else np.float64
+    q, w = (a.astype(dtype).astype(np.float64) for a in (q, w))
+    return {"att_q": q, "att_w": w,
+            "att_out": np.array([np.array(fn(qk, wk)).ravel() for qk, wk in zip(q, w, strict=True)])}
+
+
 def generate(design: Design, *, prefix: str = "vdva", precision: str | None = None,
              rate: float | None = None, rotors: bool = True, check: bool = True,
              force: bool = False) -> GeneratedCode:
@@ -352,7 +367,8 @@ def generate(design: Design, *, prefix: str = "vdva", precision: str | None = No
     ctx = Context(design=design, iface=iface, check=result, forced=forced,
                              casadi_version=ca.__version__, fingerprint=fingerprint,
                              parameter_values=embedded_parameters(design, rotors=rotors),
-                             cases=_reference_cases(design, fn, iface))
+                             cases={**_reference_cases(design, fn, iface),
+                                    **_attitude_cases(measurement, iface)})
     files = {
         f"{prefix}.h": header(ctx),
         f"{prefix}.c": source(ctx, casadi_code),
