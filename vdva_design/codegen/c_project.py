@@ -258,7 +258,7 @@ and every `metrics.json` of this design).
 | `{p}.h` | the API: `{p}_init`, `{p}_step`, `{p}_measurement_from_quaternion`, parameter/state/IO \
 structs, status bits, the angle convention |
 | `{p}.c` | CasADi's C for the step (all static) and the API around it |
-| `{p}_test.c` | checks the C against reference vectors of the CasADi step |
+| `{p}_test.c` | checks the C against reference vectors of the CasADi step and conversion |
 | `Makefile`, `CMakeLists.txt` | static library `lib{p}.a` and the test program |
 
 Build and test: `make check` (or `cmake -S . -B build && cmake --build build && (cd build && ctest)`).

@@ -7,8 +7,9 @@ One step at the controller rate 1/T (Hz), from the SymPy model of
 2. attitude references θ*, φ* (Eqs. 15–16), limited to ±tilt_limit;
 3. the command filter (when ``attitude_reference="filter"``) supplies φ_c, φ̇_c,
    φ̈_c (and θ) from its state; it is advanced by its exact zero-order-hold map;
-4. attitude virtual controls and the inputs (u, τ_φ, τ_θ, τ_ψ) of Eq. 13, with
-   the measured φ, θ limited *before* the division by cos φ cos θ;
+4. attitude virtual controls and the inputs (u, τ_φ, τ_θ, τ_ψ) of Eq. 13 (torques per
+   ``controller.attitude_model``), with the measured φ, θ limited *before* the division
+   by cos φ cos θ;
 5. thrust and torque saturation;
 6. every absorber advanced by its exact zero-order-hold map (poles at e^{±jΩT}).
 
