@@ -12,6 +12,11 @@ from typing import Any
 
 import numpy as np
 
+from vdva_design.codegen.c_attitude import (
+    attitude_declarations,
+    attitude_definitions,
+    convention_comment,
+)
 from vdva_design.design import POSITION_AXES, Design
 
 __all__ = [
@@ -60,8 +65,11 @@ _SET_DOC = {"x": "x*, m", "dx": "d(x*)/dt, m/s", "ddx": "d2(x*)/dt2, m/s^2", "y"
             "dy": "d(y*)/dt, m/s", "ddy": "d2(y*)/dt2, m/s^2", "z": "z*, m", "dz": "d(z*)/dt, m/s",
             "ddz": "d2(z*)/dt2, m/s^2", "psi": "psi*, rad", "dpsi": "d(psi*)/dt, rad/s",
             "ddpsi": "d2(psi*)/dt2, rad/s^2"}
-_OUT_DOC = {"u": "total thrust, N (Eq. 13)", "tau_phi": "roll torque, N m",
-            "tau_theta": "pitch torque, N m", "tau_psi": "yaw torque, N m"}
+_OUT_DOC = {"u": "total thrust, N (Eq. 13), along +z_B",
+            "tau_phi": "roll torque, N m; body moment about x_B is -tau_phi",
+            "tau_theta": "pitch torque, N m; body moment about y_B is -tau_theta",
+            "tau_psi": "yaw torque, N m; body moment about z_B is -tau_psi"}
+
 _FIXED = {
     "m": "vehicle mass, kg", "g": "gravitational acceleration, m/s^2",
     "Jx": "inertia about x, kg m^2", "Jy": "inertia about y, kg m^2", "Jz": "inertia about z, kg m^2",
@@ -151,6 +159,7 @@ def header(ctx: Context) -> str:
     forces = ("\n    @REAL@ rotor_force[4]; /* F_1..F_4 of Eq. 1, each in [0, max_rotor_force], N */"
               if it.rotors else "")
     forced_macro = f"#define {P}_FORCED {1 if ctx.forced else 0}"
+    convention = convention_comment(p)
     text = f"""\
 /* {p}.h: embedded controller step of the vdva design "{_comment(d.name)}".
  *
@@ -160,8 +169,11 @@ def header(ctx: Context) -> str:
  *
  * design fingerprint: {ctx.fingerprint} (vdva design prints the same for this design)
  * Design: rate {c.rate:g} Hz, {it.real} precision, absorbers per axis: {counts};
- * attitude-reference derivatives: {c.attitude_reference}{'; rotor forces of Eq. 1' if it.rotors else ''}.
+ * attitude-reference derivatives: {c.attitude_reference}; attitude model: {c.attitude_model}{
+    '; rotor forces of Eq. 1' if it.rotors else ''}.
 {check} *
+{convention}
+ *
  * Use: call {p}_init() once, then {p}_step() every {1.0 / c.rate:g} s with the latest
  * measurement and setpoint; apply the returned output until the next step.
  *
@@ -236,6 +248,7 @@ void {p}_init({p}_params *params, {p}_state *state);
 uint32_t {p}_step(const {p}_params *params, {p}_state *state, const {p}_measurement *meas,
 {' ' * (len(p) + 15)}const {p}_setpoint *setp, {p}_output *out);
 
+{attitude_declarations(p)}
 #ifdef __cplusplus
 }}
 #endif
@@ -279,7 +292,7 @@ def source(ctx: Context, casadi_code: str) -> str:
  * post-processed by vdva: every CasADi symbol made static, CasADi's external-function
  * API (checkout, sparsity, names) dropped, unused parameters voided{
         ', single-precision <math.h> functions' if it.precision == 'float' else ''}.
- * Part 2 is the API: {p}_init and {p}_step.
+ * Part 2 is the API: {p}_init, {p}_step and the attitude conversion.
  */
 #include "{p}.h"
 
@@ -337,7 +350,8 @@ uint32_t {p}_step(const {p}_params *params, {p}_state *state, const {p}_measurem
 {forces_copy}{state_out}  (void)i;
   return (uint32_t)status;
 }}
-"""
+
+{attitude_definitions(p)}"""
 
 
 def _accessors(ctx: Context) -> str:
