@@ -70,7 +70,16 @@ def _perturbed(design, eps: float):
 
 
 def test_the_design_does_not_depend_on_round_off(resolved):
-    """Every input × (1 ± 1e-12) → the same gains to 1e-6 (relative)."""
+    """Every input × (1 ± 1e-12) → the same design.
+
+    Where the optimum sits on bounds that are vertices of the programme (pole bounds,
+    closed-form designs) the gains agree to 1e-6. With a stated motor time constant the
+    attitude optimum lies on a smooth constraint surface (the sampled loop's spectral radius
+    with the lag), which SLSQP reaches only to its tolerance, and the position axes inherit
+    it through ω_att: there the property is the optimum itself, the same decay rate and gains
+    to 1e-3, and both designs pass the check.
+    """
+    from vdva_design.analysis.checks import check_design
     from vdva_design.tuning.options import tuning_options
     from vdva_design.tuning.tune import tune
 
@@ -78,10 +87,14 @@ def test_the_design_does_not_depend_on_round_off(resolved):
     again = tune(_perturbed(base, 1e-12), **tuning_options(resolved.raw.get("tuning")))
     for axis in AXES:
         a, b = base.axes[axis], again.design.axes[axis]
-        assert b.beta0 == pytest.approx(a.beta0, rel=1e-6), axis
-        assert b.beta1 == pytest.approx(a.beta1, rel=1e-6), axis
+        rel = 1e-3 if base.vehicle.motor_time_constant > 0 else 1e-6
+        assert again.axes[axis].decay_rate == pytest.approx(
+            resolved.tuning.axes[axis].decay_rate, rel=rel), axis
+        assert b.beta0 == pytest.approx(a.beta0, rel=rel), axis
+        assert b.beta1 == pytest.approx(a.beta1, rel=rel), axis
         for x, y in zip(a.absorbers, b.absorbers, strict=True):
-            assert y.mass == pytest.approx(x.mass, rel=1e-6), axis
+            assert y.mass == pytest.approx(x.mass, rel=rel), axis
+    assert check_design(again.design).passed
 
 
 @pytest.mark.slow
