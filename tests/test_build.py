@@ -1,5 +1,6 @@
 """`vdva build` and `vdva report`: the main job end to end, reproducibility, interruption."""
 
+import json
 import os
 import re
 import signal
@@ -215,6 +216,8 @@ def test_simulate_writes_what_the_build_writes(built, tmp_path):
     ('scenarios = ["paper-1"]\ncompare_on = "paper-1-disturbed"', "build.compare_on: 'paper-1-disturbed'"),
     ('scenarios = ["paper-1"]\ncompare_on = "paper-1"', "build.compare_on: scenario 'paper-1' has no"),
     ('compare_on = 3', "build.compare_on: must be a scenario name"),
+    ('robust_runs = -1', "build.robust_runs: must be an integer in [0, 10000]"),
+    ('robust_runs = 2.5', "build.robust_runs: must be an integer in [0, 10000]"),
 ])
 def test_bad_build_options_exit_2_nothing_written(tmp_path, build, message):
     cfg = tmp_path / "c.toml"
@@ -241,3 +244,26 @@ def test_report_command_writes_report_with_its_derivations(tmp_path):
     assert not (out / "codegen").exists()
     assert "| controller | sampled at 1000 Hz |" in text
     assert "feed-forward (Eq. 13) |" not in text
+
+
+def test_build_report_carries_the_monte_carlo_study(tmp_path):
+    """The build's study: its table names the plant and every distribution, its figure and
+    robust/ files exist; ``robust_runs = 0`` leaves it out."""
+    cfg = tmp_path / "c.toml"
+    cfg.write_text('[build]\nscenarios = ["paper-1-disturbed"]\ncomparisons = []\nrobust_runs = 3\n'
+                   '[robust]\nseed = 5\n')
+    out = tmp_path / "o"
+    result = CliRunner().invoke(main, ["build", str(cfg), "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    text = (out / "reports" / "README.md").read_text()
+    section = text[text.index("## Monte Carlo robustness"):]
+    assert "3 runs, seed 5" in section and "plant ideal" in section
+    assert "disturbance_omega_error uniform" in section
+    assert (out / "reports" / "figures" / "robust.png").is_file()
+    data = json.loads((out / "robust" / "robust.json").read_text())
+    assert len(data["runs"]) == 3
+    cfg.write_text('[build]\nscenarios = ["paper-1-disturbed"]\ncomparisons = []\nrobust_runs = 0\n')
+    result = CliRunner().invoke(main, ["build", str(cfg), "--out", str(tmp_path / "p")])
+    assert result.exit_code == 0, result.output
+    assert "Monte Carlo" not in (tmp_path / "p" / "reports" / "README.md").read_text()
+    assert not (tmp_path / "p" / "robust").exists()

@@ -55,6 +55,7 @@ from vdva_design.codegen.generate import DesignRejected, generate, write_code
 from vdva_design.config import reject_unknown_keys
 from vdva_design.design import ConfigError, Design
 from vdva_design.fileio import atomic_dir
+from vdva_design.pipeline.robust_stage import BUILD_STUDY_RUNS, build_study_runs, robust_stage
 from vdva_design.pipeline.scenario_run import ScenarioOutcome, needs_baseline, run_scenario, write_run
 from vdva_design.proofs.design_proofs import prove_design
 from vdva_design.proofs.markdown import render_derivations
@@ -125,12 +126,15 @@ class BuildOptions:
     compare_on_given : bool
         ``compare_on`` was set: then it must be among ``scenarios`` and have a baseline;
         by default the comparisons run only when :data:`DEFAULT_COMPARE_ON` is among them.
+    robust_runs : int
+        Runs of the Monte Carlo study in the report (0: none).
     """
 
     scenarios: list[str]
     comparisons: tuple[str, ...] = ()
     compare_on: str = ""
     compare_on_given: bool = False
+    robust_runs: int = BUILD_STUDY_RUNS
 
 
 def build_options(raw: dict, config_given: bool) -> BuildOptions:
@@ -145,7 +149,7 @@ def build_options(raw: dict, config_given: bool) -> BuildOptions:
     table = raw.get("build", {}) if isinstance(raw, dict) else {}
     if not isinstance(table, dict):
         raise ConfigError("build", "must be a table")
-    reject_unknown_keys(table, {"scenarios", "comparisons", "compare_on"}, "build")
+    reject_unknown_keys(table, {"scenarios", "comparisons", "compare_on", "robust_runs"}, "build")
     if "scenarios" in table:
         names = table["scenarios"]
         if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
@@ -171,7 +175,7 @@ def build_options(raw: dict, config_given: bool) -> BuildOptions:
         raise ConfigError("build.compare_on", f"{compare_on!r} is not among the build's scenarios "
                           f"({', '.join(names)})")
     return BuildOptions(scenarios=names, comparisons=tuple(comparisons), compare_on=compare_on,
-                        compare_on_given=given)
+                        compare_on_given=given, robust_runs=build_study_runs(table))
 
 
 # --------------------------------------------------------------------------- stages
@@ -356,6 +360,14 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
                                                           write_data=not (reference or report_only),
                                                           progress=progress)
         failures += sim_failures
+        if options.robust_runs:
+            t1 = time.perf_counter()
+            robust = robust_stage(resolved, options.robust_runs, stage,
+                                  write_data=not (reference or report_only))
+            progress(f"  Monte Carlo, {options.robust_runs} runs: {robust.bounded_fraction:.0%} "
+                     f"bounded ({time.perf_counter() - t1:.1f} s)")
+        else:
+            robust = None
         progress(f"      done ({time.perf_counter() - t0:.1f} s)")
 
         t0 = time.perf_counter()
@@ -366,7 +378,7 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
                                                  "`vdva codegen --out DIR` writes the C."])
             shutil.rmtree(stage / "codegen")
         inputs = ReportInputs(design=design, proofs=proofs, check=check, tuning=tuning, runs=runs,
-                              comparisons=comparisons, code=code,
+                              comparisons=comparisons, code=code, robust=robust,
                               design_figures={p.name: f"figures/{p.name}" for p in figs},
                               derivations_link="derivations/README.md" if report_only
                               else "../derivations/README.md")

@@ -1,0 +1,59 @@
+"""The Monte Carlo study of ``vdva build``: run it, write it, hand the report its section.
+
+``[build] robust_runs`` (default :data:`BUILD_STUDY_RUNS`; 0: no study) runs of the CONFIG's
+``[robust]`` table, or of the default study (:func:`vdva_design.pipeline.robust.default_study`)
+without one. The report gets the study's table, which names the plant, the scenario and
+every distribution, and its figure; a full build also writes ``robust/`` (``robust.json``,
+``robust.md``, ``robust.png``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from vdva_design.design import ConfigError
+from vdva_design.pipeline.robust import default_study
+from vdva_design.pipeline.robust_results import robust_markdown, write_robust
+from vdva_design.tuning.resolve import ResolvedDesign
+
+__all__ = ["BUILD_STUDY_RUNS", "RobustSection", "build_study_runs", "robust_stage"]
+
+#: Runs of the study a build includes: enough for the 5th and 95th percentiles to mean
+#: something, few enough to keep a build within a minute or two.
+BUILD_STUDY_RUNS = 32
+
+
+@dataclass(frozen=True)
+class RobustSection:
+    """The study as the report shows it: Markdown lines and the figure's link."""
+
+    lines: list[str]
+    figure: str
+    bounded_fraction: float
+
+
+def build_study_runs(table: dict) -> int:
+    """``[build] robust_runs``: an integer in [0, 10000] (0: no study)."""
+    runs = table.get("robust_runs", BUILD_STUDY_RUNS)
+    if isinstance(runs, bool) or not isinstance(runs, int) or not 0 <= runs <= 10_000:
+        raise ConfigError("build.robust_runs", f"must be an integer in [0, 10000], got {runs!r}")
+    return runs
+
+
+def robust_stage(resolved: ResolvedDesign, runs: int, stage: Path, *,
+                 write_data: bool) -> RobustSection | None:
+    """Run the build's study into ``stage`` (``reports/figures/robust.png``; ``robust/``)."""
+    if runs == 0:
+        return None
+    result = default_study(resolved, runs=runs)
+    figures = stage / "reports" / "figures"
+    paths = write_robust(result, figures, figure=True)
+    for p in paths[:2]:                       # the report carries the table; the PNG stays
+        p.unlink()
+    if write_data:
+        write_robust(result, stage / "robust", figure=False)
+    md = robust_markdown(result).splitlines()
+    md[0] = "#" + md[0]                       # the study's title becomes a report section
+    return RobustSection(lines=md, figure="figures/robust.png",
+                         bounded_fraction=result.bounded_fraction)
