@@ -44,10 +44,16 @@ from vdva_design.scenarios.plant import PlantSpec
 from vdva_design.scenarios.scenario import Scenario
 from vdva_design.sim.closed_loop import LoopRun
 from vdva_design.sim.compiler import cache_dir, find_compiler
-from vdva_design.sim.loop_functions import AUX_NAMES, exogenous_function, plant_period_function
+from vdva_design.sim.loop_functions import (
+    AUX_NAMES,
+    disturbance_parameters,
+    exogenous_function,
+    plant_period_function,
+)
 from vdva_design.sim.plant_functions import (
     LoopPlant,
     is_plain_ideal,
+    loop_parameters,
     loop_plant,
     states_ok,
 )
@@ -122,6 +128,8 @@ class CLoop:
     note: str = ""
     nxi: int = field(default=0)
     plant_model: LoopPlant | None = None
+    plant_parameters: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    exogenous_parameters: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     @property
     def _sizes(self) -> tuple[int, int]:
@@ -151,6 +159,8 @@ class CLoop:
         offset = np.zeros(12) if lp is None else lp.bias
         r, d = exo.res
         sig.args[3][:] = self.parameters
+        exo.args[1][:] = self.exogenous_parameters
+        plant.args[3][:] = self.plant_parameters
         meas = sig.args[0]
         stop = None
         for k in range(m):
@@ -228,6 +238,8 @@ def c_loop(design: Design, scenario: Scenario, plant: PlantSpec | None = None) -
     period_fn = (plant_period_function(design, scenario) if lp is None
                  else loop_plant_period(design, scenario, lp))
     return CLoop(step=step, plant=period_fn, plant_model=lp,
+                 plant_parameters=loop_parameters(design, scenario, "c", lp),
                  exogenous=exogenous_function(scenario), signals=ctrl.signals,
+                 exogenous_parameters=np.asarray(disturbance_parameters(scenario), dtype=float),
                  parameters=ctrl.parameters, period=period, library=step.library,
                  cache_hit=hit, nxi=ctrl.initial_state.size)

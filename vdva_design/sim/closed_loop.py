@@ -17,11 +17,16 @@ Two modes:
     (zero-order hold) while the plant is integrated by RK4 with ⌈T/step⌉ sub-steps.
     The recorded v, θ*, φ* and attitude references are the step's own signals.
 
-One step of either mode is a CasADi function (x, t, n) → (x_next, out, aux,
-status): plant-and-controller state, time (s), measurement noise on the pose (6).
-The step is compiled once to C with a small loop driver and cached by content
-hash (:mod:`vdva_design.sim.compiler`); without a compiler the same step runs in
-CasADi's virtual machine, in chunks of a ``mapaccum``.
+One step of either mode is a CasADi function (x, t, n, p) → (x_next, out, aux,
+status): plant-and-controller state, time (s), measurement noise on the pose (6) and
+the run's parameters ``p`` (the disturbances' A, Ω, phase, start, the plant's true
+parameters and bias: :func:`~vdva_design.sim.plant_functions.loop_parameters`). The
+step is compiled once to C with a small loop driver and cached by content hash
+(:mod:`vdva_design.sim.compiler`); without a compiler the same step runs in CasADi's
+virtual machine, in chunks of a ``mapaccum``. Since the numbers that differ between the
+runs of a study are in ``p``, the loop is memoised (and compiled) by its *structure*
+only (:func:`loop_key`): the design, the scenario's references, step and disturbance
+axes, the mode and the plant's :func:`~vdva_design.sim.plant_functions.plant_structure`.
 
 Examples
 --------
@@ -30,6 +35,15 @@ Examples
 >>> loop = closed_loop(paper_design(), get_scenario("paper-1", duration=0.01), backend="vm")
 >>> loop.nx, loop.backend                 # 12 plant + 12 absorber + 4 filter states
 (28, 'vm')
+>>> from dataclasses import replace
+>>> other = replace(get_scenario("paper-1-disturbed", duration=0.01), name="other")
+>>> loop_key(paper_design(), other, "continuous") == loop_key(
+...     paper_design(), replace(other, disturbances=other.disturbances[:1] * 6))
+False
+>>> bigger = tuple(replace(d, amplitude=2 * d.amplitude) for d in other.disturbances)
+>>> loop_key(paper_design(), other, "continuous") == loop_key(
+...     paper_design(), replace(other, disturbances=bigger, duration=5.0))
+True
 """
 
 from __future__ import annotations
@@ -42,7 +56,7 @@ import numpy as np
 
 from vdva_design.design import Design
 from vdva_design.scenarios.plant import PlantSpec
-from vdva_design.scenarios.scenario import Scenario
+from vdva_design.scenarios.scenario import Disturbance, Scenario
 from vdva_design.sim.compiler import c_source, compile_cached, find_compiler, load_driver
 from vdva_design.sim.loop_functions import AUX_NAMES, _period, step_function
 from vdva_design.sim.plant_functions import (
@@ -50,6 +64,7 @@ from vdva_design.sim.plant_functions import (
     is_plain_ideal,
     loop_plant,
     plant_step_function,
+    plant_structure,
     states_ok,
     tilt_check_c,
 )
@@ -58,6 +73,7 @@ __all__ = [
     "ClosedLoop",
     "LoopRun",
     "closed_loop",
+    "loop_key",
 ]
 _VM_CHUNK = 500
 
@@ -122,7 +138,12 @@ class ClosedLoop:
         """Number of states (plant, delay buffer, controller)."""
         return self.step.size1_in(0)
 
-    def run(self, x0, t, noise=None) -> LoopRun:
+    @property
+    def n_params(self) -> int:
+        """Entries of the runtime parameter vector ``p``."""
+        return self.step.size1_in(3)
+
+    def run(self, x0, t, noise=None, p=None) -> LoopRun:
         """Run one step per entry of ``t`` (s), from state ``x0``.
 
         Parameters
@@ -132,6 +153,9 @@ class ClosedLoop:
             Times of the grid points; step k goes from t[k] to t[k] + period.
         noise : array (n + 1, 6) or None
             Noise on the measured pose at every grid point.
+        p : array (n_params,)
+            The run's parameters (:func:`~vdva_design.sim.plant_functions.loop_parameters`
+            of its scenario and plant); may be omitted only when there are none.
 
         Returns
         -------
@@ -148,27 +172,30 @@ class ClosedLoop:
         status = np.empty(m)
         if noise is not None:
             noise = np.ascontiguousarray(noise, dtype=float)
+        p = np.ascontiguousarray(np.zeros(0) if p is None else p, dtype=float)
+        if p.shape != (self.n_params,):
+            raise ValueError(f"p must have {self.n_params} entries, got shape {p.shape}")
         if not states_ok(self.plant, x0)[0]:
             return LoopRun(x[:0], out[:0], aux[:0], status[:0], stop=0,
                            bad_state=np.asarray(x0, dtype=float))
         if self.backend == "c":
-            stop = self._run_c(m, t, noise, x, out, aux, status)
+            stop = self._run_c(m, t, noise, p, x, out, aux, status)
         else:
-            stop = self._run_vm(m, t, noise, x, out, aux, status)
+            stop = self._run_vm(m, t, noise, p, x, out, aux, status)
         if stop is not None and stop < m:
             # rows 0..stop-1 are complete; state ``stop`` is the first bad one
             return LoopRun(x[:stop], out[:stop], aux[:stop], status[:stop], stop=stop,
                            bad_state=x[stop].copy())
         return LoopRun(x[:m], out, aux, status)
 
-    def _run_vm(self, m, t, noise, x, out, aux, status):
+    def _run_vm(self, m, t, noise, p, x, out, aux, status):
         k = 0
         while k < m:
             size = min(_VM_CHUNK, m - k)
             if size not in self._vm:
                 self._vm[size] = self.step.mapaccum("vm_chunk", size)
             nz = np.zeros((6, size)) if noise is None else noise[k:k + size].T
-            xn, o, a, s = self._vm[size](x[k], t[k:k + size][None, :], nz)
+            xn, o, a, s = self._vm[size](x[k], t[k:k + size][None, :], nz, p)
             x[k + 1:k + size + 1] = np.asarray(xn).T
             out[k:k + size] = np.asarray(o).T
             aux[k:k + size] = np.asarray(a).T
@@ -183,6 +210,25 @@ class ClosedLoop:
 
 _MEMO: dict = {}
 _MEMO_SIZE = 32
+
+
+def _scenario_structure(scenario: Scenario) -> Scenario:
+    """The parts of ``scenario`` its loop builds in: references, step, disturbance axes."""
+    return Scenario(name="", step=scenario.step, references=scenario.references,
+                    disturbances=tuple(Disturbance(d.axis, 0.0, 0.0) for d in scenario.disturbances))
+
+
+def loop_key(design: Design, scenario: Scenario, mode: str = "continuous",
+             plant: PlantSpec | None = None, backend: str = "auto") -> tuple:
+    """The memo key of :func:`closed_loop`: what its step builds in (the structure).
+
+    The design, the mode, the backend, the scenario's references, step and disturbance axes
+    (not their amplitudes, frequencies, phases or starts, nor the duration, noise or
+    window) and the plant's :func:`~vdva_design.sim.plant_functions.plant_structure`.
+    """
+    plain = is_plain_ideal(plant)
+    return (repr(design), repr(_scenario_structure(scenario)), mode, backend,
+            None if plain else plant_structure(design, plant))
 
 
 def closed_loop(design: Design, scenario: Scenario, mode: str = "continuous", *,
@@ -204,18 +250,22 @@ def closed_loop(design: Design, scenario: Scenario, mode: str = "continuous", *,
     Returns
     -------
     ClosedLoop
-        Memoised in the process by the design, scenario, mode, backend and plant; the
-        compiled library is cached on disk by the hash of its C text.
+        Memoised in the process by its structure (:func:`loop_key`); the compiled library
+        is cached on disk by the hash of its C text, which holds no run's numbers. Its
+        ``plant`` carries the numbers of the spec it was built with: run another spec of
+        the same structure through
+        :func:`~vdva_design.sim.plant_functions.plant_for_run`.
     """
     if backend not in ("auto", "c", "vm"):
         raise ValueError(f"backend must be 'auto', 'c' or 'vm', got {backend!r}")
     plain = is_plain_ideal(plant)
-    key = (repr(design), repr(scenario), mode, backend, None if plain else repr(plant))
+    key = loop_key(design, scenario, mode, plant, backend)
     if key in _MEMO:       # frozen dataclasses: exact reprs
         return _MEMO[key]
+    structure = _scenario_structure(scenario)
     lp = None if plain else loop_plant(design, plant)
-    step = step_function(design, scenario, mode) if plain else plant_step_function(
-        design, scenario, mode, lp)
+    step = step_function(design, structure, mode) if plain else plant_step_function(
+        design, structure, mode, lp)
     period, nsub = _period(design, scenario, mode)
     loop = ClosedLoop(step=step, period=period, substeps=nsub, mode=mode, backend="vm", plant=lp)
     if backend != "vm":

@@ -2,7 +2,8 @@
 
 The CasADi-generated step function (:func:`vdva_design.sim.loop_functions.step_function`)
 is written to C together with a small hand-written driver, ``vdva_run``, that
-loops over the step n times, checks every new state (finite, |φ|, |θ| < π/2) and
+loops over the step n times with one runtime parameter vector (the disturbances and the
+plant's true parameters, so one library serves every run of a study), checks every new state (finite, |φ|, |θ| < π/2) and
 stops at the first bad one. (CasADi's own ``mapaccum`` would unroll the n calls
 into n copies in the generated C.) The file is compiled once with the system C
 compiler into a shared library cached under ``${XDG_CACHE_HOME:-~/.cache}/vdva``,
@@ -27,7 +28,9 @@ from pathlib import Path
 
 import casadi as ca
 
-__all__ = ["CFLAGS", "TILT_CHECK", "c_source", "cache_dir", "compile_cached", "find_compiler", "load_driver"]
+__all__ = ["CFLAGS", "TILT_CHECK", "c_source", "cache_dir", "compile_cached", "find_compiler",
+           "load_driver"]
+
 
 def cache_dir() -> Path:
     """The per-user cache folder of compiled loops: ``${XDG_CACHE_HOME:-~/.cache}/vdva``."""
@@ -54,12 +57,13 @@ _DRIVER = r"""
 /* ---- vdva loop driver (hand-written, around the CasADi-generated step) ---- */
 #define VDVA_NX {nx}
 #define VDVA_NA {na}
-/* Run n steps from X[0..NX-1]; state k+1 goes to X + (k+1)*NX. Returns 0 when every
+/* Run n steps from X[0..NX-1] with the runtime parameters p (the same for every step);
+   state k+1 goes to X + (k+1)*NX. Returns 0 when every
    state is finite with |phi|, |theta| < pi/2, else k+1 for the first bad state k+1,
    or -(k+1) when the step function itself fails. */
 CASADI_SYMBOL_EXPORT long long vdva_run(long long n, const casadi_real* t,
-    const casadi_real* noise, casadi_real* X, casadi_real* U, casadi_real* A,
-    casadi_real* S) {{
+    const casadi_real* noise, const casadi_real* p, casadi_real* X, casadi_real* U,
+    casadi_real* A, casadi_real* S) {{
   const casadi_real* arg[{sz_arg}];
   casadi_real* res[{sz_res}];
   casadi_int iw[{sz_iw} + 1];
@@ -72,6 +76,7 @@ CASADI_SYMBOL_EXPORT long long vdva_run(long long n, const casadi_real* t,
     arg[0] = X + k * VDVA_NX;
     arg[1] = t + k;
     arg[2] = noise ? noise + 6 * k : 0;
+    arg[3] = p;
     res[0] = xn;
     res[1] = U + 4 * k;
     res[2] = A + VDVA_NA * k;
@@ -137,21 +142,21 @@ def compile_cached(source: str, compiler: str) -> tuple[Path, bool]:
 
 
 def load_driver(lib: Path):
-    """``run(m, t, noise, x, out, aux, status)`` calling ``vdva_run`` of ``lib`` on NumPy arrays.
+    """``run(m, t, noise, p, x, out, aux, status)`` calling ``vdva_run`` of ``lib`` on NumPy arrays.
 
     Returns the grid index of the first bad state, or None.
     """
     dll = ctypes.CDLL(str(lib))
     fn = dll.vdva_run
     dp = ctypes.POINTER(ctypes.c_double)
-    fn.argtypes = [ctypes.c_longlong, dp, dp, dp, dp, dp, dp]
+    fn.argtypes = [ctypes.c_longlong, dp, dp, dp, dp, dp, dp, dp]
     fn.restype = ctypes.c_longlong
 
     def ptr(a):
         return None if a is None else a.ctypes.data_as(dp)
 
-    def run(m, t, noise, x, out, aux, status):
-        code = fn(m, ptr(t), ptr(noise), ptr(x), ptr(out), ptr(aux), ptr(status))
+    def run(m, t, noise, p, x, out, aux, status):
+        code = fn(m, ptr(t), ptr(noise), ptr(p), ptr(x), ptr(out), ptr(aux), ptr(status))
         if code < 0:
             raise RuntimeError(f"the compiled step failed at step {-code - 1}")
         return int(code) if code > 0 else None

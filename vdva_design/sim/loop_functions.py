@@ -24,10 +24,13 @@ from vdva_design.scenarios.scenario import Scenario, reference_expressions
 
 __all__ = [
     "AUX_NAMES",
+    "DISTURBANCE_FIELDS",
     "MODES",
     "OUTPUT_NAMES",
     "continuous_rhs",
+    "disturbance_parameters",
     "exogenous_function",
+    "loop_deltas",
     "numpy_rhs",
     "plant_function",
     "plant_period_function",
@@ -58,24 +61,62 @@ def _references(scenario: Scenario, t):
                         for e in reference_expressions(scenario)])
 
 
+#: Runtime parameters of one disturbance before its trigonometric table: A (N or N·m),
+#: Ω (rad/s), phase (rad), start (s).
+DISTURBANCE_FIELDS = ("amplitude", "omega", "phase", "start")
+
+
+def _disturbance_size(deltas) -> int:
+    """Entries of the parameter vector per disturbance (its fields, then cos, sin of Ω δ)."""
+    return len(DISTURBANCE_FIELDS) + 2 * len(deltas)
+
+
+def disturbance_parameters(scenario: Scenario, deltas=()) -> list[float]:
+    """The scenario's disturbances as the runtime parameters of the loop (list of float).
+
+    Per disturbance, in the scenario's order: A, Ω, phase, start, then cos(Ω δ), sin(Ω δ)
+    for every offset δ of ``deltas`` (s; :func:`loop_deltas`), evaluated here once per run
+    (the values the loop would otherwise bake in as constants).
+    """
+    out: list[float] = []
+    for d in scenario.disturbances:
+        out += [float(d.amplitude), float(d.omega), float(d.phase), float(d.start)]
+        for delta in deltas:
+            out += [math.cos(d.omega * delta), math.sin(d.omega * delta)]
+    return out
+
+
 class _Disturbances:
     """(f_x, f_y, f_z, τ_φd, τ_θd, τ_ψd) at t0 + δ (N, N·m) for numeric offsets δ.
 
-    sin and cos of Ω t0 + phase are computed once and shifted by the angle-addition
-    formula, so an RK4 step needs two trigonometric calls per disturbance, not three.
+    The amplitudes, frequencies, phases and starts are the symbols ``p``
+    (:func:`disturbance_parameters`, in blocks of :func:`_disturbance_size`); only the axes
+    come from ``scenario``, so one function serves every draw of them. sin and cos of
+    Ω t0 + phase are computed once and shifted by the angle-addition formula with the
+    cos, sin of Ω δ of ``p``, so an RK4 step needs two trigonometric calls per disturbance.
     """
 
-    def __init__(self, scenario: Scenario, t0):
+    def __init__(self, scenario: Scenario, t0, p, deltas=()):
         self.t0 = t0
-        self.items = [(AXES.index(d.axis), d, ca.sin(d.omega * t0 + d.phase),
-                       ca.cos(d.omega * t0 + d.phase)) for d in scenario.disturbances]
+        self.items = []
+        size = _disturbance_size(deltas)
+        for i, d in enumerate(scenario.disturbances):
+            b = p[i * size:(i + 1) * size]
+            amp, omega, phase, start = (b[j] for j in range(len(DISTURBANCE_FIELDS)))
+            base = len(DISTURBANCE_FIELDS)
+            trig = {delta: (b[base + 2 * j], b[base + 2 * j + 1]) for j, delta in enumerate(deltas)}
+            self.items.append((AXES.index(d.axis), amp, start, trig, ca.sin(omega * t0 + phase),
+                               ca.cos(omega * t0 + phase)))
 
     def at(self, delta: float = 0.0):
         out = [ca.SX(0.0)] * 6
-        for k, dist, s0, c0 in self.items:
-            wave = s0 if delta == 0.0 else (s0 * math.cos(dist.omega * delta)
-                                            + c0 * math.sin(dist.omega * delta))
-            out[k] = out[k] + ca.if_else(self.t0 + delta > dist.start, dist.amplitude * wave, 0.0)
+        for k, amp, start, trig, s0, c0 in self.items:
+            if delta == 0.0:
+                wave = s0
+            else:
+                cos_d, sin_d = trig[delta]
+                wave = s0 * cos_d + c0 * sin_d
+            out[k] = out[k] + ca.if_else(self.t0 + delta > start, amp * wave, 0.0)
         return ca.vertcat(*out)
 
 
@@ -207,49 +248,80 @@ def _period(design: Design, scenario: Scenario, mode: str) -> tuple[float, int]:
     return period, max(1, math.ceil(period / scenario.step - 1e-9))
 
 
+def _substep_times(h: float, nsub: int) -> list[tuple[float, float, float]]:
+    """(start, middle, end) of each RK4 sub-step of one period, s from the period's start."""
+    hs = h / nsub
+    return [(j * hs, j * hs + 0.5 * hs, j * hs + hs) for j in range(nsub)]
+
+
+def loop_deltas(design: Design, scenario: Scenario, mode: str) -> tuple[float, ...]:
+    """The nonzero offsets δ (s) from a step's start at which its RK4 evaluates the disturbances.
+
+    Continuous mode: h/2 and h; sampled mode: every sub-step's middle and end (and start).
+    The loop's parameter vector carries cos(Ω δ), sin(Ω δ) for each (:func:`disturbance_parameters`).
+    """
+    h, nsub = _period(design, scenario, mode)
+    if mode == "continuous":
+        return (0.5 * h, h)
+    out: list[float] = []
+    for times in _substep_times(h, nsub):
+        out += [d for d in times if d != 0.0 and d not in out]
+    return tuple(out)
+
+
 def _plant_period(plant, x, u, dist: _Disturbances, h: float, nsub: int):
     """Eq. 3 over one controller period of ``h`` s by ``nsub`` RK4 sub-steps, ``u`` held (ZOH)."""
     hs = h / nsub
-    for j in range(nsub):
-        t0 = j * hs
+    for t0, t_mid, t_end in _substep_times(h, nsub):
         k1 = plant(x, u, dist.at(t0))
-        k2 = plant(x + 0.5 * hs * k1, u, dist.at(t0 + 0.5 * hs))
-        k3 = plant(x + 0.5 * hs * k2, u, dist.at(t0 + 0.5 * hs))
-        k4 = plant(x + hs * k3, u, dist.at(t0 + hs))
+        k2 = plant(x + 0.5 * hs * k1, u, dist.at(t_mid))
+        k3 = plant(x + 0.5 * hs * k2, u, dist.at(t_mid))
+        k4 = plant(x + hs * k3, u, dist.at(t_end))
         x = x + (hs / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
     return x
 
 
 def plant_period_function(design: Design, scenario: Scenario) -> ca.Function:
-    """The plant of the sampled loop over one period: (x[12], t, u[4]) → x_next[12].
+    """The plant of the sampled loop over one period: (x[12], t, u[4], p) → x_next[12].
 
     Eq. 3 integrated over one controller period 1/rate from ``t`` (s) with the inputs
     ``u`` (N, N·m) held, by the RK4 sub-steps and the disturbances of sampled mode
-    (:func:`step_function`). What the C-in-the-loop mode (:mod:`vdva_design.sim.c_in_the_loop`)
-    steps around the compiled controller.
+    (:func:`step_function`); ``p``: the disturbances' parameters
+    (:func:`disturbance_parameters` at ``loop_deltas(design, scenario, "sampled")``).
+    What the C-in-the-loop mode (:mod:`vdva_design.sim.c_in_the_loop`) steps around the
+    compiled controller.
     """
+    deltas = loop_deltas(design, scenario, "sampled")
     X, T, U = ca.SX.sym("x", 12), ca.SX.sym("t"), ca.SX.sym("u", 4)
+    P = ca.SX.sym("p", len(scenario.disturbances) * _disturbance_size(deltas))
     h, nsub = _period(design, scenario, "sampled")
-    x_next = _plant_period(plant_function(design), X, U, _Disturbances(scenario, T), h, nsub)
-    return ca.Function("vdva_plant_period", [X, T, U], [x_next], ["x", "t", "u"], ["x_next"],
-                       {"cse": True})
+    x_next = _plant_period(plant_function(design), X, U, _Disturbances(scenario, T, P, deltas),
+                           h, nsub)
+    return ca.Function("vdva_plant_period", [X, T, U, P], [x_next], ["x", "t", "u", "p"],
+                       ["x_next"], {"cse": True})
 
 
 def exogenous_function(scenario: Scenario) -> ca.Function:
-    """t → (r[12], d[6]): the references and disturbances the sampled loop sees at ``t`` (s)."""
+    """(t, p) → (r[12], d[6]): the references and disturbances the sampled loop sees at ``t`` (s).
+
+    ``p``: :func:`disturbance_parameters` of the scenario without offsets.
+    """
     T = ca.SX.sym("t")
-    return ca.Function("vdva_exogenous", [T], [_references(scenario, T),
-                                                _Disturbances(scenario, T).at(0.0)],
-                       ["t"], ["r", "d"], {"cse": True})
+    P = ca.SX.sym("p", len(scenario.disturbances) * _disturbance_size(()))
+    return ca.Function("vdva_exogenous", [T, P], [_references(scenario, T),
+                                                   _Disturbances(scenario, T, P).at(0.0)],
+                       ["t", "p"], ["r", "d"], {"cse": True})
 
 
 def step_function(design: Design, scenario: Scenario, mode: str = "continuous") -> ca.Function:
-    """One closed-loop step (x, t, n) → (x_next, out, aux, status) as a CasADi SX function.
+    """One closed-loop step (x, t, n, p) → (x_next, out, aux, status) as a CasADi SX function.
 
     Parameters
     ----------
     design : Design
     scenario : Scenario
+        Its references, step and disturbance axes are built in; the disturbances'
+        numbers are the runtime input ``p``.
     mode : {"continuous", "sampled"}
 
     Returns
@@ -257,17 +329,20 @@ def step_function(design: Design, scenario: Scenario, mode: str = "continuous") 
     casadi.Function
         ``x``: plant state (x, y, z, φ, θ, ψ and rates; m, rad, m/s, rad/s) then
         the controller state; ``t``: time at the start of the step, s; ``n``: noise
-        added to the measured pose (6). ``out``: (u, τ_φ, τ_θ, τ_ψ) applied over the
-        step; ``aux``: :data:`AUX_NAMES` at ``t``; ``status``: the controller's
-        status word (0 in continuous mode).
+        added to the measured pose (6); ``p``: the disturbances' parameters,
+        ``disturbance_parameters(scenario, loop_deltas(design, scenario, mode))``.
+        ``out``: (u, τ_φ, τ_θ, τ_ψ) applied over the step; ``aux``: :data:`AUX_NAMES`
+        at ``t``; ``status``: the controller's status word (0 in continuous mode).
     """
     if mode not in MODES:
         raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
     parts = _loop_parts(design)
     model, consts, plant = parts
+    deltas = loop_deltas(design, scenario, mode)
     X, T, N = ca.SX.sym("x", 12 + len(model.xi)), ca.SX.sym("t"), ca.SX.sym("n", 6)
+    P = ca.SX.sym("p", len(scenario.disturbances) * _disturbance_size(deltas))
     h, nsub = _period(design, scenario, mode)
-    dist = _Disturbances(scenario, T)
+    dist = _Disturbances(scenario, T, P, deltas)
     r0, d0 = _references(scenario, T), dist.at(0.0)
     y = X[:12] + ca.vertcat(N, ca.SX.zeros(6))
 
@@ -287,7 +362,5 @@ def step_function(design: Design, scenario: Scenario, mode: str = "continuous") 
         outs, xi_next, status, v, star, att = ctrl.signals(y, r0, X[12:], ctrl.parameters)
         aux = ca.vertcat(r0, d0, v, star, att)
         x_next = ca.vertcat(_plant_period(plant, X[:12], outs, dist, h, nsub), xi_next)
-    return ca.Function("vdva_loop_step", [X, T, N], [x_next, outs, aux, status],
-                       ["x", "t", "n"], ["x_next", "out", "aux", "status"], {"cse": True})
-
-#: Simulation modes.
+    return ca.Function("vdva_loop_step", [X, T, N, P], [x_next, outs, aux, status],
+                       ["x", "t", "n", "p"], ["x_next", "out", "aux", "status"], {"cse": True})

@@ -42,7 +42,8 @@ Examples
 >>> x0 = initial_plant_state(p, [0.0, 0.0, 1.0, 0.0, 0.0, 0.3] + [0.0] * 6)
 >>> [round(float(v), 12) + 0.0 for v in p.measure(x0).full().ravel()[:6]]
 [0.0, 0.0, 1.0, 0.0, 0.0, 0.3]
->>> float(abs(p.dynamics(x0, [0.98 * 9.81, 0, 0, 0], [0.0] * 6)).full().max()) < 1e-12
+>>> q = plant_parameters(p)
+>>> float(abs(p.dynamics(x0, [0.98 * 9.81, 0, 0, 0], [0.0] * 6, q)).full().max()) < 1e-12
 True
 """
 
@@ -50,7 +51,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import casadi as ca
 import numpy as np
@@ -64,14 +65,24 @@ from vdva_design.scenarios.scenario import Scenario
 from vdva_design.sim.loop_functions import (
     MODES,
     _controller_parts,
+    _disturbance_size,
     _Disturbances,
     _loop_parts,
     _period,
     _plant_period,
     _references,
+    disturbance_parameters,
+    loop_deltas,
     plant_function,
 )
-from vdva_design.sim.rigid_body import body_disturbance, rigid_body_function, rigid_body_state
+from vdva_design.sim.rigid_body import (
+    RUNTIME_FIELDS,
+    body_disturbance,
+    rigid_body_function,
+    rigid_body_state,
+    runtime_parameters,
+    runtime_structure,
+)
 from vdva_design.sim.rigid_body_parameters import RigidBodyParameters
 
 __all__ = [
@@ -79,9 +90,13 @@ __all__ = [
     "delayed_measurement",
     "initial_plant_state",
     "is_plain_ideal",
+    "loop_parameters",
     "loop_plant",
+    "plant_for_run",
+    "plant_parameters",
     "plant_period_function",
     "plant_step_function",
+    "plant_structure",
     "rigid_body_parameters",
     "states_ok",
     "tilt_check_c",
@@ -99,11 +114,15 @@ class LoopPlant:
     nx : int
         Plant states: 12 (ideal) or 17 (rigid body).
     dynamics : casadi.Function
-        (x[nx], w[4], d[6]) → ẋ[nx]; w = (u, τ_φ, τ_θ, τ_ψ) in N, N·m; d as Eq. 3's.
+        (x[nx], w[4], d[6], q) → ẋ[nx]; w = (u, τ_φ, τ_θ, τ_ψ) in N, N·m; d as Eq. 3's;
+        q the true parameters (:func:`~vdva_design.sim.rigid_body.runtime_parameters`, 13;
+        none for the ideal plant).
     measure : casadi.Function
         x[nx] → y[12], the true state in the controller's convention (m, rad, m/s, rad/s).
     params : RigidBodyParameters or None
-        The true vehicle (rigid body only).
+        The true vehicle (rigid body only). The functions take its runtime fields as ``q``
+        (:func:`plant_parameters`), so one LoopPlant serves every spec of the same
+        :func:`plant_structure`; :func:`plant_for_run` gives it another spec's numbers.
     """
 
     spec: PlantSpec
@@ -111,6 +130,11 @@ class LoopPlant:
     dynamics: ca.Function
     measure: ca.Function
     params: RigidBodyParameters | None = None
+
+    @property
+    def n_q(self) -> int:
+        """Entries of the true parameters ``q`` the dynamics take."""
+        return self.dynamics.size1_in(3)
 
     @property
     def delay(self) -> int:
@@ -152,6 +176,18 @@ def rigid_body_parameters(design: Design, spec: PlantSpec) -> RigidBodyParameter
         geometry=spec.geometry, **extra)
 
 
+def plant_structure(design: Design, spec: PlantSpec) -> tuple:
+    """What the loop of ``spec`` builds in (equal keys: one compiled loop serves both).
+
+    The model, the delay length and, for the rigid body, the geometry and the fixed
+    coefficients (:func:`~vdva_design.sim.rigid_body.runtime_structure`); the relative
+    errors, offsets, τ_m, limits, drag and bias are runtime parameters.
+    """
+    if spec.model == "ideal":
+        return ("ideal", spec.delay_samples)
+    return (spec.model, spec.delay_samples, runtime_structure(rigid_body_parameters(design, spec)))
+
+
 def loop_plant(design: Design, spec: PlantSpec) -> LoopPlant:
     """The :class:`LoopPlant` of ``spec`` for ``design``.
 
@@ -163,20 +199,56 @@ def loop_plant(design: Design, spec: PlantSpec) -> LoopPlant:
     spec : PlantSpec
     """
     if spec.model == "ideal":
-        X = ca.SX.sym("x", 12)
-        return LoopPlant(spec=spec, nx=12, dynamics=plant_function(design),
+        X, W, D, Q = ca.SX.sym("x", 12), ca.SX.sym("w", 4), ca.SX.sym("d", 6), ca.SX.sym("q", 0)
+        ideal = plant_function(design)
+        dynamics = ca.Function("vdva_plant", [X, W, D, Q], [ideal(X, W, D)],
+                               ["x", "u", "d", "q"], ["xdot"])
+        return LoopPlant(spec=spec, nx=12, dynamics=dynamics,
                          measure=ca.Function("vdva_measure", [X], [X], ["x"], ["y"]))
     params = rigid_body_parameters(design, spec)
-    body = rigid_body_function(params)
+    body = rigid_body_function(params, runtime=True)
     X, W, D = ca.SX.sym("x", 17), ca.SX.sym("w", 4), ca.SX.sym("d", 6)
+    Q = ca.SX.sym("q", len(RUNTIME_FIELDS))
     v = design.vehicle
     forces = rotor_forces(W[0], W[1], W[2], W[3], v.arm_length, v.drag_coefficient)   # Eq. 1
-    xdot = body(X, ca.vertcat(*forces), body_disturbance(D))[0]
-    dynamics = ca.Function("vdva_rigid_plant", [X, W, D], [xdot], ["x", "u", "d"], ["xdot"])
+    xdot = body(X, ca.vertcat(*forces), body_disturbance(D), Q)[0]
+    dynamics = ca.Function("vdva_rigid_plant", [X, W, D, Q], [xdot], ["x", "u", "d", "q"],
+                           ["xdot"])
     m = measurement_expressions(X[6:10], X[10:13])
     measure = ca.Function("vdva_measure", [X], [ca.vertcat(X[0:3], m[0:3], X[3:6], m[3:6])],
                           ["x"], ["y"])
     return LoopPlant(spec=spec, nx=17, dynamics=dynamics, measure=measure, params=params)
+
+
+def plant_for_run(plant: LoopPlant, design: Design, spec: PlantSpec) -> LoopPlant:
+    """``plant`` (the same functions) with the numbers of ``spec``, of the same structure."""
+    if plant.spec == spec:
+        return plant
+    params = None if spec.model == "ideal" else rigid_body_parameters(design, spec)
+    return replace(plant, spec=spec, params=params)
+
+
+def plant_parameters(plant: LoopPlant) -> list[float]:
+    """The true parameters ``q`` of ``plant``'s dynamics (none for the ideal plant)."""
+    return [] if plant.params is None else runtime_parameters(plant.params)
+
+
+def loop_parameters(design: Design, scenario: Scenario, mode: str,
+                    plant: LoopPlant | None) -> np.ndarray:
+    """The runtime parameter vector ``p`` of the loop step of ``mode`` for this run.
+
+    The disturbances (:func:`~vdva_design.sim.loop_functions.disturbance_parameters`), then
+    for a loop with a plant the true parameters ``q`` (:func:`plant_parameters`) and the
+    pose bias (6: m, rad). ``mode`` ``"c"`` gives the ``p`` of the plant period there
+    (disturbances at the sampled offsets, then ``q``).
+    """
+    deltas = loop_deltas(design, scenario, "sampled" if mode == "c" else mode)
+    p = disturbance_parameters(scenario, deltas)
+    if plant is not None:
+        p += plant_parameters(plant)
+        if mode != "c":
+            p += [float(b) for b in plant.spec.bias]
+    return np.asarray(p, dtype=float)
 
 
 def delayed_measurement(plant: LoopPlant, y_now, buffer):
@@ -253,10 +325,17 @@ def plant_step_function(design: Design, scenario: Scenario, mode: str,
     model, consts, _ = _loop_parts(design)
     npl, nb = plant.nx, plant.n_buffer
     X, T, N = ca.SX.sym("x", npl + nb + len(model.xi)), ca.SX.sym("t"), ca.SX.sym("n", 6)
+    deltas = loop_deltas(design, scenario, mode)
+    nd, nq = len(scenario.disturbances) * _disturbance_size(deltas), plant.n_q
+    P = ca.SX.sym("p", nd + nq + 6)
     h, nsub = _period(design, scenario, mode)
-    dist = _Disturbances(scenario, T)
+    dist = _Disturbances(scenario, T, P[:nd], deltas)
+    q = P[nd:nd + nq]
     r0, d0 = _references(scenario, T), dist.at(0.0)
-    offset = ca.DM(plant.bias) + ca.vertcat(N, ca.SX.zeros(6))
+    offset = ca.vertcat(P[nd + nq:] + N, ca.SX.zeros(6))
+
+    def dynamics(x, w, d):
+        return plant.dynamics(x, w, d, q)
 
     def sample(x):
         return plant.measure(x[:npl]) + offset
@@ -267,7 +346,7 @@ def plant_step_function(design: Design, scenario: Scenario, mode: str,
 
         def xdot(x, r, d):
             u, xi_dot, _ = _controller_parts(model, consts, sample(x), r, x[npl:])
-            return ca.vertcat(plant.dynamics(x[:npl], u, d), xi_dot)
+            return ca.vertcat(dynamics(x[:npl], u, d), xi_dot)
 
         r_half, r_end = _references(scenario, T + 0.5 * h), _references(scenario, T + h)
         d_half, d_end = dist.at(0.5 * h), dist.at(h)
@@ -283,21 +362,25 @@ def plant_step_function(design: Design, scenario: Scenario, mode: str,
         y, buffer = delayed_measurement(plant, sample(X), X[npl:npl + nb])
         outs, xi_next, status, v, star, att = ctrl.signals(y, r0, X[npl + nb:], ctrl.parameters)
         aux = ca.vertcat(r0, d0, v, star, att)
-        x_next = ca.vertcat(_plant_period(plant.dynamics, X[:npl], outs, dist, h, nsub), buffer,
-                            xi_next)
-    return ca.Function("vdva_loop_step", [X, T, N], [x_next, outs, aux, status],
-                       ["x", "t", "n"], ["x_next", "out", "aux", "status"], {"cse": True})
+        x_next = ca.vertcat(_plant_period(dynamics, X[:npl], outs, dist, h, nsub), buffer, xi_next)
+    return ca.Function("vdva_loop_step", [X, T, N, P], [x_next, outs, aux, status],
+                       ["x", "t", "n", "p"], ["x_next", "out", "aux", "status"], {"cse": True})
 
 
 def plant_period_function(design: Design, scenario: Scenario, plant: LoopPlant) -> ca.Function:
-    """``plant`` over one controller period: (x[nx], t, u[4]) → x_next[nx].
+    """``plant`` over one controller period: (x[nx], t, u[4], p) → x_next[nx].
 
-    The RK4 sub-steps and disturbances of sampled mode, the wrench ``u`` held; what mode
-    ``c`` steps around the compiled controller (cf.
-    :func:`vdva_design.sim.loop_functions.plant_period_function`, the ideal's).
+    The RK4 sub-steps and disturbances of sampled mode, the wrench ``u`` held; ``p`` as
+    ``loop_parameters(design, scenario, "c", plant)``. What mode ``c`` steps around the
+    compiled controller (cf. :func:`vdva_design.sim.loop_functions.plant_period_function`,
+    the ideal's).
     """
-    X, T, U = ca.SX.sym("x", plant.nx), ca.SX.sym("t"), ca.SX.sym("u", 4)
+    deltas = loop_deltas(design, scenario, "sampled")
+    nd, nq = len(scenario.disturbances) * _disturbance_size(deltas), plant.n_q
+    X, T, U, P = ca.SX.sym("x", plant.nx), ca.SX.sym("t"), ca.SX.sym("u", 4), ca.SX.sym("p", nd + nq)
     h, nsub = _period(design, scenario, "sampled")
-    x_next = _plant_period(plant.dynamics, X, U, _Disturbances(scenario, T), h, nsub)
-    return ca.Function("vdva_plant_period", [X, T, U], [x_next], ["x", "t", "u"], ["x_next"],
-                       {"cse": True})
+    q = P[nd:]
+    x_next = _plant_period(lambda x, w, d: plant.dynamics(x, w, d, q), X, U,
+                           _Disturbances(scenario, T, P[:nd], deltas), h, nsub)
+    return ca.Function("vdva_plant_period", [X, T, U, P], [x_next], ["x", "t", "u", "p"],
+                       ["x_next"], {"cse": True})

@@ -107,16 +107,19 @@ from vdva_design.model.attitude import (
 from vdva_design.sim.rigid_body_parameters import (
     ROTOR_SPIN,
     RigidBodyParameters,
-    rotor_positions,
+    _exact_cos,
 )
 
 __all__ = [
+    "RUNTIME_FIELDS",
     "STATE_NAMES",
     "body_disturbance",
     "hover_state",
     "ideal_state",
     "rigid_body_function",
     "rigid_body_state",
+    "runtime_parameters",
+    "runtime_structure",
 ]
 
 #: Names of the 17 state entries, in order.
@@ -164,15 +167,58 @@ def body_disturbance(d):
 
 # --------------------------------------------------------------------------- dynamics
 
-def rigid_body_function(params: RigidBodyParameters, name: str = "vdva_rigid_body") -> ca.Function:
+#: The true parameters that :func:`rigid_body_function` takes at run time with
+#: ``runtime=True`` (the vector ``p`` of :func:`runtime_parameters`, in this order):
+#: m (kg), J_x, J_y, J_z (kg·m²), l (m), the centre-of-mass offset (3, m), τ_m (s), the
+#: rotor speed limit (rad/s), the drag coefficients (3, N·s/m). The others (g, k_f, k_m,
+#: J_r, k_q, the lower speed limit, the geometry) and whether τ_m > 0 and the upper limit
+#: is finite stay built in: they are the structure of the function.
+RUNTIME_FIELDS = ("mass", "inertia", "inertia", "inertia", "arm_length", "com_offset",
+                  "com_offset", "com_offset", "motor_time_constant", "rotor_speed_max",
+                  "linear_drag", "linear_drag", "linear_drag")
+
+
+def runtime_parameters(params: RigidBodyParameters) -> list[float]:
+    """The :data:`RUNTIME_FIELDS` of ``params`` (an infinite speed limit as 0: unused)."""
+    hi = params.rotor_speed_max if math.isfinite(params.rotor_speed_max) else 0.0
+    return [params.mass, *params.inertia, params.arm_length, *params.com_offset,
+            params.motor_time_constant, hi, *params.linear_drag]
+
+
+def runtime_structure(params: RigidBodyParameters) -> tuple:
+    """What a ``runtime=True`` function of ``params`` builds in (equal: the same function)."""
+    return (params.g, params.geometry, params.thrust_coefficient, params.torque_coefficient,
+            params.rotor_speed_min, params.rotor_inertia, params.quaternion_gain,
+            params.motor_time_constant > 0, math.isfinite(params.rotor_speed_max))
+
+
+def _rotor_arms(arm_length, com_offset, geometry: str):
+    """Rotor hub (x, y) in body axes from the centre of mass, m, as :func:`rotor_positions`.
+
+    Numbers or CasADi expressions (the arm length and offset may be runtime symbols).
+    """
+    shift = 0.0 if geometry == "plus" else math.pi / 4
+    arms = []
+    for k in range(4):
+        a = math.pi + k * math.pi / 2 + shift
+        arms.append((arm_length * _exact_cos(a) - com_offset[0],
+                     arm_length * _exact_cos(a - math.pi / 2) - com_offset[1]))
+    return arms
+
+
+def rigid_body_function(params: RigidBodyParameters, name: str = "vdva_rigid_body", *,
+                        runtime: bool = False) -> ca.Function:
     """The rigid-body plant as a CasADi SX function ``(x[17], F[4], d[6]) -> (xdot[17], rotor_speed[4])``.
 
     Parameters
     ----------
     params : RigidBodyParameters
-        True parameters, baked in as constants.
+        True parameters, baked in as constants (``runtime=False``).
     name : str
         Function name.
+    runtime : bool
+        True: the :data:`RUNTIME_FIELDS` are a fourth input ``p`` (13,
+        :func:`runtime_parameters`) instead of constants; ``params`` gives the rest.
 
     Returns
     -------
@@ -192,33 +238,41 @@ def rigid_body_function(params: RigidBodyParameters, name: str = "vdva_rigid_bod
     """
     X, F, D = ca.SX.sym("x", 17), ca.SX.sym("F", 4), ca.SX.sym("d", 6)
     P = params
+    if runtime:
+        Q = ca.SX.sym("p", len(RUNTIME_FIELDS))
+        mass, inertia, arm, com = Q[0], Q[1:4], Q[4], [Q[5], Q[6], Q[7]]
+        tau, hi, drag_c = Q[8], Q[9], Q[10:13]
+    else:
+        mass, inertia, arm, com = P.mass, ca.DM(list(P.inertia)), P.arm_length, P.com_offset
+        tau, hi, drag_c = P.motor_time_constant, P.rotor_speed_max, ca.DM(list(P.linear_drag))
     v, q, w, rotors = X[3:6], X[6:10], X[10:13], X[13:17]
     kf, km = P.thrust_coefficient, P.torque_coefficient
-    lo, hi = P.rotor_speed_min, P.rotor_speed_max
+    lo = P.rotor_speed_min
+    finite_hi = math.isfinite(P.rotor_speed_max)
 
     def clip(s):
         s = ca.fmax(s, lo)
-        return ca.fmin(s, hi) if math.isfinite(hi) else s
+        return ca.fmin(s, hi) if finite_hi else s
 
     cmd = [clip(ca.sqrt(ca.fmax(F[k], 0.0) / kf)) for k in range(4)]
     if P.motor_time_constant > 0:
         speed = [clip(rotors[k]) for k in range(4)]
-        rotor_dot = [(cmd[k] - rotors[k]) / P.motor_time_constant for k in range(4)]
+        rotor_dot = [(cmd[k] - rotors[k]) / tau for k in range(4)]
     else:
         speed, rotor_dot = cmd, [ca.SX(0.0)] * 4
     thrusts = [kf * s * s for s in speed]
 
     R = rotation_matrix(q)
     ez = ca.DM([0.0, 0.0, 1.0])
-    drag = R @ (ca.DM(list(P.linear_drag)) * (R.T @ v))
-    acc = (R @ ez * (thrusts[0] + thrusts[1] + thrusts[2] + thrusts[3]) + D[0:3] - drag) / P.mass \
+    drag = R @ (drag_c * (R.T @ v))
+    acc = (R @ ez * (thrusts[0] + thrusts[1] + thrusts[2] + thrusts[3]) + D[0:3] - drag) / mass \
         - P.g * ez
 
-    r = rotor_positions(P)
-    moment = ca.vertcat(*[sum(thrusts[k] * r[k, 1] for k in range(4)),
-                          -sum(thrusts[k] * r[k, 0] for k in range(4)),
+    r = _rotor_arms(arm, com, P.geometry)
+    moment = ca.vertcat(*[sum(thrusts[k] * r[k][1] for k in range(4)),
+                          -sum(thrusts[k] * r[k][0] for k in range(4)),
                           -sum(ROTOR_SPIN[k] * km * speed[k] * speed[k] for k in range(4))])
-    J = ca.DM(list(P.inertia))
+    J = inertia
     h = J * w
     if P.rotor_inertia > 0:
         h = h + ez * (P.rotor_inertia * sum(ROTOR_SPIN[k] * speed[k] for k in range(4)))
@@ -232,5 +286,8 @@ def rigid_body_function(params: RigidBodyParameters, name: str = "vdva_rigid_bod
                              qw * wy + qz * wx - qx * wz,
                              qw * wz + qx * wy - qy * wx) + norm_err * q
     xdot = ca.vertcat(v, acc, q_dot, w_dot, *rotor_dot)
+    if runtime:
+        return ca.Function(name, [X, F, D, Q], [xdot, ca.vertcat(*speed)], ["x", "F", "d", "p"],
+                           ["xdot", "rotor_speed"])
     return ca.Function(name, [X, F, D], [xdot, ca.vertcat(*speed)], ["x", "F", "d"],
                        ["xdot", "rotor_speed"])

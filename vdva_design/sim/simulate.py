@@ -28,7 +28,12 @@ from vdva_design.scenarios.scenario import Scenario, noise_samples
 from vdva_design.sim.c_in_the_loop import c_loop
 from vdva_design.sim.closed_loop import closed_loop
 from vdva_design.sim.loop_functions import AUX_NAMES, OUTPUT_NAMES
-from vdva_design.sim.plant_functions import initial_plant_state, true_state
+from vdva_design.sim.plant_functions import (
+    initial_plant_state,
+    loop_parameters,
+    plant_for_run,
+    true_state,
+)
 from vdva_design.sim.rigid_body import STATE_NAMES
 from vdva_design.tuning.resolve import resolve_scenario
 from vdva_design.validation import validate_design
@@ -248,9 +253,12 @@ def simulate(design: Design, scenario: Scenario, mode: str = "continuous", *,
     if not scenario.absorbers:
         design = design.without_absorbers()
     validate_design(design)
-    loop = c_loop(design, scenario, spec) if mode == "c" else closed_loop(
-        design, scenario, mode, backend=backend, plant=spec)
-    lp = loop.plant_model if mode == "c" else loop.plant
+    if mode == "c":
+        loop = c_loop(design, scenario, spec)
+        lp = loop.plant_model
+    else:   # one loop per structure; this run's numbers are its parameters p
+        loop = closed_loop(design, scenario, mode, backend=backend, plant=spec)
+        lp = None if loop.plant is None else plant_for_run(loop.plant, design, spec)
     period = loop.period
     if period > scenario.duration:
         field_name = "scenario.step" if mode == "continuous" else "controller.rate"
@@ -262,7 +270,8 @@ def simulate(design: Design, scenario: Scenario, mode: str = "continuous", *,
     x0p = scenario.initial_state() if lp is None else initial_plant_state(lp, scenario.initial_state())
     xi0 = np.zeros(loop.nx - x0p.size) if mode == "continuous" else initial_state(design)
     x0 = np.concatenate([x0p, xi0])
-    run = loop.run(x0, t, noise)
+    run = loop.run(x0, t, noise) if mode == "c" else loop.run(
+        x0, t, noise, loop_parameters(design, scenario, mode, lp))
     m = run.x.shape[0]
     aux = run.aux
     npl = 12 if lp is None else lp.nx
