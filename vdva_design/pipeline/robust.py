@@ -25,6 +25,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import replace
 from typing import Any
 
+from vdva_design.design import ConfigError
 from vdva_design.pipeline.robust_results import RobustResult, summarize
 from vdva_design.pipeline.robust_spec import RobustSpec, robust_spec_from_dict
 from vdva_design.pipeline.robust_study import StudyContext, make_context, run_indices
@@ -66,6 +67,11 @@ def prepare_study(resolved: ResolvedDesign, table: Mapping[str, Any] | None = No
     scenario = get_scenario(spec.scenario, raw, duration=spec.duration)
     sresolved = resolve_scenario(scenario, resolved)
     plant = replace(base_plant, model=spec.plant)
+    if spec.mode == "continuous" and plant.delay_samples and \
+            "delay_samples" not in spec.distributions:
+        raise ConfigError("robust.mode", "'continuous' has no controller period, and the "
+                          f"[plant] table's delay_samples = {plant.delay_samples} is a "
+                          "measurement delay: use mode 'sampled' or 'c' (or robust.delay_samples)")
     ctx = make_context(sresolved.design, scenario, plant, spec, backend=backend)
     return ctx, sresolved.fingerprint
 
@@ -99,6 +105,7 @@ def default_study(resolved: ResolvedDesign, *, runs: int = DEFAULT_STUDY_RUNS,
 
     Without a table: the default distributions of the plant (Ω ± 5 %, A ± 20 %; on the
     rigid-body plant also mass and inertia ± 10 %, τ_m 5–30 ms, delay 0–2 periods) on
-    ``paper-1-disturbed``, seed 0, continuous mode, local processes.
+    ``paper-1-disturbed``, seed 0, local processes; continuous mode on the ideal plant,
+    sampled on the rigid body (:class:`~vdva_design.pipeline.robust_spec.RobustSpec`).
     """
     return robust_study(resolved, None, workers=workers, progress=progress, runs=runs)

@@ -7,7 +7,7 @@ disturbance drawn from the table's distributions (``vdva robust``, issue 11)::
     runs = 1000
     seed = 7
     scenario = "paper-1-disturbed"
-    mode = "sampled"              # continuous | sampled | c
+    mode = "sampled"              # continuous | sampled | c (default: see RobustSpec.mode)
     plant = "rigid-body"          # ideal | rigid-body (over CONFIG's [plant] table)
     duration = 20.0               # s (optional: the scenario's own)
     attenuation = "linear"        # linear | simulated (see robust_study)
@@ -152,6 +152,10 @@ class RobustSpec:
     runs, seed : int
     scenario : str
     mode : str
+        ``"continuous"``, ``"sampled"`` or ``"c"``. A table without one gets ``"sampled"``
+        when it flies the rigid body or draws a delay (the vehicle's controller is
+        discrete, and a delay counts its periods), else ``"continuous"``. An explicit
+        ``"continuous"`` with a delay distribution that can draw > 0 is an error.
     plant : str
         The plant model every run flies (``"ideal"`` or ``"rigid-body"``).
     duration : float or None
@@ -286,8 +290,8 @@ def robust_spec_from_dict(data: Mapping[str, Any] | None, *, plant_model: str | 
     scenario = merged.get("scenario", base.scenario)
     if not isinstance(scenario, str) or not scenario:
         raise ConfigError("robust.scenario", f"must be a scenario name, got {scenario!r}")
-    mode = merged.get("mode", base.mode)
-    if mode not in _MODES:
+    mode = merged.get("mode")
+    if mode is not None and mode not in _MODES:
         raise ConfigError("robust.mode", "must be one of " + ", ".join(map(repr, _MODES))
                           + f", got {mode!r}")
     plant = merged.get("plant", plant_model or base.plant)
@@ -313,6 +317,14 @@ def robust_spec_from_dict(data: Mapping[str, Any] | None, *, plant_model: str | 
             if _BY_NAME[name].rigid_body_only:
                 raise ConfigError(f"robust.{name}", "needs plant = 'rigid-body' (the ideal plant "
                                   "flies the design's own parameters, Eq. 3)")
+    delay = dists.get("delay_samples")
+    delayed = delay is not None and max(delay.value, delay.high) > 0
+    if mode is None:
+        mode = "sampled" if plant == "rigid-body" or delayed else "continuous"
+    elif mode == "continuous" and delayed:
+        raise ConfigError("robust.mode", "'continuous' has no controller period, and "
+                          "robust.delay_samples draws a measurement delay of up to "
+                          f"{max(delay.value, delay.high):g} periods: use mode 'sampled' or 'c'")
     return RobustSpec(runs=runs, seed=seed, scenario=scenario, mode=mode, plant=plant,
                       duration=duration, attenuation=attenuation, bound_position=bounds[0],
                       bound_angle=bounds[1], distributions=dists)

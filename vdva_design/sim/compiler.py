@@ -1,14 +1,14 @@
 """The C backend of the closed loop: a loop driver, the system compiler, a content-hash cache.
 
 The CasADi-generated step function (:func:`vdva_design.sim.loop_functions.step_function`)
-is written to C together with a small hand-written driver, ``vdva_run``, that
-loops over the step n times with one runtime parameter vector (the disturbances and the
-plant's true parameters, so one library serves every run of a study), checks every new state (finite, |φ|, |θ| < π/2) and
-stops at the first bad one. (CasADi's own ``mapaccum`` would unroll the n calls
-into n copies in the generated C.) The file is compiled once with the system C
-compiler into a shared library cached under ``${XDG_CACHE_HOME:-~/.cache}/vdva``,
-named by the SHA-256 of the C text, the compiler, the flags and the CasADi
-version, and loaded with ctypes.
+is written to C together with a small hand-written driver, ``vdva_run``, that loops over
+the step n times with one runtime parameter vector (the disturbances and the plant's
+true parameters, so one library serves every run of a study), checks every new state
+(finite, |φ|, |θ| < π/2) and stops at the first bad one. (CasADi's own ``mapaccum``
+would unroll the n calls into n copies in the generated C.) The file is compiled once
+with the system C compiler into a shared library cached under
+``${XDG_CACHE_HOME:-~/.cache}/vdva``, named by the SHA-256 of the C text, the compiler,
+the flags and the CasADi version, and loaded with ctypes.
 
 Examples
 --------

@@ -42,13 +42,15 @@ def harmonic_amplitudes(t, signal, omegas) -> np.ndarray:
     ----------
     t : array (n,)
         Times, s.
-    signal : array (n,)
+    signal : array (n,) or (n, m)
+        One signal, or m signals on the same times (fitted together: one factorisation
+        of the basis for all of them).
     omegas : sequence of float
         Distinct frequencies > 0, rad/s.
 
     Returns
     -------
-    ndarray (len(omegas),)
+    ndarray (len(omegas),) or (len(omegas), m)
         Amplitudes in the unit of ``signal``. Joint least squares with an offset
         and a linear trend.
     """
@@ -56,7 +58,7 @@ def harmonic_amplitudes(t, signal, omegas) -> np.ndarray:
     signal = np.asarray(signal, dtype=float)
     omegas = [float(w) for w in omegas]
     if not omegas:
-        return np.zeros(0)
+        return np.zeros((0, *signal.shape[1:]))
     tc = t - t.mean()
     cols = [np.ones_like(t), tc]
     for w in omegas:
@@ -186,17 +188,20 @@ def compute_metrics(result: SimulationResult, *, window: tuple[float, float] | N
     if mask.sum() < 8:
         raise ValueError(f"the window [{t0:g}, {t1:g}] s holds fewer than 8 samples")
     omegas = disturbance_frequencies(result)
-    base_mask = baseline.window(t0, t1) if baseline is not None else None
+    errors = _errors(result, mask)
+    amps = harmonic_amplitudes(result.t[mask], errors, omegas)    # one fit of the six axes
+    if baseline is not None:
+        base_mask = baseline.window(t0, t1)
+        base = harmonic_amplitudes(baseline.t[base_mask], _errors(baseline, base_mask), omegas)
     axes = {}
-    for a in AXES:
-        e = result.error(a)[mask]
-        amps = harmonic_amplitudes(result.t[mask], e, omegas)
+    for i, a in enumerate(AXES):
+        e = errors[:, i]
         m = AxisMetrics(axis=a, unit="m" if a in POSITION_AXES else "rad",
                         rms=float(np.sqrt(np.mean(e**2))), peak=float(np.max(np.abs(e))),
-                        amplitudes=dict(zip(omegas, map(float, amps), strict=True)))
+                        amplitudes=dict(zip(omegas, map(float, amps[:, i]), strict=True)))
         if baseline is not None:
-            b = harmonic_amplitudes(baseline.t[base_mask], baseline.error(a)[base_mask], omegas)
-            m.attenuation_db = {w: _db(bw, aw) for w, aw, bw in zip(omegas, amps, b, strict=True)}
+            m.attenuation_db = {w: _db(bw, aw) for w, aw, bw in zip(omegas, amps[:, i],
+                                                                     base[:, i], strict=True)}
         axes[a] = m
     phi, theta = result.state[:, 3], result.state[:, 4]
     tilt = np.arccos(np.clip(np.cos(phi) * np.cos(theta), -1.0, 1.0))
@@ -208,6 +213,11 @@ def compute_metrics(result: SimulationResult, *, window: tuple[float, float] | N
                                         map(float, peaks), strict=True)),
                    peak_tilt=float(tilt.max()), peak_phi=float(np.abs(phi).max()),
                    peak_theta=float(np.abs(theta).max()), has_baseline=baseline is not None)
+
+
+def _errors(result: SimulationResult, mask: np.ndarray) -> np.ndarray:
+    """The (n, 6) tracking errors of the rows ``mask``, in :data:`AXES` order."""
+    return result.state[mask, :6] - result.pose_ref[mask]
 
 
 def attenuation_db(result: SimulationResult, baseline: SimulationResult, *,
