@@ -217,19 +217,21 @@ def run_one(ctx: StudyContext, k: int) -> RunRecord:
             baseline = _simulate(ctx, replace(scenario, absorbers=False), plant)
         except SimulationError as exc:
             baseline_error = exc.reason
+    errors = result.state[:, :6] - result.pose_ref         # e of every axis, AXES order
+    peaks = np.max(np.abs(errors), axis=0)
     if spec.attenuation == "simulated":
         metrics = compute_metrics(result, baseline=baseline)
         rms = {a: metrics.axes[a].rms for a in AXES}
-    else:   # one joint fit of the six errors (one SVD, not six): harmonic_amplitudes on (n, 6)
+    else:   # one joint fit of the six errors (one SVD, not six), as compute_metrics
         t0, t1 = scenario.window()
         mask = result.window(t0, t1)
-        errors = np.column_stack([result.error(a)[mask] for a in AXES])
+        window = errors[mask]
         omegas = sorted({float(d.omega) for d in scenario.disturbances if d.omega > 0})
-        amps = harmonic_amplitudes(result.t[mask], errors, omegas).reshape(len(omegas), 6)
-        rms = {a: float(np.sqrt(np.mean(errors[:, i] ** 2))) for i, a in enumerate(AXES)}
+        amps = harmonic_amplitudes(result.t[mask], window, omegas).reshape(len(omegas), 6)
+        rms = {a: float(np.sqrt(np.mean(window[:, i] ** 2))) for i, a in enumerate(AXES)}
     axes = {}
     for i, a in enumerate(AXES):
-        peak = float(np.max(np.abs(result.error(a))))
+        peak = float(peaks[i])
         bound = spec.bound_position if a in POSITION_AXES else spec.bound_angle
         if spec.attenuation == "simulated":
             att = metrics.attenuation(a) if baseline is not None else None

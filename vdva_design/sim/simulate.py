@@ -267,7 +267,8 @@ def simulate(design: Design, scenario: Scenario, mode: str = "continuous", *,
     n = round(scenario.duration / period)
     t = np.arange(n + 1) * period
     noise = noise_samples(scenario, n + 1).T if scenario.noise is not None else None
-    x0p = scenario.initial_state() if lp is None else initial_plant_state(lp, scenario.initial_state())
+    state0 = _initial_state(scenario)
+    x0p = state0 if lp is None else initial_plant_state(lp, state0)
     xi0 = np.zeros(loop.nx - x0p.size) if mode == "continuous" else initial_state(design)
     x0 = np.concatenate([x0p, xi0])
     run = loop.run(x0, t, noise) if mode == "c" else loop.run(
@@ -291,6 +292,16 @@ def simulate(design: Design, scenario: Scenario, mode: str = "continuous", *,
         raise SimulationError(float(t[run.stop]) if run.stop < t.size else float(n * period),
                               _reason(run.bad_state, npl), result)
     return result
+
+
+def _initial_state(scenario: Scenario) -> np.ndarray:
+    """``scenario.initial_state()`` through a scenario of only what it depends on.
+
+    Its SymPy references are memoised by the whole scenario; the runs of a study differ in
+    their disturbances only, so this shares one evaluation between them.
+    """
+    return Scenario(name="", references=scenario.references, initial_pose=scenario.initial_pose,
+                    initial_rates=scenario.initial_rates).initial_state()
 
 
 def _reason(x: np.ndarray, npl: int = 12) -> str:
