@@ -26,6 +26,7 @@ from vdva_design.pipeline.robust_spec import (
     sample_run,
 )
 from vdva_design.pipeline.robust_study import PLANT_AWARE, _run_inputs
+from vdva_design.sim import closed_loop as closedloop
 from vdva_design.tuning.resolve import resolve
 
 QUICK = {"base": "paper-1", "duration": 1.5, "metrics_window": [0.5, 1.5],
@@ -206,15 +207,21 @@ def test_plant_study_needs_the_plant_aware_simulator(resolved):
 @pytest.mark.skipif(not PLANT_AWARE, reason="simulate has no plant parameter yet (rigid-body "
                     "plant branch not merged)")
 def test_rigid_body_study_is_identical_in_a_pool(resolved):
+    # the paper's gains (θ: 2500 N·m/rad at 1 kHz) tolerate well under 1 ms of motor lag and
+    # no delay: τ_m of 5–30 ms diverges in every run, one period of delay in these
     table = {"runs": 4, "seed": 2, "scenario": "quick", "plant": "rigid-body",
-             "mass_error": {"dist": "uniform", "low": -0.1, "high": 0.1},
-             "inertia_error": {"dist": "uniform", "low": -0.1, "high": 0.1},
-             "motor_time_constant": {"dist": "uniform", "low": 0.005, "high": 0.03},
-             "delay_samples": {"dist": "integers", "low": 0, "high": 2}}
+             "mass_error": {"dist": "uniform", "low": -0.05, "high": 0.05},
+             "inertia_error": {"dist": "uniform", "low": -0.05, "high": 0.05},
+             "motor_time_constant": {"dist": "uniform", "low": 0.0, "high": 0.0005},
+             "delay_samples": {"dist": "integers", "low": 0, "high": 1}}
     one = robust_study(resolved, table, executor="serial", backend="vm")
+    assert one.context.spec.mode == "sampled"     # the default with a rigid body and a delay
     two = robust_study(resolved, table, executor="processes", workers=2, chunk=1, backend="vm")
     assert robust_json_text(one) == robust_json_text(two)
-    assert one.axes["z"].fraction_bounded == 1.0
+    delays = [r.parameters["delay_samples"] for r in one.records]
+    assert delays == [1, 1, 1, 0]
+    assert one.records[3].axes["z"].bounded and one.records[3].axes["z"].peak < 0.1
+    assert all(r.error is not None and "tilt" in r.error for r in one.records[:3])
     ctx, _ = prepare_study(resolved, table)
     _, plant = _run_inputs(ctx, one.records[1].parameters)
     assert plant.model == "rigid-body" and plant.mass_error == one.records[1].parameters["mass_error"]
@@ -250,3 +257,25 @@ def test_cli_bad_input_exits_2_and_writes_nothing(tmp_path, args):
     res = CliRunner().invoke(main, ["robust", cfg, "--out", str(out), "--quiet", *args])
     assert res.exit_code == 2, res.output
     assert "error: " in res.output and not out.exists()
+
+
+def test_continuous_mode_with_a_delay_is_a_config_error(resolved):
+    with pytest.raises(ConfigError) as err:
+        prepare_study(resolved, {"mode": "continuous", "plant": "rigid-body",
+                                 "delay_samples": {"dist": "integers", "low": 0, "high": 2}})
+    assert err.value.field == "robust.mode" and "robust.delay_samples" in str(err.value)
+    ctx, _ = prepare_study(resolved, {"delay_samples": 1})              # no mode: sampled
+    assert ctx.spec.mode == "sampled"
+    ctx, _ = prepare_study(resolved, {"mode": "continuous", "delay_samples": 0})
+    assert ctx.spec.mode == "continuous"
+    assert prepare_study(resolved, {"runs": 2})[0].spec.mode == "continuous"   # ideal, no delay
+
+
+def test_drawn_runs_share_one_loop(resolved, monkeypatch):
+    """Runs that differ in Ω, A and the true vehicle fly one loop (the numbers are runtime p)."""
+    monkeypatch.setattr(closedloop, "_MEMO", {})
+    table = {**TABLE, "runs": 3, "plant": "rigid-body",
+             "mass_error": {"dist": "uniform", "low": -0.1, "high": 0.1},
+             "motor_time_constant": {"dist": "uniform", "low": 0.0001, "high": 0.0005}}
+    res = robust_study(resolved, table, executor="serial", backend="vm")
+    assert len(closedloop._MEMO) == 1 and len(res.records) == 3
