@@ -11,23 +11,21 @@ by side:
 * ``study 1 / 2 workers``: the same with a process pool of 1 and 2 workers (the ratio is
   the 1 → 2 worker scaling); ``dask local:2`` with ``--dask``.
 
-Two studies:
-
-``shared``
-    Every draw fixed (disturbance errors 0): all runs fly one compiled loop. This is
-    the throughput once the loop takes the uncertain numbers as runtime inputs.
-``drawn``
-    Ω ± 5 %, A ± 20 %: every run is a different scenario, so today every run builds and
-    compiles its own loop (the disturbance numbers are constants of the generated C).
+The study draws Ω ± 5 % and A ± 20 % (``drawn``): every run is a different scenario, but
+the disturbances are runtime parameters of the compiled loop
+(:func:`vdva_design.sim.closed_loop.loop_key`), so all runs fly one loop, built and compiled
+once (before the timings). ``--rigid-body`` adds the same study on the rigid-body plant
+(mass, inertia, τ_m drawn; sampled mode).
 
 The machine may be shared with other jobs: compare the ratios, not the seconds.
 
-Run: ``python benchmarks/bench_robust.py [--runs 1000] [--drawn-runs 8] [--dask]``.
+Run: ``python benchmarks/bench_robust.py [--runs 1000] [--dask] [--rigid-body]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import time
 from dataclasses import replace
 
@@ -35,7 +33,7 @@ from vdva_design.pipeline.robust import prepare_study, robust_study
 from vdva_design.pipeline.robust_results import robust_json_text
 from vdva_design.pipeline.robust_spec import sample_run
 from vdva_design.pipeline.robust_study import _run_inputs
-from vdva_design.sim.simulate import simulate
+from vdva_design.sim.simulate import SimulationError, simulate
 from vdva_design.tuning.resolve import resolve
 
 SCENARIO = {"base": "paper-1-disturbed", "duration": 20.0, "metrics_window": [15.0, 20.0],
@@ -52,51 +50,62 @@ def _timed(label, runs, func):
     t0 = time.perf_counter()
     out = func()
     dt = time.perf_counter() - t0
-    print(f"  {label:22s} {dt:8.2f} s  {runs / dt:8.1f} runs/s")
+    print(f"  {label:22s} {dt:8.2f} s  {runs / dt:8.1f} runs/s   (load {os.getloadavg()[0]:.2f})")
     return dt, out
 
 
 def bench(resolved, table, runs, dask):
     table = {**table, "runs": runs}
     ctx, _ = prepare_study(resolved, table)
-    scenarios = []
+    inputs = []
     for k in range(runs):
         params = sample_run(ctx.spec, k, n_frequencies=len(ctx.frequencies),
                             n_disturbances=len(ctx.scenario.disturbances))
-        scenarios.append(_run_inputs(ctx, params)[0])
-    t_loop, _ = _timed("loop of simulate", runs,
-                       lambda: [simulate(ctx.design, s, ctx.spec.mode) for s in scenarios])
+        inputs.append(_run_inputs(ctx, params))
+
+    def fly(scenario, plant):
+        try:
+            return simulate(ctx.design, scenario, ctx.spec.mode, plant=plant)
+        except SimulationError as exc:
+            return exc.result
+
+    fly(*inputs[0])     # build and compile the one loop before timing
+    t_loop, _ = _timed("loop of simulate", runs, lambda: [fly(s, p) for s, p in inputs])
     t_ser, ser = _timed("study serial", runs,
                         lambda: robust_study(resolved, table, executor="serial"))
-    t_one, one = _timed("study 1 worker", runs,
-                        lambda: robust_study(resolved, table, executor="processes", workers=1))
-    t_two, two = _timed("study 2 workers", runs,
+    t_two, two = _timed("study 2 processes", runs,
                         lambda: robust_study(resolved, table, executor="processes", workers=2))
-    same = robust_json_text(ser) == robust_json_text(one) == robust_json_text(two)
+    same = robust_json_text(ser) == robust_json_text(two)
+    line = (f"  ratios: 2 processes / loop {t_loop / t_two:.2f}x, serial study / loop "
+            f"{t_loop / t_ser:.2f}x, 1 -> 2 processes {t_ser / t_two:.2f}x")
     if dask:
-        _, dres = _timed("dask local:2", runs,
-                         lambda: robust_study(resolved, table, scheduler="local:2"))
+        t_dask, dres = _timed("dask local:2", runs,
+                              lambda: robust_study(resolved, table, scheduler="local:2"))
         same = same and robust_json_text(dres) == robust_json_text(ser)
-    print(f"  ratios: study 2 workers / loop {t_loop / t_two:.2f}x, 1 -> 2 workers "
-          f"{t_one / t_two:.2f}x, serial study / loop {t_loop / t_ser:.2f}x; "
-          f"identical JSON: {same}; bounded {ser.bounded_fraction:.1%}")
+        line += f", dask local:2 / loop {t_loop / t_dask:.2f}x"
+    print(line + f"; identical JSON: {same}; bounded {ser.bounded_fraction:.1%}")
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", type=int, default=1000, help="runs of the shared-loop study")
-    ap.add_argument("--drawn-runs", type=int, default=8, help="runs of the drawn study")
+    ap.add_argument("--runs", type=int, default=1000, help="runs of each study")
     ap.add_argument("--dask", action="store_true", help="also a local two-worker Dask cluster")
+    ap.add_argument("--rigid-body", action="store_true", help="also a rigid-body plant study")
     args = ap.parse_args()
     resolved = replace(resolve(None), raw={"scenarios": {"bench": SCENARIO}})
-    shared = {"scenario": "bench", "seed": 0, "disturbance_amplitude_error": 0.0}
     drawn = {"scenario": "bench", "seed": 0,
              "disturbance_omega_error": {"dist": "uniform", "low": -0.05, "high": 0.05},
              "disturbance_amplitude_error": {"dist": "uniform", "low": -0.2, "high": 0.2}}
-    print(f"shared loop, {args.runs} runs of a 20 s scenario (continuous, RK4 1 ms):")
-    bench(resolved, shared, args.runs, args.dask)
-    print(f"drawn disturbances, {args.drawn_runs} runs (a loop build + compile per run):")
-    bench(resolved, drawn, args.drawn_runs, False)
+    print(f"drawn disturbances, {args.runs} runs of a 20 s scenario (continuous, RK4 1 ms, "
+          f"{os.cpu_count()} CPUs):")
+    bench(resolved, drawn, args.runs, args.dask)
+    if args.rigid_body:
+        rigid = {**drawn, "plant": "rigid-body",
+                 "mass_error": {"dist": "uniform", "low": -0.05, "high": 0.05},
+                 "inertia_error": {"dist": "uniform", "low": -0.05, "high": 0.05},
+                 "motor_time_constant": {"dist": "uniform", "low": 0.0, "high": 0.0005}}
+        print(f"rigid-body plant, {args.runs} runs (sampled at 1 kHz, RK4 1 ms):")
+        bench(resolved, rigid, args.runs, False)
 
 
 if __name__ == "__main__":

@@ -44,10 +44,12 @@ worker starts with the parent's loaded loops, imports nothing again and does not
 compiled loop runs in C through ctypes, which releases the GIL); ``scheduler`` a Dask
 distributed :class:`~distributed.Client`, an address, or ``"local:N"`` (a
 :class:`~distributed.LocalCluster` of N one-thread worker processes started here).
-Indices are sent in contiguous chunks. Every worker keeps the loops it built
-(:func:`vdva_design.sim.closed_loop.closed_loop` memoises them; the compiled C is cached
-on disk by content hash, :func:`vdva_design.sim.compiler.cache_dir`), so runs that fly
-the same loop compile it once per machine and load it once per worker.
+Indices are sent in contiguous chunks. The drawn numbers (Ω, A, the true vehicle, the
+bias) are runtime parameters of the compiled loop, which is memoised by its structure
+only (:func:`vdva_design.sim.closed_loop.loop_key`; the delay length is structure, so a
+study drawing delays flies one loop per delay): a study builds and compiles its loop once
+per machine (the C is cached on disk by content hash,
+:func:`vdva_design.sim.compiler.cache_dir`) and loads it once per worker.
 """
 
 from __future__ import annotations

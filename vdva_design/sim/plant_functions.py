@@ -3,7 +3,7 @@ r"""The plant in the loop: the ideal Eq. 3 or the rigid body, behind the control
 :func:`loop_plant` turns a :class:`~vdva_design.scenarios.plant.PlantSpec` into the CasADi
 pieces the closed loop needs (:class:`LoopPlant`):
 
-``dynamics`` (x[n_p], w[4], d[6]) → ẋ[n_p]
+``dynamics`` (x[n_p], w[4], d[6], q) → ẋ[n_p]
     ``"ideal"``: Eq. 3 with the design's parameters
     (:func:`~vdva_design.sim.loop_functions.plant_function`, n_p = 12).
     ``"rigid-body"``: the controller's wrench w = (u, τ_φ, τ_θ, τ_ψ) becomes rotor force
@@ -14,6 +14,9 @@ pieces the closed loop needs (:class:`LoopPlant`):
     into thrust and moments: saturation happens at the rotors, as on a vehicle. Eq. 3's
     disturbance d is applied as :func:`~vdva_design.sim.rigid_body.body_disturbance`
     (world force, body moment −τ_d). n_p = 17 (:data:`~vdva_design.sim.rigid_body.STATE_NAMES`).
+    The true parameters q (mass, inertia, arm, offset, τ_m, speed limit, drag:
+    :data:`~vdva_design.sim.rigid_body.RUNTIME_FIELDS`) are an input, not constants, so
+    every spec of one :func:`plant_structure` flies one compiled loop.
 ``measure`` x[n_p] → y[12]
     The true state in the controller's convention (x, y, z, φ, θ, ψ, ẋ, ẏ, ż, φ̇, θ̇, ψ̇):
     the identity for ``"ideal"``; for ``"rigid-body"`` the ZYX angles of the
