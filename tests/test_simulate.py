@@ -25,11 +25,19 @@ from scipy.integrate import solve_ivp
 from vdva_design.cli import main
 from vdva_design.design import ConfigError, paper_design
 from vdva_design.scenarios.parse import get_scenario
-from vdva_design.scenarios.scenario import Disturbance, Noise
+from vdva_design.scenarios.plant import PlantSpec
+from vdva_design.scenarios.scenario import Disturbance, Noise, disturbance_values
 from vdva_design.sim import closed_loop as closedloop
 from vdva_design.sim.closed_loop import closed_loop
 from vdva_design.sim.compiler import find_compiler
-from vdva_design.sim.loop_functions import continuous_rhs, numpy_rhs, plant_function, step_function
+from vdva_design.sim.loop_functions import (
+    continuous_rhs,
+    disturbance_parameters,
+    loop_deltas,
+    numpy_rhs,
+    plant_function,
+    step_function,
+)
 from vdva_design.sim.metrics import attenuation_db, compute_metrics, harmonic_amplitudes
 from vdva_design.sim.simulate import TRAJECTORY_COLUMNS, SimulationError, scenario_design, simulate
 
@@ -68,6 +76,7 @@ def test_closed_loop_rhs_thrust_and_absorber_match_hand_typed_law():
     s = get_scenario("paper-1")
     f = continuous_rhs(d, s)
     step = step_function(d, s)
+    p = np.asarray(disturbance_parameters(s, loop_deltas(d, s, "continuous")))
     m, g = d.vehicle.mass, d.vehicle.g
     lz = d.axes["z"]
     ab = lz.absorbers[0]
@@ -76,13 +85,13 @@ def test_closed_loop_rhs_thrust_and_absorber_match_hand_typed_law():
         x = np.zeros(f.size1_in(0))
         x[:12] = rng.normal(size=12) * 0.2
         x[12:] = rng.normal(size=x.size - 12) * 0.05
-        r = np.asarray(step(x, t, np.zeros(6))[2]).ravel()[:12]   # aux: the references
+        r = np.asarray(step(x, t, np.zeros(6), p)[2]).ravel()[:12]   # aux: the references
         z_ref, dz_ref, ddz_ref = r[6:9]
         e, de = x[2] - z_ref, x[8] - dz_ref
         eta_z = x[12 + 4]          # η of z: third absorber (x, y, z order), position entry
         vz = -lz.beta0 * e - lz.beta1 * de + ab.stiffness * (eta_z - e)
         u = (m * ddz_ref + vz + m * g) / (math.cos(x[3]) * math.cos(x[4]))
-        out = np.asarray(step(x, t, np.zeros(6))[1]).ravel()
+        out = np.asarray(step(x, t, np.zeros(6), p)[1]).ravel()
         assert out[0] == pytest.approx(u, rel=1e-10)
         xdot = np.asarray(f(x, t, np.zeros(6))).ravel()
         assert xdot[12 + 5] == pytest.approx(-(ab.stiffness / ab.mass) * (eta_z - e), rel=1e-10)
@@ -424,3 +433,29 @@ def test_every_preset_runs_to_the_end(name, mode):
     m = compute_metrics(res)
     assert m.peak_tilt < 1.2                                  # inside the tilt limit
     assert m.axes["z"].rms < 0.05 and m.axes["x"].rms < 0.1   # tracking holds, even with noise
+
+
+# --------------------------------------------------------------------------- runtime parameters
+
+@pytest.mark.parametrize("mode", ["continuous", "sampled"])
+def test_one_loop_flies_every_draw_of_the_disturbances_and_the_vehicle(monkeypatch, mode):
+    """Ω, A, phase, start and the true vehicle are runtime parameters of one compiled loop."""
+    monkeypatch.setattr(closedloop, "_MEMO", {})
+    s = get_scenario("paper-1-disturbed", duration=1.0)
+    d = scenario_design(s)
+    moved = tuple(replace(x, amplitude=1.3 * x.amplitude, omega=1.02 * x.omega, phase=0.3,
+                          start=0.2) for x in s.disturbances)
+    s2 = replace(s, disturbances=moved)
+    rigid = PlantSpec("rigid-body", mass_error=0.05)    # (the paper's gains diverge sampled)
+    plants = (None, rigid) if mode == "continuous" else (None,)
+    for plant in plants:
+        first = simulate(d, s, mode, plant=plant)
+        second = simulate(d, s2, mode, plant=plant and replace(plant, mass_error=-0.05))
+        # the recorded disturbances are the drawn ones (angle addition vs sin: ≤ 1e-12 N)
+        for res, sc in ((first, s), (second, s2)):
+            assert np.abs(res.disturbance - disturbance_values(sc, res.t).T).max() <= 1e-12
+        assert np.abs(first.state - second.state).max() > 1e-6
+    assert len(closedloop._MEMO) == len(plants)      # one loop per plant structure
+    monkeypatch.setattr(closedloop, "_MEMO", {})
+    alone = simulate(d, s2, mode, plant=plant and replace(plant, mass_error=-0.05))
+    assert np.array_equal(alone.state, second.state)
