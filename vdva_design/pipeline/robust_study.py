@@ -44,10 +44,12 @@ worker starts with the parent's loaded loops, imports nothing again and does not
 compiled loop runs in C through ctypes, which releases the GIL); ``scheduler`` a Dask
 distributed :class:`~distributed.Client`, an address, or ``"local:N"`` (a
 :class:`~distributed.LocalCluster` of N one-thread worker processes started here).
-Indices are sent in contiguous chunks. Every worker keeps the loops it built
-(:func:`vdva_design.sim.closed_loop.closed_loop` memoises them; the compiled C is cached
-on disk by content hash, :func:`vdva_design.sim.compiler.cache_dir`), so runs that fly
-the same loop compile it once per machine and load it once per worker.
+Indices are sent in contiguous chunks. The drawn numbers (Ω, A, the true vehicle, the
+bias) are runtime parameters of the compiled loop, which is memoised by its structure
+only (:func:`vdva_design.sim.closed_loop.loop_key`; the delay length is structure, so a
+study drawing delays flies one loop per delay): a study builds and compiles its loop once
+per machine (the C is cached on disk by content hash,
+:func:`vdva_design.sim.compiler.cache_dir`) and loads it once per worker.
 """
 
 from __future__ import annotations
@@ -217,19 +219,21 @@ def run_one(ctx: StudyContext, k: int) -> RunRecord:
             baseline = _simulate(ctx, replace(scenario, absorbers=False), plant)
         except SimulationError as exc:
             baseline_error = exc.reason
+    errors = result.state[:, :6] - result.pose_ref         # e of every axis, AXES order
+    peaks = np.max(np.abs(errors), axis=0)
     if spec.attenuation == "simulated":
         metrics = compute_metrics(result, baseline=baseline)
         rms = {a: metrics.axes[a].rms for a in AXES}
-    else:   # one joint fit of the six errors (one SVD, not six): harmonic_amplitudes on (n, 6)
+    else:   # one joint fit of the six errors (one SVD, not six), as compute_metrics
         t0, t1 = scenario.window()
         mask = result.window(t0, t1)
-        errors = np.column_stack([result.error(a)[mask] for a in AXES])
+        window = errors[mask]
         omegas = sorted({float(d.omega) for d in scenario.disturbances if d.omega > 0})
-        amps = harmonic_amplitudes(result.t[mask], errors, omegas).reshape(len(omegas), 6)
-        rms = {a: float(np.sqrt(np.mean(errors[:, i] ** 2))) for i, a in enumerate(AXES)}
+        amps = harmonic_amplitudes(result.t[mask], window, omegas).reshape(len(omegas), 6)
+        rms = {a: float(np.sqrt(np.mean(window[:, i] ** 2))) for i, a in enumerate(AXES)}
     axes = {}
     for i, a in enumerate(AXES):
-        peak = float(np.max(np.abs(result.error(a))))
+        peak = float(peaks[i])
         bound = spec.bound_position if a in POSITION_AXES else spec.bound_angle
         if spec.attenuation == "simulated":
             att = metrics.attenuation(a) if baseline is not None else None

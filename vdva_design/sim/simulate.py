@@ -28,7 +28,12 @@ from vdva_design.scenarios.scenario import Scenario, noise_samples
 from vdva_design.sim.c_in_the_loop import c_loop
 from vdva_design.sim.closed_loop import closed_loop
 from vdva_design.sim.loop_functions import AUX_NAMES, OUTPUT_NAMES
-from vdva_design.sim.plant_functions import initial_plant_state, true_state
+from vdva_design.sim.plant_functions import (
+    initial_plant_state,
+    loop_parameters,
+    plant_for_run,
+    true_state,
+)
 from vdva_design.sim.rigid_body import STATE_NAMES
 from vdva_design.tuning.resolve import resolve_scenario
 from vdva_design.validation import validate_design
@@ -248,9 +253,12 @@ def simulate(design: Design, scenario: Scenario, mode: str = "continuous", *,
     if not scenario.absorbers:
         design = design.without_absorbers()
     validate_design(design)
-    loop = c_loop(design, scenario, spec) if mode == "c" else closed_loop(
-        design, scenario, mode, backend=backend, plant=spec)
-    lp = loop.plant_model if mode == "c" else loop.plant
+    if mode == "c":
+        loop = c_loop(design, scenario, spec)
+        lp = loop.plant_model
+    else:   # one loop per structure; this run's numbers are its parameters p
+        loop = closed_loop(design, scenario, mode, backend=backend, plant=spec)
+        lp = None if loop.plant is None else plant_for_run(loop.plant, design, spec)
     period = loop.period
     if period > scenario.duration:
         field_name = "scenario.step" if mode == "continuous" else "controller.rate"
@@ -259,10 +267,12 @@ def simulate(design: Design, scenario: Scenario, mode: str = "continuous", *,
     n = round(scenario.duration / period)
     t = np.arange(n + 1) * period
     noise = noise_samples(scenario, n + 1).T if scenario.noise is not None else None
-    x0p = scenario.initial_state() if lp is None else initial_plant_state(lp, scenario.initial_state())
+    state0 = _initial_state(scenario)
+    x0p = state0 if lp is None else initial_plant_state(lp, state0)
     xi0 = np.zeros(loop.nx - x0p.size) if mode == "continuous" else initial_state(design)
     x0 = np.concatenate([x0p, xi0])
-    run = loop.run(x0, t, noise)
+    run = loop.run(x0, t, noise) if mode == "c" else loop.run(
+        x0, t, noise, loop_parameters(design, scenario, mode, lp))
     m = run.x.shape[0]
     aux = run.aux
     npl = 12 if lp is None else lp.nx
@@ -282,6 +292,16 @@ def simulate(design: Design, scenario: Scenario, mode: str = "continuous", *,
         raise SimulationError(float(t[run.stop]) if run.stop < t.size else float(n * period),
                               _reason(run.bad_state, npl), result)
     return result
+
+
+def _initial_state(scenario: Scenario) -> np.ndarray:
+    """``scenario.initial_state()`` through a scenario of only what it depends on.
+
+    Its SymPy references are memoised by the whole scenario; the runs of a study differ in
+    their disturbances only, so this shares one evaluation between them.
+    """
+    return Scenario(name="", references=scenario.references, initial_pose=scenario.initial_pose,
+                    initial_rates=scenario.initial_rates).initial_state()
 
 
 def _reason(x: np.ndarray, npl: int = 12) -> str:
