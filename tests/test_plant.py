@@ -11,7 +11,7 @@ from click.testing import CliRunner
 
 from vdva_design.analysis.robustness import axis_robustness
 from vdva_design.cli import main as cli
-from vdva_design.design import AXES, ConfigError, paper_design
+from vdva_design.design import ConfigError, paper_design
 from vdva_design.model.discrete_controller import discrete_controller
 from vdva_design.model.rotors import rotor_forces
 from vdva_design.scenarios.parse import get_scenario, list_scenarios, scenario_from_dict
@@ -158,25 +158,8 @@ def _growth(design, tau_m):
     return phi[r.t >= 2.5].max() / phi[(r.t >= 0.5) & (r.t < 1.0)].max()
 
 
-@pytest.mark.slow
-def test_motor_lag_onset_agrees_with_the_linear_prediction(quad):
-    """quad-500g (tuned): predicted τ_m limit (min over axes, φ) 9.76 ms; simulated onset by
-    bisection on the rigid body 9.4 ms (−4 %): within 20 %. τ_m = 5 ms flies, 20 and 50 ms
-    diverge, as predicted; 10 ms (2.5 % above the limit) grows, as predicted."""
-    design = quad.design
-    limits = {a: axis_robustness(design, a).tau_limit for a in AXES}
-    weakest = min(limits, key=limits.get)
-    predicted = limits[weakest]
-    assert weakest == "phi" and predicted == pytest.approx(9.76e-3, rel=0.01)
-    lo, hi = 0.5 * predicted, 1.5 * predicted
-    assert _growth(design, lo) < 1.0 < _growth(design, hi)
-    for _ in range(6):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if _growth(design, mid) < 1.0 else (lo, mid)
-    onset = 0.5 * (lo + hi)
-    assert abs(onset - predicted) / predicted < 0.2
-    for tau_m in (0.005, 0.010, 0.020, 0.050):
-        assert (_growth(design, tau_m) < 1.0) == (tau_m < predicted), tau_m
+# The τ_m onset against the linear prediction, and the check and tuner at 5–50 ms:
+# tests/test_motor_lag_flight.py.
 
 
 # --------------------------------------------------------------------------- (e) selection, input

@@ -25,7 +25,7 @@ from vdva_design.pipeline.robust_spec import (
     robust_spec_from_dict,
     sample_run,
 )
-from vdva_design.pipeline.robust_study import PLANT_AWARE, _run_inputs
+from vdva_design.pipeline.robust_study import _run_inputs
 from vdva_design.sim import closed_loop as closedloop
 from vdva_design.tuning.resolve import resolve
 
@@ -90,7 +90,8 @@ def test_defaults():
     assert (spec.runs, spec.seed, spec.scenario, spec.plant) == (100, 0, "paper-1-disturbed", "ideal")
     assert set(spec.distributions) == {"disturbance_omega_error", "disturbance_amplitude_error"}
     rigid = default_distributions("rigid-body")
-    assert {"mass_error", "inertia_error", "motor_time_constant", "delay_samples"} <= set(rigid)
+    assert {"mass_error", "inertia_error", "delay_samples"} <= set(rigid)
+    assert "motor_time_constant" not in rigid          # the vehicle's stated τ_m, not drawn
     # naming one distribution replaces the default set
     only = robust_spec_from_dict({"disturbance_amplitude_error": 0.1})
     assert list(only.distributions) == ["disturbance_amplitude_error"]
@@ -197,15 +198,6 @@ def test_local_dask_cluster_gives_identical_json(resolved, serial):
 
 # --------------------------------------------------------------------------- the plant
 
-@pytest.mark.skipif(PLANT_AWARE, reason="the simulator flies the rigid-body plant")
-def test_plant_study_needs_the_plant_aware_simulator(resolved):
-    with pytest.raises(ConfigError) as err:
-        prepare_study(resolved, {"plant": "rigid-body", "mass_error": 0.05})
-    assert err.value.field == "robust.plant"
-
-
-@pytest.mark.skipif(not PLANT_AWARE, reason="simulate has no plant parameter yet (rigid-body "
-                    "plant branch not merged)")
 def test_rigid_body_study_is_identical_in_a_pool(resolved):
     # the paper's gains (θ: 2500 N·m/rad at 1 kHz) tolerate well under 1 ms of motor lag and
     # no delay: τ_m of 5–30 ms diverges in every run, one period of delay in these

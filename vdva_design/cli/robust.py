@@ -87,7 +87,7 @@ def command(config, scenario_name, runs, seed, mode, plant, duration, out, sched
     The distributions (mass, inertia, arm, motor lag τ_m in s, delay in controller periods,
     relative errors of the disturbance frequencies and amplitudes) come from CONFIG's [robust]
     table (see vdva_design.pipeline.robust_spec); without one, Ω ± 5 % and A ± 20 % (and on the
-    rigid-body plant mass and inertia ± 10 %, τ_m 5–30 ms, delay 0–2 periods).
+    rigid-body plant mass and inertia ± 10 %, delay 0–1 periods, the vehicle's τ_m).
 
     Reports per axis the fraction of bounded runs and the 5th / 50th / 95th percentiles of the
     RMS error (m or rad) and of the attenuation at the disturbance frequency (dB), as a table

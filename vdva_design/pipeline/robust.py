@@ -104,7 +104,7 @@ def default_study(resolved: ResolvedDesign, *, runs: int = DEFAULT_STUDY_RUNS,
     """The study ``vdva build`` includes: CONFIG's ``[robust]`` table with ``runs`` runs.
 
     Without a table: the default distributions of the plant (Ω ± 5 %, A ± 20 %; on the
-    rigid-body plant also mass and inertia ± 10 %, τ_m 5–30 ms, delay 0–2 periods) on
+    rigid-body plant also mass and inertia ± 10 %, delay 0–1 periods, the vehicle's τ_m) on
     ``paper-1-disturbed``, seed 0, local processes; continuous mode on the ideal plant,
     sampled on the rigid body (:class:`~vdva_design.pipeline.robust_spec.RobustSpec`).
     """

@@ -55,7 +55,6 @@ per machine (the C is cached on disk by content hash,
 from __future__ import annotations
 
 import concurrent.futures as cf
-import inspect
 import math
 import multiprocessing
 from collections.abc import Callable, Sequence
@@ -71,14 +70,13 @@ from vdva_design.scenarios.scenario import Scenario
 from vdva_design.sim.metrics import compute_metrics, harmonic_amplitudes
 from vdva_design.sim.simulate import SimulationError, simulate
 
-__all__ = ["EXECUTORS", "PLANT_AWARE", "AxisRun", "RunRecord", "StudyContext", "make_context",
+__all__ = ["EXECUTORS", "AxisRun", "RunRecord", "StudyContext", "make_context",
            "run_chunk", "run_indices", "run_one"]
 
 #: Local executors of :func:`run_indices`.
 EXECUTORS = ("auto", "serial", "threads", "processes")
 
 #: Whether :func:`~vdva_design.sim.simulate.simulate` takes a ``plant`` (the rigid-body plant).
-PLANT_AWARE = "plant" in inspect.signature(simulate).parameters
 
 _PLANT_FIELDS = ("mass_error", "arm_length_error", "motor_time_constant", "delay_samples")
 
@@ -141,19 +139,8 @@ class RunRecord:
 
 def make_context(design: Design, scenario: Scenario, plant: PlantSpec, spec: RobustSpec, *,
                  backend: str = "auto") -> StudyContext:
-    """The :class:`StudyContext` of a study; checks the simulator can fly the plant.
-
-    Raises
-    ------
-    ConfigError
-        A plant other than the default ideal one (or a drawn plant parameter) when the
-        simulator has no ``plant`` argument yet.
-    """
-    plant_drawn = any(n in spec.distributions for n in (*_PLANT_FIELDS, "inertia_error"))
-    if not PLANT_AWARE and (plant != PlantSpec() or plant_drawn):
-        raise ConfigError("robust.plant", "this simulator flies only the ideal plant with the "
-                          "design's parameters (no plant argument): draw only "
-                          "disturbance_omega_error and disturbance_amplitude_error")
+    """The :class:`StudyContext` of a study: its design, scenario, plant and the
+    absorbers-off transfer functions of the linear attenuation baseline."""
     freqs = tuple(sorted({float(d.omega) for d in scenario.disturbances}))
     off = design.without_absorbers()
     tfs = {}
@@ -181,8 +168,7 @@ def _run_inputs(ctx: StudyContext, params: dict) -> tuple[Scenario, PlantSpec]:
 
 
 def _simulate(ctx: StudyContext, scenario: Scenario, plant: PlantSpec):
-    kwargs = {"plant": plant} if PLANT_AWARE else {}
-    return simulate(ctx.design, scenario, ctx.spec.mode, backend=ctx.backend, **kwargs)
+    return simulate(ctx.design, scenario, ctx.spec.mode, backend=ctx.backend, plant=plant)
 
 
 def _linear_attenuation(ctx: StudyContext, scenario: Scenario, axis: str, amplitudes: dict):

@@ -182,7 +182,8 @@ def _controller_parts(model, consts, y, r, xi):
 
 def _loop_parts(design: Design):
     model = build_controller(design.absorber_counts(),
-                             attitude_reference=design.controller.attitude_reference)
+                             attitude_reference=design.controller.attitude_reference,
+                             attitude_model=design.controller.attitude_model)
     return model, design_substitutions(model, design), plant_function(design)
 
 
