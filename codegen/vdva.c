@@ -3,7 +3,7 @@
  * Part 1 is CasADi's C for the step (CasADi 3.8.2, casadi_real = double),
  * post-processed by vdva: every CasADi symbol made static, CasADi's external-function
  * API (checkout, sparsity, names) dropped, unused parameters voided.
- * Part 2 is the API: vdva_init and vdva_step.
+ * Part 2 is the API: vdva_init, vdva_step and the attitude conversion.
  */
 #include "vdva.h"
 
@@ -33,9 +33,11 @@
 
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
+#define casadi_f1 CASADI_PREFIX(f1)
 #define casadi_fabs CASADI_PREFIX(fabs)
 #define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_fmin CASADI_PREFIX(fmin)
+#define casadi_sq CASADI_PREFIX(sq)
 
 static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
@@ -67,6 +69,8 @@ static casadi_real casadi_fmax(casadi_real x, casadi_real y) {
   return fmax(x, y);
 #endif
 }
+
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
 /* vdva_cg_step:(y[12],r[12],xi[16],p[59])->(out[4],xi_next[16],status,forces[4]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
@@ -1070,6 +1074,88 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 
+/* vdva_cg_measurement:(q[4],w[3])->(y[6]) */
+static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
+  (void)iw; (void)w; (void)mem;
+  a0=arg[0]? arg[0][2] : 0;
+  a1=arg[0]? arg[0][3] : 0;
+  a2=(a0*a1);
+  a3=arg[0]? arg[0][0] : 0;
+  a4=arg[0]? arg[0][1] : 0;
+  a5=(a3*a4);
+  a2=(a2-a5);
+  a2=(2.*a2);
+  a5=casadi_sq(a3);
+  a6=casadi_sq(a4);
+  a5=(a5+a6);
+  a6=casadi_sq(a0);
+  a5=(a5+a6);
+  a6=casadi_sq(a1);
+  a5=(a5+a6);
+  a2=(a2/a5);
+  a6=casadi_sq(a3);
+  a7=casadi_sq(a4);
+  a6=(a6-a7);
+  a7=casadi_sq(a0);
+  a6=(a6-a7);
+  a7=casadi_sq(a1);
+  a6=(a6+a7);
+  a6=(a6/a5);
+  a7=atan2(a2,a6);
+  if (res[0]!=0) res[0][0]=a7;
+  a7=(a4*a1);
+  a8=(a3*a0);
+  a7=(a7+a8);
+  a7=(2.*a7);
+  a7=(a7/a5);
+  a7=(-a7);
+  a2=casadi_sq(a2);
+  a6=casadi_sq(a6);
+  a2=(a2+a6);
+  a2=sqrt(a2);
+  a7=atan2(a7,a2);
+  if (res[0]!=0) res[0][1]=a7;
+  a2=(a4*a0);
+  a6=(a3*a1);
+  a2=(a2-a6);
+  a2=(2.*a2);
+  a2=(a2/a5);
+  a3=casadi_sq(a3);
+  a4=casadi_sq(a4);
+  a3=(a3+a4);
+  a0=casadi_sq(a0);
+  a3=(a3-a0);
+  a1=casadi_sq(a1);
+  a3=(a3-a1);
+  a3=(a3/a5);
+  a2=atan2(a2,a3);
+  if (res[0]!=0) res[0][2]=a2;
+  a3=cos(a2);
+  a5=arg[1]? arg[1][0] : 0;
+  a1=(a3*a5);
+  a2=sin(a2);
+  a0=arg[1]? arg[1][1] : 0;
+  a4=(a2*a0);
+  a1=(a1+a4);
+  a4=cos(a7);
+  a4=(a1/a4);
+  a4=(-a4);
+  if (res[0]!=0) res[0][3]=a4;
+  a2=(a2*a5);
+  a3=(a3*a0);
+  a2=(a2-a3);
+  if (res[0]!=0) res[0][4]=a2;
+  a2=arg[1]? arg[1][2] : 0;
+  a7=tan(a7);
+  a7=(a7*a1);
+  a2=(a2+a7);
+  a2=(-a2);
+  if (res[0]!=0) res[0][5]=a2;
+  return 0;
+}
+
+
 /* ===== Part 2: API ========================================================= */
 
 /* Every struct is an array of vdva_real in member order (no padding): checked here. */
@@ -1308,4 +1394,26 @@ uint32_t vdva_step(const vdva_params *params, vdva_state *state, const vdva_meas
   vdva_state_set(state, xi_next);
   (void)i;
   return (uint32_t)status;
+}
+
+void vdva_measurement_from_quaternion(const vdva_real q[4], const vdva_real omega_body[3],
+                                      vdva_real out[6]) {
+  const vdva_real *arg[2];
+  vdva_real *res[1];
+  arg[0] = q;
+  arg[1] = omega_body;
+  res[0] = out;
+  casadi_f1(arg, res, 0, 0, 0);
+}
+
+void vdva_measurement_set_attitude(vdva_measurement *meas, const vdva_real q[4],
+                                  const vdva_real omega_body[3]) {
+  vdva_real y[6];
+  vdva_measurement_from_quaternion(q, omega_body, y);
+  meas->phi = y[0];
+  meas->theta = y[1];
+  meas->psi = y[2];
+  meas->dphi = y[3];
+  meas->dtheta = y[4];
+  meas->dpsi = y[5];
 }

@@ -1,25 +1,39 @@
 """The README stays true: its config example is valid and its verdict excerpt is the report's."""
 
 import re
+import textwrap
 import tomllib
 from pathlib import Path
 
 from vdva_design.config import design_from_dict
 from vdva_design.pipeline.build import configured_scenarios
+from vdva_design.pipeline.robust_spec import robust_spec_from_dict
 from vdva_design.scenarios.parse import get_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text()
 
 
+def _toml_blocks() -> list[str]:
+    return re.findall(r"```toml\n(.*?)```", README, re.S)
+
+
 def test_config_example_is_a_valid_config():
-    block = re.search(r"```toml\n(.*?)```", README, re.S).group(1)
+    block = next(b for b in _toml_blocks() if 'name = "my-quad"' in b)
     raw = tomllib.loads(block)
     design = design_from_dict(raw)
     assert design.name == "my-quad" and design.controller.rate == 500.0
     assert len(design.axes["z"].absorbers) == 2
     for name in configured_scenarios(raw, config_given=True):
         assert get_scenario(name, raw).name == name
+
+
+def test_robust_example_is_a_valid_table():
+    block = next(b for b in _toml_blocks() if b.lstrip().startswith("[robust]"))
+    spec = robust_spec_from_dict(tomllib.loads(textwrap.dedent(block))["robust"])
+    assert spec.plant == "rigid-body" and spec.runs == 200
+    assert set(spec.distributions) == {"mass_error", "motor_time_constant", "delay_samples",
+                                       "disturbance_omega_error"}
 
 
 def test_verdict_excerpt_matches_committed_report():
