@@ -218,6 +218,9 @@ def test_simulate_writes_what_the_build_writes(built, tmp_path):
     ('compare_on = 3', "build.compare_on: must be a scenario name"),
     ('robust_runs = -1', "build.robust_runs: must be an integer in [0, 10000]"),
     ('robust_runs = 2.5', "build.robust_runs: must be an integer in [0, 10000]"),
+    ('scenarios = ["paper-1-disturbed"]\nplant_compare_on = "paper-1"',
+     "build.plant_compare_on: 'paper-1' is not among"),
+    ('plant_compare_on = 1', "build.plant_compare_on: must be a scenario name"),
 ])
 def test_bad_build_options_exit_2_nothing_written(tmp_path, build, message):
     cfg = tmp_path / "c.toml"
@@ -267,3 +270,24 @@ def test_build_report_carries_the_monte_carlo_study(tmp_path):
     assert result.exit_code == 0, result.output
     assert "Monte Carlo" not in (tmp_path / "p" / "reports" / "README.md").read_text()
     assert not (tmp_path / "p" / "robust").exists()
+
+
+def test_build_report_compares_the_papers_model_with_a_rigid_body(tmp_path):
+    """The yaw manoeuvre (paper-1) flown on Eq. 3 and on the rigid body: the report measures
+    the departure per axis and names its causes; without paper-1 there is no section."""
+    cfg = tmp_path / "c.toml"
+    cfg.write_text('[build]\nscenarios = ["paper-1"]\ncomparisons = []\nrobust_runs = 0\n')
+    out = tmp_path / "o"
+    result = CliRunner().invoke(main, ["build", str(cfg), "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    text = (out / "reports" / "README.md").read_text()
+    section = text[text.index("## The paper's model against a rigid body"):]
+    row = section.split("\n")[6]
+    diffs = [float(v) for v in row.strip("|").split("|")]
+    assert len(diffs) == 6 and all(0.0 < d < 0.05 for d in diffs)       # small, not zero
+    assert "Euler rates as body rates" in section and "rotor gives no less than 0" in section
+    cfg.write_text('[build]\nscenarios = ["paper-1-disturbed"]\ncomparisons = []\nrobust_runs = 0\n'
+                   'plant_compare_on = ""\n')
+    result = CliRunner().invoke(main, ["build", str(cfg), "--out", str(tmp_path / "p")])
+    assert result.exit_code == 0, result.output
+    assert "against a rigid body" not in (tmp_path / "p" / "reports" / "README.md").read_text()

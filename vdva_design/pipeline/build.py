@@ -55,6 +55,11 @@ from vdva_design.codegen.generate import DesignRejected, generate, write_code
 from vdva_design.config import reject_unknown_keys
 from vdva_design.design import ConfigError, Design
 from vdva_design.fileio import atomic_dir
+from vdva_design.pipeline.plant_comparison import (
+    DEFAULT_PLANT_COMPARE_ON,
+    plant_comparison,
+    plant_comparison_lines,
+)
 from vdva_design.pipeline.robust_stage import BUILD_STUDY_RUNS, build_study_runs, robust_stage
 from vdva_design.pipeline.scenario_run import ScenarioOutcome, needs_baseline, run_scenario, write_run
 from vdva_design.proofs.design_proofs import prove_design
@@ -128,6 +133,8 @@ class BuildOptions:
         by default the comparisons run only when :data:`DEFAULT_COMPARE_ON` is among them.
     robust_runs : int
         Runs of the Monte Carlo study in the report (0: none).
+    plant_compare_on : str
+        The scenario flown on Eq. 3 and on the rigid body for the report ("" : none).
     """
 
     scenarios: list[str]
@@ -135,6 +142,7 @@ class BuildOptions:
     compare_on: str = ""
     compare_on_given: bool = False
     robust_runs: int = BUILD_STUDY_RUNS
+    plant_compare_on: str = ""
 
 
 def build_options(raw: dict, config_given: bool) -> BuildOptions:
@@ -149,7 +157,8 @@ def build_options(raw: dict, config_given: bool) -> BuildOptions:
     table = raw.get("build", {}) if isinstance(raw, dict) else {}
     if not isinstance(table, dict):
         raise ConfigError("build", "must be a table")
-    reject_unknown_keys(table, {"scenarios", "comparisons", "compare_on", "robust_runs"}, "build")
+    reject_unknown_keys(table, {"scenarios", "comparisons", "compare_on", "robust_runs",
+                                "plant_compare_on"}, "build")
     if "scenarios" in table:
         names = table["scenarios"]
         if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
@@ -174,8 +183,15 @@ def build_options(raw: dict, config_given: bool) -> BuildOptions:
     if given and compare_on not in names:
         raise ConfigError("build.compare_on", f"{compare_on!r} is not among the build's scenarios "
                           f"({', '.join(names)})")
+    plant_on = table.get("plant_compare_on", DEFAULT_PLANT_COMPARE_ON)
+    if not isinstance(plant_on, str):
+        raise ConfigError("build.plant_compare_on", "must be a scenario name (\"\": none)")
+    if "plant_compare_on" in table and plant_on and plant_on not in names:
+        raise ConfigError("build.plant_compare_on", f"{plant_on!r} is not among the build's "
+                          f"scenarios ({', '.join(names)})")
     return BuildOptions(scenarios=names, comparisons=tuple(comparisons), compare_on=compare_on,
-                        compare_on_given=given, robust_runs=build_study_runs(table))
+                        compare_on_given=given, robust_runs=build_study_runs(table),
+                        plant_compare_on=plant_on if plant_on in names else "")
 
 
 # --------------------------------------------------------------------------- stages
@@ -368,6 +384,11 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
                      f"bounded ({time.perf_counter() - t1:.1f} s)")
         else:
             robust = None
+        plants = None
+        if options.plant_compare_on:
+            scenario = scenarios[names.index(options.plant_compare_on)]
+            plants = plant_comparison_lines(plant_comparison(
+                resolve_scenario(scenario, resolved).design, scenario))
         progress(f"      done ({time.perf_counter() - t0:.1f} s)")
 
         t0 = time.perf_counter()
@@ -379,6 +400,7 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
             shutil.rmtree(stage / "codegen")
         inputs = ReportInputs(design=design, proofs=proofs, check=check, tuning=tuning, runs=runs,
                               comparisons=comparisons, code=code, robust=robust,
+                              plant_comparison=plants,
                               design_figures={p.name: f"figures/{p.name}" for p in figs},
                               derivations_link="derivations/README.md" if report_only
                               else "../derivations/README.md")

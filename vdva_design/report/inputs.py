@@ -103,3 +103,5 @@ class ReportInputs:
     #: The Monte Carlo study (``lines``: Markdown naming its plant and uncertainty;
     #: ``figure``: a relative link), or None.
     robust: object | None = None
+    #: Markdown lines of the ideal-against-rigid-body comparison, or None.
+    plant_comparison: list[str] | None = None
