@@ -60,7 +60,8 @@ class _Bar:
               help="Seed of the study (run k, parameter j: SeedSequence(seed, spawn_key=(k, j))) "
                    "[default: [robust] seed, else 0].")
 @click.option("--mode", type=click.Choice(["continuous", "sampled", "c"]), default=None,
-              help="Simulation mode, as vdva simulate [default: [robust] mode, else continuous].")
+              help="Simulation mode, as vdva simulate [default: [robust] mode, else sampled "
+                   "on the rigid body or with a drawn delay, continuous otherwise].")
 @click.option("--plant", type=click.Choice(["ideal", "rigid-body"]), default=None,
               help="Plant model every run flies [default: [robust] plant, else [plant] model, "
                    "else ideal].")
