@@ -227,10 +227,12 @@ def test_unknown_scenario_and_bad_overrides():
 
 def test_module_docstring_toml_example_parses():
     doc = scenario_parse.__doc__
-    block = doc[doc.index("[scenarios.gusty-hover]"):doc.index("Examples\n")]
+    start = doc.index("    [scenarios.gusty-hover]")
+    block = doc[start:doc.index("\n\n", start)]          # the indented literal block
     block = "\n".join(line.removeprefix("    ") for line in block.splitlines())
     sc = scenarios_from_config(tomllib.loads(block))["gusty-hover"]
     assert sc.design is None and sc.window() == (25.0, 30.0)
+    assert sc.plant.model == "rigid-body" and sc.plant.mass_error == 0.1
     assert sc.description.startswith("based on paper-1")
     assert [d.omega for d in sc.disturbances] == [7.0, 40.0]
 
