@@ -17,10 +17,15 @@ Two modes:
     (zero-order hold) while the plant is integrated by RK4 with ⌈T/step⌉ sub-steps.
     The recorded v, θ*, φ* and attitude references are the step's own signals.
 
-One step of either mode is a CasADi function (x, t, n, p) → (x_next, out, aux,
-status): plant-and-controller state, time (s), measurement noise on the pose (6) and
+One step of either mode is a CasADi function (x, t, n, p, r) → (x_next, out, aux,
+status): plant-and-controller state, time (s), measurement noise on the pose (6),
 the run's parameters ``p`` (the disturbances' A, Ω, phase, start, the plant's true
-parameters and bias: :func:`~vdva_design.sim.plant_functions.loop_parameters`). The
+parameters and bias: :func:`~vdva_design.sim.plant_functions.loop_parameters`) and the
+references at the step's stage times ``r``. The references are the same in every run
+of a study, and their piecewise segments (if_else chains) would cost about 40 % of a
+continuous step: they are evaluated once per time grid, by
+:func:`~vdva_design.sim.loop_functions.reference_function` (the same CasADi expressions,
+so the same numbers to the last bit) mapped over the grid, and kept with the loop. The
 step is compiled once to C with a small loop driver and cached by content hash
 (:mod:`vdva_design.sim.compiler`); without a compiler the same step runs in CasADi's
 virtual machine, in chunks of a ``mapaccum``. Since the numbers that differ between the
@@ -58,7 +63,12 @@ from vdva_design.design import Design
 from vdva_design.scenarios.plant import PlantSpec
 from vdva_design.scenarios.scenario import Disturbance, Scenario
 from vdva_design.sim.compiler import c_source, compile_cached, find_compiler, load_driver
-from vdva_design.sim.loop_functions import AUX_NAMES, _period, step_function
+from vdva_design.sim.loop_functions import (
+    AUX_NAMES,
+    _period,
+    reference_function,
+    step_function,
+)
 from vdva_design.sim.plant_functions import (
     LoopPlant,
     is_plain_ideal,
@@ -76,6 +86,7 @@ __all__ = [
     "loop_key",
 ]
 _VM_CHUNK = 500
+_TABLES = 4      # reference tables (time grids) kept per loop
 
 
 # --------------------------------------------------------------------------- the loop object
@@ -104,6 +115,8 @@ class ClosedLoop:
     ----------
     step : casadi.Function
         One step, see :func:`step_function`.
+    references : casadi.Function
+        t → the step's input ``r`` (:func:`reference_function`).
     period : float
         Time between recorded points (the RK4 step, or the controller period), s.
     substeps : int
@@ -122,6 +135,7 @@ class ClosedLoop:
     """
 
     step: ca.Function
+    references: ca.Function
     period: float
     substeps: int
     mode: str
@@ -132,6 +146,7 @@ class ClosedLoop:
     plant: LoopPlant | None = None
     _run_c: object = field(default=None, repr=False)
     _vm: dict = field(default_factory=dict, repr=False)
+    _tables: dict = field(default_factory=dict, repr=False)
 
     @property
     def nx(self) -> int:
@@ -142,6 +157,23 @@ class ClosedLoop:
     def n_params(self) -> int:
         """Entries of the runtime parameter vector ``p``."""
         return self.step.size1_in(3)
+
+    def reference_table(self, t: np.ndarray) -> np.ndarray:
+        """(t.size, n_r) C-contiguous: the step's input ``r`` at every time of ``t`` (s).
+
+        Computed once per grid (a study's runs share it) and kept with the loop; read-only.
+        """
+        key = t.tobytes()
+        table = self._tables.get(key)
+        if table is None:
+            fun = self.references.map(t.size) if t.size else None
+            table = (np.ascontiguousarray(np.asarray(fun(t[None, :])).T) if fun is not None
+                     else np.zeros((0, self.references.size1_out(0))))
+            table.flags.writeable = False
+            if len(self._tables) >= _TABLES:
+                self._tables.pop(next(iter(self._tables)))
+            self._tables[key] = table
+        return table
 
     def run(self, x0, t, noise=None, p=None) -> LoopRun:
         """Run one step per entry of ``t`` (s), from state ``x0``.
@@ -178,24 +210,25 @@ class ClosedLoop:
         if not states_ok(self.plant, x0)[0]:
             return LoopRun(x[:0], out[:0], aux[:0], status[:0], stop=0,
                            bad_state=np.asarray(x0, dtype=float))
+        r = self.reference_table(t)
         if self.backend == "c":
-            stop = self._run_c(m, t, noise, p, x, out, aux, status)
+            stop = self._run_c(m, t, noise, p, r, x, out, aux, status)
         else:
-            stop = self._run_vm(m, t, noise, p, x, out, aux, status)
+            stop = self._run_vm(m, t, noise, p, r, x, out, aux, status)
         if stop is not None and stop < m:
             # rows 0..stop-1 are complete; state ``stop`` is the first bad one
             return LoopRun(x[:stop], out[:stop], aux[:stop], status[:stop], stop=stop,
                            bad_state=x[stop].copy())
         return LoopRun(x[:m], out, aux, status)
 
-    def _run_vm(self, m, t, noise, p, x, out, aux, status):
+    def _run_vm(self, m, t, noise, p, r, x, out, aux, status):
         k = 0
         while k < m:
             size = min(_VM_CHUNK, m - k)
             if size not in self._vm:
                 self._vm[size] = self.step.mapaccum("vm_chunk", size)
             nz = np.zeros((6, size)) if noise is None else noise[k:k + size].T
-            xn, o, a, s = self._vm[size](x[k], t[k:k + size][None, :], nz, p)
+            xn, o, a, s = self._vm[size](x[k], t[k:k + size][None, :], nz, p, r[k:k + size].T)
             x[k + 1:k + size + 1] = np.asarray(xn).T
             out[k:k + size] = np.asarray(o).T
             aux[k:k + size] = np.asarray(a).T
@@ -267,7 +300,8 @@ def closed_loop(design: Design, scenario: Scenario, mode: str = "continuous", *,
     step = step_function(design, structure, mode) if plain else plant_step_function(
         design, structure, mode, lp)
     period, nsub = _period(design, scenario, mode)
-    loop = ClosedLoop(step=step, period=period, substeps=nsub, mode=mode, backend="vm", plant=lp)
+    loop = ClosedLoop(step=step, references=reference_function(design, structure, mode),
+                      period=period, substeps=nsub, mode=mode, backend="vm", plant=lp)
     if backend != "vm":
         compiler = find_compiler()
         if compiler is None:

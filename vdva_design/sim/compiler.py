@@ -3,7 +3,9 @@
 The CasADi-generated step function (:func:`vdva_design.sim.loop_functions.step_function`)
 is written to C together with a small hand-written driver, ``vdva_run``, that loops over
 the step n times with one runtime parameter vector (the disturbances and the plant's
-true parameters, so one library serves every run of a study), checks every new state
+true parameters, so one library serves every run of a study) and a table of the
+references at every step's stage times (computed once per time grid,
+:func:`vdva_design.sim.loop_functions.reference_function`), checks every new state
 (finite, |φ|, |θ| < π/2) and stops at the first bad one. (CasADi's own ``mapaccum``
 would unroll the n calls into n copies in the generated C.) The file is compiled once
 with the system C compiler into a shared library cached under
@@ -57,13 +59,14 @@ _DRIVER = r"""
 /* ---- vdva loop driver (hand-written, around the CasADi-generated step) ---- */
 #define VDVA_NX {nx}
 #define VDVA_NA {na}
-/* Run n steps from X[0..NX-1] with the runtime parameters p (the same for every step);
-   state k+1 goes to X + (k+1)*NX. Returns 0 when every
+#define VDVA_NR {nr}
+/* Run n steps from X[0..NX-1] with the runtime parameters p (the same for every step)
+   and the references R (NR per step); state k+1 goes to X + (k+1)*NX. Returns 0 when every
    state is finite with |phi|, |theta| < pi/2, else k+1 for the first bad state k+1,
    or -(k+1) when the step function itself fails. */
 CASADI_SYMBOL_EXPORT long long vdva_run(long long n, const casadi_real* t,
-    const casadi_real* noise, const casadi_real* p, casadi_real* X, casadi_real* U,
-    casadi_real* A, casadi_real* S) {{
+    const casadi_real* noise, const casadi_real* p, const casadi_real* R, casadi_real* X,
+    casadi_real* U, casadi_real* A, casadi_real* S) {{
   const casadi_real* arg[{sz_arg}];
   casadi_real* res[{sz_res}];
   casadi_int iw[{sz_iw} + 1];
@@ -77,6 +80,7 @@ CASADI_SYMBOL_EXPORT long long vdva_run(long long n, const casadi_real* t,
     arg[1] = t + k;
     arg[2] = noise ? noise + 6 * k : 0;
     arg[3] = p;
+    arg[4] = R + VDVA_NR * k;
     res[0] = xn;
     res[1] = U + 4 * k;
     res[2] = A + VDVA_NA * k;
@@ -109,9 +113,9 @@ def c_source(step: ca.Function, check: str | None = None) -> str:
         text = Path(tmp, "vdva_loop.c").read_text()
     if "#include <math.h>" not in text:
         text = "#include <math.h>\n" + text
-    return text + _DRIVER.format(nx=step.size1_in(0), na=step.size1_out(2),
+    return text + _DRIVER.format(nx=step.size1_in(0), na=step.size1_out(2), nr=step.size1_in(4),
                                  check=check or TILT_CHECK,
-                                 sz_arg=max(step.sz_arg(), 4), sz_res=max(step.sz_res(), 4),
+                                 sz_arg=max(step.sz_arg(), 5), sz_res=max(step.sz_res(), 4),
                                  sz_iw=step.sz_iw(), sz_w=step.sz_w())
 
 
@@ -142,21 +146,21 @@ def compile_cached(source: str, compiler: str) -> tuple[Path, bool]:
 
 
 def load_driver(lib: Path):
-    """``run(m, t, noise, p, x, out, aux, status)`` calling ``vdva_run`` of ``lib`` on NumPy arrays.
+    """``run(m, t, noise, p, r, x, out, aux, status)`` calling ``vdva_run`` of ``lib`` on NumPy arrays.
 
     Returns the grid index of the first bad state, or None.
     """
     dll = ctypes.CDLL(str(lib))
     fn = dll.vdva_run
     dp = ctypes.POINTER(ctypes.c_double)
-    fn.argtypes = [ctypes.c_longlong, dp, dp, dp, dp, dp, dp, dp]
+    fn.argtypes = [ctypes.c_longlong, dp, dp, dp, dp, dp, dp, dp, dp]
     fn.restype = ctypes.c_longlong
 
     def ptr(a):
         return None if a is None else a.ctypes.data_as(dp)
 
-    def run(m, t, noise, p, x, out, aux, status):
-        code = fn(m, ptr(t), ptr(noise), ptr(p), ptr(x), ptr(out), ptr(aux), ptr(status))
+    def run(m, t, noise, p, r, x, out, aux, status):
+        code = fn(m, ptr(t), ptr(noise), ptr(p), ptr(r), ptr(x), ptr(out), ptr(aux), ptr(status))
         if code < 0:
             raise RuntimeError(f"the compiled step failed at step {-code - 1}")
         return int(code) if code > 0 else None

@@ -34,6 +34,8 @@ __all__ = [
     "numpy_rhs",
     "plant_function",
     "plant_period_function",
+    "reference_function",
+    "reference_offsets",
     "step_function",
 ]
 
@@ -302,6 +304,30 @@ def plant_period_function(design: Design, scenario: Scenario) -> ca.Function:
                        ["x_next"], {"cse": True})
 
 
+def reference_offsets(design: Design, scenario: Scenario, mode: str) -> tuple[float, ...]:
+    """Offsets δ (s) from a step's start at which the step of ``mode`` reads the references.
+
+    Continuous mode: 0, h/2 and h (the RK4 stages); sampled mode: 0 (the controller samples
+    them once per period, the plant does not see them).
+    """
+    h, _ = _period(design, scenario, mode)
+    return (0.0, 0.5 * h, h) if mode == "continuous" else (0.0,)
+
+
+def reference_function(design: Design, scenario: Scenario, mode: str) -> ca.Function:
+    """t → r(t + δ) for every δ of :func:`reference_offsets`, stacked (12 each).
+
+    The references the step of ``mode`` takes as its input ``r``: the same CasADi
+    expressions of the scenario's segments the step once built in, so evaluating this once
+    over a run's time grid (:meth:`~casadi.Function.map`) gives the step the same numbers,
+    bit for bit, without the if_else chains of the segments in every step.
+    """
+    T = ca.SX.sym("t")
+    refs = [_references(scenario, T if delta == 0.0 else T + delta)
+            for delta in reference_offsets(design, scenario, mode)]
+    return ca.Function("vdva_references", [T], [ca.vertcat(*refs)], ["t"], ["r"], {"cse": True})
+
+
 def exogenous_function(scenario: Scenario) -> ca.Function:
     """(t, p) → (r[12], d[6]): the references and disturbances the sampled loop sees at ``t`` (s).
 
@@ -315,14 +341,14 @@ def exogenous_function(scenario: Scenario) -> ca.Function:
 
 
 def step_function(design: Design, scenario: Scenario, mode: str = "continuous") -> ca.Function:
-    """One closed-loop step (x, t, n, p) → (x_next, out, aux, status) as a CasADi SX function.
+    """One closed-loop step (x, t, n, p, r) → (x_next, out, aux, status) as a CasADi SX function.
 
     Parameters
     ----------
     design : Design
     scenario : Scenario
-        Its references, step and disturbance axes are built in; the disturbances'
-        numbers are the runtime input ``p``.
+        Its step and disturbance axes are built in; the disturbances' numbers are the
+        runtime input ``p``, its references the input ``r``.
     mode : {"continuous", "sampled"}
 
     Returns
@@ -331,8 +357,9 @@ def step_function(design: Design, scenario: Scenario, mode: str = "continuous") 
         ``x``: plant state (x, y, z, φ, θ, ψ and rates; m, rad, m/s, rad/s) then
         the controller state; ``t``: time at the start of the step, s; ``n``: noise
         added to the measured pose (6); ``p``: the disturbances' parameters,
-        ``disturbance_parameters(scenario, loop_deltas(design, scenario, mode))``.
-        ``out``: (u, τ_φ, τ_θ, τ_ψ) applied over the step; ``aux``: :data:`AUX_NAMES`
+        ``disturbance_parameters(scenario, loop_deltas(design, scenario, mode))``; ``r``:
+        the references at the step's stage times, ``reference_function(design, scenario,
+        mode)(t)``. ``out``: (u, τ_φ, τ_θ, τ_ψ) applied over the step; ``aux``: :data:`AUX_NAMES`
         at ``t``; ``status``: the controller's status word (0 in continuous mode).
     """
     if mode not in MODES:
@@ -344,11 +371,12 @@ def step_function(design: Design, scenario: Scenario, mode: str = "continuous") 
     P = ca.SX.sym("p", len(scenario.disturbances) * _disturbance_size(deltas))
     h, nsub = _period(design, scenario, mode)
     dist = _Disturbances(scenario, T, P, deltas)
-    r0, d0 = _references(scenario, T), dist.at(0.0)
+    R = ca.SX.sym("r", 12 * len(reference_offsets(design, scenario, mode)))
+    r0, d0 = R[:12], dist.at(0.0)
     y = X[:12] + ca.vertcat(N, ca.SX.zeros(6))
 
     if mode == "continuous":    # classical RK4, references and disturbances at t, t + h/2, t + h
-        r_half, r_end = _references(scenario, T + 0.5 * h), _references(scenario, T + h)
+        r_half, r_end = R[12:24], R[24:36]
         d_half, d_end = dist.at(0.5 * h), dist.at(h)
         k1 = _xdot(parts, X, r0, d0, N)
         k2 = _xdot(parts, X + 0.5 * h * k1, r_half, d_half, N)
@@ -363,5 +391,5 @@ def step_function(design: Design, scenario: Scenario, mode: str = "continuous") 
         outs, xi_next, status, v, star, att = ctrl.signals(y, r0, X[12:], ctrl.parameters)
         aux = ca.vertcat(r0, d0, v, star, att)
         x_next = ca.vertcat(_plant_period(plant, X[:12], outs, dist, h, nsub), xi_next)
-    return ca.Function("vdva_loop_step", [X, T, N, P], [x_next, outs, aux, status],
-                       ["x", "t", "n", "p"], ["x_next", "out", "aux", "status"], {"cse": True})
+    return ca.Function("vdva_loop_step", [X, T, N, P, R], [x_next, outs, aux, status],
+                       ["x", "t", "n", "p", "r"], ["x_next", "out", "aux", "status"], {"cse": True})

@@ -73,10 +73,10 @@ from vdva_design.sim.loop_functions import (
     _loop_parts,
     _period,
     _plant_period,
-    _references,
     disturbance_parameters,
     loop_deltas,
     plant_function,
+    reference_offsets,
 )
 from vdva_design.sim.rigid_body import (
     RUNTIME_FIELDS,
@@ -316,7 +316,7 @@ def tilt_check_c(plant: LoopPlant | None) -> str | None:
 
 def plant_step_function(design: Design, scenario: Scenario, mode: str,
                         plant: LoopPlant) -> ca.Function:
-    """One closed-loop step on ``plant``: (x, t, n) → (x_next, out, aux, status).
+    """One closed-loop step on ``plant``: (x, t, n, p, r) → (x_next, out, aux, status).
 
     As :func:`vdva_design.sim.loop_functions.step_function` (same controller, references,
     disturbances, RK4 and outputs), with the loop state (plant ``nx``, delay buffer
@@ -334,7 +334,8 @@ def plant_step_function(design: Design, scenario: Scenario, mode: str,
     h, nsub = _period(design, scenario, mode)
     dist = _Disturbances(scenario, T, P[:nd], deltas)
     q = P[nd:nd + nq]
-    r0, d0 = _references(scenario, T), dist.at(0.0)
+    R = ca.SX.sym("r", 12 * len(reference_offsets(design, scenario, mode)))
+    r0, d0 = R[:12], dist.at(0.0)
     offset = ca.vertcat(P[nd + nq:] + N, ca.SX.zeros(6))
 
     def dynamics(x, w, d):
@@ -351,7 +352,7 @@ def plant_step_function(design: Design, scenario: Scenario, mode: str,
             u, xi_dot, _ = _controller_parts(model, consts, sample(x), r, x[npl:])
             return ca.vertcat(dynamics(x[:npl], u, d), xi_dot)
 
-        r_half, r_end = _references(scenario, T + 0.5 * h), _references(scenario, T + h)
+        r_half, r_end = R[12:24], R[24:36]
         d_half, d_end = dist.at(0.5 * h), dist.at(h)
         k1 = xdot(X, r0, d0)
         k2 = xdot(X + 0.5 * h * k1, r_half, d_half)
@@ -366,8 +367,8 @@ def plant_step_function(design: Design, scenario: Scenario, mode: str,
         outs, xi_next, status, v, star, att = ctrl.signals(y, r0, X[npl + nb:], ctrl.parameters)
         aux = ca.vertcat(r0, d0, v, star, att)
         x_next = ca.vertcat(_plant_period(dynamics, X[:npl], outs, dist, h, nsub), buffer, xi_next)
-    return ca.Function("vdva_loop_step", [X, T, N, P], [x_next, outs, aux, status],
-                       ["x", "t", "n", "p"], ["x_next", "out", "aux", "status"], {"cse": True})
+    return ca.Function("vdva_loop_step", [X, T, N, P, R], [x_next, outs, aux, status],
+                       ["x", "t", "n", "p", "r"], ["x_next", "out", "aux", "status"], {"cse": True})
 
 
 def plant_period_function(design: Design, scenario: Scenario, plant: LoopPlant) -> ca.Function:
