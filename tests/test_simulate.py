@@ -36,6 +36,7 @@ from vdva_design.sim.loop_functions import (
     loop_deltas,
     numpy_rhs,
     plant_function,
+    reference_function,
     step_function,
 )
 from vdva_design.sim.metrics import attenuation_db, compute_metrics, harmonic_amplitudes
@@ -76,6 +77,7 @@ def test_closed_loop_rhs_thrust_and_absorber_match_hand_typed_law():
     s = get_scenario("paper-1")
     f = continuous_rhs(d, s)
     step = step_function(d, s)
+    refs = reference_function(d, s, "continuous")
     p = np.asarray(disturbance_parameters(s, loop_deltas(d, s, "continuous")))
     m, g = d.vehicle.mass, d.vehicle.g
     lz = d.axes["z"]
@@ -85,13 +87,13 @@ def test_closed_loop_rhs_thrust_and_absorber_match_hand_typed_law():
         x = np.zeros(f.size1_in(0))
         x[:12] = rng.normal(size=12) * 0.2
         x[12:] = rng.normal(size=x.size - 12) * 0.05
-        r = np.asarray(step(x, t, np.zeros(6), p)[2]).ravel()[:12]   # aux: the references
+        r = np.asarray(step(x, t, np.zeros(6), p, refs(t))[2]).ravel()[:12]   # aux: the references
         z_ref, dz_ref, ddz_ref = r[6:9]
         e, de = x[2] - z_ref, x[8] - dz_ref
         eta_z = x[12 + 4]          # η of z: third absorber (x, y, z order), position entry
         vz = -lz.beta0 * e - lz.beta1 * de + ab.stiffness * (eta_z - e)
         u = (m * ddz_ref + vz + m * g) / (math.cos(x[3]) * math.cos(x[4]))
-        out = np.asarray(step(x, t, np.zeros(6), p)[1]).ravel()
+        out = np.asarray(step(x, t, np.zeros(6), p, refs(t))[1]).ravel()
         assert out[0] == pytest.approx(u, rel=1e-10)
         xdot = np.asarray(f(x, t, np.zeros(6))).ravel()
         assert xdot[12 + 5] == pytest.approx(-(ab.stiffness / ab.mass) * (eta_z - e), rel=1e-10)

@@ -86,7 +86,8 @@ __all__ = [
     "loop_key",
 ]
 _VM_CHUNK = 500
-_TABLES = 4      # reference tables (time grids) kept per loop
+_TABLES: dict = {}      # (id of the references function, grid bytes) → (function, table)
+_TABLES_SIZE = 4        # reference tables kept (a 40 s continuous grid: 11.5 MB)
 
 
 # --------------------------------------------------------------------------- the loop object
@@ -146,7 +147,6 @@ class ClosedLoop:
     plant: LoopPlant | None = None
     _run_c: object = field(default=None, repr=False)
     _vm: dict = field(default_factory=dict, repr=False)
-    _tables: dict = field(default_factory=dict, repr=False)
 
     @property
     def nx(self) -> int:
@@ -161,19 +161,20 @@ class ClosedLoop:
     def reference_table(self, t: np.ndarray) -> np.ndarray:
         """(t.size, n_r) C-contiguous: the step's input ``r`` at every time of ``t`` (s).
 
-        Computed once per grid (a study's runs share it) and kept with the loop; read-only.
+        Computed once per grid and loop (a study's runs share it), the last few kept; read-only.
         """
-        key = t.tobytes()
-        table = self._tables.get(key)
-        if table is None:
-            fun = self.references.map(t.size) if t.size else None
-            table = (np.ascontiguousarray(np.asarray(fun(t[None, :])).T) if fun is not None
-                     else np.zeros((0, self.references.size1_out(0))))
+        key = (id(self.references), t.tobytes())
+        hit = _TABLES.pop(key, None)      # (function, table): the function keeps its id unique
+        if hit is None:
+            fun = self.references
+            table = (np.ascontiguousarray(np.asarray(fun.map(t.size)(t[None, :])).T) if t.size
+                     else np.zeros((0, fun.size1_out(0))))
             table.flags.writeable = False
-            if len(self._tables) >= _TABLES:
-                self._tables.pop(next(iter(self._tables)))
-            self._tables[key] = table
-        return table
+            hit = (fun, table)
+            if len(_TABLES) >= _TABLES_SIZE:
+                _TABLES.pop(next(iter(_TABLES)))
+        _TABLES[key] = hit                # most recently used last
+        return hit[1]
 
     def run(self, x0, t, noise=None, p=None) -> LoopRun:
         """Run one step per entry of ``t`` (s), from state ``x0``.

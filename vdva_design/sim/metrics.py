@@ -59,12 +59,20 @@ def harmonic_amplitudes(t, signal, omegas) -> np.ndarray:
     omegas = [float(w) for w in omegas]
     if not omegas:
         return np.zeros((0, *signal.shape[1:]))
-    tc = t - t.mean()
-    cols = [np.ones_like(t), tc]
-    for w in omegas:
-        cols += [np.sin(w * t), np.cos(w * t)]
-    basis = np.column_stack(cols)
-    coef = np.linalg.lstsq(basis, signal, rcond=None)[0]
+    basis = np.empty((t.size, 2 + 2 * len(omegas)))
+    basis[:, 0] = 1.0
+    basis[:, 1] = t - t.mean()
+    for k, w in enumerate(omegas):
+        np.sin(w * t, out=basis[:, 2 + 2 * k])
+        np.cos(w * t, out=basis[:, 3 + 2 * k])
+    # The normal equations, summed by einsum's own loops: the basis is near-orthogonal over a
+    # window of several periods (condition number ~2 on the paper's runs), and a LAPACK
+    # factorisation of the tall basis runs in multithreaded BLAS, which on a loaded machine
+    # (a study's workers on every core) cost ~100 ms per fit instead of ~1 ms.
+    gram = np.einsum("ki,kj->ij", basis, basis)
+    rhs = np.einsum("ki,k...->i...", basis, signal)
+    coef = np.linalg.lstsq(gram, rhs.reshape(gram.shape[0], -1), rcond=None)[0]
+    coef = coef.reshape(rhs.shape)
     return np.hypot(coef[2::2], coef[3::2])
 
 
