@@ -19,6 +19,30 @@ once (before the timings). ``--rigid-body`` adds the same study on the rigid-bod
 
 The machine may be shared with other jobs: compare the ratios, not the seconds.
 
+Measured (2 shared cores, another job holding about one of them; ``load`` as printed):
+
+=========================  ===============================  =================================
+                           before (34b773c, 200 runs)       after (1,000 runs)
+=========================  ===============================  =================================
+loop of simulate           16.8 runs/s (60 ms/run, 2.2)     30.2 runs/s (33 ms/run, 2.5)
+study serial               2.9 runs/s (3.5)                 18.3 runs/s (55 ms/run, 2.8)
+study 2 processes          4.5 runs/s (4.3)                 17.7 runs/s (3.3)
+=========================  ===============================  =================================
+
+Interleaved in one window (40 runs each, load 2.3–2.7): a ``simulate`` call 43 → 26 ms and
+72 → 41 ms (1.7×), a study run (:func:`~vdva_design.pipeline.robust_study.run_one`) 234 → 42
+ms and 275 → 56 ms (5×). The two changes: the references (their segments' if_else chains,
+~600 of the continuous step's 1,818 instructions, evaluated at t, t + h/2, t + h) are a
+table computed once per time grid, no longer inside every step
+(:func:`~vdva_design.sim.loop_functions.reference_function`; the step is now 1,217
+instructions, the same numbers to the last bit); and the harmonic fit
+(:func:`~vdva_design.sim.metrics.harmonic_amplitudes`) solves the normal equations with
+einsum instead of a LAPACK SVD of the tall basis, whose multithreaded BLAS cost 100–150 ms
+per fit on a loaded machine (2 ms now). A run is now ~25–35 ms of compiled loop and ~15 ms
+of Python (simulate's checks, the errors, the fit). 1,000 runs × 20 s at 55 ms/run on one
+core is ~28 s on two free cores (the issue's < 30 s); with one core taken by another job
+the two-worker study did not beat the serial one here.
+
 Run: ``python benchmarks/bench_robust.py [--runs 1000] [--dask] [--rigid-body]``.
 """
 
@@ -69,8 +93,12 @@ def bench(resolved, table, runs, dask):
         except SimulationError as exc:
             return exc.result
 
+    def loop():
+        for s, p in inputs:     # the results are dropped (1,000 of them would hold ~9 GB)
+            fly(s, p)
+
     fly(*inputs[0])     # build and compile the one loop before timing
-    t_loop, _ = _timed("loop of simulate", runs, lambda: [fly(s, p) for s, p in inputs])
+    t_loop, _ = _timed("loop of simulate", runs, loop)
     t_ser, ser = _timed("study serial", runs,
                         lambda: robust_study(resolved, table, executor="serial"))
     t_two, two = _timed("study 2 processes", runs,

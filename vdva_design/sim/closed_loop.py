@@ -22,7 +22,7 @@ status): plant-and-controller state, time (s), measurement noise on the pose (6)
 the run's parameters ``p`` (the disturbances' A, Ω, phase, start, the plant's true
 parameters and bias: :func:`~vdva_design.sim.plant_functions.loop_parameters`) and the
 references at the step's stage times ``r``. The references are the same in every run
-of a study, and their piecewise segments (if_else chains) would cost about 40 % of a
+of a study, and their piecewise segments (if_else chains) would cost about a third of a
 continuous step: they are evaluated once per time grid, by
 :func:`~vdva_design.sim.loop_functions.reference_function` (the same CasADi expressions,
 so the same numbers to the last bit) mapped over the grid, and kept with the loop. The
