@@ -41,7 +41,9 @@ einsum instead of a LAPACK SVD of the tall basis, whose multithreaded BLAS cost 
 per fit on a loaded machine (2 ms now). A run is now ~25–35 ms of compiled loop and ~15 ms
 of Python (simulate's checks, the errors, the fit). 1,000 runs × 20 s at 55 ms/run on one
 core is ~28 s on two free cores (the issue's < 30 s); with one core taken by another job
-the two-worker study did not beat the serial one here.
+the two-worker study did not beat the serial one here. A second 1,000-run measurement of the
+committed state (load 2.5–3.0, the other job at 100 % of a core): loop 43.7 runs/s (23
+ms/run), study serial 22.9 runs/s (43.6 s), 2 processes 23.2 runs/s (43.1 s); identical JSON.
 
 Run: ``python benchmarks/bench_robust.py [--runs 1000] [--dask] [--rigid-body]``.
 """
