@@ -378,10 +378,11 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
         failures += sim_failures
         if options.robust_runs:
             t1 = time.perf_counter()
-            robust = robust_stage(resolved, options.robust_runs, stage,
+            robust = robust_stage(resolved, options.robust_runs, stage, scenarios,
                                   write_data=not (reference or report_only))
-            progress(f"  Monte Carlo, {options.robust_runs} runs: {robust.bounded_fraction:.0%} "
-                     f"bounded ({time.perf_counter() - t1:.1f} s)")
+            if robust is not None:
+                progress(f"  Monte Carlo, {options.robust_runs} runs: "
+                         f"{robust.bounded_fraction:.0%} bounded ({time.perf_counter() - t1:.1f} s)")
         else:
             robust = None
         plants = None

@@ -203,7 +203,8 @@ def robust_figure(result: RobustResult) -> Figure:
         ax.grid(True, alpha=0.3)
     ax_att.set_ylabel("attenuation (dB)")
     ax_att.set_title("Attenuation at the disturbance frequency")
-    ax_rms.set_yscale("log")
+    if any(r.axes[a].bounded and (r.axes[a].rms or 0.0) > 0 for r in result.records for a in AXES):
+        ax_rms.set_yscale("log")                 # (no positive value: no bounded run to show)
     ax_rms.set_ylabel("RMS error (m or rad)")
     ax_rms.set_title("RMS error in the metrics window")
     ctx = result.context

@@ -2,9 +2,11 @@
 
 ``[build] robust_runs`` (default :data:`BUILD_STUDY_RUNS`; 0: no study) runs of the CONFIG's
 ``[robust]`` table, or of the default study (:func:`vdva_design.pipeline.robust.default_study`)
-without one. The report gets the study's table, which names the plant, the scenario and
-every distribution, and its figure; a full build also writes ``robust/`` (``robust.json``,
-``robust.md``, ``robust.png``).
+without one. Unless the table names its scenario, the study flies the build's first
+scenario with disturbances (a vehicle's own disturbed scenario, not the paper's 0.98 kg
+one); a build without any disturbed scenario has no study. The report gets the study's
+table, which names the plant, the scenario and every distribution, and its figure; a full
+build also writes ``robust/`` (``robust.json``, ``robust.md``, ``robust.png``).
 """
 
 from __future__ import annotations
@@ -13,8 +15,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from vdva_design.design import ConfigError
-from vdva_design.pipeline.robust import default_study
+from vdva_design.pipeline.robust import robust_study
 from vdva_design.pipeline.robust_results import robust_markdown, write_robust
+from vdva_design.scenarios.scenario import Scenario
 from vdva_design.tuning.resolve import ResolvedDesign
 
 __all__ = ["BUILD_STUDY_RUNS", "RobustSection", "build_study_runs", "robust_stage"]
@@ -41,12 +44,15 @@ def build_study_runs(table: dict) -> int:
     return runs
 
 
-def robust_stage(resolved: ResolvedDesign, runs: int, stage: Path, *,
+def robust_stage(resolved: ResolvedDesign, runs: int, stage: Path, scenarios: list[Scenario], *,
                  write_data: bool) -> RobustSection | None:
     """Run the build's study into ``stage`` (``reports/figures/robust.png``; ``robust/``)."""
-    if runs == 0:
+    table = resolved.raw.get("robust")
+    named = isinstance(table, dict) and "scenario" in table
+    disturbed = [s.name for s in scenarios if s.disturbances]
+    if runs == 0 or not (named or disturbed):
         return None
-    result = default_study(resolved, runs=runs)
+    result = robust_study(resolved, None, runs=runs, scenario=None if named else disturbed[0])
     figures = stage / "reports" / "figures"
     paths = write_robust(result, figures, figure=True)
     for p in paths[:2]:                       # the report carries the table; the PNG stays
