@@ -19,6 +19,11 @@ once (before the timings). ``--rigid-body`` adds the same study on the rigid-bod
 
 The machine may be shared with other jobs: compare the ratios, not the seconds.
 
+On the two cores alone (load 0.3–1.9), 1,000 runs: loop of simulate 29.1 s (34.4 runs/s);
+study serial 47.3 s; study with 2 processes 25.0 s (40.1 runs/s, 1 → 2 processes 1.89×);
+Dask local:2 38.7 s (25.8 runs/s); the JSON identical in all. ``vdva robust --runs 1000``
+end to end (imports, the cached loop, the pool, the figure of 1,000 runs) took 38 s.
+
 Measured (2 shared cores, another job holding about one of them; ``load`` as printed):
 
 =========================  ===============================  =================================
