@@ -17,7 +17,7 @@ from vdva_design.model.rotors import rotor_forces
 from vdva_design.scenarios.parse import get_scenario, list_scenarios, scenario_from_dict
 from vdva_design.scenarios.plant import PlantSpec
 from vdva_design.scenarios.scenario import Noise, Scenario, describe_scenario
-from vdva_design.sim.simulate import SimulationError, scenario_design, simulate
+from vdva_design.sim.simulate import scenario_design, simulate
 from vdva_design.tuning.resolve import resolve
 
 DESIGN = paper_design()
@@ -146,17 +146,6 @@ def test_one_period_delay_destabilises_the_papers_psi_as_predicted():
 
 
 # --------------------------------------------------------------------------- (d) motor lag onset
-
-def _growth(design, tau_m):
-    """Attitude growth from a 1e-5 rad φ offset (linear regime): max |φ| over [2.5, 3] / [0.5, 1]."""
-    s = Scenario(name="hover", duration=3.0, initial_pose=(0.0, 0.0, 0.0, 1e-5, 0.0, 0.0))
-    try:
-        r = simulate(design, s, "sampled", plant=PlantSpec("rigid-body", motor_time_constant=tau_m))
-    except SimulationError:
-        return np.inf
-    phi = np.abs(r.state[:, 3])
-    return phi[r.t >= 2.5].max() / phi[(r.t >= 0.5) & (r.t < 1.0)].max()
-
 
 # The τ_m onset against the linear prediction, and the check and tuner at 5–50 ms:
 # tests/test_motor_lag_flight.py.
