@@ -198,8 +198,8 @@ def build_options(raw: dict, config_given: bool) -> BuildOptions:
 
 def _simulate_stage(resolved: ResolvedDesign, check_failures: list[str], scenarios: list,
                     options: BuildOptions, stage: Path, *, write_data: bool,
-                    progress) -> tuple[list[ScenarioRun], list, list[str]]:
-    runs, failures, comparisons = [], [], []
+                    progress) -> tuple[list[ScenarioRun], list, list[str], list[str] | None]:
+    runs, failures, comparisons, plants = [], [], [], None
     checked = {resolved.fingerprint: check_failures}            # the design stage's
     fig_root = stage / "reports" / "figures"
     for scenario in scenarios:
@@ -231,11 +231,14 @@ def _simulate_stage(resolved: ResolvedDesign, check_failures: list[str], scenari
         run.figures = [(f"{scenario.name}: {_FIGURE_CAPTIONS[p.name]}", f"figures/{scenario.name}/{p.name}")
                        for p in paths if p.name in _FIGURE_CAPTIONS]
         progress(f"  {scenario.name}: {time.perf_counter() - t0:.1f} s")
+        if scenario.name == options.plant_compare_on:
+            plants = plant_comparison_lines(plant_comparison(sresolved.design, scenario,
+                                                             ideal=outcome.result))
         if scenario.name == options.compare_on and outcome.baseline is not None:
             found, why = _comparisons(outcome, options.comparisons)
             comparisons += found
             failures += why
-    return runs, comparisons, failures
+    return runs, comparisons, failures, plants
 
 
 #: Captions of the figures of a run that the report shows.
@@ -371,7 +374,7 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
 
         t0 = time.perf_counter()
         progress(f"[4/5] simulate: {', '.join(names)}")
-        runs, comparisons, sim_failures = _simulate_stage(resolved, check.failures(), scenarios,
+        runs, comparisons, sim_failures, plants = _simulate_stage(resolved, check.failures(), scenarios,
                                                           options, stage,
                                                           write_data=not (reference or report_only),
                                                           progress=progress)
@@ -385,11 +388,6 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
                          f"{robust.bounded_fraction:.0%} bounded ({time.perf_counter() - t1:.1f} s)")
         else:
             robust = None
-        plants = None
-        if options.plant_compare_on:
-            scenario = scenarios[names.index(options.plant_compare_on)]
-            plants = plant_comparison_lines(plant_comparison(
-                resolve_scenario(scenario, resolved).design, scenario))
         progress(f"      done ({time.perf_counter() - t0:.1f} s)")
 
         t0 = time.perf_counter()

@@ -19,7 +19,7 @@ from vdva_design.design import AXES, Design
 from vdva_design.model.rotors import rotor_forces
 from vdva_design.scenarios.plant import PlantSpec
 from vdva_design.scenarios.scenario import Scenario
-from vdva_design.sim.simulate import SimulationError, simulate
+from vdva_design.sim.simulate import SimulationError, SimulationResult, simulate
 
 __all__ = ["DEFAULT_PLANT_COMPARE_ON", "PlantComparison", "plant_comparison",
            "plant_comparison_lines"]
@@ -45,9 +45,14 @@ class PlantComparison:
     duration: float
 
 
-def plant_comparison(design: Design, scenario: Scenario, mode: str = "continuous") -> PlantComparison:
-    """Fly ``design`` on ``scenario`` on both plants (the rigid body: the design's parameters)."""
-    ideal = simulate(design, scenario, mode)
+def plant_comparison(design: Design, scenario: Scenario, mode: str = "continuous", *,
+                     ideal: SimulationResult | None = None) -> PlantComparison:
+    """Fly ``design`` on ``scenario`` on both plants (the rigid body: the design's parameters).
+
+    ``ideal``: the run on the ideal plant when the caller has it (it is not flown again).
+    """
+    if ideal is None:
+        ideal = simulate(design, scenario, mode)
     v = design.vehicle
     forces = np.array(rotor_forces(*ideal.inputs.T, v.arm_length, v.drag_coefficient))
     try:
