@@ -46,7 +46,7 @@ from vdva_design.design import AXES, POSITION_AXES
 from vdva_design.pipeline.robust_study import RunRecord, StudyContext
 
 __all__ = ["PERCENTILES", "AxisSummary", "RobustResult", "robust_figure", "robust_json",
-           "robust_json_text", "robust_markdown", "summarize", "write_robust"]
+           "robust_json_text", "robust_markdown", "save_robust_figure", "summarize", "write_robust"]
 
 #: The percentiles reported, %.
 PERCENTILES = (5, 50, 95)
@@ -224,8 +224,12 @@ def write_robust(result: RobustResult, folder: str | Path, *, figure: bool = Tru
     paths[0].write_text(robust_json_text(result), encoding="utf-8", newline="\n")
     paths[1].write_text(robust_markdown(result), encoding="utf-8", newline="\n")
     if figure:
-        png = folder / "robust.png"
-        FigureCanvasAgg(robust_figure(result)).print_figure(png, dpi=100,
-                                                            metadata={"Software": None})
-        paths.append(png)
+        paths.append(save_robust_figure(result, folder / "robust.png"))
     return paths
+
+
+def save_robust_figure(result: RobustResult, path: str | Path) -> Path:
+    """Write :func:`robust_figure` as a PNG (100 dpi, no metadata) to ``path``; return it."""
+    path = Path(path)
+    FigureCanvasAgg(robust_figure(result)).print_figure(path, dpi=100, metadata={"Software": None})
+    return path

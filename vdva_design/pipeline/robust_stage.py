@@ -16,7 +16,11 @@ from pathlib import Path
 
 from vdva_design.design import ConfigError
 from vdva_design.pipeline.robust import robust_study
-from vdva_design.pipeline.robust_results import robust_markdown, write_robust
+from vdva_design.pipeline.robust_results import (
+    robust_markdown,
+    save_robust_figure,
+    write_robust,
+)
 from vdva_design.scenarios.scenario import Scenario
 from vdva_design.tuning.resolve import ResolvedDesign
 
@@ -54,9 +58,8 @@ def robust_stage(resolved: ResolvedDesign, runs: int, stage: Path, scenarios: li
         return None
     result = robust_study(resolved, None, runs=runs, scenario=None if named else disturbed[0])
     figures = stage / "reports" / "figures"
-    paths = write_robust(result, figures, figure=True)
-    for p in paths[:2]:                       # the report carries the table; the PNG stays
-        p.unlink()
+    figures.mkdir(parents=True, exist_ok=True)
+    save_robust_figure(result, figures / "robust.png")      # the report carries the table
     if write_data:
         write_robust(result, stage / "robust", figure=False)
     md = robust_markdown(result).splitlines()
