@@ -7,7 +7,8 @@ runs it (:mod:`vdva_design.pipeline.robust_study`: a loop, a process or thread p
 Dask cluster — the same records bit for bit) and summarises it per axis
 (:mod:`vdva_design.pipeline.robust_results`: fraction bounded, 5/50/95th percentiles of the
 RMS error and of the attenuation; ``robust.json``, ``robust.md``, ``robust.png``).
-:func:`default_study` is the small study ``vdva build`` can include in its report.
+The small study ``vdva build`` includes in its report is
+:func:`vdva_design.pipeline.robust_stage.robust_stage`.
 
 Examples
 --------
@@ -33,10 +34,7 @@ from vdva_design.scenarios.parse import get_scenario
 from vdva_design.scenarios.plant import plant_from_dict
 from vdva_design.tuning.resolve import ResolvedDesign, resolve_scenario
 
-__all__ = ["DEFAULT_STUDY_RUNS", "default_study", "prepare_study", "robust_study"]
-
-#: Runs of :func:`default_study`.
-DEFAULT_STUDY_RUNS = 32
+__all__ = ["prepare_study", "robust_study"]
 
 
 def prepare_study(resolved: ResolvedDesign, table: Mapping[str, Any] | None = None, *,
@@ -97,15 +95,3 @@ def robust_study(resolved: ResolvedDesign, table: Mapping[str, Any] | None = Non
                           chunk=chunk, progress=progress)
     return summarize(ctx, records, fingerprint)
 
-
-def default_study(resolved: ResolvedDesign, *, runs: int = DEFAULT_STUDY_RUNS,
-                  workers: int | None = None,
-                  progress: Callable[[int, int], None] | None = None) -> RobustResult:
-    """The study ``vdva build`` includes: CONFIG's ``[robust]`` table with ``runs`` runs.
-
-    Without a table: the default distributions of the plant (Ω ± 5 %, A ± 20 %; on the
-    rigid-body plant also mass and inertia ± 10 %, delay 0–1 periods, the vehicle's τ_m) on
-    ``paper-1-disturbed``, seed 0, local processes; continuous mode on the ideal plant,
-    sampled on the rigid body (:class:`~vdva_design.pipeline.robust_spec.RobustSpec`).
-    """
-    return robust_study(resolved, None, workers=workers, progress=progress, runs=runs)

@@ -1,12 +1,13 @@
 """The Monte Carlo study of ``vdva build``: run it, write it, hand the report its section.
 
-``[build] robust_runs`` (default :data:`BUILD_STUDY_RUNS`; 0: no study) runs of the CONFIG's
-``[robust]`` table, or of the default study (:func:`vdva_design.pipeline.robust.default_study`)
-without one. Unless the table names its scenario, the study flies the build's first
-scenario with disturbances (a vehicle's own disturbed scenario, not the paper's 0.98 kg
-one); a build without any disturbed scenario has no study. The report gets the study's
-table, which names the plant, the scenario and every distribution, and its figure; a full
-build also writes ``robust/`` (``robust.json``, ``robust.md``, ``robust.png``).
+``[build] robust_runs`` (default :data:`BUILD_STUDY_RUNS`; 0: no study) runs of the
+CONFIG's ``[robust]`` table, or without one of the default distributions
+(:func:`vdva_design.pipeline.robust_spec.default_distributions`). Unless the table names
+its scenario, the study flies the build's first scenario with disturbances (a vehicle's
+own disturbed scenario, not the paper's 0.98 kg one); a build without any disturbed
+scenario has no study. The report gets the study's table, which names the plant, the
+scenario and every distribution, and its figure; a full build also writes ``robust/``
+(``robust.json``, ``robust.md``, ``robust.png``).
 """
 
 from __future__ import annotations
