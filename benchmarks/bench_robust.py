@@ -56,9 +56,14 @@ Run: ``python benchmarks/bench_robust.py [--runs 1000] [--dask] [--rigid-body]``
 from __future__ import annotations
 
 import argparse
+import json
 import os
+import subprocess
+import sys
+import tempfile
 import time
 from dataclasses import replace
+from pathlib import Path
 
 from vdva_design.pipeline.robust import prepare_study, robust_study
 from vdva_design.pipeline.robust_results import robust_json_text
@@ -119,6 +124,41 @@ def bench(resolved, table, runs, dask):
         same = same and robust_json_text(dres) == robust_json_text(ser)
         line += f", dask local:2 / loop {t_loop / t_dask:.2f}x"
     print(line + f"; identical JSON: {same}; bounded {ser.bounded_fraction:.1%}")
+    return t_loop
+
+
+DRAWN = {"scenario": "bench", "seed": 0,
+         "disturbance_omega_error": {"dist": "uniform", "low": -0.05, "high": 0.05},
+         "disturbance_amplitude_error": {"dist": "uniform", "low": -0.2, "high": 0.2}}
+
+
+def _inline(d: dict) -> str:
+    return "{" + ", ".join(f"{k} = {json.dumps(v)}" for k, v in d.items()) + "}"
+
+
+def _toml_config(runs: int) -> str:
+    """A CONFIG with the benchmark's scenario as ``[scenarios.bench]`` and its study."""
+    rows = ",\n".join("  " + _inline(d) for d in SCENARIO["disturbances"])
+    study = "".join(f"{k} = {_inline(v) if isinstance(v, dict) else json.dumps(v)}\n"
+                    for k, v in DRAWN.items())
+    return (f'[scenarios.bench]\nbase = "{SCENARIO["base"]}"\nduration = {SCENARIO["duration"]}\n'
+            f"metrics_window = {SCENARIO['metrics_window']}\ndisturbances = [\n{rows},\n]\n"
+            f"[robust]\n{study}runs = {runs}\n")
+
+
+def cli(runs, t_loop):
+    """``vdva robust`` end to end in a fresh interpreter: imports, resolution, the cached loop,
+    the pool, the files and the figure (the issue's "< 30 s on two cores")."""
+    with tempfile.TemporaryDirectory() as tmp:
+        config = Path(tmp, "bench.toml")
+        config.write_text(_toml_config(runs))
+        cmd = [sys.executable, "-m", "vdva_design", "robust", str(config), "-q",
+               "--out", str(Path(tmp, "out"))]
+        subprocess.run(cmd, check=True, capture_output=True)     # warm: the loop compiled
+        dt, _ = _timed("vdva robust (CLI)", runs,
+                       lambda: subprocess.run(cmd, check=True, capture_output=True))
+    print(f"  end to end {dt:.1f} s for {runs} runs of {SCENARIO['duration']:g} s; "
+          f"loop of simulate / CLI {t_loop / dt:.2f}x")
 
 
 def main():
@@ -126,14 +166,16 @@ def main():
     ap.add_argument("--runs", type=int, default=1000, help="runs of each study")
     ap.add_argument("--dask", action="store_true", help="also a local two-worker Dask cluster")
     ap.add_argument("--rigid-body", action="store_true", help="also a rigid-body plant study")
+    ap.add_argument("--cli", action="store_true",
+                    help="also `vdva robust` end to end (a fresh process; warmed once)")
     args = ap.parse_args()
     resolved = replace(resolve(None), raw={"scenarios": {"bench": SCENARIO}})
-    drawn = {"scenario": "bench", "seed": 0,
-             "disturbance_omega_error": {"dist": "uniform", "low": -0.05, "high": 0.05},
-             "disturbance_amplitude_error": {"dist": "uniform", "low": -0.2, "high": 0.2}}
+    drawn = DRAWN
     print(f"drawn disturbances, {args.runs} runs of a 20 s scenario (continuous, RK4 1 ms, "
           f"{os.cpu_count()} CPUs):")
-    bench(resolved, drawn, args.runs, args.dask)
+    t_loop = bench(resolved, drawn, args.runs, args.dask)
+    if args.cli:
+        cli(args.runs, t_loop)
     if args.rigid_body:
         rigid = {**drawn, "plant": "rigid-body",
                  "mass_error": {"dist": "uniform", "low": -0.05, "high": 0.05},

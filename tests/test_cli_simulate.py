@@ -29,22 +29,26 @@ def test_list_shows_every_preset():
 
 def test_writes_trajectory_metrics_and_figures(tmp_path):
     out = tmp_path / "run"
-    res = _run("--scenario", "paper-1-disturbed", "--duration", "6", "--out", str(out))
+    res = _run("--scenario", "paper-1-disturbed", "--duration", "12", "--out", str(out))
     assert res.exit_code == 0, res.output
-    assert "attenuation" in res.output
+    # window [7, 12] s: only φ's disturbance (from 5 s) acts over all of it
+    assert "phi    attenuation" in res.output and "z      attenuation" not in res.output
     with (out / "trajectory.csv").open() as fh:
         rows = list(csv.reader(fh))
     assert tuple(rows[0]) == TRAJECTORY_COLUMNS
     assert rows[0][:7] == ["t", "x", "y", "z", "phi", "theta", "psi"]
     assert rows[0][13:17] == ["u", "tau_phi", "tau_theta", "tau_psi"]
-    assert len(rows) == 1 + 6001
-    assert float(rows[-1][0]) == pytest.approx(6.0)
+    assert len(rows) == 1 + 12001
+    assert float(rows[-1][0]) == pytest.approx(12.0)
     assert float(rows[1][6]) == 0.5 and float(rows[1][12]) == 0.5   # ψ(0) = ψ*(0) = 0.5
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["status"] == "ok" and metrics["scenario"] == "paper-1-disturbed"
-    assert metrics["window_s"] == [1.0, 6.0]
+    assert metrics["window_s"] == [7.0, 12.0]
     assert metrics["axes"]["phi"]["disturbance_rad_s"] == [100.0]
     assert metrics["axes"]["phi"]["attenuation_db"] > 0.0        # τ_φd on since 5 s
+    assert metrics["axes"]["z"]["disturbance_rad_s"] == [20.0]
+    assert metrics["axes"]["z"]["attenuation_db"] is None        # f_z from 20 s: not in the window
+    assert list(metrics["axes"]["z"]["attenuation_db_at_rad_s"]) == ["100"]
     assert metrics["run"]["backend"] in ("c", "vm")
     assert metrics["error"] is None and metrics["time_s"] is None
     assert metrics["baseline_error"] is None and metrics["absorbers_removed"] is False
@@ -83,7 +87,7 @@ rate = 500.0
 description = "climb 2 m"
 duration = 3.0
 references.z = [{kind = "bezier", initial = 0.0, final = 2.0, t1 = 0.5, t2 = 2.5}]
-disturbances = [{axis = "z", amplitude = 0.2, omega = 20.0, start = 1.0}]
+disturbances = [{axis = "z", amplitude = 0.2, omega = 20.0, start = 0.0}]
 """)
     listing = _run(str(cfg), "--list")
     assert "hop" in listing.output and "(CONFIG)" in listing.output

@@ -175,7 +175,7 @@ def test_simulate_on_a_failing_design_exits_1_and_says_why_first(tmp_path):
     assert "error: design fails its checks:" in res.stderr
     assert "theta: sampled loop unstable" in res.stderr
     said = res.output.index("error: design fails its checks:")
-    assert said < res.output.index("attenuation")           # before any result is printed
+    assert said < res.output.index(": wrote ")              # before any result is printed
     metrics = json.loads((out / "metrics.json").read_text())  # the run is still written
     assert metrics["status"] == "ok"
     assert metrics["design_passed"] is False

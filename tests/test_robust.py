@@ -176,6 +176,23 @@ def test_linear_attenuation_matches_the_simulated_baseline(resolved):
         assert abs(lin.axes[a].attenuation_db[1] - sim.axes[a].attenuation_db[1]) < 0.5
 
 
+@pytest.mark.parametrize("attenuation", ["linear", "simulated"])
+def test_no_attenuation_for_a_disturbance_absent_from_part_of_the_window(resolved, attenuation):
+    """z starts before the window, ψ inside it, φ after it: only z has an attenuation."""
+    late = {**QUICK, "disturbances": [{**QUICK["disturbances"][0], "start": 0.5},
+                                      {**QUICK["disturbances"][1], "start": 1.0},
+                                      {**QUICK["disturbances"][2], "start": 2.0}]}
+    res = robust_study(replace(resolved, raw={"scenarios": {"late": late}}),
+                       {"runs": 2, "seed": 0, "scenario": "late", "attenuation": attenuation},
+                       executor="serial", backend="vm")
+    assert res.axes["z"].attenuation_db[0] > 10.0
+    assert res.axes["psi"].attenuation_db is None and res.axes["phi"].attenuation_db is None
+    assert "| psi | 30 | 100.0% |" in robust_markdown(res)
+    rows = [r for r in robust_markdown(res).splitlines() if r.startswith("| ") and "%" in r]
+    assert [r.split(" | ")[0][2:] for r in rows if r.endswith("| — |")] == \
+        ["x", "y", "phi", "theta", "psi"]       # no disturbance (x, y, θ) or a late one
+
+
 def test_json_schema_and_files(serial, tmp_path):
     paths = write_robust(serial, tmp_path)
     assert sorted(p.name for p in paths) == ["robust.json", "robust.md", "robust.png"]

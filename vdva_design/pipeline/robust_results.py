@@ -165,7 +165,8 @@ def robust_markdown(result: RobustResult) -> str:
              f"≤ {spec.bound_angle:g} rad (φ, θ, ψ). Attenuation against the "
              + ("design's absorbers-off linear loop driven by the run's disturbance"
                 if spec.attenuation == "linear" else "same run with every absorber removed")
-             + ", at the run's true disturbance frequency. Percentiles (5 / 50 / 95, "
+             + ", at the run's true disturbance frequency, where the disturbance acts over "
+             "the whole metrics window (else —). Percentiles (5 / 50 / 95, "
              "numpy `linear`) over the bounded runs.", "",
              f"Bounded on every axis: {result.bounded_fraction:.1%} of the runs.", "",
              "| axis | Ω (rad/s) | bounded | RMS error p5 / p50 / p95 | attenuation (dB) "

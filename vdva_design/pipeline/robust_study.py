@@ -21,7 +21,9 @@ attenuation_db
     At each of the axis's disturbance frequencies — the run's *true* Ω (1 + ε), where the
     error has its energy, the absorber staying tuned to the nominal Ω — 20·log10(baseline
     amplitude / amplitude of e), the smallest over the axis's frequencies (as
-    ``metrics.json``). The amplitude is the joint harmonic fit of
+    ``metrics.json``); None at a frequency whose disturbance does not act over the whole
+    metrics window (:func:`~vdva_design.sim.metrics.window_frequencies`: it starts after the
+    window opens). The amplitude is the joint harmonic fit of
     :func:`~vdva_design.sim.metrics.harmonic_amplitudes`. The baseline is:
 
     ``"linear"`` (default, free)
@@ -55,6 +57,8 @@ per machine (the C is cached on disk by content hash,
 from __future__ import annotations
 
 import concurrent.futures as cf
+import ctypes
+import gc
 import math
 import multiprocessing
 from collections.abc import Callable, Sequence
@@ -67,7 +71,7 @@ from vdva_design.design import AXES, POSITION_AXES, ConfigError, Design
 from vdva_design.pipeline.robust_spec import RobustSpec, sample_run
 from vdva_design.scenarios.plant import PlantSpec, validate_plant
 from vdva_design.scenarios.scenario import Scenario
-from vdva_design.sim.metrics import compute_metrics, harmonic_amplitudes
+from vdva_design.sim.metrics import compute_metrics, harmonic_amplitudes, window_frequencies
 from vdva_design.sim.simulate import SimulationError, simulate
 
 __all__ = ["EXECUTORS", "AxisRun", "RunRecord", "StudyContext", "make_context",
@@ -172,12 +176,14 @@ def _simulate(ctx: StudyContext, scenario: Scenario, plant: PlantSpec):
 
 
 def _linear_attenuation(ctx: StudyContext, scenario: Scenario, axis: str, amplitudes: dict):
-    """Smallest 20·log10(linear absorbers-off amplitude / amplitude) at the axis's frequencies."""
+    """Smallest 20·log10(linear absorbers-off amplitude / amplitude) at the axis's frequencies
+    whose disturbances act over the whole metrics window (None if none does)."""
     num, den = ctx.baseline_tf[axis]
+    t0 = scenario.window()[0]
     worst = None
-    for w in sorted({float(d.omega) for d in scenario.disturbances if d.axis == axis}):
+    for w in window_frequencies(scenario, t0, axis):
         force = abs(sum(d.amplitude * np.exp(1j * d.phase) for d in scenario.disturbances
-                        if d.axis == axis and float(d.omega) == w))
+                        if d.axis == axis and float(d.omega) == w and d.start <= t0))
         base = force * abs(np.polyval(num, 1j * w) / np.polyval(den, 1j * w))
         amp = amplitudes.get(w, 0.0)
         if not (amp > 0.0 and base > 0.0):
@@ -233,14 +239,41 @@ def run_one(ctx: StudyContext, k: int) -> RunRecord:
                      baseline_error=baseline_error, axes=axes)
 
 
+#: glibc's mallopt parameters: M_TRIM_THRESHOLD, M_MMAP_THRESHOLD (malloc.h).
+_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3
+_RETAINED: list[bool] = []
+
+
+def _retain_freed_memory() -> None:
+    """Let glibc keep a run's freed arrays for the next run (once per process; glibc only).
+
+    A run allocates ~14 MB of arrays (states, auxiliaries, errors) and frees them. By
+    default glibc serves blocks that large by mmap, or trims them off the heap when freed,
+    so every run faults its pages in afresh: ~1,000 faults and 4–10 ms of kernel time per
+    run, a quarter of a 20 s run on a loaded machine. Serving them from the heap (below
+    32 MB) and trimming only above 64 MB free removes the faults; the numbers are the same.
+    """
+    if _RETAINED:
+        return
+    _RETAINED.append(True)
+    try:
+        libc = ctypes.CDLL(None)
+        mallopt = libc.mallopt
+    except (OSError, AttributeError):     # not glibc: keep the allocator's policy
+        return
+    mallopt(_M_MMAP_THRESHOLD, 32 << 20)
+    mallopt(_M_TRIM_THRESHOLD, 64 << 20)
+
+
 def run_chunk(ctx: StudyContext, indices: Sequence[int]) -> list[RunRecord]:
     """:func:`run_one` over ``indices``, in order (the unit of work sent to a worker)."""
+    _retain_freed_memory()
     return [run_one(ctx, k) for k in indices]
 
 
-def _chunks(runs: int, workers: int, chunk: int | None) -> list[range]:
-    size = chunk or max(1, min(25, math.ceil(runs / (4 * max(1, workers)))))
-    return [range(i, min(runs, i + size)) for i in range(0, runs, size)]
+def _chunks(runs: int, workers: int, chunk: int | None, start: int = 0) -> list[range]:
+    size = chunk or max(1, min(25, math.ceil((runs - start) / (4 * max(1, workers)))))
+    return [range(i, min(runs, i + size)) for i in range(start, runs, size)]
 
 
 def _local_cluster(n: int):
@@ -332,24 +365,35 @@ def run_indices(ctx: StudyContext, *, executor: str = "auto", workers: int | Non
         return sorted(records, key=lambda r: r.index)
     if executor == "auto":
         executor = "processes" if workers > 1 and runs > 1 else "serial"
-    chunks = _chunks(runs, workers, chunk)
+    # The objects alive now (SymPy, CasADi, the design) are never garbage: out of the
+    # collector's sight, the runs' collections do not walk them, and forked workers do not
+    # copy the pages their reference counts sit on (gc.freeze's documented use).
+    gc.freeze()
+    try:
+        return _run_local(ctx, executor, workers, chunk, tick)
+    finally:
+        gc.unfreeze()
+
+
+def _run_local(ctx: StudyContext, executor: str, workers: int, chunk: int | None,
+               tick: Callable[[int], None]) -> list[RunRecord]:
+    runs = ctx.spec.runs
     if executor == "serial":
-        records, done = [], 0
-        for c in chunks:
+        records = []
+        for c in _chunks(runs, workers, chunk):
             records += run_chunk(ctx, c)
-            done += len(c)
-            tick(done)
+            tick(len(records))
         return records
     if executor == "threads":
         pool, first = cf.ThreadPoolExecutor(workers), []
-    else:   # the first chunk here: the forked workers start with its loop loaded
-        first = run_chunk(ctx, chunks[0])
-        tick(len(first))
-        chunks = chunks[1:]
+    else:   # run 0 here: the forked workers start with its loop built and loaded
+        first = run_chunk(ctx, [0])
+        tick(1)
         method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
         pool = cf.ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context(method))
     with pool:
-        futures = [pool.submit(run_chunk, ctx, list(c)) for c in chunks]
+        futures = [pool.submit(run_chunk, ctx, list(c))
+                   for c in _chunks(runs, workers, chunk, start=len(first))]
         done = len(first)
         for fut in cf.as_completed(futures):
             done += len(fut.result())

@@ -31,7 +31,9 @@ baseline was run.
 ``axes.<a>.disturbance_rad_s``         frequencies of the disturbances acting on axis
                                        ``a``, rad/s (*ok*)
 ``axes.<a>.attenuation_db_at_rad_s``   {"Ω": 20·log10(baseline amplitude / amplitude), dB,
-                                       null if undefined} (*ok*, *baseline*)
+                                       null if undefined} at the frequencies of the
+                                       disturbances acting over the whole window (started
+                                       by t0) (*ok*, *baseline*)
 ``axes.<a>.attenuation_db``            the smallest of those at the axis's own
                                        frequencies, dB, or null (*ok*, *baseline*)
 ``peak_inputs``                        max abs over the run: ``u_N`` (N), ``tau_phi_Nm``,

@@ -161,28 +161,33 @@ def _initial_state(scenario: Scenario) -> tuple[float, ...]:
     return (*pose, *(float(v) for v in scenario.initial_rates))
 
 
-@lru_cache(maxsize=64)
 def reference_expressions(scenario: Scenario) -> tuple[sp.Expr, ...]:
     """(x*, ẋ*, ẍ*, y*, …, ψ*, ψ̇*, ψ̈*) as SymPy expressions of ``TIME``.
 
     The derivatives are SymPy's (segment by segment), which is how Table 2's
-    sign slips are avoided.
+    sign slips are avoided. Memoised by the references alone (a study's scenarios, the
+    loop's structure and the initial state share one derivation).
     """
+    return _reference_expressions(tuple(scenario.reference(axis) for axis in REFERENCE_AXES))
+
+
+@lru_cache(maxsize=64)
+def _reference_expressions(references: tuple[AxisReference, ...]) -> tuple[sp.Expr, ...]:
     out = []
-    for axis in REFERENCE_AXES:
-        out += scenario.reference(axis).derivatives(TIME, 2)
+    for ref in references:
+        out += ref.derivatives(TIME, 2)
     return tuple(out)
 
 
 @lru_cache(maxsize=64)
-def _reference_function(scenario: Scenario):
-    return sp.lambdify(TIME, list(reference_expressions(scenario)), modules="numpy")
+def _reference_function(references: tuple[AxisReference, ...]):
+    return sp.lambdify(TIME, list(_reference_expressions(references)), modules="numpy")
 
 
 def reference_values(scenario: Scenario, t) -> np.ndarray:
     """References on times ``t`` (s): array (12, len(t)) in the controller's ``r`` order."""
     t = np.asarray(t, dtype=float)
-    vals = _reference_function(scenario)(t)
+    vals = _reference_function(tuple(scenario.reference(axis) for axis in REFERENCE_AXES))(t)
     return np.vstack([np.broadcast_to(np.asarray(v, dtype=float), t.shape) for v in vals])
 
 

@@ -61,7 +61,7 @@ import numpy as np
 
 from vdva_design.design import Design
 from vdva_design.scenarios.plant import PlantSpec
-from vdva_design.scenarios.scenario import Disturbance, Scenario
+from vdva_design.scenarios.scenario import Disturbance, Noise, Scenario
 from vdva_design.sim.compiler import c_source, compile_cached, find_compiler, load_driver
 from vdva_design.sim.loop_functions import (
     AUX_NAMES,
@@ -247,9 +247,11 @@ _MEMO_SIZE = 32
 
 
 def _scenario_structure(scenario: Scenario) -> Scenario:
-    """The parts of ``scenario`` its loop builds in: references, step, disturbance axes."""
+    """The parts of ``scenario`` its loop builds in: references, step, disturbance axes,
+    whether there is noise (:func:`~vdva_design.sim.loop_functions.noise_input`)."""
     return Scenario(name="", step=scenario.step, references=scenario.references,
-                    disturbances=tuple(Disturbance(d.axis, 0.0, 0.0) for d in scenario.disturbances))
+                    disturbances=tuple(Disturbance(d.axis, 0.0, 0.0) for d in scenario.disturbances),
+                    noise=None if scenario.noise is None else Noise())
 
 
 def loop_key(design: Design, scenario: Scenario, mode: str = "continuous",
@@ -257,8 +259,9 @@ def loop_key(design: Design, scenario: Scenario, mode: str = "continuous",
     """The memo key of :func:`closed_loop`: what its step builds in (the structure).
 
     The design, the mode, the backend, the scenario's references, step and disturbance axes
-    (not their amplitudes, frequencies, phases or starts, nor the duration, noise or
-    window) and the plant's :func:`~vdva_design.sim.plant_functions.plant_structure`.
+    (not their amplitudes, frequencies, phases or starts, nor the duration, the noise's
+    numbers or window; whether there is noise) and the plant's
+    :func:`~vdva_design.sim.plant_functions.plant_structure`.
     """
     plain = is_plain_ideal(plant)
     return (repr(design), repr(_scenario_structure(scenario)), mode, backend,

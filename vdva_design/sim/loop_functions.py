@@ -31,6 +31,7 @@ __all__ = [
     "disturbance_parameters",
     "exogenous_function",
     "loop_deltas",
+    "noise_input",
     "numpy_rhs",
     "plant_function",
     "plant_period_function",
@@ -340,6 +341,16 @@ def exogenous_function(scenario: Scenario) -> ca.Function:
                        ["t", "p"], ["r", "d"], {"cse": True})
 
 
+def noise_input(scenario: Scenario, n: ca.SX) -> ca.SX:
+    """The noise the step adds to the measured pose: the input ``n``, or zeros without noise.
+
+    Without noise the measured angle *is* the state's, so CasADi's CSE shares cos φ, sin θ, …
+    between the plant (Eq. 3) and the controller (Eqs. 13–14), and φ + 0 is φ: the same
+    numbers bit for bit, a third fewer libm calls per step. The input ``n`` stays (unused).
+    """
+    return n if scenario.noise is not None else ca.SX.zeros(n.shape[0])
+
+
 def step_function(design: Design, scenario: Scenario, mode: str = "continuous") -> ca.Function:
     """One closed-loop step (x, t, n, p, r) → (x_next, out, aux, status) as a CasADi SX function.
 
@@ -373,15 +384,16 @@ def step_function(design: Design, scenario: Scenario, mode: str = "continuous") 
     dist = _Disturbances(scenario, T, P, deltas)
     R = ca.SX.sym("r", 12 * len(reference_offsets(design, scenario, mode)))
     r0, d0 = R[:12], dist.at(0.0)
-    y = X[:12] + ca.vertcat(N, ca.SX.zeros(6))
+    N_used = noise_input(scenario, N)
+    y = X[:12] + ca.vertcat(N_used, ca.SX.zeros(6))
 
     if mode == "continuous":    # classical RK4, references and disturbances at t, t + h/2, t + h
         r_half, r_end = R[12:24], R[24:36]
         d_half, d_end = dist.at(0.5 * h), dist.at(h)
-        k1 = _xdot(parts, X, r0, d0, N)
-        k2 = _xdot(parts, X + 0.5 * h * k1, r_half, d_half, N)
-        k3 = _xdot(parts, X + 0.5 * h * k2, r_half, d_half, N)
-        k4 = _xdot(parts, X + h * k3, r_end, d_end, N)
+        k1 = _xdot(parts, X, r0, d0, N_used)
+        k2 = _xdot(parts, X + 0.5 * h * k1, r_half, d_half, N_used)
+        k3 = _xdot(parts, X + 0.5 * h * k2, r_half, d_half, N_used)
+        k4 = _xdot(parts, X + h * k3, r_end, d_end, N_used)
         x_next = X + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         status = ca.SX(0.0)
         outs, _, aux_c = _controller_parts(model, consts, y, r0, X[12:])

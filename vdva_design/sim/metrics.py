@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from vdva_design.design import AXES, POSITION_AXES
+from vdva_design.scenarios.scenario import Scenario
 from vdva_design.sim.simulate import SimulationResult
 
 __all__ = [
@@ -32,6 +33,7 @@ __all__ = [
     "compute_metrics",
     "disturbance_frequencies",
     "harmonic_amplitudes",
+    "window_frequencies",
 ]
 
 
@@ -83,6 +85,24 @@ def disturbance_frequencies(result: SimulationResult, axis: str | None = None) -
     return omegas
 
 
+def window_frequencies(scenario: Scenario, t0: float, axis: str | None = None) -> list[float]:
+    """Distinct frequencies (rad/s) of the disturbances (on ``axis``) acting over a window
+    that opens at ``t0`` (s): started at or before it.
+
+    An attenuation is measured only there: a disturbance that starts later is absent from
+    part or all of the window, and the ratio of two amplitudes of its frequency says nothing
+    about the absorber.
+
+    >>> from vdva_design.scenarios.scenario import Disturbance
+    >>> s = Scenario("s", disturbances=(Disturbance("x", 1.0, 5.0, start=2.0),
+    ...                                 Disturbance("z", 1.0, 20.0, start=30.0)))
+    >>> window_frequencies(s, 15.0), window_frequencies(s, 15.0, "z")
+    ([5.0], [])
+    """
+    return sorted({float(d.omega) for d in scenario.disturbances
+                   if d.omega > 0 and d.start <= t0 and (axis is None or d.axis == axis)})
+
+
 @dataclass
 class AxisMetrics:
     """Tracking metrics of one axis over the window.
@@ -98,7 +118,8 @@ class AxisMetrics:
         Error amplitude at every disturbance frequency (rad/s → unit).
     attenuation_db : dict
         20·log10(baseline amplitude / amplitude) per frequency, when a baseline
-        (absorbers removed) was given.
+        (absorbers removed) was given, at the frequencies of the disturbances acting over
+        the whole window (:func:`window_frequencies`).
     """
 
     axis: str
@@ -198,6 +219,7 @@ def compute_metrics(result: SimulationResult, *, window: tuple[float, float] | N
     omegas = disturbance_frequencies(result)
     errors = _errors(result, mask)
     amps = harmonic_amplitudes(result.t[mask], errors, omegas)    # one fit of the six axes
+    acting = window_frequencies(result.scenario, t0)
     if baseline is not None:
         base_mask = baseline.window(t0, t1)
         base = harmonic_amplitudes(baseline.t[base_mask], _errors(baseline, base_mask), omegas)
@@ -207,9 +229,10 @@ def compute_metrics(result: SimulationResult, *, window: tuple[float, float] | N
         m = AxisMetrics(axis=a, unit="m" if a in POSITION_AXES else "rad",
                         rms=float(np.sqrt(np.mean(e**2))), peak=float(np.max(np.abs(e))),
                         amplitudes=dict(zip(omegas, map(float, amps[:, i]), strict=True)))
-        if baseline is not None:
+        if baseline is not None:       # where a disturbance acts over the whole window
             m.attenuation_db = {w: _db(bw, aw) for w, aw, bw in zip(omegas, amps[:, i],
-                                                                     base[:, i], strict=True)}
+                                                                     base[:, i], strict=True)
+                                if w in acting}
         axes[a] = m
     phi, theta = result.state[:, 3], result.state[:, 4]
     tilt = np.arccos(np.clip(np.cos(phi) * np.cos(theta), -1.0, 1.0))

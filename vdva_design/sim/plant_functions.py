@@ -75,6 +75,7 @@ from vdva_design.sim.loop_functions import (
     _plant_period,
     disturbance_parameters,
     loop_deltas,
+    noise_input,
     plant_function,
     reference_offsets,
 )
@@ -336,7 +337,7 @@ def plant_step_function(design: Design, scenario: Scenario, mode: str,
     q = P[nd:nd + nq]
     R = ca.SX.sym("r", 12 * len(reference_offsets(design, scenario, mode)))
     r0, d0 = R[:12], dist.at(0.0)
-    offset = ca.vertcat(P[nd + nq:] + N, ca.SX.zeros(6))
+    offset = ca.vertcat(P[nd + nq:] + noise_input(scenario, N), ca.SX.zeros(6))
 
     def dynamics(x, w, d):
         return plant.dynamics(x, w, d, q)
