@@ -19,7 +19,14 @@ once (before the timings). ``--rigid-body`` adds the same study on the rigid-bod
 
 The machine may be shared with other jobs: compare the ratios, not the seconds.
 
-On the two cores alone (load 0.3–1.9), 1,000 runs: loop of simulate 29.1 s (34.4 runs/s);
+On the two cores alone (load 0.8–1.8), 1,000 runs, after e19a3e6 (no noise input when
+there is no noise, the pool starting after run 0, gc.freeze, glibc keeping freed arrays):
+loop of simulate 22.5 s (44.5 runs/s); study serial 37.7 s; study with 2 processes 22.4 s
+(44.6 runs/s, 1 → 2 processes 1.68×); Dask local:2 32.2 s (31.1 runs/s); the JSON identical
+in all; ``vdva robust`` end to end (``--cli``: a fresh interpreter, imports 3–4 s, resolution,
+the cached loop, the pool, the files and the figure) **26.1 s** (the issue's < 30 s).
+
+Before e19a3e6, on the two cores alone (load 0.3–1.9), 1,000 runs: loop of simulate 29.1 s (34.4 runs/s);
 study serial 47.3 s; study with 2 processes 25.0 s (40.1 runs/s, 1 → 2 processes 1.89×);
 Dask local:2 38.7 s (25.8 runs/s); the JSON identical in all. ``vdva robust --runs 1000``
 end to end (imports, the cached loop, the pool, the figure of 1,000 runs) took 38 s.
@@ -50,7 +57,7 @@ the two-worker study did not beat the serial one here. A second 1,000-run measur
 committed state (load 2.5–3.0, the other job at 100 % of a core): loop 43.7 runs/s (23
 ms/run), study serial 22.9 runs/s (43.6 s), 2 processes 23.2 runs/s (43.1 s); identical JSON.
 
-Run: ``python benchmarks/bench_robust.py [--runs 1000] [--dask] [--rigid-body]``.
+Run: ``python benchmarks/bench_robust.py [--runs 1000] [--dask] [--rigid-body] [--cli]``.
 """
 
 from __future__ import annotations

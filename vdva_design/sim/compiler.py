@@ -152,12 +152,12 @@ def load_driver(lib: Path):
     """
     dll = ctypes.CDLL(str(lib))
     fn = dll.vdva_run
-    dp = ctypes.POINTER(ctypes.c_double)
-    fn.argtypes = [ctypes.c_longlong, dp, dp, dp, dp, dp, dp, dp, dp]
+    vp = ctypes.c_void_p
+    fn.argtypes = [ctypes.c_longlong, vp, vp, vp, vp, vp, vp, vp, vp]
     fn.restype = ctypes.c_longlong
 
-    def ptr(a):
-        return None if a is None else a.ctypes.data_as(dp)
+    def ptr(a):     # the address, without building numpy's ctypes helper (~0.1 ms a call)
+        return None if a is None else a.__array_interface__["data"][0]
 
     def run(m, t, noise, p, r, x, out, aux, status):
         code = fn(m, ptr(t), ptr(noise), ptr(p), ptr(r), ptr(x), ptr(out), ptr(aux), ptr(status))
