@@ -72,7 +72,7 @@ def main() -> int:
         write_code(code_f, tmp / "float")
         err, mism = _equivalence(tmp / "double", code_d, tmp)
         gen = measure(tmp / "double", arm_folder=tmp / "float",
-                      sx_instructions=code_d.function.n_instructions())
+                      sx_instructions=code_d.step_operations)
         hand = measure(tmp / "double", sources=[tmp / "double" / "vdva.c", HERE / "hand_step.c"],
                        function="hand_step", arm_folder=tmp / "float", arm_flags=("-DHAND_FLOAT",))
     print("vdva controller step: CasADi-generated vs hand-written C (paper's design)")
@@ -83,6 +83,7 @@ def main() -> int:
     print(f"CasADi SX instructions of the step: {gen.sx_instructions}")
     rows = [
         ("Cortex-M4F object .text, bytes (float, -Os)", "arm_text", "d"),
+        ("  of it the step (all but init, conversion)", "arm_text_step", "d"),
         ("Cortex-M4F object .data+.bss, bytes", "arm_data", "d"),
         ("Cortex-M4F firmware flash incl. libm, bytes", "arm_flash", "d"),
         ("stack of the step function, bytes (-fstack-usage)", "arm_stack_step", "d"),

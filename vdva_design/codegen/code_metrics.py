@@ -42,6 +42,9 @@ class CodeMetrics:
     arm_flash : int or None
         Flash of a minimal firmware (init + step, newlib nano/nosys, --gc-sections),
         libm included, bytes.
+    arm_text_step : int or None
+        The part of ``arm_text`` that is the step (every function but init and the
+        attitude conversion), bytes.
     arm_stack_step : int or None
         Stack frame of the step function (``-fstack-usage``), bytes.
     arm_stack_all : int or None
@@ -58,6 +61,7 @@ class CodeMetrics:
     sx_instructions: int = 0
     arm_text: int | None = None
     arm_data: int | None = None
+    arm_text_step: int | None = None
     arm_flash: int | None = None
     arm_stack_step: int | None = None
     arm_stack_all: int | None = None
@@ -110,6 +114,22 @@ int main(void) {{
 """
 
 
+#: The object's functions that are not the step: init and the attitude conversion.
+_NOT_STEP = ("_init", "_measurement_from_quaternion", "_measurement_set_attitude")
+
+
+def _step_text(obj: Path, prefix: str) -> int:
+    """Bytes of the object's code minus that of its non-step functions (:data:`_NOT_STEP`)
+    and of the conversion's CasADi body (``casadi_f1``, when not inlined)."""
+    sizes = {}
+    for line in _run("arm-none-eabi-nm", "-S", obj).stdout.splitlines():
+        parts = line.split()
+        if len(parts) == 4 and parts[2] in "tT":
+            sizes[parts[3]] = int(parts[1], 16)
+    other = [f"{prefix}{s}" for s in _NOT_STEP] + [f"{prefix}_cg_f1"]
+    return sum(v for k, v in sizes.items() if k not in other)
+
+
 def _arm(folder: Path, prefix: str, sources, fn: str, tmp: Path, extra_flags) -> dict:
     cc, size = "arm-none-eabi-gcc", "arm-none-eabi-size"
     objs, out = [], {}
@@ -125,7 +145,7 @@ def _arm(folder: Path, prefix: str, sources, fn: str, tmp: Path, extra_flags) ->
         where, nbytes, _kind = line.split("\t")
         frames[where.rsplit(":", 1)[1]] = int(nbytes)
     out.update(arm_text=text, arm_data=data + bss, arm_stack_step=frames[fn],
-               arm_stack_all=sum(frames.values()))
+               arm_stack_all=sum(frames.values()), arm_text_step=_step_text(main_obj, prefix))
     fw = tmp / "fw.c"
     fw.write_text(_FIRMWARE.format(p=prefix, fn=fn))
     elf = tmp / "fw.elf"
@@ -173,7 +193,8 @@ def measure(folder: str | Path, prefix: str = "vdva", *, sources=None, function:
     arm_flags : sequence of str
         Extra flags of the Cortex-M4F compilation (``-Wdouble-promotion`` is always on).
     sx_instructions : int
-        Reported as is (CasADi's ``n_instructions()`` of the generated function).
+        Reported as is (CasADi's ``n_instructions()`` of the functions the step runs,
+        :attr:`~vdva_design.codegen.generate.GeneratedCode.step_operations`).
     steps : int
         Steps averaged over for the instruction count.
     """

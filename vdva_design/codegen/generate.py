@@ -49,14 +49,16 @@ from vdva_design.codegen.c_sources import (
     header,
     source,
 )
+from vdva_design.codegen.casadi_c import casadi_section
 from vdva_design.design import ConfigError, Design
 from vdva_design.model.attitude import measurement_function, quaternion_from_angles
-from vdva_design.model.discrete_controller import state_names
+from vdva_design.model.discrete_controller import law_step, parameter_names, state_names
 from vdva_design.model.rotors import (
     EMBEDDED_STATUS_BITS,
     embedded_parameter_names,
     embedded_parameters,
     embedded_step,
+    rotor_mixer,
 )
 from vdva_design.tuning.resolve import design_fingerprint
 from vdva_design.validation import validate_design
@@ -152,6 +154,9 @@ class GeneratedCode:
     measurement : casadi.Function or None
         ``(q[4], w[3]) -> y[6]``, :func:`vdva_design.model.attitude.measurement_function`:
         what ``<prefix>_measurement_from_quaternion`` computes.
+    step_functions : tuple of casadi.Function
+        What ``<prefix>_step`` evaluates behind its guards: the law
+        (:func:`vdva_design.model.discrete_controller.law_step`) and the rotor mixer.
     """
 
     files: dict
@@ -162,6 +167,13 @@ class GeneratedCode:
     function: ca.Function
     fingerprint: str = ""
     measurement: ca.Function | None = None
+    step_functions: tuple = ()
+
+    @property
+    def step_operations(self) -> int:
+        """CasADi operations (``n_instructions``) of the functions a step runs in the C: the
+        law and the rotor mixer (the reference :attr:`function` adds the guards' selects)."""
+        return int(sum(f.n_instructions() for f in self.step_functions))
 
 
 class DesignRejected(RuntimeError):
@@ -198,73 +210,6 @@ def check_for_codegen(design: Design) -> CheckResult:
     result = check_design(design)
     return CheckResult(passed=bool(result.passed), failures=tuple(result.failures()),
                        source="vdva_design.analysis.checks")
-
-
-# --------------------------------------------------------------------------- CasADi → C
-
-_HELPER_RE = re.compile(r"^casadi_real (casadi_\w+)\(", re.M)
-_FLOAT_MATH = ("fabs", "fmax", "fmin", "atan2", "atan", "asin", "acos", "sinh", "cosh", "tanh",
-               "sin", "cos", "tan", "sqrt", "exp", "log", "floor", "ceil", "pow", "fmod")
-_FLOAT_MATH_RE = re.compile(r"(?<![\w.])(" + "|".join(_FLOAT_MATH) + r")\(")
-_FLOAT_LITERAL_RE = re.compile(r"(?<![\w.])(\d+\.\d*(?:[eE][+-]?\d+)?|\d+[eE][+-]?\d+)(?![\w.])")
-
-
-def _cut(text: str, start: str, end: str) -> str:
-    """``text`` without the first block from line ``start`` to line ``end`` (both must exist)."""
-    i = text.index(start)
-    j = text.index(end, i) + len(end)
-    return text[:i] + text[j:]
-
-
-def _casadi_section(fns: ca.Function | list, cg_prefix: str, precision: str) -> str:
-    """CasADi's C for ``fns``: the ``static`` functions ``casadi_f0``, ``casadi_f1``, … (in
-    the order given) and their shared helpers.
-
-    CasADi's external-function API (checkout, sparsity, names, version) is dropped:
-    the header of this module is the interface. Every edit is asserted, so a CasADi
-    release that changes its output fails here rather than generating different C.
-    """
-    fns = [fns] if isinstance(fns, ca.Function) else list(fns)
-    cg = ca.CodeGenerator(f"{cg_prefix}.c", {"casadi_real": precision, "casadi_int": "int",
-                                               "prefix": cg_prefix, "with_header": False})
-    for fn in fns:
-        cg.add(fn)
-    text = cg.dump()
-    head = text[:text.index(f"/* {fns[0].name()}:(")]
-    bodies = [_casadi_body(text, fn, k) for k, fn in enumerate(fns)]
-    head = _cut(head, "/* Symbol visibility in DLLs */", "  #endif\n#endif\n")
-    head = _cut(head, "/* Configuration this file was compiled with */",
-                "return (int) sizeof(casadi_real); }\n")
-    head = re.sub(r"^static const casadi_int casadi_s\d+\[\d+\] = \{[^}]*\};\n", "", head, flags=re.M)
-    head = re.sub(r"^#define casadi_s\d+ CASADI_PREFIX\(s\d+\)\n", "", head, flags=re.M)
-    head = _HELPER_RE.sub(r"static casadi_real \1(", head)
-    head = re.sub(r"\n{3,}", "\n\n", head).strip("\n")
-    code = head + "\n\n" + "\n\n".join(bodies)
-    if precision == "float":      # single-precision functions and constants: no double left
-        code = _FLOAT_MATH_RE.sub(r"\1f(", code)
-        code = _FLOAT_LITERAL_RE.sub(r"\1f", code)
-    for leftover in ("CASADI_SYMBOL_EXPORT", "casadi_s0", "extern \"C\""):
-        if leftover in code:
-            raise RuntimeError(f"unexpected CasADi output: {leftover} left (CasADi {ca.__version__})")
-    return code
-
-
-def _casadi_body(text: str, fn: ca.Function, k: int) -> str:
-    """``static int casadi_f<k>`` of ``fn`` in CasADi's dump ``text``, unused parameters voided."""
-    body = text[text.index(f"/* {fn.name()}:("):]
-    body = body[:body.index("\n}\n") + 3]          # it ends at its first column-0 brace
-    signature = (f"static int casadi_f{k}(const casadi_real** arg, casadi_real** res, "
-                 "casadi_int* iw, casadi_real* w, int mem) {\n")
-    code = body.split("\n", 1)[1]                   # past the comment naming the inputs
-    if signature not in body or re.search(r"\b(w|iw)\[", code):
-        raise RuntimeError(f"unexpected CasADi output: {fn.name()} is not a plain SX function "
-                           f"(CasADi {ca.__version__})")
-    lines = body.split("\n")
-    i = lines.index(signature.rstrip("\n")) + 1
-    while lines[i].startswith("  casadi_real "):
-        i += 1
-    lines.insert(i, "  (void)iw; (void)w; (void)mem;")
-    return "\n".join(lines)
 
 
 # --------------------------------------------------------------------------- generation
@@ -360,9 +305,13 @@ def generate(design: Design, *, prefix: str = "vdva", precision: str | None = No
     if forced and not force:
         raise DesignRejected(result)
     iface = interface(design, prefix=prefix, rotors=rotors)
-    fn = embedded_step(design, rotors=rotors, name=f"{prefix}_cg_step")
+    fn = embedded_step(design, rotors=rotors, name=f"{prefix}_cg_step")   # the reference
     measurement = measurement_function(name=f"{prefix}_cg_measurement")
-    casadi_code = _casadi_section([fn, measurement], f"{prefix}_cg", iface.precision)
+    law = law_step(design, name=f"{prefix}_cg_law")
+    mixer = [rotor_mixer(name=f"{prefix}_cg_mixer")] if rotors else []
+    generated = [law, measurement, *mixer]
+    casadi_code = casadi_section(generated, f"{prefix}_cg", iface.precision,
+                                  trusted=(0, 2) if rotors else (0,))
     fingerprint = design_fingerprint(design)
     ctx = Context(design=design, iface=iface, check=result, forced=forced,
                              casadi_version=ca.__version__, fingerprint=fingerprint,
@@ -371,7 +320,7 @@ def generate(design: Design, *, prefix: str = "vdva", precision: str | None = No
                                     **_attitude_cases(measurement, iface)})
     files = {
         f"{prefix}.h": header(ctx),
-        f"{prefix}.c": source(ctx, casadi_code),
+        f"{prefix}.c": source(ctx, casadi_code, len(parameter_names(design))),
         f"{prefix}_test.c": c_test_program(ctx),
         "Makefile": makefile(ctx),
         "CMakeLists.txt": cmakelists(ctx),
@@ -380,7 +329,7 @@ def generate(design: Design, *, prefix: str = "vdva", precision: str | None = No
     }
     return GeneratedCode(files=files, interface=iface, design=design, check=result,
                          forced=forced, function=fn, fingerprint=fingerprint,
-                         measurement=measurement)
+                         measurement=measurement, step_functions=(law, *mixer))
 
 
 def write_code(code: GeneratedCode, out: str | Path) -> list[Path]:

@@ -38,21 +38,12 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
-import sympy as sp
 from scipy.linalg import expm
 
-from vdva_design.design import ANGLE_AXES, AXES, POSITION_AXES, Design
-from vdva_design.model.absorber_zoh import absorber_zoh_map
-from vdva_design.model.casadi_bridge import to_casadi
+from vdva_design.design import AXES, Design
+from vdva_design.model.controller_law import controller_law
 from vdva_design.model.equations import (
-    attitude_references,
-    axis_law,
-    axis_symbols,
     command_filter,
-    control_inputs,
-    reference_symbols,
-    state_symbols,
-    vehicle_symbols,
 )
 from vdva_design.model.numbers import axis_numbers
 
@@ -64,6 +55,7 @@ __all__ = [
     "discrete_step",
     "filter_zoh",
     "initial_state",
+    "law_step",
     "parameter_names",
     "state_names",
     "step_parameters",
@@ -221,6 +213,20 @@ class DiscreteController:
     initial_state: np.ndarray
 
 
+def law_step(design: Design, *, name: str = "vdva_law") -> ca.Function:
+    """The unguarded law (y, r, xi, p) → (out, xi_next, flags) of ``design``: what the guarded
+    step computes on a good step (finite y, r, xi and valid p), its status bits 3–6 and 8 in
+    ``flags`` (:func:`vdva_design.model.controller_law.controller_law`). The generated C
+    evaluates this one behind guards of its own."""
+    pnames = parameter_names(design)
+    Y, R = ca.SX.sym("y", 12), ca.SX.sym("r", 12)
+    XI, P = ca.SX.sym("xi", len(state_names(design))), ca.SX.sym("p", len(pnames))
+    law = controller_law(design, Y, R, XI, {n: P[i] for i, n in enumerate(pnames)})
+    xi_next = ca.vertcat(*law.xi_next) if law.xi_next else ca.SX(0, 1)
+    return ca.Function(name, [Y, R, XI, P], [law.out, xi_next, law.flags],
+                       ["y", "r", "xi", "p"], ["out", "xi_next", "flags"], {"cse": True})
+
+
 def discrete_step(design: Design, *, name: str = "vdva_step") -> ca.Function:
     """The controller step of ``design`` as a CasADi SX function (y, r, xi, p) → (out, xi_next, status).
 
@@ -249,8 +255,6 @@ def discrete_controller(design: Design, *, name: str = "vdva_step") -> DiscreteC
     >>> bool(star[0] > 0), float(star[1])          # θ* > 0 steers back to x* = 0, φ* = 0
     (True, 0.0)
     """
-    counts = _counts(design)
-    use_filter = design.controller.attitude_reference == "filter"
     pnames = parameter_names(design)
     snames = state_names(design)
     Y = ca.SX.sym("y", 12)
@@ -273,138 +277,18 @@ def discrete_controller(design: Design, *, name: str = "vdva_step") -> DiscreteC
                           enumerate(step_parameters(design))])
     par = {n: p_safe[i] for i, n in enumerate(pnames)}
 
-    # --- the SymPy law, evaluated on CasADi values through the bridge ---------------
-    vs = vehicle_symbols()
-    ysym = state_symbols()
-    refs = reference_symbols()
-    rsym = [s for a in ("x", "y", "z", "psi") for s in refs[a]]
-    mapping = {s: y_s[i] for i, s in enumerate(ysym)}
-    mapping.update({s: r_s[i] for i, s in enumerate(rsym)})
-    mapping.update({vs.m: par["m"], vs.g: par["g"], vs.Jx: par["Jx"], vs.Jy: par["Jy"],
-                    vs.Jz: par["Jz"], vs.Jr: par["Jr"], vs.Omega_n: par["Omega_n"]})
-    memo: dict = {}
-
-    def cas(expr, extra=None):
-        if extra:
-            mapping.update(extra)
-            memo.clear()
-        return to_casadi(sp.sympify(expr), mapping, _memo=memo)
-
-    gains = {a: axis_symbols(a, n) for a, n in zip(AXES, counts, strict=True)}
-    for a, n in zip(AXES, counts, strict=True):
-        g = gains[a]
-        mapping[g.beta0] = par[f"beta0_{a}"]
-        mapping[g.beta1] = par[f"beta1_{a}"]
-        for k in range(n):
-            mapping[g.ka[k]] = par[f"ka_{a}_{k}"]
-            # m_a only enters as k_a/m_a = Ω² in η̈, which the ZOH map replaces.
-            mapping[g.ma[k]] = par[f"ka_{a}_{k}"] / par[f"omega_{a}_{k}"] ** 2
-
-    offset = 0
-    eta = {}
-    for a, n in zip(AXES, counts, strict=True):
-        eta[a] = [(xi_s[offset + 2 * k], xi_s[offset + 2 * k + 1]) for k in range(n)]
-        offset += 2 * n
-
-    e_sym, de_sym = sp.symbols("e_sym de_sym", real=True)
-    v = {}
-    errors = {}
-
-    def axis_v(a, e_val, de_val):
-        n = len(eta[a])
-        eta_syms = sp.symbols(f"eta_{a}_0:{n}", real=True) if n else ()
-        extra = {e_sym: e_val, de_sym: de_val}
-        extra.update({s: eta[a][k][0] for k, s in enumerate(eta_syms)})
-        v_expr, _ = axis_law(e_sym, de_sym, eta_syms, gains[a])
-        errors[a] = e_val
-        return cas(v_expr, extra)
-
-    q, dq = y_s[:6], y_s[6:]
-    for i, a in enumerate(POSITION_AXES):
-        v[a] = axis_v(a, q[i] - r_s[3 * i], dq[i] - r_s[3 * i + 1])
-
-    # Eqs. 15–16 from the model, then the tilt limit on the commanded attitude.
-    vx_s, vy_s, vz_s, phi_s = sp.symbols("vx_s vy_s vz_s phi_s", real=True)
-    theta_star_e, phi_star_e = attitude_references(vx_s, vy_s, vz_s, refs["x"][2], refs["y"][2],
-                                                   refs["z"][2], phi_s, vs)
-    tilt = par["tilt_limit"]
-    phi_meas = ca.fmin(ca.fmax(q[3], -tilt), tilt)
-    theta_meas = ca.fmin(ca.fmax(q[4], -tilt), tilt)
-    # Eq. 15–16 denominator m z̈* + v_z + m g is kept ≥ 0.1 m g (no upside-down thrust command).
-    den = par["m"] * r_s[8] + v["z"] + par["m"] * par["g"]
-    den_floor = 0.1 * par["m"] * par["g"]
-    den_guarded = den < den_floor
-    vz_guard = ca.fmax(den, den_floor) - par["m"] * r_s[8] - par["m"] * par["g"]
-    extra = {vx_s: v["x"], vy_s: v["y"], vz_s: vz_guard, phi_s: phi_meas}
-    theta_star = cas(theta_star_e, extra)
-    phi_star = cas(phi_star_e, extra)
-    star_limited = ca.logic_or(ca.fabs(theta_star) > tilt, ca.fabs(phi_star) > tilt)
-    theta_star = ca.fmin(ca.fmax(theta_star, -tilt), tilt)
-    phi_star = ca.fmin(ca.fmax(phi_star, -tilt), tilt)
-
-    xi_next = []
-    att = {}
-    signal_star = ca.vertcat(theta_star, phi_star)
-    if use_filter:
-        base = offset
-        f_next = []
-        for j, (a, star) in enumerate((("phi", phi_star), ("theta", theta_star))):
-            c, dc = xi_s[base + 2 * j], xi_s[base + 2 * j + 1]
-            ddc = command_filter(star, c, dc, par["filter_w2"], par["filter_2zw"])
-            att[a] = (c, dc, ddc)
-            f_next += [par["filter_a11"] * c + par["filter_a12"] * dc + par["filter_b1"] * star,
-                       par["filter_a21"] * c + par["filter_a22"] * dc + par["filter_b2"] * star]
-    else:
-        att["phi"] = (phi_star, 0.0, 0.0)
-        att["theta"] = (theta_star, 0.0, 0.0)
-    att["psi"] = (r_s[9], r_s[10], r_s[11])
-    dd_ref = {"z": r_s[8]}
-    for i, a in enumerate(ANGLE_AXES, start=3):
-        ref, dref, ddref = att[a]
-        v[a] = axis_v(a, q[i] - ref, dq[i] - dref)
-        dd_ref[a] = ddref
-
-    # Eq. 13 from the model, with the measured tilt limited before cos φ cos θ.
-    v_syms = {a: sp.Symbol(f"v_{a}_s", real=True) for a in ("z", "phi", "theta", "psi")}
-    dd_syms = {a: sp.Symbol(f"dd_{a}_s", real=True) for a in ("z", "phi", "theta", "psi")}
-    qs, dqs = ysym[:6], ysym[6:]
-    outs_e = control_inputs(qs, dqs, v_syms, dd_syms, vs,
-                            attitude_model=design.controller.attitude_model)
-    extra = {s: v[a] for a, s in v_syms.items()}
-    extra.update({s: dd_ref[a] for a, s in dd_syms.items()})
-    extra.update({qs[3]: phi_meas, qs[4]: theta_meas})
-    outs = [cas(o, extra) for o in outs_e]
-    tilt_guarded = ca.logic_or(ca.fabs(q[3]) > tilt, ca.fabs(q[4]) > tilt)
-
-    u_raw, taus = outs[0], outs[1:]
-    u_sat = ca.fmin(ca.fmax(u_raw, 0.0), par["max_thrust"])
-    thrust_sat = ca.logic_or(u_raw < 0.0, u_raw > par["max_thrust"])
-    lims = [par["max_torque_phi"], par["max_torque_theta"], par["max_torque_psi"]]
-    tau_sat = [ca.fmin(ca.fmax(t, -lim), lim) for t, lim in zip(taus, lims, strict=True)]
-    torque_sat = ca.logic_or(ca.logic_or(ca.fabs(taus[0]) > lims[0], ca.fabs(taus[1]) > lims[1]),
-                             ca.fabs(taus[2]) > lims[2])
-
-    # Absorbers: the model's exact ZOH map with the error e held over the step.
-    for a in AXES:
-        for k, (h, dh) in enumerate(eta[a]):
-            xi_next += absorber_zoh_map(h, dh, errors[a], par[f"omega_{a}_{k}"],
-                                        par[f"cos_{a}_{k}"], par[f"sin_{a}_{k}"])
-    if use_filter:
-        xi_next += f_next
+    law = controller_law(design, y_s, r_s, xi_s, par)
 
     good = ca.logic_and(ca.logic_and(ok_y, ok_r), ok_p)
     safe_out = ca.vertcat(par["m"] * par["g"], 0.0, 0.0, 0.0)
-    out = ca.if_else(good, ca.vertcat(u_sat, *tau_sat), safe_out)
-    xi_next_v = ca.if_else(good, ca.vertcat(*xi_next), xi_s) if xi_next else ca.SX(0, 1)
+    out = ca.if_else(good, law.out, safe_out)
+    xi_next_v = ca.if_else(good, ca.vertcat(*law.xi_next), xi_s) if law.xi_next else ca.SX(0, 1)
     status = (ca.logic_not(ok_y) * 1 + ca.logic_not(ok_r) * 2 + ca.logic_not(ok_xi) * 4
-              + good * (star_limited * 8 + tilt_guarded * 16 + thrust_sat * 32 + torque_sat * 64)
-              + ca.logic_not(ok_p) * 128 + good * den_guarded * 256)
+              + ca.logic_not(ok_p) * 128 + good * law.flags)
     step = ca.Function(name, [Y, R, XI, P], [out, xi_next_v, status],
                        ["y", "r", "xi", "p"], ["out", "xi_next", "status"])
-    signal_v = ca.vertcat(*[v[a] for a in AXES])
-    signal_ref = ca.vertcat(att["phi"][0], att["theta"][0])
     signals = ca.Function(f"{name}_signals", [Y, R, XI, P],
-                          [out, xi_next_v, status, signal_v, signal_star, signal_ref],
+                          [out, xi_next_v, status, law.v, law.star, law.attitude_ref],
                           ["y", "r", "xi", "p"],
                           ["out", "xi_next", "status", *(n for n, _ in SIGNAL_NAMES)])
     return DiscreteController(design=design, step=step, signals=signals,

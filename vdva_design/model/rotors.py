@@ -45,6 +45,7 @@ __all__ = [
     "embedded_step",
     "rotor_allocation",
     "rotor_forces",
+    "rotor_mixer",
 ]
 
 #: Parameters appended to the step's ``p`` when rotor forces are generated.
@@ -95,6 +96,29 @@ def embedded_parameters(design: Design, *, rotors: bool = True) -> np.ndarray:
     return np.concatenate([p, [v.arm_length, v.drag_coefficient, v.max_rotor_force]])
 
 
+def _mix(out, l_s, d_s, f_s):
+    """Eq. 1 forces of the wrench ``out`` clipped to [0, f_s], and whether one was clipped."""
+    raw = rotor_forces(out[0], out[1], out[2], out[3], l_s, d_s)
+    clipped = [ca.fmin(ca.fmax(f, 0.0), f_s) for f in raw]
+    limited = 0
+    for f in raw:
+        limited = ca.logic_or(limited, ca.logic_or(f < 0.0, f > f_s))
+    return clipped, limited
+
+
+def rotor_mixer(*, name: str = "vdva_mixer") -> ca.Function:
+    """(w, rotor) → (forces, clipped): what :func:`embedded_step` does after the step.
+
+    ``w``: (u, τ_φ, τ_θ, τ_ψ), N, N·m; ``rotor``: (l, d, F_max) already checked (m, m, N);
+    ``forces``: F_1..F_4 of Eq. 1 clipped to [0, F_max], N; ``clipped``: 1 if one was.
+    The generated C calls it behind its own check of the rotor parameters.
+    """
+    w, rotor = ca.SX.sym("w", 4), ca.SX.sym("rotor", 3)
+    clipped, limited = _mix(w, rotor[0], rotor[1], rotor[2])
+    return ca.Function(name, [w, rotor], [ca.vertcat(*clipped), limited], ["w", "rotor"],
+                       ["forces", "clipped"], {"cse": True})
+
+
 def embedded_step(design: Design, *, rotors: bool = True, name: str = "vdva_embedded_step") -> ca.Function:
     """(y, r, xi, p) → (out, xi_next, status[, forces]): the step that ``vdva codegen`` compiles.
 
@@ -119,11 +143,7 @@ def embedded_step(design: Design, *, rotors: bool = True, name: str = "vdva_embe
     l_s = ca.if_else(ok, l, v.arm_length)
     d_s = ca.if_else(ok, d, v.drag_coefficient)
     f_s = ca.if_else(ok, fmax, v.max_rotor_force if math.isfinite(v.max_rotor_force) else ca.inf)
-    raw = rotor_forces(out[0], out[1], out[2], out[3], l_s, d_s)
-    clipped = [ca.fmin(ca.fmax(f, 0.0), f_s) for f in raw]
-    limited = 0
-    for f in raw:
-        limited = ca.logic_or(limited, ca.logic_or(f < 0.0, f > f_s))
+    clipped, limited = _mix(out, l_s, d_s, f_s)
     status = status + limited * (1 << 9) + ca.logic_not(ok) * (1 << 10)
     # calling an SX function on SX symbols inlines it: one flat graph to generate
     return ca.Function(name, [*args[:3], P], [out, xi_next, status, ca.vertcat(*clipped)],

@@ -300,9 +300,9 @@ def _codegen_stage(design: Design, stage: Path) -> tuple[CodeSummary | None, lis
         # the Cortex-M4F figures are of a float build, as that FPU runs it
         write_code(generate(design, precision="float", check=False), tmp)
         m = measure(folder, prefix, arm_folder=tmp,
-                    sx_instructions=int(code.function.n_instructions()))
+                    sx_instructions=code.step_operations)
     arm = None if m.arm_text is None else {"text": m.arm_text, "data": m.arm_data, "flash": m.arm_flash,
-                                           "stack": m.arm_stack_step}
+                                           "stack": m.arm_stack_step, "step": m.arm_text_step}
     notes = [f"not measured: {', '.join(m.missing)} not installed"] if m.missing else []
     return CodeSummary(link="../codegen/", prefix=prefix, precision=code.interface.precision,
                        rate=design.controller.rate, files=sorted(code.files),

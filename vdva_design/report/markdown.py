@@ -355,8 +355,8 @@ def _code_section(code: CodeSummary | None) -> list[str]:
               f"| files | {', '.join(f'`{f}`' for f in code.files)} |",
               f"| CasADi operations per step | {code.operations} |"]
     if code.arm:
-        lines += [f"| Cortex-M4F, float, -Os: object .text / .data+.bss | {code.arm['text']:,} / "
-                  f"{code.arm['data']:,} bytes |",
+        lines += [f"| Cortex-M4F, float, -Os: object .text (of it the step) / .data+.bss | "
+                  f"{code.arm['text']:,} ({code.arm['step']:,}) / {code.arm['data']:,} bytes |",
                   f"| Cortex-M4F firmware flash (init + step + libm) | {code.arm['flash']:,} bytes |",
                   f"| stack frame of `{code.prefix}_step` (-fstack-usage) | {code.arm['stack']:,} bytes |"]
     if code.instructions is not None:

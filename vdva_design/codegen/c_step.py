@@ -1,0 +1,134 @@
+"""The C of ``<prefix>_step``: the guards in plain C around CasADi's law and rotor mixer.
+
+The reference is the guarded step of :func:`vdva_design.model.rotors.embedded_step`, in which
+every guard is a select of every input (SX ``if_else`` evaluates both branches: ~400
+instructions a step on the host). Here each guard is one test, the same test:
+
+* finite: ``|v_0 + … + v_{n-1}| < ∞``, summed in the same order as the reference's
+  ``_all_finite`` (so the same finite vectors whose sum overflows are refused);
+* the parameters: finite, and m, g and every absorber's Ω > 0 (bit 7);
+* a good step (finite measurement and setpoint, valid parameters) runs the law
+  (:func:`vdva_design.model.discrete_controller.law_step`, CasADi's ``casadi_f0``) on the
+  structs themselves (each is an array of reals, checked in the source), its status bits
+  3–6 and 8 in ``flags``; a bad one gives the safe output u = m g, τ = 0 (m, g the design's
+  when the parameters are invalid) with the state held; a non-finite state is reset to zero
+  first (bit 2), as the reference's ``xi_s``;
+* the rotor parameters: l, d in (0, ∞) and F_max > 0, else the design's (bit 10); the
+  mixer (:func:`vdva_design.model.rotors.rotor_mixer`, ``casadi_f2``) clips F_1..F_4 (bit 9).
+
+So a step reads its inputs once, tests each guard once, and never evaluates the law it
+discards. The C test and the equivalence tests compare it with the reference.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = ["finite_helper", "step_definition"]
+
+
+def finite_helper(p: str, precision: str, sizes) -> str:
+    """``static int <p>_finite<n>(v)`` for each n in ``sizes``: the reference's finiteness
+    test of n reals, unrolled (one load-and-add per entry)."""
+    fabs = "fabsf" if precision == "float" else "fabs"
+    parts = ["/* 1 when |v[0] + ... + v[n-1]| < inf, summed left to right as the reference step's\n"
+             "   guard: a NaN or +-Inf entry makes the sum NaN or +-Inf. */"]
+    for n in sorted(set(sizes)):
+        terms = " + ".join(f"v[{i}]" for i in range(n))
+        lines, line = [], "  return " + fabs + "("
+        for term in terms.split(" + "):
+            piece = term if line.endswith("(") else " + " + term
+            if len(line) + len(piece) > 92:
+                lines.append(line)
+                line = "      "
+                piece = "+ " + term
+            line += piece
+        lines.append(line + ") < INFINITY;")
+        parts.append(f"static int {p}_finite{n}(const {p}_real *v) {{\n" + "\n".join(lines) + "\n}")
+    return "\n".join(parts) + "\n"
+
+
+def step_definition(p: str, P: str, iface: Any, n_core: int) -> str:
+    """The definition of ``<p>_step`` for the C interface ``iface``.
+
+    ``n_core``: the parameters of the law (the rotor parameters follow them).
+    """
+    nxi = len(iface.state_names)
+    omegas = [n for n in iface.parameter_names[:n_core] if n.startswith("omega_")]
+    valid = " &&\n         ".join(["params->m > 0", "params->g > 0",
+                                    *(f"params->{n} > 0" for n in omegas)])
+    decl_xi = f"  {p}_real xi_next[{nxi}];\n  int i;\n" if nxi else ""
+    state_check = (f"""\
+  if (!{p}_finite{nxi}((const {p}_real *)(const void *)state)) {{   /* reset to zero */
+    static const {p}_state rest;
+    *state = rest;
+    status |= {P}_STATUS_STATE_NONFINITE;
+  }}
+""" if nxi else "")
+    law_state = "    res[1] = xi_next;\n" if nxi else "    res[1] = 0;\n"
+    copy_state = (f"""\
+    for (i = 0; i < {nxi}; ++i) (({p}_real *)(void *)state)[i] = xi_next[i];
+""" if nxi else "")
+    rotors = ""
+    decl_rotors = ""
+    if iface.rotors:
+        decl_rotors = f"  {p}_real rotor[3], clipped = 0;\n  int ok_rotor;\n"
+        rotors = f"""\
+  /* Eq. 1: the rotor forces of the output, clipped to [0, max_rotor_force] */
+  ok_rotor = params->arm_length > 0 && params->arm_length < INFINITY &&
+             params->drag_coefficient > 0 && params->drag_coefficient < INFINITY &&
+             params->max_rotor_force > 0;
+  if (ok_rotor) {{
+    rotor[0] = params->arm_length;
+    rotor[1] = params->drag_coefficient;
+    rotor[2] = params->max_rotor_force;
+  }} else {{
+    rotor[0] = {p}_design_params.arm_length;
+    rotor[1] = {p}_design_params.drag_coefficient;
+    rotor[2] = {p}_design_params.max_rotor_force;
+    status |= {P}_STATUS_ROTOR_PARAMS_INVALID;
+  }}
+  arg[0] = wrench;
+  arg[1] = rotor;
+  res[0] = out->rotor_force;
+  res[1] = &clipped;
+  casadi_f2(arg, res, 0, 0, 0);
+  if (clipped != 0) status |= {P}_STATUS_ROTOR_CLIPPED;
+"""
+    return f"""\
+uint32_t {p}_step(const {p}_params *params, {p}_state *state, const {p}_measurement *meas,
+{' ' * (len(p) + 15)}const {p}_setpoint *setp, {p}_output *out) {{
+  const {p}_real *arg[4];
+  {p}_real *res[3];
+  {p}_real *wrench;
+  {p}_real flags = 0;
+{decl_xi}{decl_rotors}  uint32_t status = 0;
+  int ok_y, ok_r, ok_p;
+  if (!params || !state || !meas || !setp || !out) return {P}_STATUS_NULL_ARGUMENT;
+  wrench = ({p}_real *)(void *)out;     /* u, tau_phi, tau_theta, tau_psi */
+  ok_y = {p}_finite12((const {p}_real *)(const void *)meas);
+  ok_r = {p}_finite12((const {p}_real *)(const void *)setp);
+  ok_p = {p}_finite{n_core}((const {p}_real *)(const void *)params) &&
+         {valid};
+  if (!ok_y) status |= {P}_STATUS_MEASUREMENT_NONFINITE;
+  if (!ok_r) status |= {P}_STATUS_SETPOINT_NONFINITE;
+  if (!ok_p) status |= {P}_STATUS_PARAMS_NONFINITE;
+{state_check}  if (ok_y && ok_r && ok_p) {{      /* the law (Eqs. 13-16, absorbers' exact ZOH map) */
+    arg[0] = (const {p}_real *)(const void *)meas;
+    arg[1] = (const {p}_real *)(const void *)setp;
+    arg[2] = (const {p}_real *)(const void *)state;
+    arg[3] = (const {p}_real *)(const void *)params;
+    res[0] = wrench;
+{law_state}    res[2] = &flags;
+    casadi_f0(arg, res, 0, 0, 0);
+{copy_state}    status |= (uint32_t)flags;
+  }} else {{                           /* safe output, state held */
+    const {p}_params *q = ok_p ? params : &{p}_design_params;
+    out->u = q->m * q->g;
+    out->tau_phi = 0;
+    out->tau_theta = 0;
+    out->tau_psi = 0;
+  }}
+{rotors}  return status;
+}}
+"""
