@@ -1,0 +1,377 @@
+"""Processor-in-the-loop (PIL): the generated float step on an emulated Cortex-M4F.
+
+:func:`write_firmware` writes a ``firmware/`` subfolder into a generated C folder (the
+files of :func:`vdva_design.codegen.generate.write_code`, float precision): the
+bare-metal harness, the linker script of QEMU's ``mps2-an386`` and a Makefile with the
+targets ``firmware`` and ``qemu`` (:mod:`vdva_design.codegen.firmware_files`), plus the
+input vectors ``inputs.bin``. :func:`run_pil` builds the image with ``make`` and runs it
+under ``qemu-system-arm -icount shift=0``; :func:`host_outputs` runs the same vectors
+through the host build of the same folder (:mod:`vdva_design.codegen.ctypes_step`);
+:func:`compare_outputs` states the agreement. The recorded vectors of a closed-loop
+flight are :func:`vdva_design.sim.pil_recording.record_pil_vectors` (the simulator is a
+later stage than the code generator).
+
+Why a binary file read through semihosting rather than a C header of arrays: the image
+does not depend on the vectors (one build serves any recording, no 240,000-literal
+header to compile), the float32 values reach the target bit for bit, and the host
+writes and reads the files with NumPy. The price, a debugger's semihosting at run time,
+is what QEMU provides.
+
+Instructions per step: with ``-icount shift=0`` QEMU's virtual clock advances 1 ns per
+executed instruction, so the CMSDK APB timer 0 of mps2-an386 (25 MHz) ticks every 40
+instructions, deterministically. (QEMU 7.2's semihosting SYS_ELAPSED reads the host's
+clock, and SYS_CLOCK counts centiseconds, so neither is used.) The harness calibrates
+the tick against a loop of exactly known instructions and subtracts the loop over the
+same records with an empty function of the step's signature: the figure is what one
+``<prefix>_step`` call costs beyond an empty call (its ``movs``/``bx`` pair), about
+±0.005 instructions over 10⁴ steps.
+
+Examples
+--------
+>>> v = PilVectors(measurement=np.zeros((2, 12)), setpoint=np.zeros((2, 12)))
+>>> len(encode_inputs(v))          # 2 records of 24 float32
+192
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from vdva_design.codegen.ctypes_step import CompiledStep, build_shared, make
+from vdva_design.codegen.firmware_files import (
+    EXIT_CODES,
+    HEADER_FIELDS,
+    MAGIC,
+    MAX_STEPS,
+    QEMU_ARGS,
+    firmware_gitignore,
+    firmware_makefile,
+    harness_source,
+    linker_script,
+)
+from vdva_design.design import ConfigError
+
+__all__ = [
+    "FIRMWARE_DIR",
+    "INPUT_FILE",
+    "OUTPUT_FILE",
+    "PIL_RTOL",
+    "PilComparison",
+    "PilError",
+    "PilResult",
+    "PilVectors",
+    "compare_outputs",
+    "encode_inputs",
+    "firmware_files",
+    "host_outputs",
+    "qemu_command",
+    "require_float",
+    "run_pil",
+    "write_firmware",
+]
+
+#: Subfolder of the generated C folder that holds the firmware.
+FIRMWARE_DIR = "firmware"
+#: Semihosting input (N records of 24 float32) and output files, in ``firmware/``.
+INPUT_FILE = "inputs.bin"
+OUTPUT_FILE = "outputs.bin"
+#: The agreement asked of the emulated target and the host build (float, both IEEE binary32,
+#: differing in libm's last bits): |a − b| ≤ PIL_RTOL · max(|b|, scale), see :func:`compare_outputs`.
+PIL_RTOL = 1e-5
+
+
+class PilError(RuntimeError):
+    """The firmware did not build, QEMU failed or timed out, or its output file is malformed."""
+
+
+@dataclass(frozen=True)
+class PilVectors:
+    """Measurement/setpoint pairs fed to the step in order, one row per controller period.
+
+    Attributes
+    ----------
+    measurement : ndarray (n, 12)
+        ``<prefix>_measurement`` order: x, y, z (m), φ, θ, ψ (rad), their rates (m/s, rad/s).
+    setpoint : ndarray (n, 12)
+        ``<prefix>_setpoint`` order: x*, ẋ*, ẍ*, y*, …, ψ̈* (m, m/s, m/s², rad, rad/s, rad/s²).
+    t : ndarray (n,)
+        Time of each row, s (informative).
+    wrench : ndarray (n, 4) or None
+        (u, τ_φ, τ_θ, τ_ψ) the recording's own controller applied (N, N·m), when recorded.
+    source : str
+        Where the vectors come from (scenario, mode, design fingerprint).
+    """
+
+    measurement: np.ndarray
+    setpoint: np.ndarray
+    t: np.ndarray | None = None
+    wrench: np.ndarray | None = None
+    source: str = ""
+
+    def __len__(self) -> int:
+        return len(self.measurement)
+
+
+@dataclass(frozen=True)
+class PilResult:
+    """One QEMU run of the firmware.
+
+    Attributes
+    ----------
+    outputs : ndarray (n, n_output)
+        ``<prefix>_output`` of every step (u in N, τ in N·m, rotor forces in N), as float64.
+    status : ndarray (n,) of int64
+        The status word of every step.
+    steps : int
+        Steps the harness ran (its loop counter), to check against the records fed.
+    instructions_per_step : float
+        Emulated instructions of one step call beyond an empty call, calibrated (see the module).
+    ticks_step, ticks_empty : int
+        CMSDK timer 0 ticks of the step loop and of the empty loop.
+    instructions_per_tick : float
+        The calibration: 40.0 under ``-icount shift=0`` at the timer's 25 MHz.
+    command : tuple of str
+        The QEMU command run (in ``firmware/``).
+    console : str
+        What the firmware printed through semihosting.
+    """
+
+    outputs: np.ndarray
+    status: np.ndarray
+    steps: int
+    instructions_per_step: float
+    ticks_step: int
+    ticks_empty: int
+    instructions_per_tick: float
+    command: tuple[str, ...]
+    console: str = ""
+
+
+@dataclass(frozen=True)
+class PilComparison:
+    """Agreement of the emulated outputs with the host build's (see :func:`compare_outputs`).
+
+    Attributes
+    ----------
+    max_rel_error : float
+        max |a − b| / max(|b|, scale) over every output of every step, -.
+    scale : ndarray (n_output,)
+        The per-output scale: its peak magnitude over the run (N, N·m, N).
+    status_mismatches : int
+        Steps whose status words differ.
+    rtol : float
+    passed : bool
+        ``max_rel_error <= rtol`` and no status mismatch.
+    """
+
+    max_rel_error: float
+    scale: np.ndarray = field(repr=False)
+    status_mismatches: int
+    rtol: float
+    passed: bool
+
+
+def require_float(precision: str) -> None:
+    """Raise ``ConfigError("--precision", …)`` unless ``precision`` is ``"float"``."""
+    if precision != "float":
+        raise ConfigError("--precision", f"the Cortex-M4F target needs 'float', got {precision!r}: "
+                          "its FPU (FPv4-SP) is single precision, so double would run in software "
+                          "floating point")
+
+
+def encode_inputs(vectors: PilVectors) -> bytes:
+    """``inputs.bin``: per row the 12 measurements then the 12 setpoints, little-endian float32."""
+    y = np.asarray(vectors.measurement, float)
+    r = np.asarray(vectors.setpoint, float)
+    if y.ndim != 2 or y.shape[1] != 12 or r.shape != y.shape:
+        raise ValueError(f"needs (n, 12) measurement and setpoint arrays, got {y.shape}, {r.shape}")
+    if not 0 < len(y) <= MAX_STEPS:
+        raise ValueError(f"needs 1 to {MAX_STEPS} rows (the firmware's buffers), got {len(y)}")
+    return np.hstack([y, r]).astype("<f4").tobytes()
+
+
+def firmware_files(code) -> dict:
+    """File name → text of ``firmware/`` for ``code`` (a float :class:`GeneratedCode`)."""
+    require_float(code.interface.precision)
+    p = code.interface.prefix
+    return {"main.c": harness_source(p), "link.ld": linker_script(), "Makefile": firmware_makefile(p),
+            ".gitignore": firmware_gitignore()}
+
+
+def write_firmware(folder: str | os.PathLike, code, vectors: PilVectors | None = None) -> list[Path]:
+    """Write ``folder/firmware/`` for the generated C in ``folder``; return the paths written.
+
+    Parameters
+    ----------
+    folder : path
+        A folder holding the files of ``code`` (``write_code(code, folder)``).
+    code : GeneratedCode
+        Float precision (:func:`require_float`).
+    vectors : PilVectors, optional
+        Written as ``inputs.bin`` (so ``make -C folder/firmware qemu`` runs as is).
+
+    Raises
+    ------
+    ConfigError
+        ``code`` is not float (field ``--precision``).
+    """
+    out = Path(folder) / FIRMWARE_DIR
+    files = firmware_files(code)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name in sorted(files):
+        (out / name).write_text(files[name], encoding="utf-8", newline="\n")
+        paths.append(out / name)
+    if vectors is not None:
+        (out / INPUT_FILE).write_bytes(encode_inputs(vectors))
+        paths.append(out / INPUT_FILE)
+    return paths
+
+
+def qemu_command(elf: str | os.PathLike, qemu: str = "qemu-system-arm") -> list[str]:
+    """The QEMU command that runs ``elf`` (the ``qemu`` target of the firmware Makefile)."""
+    return [qemu, *QEMU_ARGS, "-kernel", str(elf)]
+
+
+def _tool_output(exc: subprocess.CalledProcessError) -> str:
+    return ((exc.stdout or "") + (exc.stderr or "")).strip()
+
+
+def run_pil(folder: str | os.PathLike, vectors: PilVectors | None = None, *, timeout: float = 300.0,
+            cc: str = "arm-none-eabi-gcc", qemu: str = "qemu-system-arm",
+            cflags: str | None = None) -> PilResult:
+    """Build the firmware of ``folder`` (``make firmware``) and run it under QEMU.
+
+    Parameters
+    ----------
+    folder : path
+        The generated C folder holding ``firmware/`` (:func:`write_firmware`).
+    vectors : PilVectors, optional
+        Written to ``inputs.bin`` first; default: the ``inputs.bin`` already there.
+    timeout : float
+        Seconds of QEMU's run before it is killed.
+    cc, qemu : str
+        The cross compiler and the emulator.
+    cflags : str, optional
+        Overrides the Makefile's ``CFLAGS`` (default strict C99, ``-O2``).
+
+    Returns
+    -------
+    PilResult
+
+    Raises
+    ------
+    PilError
+        A tool is missing, the build failed, QEMU failed, timed out or exited non-zero
+        (:data:`~vdva_design.codegen.firmware_files.EXIT_CODES`), or ``outputs.bin`` is malformed.
+    """
+    fw = Path(folder) / FIRMWARE_DIR
+    for tool in (cc, qemu, "make"):
+        if shutil.which(tool) is None:
+            raise PilError(f"{tool} not found on PATH (needed to build and emulate the firmware)")
+    if vectors is not None:
+        (fw / INPUT_FILE).write_bytes(encode_inputs(vectors))
+    if not (fw / INPUT_FILE).is_file():
+        raise PilError(f"{fw / INPUT_FILE} is missing: pass vectors or write them with write_firmware")
+    try:
+        make(fw, "firmware", cc=cc, cflags=cflags)
+    except subprocess.CalledProcessError as exc:
+        raise PilError(f"building the firmware in {fw} failed:\n{_tool_output(exc)}") from None
+    elves = sorted((fw / "build").glob("*_firmware.elf"))
+    if len(elves) != 1:
+        raise PilError(f"expected one firmware image in {fw / 'build'}, found {elves}")
+    command = qemu_command(elves[0].relative_to(fw), qemu)
+    (fw / OUTPUT_FILE).unlink(missing_ok=True)
+    try:
+        proc = subprocess.run(command, cwd=fw, stdin=subprocess.DEVNULL, capture_output=True,
+                              text=True, timeout=timeout, check=False)
+    except subprocess.TimeoutExpired:
+        raise PilError(f"QEMU did not finish within {timeout:g} s: {' '.join(command)}") from None
+    console = proc.stdout + proc.stderr
+    if proc.returncode != 0:
+        why = EXIT_CODES.get(proc.returncode, "QEMU failed")
+        raise PilError(f"the firmware exited with {proc.returncode} ({why}): {' '.join(command)}\n"
+                       f"{console.strip()}")
+    return _read_outputs(fw / OUTPUT_FILE, (fw / INPUT_FILE).stat().st_size // 96,
+                         tuple(command), console)
+
+
+def _read_outputs(path: Path, n_expected: int, command: tuple, console: str) -> PilResult:
+    if not path.is_file():
+        raise PilError(f"the firmware wrote no {path.name}\n{console.strip()}")
+    blob = path.read_bytes()
+    nh = len(HEADER_FIELDS)
+    if len(blob) < 4 * nh:
+        raise PilError(f"{path} is too short ({len(blob)} bytes)")
+    head = dict(zip(HEADER_FIELDS, np.frombuffer(blob[:4 * nh], "<u4").tolist(), strict=True))
+    n, n_out = head["n_records"], head["n_output"]
+    size = 4 * nh + n * (n_out * head["real_size"] + 4)
+    if head["magic"] != MAGIC or head["version"] != 1 or head["real_size"] != 4 or len(blob) != size:
+        raise PilError(f"{path}: unexpected header {head} or size {len(blob)} (expected {size})")
+    if n != n_expected:
+        raise PilError(f"{path}: the firmware read {n} records, {n_expected} were written")
+    body = 4 * nh + 4 * n * n_out
+    outputs = np.frombuffer(blob[4 * nh:body], "<f4").reshape(n, n_out).astype(np.float64)
+    status = np.frombuffer(blob[body:], "<u4").astype(np.int64)
+    per_tick = head["calib_instructions"] / head["calib_ticks"]
+    ips = (head["ticks_step"] - head["ticks_empty"]) * per_tick / max(n, 1)
+    return PilResult(outputs=outputs, status=status, steps=head["n_done"], instructions_per_step=ips,
+                     ticks_step=head["ticks_step"], ticks_empty=head["ticks_empty"],
+                     instructions_per_tick=per_tick, command=command, console=console)
+
+
+def host_outputs(folder: str | os.PathLike, iface, vectors: PilVectors, *,
+                 build: str | os.PathLike | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The same vectors through the host build of the same folder, the state carried.
+
+    ``<prefix>_init`` once, then ``<prefix>_step`` on every row in order, as the firmware
+    does; the inputs are rounded to float32 as ``inputs.bin`` holds them.
+
+    Returns
+    -------
+    outputs : ndarray (n, n_output)
+        Wrench (N, N·m) then rotor forces (N), float64.
+    status : ndarray (n,) of int64
+    """
+    step = CompiledStep(build_shared(folder, build), iface)
+    n = len(vectors)
+    y = np.asarray(vectors.measurement).astype(np.float32)
+    r = np.asarray(vectors.setpoint).astype(np.float32)
+    xi = np.zeros(len(iface.state_names))
+    outputs = np.zeros((n, iface.n_output))
+    status = np.zeros(n, np.int64)
+    for k in range(n):
+        out, xi, status[k], forces = step(y[k], r[k], xi)
+        outputs[k] = np.concatenate([out, forces])
+    return outputs, status
+
+
+def compare_outputs(pil: PilResult, host: tuple[np.ndarray, np.ndarray], *,
+                    rtol: float = PIL_RTOL) -> PilComparison:
+    """How far the emulated outputs are from the host build's.
+
+    Each output j of step k must satisfy |a_kj − b_kj| ≤ rtol · max(|b_kj|, s_j), a the
+    emulated value, b the host's, s_j = max_k |b_kj| the peak of output j over the run.
+    The scale is the output's own range, as an actuator or a plot sees it: a torque crossing
+    zero is compared against its amplitude, not against its value at the crossing, where
+    the last-bit differences of two libm's (newlib's and the host's sinf, cosf, atanf)
+    would be an arbitrarily large fraction of nothing.
+    """
+    a = np.asarray(pil.outputs, float)
+    b, bs = (np.asarray(x) for x in host)
+    if a.shape != b.shape or bs.shape != pil.status.shape:
+        raise ValueError(f"shapes differ: emulated {a.shape}, host {b.shape}")
+    scale = np.abs(b).max(axis=0) if len(b) else np.zeros(b.shape[1])
+    denom = np.maximum(np.abs(b), scale)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rel = np.where(a == b, 0.0, np.abs(a - b) / denom)
+    err = float(rel.max()) if rel.size else 0.0
+    mismatches = int(np.count_nonzero(pil.status != bs))
+    return PilComparison(max_rel_error=err, scale=scale, status_mismatches=mismatches, rtol=rtol,
+                         passed=bool(err <= rtol and mismatches == 0))
