@@ -2,6 +2,11 @@
 
 Exit codes: 0 written; 1 the design fails a check (nothing written; ``--force``
 writes it anyway and the header says so); 2 bad input (nothing written).
+
+``--target cortex-m4f`` also writes ``firmware/`` (:mod:`vdva_design.codegen.firmware`):
+the bare-metal harness, the mps2-an386 linker script and a Makefile, with the inputs of
+the recorded disturbed hover (:func:`vdva_design.sim.pil_recording.record_pil_vectors`),
+so ``make -C OUT/firmware qemu`` runs the step under QEMU as it is.
 """
 
 from __future__ import annotations
@@ -9,8 +14,10 @@ from __future__ import annotations
 import click
 
 from vdva_design.cli._common import config_argument, fail_on_config_error, load
+from vdva_design.codegen.firmware import FIRMWARE_DIR, require_float, write_firmware
 from vdva_design.codegen.generate import DesignRejected, generate, write_code
 from vdva_design.fileio import atomic_dir
+from vdva_design.sim.pil_recording import PIL_SCENARIO, record_pil_vectors
 
 __all__ = ["command"]
 
@@ -28,14 +35,20 @@ __all__ = ["command"]
 @click.option("--out", "out", required=True, type=click.Path(file_okay=False),
               help="Folder to write (created; files in it are replaced).")
 @click.option("--force", is_flag=True, help="Generate even if a design check fails.")
+@click.option("--target", type=click.Choice(["host", "cortex-m4f"]), default="host", show_default=True,
+              help="cortex-m4f: also write firmware/ (bare-metal harness, linker script, Makefile "
+                   "targets firmware and qemu for mps2-an386, recorded inputs); precision float.")
 @fail_on_config_error
-def command(config, precision, rate, prefix, rotor_forces, out, force):
+def command(config, precision, rate, prefix, rotor_forces, out, force, target):
     """Generate the embedded C controller step (CasADi) with its header and build files.
 
     The design is CONFIG's, tuned by its [tuning] table as every command resolves
     it, and checked first (every axis loop, continuous and sampled at the controller
     rate); a failing design is refused with exit 1 unless --force.
     """
+    if target == "cortex-m4f":
+        precision = precision or "float"
+        require_float(precision)
     resolved = load(config)
     try:
         code = generate(resolved.design, prefix=prefix, precision=precision, rate=rate,
@@ -46,8 +59,11 @@ def command(config, precision, rate, prefix, rotor_forces, out, force):
             click.echo(f"  - {line}", err=True)
         click.echo("(use --force to generate it anyway)", err=True)
         raise SystemExit(1) from None
+    vectors = record_pil_vectors(code.design, PIL_SCENARIO) if target == "cortex-m4f" else None
     with atomic_dir(out) as stage:
         write_code(code, stage)
+        if vectors is not None:
+            write_firmware(stage, code, vectors)
     if code.forced:
         click.echo("warning: design fails its checks; generated with --force:", err=True)
         for line in code.check.failures:
@@ -55,3 +71,6 @@ def command(config, precision, rate, prefix, rotor_forces, out, force):
     it = code.interface
     click.echo(f"wrote {len(code.files)} files to {out}: {it.prefix}.h, {it.prefix}.c "
                f"({it.precision}, {code.design.controller.rate:g} Hz; design fingerprint {code.fingerprint})")
+    if vectors is not None:
+        click.echo(f"wrote {out}/{FIRMWARE_DIR}/: Cortex-M4F harness with {len(vectors)} recorded steps "
+                   f"({vectors.source}); run it with make -C {out}/{FIRMWARE_DIR} qemu")

@@ -38,7 +38,7 @@ from __future__ import annotations
 import os
 import shutil
 import subprocess
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -56,6 +56,7 @@ from vdva_design.codegen.firmware_files import (
     linker_script,
 )
 from vdva_design.design import ConfigError
+from vdva_design.model.rotors import embedded_parameter_names, embedded_parameters
 
 __all__ = [
     "FIRMWARE_DIR",
@@ -70,6 +71,7 @@ __all__ = [
     "encode_inputs",
     "firmware_files",
     "host_outputs",
+    "output_full_scale",
     "qemu_command",
     "require_float",
     "run_pil",
@@ -128,6 +130,8 @@ class PilResult:
         ``<prefix>_output`` of every step (u in N, τ in N·m, rotor forces in N), as float64.
     status : ndarray (n,) of int64
         The status word of every step.
+    states : ndarray (n, n_state)
+        ``<prefix>_state`` after every step (the reals of the struct), as float64.
     steps : int
         Steps the harness ran (its loop counter), to check against the records fed.
     instructions_per_step : float
@@ -144,6 +148,7 @@ class PilResult:
 
     outputs: np.ndarray
     status: np.ndarray
+    states: np.ndarray
     steps: int
     instructions_per_step: float
     ticks_step: int
@@ -160,18 +165,18 @@ class PilComparison:
     Attributes
     ----------
     max_rel_error : float
-        max |a − b| / max(|b|, scale) over every output of every step, -.
-    scale : ndarray (n_output,)
-        The per-output scale: its peak magnitude over the run (N, N·m, N).
+        max |a − b| / max(|b|, s) over every output of every step, -.
+    state_rel_error : float
+        The same over every state entry after every step, -.
     status_mismatches : int
         Steps whose status words differ.
     rtol : float
     passed : bool
-        ``max_rel_error <= rtol`` and no status mismatch.
+        Both errors ``<= rtol`` and no status mismatch.
     """
 
     max_rel_error: float
-    scale: np.ndarray = field(repr=False)
+    state_rel_error: float
     status_mismatches: int
     rtol: float
     passed: bool
@@ -310,68 +315,99 @@ def _read_outputs(path: Path, n_expected: int, command: tuple, console: str) -> 
     if len(blob) < 4 * nh:
         raise PilError(f"{path} is too short ({len(blob)} bytes)")
     head = dict(zip(HEADER_FIELDS, np.frombuffer(blob[:4 * nh], "<u4").tolist(), strict=True))
-    n, n_out = head["n_records"], head["n_output"]
-    size = 4 * nh + n * (n_out * head["real_size"] + 4)
+    n, n_out, nxs = head["n_records"], head["n_output"], head["n_state"]
+    size = 4 * nh + n * ((n_out + nxs) * head["real_size"] + 4)
     if head["magic"] != MAGIC or head["version"] != 1 or head["real_size"] != 4 or len(blob) != size:
         raise PilError(f"{path}: unexpected header {head} or size {len(blob)} (expected {size})")
     if n != n_expected:
         raise PilError(f"{path}: the firmware read {n} records, {n_expected} were written")
     body = 4 * nh + 4 * n * n_out
     outputs = np.frombuffer(blob[4 * nh:body], "<f4").reshape(n, n_out).astype(np.float64)
-    status = np.frombuffer(blob[body:], "<u4").astype(np.int64)
+    status = np.frombuffer(blob[body:body + 4 * n], "<u4").astype(np.int64)
+    states = np.frombuffer(blob[body + 4 * n:], "<f4").reshape(n, nxs).astype(np.float64)
     per_tick = head["calib_instructions"] / head["calib_ticks"]
     ips = (head["ticks_step"] - head["ticks_empty"]) * per_tick / max(n, 1)
-    return PilResult(outputs=outputs, status=status, steps=head["n_done"], instructions_per_step=ips,
+    return PilResult(outputs=outputs, status=status, states=states, steps=head["n_done"],
+                     instructions_per_step=ips,
                      ticks_step=head["ticks_step"], ticks_empty=head["ticks_empty"],
                      instructions_per_tick=per_tick, command=command, console=console)
 
 
 def host_outputs(folder: str | os.PathLike, iface, vectors: PilVectors, *,
-                 build: str | os.PathLike | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """The same vectors through the host build of the same folder, the state carried.
+                 states: np.ndarray | None = None, build: str | os.PathLike | None = None):
+    """The same vectors through the host build of the same folder (``make shared``, ctypes).
 
-    ``<prefix>_init`` once, then ``<prefix>_step`` on every row in order, as the firmware
-    does; the inputs are rounded to float32 as ``inputs.bin`` holds them.
+    Without ``states``, as the firmware runs: ``<prefix>_init`` once, then ``<prefix>_step``
+    on every row in order, the state carried. With ``states`` (the emulated run's
+    :attr:`PilResult.states`), step k starts from the emulated state after step k − 1 (rest
+    for k = 0): each step is compared alone, however the two runs' states have drifted.
+    The inputs are rounded to float32 as ``inputs.bin`` holds them.
 
     Returns
     -------
     outputs : ndarray (n, n_output)
         Wrench (N, N·m) then rotor forces (N), float64.
     status : ndarray (n,) of int64
+    states : ndarray (n, n_state)
+        The state after every step.
     """
     step = CompiledStep(build_shared(folder, build), iface)
-    n = len(vectors)
+    n, nxi = len(vectors), len(iface.state_names)
     y = np.asarray(vectors.measurement).astype(np.float32)
     r = np.asarray(vectors.setpoint).astype(np.float32)
-    xi = np.zeros(len(iface.state_names))
+    xi = np.zeros(nxi)
     outputs = np.zeros((n, iface.n_output))
     status = np.zeros(n, np.int64)
+    after = np.zeros((n, iface.n_state_storage))
     for k in range(n):
+        if states is not None:
+            xi = states[k - 1, :nxi] if k else np.zeros(nxi)
         out, xi, status[k], forces = step(y[k], r[k], xi)
         outputs[k] = np.concatenate([out, forces])
-    return outputs, status
+        after[k, :nxi] = xi
+    return outputs, status, after
 
 
-def compare_outputs(pil: PilResult, host: tuple[np.ndarray, np.ndarray], *,
+def output_full_scale(design) -> np.ndarray:
+    """Full scale of each ``<prefix>_output`` entry: its saturation limit.
+
+    max_thrust (N) for u, max_torque_φ/θ/ψ (N·m) for τ, and for each rotor force
+    max_rotor_force, or max_thrust where that is unlimited (N).
+    """
+    p = dict(zip(embedded_parameter_names(design), embedded_parameters(design), strict=True))
+    rotor = p["max_rotor_force"] if np.isfinite(p["max_rotor_force"]) else p["max_thrust"]
+    return np.array([p["max_thrust"], p["max_torque_phi"], p["max_torque_theta"],
+                     p["max_torque_psi"], *[rotor] * 4])
+
+
+def _rel_error(a: np.ndarray, b: np.ndarray, scale: np.ndarray | None) -> float:
+    scale = np.maximum(np.abs(b), np.abs(b).max(axis=0) if scale is None else scale)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rel = np.where(a == b, 0.0, np.abs(a - b) / scale)
+    return float(rel.max()) if rel.size else 0.0
+
+
+def compare_outputs(pil: PilResult, host: tuple, scale: np.ndarray | None = None, *,
                     rtol: float = PIL_RTOL) -> PilComparison:
-    """How far the emulated outputs are from the host build's.
+    """How far the emulated outputs and states are from the host build's (:func:`host_outputs`).
 
     Each output j of step k must satisfy |a_kj − b_kj| ≤ rtol · max(|b_kj|, s_j), a the
-    emulated value, b the host's, s_j = max_k |b_kj| the peak of output j over the run.
-    The scale is the output's own range, as an actuator or a plot sees it: a torque crossing
-    zero is compared against its amplitude, not against its value at the crossing, where
-    the last-bit differences of two libm's (newlib's and the host's sinf, cosf, atanf)
-    would be an arbitrarily large fraction of nothing.
+    emulated value, b the host's, s_j the output's full scale (``scale``, e.g.
+    :func:`output_full_scale`: its saturation limit; default its peak over the run). Full
+    scale, because both builds are IEEE binary32 and differ only in the last bits of two
+    libm's (newlib's and the host's sinf, cosf, atanf), which the step amplifies where it
+    is ill-conditioned in single precision: a few ulps of θ* through the command filter's
+    ω² (22,500 s⁻² in the paper's design) and β0_θ = 2,500 move τ_θ by about 1e-5 N·m. That is
+    1e-4 of a 0.065 N·m peak but 2e-6 of the 5 N·m the actuator can give; against its value
+    at a zero crossing it would be any fraction at all. The states are compared each against
+    its own peak (they have no saturation).
     """
-    a = np.asarray(pil.outputs, float)
-    b, bs = (np.asarray(x) for x in host)
-    if a.shape != b.shape or bs.shape != pil.status.shape:
-        raise ValueError(f"shapes differ: emulated {a.shape}, host {b.shape}")
-    scale = np.abs(b).max(axis=0) if len(b) else np.zeros(b.shape[1])
-    denom = np.maximum(np.abs(b), scale)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        rel = np.where(a == b, 0.0, np.abs(a - b) / denom)
-    err = float(rel.max()) if rel.size else 0.0
+    a, sa = np.asarray(pil.outputs, float), np.asarray(pil.states, float)
+    b, bs, bx = (np.asarray(x) for x in host)
+    if a.shape != b.shape or bs.shape != pil.status.shape or sa.shape != bx.shape:
+        raise ValueError(f"shapes differ: emulated {a.shape}, {sa.shape}; host {b.shape}, {bx.shape}")
+    err = _rel_error(a, b, scale)
+    state_err = _rel_error(sa, bx, None)
     mismatches = int(np.count_nonzero(pil.status != bs))
-    return PilComparison(max_rel_error=err, scale=scale, status_mismatches=mismatches, rtol=rtol,
-                         passed=bool(err <= rtol and mismatches == 0))
+    return PilComparison(max_rel_error=err, state_rel_error=state_err, status_mismatches=mismatches,
+                         rtol=rtol, passed=bool(max(err, state_err) <= rtol and mismatches == 0))

@@ -20,9 +20,10 @@ enable=on,target=native -icount shift=0``:
    signature (the loop overhead), then ``<prefix>_init`` once and the loop with
    ``<prefix>_step`` (the state carried from step to step, as in flight), reading
    the timer before and after each loop;
-5. it writes ``outputs.bin`` (SYS_WRITE): a header of 10 little-endian uint32
-   (:data:`HEADER_FIELDS`), N ``<prefix>_output`` records (float32), then N status
-   words (uint32); prints a summary line (SYS_WRITE0) and exits with SYS_EXIT_EXTENDED,
+5. it writes ``outputs.bin`` (SYS_WRITE): a header of 11 little-endian uint32
+   (:data:`HEADER_FIELDS`), N ``<prefix>_output`` records (float32), N status
+   words (uint32), then N ``<prefix>_state`` (float32, the state after each step);
+   prints a summary line (SYS_WRITE0) and exits with SYS_EXIT_EXTENDED,
    so QEMU terminates with the harness's status (:data:`EXIT_CODES`).
 """
 
@@ -47,15 +48,16 @@ ARM_ARCH = ("-mcpu=cortex-m4", "-mthumb", "-mfpu=fpv4-sp-d16", "-mfloat-abi=hard
 #: and 1 ns of virtual time per instruction (deterministic instruction counts).
 QEMU_ARGS = ("-machine", "mps2-an386", "-nographic", "-semihosting-config",
              "enable=on,target=native", "-icount", "shift=0")
-#: Records the harness holds in RAM (4 MiB at 0x20000000: 132 bytes a step with rotor forces).
-MAX_STEPS = 20000
+#: Records the harness holds (16 MiB of PSRAM at 0x21000000: 96 bytes of inputs, the output,
+#: the status and the state, 196 bytes a step for the paper's design).
+MAX_STEPS = 50000
 #: ``'VPIL'`` little endian: first word of ``outputs.bin``.
 MAGIC = 0x4C495056
 #: The uint32 header of ``outputs.bin``, in order: format version (1), bytes per real,
 #: reals per output, records read, steps run, timer ticks of the step loop and of the empty
-#: loop, the calibration's instructions and its ticks, a reserved zero.
+#: loop, the calibration's instructions and its ticks, reals per state.
 HEADER_FIELDS = ("magic", "version", "real_size", "n_output", "n_records", "n_done",
-                 "ticks_step", "ticks_empty", "calib_instructions", "calib_ticks")
+                 "ticks_step", "ticks_empty", "calib_instructions", "calib_ticks", "n_state")
 #: Exit status of the harness (and so of QEMU) → meaning.
 EXIT_CODES = {0: "ok", 1: "inputs.bin could not be opened or read",
               2: "inputs.bin is empty or not a whole number of 96-byte records",
@@ -67,7 +69,7 @@ _HARNESS = r"""/* main.c: processor-in-the-loop harness of @p@_step on a Cortex-
  *
  * Reads inputs.bin (N records: @p@_measurement, @p@_setpoint; float32), runs @p@_init once
  * and @p@_step on every record in order (the state carried), writes outputs.bin (header,
- * N @p@_output, N status words) and exits through semihosting with a status:
+ * N @p@_output, N status words, N @p@_state after each step) and exits through semihosting with a status:
  * 0 ok, 1 inputs.bin unreadable, 2 bad size, 3 more than PIL_MAX_STEPS, 4 write failed, 5 fault.
  * Instructions per step: the CMSDK timer 0 over the step loop less an empty loop; under
  * qemu -icount shift=0 a tick is 40 instructions (calibrated below on a known loop).
@@ -102,6 +104,7 @@ void pil_fault(void);
 static pil_record records[PIL_MAX_STEPS] __attribute__((section(".noinit")));
 static @p@_output outputs[PIL_MAX_STEPS] __attribute__((section(".noinit")));
 static uint32_t statuses[PIL_MAX_STEPS] __attribute__((section(".noinit")));
+static @p@_state states[PIL_MAX_STEPS] __attribute__((section(".noinit")));
 
 /* Vector table: initial stack pointer, reset, the faults; no interrupt is enabled. */
 __attribute__((section(".isr_vector"), used))
@@ -193,8 +196,10 @@ __attribute__((noinline)) static uint32_t pil_loop(const @p@_params *params, @p@
   const pil_step_fn fn = pil_step_under_test;
   uint32_t k, t0, t1;
   t0 = PIL_TIMER->value;
-  for (k = 0; k < n; ++k)
+  for (k = 0; k < n; ++k) {
     statuses[k] = fn(params, state, &records[k].meas, &records[k].setp, &outputs[k]);
+    states[k] = *state;
+  }
   t1 = PIL_TIMER->value;
   *done = k;
   return t0 - t1; /* the timer counts down */
@@ -211,7 +216,7 @@ __attribute__((noinline)) static uint32_t pil_calibrate(uint32_t loops) {
 int main(void) {
   @p@_params params;
   @p@_state state;
-  uint32_t header[10], n, flen, done = 0, ticks_step, ticks_empty, calib;
+  uint32_t header[11], n, flen, done = 0, ticks_step, ticks_empty, calib;
   char line[200], *p;
   int32_t fd = pil_open("inputs.bin", 1u);
   if (fd < 0) return 1;
@@ -244,11 +249,13 @@ int main(void) {
   header[7] = ticks_empty;
   header[8] = 2u * PIL_CALIB_LOOPS;
   header[9] = calib;
+  header[10] = (uint32_t)(sizeof(@p@_state) / sizeof(@p@_real));
   fd = pil_open("outputs.bin", 5u);
   if (fd < 0) return 4;
   if (pil_transfer(0x05u, fd, header, sizeof header) != 0u ||
       pil_transfer(0x05u, fd, outputs, n * (uint32_t)sizeof(@p@_output)) != 0u ||
-      pil_transfer(0x05u, fd, statuses, n * (uint32_t)sizeof(uint32_t)) != 0u) return 4;
+      pil_transfer(0x05u, fd, statuses, n * (uint32_t)sizeof(uint32_t)) != 0u ||
+      pil_transfer(0x05u, fd, states, n * (uint32_t)sizeof(@p@_state)) != 0u) return 4;
   pil_close(fd);
 
   p = pil_cat(line, "@p@ PIL: ");
@@ -271,11 +278,13 @@ int main(void) {
 _LINKER = """\
 /* link.ld: memory map of QEMU's mps2-an386 (Cortex-M4F). Generated by vdva; do not edit.
  * SSRAM1, 4 MiB at 0x00000000: the vector table (VTOR resets to 0), code and constants;
- * SSRAM2/3, 4 MiB at 0x20000000: data, bss, the harness's buffers (.noinit) and the stack. */
+ * SSRAM2/3, 4 MiB at 0x20000000: data, bss and the stack;
+ * PSRAM, 16 MiB at 0x21000000: the harness's record buffers (.noinit, not cleared). */
 MEMORY
 {
   FLASH (rx) : ORIGIN = 0x00000000, LENGTH = 4M
   RAM (rwx) : ORIGIN = 0x20000000, LENGTH = 4M
+  PSRAM (rw) : ORIGIN = 0x21000000, LENGTH = 16M
 }
 _estack = ORIGIN(RAM) + LENGTH(RAM);
 _stack_size = 0x10000;
@@ -286,8 +295,8 @@ SECTIONS
   _sidata = LOADADDR(.data);
   .data : { _sdata = .; *(.data*) . = ALIGN(4); _edata = .; } > RAM AT > FLASH
   .bss (NOLOAD) : { _sbss = .; *(.bss*) *(COMMON) . = ALIGN(4); _ebss = .; } > RAM
-  .noinit (NOLOAD) : { *(.noinit*) . = ALIGN(8); _enoinit = .; } > RAM
-  ASSERT(_enoinit + _stack_size <= _estack, "harness buffers leave no room for the stack")
+  .noinit (NOLOAD) : { *(.noinit*) } > PSRAM
+  ASSERT(_ebss + _stack_size <= _estack, "data and bss leave no room for the stack")
 }
 """
 
@@ -334,7 +343,7 @@ def harness_source(prefix: str) -> str:
 
 
 def linker_script() -> str:
-    """``link.ld``: code at 0x00000000, RAM at 0x20000000 (mps2-an386), 64 KiB of stack."""
+    """``link.ld``: code at 0x00000000, RAM at 0x20000000, PSRAM at 0x21000000 (mps2-an386)."""
     return _LINKER
 
 
