@@ -61,7 +61,7 @@ def record_pil_vectors(design: Design | None = None, scenario: str | Scenario = 
     Examples
     --------
     >>> v = record_pil_vectors(duration=0.01)      # doctest: +SKIP
-    >>> v.measurement.shape, v.setpoint.shape
+    >>> v.measurement.shape, v.setpoint.shape      # doctest: +SKIP
     ((10, 12), (10, 12))
     """
     if not duration > 0 or not start >= 0:
