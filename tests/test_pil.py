@@ -9,6 +9,8 @@ built and run twice once per module (about 15 s in all).
 
 from __future__ import annotations
 
+import shutil
+
 import numpy as np
 import pytest
 from click.testing import CliRunner
@@ -18,6 +20,7 @@ from vdva_design.cli import main
 from vdva_design.codegen.ctypes_step import make
 from vdva_design.codegen.firmware import (
     PIL_RTOL,
+    PilError,
     compare_outputs,
     host_outputs,
     output_full_scale,
@@ -116,3 +119,15 @@ def test_cli_refuses_double_for_the_cortex_m4f(tmp_path):
     assert res.exit_code == 2
     assert "error: --precision:" in res.output and "single precision" in res.output
     assert not out.exists()
+
+
+def test_build_and_run_failures_are_clear_errors(pil, tmp_path):
+    """A failing compiler and a malformed inputs.bin raise PilError naming the cause."""
+    _, folder, *_ = pil
+    copy = tmp_path / "gen"
+    shutil.copytree(folder, copy, ignore=shutil.ignore_patterns("build"))
+    with pytest.raises(PilError, match="building the firmware"):
+        run_pil(copy, cc="false")
+    (copy / "firmware" / "inputs.bin").write_bytes(b"x" * 10)
+    with pytest.raises(PilError, match=r"exited with 2 \(inputs.bin is empty or not a whole number"):
+        run_pil(copy)
