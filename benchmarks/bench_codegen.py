@@ -13,18 +13,39 @@ Run: ``python benchmarks/bench_codegen.py``. Needs gcc, valgrind, arm-none-eabi-
   host (x86-64, gcc -O2, double), with and without libm, averaged over 1000 near-hover steps.
 
 The hand-written step (``benchmarks/hand_step.c``) is a **deliberate baseline of the
-same structure**, not the anchor: the same discrete step
+reference's structure**, not the anchor: the same discrete step
 (:func:`vdva_design.model.discrete_controller.discrete_step` and the rotor forces) typed by hand in
 this repository against the generated ``vdva.h`` types, for the paper's design layout,
 and first checked against the CasADi reference step. Its ratio says what the generator
 costs over hand-typing the same computation; it is not independent of vdva (it shares
 the step's structure, the header and the parameter layout). The independent anchor is
 ``../shared/anchors/cstep/`` (a controller step written outside the project, with its
-own measurement scripts and headline figures; see ``../shared/anchors/README.md``).
+own measurement scripts and headline figures; see ``../shared/anchors/README.md``); when
+it is there, :func:`anchor_figures` measures it in the same run, with its own driver and
+inputs, and the last table puts the generated step beside it with issue 12's targets.
+Since the generated step does its guards in plain C (``codegen/c_step.py``) and no longer
+selects every input as the reference does, the hand step, which types that reference by
+hand, is the slower of the two.
+
+Measured (2 shared cores, this machine, gcc 12.2, arm-none-eabi-gcc 12.2, after 0b8a542):
+
+=================================================  =========  ======  =====  ========
+                                                   generated  anchor  ratio  target
+=================================================  =========  ======  =====  ========
+host instructions per step, double (libm incl.)        1,021     604   1.69  ≤ 730
+host instructions per step, float (libm incl.)           987     513   1.92  ≤ 620
+Cortex-M4F .text of the step, bytes (float, -Os)       3,702   1,660   2.23  ≤ 2,048
+stack frame of the step, bytes                           264      88   3.00  ≤ 256
+=================================================  =========  ======  =====  ========
+
+Before 0b8a542 the generated step took 2,136 host instructions (double), 10,040 bytes of
+M4F ``.text`` and a 480-byte frame.
 """
 
 from __future__ import annotations
 
+import os
+import re
 import shutil
 import subprocess
 import sys
@@ -33,7 +54,7 @@ from pathlib import Path
 
 import numpy as np
 
-from vdva_design.codegen.code_metrics import measure
+from vdva_design.codegen.code_metrics import ARM_CFLAGS, measure
 from vdva_design.codegen.ctypes_step import STRICT_CFLAGS, CompiledStep
 from vdva_design.codegen.generate import generate, write_code
 from vdva_design.design import paper_design
@@ -59,6 +80,52 @@ def _equivalence(folder: Path, code, tmp: Path) -> tuple[float, int]:
     return err, int(np.count_nonzero(got[2] != ref[2]))
 
 
+ANCHOR = HERE.parent.parent / "shared" / "anchors" / "cstep"
+_CALLS = 100_000
+
+
+def _callgrind_total(exe: Path, *args: str) -> int:
+    """Instructions callgrind counts inside the anchor driver's ``run`` (its measured loop)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp, "cg.out")
+        subprocess.run(["valgrind", "--tool=callgrind", "--toggle-collect=run",
+                        f"--callgrind-out-file={out}", str(exe), *args], check=True,
+                       capture_output=True, env={"LD_BIND_NOW": "1", "PATH": os.environ["PATH"]})
+        return int(re.search(r"^(?:summary|totals):\s+(\d+)", out.read_text(), re.M).group(1))
+
+
+def anchor_figures(tmp: Path) -> dict | None:
+    """The anchor's figures measured here with its own driver (``bench/bench.c``, its ``traj``
+    inputs, ``(step − empty) / calls``) and the same Cortex-M4F flags as the generated step;
+    None when ``../shared/anchors/cstep/`` is absent. Its files are compiled where they are."""
+    if not (ANCHOR / "vdva_step_d.c").is_file():
+        return None
+    cc = ["gcc", "-std=c99", "-O2", f"-I{ANCHOR}"]
+    objs = []
+    for name in ("vdva_step_d.c", "vdva_step_f.c", "bench/empty_step.c"):
+        obj = tmp / (Path(name).stem + ".o")
+        subprocess.run([*cc, "-c", str(ANCHOR / name), "-o", str(obj)], check=True)
+        objs.append(str(obj))
+    figures = {}
+    for prec, define in (("double", []), ("float", ["-DUSE_FLOAT"])):
+        exe = tmp / f"anchor_{prec}"
+        subprocess.run([*cc, *define, str(ANCHOR / "bench" / "bench.c"), *objs, "-lm", "-o",
+                        str(exe)], check=True)
+        step = _callgrind_total(exe, "step", "traj", str(_CALLS), "count")
+        empty = _callgrind_total(exe, "empty", "traj", str(_CALLS), "count")
+        figures[f"host_instructions_{prec}"] = (step - empty) / _CALLS
+    obj = tmp / "anchor_arm.o"
+    subprocess.run(["arm-none-eabi-gcc", "-std=c99", *ARM_CFLAGS, "-fstack-usage", f"-I{ANCHOR}",
+                    "-c", str(ANCHOR / "vdva_step_f.c"), "-o", str(obj)], check=True, cwd=tmp)
+    size = subprocess.run(["arm-none-eabi-size", str(obj)], check=True, capture_output=True,
+                          text=True).stdout.splitlines()[1].split()
+    figures["arm_text"] = int(size[0])
+    frames = {line.split("\t")[0].rsplit(":", 1)[1]: int(line.split("\t")[1])
+                  for line in obj.with_suffix(".su").read_text().splitlines()}
+    figures["arm_stack_step"] = frames.get("vdva_step_f")
+    return figures
+
+
 def main() -> int:
     missing = [t for t in TOOLS if shutil.which(t) is None]
     if missing:
@@ -75,6 +142,8 @@ def main() -> int:
                       sx_instructions=code_d.step_operations)
         hand = measure(tmp / "double", sources=[tmp / "double" / "vdva.c", HERE / "hand_step.c"],
                        function="hand_step", arm_folder=tmp / "float", arm_flags=("-DHAND_FLOAT",))
+        gen_f = measure(tmp / "float", sx_instructions=code_f.step_operations)
+        anchor = anchor_figures(tmp)
     print("vdva controller step: CasADi-generated vs hand-written C (paper's design)")
     print("hand = a deliberate baseline of the same structure (benchmarks/hand_step.c), "
           "not the anchor; the independent anchor is ../shared/anchors/cstep/")
@@ -96,6 +165,25 @@ def main() -> int:
         g, h = getattr(gen, key), getattr(hand, key)
         ratio = f"{g / h:7.2f}" if h else f"{'-':>7s}"
         print(f"{label:52s} {g:10{fmt}} {h:10{fmt}} {ratio}")
+    print()
+    if anchor is None:
+        print(f"anchor not found at {ANCHOR}: no comparison with it")
+        return 0
+    print("beside the anchor (../shared/anchors/cstep/, measured now with its own driver and "
+          "traj inputs;\nthe generated step with the near-hover driver of code_metrics; "
+          "issue 12's targets in the last column)")
+    side = [
+        ("host instructions per step, double (libm included)", gen.host_instructions,
+         anchor["host_instructions_double"], "≤ 730"),
+        ("host instructions per step, float (libm included)", gen_f.host_instructions,
+         anchor["host_instructions_float"], "≤ 620"),
+        ("Cortex-M4F .text of the step, bytes (float, -Os)", gen.arm_text_step,
+         anchor["arm_text"], "≤ 2,048"),
+        ("stack frame of the step, bytes", gen.arm_stack_step, anchor["arm_stack_step"], "≤ 256"),
+    ]
+    print(f"{'':52s} {'generated':>10s} {'anchor':>10s} {'ratio':>7s} {'target':>8s}")
+    for label, g, a, target in side:
+        print(f"{label:52s} {g:10.0f} {a:10.0f} {g / a:7.2f} {target:>8s}")
     return 0
 
 
