@@ -673,9 +673,7 @@ uint32_t vdva_step(const vdva_params *params, vdva_state *state, const vdva_meas
   vdva_real *res[3];
   vdva_real *wrench;
   vdva_real flags = 0;
-  vdva_real xi_next[16];
-  int i;
-  vdva_real rotor[3], clipped = 0;
+  vdva_real clipped = 0;
   int ok_rotor;
   uint32_t status = 0;
   int ok_y, ok_r, ok_p;
@@ -706,10 +704,9 @@ uint32_t vdva_step(const vdva_params *params, vdva_state *state, const vdva_meas
     arg[2] = (const vdva_real *)(const void *)state;
     arg[3] = (const vdva_real *)(const void *)params;
     res[0] = wrench;
-    res[1] = xi_next;
+    res[1] = (vdva_real *)(void *)state;
     res[2] = &flags;
     casadi_f0(arg, res, 0, 0, 0);
-    for (i = 0; i < 16; ++i) ((vdva_real *)(void *)state)[i] = xi_next[i];
     status |= (uint32_t)flags;
   } else {                           /* safe output, state held */
     const vdva_params *q = ok_p ? params : &vdva_design_params;
@@ -722,18 +719,10 @@ uint32_t vdva_step(const vdva_params *params, vdva_state *state, const vdva_meas
   ok_rotor = params->arm_length > 0 && params->arm_length < INFINITY &&
              params->drag_coefficient > 0 && params->drag_coefficient < INFINITY &&
              params->max_rotor_force > 0;
-  if (ok_rotor) {
-    rotor[0] = params->arm_length;
-    rotor[1] = params->drag_coefficient;
-    rotor[2] = params->max_rotor_force;
-  } else {
-    rotor[0] = vdva_design_params.arm_length;
-    rotor[1] = vdva_design_params.drag_coefficient;
-    rotor[2] = vdva_design_params.max_rotor_force;
-    status |= VDVA_STATUS_ROTOR_PARAMS_INVALID;
-  }
+  /* the last three members, (arm_length, drag_coefficient, max_rotor_force): the mixer's input */
+  arg[1] = (const vdva_real *)(const void *)(ok_rotor ? params : &vdva_design_params) + 56;
+  if (!ok_rotor) status |= VDVA_STATUS_ROTOR_PARAMS_INVALID;
   arg[0] = wrench;
-  arg[1] = rotor;
   res[0] = out->rotor_force;
   res[1] = &clipped;
   casadi_f2(arg, res, 0, 0, 0);

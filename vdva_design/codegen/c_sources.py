@@ -273,10 +273,11 @@ def _status_macro(bit: int) -> str:
 
 # --------------------------------------------------------------------------- source
 
-def source(ctx: Context, casadi_code: str, n_core: int) -> str:
+def source(ctx: Context, casadi_code: str, n_core: int, *, state_in_place: bool = False) -> str:
     """``<prefix>.c``: CasADi's law, mixer and conversion (all static) and the API of
     ``<prefix>.h`` around them: the guards of ``<prefix>_step`` in plain C
-    (:mod:`vdva_design.codegen.c_step`); ``n_core`` parameters are the law's."""
+    (:mod:`vdva_design.codegen.c_step`); ``n_core`` parameters are the law's;
+    ``state_in_place``: the law may write the next state over the state it reads."""
     p, P, it = ctx.p, ctx.P, ctx.iface
     npar, nout = len(it.parameter_names), it.n_output
     defaults = ",\n".join(f"    {_literal(v, it.precision)} /* {n} */"
@@ -323,5 +324,5 @@ void {p}_init({p}_params *params, {p}_state *state) {{
 }}
 
 {finite_helper(p, it.precision, [12, n_core, *([len(it.state_names)] if it.state_names else [])])}
-{step_definition(p, P, it, n_core)}
+{step_definition(p, P, it, n_core, state_in_place)}
 {attitude_definitions(p)}"""

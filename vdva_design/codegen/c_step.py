@@ -48,16 +48,18 @@ def finite_helper(p: str, precision: str, sizes) -> str:
     return "\n".join(parts) + "\n"
 
 
-def step_definition(p: str, P: str, iface: Any, n_core: int) -> str:
+def step_definition(p: str, P: str, iface: Any, n_core: int, in_place: bool = False) -> str:
     """The definition of ``<p>_step`` for the C interface ``iface``.
 
-    ``n_core``: the parameters of the law (the rotor parameters follow them).
+    ``n_core``: the parameters of the law (the rotor parameters follow them). ``in_place``:
+    the law writes the next state over the state (each entry read before it is written,
+    :func:`vdva_design.codegen.casadi_c.updates_in_place`), else into a buffer copied after.
     """
     nxi = len(iface.state_names)
     omegas = [n for n in iface.parameter_names[:n_core] if n.startswith("omega_")]
     valid = " &&\n         ".join(["params->m > 0", "params->g > 0",
                                     *(f"params->{n} > 0" for n in omegas)])
-    decl_xi = f"  {p}_real xi_next[{nxi}];\n  int i;\n" if nxi else ""
+    decl_xi = f"  {p}_real xi_next[{nxi}];\n  int i;\n" if nxi and not in_place else ""
     state_check = (f"""\
   if (!{p}_finite{nxi}((const {p}_real *)(const void *)state)) {{   /* reset to zero */
     static const {p}_state rest;
@@ -65,31 +67,26 @@ def step_definition(p: str, P: str, iface: Any, n_core: int) -> str:
     status |= {P}_STATUS_STATE_NONFINITE;
   }}
 """ if nxi else "")
-    law_state = "    res[1] = xi_next;\n" if nxi else "    res[1] = 0;\n"
-    copy_state = (f"""\
-    for (i = 0; i < {nxi}; ++i) (({p}_real *)(void *)state)[i] = xi_next[i];
-""" if nxi else "")
+    if not nxi:
+        law_state, copy_state = "    res[1] = 0;\n", ""
+    elif in_place:       # each entry is read before it is written
+        law_state, copy_state = f"    res[1] = ({p}_real *)(void *)state;\n", ""
+    else:
+        law_state = "    res[1] = xi_next;\n"
+        copy_state = f"    for (i = 0; i < {nxi}; ++i) (({p}_real *)(void *)state)[i] = xi_next[i];\n"
     rotors = ""
     decl_rotors = ""
     if iface.rotors:
-        decl_rotors = f"  {p}_real rotor[3], clipped = 0;\n  int ok_rotor;\n"
+        decl_rotors = f"  {p}_real clipped = 0;\n  int ok_rotor;\n"
         rotors = f"""\
   /* Eq. 1: the rotor forces of the output, clipped to [0, max_rotor_force] */
   ok_rotor = params->arm_length > 0 && params->arm_length < INFINITY &&
              params->drag_coefficient > 0 && params->drag_coefficient < INFINITY &&
              params->max_rotor_force > 0;
-  if (ok_rotor) {{
-    rotor[0] = params->arm_length;
-    rotor[1] = params->drag_coefficient;
-    rotor[2] = params->max_rotor_force;
-  }} else {{
-    rotor[0] = {p}_design_params.arm_length;
-    rotor[1] = {p}_design_params.drag_coefficient;
-    rotor[2] = {p}_design_params.max_rotor_force;
-    status |= {P}_STATUS_ROTOR_PARAMS_INVALID;
-  }}
+  /* the last three members, (arm_length, drag_coefficient, max_rotor_force): the mixer's input */
+  arg[1] = (const {p}_real *)(const void *)(ok_rotor ? params : &{p}_design_params) + {n_core};
+  if (!ok_rotor) status |= {P}_STATUS_ROTOR_PARAMS_INVALID;
   arg[0] = wrench;
-  arg[1] = rotor;
   res[0] = out->rotor_force;
   res[1] = &clipped;
   casadi_f2(arg, res, 0, 0, 0);

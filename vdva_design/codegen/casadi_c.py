@@ -15,7 +15,7 @@ import re
 
 import casadi as ca
 
-__all__ = ["casadi_section"]
+__all__ = ["casadi_section", "updates_in_place"]
 
 
 # --------------------------------------------------------------------------- CasADi → C
@@ -122,3 +122,23 @@ def _casadi_body(text: str, fn: ca.Function, k: int) -> str:
         i += 1
     lines.insert(i, "  (void)iw; (void)w; (void)mem;")
     return "\n".join(lines)
+
+
+def updates_in_place(section: str, k: int, arg: int, res: int) -> bool:
+    """Whether ``casadi_f<k>`` of ``section`` may write output ``res`` over input ``arg``:
+    each entry ``arg[arg][i]`` is read once, before ``res[res][i]`` is written.
+
+    CasADi loads each input entry once, at its first use, and stores each output entry once;
+    the step then passes its state as both (no copy, no buffer on the stack).
+    """
+    start = section.index(f"static int casadi_f{k}(")
+    body = section[start:section.index("\n}\n", start)]
+    reads, writes = {}, {}
+    for n, line in enumerate(body.splitlines()):
+        for i in re.findall(rf"\barg\[{arg}\]\[(\d+)\]", line):
+            if i in reads:
+                return False
+            reads[i] = n
+        for i in re.findall(rf"\bres\[{res}\]\[(\d+)\]=", line):
+            writes[i] = n
+    return all(i not in reads or reads[i] < n for i, n in writes.items())

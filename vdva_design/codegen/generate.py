@@ -49,7 +49,7 @@ from vdva_design.codegen.c_sources import (
     header,
     source,
 )
-from vdva_design.codegen.casadi_c import casadi_section
+from vdva_design.codegen.casadi_c import casadi_section, updates_in_place
 from vdva_design.design import ConfigError, Design
 from vdva_design.model.attitude import measurement_function, quaternion_from_angles
 from vdva_design.model.discrete_controller import law_step, parameter_names, state_names
@@ -320,7 +320,8 @@ def generate(design: Design, *, prefix: str = "vdva", precision: str | None = No
                                     **_attitude_cases(measurement, iface)})
     files = {
         f"{prefix}.h": header(ctx),
-        f"{prefix}.c": source(ctx, casadi_code, len(parameter_names(design))),
+        f"{prefix}.c": source(ctx, casadi_code, len(parameter_names(design)),
+                              state_in_place=updates_in_place(casadi_code, 0, arg=2, res=1)),
         f"{prefix}_test.c": c_test_program(ctx),
         "Makefile": makefile(ctx),
         "CMakeLists.txt": cmakelists(ctx),
