@@ -27,15 +27,16 @@ Since the generated step does its guards in plain C (``codegen/c_step.py``) and 
 selects every input as the reference does, the hand step, which types that reference by
 hand, is the slower of the two.
 
-Measured (2 shared cores, this machine, gcc 12.2, arm-none-eabi-gcc 12.2, after 0b8a542):
+Measured (2 shared cores, this machine, gcc 12.2, arm-none-eabi-gcc 12.2; 0b8a542 the law
+behind plain-C guards, 396981e the state updated in place, then the -Os finite-check loop):
 
 =================================================  =========  ======  =====  ========
                                                    generated  anchor  ratio  target
 =================================================  =========  ======  =====  ========
-host instructions per step, double (libm incl.)        1,021     604   1.69  ≤ 730
-host instructions per step, float (libm incl.)           987     513   1.92  ≤ 620
-Cortex-M4F .text of the step, bytes (float, -Os)       3,702   1,660   2.23  ≤ 2,048
-stack frame of the step, bytes                           264      88   3.00  ≤ 256
+host instructions per step, double (libm incl.)          984     604   1.63  ≤ 730
+host instructions per step, float (libm incl.)           960     513   1.87  ≤ 620
+Cortex-M4F .text of the step, bytes (float, -Os)       3,084   1,660   1.86  ≤ 2,048
+stack frame of the step, bytes                           200      88   2.27  ≤ 256
 =================================================  =========  ======  =====  ========
 
 Before 0b8a542 the generated step took 2,136 host instructions (double), 10,040 bytes of

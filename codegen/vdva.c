@@ -650,6 +650,17 @@ void vdva_init(vdva_params *params, vdva_state *state) {
 
 /* 1 when |v[0] + ... + v[n-1]| < inf, summed left to right as the reference step's
    guard: a NaN or +-Inf entry makes the sum NaN or +-Inf. */
+#if defined(__OPTIMIZE_SIZE__)     /* -Os: one loop */
+static int vdva_finite(const vdva_real *v, int n) {
+  vdva_real s = v[0];
+  int i;
+  for (i = 1; i < n; ++i) s += v[i];
+  return fabs(s) < INFINITY;
+}
+#define vdva_finite12(v) vdva_finite((v), 12)
+#define vdva_finite16(v) vdva_finite((v), 16)
+#define vdva_finite56(v) vdva_finite((v), 56)
+#else                               /* unrolled */
 static int vdva_finite12(const vdva_real *v) {
   return fabs(v[0] + v[1] + v[2] + v[3] + v[4] + v[5] + v[6] + v[7] + v[8] + v[9] + v[10]
       + v[11]) < INFINITY;
@@ -666,6 +677,7 @@ static int vdva_finite56(const vdva_real *v) {
       + v[41] + v[42] + v[43] + v[44] + v[45] + v[46] + v[47] + v[48] + v[49] + v[50]
       + v[51] + v[52] + v[53] + v[54] + v[55]) < INFINITY;
 }
+#endif
 
 uint32_t vdva_step(const vdva_params *params, vdva_state *state, const vdva_measurement *meas,
                    const vdva_setpoint *setp, vdva_output *out) {

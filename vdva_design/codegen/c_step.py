@@ -28,11 +28,17 @@ __all__ = ["finite_helper", "step_definition"]
 
 
 def finite_helper(p: str, precision: str, sizes) -> str:
-    """``static int <p>_finite<n>(v)`` for each n in ``sizes``: the reference's finiteness
-    test of n reals, unrolled (one load-and-add per entry)."""
+    """``<p>_finite<n>(v)`` for each n in ``sizes``: the reference's finiteness test of n
+    reals; unrolled (one load-and-add per entry), or with ``-Os`` one loop (the same sums in
+    the same order: ~20 bytes instead of 8 a term on a Cortex-M4F)."""
     fabs = "fabsf" if precision == "float" else "fabs"
+    macros = "\n".join(f"#define {p}_finite{n}(v) {p}_finite((v), {n})" for n in sorted(set(sizes)))
     parts = ["/* 1 when |v[0] + ... + v[n-1]| < inf, summed left to right as the reference step's\n"
-             "   guard: a NaN or +-Inf entry makes the sum NaN or +-Inf. */"]
+             "   guard: a NaN or +-Inf entry makes the sum NaN or +-Inf. */",
+             "#if defined(__OPTIMIZE_SIZE__)     /* -Os: one loop */",
+             f"static int {p}_finite(const {p}_real *v, int n) {{\n  {p}_real s = v[0];\n"
+             f"  int i;\n  for (i = 1; i < n; ++i) s += v[i];\n  return {fabs}(s) < INFINITY;\n}}",
+             macros, "#else                               /* unrolled */"]
     for n in sorted(set(sizes)):
         terms = " + ".join(f"v[{i}]" for i in range(n))
         lines, line = [], "  return " + fabs + "("
@@ -45,6 +51,7 @@ def finite_helper(p: str, precision: str, sizes) -> str:
             line += piece
         lines.append(line + ") < INFINITY;")
         parts.append(f"static int {p}_finite{n}(const {p}_real *v) {{\n" + "\n".join(lines) + "\n}")
+    parts.append("#endif")
     return "\n".join(parts) + "\n"
 
 
