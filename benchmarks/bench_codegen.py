@@ -1,7 +1,8 @@
 """Code size, stack use and instructions per step of the generated C, beside a hand-written baseline.
 
 Run: ``python benchmarks/bench_codegen.py``. Needs gcc, valgrind, arm-none-eabi-gcc
-(with newlib). Prints one table; every figure is measured here, on this machine, by
+(with newlib); qemu-system-arm for the emulated count. Prints one table; every figure is
+measured here, on this machine, by
 :func:`vdva_design.codegen.code_metrics.measure`:
 
 * code size: ``arm-none-eabi-size`` of the object, Cortex-M4F, float,
@@ -39,6 +40,8 @@ Cortex-M4F .text of the step, bytes (float, -Os)       3,084   1,660   1.86  ≤
 stack frame of the step, bytes                           200      88   2.27  ≤ 256
 =================================================  =========  ======  =====  ========
 
+On QEMU's Cortex-M4F (``-icount``, float, -O2, newlib's libm, 10,000 recorded steps,
+:mod:`vdva_design.codegen.firmware`) the step costs 1,020 instructions (3,117 before 0b8a542).
 Before 0b8a542 the generated step took 2,136 host instructions (double), 10,040 bytes of
 M4F ``.text`` and a 480-byte frame.
 """
@@ -57,8 +60,10 @@ import numpy as np
 
 from vdva_design.codegen.code_metrics import ARM_CFLAGS, measure
 from vdva_design.codegen.ctypes_step import STRICT_CFLAGS, CompiledStep
+from vdva_design.codegen.firmware import run_pil, write_firmware
 from vdva_design.codegen.generate import generate, write_code
 from vdva_design.design import paper_design
+from vdva_design.sim.pil_recording import record_pil_vectors
 
 HERE = Path(__file__).resolve().parent
 TOOLS = ("gcc", "valgrind", "callgrind_annotate", "arm-none-eabi-gcc", "arm-none-eabi-size")
@@ -127,6 +132,17 @@ def anchor_figures(tmp: Path) -> dict | None:
     return figures
 
 
+def _emulated(folder: Path, code) -> float | None:
+    """Instructions per step of the float step on QEMU's Cortex-M4F (``-icount``), fed the
+    recorded flight of :func:`vdva_design.sim.pil_recording.record_pil_vectors`; None
+    without qemu-system-arm."""
+    if shutil.which("qemu-system-arm") is None:
+        return None
+    vectors = record_pil_vectors()
+    write_firmware(folder, code, vectors)
+    return run_pil(folder, vectors).instructions_per_step
+
+
 def main() -> int:
     missing = [t for t in TOOLS if shutil.which(t) is None]
     if missing:
@@ -145,6 +161,7 @@ def main() -> int:
                        function="hand_step", arm_folder=tmp / "float", arm_flags=("-DHAND_FLOAT",))
         gen_f = measure(tmp / "float", sx_instructions=code_f.step_operations)
         anchor = anchor_figures(tmp)
+        emulated = _emulated(tmp / "float", code_f)
     print("vdva controller step: CasADi-generated vs hand-written C (paper's design)")
     print("hand = a deliberate baseline of the same structure (benchmarks/hand_step.c), "
           "not the anchor; the independent anchor is ../shared/anchors/cstep/")
@@ -166,6 +183,9 @@ def main() -> int:
         g, h = getattr(gen, key), getattr(hand, key)
         ratio = f"{g / h:7.2f}" if h else f"{'-':>7s}"
         print(f"{label:52s} {g:10{fmt}} {h:10{fmt}} {ratio}")
+    if emulated is not None:
+        print(f"emulated Cortex-M4F (QEMU mps2-an386, -icount, float, -O2, newlib libm): "
+              f"{emulated:.0f} instructions per step over 10,000 recorded steps")
     print()
     if anchor is None:
         print(f"anchor not found at {ANCHOR}: no comparison with it")
