@@ -91,7 +91,7 @@ class Pid:
     n: float
     omega_c: float
     name: str = "pid"
-    resonances: tuple[float, ...] = ()
+    jw_frequencies: tuple[float, ...] = ()
 
     def polynomials(self) -> tuple[np.ndarray, np.ndarray]:
         """(numerator, denominator) of C(s), highest power first.
@@ -131,7 +131,11 @@ class PidNotch:
     q: float = 2.0
     depth_db: float = math.inf
     name: str = "pid-notch"
-    resonances: tuple[float, ...] = ()
+
+    @property
+    def jw_frequencies(self) -> tuple[float, ...]:
+        """Frequencies of C's poles or zeros on the jω axis, rad/s (Ω for the ideal notch)."""
+        return (self.omega,) if math.isinf(self.depth_db) else ()
 
     def notch(self) -> tuple[np.ndarray, np.ndarray]:
         """(numerator, denominator) of N(s), highest power first."""
@@ -179,8 +183,8 @@ class ProportionalResonant:
     name: str = "pr"
 
     @property
-    def resonances(self) -> tuple[float, ...]:
-        """Frequencies of C's poles on the jω axis, rad/s (Ω for the ideal term)."""
+    def jw_frequencies(self) -> tuple[float, ...]:
+        """Frequencies of C's poles or zeros on the jω axis, rad/s (Ω for the ideal term)."""
         return (self.omega,) if self.omega_r == 0.0 else ()
 
     def polynomials(self) -> tuple[np.ndarray, np.ndarray]:
@@ -229,7 +233,7 @@ class Adrc:
     omega_o: float
     b0: float
     name: str = "adrc"
-    resonances: tuple[float, ...] = ()
+    jw_frequencies: tuple[float, ...] = ()
 
     def gains(self) -> tuple[float, float, float, float, float]:
         """(kp, kd, l1, l2, l3): 1/s², 1/s, 1/s, 1/s², 1/s³."""
@@ -284,7 +288,7 @@ class DisturbanceObserver:
     k: int
     mass: float
     name: str = "dob"
-    resonances: tuple[float, ...] = ()
+    jw_frequencies: tuple[float, ...] = ()
 
     def polynomials(self) -> tuple[np.ndarray, np.ndarray]:
         """(numerator, denominator) of the equivalent C(s), highest power first."""

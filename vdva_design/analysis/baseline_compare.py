@@ -1,0 +1,281 @@
+"""The linear comparison of vdva's axis loop with the baselines of :mod:`baseline_designs`.
+
+Every controller C(s) (v = −C e) closes the same loop on the linearised axis M ë = v + f,
+optionally through the actuator lag 1/(τ_m s + 1). With C = n_C/d_C and q = d_C·(τ_m s + 1):
+
+    L(s) = n_C / (M s² q),   E/F(s) = q / (M s² q + n_C)   (m/N or rad/(N·m)),
+
+and the closed-loop poles are the roots of M s² q + n_C. The margins are those of
+:func:`vdva_design.analysis.margins.polynomial_margins` (the project's crossover and
+‖S‖∞ search, robust to poles on the jω axis), applied to L written as
+N(s) D(−s) / (D(s) D(−s)), whose denominator is even as that function requires. The
+delay margin is min_i (PM_i mod 360°)/ω_i over the gain crossovers ω_i, as
+:func:`vdva_design.analysis.delay_margin.delay_margin` defines it (0 if unstable).
+The attenuation at ω is 20 log10(|E/F(jω)| / |E/F_PD(jω)|), dB, against vdva's
+absorbers-off PD on the same lag; below −200 dB (the residue of rounding at a
+transmission zero, e.g. the internal model of an absorber) it is reported as −∞.
+
+Examples
+--------
+>>> from vdva_design.design import paper_design
+>>> rows = linear_comparison(paper_design(), "x", controllers=["pid"])
+>>> [r.name for r in rows]
+['vdva', 'vdva-pd', 'pid']
+>>> rows[0].attenuation_db, all(r.stable for r in rows)
+(-inf, True)
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from vdva_design.analysis.baseline_designs import BASELINES, FAIRNESS, baseline_controllers
+from vdva_design.analysis.linear_loop import open_loop_transfer
+from vdva_design.analysis.margins import LoopPolynomials, polynomial_margins
+from vdva_design.design import POSITION_AXES, Design
+
+__all__ = ["BAND", "BAND_POINTS", "LinearResult", "VdvaAxis", "comparison_table",
+           "linear_comparison"]
+
+#: The band around Ω where the worst attenuation is taken: [0.9 Ω, 1.1 Ω].
+BAND = (0.9, 1.1)
+#: Points of the uniform grid over :data:`BAND` (odd: Ω itself is on it).
+BAND_POINTS = 2001
+#: Ratios below this (−200 dB) are the rounding residue of a zero on the jω axis.
+_ZERO_RATIO = 1e-10
+
+
+@dataclass(frozen=True)
+class VdvaAxis:
+    """vdva's own C(s) = β0 + β1 s + Σ k_a s²/(s² + Ω²) on one axis (``pd``: absorbers off)."""
+
+    design: Design
+    axis: str
+    pd: bool = False
+
+    @property
+    def name(self) -> str:
+        """``vdva`` or ``vdva-pd``."""
+        return "vdva-pd" if self.pd else "vdva"
+
+    @property
+    def jw_frequencies(self) -> tuple[float, ...]:
+        """The absorber frequencies Ω_k (C's poles on the jω axis), rad/s."""
+        return () if self.pd else tuple(float(a.omega) for a in self.design.axes[self.axis].absorbers)
+
+    def polynomials(self) -> tuple[np.ndarray, np.ndarray]:
+        """(n_C, d_C) of C(s), highest power first, from L = C/(M s²) of the linear loop."""
+        design = self.design.without_absorbers() if self.pd else self.design
+        L = open_loop_transfer(design, self.axis)
+        num, den = (np.asarray(c, dtype=float) for c in (L.num[0][0], L.den[0][0]))
+        M = design.vehicle.axis_inertia(self.axis)
+        return num, den[:-2] / M                       # den = M s² Π(s² + Ω_k²)
+
+
+@dataclass(frozen=True)
+class LinearResult:
+    """The linear metrics of one controller on one axis at one frequency Ω.
+
+    Attributes
+    ----------
+    name : str
+        ``vdva``, ``vdva-pd`` or a baseline of :data:`BASELINES`.
+    axis : str
+    omega : float
+        The disturbance frequency Ω, rad/s.
+    tau_m : float
+        Actuator lag in the loop, s (0: none).
+    poles : tuple of complex
+        Closed-loop poles, 1/s.
+    max_real : float
+        Largest real part of :attr:`poles`, 1/s.
+    stable : bool
+        ``max_real < 0``.
+    gain : float
+        |E/F(jΩ)|, m/N or rad/(N·m).
+    attenuation_db : float
+        20 log10(|E/F(jΩ)| / |E/F_PD(jΩ)|), dB (−∞ at a transmission zero).
+    band_attenuation_db : float
+        The largest (worst) attenuation over :data:`BAND` × Ω, dB.
+    sensitivity_peak : float
+        M_s = max_ω |1/(1 + L(jω))| (dimensionless).
+    phase_margin : float
+        Degrees, smallest over the gain crossovers.
+    crossover : float
+        The gain crossover of that phase margin, rad/s.
+    crossovers : tuple of float
+        Every gain crossover, rad/s.
+    gain_margin : float
+        Upper gain margin (factor, ``inf`` if none).
+    gain_margin_lower : float
+        Lower gain margin (factor, 0 if none: a conditionally stable loop has one).
+    delay_margin : float
+        s (0 if unstable).
+    """
+
+    name: str
+    axis: str
+    omega: float
+    tau_m: float
+    poles: tuple[complex, ...]
+    max_real: float
+    stable: bool
+    gain: float
+    attenuation_db: float
+    band_attenuation_db: float
+    sensitivity_peak: float
+    phase_margin: float
+    crossover: float
+    crossovers: tuple[float, ...]
+    gain_margin: float
+    gain_margin_lower: float
+    delay_margin: float
+
+
+def linear_comparison(design: Design, axis: str, *, controllers: Sequence | None = None,
+                      omega: float | None = None, tau_m: float | None = None
+                      ) -> tuple[LinearResult, ...]:
+    """vdva (PD + absorbers), vdva absorbers-off (PD) and the baselines on ``axis``.
+
+    Parameters
+    ----------
+    design : Design
+    axis : str
+    controllers : sequence, optional
+        Names of :data:`BASELINES` or controller objects (with ``name``,
+        ``polynomials()`` and ``jw_frequencies``); default every baseline.
+    omega : float, optional
+        The disturbance frequency Ω, rad/s; default every absorber of the axis (the
+        baselines' notch and resonant term are placed at each in turn).
+    tau_m : float, optional
+        Actuator lag, s; default the vehicle's ``motor_time_constant`` (0: none).
+
+    Returns
+    -------
+    tuple of LinearResult
+        For each Ω: ``vdva``, ``vdva-pd``, then the controllers in the order given.
+    """
+    omegas = [float(omega)] if omega is not None else \
+        [float(a.omega) for a in design.axes[axis].absorbers]
+    if not omegas:
+        raise ValueError(f"axis {axis} has no absorber: give omega")
+    tau = float(design.vehicle.motor_time_constant if tau_m is None else tau_m)
+    M = design.vehicle.axis_inertia(axis)
+    wc = float(max(polynomial_margins(_loop(VdvaAxis(design, axis, True), M, tau, 1.0))
+                   .crossovers or (1.0,)))
+    out = []
+    for w in omegas:
+        pool = baseline_controllers(design, axis, w)
+        chosen = [pool[c] if isinstance(c, str) else c for c in (controllers or BASELINES)]
+        pd = VdvaAxis(design, axis, True)
+        for c in (VdvaAxis(design, axis), pd, *chosen):
+            out.append(_result(c, pd, axis, M, w, tau, wc))
+    return tuple(out)
+
+
+def comparison_table(results: Sequence[LinearResult]) -> str:
+    """A Markdown table (one per axis and Ω) of ``results``, the fairness rule under it."""
+    blocks = []
+    keys = list(dict.fromkeys((r.axis, r.omega, r.tau_m) for r in results))
+    for axis, w, tau in keys:
+        rows = [r for r in results if (r.axis, r.omega, r.tau_m) == (axis, w, tau)]
+        unit = "m/N" if axis in POSITION_AXES else "rad/(N·m)"
+        lines = [f"Axis {axis}, Ω = {_num(w)} rad/s, actuator lag τ_m = {_num(tau)} s",
+                 "",
+                 f"| controller | stable | max Re(pole) (1/s) | \\|E/F(jΩ)\\| ({unit}) | "
+                 "attenuation at Ω vs PD (dB) | worst over Ω ± 10 % (dB) | M_s (–) | "
+                 "phase margin (°) | crossover (rad/s) | gain margin (–) | delay margin (ms) |",
+                 "|---|---|---|---|---|---|---|---|---|---|---|"]
+        for r in rows:
+            gm = _num(r.gain_margin) if r.gain_margin_lower == 0.0 else \
+                f"{_num(r.gain_margin_lower)}–{_num(r.gain_margin)}"
+            lines.append(
+                f"| {r.name} | {'yes' if r.stable else 'no'} | {_num(r.max_real)} | "
+                f"{_num(r.gain)} | {_num(r.attenuation_db, 1)} | "
+                f"{_num(r.band_attenuation_db, 1)} | {_num(r.sensitivity_peak)} | "
+                f"{_num(r.phase_margin, 1)} | {_num(r.crossover)} | {gm} | "
+                f"{_num(1e3 * r.delay_margin)} |")
+        blocks.append("\n".join(lines))
+    notes = (f"Attenuation: 20 log10 |E/F| against vdva's absorbers-off PD (vdva-pd) at the "
+             f"same frequency; the worst is the largest over {BAND_POINTS} uniform points in "
+             f"[{BAND[0]} Ω, {BAND[1]} Ω]; −∞: a transmission zero at Ω. Gain margin a–b: "
+             "the loop tolerates gains between a and b times its own.")
+    return "\n\n".join(blocks) + f"\n\n{notes}\n\nFairness rule: {FAIRNESS}\n"
+
+
+# --------------------------------------------------------------------------- internals
+
+def _closed(c, M: float, tau: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(n_C, q, M s² q + n_C): q = d_C·(τ s + 1), highest power first."""
+    num, den = c.polynomials()
+    q = np.polymul(den, [tau, 1.0]) if tau > 0 else np.asarray(den, dtype=float)
+    q = np.trim_zeros(q, "f")
+    return num, q, np.polyadd(np.polymul([M, 0.0, 0.0], q), num)
+
+
+def _error_gain(c, M: float, tau: float, w: np.ndarray) -> np.ndarray:
+    """|E/F(jω)| = |q/(M s² q + n_C)| at ω (rad/s)."""
+    _num, q, char = _closed(c, M, tau)
+    s = 1j * np.asarray(w, dtype=float)
+    return np.abs(np.polyval(q, s) / np.polyval(char, s))
+
+
+def _loop(c, M: float, tau: float, w0: float) -> LoopPolynomials:
+    """L = n_C/(M s² q) as :class:`LoopPolynomials` in ζ = s/ω0, made even by D(−ζ)."""
+    num, q, _char = _closed(c, M, tau)
+    den = np.polymul([M, 0.0, 0.0], q)
+    low_n = np.asarray(num, dtype=float)[::-1] * w0 ** np.arange(len(num))   # ζ, lowest first
+    low_d = den[::-1] * w0 ** np.arange(len(den))
+    mirror = low_d * (-1.0) ** np.arange(len(low_d))                         # D(−ζ)
+    n_e, d_e = np.polynomial.polynomial.polymul(low_n, mirror), \
+        np.polynomial.polynomial.polymul(low_d, mirror)
+    n_e = np.concatenate([n_e, np.zeros(len(d_e) - len(n_e))])
+    d_e[1::2] = 0.0                                    # exactly even (odd terms cancel)
+    norm = float(np.max(np.abs(d_e)))
+    roots = np.concatenate([np.roots(num), np.roots(den)]) if len(num) > 1 else np.roots(den)
+    feats = {float(abs(r)) for r in roots if abs(r) > 0} | set(c.jw_frequencies) | {w0}
+    return LoopPolynomials(num=n_e / norm, den=d_e / norm, scale=w0,
+                           omegas=tuple(c.jw_frequencies),
+                           features=tuple(sorted(f for f in feats if math.isfinite(f))))
+
+
+def _db(ratio: float) -> float:
+    """20 log10(ratio), dB; −∞ below :data:`_ZERO_RATIO`."""
+    return -math.inf if ratio < _ZERO_RATIO else 20.0 * math.log10(ratio)
+
+
+def _result(c, pd, axis: str, M: float, w: float, tau: float, wc: float) -> LinearResult:
+    """The metrics of controller ``c`` (see :class:`LinearResult`)."""
+    _num, _q, char = _closed(c, M, tau)
+    poles = np.roots(char)
+    poles = tuple(sorted((complex(p) for p in poles), key=lambda p: (p.real, p.imag)))
+    max_real = max(p.real for p in poles)
+    band = w * np.linspace(BAND[0], BAND[1], BAND_POINTS)
+    ratio = _error_gain(c, M, tau, band) / _error_gain(pd, M, tau, band)
+    gain = float(_error_gain(c, M, tau, np.array([w]))[0])
+    ratio_w = gain / float(_error_gain(pd, M, tau, np.array([w]))[0])
+    m = polynomial_margins(_loop(c, M, tau, wc))
+    stable = max_real < 0.0
+    delays = [math.radians(pm % 360.0) / x for pm, x in zip(m.phase_margins, m.crossovers,
+                                                             strict=True)]
+    delay = (min(delays) if delays else math.inf) if stable else 0.0
+    return LinearResult(name=c.name, axis=axis, omega=w, tau_m=tau, poles=poles,
+                        max_real=float(max_real), stable=bool(stable), gain=gain,
+                        attenuation_db=_db(ratio_w), band_attenuation_db=_db(float(ratio.max())),
+                        sensitivity_peak=m.sensitivity_peak, phase_margin=m.phase_margin,
+                        crossover=m.crossover, crossovers=m.crossovers, gain_margin=m.gain_margin,
+                        gain_margin_lower=m.gain_margin_lower, delay_margin=float(delay))
+
+
+def _num(x: float, decimals: int | None = None) -> str:
+    """Deterministic text of a number: 4 significant digits (or ``decimals``), ∞ signs."""
+    if math.isnan(x):
+        return "–"
+    if math.isinf(x):
+        return "∞" if x > 0 else "−∞"
+    text = f"{x:.{decimals}f}" if decimals is not None else f"{x:.4g}"
+    return text.replace("-", "−")
