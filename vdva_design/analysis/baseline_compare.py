@@ -203,7 +203,10 @@ def comparison_table(results: Sequence[LinearResult]) -> str:
     notes = (f"Attenuation: 20 log10 |E/F| against vdva's absorbers-off PD (vdva-pd) at the "
              f"same frequency; the worst is the largest over {BAND_POINTS} uniform points in "
              f"[{BAND[0]} Ω, {BAND[1]} Ω]; −∞: a transmission zero at Ω. Gain margin a–b: "
-             "the loop tolerates gains between a and b times its own.")
+             "the loop tolerates gains between a and b times its own. Phase margin: the "
+             "smallest (∠L mod 360°) − 180° over the gain crossovers (python-control's "
+             "convention; with several crossovers a negative one need not mean instability: "
+             "see the stable column); delay margin: min (PM mod 360°)/ω over them.")
     return "\n\n".join(blocks) + f"\n\n{notes}\n\nFairness rule: {FAIRNESS}\n"
 
 
@@ -258,6 +261,7 @@ def _result(c, pd, axis: str, M: float, w: float, tau: float, wc: float) -> Line
     ratio = _error_gain(c, M, tau, band) / _error_gain(pd, M, tau, band)
     gain = float(_error_gain(c, M, tau, np.array([w]))[0])
     ratio_w = gain / float(_error_gain(pd, M, tau, np.array([w]))[0])
+    gain = 0.0 if ratio_w < _ZERO_RATIO else gain      # a transmission zero: report it exact
     m = polynomial_margins(_loop(c, M, tau, wc))
     stable = max_real < 0.0
     delays = [math.radians(pm % 360.0) / x for pm, x in zip(m.phase_margins, m.crossovers,

@@ -29,23 +29,25 @@ Examples
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import control as ct
 import numpy as np
-from numpy.polynomial import polynomial as P
 from scipy.optimize import brentq
 
 from vdva_design.analysis.margins import bracketed_roots, loop_margins
 from vdva_design.design import Design
 
-__all__ = ["ADRC_OBSERVER_RATIO", "BASELINES", "DOB_FILTER_RATIO", "FAIRNESS", "PID_FILTER_N",
+__all__ = ["ADRC_OBSERVER_RATIO", "BASELINES", "DOB_FILTER_RATIO", "FAIRNESS", "NOTCH_Q",
+           "PID_FILTER_N",
            "Adrc", "DisturbanceObserver", "Pid", "PidNotch", "ProportionalResonant",
            "baseline_controllers", "fair_crossover", "tune_adrc", "tune_dob", "tune_pid",
            "tune_pid_notch", "tune_pr"]
 
 #: Derivative-filter ratio N of the PID: the filter pole is at N·ωc.
 PID_FILTER_N = 10.0
+#: Quality factor of the measurement notch (−3 dB width Ω/Q).
+NOTCH_Q = 5.0
 #: ADRC observer bandwidth ωo as a multiple of its controller bandwidth (Gao: 3–5).
 ADRC_OBSERVER_RATIO = 4.0
 #: DOB Q-filter bandwidth 1/τ as a multiple of its PD's pole frequency a (τ = 1/(4 a)).
@@ -59,7 +61,8 @@ FAIRNESS = (
     "absorbers-off loop (beta0 + beta1 s)/(M s^2) of the same axis (its one gain crossover). "
     "Each baseline has one free frequency scale, solved to 1e-12 for that crossover; its other "
     "ratios are fixed and stated (PID: three closed-loop poles at -a with an ideal "
-    "derivative, derivative filter at 10 wc; PR: the PID's kp and kd, kr = ki; ADRC: "
+    "derivative, derivative filter at 10 wc; notch: the PID, ideal biquad notch, Q = 5; PR: "
+    "the PID's kp and kd, kr = ki, plain or phase-compensated (pr-pc); ADRC: "
     "kp = wa^2, kd = 2 wa, wo = 4 wa, b0 = 1/M; DOB: PD with a double pole at -a, "
     "Q = 1/(tau s + 1)^2, tau = 1/(4 a)). The frequency-selective terms are then added at "
     "the axis's absorber frequency Omega, as vdva adds its absorbers to its PD. Equal "
@@ -128,7 +131,7 @@ class PidNotch:
 
     pid: Pid
     omega: float
-    q: float = 2.0
+    q: float = 5.0
     depth_db: float = math.inf
     name: str = "pid-notch"
 
@@ -157,9 +160,16 @@ class PidNotch:
 class ProportionalResonant:
     """PD + resonant term at Ω, on the feedback-linearised axis.
 
-    C(s) = kp + kd s/(1 + s/(N ωc)) + R(s); ideal R = kr s/(s² + Ω²) (poles on the jω
-    axis: the internal model of a sinusoid at Ω), damped R = kr·2ωr s/(s² + 2ωr s + Ω²)
-    (``omega_r`` > 0, rad/s; its peak kr at Ω).
+    C(s) = kp + kd s/(1 + s/(N ωc)) + R(s); ideal R = kr (s cos φ − Ω sin φ)/(s² + Ω²)
+    (poles on the jω axis: the internal model of a sinusoid at Ω), damped
+    R = kr·2ωr (s cos φ − Ω sin φ)/(s² + 2ωr s + Ω²) (``omega_r`` > 0, rad/s). φ = 0 is the
+    plain PR term; φ ≠ 0 is the phase-compensated resonant term (Yepes et al., IEEE TPEL
+    2010). Near s = jΩ the ideal R ≈ (kr/2) e^{jφ}/(s − jΩ), so a small kr moves the
+    closed-loop pole from jΩ by δ = −(kr/2) e^{jφ} G0(jΩ), G0 = 1/(M s² + C_PD) the
+    base loop's E/F: the plain term (φ = 0) is stable iff Re G0(jΩ) > 0, i.e. Ω below the
+    base loop's resonance; φ = −arg G0(jΩ) moves the pole straight left at any Ω.
+    (vdva's absorber k s²/(s² + Ω²) = k − kΩ²/(s² + Ω²) is the case φ = 90°, kr = kΩ:
+    δ = −(kΩ/2) j G0, stable since Im G0(jΩ) < 0 for any PD with β1 > 0.)
 
     Attributes
     ----------
@@ -171,6 +181,8 @@ class ProportionalResonant:
         Ω, rad/s.
     omega_r : float
         Damping bandwidth ωr of the resonant term, rad/s (0: ideal).
+    phase : float
+        Phase compensation φ, rad (0: the plain PR term).
     """
 
     kp: float
@@ -180,6 +192,7 @@ class ProportionalResonant:
     kr: float
     omega: float
     omega_r: float = 0.0
+    phase: float = 0.0
     name: str = "pr"
 
     @property
@@ -191,8 +204,8 @@ class ProportionalResonant:
         """(numerator, denominator) of C(s), highest power first."""
         wf, w = self.n * self.omega_c, self.omega
         res_den = np.array([1.0, 2.0 * self.omega_r, w * w])
-        res_num = np.array([self.kr, 0.0]) if self.omega_r == 0.0 else \
-            np.array([self.kr * 2.0 * self.omega_r, 0.0])
+        gain = self.kr if self.omega_r == 0.0 else self.kr * 2.0 * self.omega_r
+        res_num = gain * np.array([math.cos(self.phase), -w * math.sin(self.phase)])
         pd_num = np.polyadd(np.polymul([self.kp], [1 / wf, 1.0]), [self.kd, 0.0])
         pd_den = np.array([1 / wf, 1.0])
         num = np.polyadd(np.polymul(pd_num, res_den), np.polymul(res_num, pd_den))
@@ -326,14 +339,18 @@ def tune_pid(design: Design, axis: str, *, n: float = PID_FILTER_N) -> Pid:
     return make(_solve_scale(make, M, wc))
 
 
-def tune_pid_notch(design: Design, axis: str, omega: float, *, q: float = 2.0,
+def tune_pid_notch(design: Design, axis: str, omega: float, *, q: float = NOTCH_Q,
                    depth_db: float = math.inf) -> PidNotch:
     """:func:`tune_pid` behind a notch at ``omega`` (rad/s); the PID is not re-tuned."""
     return PidNotch(pid=tune_pid(design, axis), omega=float(omega), q=q, depth_db=depth_db)
 
 
-def tune_pr(design: Design, axis: str, omega: float, *, omega_r: float = 0.0) -> ProportionalResonant:
+def tune_pr(design: Design, axis: str, omega: float, *, omega_r: float = 0.0,
+            compensate: bool = False) -> ProportionalResonant:
     """PR: the PID of :func:`tune_pid` with its integral moved to Ω, kr = ki.
+
+    With ``compensate``, the phase φ = −arg G0(jΩ) of the resonant term (see
+    :class:`ProportionalResonant`; G0 with the PR's own filtered PD, no lag), named ``pr-pc``.
 
     kr s/(s² + Ω²) = (kr/2)[1/(s − jΩ) + 1/(s + jΩ)] is the integrator ki/s shifted to
     ±jΩ; kr = ki keeps its high-frequency asymptote kr/s = ki/s, so far from Ω it costs
@@ -342,8 +359,13 @@ def tune_pr(design: Design, axis: str, omega: float, *, omega_r: float = 0.0) ->
     """
     pid = tune_pid(design, axis)
     kr = pid.ki if omega_r == 0.0 else pid.ki / (2.0 * omega_r)
-    return ProportionalResonant(kp=pid.kp, kd=pid.kd, n=pid.n, omega_c=pid.omega_c, kr=kr,
+    base = ProportionalResonant(kp=pid.kp, kd=pid.kd, n=pid.n, omega_c=pid.omega_c, kr=kr,
                                 omega=float(omega), omega_r=float(omega_r))
+    if not compensate:
+        return base
+    s, wf = 1j * float(omega), pid.n * pid.omega_c
+    g0 = 1.0 / (design.vehicle.axis_inertia(axis) * s * s + pid.kp + pid.kd * s / (1 + s / wf))
+    return replace(base, phase=-math.atan2(g0.imag, g0.real), name="pr-pc")
 
 
 def tune_adrc(design: Design, axis: str, *, ratio: float = ADRC_OBSERVER_RATIO) -> Adrc:
@@ -371,13 +393,14 @@ def tune_dob(design: Design, axis: str, *, k: int = 2,
 
 
 #: Names of the baselines, in table order.
-BASELINES = ("pid", "pid-notch", "pr", "adrc", "dob")
+BASELINES = ("pid", "pid-notch", "pr", "pr-pc", "adrc", "dob")
 
 
 def baseline_controllers(design: Design, axis: str, omega: float) -> dict:
     """Every baseline of :data:`BASELINES` for ``axis``, frequency-selective terms at ``omega``."""
     return {"pid": tune_pid(design, axis), "pid-notch": tune_pid_notch(design, axis, omega),
-            "pr": tune_pr(design, axis, omega), "adrc": tune_adrc(design, axis),
+            "pr": tune_pr(design, axis, omega),
+            "pr-pc": tune_pr(design, axis, omega, compensate=True), "adrc": tune_adrc(design, axis),
             "dob": tune_dob(design, axis)}
 
 
