@@ -70,8 +70,16 @@ FAIRNESS = (
     "unmodelled dynamics above wc, so the comparison is of how each spends the same bandwidth.")
 
 
+class _Controller:
+    """What every baseline shares: C(s) as a python-control transfer function."""
+
+    def transfer(self) -> ct.TransferFunction:
+        """C(s) from e to −v, N/m or N·m/rad (``polynomials()`` as a python-control tf)."""
+        return ct.tf(*self.polynomials(), name=self.name)
+
+
 @dataclass(frozen=True)
-class Pid:
+class Pid(_Controller):
     """PID on the axis: C(s) = kp + ki/s + kd s/(1 + s/(N ωc)).
 
     Attributes
@@ -86,6 +94,10 @@ class Pid:
         Derivative-filter ratio N (dimensionless): the filter pole is at N·ωc.
     omega_c : float
         The fair crossover ωc, rad/s (:func:`fair_crossover`).
+    name : str
+        The row name in the comparison.
+    jw_frequencies : tuple of float
+        Frequencies of C's poles or zeros on the jω axis, rad/s (every class has them).
     """
 
     kp: float
@@ -106,13 +118,9 @@ class Pid:
                          np.polymul([self.ki], [1 / wf, 1.0]))
         return num, np.polymul([1.0, 0.0], [1 / wf, 1.0])
 
-    def transfer(self) -> ct.TransferFunction:
-        """C(s) from e to −v (N/m or N·m/rad)."""
-        return ct.tf(*self.polynomials(), name=self.name)
-
 
 @dataclass(frozen=True)
-class PidNotch:
+class PidNotch(_Controller):
     """The PID of :class:`Pid` behind a biquad notch at Ω on the measurement path.
 
     N(s) = (s² + (d/Q) Ω s + Ω²)/(s² + (Ω/Q) s + Ω²): |N(jΩ)| = d (the depth,
@@ -151,13 +159,9 @@ class PidNotch:
         (nc, dc), (nn, dn) = self.pid.polynomials(), self.notch()
         return np.polymul(nc, nn), np.polymul(dc, dn)
 
-    def transfer(self) -> ct.TransferFunction:
-        """C_PID(s)·N(s), N/m or N·m/rad."""
-        return ct.tf(*self.polynomials(), name=self.name)
-
 
 @dataclass(frozen=True)
-class ProportionalResonant:
+class ProportionalResonant(_Controller):
     """PD + resonant term at Ω, on the feedback-linearised axis.
 
     C(s) = kp + kd s/(1 + s/(N ωc)) + R(s); ideal R = kr (s cos φ − Ω sin φ)/(s² + Ω²)
@@ -211,13 +215,9 @@ class ProportionalResonant:
         num = np.polyadd(np.polymul(pd_num, res_den), np.polymul(res_num, pd_den))
         return num, np.polymul(pd_den, res_den)
 
-    def transfer(self) -> ct.TransferFunction:
-        """C(s), N/m or N·m/rad."""
-        return ct.tf(*self.polynomials(), name=self.name)
-
 
 @dataclass(frozen=True)
-class Adrc:
+class Adrc(_Controller):
     """Linear ADRC: an extended-state observer of (e, ė, f/M) and a PD on its estimates.
 
     ESO (Gao's bandwidth parameterisation, observer poles at −ωo): with ë = b0 v + f/M,
@@ -265,13 +265,9 @@ class Adrc:
         kp, _kd, l1, l2, l3 = self.gains()
         return kp * np.array([1.0, l1, l2, l3]), self.polynomials()[1]
 
-    def transfer(self) -> ct.TransferFunction:
-        """C(s), N/m or N·m/rad."""
-        return ct.tf(*self.polynomials(), name=self.name)
-
 
 @dataclass(frozen=True)
-class DisturbanceObserver:
+class DisturbanceObserver(_Controller):
     """PD + disturbance observer on the nominal plant Pn = 1/(M s²).
 
     f̂ = Q(s)[M s² e − v], v = −(kp + kd s) e − f̂, Q = 1/(τ s + 1)^k (k ≥ 2, so that
@@ -279,7 +275,8 @@ class DisturbanceObserver:
 
         C(s) = [(kp + kd s)(τ s + 1)^k + M s²] / [(τ s + 1)^k − 1],
 
-    whose denominator has the root s = 0: the observer is an integral action.
+    whose denominator has the root s = 0: the observer is an integral action. C is
+    improper by one, as a PD is; L = C/(M s²) is strictly proper.
 
     Attributes
     ----------
@@ -312,10 +309,6 @@ class DisturbanceObserver:
             lag = np.polymul(lag, [self.tau, 1.0])            # (τ s + 1)^k
         num = np.polyadd(np.polymul([self.kd, self.kp], lag), [self.mass, 0.0, 0.0])
         return num, np.polysub(lag, [1.0])                   # constant term 1 − 1 = 0: s | den
-
-    def transfer(self) -> ct.TransferFunction:
-        """C(s), N/m or N·m/rad (improper by one, as a PD: L = C/(M s²) is strictly proper)."""
-        return ct.tf(*self.polynomials(), name=self.name)
 
 
 # --------------------------------------------------------------------------- tuning
