@@ -24,6 +24,7 @@ _COMMANDS = {
     "codegen": ("vdva_design.cli.codegen", "Generate the embedded C controller with CasADi."),
     "report": ("vdva_design.cli.report", "Write the Markdown stability report."),
     "robust": ("vdva_design.cli.robust", "Monte Carlo robustness: bounded fraction, RMS, attenuation."),
+    "compare": ("vdva_design.cli.compare", "Compare with PID, PID + notch, PR, ADRC and DOB (linear)."),
     "build": ("vdva_design.cli.build", "Derive, design, codegen, simulate and report into one folder."),
 }
 
