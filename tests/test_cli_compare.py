@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 from click.testing import CliRunner
 
+from vdva_design.analysis.baseline_compare import error_responses, linear_comparison
 from vdva_design.analysis.baseline_designs import BASELINES, FAIRNESS
 from vdva_design.cli import main
-from vdva_design.design import AXES
+from vdva_design.design import AXES, paper_design
 
 
 def test_compare_writes_markdown_and_json(tmp_path):
@@ -29,6 +31,18 @@ def test_compare_writes_markdown_and_json(tmp_path):
         assert by["pid"]["crossover_rad_s"] == pytest.approx(by["vdva-pd"]["crossover_rad_s"],
                                                              rel=0.02)   # the fairness rule
     assert "| vdva | yes |" in res.output
+    assert (out / "compare.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_error_responses_are_the_tables_gains():
+    """The figure's curves at Ω are the table's |E/F(jΩ)| (one computation, two views)."""
+    design = paper_design()
+    for a in ("x", "phi"):
+        omega = design.axes[a].absorbers[0].omega
+        curves = error_responses(design, a, np.array([omega, 2.0 * omega]))
+        for r in linear_comparison(design, a):
+            assert curves[r.name][0] == pytest.approx(r.gain, rel=1e-9, abs=1e-15), (a, r.name)
+        assert curves["vdva"][1] > 0.0 and curves["pid"][0] > 0.0
 
 
 @pytest.mark.parametrize(("args", "field"), [(["-c", "pid,lqr"], "--controllers"),

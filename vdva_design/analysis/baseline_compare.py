@@ -39,7 +39,7 @@ from vdva_design.analysis.margins import LoopPolynomials, polynomial_margins
 from vdva_design.design import POSITION_AXES, Design
 
 __all__ = ["BAND", "BAND_POINTS", "LinearResult", "VdvaAxis", "comparison_table",
-           "linear_comparison"]
+           "error_responses", "linear_comparison"]
 
 #: The band around Ω where the worst attenuation is taken: [0.9 Ω, 1.1 Ω].
 BAND = (0.9, 1.1)
@@ -175,6 +175,28 @@ def linear_comparison(design: Design, axis: str, *, controllers: Sequence | None
         for c in (VdvaAxis(design, axis), pd, *chosen):
             out.append(_result(c, pd, axis, M, w, tau, wc))
     return tuple(out)
+
+
+def error_responses(design: Design, axis: str, w, *, controllers: Sequence | None = None,
+                    omega: float | None = None, tau_m: float | None = None) -> dict:
+    """|E/F(jω)| on ``w`` (rad/s) of vdva, vdva-pd and the baselines of ``axis``, tuned as in
+    :func:`linear_comparison` at ``omega`` (default: the axis's first absorber Ω).
+
+    Returns
+    -------
+    dict
+        Controller name → array like ``w``, m/N or rad/(N·m).
+    """
+    if omega is None:
+        if not design.axes[axis].absorbers:
+            raise ValueError(f"axis {axis} has no absorber: give omega")
+        omega = design.axes[axis].absorbers[0].omega
+    tau = float(design.vehicle.motor_time_constant if tau_m is None else tau_m)
+    M = design.vehicle.axis_inertia(axis)
+    pool = baseline_controllers(design, axis, float(omega))
+    chosen = [pool[c] if isinstance(c, str) else c for c in (controllers or BASELINES)]
+    return {c.name: _error_gain(c, M, tau, w)
+            for c in (VdvaAxis(design, axis), VdvaAxis(design, axis, True), *chosen)}
 
 
 def comparison_table(results: Sequence[LinearResult]) -> str:

@@ -4,7 +4,8 @@ The linear comparison of :func:`vdva_design.analysis.baseline_compare.linear_com
 axis with an absorber, at each absorber's Ω: vdva (PD + absorbers), vdva absorbers-off (PD)
 and the baselines of :data:`vdva_design.analysis.baseline_designs.BASELINES`, each tuned by the
 fairness rule (:data:`~vdva_design.analysis.baseline_designs.FAIRNESS`), with the vehicle's
-motor time constant as actuator lag. Writes ``compare.md`` and ``compare.json`` into
+motor time constant as actuator lag. Writes ``compare.md``, ``compare.json`` and the figure
+``compare.png`` (:mod:`vdva_design.report.compare_figures`) into
 ``--out`` atomically and prints the Markdown. The simulated comparison (paper scenarios,
 both plants) is not built yet. Exit 0 when it ran, 2 on bad input (nothing written).
 """
@@ -22,6 +23,7 @@ from vdva_design.analysis.baseline_designs import BASELINES, FAIRNESS
 from vdva_design.cli._common import config_argument, fail_on_config_error, load
 from vdva_design.design import AXES, ConfigError
 from vdva_design.fileio import atomic_dir
+from vdva_design.report.compare_figures import save_comparison_figure
 
 __all__ = ["command", "comparison_json"]
 
@@ -72,15 +74,18 @@ def comparison_json(results, design_name: str, fingerprint: str) -> str:
               help="Axes, comma-separated [default: every axis with an absorber].")
 @click.option("--out", "-o", type=click.Path(file_okay=False), default=None,
               help="Output folder [default: vdva-out/compare].")
+@click.option("--plots/--no-plots", default=True, show_default=True,
+              help="Write compare.png (|E/F(jω)| of every controller, one panel per axis).")
 @fail_on_config_error
-def command(config, controllers, axes, out):
+def command(config, controllers, axes, out, plots):
     """Compare the design with PID, PID + notch, PR, ADRC and a disturbance observer.
 
     Linear, per axis: stability, |E/F(jΩ)| at each absorber frequency, the attenuation
     against vdva's absorbers-off PD at Ω and the worst over Ω ± 10 % (dB), the peak
     sensitivity, the phase, gain and delay margins, with the vehicle's motor lag. Every
     baseline is tuned to the same crossover as vdva's PD (the fairness rule, printed).
-    Writes compare.md and compare.json. Exit 0, or 2 on bad input (nothing written).
+    Writes compare.md, compare.json and compare.png. Exit 0, or 2 on bad input (nothing
+    written).
     """
     chosen = _names(controllers, BASELINES, "--controllers")
     resolved = load(config)
@@ -102,5 +107,8 @@ def command(config, controllers, axes, out):
         (stage / "compare.json").write_text(
             comparison_json(results, design.name, resolved.fingerprint), encoding="utf-8",
             newline="\n")
+        if plots:
+            save_comparison_figure(design, picked, stage / "compare.png", chosen)
     click.echo(text)
-    click.echo(f"wrote {out}: compare.md, compare.json (design fingerprint {resolved.fingerprint})")
+    click.echo(f"wrote {out}: compare.md, compare.json{', compare.png' if plots else ''} "
+               f"(design fingerprint {resolved.fingerprint})")
