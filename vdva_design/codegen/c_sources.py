@@ -17,7 +17,7 @@ from vdva_design.codegen.c_attitude import (
     attitude_definitions,
     convention_comment,
 )
-from vdva_design.codegen.c_step import finite_helper, step_definition
+from vdva_design.codegen.c_step import step_definition
 from vdva_design.design import POSITION_AXES, Design
 
 __all__ = [
@@ -323,6 +323,5 @@ void {p}_init({p}_params *params, {p}_state *state) {{
   }}
 }}
 
-{finite_helper(p, it.precision, [12, n_core, *([len(it.state_names)] if it.state_names else [])])}
 {step_definition(p, P, it, n_core, state_in_place)}
 {attitude_definitions(p)}"""

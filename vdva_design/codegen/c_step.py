@@ -24,31 +24,29 @@ from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["finite_helper", "step_definition"]
+__all__ = ["step_definition"]
 
 
-def finite_helper(p: str, precision: str, sizes) -> str:
+def _finite_helpers(p: str, precision: str, sizes) -> str:
     """``<p>_finite<n>(v)`` for each n in ``sizes``: the reference's finiteness test of n
     reals; unrolled (one load-and-add per entry), or with ``-Os`` one loop (the same sums in
     the same order: ~20 bytes instead of 8 a term on a Cortex-M4F)."""
     fabs = "fabsf" if precision == "float" else "fabs"
-    macros = "\n".join(f"#define {p}_finite{n}(v) {p}_finite((v), {n})" for n in sorted(set(sizes)))
+    sizes = sorted(set(sizes))
     parts = ["/* 1 when |v[0] + ... + v[n-1]| < inf, summed left to right as the reference step's\n"
              "   guard: a NaN or +-Inf entry makes the sum NaN or +-Inf. */",
              "#if defined(__OPTIMIZE_SIZE__)     /* -Os: one loop */",
              f"static int {p}_finite(const {p}_real *v, int n) {{\n  {p}_real s = v[0];\n"
              f"  int i;\n  for (i = 1; i < n; ++i) s += v[i];\n  return {fabs}(s) < INFINITY;\n}}",
-             macros, "#else                               /* unrolled */"]
-    for n in sorted(set(sizes)):
-        terms = " + ".join(f"v[{i}]" for i in range(n))
-        lines, line = [], "  return " + fabs + "("
-        for term in terms.split(" + "):
-            piece = term if line.endswith("(") else " + " + term
-            if len(line) + len(piece) > 92:
+             *(f"#define {p}_finite{n}(v) {p}_finite((v), {n})" for n in sizes),
+             "#else                               /* unrolled */"]
+    for n in sizes:     # continuation lines start with "+"
+        lines, line = [], f"  return {fabs}(v[0]"
+        for i in range(1, n):
+            if len(line) + len(f" + v[{i}]") > 92:
                 lines.append(line)
-                line = "      "
-                piece = "+ " + term
-            line += piece
+                line = "     "
+            line += f" + v[{i}]"
         lines.append(line + ") < INFINITY;")
         parts.append(f"static int {p}_finite{n}(const {p}_real *v) {{\n" + "\n".join(lines) + "\n}")
     parts.append("#endif")
@@ -56,7 +54,8 @@ def finite_helper(p: str, precision: str, sizes) -> str:
 
 
 def step_definition(p: str, P: str, iface: Any, n_core: int, in_place: bool = False) -> str:
-    """The definition of ``<p>_step`` for the C interface ``iface``.
+    """The definition of ``<p>_step`` for the C interface ``iface``, after the finite tests
+    it calls.
 
     ``n_core``: the parameters of the law (the rotor parameters follow them). ``in_place``:
     the law writes the next state over the state (each entry read before it is written,
@@ -99,7 +98,8 @@ def step_definition(p: str, P: str, iface: Any, n_core: int, in_place: bool = Fa
   casadi_f2(arg, res, 0, 0, 0);
   if (clipped != 0) status |= {P}_STATUS_ROTOR_CLIPPED;
 """
-    return f"""\
+    sizes = [12, n_core, *([nxi] if nxi else [])]
+    return _finite_helpers(p, iface.precision, sizes) + f"""
 uint32_t {p}_step(const {p}_params *params, {p}_state *state, const {p}_measurement *meas,
 {' ' * (len(p) + 15)}const {p}_setpoint *setp, {p}_output *out) {{
   const {p}_real *arg[4];

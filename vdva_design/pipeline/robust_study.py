@@ -58,6 +58,7 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import ctypes
+import functools
 import gc
 import math
 import multiprocessing
@@ -71,7 +72,12 @@ from vdva_design.design import AXES, POSITION_AXES, ConfigError, Design
 from vdva_design.pipeline.robust_spec import RobustSpec, sample_run
 from vdva_design.scenarios.plant import PlantSpec, validate_plant
 from vdva_design.scenarios.scenario import Scenario
-from vdva_design.sim.metrics import compute_metrics, harmonic_amplitudes, window_frequencies
+from vdva_design.sim.metrics import (
+    compute_metrics,
+    disturbance_frequencies,
+    harmonic_amplitudes,
+    window_frequencies,
+)
 from vdva_design.sim.simulate import SimulationError, simulate
 
 __all__ = ["EXECUTORS", "AxisRun", "RunRecord", "StudyContext", "make_context",
@@ -220,7 +226,7 @@ def run_one(ctx: StudyContext, k: int) -> RunRecord:
         t0, t1 = scenario.window()
         mask = result.window(t0, t1)
         window = errors[mask]
-        omegas = sorted({float(d.omega) for d in scenario.disturbances if d.omega > 0})
+        omegas = disturbance_frequencies(result)
         amps = harmonic_amplitudes(result.t[mask], window, omegas).reshape(len(omegas), 6)
         rms = {a: float(np.sqrt(np.mean(window[:, i] ** 2))) for i, a in enumerate(AXES)}
     axes = {}
@@ -241,9 +247,9 @@ def run_one(ctx: StudyContext, k: int) -> RunRecord:
 
 #: glibc's mallopt parameters: M_TRIM_THRESHOLD, M_MMAP_THRESHOLD (malloc.h).
 _M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3
-_RETAINED: list[bool] = []
 
 
+@functools.cache
 def _retain_freed_memory() -> None:
     """Let glibc keep a run's freed arrays for the next run (once per process; glibc only).
 
@@ -253,9 +259,6 @@ def _retain_freed_memory() -> None:
     run, a quarter of a 20 s run on a loaded machine. Serving them from the heap (below
     32 MB) and trimming only above 64 MB free removes the faults; the numbers are the same.
     """
-    if _RETAINED:
-        return
-    _RETAINED.append(True)
     try:
         libc = ctypes.CDLL(None)
         mallopt = libc.mallopt

@@ -168,7 +168,12 @@ def reference_expressions(scenario: Scenario) -> tuple[sp.Expr, ...]:
     sign slips are avoided. Memoised by the references alone (a study's scenarios, the
     loop's structure and the initial state share one derivation).
     """
-    return _reference_expressions(tuple(scenario.reference(axis) for axis in REFERENCE_AXES))
+    return _reference_expressions(_axis_references(scenario))
+
+
+def _axis_references(scenario: Scenario) -> tuple[AxisReference, ...]:
+    """The :class:`AxisReference` of every axis of :data:`REFERENCE_AXES`: the memo key."""
+    return tuple(scenario.reference(axis) for axis in REFERENCE_AXES)
 
 
 @lru_cache(maxsize=64)
@@ -187,7 +192,7 @@ def _reference_function(references: tuple[AxisReference, ...]):
 def reference_values(scenario: Scenario, t) -> np.ndarray:
     """References on times ``t`` (s): array (12, len(t)) in the controller's ``r`` order."""
     t = np.asarray(t, dtype=float)
-    vals = _reference_function(tuple(scenario.reference(axis) for axis in REFERENCE_AXES))(t)
+    vals = _reference_function(_axis_references(scenario))(t)
     return np.vstack([np.broadcast_to(np.asarray(v, dtype=float), t.shape) for v in vals])
 
 

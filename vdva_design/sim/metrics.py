@@ -80,9 +80,7 @@ def harmonic_amplitudes(t, signal, omegas) -> np.ndarray:
 
 def disturbance_frequencies(result: SimulationResult, axis: str | None = None) -> list[float]:
     """Distinct disturbance frequencies (rad/s) of the run, or of those acting on ``axis``."""
-    omegas = sorted({float(d.omega) for d in result.scenario.disturbances
-                     if d.omega > 0 and (axis is None or d.axis == axis)})
-    return omegas
+    return window_frequencies(result.scenario, math.inf, axis)
 
 
 def window_frequencies(scenario: Scenario, t0: float, axis: str | None = None) -> list[float]:
