@@ -28,22 +28,25 @@ Since the generated step does its guards in plain C (``codegen/c_step.py``) and 
 selects every input as the reference does, the hand step, which types that reference by
 hand, is the slower of the two.
 
-Measured (2 shared cores, this machine, gcc 12.2, arm-none-eabi-gcc 12.2; 0b8a542 the law
-behind plain-C guards, 396981e the state updated in place, then the -Os finite-check loop):
+Measured (2 shared cores, this machine, gcc 12.2, arm-none-eabi-gcc 12.2), one column per
+build (:data:`vdva_design.codegen.build_costs.BUILDS`); the anchor is a wrench-only step with
+its numbers compiled in, so the like-for-like column is the last one:
 
-=================================================  =========  ======  =====  ========
-                                                   generated  anchor  ratio  target
-=================================================  =========  ======  =====  ========
-host instructions per step, double (libm incl.)          984     604   1.63  ≤ 730
-host instructions per step, float (libm incl.)           960     513   1.87  ≤ 620
-Cortex-M4F .text of the step, bytes (float, -Os)       3,084   1,660   1.86  ≤ 2,048
-stack frame of the step, bytes                           200      88   2.27  ≤ 256
-=================================================  =========  ======  =====  ========
+=================================================  =======  ===========  ============  ======  ========
+                                                   default  specialised  spec. wrench  anchor  target
+=================================================  =======  ===========  ============  ======  ========
+host instructions per step, double (libm incl.)        941          748           690     604  ≤ 730
+host instructions per step, float (libm incl.)         857          671           608     513  ≤ 620
+Cortex-M4F .text of the step, bytes (float, -Os)     2,652        2,270         2,022   1,660  ≤ 2,048
+stack frame of the step, bytes                         208          184           184      88  ≤ 256
+CasADi operations the step runs                        401          347           307       —
+=================================================  =======  ===========  ============  ======  ========
 
 On QEMU's Cortex-M4F (``-icount``, float, -O2, newlib's libm, 10,000 recorded steps,
-:mod:`vdva_design.codegen.firmware`) the step costs 1,020 instructions (3,117 before 0b8a542).
-Before 0b8a542 the generated step took 2,136 host instructions (double), 10,040 bytes of
-M4F ``.text`` and a 480-byte frame.
+:mod:`vdva_design.codegen.firmware`) the default step costs 948 instructions, the specialised
+wrench-only one 657 (3,117 before the law went behind plain-C guards). Before that the
+generated step took 2,136 host instructions (double), 10,040 bytes of M4F ``.text`` and a
+480-byte frame.
 """
 
 from __future__ import annotations
@@ -58,6 +61,7 @@ from pathlib import Path
 
 import numpy as np
 
+from vdva_design.codegen.build_costs import build_costs
 from vdva_design.codegen.code_metrics import ARM_CFLAGS, measure
 from vdva_design.codegen.ctypes_step import STRICT_CFLAGS, CompiledStep
 from vdva_design.codegen.firmware import run_pil, write_firmware
@@ -159,9 +163,12 @@ def main() -> int:
                       sx_instructions=code_d.step_operations)
         hand = measure(tmp / "double", sources=[tmp / "double" / "vdva.c", HERE / "hand_step.c"],
                        function="hand_step", arm_folder=tmp / "float", arm_flags=("-DHAND_FLOAT",))
-        gen_f = measure(tmp / "float", sx_instructions=code_f.step_operations)
         anchor = anchor_figures(tmp)
         emulated = _emulated(tmp / "float", code_f)
+        costs = build_costs(paper_design())
+        lean = generate(paper_design(), check=False, precision="float", rotors=False, specialise=True)
+        write_code(lean, tmp / "lean")
+        emulated_lean = _emulated(tmp / "lean", lean)
     print("vdva controller step: CasADi-generated vs hand-written C (paper's design)")
     print("hand = a deliberate baseline of the same structure (benchmarks/hand_step.c), "
           "not the anchor; the independent anchor is ../shared/anchors/cstep/")
@@ -191,20 +198,30 @@ def main() -> int:
         print(f"anchor not found at {ANCHOR}: no comparison with it")
         return 0
     print("beside the anchor (../shared/anchors/cstep/, measured now with its own driver and "
-          "traj inputs;\nthe generated step with the near-hover driver of code_metrics; "
-          "issue 12's targets in the last column)")
+          "traj inputs;\nthe generated steps with the near-hover driver of code_metrics, one "
+          "column per build; issue 12's targets in the last column)")
+    print("the anchor is a wrench-only step with its numbers compiled in: the build like it is "
+          "'specialised, wrench only'")
     side = [
-        ("host instructions per step, double (libm included)", gen.host_instructions,
+        ("host instructions per step, double (libm included)", "host_double",
          anchor["host_instructions_double"], "≤ 730"),
-        ("host instructions per step, float (libm included)", gen_f.host_instructions,
+        ("host instructions per step, float (libm included)", "host_float",
          anchor["host_instructions_float"], "≤ 620"),
-        ("Cortex-M4F .text of the step, bytes (float, -Os)", gen.arm_text_step,
+        ("Cortex-M4F .text of the step, bytes (float, -Os)", "arm_text_step",
          anchor["arm_text"], "≤ 2,048"),
-        ("stack frame of the step, bytes", gen.arm_stack_step, anchor["arm_stack_step"], "≤ 256"),
+        ("stack frame of the step, bytes", "arm_stack_step", anchor["arm_stack_step"], "≤ 256"),
     ]
-    print(f"{'':52s} {'generated':>10s} {'anchor':>10s} {'ratio':>7s} {'target':>8s}")
-    for label, g, a, target in side:
-        print(f"{label:52s} {g:10.0f} {a:10.0f} {g / a:7.2f} {target:>8s}")
+    heads = ["default", "specialised", "spec. wrench"]
+    print(f"{'':52s} " + " ".join(f"{h:>12s}" for h in heads)
+          + f" {'anchor':>8s} {'ratio':>6s} {'target':>8s}")
+    for label, key, a, target in side:
+        values = [getattr(c, key) for c in costs]
+        print(f"{label:52s} " + " ".join(f"{v:12.0f}" for v in values)
+              + f" {a:8.0f} {values[-1] / a:6.2f} {target:>8s}")
+    print(f"{'CasADi operations the step runs':52s} " + " ".join(f"{c.operations:12d}" for c in costs))
+    if emulated_lean is not None:
+        print(f"emulated Cortex-M4F, specialised wrench-only float step: {emulated_lean:.0f} "
+              "instructions per step")
     return 0
 
 

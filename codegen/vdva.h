@@ -56,6 +56,7 @@ extern "C" {
 typedef double vdva_real;
 
 #define VDVA_FORCED 0 /* 1: generated with --force although a design check failed */
+#define VDVA_SPECIALISED 0 /* 1: the design's parameters compiled in */
 #define VDVA_RATE_HZ 1000.0 /* controller rate, Hz */
 #define VDVA_N_PARAMS 59
 #define VDVA_N_STATE 16

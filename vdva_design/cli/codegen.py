@@ -35,11 +35,15 @@ __all__ = ["command"]
 @click.option("--out", "out", required=True, type=click.Path(file_okay=False),
               help="Folder to write (created; files in it are replaced).")
 @click.option("--force", is_flag=True, help="Generate even if a design check fails.")
+@click.option("--specialise", is_flag=True,
+              help="Compile the design's parameters in (no parameter struct: "
+                   "<prefix>_step(state, meas, setp, out)); the leanest step, for a fixed vehicle. "
+                   "Regenerate to change a parameter.")
 @click.option("--target", type=click.Choice(["host", "cortex-m4f"]), default="host", show_default=True,
               help="cortex-m4f: also write firmware/ (bare-metal harness, linker script, Makefile "
                    "targets firmware and qemu for mps2-an386, recorded inputs); precision float.")
 @fail_on_config_error
-def command(config, precision, rate, prefix, rotor_forces, out, force, target):
+def command(config, precision, rate, prefix, rotor_forces, out, force, target, specialise):
     """Generate the embedded C controller step (CasADi) with its header and build files.
 
     The design is CONFIG's, tuned by its [tuning] table as every command resolves
@@ -52,7 +56,7 @@ def command(config, precision, rate, prefix, rotor_forces, out, force, target):
     resolved = load(config)
     try:
         code = generate(resolved.design, prefix=prefix, precision=precision, rate=rate,
-                        rotors=rotor_forces, force=force)
+                        rotors=rotor_forces, force=force, specialise=specialise)
     except DesignRejected as exc:
         click.echo("error: refusing to generate code: the design fails its checks:", err=True)
         for line in exc.result.failures:
@@ -69,8 +73,10 @@ def command(config, precision, rate, prefix, rotor_forces, out, force, target):
         for line in code.check.failures:
             click.echo(f"  - {line}", err=True)
     it = code.interface
+    compiled_in = ", parameters compiled in" if it.specialised else ""
     click.echo(f"wrote {len(code.files)} files to {out}: {it.prefix}.h, {it.prefix}.c "
-               f"({it.precision}, {code.design.controller.rate:g} Hz; design fingerprint {code.fingerprint})")
+               f"({it.precision}, {code.design.controller.rate:g} Hz{compiled_in}; "
+               f"design fingerprint {code.fingerprint})")
     if vectors is not None:
         click.echo(f"wrote {out}/{FIRMWARE_DIR}/: Cortex-M4F harness with {len(vectors)} recorded steps "
                    f"({vectors.source}); run it with make -C {out}/{FIRMWARE_DIR} qemu")

@@ -50,6 +50,8 @@ def c_test_program(ctx: Context) -> str:
     ])
     n_att = cs["att_q"].shape[0]
     status = ", ".join(f"{int(s)}u" for s in cs["status"])
+    params_decl = "" if it.specialised else f"  {p}_params params;\n"
+    null_call = it.step_call("0", "0, &m, &sp, &o" if it.specialised else "&s, &m, &sp, &o")
     forces_check = ("    for (i = 0; i < 4; ++i) fails += check(\"rotor_force\", k, o.rotor_force[i], "
                     "want_forces[k][i]);\n" if it.rotors else "")
     return f"""\
@@ -95,19 +97,18 @@ static int finite_output(const {p}_output *o) {{
 }}
 
 int main(void) {{
-  {p}_params params;
-  {p}_state s;
+{params_decl}  {p}_state s;
   {p}_measurement m;
   {p}_setpoint sp;
   {p}_output o;
   int k, i, g, fails = 0, checks = 0;
-  {p}_init(&params, &s);
+  {it.init_call('&params', '&s')};
   for (k = 0; k < N_CASES; ++k) {{
     uint32_t status;
     fill(&m, case_y[k], 12);
     fill(&sp, case_r[k], 12);
     fill(&s, case_xi[k], {it.n_state_storage});
-    status = {p}_step(&params, &s, &m, &sp, &o);
+    status = {it.step_call('&params', '&s, &m, &sp, &o')};
     fails += check("u", k, o.u, want_out[k][0]);
     fails += check("tau_phi", k, o.tau_phi, want_out[k][1]);
     fails += check("tau_theta", k, o.tau_theta, want_out[k][2]);
@@ -125,13 +126,13 @@ int main(void) {{
   for (g = 0; g < 3; ++g) {{
     uint32_t status, flag = g == 0 ? {P}_STATUS_MEASUREMENT_NONFINITE
                           : g == 1 ? {P}_STATUS_SETPOINT_NONFINITE : {P}_STATUS_STATE_NONFINITE;
-    {p}_init(0, &s);
+    {it.init_call('0', '&s')};
     memset(&m, 0, sizeof m);
     memset(&sp, 0, sizeof sp);
     if (g == 0) m.phi = ({real})NAN;
     if (g == 1) sp.ddz = ({real})INFINITY;
     if (g == 2) ((({real} *)(void *)&s))[0] = ({real})NAN;
-    status = {p}_step(&params, &s, &m, &sp, &o);
+    status = {it.step_call('&params', '&s, &m, &sp, &o')};
     if ({P}_N_STATE == 0 && g == 2) continue;
     if (!finite_output(&o) || !(status & flag)) {{
       printf("non-finite input group %d: status %lu, output finite %d\\n", g,
@@ -140,7 +141,7 @@ int main(void) {{
     }}
     ++checks;
   }}
-  if ({p}_step(0, &s, &m, &sp, &o) != {P}_STATUS_NULL_ARGUMENT) ++fails;
+  if ({null_call} != {P}_STATUS_NULL_ARGUMENT) ++fails;
   ++checks;
   for (k = 0; k < {n_att}; ++k) {{   /* the attitude conversion */
     {real} att[6];
@@ -255,8 +256,9 @@ and every `metrics.json` of this design).
 
 | file | what |
 | --- | --- |
-| `{p}.h` | the API: `{p}_init`, `{p}_step`, `{p}_measurement_from_quaternion`, parameter/state/IO \
-structs, status bits, the angle convention |
+| `{p}.h` | the API: `{p}_init`, `{p}_step`, `{p}_measurement_from_quaternion`, {
+    'state/IO structs (the parameters compiled in: `--specialise`)' if ctx.iface.specialised else
+    'parameter/state/IO structs'}, status bits, the angle convention |
 | `{p}.c` | CasADi's C for the step (all static) and the API around it |
 | `{p}_test.c` | checks the C against reference vectors of the CasADi step and conversion |
 | `Makefile`, `CMakeLists.txt` | static library `lib{p}.a` and the test program |

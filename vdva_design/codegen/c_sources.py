@@ -160,7 +160,13 @@ def header(ctx: Context) -> str:
     forces = ("\n    @REAL@ rotor_force[4]; /* F_1..F_4 of Eq. 1, each in [0, max_rotor_force], N */"
               if it.rotors else "")
     forced_macro = f"#define {P}_FORCED {1 if ctx.forced else 0}"
+    n_params = "" if it.specialised else f"#define {P}_N_PARAMS {len(it.parameter_names)}\n"
     convention = convention_comment(p)
+    params = "" if it.specialised else f"{p}_params params;  "
+    use = (f"{params}{p}_state state;  {p}_output out;\n"
+           f" *     {it.init_call('&params', '&state')};\n"
+           " *     for (;;) { uint32_t status = "
+           f"{it.step_call('&params', '&state, &meas, &setp, &out')}; ... }}")
     text = f"""\
 /* {p}.h: embedded controller step of the vdva design "{_comment(d.name)}".
  *
@@ -178,18 +184,14 @@ def header(ctx: Context) -> str:
  * Use: call {p}_init() once, then {p}_step() every {1.0 / c.rate:g} s with the latest
  * measurement and setpoint; apply the returned output until the next step.
  *
- *     {p}_params params;  {p}_state state;  {p}_output out;
- *     {p}_init(&params, &state);
- *     for (;;) {{ uint32_t status = {p}_step(&params, &state, &meas, &setp, &out); ... }}
+ *     {use}
  *
  * The step is one flat function: no heap, no recursion, no global state (all of it is
  * in {p}_state, owned by the caller), reentrant; only <math.h> is needed.
  * Non-finite inputs give the safe output u = m g, tau = 0 with the state held (or reset
  * if it is itself non-finite), flagged in the returned status word. Every real is a
  * {p}_real; every struct is an array of them in member order (checked in {p}.c).
- * The function signatures are stable; the members of {p}_params and {p}_state
- * follow the design (absorbers per axis, command filter).
- */
+{_signature_note(ctx)} */
 #ifndef {P}_H
 #define {P}_H
 
@@ -203,9 +205,9 @@ extern "C" {{
 typedef {it.real} {p}_real;
 
 {forced_macro} /* 1: generated with --force although a design check failed */
+#define {P}_SPECIALISED {1 if it.specialised else 0} /* 1: the design's parameters compiled in */
 #define {P}_RATE_HZ {_literal(c.rate, 'double')} /* controller rate, Hz */
-#define {P}_N_PARAMS {len(it.parameter_names)}
-#define {P}_N_STATE {len(it.state_names)}
+{n_params}#define {P}_N_STATE {len(it.state_names)}
 #define {P}_N_OUTPUT {it.n_output}
 
 /* Bits of the status word returned by {p}_step(). */
@@ -232,6 +234,49 @@ typedef struct {{
 {state_members}
 }} {p}_state;
 
+{_api_declarations(ctx)}
+{attitude_declarations(p)}
+#ifdef __cplusplus
+}}
+#endif
+
+#endif /* {P}_H */
+"""
+    return text.replace("@REAL@", f"{p}_real")
+
+
+def _signature_note(ctx: Context) -> str:
+    p, it = ctx.p, ctx.iface
+    if not it.specialised:
+        return (f" * The function signatures are stable; the members of {p}_params and {p}_state\n"
+                " * follow the design (absorbers per axis, command filter).\n")
+    values = "".join(f" *   {n} = {_literal(v, it.precision)}  ({_comment(describe_parameter(n))})\n"
+                     for n, v in zip(it.parameter_names, ctx.parameter_values, strict=True))
+    bits = ", ".join(f"{ctx.P}_STATUS_{_status_macro(b)}" for b in (7, 10) if b in it.status_bits)
+    return (" * SPECIALISED (vdva codegen --specialise): the design's parameters are compiled in;\n"
+            f" * regenerate to change one. The step never sets {bits}. The values:\n"
+            + values +
+            f" * The function signatures are stable; the members of {p}_state follow the design.\n")
+
+
+def _api_declarations(ctx: Context) -> str:
+    """The declarations of ``<prefix>_init`` and ``<prefix>_step`` (and of the parameter
+    struct, unless the step is specialised)."""
+    p, P, it = ctx.p, ctx.P, ctx.iface
+    pad = " " * (len(p) + 15)
+    if it.specialised:
+        return f"""\
+/** Set *state to rest (zero); NULL is ignored. */
+void {p}_init({p}_state *state);
+
+/** One controller step (period 1/{P}_RATE_HZ s), the design's parameters compiled in.
+ *  Reads *meas, *setp and *state; writes *out and the next *state (*state may be
+ *  updated in place). Returns the status word ({P}_STATUS_* bits; 0 = nominal).
+ *  Outputs are always finite. */
+uint32_t {p}_step({p}_state *state, const {p}_measurement *meas, const {p}_setpoint *setp,
+{pad}{p}_output *out);
+"""
+    return f"""\
 /** Step parameters: the design's values from {p}_init(); derived entries
  *  (cos, sin of Omega T, the filter map) must stay consistent with the rate. */
 typedef struct {{
@@ -247,16 +292,8 @@ void {p}_init({p}_params *params, {p}_state *state);
  *  (*state may be updated in place). Returns the status word ({P}_STATUS_* bits;
  *  0 = nominal). Outputs are always finite for finite parameters. */
 uint32_t {p}_step(const {p}_params *params, {p}_state *state, const {p}_measurement *meas,
-{' ' * (len(p) + 15)}const {p}_setpoint *setp, {p}_output *out);
-
-{attitude_declarations(p)}
-#ifdef __cplusplus
-}}
-#endif
-
-#endif /* {P}_H */
+{pad}const {p}_setpoint *setp, {p}_output *out);
 """
-    return text.replace("@REAL@", f"{p}_real")
 
 
 _STATUS_MACROS = {0: "MEASUREMENT_NONFINITE", 1: "SETPOINT_NONFINITE", 2: "STATE_NONFINITE",
@@ -279,9 +316,7 @@ def source(ctx: Context, casadi_code: str, n_core: int, *, state_in_place: bool 
     (:mod:`vdva_design.codegen.c_step`); ``n_core`` parameters are the law's;
     ``state_in_place``: the law may write the next state over the state it reads."""
     p, P, it = ctx.p, ctx.P, ctx.iface
-    npar, nout = len(it.parameter_names), it.n_output
-    defaults = ",\n".join(f"    {_literal(v, it.precision)} /* {n} */"
-                          for n, v in zip(it.parameter_names, ctx.parameter_values, strict=True))
+    nout = it.n_output
     parts = "law, rotor mixer and attitude conversion" if it.rotors else "law and attitude conversion"
     return f"""\
 /* {p}.c: the controller step behind {p}.h. Generated by vdva; do not edit.
@@ -309,7 +344,27 @@ typedef char {p}_check_measurement[sizeof({p}_measurement) == 12 * sizeof({p}_re
 typedef char {p}_check_setpoint[sizeof({p}_setpoint) == 12 * sizeof({p}_real) ? 1 : -1];
 typedef char {p}_check_output[sizeof({p}_output) == {nout} * sizeof({p}_real) ? 1 : -1];
 typedef char {p}_check_state[sizeof({p}_state) == {it.n_state_storage} * sizeof({p}_real) ? 1 : -1];
-typedef char {p}_check_params[sizeof({p}_params) == {npar} * sizeof({p}_real) ? 1 : -1];
+{_init_definition(ctx)}
+{step_definition(p, P, it, n_core, state_in_place, _safe_thrust(ctx))}
+{attitude_definitions(p)}"""
+
+
+def _init_definition(ctx: Context) -> str:
+    """``<prefix>_init`` (and the design's parameter struct it copies, unless specialised)."""
+    p, it = ctx.p, ctx.iface
+    rest = f"""\
+  if (state) {{
+    static const {p}_state rest;   /* zero-initialised */
+    *state = rest;
+  }}
+}}
+"""
+    if it.specialised:
+        return f"void {p}_init({p}_state *state) {{\n" + rest
+    defaults = ",\n".join(f"    {_literal(v, it.precision)} /* {n} */"
+                          for n, v in zip(it.parameter_names, ctx.parameter_values, strict=True))
+    return f"""\
+typedef char {p}_check_params[sizeof({p}_params) == {len(it.parameter_names)} * sizeof({p}_real) ? 1 : -1];
 
 static const {p}_params {p}_design_params = {{
 {defaults}
@@ -317,11 +372,14 @@ static const {p}_params {p}_design_params = {{
 
 void {p}_init({p}_params *params, {p}_state *state) {{
   if (params) *params = {p}_design_params;
-  if (state) {{
-    static const {p}_state rest;   /* zero-initialised */
-    *state = rest;
-  }}
-}}
+""" + rest
 
-{step_definition(p, P, it, n_core, state_in_place)}
-{attitude_definitions(p)}"""
+
+def _safe_thrust(ctx: Context) -> str:
+    """The C literal of the design's m g (N) as the default build computes it from its
+    parameters (in float, the float product of the float m and g)."""
+    names = list(ctx.iface.parameter_names)
+    m, g = (ctx.parameter_values[names.index(n)] for n in ("m", "g"))
+    if ctx.iface.precision == "float":
+        return _literal(np.float32(m) * np.float32(g), "float")
+    return _literal(float(m) * float(g), "double")

@@ -18,6 +18,11 @@ instructions a step on the host). Here each guard is one test, the same test:
 
 So a step reads its inputs once, tests each guard once, and never evaluates the law it
 discards. The C test and the equivalence tests compare it with the reference.
+
+A *specialised* step (``vdva codegen --specialise``) has the design's parameters compiled
+into the law and the mixer: ``<prefix>_step(state, meas, setp, out)`` has no parameter
+struct, so the parameter guards (bits 7 and 10) go, and its safe output is the design's
+u = m g. Every other guard is the same test.
 """
 
 from __future__ import annotations
@@ -37,7 +42,7 @@ def _finite_helpers(p: str, precision: str, sizes) -> str:
              "   guard: a NaN or +-Inf entry makes the sum NaN or +-Inf. */",
              "#if defined(__OPTIMIZE_SIZE__)     /* -Os: one loop */",
              f"static int {p}_finite(const {p}_real *v, int n) {{\n  {p}_real s = v[0];\n"
-             f"  int i;\n  for (i = 1; i < n; ++i) s += v[i];\n  return {fabs}(s) < INFINITY;\n}}",
+             f"  int i;\n  for (i = 1; i < n; ++i) s += v[i];\n  return {fabs}(s) < ({p}_real)INFINITY;\n}}",
              *(f"#define {p}_finite{n}(v) {p}_finite((v), {n})" for n in sizes),
              "#else                               /* unrolled */"]
     for n in sizes:     # continuation lines start with "+"
@@ -47,47 +52,37 @@ def _finite_helpers(p: str, precision: str, sizes) -> str:
                 lines.append(line)
                 line = "     "
             line += f" + v[{i}]"
-        lines.append(line + ") < INFINITY;")
-        parts.append(f"static int {p}_finite{n}(const {p}_real *v) {{\n" + "\n".join(lines) + "\n}")
+        lines.append(line + f") < ({p}_real)INFINITY;")
+        parts.append(f"static inline int {p}_finite{n}(const {p}_real *v) {{\n" + "\n".join(lines) + "\n}")
     parts.append("#endif")
     return "\n".join(parts) + "\n"
 
 
-def step_definition(p: str, P: str, iface: Any, n_core: int, in_place: bool = False) -> str:
+def step_definition(p: str, P: str, iface: Any, n_core: int, in_place: bool = False,
+                    safe_thrust: str = "") -> str:
     """The definition of ``<p>_step`` for the C interface ``iface``, after the finite tests
     it calls.
 
     ``n_core``: the parameters of the law (the rotor parameters follow them). ``in_place``:
     the law writes the next state over the state (each entry read before it is written,
     :func:`vdva_design.codegen.casadi_c.updates_in_place`), else into a buffer copied after.
+    ``safe_thrust``: the C literal of the design's m g, N, for a specialised ``iface``.
     """
+    if iface.specialised:
+        return _specialised_definition(p, P, iface, in_place, safe_thrust)
     nxi = len(iface.state_names)
     omegas = [n for n in iface.parameter_names[:n_core] if n.startswith("omega_")]
     valid = " &&\n         ".join(["params->m > 0", "params->g > 0",
                                     *(f"params->{n} > 0" for n in omegas)])
-    decl_xi = f"  {p}_real xi_next[{nxi}];\n  int i;\n" if nxi and not in_place else ""
-    state_check = (f"""\
-  if (!{p}_finite{nxi}((const {p}_real *)(const void *)state)) {{   /* reset to zero */
-    static const {p}_state rest;
-    *state = rest;
-    status |= {P}_STATUS_STATE_NONFINITE;
-  }}
-""" if nxi else "")
-    if not nxi:
-        law_state, copy_state = "    res[1] = 0;\n", ""
-    elif in_place:       # each entry is read before it is written
-        law_state, copy_state = f"    res[1] = ({p}_real *)(void *)state;\n", ""
-    else:
-        law_state = "    res[1] = xi_next;\n"
-        copy_state = f"    for (i = 0; i < {nxi}; ++i) (({p}_real *)(void *)state)[i] = xi_next[i];\n"
+    decl_xi, state_check, law_state, copy_state = _state_parts(p, P, nxi, in_place)
     rotors = ""
     decl_rotors = ""
     if iface.rotors:
         decl_rotors = f"  {p}_real clipped = 0;\n  int ok_rotor;\n"
         rotors = f"""\
   /* Eq. 1: the rotor forces of the output, clipped to [0, max_rotor_force] */
-  ok_rotor = params->arm_length > 0 && params->arm_length < INFINITY &&
-             params->drag_coefficient > 0 && params->drag_coefficient < INFINITY &&
+  ok_rotor = params->arm_length > 0 && params->arm_length < ({p}_real)INFINITY &&
+             params->drag_coefficient > 0 && params->drag_coefficient < ({p}_real)INFINITY &&
              params->max_rotor_force > 0;
   /* the last three members, (arm_length, drag_coefficient, max_rotor_force): the mixer's input */
   arg[1] = (const {p}_real *)(const void *)(ok_rotor ? params : &{p}_design_params) + {n_core};
@@ -99,6 +94,11 @@ def step_definition(p: str, P: str, iface: Any, n_core: int, in_place: bool = Fa
   if (clipped != 0) status |= {P}_STATUS_ROTOR_CLIPPED;
 """
     sizes = [12, n_core, *([nxi] if nxi else [])]
+    safe = (f"    const {p}_params *q = ok_p ? params : &{p}_design_params;\n"
+            "    out->u = q->m * q->g;\n")
+    law = _law_block(p, "ok_y && ok_r && ok_p", "the law (Eqs. 13-16, absorbers' exact ZOH map)",
+                     ("meas", "setp", "state", "params"), law_state, copy_state,
+                     "safe output, state held", safe)
     return _finite_helpers(p, iface.precision, sizes) + f"""
 uint32_t {p}_step(const {p}_params *params, {p}_state *state, const {p}_measurement *meas,
 {' ' * (len(p) + 15)}const {p}_setpoint *setp, {p}_output *out) {{
@@ -117,22 +117,85 @@ uint32_t {p}_step(const {p}_params *params, {p}_state *state, const {p}_measurem
   if (!ok_y) status |= {P}_STATUS_MEASUREMENT_NONFINITE;
   if (!ok_r) status |= {P}_STATUS_SETPOINT_NONFINITE;
   if (!ok_p) status |= {P}_STATUS_PARAMS_NONFINITE;
-{state_check}  if (ok_y && ok_r && ok_p) {{      /* the law (Eqs. 13-16, absorbers' exact ZOH map) */
-    arg[0] = (const {p}_real *)(const void *)meas;
-    arg[1] = (const {p}_real *)(const void *)setp;
-    arg[2] = (const {p}_real *)(const void *)state;
-    arg[3] = (const {p}_real *)(const void *)params;
-    res[0] = wrench;
+{state_check}{law}{rotors}  return status;
+}}
+"""
+
+
+def _state_parts(p: str, P: str, nxi: int, in_place: bool) -> tuple[str, str, str, str]:
+    """The step's state handling: its declarations, the reset of a non-finite state (bit 2),
+    the law's state output and the copy after the law (empty when updated in place)."""
+    decl_xi = f"  {p}_real xi_next[{nxi}];\n  int i;\n" if nxi and not in_place else ""
+    state_check = (f"""\
+  if (!{p}_finite{nxi}((const {p}_real *)(const void *)state)) {{   /* reset to zero */
+    static const {p}_state rest;
+    *state = rest;
+    status |= {P}_STATUS_STATE_NONFINITE;
+  }}
+""" if nxi else "")
+    if not nxi:
+        law_state, copy_state = "    res[1] = 0;\n", ""
+    elif in_place:       # each entry is read before it is written
+        law_state, copy_state = f"    res[1] = ({p}_real *)(void *)state;\n", ""
+    else:
+        law_state = "    res[1] = xi_next;\n"
+        copy_state = f"    for (i = 0; i < {nxi}; ++i) (({p}_real *)(void *)state)[i] = xi_next[i];\n"
+    return decl_xi, state_check, law_state, copy_state
+
+
+def _law_block(p: str, cond: str, note: str, args, law_state: str, copy_state: str,
+               safe_note: str, safe_thrust: str) -> str:
+    """``if (cond) {{ the law on args }} else {{ the safe output }}``: the law's inputs are
+    the structs ``args`` (arrays of reals), its outputs the wrench, the next state and the flags."""
+    inputs = "".join(f"    arg[{i}] = (const {p}_real *)(const void *)%s;\n" % a for i, a in enumerate(args))
+    return f"""\
+  if ({cond}) {{   /* {note} */
+{inputs}    res[0] = wrench;
 {law_state}    res[2] = &flags;
     casadi_f0(arg, res, 0, 0, 0);
 {copy_state}    status |= (uint32_t)flags;
-  }} else {{                           /* safe output, state held */
-    const {p}_params *q = ok_p ? params : &{p}_design_params;
-    out->u = q->m * q->g;
-    out->tau_phi = 0;
+  }} else {{       /* {safe_note} */
+{safe_thrust}    out->tau_phi = 0;
     out->tau_theta = 0;
     out->tau_psi = 0;
   }}
-{rotors}  return status;
+"""
+
+
+def _specialised_definition(p: str, P: str, iface: Any, in_place: bool, safe_thrust: str) -> str:
+    """``<p>_step(state, meas, setp, out)`` of a specialised ``iface``: the parameters are
+    literals of the law and the mixer, so only the measurement, setpoint and state are tested."""
+    nxi = len(iface.state_names)
+    decl_xi, state_check, law_state, copy_state = _state_parts(p, P, nxi, in_place)
+    decl_rotors, rotors = "", ""
+    if iface.rotors:
+        decl_rotors = f"  {p}_real clipped = 0;\n"
+        rotors = f"""\
+  /* Eq. 1: the rotor forces of the output, clipped to [0, max_rotor_force] */
+  arg[0] = wrench;
+  res[0] = out->rotor_force;
+  res[1] = &clipped;
+  casadi_f2(arg, res, 0, 0, 0);
+  if (clipped != 0) status |= {P}_STATUS_ROTOR_CLIPPED;
+"""
+    law = _law_block(p, "ok_y && ok_r", "the law (Eqs. 13-16), the design's numbers compiled in",
+                     ("meas", "setp", "state"), law_state, copy_state,
+                     "safe output u = m g, state held", f"    out->u = {safe_thrust};\n")
+    return _finite_helpers(p, iface.precision, [12, *([nxi] if nxi else [])]) + f"""
+uint32_t {p}_step({p}_state *state, const {p}_measurement *meas, const {p}_setpoint *setp,
+{' ' * (len(p) + 15)}{p}_output *out) {{
+  const {p}_real *arg[3];
+  {p}_real *res[3];
+  {p}_real *wrench;
+  {p}_real flags = 0;
+{decl_xi}{decl_rotors}  uint32_t status = 0;
+  int ok_y, ok_r;
+  if (!state || !meas || !setp || !out) return {P}_STATUS_NULL_ARGUMENT;
+  wrench = ({p}_real *)(void *)out;     /* u, tau_phi, tau_theta, tau_psi */
+  ok_y = {p}_finite12((const {p}_real *)(const void *)meas);
+  ok_r = {p}_finite12((const {p}_real *)(const void *)setp);
+  if (!ok_y) status |= {P}_STATUS_MEASUREMENT_NONFINITE;
+  if (!ok_r) status |= {P}_STATUS_SETPOINT_NONFINITE;
+{state_check}{law}{rotors}  return status;
 }}
 """

@@ -74,26 +74,44 @@ def _run(*args, **kw) -> subprocess.CompletedProcess:
     return subprocess.run([str(a) for a in args], check=True, capture_output=True, text=True, **kw)
 
 
+#: What the drivers below need of either build: a specialised step (``<P>_SPECIALISED``,
+#: parameters compiled in) has no parameter struct; a step written elsewhere against the
+#: same header keeps the default signature.
+_SIGNATURE = """\
+#if defined({P}_SPECIALISED) && {P}_SPECIALISED
+uint32_t {fn}({p}_state *, const {p}_measurement *, const {p}_setpoint *, {p}_output *);
+#define PARAMS_DECL
+#define INIT(s) {p}_init(s)
+#define STEP(s, m, r, o) {fn}(s, m, r, o)
+#else
+uint32_t {fn}(const {p}_params *, {p}_state *, const {p}_measurement *, const {p}_setpoint *,
+              {p}_output *);
+#define PARAMS_DECL {p}_params p;
+#define INIT(s) {p}_init(&p, s)
+#define STEP(s, m, r, o) {fn}(&p, s, m, r, o)
+#endif
+"""
+
 _DRIVER = """\
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include "{p}.h"
-uint32_t {fn}(const {p}_params *, {p}_state *, const {p}_measurement *, const {p}_setpoint *,
-              {p}_output *);
+""" + _SIGNATURE + """\
 int main(int argc, char **argv) {{
-  {p}_params p; {p}_state s; {p}_measurement m; {p}_setpoint r; {p}_output o;
+  PARAMS_DECL
+  {p}_state s; {p}_measurement m; {p}_setpoint r; {p}_output o;
   long n = argc > 1 ? atol(argv[1]) : 1, k;
   uint32_t acc = 0;
   double sum = 0;
-  {p}_init(&p, &s);
+  INIT(&s);
   memset(&m, 0, sizeof m);
   memset(&r, 0, sizeof r);
   for (k = 0; k < n; ++k) {{      /* near-hover inputs: the nominal path */
     m.x = ({p}_real)(1e-4 * (double)(k % 7));
     m.phi = ({p}_real)(1e-5 * (double)(k % 5));
     m.dz = ({p}_real)(-1e-4 * (double)(k % 3));
-    acc |= {fn}(&p, &s, &m, &r, &o);
+    acc |= STEP(&s, &m, &r, &o);
     sum += (double)o.u;
   }}
   printf("%lu %.17g\\n", (unsigned long)acc, sum);
@@ -104,12 +122,12 @@ int main(int argc, char **argv) {{
 
 _FIRMWARE = """\
 #include "{p}.h"
-uint32_t {fn}(const {p}_params *, {p}_state *, const {p}_measurement *, const {p}_setpoint *,
-              {p}_output *);
+""" + _SIGNATURE + """\
 int main(void) {{
-  {p}_params p; {p}_state s; {p}_measurement m = {{0}}; {p}_setpoint r = {{0}}; {p}_output o;
-  {p}_init(&p, &s);
-  return (int){fn}(&p, &s, &m, &r, &o);
+  PARAMS_DECL
+  {p}_state s; {p}_measurement m = {{0}}; {p}_setpoint r = {{0}}; {p}_output o;
+  INIT(&s);
+  return (int)STEP(&s, &m, &r, &o);
 }}
 """
 
@@ -147,7 +165,7 @@ def _arm(folder: Path, prefix: str, sources, fn: str, tmp: Path, extra_flags) ->
     out.update(arm_text=text, arm_data=data + bss, arm_stack_step=frames[fn],
                arm_stack_all=sum(frames.values()), arm_text_step=_step_text(main_obj, prefix))
     fw = tmp / "fw.c"
-    fw.write_text(_FIRMWARE.format(p=prefix, fn=fn))
+    fw.write_text(_FIRMWARE.format(p=prefix, P=prefix.upper(), fn=fn))
     elf = tmp / "fw.elf"
     _run(cc, *ARM_CFLAGS, "--specs=nano.specs", "--specs=nosys.specs", "-Wl,--gc-sections",
          f"-I{folder}", fw, *objs, "-lm", "-o", elf)
@@ -158,7 +176,7 @@ def _arm(folder: Path, prefix: str, sources, fn: str, tmp: Path, extra_flags) ->
 
 def _host(folder: Path, prefix: str, sources, fn: str, tmp: Path, steps: int) -> dict:
     drv = tmp / "driver.c"
-    drv.write_text(_DRIVER.format(p=prefix, fn=fn))
+    drv.write_text(_DRIVER.format(p=prefix, P=prefix.upper(), fn=fn))
     exe = tmp / "driver"
     _run("gcc", *_STRICT, "-O2", "-g", f"-I{folder}", drv, *sources, "-lm", "-o", exe)
     log = tmp / "callgrind.out"
@@ -174,7 +192,7 @@ def _host(folder: Path, prefix: str, sources, fn: str, tmp: Path, steps: int) ->
 
 def measure(folder: str | Path, prefix: str = "vdva", *, sources=None, function: str | None = None,
             arm_folder: str | Path | None = None, arm_flags=(), sx_instructions: int = 0,
-            steps: int = 1000) -> CodeMetrics:
+            steps: int = 1000, arm: bool = True) -> CodeMetrics:
     """Measure the step of a generated folder (or another step with the same signature).
 
     Parameters
@@ -197,6 +215,8 @@ def measure(folder: str | Path, prefix: str = "vdva", *, sources=None, function:
         :attr:`~vdva_design.codegen.generate.GeneratedCode.step_operations`).
     steps : int
         Steps averaged over for the instruction count.
+    arm : bool
+        Also the Cortex-M4F figures (False: the host figures only).
     """
     folder = Path(folder)
     arm_folder = Path(arm_folder) if arm_folder is not None else folder
@@ -209,7 +229,7 @@ def measure(folder: str | Path, prefix: str = "vdva", *, sources=None, function:
         tmp = Path(tmp_name)
         if not {"gcc", "valgrind", "callgrind_annotate"} & set(missing):
             figures.update(_host(folder, prefix, sources, fn, tmp, steps))
-        if not {"arm-none-eabi-gcc", "arm-none-eabi-size"} & set(missing):
+        if arm and not {"arm-none-eabi-gcc", "arm-none-eabi-size"} & set(missing):
             arm_sources = [arm_folder / s.name if s.parent == folder else s for s in sources]
             extra = ("-Wdouble-promotion", *arm_flags)
             figures.update(_arm(arm_folder, prefix, arm_sources, fn, tmp, extra))

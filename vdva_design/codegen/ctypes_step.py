@@ -109,7 +109,9 @@ class CompiledStep:
 
     Calling it, ``step(y, r, xi, p=None)`` → ``(out, xi_next, status, forces)``: NumPy
     float64 arrays (out of 4, the wrench; forces of 4 or 0) and the status word.
-    ``p=None`` uses the design's parameters from ``<prefix>_init``.
+    ``p=None`` uses the design's parameters from ``<prefix>_init``. A specialised step
+    (``iface.specialised``) has them compiled in: :attr:`default_params` are then the
+    generation's (``iface`` does not hold them: None), and ``p`` must be None.
     :meth:`measurement_from_quaternion` calls the generated attitude conversion.
     """
 
@@ -119,20 +121,26 @@ class CompiledStep:
         self._lib = ctypes.CDLL(str(self.library))
         self.dtype = np.float32 if iface.precision == "float" else np.float64
         ptr = ctypes.c_void_p
+        specialised = getattr(iface, "specialised", False)
         self._step = getattr(self._lib, symbol or f"{iface.prefix}_step")
-        self._step.argtypes = [ptr, ptr, ptr, ptr, ptr]
+        self._step.argtypes = [ptr] * (4 if specialised else 5)
         self._step.restype = ctypes.c_uint32
-        init = getattr(self._lib, f"{iface.prefix}_init")
-        init.argtypes = [ptr, ptr]
-        init.restype = None
-        self.default_params = np.zeros(len(iface.parameter_names), self.dtype)
-        init(self.default_params.ctypes.data, None)
         self._y = np.zeros(12, self.dtype)
         self._r = np.zeros(12, self.dtype)
         self._xi = np.zeros(iface.n_state_storage, self.dtype)
-        self._p = self.default_params.copy()
         self._out = np.zeros(iface.n_output, self.dtype)
-        self._ptrs = tuple(a.ctypes.data for a in (self._p, self._xi, self._y, self._r, self._out))
+        self.default_params = None
+        self._p = None
+        arrays = (self._xi, self._y, self._r, self._out)
+        if not specialised:
+            init = getattr(self._lib, f"{iface.prefix}_init")
+            init.argtypes = [ptr, ptr]
+            init.restype = None
+            self.default_params = np.zeros(len(iface.parameter_names), self.dtype)
+            init(self.default_params.ctypes.data, None)
+            self._p = self.default_params.copy()
+            arrays = (self._p, *arrays)
+        self._ptrs = tuple(a.ctypes.data for a in arrays)
 
     def __call__(self, y, r, xi, p=None):
         nxi = len(self.iface.state_names)
@@ -140,7 +148,10 @@ class CompiledStep:
         self._r[:] = r
         if nxi:
             self._xi[:] = xi
-        self._p[:] = self.default_params if p is None else p
+        if self._p is not None:
+            self._p[:] = self.default_params if p is None else p
+        elif p is not None:
+            raise ValueError("this step is specialised: its parameters are compiled in (p must be None)")
         status = self._step(*self._ptrs)
         out = self._out.astype(np.float64)
         return out[:4], self._xi[:nxi].astype(np.float64), int(status), out[4:]

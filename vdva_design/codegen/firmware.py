@@ -205,7 +205,8 @@ def firmware_files(code) -> dict:
     """File name → text of ``firmware/`` for ``code`` (a float :class:`GeneratedCode`)."""
     require_float(code.interface.precision)
     p = code.interface.prefix
-    return {"main.c": harness_source(p), "link.ld": linker_script(), "Makefile": firmware_makefile(p),
+    return {"main.c": harness_source(p, code.interface.specialised), "link.ld": linker_script(),
+            "Makefile": firmware_makefile(p),
             ".gitignore": firmware_gitignore()}
 
 

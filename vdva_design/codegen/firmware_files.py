@@ -336,9 +336,28 @@ clean:
 """
 
 
-def harness_source(prefix: str) -> str:
-    """``main.c``: vector table, reset handler, semihosting I/O and the timed loops."""
-    return (_HARNESS.replace("@MAX@", str(MAX_STEPS)).replace("@P@", prefix.upper())
+#: What a specialised step (no parameter struct) changes in :data:`_HARNESS`.
+_SPECIALISED_EDITS = (
+    ("const @p@_params *, @p@_state *", "@p@_state *"),
+    ("pil_empty_step(const @p@_params *params, @p@_state *state,", "pil_empty_step(@p@_state *state,"),
+    ("  (void)params; (void)state;", "  (void)state;"),
+    ("pil_loop(const @p@_params *params, @p@_state *state,", "pil_loop(@p@_state *state,"),
+    ("fn(params, state, ", "fn(state, "),
+    ("  @p@_params params;\n", ""),
+    ("@p@_init(&params, &state);", "@p@_init(&state);"),
+    ("pil_loop(&params, &state, ", "pil_loop(&state, "),
+)
+
+
+def harness_source(prefix: str, specialised: bool = False) -> str:
+    """``main.c``: vector table, reset handler, semihosting I/O and the timed loops
+    (for a specialised step: without the parameter struct)."""
+    text = _HARNESS
+    for old, new in _SPECIALISED_EDITS if specialised else ():
+        if old not in text:
+            raise AssertionError(f"harness edit not applicable: {old!r}")
+        text = text.replace(old, new)
+    return (text.replace("@MAX@", str(MAX_STEPS)).replace("@P@", prefix.upper())
             .replace("@p@", prefix))
 
 

@@ -114,6 +114,16 @@ class CInterface:
     parameter_names: tuple[str, ...]
     state_names: tuple[str, ...]
     status_bits: dict = field(default_factory=dict)
+    specialised: bool = False
+
+    def step_call(self, params: str, rest: str) -> str:
+        """C call of ``<prefix>_step``: ``params`` (an expression) is passed unless the step
+        is specialised (its parameters compiled in); ``rest`` are the other four arguments."""
+        return f"{self.prefix}_step({'' if self.specialised else params + ', '}{rest})"
+
+    def init_call(self, params: str, state: str) -> str:
+        """C call of ``<prefix>_init`` (``params`` dropped when the step is specialised)."""
+        return f"{self.prefix}_init({'' if self.specialised else params + ', '}{state})"
 
     @property
     def real(self) -> str:
@@ -192,13 +202,28 @@ def validate_prefix(prefix: str) -> str:
     return prefix
 
 
-def interface(design: Design, *, prefix: str = "vdva", rotors: bool = True) -> CInterface:
-    """The :class:`CInterface` of the step generated for ``design``."""
+def interface(design: Design, *, prefix: str = "vdva", rotors: bool = True,
+              specialised: bool = False) -> CInterface:
+    """The :class:`CInterface` of the step generated for ``design``.
+
+    A specialised step keeps every status bit of the default build (the same user code
+    compiles against both) but never sets the parameter bits 7 and 10: its parameters
+    are the design's, validated when it was generated."""
     bits = EMBEDDED_STATUS_BITS if rotors else {
         k: v for k, v in EMBEDDED_STATUS_BITS.items() if k < 9}
     return CInterface(prefix=validate_prefix(prefix), precision=design.controller.precision,
                       rotors=rotors, parameter_names=tuple(embedded_parameter_names(design, rotors=rotors)),
-                      state_names=tuple(state_names(design)), status_bits=dict(bits))
+                      state_names=tuple(state_names(design)), status_bits=dict(bits),
+                      specialised=specialised)
+
+
+def _compiled_in(fn: ca.Function, values, name: str) -> ca.Function:
+    """``fn`` with its last input (the parameter vector) replaced by the numbers ``values``:
+    CasADi folds every product of parameters and drops the terms they make zero (e.g. the
+    gyroscopic term when J_r = 0), so the C loads no parameter and recomputes nothing."""
+    args = [ca.SX.sym(fn.name_in(i), fn.sparsity_in(i)) for i in range(fn.n_in() - 1)]
+    outs = fn.call([*args, ca.DM(np.asarray(values, dtype=np.float64))])
+    return ca.Function(name, args, outs, fn.name_in()[:-1], fn.name_out(), {"cse": True})
 
 
 # --------------------------------------------------------------------------- design checks
@@ -265,7 +290,7 @@ def _attitude_cases(fn: ca.Function, iface: CInterface, count: int = 8):
 
 def generate(design: Design, *, prefix: str = "vdva", precision: str | None = None,
              rate: float | None = None, rotors: bool = True, check: bool = True,
-             force: bool = False) -> GeneratedCode:
+             force: bool = False, specialise: bool = False) -> GeneratedCode:
     """Generate the embedded C of the controller step of ``design``.
 
     Parameters
@@ -283,6 +308,11 @@ def generate(design: Design, *, prefix: str = "vdva", precision: str | None = No
         Run :func:`check_for_codegen` first.
     force : bool
         Generate even if a check fails; the header then says so.
+    specialise : bool
+        Compile the design's parameters in as literals (rounded to ``precision`` first):
+        ``<prefix>_step(state, meas, setp, out)`` has no parameter struct to load or
+        check each step; the equivalence to the reference with the design's parameters
+        is tested as for the default build. Regenerate to change a parameter.
 
     Returns
     -------
@@ -304,11 +334,18 @@ def generate(design: Design, *, prefix: str = "vdva", precision: str | None = No
     forced = bool(result is not None and not result.passed)
     if forced and not force:
         raise DesignRejected(result)
-    iface = interface(design, prefix=prefix, rotors=rotors)
+    iface = interface(design, prefix=prefix, rotors=rotors, specialised=specialise)
     fn = embedded_step(design, rotors=rotors, name=f"{prefix}_cg_step")   # the reference
     measurement = measurement_function(name=f"{prefix}_cg_measurement")
     law = law_step(design, name=f"{prefix}_cg_law")
     mixer = [rotor_mixer(name=f"{prefix}_cg_mixer")] if rotors else []
+    n_core = len(parameter_names(design))
+    if specialise:
+        values = embedded_parameters(design, rotors=rotors)
+        if iface.precision == "float":      # the numbers a float build holds
+            values = values.astype(np.float32).astype(np.float64)
+        law = _compiled_in(law, values[:n_core], law.name())
+        mixer = [_compiled_in(m, values[n_core:], m.name()) for m in mixer]
     generated = [law, measurement, *mixer]
     casadi_code = casadi_section(generated, f"{prefix}_cg", iface.precision,
                                   trusted=(0, 2) if rotors else (0,))
@@ -320,7 +357,7 @@ def generate(design: Design, *, prefix: str = "vdva", precision: str | None = No
                                     **_attitude_cases(measurement, iface)})
     files = {
         f"{prefix}.h": header(ctx),
-        f"{prefix}.c": source(ctx, casadi_code, len(parameter_names(design)),
+        f"{prefix}.c": source(ctx, casadi_code, n_core,
                               state_in_place=updates_in_place(casadi_code, 0, arg=2, res=1)),
         f"{prefix}_test.c": c_test_program(ctx),
         "Makefile": makefile(ctx),

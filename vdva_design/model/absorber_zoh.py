@@ -78,4 +78,5 @@ def absorber_zoh_map(eta, deta, e, omega, cos_wt, sin_wt):
     -2.0
     """
     d = eta - e
-    return e + d * cos_wt + deta * sin_wt / omega, -d * omega * sin_wt + deta * cos_wt
+    # sin ΩT / Ω grouped: one number when the parameters are compiled in
+    return e + d * cos_wt + deta * (sin_wt / omega), -d * omega * sin_wt + deta * cos_wt

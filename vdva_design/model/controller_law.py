@@ -132,11 +132,16 @@ def controller_law(design: Design, y, r, xi, par: dict) -> Law:
     den = par["m"] * r[8] + v["z"] + par["m"] * par["g"]
     den_floor = 0.1 * par["m"] * par["g"]
     den_guarded = den < den_floor
-    vz_guard = ca.fmax(den, den_floor) - par["m"] * r[8] - par["m"] * par["g"]
-    extra = {vx_s: v["x"], vy: v["y"], vz_s: vz_guard, phi_s: phi_meas}
-    theta_star = cas(theta_star_e, extra)
-    phi_star = cas(phi_star_e, extra)
-    star_limited = ca.logic_or(ca.fabs(theta_star) > tilt, ca.fabs(phi_star) > tilt)
+    # Eqs. 15–16 in terms of their denominator D = m z̈* + v_z + m g (SymPy cancels the
+    # terms exactly), so the guarded D enters as it is, not as v_z = D − m z̈* − m g.
+    den_s = sp.Symbol("den_s", real=True)
+    vz_of_den = den_s - vs.m * refs["z"][2] - vs.m * vs.g
+    extra = {vx_s: v["x"], vy: v["y"], den_s: ca.fmax(den, den_floor), phi_s: phi_meas}
+    theta_star = cas(theta_star_e.subs(vz_s, vz_of_den), extra)
+    phi_star = cas(phi_star_e.subs(vz_s, vz_of_den), extra)
+    # Each flag is one comparison (the C's cost is in the comparisons): the larger
+    # magnitude beyond the limit, or the saturated value differing from the raw one.
+    star_limited = ca.fmax(ca.fabs(theta_star), ca.fabs(phi_star)) > tilt
     theta_star = ca.fmin(ca.fmax(theta_star, -tilt), tilt)
     phi_star = ca.fmin(ca.fmax(phi_star, -tilt), tilt)
 
@@ -172,15 +177,16 @@ def controller_law(design: Design, y, r, xi, par: dict) -> Law:
     extra.update({s: dd_ref[a] for a, s in dd_syms.items()})
     extra.update({qs[3]: phi_meas, qs[4]: theta_meas})
     outs = [cas(o, extra) for o in outs_e]
-    tilt_guarded = ca.logic_or(ca.fabs(q[3]) > tilt, ca.fabs(q[4]) > tilt)
+    tilt_guarded = ca.fmax(ca.fabs(q[3]), ca.fabs(q[4])) > tilt
 
     u_raw, taus = outs[0], outs[1:]
     u_sat = ca.fmin(ca.fmax(u_raw, 0.0), par["max_thrust"])
-    thrust_sat = ca.logic_or(u_raw < 0.0, u_raw > par["max_thrust"])
+    thrust_sat = u_sat != u_raw                 # u_raw < 0 or u_raw > max_thrust
     lims = [par["max_torque_phi"], par["max_torque_theta"], par["max_torque_psi"]]
     tau_sat = [ca.fmin(ca.fmax(t, -lim), lim) for t, lim in zip(taus, lims, strict=True)]
-    torque_sat = ca.logic_or(ca.logic_or(ca.fabs(taus[0]) > lims[0], ca.fabs(taus[1]) > lims[1]),
-                             ca.fabs(taus[2]) > lims[2])
+    # |τ_i| > lim_i for some i: τ_i − sat(τ_i) is exactly zero iff τ_i is within its limit
+    torque_sat = ca.fmax(ca.fmax(ca.fabs(taus[0] - tau_sat[0]), ca.fabs(taus[1] - tau_sat[1])),
+                         ca.fabs(taus[2] - tau_sat[2])) > 0.0
 
     # Absorbers: the model's exact ZOH map with the error e held over the step.
     for a in AXES:

@@ -100,10 +100,11 @@ def _mix(out, l_s, d_s, f_s):
     """Eq. 1 forces of the wrench ``out`` clipped to [0, f_s], and whether one was clipped."""
     raw = rotor_forces(out[0], out[1], out[2], out[3], l_s, d_s)
     clipped = [ca.fmin(ca.fmax(f, 0.0), f_s) for f in raw]
-    limited = 0
-    for f in raw:
-        limited = ca.logic_or(limited, ca.logic_or(f < 0.0, f > f_s))
-    return clipped, limited
+    # one comparison: F_i − clip(F_i) is exactly zero iff F_i is within [0, f_s]
+    excess = ca.fabs(raw[0] - clipped[0])
+    for f, c in zip(raw[1:], clipped[1:], strict=True):
+        excess = ca.fmax(excess, ca.fabs(f - c))
+    return clipped, excess > 0.0
 
 
 def rotor_mixer(*, name: str = "vdva_mixer") -> ca.Function:

@@ -50,6 +50,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from vdva_design.analysis.checks import check_design
+from vdva_design.codegen.build_costs import build_costs
 from vdva_design.codegen.code_metrics import measure
 from vdva_design.codegen.generate import DesignRejected, generate, write_code
 from vdva_design.config import reject_unknown_keys
@@ -64,6 +65,7 @@ from vdva_design.pipeline.robust_stage import BUILD_STUDY_RUNS, build_study_runs
 from vdva_design.pipeline.scenario_run import ScenarioOutcome, needs_baseline, run_scenario, write_run
 from vdva_design.proofs.design_proofs import prove_design
 from vdva_design.proofs.markdown import render_derivations
+from vdva_design.report.code_section import round2
 from vdva_design.report.design_files import write_design
 from vdva_design.report.figures import save_design_figures
 from vdva_design.report.inputs import CodeSummary, ReportInputs, ScenarioRun
@@ -280,14 +282,6 @@ def _comparisons(outcome: ScenarioOutcome, kinds: tuple[str, ...]) -> tuple[list
     return found, failures
 
 
-def _round2(x: float | None) -> int | None:
-    """Two significant figures: libm variants differ in the last digits of a count."""
-    if x is None:
-        return None
-    digits = len(str(round(x))) - 2
-    return int(round(x, -digits)) if digits > 0 else round(x)
-
-
 def _codegen_stage(design: Design, stage: Path) -> tuple[CodeSummary | None, list[str]]:
     try:
         code = generate(design)
@@ -304,12 +298,13 @@ def _codegen_stage(design: Design, stage: Path) -> tuple[CodeSummary | None, lis
     arm = None if m.arm_text is None else {"text": m.arm_text, "data": m.arm_data, "flash": m.arm_flash,
                                            "stack": m.arm_stack_step, "step": m.arm_text_step}
     notes = [f"not measured: {', '.join(m.missing)} not installed"] if m.missing else []
+    builds = [] if m.missing else build_costs(design)
     return CodeSummary(link="../codegen/", prefix=prefix, precision=code.interface.precision,
                        rate=design.controller.rate, files=sorted(code.files),
                        operations=m.sx_instructions, arm=arm,
-                       instructions=_round2(m.host_instructions),
-                       instructions_own=_round2(m.host_instructions_own),
-                       forced=code.forced, notes=notes), []
+                       instructions=round2(m.host_instructions),
+                       instructions_own=round2(m.host_instructions_own),
+                       forced=code.forced, builds=builds, notes=notes), []
 
 
 def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,

@@ -71,6 +71,9 @@ class CodeSummary:
         Host instructions of one step (valgrind callgrind), libm included / the
         step's own code only, rounded to 2 significant figures so the text does not
         change with the last digits of libm.
+    builds : list of BuildCost
+        The step's cost in each build (:data:`vdva_design.codegen.build_costs.BUILDS`),
+        empty when not measured.
     notes : list of str
     """
 
@@ -84,6 +87,7 @@ class CodeSummary:
     instructions: int | None = None
     instructions_own: int | None = None
     forced: bool = False
+    builds: list = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
 
 

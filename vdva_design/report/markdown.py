@@ -17,7 +17,8 @@ from vdva_design.analysis.robustness import MODEL
 from vdva_design.design import AXES, POSITION_AXES
 from vdva_design.proofs.markdown import PROOF_FILES, proof_cells
 from vdva_design.proofs.two_absorber_ceiling import prove_two_absorber_ceiling
-from vdva_design.report.inputs import CodeSummary, ReportInputs, ScenarioRun
+from vdva_design.report.code_section import code_section
+from vdva_design.report.inputs import ReportInputs, ScenarioRun
 from vdva_design.tuning.resolve import design_fingerprint
 
 __all__ = [
@@ -343,29 +344,6 @@ def _errata_section() -> list[str]:
     return lines
 
 
-def _code_section(code: CodeSummary | None) -> list[str]:
-    lines = ["## Generated code", ""]
-    if code is None:
-        return [*lines, "Not generated in this run."]
-    where = f"[{code.link}]({code.link})" if code.link else "The generated C"
-    lines += [f"{where}: prefix `{code.prefix}`, `casadi_real` = `{code.precision}`, "
-              f"{_g(code.rate)} Hz" + (" — **generated with --force despite failing checks**" if code.forced else "")
-              + ".", "",
-              "| metric | value |", "|---|---|",
-              f"| files | {', '.join(f'`{f}`' for f in code.files)} |",
-              f"| CasADi operations per step | {code.operations} |"]
-    if code.arm:
-        lines += [f"| Cortex-M4F, float, -Os: object .text (of it the step) / .data+.bss | "
-                  f"{code.arm['text']:,} ({code.arm['step']:,}) / {code.arm['data']:,} bytes |",
-                  f"| Cortex-M4F firmware flash (init + step + libm) | {code.arm['flash']:,} bytes |",
-                  f"| stack frame of `{code.prefix}_step` (-fstack-usage) | {code.arm['stack']:,} bytes |"]
-    if code.instructions is not None:
-        lines.append(f"| host instructions per step, {code.precision} (callgrind; with libm / own code) | "
-                     f"≈ {code.instructions:,} / ≈ {code.instructions_own:,} |")
-    lines += [""] + [f"- {n}" for n in code.notes] if code.notes else []
-    return lines
-
-
 def render_report(inp: ReportInputs) -> str:
     """The report as Markdown text (see the module notes)."""
     d = inp.design
@@ -378,7 +356,7 @@ def render_report(inp: ReportInputs) -> str:
              _design_section(inp), _proofs_section(inp), _poles_section(inp), _figures_section(inp),
              _simulation_section(inp), inp.plant_comparison or [], _robust_section(inp),
              _errata_section(),
-             _code_section(inp.code)]
+             code_section(inp.code)]
     text = "\n\n".join("\n".join(p).strip() for p in parts if p)
     return "\n".join(line.rstrip() for line in text.split("\n")) + "\n"
 

@@ -1,0 +1,74 @@
+"""The report's section on the generated C: its files, its size and stack, and the cost of one
+step in each build (runtime parameters, specialised, wrench only).
+
+Host instruction counts are rounded to two significant figures by the build, so the text
+does not change with the last digits of a machine's libm.
+"""
+
+from __future__ import annotations
+
+from vdva_design.report.inputs import CodeSummary
+
+__all__ = ["code_section", "round2"]
+
+
+def round2(x: float | None) -> int | None:
+    """Two significant figures: libm variants differ in the last digits of a count.
+
+    >>> round2(688.3), round2(1234.5), round2(None)
+    (690, 1200, None)
+    """
+    if x is None:
+        return None
+    digits = len(str(round(x))) - 2
+    return int(round(x, -digits)) if digits > 0 else round(x)
+
+
+def _approx(x: float | None) -> str:
+    return "—" if x is None else f"≈ {round2(x):,}"
+
+
+def _num(x) -> str:
+    return "—" if x is None else f"{x:,}"
+
+
+def _builds_table(code: CodeSummary) -> list[str]:
+    """One row per build: CasADi operations, host instructions (double, float), Cortex-M4F."""
+    lines = ["", "The cost of one step in each build (the same law, tested against the same "
+             "reference): `--specialise` compiles the design's numbers in, so the step loads and "
+             "checks no parameter struct and the products of parameters are folded; "
+             "`--no-rotor-forces` stops at the wrench (u, τ).", "",
+             "| build | `vdva codegen` options | CasADi operations | host instructions, double / float "
+             "(callgrind, -O2, libm included) | Cortex-M4F step .text (float, -Os) | stack frame |",
+             "|---|---|---|---|---|---|"]
+    for c in code.builds:
+        lines.append(f"| {c.build.name} | `{c.build.options}` | {c.operations} | "
+                     f"{_approx(c.host_double)} / {_approx(c.host_float)} | "
+                     f"{_num(c.arm_text_step)} bytes | {_num(c.arm_stack_step)} bytes |")
+    return lines
+
+
+def code_section(code: CodeSummary | None) -> list[str]:
+    """``## Generated code``: what was generated and what a step of it costs."""
+    lines = ["## Generated code", ""]
+    if code is None:
+        return [*lines, "Not generated in this run."]
+    where = f"[{code.link}]({code.link})" if code.link else "The generated C"
+    forced = " — **generated with --force despite failing checks**" if code.forced else ""
+    lines += [f"{where}: prefix `{code.prefix}`, `casadi_real` = `{code.precision}`, "
+              f"{code.rate:g} Hz{forced}.", "",
+              "| metric | value |", "|---|---|",
+              f"| files | {', '.join(f'`{f}`' for f in code.files)} |",
+              f"| CasADi operations per step | {code.operations} |"]
+    if code.arm:
+        lines += [f"| Cortex-M4F, float, -Os: object .text (of it the step) / .data+.bss | "
+                  f"{code.arm['text']:,} ({code.arm['step']:,}) / {code.arm['data']:,} bytes |",
+                  f"| Cortex-M4F firmware flash (init + step + libm) | {code.arm['flash']:,} bytes |",
+                  f"| stack frame of `{code.prefix}_step` (-fstack-usage) | {code.arm['stack']:,} bytes |"]
+    if code.instructions is not None:
+        lines.append(f"| host instructions per step, {code.precision} (callgrind; with libm / own code) | "
+                     f"≈ {code.instructions:,} / ≈ {code.instructions_own:,} |")
+    if code.builds:
+        lines += _builds_table(code)
+    lines += [""] + [f"- {n}" for n in code.notes] if code.notes else []
+    return lines
