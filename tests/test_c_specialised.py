@@ -298,3 +298,16 @@ def test_cli_writes_the_specialised_step(tmp_path):
     assert res.exit_code == 0, res.output
     assert "parameters compiled in" in res.output
     assert "vdva_step(vdva_state *state" in (out / "vdva.h").read_text()
+
+
+@pytest.mark.tools
+def test_cli_specialised_firmware_folder_builds(tmp_path):
+    """--specialise --target cortex-m4f: the harness calls the four-argument step and builds."""
+    cc = require_tool("arm-none-eabi-gcc")
+    out = tmp_path / "out"
+    res = CliRunner().invoke(main, ["codegen", "--specialise", "--target", "cortex-m4f", "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    main_c = (out / "firmware" / "main.c").read_text()
+    assert "vdva_params" not in main_c and "fn(state, &records[k].meas" in main_c
+    make(out / "firmware", "firmware", cc=cc)
+    assert (out / "firmware" / "build" / "vdva_firmware.elf").stat().st_size > 0
