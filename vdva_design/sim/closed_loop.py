@@ -255,21 +255,24 @@ def _scenario_structure(scenario: Scenario) -> Scenario:
 
 
 def loop_key(design: Design, scenario: Scenario, mode: str = "continuous",
-             plant: PlantSpec | None = None, backend: str = "auto") -> tuple:
+             plant: PlantSpec | None = None, backend: str = "auto", controller=None) -> tuple:
     """The memo key of :func:`closed_loop`: what its step builds in (the structure).
 
     The design, the mode, the backend, the scenario's references, step and disturbance axes
     (not their amplitudes, frequencies, phases or starts, nor the duration, the noise's
     numbers or window; whether there is noise) and the plant's
-    :func:`~vdva_design.sim.plant_functions.plant_structure`.
+    :func:`~vdva_design.sim.plant_functions.plant_structure`, and another controller's
+    ``structure`` (its numbers are runtime parameters).
     """
     plain = is_plain_ideal(plant)
     return (repr(design), repr(_scenario_structure(scenario)), mode, backend,
-            None if plain else plant_structure(design, plant))
+            None if plain else plant_structure(design, plant),
+            None if controller is None else controller.structure)
 
 
 def closed_loop(design: Design, scenario: Scenario, mode: str = "continuous", *,
-                backend: str = "auto", plant: PlantSpec | None = None) -> ClosedLoop:
+                backend: str = "auto", plant: PlantSpec | None = None,
+                controller=None) -> ClosedLoop:
     """Build (or fetch) the closed loop of ``design`` on ``scenario``.
 
     Parameters
@@ -283,6 +286,11 @@ def closed_loop(design: Design, scenario: Scenario, mode: str = "continuous", *,
     plant : PlantSpec, optional
         The plant flown (:mod:`vdva_design.scenarios.plant`); None or the plain ideal one:
         the paper's loop of :func:`~vdva_design.sim.loop_functions.step_function`.
+    controller : optional
+        Another controller step (mode ``"sampled"``; e.g.
+        :func:`vdva_design.model.baseline_law.baseline_controller`): its ``parameters`` are
+        the last entries of the loop's ``p``, its state follows the plant's
+        (:mod:`vdva_design.sim.loop_controller`).
 
     Returns
     -------
@@ -296,13 +304,13 @@ def closed_loop(design: Design, scenario: Scenario, mode: str = "continuous", *,
     if backend not in ("auto", "c", "vm"):
         raise ValueError(f"backend must be 'auto', 'c' or 'vm', got {backend!r}")
     plain = is_plain_ideal(plant)
-    key = loop_key(design, scenario, mode, plant, backend)
+    key = loop_key(design, scenario, mode, plant, backend, controller)
     if key in _MEMO:       # frozen dataclasses: exact reprs
         return _MEMO[key]
     structure = _scenario_structure(scenario)
     lp = None if plain else loop_plant(design, plant)
-    step = step_function(design, structure, mode) if plain else plant_step_function(
-        design, structure, mode, lp)
+    step = step_function(design, structure, mode, controller=controller) if plain else \
+        plant_step_function(design, structure, mode, lp, controller=controller)
     period, nsub = _period(design, scenario, mode)
     loop = ClosedLoop(step=step, references=reference_function(design, structure, mode),
                       period=period, substeps=nsub, mode=mode, backend="vm", plant=lp)

@@ -11,7 +11,6 @@ import sympy as sp
 
 from vdva_design.design import AXES, Design
 from vdva_design.model.casadi_bridge import to_casadi
-from vdva_design.model.discrete_controller import discrete_controller
 from vdva_design.model.equations import (
     build_controller,
     disturbance_symbols,
@@ -21,6 +20,7 @@ from vdva_design.model.equations import (
 from vdva_design.model.numbers import design_substitutions
 from vdva_design.scenarios.references import TIME
 from vdva_design.scenarios.scenario import Scenario, reference_expressions
+from vdva_design.sim.loop_controller import controller_sizes, controller_step
 
 __all__ = [
     "AUX_NAMES",
@@ -351,7 +351,8 @@ def noise_input(scenario: Scenario, n: ca.SX) -> ca.SX:
     return n if scenario.noise is not None else ca.SX.zeros(n.shape[0])
 
 
-def step_function(design: Design, scenario: Scenario, mode: str = "continuous") -> ca.Function:
+def step_function(design: Design, scenario: Scenario, mode: str = "continuous", *,
+                  controller=None) -> ca.Function:
     """One closed-loop step (x, t, n, p, r) → (x_next, out, aux, status) as a CasADi SX function.
 
     Parameters
@@ -372,16 +373,23 @@ def step_function(design: Design, scenario: Scenario, mode: str = "continuous") 
         the references at the step's stage times, ``reference_function(design, scenario,
         mode)(t)``. ``out``: (u, τ_φ, τ_θ, τ_ψ) applied over the step; ``aux``: :data:`AUX_NAMES`
         at ``t``; ``status``: the controller's status word (0 in continuous mode).
+
+    ``controller``: another controller step in sampled mode, see
+    :func:`vdva_design.sim.loop_controller.controller_step`.
     """
     if mode not in MODES:
         raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+    if controller is not None and mode != "sampled":
+        raise ValueError("another controller step runs in sampled mode only")
     parts = _loop_parts(design)
     model, consts, plant = parts
     deltas = loop_deltas(design, scenario, mode)
-    X, T, N = ca.SX.sym("x", 12 + len(model.xi)), ca.SX.sym("t"), ca.SX.sym("n", 6)
-    P = ca.SX.sym("p", len(scenario.disturbances) * _disturbance_size(deltas))
+    nxi, nc = controller_sizes(model, controller)
+    X, T, N = ca.SX.sym("x", 12 + nxi), ca.SX.sym("t"), ca.SX.sym("n", 6)
+    nd = len(scenario.disturbances) * _disturbance_size(deltas)
+    P = ca.SX.sym("p", nd + nc)
     h, nsub = _period(design, scenario, mode)
-    dist = _Disturbances(scenario, T, P, deltas)
+    dist = _Disturbances(scenario, T, P[:nd], deltas)
     R = ca.SX.sym("r", 12 * len(reference_offsets(design, scenario, mode)))
     r0, d0 = R[:12], dist.at(0.0)
     N_used = noise_input(scenario, N)
@@ -399,9 +407,10 @@ def step_function(design: Design, scenario: Scenario, mode: str = "continuous") 
         outs, _, aux_c = _controller_parts(model, consts, y, r0, X[12:])
         aux = ca.vertcat(r0, d0, aux_c)
     else:   # the discrete controller's own outputs and signals, then the held-input plant
-        ctrl = discrete_controller(design)
-        outs, xi_next, status, v, star, att = ctrl.signals(y, r0, X[12:], ctrl.parameters)
+        ctrl, pc = controller_step(design, controller, P[nd:])
+        outs, xi_next, status, v, star, att = ctrl.signals(y, r0, X[12:], pc)
         aux = ca.vertcat(r0, d0, v, star, att)
         x_next = ca.vertcat(_plant_period(plant, X[:12], outs, dist, h, nsub), xi_next)
     return ca.Function("vdva_loop_step", [X, T, N, P, R], [x_next, outs, aux, status],
                        ["x", "t", "n", "p", "r"], ["x_next", "out", "aux", "status"], {"cse": True})
+

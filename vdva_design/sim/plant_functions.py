@@ -61,10 +61,10 @@ import numpy as np
 
 from vdva_design.design import Design
 from vdva_design.model.attitude import measurement_expressions
-from vdva_design.model.discrete_controller import discrete_controller
 from vdva_design.model.rotors import rotor_forces
 from vdva_design.scenarios.plant import PlantSpec
 from vdva_design.scenarios.scenario import Scenario
+from vdva_design.sim.loop_controller import controller_sizes, controller_step
 from vdva_design.sim.loop_functions import (
     MODES,
     _controller_parts,
@@ -316,28 +316,32 @@ def tilt_check_c(plant: LoopPlant | None) -> str | None:
 # --------------------------------------------------------------------------- the loop steps
 
 def plant_step_function(design: Design, scenario: Scenario, mode: str,
-                        plant: LoopPlant) -> ca.Function:
+                        plant: LoopPlant, *, controller=None) -> ca.Function:
     """One closed-loop step on ``plant``: (x, t, n, p, r) → (x_next, out, aux, status).
 
     As :func:`vdva_design.sim.loop_functions.step_function` (same controller, references,
     disturbances, RK4 and outputs), with the loop state (plant ``nx``, delay buffer
     ``n_buffer``, controller) and the measurement ``measure(x) + bias + n`` (delayed in
-    sampled mode, :func:`delayed_measurement`).
+    sampled mode, :func:`delayed_measurement`). ``controller``: another controller step in
+    sampled mode (:func:`vdva_design.sim.loop_controller.controller_step`).
     """
     if mode not in MODES:
         raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+    if controller is not None and mode != "sampled":
+        raise ValueError("another controller step runs in sampled mode only")
     model, consts, _ = _loop_parts(design)
     npl, nb = plant.nx, plant.n_buffer
-    X, T, N = ca.SX.sym("x", npl + nb + len(model.xi)), ca.SX.sym("t"), ca.SX.sym("n", 6)
+    nxi, nc = controller_sizes(model, controller)
+    X, T, N = ca.SX.sym("x", npl + nb + nxi), ca.SX.sym("t"), ca.SX.sym("n", 6)
     deltas = loop_deltas(design, scenario, mode)
     nd, nq = len(scenario.disturbances) * _disturbance_size(deltas), plant.n_q
-    P = ca.SX.sym("p", nd + nq + 6)
+    P = ca.SX.sym("p", nd + nq + 6 + nc)
     h, nsub = _period(design, scenario, mode)
     dist = _Disturbances(scenario, T, P[:nd], deltas)
     q = P[nd:nd + nq]
     R = ca.SX.sym("r", 12 * len(reference_offsets(design, scenario, mode)))
     r0, d0 = R[:12], dist.at(0.0)
-    offset = ca.vertcat(P[nd + nq:] + noise_input(scenario, N), ca.SX.zeros(6))
+    offset = ca.vertcat(P[nd + nq:nd + nq + 6] + noise_input(scenario, N), ca.SX.zeros(6))
 
     def dynamics(x, w, d):
         return plant.dynamics(x, w, d, q)
@@ -363,9 +367,9 @@ def plant_step_function(design: Design, scenario: Scenario, mode: str,
         outs, _, aux_c = _controller_parts(model, consts, sample(X), r0, X[npl:])
         status, aux = ca.SX(0.0), ca.vertcat(r0, d0, aux_c)
     else:
-        ctrl = discrete_controller(design)
+        ctrl, pc = controller_step(design, controller, P[nd + nq + 6:])
         y, buffer = delayed_measurement(plant, sample(X), X[npl:npl + nb])
-        outs, xi_next, status, v, star, att = ctrl.signals(y, r0, X[npl + nb:], ctrl.parameters)
+        outs, xi_next, status, v, star, att = ctrl.signals(y, r0, X[npl + nb:], pc)
         aux = ca.vertcat(r0, d0, v, star, att)
         x_next = ca.vertcat(_plant_period(dynamics, X[:npl], outs, dist, h, nsub), buffer, xi_next)
     return ca.Function("vdva_loop_step", [X, T, N, P, R], [x_next, outs, aux, status],

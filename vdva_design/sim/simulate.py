@@ -197,7 +197,8 @@ def scenario_design(scenario: Scenario, design: Design | None = None) -> Design:
 
 
 def simulate(design: Design, scenario: Scenario, mode: str = "continuous", *,
-             backend: str = "auto", plant: PlantSpec | None = None) -> SimulationResult:
+             backend: str = "auto", plant: PlantSpec | None = None,
+             controller=None) -> SimulationResult:
     """Simulate the nonlinear closed loop of ``design`` on ``scenario``.
 
     Parameters
@@ -223,6 +224,11 @@ def simulate(design: Design, scenario: Scenario, mode: str = "continuous", *,
         plant of :mod:`vdva_design.sim.plant_functions`, every mode. A measurement delay
         (``delay_samples`` > 0) counts controller periods and exists only in modes
         ``"sampled"`` and ``"c"``.
+    controller : optional
+        Another controller step in place of vdva's (mode ``"sampled"`` only; a baseline of
+        :func:`vdva_design.model.baseline_law.baseline_controller`, its ``design`` the
+        vehicle and limits; :mod:`vdva_design.sim.loop_controller`). ``controller_state``
+        is then its state.
 
     Returns
     -------
@@ -250,6 +256,8 @@ def simulate(design: Design, scenario: Scenario, mode: str = "continuous", *,
     if mode == "continuous" and spec.delay_samples:
         raise ConfigError("plant.delay_samples", "a measurement delay counts controller periods; "
                           "continuous mode has none (use mode sampled or c)")
+    if controller is not None and mode != "sampled":
+        raise ConfigError("mode", f"another controller step runs in mode 'sampled', not {mode!r}")
     if not scenario.absorbers:
         design = design.without_absorbers()
     validate_design(design)
@@ -257,7 +265,8 @@ def simulate(design: Design, scenario: Scenario, mode: str = "continuous", *,
         loop = c_loop(design, scenario, spec)
         lp = loop.plant_model
     else:   # one loop per structure; this run's numbers are its parameters p
-        loop = closed_loop(design, scenario, mode, backend=backend, plant=spec)
+        loop = closed_loop(design, scenario, mode, backend=backend, plant=spec,
+                           controller=controller)
         lp = None if loop.plant is None else plant_for_run(loop.plant, design, spec)
     period = loop.period
     if period > scenario.duration:
@@ -270,9 +279,11 @@ def simulate(design: Design, scenario: Scenario, mode: str = "continuous", *,
     state0 = _initial_state(scenario)
     x0p = state0 if lp is None else initial_plant_state(lp, state0)
     xi0 = np.zeros(loop.nx - x0p.size) if mode == "continuous" else initial_state(design)
+    p = None if mode == "c" else loop_parameters(design, scenario, mode, lp)
+    if controller is not None:
+        xi0, p = controller.initial_state, np.concatenate([p, controller.parameters])
     x0 = np.concatenate([x0p, xi0])
-    run = loop.run(x0, t, noise) if mode == "c" else loop.run(
-        x0, t, noise, loop_parameters(design, scenario, mode, lp))
+    run = loop.run(x0, t, noise) if mode == "c" else loop.run(x0, t, noise, p)
     m = run.x.shape[0]
     aux = run.aux
     npl = 12 if lp is None else lp.nx

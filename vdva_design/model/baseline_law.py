@@ -1,0 +1,355 @@
+"""A discrete linear axis law in place of vdva's PD + absorbers, in the same feedback-linearising step.
+
+A baseline controller (PID, PID + notch, PR, ADRC, DOB:
+:mod:`vdva_design.analysis.baseline_designs`) is, on every axis, a linear law v = −C(s) e on
+the feedback-linearised axis M ë = v + f. In flight it is the step of
+:mod:`vdva_design.model.discrete_controller` with that law in place of Eq. 14's PD +
+absorbers, and everything else the same: the errors e = i − i_ref and ė of the six axes,
+Eqs. 15–16 (with the same tilt limit and 0.1 m g floor), the command filter of φ*, θ*
+(when the design uses it), Eq. 13 with the measured tilt limited before 1/(cos φ cos θ),
+and the thrust and torque saturation. It is what the linear comparison assumes.
+
+The per-axis law takes numbers (:class:`AxisStateSpace`), not a baseline:
+:func:`discrete_axis_law` discretises any C(s) = n(s)/d(s), proper or improper by one, at
+the controller period T, the same way for every controller: the part c₁ s of an improper C
+acts on the measured rate ė (as vdva's β1 does), and the proper rest by the bilinear
+(Tustin) map prewarped at the axis's disturbance frequency Ω, s = Ω/tan(ΩT/2)·(z − 1)/(z + 1),
+which maps s = ±jΩ to z = e^{±jΩT} exactly: a notch's zeros and a resonant term's poles at
+Ω stay at Ω (as vdva's absorber ZOH map keeps its poles at e^{±jΩT}). Per axis, with the
+error held over the step:
+
+    x_{k+1} = A x_k + b e_k,   v_k = −(c·x_k + d e_k + d_rate ė_k),
+
+padded to :data:`ORDER` states with zeros, so every baseline has the same step structure and
+its numbers are the step's parameters ``p``: one compiled closed loop flies them all.
+
+Anti-windup (conditional integration, the same for every baseline): a pole of C at s = 0
+(the PID's integral, ADRC's extended state, the DOB's observer) is split off as its own
+state, k₀/s, discretised by the same map, and on a step where the axis's command saturates
+that state is held (x and y: the tilt limit on θ*, φ*; z: the thrust limit or the 0.1 m g
+floor; φ, θ, ψ: the torque limit of that axis); for ADRC and DOB this is the liftoff/windup
+guard such observers need. The other states (filters, a resonant term) run on. It acts only
+under saturation, so the linear analysis does not see it.
+
+Guards: as the vdva step (non-finite measurement, setpoint or parameters: safe output
+u = m g, τ = 0, state held; a non-finite state is reset to zero), with the status bits of
+:data:`~vdva_design.model.discrete_controller.STATUS_BITS`.
+
+Examples
+--------
+>>> from vdva_design.design import paper_design
+>>> law = discrete_axis_law([2.0, 3.0], [1.0, 0.0], 1e-3, 5.0)   # 3/s + 2 (PI)
+>>> law.order, round(law.d, 6), law.d_rate
+(1, 2.0015, 0.0)
+>>> ctrl = baseline_controller(paper_design(), {a: law for a in ("x", "y", "z")})
+>>> ctrl.signals.name_out()
+['out', 'xi_next', 'status', 'v', 'attitude_star', 'attitude_ref']
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+import sympy as sp
+from scipy import signal
+
+from vdva_design.design import ANGLE_AXES, AXES, POSITION_AXES, Design
+from vdva_design.model.casadi_bridge import to_casadi
+from vdva_design.model.controller_law import Law
+from vdva_design.model.discrete_controller import filter_zoh
+from vdva_design.model.equations import (
+    attitude_references,
+    command_filter,
+    control_inputs,
+    reference_symbols,
+    state_symbols,
+    vehicle_symbols,
+)
+
+__all__ = ["ORDER", "AxisStateSpace", "BaselineController", "baseline_controller",
+           "baseline_parameter_names", "baseline_parameters", "discrete_axis_law"]
+
+#: States per axis of the baseline step (the largest order of a baseline: PID + notch).
+ORDER = 4
+
+
+@dataclass(frozen=True)
+class AxisStateSpace:
+    """One axis's discrete law x⁺ = A x + b e, v = −(c·x + d e + d_rate ė).
+
+    Attributes
+    ----------
+    a : tuple of tuple of float
+        A (n × n), dimensionless.
+    b : tuple of float
+        b (n), per unit of e (1/m or 1/rad).
+    c : tuple of float
+        c (n), N or N·m per state unit.
+    d : float
+        Feedthrough of e, N/m or N·m/rad.
+    d_rate : float
+        Gain on the measured rate ė, N·s/m or N·m·s/rad.
+    hold : tuple of bool
+        The states held on a saturated step (the integrator of a pole at s = 0).
+    """
+
+    a: tuple[tuple[float, ...], ...] = ()
+    b: tuple[float, ...] = ()
+    c: tuple[float, ...] = ()
+    d: float = 0.0
+    d_rate: float = 0.0
+    hold: tuple[bool, ...] = ()
+
+    @property
+    def order(self) -> int:
+        """Number of states n (≤ :data:`ORDER`)."""
+        return len(self.b)
+
+    def padded(self) -> list[float]:
+        """A (row-major), b, c, hold (1/0) padded with zeros to :data:`ORDER`, then d, d_rate."""
+        n = self.order
+        if n > ORDER:
+            raise ValueError(f"an axis law of order {n} exceeds ORDER = {ORDER}")
+        A = np.zeros((ORDER, ORDER))
+        A[:n, :n] = np.asarray(self.a, dtype=float).reshape(n, n)
+        b, c, hold = np.zeros(ORDER), np.zeros(ORDER), np.zeros(ORDER)
+        b[:n], c[:n] = self.b, self.c
+        hold[:n] = [float(h) for h in (self.hold or (False,) * n)]
+        return [*A.ravel(), *b, *c, *hold, self.d, self.d_rate]
+
+
+def discrete_axis_law(num: Sequence[float], den: Sequence[float], period: float,
+                      prewarp: float) -> AxisStateSpace:
+    """The discrete law of v = −C(s) e, C = num/den (highest power first), at ``period`` s.
+
+    C = c₁ s + C_p(s) with C_p proper (c₁ = 0 unless C is improper by one); c₁ s acts on ė,
+    C_p is mapped by Tustin prewarped at ``prewarp`` rad/s (see the module notes); a pole of
+    C_p at s = 0 is split off first, C_p = k₀/s + C_r, as the held state 0.
+    """
+    num, den = np.trim_zeros(np.asarray(num, float), "f"), np.trim_zeros(np.asarray(den, float), "f")
+    excess = len(num) - len(den)
+    if excess > 1:
+        raise ValueError("C(s) may be improper by one at most (a PD's s)")
+    rate = 0.0
+    if excess == 1:
+        q, num = np.polydiv(num, den)
+        rate = float(q[0])
+        if abs(q[1]) > 0:
+            num = np.polyadd(num, q[1] * den)
+    w = float(prewarp)
+    fs = 1.0 / period if w <= 0 else w / (2.0 * math.tan(w * period / 2.0))
+    parts = []
+    if len(den) > 1 and den[-1] == 0.0:          # C_p = k0/s + C_r: the integrator apart
+        den1 = den[:-1]
+        k0 = float(num[-1] / den1[-1])
+        rest = np.polysub(num, k0 * den1)            # = s·(numerator of C_r)
+        parts.append(_tustin([k0], [1.0, 0.0], fs, True))
+        num, den = (rest[:-1] if len(rest) > 1 else np.zeros(1)), den1
+    parts.append(_tustin(num, den, fs, False))
+    A = _block_diag([p[0] for p in parts])
+    return AxisStateSpace(a=tuple(tuple(map(float, row)) for row in A),
+                          b=tuple(float(x) for p in parts for x in p[1]),
+                          c=tuple(float(x) for p in parts for x in p[2]),
+                          d=float(sum(p[3] for p in parts)), d_rate=rate,
+                          hold=tuple(h for p in parts for h in [p[4]] * len(p[1])))
+
+
+def _tustin(num, den, fs: float, hold: bool):
+    """(A, b, c, d, hold) of num/den (proper) by the bilinear map at the sample rate ``fs``."""
+    num, den = np.atleast_1d(np.asarray(num, float)), np.asarray(den, float)
+    if len(den) == 1:
+        return np.zeros((0, 0)), [], [], float(np.sum(num) / den[0]), hold
+    bz, az = signal.bilinear(num, den, fs=fs)
+    A, B, C, D = signal.tf2ss(bz, az)
+    return A, B.ravel(), C.ravel(), float(D.ravel()[0]), hold
+
+
+def _block_diag(blocks) -> np.ndarray:
+    n = sum(b.shape[0] for b in blocks)
+    out, k = np.zeros((n, n)), 0
+    for b in blocks:
+        out[k:k + b.shape[0], k:k + b.shape[0]] = b
+        k += b.shape[0]
+    return out
+
+
+def baseline_parameter_names(design: Design) -> list[str]:
+    """Names of the step's parameters ``p``: vehicle, filter map (if used), limits, then per
+    axis A (ORDER², row-major), b, c, hold (ORDER each), d, d_rate."""
+    names = ["m", "g", "Jx", "Jy", "Jz", "Jr", "Omega_n"]
+    if design.controller.attitude_reference == "filter":
+        names += ["filter_a11", "filter_a12", "filter_a21", "filter_a22", "filter_b1",
+                  "filter_b2", "filter_w2", "filter_2zw"]
+    names += ["tilt_limit", "max_thrust", "max_torque_phi", "max_torque_theta", "max_torque_psi"]
+    for a in AXES:
+        names += [f"A_{a}_{i}{j}" for i in range(ORDER) for j in range(ORDER)]
+        names += [f"{k}_{a}_{i}" for k in ("b", "c", "hold") for i in range(ORDER)]
+        names += [f"d_{a}", f"drate_{a}"]
+    return names
+
+
+def baseline_parameters(design: Design, laws: Mapping[str, AxisStateSpace]) -> np.ndarray:
+    """``p`` of the step for ``laws`` (axis → law; an axis left out has v = 0)."""
+    v, c = design.vehicle, design.controller
+    p = [v.mass, v.g, *v.inertia, v.rotor_inertia, v.rotor_speed]
+    if c.attitude_reference == "filter":
+        Ad, Bd = filter_zoh(c.filter_omega, c.filter_zeta, 1.0 / c.rate)
+        p += [Ad[0, 0], Ad[0, 1], Ad[1, 0], Ad[1, 1], Bd[0], Bd[1], c.filter_omega**2,
+              2.0 * c.filter_zeta * c.filter_omega]
+    p += [c.tilt_limit, c.max_thrust, *c.max_torque]
+    for a in AXES:
+        p += laws.get(a, AxisStateSpace()).padded()
+    return np.array(p, dtype=float)
+
+
+@dataclass(frozen=True)
+class BaselineController:
+    """A baseline's discrete step, in the form the simulator takes a controller.
+
+    Attributes
+    ----------
+    design : Design
+        The vehicle, the limits, the command filter and the rate.
+    laws : dict
+        Axis → :class:`AxisStateSpace`.
+    step, signals : casadi.Function
+        (y, r, xi, p) → (out, xi_next, status) and the same with v, attitude_star,
+        attitude_ref, as :class:`~vdva_design.model.discrete_controller.DiscreteController`.
+    parameters : ndarray
+        ``p`` of the laws (:func:`baseline_parameters`).
+    initial_state : ndarray
+        ``xi`` at rest: ORDER zeros per axis, then the command filter's four.
+    structure : tuple
+        What the step builds in (everything else is in ``p``): the closed loop's memo key.
+    """
+
+    design: Design
+    laws: dict
+    step: ca.Function
+    signals: ca.Function
+    parameters: np.ndarray
+    initial_state: np.ndarray
+    structure: tuple
+
+
+def baseline_controller(design: Design, laws: Mapping[str, AxisStateSpace], *,
+                        name: str = "vdva_baseline") -> BaselineController:
+    """The guarded baseline step of ``design`` with the per-axis ``laws`` (see the module notes)."""
+    pnames = baseline_parameter_names(design)
+    nxi = ORDER * len(AXES) + (4 if design.controller.attitude_reference == "filter" else 0)
+    Y, R, XI, P = ca.SX.sym("y", 12), ca.SX.sym("r", 12), ca.SX.sym("xi", nxi), ca.SX.sym("p", len(pnames))
+    ok_y, ok_r, ok_xi = (ca.fabs(ca.sum1(s)) < ca.inf for s in (Y, R, XI))
+    ok_p = ca.logic_and(ca.fabs(ca.sum1(P)) < ca.inf,
+                        ca.fmin(P[pnames.index("m")], P[pnames.index("g")]) > 0)
+    safe_p = baseline_parameters(design, {})
+    p_s = ca.vertcat(*[ca.if_else(ok_p, P[i], safe_p[i]) for i in range(len(pnames))])
+    par = {n: p_s[i] for i, n in enumerate(pnames)}
+    law = _law(design, ca.if_else(ok_y, Y, ca.SX.zeros(12)), ca.if_else(ok_r, R, ca.SX.zeros(12)),
+               ca.if_else(ok_xi, XI, ca.SX.zeros(nxi)), par)
+    xi_s = ca.if_else(ok_xi, XI, ca.SX.zeros(nxi))
+    good = ca.logic_and(ca.logic_and(ok_y, ok_r), ok_p)
+    out = ca.if_else(good, law.out, ca.vertcat(par["m"] * par["g"], 0.0, 0.0, 0.0))
+    xi_next = ca.if_else(good, ca.vertcat(*law.xi_next), xi_s)
+    status = (ca.logic_not(ok_y) * 1 + ca.logic_not(ok_r) * 2 + ca.logic_not(ok_xi) * 4
+              + ca.logic_not(ok_p) * 128 + good * law.flags)
+    ins, names_in = [Y, R, XI, P], ["y", "r", "xi", "p"]
+    step = ca.Function(name, ins, [out, xi_next, status], names_in, ["out", "xi_next", "status"])
+    signals = ca.Function(f"{name}_signals", ins, [out, xi_next, status, law.v, law.star,
+                                                   law.attitude_ref], names_in,
+                          ["out", "xi_next", "status", "v", "attitude_star", "attitude_ref"])
+    c = design.controller
+    return BaselineController(design=design, laws=dict(laws), step=step, signals=signals,
+                              parameters=baseline_parameters(design, laws),
+                              initial_state=np.zeros(nxi),
+                              structure=(name, ORDER, c.attitude_reference, c.attitude_model))
+
+
+def _axis(par: dict, a: str, x, e, de):
+    """(v, x⁺) of axis ``a``'s law at state ``x`` (ORDER), error ``e`` and rate ``de``."""
+    A = ca.reshape(ca.vertcat(*[par[f"A_{a}_{i}{j}"] for i in range(ORDER) for j in range(ORDER)]),
+                   ORDER, ORDER).T
+    b = ca.vertcat(*[par[f"b_{a}_{i}"] for i in range(ORDER)])
+    c = ca.vertcat(*[par[f"c_{a}_{i}"] for i in range(ORDER)])
+    v = -(ca.dot(c, x) + par[f"d_{a}"] * e + par[f"drate_{a}"] * de)
+    return v, ca.mtimes(A, x) + b * e
+
+
+def _law(design: Design, y, r, xi, par: dict) -> Law:
+    """The step on sanitised inputs: errors, axis laws, Eqs. 15–16, filter, Eq. 13, limits."""
+    use_filter = design.controller.attitude_reference == "filter"
+    vs, ysym, refs = vehicle_symbols(), state_symbols(), reference_symbols()
+    mapping = {vs.m: par["m"], vs.g: par["g"], vs.Jx: par["Jx"], vs.Jy: par["Jy"],
+               vs.Jz: par["Jz"], vs.Jr: par["Jr"], vs.Omega_n: par["Omega_n"]}
+    mapping.update({s: y[i] for i, s in enumerate(ysym)})
+    mapping.update({s: r[i] for i, s in enumerate(s for a in ("x", "y", "z", "psi")
+                                                  for s in refs[a])})
+
+    def cas(expr, extra):
+        return to_casadi(sp.sympify(expr), {**mapping, **extra}, _memo={})
+
+    q, dq = y[:6], y[6:]
+    x_ax = {a: xi[ORDER * k:ORDER * (k + 1)] for k, a in enumerate(AXES)}
+    v, x_next, e = {}, {}, {}
+    for i, a in enumerate(POSITION_AXES):
+        e[a] = q[i] - r[3 * i]
+        v[a], x_next[a] = _axis(par, a, x_ax[a], e[a], dq[i] - r[3 * i + 1])
+    # Eqs. 15–16, the 0.1 m g floor of their denominator and the tilt limit (as vdva's step).
+    vx_s, vy_s, vz_s, phi_s = sp.symbols("vx_s vy_s vz_s phi_s", real=True)
+    theta_e, phi_e = attitude_references(vx_s, vy_s, vz_s, refs["x"][2], refs["y"][2],
+                                         refs["z"][2], phi_s, vs)
+    tilt, mg = par["tilt_limit"], par["m"] * par["g"]
+    phi_meas, theta_meas = (ca.fmin(ca.fmax(q[k], -tilt), tilt) for k in (3, 4))
+    den = par["m"] * r[8] + v["z"] + mg
+    floor = den < 0.1 * mg
+    vz_guard = ca.fmax(den, 0.1 * mg) - par["m"] * r[8] - mg
+    extra = {vx_s: v["x"], vy_s: v["y"], vz_s: vz_guard, phi_s: phi_meas}
+    theta_star, phi_star = cas(theta_e, extra), cas(phi_e, extra)
+    limited = {"x": ca.fabs(theta_star) > tilt, "y": ca.fabs(phi_star) > tilt}
+    theta_star, phi_star = (ca.fmin(ca.fmax(s, -tilt), tilt) for s in (theta_star, phi_star))
+    att, f_next = {}, []
+    if use_filter:
+        base = ORDER * len(AXES)
+        for j, (a, star) in enumerate((("phi", phi_star), ("theta", theta_star))):
+            c, dc = xi[base + 2 * j], xi[base + 2 * j + 1]
+            att[a] = (c, dc, command_filter(star, c, dc, par["filter_w2"], par["filter_2zw"]))
+            f_next += [par["filter_a11"] * c + par["filter_a12"] * dc + par["filter_b1"] * star,
+                       par["filter_a21"] * c + par["filter_a22"] * dc + par["filter_b2"] * star]
+    else:
+        att = {"phi": (phi_star, 0.0, 0.0), "theta": (theta_star, 0.0, 0.0)}
+    att["psi"] = (r[9], r[10], r[11])
+    for i, a in enumerate(ANGLE_AXES, start=3):
+        ref, dref, _ = att[a]
+        e[a] = q[i] - ref
+        v[a], x_next[a] = _axis(par, a, x_ax[a], e[a], dq[i] - dref)
+    # Eq. 13 with the measured tilt limited before 1/(cos φ cos θ), then saturation.
+    axes4 = ("z", "phi", "theta", "psi")
+    v_syms = {a: sp.Symbol(f"v_{a}_s", real=True) for a in axes4}
+    dd_syms = {a: sp.Symbol(f"dd_{a}_s", real=True) for a in axes4}
+    outs_e = control_inputs(ysym[:6], ysym[6:], v_syms, dd_syms, vs,
+                            attitude_model=design.controller.attitude_model)
+    extra = {s: v[a] for a, s in v_syms.items()}
+    extra.update({dd_syms["z"]: r[8], **{dd_syms[a]: att[a][2] for a in ANGLE_AXES}})
+    extra.update({ysym[3]: phi_meas, ysym[4]: theta_meas})
+    outs = [cas(o, extra) for o in outs_e]
+    u_sat = ca.fmin(ca.fmax(outs[0], 0.0), par["max_thrust"])
+    lims = [par["max_torque_phi"], par["max_torque_theta"], par["max_torque_psi"]]
+    taus = [ca.fmin(ca.fmax(t, -lim), lim) for t, lim in zip(outs[1:], lims, strict=True)]
+    limited["z"] = ca.logic_or(ca.logic_or(outs[0] < 0.0, outs[0] > par["max_thrust"]), floor)
+    for a, t, lim in zip(ANGLE_AXES, outs[1:], lims, strict=True):
+        limited[a] = ca.fabs(t) > lim
+    held = []                                      # conditional integration of the held states
+    for a in AXES:
+        keep = [ca.logic_and(limited[a], par[f"hold_{a}_{i}"] > 0) for i in range(ORDER)]
+        held += [ca.if_else(keep[i], x_ax[a][i], x_next[a][i]) for i in range(ORDER)]
+    thrust_sat = ca.logic_or(outs[0] < 0.0, outs[0] > par["max_thrust"])
+    torque_sat = ca.logic_or(ca.logic_or(limited["phi"], limited["theta"]), limited["psi"])
+    tilt_guarded = ca.logic_or(ca.fabs(q[3]) > tilt, ca.fabs(q[4]) > tilt)
+    flags = (ca.logic_or(limited["x"], limited["y"]) * 8 + tilt_guarded * 16 + thrust_sat * 32
+             + torque_sat * 64 + floor * 256)
+    return Law(out=ca.vertcat(u_sat, *taus), xi_next=[*held, *f_next], flags=flags,
+               v=ca.vertcat(*[v[a] for a in AXES]), star=ca.vertcat(theta_star, phi_star),
+               attitude_ref=ca.vertcat(att["phi"][0], att["theta"][0]))

@@ -1,0 +1,164 @@
+"""The simulated comparison as Markdown and JSON, and the acceptance of issue 14 with its reasons.
+
+:func:`simulated_lines` renders a :class:`~vdva_design.pipeline.simulated_comparison.
+SimulatedComparison` (per plant: the error amplitude at each axis's Ω and its ratio to vdva's;
+RMS errors, peak inputs and settling), :func:`acceptance_lines` states where vdva's error at Ω
+is at least :data:`MARGIN_DB` below PID's and PID + notch's, and where and why not, from the
+numbers: a controller that diverged (with its linear stability), vdva's own slowest pole
+against the time the disturbance has acted when the window opens (a transient not yet
+decayed), and a disturbance beyond the rotors' authority
+(:func:`~vdva_design.pipeline.simulated_comparison.yaw_authority`).
+:func:`simulated_json` is the same in SI units for ``compare.json``.
+"""
+
+from __future__ import annotations
+
+import math
+
+from vdva_design.design import AXES, POSITION_AXES
+from vdva_design.pipeline.simulated_comparison import SimulatedComparison, SimulatedRun, yaw_authority
+
+__all__ = ["MARGIN_DB", "acceptance_lines", "simulated_json", "simulated_lines"]
+
+#: The acceptance margin of issue 14: vdva's error at Ω this far below PID's and PID + notch's, dB.
+MARGIN_DB = 40.0
+_NAME = {"x": "x", "y": "y", "z": "z", "phi": "φ", "theta": "θ", "psi": "ψ"}
+
+
+def _n(x, digits: int = 3) -> str:
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "—"
+    if math.isinf(x):
+        return "∞" if x > 0 else "−∞"
+    return f"{x:.{digits}g}".replace("-", "−")
+
+
+def _unit(axis: str) -> str:
+    return "m" if axis in POSITION_AXES else "rad"
+
+
+def _status(c: SimulatedComparison, r: SimulatedRun) -> str:
+    text = "completed" if r.completed else f"diverged at {_n(r.stop_time, 4)} s"
+    if r.completed and r.saturated > 0:
+        text += f", limits active on {_n(100 * r.saturated, 2)} % of the window's steps"
+    notes = []
+    bad = [_NAME[a] for a in AXES if c.linear_stable.get((r.controller, a)) is False]
+    if bad:
+        notes.append(f"linear loop unstable on {', '.join(bad)}")
+    rho = {a: c.sampled_radius[(r.controller, a)] for a in AXES
+           if c.sampled_radius.get((r.controller, a), 0.0) >= 1.0}
+    if rho:
+        notes.append("sampled loop unstable on " + ", ".join(f"{_NAME[a]} (ρ = {_n(v, 6)})"
+                                                          for a, v in rho.items()))
+    return text + (f" ({'; '.join(notes)})" if notes else "")
+
+
+def simulated_lines(c: SimulatedComparison) -> list[str]:
+    """Markdown: per plant, the amplitude table and the RMS / peak input / settling table."""
+    s = c.scenario
+    axes = [a for a in AXES if c.omega(a) is not None]
+    lines = [f"Scenario `{s.name}`: {s.description}. Mode sampled at {c.design.controller.rate:g} Hz "
+             f"(every controller's discrete step, zero-order hold); window {_n(s.window()[0], 4)}–"
+             f"{_n(s.window()[1], 4)} s. Cells: error amplitude at the axis's disturbance frequency Ω "
+             "and, in brackets, 20 log10(A / A_vdva) (dB; > 0: vdva's error is smaller).", ""]
+    for plant in c.plants:
+        lines += [f"Plant `{plant}`:", "",
+                  "| controller | run | " + " | ".join(f"{_NAME[a]} at {_n(c.omega(a))} rad/s ({_unit(a)})"
+                                                   for a in axes) + " |",
+                  "|---|---|" + "---|" * len(axes)]
+        for name in c.controllers:
+            r = c.run(name, plant)
+            cells = []
+            for a in axes:
+                amp, db = r.amplitude(a), None if name == "vdva" else c.against_vdva_db(name, plant, a)
+                cells.append("—" if amp is None else _n(amp) + ("" if db is None else f" ({_n(db)} dB)"))
+            lines.append(f"| {name} | {_status(c, r)} | " + " | ".join(cells) + " |")
+        lines += ["", "| controller | RMS error x, y, z (m) | RMS error φ, θ, ψ (rad) | peak u (N) | "
+                  "peak τ_φ, τ_θ, τ_ψ (N·m) | settling after the steps (s) |", "|---|---|---|---|---|---|"]
+        for name in c.controllers:
+            r = c.run(name, plant)
+            if r.metrics is None:
+                lines.append(f"| {name} | — | — | — | — | — |")
+                continue
+            m = r.metrics
+            rms = [", ".join(_n(m.axes[a].rms) for a in group)
+                   for group in (("x", "y", "z"), ("phi", "theta", "psi"))]
+            settle = ", ".join(f"{_NAME[a]} {_n(t)}" for a, t in r.settling.items()) or "—"
+            lines.append(f"| {name} | {rms[0]} | {rms[1]} | {_n(m.peak_inputs['u'])} | "
+                         f"{', '.join(_n(m.peak_inputs[k]) for k in ('tau_phi', 'tau_theta', 'tau_psi'))} "
+                         f"| {settle} |")
+        lines.append("")
+    lines.append("Settling: the time after a Bézier step of the references ends until |e| stays within "
+                 "2 % of the step, before the axis's next segment or disturbance (∞: not within it).")
+    return lines
+
+
+def acceptance_lines(c: SimulatedComparison, against=("pid", "pid-notch")) -> list[str]:
+    """Where vdva's error at Ω is ≥ :data:`MARGIN_DB` below each of ``against``'s, and why not."""
+    out = []
+    t0 = c.scenario.window()[0]
+    for plant in c.plants:
+        vdva = c.run("vdva", plant)
+        if not vdva.completed:
+            out.append(f"- `{plant}`: vdva itself diverges at {_n(vdva.stop_time, 4)} s "
+                       f"({vdva.error}).{_authority_reason(c)} No comparison at Ω on this plant.")
+            continue
+        for name in against:
+            if name not in c.controllers:
+                continue
+            r = c.run(name, plant)
+            if not r.completed:
+                out.append(f"- `{plant}`, {name}: {_status(c, r)}; vdva completes, so its margin "
+                           "over it is unbounded.")
+                continue
+            margins = {a: c.against_vdva_db(name, plant, a) for a in AXES if c.omega(a) is not None}
+            ok = [a for a, db in margins.items() if db is not None and db >= MARGIN_DB]
+            text = f"- `{plant}`, {name}: ≥ {_n(MARGIN_DB)} dB on " + (
+                ", ".join(f"{_NAME[a]} ({_n(margins[a])} dB)" for a in ok) or "no axis")
+            short = [a for a in margins if a not in ok]
+            if short:
+                text += "; not on " + "; ".join(
+                    f"{_NAME[a]} ({_n(margins[a])} dB{_transient_reason(c, a, t0)})" for a in short)
+            out.append(text + ".")
+    return out
+
+
+def _transient_reason(c: SimulatedComparison, axis: str, t0: float) -> str:
+    """Why vdva's error at Ω is not smaller: its slowest pole against the time since the start."""
+    sigma = c.slowest_pole.get(axis)
+    starts = [d.start for d in c.scenario.disturbances if d.axis == axis]
+    if sigma is None or not starts or sigma >= 0:
+        return ""
+    left = math.exp(sigma * (t0 - min(starts)))
+    return (f": vdva's linear |E/F(jΩ)| is 0, but its slowest pole is {_n(sigma)} 1/s "
+            f"(time constant {_n(-1.0 / sigma)} s) and the window opens {_n(t0 - min(starts))} s "
+            f"after the disturbance starts, when e^(σt) = {_n(left)} of the absorber's transient "
+            "remains: the residual is that transient, not a steady state")
+
+
+def _authority_reason(c: SimulatedComparison) -> str:
+    need = max((abs(d.amplitude) for d in c.scenario.disturbances if d.axis == "psi"), default=0.0)
+    have = yaw_authority(c.design)
+    if need <= have:
+        return ""
+    return (f" The scenario's yaw torque disturbance, {_n(need)} N·m, is {_n(need / have)} times the "
+            f"rotors' yaw authority at hover thrust (drag ratio × m g = {_n(have)} N·m with every rotor "
+            "force ≥ 0): no controller can hold the yaw on a plant whose rotors cannot push back, and "
+            "every run on this plant stops soon after that disturbance starts.")
+
+
+def simulated_json(c: SimulatedComparison) -> dict:
+    """The comparison in SI units: per run its status, metrics (``Metrics.to_dict``), settling
+    (s; null: not settled) and attenuation against vdva at each axis's Ω (dB)."""
+    rows = []
+    for r in c.runs:
+        rows.append({"controller": r.controller, "plant": r.plant, "completed": r.completed,
+                     "error": r.error or None, "stop_time_s": r.stop_time,
+                     "metrics": None if r.metrics is None else r.metrics.to_dict(),
+                     "settling_s": {a: (t if math.isfinite(t) else None) for a, t in r.settling.items()},
+                     "against_vdva_db": {a: c.against_vdva_db(r.controller, r.plant, a)
+                                         for a in AXES if c.omega(a) is not None}})
+    return {"scenario": c.scenario.name, "mode": "sampled", "rate_hz": c.design.controller.rate,
+            "window_s": list(c.scenario.window()), "plants": c.plants,
+            "linear_stable": {f"{k[0]}/{k[1]}": v for k, v in sorted(c.linear_stable.items())},
+            "vdva_slowest_pole_1_s": c.slowest_pole, "runs": rows}

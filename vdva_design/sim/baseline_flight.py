@@ -1,0 +1,84 @@
+"""The baselines of :mod:`vdva_design.analysis.baseline_designs` as discrete steps the simulator flies.
+
+Each baseline is tuned on every axis exactly as the linear comparison tunes it (the fairness
+rule :data:`~vdva_design.analysis.baseline_designs.FAIRNESS`), its frequency-selective term
+(notch, resonant term) at the axis's first absorber frequency Ω, and its C(s) discretised at
+the design's controller period by :func:`vdva_design.model.baseline_law.discrete_axis_law`
+(the rate part on ė, the rest by Tustin prewarped at Ω). An axis without an absorber has no Ω:
+there ``pid-notch``, ``pr`` and ``pr-pc`` fly the PID they are built on (``pid``, ``adrc``,
+``dob`` need none). The step is :func:`vdva_design.model.baseline_law.baseline_controller`:
+vdva's feedback-linearising step with the baseline's law in place of Eq. 14's PD + absorbers.
+
+Examples
+--------
+>>> from vdva_design.design import paper_design
+>>> ctrl = flight_controller(paper_design(), "pid")
+>>> ctrl.laws["x"].order, ctrl.laws["x"].d_rate     # integrator + derivative filter, on e
+(2, 0.0)
+>>> flight_controller(paper_design(), "dob").laws["x"].d_rate > 0    # DOB's kd s on ė
+True
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from vdva_design.analysis.baseline_designs import BASELINES, baseline_controllers, tune_pid
+from vdva_design.design import AXES, Design
+from vdva_design.model.baseline_law import (
+    AxisStateSpace,
+    BaselineController,
+    baseline_controller,
+    discrete_axis_law,
+)
+
+__all__ = ["axis_frequency", "baseline_laws", "flight_controller", "sampled_radius"]
+
+#: Baselines whose frequency-selective term needs an Ω (the others are the same on every axis).
+_NEED_OMEGA = ("pid-notch", "pr", "pr-pc")
+
+
+def axis_frequency(design: Design, axis: str) -> float | None:
+    """The Ω (rad/s) of ``axis``'s baselines: its first absorber's, or None without one."""
+    absorbers = design.axes[axis].absorbers
+    return float(absorbers[0].omega) if absorbers else None
+
+
+def baseline_laws(design: Design, name: str) -> dict[str, AxisStateSpace]:
+    """Axis → the discrete law of baseline ``name`` (one of :data:`BASELINES`) on ``design``."""
+    if name not in BASELINES:
+        raise ValueError(f"unknown baseline {name!r}; allowed: {', '.join(BASELINES)}")
+    period = 1.0 / design.controller.rate
+    laws = {}
+    for axis in AXES:
+        omega = axis_frequency(design, axis)
+        if omega is None and name in _NEED_OMEGA:
+            c = tune_pid(design, axis)
+        else:
+            c = baseline_controllers(design, axis, omega if omega is not None else 1.0)[name]
+        laws[axis] = discrete_axis_law(*c.polynomials(), period, omega or 0.0)
+    return laws
+
+
+def flight_controller(design: Design, name: str) -> BaselineController:
+    """The step of baseline ``name`` on ``design`` (see the module notes)."""
+    return baseline_controller(design, baseline_laws(design, name))
+
+
+def sampled_radius(law: AxisStateSpace, inertia: float, period: float) -> float:
+    """Spectral radius of the sampled linear loop of one axis (< 1: stable), dimensionless.
+
+    The axis M ë = v (``inertia`` M, kg or kg·m²) under the zero-order hold of ``period`` s,
+    e⁺ = e + T ė + T² v/(2M), ė⁺ = ė + T v/M, closed by ``law`` on the sampled e and ė: the
+    discrete counterpart of the linear comparison's loop (no actuator lag), where a baseline
+    tuned in continuous time can lose its stability to the sampling.
+    """
+    n, T = law.order, float(period)
+    hold = np.array([[T * T / 2.0], [T]]) / inertia
+    loop = np.zeros((2 + n, 2 + n))
+    loop[:2, :2] = np.array([[1.0, T], [0.0, 1.0]]) - hold @ np.array([[law.d, law.d_rate]])
+    if n:
+        loop[:2, 2:] = -hold @ np.array([law.c])
+        loop[2:, 0] = law.b
+        loop[2:, 2:] = np.asarray(law.a, dtype=float)
+    return float(np.max(np.abs(np.linalg.eigvals(loop))))
