@@ -6,8 +6,11 @@ and the baselines of :data:`vdva_design.analysis.baseline_designs.BASELINES`, ea
 fairness rule (:data:`~vdva_design.analysis.baseline_designs.FAIRNESS`), with the vehicle's
 motor time constant as actuator lag. Writes ``compare.md``, ``compare.json`` and the figure
 ``compare.png`` (:mod:`vdva_design.report.compare_figures`) into
-``--out`` atomically and prints the Markdown. The simulated comparison (paper scenarios,
-both plants) is not built yet. Exit 0 when it ran, 2 on bad input (nothing written).
+``--out`` atomically and prints the Markdown. ``--scenario NAME`` (repeatable) adds the
+simulated comparison on that scenario, both plants
+(:func:`vdva_design.pipeline.baseline_stage.simulated_sections`: every controller in the same
+nonlinear loop, mode sampled) to ``compare.md`` and ``compare.json`` (key ``simulated``).
+Exit 0 when it ran, 2 on bad input (nothing written).
 """
 
 from __future__ import annotations
@@ -23,7 +26,10 @@ from vdva_design.analysis.baseline_designs import BASELINES, FAIRNESS
 from vdva_design.cli._common import config_argument, fail_on_config_error, load
 from vdva_design.design import AXES, ConfigError
 from vdva_design.fileio import atomic_dir
+from vdva_design.pipeline.baseline_stage import simulated_sections
 from vdva_design.report.compare_figures import save_comparison_figure
+from vdva_design.scenarios.parse import get_scenario, list_scenarios
+from vdva_design.tuning.resolve import resolve_scenario
 
 __all__ = ["command", "comparison_json"]
 
@@ -43,8 +49,20 @@ def _number(x: float):
     return float(x) if math.isfinite(x) else None
 
 
-def comparison_json(results, design_name: str, fingerprint: str) -> str:
-    """``compare.json``: every result's numbers (SI units; non-finite as null), sorted keys."""
+def _finite(x):
+    """``x`` (nested dicts, lists, numbers) with every non-finite float as None."""
+    if isinstance(x, dict):
+        return {str(k): _finite(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_finite(v) for v in x]
+    if isinstance(x, float):
+        return _number(x)
+    return x
+
+
+def comparison_json(results, design_name: str, fingerprint: str, simulated=()) -> str:
+    """``compare.json``: every result's numbers (SI units; non-finite as null), sorted keys;
+    ``simulated``: the documents of the simulated comparisons (key ``simulated``, if any)."""
     rows = []
     for r in results:
         rows.append({"controller": r.name, "axis": r.axis, "omega_rad_s": r.omega,
@@ -63,6 +81,8 @@ def comparison_json(results, design_name: str, fingerprint: str) -> str:
                      "zero_at_omega": r.gain == 0.0})
     doc = {"design": design_name, "design_fingerprint": fingerprint, "fairness": FAIRNESS,
            "kind": "linear, per axis (the feedback-linearised axis M s^2)", "results": rows}
+    if simulated:
+        doc["simulated"] = _finite(list(simulated))
     return json.dumps(doc, indent=2, sort_keys=True, allow_nan=False) + "\n"
 
 
@@ -76,16 +96,21 @@ def comparison_json(results, design_name: str, fingerprint: str) -> str:
               help="Output folder [default: vdva-out/compare].")
 @click.option("--plots/--no-plots", default=True, show_default=True,
               help="Write compare.png (|E/F(jω)| of every controller, one panel per axis).")
+@click.option("--scenario", "-s", "scenarios", multiple=True, metavar="NAME",
+              help="Also fly every controller on this scenario, on the ideal and rigid-body plants "
+                   "(repeatable).")
 @fail_on_config_error
-def command(config, controllers, axes, out, plots):
+def command(config, controllers, axes, out, plots, scenarios):
     """Compare the design with PID, PID + notch, PR, ADRC and a disturbance observer.
 
     Linear, per axis: stability, |E/F(jΩ)| at each absorber frequency, the attenuation
     against vdva's absorbers-off PD at Ω and the worst over Ω ± 10 % (dB), the peak
     sensitivity, the phase, gain and delay margins, with the vehicle's motor lag. Every
     baseline is tuned to the same crossover as vdva's PD (the fairness rule, printed).
-    Writes compare.md, compare.json and compare.png. Exit 0, or 2 on bad input (nothing
-    written).
+    Writes compare.md, compare.json and compare.png. With --scenario, the same controllers
+    fly that scenario in the nonlinear loop (sampled, both plants): error amplitude at each
+    disturbance frequency, RMS and peak errors, peak inputs, settling; a diverged run is
+    reported. Exit 0, or 2 on bad input (nothing written).
     """
     chosen = _names(controllers, BASELINES, "--controllers")
     resolved = load(config)
@@ -98,14 +123,25 @@ def command(config, controllers, axes, out, plots):
             raise ConfigError("--axes", f"{', '.join(missing)} has no absorber to compare at")
     else:
         picked = tuple(with_absorbers)
+    available = list_scenarios(resolved.raw)
+    bad = [n for n in scenarios if n not in available]
+    if bad:
+        raise ConfigError("--scenario", f"unknown scenario {bad[0]!r}; allowed: {', '.join(available)}")
+    flown = [get_scenario(n, resolved.raw) for n in dict.fromkeys(scenarios)]
     results = [r for a in picked for r in linear_comparison(design, a, controllers=chosen)]
     text = (f"# vdva against the usual controllers: design `{design.name}` "
             f"(fingerprint `{resolved.fingerprint}`)\n\n" + comparison_table(results))
+    docs = []
+    for scenario in flown:
+        lines, found = simulated_sections(resolve_scenario(scenario, resolved).design, scenario,
+                                          chosen)
+        text += "\n" + "\n".join(lines).rstrip() + "\n"
+        docs += found
     out = Path(out) if out else Path("vdva-out", "compare")
     with atomic_dir(out) as stage:
         (stage / "compare.md").write_text(text, encoding="utf-8", newline="\n")
         (stage / "compare.json").write_text(
-            comparison_json(results, design.name, resolved.fingerprint), encoding="utf-8",
+            comparison_json(results, design.name, resolved.fingerprint, docs), encoding="utf-8",
             newline="\n")
         if plots:
             save_comparison_figure(design, picked, stage / "compare.png", chosen)

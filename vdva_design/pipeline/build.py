@@ -55,6 +55,7 @@ from vdva_design.codegen.generate import DesignRejected, generate, write_code
 from vdva_design.config import reject_unknown_keys
 from vdva_design.design import ConfigError, Design
 from vdva_design.fileio import atomic_dir
+from vdva_design.pipeline.baseline_stage import build_baseline_section
 from vdva_design.pipeline.plant_comparison import (
     DEFAULT_PLANT_COMPARE_ON,
     plant_comparison,
@@ -388,6 +389,8 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
                          f"{robust.bounded_fraction:.0%} bounded ({time.perf_counter() - t1:.1f} s)")
         else:
             robust = None
+        baselines = build_baseline_section(resolved, scenarios, options.compare_on,
+                                           stage / "reports" / "figures", progress)
         progress(f"      done ({time.perf_counter() - t0:.1f} s)")
 
         t0 = time.perf_counter()
@@ -399,7 +402,7 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
             shutil.rmtree(stage / "codegen")
         inputs = ReportInputs(design=design, proofs=proofs, check=check, tuning=tuning, runs=runs,
                               comparisons=comparisons, code=code, robust=robust,
-                              plant_comparison=plants,
+                              plant_comparison=plants, baseline_comparison=baselines,
                               design_figures={p.name: f"figures/{p.name}" for p in figs},
                               derivations_link="derivations/README.md" if report_only
                               else "../derivations/README.md")

@@ -93,8 +93,14 @@ def simulated_lines(c: SimulatedComparison) -> list[str]:
     return lines
 
 
-def acceptance_lines(c: SimulatedComparison, against=("pid", "pid-notch")) -> list[str]:
-    """Where vdva's error at Ω is ≥ :data:`MARGIN_DB` below each of ``against``'s, and why not."""
+def acceptance_lines(c: SimulatedComparison, against=("pid", "pid-notch"), *,
+                     late: SimulatedComparison | None = None) -> list[str]:
+    """Where vdva's error at Ω is ≥ :data:`MARGIN_DB` below each of ``against``'s, and why not.
+
+    ``late``: the same controllers with the window moved later
+    (:func:`~vdva_design.pipeline.simulated_comparison.late_window`); its margins are given for
+    the axes that fall short, on the plants it flew.
+    """
     out = []
     t0 = c.scenario.window()[0]
     for plant in c.plants:
@@ -118,22 +124,49 @@ def acceptance_lines(c: SimulatedComparison, against=("pid", "pid-notch")) -> li
             short = [a for a in margins if a not in ok]
             if short:
                 text += "; not on " + "; ".join(
-                    f"{_NAME[a]} ({_n(margins[a])} dB{_transient_reason(c, a, t0)})" for a in short)
+                    f"{_NAME[a]} ({_n(margins[a])} dB{_transient_reason(c, a, t0, margins[a])})"
+                    for a in short)
+            if short and late is not None and plant in late.plants and name in late.controllers:
+                w0, w1 = late.scenario.window()
+                text += (f". With the window at {_n(w0, 4)}–{_n(w1, 4)} s (`{late.scenario.name}`): "
+                         + ", ".join(_late_text(c, late, name, plant, a) for a in short))
+            if any(c.linear_stable.get((name, a)) is False or c.sampled_radius.get((name, a), 0) >= 1
+                   for a in AXES):
+                text += (f". Its loop is unstable ({_status(c, r)}): it completes only in a limit "
+                         "cycle that the limits hold")
             out.append(text + ".")
     return out
 
 
-def _transient_reason(c: SimulatedComparison, axis: str, t0: float) -> str:
-    """Why vdva's error at Ω is not smaller: its slowest pole against the time since the start."""
+def _transient_reason(c: SimulatedComparison, axis: str, t0: float, margin) -> str:
+    """Why vdva's error at Ω is not smaller: its slowest pole against the time since the start,
+    and when (extrapolated at that pole) the margin would reach :data:`MARGIN_DB`."""
     sigma = c.slowest_pole.get(axis)
     starts = [d.start for d in c.scenario.disturbances if d.axis == axis]
     if sigma is None or not starts or sigma >= 0:
         return ""
-    left = math.exp(sigma * (t0 - min(starts)))
-    return (f": vdva's linear |E/F(jΩ)| is 0, but its slowest pole is {_n(sigma)} 1/s "
-            f"(time constant {_n(-1.0 / sigma)} s) and the window opens {_n(t0 - min(starts))} s "
-            f"after the disturbance starts, when e^(σt) = {_n(left)} of the absorber's transient "
-            "remains: the residual is that transient, not a steady state")
+    since = t0 - min(starts)
+    text = (f": vdva's linear |E/F(jΩ)| is 0, but its slowest pole is {_n(sigma)} 1/s (time "
+            f"constant {_n(-1.0 / sigma)} s) and the window opens {_n(since)} s after the "
+            f"disturbance starts, when e^(σt) = {_n(math.exp(sigma * since))} of the absorber's "
+            "transient remains")
+    if margin is not None:
+        more = (MARGIN_DB - margin) / 20.0 * math.log(10.0) / -sigma
+        text += f"; decaying at σ, it would be {_n(MARGIN_DB)} dB below {_n(since + more)} s after the start"
+    return text
+
+
+def _late_text(c: SimulatedComparison, late: SimulatedComparison, name: str, plant: str,
+               axis: str) -> str:
+    """The margin in the later window, and vdva's own decay between the windows against e^(σ Δt)."""
+    text = f"{_NAME[axis]} {_n(late.against_vdva_db(name, plant, axis))} dB"
+    a0, a1 = c.run("vdva", plant).amplitude(axis), late.run("vdva", plant).amplitude(axis)
+    sigma = c.slowest_pole.get(axis)
+    if a0 and a1 and sigma is not None:
+        shift = late.scenario.window()[0] - c.scenario.window()[0]
+        text += (f" (vdva's amplitude × {_n(a1 / a0)} between the windows; e^(σ·{_n(shift)} s) = "
+                 f"{_n(math.exp(sigma * shift))})")
+    return text
 
 
 def _authority_reason(c: SimulatedComparison) -> str:

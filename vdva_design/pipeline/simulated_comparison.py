@@ -46,13 +46,16 @@ from vdva_design.sim.baseline_flight import flight_controller, sampled_radius
 from vdva_design.sim.metrics import Metrics, compute_metrics
 from vdva_design.sim.simulate import SimulationError, SimulationResult, simulate
 
-__all__ = ["PLANTS", "SETTLING_BAND", "YAW_FRACTION", "SimulatedComparison", "SimulatedRun",
-           "settling_times", "simulated_comparison", "within_yaw_authority", "yaw_authority"]
+__all__ = ["LATE_SHIFT", "PLANTS", "SETTLING_BAND", "YAW_FRACTION", "SimulatedComparison", "SimulatedRun",
+           "late_window", "settling_times", "simulated_comparison", "within_yaw_authority",
+           "yaw_authority"]
 
 #: The plants every comparison flies.
 PLANTS = ("ideal", "rigid-body")
 #: Settling band: |e| within this fraction of the step's size.
 SETTLING_BAND = 0.02
+#: How much later :func:`late_window` puts the window, s.
+LATE_SHIFT = 80.0
 #: Status bits of a limit acting: attitude reference tilt-limited (3), thrust (5), torque (6).
 _LIMIT_BITS = (1 << 3) | (1 << 5) | (1 << 6)
 #: A yaw disturbance beyond the rotors' authority is scaled to this fraction of it
@@ -258,3 +261,13 @@ def within_yaw_authority(design: Design, scenario: Scenario,
     return replace(scenario, name=f"{scenario.name}-yaw-{fraction * have:.3g}", disturbances=dist,
                    description=f"{scenario.description}; yaw torque disturbance scaled to "
                    f"{fraction * have:.3g} N·m, {fraction:.2g} of the rotors' yaw authority")
+
+
+def late_window(scenario: Scenario, shift: float = LATE_SHIFT) -> Scenario:
+    """``scenario`` run ``shift`` s longer, its metrics window moved by as much (named so):
+    what remains of a slowly decaying transient there, against what the window showed."""
+    t0, t1 = scenario.window()
+    return replace(scenario, name=f"{scenario.name}-late", duration=scenario.duration + shift,
+                   metrics_window=(t0 + shift, t1 + shift),
+                   description=f"{scenario.description}; {shift:g} s longer, window {t0 + shift:g}–"
+                   f"{t1 + shift:g} s")

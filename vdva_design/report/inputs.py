@@ -105,3 +105,6 @@ class ReportInputs:
     robust: object | None = None
     #: Markdown lines of the ideal-against-rigid-body comparison, or None.
     plant_comparison: list[str] | None = None
+    #: Markdown lines of the comparison with the usual controllers (issue 14;
+    #: :func:`vdva_design.pipeline.baseline_stage.baseline_section`), or None.
+    baseline_comparison: list[str] | None = None

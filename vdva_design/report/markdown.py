@@ -377,7 +377,7 @@ def render_report(inp: ReportInputs) -> str:
               "", "## Verdict", "", *_verdict(inp)],
              _design_section(inp), _proofs_section(inp), _poles_section(inp), _figures_section(inp),
              _simulation_section(inp), inp.plant_comparison or [], _robust_section(inp),
-             _errata_section(),
+             inp.baseline_comparison or [], _errata_section(),
              _code_section(inp.code)]
     text = "\n\n".join("\n".join(p).strip() for p in parts if p)
     return "\n".join(line.rstrip() for line in text.split("\n")) + "\n"

@@ -1,0 +1,110 @@
+"""The comparison with the usual controllers (issue 14) for ``vdva build`` and ``vdva compare``.
+
+:func:`simulated_sections` flies a scenario with every controller on both plants
+(:func:`~vdva_design.pipeline.simulated_comparison.simulated_comparison`), adds, when the
+scenario's yaw disturbance is beyond the rotors' authority, the same scenario with it scaled
+within (on the rigid body, where it matters) and the window moved later for the acceptance,
+and renders them (:mod:`vdva_design.pipeline.comparison_section`). :func:`baseline_section` is
+the report's section: the linear table of every axis with an absorber (with the fairness rule),
+the figure ``compare.png`` and the simulated comparison on the build's ``compare_on`` scenario.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+from vdva_design.analysis.baseline_compare import comparison_table, linear_comparison
+from vdva_design.analysis.baseline_designs import BASELINES
+from vdva_design.design import AXES, Design
+from vdva_design.pipeline.comparison_section import (
+    MARGIN_DB,
+    acceptance_lines,
+    simulated_json,
+    simulated_lines,
+)
+from vdva_design.pipeline.simulated_comparison import (
+    late_window,
+    simulated_comparison,
+    within_yaw_authority,
+)
+from vdva_design.report.compare_figures import save_comparison_figure
+from vdva_design.scenarios.scenario import Scenario
+from vdva_design.tuning.resolve import ResolvedDesign, resolve_scenario
+
+__all__ = ["baseline_section", "build_baseline_section", "simulated_sections"]
+
+#: The baselines the acceptance of issue 14 names.
+_ACCEPTANCE = ("pid", "pid-notch")
+
+
+def simulated_sections(design: Design, scenario: Scenario, controllers: Sequence[str] = BASELINES,
+                       *, heading: str = "##") -> tuple[list[str], list[dict]]:
+    """(Markdown lines, JSON documents) of the simulated comparison on ``scenario``.
+
+    The scenario on both plants; if its yaw disturbance exceeds the rotors' authority, the same
+    with it scaled to a third of that on the rigid body; and, for the acceptance (PID and
+    PID + notch among ``controllers``), the window moved later on the plants where vdva completes.
+    """
+    comps = [simulated_comparison(design, scenario, controllers=controllers)]
+    variant = within_yaw_authority(design, scenario)
+    if variant is not None:
+        comps.append(simulated_comparison(design, variant, controllers=controllers,
+                                          plants=("rigid-body",)))
+    against = [c for c in _ACCEPTANCE if c in controllers]
+    lines = []
+    for comp in comps:
+        late = None
+        flying = [p for p in comp.plants if comp.run("vdva", p).completed]
+        if against and flying:
+            late = simulated_comparison(design, late_window(comp.scenario), controllers=against,
+                                        plants=flying)
+        lines += [f"{heading} Simulated: `{comp.scenario.name}`", "", *simulated_lines(comp), ""]
+        if against:
+            lines += [f"At the tuned frequency: vdva's error amplitude at least {MARGIN_DB:g} dB below "
+                      f"{' and '.join(against)}'s (issue 14's acceptance)?", "",
+                      *acceptance_lines(comp, tuple(against), late=late), ""]
+    return lines, [simulated_json(c) for c in comps]
+
+
+def baseline_section(design: Design, scenario: Scenario | None, figures: Path,
+                     link: str = "figures/compare.png") -> list[str]:
+    """The report's section: linear table, figure (written to ``figures``/compare.png),
+    fairness rule and, on ``scenario`` (None: none), the simulated comparison."""
+    axes = [a for a in AXES if design.axes[a].absorbers]
+    if not axes:
+        return []
+    results = [r for a in axes for r in linear_comparison(design, a)]
+    figures.mkdir(parents=True, exist_ok=True)
+    save_comparison_figure(design, axes, figures / "compare.png")
+    lines = ["## vdva against the usual controllers", "",
+             "PID, PID + measurement notch, proportional-resonant (plain and phase-compensated), "
+             "linear ADRC and a disturbance observer, each the same feedback-linearising structure "
+             "as vdva (Eq. 13, Eqs. 15–16) with its own per-axis linear law v = −C(s) e in place "
+             "of Eq. 14's PD + absorbers, tuned by one fairness rule (below). `vdva compare` "
+             "writes the same tables with JSON.", "",
+             "### Linear, per axis", "", comparison_table(results).rstrip(), "",
+             "![|E/F(jω)| of vdva and every baseline](" + link + ")", ""]
+    if scenario is not None:
+        lines += simulated_sections(design, scenario, heading="###")[0]
+        lines += ["Discretisation (every baseline alike): the part c₁ s of an improper C(s) on the "
+                  "measured rate, a pole at s = 0 split off as an integrator (held while the axis's "
+                  "command saturates: conditional integration), the rest by Tustin prewarped at the "
+                  "axis's Ω, at the design's controller period; vdva flies its own step (the one the "
+                  "C runs). ρ: spectral radius of the sampled linear loop of the axis."]
+    return lines
+
+
+def build_baseline_section(resolved: ResolvedDesign, scenarios: Sequence[Scenario], compare_on: str,
+                           figures: Path, progress: Callable[[str], None]) -> list[str]:
+    """:func:`baseline_section` for ``vdva build``: the simulated part on the build's
+    ``compare_on`` scenario when it is among ``scenarios`` (its design as the scenario resolves
+    it), else the linear part alone; reports its time to ``progress``."""
+    t0 = time.perf_counter()
+    scenario = next((s for s in scenarios if s.name == compare_on), None)
+    design = resolved.design if scenario is None else resolve_scenario(scenario, resolved).design
+    lines = baseline_section(design, scenario, figures)
+    progress(f"  baselines{'' if scenario is None else ' on ' + scenario.name}: "
+             f"{time.perf_counter() - t0:.1f} s")
+    return lines
