@@ -46,8 +46,33 @@ def test_error_responses_are_the_tables_gains():
 
 
 @pytest.mark.parametrize(("args", "field"), [(["-c", "pid,lqr"], "--controllers"),
-                                             (["--axes", "x,w"], "--axes")])
+                                             (["--axes", "x,w"], "--axes"),
+                                             (["-s", "paper-1-disturbed", "-s", "hover"], "--scenario")])
 def test_bad_input_exits_2_and_writes_nothing(tmp_path, args, field):
     out = tmp_path / "cmp"
     res = CliRunner().invoke(main, ["compare", *args, "--out", str(out)])
     assert res.exit_code == 2 and f"error: {field}:" in res.output and not out.exists()
+    if field == "--scenario":                       # the allowed names are listed
+        assert "'hover'" in res.output and "paper-1-disturbed" in res.output.split("allowed:")[1]
+
+
+def test_compare_scenario_adds_the_simulated_comparison(tmp_path):
+    """``--scenario`` on a CONFIG's short scenario: both plants in compare.md and compare.json."""
+    config = tmp_path / "short.toml"
+    config.write_text('[scenarios.short]\nbase = "paper-1-disturbed"\nduration = 17.0\n'
+                      "metrics_window = [15.0, 16.0]\n")
+    out = tmp_path / "cmp"
+    res = CliRunner().invoke(main, ["compare", str(config), "-c", "pid,pid-notch", "--axes", "x",
+                                    "--no-plots", "-s", "short", "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    text = (out / "compare.md").read_text()
+    assert "## Simulated: `short`" in text and "Plant `ideal`" in text and "Plant `rigid-body`" in text
+    assert "## Simulated: `short-yaw-0.0513`" in text        # the yaw disturbance scaled within
+    sims = json.loads((out / "compare.json").read_text())["simulated"]
+    assert [d["scenario"] for d in sims] == ["short", "short-yaw-0.0513"]
+    runs = {(r["controller"], r["plant"]): r for r in sims[0]["runs"]}
+    assert set(runs) == {(c, p) for c in ("vdva", "vdva-pd", "pid", "pid-notch")
+                         for p in ("ideal", "rigid-body")}
+    assert runs[("pid", "ideal")]["completed"] and runs[("pid", "ideal")]["against_vdva_db"]["phi"] > 20
+    assert not runs[("vdva", "rigid-body")]["completed"]           # beyond the yaw authority
+    assert sims[0]["linear_stable"]["pid-notch/phi"] is False
