@@ -16,7 +16,8 @@ other C(s) on the same plant, with the same sign convention v = −C(s) E(s):
 All are linear, on the *linearised* axis: they replace Eq. 14's v after the feedback
 linearisation of Eq. 13, as vdva's PD and absorbers do. Anti-windup (PID, PR) and the
 observer's liftoff/saturation guard (ADRC, DOB) act only when v saturates; they are a
-simulation matter and have no effect on these linear loops, so they are not modelled.
+simulation matter and have no effect on these linear loops, so they are not modelled here
+(in flight: :mod:`vdva_design.model.baseline_law`, conditional integration of C's pole at 0).
 
 Examples
 --------

@@ -224,7 +224,9 @@ class BaselineController:
     initial_state : ndarray
         ``xi`` at rest: ORDER zeros per axis, then the command filter's four.
     structure : tuple
-        What the step builds in (everything else is in ``p``): the closed loop's memo key.
+        What the step builds in (everything else is in ``p``): the closed loop's memo key
+        (the name, :data:`ORDER`, the filter and attitude-model choices, and the design's
+        numbers the guard falls back to when ``p`` is not finite).
     """
 
     design: Design
@@ -265,7 +267,8 @@ def baseline_controller(design: Design, laws: Mapping[str, AxisStateSpace], *,
     return BaselineController(design=design, laws=dict(laws), step=step, signals=signals,
                               parameters=baseline_parameters(design, laws),
                               initial_state=np.zeros(nxi),
-                              structure=(name, ORDER, c.attitude_reference, c.attitude_model))
+                              structure=(name, ORDER, c.attitude_reference, c.attitude_model,
+                                         tuple(safe_p)))
 
 
 def _axis(par: dict, a: str, x, e, de):

@@ -48,7 +48,7 @@ def _status(c: SimulatedComparison, r: SimulatedRun) -> str:
     rho = {a: c.sampled_radius[(r.controller, a)] for a in AXES
            if c.sampled_radius.get((r.controller, a), 0.0) >= 1.0}
     if rho:
-        notes.append("sampled loop unstable on " + ", ".join(f"{_NAME[a]} (ρ = {_n(v, 6)})"
+        notes.append("sampled loop unstable on " + ", ".join(f"{_NAME[a]} (ρ = {v:.6f})"
                                                           for a, v in rho.items()))
     return text + (f" ({'; '.join(notes)})" if notes else "")
 
@@ -73,6 +73,9 @@ def simulated_lines(c: SimulatedComparison) -> list[str]:
                 amp, db = r.amplitude(a), None if name == "vdva" else c.against_vdva_db(name, plant, a)
                 cells.append("—" if amp is None else _n(amp) + ("" if db is None else f" ({_n(db)} dB)"))
             lines.append(f"| {name} | {_status(c, r)} | " + " | ".join(cells) + " |")
+        if not any(c.run(name, plant).completed for name in c.controllers):
+            lines += ["", "No run completes on this plant.", ""]
+            continue
         lines += ["", "| controller | RMS error x, y, z (m) | RMS error φ, θ, ψ (rad) | peak u (N) | "
                   "peak τ_φ, τ_θ, τ_ψ (N·m) | settling after the steps (s) |", "|---|---|---|---|---|---|"]
         for name in c.controllers:
