@@ -30,6 +30,7 @@ The report's comparisons (:data:`COMPARISONS`) run on the ``compare_on`` scenari
 when it is among the build's scenarios and its run has an absorbers-off baseline.
 By default that is ``paper-1-disturbed`` when the build runs it (the paper's
 build does); a ``compare_on`` given must be among the scenarios and have a baseline.
+The comparison with PID, notch, PR, ADRC and DOB (:mod:`~vdva_design.pipeline.baseline_stage`) flies it too.
 
 Every artifact names its design by :func:`vdva_design.tuning.resolve.design_fingerprint`:
 ``codegen/vdva.h`` (``design fingerprint: …``), ``design.json`` (``fingerprint``),

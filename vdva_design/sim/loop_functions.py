@@ -413,4 +413,3 @@ def step_function(design: Design, scenario: Scenario, mode: str = "continuous", 
         x_next = ca.vertcat(_plant_period(plant, X[:12], outs, dist, h, nsub), xi_next)
     return ca.Function("vdva_loop_step", [X, T, N, P, R], [x_next, outs, aux, status],
                        ["x", "t", "n", "p", "r"], ["x_next", "out", "aux", "status"], {"cse": True})
-
