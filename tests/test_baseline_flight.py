@@ -35,7 +35,12 @@ from vdva_design.report.markdown import render_report
 from vdva_design.scenarios.parse import get_scenario
 from vdva_design.scenarios.references import AxisReference, Bezier, Constant
 from vdva_design.scenarios.scenario import Disturbance, Scenario
-from vdva_design.sim.baseline_flight import baseline_laws, flight_controller, sampled_radius
+from vdva_design.sim.baseline_flight import (
+    baseline_laws,
+    flight_controller,
+    sampled_radius,
+    step_operations,
+)
 from vdva_design.sim.metrics import compute_metrics
 from vdva_design.sim.simulate import SimulationError, simulate
 
@@ -229,3 +234,13 @@ def test_the_report_section(tmp_path):
     report = render_report(ReportInputs(design=design, proofs=prove_design(design),
                                         check=check_design(design), baseline_comparison=lines))
     assert "## vdva against the usual controllers" in report
+
+
+
+def test_step_operations_fold_the_numbers():
+    """With the numbers folded in, the zero padding costs (almost) nothing: the PID (2 states per
+    axis) is cheaper than the PID + notch (4), both far below the padded step's own count."""
+    design = paper_design()
+    pid, notch = (flight_controller(design, n) for n in ("pid", "pid-notch"))
+    assert step_operations(pid) < step_operations(notch) < pid.step.n_instructions() / 2
+    assert step_operations(discrete_controller(design)) > 0

@@ -93,6 +93,10 @@ def simulated_lines(c: SimulatedComparison) -> list[str]:
         lines.append("")
     lines.append("Settling: the time after a Bézier step of the references ends until |e| stays within "
                  "2 % of the step, before the axis's next segment or disturbance (∞: not within it).")
+    if c.operations:
+        lines += ["", "Cost of one guarded step, CasADi SX operations with the design's numbers folded in "
+                  "(a like-for-like proxy of the generated C; only vdva is generated as C): "
+                  + ", ".join(f"{k} {v}" for k, v in c.operations.items()) + "."]
     return lines
 
 
@@ -197,4 +201,5 @@ def simulated_json(c: SimulatedComparison) -> dict:
     return {"scenario": c.scenario.name, "mode": "sampled", "rate_hz": c.design.controller.rate,
             "window_s": list(c.scenario.window()), "plants": c.plants,
             "linear_stable": {f"{k[0]}/{k[1]}": v for k, v in sorted(c.linear_stable.items())},
-            "vdva_slowest_pole_1_s": c.slowest_pole, "runs": rows}
+            "vdva_slowest_pole_1_s": c.slowest_pole, "step_sx_operations": c.operations,
+            "runs": rows}

@@ -39,10 +39,11 @@ import numpy as np
 from vdva_design.analysis.baseline_compare import linear_comparison
 from vdva_design.analysis.baseline_designs import BASELINES
 from vdva_design.design import AXES, Design
+from vdva_design.model.discrete_controller import discrete_controller
 from vdva_design.scenarios.plant import PlantSpec
 from vdva_design.scenarios.references import Bezier
 from vdva_design.scenarios.scenario import Scenario
-from vdva_design.sim.baseline_flight import flight_controller, sampled_radius
+from vdva_design.sim.baseline_flight import flight_controller, sampled_radius, step_operations
 from vdva_design.sim.metrics import Metrics, compute_metrics
 from vdva_design.sim.simulate import SimulationError, SimulationResult, simulate
 
@@ -121,6 +122,9 @@ class SimulatedComparison:
     sampled_radius : dict
         (baseline, axis) → spectral radius of its sampled linear loop
         (:func:`~vdva_design.sim.baseline_flight.sampled_radius`; ≥ 1: unstable).
+    operations : dict
+        Controller → SX operations of one step with its numbers folded in
+        (:func:`~vdva_design.sim.baseline_flight.step_operations`).
     """
 
     scenario: Scenario
@@ -129,6 +133,7 @@ class SimulatedComparison:
     linear_stable: dict = field(default_factory=dict)
     slowest_pole: dict = field(default_factory=dict)
     sampled_radius: dict = field(default_factory=dict)
+    operations: dict = field(default_factory=dict)
 
     @property
     def controllers(self) -> list[str]:
@@ -185,6 +190,8 @@ def simulated_comparison(design: Design, scenario: Scenario, *,
         for name in ("vdva", "vdva-pd", *controllers):
             flown = design.without_absorbers() if name == "vdva-pd" else design
             runs.append(_fly(name, plant, flown, scenario, spec, steps.get(name)))
+    ops = {"vdva": step_operations(discrete_controller(design)),
+           **{name: step_operations(step) for name, step in steps.items()}}
     stable, slowest = {}, {}
     for axis in AXES:
         if not design.axes[axis].absorbers:
@@ -194,7 +201,8 @@ def simulated_comparison(design: Design, scenario: Scenario, *,
         stable.update({(r.name, axis): r.stable for r in rows})
         slowest[axis] = next(r.max_real for r in rows if r.name == "vdva")
     return SimulatedComparison(scenario=scenario, design=design, runs=tuple(runs),
-                               linear_stable=stable, slowest_pole=slowest, sampled_radius=radius)
+                               linear_stable=stable, slowest_pole=slowest, sampled_radius=radius,
+                               operations=ops)
 
 
 def _fly(name: str, plant: str, design: Design, scenario: Scenario, spec: PlantSpec,

@@ -21,6 +21,7 @@ True
 
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
 
 from vdva_design.analysis.baseline_designs import BASELINES, baseline_controllers, tune_pid
@@ -32,7 +33,8 @@ from vdva_design.model.baseline_law import (
     discrete_axis_law,
 )
 
-__all__ = ["axis_frequency", "baseline_laws", "flight_controller", "sampled_radius"]
+__all__ = ["axis_frequency", "baseline_laws", "flight_controller", "sampled_radius",
+           "step_operations"]
 
 #: Baselines whose frequency-selective term needs an Ω (the others are the same on every axis).
 _NEED_OMEGA = ("pid-notch", "pr", "pr-pc")
@@ -82,3 +84,18 @@ def sampled_radius(law: AxisStateSpace, inertia: float, period: float) -> float:
         loop[2:, 0] = law.b
         loop[2:, 2:] = np.asarray(law.a, dtype=float)
     return float(np.max(np.abs(np.linalg.eigvals(loop))))
+
+
+def step_operations(controller) -> int:
+    """CasADi SX operations of one guarded step of ``controller`` with its numbers folded in.
+
+    ``controller``: vdva's :class:`~vdva_design.model.discrete_controller.DiscreteController`
+    or a :class:`~vdva_design.model.baseline_law.BaselineController`; the step (y, r, xi, p) is
+    evaluated on symbols with ``p`` = its parameters, so zero entries and constants fold away,
+    then counted after common-subexpression elimination: a like-for-like proxy of the cost of
+    the C each would be generated to (the baselines are not generated as C).
+    """
+    Y, R = ca.SX.sym("y", 12), ca.SX.sym("r", 12)
+    XI = ca.SX.sym("xi", int(np.size(controller.initial_state)))
+    out = controller.step(Y, R, XI, controller.parameters)
+    return int(ca.Function("ops", [Y, R, XI], list(out), {"cse": True}).n_instructions())
