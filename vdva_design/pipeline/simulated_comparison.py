@@ -190,19 +190,38 @@ def simulated_comparison(design: Design, scenario: Scenario, *,
         for name in ("vdva", "vdva-pd", *controllers):
             flown = design.without_absorbers() if name == "vdva-pd" else design
             runs.append(_fly(name, plant, flown, scenario, spec, steps.get(name)))
-    ops = {"vdva": step_operations(discrete_controller(design)),
-           **{name: step_operations(step) for name, step in steps.items()}}
-    stable, slowest = {}, {}
-    for axis in AXES:
-        if not design.axes[axis].absorbers:
-            continue
-        rows = linear_comparison(design, axis, controllers=list(controllers),
-                                 omega=design.axes[axis].absorbers[0].omega)
-        stable.update({(r.name, axis): r.stable for r in rows})
-        slowest[axis] = next(r.max_real for r in rows if r.name == "vdva")
+    ops = {name: _operations(design, name, steps.get(name)) for name in ("vdva", *controllers)}
+    stable, slowest = _linear_verdicts(design, tuple(controllers))
     return SimulatedComparison(scenario=scenario, design=design, runs=tuple(runs),
                                linear_stable=stable, slowest_pole=slowest, sampled_radius=radius,
                                operations=ops)
+
+
+_OPS: dict = {}      # (repr of the design, controller) → SX operations of its folded step
+_LINEAR: dict = {}   # (repr of the design, controllers) → (stable, slowest)
+
+
+def _linear_verdicts(design: Design, controllers: tuple) -> tuple[dict, dict]:
+    """((controller, axis) → linear stability, axis → vdva's largest pole real part), memoised."""
+    key = (repr(design), controllers)
+    if key not in _LINEAR:
+        stable, slowest = {}, {}
+        for axis in AXES:
+            if not design.axes[axis].absorbers:
+                continue
+            rows = linear_comparison(design, axis, controllers=list(controllers),
+                                     omega=design.axes[axis].absorbers[0].omega)
+            stable.update({(r.name, axis): r.stable for r in rows})
+            slowest[axis] = next(r.max_real for r in rows if r.name == "vdva")
+        _LINEAR[key] = (stable, slowest)
+    return _LINEAR[key]
+
+
+def _operations(design: Design, name: str, step) -> int:
+    key = (repr(design), name)
+    if key not in _OPS:
+        _OPS[key] = step_operations(discrete_controller(design) if step is None else step)
+    return _OPS[key]
 
 
 def _fly(name: str, plant: str, design: Design, scenario: Scenario, spec: PlantSpec,

@@ -50,16 +50,28 @@ def baseline_laws(design: Design, name: str) -> dict[str, AxisStateSpace]:
     """Axis → the discrete law of baseline ``name`` (one of :data:`BASELINES`) on ``design``."""
     if name not in BASELINES:
         raise ValueError(f"unknown baseline {name!r}; allowed: {', '.join(BASELINES)}")
-    period = 1.0 / design.controller.rate
-    laws = {}
-    for axis in AXES:
-        omega = axis_frequency(design, axis)
-        if omega is None and name in _NEED_OMEGA:
-            c = tune_pid(design, axis)
-        else:
-            c = baseline_controllers(design, axis, omega if omega is not None else 1.0)[name]
-        laws[axis] = discrete_axis_law(*c.polynomials(), period, omega or 0.0)
-    return laws
+    return dict(_all_laws(design)[name])
+
+
+_MEMO: dict = {}        # repr(design) → baseline → axis → law (every baseline tuned at once)
+_MEMO_SIZE = 8
+
+
+def _all_laws(design: Design) -> dict:
+    key = repr(design)
+    if key not in _MEMO:
+        period = 1.0 / design.controller.rate
+        laws: dict = {name: {} for name in BASELINES}
+        for axis in AXES:
+            omega = axis_frequency(design, axis)
+            pool = baseline_controllers(design, axis, omega if omega is not None else 1.0)
+            for name in BASELINES:
+                c = tune_pid(design, axis) if omega is None and name in _NEED_OMEGA else pool[name]
+                laws[name][axis] = discrete_axis_law(*c.polynomials(), period, omega or 0.0)
+        if len(_MEMO) >= _MEMO_SIZE:
+            _MEMO.pop(next(iter(_MEMO)))
+        _MEMO[key] = laws
+    return _MEMO[key]
 
 
 def flight_controller(design: Design, name: str) -> BaselineController:
