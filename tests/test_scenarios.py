@@ -111,7 +111,7 @@ def test_scenario_1_yaw_eq_21():
 
 def test_presets_follow_the_paper():
     assert set(PRESETS) == {"paper-1", "paper-1-disturbed", "paper-2.1", "paper-2.2", "paper-2.3",
-                            "paper-2.4"}
+                            "paper-2.4", "paper-1-moving"}     # the last: issue 13's ramp
     assert PRESETS["paper-1"].disturbances == ()
     d1 = {d.axis: (d.amplitude, d.omega, d.start)
           for d in PRESETS["paper-1-disturbed"].disturbances}

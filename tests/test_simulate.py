@@ -30,9 +30,9 @@ from vdva_design.scenarios.scenario import Disturbance, Noise, disturbance_value
 from vdva_design.sim import closed_loop as closedloop
 from vdva_design.sim.closed_loop import closed_loop
 from vdva_design.sim.compiler import find_compiler
+from vdva_design.sim.disturbance_signals import disturbance_parameters
 from vdva_design.sim.loop_functions import (
     continuous_rhs,
-    disturbance_parameters,
     loop_deltas,
     numpy_rhs,
     plant_function,

@@ -30,6 +30,11 @@ A user's scenario is a ``[scenarios.NAME]`` table of the CONFIG (see
     noise = {amplitude = 0.01, axes = ["phi", "theta"], seed = 1}
     plant = {model = "rigid-body", mass_error = 0.1}   # the plant it flies (optional)
 
+A disturbance whose frequency moves has a ``frequency`` table
+(:mod:`vdva_design.scenarios.moving`), e.g. ``{axis = "x", amplitude = 1.0, omega = 5.0,
+start = 20.0, frequency = {kind = "ramp", start = 25.0, rate = 0.2, range = 0.3,
+bounce = true, stop = 45.0}}`` (kinds ``ramp``, ``step``, ``sweep``).
+
 The plant (:class:`~vdva_design.scenarios.plant.PlantSpec`): a CONFIG's top-level
 ``[plant]`` table applies to every scenario run from that CONFIG (presets included); a
 scenario's own ``plant`` table is read key by key over it (field names
@@ -60,6 +65,7 @@ from typing import Any
 
 from vdva_design.config import reject_unknown_keys
 from vdva_design.design import AXES, ConfigError
+from vdva_design.scenarios.moving import frequency_from_dict, validate_frequency
 from vdva_design.scenarios.plant import PlantSpec, plant_from_dict, validate_plant
 from vdva_design.scenarios.presets import PRESETS
 from vdva_design.scenarios.references import SEGMENT_KINDS, AxisReference, Bezier, Lissajous
@@ -94,9 +100,11 @@ def validate_scenario(s: Scenario, where: str | None = None) -> Scenario:
     """Check every field of ``s``; raise :class:`ConfigError` naming the first bad one.
 
     Duration and step > 0 and finite, step ≤ duration; every amplitude, time and
-    frequency finite; Bézier t1 < t2; segment starts increasing; references only
-    on x, y, z, ψ; disturbances on one of the six axes; metrics window inside
-    [0, duration]; the plant (:func:`~vdva_design.scenarios.plant.validate_plant`).
+    frequency finite; a moving frequency's profile
+    (:func:`~vdva_design.scenarios.moving.validate_frequency`); Bézier t1 < t2; segment
+    starts increasing; references only on x, y, z, ψ; disturbances on one of the six
+    axes; metrics window inside [0, duration]; the plant
+    (:func:`~vdva_design.scenarios.plant.validate_plant`).
 
     Returns
     -------
@@ -144,6 +152,8 @@ def validate_scenario(s: Scenario, where: str | None = None) -> Scenario:
         _finite(f"{dw}.omega", d.omega, nonneg=True)
         _finite(f"{dw}.start", d.start)
         _finite(f"{dw}.phase", d.phase)
+        if d.frequency is not None:
+            validate_frequency(d.frequency, d.omega, f"{dw}.frequency", nyquist=math.pi / step)
     if s.noise is not None:
         _finite(f"{w}.noise.amplitude", s.noise.amplitude, nonneg=True)
         if isinstance(s.noise.seed, bool) or not isinstance(s.noise.seed, int) or s.noise.seed < 0:
@@ -210,7 +220,8 @@ def scenario_from_dict(name: str, data: Mapping[str, Any], *,
     Keys are the :class:`Scenario` fields plus ``base`` (a preset to start from).
     ``references`` maps an axis to a list of segment tables with a ``kind``
     (``constant``, ``bezier``, ``cosine``, ``lissajous``); ``disturbances`` is a
-    list of {axis, amplitude, omega, start, phase}; ``noise`` a table
+    list of {axis, amplitude, omega, start, phase, frequency} (``frequency``: a moving
+    frequency's table, :func:`~vdva_design.scenarios.moving.frequency_from_dict`); ``noise`` a table
     {amplitude, axes, seed} (or ``false``); ``plant`` a ``[plant]`` table
     (:func:`~vdva_design.scenarios.plant.plant_from_dict`) read over ``plant`` (the
     CONFIG's), else over the base scenario's plant. Without a ``plant`` key the scenario
@@ -270,6 +281,9 @@ def scenario_from_dict(name: str, data: Mapping[str, Any], *,
             for key in ("axis", "amplitude", "omega"):
                 if key not in d:
                     raise ConfigError(f"{dw}.{key}", "is required")
+            d = dict(d)
+            if "frequency" in d:
+                d["frequency"] = frequency_from_dict(d["frequency"], f"{dw}.frequency")
             dist.append(Disturbance(**d))
         changes["disturbances"] = tuple(dist)
     if "noise" in data:

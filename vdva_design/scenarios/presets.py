@@ -7,7 +7,9 @@ the :class:`~vdva_design.scenarios.scenario.Scenario`; see DESIGN.md, "Gaps and 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
+from vdva_design.scenarios.moving import Ramp
 from vdva_design.scenarios.references import AxisReference, Bezier, Constant, Cosine, Lissajous
 from vdva_design.scenarios.scenario import Disturbance, Noise, Scenario
 
@@ -69,9 +71,23 @@ def _scenario_2(case: int) -> Scenario:
                     noise=Noise() if case == 4 else None)
 
 
+#: The moving-frequency hover (issue 13): from 25 s every disturbance frequency of Scenario 1
+#: ramps at ±20 %/s between ±30 % of its nominal value (up first, a triangle), to 45 s.
+_MOVING_RAMP = Ramp(start=25.0, rate=0.2, range=0.3, bounce=True, stop=45.0)
+
+
+def _scenario_1_moving() -> Scenario:
+    base = _scenario_1("paper-1-moving", True)
+    dist = tuple(replace(d, frequency=_MOVING_RAMP) for d in base.disturbances)
+    return replace(base, disturbances=dist, duration=45.0, metrics_window=(25.0, 45.0),
+                   description="Scenario 1 disturbed (Section 4.1), every disturbance "
+                   "frequency ramping ±20 %/s over ±30 % from 25 s (issue 13)")
+
+
 #: Built-in scenarios by name.
 PRESETS: dict[str, Scenario] = {
     "paper-1": _scenario_1("paper-1", False),
     "paper-1-disturbed": _scenario_1("paper-1-disturbed", True),
+    "paper-1-moving": _scenario_1_moving(),
     **{f"paper-2.{k}": _scenario_2(k) for k in (1, 2, 3, 4)},
 }

@@ -15,6 +15,7 @@ import numpy as np
 import sympy as sp
 
 from vdva_design.design import AXES
+from vdva_design.scenarios.moving import FrequencyStep, Ramp, Sweep, frequency_text, phase_values
 from vdva_design.scenarios.plant import PlantSpec
 from vdva_design.scenarios.references import TIME, AxisReference, segment_text
 
@@ -39,6 +40,10 @@ REFERENCE_AXES: tuple[str, ...] = ("x", "y", "z", "psi")
 class Disturbance:
     """A harmonic disturbance of Eq. 3: A·sin(Ω t + phase) for t > ``start``.
 
+    With a ``frequency`` profile its frequency moves: A·sin θ(t), θ the exact integral of
+    the instantaneous frequency, equal to Ω t + phase until the profile begins
+    (:mod:`vdva_design.scenarios.moving`).
+
     Attributes
     ----------
     axis : str
@@ -52,6 +57,8 @@ class Disturbance:
         The disturbance is zero for t ≤ start (the paper's "for t > 20 s"), s.
     phase : float
         rad; t is absolute time (sin(5t), not sin(5(t − 20))).
+    frequency : Ramp, FrequencyStep, Sweep or None
+        How Ω moves (:mod:`vdva_design.scenarios.moving`); None: fixed at ``omega``.
     """
 
     axis: str
@@ -59,6 +66,7 @@ class Disturbance:
     omega: float
     start: float = 0.0
     phase: float = 0.0
+    frequency: Ramp | FrequencyStep | Sweep | None = None
 
 
 @dataclass(frozen=True)
@@ -201,8 +209,9 @@ def disturbance_values(scenario: Scenario, t) -> np.ndarray:
     t = np.asarray(t, dtype=float)
     out = np.zeros((6, t.size))
     for d in scenario.disturbances:
-        out[AXES.index(d.axis)] += np.where(t > d.start,
-                                            d.amplitude * np.sin(d.omega * t + d.phase), 0.0)
+        theta = (d.omega * t + d.phase if d.frequency is None
+                 else phase_values(d.frequency, d.omega, d.phase, t))
+        out[AXES.index(d.axis)] += np.where(t > d.start, d.amplitude * np.sin(theta), 0.0)
     return out
 
 
@@ -269,6 +278,7 @@ def describe_scenario(scenario: Scenario) -> str:
     if scenario.disturbances:
         dist = [f"{d.axis}: {d.amplitude:g}·sin({d.omega:g} t"
                 + (f" + {d.phase:g}" if d.phase else "") + f") for t > {d.start:g} s"
+                + ("" if d.frequency is None else f", Ω moving: {frequency_text(d.frequency)}")
                 for d in scenario.disturbances]
         rows.append(("disturbances (N, N·m)", "; ".join(dist)))
     else:

@@ -44,9 +44,9 @@ from vdva_design.scenarios.plant import PlantSpec
 from vdva_design.scenarios.scenario import Scenario
 from vdva_design.sim.closed_loop import LoopRun
 from vdva_design.sim.compiler import cache_dir, find_compiler
+from vdva_design.sim.disturbance_signals import disturbance_parameters
 from vdva_design.sim.loop_functions import (
     AUX_NAMES,
-    disturbance_parameters,
     exogenous_function,
     plant_period_function,
 )

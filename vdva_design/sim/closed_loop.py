@@ -60,6 +60,7 @@ import casadi as ca
 import numpy as np
 
 from vdva_design.design import Design
+from vdva_design.scenarios.moving import frequency_structure
 from vdva_design.scenarios.plant import PlantSpec
 from vdva_design.scenarios.scenario import Disturbance, Noise, Scenario
 from vdva_design.sim.compiler import c_source, compile_cached, find_compiler, load_driver
@@ -247,10 +248,13 @@ _MEMO_SIZE = 32
 
 
 def _scenario_structure(scenario: Scenario) -> Scenario:
-    """The parts of ``scenario`` its loop builds in: references, step, disturbance axes,
-    whether there is noise (:func:`~vdva_design.sim.loop_functions.noise_input`)."""
+    """The parts of ``scenario`` its loop builds in: references, step, disturbance axes (and a
+    moving frequency's segment count), whether there is noise
+    (:func:`~vdva_design.sim.loop_functions.noise_input`)."""
     return Scenario(name="", step=scenario.step, references=scenario.references,
-                    disturbances=tuple(Disturbance(d.axis, 0.0, 0.0) for d in scenario.disturbances),
+                    disturbances=tuple(Disturbance(d.axis, 0.0, 0.0,
+                                                   frequency=frequency_structure(d.frequency))
+                                       for d in scenario.disturbances),
                     noise=None if scenario.noise is None else Noise())
 
 

@@ -21,14 +21,17 @@ from vdva_design.model.equations import (
 from vdva_design.model.numbers import design_substitutions
 from vdva_design.scenarios.references import TIME
 from vdva_design.scenarios.scenario import Scenario, reference_expressions
+from vdva_design.sim.disturbance_signals import (
+    _Disturbances,
+    _disturbances,
+    disturbance_parameter_count,
+)
 
 __all__ = [
     "AUX_NAMES",
-    "DISTURBANCE_FIELDS",
     "MODES",
     "OUTPUT_NAMES",
     "continuous_rhs",
-    "disturbance_parameters",
     "exogenous_function",
     "loop_deltas",
     "noise_input",
@@ -62,75 +65,6 @@ def _references(scenario: Scenario, t):
     memo: dict = {}
     return ca.vertcat(*[to_casadi(e, {TIME: t}, _memo=memo)
                         for e in reference_expressions(scenario)])
-
-
-#: Runtime parameters of one disturbance before its trigonometric table: A (N or N·m),
-#: Ω (rad/s), phase (rad), start (s).
-DISTURBANCE_FIELDS = ("amplitude", "omega", "phase", "start")
-
-
-def _disturbance_size(deltas) -> int:
-    """Entries of the parameter vector per disturbance (its fields, then cos, sin of Ω δ)."""
-    return len(DISTURBANCE_FIELDS) + 2 * len(deltas)
-
-
-def disturbance_parameters(scenario: Scenario, deltas=()) -> list[float]:
-    """The scenario's disturbances as the runtime parameters of the loop (list of float).
-
-    Per disturbance, in the scenario's order: A, Ω, phase, start, then cos(Ω δ), sin(Ω δ)
-    for every offset δ of ``deltas`` (s; :func:`loop_deltas`), evaluated here once per run
-    (the values the loop would otherwise bake in as constants).
-    """
-    out: list[float] = []
-    for d in scenario.disturbances:
-        out += [float(d.amplitude), float(d.omega), float(d.phase), float(d.start)]
-        for delta in deltas:
-            out += [math.cos(d.omega * delta), math.sin(d.omega * delta)]
-    return out
-
-
-class _Disturbances:
-    """(f_x, f_y, f_z, τ_φd, τ_θd, τ_ψd) at t0 + δ (N, N·m) for numeric offsets δ.
-
-    The amplitudes, frequencies, phases and starts are the symbols ``p``
-    (:func:`disturbance_parameters`, in blocks of :func:`_disturbance_size`); only the axes
-    come from ``scenario``, so one function serves every draw of them. sin and cos of
-    Ω t0 + phase are computed once and shifted by the angle-addition formula with the
-    cos, sin of Ω δ of ``p``, so an RK4 step needs two trigonometric calls per disturbance.
-    """
-
-    def __init__(self, scenario: Scenario, t0, p, deltas=()):
-        self.t0 = t0
-        self.items = []
-        size = _disturbance_size(deltas)
-        for i, d in enumerate(scenario.disturbances):
-            b = p[i * size:(i + 1) * size]
-            amp, omega, phase, start = (b[j] for j in range(len(DISTURBANCE_FIELDS)))
-            base = len(DISTURBANCE_FIELDS)
-            trig = {delta: (b[base + 2 * j], b[base + 2 * j + 1]) for j, delta in enumerate(deltas)}
-            self.items.append((AXES.index(d.axis), amp, start, trig, ca.sin(omega * t0 + phase),
-                               ca.cos(omega * t0 + phase)))
-
-    def at(self, delta: float = 0.0):
-        out = [ca.SX(0.0)] * 6
-        for k, amp, start, trig, s0, c0 in self.items:
-            if delta == 0.0:
-                wave = s0
-            else:
-                cos_d, sin_d = trig[delta]
-                wave = s0 * cos_d + c0 * sin_d
-            out[k] = out[k] + ca.if_else(self.t0 + delta > start, amp * wave, 0.0)
-        return ca.vertcat(*out)
-
-
-def _disturbances(scenario: Scenario, t):
-    """The disturbances at ``t`` (directly, without the angle addition)."""
-    out = [ca.SX(0.0)] * 6
-    for dist in scenario.disturbances:
-        k = AXES.index(dist.axis)
-        out[k] = out[k] + ca.if_else(t > dist.start,
-                                     dist.amplitude * ca.sin(dist.omega * t + dist.phase), 0.0)
-    return ca.vertcat(*out)
 
 
 def plant_function(design: Design) -> ca.Function:
@@ -291,13 +225,14 @@ def plant_period_function(design: Design, scenario: Scenario) -> ca.Function:
     Eq. 3 integrated over one controller period 1/rate from ``t`` (s) with the inputs
     ``u`` (N, N·m) held, by the RK4 sub-steps and the disturbances of sampled mode
     (:func:`step_function`); ``p``: the disturbances' parameters
-    (:func:`disturbance_parameters` at ``loop_deltas(design, scenario, "sampled")``).
+    (:func:`~vdva_design.sim.disturbance_signals.disturbance_parameters` at
+    ``loop_deltas(design, scenario, "sampled")``).
     What the C-in-the-loop mode (:mod:`vdva_design.sim.c_in_the_loop`) steps around the
     compiled controller.
     """
     deltas = loop_deltas(design, scenario, "sampled")
     X, T, U = ca.SX.sym("x", 12), ca.SX.sym("t"), ca.SX.sym("u", 4)
-    P = ca.SX.sym("p", len(scenario.disturbances) * _disturbance_size(deltas))
+    P = ca.SX.sym("p", disturbance_parameter_count(scenario, deltas))
     h, nsub = _period(design, scenario, "sampled")
     x_next = _plant_period(plant_function(design), X, U, _Disturbances(scenario, T, P, deltas),
                            h, nsub)
@@ -332,10 +267,11 @@ def reference_function(design: Design, scenario: Scenario, mode: str) -> ca.Func
 def exogenous_function(scenario: Scenario) -> ca.Function:
     """(t, p) → (r[12], d[6]): the references and disturbances the sampled loop sees at ``t`` (s).
 
-    ``p``: :func:`disturbance_parameters` of the scenario without offsets.
+    ``p``: :func:`~vdva_design.sim.disturbance_signals.disturbance_parameters` of the scenario
+    without offsets.
     """
     T = ca.SX.sym("t")
-    P = ca.SX.sym("p", len(scenario.disturbances) * _disturbance_size(()))
+    P = ca.SX.sym("p", disturbance_parameter_count(scenario))
     return ca.Function("vdva_exogenous", [T, P], [_references(scenario, T),
                                                    _Disturbances(scenario, T, P).at(0.0)],
                        ["t", "p"], ["r", "d"], {"cse": True})
@@ -379,7 +315,7 @@ def step_function(design: Design, scenario: Scenario, mode: str = "continuous") 
     model, consts, plant = parts
     deltas = loop_deltas(design, scenario, mode)
     X, T, N = ca.SX.sym("x", 12 + len(model.xi)), ca.SX.sym("t"), ca.SX.sym("n", 6)
-    P = ca.SX.sym("p", len(scenario.disturbances) * _disturbance_size(deltas))
+    P = ca.SX.sym("p", disturbance_parameter_count(scenario, deltas))
     h, nsub = _period(design, scenario, mode)
     dist = _Disturbances(scenario, T, P, deltas)
     R = ca.SX.sym("r", 12 * len(reference_offsets(design, scenario, mode)))

@@ -65,15 +65,17 @@ from vdva_design.model.discrete_controller import discrete_controller
 from vdva_design.model.rotors import rotor_forces
 from vdva_design.scenarios.plant import PlantSpec
 from vdva_design.scenarios.scenario import Scenario
+from vdva_design.sim.disturbance_signals import (
+    _Disturbances,
+    disturbance_parameter_count,
+    disturbance_parameters,
+)
 from vdva_design.sim.loop_functions import (
     MODES,
     _controller_parts,
-    _disturbance_size,
-    _Disturbances,
     _loop_parts,
     _period,
     _plant_period,
-    disturbance_parameters,
     loop_deltas,
     noise_input,
     plant_function,
@@ -241,7 +243,7 @@ def loop_parameters(design: Design, scenario: Scenario, mode: str,
                     plant: LoopPlant | None) -> np.ndarray:
     """The runtime parameter vector ``p`` of the loop step of ``mode`` for this run.
 
-    The disturbances (:func:`~vdva_design.sim.loop_functions.disturbance_parameters`), then
+    The disturbances (:func:`~vdva_design.sim.disturbance_signals.disturbance_parameters`), then
     for a loop with a plant the true parameters ``q`` (:func:`plant_parameters`) and the
     pose bias (6: m, rad). ``mode`` ``"c"`` gives the ``p`` of the plant period there
     (disturbances at the sampled offsets, then ``q``).
@@ -330,7 +332,7 @@ def plant_step_function(design: Design, scenario: Scenario, mode: str,
     npl, nb = plant.nx, plant.n_buffer
     X, T, N = ca.SX.sym("x", npl + nb + len(model.xi)), ca.SX.sym("t"), ca.SX.sym("n", 6)
     deltas = loop_deltas(design, scenario, mode)
-    nd, nq = len(scenario.disturbances) * _disturbance_size(deltas), plant.n_q
+    nd, nq = disturbance_parameter_count(scenario, deltas), plant.n_q
     P = ca.SX.sym("p", nd + nq + 6)
     h, nsub = _period(design, scenario, mode)
     dist = _Disturbances(scenario, T, P[:nd], deltas)
@@ -381,7 +383,7 @@ def plant_period_function(design: Design, scenario: Scenario, plant: LoopPlant) 
     the ideal's).
     """
     deltas = loop_deltas(design, scenario, "sampled")
-    nd, nq = len(scenario.disturbances) * _disturbance_size(deltas), plant.n_q
+    nd, nq = disturbance_parameter_count(scenario, deltas), plant.n_q
     X, T, U, P = ca.SX.sym("x", plant.nx), ca.SX.sym("t"), ca.SX.sym("u", 4), ca.SX.sym("p", nd + nq)
     h, nsub = _period(design, scenario, "sampled")
     q = P[nd:]
