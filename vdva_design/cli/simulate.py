@@ -140,6 +140,15 @@ def command(config, scenario_name, mode, plant_model, out, duration, step, basel
             if att is not None:
                 click.echo(f"  {a:6s} attenuation {att:7.1f} dB at "
                            f"{', '.join(f'{w:g}' for w in m.own_frequencies[a])} rad/s")
+    for mm in outcome.moving or ():
+        if mm.attenuation_db is not None:
+            sm = mm.summary()
+            lo, hi = mm.omega_bounds
+            click.echo(f"  {mm.axis:6s} during the change (ω {lo:g}–{hi:g} rad/s): attenuation "
+                       f"min {sm['attenuation_db_min']:.1f}, median "
+                       f"{sm['attenuation_db_median']:.1f} dB; ≥ 20 dB "
+                       f"{100 * sm['fraction_above_20_db']:.0f} % of the time, < 6 dB "
+                       f"{100 * sm['fraction_below_6_db']:.0f} %")
     for msg in outcome.controller_status:
         click.echo(f"  controller status: {msg}")
     if design_failures:

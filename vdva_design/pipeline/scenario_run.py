@@ -45,6 +45,18 @@ baseline was run.
                                        (then no attenuation is given)
 ``controller_status``                  the status bits the controller raised at any step,
                                        decoded (``[]`` in continuous mode)
+``moving``                             present only for a scenario with a moving frequency
+                                       (:mod:`vdva_design.scenarios.moving`): one object per
+                                       moving disturbance, its error demodulated against its
+                                       own phase (:mod:`vdva_design.sim.moving_metrics`):
+                                       ``axis``, ``disturbance`` (index), ``omega_range_rad_s``,
+                                       ``window_s``, ``window_periods``, ``amplitude_max``,
+                                       ``amplitude_median`` (unit of the axis), with a baseline
+                                       ``attenuation_db_min``, ``attenuation_db_median``,
+                                       ``attenuation_db_max`` (dB),
+                                       ``fraction_above_20_db``, ``fraction_below_6_db``, and
+                                       ``series`` (``t_s``, ``omega_rad_s``, ``amplitude``,
+                                       ``attenuation_db`` every 0.25 s) (*ok*)
 ``plant``                              the plant flown (:mod:`vdva_design.scenarios.plant`):
                                        ``model`` (``"ideal"`` or ``"rigid-body"``) and every
                                        :class:`~vdva_design.scenarios.plant.PlantSpec` field
@@ -86,6 +98,7 @@ from vdva_design.report.design_files import design_summary
 from vdva_design.scenarios.plant import PlantSpec
 from vdva_design.scenarios.scenario import Scenario
 from vdva_design.sim.metrics import Metrics, compute_metrics
+from vdva_design.sim.moving_metrics import MovingMetrics, moving_metrics, moving_metrics_json
 from vdva_design.sim.simulate import SimulationError, SimulationResult, simulate
 from vdva_design.tuning.resolve import ResolvedDesign
 
@@ -119,6 +132,10 @@ class ScenarioOutcome:
         Why the baseline stopped early (no attenuation then).
     controller_status : list of str
         Messages of :data:`~vdva_design.model.discrete_controller.STATUS_BITS` raised at any step.
+    moving : list of MovingMetrics or None
+        The attenuation during the change of every moving disturbance
+        (:func:`~vdva_design.sim.moving_metrics.moving_metrics`); None for a scenario without
+        one or a run that diverged.
     """
 
     scenario: Scenario
@@ -131,6 +148,7 @@ class ScenarioOutcome:
     error: SimulationError | None = None
     baseline_error: SimulationError | None = None
     controller_status: list[str] = field(default_factory=list)
+    moving: list[MovingMetrics] | None = None
 
     @property
     def design_passed(self) -> bool:
@@ -216,6 +234,8 @@ def run_scenario(resolved: ResolvedDesign, scenario: Scenario, mode: str = "cont
         except SimulationError as exc:
             outcome.baseline_error = exc
     outcome.metrics = compute_metrics(result, baseline=outcome.baseline)
+    if any(d.frequency is not None for d in scenario.disturbances):
+        outcome.moving = moving_metrics(result, outcome.baseline)
     return outcome
 
 
@@ -248,6 +268,8 @@ def metrics_json(outcome: ScenarioOutcome) -> dict:
             "time_s": None if error is None else error.time}
     if outcome.metrics is not None:
         data.update(outcome.metrics.to_dict())
+    if outcome.moving is not None:
+        data["moving"] = moving_metrics_json(outcome.moving)
     data.update({
         "baseline_error": None if outcome.baseline_error is None else str(outcome.baseline_error),
         "controller_status": list(outcome.controller_status),

@@ -1,0 +1,80 @@
+"""Attenuation during a frequency change (issue 13): the demodulation and metrics.json."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from vdva_design.pipeline import scenario_run
+from vdva_design.pipeline.scenario_run import metrics_json, run_scenario, write_run
+from vdva_design.scenarios.moving import FrequencyStep, Ramp, phase_values
+from vdva_design.scenarios.parse import get_scenario
+from vdva_design.scenarios.scenario import Disturbance
+from vdva_design.sim.metrics import compute_metrics
+from vdva_design.sim.moving_metrics import demodulated_amplitude, moving_metrics
+from vdva_design.sim.simulate import scenario_design, simulate
+from vdva_design.tuning.resolve import resolve_scenario
+
+
+def test_demodulation_follows_the_phase_and_rejects_the_rest():
+    """A chirp of slowly varying amplitude, a drift and an unrelated tone: E(t) is the chirp's."""
+    rng = np.random.default_rng(13)
+    t = np.arange(0.0, 30.0, 1e-3)
+    profile = Ramp(2.0, 0.2, 0.3, bounce=True, stop=28.0)
+    theta = phase_values(profile, 5.0, 0.0, t)
+    amp = 0.02 * (1.0 + 0.3 * np.sin(0.2 * t))
+    e = amp * np.sin(theta + 0.7) + 0.3 + 0.01 * t + 0.005 * np.sin(80.0 * t)
+    e += 1e-4 * rng.standard_normal(t.size)
+    got = demodulated_amplitude(t, e, theta, 3 * 2 * np.pi / 5.0)
+    ok = np.isfinite(got)
+    assert ok.sum() > 0.85 * t.size and not ok[:1000].any()      # NaN where the window is cut
+    assert np.abs(got[ok] - amp[ok]).max() < 0.05 * 0.02          # within 5 % of the amplitude
+    # a tone outside the range is rejected (the 80 rad/s one above); one at 1.6 Ω too
+    far = demodulated_amplitude(t, 0.02 * np.sin(8.0 * t), theta, 3 * 2 * np.pi / 5.0)
+    assert np.nanmedian(far) < 0.25 * 0.02
+
+
+def _step_scenario():
+    base = replace(get_scenario("paper-1"), name="st", duration=20.0, metrics_window=(12.0, 20.0))
+    moving = replace(base, disturbances=(
+        Disturbance("x", 1.0, 5.0, 0.1, frequency=FrequencyStep(0.5, 5.5)),))
+    fixed = replace(base, disturbances=(Disturbance("x", 1.0, 5.5, 0.1),))
+    return moving, fixed
+
+
+def test_after_a_step_the_attenuation_is_the_fixed_frequency_one():
+    """Settled after a step 5 → 5.5 rad/s, the demodulated attenuation is the harmonic fit's of a
+    disturbance fixed at 5.5 rad/s (two independent estimates of the same number)."""
+    moving, fixed = _step_scenario()
+    d = scenario_design(moving)
+    m = moving_metrics(simulate(d, moving), simulate(d, replace(moving, absorbers=False)))
+    assert [(x.axis, x.index) for x in m] == [("x", 0)]
+    want = compute_metrics(simulate(d, fixed), baseline=simulate(d, replace(fixed, absorbers=False)))
+    got = m[0].summary()
+    assert got["attenuation_db_median"] == pytest.approx(want.attenuation("x"), abs=0.5)
+    assert np.allclose(m[0].omega, 5.5) and m[0].t.min() >= 12.0 + 0.5 * m[0].window - 1e-9
+    assert np.allclose(m[0].attenuation_db, 20 * np.log10(m[0].baseline_amplitude / m[0].amplitude))
+
+
+def test_metrics_json_has_moving_only_for_moving_scenarios(tmp_path):
+    moving, fixed = _step_scenario()
+    moving, fixed = replace(moving, duration=8.0, metrics_window=(3.0, 8.0)), replace(
+        fixed, duration=8.0, metrics_window=(3.0, 8.0))
+    resolved = resolve_scenario(moving)
+    out = run_scenario(resolved, moving, failures=[])
+    data = metrics_json(out)
+    (entry,) = data["moving"]
+    assert entry["axis"] == "x" and entry["disturbance"] == 0
+    assert entry["omega_range_rad_s"] == [5.0, 5.5] and entry["window_periods"] == 3.0
+    assert 0.0 <= entry["fraction_below_6_db"] <= 1.0 and entry["attenuation_db_min"] is not None
+    series = entry["series"]
+    assert len(series["t_s"]) == len(series["attenuation_db"]) == 5     # [4.9, 6.1] s
+    assert np.allclose(np.diff(series["t_s"]), 0.25)
+    for key in (*data, *entry):             # documented in the metrics.json schema
+        assert f"``{key}``" in scenario_run.__doc__ or f"``{key}." in scenario_run.__doc__, key
+    write_run(out, tmp_path / "m")
+    assert json.loads((tmp_path / "m" / "metrics.json").read_text())["moving"][0]["axis"] == "x"
+    assert "moving" not in metrics_json(run_scenario(resolved, fixed, failures=[]))
