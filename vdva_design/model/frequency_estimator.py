@@ -1,0 +1,236 @@
+r"""A frequency estimator for absorbers that follow the disturbance: SOGI-FLL, discrete.
+
+A second-order generalised integrator (SOGI) with a frequency-locked loop (FLL), after
+P. Rodríguez, A. Luna, I. Candela, R. Mujal, R. Teodorescu, F. Blaabjerg, "Multiresonant
+frequency-locked loop for grid synchronization of power converters under distorted grid
+conditions", IEEE Trans. Ind. Electron. 58(1), 127–138, 2011. Continuous form, input v:
+
+.. math::
+    \dot v' = ω'\,[k (v - v') - q v'], \qquad \dot{(q v')} = ω' v', \qquad
+    \dot ω' = -Γ \frac{k\,ω'}{v'^2 + (q v')^2}\,(v - v')\, q v' .
+
+v' follows the component of v at ω' (band-pass of bandwidth k ω'), q v' is it delayed by a
+quarter period, and the normalised FLL (the k ω'/|v'|² factor) makes the frequency loop
+first order with rate Γ near lock, independent of the amplitude: ω' − Ω ≈ e^{−Γ t}(ω'_0 − Ω).
+
+The discrete update (:func:`estimator_step`, period T): the SOGI state (v', qv') is advanced
+by the exact map of its linear dynamics at the current ω' for the input extrapolated
+linearly from the last two samples (:func:`sogi_map`) — with
+M = [[−k, −1], [1, 0]] and τ = ω'T, Φ = e^{−kτ/2}[cos(bτ) I + sin(bτ)/b (M + (k/2) I)],
+b = √(1 − k²/4) (0 < k < 2), M⁻¹ = [[0, 1], [−1, −k]] — so the SOGI has no
+discretisation error of its own at any ω'T, then ω' by one explicit step of the FLL, clamped to
+[ω_min, ω_max] (ω_max below the Nyquist limit π/T).
+
+Lock and hold (:class:`EstimatorState`): the normalised error |v − v'|/amplitude is
+low-pass filtered with time constant ``lock_time``; ``locked`` is set while it is below
+``lock_threshold``. The amplitude √(v'² + (qv')²) below ``amplitude_min`` means the signal
+has vanished: ω' is *held* (no FLL update) and ``holding`` is set. That alone would be too
+late: when the signal stops, the SOGI rings down over about 2/(kω') s, and the FLL, fed
+ε = −v' with the normalisation 1/|v'|², would move ω' by roughly Γk/4 rad/s meanwhile. So
+a locked estimator whose residual jumps above ``loss_ratio`` of the amplitude freezes ω'
+at once for ``hold_periods`` periods; if the amplitude halves meanwhile (a ring-down) it
+holds until the signal returns, else it resumes (a frequency change, not a loss).
+
+Examples
+--------
+>>> est = SogiFll(period=1e-3, gain=5.0, omega_min=10.0, omega_max=60.0)
+>>> t = np.arange(0.0, 4.0, 1e-3)
+>>> run = estimate(est, np.sin(30.0 * t), omega0=21.0)     # 30 % low at the start
+>>> bool(abs(run.omega[-1] - 30.0) < 0.01 and run.locked[-1])
+True
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from vdva_design.design import ConfigError
+
+__all__ = ["EstimatorRun", "EstimatorState", "SogiFll", "estimate", "estimator_step",
+           "initial_state", "sogi_map", "validate_estimator"]
+
+
+@dataclass(frozen=True)
+class SogiFll:
+    """Settings of the SOGI-FLL (module notes).
+
+    Attributes
+    ----------
+    period : float
+        T, s (the controller period).
+    gain : float
+        Γ, 1/s: the FLL's rate near lock (0 < Γ ≤ ω_min·k/2, below the SOGI's bandwidth).
+    omega_min, omega_max : float
+        The clamp of ω', rad/s; 0 < ω_min < ω_max < π/T.
+    k : float
+        SOGI damping, 0 < k < 2 (√2: the usual choice, bandwidth k ω').
+    amplitude_min : float
+        Below it the signal is taken as vanished and ω' is held (unit of the input).
+    lock_threshold : float
+        Locked while the filtered |v − v'|/amplitude is below it (dimensionless).
+    lock_time : float
+        Time constant of that filter (and of the amplitude² filter), s.
+    loss_ratio : float
+        While locked, a residual |v − v'| above this fraction of the amplitude freezes ω'
+        (a sudden loss shows there within a sample; 0 < ratio < 1).
+    hold_periods : float
+        How long ω' stays frozen after such a residual, periods 2π/ω'; the FLL resumes
+        after it unless the amplitude has halved meanwhile (then the signal is lost: hold).
+    """
+
+    period: float
+    gain: float
+    omega_min: float
+    omega_max: float
+    k: float = math.sqrt(2.0)
+    amplitude_min: float = 1e-3
+    lock_threshold: float = 0.05
+    lock_time: float = 0.2
+    loss_ratio: float = 0.3
+    hold_periods: float = 2.0
+
+
+def validate_estimator(est: SogiFll, where: str = "estimator") -> SogiFll:
+    """Check every field; :class:`ConfigError` naming the field and its allowed range."""
+    for f in fields(SogiFll):
+        v = getattr(est, f.name)
+        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+            raise ConfigError(f"{where}.{f.name}", f"must be a finite number, got {v!r}")
+    if not est.period > 0.0:
+        raise ConfigError(f"{where}.period", f"must be in (0, ∞) s, got {est.period:g}")
+    checks = [
+        ("k", 0.0 < est.k < 2.0, "(0, 2)"),
+        ("omega_min", est.omega_min > 0.0, "(0, omega_max) rad/s"),
+        ("omega_max", est.omega_min < est.omega_max < math.pi / est.period,
+         f"(omega_min = {est.omega_min:g}, π/period = {math.pi / est.period:g}) rad/s"),
+        ("gain", 0.0 < est.gain <= 0.5 * est.k * est.omega_min,
+         f"(0, k·omega_min/2 = {0.5 * est.k * est.omega_min:g}] 1/s"),
+        ("amplitude_min", est.amplitude_min > 0.0, "(0, ∞)"),
+        ("lock_threshold", 0.0 < est.lock_threshold < 1.0, "(0, 1)"),
+        ("lock_time", est.lock_time >= est.period, f"[period = {est.period:g}, ∞) s"),
+        ("loss_ratio", 0.0 < est.loss_ratio < 1.0, "(0, 1)"),
+        ("hold_periods", est.hold_periods > 0.0, "(0, ∞) periods"),
+    ]
+    for name, ok, allowed in checks:
+        if not ok:
+            raise ConfigError(f"{where}.{name}", f"must be in {allowed}, got {getattr(est, name):g}")
+    return est
+
+
+@dataclass(frozen=True)
+class EstimatorState:
+    """The estimator's state between steps.
+
+    Attributes
+    ----------
+    v, qv : float
+        SOGI outputs v' and q v' (unit of the input).
+    omega : float
+        ω', rad/s.
+    error : float
+        The filtered normalised error (dimensionless).
+    locked, holding : bool
+    last : float
+        The previous input sample (the extrapolation of :func:`sogi_map`).
+    power : float
+        The low-passed amplitude² (time constant ``lock_time``).
+    frozen : int
+        Steps left with the FLL frozen after a sudden residual (0: tracking).
+    """
+
+    v: float
+    qv: float
+    omega: float
+    error: float = 1.0
+    locked: bool = False
+    holding: bool = True
+    last: float = 0.0
+    power: float = 0.0
+    frozen: int = 0
+
+
+def initial_state(est: SogiFll, omega0: float) -> EstimatorState:
+    """SOGI at rest, ω' = ``omega0`` clamped to the range, not locked, holding (no signal yet)."""
+    return EstimatorState(0.0, 0.0, min(max(float(omega0), est.omega_min), est.omega_max))
+
+
+def sogi_map(k: float, tau: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(Φ, Γ_0, Γ_1): the exact map of the SOGI over τ = ω'T for an input linear in the step.
+
+    x⁺ = Φ x + Γ_0 v_k + Γ_1 (v_k − v_{k−1}): the input extrapolated from the last two
+    samples, v(t_k + sT) = v_k + s (v_k − v_{k−1}), 0 ≤ s ≤ 1 (a held input, Γ_1 = 0, would
+    delay it by T/2 and bias ω' by about ω'T/3). In the scaled time u = ω't,
+    Γ_0 = M⁻¹(Φ − I)b, Γ_1 = (M⁻²(Φ − I)/τ − M⁻¹) b with b = (k, 0).
+    """
+    a, b = -0.5 * k, math.sqrt(1.0 - 0.25 * k * k)
+    m = np.array([[-k, -1.0], [1.0, 0.0]])
+    phi = math.exp(a * tau) * (math.cos(b * tau) * np.eye(2)
+                               + math.sin(b * tau) / b * (m - a * np.eye(2)))
+    m_inv = np.array([[0.0, 1.0], [-1.0, -k]])
+    bv = np.array([k, 0.0])
+    g0 = m_inv @ (phi - np.eye(2)) @ bv
+    g1 = (m_inv @ m_inv @ (phi - np.eye(2)) / tau - m_inv) @ bv
+    return phi, g0, g1
+
+
+def estimator_step(est: SogiFll, state: EstimatorState, v: float) -> EstimatorState:
+    """One period T with input ``v``: the lock/hold logic, the FLL step, the exact SOGI map."""
+    amp2 = state.v * state.v + state.qv * state.qv
+    amp = math.sqrt(amp2)
+    err = v - state.v
+    power = state.power + est.period / est.lock_time * (amp2 - state.power)
+    frozen = max(state.frozen - 1, 0)
+    if amp < est.amplitude_min or (state.holding and amp2 < 0.25 * power):
+        holding = True                   # vanished (or still fading after a loss): hold
+    elif state.locked and abs(err) > est.loss_ratio * amp:
+        holding, frozen = False, math.ceil(est.hold_periods * 2.0 * math.pi
+                                           / (state.omega * est.period))
+    elif frozen and amp2 < 0.25 * power:
+        holding, frozen = True, 0        # the amplitude halved while frozen: a loss
+    else:
+        holding = False
+    omega = state.omega
+    if not holding and not frozen:
+        rate = -est.gain * est.k * omega * err * state.qv / amp2
+        omega = min(max(omega + est.period * rate, est.omega_min), est.omega_max)
+    phi, g0, g1 = sogi_map(est.k, state.omega * est.period)
+    x = phi @ np.array([state.v, state.qv]) + g0 * v + g1 * (v - state.last)
+    alpha = est.period / est.lock_time
+    error = state.error + alpha * ((1.0 if holding else min(abs(err) / amp, 1.0)) - state.error)
+    return EstimatorState(float(x[0]), float(x[1]), omega, error,
+                          locked=not holding and not frozen and error < est.lock_threshold,
+                          holding=holding, last=float(v), power=power, frozen=frozen)
+
+
+@dataclass
+class EstimatorRun:
+    """:func:`estimate` over a signal: one entry per sample (the state after it)."""
+
+    omega: np.ndarray
+    amplitude: np.ndarray
+    locked: np.ndarray
+    holding: np.ndarray
+
+    def lock_time(self, period: float) -> float | None:
+        """First time (s) from which the run stays locked to the end; None if it never does."""
+        bad = np.flatnonzero(~self.locked)
+        if bad.size == 0:
+            return 0.0
+        return None if bad[-1] + 1 >= self.locked.size else float((bad[-1] + 1) * period)
+
+
+def estimate(est: SogiFll, signal, omega0: float) -> EstimatorRun:
+    """Run the estimator over ``signal`` (samples every T) from ω' = ``omega0`` (rad/s)."""
+    validate_estimator(est)
+    state = initial_state(est, omega0)
+    n = len(signal)
+    omega, amp = np.empty(n), np.empty(n)
+    locked, holding = np.empty(n, dtype=bool), np.empty(n, dtype=bool)
+    for i, v in enumerate(np.asarray(signal, dtype=float)):
+        state = estimator_step(est, state, float(v))
+        omega[i], amp[i] = state.omega, math.hypot(state.v, state.qv)
+        locked[i], holding[i] = state.locked, state.holding
+    return EstimatorRun(omega, amp, locked, holding)
