@@ -189,3 +189,14 @@ def test_before_the_profile_the_run_is_the_fixed_one():
 def test_scenario_fields_keep_fixed_disturbances_unchanged():
     s = Scenario("s", disturbances=(Disturbance("x", 1.0, 5.0, 0.0, 0.2),))
     assert disturbance_parameters(s, (0.5,)) == [1.0, 5.0, 0.2, 0.0, np.cos(2.5), np.sin(2.5)]
+
+
+def test_the_readme_example_is_a_valid_moving_scenario():
+    import re
+    import tomllib
+    from pathlib import Path
+
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    block = next(b for b in re.findall(r"```toml\n(.*?)```", readme, re.S) if "[scenarios.drift]" in b)
+    s = get_scenario("drift", tomllib.loads(block))
+    assert s.disturbances[0].frequency == Ramp(25.0, 0.2, 0.3, bounce=True, stop=40.0)
