@@ -78,3 +78,20 @@ def test_metrics_json_has_moving_only_for_moving_scenarios(tmp_path):
     write_run(out, tmp_path / "m")
     assert json.loads((tmp_path / "m" / "metrics.json").read_text())["moving"][0]["axis"] == "x"
     assert "moving" not in metrics_json(run_scenario(resolved, fixed, failures=[]))
+
+
+def test_cli_reports_the_change_not_the_nominal_frequency(tmp_path):
+    from click.testing import CliRunner
+
+    from vdva_design.cli import main
+
+    cfg = tmp_path / "c.toml"
+    cfg.write_text('preset = "paper"\n[scenarios.st]\nbase = "paper-1"\nduration = 8.0\n'
+                   'metrics_window = [3.0, 8.0]\ndisturbances = [{axis = "x", amplitude = 1.0, '
+                   'omega = 5.0, start = 0.1, frequency = {kind = "step", time = 0.5, final = 5.5}}, '
+                   '{axis = "phi", amplitude = 0.3, omega = 100.0, start = 0.1}]\n')
+    res = CliRunner().invoke(main, ["simulate", str(cfg), "-s", "st", "--no-plots",
+                                    "--out", str(tmp_path / "o")])
+    assert res.exit_code == 0, res.output
+    assert "x      during the change (ω 5–5.5 rad/s)" in res.output
+    assert "x      attenuation" not in res.output and "phi    attenuation" in res.output

@@ -134,10 +134,11 @@ def command(config, scenario_name, mode, plant_model, out, duration, step, basel
         click.echo(f"note: the absorbers-off baseline diverged ({outcome.baseline_error}); "
                    "no attenuation given", err=True)
     m = outcome.metrics
+    moving = {d.axis for d in scenario.disturbances if d.frequency is not None}
     if outcome.baseline is not None:
         for a in m.axes:
             att = m.attenuation(a)
-            if att is not None:
+            if att is not None and a not in moving:     # a moving Ω: see "during the change"
                 click.echo(f"  {a:6s} attenuation {att:7.1f} dB at "
                            f"{', '.join(f'{w:g}' for w in m.own_frequencies[a])} rad/s")
     for mm in outcome.moving or ():

@@ -56,7 +56,9 @@ baseline was run.
                                        ``attenuation_db_max`` (dB),
                                        ``fraction_above_20_db``, ``fraction_below_6_db``, and
                                        ``series`` (``t_s``, ``omega_rad_s``, ``amplitude``,
-                                       ``attenuation_db`` every 0.25 s) (*ok*)
+                                       ``attenuation_db`` every 0.25 s) (*ok*). The ``axes``
+                                       entries of such a disturbance are at its *nominal* Ω,
+                                       where its error no longer is: read ``moving``
 ``plant``                              the plant flown (:mod:`vdva_design.scenarios.plant`):
                                        ``model`` (``"ideal"`` or ``"rigid-body"``) and every
                                        :class:`~vdva_design.scenarios.plant.PlantSpec` field
