@@ -134,3 +134,29 @@ def test_floquet_radius_of_the_preset_ramp_is_below_one_and_converged():
     ra = range_analysis(d, "x", 0.3, n_grid=61, n_margin=2)
     period = triangle_schedule(0.3, 0.2)[1]
     assert np.exp(-ra.decay.max() * period) < r1 < np.exp(-ra.worst_decay * period)
+
+
+def test_no_common_lyapunov_function_over_the_range():
+    """Switching Ω' between 0.7 Ω and 1.3 Ω every quarter period destabilises the x loop, so no
+    rate-independent guarantee exists and the rate bound is necessary."""
+    from vdva_design.analysis.frequency_range import switching_radius, worst_switching
+
+    d = paper_design()
+    quarter = 0.25 * 2 * np.pi / 5.0
+    assert switching_radius(d, "x", 0.3, 0.7 * quarter) > 1.1
+    assert switching_radius(d, "x", 0.3, 20.0) < 1e-2          # slow switching: stable
+    radius, dwell = worst_switching(d, "x", 0.3, n=60)
+    assert radius > 1.2 and 0.1 < dwell < 0.5
+
+
+def test_the_rate_bound_is_below_every_destabilising_triangle():
+    """Cross-check of the theorem: the Floquet radius is < 1 at and below ρ* (and at the
+    preset's 0.2 /s) and reaches 1 only at a rate far above ρ* (constant m_a, x axis)."""
+    from vdva_design.analysis.frequency_range import critical_triangle_rate
+
+    d = paper_design()
+    ra = range_analysis(d, "x", 0.3, n_grid=61, n_margin=2)
+    assert floquet_radius(d, "x", 0.3, ra.rate_bound, steps=400) < 1.0
+    crit = critical_triangle_rate(d, "x", 0.3, rates=[0.2, 1.0, 2.0, 4.0], steps=400)
+    assert crit is not None and 1.0 < crit <= 4.0 and crit > 50 * ra.rate_bound
+    assert floquet_radius(d, "x", 0.3, crit * 1.02, steps=400) >= 0.999

@@ -29,7 +29,10 @@ any constant T gives a valid bound) and in the raw ones, and the larger is repor
 is taken on the grid (refined around its largest value), so it is an estimate of the sup, not
 an enclosure. :func:`floquet_radius` checks it: the spectral radius of the monodromy matrix
 of a periodic triangle λ(t) at a given rate (< 1: stable for that schedule, exactly up to
-the integration error).
+the integration error). :func:`critical_triangle_rate` scans the rate for the first
+Floquet radius ≥ 1 (parametric resonance of the absorber), and :func:`switching_radius`
+switches λ between the ends of the range: a radius > 1 there shows that no common
+Lyapunov function exists over the range, so some bound on the rate is necessary.
 
 Examples
 --------
@@ -41,6 +44,7 @@ True
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -51,8 +55,9 @@ from vdva_design.analysis.margins import loop_margins
 from vdva_design.design import Absorber, Design
 from vdva_design.proofs.frozen_range import LAWS
 
-__all__ = ["RangeAnalysis", "floquet_radius", "lyapunov_derivative", "range_analysis",
-           "scaled_design", "triangle_schedule"]
+__all__ = ["RangeAnalysis", "critical_triangle_rate", "floquet_radius", "lyapunov_derivative",
+           "range_analysis", "scaled_design", "switching_radius", "triangle_schedule",
+           "worst_switching"]
 
 
 def scaled_design(design: Design, axis: str, lam: float, law: str = "mass") -> Design:
@@ -201,3 +206,52 @@ def floquet_radius(design: Design, axis: str, spread: float, rate: float, law: s
     for lm in mids:
         phi = sla.expm(_a(design, axis, float(lm), law) * dt) @ phi
     return float(np.max(np.abs(np.linalg.eigvals(phi))))
+
+
+def switching_radius(design: Design, axis: str, spread: float, dwell: float,
+                     law: str = "mass") -> float:
+    """Spectral radius of e^{A(1+r)h} e^{A(1−r)h}: λ switched between the range's ends every
+    ``dwell`` = h s.
+
+    > 1 for some h certifies that no common Lyapunov function (quadratic or not) exists over
+    the range: the loop is not stable under arbitrary variation of Ω' in it, so a bound on
+    the rate is necessary, not an artefact of the proof.
+    """
+    lo, hi = _a(design, axis, 1.0 - spread, law), _a(design, axis, 1.0 + spread, law)
+    return float(np.max(np.abs(np.linalg.eigvals(sla.expm(hi * dwell) @ sla.expm(lo * dwell)))))
+
+
+def worst_switching(design: Design, axis: str, spread: float, law: str = "mass",
+                    n: int = 300) -> tuple[float, float]:
+    """(largest :func:`switching_radius`, its dwell in s) over dwells 0.01 … 10 nominal periods."""
+    omega = min(a.omega for a in design.axes[axis].absorbers)
+    dwells = np.geomspace(0.01, 10.0, n) * 2.0 * math.pi / omega
+    radii = [switching_radius(design, axis, spread, float(h), law) for h in dwells]
+    k = int(np.argmax(radii))
+    return float(radii[k]), float(dwells[k])
+
+
+def critical_triangle_rate(design: Design, axis: str, spread: float, law: str = "mass", *,
+                           rates=None, steps: int = 800) -> float | None:
+    """The smallest triangle rate |dλ/dt| (1/s) found with :func:`floquet_radius` ≥ 1.
+
+    Scanned on ``rates`` (default 40 values, 0.05 … 200 /s, geometric) and refined by
+    bisection between the last stable rate and the first unstable one. A scan, not a proof:
+    a narrow unstable band between two scanned rates would be missed. None: all stable.
+    """
+    rates = np.geomspace(0.05, 200.0, 40) if rates is None else np.asarray(rates, dtype=float)
+    prev = None
+    for rate in rates:
+        if floquet_radius(design, axis, spread, float(rate), law, steps=steps) >= 1.0:
+            if prev is None:
+                return float(rate)
+            lo, hi = prev, float(rate)
+            for _ in range(12):
+                mid = math.sqrt(lo * hi)
+                if floquet_radius(design, axis, spread, mid, law, steps=steps) >= 1.0:
+                    hi = mid
+                else:
+                    lo = mid
+            return hi
+        prev = float(rate)
+    return None
