@@ -109,9 +109,7 @@ def test_below_the_rate_bound_v_decreases_along_the_time_varying_loop(axis):
     rate = 0.9 * ra.rate_bound
     lam, _ = triangle_schedule(0.3, rate)
     a1 = _a(d, axis, 1.0, "mass")
-    t = (sla.matrix_balance(a1, permute=False)[1] if ra.rate_bound_coordinates == "balanced"
-         else np.eye(a1.shape[0]))
-    t_inv = np.linalg.inv(t)
+    t, t_inv = np.diag(ra.scaling), np.diag(1.0 / ra.scaling)
     x = np.random.default_rng(7).standard_normal(a1.shape[0])
     dt, vs = 0.01, []
     for k in range(3000):        # 30 s: λ sweeps ≥ 0.37 of the range

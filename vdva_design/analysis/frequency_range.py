@@ -24,8 +24,9 @@ This is the Lyapunov argument for slowly varying systems of H. K. Khalil, *Nonli
 Systems*, 3rd ed., Prentice Hall 2002, §9.6 (Slowly varying systems), in its linear form
 (C. A. Desoer, "Slowly varying system ẋ = A(t)x", IEEE Trans. Autom. Control 14(6),
 780–781, 1969). It is sufficient, not necessary, and depends on the coordinates: the bound
-is computed in the coordinates z = T⁻¹x that balance A(1) (:func:`scipy.linalg.matrix_balance`;
-any constant T gives a valid bound) and in the raw ones, and the larger is reported. The sup
+is computed in the coordinates z = T⁻¹x that balance A(1) (:func:`scipy.linalg.matrix_balance`),
+in the raw ones and in a diagonal T searched from the balanced one (any constant T gives a
+valid bound), and the largest is reported. The sup
 is taken on the grid (refined around its largest value), so it is an estimate of the sup, not
 an enclosure. :func:`floquet_radius` checks it: the spectral radius of the monodromy matrix
 of a periodic triangle λ(t) at a given rate (< 1: stable for that schedule, exactly up to
@@ -49,6 +50,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 import scipy.linalg as sla
+import scipy.optimize as so
 
 from vdva_design.analysis.linear_loop import loop_matrices
 from vdva_design.analysis.margins import loop_margins
@@ -114,9 +116,11 @@ class RangeAnalysis:
     rate_bound : float
         ρ* = 1/sup‖P'‖: |dλ/dt| below it keeps the loop stable, 1/s (fraction of Ω per s).
     rate_bound_coordinates : str
-        ``"balanced"`` or ``"raw"``: the coordinates of the larger bound.
+        ``"balanced"``, ``"raw"`` or ``"optimised diagonal"``: the coordinates of the bound.
     sup_dp_lambda : float
         Where the sup of ‖P'‖ is reached.
+    scaling : ndarray
+        The diagonal of T in those coordinates, z = T⁻¹x.
     """
 
     axis: str
@@ -132,6 +136,7 @@ class RangeAnalysis:
     rate_bound: float
     rate_bound_coordinates: str
     sup_dp_lambda: float
+    scaling: np.ndarray
 
     def omega_rate_bound(self, omega: float) -> float:
         """|dΩ'/dt| bound for an absorber of nominal ``omega`` (rad/s), rad/s²."""
@@ -139,7 +144,7 @@ class RangeAnalysis:
 
 
 def range_analysis(design: Design, axis: str, spread: float, law: str = "mass", *,
-                   n_grid: int = 201, n_margin: int = 21) -> RangeAnalysis:
+                   n_grid: int = 201, n_margin: int = 21, optimise: bool = True) -> RangeAnalysis:
     """Decay, margins and the rate bound of ``axis`` over λ ∈ [1 − r, 1 + r] (module notes).
 
     Parameters
@@ -151,6 +156,8 @@ def range_analysis(design: Design, axis: str, spread: float, law: str = "mass", 
     law : {"mass", "stiffness"}
     n_grid, n_margin : int
         Grid points for the decay and ‖P'‖, and for the margins.
+    optimise : bool
+        Also search a diagonal T (Nelder–Mead on 21 points of the range) for a larger bound.
     """
     if not design.axes[axis].absorbers:
         raise ValueError(f"axis {axis!r} has no absorber")
@@ -159,16 +166,28 @@ def range_analysis(design: Design, axis: str, spread: float, law: str = "mass", 
     margins = [loop_margins(scaled_design(design, axis, lam, law), axis)
                for lam in np.linspace(1.0 - spread, 1.0 + spread, n_margin)]
     n = _a(design, axis, 1.0, law).shape[0]
-    _, t_bal = sla.matrix_balance(_a(design, axis, 1.0, law), permute=False)
+    base = np.diag(sla.matrix_balance(_a(design, axis, 1.0, law), permute=False)[1])
+    candidates = [("balanced", base), ("raw", np.ones(n))]
+    if optimise:     # any constant T gives a valid bound: take the best diagonal one found
+        coarse = np.linspace(1.0 - spread, 1.0 + spread, 21)
+
+        def cost(z):
+            diag = base * np.exp(np.concatenate([[0.0], z]))
+            return math.log(_sup_dp(design, axis, law, coarse, np.diag(1.0 / diag),
+                                    np.diag(diag))[0])
+
+        res = so.minimize(cost, np.zeros(n - 1), method="Nelder-Mead",
+                          options={"maxiter": 300, "xatol": 1e-3, "fatol": 1e-4})
+        candidates.append(("optimised diagonal", base * np.exp(np.concatenate([[0.0], res.x]))))
     best = None
-    for name, t in (("balanced", t_bal), ("raw", np.eye(n))):
-        t_inv = np.linalg.inv(t)
+    for name, diag in candidates:
+        t, t_inv = np.diag(diag), np.diag(1.0 / diag)
         sup, where = _sup_dp(design, axis, law, lams, t_inv, t)
         step = lams[1] - lams[0] if lams.size > 1 else spread
         fine = np.clip(np.linspace(where - step, where + step, 41), 1.0 - spread, 1.0 + spread)
         sup, where = max((sup, where), _sup_dp(design, axis, law, fine, t_inv, t))
         if best is None or 1.0 / sup > best[0]:
-            best = (1.0 / sup, name, where)
+            best = (1.0 / sup, name, where, diag)
     k = int(np.argmin(decay))
     return RangeAnalysis(
         axis=axis, law=law, spread=float(spread), lambdas=lams, decay=decay,
@@ -176,7 +195,8 @@ def range_analysis(design: Design, axis: str, spread: float, law: str = "mass", 
         phase_margin_min=min(m.phase_margin for m in margins),
         gain_margin_min=min(m.gain_margin for m in margins),
         stability_margin_min=min(m.stability_margin for m in margins),
-        rate_bound=best[0], rate_bound_coordinates=best[1], sup_dp_lambda=best[2])
+        rate_bound=best[0], rate_bound_coordinates=best[1], sup_dp_lambda=best[2],
+        scaling=best[3])
 
 
 def triangle_schedule(spread: float, rate: float):
