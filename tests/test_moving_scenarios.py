@@ -147,7 +147,7 @@ def _short(profile_a, profile_b=None):
 
 @pytest.mark.parametrize(("mode", "plant"), [("continuous", None), ("sampled", None), ("c", None),
                                              ("continuous", "rigid-body"),
-                                             ("sampled", "rigid-body")])
+                                             ("sampled", "rigid-body"), ("c", "rigid-body")])
 def test_every_mode_and_plant_flies_the_exact_signal(mode, plant):
     s = _short(Sweep(0.2, 1.0, 8.0), Ramp(0.3, 2.0, 0.3, bounce=True, stop=1.1))
     if plant is not None:
