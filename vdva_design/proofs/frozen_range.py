@@ -11,8 +11,9 @@ range [1 − r, 1 + r], with the PD gains fixed and one of two stiffness laws:
 ``"stiffness"`` (constant k_a, m_a = k_a/Ω'²)
     The coupling gain k_a of the absorber force k_a(η − e) into the loop stays fixed.
 
-The paper's Eqs. 6 and 8 fix only the ratio Ω² = k_a/m_a, not which of the two is held;
-both are proved here. With x = λ², every characteristic coefficient (Eq. 17 for N = 1) is
+Eqs. 6 and 8 fix only the ratio Ω² = k_a/m_a; the paper's tuning fixes the mass ("tuned at
+ω_a,z = 20 rad/s, ω_a,x = ω_a,y = 5 rad/s with m_a,j = m/2", Section 4.1) and takes k_a from
+Eq. 6, so retuning it at Ω' is the constant-m_a law, the default here. Both are proved. With x = λ², every characteristic coefficient (Eq. 17 for N = 1) is
 a rational function of x with a positive denominator for x > 0, so after clearing it the
 Routh–Hurwitz determinants Δ_1 … Δ_n (:mod:`vdva_design.proofs.routh_hurwitz`) are
 polynomials in x with exact rational coefficients (the design's floats taken exactly), and
