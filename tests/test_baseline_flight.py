@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from vdva_design.analysis.baseline_compare import linear_comparison
-from vdva_design.analysis.baseline_designs import BASELINES, baseline_controllers
+from vdva_design.analysis.baseline_designs import BASELINES, tune_adrc
+from vdva_design.analysis.baseline_retune import stable_baselines
 from vdva_design.analysis.checks import check_design
 from vdva_design.design import AXES, paper_design
 from vdva_design.model.baseline_law import (
@@ -19,6 +20,7 @@ from vdva_design.model.baseline_law import (
     AxisStateSpace,
     baseline_controller,
     discrete_axis_law,
+    sampled_radius,
 )
 from vdva_design.model.discrete_controller import discrete_controller
 from vdva_design.pipeline.baseline_stage import baseline_section
@@ -38,7 +40,6 @@ from vdva_design.scenarios.scenario import Disturbance, Scenario
 from vdva_design.sim.baseline_flight import (
     baseline_laws,
     flight_controller,
-    sampled_radius,
     step_operations,
 )
 from vdva_design.sim.metrics import compute_metrics
@@ -93,7 +94,7 @@ def test_the_discrete_law_is_c_of_s(name):
     T = 1.0 / design.controller.rate
     for a in AXES:
         law, omega = laws[a], design.axes[a].absorbers[0].omega
-        num, den = baseline_controllers(design, a, omega)[name].polynomials()
+        num, den = stable_baselines(design, a, omega)[name].controller.polynomials()
         A = np.asarray(law.a, dtype=float).reshape(law.order, law.order)
 
         def H(w, law=law, A=A):
@@ -122,13 +123,15 @@ def test_an_improper_c_puts_its_s_on_the_rate():
 
 
 def test_the_sampled_radius_flags_what_sampling_breaks():
-    """ADRC on ψ (crossover 1.6·10³ rad/s at 1 kHz) is stable in continuous time, not sampled."""
+    """ADRC on ψ at the fair tuning (crossover 1.6·10³ rad/s at 1 kHz) is stable in continuous
+    time, not sampled; the one flown (retuned to the nearest stable scale) is stable sampled."""
     design = paper_design()
     T, J = 1e-3, design.vehicle.axis_inertia("psi")
-    adrc = flight_controller(design, "adrc").laws["psi"]
-    assert next(r for r in linear_comparison(design, "psi", controllers=["adrc"])
-                if r.name == "adrc").stable
-    assert sampled_radius(adrc, J, T) > 1.1
+    fair = discrete_axis_law(*tune_adrc(design, "psi").polynomials(), T, 30.0)
+    assert np.max(np.roots(np.polyadd(np.polymul([J, 0, 0], tune_adrc(design, "psi").polynomials()[1]),
+                                      tune_adrc(design, "psi").polynomials()[0])).real) < 0
+    assert sampled_radius(fair, J, T) > 1.1
+    assert sampled_radius(flight_controller(design, "adrc").laws["psi"], J, T) < 1.0
     for a, law in flight_controller(design, "pid").laws.items():
         assert sampled_radius(law, design.vehicle.axis_inertia(a), T) < 1.0, a
     pd = _pd_laws(design)["x"]                 # the double integrator under a PD: |λ| < 1
@@ -182,7 +185,7 @@ def test_the_comparison_reports_a_diverged_run_and_is_deterministic():
     assert stopped.metrics is None and 16.0 < stopped.stop_time < 17.0 and stopped.error
     text = "\n".join(simulated_lines(first) + acceptance_lines(first))
     assert "diverged at" in text and "yaw authority" in text
-    assert "| pid-notch | " in text and "linear loop unstable on φ, θ, ψ" in text   # flagged
+    assert "| pid-notch | " in text and "linear loop unstable" not in text   # flown retuned: stable
     pid, vdva = first.run("pid", "ideal").amplitude("phi"), first.run("vdva", "ideal").amplitude("phi")
     assert first.against_vdva_db("pid", "ideal", "phi") == pytest.approx(20 * math.log10(pid / vdva))
 

@@ -17,6 +17,7 @@ from vdva_design.analysis.baseline_compare import (
 from vdva_design.analysis.baseline_designs import (
     BASELINES,
     FAIRNESS,
+    baseline_controllers,
     fair_crossover,
     tune_adrc,
     tune_dob,
@@ -41,7 +42,16 @@ UNSTABLE = {("pid-notch", "phi"), ("pid-notch", "theta"), ("pid-notch", "psi"),
 
 @functools.cache
 def _rows(axis: str, tau_m: float = 0.0) -> tuple[LinearResult, ...]:
+    """The comparison as flown: every baseline stable (retuned where the fair one is not)."""
     return linear_comparison(paper_design(), axis, tau_m=tau_m)
+
+
+@functools.cache
+def _fair_rows(axis: str) -> tuple[LinearResult, ...]:
+    """The fairness rule's own tunings, unstable ones included."""
+    design = paper_design()
+    pool = baseline_controllers(design, axis, design.axes[axis].absorbers[0].omega)
+    return linear_comparison(design, axis, controllers=list(pool.values()))
 
 
 def _row(axis: str, name: str, tau_m: float = 0.0) -> LinearResult:
@@ -49,22 +59,22 @@ def _row(axis: str, name: str, tau_m: float = 0.0) -> LinearResult:
 
 
 @pytest.mark.parametrize("axis", AXES)
-def test_every_baseline_is_stable_with_positive_margins_or_listed(axis):
+def test_every_flown_baseline_is_stable_with_positive_margins(axis):
     for r in _rows(axis):
         assert r.stable == (r.max_real < 0.0)
-        if (r.name, axis) in UNSTABLE:
-            assert not r.stable and r.delay_margin == 0.0, r
-            continue
         assert r.stable, r
         assert r.delay_margin > 0.0 and r.gain_margin > 1.0 and r.gain_margin_lower < 1.0, r
         assert 1.0 <= r.sensitivity_peak < 10.0, r
         # margins equal the closed loop: a stable loop has a positive delay margin
         assert math.isfinite(r.delay_margin)
+        assert bool(r.retune) == ((r.name, axis) in UNSTABLE or (r.name, axis) == ("adrc", "psi"))
 
 
-def test_the_unstable_set_is_exactly_the_measured_one():
-    measured = {(r.name, a) for a in AXES for r in _rows(a) if not r.stable}
+def test_the_fair_unstable_set_is_exactly_the_measured_one():
+    measured = {(r.name, a) for a in AXES for r in _fair_rows(a) if not r.stable}
     assert measured == UNSTABLE
+    for a in AXES:
+        assert all(r.delay_margin == 0.0 for r in _fair_rows(a) if not r.stable)
 
 
 @pytest.mark.parametrize("axis", AXES)
@@ -72,8 +82,9 @@ def test_fairness_every_base_loop_crosses_at_vdva_pd_crossover(axis):
     wc = fair_crossover(paper_design(), axis)
     assert _row(axis, "vdva-pd").crossover == pytest.approx(wc, rel=1e-9)
     for name in ("pid", "adrc", "dob"):                 # no frequency-selective term
-        assert _row(axis, name).crossover == pytest.approx(wc, rel=0.02), name
-        assert _row(axis, name).crossovers[-1] == pytest.approx(wc, rel=1e-9), name
+        fair = next(r for r in _fair_rows(axis) if r.name == name)
+        assert fair.crossover == pytest.approx(wc, rel=0.02), name
+        assert fair.crossovers[-1] == pytest.approx(wc, rel=1e-9), name
     assert "crosses |L(jw)| = 1 at the same frequency wc" in FAIRNESS
 
 

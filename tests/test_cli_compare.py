@@ -75,4 +75,4 @@ def test_compare_scenario_adds_the_simulated_comparison(tmp_path):
                          for p in ("ideal", "rigid-body")}
     assert runs[("pid", "ideal")]["completed"] and runs[("pid", "ideal")]["against_vdva_db"]["phi"] > 20
     assert not runs[("vdva", "rigid-body")]["completed"]           # beyond the yaw authority
-    assert sims[0]["linear_stable"]["pid-notch/phi"] is False
+    assert sims[0]["linear_stable"]["pid-notch/phi"] is True      # retuned to be stable

@@ -29,11 +29,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from vdva_design.analysis.baseline_designs import BASELINES, FAIRNESS, baseline_controllers
+from vdva_design.analysis.baseline_designs import BASELINES, FAIRNESS
+from vdva_design.analysis.baseline_retune import RETUNE_RULE, closed_polynomials, stable_baselines
 from vdva_design.analysis.linear_loop import open_loop_transfer
 from vdva_design.analysis.margins import LoopPolynomials, polynomial_margins
 from vdva_design.design import POSITION_AXES, Design
@@ -45,6 +46,7 @@ __all__ = ["BAND", "BAND_POINTS", "LinearResult", "VdvaAxis", "comparison_table"
 BAND = (0.9, 1.1)
 #: Points of the uniform grid over :data:`BAND` (odd: Ω itself is on it).
 BAND_POINTS = 2001
+_SUPERSCRIPT = "¹²³⁴⁵⁶⁷⁸⁹"
 #: Ratios below this (−200 dB) are the rounding residue of a zero on the jω axis.
 _ZERO_RATIO = 1e-10
 
@@ -115,6 +117,9 @@ class LinearResult:
         Lower gain margin (factor, 0 if none: a conditionally stable loop has one).
     delay_margin : float
         s (0 if unstable).
+    retune : str
+        Why the fairness rule's tuning was not flown and which one was
+        (:func:`~vdva_design.analysis.baseline_retune.stable_baselines`; '' when it was).
     """
 
     name: str
@@ -134,6 +139,7 @@ class LinearResult:
     gain_margin: float
     gain_margin_lower: float
     delay_margin: float
+    retune: str = ""
 
 
 def linear_comparison(design: Design, axis: str, *, controllers: Sequence | None = None,
@@ -169,11 +175,13 @@ def linear_comparison(design: Design, axis: str, *, controllers: Sequence | None
                    .crossovers or (1.0,)))
     out = []
     for w in omegas:
-        pool = baseline_controllers(design, axis, w)
-        chosen = [pool[c] if isinstance(c, str) else c for c in (controllers or BASELINES)]
+        retuned = stable_baselines(design, axis, w)
+        chosen = [retuned[c].controller if isinstance(c, str) else c
+                  for c in (controllers or BASELINES)]
         pd = VdvaAxis(design, axis, True)
         for c in (VdvaAxis(design, axis), pd, *chosen):
-            out.append(_result(c, pd, axis, M, w, tau, wc))
+            note = retuned[c.name].reason if c.name in retuned else ""
+            out.append(replace(_result(c, pd, axis, M, w, tau, wc), retune=note))
     return tuple(out)
 
 
@@ -193,7 +201,7 @@ def error_responses(design: Design, axis: str, w, *, controllers: Sequence | Non
         omega = design.axes[axis].absorbers[0].omega
     tau = float(design.vehicle.motor_time_constant if tau_m is None else tau_m)
     M = design.vehicle.axis_inertia(axis)
-    pool = baseline_controllers(design, axis, float(omega))
+    pool = {n: r.controller for n, r in stable_baselines(design, axis, float(omega)).items()}
     chosen = [pool[c] if isinstance(c, str) else c for c in (controllers or BASELINES)]
     return {c.name: _error_gain(c, M, tau, w)
             for c in (VdvaAxis(design, axis), VdvaAxis(design, axis, True), *chosen)}
@@ -212,15 +220,20 @@ def comparison_table(results: Sequence[LinearResult]) -> str:
                  "attenuation at Ω vs PD (dB) | worst over Ω ± 10 % (dB) | M_s (–) | "
                  "phase margin (°) | crossover (rad/s) | gain margin (–) | delay margin (ms) |",
                  "|---|---|---|---|---|---|---|---|---|---|---|"]
+        marks = {}
         for r in rows:
             gm = _num(r.gain_margin) if r.gain_margin_lower == 0.0 else \
                 f"{_num(r.gain_margin_lower)}–{_num(r.gain_margin)}"
+            if r.retune:
+                marks[r.name] = (_SUPERSCRIPT[len(marks) % len(_SUPERSCRIPT)], r.retune)
+            name = f"{r.name} {marks[r.name][0]}" if r.retune else r.name
             lines.append(
-                f"| {r.name} | {'yes' if r.stable else 'no'} | {_num(r.max_real)} | "
+                f"| {name} | {'yes' if r.stable else 'no'} | {_num(r.max_real)} | "
                 f"{_num(r.gain)} | {_num(r.attenuation_db, 1)} | "
                 f"{_num(r.band_attenuation_db, 1)} | {_num(r.sensitivity_peak)} | "
                 f"{_num(r.phase_margin, 1)} | {_num(r.crossover)} | {gm} | "
                 f"{_num(1e3 * r.delay_margin)} |")
+        lines += ["", *(f"{m} {n}: {why}." for n, (m, why) in marks.items())] if marks else []
         blocks.append("\n".join(lines))
     notes = (f"Attenuation: 20 log10 |E/F| against vdva's absorbers-off PD (vdva-pd) at the "
              f"same frequency; the worst is the largest over {BAND_POINTS} uniform points in "
@@ -229,29 +242,21 @@ def comparison_table(results: Sequence[LinearResult]) -> str:
              "smallest (∠L mod 360°) − 180° over the gain crossovers (python-control's "
              "convention; with several crossovers a negative one need not mean instability: "
              "see the stable column); delay margin: min (PM mod 360°)/ω over them.")
-    return "\n\n".join(blocks) + f"\n\n{notes}\n\nFairness rule: {FAIRNESS}\n"
+    return "\n\n".join(blocks) + f"\n\n{notes}\n\nFairness rule: {FAIRNESS} {RETUNE_RULE}\n"
 
 
 # --------------------------------------------------------------------------- internals
 
-def _closed(c, M: float, tau: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(n_C, q, M s² q + n_C): q = d_C·(τ s + 1), highest power first."""
-    num, den = c.polynomials()
-    q = np.polymul(den, [tau, 1.0]) if tau > 0 else np.asarray(den, dtype=float)
-    q = np.trim_zeros(q, "f")
-    return num, q, np.polyadd(np.polymul([M, 0.0, 0.0], q), num)
-
-
 def _error_gain(c, M: float, tau: float, w: np.ndarray) -> np.ndarray:
     """|E/F(jω)| = |q/(M s² q + n_C)| at ω (rad/s)."""
-    _num, q, char = _closed(c, M, tau)
+    _num, q, char = closed_polynomials(c, M, tau)
     s = 1j * np.asarray(w, dtype=float)
     return np.abs(np.polyval(q, s) / np.polyval(char, s))
 
 
 def _loop(c, M: float, tau: float, w0: float) -> LoopPolynomials:
     """L = n_C/(M s² q) as :class:`LoopPolynomials` in ζ = s/ω0, made even by D(−ζ)."""
-    num, q, _char = _closed(c, M, tau)
+    num, q, _char = closed_polynomials(c, M, tau)
     den = np.polymul([M, 0.0, 0.0], q)
     low_n = np.asarray(num, dtype=float)[::-1] * w0 ** np.arange(len(num))   # ζ, lowest first
     low_d = den[::-1] * w0 ** np.arange(len(den))
@@ -275,7 +280,7 @@ def _db(ratio: float) -> float:
 
 def _result(c, pd, axis: str, M: float, w: float, tau: float, wc: float) -> LinearResult:
     """The metrics of controller ``c`` (see :class:`LinearResult`)."""
-    _num, _q, char = _closed(c, M, tau)
+    _num, _q, char = closed_polynomials(c, M, tau)
     poles = np.roots(char)
     poles = tuple(sorted((complex(p) for p in poles), key=lambda p: (p.real, p.imag)))
     max_real = max(p.real for p in poles)

@@ -319,28 +319,30 @@ def fair_crossover(design: Design, axis: str) -> float:
     return float(max(loop_margins(design.without_absorbers(), axis).crossovers))
 
 
-def tune_pid(design: Design, axis: str, *, n: float = PID_FILTER_N) -> Pid:
+def tune_pid(design: Design, axis: str, *, n: float = PID_FILTER_N, factor: float = 1.0) -> Pid:
     """The PID of the fairness rule: M s³ + kd s² + kp s + ki = M (s + a)³, a solved.
 
     kd = 3 M a, kp = 3 M a², ki = M a³ (three closed-loop poles at −a with the ideal
     derivative); the derivative filter at N ωc is then added and a is solved so that
-    the loop crosses at ωc (:func:`fair_crossover`).
+    the loop crosses at ωc (:func:`fair_crossover`). ``factor`` multiplies that a (every
+    tuner has it: :mod:`~vdva_design.analysis.baseline_retune` moves it to be stable).
     """
     M, wc = design.vehicle.axis_inertia(axis), fair_crossover(design, axis)
 
     def make(a):
         return Pid(kp=3 * M * a * a, ki=M * a**3, kd=3 * M * a, n=n, omega_c=wc)
-    return make(_solve_scale(make, M, wc))
+    return make(factor * _solve_scale(make, M, wc))
 
 
 def tune_pid_notch(design: Design, axis: str, omega: float, *, q: float = NOTCH_Q,
-                   depth_db: float = math.inf) -> PidNotch:
+                   depth_db: float = math.inf, factor: float = 1.0) -> PidNotch:
     """:func:`tune_pid` behind a notch at ``omega`` (rad/s); the PID is not re-tuned."""
-    return PidNotch(pid=tune_pid(design, axis), omega=float(omega), q=q, depth_db=depth_db)
+    return PidNotch(pid=tune_pid(design, axis, factor=factor), omega=float(omega), q=q,
+                    depth_db=depth_db)
 
 
 def tune_pr(design: Design, axis: str, omega: float, *, omega_r: float = 0.0,
-            compensate: bool = False) -> ProportionalResonant:
+            compensate: bool = False, factor: float = 1.0) -> ProportionalResonant:
     """PR: the PID of :func:`tune_pid` with its integral moved to Ω, kr = ki.
 
     With ``compensate``, the phase φ = −arg G0(jΩ) of the resonant term (see
@@ -351,7 +353,7 @@ def tune_pr(design: Design, axis: str, omega: float, *, omega_r: float = 0.0,
     the crossover what the PID's integral costs. (For the damped term, kr·2ωr is its
     asymptote: the same rule gives kr = ki/(2ωr).)
     """
-    pid = tune_pid(design, axis)
+    pid = tune_pid(design, axis, factor=factor)
     kr = pid.ki if omega_r == 0.0 else pid.ki / (2.0 * omega_r)
     base = ProportionalResonant(kp=pid.kp, kd=pid.kd, n=pid.n, omega_c=pid.omega_c, kr=kr,
                                 omega=float(omega), omega_r=float(omega_r))
@@ -362,17 +364,18 @@ def tune_pr(design: Design, axis: str, omega: float, *, omega_r: float = 0.0,
     return replace(base, phase=-math.atan2(g0.imag, g0.real), name="pr-pc")
 
 
-def tune_adrc(design: Design, axis: str, *, ratio: float = ADRC_OBSERVER_RATIO) -> Adrc:
+def tune_adrc(design: Design, axis: str, *, ratio: float = ADRC_OBSERVER_RATIO,
+              factor: float = 1.0) -> Adrc:
     """ADRC with b0 = 1/M, ωo = ratio·ωa, ωa solved so that the loop crosses at ωc."""
     M, wc = design.vehicle.axis_inertia(axis), fair_crossover(design, axis)
 
     def make(a):
         return Adrc(omega_a=a, omega_o=ratio * a, b0=1.0 / M)
-    return make(_solve_scale(make, M, wc))
+    return make(factor * _solve_scale(make, M, wc))
 
 
-def tune_dob(design: Design, axis: str, *, k: int = 2,
-             ratio: float = DOB_FILTER_RATIO) -> DisturbanceObserver:
+def tune_dob(design: Design, axis: str, *, k: int = 2, ratio: float = DOB_FILTER_RATIO,
+             factor: float = 1.0) -> DisturbanceObserver:
     """DOB: PD kp = M a², kd = 2 M a, τ = 1/(ratio·a), a solved so the loop crosses at ωc.
 
     τ scales with a, not with ωc: the observer alone (kp = kd = 0) closes a loop
@@ -383,7 +386,7 @@ def tune_dob(design: Design, axis: str, *, k: int = 2,
 
     def make(a):
         return DisturbanceObserver(kp=M * a * a, kd=2 * M * a, tau=1.0 / (ratio * a), k=k, mass=M)
-    return make(_solve_scale(make, M, wc))
+    return make(factor * _solve_scale(make, M, wc))
 
 
 #: Names of the baselines, in table order.

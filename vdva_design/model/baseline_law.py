@@ -69,7 +69,7 @@ from vdva_design.model.equations import (
 from vdva_design.model.linearising_frame import linearising_frame
 
 __all__ = ["ORDER", "AxisStateSpace", "BaselineController", "baseline_controller",
-           "baseline_parameter_names", "baseline_parameters", "discrete_axis_law"]
+           "baseline_parameter_names", "baseline_parameters", "discrete_axis_law", "sampled_radius"]
 
 #: States per axis of the baseline step (the largest order of a baseline: PID + notch).
 ORDER = 4
@@ -308,3 +308,22 @@ def _law(design: Design, y, r, xi, par: dict) -> Law:
     return Law(out=frame.out, xi_next=[*held, *frame.filter_next], flags=frame.flags,
                v=ca.vertcat(*[frame.v[a] for a in AXES]), star=frame.star,
                attitude_ref=frame.attitude_ref)
+
+
+def sampled_radius(law: AxisStateSpace, inertia: float, period: float) -> float:
+    """Spectral radius of the sampled linear loop of one axis (< 1: stable), dimensionless.
+
+    The axis M ë = v (``inertia`` M, kg or kg·m²) under the zero-order hold of ``period`` s,
+    e⁺ = e + T ė + T² v/(2M), ė⁺ = ė + T v/M, closed by ``law`` on the sampled e and ė: the
+    discrete counterpart of the linear comparison's loop (no actuator lag), where a baseline
+    tuned in continuous time can lose its stability to the sampling.
+    """
+    n, T = law.order, float(period)
+    hold = np.array([[T * T / 2.0], [T]]) / inertia
+    loop = np.zeros((2 + n, 2 + n))
+    loop[:2, :2] = np.array([[1.0, T], [0.0, 1.0]]) - hold @ np.array([[law.d, law.d_rate]])
+    if n:
+        loop[:2, 2:] = -hold @ np.array([law.c])
+        loop[2:, 0] = law.b
+        loop[2:, 2:] = np.asarray(law.a, dtype=float)
+    return float(np.max(np.abs(np.linalg.eigvals(loop))))

@@ -39,11 +39,12 @@ import numpy as np
 from vdva_design.analysis.baseline_compare import linear_comparison
 from vdva_design.analysis.baseline_designs import BASELINES
 from vdva_design.design import AXES, Design
+from vdva_design.model.baseline_law import sampled_radius
 from vdva_design.model.discrete_controller import discrete_controller
 from vdva_design.scenarios.plant import PlantSpec
 from vdva_design.scenarios.references import Bezier
 from vdva_design.scenarios.scenario import Scenario
-from vdva_design.sim.baseline_flight import flight_controller, sampled_radius, step_operations
+from vdva_design.sim.baseline_flight import flight_controller, step_operations
 from vdva_design.sim.metrics import Metrics, compute_metrics
 from vdva_design.sim.simulate import SimulationError, SimulationResult, simulate
 
@@ -121,7 +122,7 @@ class SimulatedComparison:
         Axis → the largest real part of vdva's linear closed-loop poles, 1/s.
     sampled_radius : dict
         (baseline, axis) → spectral radius of its sampled linear loop
-        (:func:`~vdva_design.sim.baseline_flight.sampled_radius`; ≥ 1: unstable).
+        (:func:`~vdva_design.model.baseline_law.sampled_radius`; ≥ 1: unstable).
     operations : dict
         Controller → SX operations of one step with its numbers folded in
         (:func:`~vdva_design.sim.baseline_flight.step_operations`).

@@ -24,7 +24,8 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from vdva_design.analysis.baseline_designs import BASELINES, baseline_controllers, tune_pid
+from vdva_design.analysis.baseline_designs import BASELINES, tune_pid
+from vdva_design.analysis.baseline_retune import stable_baselines
 from vdva_design.design import AXES, Design
 from vdva_design.model.baseline_law import (
     AxisStateSpace,
@@ -33,8 +34,7 @@ from vdva_design.model.baseline_law import (
     discrete_axis_law,
 )
 
-__all__ = ["axis_frequency", "baseline_laws", "flight_controller", "sampled_radius",
-           "step_operations"]
+__all__ = ["axis_frequency", "baseline_laws", "flight_controller", "step_operations"]
 
 #: Baselines whose frequency-selective term needs an Ω (the others are the same on every axis).
 _NEED_OMEGA = ("pid-notch", "pr", "pr-pc")
@@ -64,7 +64,8 @@ def _all_laws(design: Design) -> dict:
         laws: dict = {name: {} for name in BASELINES}
         for axis in AXES:
             omega = axis_frequency(design, axis)
-            pool = baseline_controllers(design, axis, omega if omega is not None else 1.0)
+            pool = {n: r.controller for n, r in
+                    stable_baselines(design, axis, omega if omega is not None else 1.0).items()}
             for name in BASELINES:
                 c = tune_pid(design, axis) if omega is None and name in _NEED_OMEGA else pool[name]
                 laws[name][axis] = discrete_axis_law(*c.polynomials(), period, omega or 0.0)
@@ -77,25 +78,6 @@ def _all_laws(design: Design) -> dict:
 def flight_controller(design: Design, name: str) -> BaselineController:
     """The step of baseline ``name`` on ``design`` (see the module notes)."""
     return baseline_controller(design, baseline_laws(design, name))
-
-
-def sampled_radius(law: AxisStateSpace, inertia: float, period: float) -> float:
-    """Spectral radius of the sampled linear loop of one axis (< 1: stable), dimensionless.
-
-    The axis M ë = v (``inertia`` M, kg or kg·m²) under the zero-order hold of ``period`` s,
-    e⁺ = e + T ė + T² v/(2M), ė⁺ = ė + T v/M, closed by ``law`` on the sampled e and ė: the
-    discrete counterpart of the linear comparison's loop (no actuator lag), where a baseline
-    tuned in continuous time can lose its stability to the sampling.
-    """
-    n, T = law.order, float(period)
-    hold = np.array([[T * T / 2.0], [T]]) / inertia
-    loop = np.zeros((2 + n, 2 + n))
-    loop[:2, :2] = np.array([[1.0, T], [0.0, 1.0]]) - hold @ np.array([[law.d, law.d_rate]])
-    if n:
-        loop[:2, 2:] = -hold @ np.array([law.c])
-        loop[2:, 0] = law.b
-        loop[2:, 2:] = np.asarray(law.a, dtype=float)
-    return float(np.max(np.abs(np.linalg.eigvals(loop))))
 
 
 def step_operations(controller) -> int:
