@@ -123,9 +123,11 @@ def test_mask_hides_only_the_metrics():
     committed = (ROOT / METRIC_REPORT).read_bytes()
     masked = _without_metrics(committed)
     rows = _metric_rows(committed.decode())
-    assert len(rows) == 4 and all(rows.values())         # two Cortex-M4F rows, stack, host
+    assert len(rows) == 8 and all(rows.values())   # the code table's 7 (M4F, stack, host, by build too)
+    #                                                and the law's C cost in the comparison
     assert _metric_rows(masked.decode()) == {}
-    assert masked.count(b"\n") == committed.count(b"\n") - len(rows)
+    measured = [line for line in committed.decode().split("\n") if line.startswith(METRIC_ROWS)]
+    assert masked.count(b"\n") == committed.count(b"\n") - len(measured)
     edited = committed.replace(b"CasADi operations per step |", b"CasADi operations per step | 1")
     assert _without_metrics(edited) != masked
 
@@ -140,7 +142,7 @@ def test_committed_code_metrics_are_current(built):
     fresh_text = (out / METRIC_REPORT).read_text()
     assert METRIC_NOTE not in fresh_text
     fresh, committed = _metric_rows(fresh_text), _metric_rows((ROOT / METRIC_REPORT).read_text())
-    assert sorted(fresh) == sorted(committed) and len(fresh) == 4
+    assert sorted(fresh) == sorted(committed) and len(fresh) == 8
     for label, values in fresh.items():
         assert len(values) == len(committed[label]), label
         for got, want in zip(values, committed[label], strict=True):

@@ -69,7 +69,8 @@ from vdva_design.model.equations import (
 from vdva_design.model.linearising_frame import linearising_frame
 
 __all__ = ["ORDER", "AxisStateSpace", "BaselineController", "baseline_controller",
-           "baseline_parameter_names", "baseline_parameters", "discrete_axis_law", "sampled_radius"]
+           "baseline_law_step", "baseline_parameter_names", "baseline_parameters",
+           "discrete_axis_law", "sampled_radius"]
 
 #: States per axis of the baseline step (the largest order of a baseline: PID + notch).
 ORDER = 4
@@ -234,6 +235,19 @@ class BaselineController:
     parameters: np.ndarray
     initial_state: np.ndarray
     structure: tuple
+
+
+def baseline_law_step(design: Design, *, name: str = "vdva_baseline_law") -> ca.Function:
+    """The unguarded baseline law (y, r, xi, p) → (out, xi_next, flags): what the guarded step
+    computes on a good step, its status bits 3–6 and 8 in ``flags`` (as
+    :func:`vdva_design.model.discrete_controller.law_step` is vdva's); ``p`` the numbers of
+    :func:`baseline_parameters`."""
+    pnames = baseline_parameter_names(design)
+    nxi = ORDER * len(AXES) + (4 if design.controller.attitude_reference == "filter" else 0)
+    Y, R, XI, P = ca.SX.sym("y", 12), ca.SX.sym("r", 12), ca.SX.sym("xi", nxi), ca.SX.sym("p", len(pnames))
+    law = _law(design, Y, R, XI, {n: P[i] for i, n in enumerate(pnames)})
+    return ca.Function(name, [Y, R, XI, P], [law.out, ca.vertcat(*law.xi_next), law.flags],
+                       ["y", "r", "xi", "p"], ["out", "xi_next", "flags"], {"cse": True})
 
 
 def baseline_controller(design: Design, laws: Mapping[str, AxisStateSpace], *,

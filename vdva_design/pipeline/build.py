@@ -300,7 +300,7 @@ def _codegen_stage(design: Design, stage: Path) -> tuple[CodeSummary | None, lis
     arm = None if m.arm_text is None else {"text": m.arm_text, "data": m.arm_data, "flash": m.arm_flash,
                                            "stack": m.arm_stack_step, "step": m.arm_text_step}
     notes = [f"not measured: {', '.join(m.missing)} not installed"] if m.missing else []
-    builds = [] if m.missing else build_costs(design)
+    builds = build_costs(design)
     return CodeSummary(link="../codegen/", prefix=prefix, precision=code.interface.precision,
                        rate=design.controller.rate, files=sorted(code.files),
                        operations=m.sx_instructions, arm=arm,

@@ -17,6 +17,7 @@ import math
 
 from vdva_design.design import AXES, POSITION_AXES
 from vdva_design.pipeline.simulated_comparison import SimulatedComparison, SimulatedRun, yaw_authority
+from vdva_design.report.code_section import round2
 
 __all__ = ["MARGIN_DB", "acceptance_lines", "simulated_json", "simulated_lines"]
 
@@ -94,9 +95,15 @@ def simulated_lines(c: SimulatedComparison) -> list[str]:
     lines.append("Settling: the time after a Bézier step of the references ends until |e| stays within "
                  "2 % of the step, before the axis's next segment or disturbance (∞: not within it).")
     if c.operations:
-        lines += ["", "Cost of one guarded step, CasADi SX operations with the design's numbers folded in "
-                  "(a like-for-like proxy of the generated C; only vdva is generated as C): "
-                  + ", ".join(f"{k} {v}" for k, v in c.operations.items()) + "."]
+        names = ", ".join(c.operations)
+        lines += ["", "| cost of one step | " + names + " |", "|---|---|",
+                  "| CasADi SX operations of the guarded step, numbers folded in | "
+                  + ", ".join(str(v) for v in c.operations.values()) + " |"]
+        if c.instructions:
+            lines.append("| host instructions per step of the law as C (CasADi, numbers compiled in, "
+                         "gcc -O2, callgrind, libm included; the frame and guards, the same for every "
+                         "controller, are vdva's and not counted apart) | "
+                         + ", ".join(f"{round2(v):,}" for v in c.instructions.values()) + " |")
     return lines
 
 
@@ -202,4 +209,5 @@ def simulated_json(c: SimulatedComparison) -> dict:
             "window_s": list(c.scenario.window()), "plants": c.plants,
             "linear_stable": {f"{k[0]}/{k[1]}": v for k, v in sorted(c.linear_stable.items())},
             "vdva_slowest_pole_1_s": c.slowest_pole, "step_sx_operations": c.operations,
+            "law_c_instructions": c.instructions,
             "runs": rows}

@@ -20,7 +20,9 @@ frequency Ω is 20 log10(A_controller / A_vdva), dB (> 0: vdva's error is smalle
 Examples
 --------
 >>> from dataclasses import replace
->>> from vdva_design.design import paper_design
+>>> from concurrent.futures import ThreadPoolExecutor
+
+from vdva_design.design import paper_design
 >>> from vdva_design.scenarios.parse import get_scenario
 >>> s = replace(get_scenario("paper-1-disturbed"), duration=6.0, metrics_window=(5.0, 6.0))
 >>> c = simulated_comparison(paper_design(), s, controllers=("pid",), plants=("ideal",))
@@ -32,15 +34,18 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from vdva_design.analysis.baseline_compare import linear_comparison
 from vdva_design.analysis.baseline_designs import BASELINES
+from vdva_design.codegen.law_cost import law_instructions, tools_present
 from vdva_design.design import AXES, Design
-from vdva_design.model.baseline_law import sampled_radius
-from vdva_design.model.discrete_controller import discrete_controller
+from vdva_design.model.baseline_law import baseline_law_step, baseline_parameters, sampled_radius
+from vdva_design.model.discrete_controller import discrete_controller, law_step
+from vdva_design.model.rotors import embedded_parameters
 from vdva_design.scenarios.plant import PlantSpec
 from vdva_design.scenarios.references import Bezier
 from vdva_design.scenarios.scenario import Scenario
@@ -126,6 +131,9 @@ class SimulatedComparison:
     operations : dict
         Controller → SX operations of one step with its numbers folded in
         (:func:`~vdva_design.sim.baseline_flight.step_operations`).
+    instructions : dict
+        Controller → host instructions of one step of its law generated as C
+        (:func:`vdva_design.codegen.law_cost.law_instructions`); empty without gcc/valgrind.
     """
 
     scenario: Scenario
@@ -135,6 +143,7 @@ class SimulatedComparison:
     slowest_pole: dict = field(default_factory=dict)
     sampled_radius: dict = field(default_factory=dict)
     operations: dict = field(default_factory=dict)
+    instructions: dict = field(default_factory=dict)
 
     @property
     def controllers(self) -> list[str]:
@@ -192,10 +201,11 @@ def simulated_comparison(design: Design, scenario: Scenario, *,
             flown = design.without_absorbers() if name == "vdva-pd" else design
             runs.append(_fly(name, plant, flown, scenario, spec, steps.get(name)))
     ops = {name: _operations(design, name, steps.get(name)) for name in ("vdva", *controllers)}
+    instructions = _instructions(design, tuple(controllers), steps)
     stable, slowest = _linear_verdicts(design, tuple(controllers))
     return SimulatedComparison(scenario=scenario, design=design, runs=tuple(runs),
                                linear_stable=stable, slowest_pole=slowest, sampled_radius=radius,
-                               operations=ops)
+                               operations=ops, instructions=instructions)
 
 
 _OPS: dict = {}      # (repr of the design, controller) → SX operations of its folded step
@@ -216,6 +226,25 @@ def _linear_verdicts(design: Design, controllers: tuple) -> tuple[dict, dict]:
             slowest[axis] = next(r.max_real for r in rows if r.name == "vdva")
         _LINEAR[key] = (stable, slowest)
     return _LINEAR[key]
+
+
+def _instructions(design: Design, controllers: tuple, steps: dict) -> dict:
+    """Controller → host instructions of its law's C (vdva's, then each baseline's), memoised;
+    {} without the tools. The compilers and valgrind are processes: two at a time."""
+    if not tools_present():
+        return {}
+    key = (repr(design), controllers)
+    if key not in _INSTRUCTIONS:
+        jobs = [("vdva", law_step(design), embedded_parameters(design, rotors=False))]
+        jobs += [(name, baseline_law_step(design), baseline_parameters(design, steps[name].laws))
+                 for name in controllers]
+        with ThreadPoolExecutor(max_workers=2) as pool:
+            counts = list(pool.map(lambda j: law_instructions(j[1], j[2]), jobs))
+        _INSTRUCTIONS[key] = {name: count for (name, *_), count in zip(jobs, counts, strict=True)}
+    return dict(_INSTRUCTIONS[key])
+
+
+_INSTRUCTIONS: dict = {}    # (repr of the design, controllers) → controller → instructions
 
 
 def _operations(design: Design, name: str, step) -> int:

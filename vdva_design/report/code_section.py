@@ -32,20 +32,30 @@ def _num(x) -> str:
     return "—" if x is None else f"{x:,}"
 
 
-def _builds_table(code: CodeSummary) -> list[str]:
-    """One row per build: CasADi operations, host instructions (double, float), Cortex-M4F."""
-    lines = ["", "The cost of one step in each build (the same law, tested against the same "
-             "reference): `--specialise` compiles the design's numbers in, so the step loads and "
-             "checks no parameter struct and the products of parameters are folded; "
-             "`--no-rotor-forces` stops at the wrench (u, τ).", "",
-             "| build | `vdva codegen` options | CasADi operations | host instructions, double / float "
-             "(callgrind, -O2, libm included) | Cortex-M4F step .text (float, -Os) | stack frame |",
-             "|---|---|---|---|---|---|"]
-    for c in code.builds:
-        lines.append(f"| {c.build.name} | `{c.build.options}` | {c.operations} | "
-                     f"{_approx(c.host_double)} / {_approx(c.host_float)} | "
-                     f"{_num(c.arm_text_step)} bytes | {_num(c.arm_stack_step)} bytes |")
-    return lines
+def _builds_rows(code: CodeSummary) -> list[str]:
+    """The cost of one step in each build, as rows of the metric table (the tool-measured ones
+    start as the other tool-measured rows do, so a check of the report can tell them)."""
+    b = code.builds
+    names = " / ".join(f"`{c.build.options}`" for c in b)
+    rows = [f"| CasADi operations per step, by build: {names} | "
+            + " / ".join(str(c.operations) for c in b) + " |"]
+    if all(c.host_double is not None and c.host_float is not None for c in b):
+        rows.append(f"| host instructions per step, double / float, by build: {names} "
+                    "(callgrind, -O2, libm included) | "
+                    + "; ".join(f"{_approx(c.host_double)} / {_approx(c.host_float)}" for c in b) + " |")
+    if all(c.arm_text_step is not None for c in b):
+        rows.append(f"| Cortex-M4F .text of the step (float, -Os), by build: {names} | "
+                    + " / ".join(f"{c.arm_text_step:,}" for c in b) + " bytes |")
+    if all(c.arm_stack_step is not None for c in b):
+        rows.append(f"| stack frame of the step, by build: {names} | "
+                    + " / ".join(f"{c.arm_stack_step:,}" for c in b) + " bytes |")
+    return rows
+
+
+_BUILDS_NOTE = ("Builds: the same law, tested against the same reference. `--specialise` compiles "
+                "the design's numbers in, so the step loads and checks no parameter struct and the "
+                "products of parameters are folded; `--no-rotor-forces` stops at the wrench (u, τ), "
+                "the outputs of a hand-written step of the law.")
 
 
 def code_section(code: CodeSummary | None) -> list[str]:
@@ -69,6 +79,6 @@ def code_section(code: CodeSummary | None) -> list[str]:
         lines.append(f"| host instructions per step, {code.precision} (callgrind; with libm / own code) | "
                      f"≈ {code.instructions:,} / ≈ {code.instructions_own:,} |")
     if code.builds:
-        lines += _builds_table(code)
+        lines += [*_builds_rows(code), "", _BUILDS_NOTE]
     lines += [""] + [f"- {n}" for n in code.notes] if code.notes else []
     return lines
