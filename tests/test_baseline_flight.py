@@ -24,7 +24,12 @@ from vdva_design.model.baseline_law import (
 )
 from vdva_design.model.discrete_controller import discrete_controller
 from vdva_design.pipeline.baseline_stage import baseline_section
-from vdva_design.pipeline.comparison_section import acceptance_lines, simulated_json, simulated_lines
+from vdva_design.pipeline.comparison_section import (
+    _transient_reason,
+    acceptance_lines,
+    simulated_json,
+    simulated_lines,
+)
 from vdva_design.pipeline.simulated_comparison import (
     settling_times,
     simulated_comparison,
@@ -247,3 +252,13 @@ def test_step_operations_fold_the_numbers():
     pid, notch = (flight_controller(design, n) for n in ("pid", "pid-notch"))
     assert step_operations(pid) < step_operations(notch) < pid.step.n_instructions() / 2
     assert step_operations(discrete_controller(design)) > 0
+
+
+def test_a_moving_disturbance_is_not_blamed_on_the_transient():
+    """On a moving-frequency scenario the shortfall's reason is the moving frequency, not
+    vdva's slow absorber transient (which the fixed-frequency reason computes)."""
+    moving = get_scenario("paper-1-moving")
+    fixed = get_scenario("paper-1-disturbed")
+    for scenario, phrase in ((moving, "frequency moves away"), (fixed, "slowest pole")):
+        c = SimpleNamespace(slowest_pole={"x": -0.168}, scenario=scenario)
+        assert phrase in _transient_reason(c, "x", scenario.window()[0], 20.0)
