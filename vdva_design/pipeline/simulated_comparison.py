@@ -20,9 +20,7 @@ frequency Ω is 20 log10(A_controller / A_vdva), dB (> 0: vdva's error is smalle
 Examples
 --------
 >>> from dataclasses import replace
->>> from concurrent.futures import ThreadPoolExecutor
-
-from vdva_design.design import paper_design
+>>> from vdva_design.design import paper_design
 >>> from vdva_design.scenarios.parse import get_scenario
 >>> s = replace(get_scenario("paper-1-disturbed"), duration=6.0, metrics_window=(5.0, 6.0))
 >>> c = simulated_comparison(paper_design(), s, controllers=("pid",), plants=("ideal",))
