@@ -2,8 +2,9 @@
 
 A CONFIG is a TOML file with the tables ``[vehicle]``, ``[controller]`` and one
 ``[axes.AXIS]`` per axis (gains as ``beta0``/``beta1`` or ``omega_n``/``zeta``, absorbers
-as a list of ``{omega, mass}``); ``[scenarios]``, ``[build]`` and ``[tuning]`` belong to
-later stages and pass through. Every number is validated
+as a list of ``{omega, mass}``, a moving one with ``source = "rotor"``, ``harmonic``,
+``omega_min``, ``omega_max`` and optionally ``stiffness_law``); ``[scenarios]``, ``[build]``
+and ``[tuning]`` belong to later stages and pass through. Every number is validated
 (:func:`vdva_design.validation.validate_design`); an unknown key or a bad value raises
 :class:`~vdva_design.design.ConfigError` naming the field. SI units throughout.
 
@@ -61,6 +62,8 @@ _PASS_THROUGH = ("scenarios", "build", "tuning", "plant", "robust")
 # --------------------------------------------------------------------------- TOML
 
 _VEHICLE_KEYS = set(Vehicle.__dataclass_fields__)
+#: Keys of an absorber table beyond ``omega`` and ``mass``: its frequency source (issue 13).
+_ADAPTIVE_KEYS = ("source", "harmonic", "omega_min", "omega_max", "stiffness_law")
 _CONTROLLER_KEYS = set(ControllerSettings.__dataclass_fields__)
 
 
@@ -126,7 +129,7 @@ def _axis_from_dict(axis: str, data: dict, *, placeholder: AxisLoop, M: float, m
     for k, ab in enumerate(absorbers_raw):
         at = f"{where}.absorbers[{k}]"
         ab = _table(ab, at)
-        reject_unknown_keys(ab, {"omega", "mass"}, at)
+        reject_unknown_keys(ab, {"omega", "mass", *_ADAPTIVE_KEYS}, at)
         if "omega" not in ab:
             raise ConfigError(f"{at}.omega", "is required")
         if "mass" not in ab and not chosen:
@@ -137,7 +140,8 @@ def _axis_from_dict(axis: str, data: dict, *, placeholder: AxisLoop, M: float, m
         else:
             mass = M / 2.0
             placeholders.add(f"{at}.mass")
-        absorbers.append(Absorber(omega=omega, mass=mass))
+        absorbers.append(Absorber(omega=omega, mass=mass,
+                                  **{key: ab[key] for key in _ADAPTIVE_KEYS if key in ab}))
     if has_natural:
         for key in ("omega_n", "zeta"):
             if key not in data:
@@ -271,9 +275,18 @@ def design_to_dict(design: Design) -> dict[str, Any]:
     for a in AXES:
         loop = design.axes[a]
         axes[a] = {"beta0": loop.beta0, "beta1": loop.beta1,
-                   "absorbers": [{"omega": ab.omega, "mass": ab.mass} for ab in loop.absorbers]}
+                   "absorbers": [_absorber_dict(ab) for ab in loop.absorbers]}
     return {"name": design.name, "tuning": {"method": design.tuning}, "vehicle": vehicle,
             "controller": controller, "axes": axes}
+
+
+def _absorber_dict(ab: Absorber) -> dict[str, Any]:
+    """An absorber's table: ``{omega, mass}``, plus its source fields when its frequency moves
+    (a fixed absorber's table is unchanged, so older designs keep their fingerprint)."""
+    out: dict[str, Any] = {"omega": ab.omega, "mass": ab.mass}
+    if ab.adaptive:
+        out.update({key: getattr(ab, key) for key in _ADAPTIVE_KEYS})
+    return out
 
 
 def design_to_toml(design: Design) -> str:

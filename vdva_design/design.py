@@ -27,10 +27,12 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 
 __all__ = [
+    "ABSORBER_SOURCES",
     "ANGLE_AXES",
     "AXES",
     "POSITION_AXES",
     "PRESETS",
+    "STIFFNESS_LAWS",
     "TUNING_METHODS",
     "Absorber",
     "AxisLoop",
@@ -45,6 +47,14 @@ __all__ = [
 AXES: tuple[str, ...] = ("x", "y", "z", "phi", "theta", "psi")
 POSITION_AXES: tuple[str, ...] = AXES[:3]
 ANGLE_AXES: tuple[str, ...] = AXES[3:]
+
+#: Where an absorber's frequency comes from: ``"fixed"`` (Ω, the paper's) or ``"rotor"`` (a
+#: harmonic of the measured rotor speed, clamped to the declared range; issue 13).
+ABSORBER_SOURCES = ("fixed", "rotor")
+#: How a moving absorber's stiffness follows its frequency: ``"constant-ma"`` (m_a fixed,
+#: k_a = m_a Ω_k²: the paper's tuning m_a = M/2 at every frequency, the default) or
+#: ``"constant-ka"`` (k_a fixed, m_a = k_a/Ω_k²).
+STIFFNESS_LAWS = ("constant-ma", "constant-ka")
 
 #: Tuning methods of :func:`vdva_design.tuning.tune.tune` (the ``[tuning] method`` of a config).
 TUNING_METHODS = ("paper", "place", "optimal")
@@ -118,13 +128,42 @@ class Absorber:
     Attributes
     ----------
     omega : float
-        Tuning frequency Ω = √(k_a/m_a), rad/s (Eq. 6).
+        Tuning frequency Ω = √(k_a/m_a), rad/s (Eq. 6). For a ``"rotor"`` absorber its
+        nominal frequency: the one ``mass`` is stated at, and the fallback when the rotor
+        speed input is not finite.
     mass : float
-        Virtual mass m_a: kg on x, y, z; kg·m² on φ, θ, ψ.
+        Virtual mass m_a: kg on x, y, z; kg·m² on φ, θ, ψ (at Ω for a moving absorber).
+    source : str
+        :data:`ABSORBER_SOURCES`: ``"fixed"`` (the default, the paper's) or ``"rotor"``:
+        Ω_k = ``harmonic`` × the measured rotor speed, clamped to [``omega_min``,
+        ``omega_max``], at every step (:mod:`vdva_design.model.adaptive_absorbers`).
+    harmonic : float or None
+        k of a ``"rotor"`` absorber (1: imbalance, 2: blade pass; any positive real, so
+        one rotor speed can drive absorbers at unrelated nominal frequencies). None when
+        fixed.
+    omega_min, omega_max : float or None
+        The declared range of a moving absorber's frequency, rad/s: Ω_k is clamped to it
+        and the frozen-frequency proofs and checks cover it. None when fixed.
+    stiffness_law : str
+        :data:`STIFFNESS_LAWS`: how k_a follows Ω_k. ``"constant-ma"`` (the default):
+        k_a = m_a Ω_k², the paper's m_a = M/2 at every frequency, so the loop's
+        absorber-to-vehicle mass ratio (and with it the rejection's notch width relative
+        to Ω) is the one the design was checked at; ``"constant-ka"``: k_a = m_a Ω² fixed,
+        m_a = k_a/Ω_k², the absorber's high-frequency gain fixed.
     """
 
     omega: float
     mass: float
+    source: str = "fixed"
+    harmonic: float | None = None
+    omega_min: float | None = None
+    omega_max: float | None = None
+    stiffness_law: str = "constant-ma"
+
+    @property
+    def adaptive(self) -> bool:
+        """True when the absorber's frequency moves (``source`` is not ``"fixed"``)."""
+        return self.source != "fixed"
 
     @property
     def stiffness(self) -> float:
@@ -226,6 +265,11 @@ class Design:
     def absorber_counts(self) -> tuple[int, ...]:
         """Number of absorbers per axis, in :data:`AXES` order."""
         return tuple(len(self.axes[a].absorbers) for a in AXES)
+
+    def adaptive_absorbers(self) -> list[tuple[str, int, Absorber]]:
+        """(axis, index, absorber) of every absorber whose frequency moves, in :data:`AXES` order."""
+        return [(a, k, ab) for a in AXES for k, ab in enumerate(self.axes[a].absorbers)
+                if ab.adaptive]
 
     def without_absorbers(self) -> Design:
         """The PD baseline: every absorber removed, gains kept."""

@@ -10,12 +10,25 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
-from vdva_design.design import ANGLE_AXES, AXES, POSITION_AXES, Absorber, AxisLoop, ConfigError, Design
+from vdva_design.design import (
+    ABSORBER_SOURCES,
+    ANGLE_AXES,
+    AXES,
+    POSITION_AXES,
+    STIFFNESS_LAWS,
+    Absorber,
+    AxisLoop,
+    ConfigError,
+    Design,
+)
 
 __all__ = [
+    "ADAPTIVE_NYQUIST_FRACTION",
     "ATTITUDE_MODELS",
     "FREQUENCY_MAX",
     "FREQUENCY_MIN",
+    "HARMONIC_MAX",
+    "adaptive_frequency_limit",
     "frequency_limits",
     "validate_design",
 ]
@@ -45,6 +58,12 @@ ABSORBER_SEPARATION = 1e-3               # smallest relative gap between two Ω 
 #: invert (``"paper"``: Eq. 3's rows; ``"rigid-body"``: the exact rigid body, model.attitude_law).
 ATTITUDE_MODELS = ("paper", "rigid-body")
 MAX_ABSORBERS = 4                        # per axis (the symbolic loop of N = 6 takes minutes)
+#: A moving absorber's omega_max ≤ this × Nyquist (π·rate): at least four samples per period
+#: of the disturbance it follows, so cos Ω_kT stays ≥ 0 away from −1, where the discrete
+#: resonator's pole pair would merge and a small error in the rotor speed would move the
+#: notch most (dΩ/d cos ΩT = −1/(T sin ΩT)).
+ADAPTIVE_NYQUIST_FRACTION = 0.5
+HARMONIC_MAX = 64.0                      # largest harmonic k of a rotor absorber
 
 
 def frequency_limits(rate: float) -> tuple[float, float]:
@@ -60,6 +79,15 @@ def frequency_limits(rate: float) -> tuple[float, float]:
     """
     return (min(LOOP_FREQUENCY_FACTOR * 2.0 * math.pi * rate, FREQUENCY_MAX),
             min(math.pi * rate, FREQUENCY_MAX))
+
+
+def adaptive_frequency_limit(rate: float) -> float:
+    """The largest ``omega_max`` (rad/s) of a moving absorber at ``rate`` Hz: half of Nyquist.
+
+    >>> round(adaptive_frequency_limit(1000.0), 1)
+    1570.8
+    """
+    return ADAPTIVE_NYQUIST_FRACTION * frequency_limits(rate)[1]
 
 
 def _check_number(name: str, value: Any, *, low: float | None = 0.0, strict: bool = True,
@@ -135,7 +163,16 @@ def validate_design(design: Design) -> Design:
                                                                        by ≥ 0.1 % on one axis
     axes.A.absorbers[k].mass          1e-12·M .. 1e6·M, and            (LaSalle needs distinct Ω)
                                       √(k_a/M) ≤ ω_max, k_a = m_a·Ω²
+    axes.A.absorbers[k].source        "fixed" or "rotor"               ABSORBER_SOURCES
+    axes.A.absorbers[k].harmonic      rotor: 0 < k ≤ 64; fixed: unset  imbalance 1×, blade pass 2×
+    axes.A.absorbers[k].omega_min,    rotor: 1e-3 ≤ min ≤ Ω ≤ max ≤    ≥ 4 samples per period
+      .omega_max                      ½·π·rate rad/s; fixed: unset     (ADAPTIVE_NYQUIST_FRACTION)
+    axes.A.absorbers[k].stiffness_law "constant-ma" or "constant-ka"   STIFFNESS_LAWS; fixed: the
+                                      (√(k_a/M) ≤ ω_max at omega_max)  default only
     ================================  ===============================  ==========================
+
+    The absorbers of one axis must stay distinct over their ranges: the intervals
+    [omega_min, omega_max] (a fixed absorber's is {Ω}) are disjoint by ≥ 0.1 %.
 
     With every frequency ≤ 1e5 rad/s every product the later stages form (M·ω²,
     β0·Ω², the coefficients of Eq. 17 with four absorbers) stays far from
@@ -217,12 +254,12 @@ def validate_design(design: Design) -> Design:
             f"{FREQUENCY_MAX:g} rad/s")
     for axis in AXES:
         _validate_axis(axis, design.axes[axis], design.vehicle.axis_inertia(axis),
-                       nyquist, omega_max, band)
+                       nyquist, omega_max, band, adaptive_frequency_limit(rate))
     return design
 
 
 def _validate_axis(axis: str, loop: AxisLoop, M: float, nyquist: float, omega_max: float,
-                   band: str) -> None:
+                   band: str, adaptive_max: float) -> None:
     """The ranges of :func:`validate_design` for one axis' gains and absorbers."""
     position = axis in POSITION_AXES
     unit0 = "N/m" if position else "N·m/rad"
@@ -236,7 +273,7 @@ def _validate_axis(axis: str, loop: AxisLoop, M: float, nyquist: float, omega_ma
     if len(loop.absorbers) > MAX_ABSORBERS:
         raise ConfigError(f"axes.{axis}.absorbers", f"at most {MAX_ABSORBERS} absorbers per axis, "
                           f"got {len(loop.absorbers)}")
-    seen: list[float] = []
+    seen: list[tuple[float, float]] = []
     lo, hi = (r * M for r in ABSORBER_MASS_RATIO)
     for k, ab in enumerate(loop.absorbers):
         where = f"axes.{axis}.absorbers[{k}]"
@@ -250,14 +287,55 @@ def _validate_axis(axis: str, loop: AxisLoop, M: float, nyquist: float, omega_ma
             raise ConfigError(f"{where}.mass", f"must be in {lo:.4g}..{hi:.4g} "
                               f"{'kg' if position else 'kg·m²'} (1e-12..1e6 × {sym} = {M:g}), "
                               f"got {mass:g}")
-        ka_frequency = omega * math.sqrt(mass / M)
+        low, high = _validate_source(where, ab, omega, adaptive_max)
+        # the largest k_a: at omega_max with constant m_a (k_a = m_a Ω_k²), else at Ω
+        top = high if ab.stiffness_law == "constant-ma" else omega
+        ka_frequency = top * math.sqrt(mass / M)
         if ka_frequency > omega_max:
             raise ConfigError(f"{where}.mass", f"gives √(k_a/{sym}) = Ω·√(m_a/{sym}) = "
                               f"{ka_frequency:g} rad/s; it must be ≤ {omega_max:g} rad/s ({band})")
-        close = [o for o in seen if abs(omega - o) < ABSORBER_SEPARATION * max(omega, o)]
+        # the gap between the two ranges (|Ω − Ω'| for two fixed absorbers)
+        close = [(lo_o, hi_o) for lo_o, hi_o in seen
+                 if max(low - hi_o, lo_o - high) < ABSORBER_SEPARATION * max(high, hi_o)]
         if close:
+            other = (f"{close[0][0]:g} rad/s" if close[0][0] == close[0][1]
+                     else f"{close[0][0]:g}..{close[0][1]:g} rad/s")
             raise ConfigError(f"{where}.omega",
-                              f"duplicates another absorber at {close[0]:g} rad/s on axis {axis}: "
+                              f"duplicates another absorber at {other} on axis {axis}: "
                               "absorber frequencies on one axis must be distinct (by ≥ "
-                              f"{100 * ABSORBER_SEPARATION:g} %)")
-        seen.append(omega)
+                              f"{100 * ABSORBER_SEPARATION:g} %, over their declared ranges)")
+        seen.append((low, high))
+
+
+def _validate_source(where: str, ab: Absorber, omega: float, adaptive_max: float) -> tuple[float, float]:
+    """Check the frequency source of absorber ``ab`` (nominal Ω = ``omega``, rad/s); return the
+    range its frequency covers, rad/s ((Ω, Ω) when fixed)."""
+    if ab.source not in ABSORBER_SOURCES:
+        raise ConfigError(f"{where}.source", f"must be one of "
+                          f"{', '.join(repr(s) for s in ABSORBER_SOURCES)}, got {ab.source!r}")
+    if ab.stiffness_law not in STIFFNESS_LAWS:
+        raise ConfigError(f"{where}.stiffness_law", f"must be one of "
+                          f"{', '.join(repr(s) for s in STIFFNESS_LAWS)}, got {ab.stiffness_law!r}")
+    if not ab.adaptive:
+        for name in ("harmonic", "omega_min", "omega_max"):
+            if getattr(ab, name) is not None:
+                raise ConfigError(f"{where}.{name}", "is only for a moving absorber "
+                                  "(source = 'rotor'); this one is fixed")
+        if ab.stiffness_law != STIFFNESS_LAWS[0]:
+            raise ConfigError(f"{where}.stiffness_law", "is only for a moving absorber "
+                              "(source = 'rotor'); a fixed one has one k_a = m_a·Ω²")
+        return omega, omega
+    for name in ("harmonic", "omega_min", "omega_max"):
+        if getattr(ab, name) is None:
+            raise ConfigError(f"{where}.{name}", f"is required with source = {ab.source!r}")
+    _check_number(f"{where}.harmonic", ab.harmonic, high=HARMONIC_MAX, high_strict=False)
+    text = f"{FREQUENCY_MIN:g} ≤ omega_min ≤ omega = {omega:g} ≤ omega_max ≤ {adaptive_max:g} rad/s"
+    low = _check_number(f"{where}.omega_min", ab.omega_min, low=None, unit="rad/s")
+    if not FREQUENCY_MIN <= low <= omega:
+        raise ConfigError(f"{where}.omega_min", f"must satisfy {text} (half of Nyquist π·rate), "
+                          f"got {low:g}")
+    high = _check_number(f"{where}.omega_max", ab.omega_max, low=None, unit="rad/s")
+    if not omega <= high <= adaptive_max:
+        raise ConfigError(f"{where}.omega_max", f"must satisfy {text} (half of Nyquist π·rate), "
+                          f"got {high:g}")
+    return low, high

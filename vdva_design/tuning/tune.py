@@ -59,7 +59,7 @@ import numpy as np
 
 from vdva_design.analysis.sampled_lag import sampled_lag_radius
 from vdva_design.analysis.thresholds import THRESHOLDS
-from vdva_design.design import ANGLE_AXES, AXES, POSITION_AXES, Design
+from vdva_design.design import ANGLE_AXES, AXES, POSITION_AXES, AxisLoop, Design
 from vdva_design.tuning.axis_methods import _optimal_axis, _paper_axis, _pd_axis, _place_axis
 from vdva_design.tuning.cascade import (
     attitude_bandwidth,
@@ -127,8 +127,17 @@ def tune(design: Design, method: str | None = None, *, bounds: Mapping | None = 
     else:
         results = _optimal_vehicle(design, axis_bounds, weight, starts, seed, lag)
     results = {a: results[a] for a in AXES}
-    tuned = design.with_axes({a: r.loop for a, r in results.items()}, tuning=method)
+    tuned = design.with_axes({a: _keep_sources(design.axes[a], r.loop) for a, r in results.items()},
+                             tuning=method)
     return TuningResult(design=validate_design(tuned), method=method, axes=results)
+
+
+def _keep_sources(given: AxisLoop, tuned: AxisLoop) -> AxisLoop:
+    """``tuned`` with each absorber's frequency source (and range, stiffness law) of ``given``:
+    the tuners choose β0, β1 and m_a at the nominal Ω, the frequency source is the design's."""
+    absorbers = tuple(replace(old, omega=new.omega, mass=new.mass)
+                      for old, new in zip(given.absorbers, tuned.absorbers, strict=True))
+    return replace(tuned, absorbers=absorbers)
 
 
 # --------------------------------------------------------------------------- the vehicle
