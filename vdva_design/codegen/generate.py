@@ -330,6 +330,12 @@ def generate(design: Design, *, prefix: str = "vdva", precision: str | None = No
     if precision is not None and precision not in ("float", "double"):
         raise ConfigError("--precision", f"must be 'float' or 'double', got {precision!r}")
     design = _apply_overrides(design, precision, rate)
+    moving = design.adaptive_absorbers()
+    if moving:
+        axis, k, _ = moving[0]
+        raise ConfigError(f"axes.{axis}.absorbers[{k}].source",
+                          "the generated C does not take the rotor speed input yet (issue 13): "
+                          "a moving absorber runs in the simulator's sampled mode only")
     result = check_for_codegen(design) if check else None
     forced = bool(result is not None and not result.passed)
     if forced and not force:

@@ -18,6 +18,12 @@ import sympy as sp
 
 from vdva_design.design import AXES, Design
 from vdva_design.model.absorber_zoh import absorber_zoh_map
+from vdva_design.model.adaptive_absorbers import (
+    ADAPTIVE_STATUS_BIT,
+    absorber_frequency,
+    has_rotor_input,
+    rotor_speed_guard,
+)
 from vdva_design.model.casadi_bridge import to_casadi
 from vdva_design.model.equations import (
     axis_law,
@@ -31,7 +37,8 @@ from vdva_design.model.linearising_frame import linearising_frame
 __all__ = ["FLAG_BITS", "Law", "controller_law"]
 
 #: The status bits the law itself sets (on a good step): attitude reference limited (3),
-#: measured tilt guarded (4), thrust (5) and torque (6) saturated, thrust floor (8).
+#: measured tilt guarded (4), thrust (5) and torque (6) saturated, thrust floor (8); with
+#: moving absorbers also 11, a non-finite rotor speed (``ADAPTIVE_STATUS_BIT``).
 FLAG_BITS = (3, 4, 5, 6, 8)
 
 
@@ -63,11 +70,18 @@ class Law:
     attitude_ref: ca.SX
 
 
-def controller_law(design: Design, y, r, xi, par: dict) -> Law:
+def controller_law(design: Design, y, r, xi, par: dict, rotor_speed=None) -> Law:
     """The law of ``design`` on measurement ``y`` (12), setpoint ``r`` (12), controller state
     ``xi`` and parameters ``par`` (name → SX, the names of
-    :func:`~vdva_design.model.discrete_controller.parameter_names`); see :class:`Law`."""
+    :func:`~vdva_design.model.discrete_controller.parameter_names`); see :class:`Law`.
+
+    ``rotor_speed``: the measured mean rotor speed w (rad/s, SX scalar) of a design with
+    moving absorbers (:mod:`vdva_design.model.adaptive_absorbers`: Ω_k, cos Ω_kT, sin Ω_kT
+    and k_a computed here; a non-finite w sets status bit 11 and the nominal Ω); None
+    without them."""
     counts = design.absorber_counts()
+    adaptive = has_rotor_input(design)
+    w_s, w_ok = rotor_speed_guard(rotor_speed) if adaptive else (None, None)
     # --- the SymPy law, evaluated on CasADi values through the bridge ---------------
     vs = vehicle_symbols()
     ysym = state_symbols()
@@ -86,14 +100,17 @@ def controller_law(design: Design, y, r, xi, par: dict) -> Law:
         return to_casadi(sp.sympify(expr), mapping, _memo=memo)
 
     gains = {a: axis_symbols(a, n) for a, n in zip(AXES, counts, strict=True)}
+    tuned = {}      # (axis, k) → (Ω, cos ΩT, sin ΩT, k_a) of this step
     for a, n in zip(AXES, counts, strict=True):
         g = gains[a]
         mapping[g.beta0] = par[f"beta0_{a}"]
         mapping[g.beta1] = par[f"beta1_{a}"]
         for k in range(n):
-            mapping[g.ka[k]] = par[f"ka_{a}_{k}"]
+            tuned[a, k] = absorber_frequency(design.axes[a].absorbers[k], par, a, k, w_s, w_ok)
+            omega_k, _, _, ka_k = tuned[a, k]
+            mapping[g.ka[k]] = ka_k
             # m_a only enters as k_a/m_a = Ω² in η̈, which the ZOH map replaces.
-            mapping[g.ma[k]] = par[f"ka_{a}_{k}"] / par[f"omega_{a}_{k}"] ** 2
+            mapping[g.ma[k]] = ka_k / omega_k ** 2
 
     offset = 0
     eta = {}
@@ -116,9 +133,12 @@ def controller_law(design: Design, y, r, xi, par: dict) -> Law:
     # Absorbers: the model's exact ZOH map with the error e held over the step.
     for a in AXES:
         for k, (h, dh) in enumerate(eta[a]):
-            xi_next += absorber_zoh_map(h, dh, frame.errors[a], par[f"omega_{a}_{k}"],
-                                        par[f"cos_{a}_{k}"], par[f"sin_{a}_{k}"])
+            omega_k, cos_k, sin_k, _ = tuned[a, k]
+            xi_next += absorber_zoh_map(h, dh, frame.errors[a], omega_k, cos_k, sin_k)
     xi_next += frame.filter_next
-    return Law(out=frame.out, xi_next=xi_next, flags=frame.flags,
+    flags = frame.flags
+    if adaptive:
+        flags = flags + ca.logic_not(w_ok) * (1 << ADAPTIVE_STATUS_BIT)
+    return Law(out=frame.out, xi_next=xi_next, flags=flags,
                v=ca.vertcat(*[frame.v[a] for a in AXES]), star=frame.star,
                attitude_ref=frame.attitude_ref)

@@ -25,6 +25,9 @@ r      setpoint (x*, ẋ*, ẍ*, y*, ẏ*, ÿ*, z*, ż*, z̈*, ψ*, ψ̇*, ψ̈*
 xi     controller state (η_k, η̇_k per absorber in AXES order; then φ_c, φ̇_c,
        θ_c, θ̇_c with the command filter)
 p      parameters, see :func:`parameter_names` and :func:`step_parameters`
+rotor_speed  only with moving absorbers (``source = "rotor"``): the measured mean rotor
+       speed w, rad/s (1), :mod:`vdva_design.model.adaptive_absorbers`; a design without
+       them keeps the four inputs above
 out    (u, τ_φ, τ_θ, τ_ψ): N, N·m
 xi_next  controller state after the step
 status   bit field, see :data:`STATUS_BITS`
@@ -41,6 +44,11 @@ import numpy as np
 from scipy.linalg import expm
 
 from vdva_design.design import AXES, Design
+from vdva_design.model.adaptive_absorbers import (
+    ROTOR_SPEED_INPUT,
+    absorber_parameter_names,
+    has_rotor_input,
+)
 from vdva_design.model.controller_law import controller_law
 from vdva_design.model.equations import (
     command_filter,
@@ -90,17 +98,22 @@ def parameter_names(design: Design) -> list[str]:
     """Names of the entries of the parameter vector ``p``, in order.
 
     Vehicle (m, g, J_x, J_y, J_z, J_r, Ω_n); per axis β0, β1 and per absorber
-    k_a, Ω, cos ΩT, sin ΩT; the filter's ZOH map (when used); the limits.
+    k_a, Ω, cos ΩT, sin ΩT (a moving absorber: then its harmonic, omega_min, omega_max);
+    the filter's ZOH map (when used); the limits; with moving absorbers the period T.
     """
     names = ["m", "g", "Jx", "Jy", "Jz", "Jr", "Omega_n"]
     for a, n in zip(AXES, _counts(design), strict=True):
         names += [f"beta0_{a}", f"beta1_{a}"]
         for k in range(n):
             names += [f"ka_{a}_{k}", f"omega_{a}_{k}", f"cos_{a}_{k}", f"sin_{a}_{k}"]
+            if design.axes[a].absorbers[k].adaptive:
+                names += absorber_parameter_names(a, k)
     if design.controller.attitude_reference == "filter":
         names += ["filter_a11", "filter_a12", "filter_a21", "filter_a22", "filter_b1",
                   "filter_b2", "filter_w2", "filter_2zw"]
     names += ["tilt_limit", "max_thrust", "max_torque_phi", "max_torque_theta", "max_torque_psi"]
+    if has_rotor_input(design):
+        names.append("period")
     return names
 
 
@@ -157,12 +170,16 @@ def step_parameters(design: Design) -> np.ndarray:
         p += [beta0, beta1]
         for ab, ka in zip(loop.absorbers, rest[:len(loop.absorbers)], strict=True):
             p += [ka, ab.omega, math.cos(ab.omega * period), math.sin(ab.omega * period)]
+            if ab.adaptive:
+                p += [ab.harmonic, ab.omega_min, ab.omega_max]
     c = design.controller
     if c.attitude_reference == "filter":
         Ad, Bd = filter_zoh(c.filter_omega, c.filter_zeta, period)
         p += [Ad[0, 0], Ad[0, 1], Ad[1, 0], Ad[1, 1], Bd[0], Bd[1], c.filter_omega**2,
               2.0 * c.filter_zeta * c.filter_omega]
     p += _limits(design)
+    if has_rotor_input(design):
+        p.append(period)
     return np.array(p, dtype=float)
 
 
@@ -200,6 +217,7 @@ class DiscreteController:
         (y, r, xi, p) → (out, xi_next, status, v, attitude_star, attitude_ref): the same
         step with the internal signals of :data:`SIGNAL_NAMES` as extra outputs; the
         sampled simulation runs this one. Never generated to C.
+        With moving absorbers both take a fifth input, ``rotor_speed`` (rad/s).
     parameters : ndarray
         ``p`` of ``design`` (:func:`step_parameters`).
     initial_state : ndarray
@@ -221,10 +239,20 @@ def law_step(design: Design, *, name: str = "vdva_law") -> ca.Function:
     pnames = parameter_names(design)
     Y, R = ca.SX.sym("y", 12), ca.SX.sym("r", 12)
     XI, P = ca.SX.sym("xi", len(state_names(design))), ca.SX.sym("p", len(pnames))
-    law = controller_law(design, Y, R, XI, {n: P[i] for i, n in enumerate(pnames)})
+    W, extra, extra_names = _rotor_input(design)
+    law = controller_law(design, Y, R, XI, {n: P[i] for i, n in enumerate(pnames)}, W)
     xi_next = ca.vertcat(*law.xi_next) if law.xi_next else ca.SX(0, 1)
-    return ca.Function(name, [Y, R, XI, P], [law.out, xi_next, law.flags],
-                       ["y", "r", "xi", "p"], ["out", "xi_next", "flags"], {"cse": True})
+    return ca.Function(name, [Y, R, XI, P, *extra], [law.out, xi_next, law.flags],
+                       ["y", "r", "xi", "p", *extra_names], ["out", "xi_next", "flags"],
+                       {"cse": True})
+
+
+def _rotor_input(design: Design):
+    """(the rotor speed symbol or None, the extra inputs, their names) of the step of ``design``."""
+    if not has_rotor_input(design):
+        return None, [], []
+    W = ca.SX.sym(ROTOR_SPEED_INPUT)
+    return W, [W], [ROTOR_SPEED_INPUT]
 
 
 def discrete_step(design: Design, *, name: str = "vdva_step") -> ca.Function:
@@ -277,7 +305,8 @@ def discrete_controller(design: Design, *, name: str = "vdva_step") -> DiscreteC
                           enumerate(step_parameters(design))])
     par = {n: p_safe[i] for i, n in enumerate(pnames)}
 
-    law = controller_law(design, y_s, r_s, xi_s, par)
+    W, extra, extra_names = _rotor_input(design)
+    law = controller_law(design, y_s, r_s, xi_s, par, W)
 
     good = ca.logic_and(ca.logic_and(ok_y, ok_r), ok_p)
     safe_out = ca.vertcat(par["m"] * par["g"], 0.0, 0.0, 0.0)
@@ -285,11 +314,12 @@ def discrete_controller(design: Design, *, name: str = "vdva_step") -> DiscreteC
     xi_next_v = ca.if_else(good, ca.vertcat(*law.xi_next), xi_s) if law.xi_next else ca.SX(0, 1)
     status = (ca.logic_not(ok_y) * 1 + ca.logic_not(ok_r) * 2 + ca.logic_not(ok_xi) * 4
               + ca.logic_not(ok_p) * 128 + good * law.flags)
-    step = ca.Function(name, [Y, R, XI, P], [out, xi_next_v, status],
-                       ["y", "r", "xi", "p"], ["out", "xi_next", "status"])
-    signals = ca.Function(f"{name}_signals", [Y, R, XI, P],
+    inputs, in_names = [Y, R, XI, P, *extra], ["y", "r", "xi", "p", *extra_names]
+    step = ca.Function(name, inputs, [out, xi_next_v, status], in_names,
+                       ["out", "xi_next", "status"])
+    signals = ca.Function(f"{name}_signals", inputs,
                           [out, xi_next_v, status, law.v, law.star, law.attitude_ref],
-                          ["y", "r", "xi", "p"],
+                          in_names,
                           ["out", "xi_next", "status", *(n for n, _ in SIGNAL_NAMES)])
     return DiscreteController(design=design, step=step, signals=signals,
                               parameters=step_parameters(design), initial_state=initial_state(design))

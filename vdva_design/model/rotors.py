@@ -121,7 +121,8 @@ def rotor_mixer(*, name: str = "vdva_mixer") -> ca.Function:
 
 
 def embedded_step(design: Design, *, rotors: bool = True, name: str = "vdva_embedded_step") -> ca.Function:
-    """(y, r, xi, p) → (out, xi_next, status[, forces]): the step that ``vdva codegen`` compiles.
+    """(y, r, xi, p[, rotor_speed]) → (out, xi_next, status[, forces]): the step that ``vdva
+    codegen`` compiles (``rotor_speed`` with moving absorbers).
 
     Without ``rotors`` this is :func:`~vdva_design.model.discrete_controller.discrete_step` itself.
     With them, ``p`` gains :data:`ROTOR_PARAMETER_NAMES` and a fourth output holds
@@ -135,7 +136,7 @@ def embedded_step(design: Design, *, rotors: bool = True, name: str = "vdva_embe
     args = [ca.SX.sym(n, step.size1_in(i)) for i, n in enumerate(step.name_in())]
     P = ca.SX.sym("p", n_core + len(ROTOR_PARAMETER_NAMES))
     args[3] = P
-    out, xi_next, status = step(args[0], args[1], args[2], P[:n_core])
+    out, xi_next, status = step(args[0], args[1], args[2], P[:n_core], *args[4:])
     l, d, fmax = P[n_core], P[n_core + 1], P[n_core + 2]
     v = design.vehicle
     # Guard before dividing by l and d; NaN fails every comparison, so it is caught too.
@@ -147,5 +148,6 @@ def embedded_step(design: Design, *, rotors: bool = True, name: str = "vdva_embe
     clipped, limited = _mix(out, l_s, d_s, f_s)
     status = status + limited * (1 << 9) + ca.logic_not(ok) * (1 << 10)
     # calling an SX function on SX symbols inlines it: one flat graph to generate
-    return ca.Function(name, [*args[:3], P], [out, xi_next, status, ca.vertcat(*clipped)],
-                       ["y", "r", "xi", "p"], ["out", "xi_next", "status", "forces"])
+    # a design with moving absorbers keeps its fifth input, the rotor speed
+    return ca.Function(name, [*args[:3], P, *args[4:]], [out, xi_next, status, ca.vertcat(*clipped)],
+                       step.name_in(), ["out", "xi_next", "status", "forces"])

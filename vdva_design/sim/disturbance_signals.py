@@ -96,6 +96,16 @@ def _moving_phase(segments, t):
     return th + w * tau + 0.5 * sl * tau * tau
 
 
+def _moving_frequency(segments, t):
+    """ω(t) = ω_k + s_k (t − t_k) of a moving frequency's segments (rad/s), as :func:`_moving_phase`
+    selects them."""
+    tk, _, w, sl = segments[0]
+    for tk_i, _, w_i, s_i in segments[1:]:
+        on = t >= tk_i
+        tk, w, sl = ca.if_else(on, tk_i, tk), ca.if_else(on, w_i, w), ca.if_else(on, s_i, sl)
+    return w + sl * (t - tk)
+
+
 class _Disturbances:
     """(f_x, f_y, f_z, τ_φd, τ_θd, τ_ψd) at t0 + δ (N, N·m) for numeric offsets δ.
 
@@ -112,6 +122,7 @@ class _Disturbances:
         self.t0 = t0
         self.items = []
         self.moving = []
+        self.frequencies = []       # (axis, ω(t0) in rad/s) in the scenario's order
         pos = 0
         for d in scenario.disturbances:
             size = _block_size(d, deltas)
@@ -120,12 +131,19 @@ class _Disturbances:
             if d.frequency is not None:
                 segs = [tuple(b[2 + 4 * k + j] for j in range(4)) for k in range((size - 2) // 4)]
                 self.moving.append((AXES.index(d.axis), b[0], b[1], segs))
+                self.frequencies.append((d.axis, _moving_frequency(segs, t0)))
                 continue
             amp, omega, phase, start = (b[j] for j in range(len(DISTURBANCE_FIELDS)))
+            self.frequencies.append((d.axis, omega))
             base = len(DISTURBANCE_FIELDS)
             trig = {delta: (b[base + 2 * j], b[base + 2 * j + 1]) for j, delta in enumerate(deltas)}
             self.items.append((AXES.index(d.axis), amp, start, trig, ca.sin(omega * t0 + phase),
                                ca.cos(omega * t0 + phase)))
+
+    def frequency(self, axis: str):
+        """The instantaneous frequency ω(t0) (rad/s) of the first disturbance on ``axis``, or
+        None when the scenario has none there."""
+        return next((w for a, w in self.frequencies if a == axis), None)
 
     def at(self, delta: float = 0.0):
         out = [ca.SX(0.0)] * 6

@@ -9,6 +9,12 @@ numbers built in. Another controller (a baseline,
 attitude_ref), its ``parameters`` ``p`` and ``initial_state``; its parameters are then the
 last entries of the loop's runtime vector ``p`` (so one compiled loop flies every set of
 numbers of one structure), and its state follows the plant's (and the delay buffer's).
+
+A design with moving absorbers (``source = "rotor"``) takes the measured rotor speed as a
+fifth input. Neither plant gives rotor speeds that make the disturbance (Eq. 3 has none;
+the rigid body's rotors do not cause its disturbances), so the loop *prescribes* it
+(:func:`prescribed_rotor_speed`): the rotor speed whose harmonic is the scenario's
+disturbance frequency, sampled at the step's start, as an ideal RPM sensor would report it.
 """
 
 from __future__ import annotations
@@ -16,9 +22,10 @@ from __future__ import annotations
 import numpy as np
 
 from vdva_design.design import Design
+from vdva_design.model.adaptive_absorbers import has_rotor_input
 from vdva_design.model.discrete_controller import discrete_controller
 
-__all__ = ["controller_sizes", "controller_step"]
+__all__ = ["controller_inputs", "controller_sizes", "controller_step", "prescribed_rotor_speed"]
 
 
 def controller_sizes(model, controller) -> tuple[int, int]:
@@ -42,3 +49,30 @@ def controller_step(design: Design, controller, p_tail):
         ctrl = discrete_controller(design)
         return ctrl, ctrl.parameters
     return controller, p_tail
+
+
+def prescribed_rotor_speed(design: Design, dist):
+    """The rotor speed w (rad/s, CasADi) the loop feeds a design with moving absorbers.
+
+    The first moving absorber in :data:`~vdva_design.design.AXES` order names the axis; w is
+    the instantaneous frequency ω(t) of the scenario's first disturbance on that axis (a
+    moving one's exact ω of :mod:`vdva_design.scenarios.moving`, a fixed one's Ω) divided
+    by the absorber's harmonic, at the step's start. Without a disturbance there, w is the
+    absorber's nominal Ω / harmonic. Every other moving absorber gets its own harmonic × w:
+    its disturbance is followed exactly when the scenario's frequencies move together (the
+    same relative profile, as in ``paper-1-moving``) and its harmonic is the ratio of the
+    nominal frequencies, as a rotor's harmonics are.
+
+    ``dist``: the loop's :class:`~vdva_design.sim.disturbance_signals._Disturbances`.
+    """
+    axis, _k, ab = design.adaptive_absorbers()[0]
+    omega = dist.frequency(axis)
+    return (ab.omega if omega is None else omega) / ab.harmonic
+
+
+def controller_inputs(design: Design, controller, dist) -> list:
+    """The inputs of the loop's controller beyond (y, r, xi, p): the prescribed rotor speed for
+    vdva's step of a design with moving absorbers, else none."""
+    if controller is None and has_rotor_input(design):
+        return [prescribed_rotor_speed(design, dist)]
+    return []

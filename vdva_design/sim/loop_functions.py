@@ -25,7 +25,7 @@ from vdva_design.sim.disturbance_signals import (
     _disturbances,
     disturbance_parameter_count,
 )
-from vdva_design.sim.loop_controller import controller_sizes, controller_step
+from vdva_design.sim.loop_controller import controller_inputs, controller_sizes, controller_step
 
 __all__ = [
     "AUX_NAMES",
@@ -344,7 +344,8 @@ def step_function(design: Design, scenario: Scenario, mode: str = "continuous", 
         aux = ca.vertcat(r0, d0, aux_c)
     else:   # the discrete controller's own outputs and signals, then the held-input plant
         ctrl, pc = controller_step(design, controller, P[nd:])
-        outs, xi_next, status, v, star, att = ctrl.signals(y, r0, X[12:], pc)
+        outs, xi_next, status, v, star, att = ctrl.signals(y, r0, X[12:], pc,
+                                                           *controller_inputs(design, controller, dist))
         aux = ca.vertcat(r0, d0, v, star, att)
         x_next = ca.vertcat(_plant_period(plant, X[:12], outs, dist, h, nsub), xi_next)
     return ca.Function("vdva_loop_step", [X, T, N, P, R], [x_next, outs, aux, status],

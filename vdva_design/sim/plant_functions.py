@@ -69,7 +69,7 @@ from vdva_design.sim.disturbance_signals import (
     disturbance_parameter_count,
     disturbance_parameters,
 )
-from vdva_design.sim.loop_controller import controller_sizes, controller_step
+from vdva_design.sim.loop_controller import controller_inputs, controller_sizes, controller_step
 from vdva_design.sim.loop_functions import (
     MODES,
     _controller_parts,
@@ -371,7 +371,8 @@ def plant_step_function(design: Design, scenario: Scenario, mode: str,
     else:
         ctrl, pc = controller_step(design, controller, P[nd + nq + 6:])
         y, buffer = delayed_measurement(plant, sample(X), X[npl:npl + nb])
-        outs, xi_next, status, v, star, att = ctrl.signals(y, r0, X[npl + nb:], pc)
+        outs, xi_next, status, v, star, att = ctrl.signals(
+            y, r0, X[npl + nb:], pc, *controller_inputs(design, controller, dist))
         aux = ca.vertcat(r0, d0, v, star, att)
         x_next = ca.vertcat(_plant_period(dynamics, X[:npl], outs, dist, h, nsub), buffer, xi_next)
     return ca.Function("vdva_loop_step", [X, T, N, P, R], [x_next, outs, aux, status],
