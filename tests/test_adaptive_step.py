@@ -11,7 +11,7 @@ from vdva_design.config import design_from_dict
 from vdva_design.design import AXES, paper_design
 from vdva_design.model.absorber_zoh import absorber_zoh_map
 from vdva_design.model.adaptive_absorbers import ADAPTIVE_STATUS_BIT, frequency_numbers
-from vdva_design.model.discrete_controller import discrete_controller, parameter_names
+from vdva_design.model.discrete_controller import discrete_controller, parameter_names, state_names
 from vdva_design.model.numbers import axis_numbers
 
 ROTOR = {"source": "rotor", "harmonic": 2.0}
@@ -45,24 +45,33 @@ def test_the_step_takes_the_rotor_speed(adaptive):
     assert adaptive.signals.name_in()[-1] == "rotor_speed"
     names = parameter_names(adaptive.design)
     assert names[-1] == "period" and "harmonic_x_0" in names and "harmonic_z_0" not in names
+    states = state_names(adaptive.design)
+    assert states[:2] == ["eta_x_0", "chi_x_0"] and states[2:4] == ["eta_y_0", "deta_y_0"]
 
 
-def test_at_the_nominal_speed_the_step_is_the_fixed_one_bit_for_bit():
+def test_at_the_nominal_speed_the_step_is_the_fixed_one():
+    """The moving absorber's state is (η, η̇/Ω): the fixed step in those coordinates."""
     fixed = discrete_controller(paper_design())
     moving = discrete_controller(_adaptive(harmonic=1.0))
+    assert moving.design.axes["x"].absorbers[0].adaptive
+    scale = np.ones(fixed.initial_state.size)
+    for a in ("x", "psi"):
+        scale[2 * AXES.index(a) + 1] = paper_design().axes[a].absorbers[0].omega
     rng = np.random.default_rng(3)
     for _ in range(20):
         y, r = rng.normal(0, 0.1, 12), rng.normal(0, 0.1, 12)
         xi = rng.normal(0, 0.05, fixed.initial_state.size)
-        a = fixed.step(y, r, xi, fixed.parameters)
-        for w in (5.0, 30.0):        # x's Ω, ψ's Ω: exactly one of the two at its nominal
-            b = moving.step(y, r, xi, moving.parameters, w)
-            # the absorber that is at its nominal Ω advances exactly as the fixed one
-            k = 0 if w == 5.0 else 2 * AXES.index("psi")
-            assert np.array_equal(np.asarray(a[1]).ravel()[k:k + 2], np.asarray(b[1]).ravel()[k:k + 2])
-        both = moving.step(y, r, xi, moving.parameters, math.nan)   # the guard: all nominal
-        for got, want in zip(both[:2], a[:2], strict=True):
-            assert np.array_equal(np.asarray(got), np.asarray(want))
+        out, xi_next, status = fixed.step(y, r, xi, fixed.parameters)
+        for w in (math.nan, 5.0):   # the guard's nominal Ω; w = Ω_x (ψ then clamped)
+            got = moving.step(y, r, xi / scale, moving.parameters, w)
+            ix = slice(0, 2)
+            assert np.allclose(np.asarray(got[1]).ravel()[ix] * scale[ix],
+                               np.asarray(xi_next).ravel()[ix], rtol=1e-14, atol=1e-17)
+        got = moving.step(y, r, xi / scale, moving.parameters, math.nan)
+        assert np.array_equal(np.asarray(got[0]), np.asarray(out))        # v reads η only
+        assert np.allclose(np.asarray(got[1]).ravel() * scale, np.asarray(xi_next).ravel(),
+                           rtol=1e-14, atol=1e-17)
+        assert int(got[2]) == int(status) | 1 << ADAPTIVE_STATUS_BIT
 
 
 @pytest.mark.parametrize("law", ["constant-ma", "constant-ka"])
@@ -83,7 +92,7 @@ def test_the_step_follows_the_rotor_speed(law):
         out = ctrl.signals(y, np.zeros(12), xi, ctrl.parameters, w)
         omega, c, s, ka_k = frequency_numbers(ab, ka, w, period)
         e, de = y[ix], y[6 + ix]
-        want = absorber_zoh_map(xi[0], xi[1], e, omega, c, s)
+        want = absorber_zoh_map(xi[0], xi[1], e, 1.0, c, s)      # (η, η̇/Ω_k): a rotation
         assert np.allclose(np.asarray(out[1]).ravel()[:2], want, rtol=1e-13, atol=1e-16)
         v_x = -beta0 * e - beta1 * de + ka_k * (xi[0] - e)
         assert float(out[3][0]) == pytest.approx(v_x, rel=1e-13, abs=1e-15)
@@ -103,7 +112,7 @@ def test_a_non_finite_rotor_speed_flags_and_falls_back_to_nominal(adaptive, w):
     assert int(status) >> ADAPTIVE_STATUS_BIT & 1
     assert np.all(np.isfinite(np.asarray(out))) and np.all(np.isfinite(np.asarray(xi_next)))
     ab = adaptive.design.axes["x"].absorbers[0]
-    want = absorber_zoh_map(0.01, -0.2, 0.02, ab.omega, math.cos(ab.omega * 1e-3),
+    want = absorber_zoh_map(0.01, -0.2, 0.02, 1.0, math.cos(ab.omega * 1e-3),
                             math.sin(ab.omega * 1e-3))
     assert np.allclose(np.asarray(xi_next).ravel()[:2], want, rtol=1e-14)
 

@@ -10,9 +10,27 @@ cos Ω_kT and sin Ω_kT computed in the step (two libm calls per moving absorber
 parameters a fixed absorber's map takes. Its stiffness follows the design's
 ``stiffness_law``: ``"constant-ma"`` (the paper's m_a = M/2 at every frequency) gives
 k_a = k_a,nominal · (Ω_k/Ω)², ``"constant-ka"`` keeps k_a,nominal. The absorber's state
-(η, η̇) carries over from step to step, so a change of Ω_k changes the resonator it is
-advanced by, not its position: the slowly-varying analysis
+carries over from step to step, so a change of Ω_k changes the resonator it is advanced
+by, not its position: the slowly-varying analysis
 (:mod:`vdva_design.analysis.frequency_range`) bounds how fast that may happen.
+
+**The state of a moving absorber is (η, χ = η̇/Ω_k)**, not (η, η̇): the normalised
+oscillator of an adaptive notch or a SOGI. Its exact ZOH map is the rotation
+(η − e, χ) ↦ R(Ω_kT)(η − e, χ) (:func:`~vdva_design.model.absorber_zoh.absorber_zoh_map`
+with Ω = 1), so at a frozen Ω it is the fixed absorber's map in other coordinates (the
+same eigenvalues, the same proofs), and when Ω moves the oscillator keeps its amplitude:
+a disturbance A·sin θ(t) of constant A and moving ω = θ̇ is modelled exactly up to its
+term A ω̇ cos θ (relative size ω̇/ω²: 0.04 at 5 rad/s and 20 %/s). With (η, η̇) every
+change of Ω would leave η̇ at the old frequency's amplitude and the loop would have to
+absorb the mismatch (on the paper's ψ axis, whose absorber mode decays slowly, that cost
+the rejection on ``paper-1-moving``: 4 dB instead of above 20).
+
+**The stiffness law and the disturbance's amplitude.** The absorber's force k_a(η − e)
+cancels the disturbance, so the amplitude of η − e is A/k_a. With ``"constant-ka"`` it stays
+the same when Ω moves: the matched law for a disturbance of constant amplitude (the
+scenarios' ramps). With ``"constant-ma"`` (k_a ∝ Ω_k²) it is matched to a force ∝ ω², a
+rotor imbalance m_u r ω², and keeps the loop's absorber-to-vehicle mass ratio (its frozen
+poles scale with Ω): the paper's tuning, the default.
 
 **What w is.** The mean rotor speed, rad/s, ≥ 0: the mean of the four rotors' speed
 magnitudes, as ESC telemetry or an RPM sensor gives it (eRPM·2π/60 divided by the motor's

@@ -134,6 +134,8 @@ def controller_law(design: Design, y, r, xi, par: dict, rotor_speed=None) -> Law
     for a in AXES:
         for k, (h, dh) in enumerate(eta[a]):
             omega_k, cos_k, sin_k, _ = tuned[a, k]
+            if design.axes[a].absorbers[k].adaptive:   # the state (η, χ = η̇/Ω_k): Ω = 1 in the map
+                omega_k = 1.0
             xi_next += absorber_zoh_map(h, dh, frame.errors[a], omega_k, cos_k, sin_k)
     xi_next += frame.filter_next
     flags = frame.flags

@@ -22,7 +22,8 @@ Inputs and outputs of :func:`discrete_step` (all column vectors, SI units):
 ====== ========================================================================
 y      measured state (x, y, z, φ, θ, ψ, ẋ, ẏ, ż, φ̇, θ̇, ψ̇): m, rad, m/s, rad/s
 r      setpoint (x*, ẋ*, ẍ*, y*, ẏ*, ÿ*, z*, ż*, z̈*, ψ*, ψ̇*, ψ̈*)
-xi     controller state (η_k, η̇_k per absorber in AXES order; then φ_c, φ̇_c,
+xi     controller state (η_k, η̇_k per absorber in AXES order, η_k, η̇_k/Ω_k for a moving
+       one; then φ_c, φ̇_c,
        θ_c, θ̇_c with the command filter)
 p      parameters, see :func:`parameter_names` and :func:`step_parameters`
 rotor_speed  only with moving absorbers (``source = "rotor"``): the measured mean rotor
@@ -122,7 +123,9 @@ def state_names(design: Design) -> list[str]:
     names = []
     for a, n in zip(AXES, _counts(design), strict=True):
         for k in range(n):
-            names += [f"eta_{a}_{k}", f"deta_{a}_{k}"]
+            # a moving absorber keeps η̇/Ω_k (rad/s·s = the unit of η): adaptive_absorbers
+            second = "chi" if design.axes[a].absorbers[k].adaptive else "deta"
+            names += [f"eta_{a}_{k}", f"{second}_{a}_{k}"]
     if design.controller.attitude_reference == "filter":
         names += ["phi_c", "dphi_c", "theta_c", "dtheta_c"]
     return names

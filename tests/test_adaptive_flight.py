@@ -1,0 +1,81 @@
+"""Moving absorbers in the sampled loop (issue 13): the prescribed rotor speed, the ramp's attenuation."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from vdva_design.design import AXES, ConfigError, paper_design
+from vdva_design.scenarios.moving import frequency_values
+from vdva_design.scenarios.parse import get_scenario
+from vdva_design.sim.disturbance_signals import _Disturbances, disturbance_parameters
+from vdva_design.sim.loop_controller import prescribed_rotor_speed
+from vdva_design.sim.moving_metrics import BELOW_DB, moving_metrics
+from vdva_design.sim.simulate import simulate
+from vdva_design.tuning.tune import tune
+
+#: The nominal rotor speed of the tests, rad/s: each absorber's harmonic is Ω / W0.
+W0 = 5.0
+
+
+def rotor_driven(design, law="constant-ka", span=0.3):
+    """``design`` with every absorber following the rotor speed over Ω(1 ± span)."""
+    return design.with_axes({a: replace(design.axes[a], absorbers=tuple(
+        replace(ab, source="rotor", harmonic=ab.omega / W0, omega_min=(1 - span) * ab.omega,
+                omega_max=(1 + span) * ab.omega, stiffness_law=law)
+        for ab in design.axes[a].absorbers)) for a in AXES})
+
+
+def test_the_loop_prescribes_the_disturbance_frequency_over_the_harmonic():
+    scenario = get_scenario("paper-1-moving")
+    design = rotor_driven(paper_design())
+    t = ca.SX.sym("t")
+    dist = _Disturbances(scenario, t, ca.DM(disturbance_parameters(scenario)))
+    w = ca.Function("w", [t], [prescribed_rotor_speed(design, dist)])
+    times = np.linspace(0.0, 45.0, 451)
+    want = frequency_values(scenario.disturbances[0].frequency, 5.0, times) / 1.0   # x: k = 1
+    got = np.array([float(w(v)) for v in times])
+    assert np.allclose(got, want, rtol=1e-14) and got.max() > 6.4 and got.min() < 3.6
+    # ψ's absorber (k = 6) then follows ψ's own disturbance, 30 rad/s on the same profile
+    psi = frequency_values(scenario.disturbances[5].frequency, 30.0, times)
+    assert np.allclose(6.0 * got, psi, rtol=1e-13)
+
+
+@pytest.mark.parametrize("mode", ["continuous", "c"])
+def test_moving_absorbers_fly_in_sampled_mode_only(mode):
+    with pytest.raises(ConfigError, match="mode: a design with moving absorbers"):
+        simulate(rotor_driven(paper_design()), get_scenario("paper-1-moving"), mode)
+
+
+@pytest.fixture(scope="module")
+def ramp_runs():
+    """The optimal design on ``paper-1-moving`` (±20 %/s over ±30 %): absorbers off, fixed,
+    rotor-driven (constant k_a, the matched law for the ramp's constant amplitude)."""
+    design = tune(paper_design(), "optimal").design
+    scenario = get_scenario("paper-1-moving")
+    runs = {name: simulate(d, scenario, "sampled") for name, d in (
+        ("off", design.without_absorbers()), ("fixed", design), ("rotor", rotor_driven(design)))}
+    return {name: moving_metrics(runs[name], runs["off"]) for name in ("fixed", "rotor")}
+
+
+def test_the_rotor_driven_absorber_keeps_20_db_where_the_fixed_one_loses_it(ramp_runs):
+    fixed, rotor = ramp_runs["fixed"], ramp_runs["rotor"]
+    assert [m.axis for m in rotor] == list(AXES)
+    lost_somewhere = 0
+    for f, r in zip(fixed, rotor, strict=True):
+        assert np.array_equal(f.t, r.t)
+        lost = f.attenuation_db < BELOW_DB
+        lost_somewhere += int(lost.any())
+        if lost.any():                  # the issue's acceptance: ≥ 20 dB where fixed < 6 dB
+            assert r.attenuation_db[lost].min() >= 20.0, r.axis
+        # the lock is immediate: from the first instant of the window, never below 6 dB
+        assert r.attenuation_db.min() > 15.0 and np.median(r.attenuation_db) > 25.0, r.axis
+    assert lost_somewhere >= 4          # z, φ, θ, ψ: the fixed absorbers do lose it
+
+
+def test_status_reports_no_rotor_speed_fault_in_flight():
+    result = simulate(rotor_driven(paper_design()), get_scenario("paper-1"), "sampled")
+    assert not np.any(result.status >> 11 & 1)
