@@ -7,6 +7,7 @@ from dataclasses import replace
 import casadi as ca
 import numpy as np
 import pytest
+from codegen_support import require_tool
 
 from vdva_design.design import AXES, ConfigError, paper_design
 from vdva_design.scenarios.moving import frequency_values
@@ -44,10 +45,22 @@ def test_the_loop_prescribes_the_disturbance_frequency_over_the_harmonic():
     assert np.allclose(6.0 * got, psi, rtol=1e-13)
 
 
-@pytest.mark.parametrize("mode", ["continuous", "c"])
-def test_moving_absorbers_fly_in_sampled_mode_only(mode):
+def test_moving_absorbers_do_not_fly_in_continuous_mode():
     with pytest.raises(ConfigError, match="mode: a design with moving absorbers"):
-        simulate(rotor_driven(paper_design()), get_scenario("paper-1-moving"), mode)
+        simulate(rotor_driven(paper_design()), get_scenario("paper-1-moving"), "continuous")
+
+
+def test_c_mode_flies_the_generated_step_with_the_rotor_speed():
+    """The generated C (double) with the prescribed rotor speed equals sampled mode to 1e-9
+    through the ramp (26–29 s: the frequency moves and reverses at +30 %)."""
+    require_tool("gcc")
+    design = rotor_driven(tune(paper_design(), "optimal").design)
+    scenario = replace(get_scenario("paper-1-moving"), duration=29.0, metrics_window=(25.0, 29.0))
+    samp, c = simulate(design, scenario, "sampled"), simulate(design, scenario, "c")
+    assert c.mode == "c" and c.t.shape == samp.t.shape
+    assert np.abs(c.state - samp.state).max() <= 1e-9
+    assert np.abs(c.controller_state - samp.controller_state).max() <= 1e-9
+    assert np.array_equal(c.status, samp.status)
 
 
 @pytest.fixture(scope="module")

@@ -42,6 +42,7 @@ def c_test_program(ctx: Context) -> str:
     arrays = "".join([
         _array("case_y", real, cs["y"], it.precision), _array("case_r", real, cs["r"], it.precision),
         _array("case_xi", real, cs["xi"] if nxi else np.zeros((n, 1)), it.precision),
+        _array("case_w", real, cs["w"], it.precision) if it.rotor_speed else "",
         _array("want_out", "double", cs["out"], "double"),
         _array("want_xi", "double", cs["xi_next"] if nxi else np.zeros((n, 1)), "double"),
         _array("want_forces", "double", cs["forces"], "double") if it.rotors else "",
@@ -51,7 +52,7 @@ def c_test_program(ctx: Context) -> str:
     n_att = cs["att_q"].shape[0]
     status = ", ".join(f"{int(s)}u" for s in cs["status"])
     params_decl = "" if it.specialised else f"  {p}_params params;\n"
-    null_call = it.step_call("0", "0, &m, &sp, &o" if it.specialised else "&s, &m, &sp, &o")
+    null_call = it.step_call("0", "0, &m, &sp, &o" if it.specialised else "&s, &m, &sp, &o", "0")
     forces_check = ("    for (i = 0; i < 4; ++i) fails += check(\"rotor_force\", k, o.rotor_force[i], "
                     "want_forces[k][i]);\n" if it.rotors else "")
     return f"""\
@@ -108,7 +109,7 @@ int main(void) {{
     fill(&m, case_y[k], 12);
     fill(&sp, case_r[k], 12);
     fill(&s, case_xi[k], {it.n_state_storage});
-    status = {it.step_call('&params', '&s, &m, &sp, &o')};
+    status = {it.step_call('&params', '&s, &m, &sp, &o', 'case_w[k][0]')};
     fails += check("u", k, o.u, want_out[k][0]);
     fails += check("tau_phi", k, o.tau_phi, want_out[k][1]);
     fails += check("tau_theta", k, o.tau_theta, want_out[k][2]);
@@ -132,7 +133,7 @@ int main(void) {{
     if (g == 0) m.phi = ({real})NAN;
     if (g == 1) sp.ddz = ({real})INFINITY;
     if (g == 2) ((({real} *)(void *)&s))[0] = ({real})NAN;
-    status = {it.step_call('&params', '&s, &m, &sp, &o')};
+    status = {it.step_call('&params', '&s, &m, &sp, &o', 'case_w[0][0]')};
     if ({P}_N_STATE == 0 && g == 2) continue;
     if (!finite_output(&o) || !(status & flag)) {{
       printf("non-finite input group %d: status %lu, output finite %d\\n", g,

@@ -94,7 +94,15 @@ def describe_parameter(name: str) -> str:
     """A one-line meaning and unit of step parameter ``name`` (for the C comments)."""
     if name in _FIXED:
         return _FIXED[name]
+    if name == "period":
+        return "controller period T = 1/rate of the moving absorbers' cos, sin of Omega_k T, s"
+    if name.startswith(("omega_min_", "omega_max_")):
+        _, bound, axis, k = name.split("_")
+        return (f"axis {axis} absorber {int(k) + 1} {'lowest' if bound == 'min' else 'highest'} "
+                "frequency Omega_k (the clamp of harmonic * rotor_speed), rad/s")
     kind, axis, *rest = name.split("_")
+    if kind == "harmonic":
+        return f"axis {axis} absorber {int(rest[0]) + 1} harmonic k: Omega_k = k * rotor_speed, -"
     pos = axis in POSITION_AXES
     k = f" {int(rest[0]) + 1}" if rest else ""
     return {
@@ -114,6 +122,8 @@ def _describe_state(name: str) -> str:
         return f"command filter rate {name[1:-2]}_c', rad/s"
     kind, axis, k = name.split("_")
     unit = "m" if axis in POSITION_AXES else "rad"
+    if kind == "chi":       # a moving absorber: deta/dt over its current Omega_k
+        return f"axis {axis} absorber {int(k) + 1} rate over frequency (deta/dt)/Omega_k, {unit}"
     what = "displacement eta" if kind == "eta" else "rate deta/dt"
     return f"axis {axis} absorber {int(k) + 1} {what}, {unit}" + ("" if kind == "eta" else "/s")
 
@@ -290,16 +300,35 @@ void {p}_init({p}_params *params, {p}_state *state);
 /** One controller step (period 1/{P}_RATE_HZ s).
  *  Reads *params, *meas, *setp and *state; writes *out and the next *state
  *  (*state may be updated in place). Returns the status word ({P}_STATUS_* bits;
- *  0 = nominal). Outputs are always finite for finite parameters. */
+ *  0 = nominal). Outputs are always finite for finite parameters.{_rotor_speed_doc(ctx)} */
 uint32_t {p}_step(const {p}_params *params, {p}_state *state, const {p}_measurement *meas,
-{pad}const {p}_setpoint *setp, {p}_output *out);
+{pad}const {p}_setpoint *setp, {_rotor_speed_arg(ctx)}{p}_output *out);
 """
+
+
+def _rotor_speed_arg(ctx: Context) -> str:
+    """The step's rotor speed argument (with moving absorbers), before the output."""
+    return f"{ctx.p}_real rotor_speed, " if ctx.iface.rotor_speed else ""
+
+
+def _rotor_speed_doc(ctx: Context) -> str:
+    """What the rotor speed argument is (with moving absorbers)."""
+    if not ctx.iface.rotor_speed:
+        return ""
+    P = ctx.P
+    return f"""
+ *  rotor_speed: the measured mean rotor speed, rad/s (the mean of the four rotors'
+ *  speed magnitudes, e.g. from ESC telemetry). Each absorber with source "rotor" is
+ *  tuned to Omega_k = harmonic * rotor_speed clamped to [omega_min, omega_max] of
+ *  {ctx.p}_params, with cos, sin of Omega_k T computed in the step; its state holds
+ *  (eta, deta/Omega_k). A non-finite rotor_speed puts those absorbers at their nominal
+ *  omega (the cos, sin members) and sets {P}_STATUS_ROTOR_SPEED_NONFINITE."""
 
 
 _STATUS_MACROS = {0: "MEASUREMENT_NONFINITE", 1: "SETPOINT_NONFINITE", 2: "STATE_NONFINITE",
                   3: "ATTITUDE_LIMITED", 4: "TILT_GUARDED", 5: "THRUST_SATURATED",
                   6: "TORQUE_SATURATED", 7: "PARAMS_NONFINITE", 8: "THRUST_FLOOR",
-                  9: "ROTOR_CLIPPED", 10: "ROTOR_PARAMS_INVALID"}
+                  9: "ROTOR_CLIPPED", 10: "ROTOR_PARAMS_INVALID", 11: "ROTOR_SPEED_NONFINITE"}
 
 
 def _status_macro(bit: int) -> str:

@@ -96,13 +96,17 @@ def step_definition(p: str, P: str, iface: Any, n_core: int, in_place: bool = Fa
     sizes = [12, n_core, *([nxi] if nxi else [])]
     safe = (f"    const {p}_params *q = ok_p ? params : &{p}_design_params;\n"
             "    out->u = q->m * q->g;\n")
+    # with moving absorbers the law's fifth input is the rotor speed; it guards it itself
+    # (a non-finite one: the nominal Ω and bit 11 in its flags)
+    moving = getattr(iface, "rotor_speed", False)
     law = _law_block(p, "ok_y && ok_r && ok_p", "the law (Eqs. 13-16, absorbers' exact ZOH map)",
-                     ("meas", "setp", "state", "params"), law_state, copy_state,
-                     "safe output, state held", safe)
+                     ("meas", "setp", "state", "params", *(["&rotor_speed"] if moving else [])),
+                     law_state, copy_state, "safe output, state held", safe)
+    rotor_arg = f"{p}_real rotor_speed, " if moving else ""
     return _finite_helpers(p, iface.precision, sizes) + f"""
 uint32_t {p}_step(const {p}_params *params, {p}_state *state, const {p}_measurement *meas,
-{' ' * (len(p) + 15)}const {p}_setpoint *setp, {p}_output *out) {{
-  const {p}_real *arg[4];
+{' ' * (len(p) + 15)}const {p}_setpoint *setp, {rotor_arg}{p}_output *out) {{
+  const {p}_real *arg[{5 if moving else 4}];
   {p}_real *res[3];
   {p}_real *wrench;
   {p}_real flags = 0;

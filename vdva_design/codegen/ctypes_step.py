@@ -107,7 +107,8 @@ class CompiledStep:
         Another function with the step's signature to call (default ``<prefix>_step``),
         e.g. a hand-written step linked into the same library.
 
-    Calling it, ``step(y, r, xi, p=None)`` → ``(out, xi_next, status, forces)``: NumPy
+    Calling it, ``step(y, r, xi, p=None, rotor_speed=None)`` → ``(out, xi_next, status,
+    forces)`` (``rotor_speed``, rad/s, required by a step with moving absorbers): NumPy
     float64 arrays (out of 4, the wrench; forces of 4 or 0) and the status word.
     ``p=None`` uses the design's parameters from ``<prefix>_init``. A specialised step
     (``iface.specialised``) has them compiled in: :attr:`default_params` are then the
@@ -123,7 +124,11 @@ class CompiledStep:
         ptr = ctypes.c_void_p
         specialised = getattr(iface, "specialised", False)
         self._step = getattr(self._lib, symbol or f"{iface.prefix}_step")
-        self._step.argtypes = [ptr] * (4 if specialised else 5)
+        self.rotor_speed = getattr(iface, "rotor_speed", False)
+        args = [ptr] * (4 if specialised else 5)
+        if self.rotor_speed:      # the real rotor_speed, before the output
+            args.insert(-1, ctypes.c_float if iface.precision == "float" else ctypes.c_double)
+        self._step.argtypes = args
         self._step.restype = ctypes.c_uint32
         self._y = np.zeros(12, self.dtype)
         self._r = np.zeros(12, self.dtype)
@@ -142,7 +147,7 @@ class CompiledStep:
             arrays = (self._p, *arrays)
         self._ptrs = tuple(a.ctypes.data for a in arrays)
 
-    def __call__(self, y, r, xi, p=None):
+    def __call__(self, y, r, xi, p=None, rotor_speed=None):
         nxi = len(self.iface.state_names)
         self._y[:] = y
         self._r[:] = r
@@ -152,7 +157,13 @@ class CompiledStep:
             self._p[:] = self.default_params if p is None else p
         elif p is not None:
             raise ValueError("this step is specialised: its parameters are compiled in (p must be None)")
-        status = self._step(*self._ptrs)
+        if self.rotor_speed:
+            if rotor_speed is None:
+                raise ValueError("this step takes the rotor speed (rad/s): pass rotor_speed=")
+            w = float(self.dtype(rotor_speed))
+            status = self._step(*self._ptrs[:-1], w, self._ptrs[-1])
+        else:
+            status = self._step(*self._ptrs)
         out = self._out.astype(np.float64)
         return out[:4], self._xi[:nxi].astype(np.float64), int(status), out[4:]
 
@@ -175,8 +186,9 @@ class CompiledStep:
         self._convert(qa.ctypes.data, wa.ctypes.data, out.ctypes.data)
         return out.astype(np.float64)
 
-    def run_batch(self, Y, R, XI, P=None):
-        """Step every row of ``Y`` (n, 12), ``R`` (n, 12), ``XI`` (n, n_ξ) independently.
+    def run_batch(self, Y, R, XI, P=None, W=None):
+        """Step every row of ``Y`` (n, 12), ``R`` (n, 12), ``XI`` (n, n_ξ) (and rotor speeds
+        ``W`` (n,), rad/s, for a step with moving absorbers) independently.
 
         Returns (out (n, 4), xi_next (n, n_ξ), status (n,), forces (n, 4 or 0)).
         """
@@ -187,6 +199,7 @@ class CompiledStep:
         forces = np.zeros((n, self.iface.n_output - 4))
         status = np.zeros(n, dtype=np.int64)
         for k in range(n):
-            o, x, s, f = self(Y[k], R[k], XI[k] if nxi else None, None if P is None else P[k])
+            o, x, s, f = self(Y[k], R[k], XI[k] if nxi else None, None if P is None else P[k],
+                              None if W is None else W[k])
             out[k], xi_next[k], status[k], forces[k] = o, x, s, f
         return out, xi_next, status, forces

@@ -204,6 +204,9 @@ def encode_inputs(vectors: PilVectors) -> bytes:
 def firmware_files(code) -> dict:
     """File name → text of ``firmware/`` for ``code`` (a float :class:`GeneratedCode`)."""
     require_float(code.interface.precision)
+    if getattr(code.interface, "rotor_speed", False):
+        raise ConfigError("--pil", "not for a design with moving absorbers (source = 'rotor') "
+                          "yet: the harness does not pass the rotor speed")
     p = code.interface.prefix
     return {"main.c": harness_source(p, code.interface.specialised), "link.ld": linker_script(),
             "Makefile": firmware_makefile(p),

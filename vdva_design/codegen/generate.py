@@ -51,6 +51,7 @@ from vdva_design.codegen.c_sources import (
 )
 from vdva_design.codegen.casadi_c import casadi_section, updates_in_place
 from vdva_design.design import ConfigError, Design
+from vdva_design.model.adaptive_absorbers import ADAPTIVE_STATUS_BITS, has_rotor_input
 from vdva_design.model.attitude import measurement_function, quaternion_from_angles
 from vdva_design.model.discrete_controller import law_step, parameter_names, state_names
 from vdva_design.model.rotors import (
@@ -115,10 +116,16 @@ class CInterface:
     state_names: tuple[str, ...]
     status_bits: dict = field(default_factory=dict)
     specialised: bool = False
+    rotor_speed: bool = False
 
-    def step_call(self, params: str, rest: str) -> str:
+    def step_call(self, params: str, rest: str, rotor_speed: str = "rotor_speed") -> str:
         """C call of ``<prefix>_step``: ``params`` (an expression) is passed unless the step
-        is specialised (its parameters compiled in); ``rest`` are the other four arguments."""
+        is specialised (its parameters compiled in); ``rest`` are the other four arguments.
+        A step with moving absorbers (``rotor_speed``) takes the rotor speed expression
+        ``rotor_speed`` before its last argument, the output."""
+        if self.rotor_speed:
+            head, _, last = rest.rpartition(", ")
+            rest = f"{head}, {rotor_speed}, {last}"
         return f"{self.prefix}_step({'' if self.specialised else params + ', '}{rest})"
 
     def init_call(self, params: str, state: str) -> str:
@@ -211,10 +218,13 @@ def interface(design: Design, *, prefix: str = "vdva", rotors: bool = True,
     are the design's, validated when it was generated."""
     bits = EMBEDDED_STATUS_BITS if rotors else {
         k: v for k, v in EMBEDDED_STATUS_BITS.items() if k < 9}
+    moving = has_rotor_input(design)
+    if moving:
+        bits = {**bits, **ADAPTIVE_STATUS_BITS}
     return CInterface(prefix=validate_prefix(prefix), precision=design.controller.precision,
                       rotors=rotors, parameter_names=tuple(embedded_parameter_names(design, rotors=rotors)),
                       state_names=tuple(state_names(design)), status_bits=dict(bits),
-                      specialised=specialised)
+                      specialised=specialised, rotor_speed=moving)
 
 
 def _compiled_in(fn: ca.Function, values, name: str) -> ca.Function:
@@ -263,12 +273,18 @@ def _reference_cases(design: Design, fn: ca.Function, iface: CInterface, count: 
     p = embedded_parameters(design, rotors=iface.rotors)
     dtype = np.float32 if iface.precision == "float" else np.float64
     y, r, xi, p = (a.astype(dtype).astype(np.float64) for a in (y, r, xi, p))
+    extra = {}
+    if iface.rotor_speed:      # around the nominal speed, past the clamps, one NaN
+        _axis, _k, ab = design.adaptive_absorbers()[0]
+        w = (ab.omega / ab.harmonic) * rng.uniform(0.5, 1.5, (count, 1))
+        w[1] = np.nan
+        extra["w"] = w.astype(dtype).astype(np.float64)
     outs = [[], [], [], []]
     for k in range(count):
-        res = fn(y[k], r[k], xi[k], p)
+        res = fn(y[k], r[k], xi[k], p, *([extra["w"][k, 0]] if extra else []))
         for i in range(fn.n_out()):
             outs[i].append(np.array(res[i]).ravel())
-    return {"y": y, "r": r, "xi": xi, "p": p,
+    return {"y": y, "r": r, "xi": xi, "p": p, **extra,
             "out": np.array(outs[0]), "xi_next": np.array(outs[1]).reshape(count, nxi),
             "status": np.array(outs[2]).ravel().astype(int),
             "forces": np.array(outs[3]) if iface.rotors else np.zeros((count, 0))}
@@ -331,11 +347,10 @@ def generate(design: Design, *, prefix: str = "vdva", precision: str | None = No
         raise ConfigError("--precision", f"must be 'float' or 'double', got {precision!r}")
     design = _apply_overrides(design, precision, rate)
     moving = design.adaptive_absorbers()
-    if moving:
+    if moving and specialise:
         axis, k, _ = moving[0]
-        raise ConfigError(f"axes.{axis}.absorbers[{k}].source",
-                          "the generated C does not take the rotor speed input yet (issue 13): "
-                          "a moving absorber runs in the simulator's sampled mode only")
+        raise ConfigError("--specialise", f"not for a design with moving absorbers "
+                          f"(axes.{axis}.absorbers[{k}].source = 'rotor') yet: use the default build")
     result = check_for_codegen(design) if check else None
     forced = bool(result is not None and not result.passed)
     if forced and not force:

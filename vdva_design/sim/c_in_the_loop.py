@@ -20,6 +20,10 @@ The C outputs the wrench, its state and the status word; the recorded v, θ*, φ
 attitude references are the discrete controller's
 (:attr:`vdva_design.model.discrete_controller.DiscreteController.signals`) at the same inputs.
 
+A design with moving absorbers: the compiled step takes the rotor speed that sampled mode
+prescribes (:func:`vdva_design.sim.loop_controller.rotor_speed_function`), at each period's
+start.
+
 Without a C compiler :func:`c_loop` raises :class:`~vdva_design.design.ConfigError`
 (field ``mode``; the CLI exits 2).
 """
@@ -45,6 +49,7 @@ from vdva_design.scenarios.scenario import Scenario
 from vdva_design.sim.closed_loop import LoopRun
 from vdva_design.sim.compiler import cache_dir, find_compiler
 from vdva_design.sim.disturbance_signals import disturbance_parameters
+from vdva_design.sim.loop_controller import rotor_speed_function
 from vdva_design.sim.loop_functions import (
     AUX_NAMES,
     exogenous_function,
@@ -130,6 +135,7 @@ class CLoop:
     plant_model: LoopPlant | None = None
     plant_parameters: np.ndarray = field(default_factory=lambda: np.zeros(0))
     exogenous_parameters: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    rotor_speed: ca.Function | None = None
 
     @property
     def _sizes(self) -> tuple[int, int]:
@@ -162,10 +168,19 @@ class CLoop:
         exo.args[1][:] = self.exogenous_parameters
         plant.args[3][:] = self.plant_parameters
         meas = sig.args[0]
+        rotor = None if self.rotor_speed is None else _Buffered(self.rotor_speed)
+        if rotor is not None:
+            rotor.args[1][:] = self.exogenous_parameters
         stop = None
         for k in range(m):
             exo.args[0][0] = t[k]
             exo()
+            w = []
+            if rotor is not None:    # the prescribed rotor speed, the step's fifth input
+                rotor.args[0][0] = t[k]
+                rotor()
+                w = [float(rotor.res[0][0])]
+                sig.args[4][0] = w[0]
             if mfun is None:
                 meas[:] = x[k, :12]
                 if noise is not None:
@@ -183,7 +198,7 @@ class CLoop:
                     x[k + 1, npl:npl + 12] = fresh
                 else:
                     meas[:] = fresh
-            out[k], x[k + 1, nc:], status[k], _ = self.step(meas, r, x[k, nc:])
+            out[k], x[k + 1, nc:], status[k], _ = self.step(meas, r, x[k, nc:], None, *w)
             # the signals the C does not output: the discrete controller's at the same inputs
             sig.args[1][:], sig.args[2][:] = r, x[k, nc:]
             sig()
@@ -242,4 +257,5 @@ def c_loop(design: Design, scenario: Scenario, plant: PlantSpec | None = None) -
                  exogenous=exogenous_function(scenario), signals=ctrl.signals,
                  exogenous_parameters=np.asarray(disturbance_parameters(scenario), dtype=float),
                  parameters=ctrl.parameters, period=period, library=step.library,
-                 cache_hit=hit, nxi=ctrl.initial_state.size)
+                 cache_hit=hit, nxi=ctrl.initial_state.size,
+                 rotor_speed=rotor_speed_function(design, scenario))

@@ -19,13 +19,17 @@ disturbance frequency, sampled at the step's start, as an ideal RPM sensor would
 
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
 
 from vdva_design.design import Design
 from vdva_design.model.adaptive_absorbers import has_rotor_input
 from vdva_design.model.discrete_controller import discrete_controller
+from vdva_design.scenarios.scenario import Scenario
+from vdva_design.sim.disturbance_signals import _Disturbances, disturbance_parameter_count
 
-__all__ = ["controller_inputs", "controller_sizes", "controller_step", "prescribed_rotor_speed"]
+__all__ = ["controller_inputs", "controller_sizes", "controller_step", "prescribed_rotor_speed",
+           "rotor_speed_function"]
 
 
 def controller_sizes(model, controller) -> tuple[int, int]:
@@ -76,3 +80,16 @@ def controller_inputs(design: Design, controller, dist) -> list:
     if controller is None and has_rotor_input(design):
         return [prescribed_rotor_speed(design, dist)]
     return []
+
+
+def rotor_speed_function(design: Design, scenario: Scenario) -> ca.Function | None:
+    """(t, p) → w: :func:`prescribed_rotor_speed` at ``t`` (s), ``p`` the scenario's
+    disturbance parameters without offsets (those of
+    :func:`~vdva_design.sim.loop_functions.exogenous_function`); None without moving
+    absorbers. What mode ``c`` feeds the compiled step (:mod:`vdva_design.sim.c_in_the_loop`)."""
+    if not has_rotor_input(design):
+        return None
+    T = ca.SX.sym("t")
+    P = ca.SX.sym("p", disturbance_parameter_count(scenario))
+    w = prescribed_rotor_speed(design, _Disturbances(scenario, T, P))
+    return ca.Function("vdva_rotor_speed", [T, P], [w], ["t", "p"], ["rotor_speed"])

@@ -260,10 +260,10 @@ def simulate(design: Design, scenario: Scenario, mode: str = "continuous", *,
         raise ConfigError("mode", f"another controller step runs in mode 'sampled', not {mode!r}")
     if not scenario.absorbers:
         design = design.without_absorbers()
-    if design.adaptive_absorbers() and mode != "sampled":
-        raise ConfigError("mode", f"a design with moving absorbers (source = 'rotor') runs in "
-                          f"mode 'sampled', not {mode!r}: the continuous law of Eqs. 13-16 has "
-                          "fixed Ω, and the generated C does not take the rotor speed yet")
+    if design.adaptive_absorbers() and mode == "continuous":
+        raise ConfigError("mode", "a design with moving absorbers (source = 'rotor') runs in "
+                          "mode 'sampled' or 'c', not 'continuous': the continuous law of "
+                          "Eqs. 13-16 has fixed Ω")
     validate_design(design)
     if mode == "c":
         loop = c_loop(design, scenario, spec)
