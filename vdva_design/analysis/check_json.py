@@ -31,7 +31,11 @@ def design_json(design: Design, check: DesignCheck, tuning=None) -> dict:
     ``delay_margin_pd``, ``tau_limit``, ``tau_limit_pd`` (all s), ``covered``}: the
     fields of :class:`~vdva_design.analysis.checks.AxisCheck` (the model: linear loop
     + first-order motor lag + sample-and-hold). Non-finite numbers become ``null``
-    (``tau_limit`` ``null``: no lag destabilises the loop).
+    (``tau_limit`` ``null``: no lag destabilises the loop). An axis with absorbers that
+    follow the rotor speed also has ``moving_range`` {``lambda_range``, ``law``, ``analysed``,
+    ``reason``, ``frozen_hurwitz_proved``, ``worst_decay`` (1/s), ``phase_margin_min_deg``,
+    ``stability_margin_min``, ``rate_bound_per_s`` (fraction of Ω per s),
+    ``omega_rate_bounds`` (rad/s², per absorber)}: :mod:`vdva_design.analysis.adaptive_range`.
     """
     base = design_to_dict(design)
     axes = {}
@@ -75,6 +79,13 @@ def design_json(design: Design, check: DesignCheck, tuning=None) -> dict:
         "separation": {"ratio": check.separation, "min": check.separation_min},
         "vehicle": base["vehicle"], "controller": base["controller"], "axes": axes,
     }
+    for m in check.moving:      # absorbers that follow the rotor speed: their declared range
+        axes[m.axis]["moving_range"] = {
+            "lambda_range": list(m.lambda_range), "law": m.law, "analysed": m.analysed,
+            "reason": m.reason, "frozen_hurwitz_proved": m.proved, "worst_decay": m.worst_decay,
+            "phase_margin_min_deg": m.phase_margin_min,
+            "stability_margin_min": m.stability_margin_min,
+            "rate_bound_per_s": m.rate_bound, "omega_rate_bounds": list(m.omega_rate_bounds())}
     return _finite(out)
 
 

@@ -55,6 +55,7 @@ import numpy as np
 from scipy.linalg import expm
 from scipy.optimize import brentq
 
+from vdva_design.analysis.adaptive_range import moving_failures, moving_ranges
 from vdva_design.analysis.hurwitz_verdicts import axis_verdicts
 from vdva_design.analysis.linear_loop import axis_transfer, loop_matrices
 from vdva_design.analysis.margins import Margins, loop_margins
@@ -232,6 +233,9 @@ class DesignCheck:
         The table the results were judged against (units and reasons there).
     rate : float
         Controller rate used for the sampled loop, Hz.
+    moving : tuple of MovingRange
+        The declared ranges of the absorbers that follow the rotor speed
+        (:mod:`~vdva_design.analysis.adaptive_range`); empty without them.
     """
 
     design: Design
@@ -239,6 +243,7 @@ class DesignCheck:
     separation: float
     thresholds: Thresholds = THRESHOLDS
     rate: float = 1000.0
+    moving: tuple = ()
 
     @property
     def separation_min(self) -> float:
@@ -252,7 +257,7 @@ class DesignCheck:
 
     def failures(self) -> list[str]:
         """Every failed hard check, one line each; empty iff :attr:`passed`."""
-        out = [f for a in AXES for f in self.axes[a].failures(self.thresholds)]
+        out = [f for a in AXES for f in self.axes[a].failures(self.thresholds)] + moving_failures(self.moving)
         if not self.separation >= self.separation_min:
             out.append(f"time-scale separation of attitude over position loops is "
                        f"{self.separation:.3g} (< {self.separation_min:g})")
@@ -305,7 +310,7 @@ def check_design(design: Design, *, thresholds: Thresholds = THRESHOLDS) -> Desi
     att = min(float(np.min(np.abs(axes[a].poles))) for a in ("phi", "theta"))
     pos = max(float(np.max(np.abs(axes[a].poles))) for a in ("x", "y"))
     return DesignCheck(design=design, axes=axes, separation=att / pos, thresholds=thresholds,
-                       rate=design.controller.rate)
+                       rate=design.controller.rate, moving=moving_ranges(design))
 
 
 # --------------------------------------------------------------------------- per axis

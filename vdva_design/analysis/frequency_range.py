@@ -57,7 +57,7 @@ from vdva_design.analysis.margins import loop_margins
 from vdva_design.design import Absorber, Design
 from vdva_design.proofs.frozen_range import LAWS
 
-__all__ = ["RangeAnalysis", "critical_triangle_rate", "floquet_radius", "lyapunov_derivative",
+__all__ = ["REALISATIONS", "RangeAnalysis", "critical_triangle_rate", "floquet_radius", "lyapunov_derivative",
            "range_analysis", "scaled_design", "switching_radius", "triangle_schedule",
            "worst_switching"]
 
@@ -72,8 +72,20 @@ def scaled_design(design: Design, axis: str, lam: float, law: str = "mass") -> D
     return design.with_axes({**design.axes, axis: replace(loop, absorbers=absorbers)})
 
 
-def _a(design, axis, lam, law) -> np.ndarray:
-    return loop_matrices(scaled_design(design, axis, lam, law), axis)[0]
+#: How the loop realises a moving absorber (the rate bound depends on it, the frozen loop not):
+#: ``"rate"`` the state (η, η̇), ``"normalised"`` (η, η̇/Ω'), the discrete step's for a
+#: ``source = "rotor"`` absorber (:mod:`vdva_design.model.adaptive_absorbers`).
+REALISATIONS = ("rate", "normalised")
+
+
+def _a(design, axis, lam, law, realisation="rate") -> np.ndarray:
+    a = loop_matrices(scaled_design(design, axis, lam, law), axis)[0]
+    if realisation == "rate":
+        return a
+    # z = S x with S = diag(1, 1, 1, 1/Ω'_1, …): η̇_k/Ω'_k in place of η̇_k, at this λ
+    s = np.ones(a.shape[0])
+    s[3::2] = [1.0 / (ab.omega * lam) for ab in design.axes[axis].absorbers]
+    return (s[:, None] * a) / s[None, :]
 
 
 def lyapunov_derivative(a: np.ndarray, da: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -84,13 +96,14 @@ def lyapunov_derivative(a: np.ndarray, da: np.ndarray) -> tuple[np.ndarray, np.n
     return p, dp
 
 
-def _sup_dp(design, axis, law, lams, t_inv, t) -> tuple[float, float]:
+def _sup_dp(design, axis, law, lams, t_inv, t, realisation="rate") -> tuple[float, float]:
     """(sup ‖P'‖₂ on ``lams`` in coordinates z = T⁻¹x, where it is reached)."""
     best, where = 0.0, float(lams[0])
     for lam in lams:
         h = 1e-5 * lam     # A is quadratic in λ: the central difference is exact up to rounding
-        a = t_inv @ _a(design, axis, lam, law) @ t
-        da = t_inv @ (_a(design, axis, lam + h, law) - _a(design, axis, lam - h, law)) @ t / (2 * h)
+        a = t_inv @ _a(design, axis, lam, law, realisation) @ t
+        da = t_inv @ (_a(design, axis, lam + h, law, realisation)
+                      - _a(design, axis, lam - h, law, realisation)) @ t / (2 * h)
         norm = float(np.linalg.norm(lyapunov_derivative(a, da)[1], 2))
         if norm > best:
             best, where = norm, float(lam)
@@ -144,7 +157,9 @@ class RangeAnalysis:
 
 
 def range_analysis(design: Design, axis: str, spread: float, law: str = "mass", *,
-                   n_grid: int = 201, n_margin: int = 21, optimise: bool = True) -> RangeAnalysis:
+                   n_grid: int = 201, n_margin: int = 21, optimise: bool = True,
+                   realisation: str = "rate", bounds: tuple[float, float] | None = None
+                   ) -> RangeAnalysis:
     """Decay, margins and the rate bound of ``axis`` over λ ∈ [1 − r, 1 + r] (module notes).
 
     Parameters
@@ -158,23 +173,31 @@ def range_analysis(design: Design, axis: str, spread: float, law: str = "mass", 
         Grid points for the decay and ‖P'‖, and for the margins.
     optimise : bool
         Also search a diagonal T (Nelder–Mead on 21 points of the range) for a larger bound.
+    realisation : {"rate", "normalised"}
+        :data:`REALISATIONS`: the absorber's state (η, η̇) or (η, η̇/Ω').
+    bounds : (float, float), optional
+        λ over [bounds[0], bounds[1]] instead of [1 − r, 1 + r] (a declared range
+        [omega_min, omega_max] over Ω; ``spread`` is then only recorded).
     """
     if not design.axes[axis].absorbers:
         raise ValueError(f"axis {axis!r} has no absorber")
-    lams = np.linspace(1.0 - spread, 1.0 + spread, n_grid)
+    if realisation not in REALISATIONS:
+        raise ValueError(f"realisation must be one of {', '.join(REALISATIONS)}, got {realisation!r}")
+    lo, hi = (1.0 - spread, 1.0 + spread) if bounds is None else bounds
+    lams = np.linspace(lo, hi, n_grid)
     decay = np.array([-np.linalg.eigvals(_a(design, axis, lam, law)).real.max() for lam in lams])
     margins = [loop_margins(scaled_design(design, axis, lam, law), axis)
-               for lam in np.linspace(1.0 - spread, 1.0 + spread, n_margin)]
+               for lam in np.linspace(lo, hi, n_margin)]
     n = _a(design, axis, 1.0, law).shape[0]
-    base = np.diag(sla.matrix_balance(_a(design, axis, 1.0, law), permute=False)[1])
+    base = np.diag(sla.matrix_balance(_a(design, axis, 1.0, law, realisation), permute=False)[1])
     candidates = [("balanced", base), ("raw", np.ones(n))]
     if optimise:     # any constant T gives a valid bound: take the best diagonal one found
-        coarse = np.linspace(1.0 - spread, 1.0 + spread, 21)
+        coarse = np.linspace(lo, hi, 21)
 
         def cost(z):
             diag = base * np.exp(np.concatenate([[0.0], z]))
             return math.log(_sup_dp(design, axis, law, coarse, np.diag(1.0 / diag),
-                                    np.diag(diag))[0])
+                                    np.diag(diag), realisation)[0])
 
         res = so.minimize(cost, np.zeros(n - 1), method="Nelder-Mead",
                           options={"maxiter": 300, "xatol": 1e-3, "fatol": 1e-4})
@@ -182,10 +205,10 @@ def range_analysis(design: Design, axis: str, spread: float, law: str = "mass", 
     best = None
     for name, diag in candidates:
         t, t_inv = np.diag(diag), np.diag(1.0 / diag)
-        sup, where = _sup_dp(design, axis, law, lams, t_inv, t)
+        sup, where = _sup_dp(design, axis, law, lams, t_inv, t, realisation)
         step = lams[1] - lams[0] if lams.size > 1 else spread
-        fine = np.clip(np.linspace(where - step, where + step, 41), 1.0 - spread, 1.0 + spread)
-        sup, where = max((sup, where), _sup_dp(design, axis, law, fine, t_inv, t))
+        fine = np.clip(np.linspace(where - step, where + step, 41), lo, hi)
+        sup, where = max((sup, where), _sup_dp(design, axis, law, fine, t_inv, t, realisation))
         if best is None or 1.0 / sup > best[0]:
             best = (1.0 / sup, name, where, diag)
     k = int(np.argmin(decay))
