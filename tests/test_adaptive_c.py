@@ -10,8 +10,9 @@ from codegen_support import TOL, envelope_inputs, rel_err, require_tool
 
 from vdva_design.codegen.ctypes_step import CompiledStep, build_shared, make
 from vdva_design.codegen.generate import generate, write_code
-from vdva_design.design import AXES, ConfigError, paper_design
+from vdva_design.design import AXES, paper_design
 from vdva_design.model.adaptive_absorbers import ADAPTIVE_STATUS_BIT
+from vdva_design.model.rotors import embedded_parameters
 
 #: Nominal rotor speed of the test design, rad/s (harmonics Ω / W0).
 W0 = 5.0
@@ -52,14 +53,16 @@ def test_the_header_documents_the_rotor_speed_argument():
     assert f"#define VDVA_STATUS_ROTOR_SPEED_NONFINITE (1u << {ADAPTIVE_STATUS_BIT})" in h
     assert "the measured mean rotor speed, rad/s" in h
     assert "vdva_real harmonic_x_0;" in h and "vdva_real chi_x_0;" in h and "vdva_real period;" in h
-    with pytest.raises(ConfigError, match="--specialise"):
-        generate(_design(), check=False, specialise=True)
+    assert "#define VDVA_NOMINAL_ROTOR_SPEED 5.0" in h
+    spec = generate(_design(), check=False, specialise=True).files["vdva.h"]
+    assert "uint32_t vdva_step(vdva_state *state," in spec and "vdva_real rotor_speed, vdva_output *out);" in spec
 
 
-@pytest.mark.parametrize("precision", ["double", "float"])
-def test_c_step_matches_the_python_step_with_the_rotor_speed(tmp_path, precision):
+@pytest.mark.parametrize(("precision", "specialise"), [("double", False), ("float", False),
+                                                       ("double", True)])
+def test_c_step_matches_the_python_step_with_the_rotor_speed(tmp_path, precision, specialise):
     require_tool("gcc")
-    code = generate(_design(), precision=precision, check=False)
+    code = generate(_design(), precision=precision, check=False, specialise=specialise)
     write_code(code, tmp_path)
     assert make(tmp_path, "check").stdout.strip().endswith(", 0 failures")   # its own cases
     step = CompiledStep(build_shared(tmp_path, tmp_path / "build", cc="gcc"), code.interface)
@@ -69,7 +72,7 @@ def test_c_step_matches_the_python_step_with_the_rotor_speed(tmp_path, precision
     W = _rotor_speeds(rng, N)
     Y, R, XI, W = (a.astype(dtype).astype(np.float64) for a in (Y, R, XI, W))
     out, xi_next, status, forces = step.run_batch(Y, R, XI, W=W)
-    p = step.default_params.astype(np.float64)
+    p = embedded_parameters(code.design) if specialise else step.default_params.astype(np.float64)
     res = code.function.map(N)(Y.T, R.T, XI.T, np.tile(p[:, None], (1, N)), W[None, :])
     ref = [np.array(a).T for a in res]
     assert max(rel_err(out, ref[0]), rel_err(xi_next, ref[1].reshape(N, -1))) <= TOL[precision]

@@ -217,7 +217,7 @@ typedef {it.real} {p}_real;
 {forced_macro} /* 1: generated with --force although a design check failed */
 #define {P}_SPECIALISED {1 if it.specialised else 0} /* 1: the design's parameters compiled in */
 #define {P}_RATE_HZ {_literal(c.rate, 'double')} /* controller rate, Hz */
-{n_params}#define {P}_N_STATE {len(it.state_names)}
+{n_params}{_rotor_speed_macro(ctx)}#define {P}_N_STATE {len(it.state_names)}
 #define {P}_N_OUTPUT {it.n_output}
 
 /* Bits of the status word returned by {p}_step(). */
@@ -282,9 +282,9 @@ void {p}_init({p}_state *state);
 /** One controller step (period 1/{P}_RATE_HZ s), the design's parameters compiled in.
  *  Reads *meas, *setp and *state; writes *out and the next *state (*state may be
  *  updated in place). Returns the status word ({P}_STATUS_* bits; 0 = nominal).
- *  Outputs are always finite. */
+ *  Outputs are always finite.{_rotor_speed_doc(ctx)} */
 uint32_t {p}_step({p}_state *state, const {p}_measurement *meas, const {p}_setpoint *setp,
-{pad}{p}_output *out);
+{pad}{p + '_real rotor_speed, ' if it.rotor_speed else ''}{p}_output *out);
 """
     return f"""\
 /** Step parameters: the design's values from {p}_init(); derived entries
@@ -302,27 +302,28 @@ void {p}_init({p}_params *params, {p}_state *state);
  *  (*state may be updated in place). Returns the status word ({P}_STATUS_* bits;
  *  0 = nominal). Outputs are always finite for finite parameters.{_rotor_speed_doc(ctx)} */
 uint32_t {p}_step(const {p}_params *params, {p}_state *state, const {p}_measurement *meas,
-{pad}const {p}_setpoint *setp, {_rotor_speed_arg(ctx)}{p}_output *out);
+{pad}const {p}_setpoint *setp, {p + '_real rotor_speed, ' if it.rotor_speed else ''}{p}_output *out);
 """
 
 
-def _rotor_speed_arg(ctx: Context) -> str:
-    """The step's rotor speed argument (with moving absorbers), before the output."""
-    return f"{ctx.p}_real rotor_speed, " if ctx.iface.rotor_speed else ""
+def _rotor_speed_macro(ctx: Context) -> str:
+    """``<P>_NOMINAL_ROTOR_SPEED`` with moving absorbers: the first one at its nominal Ω, rad/s."""
+    if not ctx.iface.rotor_speed:
+        return ""
+    _axis, _k, ab = ctx.design.adaptive_absorbers()[0]
+    return (f"#define {ctx.P}_NOMINAL_ROTOR_SPEED {_literal(ab.omega / ab.harmonic, 'double')} "
+            "/* rad/s: the first moving absorber at its nominal omega */\n")
 
 
 def _rotor_speed_doc(ctx: Context) -> str:
     """What the rotor speed argument is (with moving absorbers)."""
-    if not ctx.iface.rotor_speed:
-        return ""
-    P = ctx.P
-    return f"""
+    return "" if not ctx.iface.rotor_speed else f"""
  *  rotor_speed: the measured mean rotor speed, rad/s (the mean of the four rotors'
  *  speed magnitudes, e.g. from ESC telemetry). Each absorber with source "rotor" is
  *  tuned to Omega_k = harmonic * rotor_speed clamped to [omega_min, omega_max] of
  *  {ctx.p}_params, with cos, sin of Omega_k T computed in the step; its state holds
  *  (eta, deta/Omega_k). A non-finite rotor_speed puts those absorbers at their nominal
- *  omega (the cos, sin members) and sets {P}_STATUS_ROTOR_SPEED_NONFINITE."""
+ *  omega (the cos, sin members) and sets {ctx.P}_STATUS_ROTOR_SPEED_NONFINITE."""
 
 
 _STATUS_MACROS = {0: "MEASUREMENT_NONFINITE", 1: "SETPOINT_NONFINITE", 2: "STATE_NONFINITE",

@@ -182,13 +182,15 @@ def _specialised_definition(p: str, P: str, iface: Any, in_place: bool, safe_thr
   casadi_f2(arg, res, 0, 0, 0);
   if (clipped != 0) status |= {P}_STATUS_ROTOR_CLIPPED;
 """
+    moving = getattr(iface, "rotor_speed", False)
     law = _law_block(p, "ok_y && ok_r", "the law (Eqs. 13-16), the design's numbers compiled in",
-                     ("meas", "setp", "state"), law_state, copy_state,
-                     "safe output u = m g, state held", f"    out->u = {safe_thrust};\n")
+                     ("meas", "setp", "state", *(["&rotor_speed"] if moving else [])), law_state,
+                     copy_state, "safe output u = m g, state held", f"    out->u = {safe_thrust};\n")
+    rotor_arg = f"{p}_real rotor_speed, " if moving else ""
     return _finite_helpers(p, iface.precision, [12, *([nxi] if nxi else [])]) + f"""
 uint32_t {p}_step({p}_state *state, const {p}_measurement *meas, const {p}_setpoint *setp,
-{' ' * (len(p) + 15)}{p}_output *out) {{
-  const {p}_real *arg[3];
+{' ' * (len(p) + 15)}{rotor_arg}{p}_output *out) {{
+  const {p}_real *arg[{4 if moving else 3}];
   {p}_real *res[3];
   {p}_real *wrench;
   {p}_real flags = 0;

@@ -78,11 +78,22 @@ def _run(*args, **kw) -> subprocess.CompletedProcess:
 #: parameters compiled in) has no parameter struct; a step written elsewhere against the
 #: same header keeps the default signature.
 _SIGNATURE = """\
-#if defined({P}_SPECIALISED) && {P}_SPECIALISED
+#if defined({P}_SPECIALISED) && {P}_SPECIALISED && defined({P}_NOMINAL_ROTOR_SPEED)
+uint32_t {fn}({p}_state *, const {p}_measurement *, const {p}_setpoint *, {p}_real, {p}_output *);
+#define PARAMS_DECL
+#define INIT(s) {p}_init(s)
+#define STEP(s, m, r, o) {fn}(s, m, r, ({p}_real){P}_NOMINAL_ROTOR_SPEED, o)
+#elif defined({P}_SPECIALISED) && {P}_SPECIALISED
 uint32_t {fn}({p}_state *, const {p}_measurement *, const {p}_setpoint *, {p}_output *);
 #define PARAMS_DECL
 #define INIT(s) {p}_init(s)
 #define STEP(s, m, r, o) {fn}(s, m, r, o)
+#elif defined({P}_NOMINAL_ROTOR_SPEED)     /* moving absorbers: the rotor speed argument */
+uint32_t {fn}(const {p}_params *, {p}_state *, const {p}_measurement *, const {p}_setpoint *,
+              {p}_real, {p}_output *);
+#define PARAMS_DECL {p}_params p;
+#define INIT(s) {p}_init(&p, s)
+#define STEP(s, m, r, o) {fn}(&p, s, m, r, ({p}_real){P}_NOMINAL_ROTOR_SPEED, o)
 #else
 uint32_t {fn}(const {p}_params *, {p}_state *, const {p}_measurement *, const {p}_setpoint *,
               {p}_output *);

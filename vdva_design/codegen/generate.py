@@ -231,9 +231,12 @@ def _compiled_in(fn: ca.Function, values, name: str) -> ca.Function:
     """``fn`` with its last input (the parameter vector) replaced by the numbers ``values``:
     CasADi folds every product of parameters and drops the terms they make zero (e.g. the
     gyroscopic term when J_r = 0), so the C loads no parameter and recomputes nothing."""
-    args = [ca.SX.sym(fn.name_in(i), fn.sparsity_in(i)) for i in range(fn.n_in() - 1)]
-    outs = fn.call([*args, ca.DM(np.asarray(values, dtype=np.float64))])
-    return ca.Function(name, args, outs, fn.name_in()[:-1], fn.name_out(), {"cse": True})
+    # the law's parameter vector is its input "p" (a rotor speed input may follow it)
+    at = fn.name_in().index("p") if "p" in fn.name_in() else fn.n_in() - 1
+    args = [ca.SX.sym(fn.name_in(i), fn.sparsity_in(i)) for i in range(fn.n_in()) if i != at]
+    outs = fn.call([*args[:at], ca.DM(np.asarray(values, dtype=np.float64)), *args[at:]])
+    names = [n for i, n in enumerate(fn.name_in()) if i != at]
+    return ca.Function(name, args, outs, names, fn.name_out(), {"cse": True})
 
 
 # --------------------------------------------------------------------------- design checks
@@ -346,11 +349,6 @@ def generate(design: Design, *, prefix: str = "vdva", precision: str | None = No
     if precision is not None and precision not in ("float", "double"):
         raise ConfigError("--precision", f"must be 'float' or 'double', got {precision!r}")
     design = _apply_overrides(design, precision, rate)
-    moving = design.adaptive_absorbers()
-    if moving and specialise:
-        axis, k, _ = moving[0]
-        raise ConfigError("--specialise", f"not for a design with moving absorbers "
-                          f"(axes.{axis}.absorbers[{k}].source = 'rotor') yet: use the default build")
     result = check_for_codegen(design) if check else None
     forced = bool(result is not None and not result.passed)
     if forced and not force:

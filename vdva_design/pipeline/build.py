@@ -211,11 +211,12 @@ def _simulate_stage(resolved: ResolvedDesign, check_failures: list[str], scenari
         sresolved = resolve_scenario(scenario, resolved)
         if sresolved.fingerprint not in checked:
             checked[sresolved.fingerprint] = check_design(sresolved.design).failures()
-        outcome = run_scenario(sresolved, scenario, "continuous",
-                               failures=checked[sresolved.fingerprint])
+        # moving absorbers (source = "rotor") fly the discrete step: the continuous law has fixed Ω
+        mode = "sampled" if sresolved.design.adaptive_absorbers() else "continuous"
+        outcome = run_scenario(sresolved, scenario, mode, failures=checked[sresolved.fingerprint])
         if write_data:
             write_run(outcome, stage / "simulations" / scenario.name)
-        run = ScenarioRun(name=scenario.name, description=scenario.description, mode="continuous",
+        run = ScenarioRun(name=scenario.name, description=scenario.description, mode=mode,
                           design_name=sresolved.design.name
                           + ("" if scenario.absorbers else " without absorbers"),
                           design_passed=outcome.design_passed,
