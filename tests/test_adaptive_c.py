@@ -55,7 +55,8 @@ def test_the_header_documents_the_rotor_speed_argument():
     assert "vdva_real harmonic_x_0;" in h and "vdva_real chi_x_0;" in h and "vdva_real period;" in h
     assert "#define VDVA_NOMINAL_ROTOR_SPEED 5.0" in h
     spec = generate(_design(), check=False, specialise=True).files["vdva.h"]
-    assert "uint32_t vdva_step(vdva_state *state," in spec and "vdva_real rotor_speed, vdva_output *out);" in spec
+    assert "uint32_t vdva_step(vdva_state *state," in spec
+    assert "vdva_real rotor_speed, vdva_output *out);" in spec
 
 
 @pytest.mark.parametrize(("precision", "specialise"), [("double", False), ("float", False),

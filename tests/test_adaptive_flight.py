@@ -2,13 +2,17 @@
 
 from __future__ import annotations
 
+import json
+import subprocess
 from dataclasses import replace
 
 import casadi as ca
 import numpy as np
 import pytest
+from click.testing import CliRunner
 from codegen_support import require_tool
 
+from vdva_design.cli import main
 from vdva_design.design import AXES, ConfigError, paper_design
 from vdva_design.scenarios.moving import frequency_values
 from vdva_design.scenarios.parse import get_scenario
@@ -92,3 +96,31 @@ def test_the_rotor_driven_absorber_keeps_20_db_where_the_fixed_one_loses_it(ramp
 def test_status_reports_no_rotor_speed_fault_in_flight():
     result = simulate(rotor_driven(paper_design()), get_scenario("paper-1"), "sampled")
     assert not np.any(result.status >> 11 & 1)
+
+
+@pytest.mark.slow
+def test_vdva_build_runs_a_rotor_driven_design(tmp_path):
+    """``vdva build`` on a CONFIG whose absorbers follow the rotor speed: every stage runs (the
+    scenarios in sampled mode, the generated C with its rotor_speed argument, the check's
+    moving ranges), and the C folder's own test passes."""
+    lines = ['name = "rotor-driven"', "[tuning]", 'method = "optimal"',
+             "[build]", 'scenarios = ["paper-1-moving"]', "robust_runs = 4",
+             'compare_on = "paper-1-moving"']
+    for a, w in {"x": 5.0, "y": 5.0, "z": 20.0, "phi": 100.0, "theta": 80.0, "psi": 30.0}.items():
+        lines += [f"[axes.{a}]", f"[[axes.{a}.absorbers]]", f"omega = {w}", 'source = "rotor"',
+                  f"harmonic = {w / W0}", f"omega_min = {0.7 * w}", f"omega_max = {1.3 * w}",
+                  'stiffness_law = "constant-ka"']
+    cfg = tmp_path / "rotor.toml"
+    cfg.write_text("\n".join(lines) + "\n")
+    out = tmp_path / "out"
+    result = CliRunner().invoke(main, ["build", str(cfg), "--out", str(out)], catch_exceptions=False)
+    assert result.exit_code == 0, result.output
+    metrics = json.loads((out / "simulations" / "paper-1-moving" / "metrics.json").read_text())
+    assert metrics["mode"] == "sampled"
+    assert min(m["attenuation_db_min"] for m in metrics["moving"]) > 15.0
+    assert "rotor_speed" in (out / "codegen" / "vdva.h").read_text()
+    design = json.loads((out / "design" / "design.json").read_text())
+    assert design["axes"]["psi"]["moving_range"]["frozen_hurwitz_proved"] is True
+    check = subprocess.run(["make", "-s", "-C", str(out / "codegen"), "check"], capture_output=True,
+                           text=True, check=False)
+    assert check.returncode == 0 and ", 0 failures" in check.stdout

@@ -104,7 +104,14 @@ def build_baseline_section(resolved: ResolvedDesign, scenarios: Sequence[Scenari
     t0 = time.perf_counter()
     scenario = next((s for s in scenarios if s.name == compare_on), None)
     design = resolved.design if scenario is None else resolve_scenario(scenario, resolved).design
+    moving = bool(design.adaptive_absorbers())
+    if moving:      # the simulated comparison flies vdva's four-input step: not with a rotor speed
+        scenario = None
     lines = baseline_section(design, scenario, figures)
+    if moving and lines:
+        lines += ["The simulated comparison is not run for a design whose absorbers follow the rotor "
+                  "speed (issue 13: fixed, adaptive and a sensor-side dynamic notch on one ramp is "
+                  "still to come).", ""]
     progress(f"  baselines{'' if scenario is None else ' on ' + scenario.name}: "
              f"{time.perf_counter() - t0:.1f} s")
     return lines

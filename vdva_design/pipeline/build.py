@@ -237,7 +237,7 @@ def _simulate_stage(resolved: ResolvedDesign, check_failures: list[str], scenari
                        for p in paths if p.name in _FIGURE_CAPTIONS]
         progress(f"  {scenario.name}: {time.perf_counter() - t0:.1f} s")
         if scenario.name == options.plant_compare_on:
-            plants = plant_comparison_lines(plant_comparison(sresolved.design, scenario,
+            plants = plant_comparison_lines(plant_comparison(sresolved.design, scenario, mode,
                                                              ideal=outcome.result))
         if scenario.name == options.compare_on and outcome.baseline is not None:
             found, why = _comparisons(outcome, options.comparisons)
@@ -262,13 +262,16 @@ def _comparisons(outcome: ScenarioOutcome, kinds: tuple[str, ...]) -> tuple[list
     scenario, sresolved = outcome.scenario, outcome.resolved
     sdesign = sresolved.design
     found, failures = [], []
+    moving = bool(sdesign.adaptive_absorbers())      # flown sampled: no continuous controller
     for kind in kinds:
+        if kind == "sampled" and moving:
+            continue
         if kind == "feed-forward":
             ref = sdesign.controller.attitude_reference
             alt = replace(sdesign, controller=replace(
                 sdesign.controller, attitude_reference="none" if ref == "filter" else "filter"))
             other = run_scenario(replace(sresolved, design=alt, fingerprint=design_fingerprint(alt)),
-                                 scenario, "continuous")
+                                 scenario, "sampled" if moving else "continuous")
             entry = ("φ̇*, θ̇* feed-forward (Eq. 13)", (ref, outcome.metrics),
                      (alt.controller.attitude_reference, other.metrics))
             label = f"with {alt.controller.attitude_reference}"

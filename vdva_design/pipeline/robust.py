@@ -70,6 +70,8 @@ def prepare_study(resolved: ResolvedDesign, table: Mapping[str, Any] | None = No
         raise ConfigError("robust.mode", "'continuous' has no controller period, and the "
                           f"[plant] table's delay_samples = {plant.delay_samples} is a "
                           "measurement delay: use mode 'sampled' or 'c' (or robust.delay_samples)")
+    if spec.mode == "continuous" and sresolved.design.adaptive_absorbers():
+        spec = replace(spec, mode="sampled")     # moving absorbers: the discrete step only
     ctx = make_context(sresolved.design, scenario, plant, spec, backend=backend)
     return ctx, sresolved.fingerprint
 
