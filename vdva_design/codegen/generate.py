@@ -51,6 +51,7 @@ from vdva_design.codegen.c_sources import (
 )
 from vdva_design.codegen.casadi_c import casadi_section, updates_in_place
 from vdva_design.design import ConfigError, Design
+from vdva_design.model.adaptive_absorbers import ADAPTIVE_STATUS_BITS, has_rotor_input
 from vdva_design.model.attitude import measurement_function, quaternion_from_angles
 from vdva_design.model.discrete_controller import law_step, parameter_names, state_names
 from vdva_design.model.rotors import (
@@ -115,10 +116,16 @@ class CInterface:
     state_names: tuple[str, ...]
     status_bits: dict = field(default_factory=dict)
     specialised: bool = False
+    rotor_speed: bool = False
 
-    def step_call(self, params: str, rest: str) -> str:
+    def step_call(self, params: str, rest: str, rotor_speed: str = "rotor_speed") -> str:
         """C call of ``<prefix>_step``: ``params`` (an expression) is passed unless the step
-        is specialised (its parameters compiled in); ``rest`` are the other four arguments."""
+        is specialised (its parameters compiled in); ``rest`` are the other four arguments.
+        A step with moving absorbers (``rotor_speed``) takes the rotor speed expression
+        ``rotor_speed`` before its last argument, the output."""
+        if self.rotor_speed:
+            head, _, last = rest.rpartition(", ")
+            rest = f"{head}, {rotor_speed}, {last}"
         return f"{self.prefix}_step({'' if self.specialised else params + ', '}{rest})"
 
     def init_call(self, params: str, state: str) -> str:
@@ -211,19 +218,25 @@ def interface(design: Design, *, prefix: str = "vdva", rotors: bool = True,
     are the design's, validated when it was generated."""
     bits = EMBEDDED_STATUS_BITS if rotors else {
         k: v for k, v in EMBEDDED_STATUS_BITS.items() if k < 9}
+    moving = has_rotor_input(design)
+    if moving:
+        bits = {**bits, **ADAPTIVE_STATUS_BITS}
     return CInterface(prefix=validate_prefix(prefix), precision=design.controller.precision,
                       rotors=rotors, parameter_names=tuple(embedded_parameter_names(design, rotors=rotors)),
                       state_names=tuple(state_names(design)), status_bits=dict(bits),
-                      specialised=specialised)
+                      specialised=specialised, rotor_speed=moving)
 
 
 def _compiled_in(fn: ca.Function, values, name: str) -> ca.Function:
     """``fn`` with its last input (the parameter vector) replaced by the numbers ``values``:
     CasADi folds every product of parameters and drops the terms they make zero (e.g. the
     gyroscopic term when J_r = 0), so the C loads no parameter and recomputes nothing."""
-    args = [ca.SX.sym(fn.name_in(i), fn.sparsity_in(i)) for i in range(fn.n_in() - 1)]
-    outs = fn.call([*args, ca.DM(np.asarray(values, dtype=np.float64))])
-    return ca.Function(name, args, outs, fn.name_in()[:-1], fn.name_out(), {"cse": True})
+    # the law's parameter vector is its input "p" (a rotor speed input may follow it)
+    at = fn.name_in().index("p") if "p" in fn.name_in() else fn.n_in() - 1
+    args = [ca.SX.sym(fn.name_in(i), fn.sparsity_in(i)) for i in range(fn.n_in()) if i != at]
+    outs = fn.call([*args[:at], ca.DM(np.asarray(values, dtype=np.float64)), *args[at:]])
+    names = [n for i, n in enumerate(fn.name_in()) if i != at]
+    return ca.Function(name, args, outs, names, fn.name_out(), {"cse": True})
 
 
 # --------------------------------------------------------------------------- design checks
@@ -263,12 +276,18 @@ def _reference_cases(design: Design, fn: ca.Function, iface: CInterface, count: 
     p = embedded_parameters(design, rotors=iface.rotors)
     dtype = np.float32 if iface.precision == "float" else np.float64
     y, r, xi, p = (a.astype(dtype).astype(np.float64) for a in (y, r, xi, p))
+    extra = {}
+    if iface.rotor_speed:      # around the nominal speed, past the clamps, one NaN
+        _axis, _k, ab = design.adaptive_absorbers()[0]
+        w = (ab.omega / ab.harmonic) * rng.uniform(0.5, 1.5, (count, 1))
+        w[1] = np.nan
+        extra["w"] = w.astype(dtype).astype(np.float64)
     outs = [[], [], [], []]
     for k in range(count):
-        res = fn(y[k], r[k], xi[k], p)
+        res = fn(y[k], r[k], xi[k], p, *([extra["w"][k, 0]] if extra else []))
         for i in range(fn.n_out()):
             outs[i].append(np.array(res[i]).ravel())
-    return {"y": y, "r": r, "xi": xi, "p": p,
+    return {"y": y, "r": r, "xi": xi, "p": p, **extra,
             "out": np.array(outs[0]), "xi_next": np.array(outs[1]).reshape(count, nxi),
             "status": np.array(outs[2]).ravel().astype(int),
             "forces": np.array(outs[3]) if iface.rotors else np.zeros((count, 0))}
