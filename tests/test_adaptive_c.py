@@ -59,9 +59,14 @@ def test_the_header_documents_the_rotor_speed_argument():
     assert "vdva_real rotor_speed, vdva_output *out);" in spec
 
 
-@pytest.mark.parametrize(("precision", "specialise"), [("double", False), ("float", False),
-                                                       ("double", True)])
-def test_c_step_matches_the_python_step_with_the_rotor_speed(tmp_path, precision, specialise):
+@pytest.mark.parametrize(("precision", "specialise", "n"), [
+    ("double", False, N), ("float", False, N), ("double", True, N),
+    pytest.param("double", False, 100_000, marks=pytest.mark.slow),     # issue 13: 1e5 inputs
+    pytest.param("float", False, 100_000, marks=pytest.mark.slow)])
+def test_c_step_matches_the_python_step_with_the_rotor_speed(tmp_path, precision, specialise, n):
+    """``n`` seeded envelope inputs with rotor speeds across and past the clamps, NaN and ±Inf:
+    the C step within TOL of the Python step, the same status word (float: a flag may flip at
+    a threshold), the rotor-speed bit exactly on the non-finite speeds, outputs finite."""
     require_tool("gcc")
     code = generate(_design(), precision=precision, check=False, specialise=specialise)
     write_code(code, tmp_path)
@@ -69,16 +74,16 @@ def test_c_step_matches_the_python_step_with_the_rotor_speed(tmp_path, precision
     step = CompiledStep(build_shared(tmp_path, tmp_path / "build", cc="gcc"), code.interface)
     rng = np.random.default_rng(1313)
     dtype = np.float32 if precision == "float" else np.float64
-    Y, R, XI = envelope_inputs(rng, N, len(code.interface.state_names))
-    W = _rotor_speeds(rng, N)
+    Y, R, XI = envelope_inputs(rng, n, len(code.interface.state_names))
+    W = _rotor_speeds(rng, n)
     Y, R, XI, W = (a.astype(dtype).astype(np.float64) for a in (Y, R, XI, W))
     out, xi_next, status, forces = step.run_batch(Y, R, XI, W=W)
     p = embedded_parameters(code.design) if specialise else step.default_params.astype(np.float64)
-    res = code.function.map(N)(Y.T, R.T, XI.T, np.tile(p[:, None], (1, N)), W[None, :])
+    res = code.function.map(n)(Y.T, R.T, XI.T, np.tile(p[:, None], (1, n)), W[None, :])
     ref = [np.array(a).T for a in res]
-    assert max(rel_err(out, ref[0]), rel_err(xi_next, ref[1].reshape(N, -1))) <= TOL[precision]
+    assert max(rel_err(out, ref[0]), rel_err(xi_next, ref[1].reshape(n, -1))) <= TOL[precision]
     ref_status = ref[2].ravel().astype(np.int64)
-    assert np.count_nonzero(status != ref_status) <= (0 if precision == "double" else N // 1000)
+    assert np.count_nonzero(status != ref_status) <= (0 if precision == "double" else n // 1000)
     bad = ~np.isfinite(W)
     assert np.all(status[bad] >> ADAPTIVE_STATUS_BIT & 1)
     assert not np.any(status[~bad] >> ADAPTIVE_STATUS_BIT & 1)
