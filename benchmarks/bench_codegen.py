@@ -52,7 +52,6 @@ generated step took 2,136 host instructions (double), 10,040 bytes of M4F ``.tex
 from __future__ import annotations
 
 import os
-import re
 import shutil
 import subprocess
 import sys
@@ -62,7 +61,7 @@ from pathlib import Path
 import numpy as np
 
 from vdva_design.codegen.build_costs import build_costs
-from vdva_design.codegen.code_metrics import ARM_CFLAGS, measure
+from vdva_design.codegen.code_metrics import ARM_CFLAGS, callgrind_total, measure
 from vdva_design.codegen.ctypes_step import STRICT_CFLAGS, CompiledStep
 from vdva_design.codegen.firmware import run_pil, write_firmware
 from vdva_design.codegen.generate import generate, write_code
@@ -94,16 +93,6 @@ ANCHOR = HERE.parent.parent / "shared" / "anchors" / "cstep"
 _CALLS = 100_000
 
 
-def _callgrind_total(exe: Path, *args: str) -> int:
-    """Instructions callgrind counts inside the anchor driver's ``run`` (its measured loop)."""
-    with tempfile.TemporaryDirectory() as tmp:
-        out = Path(tmp, "cg.out")
-        subprocess.run(["valgrind", "--tool=callgrind", "--toggle-collect=run",
-                        f"--callgrind-out-file={out}", str(exe), *args], check=True,
-                       capture_output=True, env={"LD_BIND_NOW": "1", "PATH": os.environ["PATH"]})
-        return int(re.search(r"^(?:summary|totals):\s+(\d+)", out.read_text(), re.M).group(1))
-
-
 def anchor_figures(tmp: Path) -> dict | None:
     """The anchor's figures measured here with its own driver (``bench/bench.c``, its ``traj``
     inputs, ``(step − empty) / calls``) and the same Cortex-M4F flags as the generated step;
@@ -121,8 +110,9 @@ def anchor_figures(tmp: Path) -> dict | None:
         exe = tmp / f"anchor_{prec}"
         subprocess.run([*cc, *define, str(ANCHOR / "bench" / "bench.c"), *objs, "-lm", "-o",
                         str(exe)], check=True)
-        step = _callgrind_total(exe, "step", "traj", str(_CALLS), "count")
-        empty = _callgrind_total(exe, "empty", "traj", str(_CALLS), "count")
+        env = {"LD_BIND_NOW": "1", "PATH": os.environ["PATH"]}
+        step = callgrind_total(exe, "step", "traj", _CALLS, "count", collect="run", env=env)
+        empty = callgrind_total(exe, "empty", "traj", _CALLS, "count", collect="run", env=env)
         figures[f"host_instructions_{prec}"] = (step - empty) / _CALLS
     obj = tmp / "anchor_arm.o"
     subprocess.run(["arm-none-eabi-gcc", "-std=c99", *ARM_CFLAGS, "-fstack-usage", f"-I{ANCHOR}",

@@ -98,7 +98,7 @@ def step_definition(p: str, P: str, iface: Any, n_core: int, in_place: bool = Fa
             "    out->u = q->m * q->g;\n")
     # with moving absorbers the law's fifth input is the rotor speed; it guards it itself
     # (a non-finite one: the nominal Ω and bit 11 in its flags)
-    moving = getattr(iface, "rotor_speed", False)
+    moving = iface.rotor_speed
     law = _law_block(p, "ok_y && ok_r && ok_p", "the law (Eqs. 13-16, absorbers' exact ZOH map)",
                      ("meas", "setp", "state", "params", *(["&rotor_speed"] if moving else [])),
                      law_state, copy_state, "safe output, state held", safe)
@@ -182,7 +182,7 @@ def _specialised_definition(p: str, P: str, iface: Any, in_place: bool, safe_thr
   casadi_f2(arg, res, 0, 0, 0);
   if (clipped != 0) status |= {P}_STATUS_ROTOR_CLIPPED;
 """
-    moving = getattr(iface, "rotor_speed", False)
+    moving = iface.rotor_speed
     law = _law_block(p, "ok_y && ok_r", "the law (Eqs. 13-16), the design's numbers compiled in",
                      ("meas", "setp", "state", *(["&rotor_speed"] if moving else [])), law_state,
                      copy_state, "safe output u = m g, state held", f"    out->u = {safe_thrust};\n")

@@ -14,8 +14,9 @@ from __future__ import annotations
 import re
 
 import casadi as ca
+import numpy as np
 
-__all__ = ["casadi_section", "updates_in_place"]
+__all__ = ["casadi_section", "compiled_in", "updates_in_place"]
 
 
 # --------------------------------------------------------------------------- CasADi → C
@@ -142,3 +143,15 @@ def updates_in_place(section: str, k: int, arg: int, res: int) -> bool:
         for i in re.findall(rf"\bres\[{res}\]\[(\d+)\]=", line):
             writes[i] = n
     return all(i not in reads or reads[i] < n for i, n in writes.items())
+
+
+def compiled_in(fn: ca.Function, values, name: str) -> ca.Function:
+    """``fn`` with its last input (the parameter vector) replaced by the numbers ``values``:
+    CasADi folds every product of parameters and drops the terms they make zero (e.g. the
+    gyroscopic term when J_r = 0), so the C loads no parameter and recomputes nothing."""
+    # the law's parameter vector is its input "p" (a rotor speed input may follow it)
+    at = fn.name_in().index("p") if "p" in fn.name_in() else fn.n_in() - 1
+    args = [ca.SX.sym(fn.name_in(i), fn.sparsity_in(i)) for i in range(fn.n_in()) if i != at]
+    outs = fn.call([*args[:at], ca.DM(np.asarray(values, dtype=np.float64)), *args[at:]])
+    names = [n for i, n in enumerate(fn.name_in()) if i != at]
+    return ca.Function(name, args, outs, names, fn.name_out(), {"cse": True})

@@ -21,7 +21,7 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["ARM_CFLAGS", "CodeMetrics", "measure"]
+__all__ = ["ARM_CFLAGS", "CodeMetrics", "callgrind_total", "measure"]
 
 #: Cortex-M4F with its single-precision FPU, optimised for size.
 ARM_CFLAGS = ("-mcpu=cortex-m4", "-mthumb", "-mfpu=fpv4-sp-d16", "-mfloat-abi=hard", "-Os",
@@ -185,15 +185,24 @@ def _arm(folder: Path, prefix: str, sources, fn: str, tmp: Path, extra_flags) ->
     return out
 
 
+def callgrind_total(exe, *args, collect: str, out=None, env=None) -> int:
+    """Instructions valgrind callgrind counts inside function ``collect`` (and its callees)
+    over one run of ``exe args``; the profile is kept at ``out`` when given. ``env``: the
+    run's environment (default: inherited)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        log = Path(out) if out is not None else Path(tmp, "callgrind.out")
+        _run("valgrind", "--tool=callgrind", f"--callgrind-out-file={log}",
+             f"--toggle-collect={collect}", exe, *args, env=env)
+        return int(re.search(r"^(?:summary|totals):\s+(\d+)", log.read_text(), re.M).group(1))
+
+
 def _host(folder: Path, prefix: str, sources, fn: str, tmp: Path, steps: int) -> dict:
     drv = tmp / "driver.c"
     drv.write_text(_DRIVER.format(p=prefix, P=prefix.upper(), fn=fn))
     exe = tmp / "driver"
     _run("gcc", *_STRICT, "-O2", "-g", f"-I{folder}", drv, *sources, "-lm", "-o", exe)
     log = tmp / "callgrind.out"
-    _run("valgrind", "--tool=callgrind", f"--callgrind-out-file={log}", f"--toggle-collect={fn}",
-         exe, steps)
-    total = int(re.search(r"^(?:summary|totals):\s+(\d+)", log.read_text(), re.M).group(1))
+    total = callgrind_total(exe, steps, collect=fn, out=log)
     annotated = _run("callgrind_annotate", "--inclusive=no", log).stdout
     stems = "|".join(re.escape(Path(s).name) for s in sources)
     own = sum(int(m.group(1).replace(",", "")) for m in

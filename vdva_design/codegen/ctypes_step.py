@@ -122,9 +122,9 @@ class CompiledStep:
         self._lib = ctypes.CDLL(str(self.library))
         self.dtype = np.float32 if iface.precision == "float" else np.float64
         ptr = ctypes.c_void_p
-        specialised = getattr(iface, "specialised", False)
+        specialised = iface.specialised
         self._step = getattr(self._lib, symbol or f"{iface.prefix}_step")
-        self.rotor_speed = getattr(iface, "rotor_speed", False)
+        self.rotor_speed = iface.rotor_speed
         args = [ptr] * (4 if specialised else 5)
         if self.rotor_speed:      # the real rotor_speed, before the output
             args.insert(-1, ctypes.c_float if iface.precision == "float" else ctypes.c_double)

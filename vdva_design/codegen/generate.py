@@ -49,7 +49,7 @@ from vdva_design.codegen.c_sources import (
     header,
     source,
 )
-from vdva_design.codegen.casadi_c import casadi_section, updates_in_place
+from vdva_design.codegen.casadi_c import casadi_section, compiled_in, updates_in_place
 from vdva_design.design import ConfigError, Design
 from vdva_design.model.adaptive_absorbers import ADAPTIVE_STATUS_BITS, has_rotor_input
 from vdva_design.model.attitude import measurement_function, quaternion_from_angles
@@ -227,18 +227,6 @@ def interface(design: Design, *, prefix: str = "vdva", rotors: bool = True,
                       specialised=specialised, rotor_speed=moving)
 
 
-def _compiled_in(fn: ca.Function, values, name: str) -> ca.Function:
-    """``fn`` with its last input (the parameter vector) replaced by the numbers ``values``:
-    CasADi folds every product of parameters and drops the terms they make zero (e.g. the
-    gyroscopic term when J_r = 0), so the C loads no parameter and recomputes nothing."""
-    # the law's parameter vector is its input "p" (a rotor speed input may follow it)
-    at = fn.name_in().index("p") if "p" in fn.name_in() else fn.n_in() - 1
-    args = [ca.SX.sym(fn.name_in(i), fn.sparsity_in(i)) for i in range(fn.n_in()) if i != at]
-    outs = fn.call([*args[:at], ca.DM(np.asarray(values, dtype=np.float64)), *args[at:]])
-    names = [n for i, n in enumerate(fn.name_in()) if i != at]
-    return ca.Function(name, args, outs, names, fn.name_out(), {"cse": True})
-
-
 # --------------------------------------------------------------------------- design checks
 
 def check_for_codegen(design: Design) -> CheckResult:
@@ -363,8 +351,8 @@ def generate(design: Design, *, prefix: str = "vdva", precision: str | None = No
         values = embedded_parameters(design, rotors=rotors)
         if iface.precision == "float":      # the numbers a float build holds
             values = values.astype(np.float32).astype(np.float64)
-        law = _compiled_in(law, values[:n_core], law.name())
-        mixer = [_compiled_in(m, values[n_core:], m.name()) for m in mixer]
+        law = compiled_in(law, values[:n_core], law.name())
+        mixer = [compiled_in(m, values[n_core:], m.name()) for m in mixer]
     generated = [law, measurement, *mixer]
     casadi_code = casadi_section(generated, f"{prefix}_cg", iface.precision,
                                   trusted=(0, 2) if rotors else (0,))

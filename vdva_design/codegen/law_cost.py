@@ -14,16 +14,15 @@ step is measured by :mod:`vdva_design.codegen.build_costs`.
 
 from __future__ import annotations
 
-import re
 import shutil
 import subprocess
 import tempfile
 from pathlib import Path
 
 import casadi as ca
-import numpy as np
 
-from vdva_design.codegen.casadi_c import casadi_section
+from vdva_design.codegen.casadi_c import casadi_section, compiled_in
+from vdva_design.codegen.code_metrics import callgrind_total
 
 __all__ = ["law_instructions", "tools_present"]
 
@@ -68,23 +67,12 @@ def tools_present() -> bool:
     return shutil.which("gcc") is not None and shutil.which("valgrind") is not None
 
 
-def _count(exe: Path, *args: str) -> int:
-    with tempfile.TemporaryDirectory() as tmp:
-        out = Path(tmp, "cg.out")
-        subprocess.run(["valgrind", "--tool=callgrind", "--toggle-collect=run",
-                        f"--callgrind-out-file={out}", str(exe), *args], check=True,
-                       capture_output=True)
-        return int(re.search(r"^(?:summary|totals):\s+(\d+)", out.read_text(), re.M).group(1))
-
-
 def law_instructions(law: ca.Function, values, *, steps: int = 1000) -> float | None:
     """Instructions of one call of ``law`` (y, r, xi, p) → (out, xi_next, flags) with
     ``p = values`` compiled in, double, gcc -O2, callgrind; None without gcc or valgrind."""
     if not tools_present():
         return None
-    args = [ca.SX.sym(law.name_in(i), law.sparsity_in(i)) for i in range(3)]
-    folded = ca.Function("cost_law", args, law.call([*args, ca.DM(np.asarray(values, float))]),
-                         {"cse": True})
+    folded = compiled_in(law, values, "cost_law")
     code = casadi_section([folded], "cost", "double", trusted=(0,))
     nxi = max(1, folded.size1_in(2))
     with tempfile.TemporaryDirectory(prefix="vdva-lawcost-") as tmp:
@@ -92,4 +80,5 @@ def law_instructions(law: ca.Function, values, *, steps: int = 1000) -> float | 
         src.write_text(_DRIVER.replace("@CODE@", code).replace("@NXI@", str(nxi)))
         subprocess.run(["gcc", "-std=c99", "-O2", str(src), "-lm", "-o", str(exe)], check=True,
                        capture_output=True)
-        return (_count(exe, str(steps), "law") - _count(exe, str(steps))) / steps
+        return (callgrind_total(exe, steps, "law", collect="run")
+                - callgrind_total(exe, steps, collect="run")) / steps

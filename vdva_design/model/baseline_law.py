@@ -61,12 +61,7 @@ from vdva_design.design import AXES, Design
 from vdva_design.model.casadi_bridge import to_casadi
 from vdva_design.model.controller_law import Law
 from vdva_design.model.discrete_controller import filter_zoh
-from vdva_design.model.equations import (
-    reference_symbols,
-    state_symbols,
-    vehicle_symbols,
-)
-from vdva_design.model.linearising_frame import linearising_frame
+from vdva_design.model.linearising_frame import linearising_frame, model_mapping
 
 __all__ = ["ORDER", "AxisStateSpace", "BaselineController", "baseline_controller",
            "baseline_law_step", "baseline_parameter_names", "baseline_parameters",
@@ -297,12 +292,7 @@ def _law(design: Design, y, r, xi, par: dict) -> Law:
     """The step on sanitised inputs: vdva's frame (errors, Eqs. 15–16, filter, Eq. 13,
     limits: :func:`~vdva_design.model.linearising_frame.linearising_frame`) around the axis
     laws, with the held states of the axes whose command is limited."""
-    vs, ysym, refs = vehicle_symbols(), state_symbols(), reference_symbols()
-    mapping = {vs.m: par["m"], vs.g: par["g"], vs.Jx: par["Jx"], vs.Jy: par["Jy"],
-               vs.Jz: par["Jz"], vs.Jr: par["Jr"], vs.Omega_n: par["Omega_n"]}
-    mapping.update({s: y[i] for i, s in enumerate(ysym)})
-    mapping.update({s: r[i] for i, s in enumerate(s for a in ("x", "y", "z", "psi")
-                                                  for s in refs[a])})
+    mapping = model_mapping(y, r, par)
 
     def cas(expr, extra):
         return to_casadi(sp.sympify(expr), {**mapping, **extra}, _memo={})

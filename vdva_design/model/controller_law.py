@@ -28,11 +28,8 @@ from vdva_design.model.casadi_bridge import to_casadi
 from vdva_design.model.equations import (
     axis_law,
     axis_symbols,
-    reference_symbols,
-    state_symbols,
-    vehicle_symbols,
 )
-from vdva_design.model.linearising_frame import linearising_frame
+from vdva_design.model.linearising_frame import linearising_frame, model_mapping
 
 __all__ = ["FLAG_BITS", "Law", "controller_law"]
 
@@ -83,14 +80,7 @@ def controller_law(design: Design, y, r, xi, par: dict, rotor_speed=None) -> Law
     adaptive = has_rotor_input(design)
     w_s, w_ok = rotor_speed_guard(rotor_speed) if adaptive else (None, None)
     # --- the SymPy law, evaluated on CasADi values through the bridge ---------------
-    vs = vehicle_symbols()
-    ysym = state_symbols()
-    refs = reference_symbols()
-    rsym = [s for a in ("x", "y", "z", "psi") for s in refs[a]]
-    mapping = {s: y[i] for i, s in enumerate(ysym)}
-    mapping.update({s: r[i] for i, s in enumerate(rsym)})
-    mapping.update({vs.m: par["m"], vs.g: par["g"], vs.Jx: par["Jx"], vs.Jy: par["Jy"],
-                    vs.Jz: par["Jz"], vs.Jr: par["Jr"], vs.Omega_n: par["Omega_n"]})
+    mapping = model_mapping(y, r, par)
     memo: dict = {}
 
     def cas(expr, extra=None):

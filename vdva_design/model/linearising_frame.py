@@ -31,7 +31,7 @@ from vdva_design.model.equations import (
     vehicle_symbols,
 )
 
-__all__ = ["Frame", "linearising_frame"]
+__all__ = ["Frame", "linearising_frame", "model_mapping"]
 
 
 @dataclass(frozen=True)
@@ -68,6 +68,18 @@ class Frame:
     attitude_ref: ca.SX
     filter_next: list
     limited: dict
+
+
+def model_mapping(y, r, par: dict) -> dict:
+    """The model's symbols → values: the measurement (Eq. 3 order) → ``y``, the setpoint
+    (x, y, z, ψ with their two derivatives) → ``r``, the vehicle's m, g, J, J_r, Ω_n → ``par``;
+    what every law's ``cas`` maps before its own symbols."""
+    vs, refs = vehicle_symbols(), reference_symbols()
+    mapping = {s: y[i] for i, s in enumerate(state_symbols())}
+    mapping.update({s: r[i] for i, s in enumerate(s for a in ("x", "y", "z", "psi") for s in refs[a])})
+    mapping.update({vs.m: par["m"], vs.g: par["g"], vs.Jx: par["Jx"], vs.Jy: par["Jy"],
+                    vs.Jz: par["Jz"], vs.Jr: par["Jr"], vs.Omega_n: par["Omega_n"]})
+    return mapping
 
 
 def linearising_frame(design: Design, y, r, xi_filter, par: dict,
