@@ -3,7 +3,8 @@
 A CONFIG is a TOML file with the tables ``[vehicle]``, ``[controller]`` and one
 ``[axes.AXIS]`` per axis (gains as ``beta0``/``beta1`` or ``omega_n``/``zeta``, absorbers
 as a list of ``{omega, mass}``, a moving one with ``source = "rotor"``, ``harmonic``,
-``omega_min``, ``omega_max`` and optionally ``stiffness_law``); ``[scenarios]``, ``[build]``
+``omega_min``, ``omega_max`` and optionally ``stiffness_law``, or ``source = "estimate"``,
+``omega_min``, ``omega_max`` and optionally an ``estimator`` table); ``[scenarios]``, ``[build]``
 and ``[tuning]`` belong to later stages and pass through. Every number is validated
 (:func:`vdva_design.validation.validate_design`); an unknown key or a bad value raises
 :class:`~vdva_design.design.ConfigError` naming the field. SI units throughout.
@@ -40,6 +41,7 @@ from vdva_design.design import (
     ConfigError,
     ControllerSettings,
     Design,
+    EstimatorSettings,
     Vehicle,
     paper_design,
 )
@@ -129,7 +131,7 @@ def _axis_from_dict(axis: str, data: dict, *, placeholder: AxisLoop, M: float, m
     for k, ab in enumerate(absorbers_raw):
         at = f"{where}.absorbers[{k}]"
         ab = _table(ab, at)
-        reject_unknown_keys(ab, {"omega", "mass", *_ADAPTIVE_KEYS}, at)
+        reject_unknown_keys(ab, {"omega", "mass", "estimator", *_ADAPTIVE_KEYS}, at)
         if "omega" not in ab:
             raise ConfigError(f"{at}.omega", "is required")
         if "mass" not in ab and not chosen:
@@ -140,8 +142,10 @@ def _axis_from_dict(axis: str, data: dict, *, placeholder: AxisLoop, M: float, m
         else:
             mass = M / 2.0
             placeholders.add(f"{at}.mass")
-        absorbers.append(Absorber(omega=omega, mass=mass,
-                                  **{key: ab[key] for key in _ADAPTIVE_KEYS if key in ab}))
+        extra = {key: ab[key] for key in _ADAPTIVE_KEYS if key in ab}
+        if "estimator" in ab:
+            extra["estimator"] = _estimator(ab["estimator"], f"{at}.estimator")
+        absorbers.append(Absorber(omega=omega, mass=mass, **extra))
     if has_natural:
         for key in ("omega_n", "zeta"):
             if key not in data:
@@ -280,12 +284,24 @@ def design_to_dict(design: Design) -> dict[str, Any]:
             "controller": controller, "axes": axes}
 
 
+def _estimator(data: Any, where: str) -> EstimatorSettings:
+    """The ``estimator`` table of an ``"estimate"`` absorber (its keys: the fields of
+    :class:`~vdva_design.design.EstimatorSettings`; the values are checked by the validation)."""
+    data = _table(data, where)
+    reject_unknown_keys(data, set(EstimatorSettings.__dataclass_fields__), where)
+    return EstimatorSettings(**data)
+
+
 def _absorber_dict(ab: Absorber) -> dict[str, Any]:
     """An absorber's table: ``{omega, mass}``, plus its source fields when its frequency moves
     (a fixed absorber's table is unchanged, so older designs keep their fingerprint)."""
     out: dict[str, Any] = {"omega": ab.omega, "mass": ab.mass}
     if ab.adaptive:
-        out.update({key: getattr(ab, key) for key in _ADAPTIVE_KEYS})
+        out.update({key: getattr(ab, key) for key in _ADAPTIVE_KEYS if getattr(ab, key) is not None})
+    if ab.estimator is not None:
+        out["estimator"] = {key: getattr(ab.estimator, key)
+                            for key in EstimatorSettings.__dataclass_fields__
+                            if getattr(ab.estimator, key) is not None}
     return out
 
 

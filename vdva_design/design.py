@@ -39,6 +39,7 @@ __all__ = [
     "ConfigError",
     "ControllerSettings",
     "Design",
+    "EstimatorSettings",
     "Vehicle",
     "paper_design",
 ]
@@ -48,9 +49,10 @@ AXES: tuple[str, ...] = ("x", "y", "z", "phi", "theta", "psi")
 POSITION_AXES: tuple[str, ...] = AXES[:3]
 ANGLE_AXES: tuple[str, ...] = AXES[3:]
 
-#: Where an absorber's frequency comes from: ``"fixed"`` (Ω, the paper's) or ``"rotor"`` (a
-#: harmonic of the measured rotor speed, clamped to the declared range; issue 13).
-ABSORBER_SOURCES = ("fixed", "rotor")
+#: Where an absorber's frequency comes from: ``"fixed"`` (Ω, the paper's), ``"rotor"`` (a
+#: harmonic of the measured rotor speed) or ``"estimate"`` (a SOGI-FLL on the absorber's own
+#: force), clamped to the declared range (issue 13).
+ABSORBER_SOURCES = ("fixed", "rotor", "estimate")
 #: How a moving absorber's stiffness follows its frequency: ``"constant-ma"`` (m_a fixed,
 #: k_a = m_a Ω_k²: the paper's tuning m_a = M/2 at every frequency, the default) or
 #: ``"constant-ka"`` (k_a fixed, m_a = k_a/Ω_k²).
@@ -122,6 +124,52 @@ class Vehicle:
 
 
 @dataclass(frozen=True)
+class EstimatorSettings:
+    """The frequency estimator of a ``source = "estimate"`` absorber: a SOGI-FLL
+    (:mod:`vdva_design.model.frequency_estimator`, whose notes give the algorithm).
+
+    Its input is the absorber's force k_a(η − e) on the axis (N on x, y, z; N·m on φ, θ, ψ):
+    the axis error through the absorber's resonator, which equals the disturbance's force at
+    its own frequency whatever the absorber's tuning
+    (:mod:`vdva_design.model.estimating_absorbers`). Its range is the absorber's
+    [``omega_min``, ``omega_max``]; its start, the absorber's ``omega``.
+
+    Attributes
+    ----------
+    gain : float or None
+        Γ, 1/s: the frequency loop's rate near lock, ω' − Ω ≈ e^{−Γt}(ω'_0 − Ω); a ramp of
+        rate ω̇ is followed ω̇/Γ behind. 0 < Γ ≤ k·omega_min/2 (below the SOGI's bandwidth);
+        None: half of that bound.
+    k : float
+        SOGI damping, 0 < k < 2 (√2, the usual choice: bandwidth k ω').
+    amplitude_min : float
+        Below this amplitude of the force the disturbance is taken as vanished: ω' is held
+        and the hold is flagged. N or N·m.
+    lock_threshold : float
+        Locked while the filtered |v − v'|/amplitude is below it, (0, 1).
+    lock_time : float
+        Time constant of that filter and of the amplitude filter, s (≥ the period).
+    loss_ratio : float
+        While locked, a residual above this fraction of the amplitude freezes ω' at once
+        (a sudden loss), (0, 1).
+    hold_periods : float
+        How long ω' stays frozen after such a residual, periods 2π/ω' (> 0).
+    """
+
+    gain: float | None = None
+    k: float = math.sqrt(2.0)
+    amplitude_min: float = 1e-3
+    lock_threshold: float = 0.05
+    lock_time: float = 0.2
+    loss_ratio: float = 0.3
+    hold_periods: float = 2.0
+
+    def rate(self, omega_min: float) -> float:
+        """Γ, 1/s: ``gain``, or half of k·ω_min/2 when it is None (``omega_min`` rad/s)."""
+        return 0.25 * self.k * omega_min if self.gain is None else self.gain
+
+
+@dataclass(frozen=True)
 class Absorber:
     """One virtual dynamic vibration absorber (Eq. 8/14).
 
@@ -134,9 +182,11 @@ class Absorber:
     mass : float
         Virtual mass m_a: kg on x, y, z; kg·m² on φ, θ, ψ (at Ω for a moving absorber).
     source : str
-        :data:`ABSORBER_SOURCES`: ``"fixed"`` (the default, the paper's) or ``"rotor"``:
+        :data:`ABSORBER_SOURCES`: ``"fixed"`` (the default, the paper's); ``"rotor"``:
         Ω_k = ``harmonic`` × the measured rotor speed, clamped to [``omega_min``,
-        ``omega_max``], at every step (:mod:`vdva_design.model.adaptive_absorbers`).
+        ``omega_max``], at every step (:mod:`vdva_design.model.adaptive_absorbers`);
+        ``"estimate"``: Ω_k is the estimate of a frequency-locked loop on the absorber's
+        force, in that range (:mod:`vdva_design.model.estimating_absorbers`).
     harmonic : float or None
         k of a ``"rotor"`` absorber (1: imbalance, 2: blade pass; any positive real, so
         one rotor speed can drive absorbers at unrelated nominal frequencies). None when
@@ -150,6 +200,8 @@ class Absorber:
         absorber-to-vehicle mass ratio (and with it the rejection's notch width relative
         to Ω) is the one the design was checked at; ``"constant-ka"``: k_a = m_a Ω² fixed,
         m_a = k_a/Ω_k², the absorber's high-frequency gain fixed.
+    estimator : EstimatorSettings or None
+        The estimator of an ``"estimate"`` absorber (None there: the defaults); None otherwise.
     """
 
     omega: float
@@ -159,11 +211,21 @@ class Absorber:
     omega_min: float | None = None
     omega_max: float | None = None
     stiffness_law: str = "constant-ma"
+    estimator: EstimatorSettings | None = None
 
     @property
     def adaptive(self) -> bool:
         """True when the absorber's frequency moves (``source`` is not ``"fixed"``)."""
         return self.source != "fixed"
+
+    @property
+    def estimated(self) -> bool:
+        """True when an online estimator gives the frequency (``source = "estimate"``)."""
+        return self.source == "estimate"
+
+    def estimator_settings(self) -> EstimatorSettings:
+        """The estimator of an ``"estimate"`` absorber (the defaults when none is given)."""
+        return self.estimator if self.estimator is not None else EstimatorSettings()
 
     @property
     def stiffness(self) -> float:
@@ -270,6 +332,14 @@ class Design:
         """(axis, index, absorber) of every absorber whose frequency moves, in :data:`AXES` order."""
         return [(a, k, ab) for a in AXES for k, ab in enumerate(self.axes[a].absorbers)
                 if ab.adaptive]
+
+    def rotor_absorbers(self) -> list[tuple[str, int, Absorber]]:
+        """(axis, index, absorber) of every ``source = "rotor"`` absorber, in :data:`AXES` order."""
+        return [(a, k, ab) for a, k, ab in self.adaptive_absorbers() if ab.source == "rotor"]
+
+    def estimated_absorbers(self) -> list[tuple[str, int, Absorber]]:
+        """(axis, index, absorber) of every ``source = "estimate"`` absorber, in :data:`AXES` order."""
+        return [(a, k, ab) for a, k, ab in self.adaptive_absorbers() if ab.estimated]
 
     def without_absorbers(self) -> Design:
         """The PD baseline: every absorber removed, gains kept."""

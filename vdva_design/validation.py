@@ -20,10 +20,15 @@ from vdva_design.design import (
     AxisLoop,
     ConfigError,
     Design,
+    EstimatorSettings,
 )
+
+#: The smallest ``estimator.amplitude_min``, N or N·m (its square stays a normal float).
+AMPLITUDE_MIN = 1e-15
 
 __all__ = [
     "ADAPTIVE_NYQUIST_FRACTION",
+    "AMPLITUDE_MIN",
     "ATTITUDE_MODELS",
     "FREQUENCY_MAX",
     "FREQUENCY_MIN",
@@ -31,6 +36,7 @@ __all__ = [
     "adaptive_frequency_limit",
     "frequency_limits",
     "validate_design",
+    "validate_estimator_settings",
 ]
 
 
@@ -163,10 +169,18 @@ def validate_design(design: Design) -> Design:
                                                                        by ≥ 0.1 % on one axis
     axes.A.absorbers[k].mass          1e-12·M .. 1e6·M, and            (LaSalle needs distinct Ω)
                                       √(k_a/M) ≤ ω_max, k_a = m_a·Ω²
-    axes.A.absorbers[k].source        "fixed" or "rotor"               ABSORBER_SOURCES
-    axes.A.absorbers[k].harmonic      rotor: 0 < k ≤ 64; fixed: unset  imbalance 1×, blade pass 2×
-    axes.A.absorbers[k].omega_min,    rotor: 1e-3 ≤ min ≤ Ω ≤ max ≤    ≥ 4 samples per period
-      .omega_max                      ½·π·rate rad/s; fixed: unset     (ADAPTIVE_NYQUIST_FRACTION)
+    axes.A.absorbers[k].source        "fixed", "rotor" or "estimate"   ABSORBER_SOURCES
+    axes.A.absorbers[k].harmonic      rotor: 0 < k ≤ 64; else unset    imbalance 1×, blade pass 2×
+    axes.A.absorbers[k].omega_min,    moving: 1e-3 ≤ min ≤ Ω ≤ max ≤   ≥ 4 samples per period
+      .omega_max                      ½·π·rate rad/s (estimate: min <  (ADAPTIVE_NYQUIST_FRACTION)
+                                      max); fixed: unset
+    ….estimator.k                     estimate: 0 < k < 2              SOGI damping (√2)
+    ….estimator.gain                  0 < Γ ≤ k·omega_min/2 1/s        below the SOGI bandwidth
+    ….estimator.amplitude_min         1e-15 .. 1e6 N or N·m            below: hold the estimate
+    ….estimator.lock_threshold,       (0, 1) each                      lock and loss detection
+      .loss_ratio
+    ….estimator.lock_time             period .. 1e4 s
+    ….estimator.hold_periods          0 < … < 1e4 periods
     axes.A.absorbers[k].stiffness_law "constant-ma" or "constant-ka"   STIFFNESS_LAWS; fixed: the
                                       (√(k_a/M) ≤ ω_max at omega_max)  default only
     ================================  ===============================  ==========================
@@ -316,19 +330,27 @@ def _validate_source(where: str, ab: Absorber, omega: float, adaptive_max: float
     if ab.stiffness_law not in STIFFNESS_LAWS:
         raise ConfigError(f"{where}.stiffness_law", f"must be one of "
                           f"{', '.join(repr(s) for s in STIFFNESS_LAWS)}, got {ab.stiffness_law!r}")
+    if ab.estimator is not None and not ab.estimated:
+        raise ConfigError(f"{where}.estimator", "is only for source = 'estimate'; this one is "
+                          f"{ab.source!r}")
     if not ab.adaptive:
         for name in ("harmonic", "omega_min", "omega_max"):
             if getattr(ab, name) is not None:
                 raise ConfigError(f"{where}.{name}", "is only for a moving absorber "
-                                  "(source = 'rotor'); this one is fixed")
+                                  "(source = 'rotor' or 'estimate'); this one is fixed")
         if ab.stiffness_law != STIFFNESS_LAWS[0]:
             raise ConfigError(f"{where}.stiffness_law", "is only for a moving absorber "
                               "(source = 'rotor'); a fixed one has one k_a = m_a·Ω²")
         return omega, omega
-    for name in ("harmonic", "omega_min", "omega_max"):
+    required = ("harmonic",) * (ab.source == "rotor") + ("omega_min", "omega_max")
+    for name in required:
         if getattr(ab, name) is None:
             raise ConfigError(f"{where}.{name}", f"is required with source = {ab.source!r}")
-    _check_number(f"{where}.harmonic", ab.harmonic, high=HARMONIC_MAX, high_strict=False)
+    if ab.estimated and ab.harmonic is not None:
+        raise ConfigError(f"{where}.harmonic", "is only for source = 'rotor'; an 'estimate' "
+                          "absorber follows its own estimate")
+    if not ab.estimated:
+        _check_number(f"{where}.harmonic", ab.harmonic, high=HARMONIC_MAX, high_strict=False)
     text = f"{FREQUENCY_MIN:g} ≤ omega_min ≤ omega = {omega:g} ≤ omega_max ≤ {adaptive_max:g} rad/s"
     low = _check_number(f"{where}.omega_min", ab.omega_min, low=None, unit="rad/s")
     if not FREQUENCY_MIN <= low <= omega:
@@ -338,4 +360,28 @@ def _validate_source(where: str, ab: Absorber, omega: float, adaptive_max: float
     if not omega <= high <= adaptive_max:
         raise ConfigError(f"{where}.omega_max", f"must satisfy {text} (half of Nyquist π·rate), "
                           f"got {high:g}")
+    if ab.estimated:
+        if low == high:
+            raise ConfigError(f"{where}.omega_max", f"must exceed omega_min = {low:g} rad/s for an "
+                              "estimated frequency")
+        validate_estimator_settings(f"{where}.estimator", ab.estimator_settings(), low, high,
+                                    ADAPTIVE_NYQUIST_FRACTION * math.pi / adaptive_max)
     return low, high
+
+
+def validate_estimator_settings(where: str, s: EstimatorSettings, omega_min: float,
+                                omega_max: float, period: float) -> EstimatorSettings:
+    """Check the estimator of an absorber on [``omega_min``, ``omega_max``] (rad/s) at period T
+    (s); a :class:`ConfigError` names the field and its allowed range."""
+    if not isinstance(s, EstimatorSettings):
+        raise ConfigError(where, "must be a table of estimator settings")
+    bound = 0.5 * _check_number(f"{where}.k", s.k, high=2.0) * omega_min
+    if s.gain is not None:
+        _check_number(f"{where}.gain", s.gain, high=bound, high_strict=False, unit="1/s")
+    _check_number(f"{where}.amplitude_min", s.amplitude_min, low=AMPLITUDE_MIN, strict=False,
+                  high=1e6, unit="N or N·m")
+    _check_number(f"{where}.lock_threshold", s.lock_threshold, high=1.0)
+    _check_number(f"{where}.lock_time", s.lock_time, low=period, strict=False, high=1e4, unit="s")
+    _check_number(f"{where}.loss_ratio", s.loss_ratio, high=1.0)
+    _check_number(f"{where}.hold_periods", s.hold_periods, high=1e4, unit="periods")
+    return s

@@ -310,7 +310,7 @@ def _rotor_speed_macro(ctx: Context) -> str:
     """``<P>_NOMINAL_ROTOR_SPEED`` with moving absorbers: the first one at its nominal Ω, rad/s."""
     if not ctx.iface.rotor_speed:
         return ""
-    _axis, _k, ab = ctx.design.adaptive_absorbers()[0]
+    _axis, _k, ab = ctx.design.rotor_absorbers()[0]
     return (f"#define {ctx.P}_NOMINAL_ROTOR_SPEED {_literal(ab.omega / ab.harmonic, 'double')} "
             "/* rad/s: the first moving absorber at its nominal omega */\n")
 

@@ -29,6 +29,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from vdva_design.model.discrete_controller import positive_parameters
+
 __all__ = ["step_definition"]
 
 
@@ -71,9 +73,8 @@ def step_definition(p: str, P: str, iface: Any, n_core: int, in_place: bool = Fa
     if iface.specialised:
         return _specialised_definition(p, P, iface, in_place, safe_thrust)
     nxi = len(iface.state_names)
-    omegas = [n for n in iface.parameter_names[:n_core] if n.startswith("omega_")]
-    valid = " &&\n         ".join(["params->m > 0", "params->g > 0",
-                                    *(f"params->{n} > 0" for n in omegas)])
+    valid = " &&\n         ".join(f"params->{n} > 0"
+                                   for n in positive_parameters(iface.parameter_names[:n_core]))
     decl_xi, state_check, law_state, copy_state = _state_parts(p, P, nxi, in_place)
     rotors = ""
     decl_rotors = ""

@@ -266,7 +266,7 @@ def _reference_cases(design: Design, fn: ca.Function, iface: CInterface, count: 
     y, r, xi, p = (a.astype(dtype).astype(np.float64) for a in (y, r, xi, p))
     extra = {}
     if iface.rotor_speed:      # around the nominal speed, past the clamps, one NaN
-        _axis, _k, ab = design.adaptive_absorbers()[0]
+        _axis, _k, ab = design.rotor_absorbers()[0]
         w = (ab.omega / ab.harmonic) * rng.uniform(0.5, 1.5, (count, 1))
         w[1] = np.nan
         extra["w"] = w.astype(dtype).astype(np.float64)

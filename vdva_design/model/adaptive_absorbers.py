@@ -65,6 +65,7 @@ __all__ = [
     "absorber_parameter_names",
     "frequency_numbers",
     "has_rotor_input",
+    "moving_numbers",
     "rotor_speed_guard",
 ]
 
@@ -78,8 +79,8 @@ ADAPTIVE_STATUS_BITS = {
 
 
 def has_rotor_input(design: Design) -> bool:
-    """True when the step of ``design`` takes the rotor speed input (it has a moving absorber)."""
-    return bool(design.adaptive_absorbers())
+    """True when the step of ``design`` takes the rotor speed input (it has a ``"rotor"`` absorber)."""
+    return bool(design.rotor_absorbers())
 
 
 def absorber_parameter_names(axis: str, k: int) -> list[str]:
@@ -97,19 +98,30 @@ def absorber_frequency(ab: Absorber, par: dict, axis: str, k: int, w, ok):
     """(Ω_k, cos Ω_kT, sin Ω_kT, k_a) of absorber ``k`` of ``axis`` in the step (CasADi).
 
     ``par``: the step's parameters by name; ``w``, ``ok``: :func:`rotor_speed_guard` of the
-    rotor speed input. A fixed absorber gets its parameters; a moving one its clamped
-    harmonic of ``w`` (the nominal parameters when ``ok`` is 0).
+    rotor speed input. A fixed absorber gets its parameters; a ``"rotor"`` one its clamped
+    harmonic of ``w`` (the nominal parameters when ``ok`` is 0); an ``"estimate"`` one
+    takes its estimate as ``w`` (:mod:`vdva_design.model.estimating_absorbers`).
     """
     omega, ka = par[f"omega_{axis}_{k}"], par[f"ka_{axis}_{k}"]
     cos_n, sin_n = par[f"cos_{axis}_{k}"], par[f"sin_{axis}_{k}"]
     if not ab.adaptive:
         return omega, cos_n, sin_n, ka
+    if ab.estimated:        # w is the estimate Ω_k itself, already in the range
+        return moving_numbers(ab, par, axis, k, w)
     harmonic, low, high = (par[n] for n in absorber_parameter_names(axis, k))
-    moving = ca.fmin(ca.fmax(harmonic * w, low), high)
+    moving, cos_m, sin_m, ka_m = moving_numbers(ab, par, axis, k,
+                                                ca.fmin(ca.fmax(harmonic * w, low), high))
+    return (ca.if_else(ok, moving, omega), ca.if_else(ok, cos_m, cos_n),
+            ca.if_else(ok, sin_m, sin_n), ca.if_else(ok, ka_m, ka))
+
+
+def moving_numbers(ab: Absorber, par: dict, axis: str, k: int, moving):
+    """(Ω_k, cos Ω_kT, sin Ω_kT, k_a) of moving absorber ``k`` of ``axis`` at frequency
+    ``moving`` (rad/s, CasADi), its stiffness law applied to the nominal k_a of ``par``."""
+    omega, ka = par[f"omega_{axis}_{k}"], par[f"ka_{axis}_{k}"]
     angle = moving * par["period"]
     ka_moving = ka * (moving / omega) ** 2 if ab.stiffness_law == "constant-ma" else ka
-    return (ca.if_else(ok, moving, omega), ca.if_else(ok, ca.cos(angle), cos_n),
-            ca.if_else(ok, ca.sin(angle), sin_n), ca.if_else(ok, ka_moving, ka))
+    return moving, ca.cos(angle), ca.sin(angle), ka_moving
 
 
 def frequency_numbers(ab: Absorber, stiffness: float, w: float, period: float

@@ -29,9 +29,16 @@ from vdva_design.model.equations import (
     axis_law,
     axis_symbols,
 )
+from vdva_design.model.estimating_absorbers import (
+    ESTIMATOR_STATE,
+    HELD_STATUS_BIT,
+    UNLOCKED_STATUS_BIT,
+    estimate_omega,
+    estimator_update,
+)
 from vdva_design.model.linearising_frame import linearising_frame, model_mapping
 
-__all__ = ["FLAG_BITS", "Law", "controller_law"]
+__all__ = ["FLAG_BITS", "Law", "absorber_state_size", "controller_law"]
 
 #: The status bits the law itself sets (on a good step): attitude reference limited (3),
 #: measured tilt guarded (4), thrust (5) and torque (6) saturated, thrust floor (8); with
@@ -91,22 +98,23 @@ def controller_law(design: Design, y, r, xi, par: dict, rotor_speed=None) -> Law
 
     gains = {a: axis_symbols(a, n) for a, n in zip(AXES, counts, strict=True)}
     tuned = {}      # (axis, k) → (Ω, cos ΩT, sin ΩT, k_a) of this step
+    estimators = _estimator_states(design, xi)
     for a, n in zip(AXES, counts, strict=True):
         g = gains[a]
         mapping[g.beta0] = par[f"beta0_{a}"]
         mapping[g.beta1] = par[f"beta1_{a}"]
         for k in range(n):
-            tuned[a, k] = absorber_frequency(design.axes[a].absorbers[k], par, a, k, w_s, w_ok)
+            ab = design.axes[a].absorbers[k]
+            w_k = estimate_omega(par, a, k, estimators[a, k]) if ab.estimated else w_s
+            tuned[a, k] = absorber_frequency(ab, par, a, k, w_k, w_ok)
             omega_k, _, _, ka_k = tuned[a, k]
             mapping[g.ka[k]] = ka_k
             # m_a only enters as k_a/m_a = Ω² in η̈, which the ZOH map replaces.
             mapping[g.ma[k]] = ka_k / omega_k ** 2
 
-    offset = 0
-    eta = {}
-    for a, n in zip(AXES, counts, strict=True):
-        eta[a] = [(xi[offset + 2 * k], xi[offset + 2 * k + 1]) for k in range(n)]
-        offset += 2 * n
+    eta = {(a, k): (xi[i], xi[i + 1]) for (a, k), i in _absorber_offsets(design).items()}
+    eta = {a: [eta[a, k] for k in range(n)] for a, n in zip(AXES, counts, strict=True)}
+    offset = absorber_state_size(design)
 
     e_sym, de_sym = sp.symbols("e_sym de_sym", real=True)
 
@@ -120,17 +128,60 @@ def controller_law(design: Design, y, r, xi, par: dict, rotor_speed=None) -> Law
 
     frame = linearising_frame(design, y, r, xi[offset:], par, cas, axis_v)
     xi_next = []
+    held, unlocked = [], []
     # Absorbers: the model's exact ZOH map with the error e held over the step.
     for a in AXES:
         for k, (h, dh) in enumerate(eta[a]):
-            omega_k, cos_k, sin_k, _ = tuned[a, k]
-            if design.axes[a].absorbers[k].adaptive:   # the state (η, χ = η̇/Ω_k): Ω = 1 in the map
+            ab = design.axes[a].absorbers[k]
+            omega_k, cos_k, sin_k, ka_k = tuned[a, k]
+            if ab.adaptive:   # the state (η, χ = η̇/Ω_k): Ω = 1 in the map
                 omega_k = 1.0
             xi_next += absorber_zoh_map(h, dh, frame.errors[a], omega_k, cos_k, sin_k)
+            if ab.estimated:  # its estimator on the absorber's force k_a(η − e) of Eq. 14
+                _, nxt, hold, unlock = estimator_update(par, a, k, estimators[a, k],
+                                                        ka_k * (h - frame.errors[a]))
+                xi_next += nxt
+                held.append(hold)
+                unlocked.append(unlock)
     xi_next += frame.filter_next
     flags = frame.flags
     if adaptive:
         flags = flags + ca.logic_not(w_ok) * (1 << ADAPTIVE_STATUS_BIT)
+    if held:
+        flags = (flags + _any(held) * (1 << HELD_STATUS_BIT)
+                 + _any(unlocked) * (1 << UNLOCKED_STATUS_BIT))
     return Law(out=frame.out, xi_next=xi_next, flags=flags,
                v=ca.vertcat(*[frame.v[a] for a in AXES]), star=frame.star,
                attitude_ref=frame.attitude_ref)
+
+
+def _absorber_offsets(design: Design) -> dict:
+    """(axis, k) → the index of absorber k's η in the state: (η, η̇ or χ), then, for an
+    estimated absorber, its estimator's entries (:data:`ESTIMATOR_STATE`)."""
+    offsets, i = {}, 0
+    for a in AXES:
+        for k, ab in enumerate(design.axes[a].absorbers):
+            offsets[a, k] = i
+            i += 2 + (len(ESTIMATOR_STATE) if ab.estimated else 0)
+    return offsets
+
+
+def absorber_state_size(design: Design) -> int:
+    """Entries of the controller state the absorbers (and their estimators) take, first."""
+    return sum(2 + (len(ESTIMATOR_STATE) if ab.estimated else 0)
+               for a in AXES for ab in design.axes[a].absorbers)
+
+
+def _estimator_states(design: Design, xi) -> dict:
+    """(axis, k) → the estimator entries of each estimated absorber in ``xi``."""
+    n = len(ESTIMATOR_STATE)
+    return {(a, k): [xi[i + 2 + j] for j in range(n)]
+            for (a, k), i in _absorber_offsets(design).items() if design.axes[a].absorbers[k].estimated}
+
+
+def _any(values):
+    """1 when any of the 0/1 ``values`` is 1."""
+    out = values[0]
+    for v in values[1:]:
+        out = ca.logic_or(out, v)
+    return out

@@ -54,6 +54,12 @@ from vdva_design.model.controller_law import controller_law
 from vdva_design.model.equations import (
     command_filter,
 )
+from vdva_design.model.estimating_absorbers import (
+    POSITIVE_PARAMETERS,
+    estimator_numbers,
+    estimator_parameter_names,
+    estimator_state_names,
+)
 from vdva_design.model.numbers import axis_numbers
 
 __all__ = [
@@ -66,6 +72,7 @@ __all__ = [
     "initial_state",
     "law_step",
     "parameter_names",
+    "positive_parameters",
     "state_names",
     "step_parameters",
 ]
@@ -107,15 +114,26 @@ def parameter_names(design: Design) -> list[str]:
         names += [f"beta0_{a}", f"beta1_{a}"]
         for k in range(n):
             names += [f"ka_{a}_{k}", f"omega_{a}_{k}", f"cos_{a}_{k}", f"sin_{a}_{k}"]
-            if design.axes[a].absorbers[k].adaptive:
+            ab = design.axes[a].absorbers[k]
+            if ab.estimated:
+                names += estimator_parameter_names(a, k)
+            elif ab.adaptive:
                 names += absorber_parameter_names(a, k)
     if design.controller.attitude_reference == "filter":
         names += ["filter_a11", "filter_a12", "filter_a21", "filter_a22", "filter_b1",
                   "filter_b2", "filter_w2", "filter_2zw"]
     names += ["tilt_limit", "max_thrust", "max_torque_phi", "max_torque_theta", "max_torque_psi"]
-    if has_rotor_input(design):
+    if design.adaptive_absorbers():
         names.append("period")
     return names
+
+
+def positive_parameters(names) -> list[str]:
+    """The parameters among ``names`` the step divides by, which must be > 0: m, g (the
+    0.1 m g floor of Eqs. 15–16), every Ω of the absorber maps and its range, the period,
+    and an estimator's √(1 − k²/4) and amplitude_min (:mod:`~vdva_design.model.estimating_absorbers`)."""
+    return [n for n in names if n in ("m", "g", "period") or n.startswith("omega_")
+            or n.split("_")[0] in POSITIVE_PARAMETERS]
 
 
 def state_names(design: Design) -> list[str]:
@@ -124,8 +142,11 @@ def state_names(design: Design) -> list[str]:
     for a, n in zip(AXES, _counts(design), strict=True):
         for k in range(n):
             # a moving absorber keeps η̇/Ω_k (rad/s·s = the unit of η): adaptive_absorbers
-            second = "chi" if design.axes[a].absorbers[k].adaptive else "deta"
+            ab = design.axes[a].absorbers[k]
+            second = "chi" if ab.adaptive else "deta"
             names += [f"eta_{a}_{k}", f"{second}_{a}_{k}"]
+            if ab.estimated:      # its SOGI-FLL: estimating_absorbers
+                names += estimator_state_names(a, k)
     if design.controller.attitude_reference == "filter":
         names += ["phi_c", "dphi_c", "theta_c", "dtheta_c"]
     return names
@@ -173,7 +194,9 @@ def step_parameters(design: Design) -> np.ndarray:
         p += [beta0, beta1]
         for ab, ka in zip(loop.absorbers, rest[:len(loop.absorbers)], strict=True):
             p += [ka, ab.omega, math.cos(ab.omega * period), math.sin(ab.omega * period)]
-            if ab.adaptive:
+            if ab.estimated:
+                p += estimator_numbers(ab, period)
+            elif ab.adaptive:
                 p += [ab.harmonic, ab.omega_min, ab.omega_max]
     c = design.controller
     if c.attitude_reference == "filter":
@@ -181,7 +204,7 @@ def step_parameters(design: Design) -> np.ndarray:
         p += [Ad[0, 0], Ad[0, 1], Ad[1, 0], Ad[1, 1], Bd[0], Bd[1], c.filter_omega**2,
               2.0 * c.filter_zeta * c.filter_omega]
     p += _limits(design)
-    if has_rotor_input(design):
+    if design.adaptive_absorbers():
         p.append(period)
     return np.array(p, dtype=float)
 
@@ -295,9 +318,8 @@ def discrete_controller(design: Design, *, name: str = "vdva_step") -> DiscreteC
     par = {n: P[i] for i, n in enumerate(pnames)}
 
     ok_y, ok_r, ok_xi = _all_finite(Y), _all_finite(R), _all_finite(XI)
-    # Parameters: finite, and the ones the step divides by (m, g via the 0.1 m g floor of
-    # Eqs. 15-16, every Ω of the absorber ZOH map) strictly positive.
-    divisors = [P[pnames.index(n)] for n in pnames if n in ("m", "g") or n.startswith("omega_")]
+    # Parameters: finite, and the ones the step divides by strictly positive.
+    divisors = [P[pnames.index(n)] for n in positive_parameters(pnames)]
     ok_p = ca.logic_and(_all_finite(P), ca.mmin(ca.vertcat(*divisors)) > 0)
     # Sanitise before any arithmetic, so no NaN or division by zero is ever evaluated.
     zeros12 = ca.SX.zeros(12)

@@ -47,10 +47,19 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from vdva_design.design import ConfigError
+from vdva_design.design import Absorber, ConfigError
 
-__all__ = ["EstimatorRun", "EstimatorState", "SogiFll", "estimate", "estimator_step",
-           "initial_state", "sogi_map", "validate_estimator"]
+__all__ = [
+    "EstimatorRun",
+    "EstimatorState",
+    "SogiFll",
+    "absorber_estimator",
+    "estimate",
+    "estimator_step",
+    "initial_state",
+    "sogi_map",
+    "validate_estimator",
+]
 
 
 @dataclass(frozen=True)
@@ -91,6 +100,16 @@ class SogiFll:
     lock_time: float = 0.2
     loss_ratio: float = 0.3
     hold_periods: float = 2.0
+
+
+def absorber_estimator(ab: Absorber, period: float) -> SogiFll:
+    """The :class:`SogiFll` of a ``source = "estimate"`` absorber ``ab`` at period T (s): its
+    :class:`~vdva_design.design.EstimatorSettings` on its declared range."""
+    s = ab.estimator_settings()
+    return SogiFll(period=period, gain=s.rate(ab.omega_min), omega_min=ab.omega_min,
+                   omega_max=ab.omega_max, k=s.k, amplitude_min=s.amplitude_min,
+                   lock_threshold=s.lock_threshold, lock_time=s.lock_time,
+                   loss_ratio=s.loss_ratio, hold_periods=s.hold_periods)
 
 
 def validate_estimator(est: SogiFll, where: str = "estimator") -> SogiFll:
@@ -186,8 +205,8 @@ def estimator_step(est: SogiFll, state: EstimatorState, v: float) -> EstimatorSt
     if amp < est.amplitude_min or (state.holding and amp2 < 0.25 * power):
         holding = True                   # vanished (or still fading after a loss): hold
     elif state.locked and abs(err) > est.loss_ratio * amp:
-        holding, frozen = False, math.ceil(est.hold_periods * 2.0 * math.pi
-                                           / (state.omega * est.period))
+        hold = est.hold_periods * 2.0 * math.pi / est.period    # the step's parameter fllhold
+        holding, frozen = False, math.ceil(hold / state.omega)
     elif frozen and amp2 < 0.25 * power:
         holding, frozen = True, 0        # the amplitude halved while frozen: a loss
     else:

@@ -24,7 +24,7 @@ import numpy as np
 
 from vdva_design.design import Design
 from vdva_design.model.adaptive_absorbers import has_rotor_input
-from vdva_design.model.discrete_controller import discrete_controller
+from vdva_design.model.discrete_controller import discrete_controller, state_names
 from vdva_design.scenarios.scenario import Scenario
 from vdva_design.sim.disturbance_signals import _Disturbances, disturbance_parameter_count
 
@@ -32,14 +32,15 @@ __all__ = ["controller_inputs", "controller_sizes", "controller_step", "prescrib
            "rotor_speed_function"]
 
 
-def controller_sizes(model, controller) -> tuple[int, int]:
+def controller_sizes(model, controller, design: Design) -> tuple[int, int]:
     """(controller states, entries of the loop's ``p`` it takes) of the loop's controller.
 
-    ``model``: the SymPy controller of the design (vdva's states); ``controller``: None for
-    vdva's step, else the other controller.
+    ``model``: the SymPy controller of ``design`` (vdva's continuous states); ``controller``:
+    None for vdva's step, else the other controller. The discrete step of a design with
+    estimated absorbers carries their estimators too (:func:`state_names`).
     """
     if controller is None:
-        return len(model.xi), 0
+        return (len(state_names(design)) if design.estimated_absorbers() else len(model.xi)), 0
     return int(np.size(controller.initial_state)), int(np.size(controller.parameters))
 
 
@@ -69,7 +70,7 @@ def prescribed_rotor_speed(design: Design, dist):
 
     ``dist``: the loop's :class:`~vdva_design.sim.disturbance_signals._Disturbances`.
     """
-    axis, _k, ab = design.adaptive_absorbers()[0]
+    axis, _k, ab = design.rotor_absorbers()[0]
     omega = dist.frequency(axis)
     return (ab.omega if omega is None else omega) / ab.harmonic
 

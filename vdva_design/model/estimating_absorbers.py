@@ -1,0 +1,205 @@
+r"""Absorbers tuned by an online frequency estimator (``source = "estimate"``): the SOGI-FLL in the step.
+
+Each such absorber carries a SOGI-FLL (:mod:`vdva_design.model.frequency_estimator`, whose
+notes give the algorithm and its lock and hold logic) in the controller state. At every
+step:
+
+1. the absorber's frequency is the estimate at the step's start,
+   Ω_k = clamp(Ω + δω, omega_min, omega_max), with cos Ω_kT, sin Ω_kT and its stiffness
+   law's k_a computed in the step, exactly as a ``"rotor"`` absorber's
+   (:mod:`vdva_design.model.adaptive_absorbers`: the state (η, η̇/Ω_k), the same proofs);
+2. the estimator is advanced by one period on the absorber's force
+
+   .. math:: v = k_a (η_k − e)
+
+   on the axis (N, or N·m), the force Eq. 14 adds to the virtual control.
+
+**Why the absorber's force and not the axis error.** The internal-model principle the
+paper's absorber rests on: at lock the error has *no* component at the disturbance's
+frequency (that is the rejection), so an estimator on e would lose its signal exactly when
+it is right, and could not tell a lock from a disturbance that has vanished. The force
+k_a(η − e) is e through the absorber's own resonator; in steady state it is the
+disturbance's force at the disturbance's frequency, whatever the absorber's tuning (the
+closed loop is linear in it), and it is zero only when the disturbance is. So its amplitude
+is the disturbance's, in N or N·m, and ``amplitude_min`` is the smallest force tracked.
+
+**The state** of each estimated absorber, after its (η, χ): eight reals, chosen so that
+the zero state is the estimator at rest at the nominal Ω (the guards reset a non-finite
+state to zero, :mod:`vdva_design.model.discrete_controller`):
+
+========== ===================================================== ============
+sogiv       SOGI output v'                                         N or N·m
+sogiqv      SOGI quadrature output q v'                            N or N·m
+flldomega   δω = ω' − Ω, the estimate's offset from nominal        rad/s
+fllfit      1 − the filtered normalised error (locked: > 1 − thr)  —
+fllpower    low-passed amplitude² of (v', qv')                      (N or N·m)²
+sogilast    the previous input sample (the SOGI's extrapolation)   N or N·m
+fllfrozen   steps left with ω' frozen after a sudden residual       steps
+flltrack    1 while tracking, 0 while holding (no signal)           —
+========== ===================================================== ============
+
+**Status bits** (set by the law on a good step): 12 — an estimated absorber holds its
+frequency (its force below ``amplitude_min``: the disturbance vanished, or not yet there);
+13 — an estimated absorber is not locked.
+
+Parameters per estimated absorber, after its k_a, Ω, cos ΩT, sin ΩT: omega_min, omega_max
+(rad/s), then :data:`ESTIMATOR_PARAMETERS` (suffixed ``_<axis>_<k>``); the design's
+``period`` T (s) follows the limits.
+"""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+
+from vdva_design.design import Absorber
+
+__all__ = [
+    "ESTIMATOR_PARAMETERS",
+    "ESTIMATOR_STATE",
+    "ESTIMATOR_STATUS_BITS",
+    "HELD_STATUS_BIT",
+    "POSITIVE_PARAMETERS",
+    "UNLOCKED_STATUS_BIT",
+    "describe_estimator_name",
+    "estimate_omega",
+    "estimator_numbers",
+    "estimator_parameter_names",
+    "estimator_state_names",
+    "estimator_update",
+]
+
+#: The estimator's state entries (module notes), in order.
+ESTIMATOR_STATE = ("sogiv", "sogiqv", "flldomega", "fllfit", "fllpower", "sogilast",
+                   "fllfrozen", "flltrack")
+#: The estimator's parameters beyond the range, in order, with their meaning and unit.
+ESTIMATOR_PARAMETERS = {
+    "fllgain": "FLL rate Gamma near lock, 1/s",
+    "sogik": "SOGI damping k, -",
+    "sogib": "sqrt(1 - k^2/4) of the SOGI map, -",
+    "fllampmin": "smallest force amplitude tracked (below: hold), N or N m",
+    "flllock": "lock threshold of the filtered normalised error, -",
+    "fllalpha": "period / lock_time of the lock and power filters, -",
+    "fllloss": "residual over amplitude that freezes the estimate at once, -",
+    "fllhold": "hold_periods * 2 pi / period: frozen steps = ceil(this / omega'), rad/s",
+}
+#: Parameters that must be > 0 (the step divides by them).
+POSITIVE_PARAMETERS = ("sogib", "fllampmin")
+HELD_STATUS_BIT = 12
+UNLOCKED_STATUS_BIT = 13
+ESTIMATOR_STATUS_BITS = {
+    HELD_STATUS_BIT: "an estimated absorber holds its frequency (its force below amplitude_min)",
+    UNLOCKED_STATUS_BIT: "an estimated absorber's frequency estimator is not locked",
+}
+
+_STATE_TEXT = {
+    "sogiv": ("SOGI output v'", "force"), "sogiqv": ("SOGI quadrature output qv'", "force"),
+    "flldomega": ("estimate offset omega' - Omega", "rad/s"),
+    "fllfit": ("1 - filtered normalised error", "-"),
+    "fllpower": ("low-passed amplitude^2", "force^2"),
+    "sogilast": ("previous estimator input", "force"),
+    "fllfrozen": ("steps left with the estimate frozen", "steps"),
+    "flltrack": ("1 tracking, 0 holding", "-"),
+}
+
+
+def estimator_state_names(axis: str, k: int) -> list[str]:
+    """The state entries of the estimator of absorber ``k`` of ``axis`` (after its η, χ)."""
+    return [f"{n}_{axis}_{k}" for n in ESTIMATOR_STATE]
+
+
+def estimator_parameter_names(axis: str, k: int) -> list[str]:
+    """The parameters of estimated absorber ``k`` of ``axis`` (after its k_a, Ω, cos, sin)."""
+    return [f"omega_min_{axis}_{k}", f"omega_max_{axis}_{k}",
+            *(f"{n}_{axis}_{k}" for n in ESTIMATOR_PARAMETERS)]
+
+
+def describe_estimator_name(name: str, position: bool) -> str | None:
+    """A one-line meaning and unit of an estimator state or parameter ``name`` (C comments),
+    None when ``name`` is neither; ``position``: on x, y, z (force N) else N m."""
+    kind, axis, k = name.split("_")[0], *name.split("_")[-2:]
+    force = "N" if position else "N m"
+    if kind in _STATE_TEXT:
+        what, unit = _STATE_TEXT[kind]
+    elif kind in ESTIMATOR_PARAMETERS:
+        what, unit = ESTIMATOR_PARAMETERS[kind].rsplit(", ", 1)
+        unit = force if unit == "N or N m" else unit
+    else:
+        return None
+    unit = unit.replace("force", force)
+    return f"axis {axis} absorber {int(k) + 1} estimator: {what}, {unit}"
+
+
+def estimator_numbers(ab: Absorber, period: float) -> list[float]:
+    """The parameter values of :func:`estimator_parameter_names` for ``ab`` at period T (s)."""
+    s = ab.estimator_settings()
+    return [ab.omega_min, ab.omega_max, s.rate(ab.omega_min), s.k, math.sqrt(1.0 - 0.25 * s.k * s.k),
+            s.amplitude_min, s.lock_threshold, period / s.lock_time, s.loss_ratio,
+            s.hold_periods * 2.0 * math.pi / period]
+
+
+def _sogi(k, b, tau, x, v, last):
+    """The exact SOGI map over τ = ω'T for the input extrapolated from (last, v):
+    :func:`vdva_design.model.frequency_estimator.sogi_map` written out."""
+    a = -0.5 * k
+    ea = ca.exp(a * tau)
+    cb, sb = ca.cos(b * tau), ca.sin(b * tau) / b
+    # Φ = e^{aτ}[cos bτ I + sin bτ/b (M − aI)], M − aI = [[a, −1], [1, −a]]
+    p11, p12 = ea * (cb + sb * a), -ea * sb
+    p21, p22 = ea * sb, ea * (cb - sb * a)
+    # Γ_0 = M⁻¹(Φ − I)(k, 0), M⁻¹ = [[0, 1], [−1, −k]]
+    d1, d2 = (p11 - 1.0) * k, p21 * k             # (Φ − I)(k, 0)
+    g0 = (d2, -d1 - k * d2)
+    # Γ_1 = (M⁻¹ Γ_0 / τ − M⁻¹(k, 0)), M⁻¹(k, 0) = (0, −k)
+    g1 = (g0[1] / tau, (-g0[0] - k * g0[1]) / tau + k)
+    dv = v - last
+    return (p11 * x[0] + p12 * x[1] + g0[0] * v + g1[0] * dv,
+            p21 * x[0] + p22 * x[1] + g0[1] * v + g1[1] * dv)
+
+
+def estimate_omega(par: dict, axis: str, k: int, state):
+    """Ω_k = clamp(Ω + δω, omega_min, omega_max): the estimate at the step's start (CasADi;
+    ``state``: the estimator's entries)."""
+    low, high = par[f"omega_min_{axis}_{k}"], par[f"omega_max_{axis}_{k}"]
+    return ca.fmin(ca.fmax(par[f"omega_{axis}_{k}"] + state[2], low), high)
+
+
+def estimator_update(par: dict, axis: str, k: int, state, v):
+    """One period of the estimator of absorber ``k`` of ``axis`` in the step (CasADi).
+
+    ``par``: the step's parameters by name; ``state``: its eight entries
+    (:data:`ESTIMATOR_STATE`); ``v``: the absorber's force (N or N·m). Returns (Ω_k the
+    absorber uses this step, the next eight entries, held, unlocked) — the last two 0/1,
+    for status bits 12 and 13. The branches of
+    :func:`~vdva_design.model.frequency_estimator.estimator_step`, as selects.
+    """
+    g = {n: par[f"{n}_{axis}_{k}"] for n in ESTIMATOR_PARAMETERS}
+    low, high = par[f"omega_min_{axis}_{k}"], par[f"omega_max_{axis}_{k}"]
+    sv, sqv, _domega, fit, power, last, frozen, track = state
+    omega = estimate_omega(par, axis, k, state)
+    error = 1.0 - fit
+    holding_prev = 1.0 - track
+    locked_prev = ca.logic_and(ca.logic_and(track > 0.5, frozen < 0.5), error < g["flllock"])
+    amp2 = sv * sv + sqv * sqv
+    amp = ca.sqrt(amp2)
+    err = v - sv
+    power_n = power + g["fllalpha"] * (amp2 - power)
+    frozen0 = ca.fmax(frozen - 1.0, 0.0)
+    fading = amp2 < 0.25 * power_n
+    c1 = ca.logic_or(amp < g["fllampmin"], ca.logic_and(holding_prev > 0.5, fading))
+    c2 = ca.logic_and(locked_prev, ca.fabs(err) > g["fllloss"] * amp)
+    c3 = ca.logic_and(frozen0 > 0.5, fading)
+    holding = ca.if_else(c1, 1.0, ca.if_else(c2, 0.0, ca.if_else(c3, 1.0, 0.0)))
+    frozen_n = ca.if_else(c1, frozen0, ca.if_else(c2, ca.ceil(g["fllhold"] / omega),
+                                                 ca.if_else(c3, 0.0, frozen0)))
+    moving = ca.logic_and(holding < 0.5, frozen_n < 0.5)
+    rate = -g["fllgain"] * g["sogik"] * omega * err * sqv / ca.fmax(amp2, g["fllampmin"] ** 2)
+    omega_n = ca.if_else(moving, ca.fmin(ca.fmax(omega + par["period"] * rate, low), high), omega)
+    x0, x1 = _sogi(g["sogik"], g["sogib"], omega * par["period"], (sv, sqv), v, last)
+    measure = ca.if_else(holding > 0.5, 1.0,
+                         ca.fmin(ca.fabs(err) / ca.fmax(amp, g["fllampmin"]), 1.0))
+    error_n = error + g["fllalpha"] * (measure - error)
+    locked = ca.logic_and(moving, error_n < g["flllock"])
+    nxt = [x0, x1, omega_n - par[f"omega_{axis}_{k}"], 1.0 - error_n, power_n, v, frozen_n, 1.0 - holding]
+    return omega, nxt, holding, ca.logic_not(locked)
