@@ -138,8 +138,8 @@ class EstimatorSettings:
     ----------
     gain : float or None
         Γ, 1/s: the frequency loop's rate near lock, ω' − Ω ≈ e^{−Γt}(ω'_0 − Ω); a ramp of
-        rate ω̇ is followed ω̇/Γ behind. 0 < Γ ≤ k·omega_min/2 (below the SOGI's bandwidth);
-        None: half of that bound.
+        rate ω̇ is followed ω̇/Γ behind. 0 < Γ ≤ k·omega_min/2 (below the SOGI's bandwidth
+        at the bottom of the range); None: that bound, the fastest tracking allowed.
     k : float
         SOGI damping, 0 < k < 2 (√2, the usual choice: bandwidth k ω').
     amplitude_min : float
@@ -165,8 +165,8 @@ class EstimatorSettings:
     hold_periods: float = 2.0
 
     def rate(self, omega_min: float) -> float:
-        """Γ, 1/s: ``gain``, or half of k·ω_min/2 when it is None (``omega_min`` rad/s)."""
-        return 0.25 * self.k * omega_min if self.gain is None else self.gain
+        """Γ, 1/s: ``gain``, or k·ω_min/2 when it is None (``omega_min`` rad/s)."""
+        return 0.5 * self.k * omega_min if self.gain is None else self.gain
 
 
 @dataclass(frozen=True)

@@ -92,9 +92,12 @@ def _axis_range(design: Design, axis: str, n_grid: int) -> MovingRange:
     laws = {a.stiffness_law for a in absorbers}
     law = absorbers[0].stiffness_law
     lam = (min(r[0] for r in rel), max(r[1] for r in rel))
-    speeds = {round(a.omega / a.harmonic, 12) if a.adaptive else None for a in absorbers}
+    # what moves them: a rotor speed (its nominal value), or each estimate on its own
+    speeds = {None if not a.adaptive else ("estimate", k) if a.estimated
+              else round(a.omega / a.harmonic, 12) for k, a in enumerate(absorbers)}
     why = ("a fixed absorber beside a moving one" if None in speeds else
-           "absorbers driven at different nominal rotor speeds" if len(speeds) > 1 else
+           "absorbers driven at different nominal rotor speeds, or estimated apart"
+           if len(speeds) > 1 else
            "different relative ranges" if len(rel) > 1 else
            "different stiffness laws" if len(laws) > 1 else "")
     if why:

@@ -19,6 +19,7 @@ from vdva_design.codegen.c_attitude import (
 )
 from vdva_design.codegen.c_step import step_definition
 from vdva_design.design import POSITION_AXES, Design
+from vdva_design.model.estimating_absorbers import describe_estimator_name
 
 __all__ = [
     "Context",
@@ -94,12 +95,15 @@ def describe_parameter(name: str) -> str:
     """A one-line meaning and unit of step parameter ``name`` (for the C comments)."""
     if name in _FIXED:
         return _FIXED[name]
+    estimator = describe_estimator_name(name)
+    if estimator is not None:
+        return estimator
     if name == "period":
         return "controller period T = 1/rate of the moving absorbers' cos, sin of Omega_k T, s"
     if name.startswith(("omega_min_", "omega_max_")):
         _, bound, axis, k = name.split("_")
         return (f"axis {axis} absorber {int(k) + 1} {'lowest' if bound == 'min' else 'highest'} "
-                "frequency Omega_k (the clamp of harmonic * rotor_speed), rad/s")
+                "frequency Omega_k (the clamp of its moving frequency), rad/s")
     kind, axis, *rest = name.split("_")
     if kind == "harmonic":
         return f"axis {axis} absorber {int(rest[0]) + 1} harmonic k: Omega_k = k * rotor_speed, -"
@@ -121,6 +125,9 @@ def _describe_state(name: str) -> str:
     if name in ("dphi_c", "dtheta_c"):
         return f"command filter rate {name[1:-2]}_c', rad/s"
     kind, axis, k = name.split("_")
+    estimator = describe_estimator_name(name)
+    if estimator is not None:
+        return estimator
     unit = "m" if axis in POSITION_AXES else "rad"
     if kind == "chi":       # a moving absorber: deta/dt over its current Omega_k
         return f"axis {axis} absorber {int(k) + 1} rate over frequency (deta/dt)/Omega_k, {unit}"
@@ -329,7 +336,8 @@ def _rotor_speed_doc(ctx: Context) -> str:
 _STATUS_MACROS = {0: "MEASUREMENT_NONFINITE", 1: "SETPOINT_NONFINITE", 2: "STATE_NONFINITE",
                   3: "ATTITUDE_LIMITED", 4: "TILT_GUARDED", 5: "THRUST_SATURATED",
                   6: "TORQUE_SATURATED", 7: "PARAMS_NONFINITE", 8: "THRUST_FLOOR",
-                  9: "ROTOR_CLIPPED", 10: "ROTOR_PARAMS_INVALID", 11: "ROTOR_SPEED_NONFINITE"}
+                  9: "ROTOR_CLIPPED", 10: "ROTOR_PARAMS_INVALID", 11: "ROTOR_SPEED_NONFINITE",
+                  12: "FREQUENCY_HELD", 13: "FREQUENCY_UNLOCKED"}
 
 
 def _status_macro(bit: int) -> str:

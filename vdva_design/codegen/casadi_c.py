@@ -23,7 +23,7 @@ __all__ = ["casadi_section", "compiled_in", "updates_in_place"]
 
 _HELPER_RE = re.compile(r"^casadi_real (casadi_\w+)\(", re.M)
 _FLOAT_MATH = ("fabs", "fmax", "fmin", "atan2", "atan", "asin", "acos", "sinh", "cosh", "tanh",
-               "sin", "cos", "tan", "sqrt", "exp", "log", "floor", "ceil", "pow", "fmod")
+               "sin", "cos", "tan", "sqrt", "expm1", "exp", "log", "floor", "ceil", "pow", "fmod")
 _FLOAT_MATH_RE = re.compile(r"(?<![\w.])(" + "|".join(_FLOAT_MATH) + r")\(")
 _FLOAT_LITERAL_RE = re.compile(r"(?<![\w.])(\d+\.\d*(?:[eE][+-]?\d+)?|\d+[eE][+-]?\d+)(?![\w.])")
 

@@ -54,6 +54,7 @@ from vdva_design.design import ConfigError, Design
 from vdva_design.model.adaptive_absorbers import ADAPTIVE_STATUS_BITS, has_rotor_input
 from vdva_design.model.attitude import measurement_function, quaternion_from_angles
 from vdva_design.model.discrete_controller import law_step, parameter_names, state_names
+from vdva_design.model.estimating_absorbers import ESTIMATOR_STATUS_BITS, estimator_cases
 from vdva_design.model.rotors import (
     EMBEDDED_STATUS_BITS,
     embedded_parameter_names,
@@ -221,6 +222,8 @@ def interface(design: Design, *, prefix: str = "vdva", rotors: bool = True,
     moving = has_rotor_input(design)
     if moving:
         bits = {**bits, **ADAPTIVE_STATUS_BITS}
+    if design.estimated_absorbers():
+        bits = {**bits, **ESTIMATOR_STATUS_BITS}
     return CInterface(prefix=validate_prefix(prefix), precision=design.controller.precision,
                       rotors=rotors, parameter_names=tuple(embedded_parameter_names(design, rotors=rotors)),
                       state_names=tuple(state_names(design)), status_bits=dict(bits),
@@ -265,6 +268,11 @@ def _reference_cases(design: Design, fn: ca.Function, iface: CInterface, count: 
     dtype = np.float32 if iface.precision == "float" else np.float64
     y, r, xi, p = (a.astype(dtype).astype(np.float64) for a in (y, r, xi, p))
     extra = {}
+    if design.estimated_absorbers():    # the estimators where a flying one is
+        xi = estimator_cases(iface.state_names, xi, np.array(fn.map(count)(
+            y.T, r.T, xi.T, np.tile(p[:, None], (1, count)))[1]).T, rng)
+        xi[0] = 0.0
+        xi = xi.astype(dtype).astype(np.float64)
     if iface.rotor_speed:      # around the nominal speed, past the clamps, one NaN
         _axis, _k, ab = design.rotor_absorbers()[0]
         w = (ab.omega / ab.harmonic) * rng.uniform(0.5, 1.5, (count, 1))

@@ -52,8 +52,9 @@ from __future__ import annotations
 import math
 
 import casadi as ca
+import numpy as np
 
-from vdva_design.design import Absorber
+from vdva_design.design import POSITION_AXES, Absorber
 
 __all__ = [
     "ESTIMATOR_PARAMETERS",
@@ -64,6 +65,7 @@ __all__ = [
     "UNLOCKED_STATUS_BIT",
     "describe_estimator_name",
     "estimate_omega",
+    "estimator_cases",
     "estimator_numbers",
     "estimator_parameter_names",
     "estimator_state_names",
@@ -115,18 +117,26 @@ def estimator_parameter_names(axis: str, k: int) -> list[str]:
             *(f"{n}_{axis}_{k}" for n in ESTIMATOR_PARAMETERS)]
 
 
-def describe_estimator_name(name: str, position: bool) -> str | None:
+def describe_estimator_name(name: str) -> str | None:
     """A one-line meaning and unit of an estimator state or parameter ``name`` (C comments),
-    None when ``name`` is neither; ``position``: on x, y, z (force N) else N m."""
-    kind, axis, k = name.split("_")[0], *name.split("_")[-2:]
-    force = "N" if position else "N m"
+    None when ``name`` is neither.
+
+    >>> describe_estimator_name("sogiv_z_0")
+    "axis z absorber 1 estimator: SOGI output v', N"
+    >>> describe_estimator_name("beta0_z") is None
+    True
+    """
+    parts = name.split("_")
+    kind = parts[0]
+    if len(parts) != 3 or (kind not in _STATE_TEXT and kind not in ESTIMATOR_PARAMETERS):
+        return None
+    axis, k = parts[1:]
+    force = "N" if axis in POSITION_AXES else "N m"
     if kind in _STATE_TEXT:
         what, unit = _STATE_TEXT[kind]
     elif kind in ESTIMATOR_PARAMETERS:
         what, unit = ESTIMATOR_PARAMETERS[kind].rsplit(", ", 1)
         unit = force if unit == "N or N m" else unit
-    else:
-        return None
     unit = unit.replace("force", force)
     return f"axis {axis} absorber {int(k) + 1} estimator: {what}, {unit}"
 
@@ -140,22 +150,19 @@ def estimator_numbers(ab: Absorber, period: float) -> list[float]:
 
 
 def _sogi(k, b, tau, x, v, last):
-    """The exact SOGI map over τ = ω'T for the input extrapolated from (last, v):
-    :func:`vdva_design.model.frequency_estimator.sogi_map` written out."""
+    """The exact SOGI map over τ = ω'T for the input extrapolated from (last, v), in the
+    float-robust grouping of :func:`vdva_design.model.frequency_estimator.sogi_advance`."""
     a = -0.5 * k
-    ea = ca.exp(a * tau)
-    cb, sb = ca.cos(b * tau), ca.sin(b * tau) / b
-    # Φ = e^{aτ}[cos bτ I + sin bτ/b (M − aI)], M − aI = [[a, −1], [1, −a]]
-    p11, p12 = ea * (cb + sb * a), -ea * sb
-    p21, p22 = ea * sb, ea * (cb - sb * a)
-    # Γ_0 = M⁻¹(Φ − I)(k, 0), M⁻¹ = [[0, 1], [−1, −k]]
-    d1, d2 = (p11 - 1.0) * k, p21 * k             # (Φ − I)(k, 0)
-    g0 = (d2, -d1 - k * d2)
-    # Γ_1 = (M⁻¹ Γ_0 / τ − M⁻¹(k, 0)), M⁻¹(k, 0) = (0, −k)
-    g1 = (g0[1] / tau, (-g0[0] - k * g0[1]) / tau + k)
+    em1 = ca.expm1(a * tau)
+    ea = 1.0 + em1
+    sh, ch = ca.sin(0.5 * b * tau), ca.cos(0.5 * b * tau)
+    cb, sb = 1.0 - 2.0 * sh * sh, 2.0 * sh * ch / b          # cos bτ, sin bτ / b
+    h = -em1 + 2.0 * ea * sh * sh + a * ea * sb              # 1 − Φ₂₂, ≈ τ²/2 without cancelling
     dv = v - last
-    return (p11 * x[0] + p12 * x[1] + g0[0] * v + g1[0] * dv,
-            p21 * x[0] + p22 * x[1] + g0[1] * v + g1[1] * dv)
+    y0, y1 = x[0], x[1] - k * v                              # x − (0, k v_k)
+    psi1, psi2 = -h / tau, (ea * sb + k * h) / tau           # φ₁(Mτ)(0, 1)
+    return (ea * (cb + a * sb) * y0 - ea * sb * y1 - psi1 * k * dv,
+            ea * sb * y0 + ea * (cb - a * sb) * y1 + k * (v + dv) - psi2 * k * dv)
 
 
 def estimate_omega(par: dict, axis: str, k: int, state):
@@ -194,7 +201,10 @@ def estimator_update(par: dict, axis: str, k: int, state, v):
     frozen_n = ca.if_else(c1, frozen0, ca.if_else(c2, ca.ceil(g["fllhold"] / omega),
                                                  ca.if_else(c3, 0.0, frozen0)))
     moving = ca.logic_and(holding < 0.5, frozen_n < 0.5)
-    rate = -g["fllgain"] * g["sogik"] * omega * err * sqv / ca.fmax(amp2, g["fllampmin"] ** 2)
+    # normalised by the larger of |v'|² and its low-passed value (frequency_estimator):
+    # a fading force slows it; > 0 when tracking (amp ≥ amplitude_min > 0)
+    rate = -g["fllgain"] * g["sogik"] * omega * err * sqv / ca.fmax(
+        ca.fmax(amp2, power_n), g["fllampmin"] ** 2)
     omega_n = ca.if_else(moving, ca.fmin(ca.fmax(omega + par["period"] * rate, low), high), omega)
     x0, x1 = _sogi(g["sogik"], g["sogib"], omega * par["period"], (sv, sqv), v, last)
     measure = ca.if_else(holding > 0.5, 1.0,
@@ -203,3 +213,34 @@ def estimator_update(par: dict, axis: str, k: int, state, v):
     locked = ca.logic_and(moving, error_n < g["flllock"])
     nxt = [x0, x1, omega_n - par[f"omega_{axis}_{k}"], 1.0 - error_n, power_n, v, frozen_n, 1.0 - holding]
     return omega, nxt, holding, ca.logic_not(locked)
+
+
+def estimator_cases(names, xi: np.ndarray, forces: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Test states (rows of ``xi``, entries ``names``) whose estimators are where a flying
+    one is: the SOGI outputs and the last input at the scale of the absorber's force of
+    that row (``forces``: the next state of the same inputs, whose ``sogilast`` entries are
+    the forces, N or N·m), the power about its square, the estimate across the range, the
+    lock quality on either side of its threshold, frozen counts, tracking and holding.
+    The law is checked where its branches are taken and its float rounding is that of a
+    flight (a force of 400 N beside a SOGI state of 0.5 would test only the cancellation of
+    numbers no estimator holds)."""
+    xi = np.array(xi, dtype=float)
+    n = len(xi)
+    index = {name: j for j, name in enumerate(names)}
+    for j, name in enumerate(names):
+        kind, axis, k = [*name.split("_"), "", ""][:3]
+        if kind != "sogiv":
+            continue
+        v = forces[:, index[f"sogilast_{axis}_{k}"]]
+        # at the force's scale (at least 1), or far below amplitude_min (holding): between
+        # the two the FLL's 1/amplitude² makes it a test of the force's own rounding
+        amp = np.maximum(np.abs(v), 1.0) * rng.uniform(0.5, 1.5, n) * rng.choice([1.0, 1.0, 1e-5], n)
+        phase = rng.uniform(-math.pi, math.pi, n)
+        xi[:, j], xi[:, index[f"sogiqv_{axis}_{k}"]] = amp * np.cos(phase), amp * np.sin(phase)
+        xi[:, index[f"sogilast_{axis}_{k}"]] = v * rng.uniform(0.9, 1.1, n)
+        xi[:, index[f"fllpower_{axis}_{k}"]] = amp * amp * rng.choice([0.5, 1.0, 3.0, 8.0], n)
+        xi[:, index[f"flldomega_{axis}_{k}"]] = rng.uniform(-0.4, 0.4, n) * 20.0
+        xi[:, index[f"fllfit_{axis}_{k}"]] = rng.uniform(0.8, 1.0, n)
+        xi[:, index[f"fllfrozen_{axis}_{k}"]] = rng.choice([0.0, 1.0, 2.0, 50.0], n)
+        xi[:, index[f"flltrack_{axis}_{k}"]] = rng.choice([0.0, 1.0], n)
+    return xi

@@ -12,10 +12,13 @@ conditions", IEEE Trans. Ind. Electron. 58(1), 127–138, 2011. Continuous form,
 v' follows the component of v at ω' (band-pass of bandwidth k ω'), q v' is it delayed by a
 quarter period, and the normalised FLL (the k ω'/|v'|² factor) makes the frequency loop
 first order with rate Γ near lock, independent of the amplitude: ω' − Ω ≈ e^{−Γ t}(ω'_0 − Ω).
+The normalisation takes the larger of |v'|² and its low-passed value (``power``, time
+constant ``lock_time``), so a *fading* signal slows the FLL in proportion to its fall: the
+ring-down of a loop's own modes after the disturbance stops cannot drag ω' away.
 
 The discrete update (:func:`estimator_step`, period T): the SOGI state (v', qv') is advanced
 by the exact map of its linear dynamics at the current ω' for the input extrapolated
-linearly from the last two samples (:func:`sogi_map`) — with
+linearly from the last two samples (:func:`sogi_map`, evaluated as :func:`sogi_advance`) — with
 M = [[−k, −1], [1, 0]] and τ = ω'T, Φ = e^{−kτ/2}[cos(bτ) I + sin(bτ)/b (M + (k/2) I)],
 b = √(1 − k²/4) (0 < k < 2), M⁻¹ = [[0, 1], [−1, −k]] — so the SOGI has no
 discretisation error of its own at any ω'T, then ω' by one explicit step of the FLL, clamped to
@@ -195,6 +198,35 @@ def sogi_map(k: float, tau: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return phi, g0, g1
 
 
+def sogi_advance(k: float, tau: float, x: tuple[float, float], v: float, last: float
+                 ) -> tuple[float, float]:
+    """The SOGI state after τ = ω'T for the input extrapolated from (``last``, ``v``): the
+    map of :func:`sogi_map`, grouped so that it keeps its accuracy in float at small τ.
+
+    With w = (0, k v) the SOGI is ẋ = M(x − w) (M(0, 1) = (−1, 0)), so for the input linear
+    over the step x⁺ = w⁺ + Φ(x − w) − φ₁(Mτ)(0, k)(v − last), φ₁(Mτ) = M⁻¹(Φ − I)/τ ≈ I:
+    no term O(1) or O(τ) cancels to an O(τ²) one (the Γ's of :func:`sogi_map` do, and lose
+    every digit of float at τ ≈ 1e-3). 1 − Φ₂₂ = −expm1(aτ) + 2e^{aτ}sin²(bτ/2) + a e^{aτ}
+    sin(bτ)/b.
+
+    >>> phi, g0, g1 = sogi_map(math.sqrt(2.0), 0.05)
+    >>> want = phi @ np.array([0.3, -0.2]) + g0 * 0.7 + g1 * (0.7 - 0.6)
+    >>> bool(np.allclose(sogi_advance(math.sqrt(2.0), 0.05, (0.3, -0.2), 0.7, 0.6), want))
+    True
+    """
+    a, b = -0.5 * k, math.sqrt(1.0 - 0.25 * k * k)
+    em1 = math.expm1(a * tau)
+    ea = 1.0 + em1
+    sh, ch = math.sin(0.5 * b * tau), math.cos(0.5 * b * tau)
+    cb, sb = 1.0 - 2.0 * sh * sh, 2.0 * sh * ch / b
+    h = -em1 + 2.0 * ea * sh * sh + a * ea * sb
+    dv = v - last
+    y0, y1 = x[0], x[1] - k * v
+    psi1, psi2 = -h / tau, (ea * sb + k * h) / tau
+    return (ea * (cb + a * sb) * y0 - ea * sb * y1 - psi1 * k * dv,
+            ea * sb * y0 + ea * (cb - a * sb) * y1 + k * (v + dv) - psi2 * k * dv)
+
+
 def estimator_step(est: SogiFll, state: EstimatorState, v: float) -> EstimatorState:
     """One period T with input ``v``: the lock/hold logic, the FLL step, the exact SOGI map."""
     amp2 = state.v * state.v + state.qv * state.qv
@@ -213,10 +245,9 @@ def estimator_step(est: SogiFll, state: EstimatorState, v: float) -> EstimatorSt
         holding = False
     omega = state.omega
     if not holding and not frozen:
-        rate = -est.gain * est.k * omega * err * state.qv / amp2
+        rate = -est.gain * est.k * omega * err * state.qv / max(amp2, power)
         omega = min(max(omega + est.period * rate, est.omega_min), est.omega_max)
-    phi, g0, g1 = sogi_map(est.k, state.omega * est.period)
-    x = phi @ np.array([state.v, state.qv]) + g0 * v + g1 * (v - state.last)
+    x = sogi_advance(est.k, state.omega * est.period, (state.v, state.qv), v, state.last)
     alpha = est.period / est.lock_time
     error = state.error + alpha * ((1.0 if holding else min(abs(err) / amp, 1.0)) - state.error)
     return EstimatorState(float(x[0]), float(x[1]), omega, error,

@@ -1,0 +1,193 @@
+"""Absorbers tuned by their own SOGI-FLL (issue 13, ``source = "estimate"``): the law's estimator
+against the standalone one, the config, the C, and the closed loop's lock and hold."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import casadi as ca
+import numpy as np
+import pytest
+from codegen_support import TOL, envelope_inputs, rel_err, require_tool
+
+from vdva_design.analysis.checks import check_design
+from vdva_design.codegen.ctypes_step import CompiledStep, build_shared, make
+from vdva_design.codegen.generate import generate, write_code
+from vdva_design.config import design_from_dict, design_to_dict
+from vdva_design.design import AXES, ConfigError, EstimatorSettings, paper_design
+from vdva_design.model.discrete_controller import discrete_controller, state_names
+from vdva_design.model.estimating_absorbers import (
+    ESTIMATOR_STATE,
+    HELD_STATUS_BIT,
+    UNLOCKED_STATUS_BIT,
+    estimator_cases,
+    estimator_numbers,
+    estimator_parameter_names,
+    estimator_update,
+)
+from vdva_design.model.frequency_estimator import (
+    EstimatorState,
+    absorber_estimator,
+    estimator_step,
+)
+from vdva_design.model.rotors import embedded_parameters
+from vdva_design.validation import validate_design
+
+N = 10_000
+T = 1e-3
+
+
+def estimated(design, span=0.3, axes=AXES, **settings):
+    """``design`` with the absorbers of ``axes`` estimated over Ω(1 ± span)."""
+    est = EstimatorSettings(**settings) if settings else None
+    return design.with_axes({a: replace(design.axes[a], absorbers=tuple(
+        replace(ab, source="estimate", omega_min=(1 - span) * ab.omega,
+                omega_max=(1 + span) * ab.omega, estimator=est)
+        for ab in design.axes[a].absorbers)) if a in axes else design.axes[a] for a in AXES})
+
+
+def _update_function(ab):
+    """The law's estimator of absorber ``ab`` (axis z, k 0) as a function (state, v) → next."""
+    names = ["omega_z_0", *estimator_parameter_names("z", 0), "period"]
+    values = [ab.omega, *estimator_numbers(ab, T), T]
+    par = {n: ca.DM(v) for n, v in zip(names, values, strict=True)}
+    S, V = ca.SX.sym("s", len(ESTIMATOR_STATE)), ca.SX.sym("v")
+    omega, nxt, held, unlocked = estimator_update(par, "z", 0, [S[i] for i in range(S.numel())], V)
+    return ca.Function("est", [S, V], [omega, ca.vertcat(*nxt), held, unlocked])
+
+
+def _as_law_state(s: EstimatorState, omega: float, hold: float) -> list[float]:
+    return [s.v, s.qv, s.omega - omega, 1.0 - s.error, s.power, s.last, float(s.frozen),
+            0.0 if s.holding else 1.0]
+
+
+def test_the_laws_estimator_is_the_standalone_one_step_by_step():
+    """From each state of the standalone SOGI-FLL (a 30 % start, noise, a frequency step, a
+    loss and a return), the law's map gives the standalone's next state to 1e-12, and the
+    same hold and lock decisions."""
+    ab = estimated(paper_design(), axes=("z",)).axes["z"].absorbers[0]
+    est = absorber_estimator(ab, T)
+    fn = _update_function(ab)
+    t = np.arange(0.0, 8.0, T)
+    rng = np.random.default_rng(7)
+    sig = np.where(t < 3.0, np.sin(14.0 * t), np.sin(23.0 * t)) + 0.02 * rng.standard_normal(t.size)
+    sig = np.where((t > 5.0) & (t < 6.0), 0.0, sig)
+    state = EstimatorState(0.0, 0.0, ab.omega)
+    hold = 0.0
+    decisions = 0
+    for v in sig:
+        law_state = _as_law_state(state, ab.omega, hold)
+        omega, nxt, held, unlocked = (np.array(x).ravel() for x in fn(law_state, v))
+        assert omega[0] == pytest.approx(state.omega, rel=1e-15)
+        state = estimator_step(est, state, float(v))
+        want = np.array(_as_law_state(state, ab.omega, hold))
+        assert np.allclose(nxt, want, rtol=1e-12, atol=1e-12)
+        assert bool(held[0]) == state.holding and bool(unlocked[0]) == (not state.locked)
+        decisions += state.locked
+    assert decisions > 2000        # it did lock, so the lock branches were compared
+
+
+def test_the_config_round_trips_and_names_bad_fields():
+    d = estimated(paper_design(), axes=("z",), gain=5.0, loss_ratio=0.1)
+    again = design_from_dict(design_to_dict(d))
+    assert again.axes["z"] == d.axes["z"] and again.axes["z"].absorbers[0].estimator.gain == 5.0
+    ab = d.axes["z"].absorbers[0]
+    bad = {
+        "axes.z.absorbers[0].estimator.gain": replace(ab, estimator=EstimatorSettings(gain=100.0)),
+        "axes.z.absorbers[0].harmonic": replace(ab, harmonic=2.0),
+        "axes.z.absorbers[0].estimator.k": replace(ab, estimator=EstimatorSettings(k=2.5)),
+        "axes.z.absorbers[0].estimator.lock_time": replace(ab, estimator=EstimatorSettings(lock_time=1e-5)),
+        "axes.z.absorbers[0].omega_max": replace(ab, omega_min=ab.omega, omega_max=ab.omega),
+    }
+    for field, wrong in bad.items():
+        with pytest.raises(ConfigError) as info:
+            validate_design(d.with_axes({**d.axes, "z": replace(d.axes["z"], absorbers=(wrong,))}))
+        assert info.value.field == field
+    fixed = paper_design().axes["x"].absorbers[0]
+    with pytest.raises(ConfigError, match="only for source = 'estimate'"):
+        validate_design(paper_design().with_axes({**paper_design().axes, "x": replace(
+            paper_design().axes["x"], absorbers=(replace(fixed, estimator=EstimatorSettings()),))}))
+
+
+def test_the_design_check_proves_the_declared_ranges():
+    result = check_design(estimated(paper_design(), axes=("z", "phi")))
+    assert result.passed
+    assert [m.axis for m in result.moving] == ["z", "phi"]
+    assert all(m.analysed and m.proved and m.rate_bound > 0 for m in result.moving)
+
+
+def test_the_state_at_rest_is_zero_and_holds_the_nominal_frequency():
+    d = estimated(paper_design(), axes=("z",))
+    ctrl = discrete_controller(d)
+    assert np.all(ctrl.initial_state == 0.0)
+    names = state_names(d)
+    assert names[4:6] == ["eta_z_0", "chi_z_0"] and names[6] == "sogiv_z_0"
+    _, xi, status = ctrl.step(np.zeros(12), np.zeros(12), ctrl.initial_state, ctrl.parameters)
+    status = int(status)
+    assert status >> HELD_STATUS_BIT & 1 and status >> UNLOCKED_STATUS_BIT & 1
+    assert float(np.array(xi).ravel()[names.index("flldomega_z_0")]) == 0.0
+
+
+@pytest.mark.parametrize(("precision", "specialise", "n"), [
+    ("double", False, N), ("float", False, N), ("double", True, N),
+    pytest.param("double", False, 100_000, marks=pytest.mark.slow),     # issue 13: 1e5 inputs
+    pytest.param("float", False, 100_000, marks=pytest.mark.slow)])
+def test_c_step_with_estimators_matches_the_python_step(tmp_path, precision, specialise, n):
+    """``n`` seeded envelope inputs with the estimators' states across their branches
+    (:func:`estimator_cases`), 1 % with
+    a NaN or ±Inf state entry: the C step within TOL of the Python step, the same status word
+    (float: a decision may flip at a threshold), outputs finite."""
+    require_tool("gcc")
+    code = generate(estimated(paper_design()), precision=precision, check=False, specialise=specialise)
+    write_code(code, tmp_path)
+    assert make(tmp_path, "check").stdout.strip().endswith(", 0 failures")   # its own cases
+    step = CompiledStep(build_shared(tmp_path, tmp_path / "build", cc="gcc"), code.interface)
+    rng = np.random.default_rng(1414)
+    dtype = np.float32 if precision == "float" else np.float64
+    names = list(code.interface.state_names)
+    Y, R, XI = envelope_inputs(rng, n, len(names))
+    p = embedded_parameters(code.design) if specialise else step.default_params.astype(np.float64)
+    ref_fn = code.function.map(n)
+    first = np.array(ref_fn(Y.T, R.T, XI.T, np.tile(p[:, None], (1, n)))[1]).T
+    XI = estimator_cases(names, XI, first, rng)
+    bad = rng.random(n) < 0.01
+    XI[bad, rng.integers(0, len(names), int(bad.sum()))] = rng.choice([np.nan, np.inf, -np.inf],
+                                                                       int(bad.sum()))
+    Y, R, XI = (a.astype(dtype).astype(np.float64) for a in (Y, R, XI))
+    out, xi_next, status, forces = step.run_batch(Y, R, XI)
+    res = ref_fn(Y.T, R.T, XI.T, np.tile(p[:, None], (1, n)))
+    ref = [np.array(a).T for a in res]
+    want = ref[1].reshape(n, -1)
+    assert rel_err(out, ref[0]) <= TOL[precision]
+    # the SOGI entries are sums of terms at the scale of its state and input (the force):
+    # their rounding is relative to that scale, as the rotor forces' (codegen_support)
+    scale = np.maximum(1.0, np.abs(want))
+    for j, name in enumerate(names):
+        kind, *rest = name.split("_")
+        if kind in ("sogiv", "sogiqv"):
+            axis, k = rest
+            cols = [names.index(f"{c}_{axis}_{k}") for c in ("sogiv", "sogiqv", "sogilast")]
+            scale[:, j] = np.maximum(scale[:, j], 2.0 * np.nanmax(np.abs(np.column_stack(
+                [XI[:, cols], want[:, cols]])), axis=1, initial=0.0))
+    assert np.nanmax(np.abs(xi_next - want) / scale) <= TOL[precision]
+    ref_status = ref[2].ravel().astype(np.int64)
+    assert np.count_nonzero(status != ref_status) <= (0 if precision == "double" else n // 1000)
+    assert np.all(status[bad] >> 2 & 1)                       # a non-finite state: reset
+    assert np.all(np.isfinite(out)) and np.all(np.isfinite(xi_next)) and np.all(np.isfinite(forces))
+    for j in (names.index(nm) for nm in names if nm.startswith("flltrack_")):
+        assert 0.05 < want[:, j].mean() < 0.95                # both sides of each hold visited
+
+
+def test_the_header_documents_the_estimator():
+    h = generate(estimated(paper_design(), axes=("z",)), check=False).files["vdva.h"]
+    assert f"#define VDVA_STATUS_FREQUENCY_HELD (1u << {HELD_STATUS_BIT})" in h
+    assert f"#define VDVA_STATUS_FREQUENCY_UNLOCKED (1u << {UNLOCKED_STATUS_BIT})" in h
+    assert "vdva_real sogiv_z_0;" in h and "estimator: SOGI output v', N" in h
+    assert "vdva_real fllgain_z_0;" in h and "FLL rate Gamma near lock, 1/s" in h
+    assert "rotor_speed" not in h                     # no frequency input: it estimates its own
+
+
+def test_a_fixed_design_has_no_estimator_state():
+    assert not any(n.split("_")[0] in ESTIMATOR_STATE for n in state_names(paper_design()))
+    assert math.isfinite(float(discrete_controller(paper_design()).parameters.sum()))
