@@ -1,0 +1,85 @@
+"""The report's section on absorbers whose frequency moves (issue 13): ranges, rate bounds, lock.
+
+For every axis with a ``"rotor"`` or ``"estimate"`` absorber: its declared range, whether the
+frozen-frequency loop is proved Hurwitz over it, the worst decay and phase margin over it and
+the slowly-varying rate bound (:mod:`vdva_design.analysis.adaptive_range`). For every
+estimated absorber: its estimator's rate Γ, and its lock and hold from a ±30 % initial error
+in the closed loop (:mod:`vdva_design.sim.estimator_lock`), against :data:`LOCK_TIME_BOUND`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from vdva_design.design import Design
+from vdva_design.sim.estimator_lock import LockRun
+
+__all__ = ["LOCK_TIME_BOUND", "moving_section"]
+
+#: The lock time the report and the tests hold every estimator to, s: from a ±30 % initial
+#: error, locked for good within it.
+LOCK_TIME_BOUND = 4.0
+
+
+def _g(v, fmt: str = ".3g") -> str:
+    return "—" if v is None else format(v, fmt)
+
+
+def _range_rows(ranges) -> list[str]:
+    rows = ["| axis | range Ω′ (rad/s) | stiffness law | frozen loop Hurwitz over it | worst decay (1/s) | "
+            "worst phase margin (°) | rate bound |dΩ′/dt| (rad/s²) |", "|---|---|---|---|---|---|---|"]
+    for m in ranges:
+        span = ", ".join(f"{lo:.4g}–{hi:.4g}" for lo, hi in m.omega_range)
+        if not m.analysed:
+            rows.append(f"| {m.axis} | {span} | {m.law} | {m.reason} | — | — | — |")
+            continue
+        bounds = ", ".join(f"{b:.3g}" for b in m.omega_rate_bounds())
+        rows.append(f"| {m.axis} | {span} | {m.law} | {'proved' if m.proved else '**not proved**'} | "
+                    f"{m.worst_decay:.3g} | {m.phase_margin_min:.1f} | {bounds} |")
+    return rows
+
+
+def _lock_rows(design: Design, runs: Sequence[LockRun]) -> list[str]:
+    rows = ["| axis | Γ (1/s) | start Ω (rad/s) | disturbance W (rad/s) | initial error | lock time (s) | "
+            "error at the loss | drift after it | hold flagged after (s) |",
+            "|---|---|---|---|---|---|---|---|---|"]
+    for r in runs:
+        ab = design.axes[r.axis].absorbers[r.k]
+        rows.append(f"| {r.axis} | {ab.estimator_settings().rate(ab.omega_min):.3g} | {r.omega:.4g} | "
+                    f"{r.disturbance:.4g} | {r.initial_error:+.0%} | {_g(r.lock_time, '.2f')} | "
+                    f"{r.error_at_loss:.2%} | {r.drift:.2%} | {_g(r.flagged_after, '.2f')} |")
+    return rows
+
+
+def moving_section(design: Design, ranges, runs: Sequence[LockRun]) -> list[str]:
+    """Markdown lines of the section (empty for a design of fixed absorbers). ``ranges``: the
+    design check's :class:`~vdva_design.analysis.adaptive_range.MovingRange` per axis;
+    ``runs``: :func:`~vdva_design.sim.estimator_lock.estimator_lock_runs` of ``design``."""
+    if not design.adaptive_absorbers():
+        return []
+    lines = ["## Absorbers that follow the disturbance", "",
+             "Each moving absorber's frequency Ω′ follows the rotor speed (`source = \"rotor\"`) or "
+             "its own SOGI-FLL on the absorber's force k_a(η − e) (`source = \"estimate\"`), clamped "
+             "to its declared range. At every frozen Ω′ of the range the loop is the paper's with "
+             "that absorber; the Routh–Hurwitz determinants as polynomials in (Ω′/Ω)² are checked "
+             "by Sturm counts over the range. The rate bound is the slowly-varying argument "
+             "(Khalil §9.6): |dλ/dt| < 1/sup‖dP/dλ‖, λ = Ω′/Ω, from a grid of the range (an "
+             "estimate of the sup, not an enclosure); it is the sufficient condition proved, "
+             "not a limit observed.", "", *_range_rows(ranges), ""]
+    if not runs:
+        return lines
+    slow = [r for r in runs if r.lock_time is None or r.lock_time > LOCK_TIME_BOUND]
+    lines += ["### Estimators: lock and hold", "",
+              "Each estimated absorber in the closed loop (sampled, hovering): a disturbance of "
+              "1 N or N·m at W = Ω(1 ± 0.3) on its axis from 1 s, vanishing at 11 s; the estimator "
+              "starts at Ω. Lock: locked for good (tracking, not frozen, filtered normalised "
+              "error below its lock threshold) from that time after the start. Drift: how far the "
+              "estimate moves after the loss, as a fraction of W; the hold flag is status bit 12.",
+              "", *_lock_rows(design, runs), "",
+              (f"Every estimator locked within {LOCK_TIME_BOUND:g} s."
+               if not slow else f"**{len(slow)} run(s) did not lock within {LOCK_TIME_BOUND:g} s.**"),
+              "The drift after a loss depends on `estimator.loss_ratio` (a residual above that "
+              "fraction of the amplitude freezes the estimate at once): the default 0.3 does not "
+              "freeze on the ramps of the moving scenarios; 0.1 holds within about 1 % but "
+              "freezes on ramps the slow x, y estimators follow with a lag.", ""]
+    return lines
