@@ -76,9 +76,14 @@ def prescribed_rotor_speed(design: Design, dist):
 
 def controller_inputs(design: Design, controller, dist) -> list:
     """The inputs of the loop's controller beyond (y, r, xi, p): the prescribed rotor speed for
-    vdva's step of a design with moving absorbers, else none."""
+    vdva's step of a design with moving absorbers, or for another controller whose
+    ``rotor_input`` is true (the PD + dynamic notch of
+    :mod:`vdva_design.model.dynamic_notch`: the rotor speed its own ``design`` prescribes),
+    else none."""
     if controller is None and has_rotor_input(design):
         return [prescribed_rotor_speed(design, dist)]
+    if controller is not None and getattr(controller, "rotor_input", False):
+        return [prescribed_rotor_speed(controller.design, dist)]
     return []
 
 

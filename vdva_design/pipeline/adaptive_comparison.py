@@ -1,0 +1,260 @@
+"""Fixed absorbers, rotor-driven absorbers and a sensor-side dynamic notch on one ramp (issue 13).
+
+Three controllers of one tuned design fly the same moving scenario (``paper-1-moving``: every
+disturbance frequency ramping ±20 %/s over ±30 %) in the sampled loop, on the ideal plant:
+
+* ``fixed``: the design's absorbers at their nominal Ω (they do not follow the disturbance);
+* ``rotor``: the same absorbers following the rotor speed (``source = "rotor"``), the
+  design's own when it has them, else :func:`rotor_driven_variant` (constant k_a, the
+  matched law for a disturbance of constant amplitude, over the scenario's own range);
+* ``pd-notch``: vdva's PD (absorbers removed) behind an RBJ biquad notch on every measured
+  position/angle and rate of an axis with an absorber, recomputed each step at the same
+  harmonic of the same prescribed rotor speed
+  (:func:`~vdva_design.model.dynamic_notch.notch_controller`): the PX4/Betaflight approach.
+
+**Attenuation** (:mod:`vdva_design.sim.moving_metrics`): the error at the disturbance's
+instantaneous frequency, demodulated against its own phase, against the absorbers-off run
+(the PD alone) of the same scenario; per axis its minimum over the summary window (the
+scenario's metrics window, from half a demodulation window after the disturbance starts:
+the rotor-driven absorber and the notch are fed the rotor speed, so they are locked from
+the first instant) and the fraction of that window below 6 dB.
+
+**Phase margin** (:func:`~vdva_design.analysis.notch_margins.frozen_margins`): the linear
+loop of each axis at every frozen frequency of the range, continuous with the motor lag and
+the hold's T/2; the worst over the range.
+
+Examples
+--------
+>>> from vdva_design.design import paper_design
+>>> d = rotor_driven_variant(paper_design(), 0.3)
+>>> ab = d.axes["psi"].absorbers[0]
+>>> ab.source, ab.harmonic, ab.omega_min, ab.omega_max
+('rotor', 6.0, 21.0, 39.0)
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from vdva_design.analysis.notch_margins import LOOPS, FrozenMargin, frozen_margins
+from vdva_design.design import AXES, Design
+from vdva_design.model.dynamic_notch import NOTCH_Q, notch_controller
+from vdva_design.scenarios.moving import frequency_bounds
+from vdva_design.scenarios.scenario import Scenario
+from vdva_design.sim.moving_metrics import BELOW_DB, moving_metrics
+from vdva_design.sim.simulate import SimulationError, simulate
+
+__all__ = ["CONTROLLERS", "AdaptiveComparison", "AxisAttenuation", "adaptive_comparison",
+           "adaptive_json", "adaptive_lines", "fixed_variant", "is_moving", "moving_span",
+           "rotor_driven_variant"]
+
+#: The controllers flown, in the report's order.
+CONTROLLERS = ("fixed", "rotor", "pd-notch")
+_LABELS = {"pd": "PD alone (absorbers off)", "fixed": "fixed absorbers",
+           "rotor": "rotor-driven absorbers", "pd-notch": "PD + dynamic notch"}
+_SYMBOLS = {"x": "x", "y": "y", "z": "z", "phi": "φ", "theta": "θ", "psi": "ψ"}
+
+
+def is_moving(scenario: Scenario) -> bool:
+    """True when a disturbance of ``scenario`` moves in frequency."""
+    return any(d.frequency is not None for d in scenario.disturbances)
+
+
+def moving_span(scenario: Scenario) -> float:
+    """r: the largest relative excursion |ω/Ω − 1| of the scenario's moving disturbances."""
+    spans = [max(1.0 - lo / d.omega, hi / d.omega - 1.0) for d in scenario.disturbances
+             if d.frequency is not None for lo, hi in [frequency_bounds(d.frequency, d.omega)]]
+    return float(max(spans, default=0.0))
+
+
+def rotor_driven_variant(design: Design, span: float, law: str = "constant-ka") -> Design:
+    """``design`` with every absorber following one rotor speed over Ω(1 ± ``span``).
+
+    Harmonic Ω_k / Ω_first (Ω_first: the first absorber in :data:`AXES` order, so the rotor
+    speed is that absorber's frequency), the range Ω_k(1 ± span), stiffness law ``law``.
+    """
+    first = next(ab.omega for a in AXES for ab in design.axes[a].absorbers)
+    return design.with_axes({a: replace(design.axes[a], absorbers=tuple(
+        replace(ab, source="rotor", harmonic=ab.omega / first, omega_min=(1.0 - span) * ab.omega,
+                omega_max=(1.0 + span) * ab.omega, stiffness_law=law)
+        for ab in design.axes[a].absorbers)) for a in AXES})
+
+
+def fixed_variant(design: Design) -> Design:
+    """``design`` with every absorber fixed at its nominal Ω (same mass)."""
+    return design.with_axes({a: replace(design.axes[a], absorbers=tuple(
+        replace(ab, source="fixed", harmonic=None, omega_min=None, omega_max=None)
+        for ab in design.axes[a].absorbers)) for a in AXES})
+
+
+@dataclass(frozen=True)
+class AxisAttenuation:
+    """One controller's attenuation on one axis during the change.
+
+    Attributes
+    ----------
+    axis : str
+    minimum_db, median_db : float
+        Smallest and median attenuation over the summary window, dB.
+    below_fraction : float
+        Fraction of the window below :data:`~vdva_design.sim.moving_metrics.BELOW_DB`.
+    """
+
+    axis: str
+    minimum_db: float
+    median_db: float
+    below_fraction: float
+
+
+@dataclass
+class AdaptiveComparison:
+    """The three runs and the margins (see the module notes).
+
+    Attributes
+    ----------
+    scenario : str
+    design : str
+        The flown design's name.
+    variant : str
+        Which rotor-driven variant was flown (a sentence).
+    span : float
+        r of the range, dimensionless.
+    attenuation : dict
+        Controller → axis → :class:`AxisAttenuation` (empty for a run that did not complete).
+    errors : dict
+        Controller → why its run (or the absorbers-off run, key ``off``) did not complete.
+    margins : dict
+        Axis → :class:`~vdva_design.analysis.notch_margins.FrozenMargin` per loop.
+    """
+
+    scenario: str
+    design: str
+    variant: str
+    span: float
+    attenuation: dict = field(default_factory=dict)
+    errors: dict = field(default_factory=dict)
+    margins: dict = field(default_factory=dict)
+
+    @property
+    def axes(self) -> list[str]:
+        """The axes with an absorber, :data:`AXES` order."""
+        return list(self.margins)
+
+
+def adaptive_comparison(design: Design, scenario: Scenario) -> AdaptiveComparison:
+    """Fly the three controllers of ``design`` on ``scenario`` (sampled) and take the margins.
+
+    ``design``: fixed or rotor-driven absorbers (the other variant is derived); ``scenario``
+    must move (:func:`is_moving`).
+    """
+    if not is_moving(scenario):
+        raise ValueError(f"scenario {scenario.name!r} has no moving disturbance")
+    span = moving_span(scenario)
+    if design.adaptive_absorbers():
+        rotor, fixed = design, fixed_variant(design)
+        variant = "the design's own rotor-driven absorbers (its harmonics, ranges and stiffness law)"
+    else:
+        fixed, rotor = design, rotor_driven_variant(design, span)
+        variant = (f"the design's absorbers made rotor-driven: harmonic Ω/Ω_first, range "
+                   f"Ω(1 ± {span:g}), constant k_a (the matched law for the ramp's constant "
+                   "amplitude)")
+    comp = AdaptiveComparison(scenario=scenario.name, design=design.name, variant=variant,
+                              span=span)
+    axes = [a for a in AXES if design.axes[a].absorbers]
+    comp.margins = {a: frozen_margins(rotor, a, span) for a in axes}
+    pd = fixed.without_absorbers()
+    try:
+        off = simulate(pd, scenario, "sampled")
+    except SimulationError as exc:
+        comp.errors["off"] = f"diverged at {exc.time:.4g} s ({exc.reason})"
+        return comp
+    flights = {"fixed": (fixed, None), "rotor": (rotor, None), "pd-notch": (pd, notch_controller(rotor))}
+    for name in CONTROLLERS:
+        d, ctrl = flights[name]
+        try:
+            run = simulate(d, scenario, "sampled", controller=ctrl)
+        except SimulationError as exc:
+            comp.errors[name] = f"diverged at {exc.time:.4g} s ({exc.reason})"
+            continue
+        comp.attenuation[name] = {
+            m.axis: AxisAttenuation(m.axis, float(np.min(m.attenuation_db)),
+                                    float(np.median(m.attenuation_db)),
+                                    float(np.mean(m.attenuation_db < BELOW_DB)))
+            for m in moving_metrics(run, off) if m.axis in axes}
+    return comp
+
+
+def _num(x: float, decimals: int = 1) -> str:
+    if math.isnan(x):
+        return "–"
+    if math.isinf(x):
+        return "∞" if x > 0 else "−∞"
+    return f"{x:.{decimals}f}".replace("-", "−")
+
+
+def adaptive_lines(comp: AdaptiveComparison, heading: str = "###") -> list[str]:
+    """The report's section of ``comp``: the attenuation table, the margin table, the notes."""
+    axes = comp.axes
+    head = " | ".join(_SYMBOLS[a] for a in axes)
+    rule = "|---" * (len(axes) + 1) + "|"
+    lines = [f"{heading} Fixed, adaptive and a sensor-side notch on `{comp.scenario}` (issue 13)", "",
+             f"Design `{comp.design}` flown three ways in the sampled loop on the same ramp: its "
+             f"absorbers fixed at Ω; rotor-driven ({comp.variant}); and its PD with the absorbers "
+             f"removed behind a dynamic notch (RBJ biquad, Q = {NOTCH_Q:g}, recomputed every step "
+             "at the same harmonic of the same rotor speed) on each measured position/angle and "
+             "rate of an axis with an absorber: the PX4/Betaflight approach.", "",
+             "Attenuation during the change, dB, against the absorbers-off run (the PD alone): "
+             "minimum over the window / share of the window below "
+             f"{BELOW_DB:g} dB (%).", "",
+             f"| controller | {head} |", rule]
+    for name in CONTROLLERS:
+        if name in comp.errors or "off" in comp.errors:
+            why = comp.errors.get(name, comp.errors.get("off"))
+            lines.append(f"| {_LABELS[name]} | " + " | ".join([why] + ["—"] * (len(axes) - 1)) + " |")
+            continue
+        cells = []
+        for a in axes:
+            m = comp.attenuation[name].get(a)
+            cells.append("—" if m is None else
+                         f"{_num(m.minimum_db)} / {_num(100.0 * m.below_fraction, 0)} %")
+        lines.append(f"| {_LABELS[name]} | " + " | ".join(cells) + " |")
+    lines += ["", f"Phase margin each loop leaves, degrees: the worst over the frozen frequencies "
+              f"Ω' ∈ Ω(1 ± {comp.span:g}) (at Ω', rad/s), with the largest real part of a "
+              "closed-loop pole over the range (1/s).", "",
+              f"| loop | {head} |", rule]
+    for name in LOOPS:
+        cells = []
+        for a in axes:
+            m: FrozenMargin = next(r for r in comp.margins[a] if r.name == name)
+            cells.append(f"{_num(m.phase_margin)} (at {m.omega:.4g}); {_num(m.max_real, 3)}")
+        lines.append(f"| {_LABELS[name]} | " + " | ".join(cells) + " |")
+    lines += ["", "Margins: continuous, the loop L = C(s)/(M s² (τ_m s + 1)(T s/2 + 1)) with the "
+              "vehicle's motor lag and the hold's half-period delay as a first-order lag, the "
+              "smallest phase margin over all gain crossovers; the notch loop is the PD times the "
+              "analog notch the biquad maps exactly (bilinear, prewarped at Ω'). The absorbers "
+              "reject the force (an internal model: the error's component at ω vanishes); the "
+              "notch hides it from the feedback, so the vehicle moves as the open-loop axis does "
+              "at ω (negative attenuation: more than the PD alone), and below the crossover its "
+              "phase lag takes the margin and can make the frozen loop unstable (max Re > 0).", ""]
+    return lines
+
+
+def adaptive_json(comp: AdaptiveComparison) -> dict:
+    """``comp`` as JSON (sorted keys when dumped; non-finite numbers as null)."""
+    def num(v):
+        return float(v) if math.isfinite(v) else None
+
+    return {"scenario": comp.scenario, "design": comp.design, "variant": comp.variant,
+            "span": num(comp.span), "notch_q": NOTCH_Q, "errors": dict(sorted(comp.errors.items())),
+            "attenuation": {name: {a: {"minimum_db": num(m.minimum_db), "median_db": num(m.median_db),
+                                       "below_6_db_fraction": num(m.below_fraction)}
+                                   for a, m in comp.attenuation[name].items()}
+                            for name in CONTROLLERS if name in comp.attenuation},
+            "phase_margin": {a: {r.name: {"phase_margin_deg": num(r.phase_margin),
+                                          "at_omega_rad_s": num(r.omega),
+                                          "crossover_rad_s": num(r.crossover),
+                                          "stable": r.stable, "max_real_1_s": num(r.max_real)}
+                                 for r in comp.margins[a]} for a in comp.axes}}
