@@ -7,10 +7,13 @@ within (on the rigid body, where it matters) and the window moved later for the 
 and renders them (:mod:`vdva_design.pipeline.comparison_section`). :func:`baseline_section` is
 the report's section: the linear table of every axis with an absorber (with the fairness rule),
 the figure ``compare.png`` and the simulated comparison on the build's ``compare_on`` scenario.
+:func:`build_adaptive_section` is issue 13's comparison on a moving scenario (fixed absorbers,
+rotor-driven absorbers, a sensor-side dynamic notch: :mod:`vdva_design.pipeline.adaptive_comparison`).
 """
 
 from __future__ import annotations
 
+import json
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -18,6 +21,12 @@ from pathlib import Path
 from vdva_design.analysis.baseline_compare import comparison_table, linear_comparison
 from vdva_design.analysis.baseline_designs import BASELINES
 from vdva_design.design import AXES, Design
+from vdva_design.pipeline.adaptive_comparison import (
+    adaptive_comparison,
+    adaptive_json,
+    adaptive_lines,
+    is_moving,
+)
 from vdva_design.pipeline.comparison_section import (
     MARGIN_DB,
     acceptance_lines,
@@ -33,7 +42,8 @@ from vdva_design.report.compare_figures import save_comparison_figure
 from vdva_design.scenarios.scenario import Scenario
 from vdva_design.tuning.resolve import ResolvedDesign, resolve_scenario
 
-__all__ = ["baseline_section", "build_baseline_section", "simulated_sections"]
+__all__ = ["baseline_section", "build_adaptive_section", "build_baseline_section",
+           "simulated_sections"]
 
 #: The baselines the acceptance of issue 14 names.
 _ACCEPTANCE = ("pid", "pid-notch")
@@ -100,7 +110,9 @@ def build_baseline_section(resolved: ResolvedDesign, scenarios: Sequence[Scenari
                            figures: Path, progress: Callable[[str], None]) -> list[str]:
     """:func:`baseline_section` for ``vdva build``: the simulated part on the build's
     ``compare_on`` scenario when it is among ``scenarios`` (its design as the scenario resolves
-    it), else the linear part alone; reports its time to ``progress``."""
+    it), else the linear part alone; reports its time to ``progress``. For a design whose
+    absorbers follow the rotor speed the simulated part is replaced by a note (the baselines
+    fly the four-input step); :func:`build_adaptive_section` compares it on the ramp."""
     t0 = time.perf_counter()
     scenario = next((s for s in scenarios if s.name == compare_on), None)
     design = resolved.design if scenario is None else resolve_scenario(scenario, resolved).design
@@ -109,9 +121,36 @@ def build_baseline_section(resolved: ResolvedDesign, scenarios: Sequence[Scenari
         scenario = None
     lines = baseline_section(design, scenario, figures)
     if moving and lines:
-        lines += ["The simulated comparison is not run for a design whose absorbers follow the rotor "
-                  "speed (issue 13: fixed, adaptive and a sensor-side dynamic notch on one ramp is "
-                  "still to come).", ""]
+        lines += ["The simulated comparison with these baselines is not run for a design whose "
+                  "absorbers follow the rotor speed (they fly the four-input step); the comparison "
+                  "below flies it against its fixed absorbers and a sensor-side dynamic notch on "
+                  "the moving scenario.", ""]
     progress(f"  baselines{'' if scenario is None else ' on ' + scenario.name}: "
              f"{time.perf_counter() - t0:.1f} s")
     return lines
+
+
+def build_adaptive_section(resolved: ResolvedDesign, scenarios: Sequence[Scenario], compare_on: str,
+                           progress: Callable[[str], None], out: Path | None = None) -> list[str]:
+    """The Markdown lines of issue 13's comparison for ``vdva build``
+    (:mod:`vdva_design.pipeline.adaptive_comparison`): on the ``compare_on`` scenario when it
+    moves, else on the first of ``scenarios`` that does, with the design as that scenario
+    resolves it; none when no scenario moves or the design has no absorber. With ``out`` (the
+    build's ``simulations/`` folder) its JSON goes to ``out/<scenario>/adaptive_comparison.json``
+    (sorted keys, two-space indent)."""
+    moving = [s for s in scenarios if is_moving(s)]
+    if not moving:
+        return []
+    t0 = time.perf_counter()
+    scenario = next((s for s in moving if s.name == compare_on), moving[0])
+    design = resolve_scenario(scenario, resolved).design
+    if not any(design.axes[a].absorbers for a in AXES):
+        return []
+    comp = adaptive_comparison(design, scenario)
+    if out is not None:
+        folder = out / scenario.name
+        folder.mkdir(parents=True, exist_ok=True)
+        (folder / "adaptive_comparison.json").write_text(
+            json.dumps(adaptive_json(comp), indent=2, sort_keys=True) + "\n")
+    progress(f"  fixed, rotor-driven and notch on {scenario.name}: {time.perf_counter() - t0:.1f} s")
+    return adaptive_lines(comp, heading="###")

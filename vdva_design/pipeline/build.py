@@ -13,7 +13,7 @@ Output layout (``--out``, default ``vdva-out``)::
     codegen/       the generated C, Makefile, CMakeLists.txt  [reference]
     reports/       README.md, the stability report, + figures [reference]
     design/        design.toml (a valid CONFIG), design.json
-    simulations/   <scenario>/trajectory.csv, metrics.json
+    simulations/   <scenario>/trajectory.csv, metrics.json (adaptive_comparison.json: issue 13)
 
 Each scenario is one :func:`vdva_design.pipeline.scenario_run.run_scenario` (continuous mode,
 with its absorbers-off baseline), written by :func:`vdva_design.pipeline.scenario_run.write_run`
@@ -57,7 +57,7 @@ from vdva_design.codegen.generate import DesignRejected, generate, write_code
 from vdva_design.config import reject_unknown_keys
 from vdva_design.design import ConfigError, Design
 from vdva_design.fileio import atomic_dir
-from vdva_design.pipeline.baseline_stage import build_baseline_section
+from vdva_design.pipeline.baseline_stage import build_adaptive_section, build_baseline_section
 from vdva_design.pipeline.plant_comparison import (
     DEFAULT_PLANT_COMPARE_ON,
     plant_comparison,
@@ -391,6 +391,8 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
             robust = None
         baselines = build_baseline_section(resolved, scenarios, options.compare_on,
                                            stage / "reports" / "figures", progress)
+        baselines += build_adaptive_section(resolved, scenarios, options.compare_on, progress,
+                                            None if reference or report_only else stage / "simulations")
         progress(f"      done ({time.perf_counter() - t0:.1f} s)")
 
         t0 = time.perf_counter()
