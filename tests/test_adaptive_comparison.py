@@ -8,9 +8,11 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from click.testing import CliRunner
 from scipy import signal
 
 from vdva_design.analysis.baseline_compare import VdvaAxis
+from vdva_design.cli import main
 from vdva_design.design import AXES, paper_design
 from vdva_design.model.adaptive_absorbers import ADAPTIVE_STATUS_BIT
 from vdva_design.model.dynamic_notch import (
@@ -142,12 +144,17 @@ def test_the_rotor_driven_absorber_keeps_the_rejection_the_fixed_one_loses(compa
 
 
 def test_the_notch_run_completes_and_its_margin_is_below_the_pd_loops(comparison):
+    """The notch flight completes the ramp (no divergence in its 45 s); linearly, its frozen
+    loop is weakly unstable below the PD's crossover (the report says so: max Re > 0, ρ > 1)."""
     notch = comparison.attenuation["pd-notch"]
     for a in AXES:
         margins = {m.name: m for m in comparison.margins[a]}
         assert margins["pd-notch"].phase_margin < margins["pd"].phase_margin - 30.0, a
         assert margins["pd-notch"].phase_margin < margins["rotor"].phase_margin, a
-        assert margins["pd"].stable and margins["fixed"].stable and margins["rotor"].stable, a
+        for name in ("pd", "fixed", "rotor"):
+            assert margins[name].stable and margins[name].sampled_radius < 1.0, (a, name)
+        # the continuous verdict (with the T/2 lag) and the sampled one agree on the notch loop
+        assert margins["pd-notch"].stable == (margins["pd-notch"].sampled_radius < 1.0), a
         # the notch hides the force from the loop: the vehicle moves more than under the PD
         assert notch[a].median_db < 0.0, a
 
@@ -195,3 +202,20 @@ def test_the_build_section_runs_on_a_moving_scenario_only(tmp_path):
     assert lines and lines[0].startswith("### Fixed, adaptive") and said
     doc = json.loads((tmp_path / "paper-1-moving" / "adaptive_comparison.json").read_text())
     assert doc["scenario"] == "paper-1-moving" and "rotor-driven" in doc["variant"]
+
+
+@pytest.mark.slow
+def test_vdva_build_reports_the_comparison_on_a_moving_scenario(tmp_path):
+    """``vdva build`` of a fixed-absorber CONFIG with ``paper-1-moving`` among its scenarios:
+    the report has the section (the rotor-driven variant named), the JSON is written."""
+    cfg = tmp_path / "fixed.toml"
+    cfg.write_text('name = "fixed"\n[tuning]\nmethod = "optimal"\n[build]\n'
+                   'scenarios = ["paper-1-moving"]\ncomparisons = []\nrobust_runs = 0\n')
+    out = tmp_path / "out"
+    result = CliRunner().invoke(main, ["build", str(cfg), "--out", str(out)], catch_exceptions=False)
+    assert result.exit_code == 0, result.output
+    report = (out / "reports" / "README.md").read_text()
+    assert "### Fixed, adaptive and a sensor-side notch on `paper-1-moving`" in report
+    assert "made rotor-driven" in report and "| PD + dynamic notch |" in report
+    doc = json.loads((out / "simulations" / "paper-1-moving" / "adaptive_comparison.json").read_text())
+    assert sorted(doc["attenuation"]) == sorted(CONTROLLERS) and not doc["errors"]

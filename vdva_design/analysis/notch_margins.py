@@ -28,6 +28,14 @@ lightly damped poles, pulled by the PD's high gain towards the notch's zeros ±j
 into the right half plane (``max_real`` > 0): a measurement notch belongs above the
 crossover, where PX4's and Betaflight's vibration notches sit, not below it.
 
+**The cross-check, sampled.** Each frozen loop's spectral radius ρ at the controller period,
+no motor lag: the absorber loops by :func:`vdva_design.analysis.checks.sampled_radius` (the
+exact ZOH of the axis and the absorbers' exact map), the PD + notch loop by
+:func:`vdva_design.model.baseline_law.sampled_radius` of
+:func:`~vdva_design.model.baseline_law.discrete_axis_law` of its C(s) (the rate part on ė,
+the rest by Tustin prewarped at Ω', the notch's map). ρ ≥ 1 where ``max_real`` > 0 tells
+that the instability is the loop's, not the T/2 approximation's.
+
 Examples
 --------
 >>> from vdva_design.design import paper_design
@@ -47,9 +55,12 @@ import numpy as np
 
 from vdva_design.analysis.baseline_compare import VdvaAxis, _loop
 from vdva_design.analysis.baseline_retune import closed_polynomials
+from vdva_design.analysis.checks import sampled_radius
 from vdva_design.analysis.frequency_range import scaled_design
 from vdva_design.analysis.margins import polynomial_margins
 from vdva_design.design import Design
+from vdva_design.model.baseline_law import discrete_axis_law
+from vdva_design.model.baseline_law import sampled_radius as law_radius
 from vdva_design.model.dynamic_notch import NOTCH_Q, analog_notch
 
 __all__ = ["LOOPS", "MARGIN_POINTS", "FrozenMargin", "frozen_margins"]
@@ -81,6 +92,9 @@ class FrozenMargin:
         Every frozen loop of the range is stable.
     max_real : float
         The largest real part of a closed-loop pole over the range, 1/s (> 0: unstable).
+    sampled_radius : float
+        The largest spectral radius of the *sampled* loop over the range (dimensionless,
+        ≥ 1: unstable): the cross-check without the T/2 approximation (module notes).
     """
 
     name: str
@@ -90,6 +104,7 @@ class FrozenMargin:
     crossover: float
     stable: bool
     max_real: float
+    sampled_radius: float
 
 
 @dataclass(frozen=True)
@@ -156,19 +171,28 @@ def frozen_margins(design: Design, axis: str, span: float, *, points: int = MARG
         nn, nd = analog_notch(w, q)
         return _lagged("pd-notch", np.polymul(pd_num, nn), np.polymul(pd_den, nd), (w,), half)
 
+    def notch_radius(w: float) -> float:
+        nn, nd = analog_notch(w, q)
+        law_ = discrete_axis_law(np.polymul(pd_num, nn), np.polymul(pd_den, nd), 2.0 * half, w)
+        return law_radius(law_, M, 2.0 * half)
+
     lams = np.linspace(1.0 - span, 1.0 + span, points) if span > 0 else np.ones(1)
     out = []
     for name in LOOPS:
         if name in ("pd", "fixed"):
-            loops = [(omega, pd if name == "pd" else absorber_loop(design, "fixed"))]
+            d = design.without_absorbers() if name == "pd" else design
+            loops = [(omega, pd if name == "pd" else absorber_loop(design, "fixed"),
+                      sampled_radius(d, axis))]
         elif name == "rotor":
-            loops = [(lam * omega, absorber_loop(scaled_design(design, axis, lam, law), "rotor"))
-                     for lam in lams]
+            scaled = [scaled_design(design, axis, lam, law) for lam in lams]
+            loops = [(lam * omega, absorber_loop(d, "rotor"), sampled_radius(d, axis))
+                     for lam, d in zip(lams, scaled, strict=True)]
         else:
-            loops = [(lam * omega, notch_loop(lam * omega)) for lam in lams]
-        found = [(w, *_margin(c, M, tau, scale)) for w, c in loops]
-        w, pm, wc, _ = min(found, key=lambda f: f[1] if math.isfinite(f[1]) else math.inf)
+            loops = [(lam * omega, notch_loop(lam * omega), notch_radius(lam * omega)) for lam in lams]
+        found = [(w, *_margin(c, M, tau, scale), rho) for w, c, rho in loops]
+        w, pm, wc, _, _ = min(found, key=lambda f: f[1] if math.isfinite(f[1]) else math.inf)
         worst = max(f[3] for f in found)
         out.append(FrozenMargin(name=name, axis=axis, phase_margin=pm, omega=float(w),
-                                crossover=wc, stable=worst < 0.0, max_real=worst))
+                                crossover=wc, stable=worst < 0.0, max_real=worst,
+                                sampled_radius=max(f[4] for f in found)))
     return tuple(out)

@@ -21,7 +21,8 @@ the first instant) and the fraction of that window below 6 dB.
 
 **Phase margin** (:func:`~vdva_design.analysis.notch_margins.frozen_margins`): the linear
 loop of each axis at every frozen frequency of the range, continuous with the motor lag and
-the hold's T/2; the worst over the range.
+the hold's T/2; the worst over the range; with the sampled loop's spectral radius as the
+cross-check.
 
 Examples
 --------
@@ -222,14 +223,16 @@ def adaptive_lines(comp: AdaptiveComparison, heading: str = "###") -> list[str]:
                          f"{_num(m.minimum_db)} / {_num(100.0 * m.below_fraction, 0)} %")
         lines.append(f"| {_LABELS[name]} | " + " | ".join(cells) + " |")
     lines += ["", f"Phase margin each loop leaves, degrees: the worst over the frozen frequencies "
-              f"Ω' ∈ Ω(1 ± {comp.span:g}) (at Ω', rad/s), with the largest real part of a "
-              "closed-loop pole over the range (1/s).", "",
+              f"Ω' ∈ Ω(1 ± {comp.span:g}) (at Ω', rad/s); then, over the same range, the largest "
+              "real part of a closed-loop pole (1/s) and the largest spectral radius of the "
+              "sampled loop (dimensionless; ≥ 1: unstable).", "",
               f"| loop | {head} |", rule]
     for name in LOOPS:
         cells = []
         for a in axes:
             m: FrozenMargin = next(r for r in comp.margins[a] if r.name == name)
-            cells.append(f"{_num(m.phase_margin)} (at {m.omega:.4g}); {_num(m.max_real, 3)}")
+            cells.append(f"{_num(m.phase_margin)} (at {m.omega:.4g}); {_num(m.max_real, 3)}; "
+                         f"{m.sampled_radius:.6f}")
         lines.append(f"| {_LABELS[name]} | " + " | ".join(cells) + " |")
     lines += ["", "Margins: continuous, the loop L = C(s)/(M s² (τ_m s + 1)(T s/2 + 1)) with the "
               "vehicle's motor lag and the hold's half-period delay as a first-order lag, the "
@@ -256,5 +259,6 @@ def adaptive_json(comp: AdaptiveComparison) -> dict:
             "phase_margin": {a: {r.name: {"phase_margin_deg": num(r.phase_margin),
                                           "at_omega_rad_s": num(r.omega),
                                           "crossover_rad_s": num(r.crossover),
-                                          "stable": r.stable, "max_real_1_s": num(r.max_real)}
+                                          "stable": r.stable, "max_real_1_s": num(r.max_real),
+                                          "sampled_radius": num(r.sampled_radius)}
                                  for r in comp.margins[a]} for a in comp.axes}}
