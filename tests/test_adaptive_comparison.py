@@ -37,6 +37,7 @@ from vdva_design.scenarios.parse import get_scenario
 from vdva_design.sim.moving_metrics import BELOW_DB
 from vdva_design.tuning.resolve import resolve_loaded
 from vdva_design.tuning.tune import tune
+from vdva_design.validation import validate_design
 
 T = 1e-3
 
@@ -119,10 +120,8 @@ def test_a_fixed_design_gives_fixed_notches_and_the_variants_round_trip():
     design = tune(paper_design(), "optimal").design
     ctrl = notch_controller(design)
     assert not ctrl.rotor_input and ctrl.step.n_in() == 4
-    back = fixed_variant(rotor_driven_variant(design, 0.3))
-    assert back.without_absorbers() == design.without_absorbers() and not back.adaptive_absorbers()
-    assert all((b.omega, b.mass) == (d.omega, d.mass) for a in AXES
-               for b, d in zip(back.axes[a].absorbers, design.axes[a].absorbers, strict=True))
+    assert fixed_variant(rotor_driven_variant(design, 0.3)) == design
+    validate_design(fixed_variant(rotor_driven_variant(design, 0.3)))
     assert moving_span(get_scenario("paper-1-moving")) == pytest.approx(0.3, abs=1e-12)
 
 
@@ -193,7 +192,9 @@ def test_the_section_renders_three_rows_and_the_json_is_stable(comparison):
 
 
 def test_the_build_section_runs_on_a_moving_scenario_only(tmp_path):
-    resolved = resolve_loaded(paper_design(), {"tuning": {"method": "optimal"}})
+    """A rotor-driven CONFIG: its own absorbers are the adaptive row, their fixed variant the
+    fixed one (a valid design: the stiffness law reset)."""
+    resolved = resolve_loaded(rotor_driven_variant(paper_design(), 0.3), {"tuning": {"method": "optimal"}})
     quiet = [get_scenario("paper-1-disturbed")]
     assert build_adaptive_section(resolved, quiet, "paper-1-disturbed", lambda m: None) == []
     short = replace(get_scenario("paper-1-moving"), duration=30.0, metrics_window=(25.0, 30.0))
@@ -201,7 +202,8 @@ def test_the_build_section_runs_on_a_moving_scenario_only(tmp_path):
     lines = build_adaptive_section(resolved, [*quiet, short], "paper-1-disturbed", said.append, tmp_path)
     assert lines and lines[0].startswith("### Fixed, adaptive") and said
     doc = json.loads((tmp_path / "paper-1-moving" / "adaptive_comparison.json").read_text())
-    assert doc["scenario"] == "paper-1-moving" and "rotor-driven" in doc["variant"]
+    assert doc["scenario"] == "paper-1-moving" and "own rotor-driven" in doc["variant"]
+    assert not doc["errors"] and sorted(doc["attenuation"]) == sorted(CONTROLLERS)
 
 
 @pytest.mark.slow

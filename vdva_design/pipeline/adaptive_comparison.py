@@ -85,9 +85,11 @@ def rotor_driven_variant(design: Design, span: float, law: str = "constant-ka") 
 
 
 def fixed_variant(design: Design) -> Design:
-    """``design`` with every absorber fixed at its nominal Ω (same mass)."""
+    """``design`` with every absorber fixed at its nominal Ω (same mass; the default
+    stiffness law, the only one a fixed absorber may state)."""
     return design.with_axes({a: replace(design.axes[a], absorbers=tuple(
-        replace(ab, source="fixed", harmonic=None, omega_min=None, omega_max=None)
+        replace(ab, source="fixed", harmonic=None, omega_min=None, omega_max=None,
+                stiffness_law="constant-ma")
         for ab in design.axes[a].absorbers)) for a in AXES})
 
 
@@ -222,6 +224,7 @@ def adaptive_lines(comp: AdaptiveComparison, heading: str = "###") -> list[str]:
             cells.append("—" if m is None else
                          f"{_num(m.minimum_db)} / {_num(100.0 * m.below_fraction, 0)} %")
         lines.append(f"| {_LABELS[name]} | " + " | ".join(cells) + " |")
+    lines += ["", *_attenuation_summary(comp)]
     lines += ["", f"Phase margin each loop leaves, degrees: the worst over the frozen frequencies "
               f"Ω' ∈ Ω(1 ± {comp.span:g}) (at Ω', rad/s); then, over the same range, the largest "
               "real part of a closed-loop pole (1/s) and the largest spectral radius of the "
@@ -234,6 +237,7 @@ def adaptive_lines(comp: AdaptiveComparison, heading: str = "###") -> list[str]:
             cells.append(f"{_num(m.phase_margin)} (at {m.omega:.4g}); {_num(m.max_real, 3)}; "
                          f"{m.sampled_radius:.6f}")
         lines.append(f"| {_LABELS[name]} | " + " | ".join(cells) + " |")
+    lines += ["", *_margin_summary(comp)]
     lines += ["", "Margins: continuous, the loop L = C(s)/(M s² (τ_m s + 1)(T s/2 + 1)) with the "
               "vehicle's motor lag and the hold's half-period delay as a first-order lag, the "
               "smallest phase margin over all gain crossovers; the notch loop is the PD times the "
@@ -243,6 +247,35 @@ def adaptive_lines(comp: AdaptiveComparison, heading: str = "###") -> list[str]:
               "at ω (negative attenuation: more than the PD alone), and below the crossover its "
               "phase lag takes the margin and can make the frozen loop unstable (max Re > 0).", ""]
     return lines
+
+
+def _attenuation_summary(comp: AdaptiveComparison) -> list[str]:
+    """One sentence on what the attenuation table shows (empty when a run is missing)."""
+    if any(n not in comp.attenuation for n in CONTROLLERS):
+        return []
+    fixed, rotor, notch = (comp.attenuation[n] for n in CONTROLLERS)
+    lost = [a for a in comp.axes if fixed[a].below_fraction > 0.0]
+    where = (f"fall below {BELOW_DB:g} dB on {', '.join(_SYMBOLS[a] for a in lost)} (up to "
+             f"{100.0 * max(fixed[a].below_fraction for a in lost):.0f} % of the window)") if lost \
+        else f"stay above {BELOW_DB:g} dB"
+    return [f"What it shows: the fixed absorbers {where}; the rotor-driven ones keep at least "
+            f"{_num(min(rotor[a].minimum_db for a in comp.axes))} dB on every axis; the notch "
+            f"gives between {_num(min(notch[a].minimum_db for a in comp.axes))} and "
+            f"{_num(max(notch[a].median_db for a in comp.axes))} dB (minimum and largest median; "
+            "negative: more error at ω than the PD alone)."]
+
+
+def _margin_summary(comp: AdaptiveComparison) -> list[str]:
+    """One sentence on what the margin table shows."""
+    by = {a: {m.name: m for m in comp.margins[a]} for a in comp.axes}
+    cost = {n: max(by[a]["pd"].phase_margin - by[a][n].phase_margin for a in comp.axes)
+            for n in ("fixed", "rotor", "pd-notch")}
+    bad = [_SYMBOLS[a] for a in comp.axes if not by[a]["pd-notch"].stable]
+    tail = (f"and leaves the frozen loop unstable somewhere in the range on {', '.join(bad)}"
+            if bad else "and the frozen loop stable over the range")
+    return [f"What it shows: the absorbers take at most {_num(cost['fixed'])}° of the PD's phase "
+            f"margin fixed and {_num(cost['rotor'])}° following the rotor over the whole range; the "
+            f"notch takes up to {_num(cost['pd-notch'])}° {tail}."]
 
 
 def adaptive_json(comp: AdaptiveComparison) -> dict:
