@@ -7,6 +7,9 @@ disturbance frequency ramping ±20 %/s over ±30 %) in the sampled loop, on the 
 * ``rotor``: the same absorbers following the rotor speed (``source = "rotor"``), the
   design's own when it has them, else :func:`rotor_driven_variant` (constant k_a, the
   matched law for a disturbance of constant amplitude, over the scenario's own range);
+* ``estimate``: the same absorbers tuned by their own SOGI-FLL (``source = "estimate"``), the
+  design's own when it has them, else :func:`estimated_variant` (the same range and law, the
+  default estimator): they start at Ω and must find the frequency;
 * ``pd-notch``: vdva's PD (absorbers removed) behind an RBJ biquad notch on every measured
   position/angle and rate of an axis with an absorber, recomputed each step at the same
   harmonic of the same prescribed rotor speed
@@ -17,7 +20,8 @@ instantaneous frequency, demodulated against its own phase, against the absorber
 (the PD alone) of the same scenario; per axis its minimum over the summary window (the
 scenario's metrics window, from half a demodulation window after the disturbance starts:
 the rotor-driven absorber and the notch are fed the rotor speed, so they are locked from
-the first instant) and the fraction of that window below 6 dB.
+the first instant; the estimators have from the disturbance's start to the window's to
+lock) and the fraction of that window below 6 dB.
 
 **Phase margin** (:func:`~vdva_design.analysis.notch_margins.frozen_margins`): the linear
 loop of each axis at every frozen frequency of the range, continuous with the motor lag and
@@ -49,13 +53,14 @@ from vdva_design.sim.moving_metrics import BELOW_DB, moving_metrics
 from vdva_design.sim.simulate import SimulationError, simulate
 
 __all__ = ["CONTROLLERS", "AdaptiveComparison", "AxisAttenuation", "adaptive_comparison",
-           "adaptive_json", "adaptive_lines", "fixed_variant", "is_moving", "moving_span",
-           "rotor_driven_variant"]
+           "adaptive_json", "adaptive_lines", "estimated_variant", "fixed_variant", "is_moving",
+           "moving_span", "rotor_driven_variant"]
 
 #: The controllers flown, in the report's order.
-CONTROLLERS = ("fixed", "rotor", "pd-notch")
+CONTROLLERS = ("fixed", "rotor", "estimate", "pd-notch")
 _LABELS = {"pd": "PD alone (absorbers off)", "fixed": "fixed absorbers",
-           "rotor": "rotor-driven absorbers", "pd-notch": "PD + dynamic notch"}
+           "rotor": "rotor-driven absorbers",
+           "estimate": "estimated absorbers (SOGI-FLL)", "pd-notch": "PD + dynamic notch"}
 _SYMBOLS = {"x": "x", "y": "y", "z": "z", "phi": "φ", "theta": "θ", "psi": "ψ"}
 
 
@@ -84,12 +89,21 @@ def rotor_driven_variant(design: Design, span: float, law: str = "constant-ka") 
         for ab in design.axes[a].absorbers)) for a in AXES})
 
 
+def estimated_variant(design: Design, span: float, law: str = "constant-ka") -> Design:
+    """``design`` with every absorber tuned by its own SOGI-FLL over Ω(1 ± ``span``), stiffness
+    law ``law``, the default estimator (:class:`~vdva_design.design.EstimatorSettings`)."""
+    return design.with_axes({a: replace(design.axes[a], absorbers=tuple(
+        replace(ab, source="estimate", harmonic=None, omega_min=(1.0 - span) * ab.omega,
+                omega_max=(1.0 + span) * ab.omega, stiffness_law=law, estimator=None)
+        for ab in design.axes[a].absorbers)) for a in AXES})
+
+
 def fixed_variant(design: Design) -> Design:
     """``design`` with every absorber fixed at its nominal Ω (same mass; the default
     stiffness law, the only one a fixed absorber may state)."""
     return design.with_axes({a: replace(design.axes[a], absorbers=tuple(
         replace(ab, source="fixed", harmonic=None, omega_min=None, omega_max=None,
-                stiffness_law="constant-ma")
+                stiffness_law="constant-ma", estimator=None)
         for ab in design.axes[a].absorbers)) for a in AXES})
 
 
@@ -156,14 +170,17 @@ def adaptive_comparison(design: Design, scenario: Scenario) -> AdaptiveCompariso
     if not is_moving(scenario):
         raise ValueError(f"scenario {scenario.name!r} has no moving disturbance")
     span = moving_span(scenario)
-    if design.adaptive_absorbers():
-        rotor, fixed = design, fixed_variant(design)
-        variant = "the design's own rotor-driven absorbers (its harmonics, ranges and stiffness law)"
-    else:
-        fixed, rotor = design, rotor_driven_variant(design, span)
-        variant = (f"the design's absorbers made rotor-driven: harmonic Ω/Ω_first, range "
-                   f"Ω(1 ± {span:g}), constant k_a (the matched law for the ramp's constant "
-                   "amplitude)")
+    fixed = fixed_variant(design) if design.adaptive_absorbers() else design
+    own_rotor = bool(design.rotor_absorbers()) and not design.estimated_absorbers()
+    own_estimate = bool(design.estimated_absorbers()) and not design.rotor_absorbers()
+    rotor = design if own_rotor else rotor_driven_variant(fixed, span)
+    estimated = design if own_estimate else estimated_variant(fixed, span)
+    variant = ("the design's own rotor-driven absorbers (its harmonics, ranges and stiffness law)"
+               if own_rotor else f"the design's absorbers made rotor-driven: harmonic Ω/Ω_first, "
+               f"range Ω(1 ± {span:g}), constant k_a (the matched law for the ramp's constant "
+               "amplitude)")
+    variant += ("; estimated: the design's own" if own_estimate else
+                "; estimated: the same range and law, the default SOGI-FLL")
     comp = AdaptiveComparison(scenario=scenario.name, design=design.name, variant=variant,
                               span=span)
     axes = [a for a in AXES if design.axes[a].absorbers]
@@ -174,7 +191,8 @@ def adaptive_comparison(design: Design, scenario: Scenario) -> AdaptiveCompariso
     except SimulationError as exc:
         comp.errors["off"] = f"diverged at {exc.time:.4g} s ({exc.reason})"
         return comp
-    flights = {"fixed": (fixed, None), "rotor": (rotor, None), "pd-notch": (pd, notch_controller(rotor))}
+    flights = {"fixed": (fixed, None), "rotor": (rotor, None), "estimate": (estimated, None),
+               "pd-notch": (pd, notch_controller(rotor))}
     for name in CONTROLLERS:
         d, ctrl = flights[name]
         try:
@@ -204,8 +222,9 @@ def adaptive_lines(comp: AdaptiveComparison, heading: str = "###") -> list[str]:
     head = " | ".join(_SYMBOLS[a] for a in axes)
     rule = "|---" * (len(axes) + 1) + "|"
     lines = [f"{heading} Fixed, adaptive and a sensor-side notch on `{comp.scenario}` (issue 13)", "",
-             f"Design `{comp.design}` flown three ways in the sampled loop on the same ramp: its "
-             f"absorbers fixed at Ω; rotor-driven ({comp.variant}); and its PD with the absorbers "
+             f"Design `{comp.design}` flown four ways in the sampled loop on the same ramp: its "
+             f"absorbers fixed at Ω; following the disturbance ({comp.variant}), fed the rotor "
+             "speed or estimating the frequency from Ω on; and its PD with the absorbers "
              f"removed behind a dynamic notch (RBJ biquad, Q = {NOTCH_Q:g}, recomputed every step "
              "at the same harmonic of the same rotor speed) on each measured position/angle and "
              "rate of an axis with an absorber: the PX4/Betaflight approach.", "",
@@ -240,7 +259,8 @@ def adaptive_lines(comp: AdaptiveComparison, heading: str = "###") -> list[str]:
     lines += ["", *_margin_summary(comp)]
     lines += ["", "Margins: continuous, the loop L = C(s)/(M s² (τ_m s + 1)(T s/2 + 1)) with the "
               "vehicle's motor lag and the hold's half-period delay as a first-order lag, the "
-              "smallest phase margin over all gain crossovers; the notch loop is the PD times the "
+              "smallest phase margin over all gain crossovers (an estimated absorber's frozen loop "
+              "is the rotor-driven one's: the same range and law); the notch loop is the PD times the "
               "analog notch the biquad maps exactly (bilinear, prewarped at Ω'). The absorbers "
               "reject the force (an internal model: the error's component at ω vanishes); the "
               "notch hides it from the feedback, so the vehicle moves as the open-loop axis does "
@@ -253,13 +273,15 @@ def _attenuation_summary(comp: AdaptiveComparison) -> list[str]:
     """One sentence on what the attenuation table shows (empty when a run is missing)."""
     if any(n not in comp.attenuation for n in CONTROLLERS):
         return []
-    fixed, rotor, notch = (comp.attenuation[n] for n in CONTROLLERS)
+    fixed, rotor, est, notch = (comp.attenuation[n] for n in CONTROLLERS)
     lost = [a for a in comp.axes if fixed[a].below_fraction > 0.0]
     where = (f"fall below {BELOW_DB:g} dB on {', '.join(_SYMBOLS[a] for a in lost)} (up to "
              f"{100.0 * max(fixed[a].below_fraction for a in lost):.0f} % of the window)") if lost \
         else f"stay above {BELOW_DB:g} dB"
     return [f"What it shows: the fixed absorbers {where}; the rotor-driven ones keep at least "
-            f"{_num(min(rotor[a].minimum_db for a in comp.axes))} dB on every axis; the notch "
+            f"{_num(min(rotor[a].minimum_db for a in comp.axes))} dB on every axis, the estimated "
+            f"ones (locked before the window) {_num(min(est[a].minimum_db for a in comp.axes))} dB;"
+            " the notch "
             f"gives between {_num(min(notch[a].minimum_db for a in comp.axes))} and "
             f"{_num(max(notch[a].median_db for a in comp.axes))} dB (minimum and largest median; "
             "negative: more error at ω than the PD alone)."]

@@ -39,7 +39,9 @@ from vdva_design.pipeline.simulated_comparison import (
     within_yaw_authority,
 )
 from vdva_design.report.compare_figures import save_comparison_figure
+from vdva_design.report.moving_section import moving_section
 from vdva_design.scenarios.scenario import Scenario
+from vdva_design.sim.estimator_lock import estimator_lock_runs
 from vdva_design.tuning.resolve import ResolvedDesign, resolve_scenario
 
 __all__ = ["baseline_section", "build_adaptive_section", "build_baseline_section",
@@ -131,21 +133,31 @@ def build_baseline_section(resolved: ResolvedDesign, scenarios: Sequence[Scenari
 
 
 def build_adaptive_section(resolved: ResolvedDesign, scenarios: Sequence[Scenario], compare_on: str,
-                           progress: Callable[[str], None], out: Path | None = None) -> list[str]:
+                           progress: Callable[[str], None], out: Path | None = None,
+                           ranges: Sequence = ()) -> list[str]:
     """The Markdown lines of issue 13's comparison for ``vdva build``
     (:mod:`vdva_design.pipeline.adaptive_comparison`): on the ``compare_on`` scenario when it
     moves, else on the first of ``scenarios`` that does, with the design as that scenario
     resolves it; none when no scenario moves or the design has no absorber. With ``out`` (the
     build's ``simulations/`` folder) its JSON goes to ``out/<scenario>/adaptive_comparison.json``
-    (sorted keys, two-space indent)."""
+    (sorted keys, two-space indent).
+
+    First, for a design with moving absorbers, the section on them
+    (:mod:`vdva_design.report.moving_section`): ``ranges``, the design check's moving ranges,
+    and the estimators' lock and hold flown (:mod:`vdva_design.sim.estimator_lock`)."""
+    lines = []
+    if resolved.design.adaptive_absorbers():
+        t0 = time.perf_counter()
+        lines = moving_section(resolved.design, ranges, estimator_lock_runs(resolved.design))
+        progress(f"  moving absorbers: {time.perf_counter() - t0:.1f} s")
     moving = [s for s in scenarios if is_moving(s)]
     if not moving:
-        return []
+        return lines
     t0 = time.perf_counter()
     scenario = next((s for s in moving if s.name == compare_on), moving[0])
     design = resolve_scenario(scenario, resolved).design
     if not any(design.axes[a].absorbers for a in AXES):
-        return []
+        return lines
     comp = adaptive_comparison(design, scenario)
     if out is not None:
         folder = out / scenario.name
@@ -153,4 +165,4 @@ def build_adaptive_section(resolved: ResolvedDesign, scenarios: Sequence[Scenari
         (folder / "adaptive_comparison.json").write_text(
             json.dumps(adaptive_json(comp), indent=2, sort_keys=True) + "\n")
     progress(f"  fixed, rotor-driven and notch on {scenario.name}: {time.perf_counter() - t0:.1f} s")
-    return adaptive_lines(comp, heading="###")
+    return lines + adaptive_lines(comp, heading="###")

@@ -1,11 +1,10 @@
 """The stages of ``vdva build``: derive, design, codegen, simulate, report — into one folder.
 
-Each stage is a function that takes the resolved design
-(:class:`vdva_design.tuning.resolve.ResolvedDesign`: the CONFIG tuned once, by its
-``[tuning]`` table, as every command resolves it) and returns plain results;
-:func:`build` runs them in order, writing into a staging folder that is moved into
-place only at the end (an interrupted build leaves no half-written file). Progress
-goes to a callback, never to stdout.
+Each stage is a function that takes the resolved design (:class:`vdva_design.tuning.resolve.
+ResolvedDesign`: the CONFIG tuned once, by its ``[tuning]`` table, as every command resolves
+it) and returns plain results; :func:`build` runs them in order, writing into a staging folder
+that is moved into place only at the end (an interrupted build leaves no half-written file).
+Progress goes to a callback, never to stdout.
 
 Output layout (``--out``, default ``vdva-out``)::
 
@@ -392,7 +391,8 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
         baselines = build_baseline_section(resolved, scenarios, options.compare_on,
                                            stage / "reports" / "figures", progress)
         baselines += build_adaptive_section(resolved, scenarios, options.compare_on, progress,
-                                            None if reference or report_only else stage / "simulations")
+                                            None if reference or report_only else stage / "simulations",
+                                            check.moving)
         progress(f"      done ({time.perf_counter() - t0:.1f} s)")
 
         t0 = time.perf_counter()

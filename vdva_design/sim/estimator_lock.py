@@ -4,8 +4,9 @@ For every ``source = "estimate"`` absorber of a design, and each initial error e
 default), the closed loop (sampled, at the controller rate, the design's own plant of Eq. 3)
 hovers while a disturbance of amplitude A at W = Ω(1 + e) acts on the absorber's axis from
 ``on`` s and vanishes at ``off`` s; the estimator starts at the absorber's nominal Ω: an
-initial error (W − Ω)/Ω = e. (W is kept inside the declared range [omega_min, omega_max].) The disturbance vanishes exactly: a second one of the same A and W
-in antiphase starts at ``off``.
+initial error (W − Ω)/Ω = e (W kept inside the declared range [omega_min, omega_max]).
+The disturbance vanishes exactly: a second one of the same A and W in antiphase starts at
+``off``.
 
 Read from the estimator's own state (:mod:`vdva_design.model.estimating_absorbers`):
 
