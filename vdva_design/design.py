@@ -32,6 +32,7 @@ __all__ = [
     "AXES",
     "POSITION_AXES",
     "PRESETS",
+    "RAMP_RATE",
     "STIFFNESS_LAWS",
     "TUNING_METHODS",
     "Absorber",
@@ -123,6 +124,11 @@ class Vehicle:
         return self.inertia[ANGLE_AXES.index(axis)]
 
 
+#: The relative rate of frequency change (1/s) the default loss ratio of an estimator is set
+#: not to mistake for a loss: 20 %/s, the ramps of the moving scenarios (issue 13).
+RAMP_RATE = 0.2
+
+
 @dataclass(frozen=True)
 class EstimatorSettings:
     """The frequency estimator of a ``source = "estimate"`` absorber: a SOGI-FLL
@@ -149,9 +155,11 @@ class EstimatorSettings:
         Locked while the filtered |v − v'|/amplitude is below it, (0, 1).
     lock_time : float
         Time constant of that filter and of the amplitude filter, s (≥ the period).
-    loss_ratio : float
+    loss_ratio : float or None
         While locked, a residual above this fraction of the amplitude freezes ω' at once
-        (a sudden loss), (0, 1).
+        (a sudden loss), (0, 1). None: the smallest that a ramp of
+        :data:`RAMP_RATE` (relative, 1/s) followed ω̇/Γ behind does not trip, twice its
+        residual 2·RAMP_RATE/(k Γ) and at least 0.1 (:meth:`loss`).
     hold_periods : float
         How long ω' stays frozen after such a residual, periods 2π/ω' (> 0).
     """
@@ -161,12 +169,26 @@ class EstimatorSettings:
     amplitude_min: float = 1e-3
     lock_threshold: float = 0.05
     lock_time: float = 0.2
-    loss_ratio: float = 0.3
+    loss_ratio: float | None = None
     hold_periods: float = 2.0
 
     def rate(self, omega_min: float) -> float:
         """Γ, 1/s: ``gain``, or k·ω_min/2 when it is None (``omega_min`` rad/s)."""
         return 0.5 * self.k * omega_min if self.gain is None else self.gain
+
+    def loss(self, omega_min: float) -> float:
+        """The loss ratio: ``loss_ratio``, or max(0.1, 4·RAMP_RATE/(k Γ)) when it is None.
+
+        A lag δ (fraction of ω) leaves the SOGI a residual of about 2δ/k of the amplitude;
+        a ramp of relative rate r is followed δ = r/Γ behind. Twice that residual at
+        r = RAMP_RATE is not mistaken for a loss; 0.1 is the floor for fast estimators.
+
+        >>> round(EstimatorSettings().loss(3.5), 3), EstimatorSettings().loss(14.0)
+        (0.229, 0.1)
+        """
+        if self.loss_ratio is not None:
+            return self.loss_ratio
+        return max(0.1, 4.0 * RAMP_RATE / (self.k * self.rate(omega_min)))
 
 
 @dataclass(frozen=True)

@@ -382,6 +382,7 @@ def validate_estimator_settings(where: str, s: EstimatorSettings, omega_min: flo
                   high=1e6, unit="N or N·m")
     _check_number(f"{where}.lock_threshold", s.lock_threshold, high=1.0)
     _check_number(f"{where}.lock_time", s.lock_time, low=period, strict=False, high=1e4, unit="s")
-    _check_number(f"{where}.loss_ratio", s.loss_ratio, high=1.0)
+    if s.loss_ratio is not None:
+        _check_number(f"{where}.loss_ratio", s.loss_ratio, high=1.0)
     _check_number(f"{where}.hold_periods", s.hold_periods, high=1e4, unit="periods")
     return s

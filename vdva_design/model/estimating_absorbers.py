@@ -145,7 +145,7 @@ def estimator_numbers(ab: Absorber, period: float) -> list[float]:
     """The parameter values of :func:`estimator_parameter_names` for ``ab`` at period T (s)."""
     s = ab.estimator_settings()
     return [ab.omega_min, ab.omega_max, s.rate(ab.omega_min), s.k, math.sqrt(1.0 - 0.25 * s.k * s.k),
-            s.amplitude_min, s.lock_threshold, period / s.lock_time, s.loss_ratio,
+            s.amplitude_min, s.lock_threshold, period / s.lock_time, s.loss(ab.omega_min),
             s.hold_periods * 2.0 * math.pi / period]
 
 
@@ -191,10 +191,10 @@ def estimator_update(par: dict, axis: str, k: int, state, v):
     amp2 = sv * sv + sqv * sqv
     amp = ca.sqrt(amp2)
     err = v - sv
-    power_n = power + g["fllalpha"] * (amp2 - power)
+    power_n = ca.if_else(frozen > 0.5, power, power + g["fllalpha"] * (amp2 - power))
     frozen0 = ca.fmax(frozen - 1.0, 0.0)
     fading = amp2 < 0.25 * power_n
-    c1 = ca.logic_or(amp < g["fllampmin"], ca.logic_and(holding_prev > 0.5, fading))
+    c1 = ca.logic_or(amp < g["fllampmin"], ca.logic_and(holding_prev > 0.5, amp2 <= power_n))
     c2 = ca.logic_and(locked_prev, ca.fabs(err) > g["fllloss"] * amp)
     c3 = ca.logic_and(frozen0 > 0.5, fading)
     holding = ca.if_else(c1, 1.0, ca.if_else(c2, 0.0, ca.if_else(c3, 1.0, 0.0)))

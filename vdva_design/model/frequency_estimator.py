@@ -32,7 +32,10 @@ late: when the signal stops, the SOGI rings down over about 2/(kω') s, and the 
 ε = −v' with the normalisation 1/|v'|², would move ω' by roughly Γk/4 rad/s meanwhile. So
 a locked estimator whose residual jumps above ``loss_ratio`` of the amplitude freezes ω'
 at once for ``hold_periods`` periods; if the amplitude halves meanwhile (a ring-down) it
-holds until the signal returns, else it resumes (a frequency change, not a loss).
+holds until the signal returns, else it resumes (a frequency change, not a loss). While
+frozen the power filter holds the amplitude² of the moment of the residual, so a slow
+ring-down (the closed loop's own modes, once the disturbance has gone) halves against it
+too, where against a power still filtering it would not.
 
 Examples
 --------
@@ -112,7 +115,7 @@ def absorber_estimator(ab: Absorber, period: float) -> SogiFll:
     return SogiFll(period=period, gain=s.rate(ab.omega_min), omega_min=ab.omega_min,
                    omega_max=ab.omega_max, k=s.k, amplitude_min=s.amplitude_min,
                    lock_threshold=s.lock_threshold, lock_time=s.lock_time,
-                   loss_ratio=s.loss_ratio, hold_periods=s.hold_periods)
+                   loss_ratio=s.loss(ab.omega_min), hold_periods=s.hold_periods)
 
 
 def validate_estimator(est: SogiFll, where: str = "estimator") -> SogiFll:
@@ -232,10 +235,12 @@ def estimator_step(est: SogiFll, state: EstimatorState, v: float) -> EstimatorSt
     amp2 = state.v * state.v + state.qv * state.qv
     amp = math.sqrt(amp2)
     err = v - state.v
-    power = state.power + est.period / est.lock_time * (amp2 - state.power)
+    # frozen after a sudden residual: the power holds the amplitude at that moment, so a
+    # ring-down however slow is seen to halve against it
+    power = state.power if state.frozen else state.power + est.period / est.lock_time * (amp2 - state.power)
     frozen = max(state.frozen - 1, 0)
-    if amp < est.amplitude_min or (state.holding and amp2 < 0.25 * power):
-        holding = True                   # vanished (or still fading after a loss): hold
+    if amp < est.amplitude_min or (state.holding and amp2 <= power):
+        holding = True                   # vanished, or not rising since: hold
     elif state.locked and abs(err) > est.loss_ratio * amp:
         hold = est.hold_periods * 2.0 * math.pi / est.period    # the step's parameter fllhold
         holding, frozen = False, math.ceil(hold / state.omega)
