@@ -151,8 +151,9 @@ class EstimatorSettings:
     amplitude_min : float
         Below this amplitude of the force the disturbance is taken as vanished: ω' is held
         and the hold is flagged. N or N·m.
-    lock_threshold : float
-        Locked while the filtered |v − v'|/amplitude is below it, (0, 1).
+    lock_threshold : float or None
+        Locked while the filtered |v − v'|/amplitude is below it, (0, 1). None: 1.5 times
+        the residual of a :data:`RAMP_RATE` ramp, at least 0.05 (:meth:`threshold`).
     lock_time : float
         Time constant of that filter and of the amplitude filter, s (≥ the period).
     loss_ratio : float or None
@@ -167,7 +168,7 @@ class EstimatorSettings:
     gain: float | None = None
     k: float = math.sqrt(2.0)
     amplitude_min: float = 1e-3
-    lock_threshold: float = 0.05
+    lock_threshold: float | None = None
     lock_time: float = 0.2
     loss_ratio: float | None = None
     hold_periods: float = 2.0
@@ -176,19 +177,28 @@ class EstimatorSettings:
         """Γ, 1/s: ``gain``, or k·ω_min/2 when it is None (``omega_min`` rad/s)."""
         return 0.5 * self.k * omega_min if self.gain is None else self.gain
 
-    def loss(self, omega_min: float) -> float:
-        """The loss ratio: ``loss_ratio``, or max(0.1, 4·RAMP_RATE/(k Γ)) when it is None.
+    def ramp_residual(self, omega_min: float) -> float:
+        """2·RAMP_RATE/(k Γ): the SOGI's residual, over the amplitude, on a ramp of relative rate
+        RAMP_RATE followed RAMP_RATE/Γ behind (a lag δ leaves about 2δ/k)."""
+        return 2.0 * RAMP_RATE / (self.k * self.rate(omega_min))
 
-        A lag δ (fraction of ω) leaves the SOGI a residual of about 2δ/k of the amplitude;
-        a ramp of relative rate r is followed δ = r/Γ behind. Twice that residual at
-        r = RAMP_RATE is not mistaken for a loss; 0.1 is the floor for fast estimators.
+    def threshold(self, omega_min: float) -> float:
+        """The lock threshold: ``lock_threshold``, or max(0.05, 1.5·:meth:`ramp_residual`)."""
+        if self.lock_threshold is not None:
+            return self.lock_threshold
+        return max(0.05, 1.5 * self.ramp_residual(omega_min))
+
+    def loss(self, omega_min: float) -> float:
+        """The loss ratio: ``loss_ratio``, or max(0.1, 2·:meth:`ramp_residual`) when it is None:
+        twice the residual of a RAMP_RATE ramp is not mistaken for a loss; 0.1 is the floor
+        for fast estimators.
 
         >>> round(EstimatorSettings().loss(3.5), 3), EstimatorSettings().loss(14.0)
         (0.229, 0.1)
         """
         if self.loss_ratio is not None:
             return self.loss_ratio
-        return max(0.1, 4.0 * RAMP_RATE / (self.k * self.rate(omega_min)))
+        return max(0.1, 2.0 * self.ramp_residual(omega_min))
 
 
 @dataclass(frozen=True)

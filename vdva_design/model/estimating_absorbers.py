@@ -145,7 +145,7 @@ def estimator_numbers(ab: Absorber, period: float) -> list[float]:
     """The parameter values of :func:`estimator_parameter_names` for ``ab`` at period T (s)."""
     s = ab.estimator_settings()
     return [ab.omega_min, ab.omega_max, s.rate(ab.omega_min), s.k, math.sqrt(1.0 - 0.25 * s.k * s.k),
-            s.amplitude_min, s.lock_threshold, period / s.lock_time, s.loss(ab.omega_min),
+            s.amplitude_min, s.threshold(ab.omega_min), period / s.lock_time, s.loss(ab.omega_min),
             s.hold_periods * 2.0 * math.pi / period]
 
 
@@ -195,7 +195,11 @@ def estimator_update(par: dict, axis: str, k: int, state, v):
     frozen0 = ca.fmax(frozen - 1.0, 0.0)
     fading = amp2 < 0.25 * power_n
     c1 = ca.logic_or(amp < g["fllampmin"], ca.logic_and(holding_prev > 0.5, amp2 <= power_n))
-    c2 = ca.logic_and(locked_prev, ca.fabs(err) > g["fllloss"] * amp)
+    # a locked estimator whose residual jumps, or whose filtered error reaches twice the lock
+    # threshold this step (the lock clearly lost, not a flicker at the threshold): freeze
+    lost = error + g["fllalpha"] * (ca.fmin(ca.fabs(err) / ca.fmax(amp, g["fllampmin"]), 1.0)
+                                    - error) >= 2.0 * g["flllock"]
+    c2 = ca.logic_and(locked_prev, ca.logic_or(ca.fabs(err) > g["fllloss"] * amp, lost))
     c3 = ca.logic_and(frozen0 > 0.5, fading)
     holding = ca.if_else(c1, 1.0, ca.if_else(c2, 0.0, ca.if_else(c3, 1.0, 0.0)))
     frozen_n = ca.if_else(c1, frozen0, ca.if_else(c2, ca.ceil(g["fllhold"] / omega),
@@ -238,7 +242,7 @@ def estimator_cases(names, xi: np.ndarray, forces: np.ndarray, rng: np.random.Ge
         phase = rng.uniform(-math.pi, math.pi, n)
         xi[:, j], xi[:, index[f"sogiqv_{axis}_{k}"]] = amp * np.cos(phase), amp * np.sin(phase)
         xi[:, index[f"sogilast_{axis}_{k}"]] = v * rng.uniform(0.9, 1.1, n)
-        xi[:, index[f"fllpower_{axis}_{k}"]] = amp * amp * rng.choice([0.5, 1.0, 3.0, 8.0], n)
+        xi[:, index[f"fllpower_{axis}_{k}"]] = amp * amp * rng.choice([0.5, 0.9, 1.2, 3.0, 8.0], n)
         xi[:, index[f"flldomega_{axis}_{k}"]] = rng.uniform(-0.4, 0.4, n) * 20.0
         xi[:, index[f"fllfit_{axis}_{k}"]] = rng.uniform(0.8, 1.0, n)
         xi[:, index[f"fllfrozen_{axis}_{k}"]] = rng.choice([0.0, 1.0, 2.0, 50.0], n)

@@ -114,7 +114,7 @@ def absorber_estimator(ab: Absorber, period: float) -> SogiFll:
     s = ab.estimator_settings()
     return SogiFll(period=period, gain=s.rate(ab.omega_min), omega_min=ab.omega_min,
                    omega_max=ab.omega_max, k=s.k, amplitude_min=s.amplitude_min,
-                   lock_threshold=s.lock_threshold, lock_time=s.lock_time,
+                   lock_threshold=s.threshold(ab.omega_min), lock_time=s.lock_time,
                    loss_ratio=s.loss(ab.omega_min), hold_periods=s.hold_periods)
 
 
@@ -235,13 +235,15 @@ def estimator_step(est: SogiFll, state: EstimatorState, v: float) -> EstimatorSt
     amp2 = state.v * state.v + state.qv * state.qv
     amp = math.sqrt(amp2)
     err = v - state.v
+    alpha = est.period / est.lock_time
     # frozen after a sudden residual: the power holds the amplitude at that moment, so a
     # ring-down however slow is seen to halve against it
-    power = state.power if state.frozen else state.power + est.period / est.lock_time * (amp2 - state.power)
+    power = state.power if state.frozen else state.power + alpha * (amp2 - state.power)
     frozen = max(state.frozen - 1, 0)
     if amp < est.amplitude_min or (state.holding and amp2 <= power):
         holding = True                   # vanished, or not rising since: hold
-    elif state.locked and abs(err) > est.loss_ratio * amp:
+    elif state.locked and (abs(err) > est.loss_ratio * amp or state.error + alpha * (
+            min(abs(err) / amp, 1.0) - state.error) >= 2.0 * est.lock_threshold):  # lock lost
         hold = est.hold_periods * 2.0 * math.pi / est.period    # the step's parameter fllhold
         holding, frozen = False, math.ceil(hold / state.omega)
     elif frozen and amp2 < 0.25 * power:
@@ -253,7 +255,6 @@ def estimator_step(est: SogiFll, state: EstimatorState, v: float) -> EstimatorSt
         rate = -est.gain * est.k * omega * err * state.qv / max(amp2, power)
         omega = min(max(omega + est.period * rate, est.omega_min), est.omega_max)
     x = sogi_advance(est.k, state.omega * est.period, (state.v, state.qv), v, state.last)
-    alpha = est.period / est.lock_time
     error = state.error + alpha * ((1.0 if holding else min(abs(err) / amp, 1.0)) - state.error)
     return EstimatorState(float(x[0]), float(x[1]), omega, error,
                           locked=not holding and not frozen and error < est.lock_threshold,
