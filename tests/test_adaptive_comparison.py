@@ -196,11 +196,13 @@ def test_the_build_section_runs_on_a_moving_scenario_only(tmp_path):
     fixed one (a valid design: the stiffness law reset)."""
     resolved = resolve_loaded(rotor_driven_variant(paper_design(), 0.3), {"tuning": {"method": "optimal"}})
     quiet = [get_scenario("paper-1-disturbed")]
-    assert build_adaptive_section(resolved, quiet, "paper-1-disturbed", lambda m: None) == []
+    alone = build_adaptive_section(resolved, quiet, "paper-1-disturbed", lambda m: None)
+    assert alone[0] == "## Absorbers that follow the disturbance"      # the design's own section
+    assert not any(line.startswith("### Fixed") for line in alone)      # no comparison
     short = replace(get_scenario("paper-1-moving"), duration=30.0, metrics_window=(25.0, 30.0))
     said = []
     lines = build_adaptive_section(resolved, [*quiet, short], "paper-1-disturbed", said.append, tmp_path)
-    assert lines and lines[0].startswith("### Fixed, adaptive") and said
+    assert lines[:len(alone)] == alone and lines[len(alone)].startswith("### Fixed, adaptive") and said
     doc = json.loads((tmp_path / "paper-1-moving" / "adaptive_comparison.json").read_text())
     assert doc["scenario"] == "paper-1-moving" and "own rotor-driven" in doc["variant"]
     assert not doc["errors"] and sorted(doc["attenuation"]) == sorted(CONTROLLERS)

@@ -134,9 +134,8 @@ class EstimatorSettings:
     """The frequency estimator of a ``source = "estimate"`` absorber: a SOGI-FLL
     (:mod:`vdva_design.model.frequency_estimator`, whose notes give the algorithm).
 
-    Its input is the absorber's force k_a(η − e) on the axis (N on x, y, z; N·m on φ, θ, ψ):
-    the axis error through the absorber's resonator, which equals the disturbance's force at
-    its own frequency whatever the absorber's tuning
+    Its input is the absorber's force k_a(η − e) on the axis (N on x, y, z; N·m on φ, θ, ψ),
+    the disturbance's force at its own frequency whatever the absorber's tuning
     (:mod:`vdva_design.model.estimating_absorbers`). Its range is the absorber's
     [``omega_min``, ``omega_max``]; its start, the absorber's ``omega``.
 
@@ -151,16 +150,13 @@ class EstimatorSettings:
     amplitude_min : float
         Below this amplitude of the force the disturbance is taken as vanished: ω' is held
         and the hold is flagged. N or N·m.
-    lock_threshold : float or None
-        Locked while the filtered |v − v'|/amplitude is below it, (0, 1). None: 1.5 times
-        the residual of a :data:`RAMP_RATE` ramp, at least 0.05 (:meth:`threshold`).
+    lock_threshold : float
+        Locked while the filtered |v − v'|/amplitude is below it, (0, 1).
     lock_time : float
         Time constant of that filter and of the amplitude filter, s (≥ the period).
     loss_ratio : float or None
         While locked, a residual above this fraction of the amplitude freezes ω' at once
-        (a sudden loss), (0, 1). None: the smallest that a ramp of
-        :data:`RAMP_RATE` (relative, 1/s) followed ω̇/Γ behind does not trip, twice its
-        residual 2·RAMP_RATE/(k Γ) and at least 0.1 (:meth:`loss`).
+        (a sudden loss), (0, 1). None: twice that of a RAMP_RATE ramp, ≥ 0.1 (:meth:`loss`).
     hold_periods : float
         How long ω' stays frozen after such a residual, periods 2π/ω' (> 0).
     """
@@ -168,7 +164,7 @@ class EstimatorSettings:
     gain: float | None = None
     k: float = math.sqrt(2.0)
     amplitude_min: float = 1e-3
-    lock_threshold: float | None = None
+    lock_threshold: float = 0.05
     lock_time: float = 0.2
     loss_ratio: float | None = None
     hold_periods: float = 2.0
@@ -178,20 +174,13 @@ class EstimatorSettings:
         return 0.5 * self.k * omega_min if self.gain is None else self.gain
 
     def ramp_residual(self, omega_min: float) -> float:
-        """2·RAMP_RATE/(k Γ): the SOGI's residual, over the amplitude, on a ramp of relative rate
-        RAMP_RATE followed RAMP_RATE/Γ behind (a lag δ leaves about 2δ/k)."""
+        """2·RAMP_RATE/(k Γ): the SOGI's residual over the amplitude on a RAMP_RATE ramp,
+        followed RAMP_RATE/Γ behind (a lag δ leaves about 2δ/k)."""
         return 2.0 * RAMP_RATE / (self.k * self.rate(omega_min))
 
-    def threshold(self, omega_min: float) -> float:
-        """The lock threshold: ``lock_threshold``, or max(0.05, 1.5·:meth:`ramp_residual`)."""
-        if self.lock_threshold is not None:
-            return self.lock_threshold
-        return max(0.05, 1.5 * self.ramp_residual(omega_min))
-
     def loss(self, omega_min: float) -> float:
-        """The loss ratio: ``loss_ratio``, or max(0.1, 2·:meth:`ramp_residual`) when it is None:
-        twice the residual of a RAMP_RATE ramp is not mistaken for a loss; 0.1 is the floor
-        for fast estimators.
+        """The loss ratio: ``loss_ratio``, or max(0.1, 2·:meth:`ramp_residual`) when it is None
+        (a RAMP_RATE ramp is not mistaken for a loss; 0.1: the floor for fast estimators).
 
         >>> round(EstimatorSettings().loss(3.5), 3), EstimatorSettings().loss(14.0)
         (0.229, 0.1)

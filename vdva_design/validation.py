@@ -380,8 +380,7 @@ def validate_estimator_settings(where: str, s: EstimatorSettings, omega_min: flo
         _check_number(f"{where}.gain", s.gain, high=bound, high_strict=False, unit="1/s")
     _check_number(f"{where}.amplitude_min", s.amplitude_min, low=AMPLITUDE_MIN, strict=False,
                   high=1e6, unit="N or N·m")
-    if s.lock_threshold is not None:
-        _check_number(f"{where}.lock_threshold", s.lock_threshold, high=1.0)
+    _check_number(f"{where}.lock_threshold", s.lock_threshold, high=1.0)
     _check_number(f"{where}.lock_time", s.lock_time, low=period, strict=False, high=1e4, unit="s")
     if s.loss_ratio is not None:
         _check_number(f"{where}.loss_ratio", s.loss_ratio, high=1.0)

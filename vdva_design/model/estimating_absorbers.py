@@ -145,7 +145,7 @@ def estimator_numbers(ab: Absorber, period: float) -> list[float]:
     """The parameter values of :func:`estimator_parameter_names` for ``ab`` at period T (s)."""
     s = ab.estimator_settings()
     return [ab.omega_min, ab.omega_max, s.rate(ab.omega_min), s.k, math.sqrt(1.0 - 0.25 * s.k * s.k),
-            s.amplitude_min, s.threshold(ab.omega_min), period / s.lock_time, s.loss(ab.omega_min),
+            s.amplitude_min, s.lock_threshold, period / s.lock_time, s.loss(ab.omega_min),
             s.hold_periods * 2.0 * math.pi / period]
 
 
@@ -195,15 +195,12 @@ def estimator_update(par: dict, axis: str, k: int, state, v):
     frozen0 = ca.fmax(frozen - 1.0, 0.0)
     fading = amp2 < 0.25 * power_n
     c1 = ca.logic_or(amp < g["fllampmin"], ca.logic_and(holding_prev > 0.5, amp2 <= power_n))
-    # a locked estimator whose residual jumps, or whose filtered error reaches twice the lock
-    # threshold this step (the lock clearly lost, not a flicker at the threshold): freeze
-    lost = error + g["fllalpha"] * (ca.fmin(ca.fabs(err) / ca.fmax(amp, g["fllampmin"]), 1.0)
-                                    - error) >= 2.0 * g["flllock"]
-    c2 = ca.logic_and(locked_prev, ca.logic_or(ca.fabs(err) > g["fllloss"] * amp, lost))
+    c2 = ca.logic_and(locked_prev, ca.fabs(err) > g["fllloss"] * amp)
     c3 = ca.logic_and(frozen0 > 0.5, fading)
+    c4 = ca.logic_and(frozen0 > 0.5, amp2 >= power_n)       # back at its level: not a loss
     holding = ca.if_else(c1, 1.0, ca.if_else(c2, 0.0, ca.if_else(c3, 1.0, 0.0)))
     frozen_n = ca.if_else(c1, frozen0, ca.if_else(c2, ca.ceil(g["fllhold"] / omega),
-                                                 ca.if_else(c3, 0.0, frozen0)))
+                                                 ca.if_else(ca.logic_or(c3, c4), 0.0, frozen0)))
     moving = ca.logic_and(holding < 0.5, frozen_n < 0.5)
     # normalised by the larger of |v'|² and its low-passed value (frequency_estimator):
     # a fading force slows it; > 0 when tracking (amp ≥ amplitude_min > 0)

@@ -114,7 +114,7 @@ def absorber_estimator(ab: Absorber, period: float) -> SogiFll:
     s = ab.estimator_settings()
     return SogiFll(period=period, gain=s.rate(ab.omega_min), omega_min=ab.omega_min,
                    omega_max=ab.omega_max, k=s.k, amplitude_min=s.amplitude_min,
-                   lock_threshold=s.threshold(ab.omega_min), lock_time=s.lock_time,
+                   lock_threshold=s.lock_threshold, lock_time=s.lock_time,
                    loss_ratio=s.loss(ab.omega_min), hold_periods=s.hold_periods)
 
 
@@ -242,12 +242,13 @@ def estimator_step(est: SogiFll, state: EstimatorState, v: float) -> EstimatorSt
     frozen = max(state.frozen - 1, 0)
     if amp < est.amplitude_min or (state.holding and amp2 <= power):
         holding = True                   # vanished, or not rising since: hold
-    elif state.locked and (abs(err) > est.loss_ratio * amp or state.error + alpha * (
-            min(abs(err) / amp, 1.0) - state.error) >= 2.0 * est.lock_threshold):  # lock lost
+    elif state.locked and abs(err) > est.loss_ratio * amp:
         hold = est.hold_periods * 2.0 * math.pi / est.period    # the step's parameter fllhold
         holding, frozen = False, math.ceil(hold / state.omega)
     elif frozen and amp2 < 0.25 * power:
         holding, frozen = True, 0        # the amplitude halved while frozen: a loss
+    elif frozen and amp2 >= power:
+        holding, frozen = False, 0       # back at its level before the residual: not a loss
     else:
         holding = False
     omega = state.omega

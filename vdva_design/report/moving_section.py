@@ -14,11 +14,13 @@ from collections.abc import Sequence
 from vdva_design.design import Design
 from vdva_design.sim.estimator_lock import LockRun
 
-__all__ = ["LOCK_TIME_BOUND", "moving_section"]
+__all__ = ["HOLD_DRIFT", "LOCK_TIME_BOUND", "moving_section"]
 
 #: The lock time the report and the tests hold every estimator to, s: from a ±30 % initial
 #: error, locked for good within it.
 LOCK_TIME_BOUND = 4.0
+#: The drift after a loss (fraction of W) the section calls holding.
+HOLD_DRIFT = 0.02
 
 
 def _g(v, fmt: str = ".3g") -> str:
@@ -78,8 +80,24 @@ def moving_section(design: Design, ranges, runs: Sequence[LockRun]) -> list[str]
               "", *_lock_rows(design, runs), "",
               (f"Every estimator locked within {LOCK_TIME_BOUND:g} s."
                if not slow else f"**{len(slow)} run(s) did not lock within {LOCK_TIME_BOUND:g} s.**"),
-              "The drift after a loss depends on `estimator.loss_ratio` (a residual above that "
-              "fraction of the amplitude freezes the estimate at once): the default 0.3 does not "
-              "freeze on the ramps of the moving scenarios; 0.1 holds within about 1 % but "
-              "freezes on ramps the slow x, y estimators follow with a lag.", ""]
+              *_hold_summary(design, runs), ""]
     return lines
+
+
+def _hold_summary(design: Design, runs: Sequence[LockRun]) -> list[str]:
+    """What the drift column shows: which estimators hold within :data:`HOLD_DRIFT`, and why
+    the others do not."""
+    loose = list(dict.fromkeys((r.axis, r.k) for r in runs if r.drift > HOLD_DRIFT))
+    if not loose:
+        return [f"Every estimator held its frequency within {HOLD_DRIFT:.0%} after the loss."]
+    absorbers = [(a, design.axes[a].absorbers[k]) for a, k in loose]
+    rates = ", ".join(f"{a} {ab.estimator_settings().rate(ab.omega_min):.3g}" for a, ab in absorbers)
+    loose = [a for a, _ in loose]
+    return [f"**The estimators of {', '.join(loose)} drift by more than {HOLD_DRIFT:.0%} after "
+            f"the loss** (Γ: {rates} 1/s): a locked estimator freezes when its residual jumps "
+            "above `loss_ratio` of the amplitude, but after the disturbance goes the absorber's "
+            "force rings down with the loop's own modes, and a slow estimator loses its lock "
+            "(the filtered error above `lock_threshold`) before that residual jumps; it then "
+            "follows the ring-down until the force falls below `amplitude_min`, when the hold is "
+            "flagged. A tighter `loss_ratio` or a larger `lock_threshold` hold them, at the cost "
+            "of freezes while they follow a ramp with a lag."]

@@ -98,7 +98,7 @@ def lock_run(design: Design, axis: str, k: int, error: float, *, amplitude: floa
     names = state_names(design)
     x = {n: run.controller_state[:, names.index(f"{n}_{axis}_{k}")]
          for n in ("flldomega", "fllfit", "fllfrozen", "flltrack")}
-    threshold = ab.estimator_settings().threshold(ab.omega_min)
+    threshold = ab.estimator_settings().lock_threshold
     locked = (x["flltrack"] > 0.5) & (x["fllfrozen"] < 0.5) & (1.0 - x["fllfit"] < threshold)
     estimate = np.clip(ab.omega + x["flldomega"], ab.omega_min, ab.omega_max)
     t = run.t
