@@ -32,18 +32,25 @@ from vdva_design.model.frequency_estimator import (
     estimator_step,
 )
 from vdva_design.model.rotors import embedded_parameters
+from vdva_design.report.moving_section import HOLD_DRIFT, LOCK_TIME_BOUND
+from vdva_design.scenarios.parse import get_scenario
+from vdva_design.scenarios.scenario import Disturbance, Scenario
+from vdva_design.sim.estimator_lock import estimator_lock_runs
+from vdva_design.sim.moving_metrics import BELOW_DB, moving_metrics
+from vdva_design.sim.simulate import simulate
+from vdva_design.tuning.tune import tune
 from vdva_design.validation import validate_design
 
 N = 10_000
 T = 1e-3
 
 
-def estimated(design, span=0.3, axes=AXES, **settings):
-    """``design`` with the absorbers of ``axes`` estimated over Ω(1 ± span)."""
+def estimated(design, span=0.3, axes=AXES, law="constant-ma", **settings):
+    """``design`` with the absorbers of ``axes`` estimated over Ω(1 ± span), stiffness ``law``."""
     est = EstimatorSettings(**settings) if settings else None
     return design.with_axes({a: replace(design.axes[a], absorbers=tuple(
         replace(ab, source="estimate", omega_min=(1 - span) * ab.omega,
-                omega_max=(1 + span) * ab.omega, estimator=est)
+                omega_max=(1 + span) * ab.omega, estimator=est, stiffness_law=law)
         for ab in design.axes[a].absorbers)) if a in axes else design.axes[a] for a in AXES})
 
 
@@ -191,3 +198,81 @@ def test_the_header_documents_the_estimator():
 def test_a_fixed_design_has_no_estimator_state():
     assert not any(n.split("_")[0] in ESTIMATOR_STATE for n in state_names(paper_design()))
     assert math.isfinite(float(discrete_controller(paper_design()).parameters.sum()))
+
+
+@pytest.fixture(scope="module")
+def optimal():
+    """The ``optimal`` tuning of the paper's design (its absorbers well damped: the estimators'
+    lock is the estimator's, not a slow absorber mode's)."""
+    return tune(paper_design(), "optimal").design
+
+
+@pytest.mark.parametrize("axes", [("z", "psi"), pytest.param(AXES, marks=pytest.mark.slow)])
+def test_estimators_lock_from_30_percent_within_the_stated_time(optimal, axes):
+    """From ±30 % initial error, in the closed loop, every estimator is locked for good within
+    LOCK_TIME_BOUND (the report's bound), at the disturbance's frequency to 0.5 %, and the
+    hold is flagged (status bit 12 for it) once the disturbance vanishes."""
+    runs = estimator_lock_runs(estimated(optimal, axes=axes, law="constant-ka"))
+    assert len(runs) == 2 * len(axes)
+    for r in runs:
+        assert r.lock_time is not None and r.lock_time <= LOCK_TIME_BOUND, r
+        assert r.error_at_loss < 5e-3, r
+        assert r.flagged_after is not None or r.axis in ("x", "y"), r
+
+
+def test_fast_estimators_hold_their_frequency_when_the_disturbance_vanishes(optimal):
+    """z and ψ (Γ ≈ 10 and 15 1/s): the estimate moves by less than HOLD_DRIFT after the loss
+    and the hold is flagged within 0.5 s."""
+    for r in estimator_lock_runs(estimated(optimal, axes=("z", "psi"), law="constant-ka")):
+        assert r.drift < HOLD_DRIFT and r.flagged_after is not None and r.flagged_after < 0.5, r
+
+
+def test_the_status_word_flags_the_hold_in_the_loop(optimal):
+    """The status bits of the sampled loop: 12 (held) at rest and after the loss, clear while
+    the disturbance acts; 13 (not locked) clear once locked."""
+    d = estimated(optimal, axes=("z",), law="constant-ka")
+    w = 1.2 * 20.0
+    run = simulate(d, Scenario(name="flag", duration=6.0, disturbances=(
+        Disturbance("z", 1.0, w, start=1.0), Disturbance("z", 1.0, w, start=4.0, phase=math.pi))),
+        "sampled")
+    held, unlocked = run.status >> HELD_STATUS_BIT & 1, run.status >> UNLOCKED_STATUS_BIT & 1
+    t = run.t
+    assert held[t < 1.0].all() and not held[(t > 1.1) & (t < 4.0)].any() and held[t > 4.6].all()
+    assert not unlocked[(t > 2.5) & (t < 4.0)].any() and unlocked[t < 1.0].all()
+
+
+def test_the_c_step_flies_the_estimators_in_the_loop(optimal):
+    """``--mode c``: the generated C (double) in the closed loop equals sampled mode to 1e-9
+    through a lock and a loss."""
+    require_tool("gcc")
+    d = estimated(optimal, axes=("z", "psi"), law="constant-ka")
+    scenario = Scenario(name="c-loop", duration=5.0, disturbances=(
+        Disturbance("z", 1.0, 26.0, start=0.5), Disturbance("psi", 1.0, 24.0, start=0.5),
+        Disturbance("z", 1.0, 26.0, start=3.5, phase=math.pi)))
+    samp, c = simulate(d, scenario, "sampled"), simulate(d, scenario, "c")
+    assert c.mode == "c" and c.t.shape == samp.t.shape
+    assert np.abs(c.state - samp.state).max() <= 1e-9
+    assert np.abs(c.controller_state - samp.controller_state).max() <= 1e-9
+    assert np.array_equal(c.status, samp.status)
+
+
+@pytest.mark.slow
+def test_estimated_absorbers_keep_20_db_on_the_ramp_where_fixed_ones_lose_it(optimal):
+    """Issue 13's acceptance on ``paper-1-moving`` (±20 %/s over ±30 %) with the estimators
+    starting at Ω: where the fixed absorbers fall below 6 dB, the estimated ones keep ≥ 20 dB
+    (after lock: the window starts 5 s after the disturbances); on x, y they do no worse than
+    the fixed ones."""
+    scenario = get_scenario("paper-1-moving")
+    runs = {name: simulate(des, scenario, "sampled") for name, des in (
+        ("off", optimal.without_absorbers()), ("fixed", optimal),
+        ("estimate", estimated(optimal, law="constant-ka")))}
+    fixed, est = (moving_metrics(runs[n], runs["off"]) for n in ("fixed", "estimate"))
+    lost = 0
+    for f, e in zip(fixed, est, strict=True):
+        bad = f.attenuation_db < BELOW_DB
+        if bad.any():
+            lost += 1
+            assert e.attenuation_db[bad].min() >= 20.0, f.axis
+        else:
+            assert e.attenuation_db.min() >= f.attenuation_db.min(), f.axis
+    assert lost == 4                                     # z, φ, θ, ψ: the acceptance's case
