@@ -13,6 +13,13 @@ from codegen_support import TOL, envelope_inputs, rel_err, require_tool
 
 from vdva_design.analysis.checks import check_design
 from vdva_design.codegen.ctypes_step import CompiledStep, build_shared, make
+from vdva_design.codegen.firmware import (
+    compare_outputs,
+    host_outputs,
+    output_full_scale,
+    run_pil,
+    write_firmware,
+)
 from vdva_design.codegen.generate import generate, write_code
 from vdva_design.config import design_from_dict, design_to_dict
 from vdva_design.design import AXES, ConfigError, EstimatorSettings, paper_design
@@ -37,6 +44,7 @@ from vdva_design.scenarios.parse import get_scenario
 from vdva_design.scenarios.scenario import Disturbance, Scenario
 from vdva_design.sim.estimator_lock import estimator_lock_runs
 from vdva_design.sim.moving_metrics import BELOW_DB, moving_metrics
+from vdva_design.sim.pil_recording import record_pil_vectors
 from vdva_design.sim.simulate import simulate
 from vdva_design.tuning.tune import tune
 from vdva_design.validation import validate_design
@@ -276,3 +284,24 @@ def test_estimated_absorbers_keep_20_db_on_the_ramp_where_fixed_ones_lose_it(opt
         else:
             assert e.attenuation_db.min() >= f.attenuation_db.min(), f.axis
     assert lost == 4                                     # z, φ, θ, ψ: the acceptance's case
+
+
+def test_processor_in_the_loop_runs_the_estimators(tmp_path):
+    """The float step with estimators on the emulated Cortex-M4F (newlib's libm): step by step
+    within PIL_RTOL of the host build with the same status words; with the state carried by
+    each build, the same statuses and the outputs within 1e-3 of full scale."""
+    require_tool("arm-none-eabi-gcc")
+    require_tool("qemu-system-arm")
+    require_tool("gcc")
+    code = generate(estimated(paper_design(), axes=("z", "psi")), precision="float", check=False)
+    folder = tmp_path / "gen"
+    write_code(code, folder)
+    vectors = record_pil_vectors(code.design)
+    write_firmware(folder, code, vectors)
+    result = run_pil(folder)
+    scale = output_full_scale(code.design)
+    step = compare_outputs(result, host_outputs(folder, code.interface, vectors, states=result.states),
+                           scale)
+    assert step.passed and step.status_mismatches == 0, step
+    carried = compare_outputs(result, host_outputs(folder, code.interface, vectors), scale, rtol=1e-3)
+    assert carried.status_mismatches == 0 and carried.max_rel_error <= 1e-3, carried
