@@ -39,10 +39,10 @@ from vdva_design.model.frequency_estimator import (
     estimator_step,
 )
 from vdva_design.model.rotors import embedded_parameters
-from vdva_design.report.moving_section import HOLD_DRIFT, LOCK_TIME_BOUND
+from vdva_design.report.moving_section import HOLD_DRIFT, LOCK_TIME_BOUND, moving_section
 from vdva_design.scenarios.parse import get_scenario
 from vdva_design.scenarios.scenario import Disturbance, Scenario
-from vdva_design.sim.estimator_lock import estimator_lock_runs
+from vdva_design.sim.estimator_lock import LockRun, estimator_lock_runs
 from vdva_design.sim.moving_metrics import BELOW_DB, moving_metrics
 from vdva_design.sim.pil_recording import record_pil_vectors
 from vdva_design.sim.simulate import simulate
@@ -305,3 +305,19 @@ def test_processor_in_the_loop_runs_the_estimators(tmp_path):
     assert step.passed and step.status_mismatches == 0, step
     carried = compare_outputs(result, host_outputs(folder, code.interface, vectors), scale, rtol=1e-3)
     assert carried.status_mismatches == 0 and carried.max_rel_error <= 1e-3, carried
+
+
+def test_the_report_section_warns_where_the_loop_is_slow_for_the_estimator(optimal):
+    """The paper's tuning leaves ψ's slowest decay at 0.002 of Γ: the section warns there and
+    not for the `optimal` tuning (0.38); a run that did not lock or hold is said in bold."""
+    paper = estimated(paper_design(), axes=("psi",), law="constant-ka")
+    good = estimated(optimal, axes=("psi",), law="constant-ka")
+    runs = [LockRun("psi", 0, 30.0, 21.0, None, 0.0, 0.1, None),
+            LockRun("psi", 0, 30.0, 39.0, 0.7, 0.0, 0.001, 0.1)]
+    bad = "\n".join(moving_section(paper, check_design(paper).moving, runs))
+    assert "**On psi the loop's slowest decay is below 0.25" in bad
+    assert "**1 run(s) did not lock within 4 s.**" in bad and "**The estimators of psi drift" in bad
+    fine = "\n".join(moving_section(good, check_design(good).moving, runs[1:]))
+    assert "slowest decay is below" not in fine and "Every estimator locked within 4 s." in fine
+    assert "Every estimator held its frequency within 2%" in fine and "| psi | 14.8 |" in fine
+    assert moving_section(optimal, (), []) == []

@@ -14,30 +14,46 @@ from collections.abc import Sequence
 from vdva_design.design import Design
 from vdva_design.sim.estimator_lock import LockRun
 
-__all__ = ["HOLD_DRIFT", "LOCK_TIME_BOUND", "moving_section"]
+__all__ = ["ESTIMATOR_SEPARATION", "HOLD_DRIFT", "LOCK_TIME_BOUND", "moving_section"]
 
 #: The lock time the report and the tests hold every estimator to, s: from a ±30 % initial
 #: error, locked for good within it.
 LOCK_TIME_BOUND = 4.0
 #: The drift after a loss (fraction of W) the section calls holding.
 HOLD_DRIFT = 0.02
+#: The smallest ratio of the loop's worst decay over the range to an estimator's rate Γ below
+#: which the section warns: the estimator then follows the loop's own slow modes in the
+#: absorber's force (measured on paper-1-moving: the `optimal` tuning, 0.38 on every axis,
+#: keeps ≥ 20 dB; the paper's, 0.002–0.13, loses the ramp on every axis).
+ESTIMATOR_SEPARATION = 0.25
 
 
 def _g(v, fmt: str = ".3g") -> str:
     return "—" if v is None else format(v, fmt)
 
 
-def _range_rows(ranges) -> list[str]:
+def _separation(design: Design, m) -> float | None:
+    """The worst decay over the range over the smallest Γ of the axis's estimators (None
+    without an estimated absorber on the axis, or when the range was not analysed)."""
+    rates = [ab.estimator_settings().rate(ab.omega_min) for ab in design.axes[m.axis].absorbers
+             if ab.estimated]
+    return m.worst_decay / max(rates) if rates and m.analysed else None
+
+
+def _range_rows(design: Design, ranges) -> list[str]:
     rows = ["| axis | range Ω′ (rad/s) | stiffness law | frozen loop Hurwitz over it | worst decay (1/s) | "
-            "worst phase margin (°) | rate bound |dΩ′/dt| (rad/s²) |", "|---|---|---|---|---|---|---|"]
+            "worst phase margin (°) | rate bound |dΩ′/dt| (rad/s²) | worst decay / Γ |",
+            "|---|---|---|---|---|---|---|---|"]
     for m in ranges:
         span = ", ".join(f"{lo:.4g}–{hi:.4g}" for lo, hi in m.omega_range)
         if not m.analysed:
-            rows.append(f"| {m.axis} | {span} | {m.law} | {m.reason} | — | — | — |")
+            rows.append(f"| {m.axis} | {span} | {m.law} | {m.reason} | — | — | — | — |")
             continue
         bounds = ", ".join(f"{b:.3g}" for b in m.omega_rate_bounds())
+        sep = _separation(design, m)
+        cell = "—" if sep is None else f"**{sep:.2g}**" if sep < ESTIMATOR_SEPARATION else f"{sep:.2g}"
         rows.append(f"| {m.axis} | {span} | {m.law} | {'proved' if m.proved else '**not proved**'} | "
-                    f"{m.worst_decay:.3g} | {m.phase_margin_min:.1f} | {bounds} |")
+                    f"{m.worst_decay:.3g} | {m.phase_margin_min:.1f} | {bounds} | {cell} |")
     return rows
 
 
@@ -67,7 +83,23 @@ def moving_section(design: Design, ranges, runs: Sequence[LockRun]) -> list[str]
              "by Sturm counts over the range. The rate bound is the slowly-varying argument "
              "(Khalil §9.6): |dλ/dt| < 1/sup‖dP/dλ‖, λ = Ω′/Ω, from a grid of the range (an "
              "estimate of the sup, not an enclosure); it is the sufficient condition proved, "
-             "not a limit observed.", "", *_range_rows(ranges), ""]
+             "not a limit observed.", "", *_range_rows(design, ranges), ""]
+    close = [m.axis for m in ranges if (_separation(design, m) or 1.0) < ESTIMATOR_SEPARATION]
+    if close:
+        lines += [f"**On {', '.join(close)} the loop's slowest decay is below "
+                  f"{ESTIMATOR_SEPARATION:g} of the estimator's rate Γ** (last column): the loop's "
+                  "own slow modes stay in the absorber's force for many estimator time constants "
+                  "after every change, and the estimator can follow them instead of the "
+                  "disturbance. A tuning with faster absorber modes (`[tuning] method = "
+                  "\"optimal\"`) separates them.", ""]
+    fast = [(m.axis, rate, bound) for m in ranges if m.analysed
+            for ab, bound in zip(design.axes[m.axis].absorbers, m.omega_rate_bounds(), strict=True)
+            if ab.estimated and (rate := ab.estimator_settings().rate(ab.omega_min) * 0.3 * ab.omega) > bound]
+    if fast:
+        lines += ["While an estimator locks from a 30 % error it moves at about Γ·0.3·Ω, above the "
+                  "rate bound on " + ", ".join(f"{a} ({r:.3g} > {b:.3g} rad/s²)" for a, r, b in fast)
+                  + ": the bound is sufficient, and does not cover the lock transient; the lock "
+                  "runs below are the evidence that the loop stays stable through it.", ""]
     if not runs:
         return lines
     slow = [r for r in runs if r.lock_time is None or r.lock_time > LOCK_TIME_BOUND]
