@@ -76,3 +76,23 @@ def test_compare_scenario_adds_the_simulated_comparison(tmp_path):
     assert runs[("pid", "ideal")]["completed"] and runs[("pid", "ideal")]["against_vdva_db"]["phi"] > 20
     assert not runs[("vdva", "rigid-body")]["completed"]           # beyond the yaw authority
     assert sims[0]["linear_stable"]["pid-notch/phi"] is True      # retuned to be stable
+
+
+def test_compare_on_a_moving_scenario_adds_fixed_adaptive_and_notch(tmp_path):
+    """``--scenario`` on a moving scenario also flies the design's absorbers fixed, rotor-driven
+    and estimated and the dynamic notch (issue 13): a section and the JSON key ``adaptive``."""
+    config = tmp_path / "ramp.toml"
+    config.write_text('[scenarios.ramp]\nbase = "paper-1-moving"\nduration = 27.0\n'
+                      "metrics_window = [25.5, 27.0]\n")
+    out = tmp_path / "cmp"
+    res = CliRunner().invoke(main, ["compare", str(config), "-c", "pid", "--axes", "z",
+                                    "--no-plots", "-s", "ramp", "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    text = (out / "compare.md").read_text()
+    assert "## Fixed, adaptive and a sensor-side notch on `ramp` (issue 13)" in text
+    assert "| estimated absorbers (SOGI-FLL) |" in text and "| PD + dynamic notch |" in text
+    adaptive = json.loads((out / "compare.json").read_text())["adaptive"]
+    assert [d["scenario"] for d in adaptive] == ["ramp"]
+    flown = set(adaptive[0]["attenuation"]) | set(adaptive[0]["errors"])   # a diverged run: why
+    assert flown == {"estimate", "fixed", "pd-notch", "rotor"}
+    assert {"fixed", "rotor", "estimate"} <= set(adaptive[0]["attenuation"])

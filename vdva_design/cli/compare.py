@@ -9,7 +9,9 @@ motor time constant as actuator lag. Writes ``compare.md``, ``compare.json`` and
 ``--out`` atomically and prints the Markdown. ``--scenario NAME`` (repeatable) adds the
 simulated comparison on that scenario, both plants
 (:func:`vdva_design.pipeline.baseline_stage.simulated_sections`: every controller in the same
-nonlinear loop, mode sampled) to ``compare.md`` and ``compare.json`` (key ``simulated``).
+nonlinear loop, mode sampled) to ``compare.md`` and ``compare.json`` (key ``simulated``); on a
+moving scenario also fixed, rotor-driven and estimated absorbers and a dynamic notch
+(:mod:`vdva_design.pipeline.adaptive_comparison`, key ``adaptive``).
 Exit 0 when it ran, 2 on bad input (nothing written).
 """
 
@@ -26,6 +28,12 @@ from vdva_design.analysis.baseline_designs import BASELINES, FAIRNESS
 from vdva_design.cli._common import config_argument, fail_on_config_error, load
 from vdva_design.design import AXES, ConfigError
 from vdva_design.fileio import atomic_dir
+from vdva_design.pipeline.adaptive_comparison import (
+    adaptive_comparison,
+    adaptive_json,
+    adaptive_lines,
+    is_moving,
+)
 from vdva_design.pipeline.baseline_stage import simulated_sections
 from vdva_design.report.compare_figures import save_comparison_figure
 from vdva_design.scenarios.parse import get_scenario, list_scenarios
@@ -60,9 +68,10 @@ def _finite(x):
     return x
 
 
-def comparison_json(results, design_name: str, fingerprint: str, simulated=()) -> str:
+def comparison_json(results, design_name: str, fingerprint: str, simulated=(), adaptive=()) -> str:
     """``compare.json``: every result's numbers (SI units; non-finite as null), sorted keys;
-    ``simulated``: the documents of the simulated comparisons (key ``simulated``, if any)."""
+    ``simulated``: the documents of the simulated comparisons (key ``simulated``, if any);
+    ``adaptive``: those of the moving scenarios' fixed/adaptive/notch comparison (key ``adaptive``)."""
     rows = []
     for r in results:
         rows.append({"controller": r.name, "axis": r.axis, "omega_rad_s": r.omega,
@@ -83,6 +92,8 @@ def comparison_json(results, design_name: str, fingerprint: str, simulated=()) -
            "kind": "linear, per axis (the feedback-linearised axis M s^2)", "results": rows}
     if simulated:
         doc["simulated"] = _finite(list(simulated))
+    if adaptive:
+        doc["adaptive"] = _finite(list(adaptive))
     return json.dumps(doc, indent=2, sort_keys=True, allow_nan=False) + "\n"
 
 
@@ -110,7 +121,8 @@ def command(config, controllers, axes, out, plots, scenarios):
     Writes compare.md, compare.json and compare.png. With --scenario, the same controllers
     fly that scenario in the nonlinear loop (sampled, both plants): error amplitude at each
     disturbance frequency, RMS and peak errors, peak inputs, settling; a diverged run is
-    reported. Exit 0, or 2 on bad input (nothing written).
+    reported. On a moving scenario also the design's absorbers fixed, rotor-driven and
+    estimated, and a dynamic notch, on the same ramp. Exit 0, or 2 on bad input (nothing written).
     """
     chosen = _names(controllers, BASELINES, "--controllers")
     resolved = load(config)
@@ -131,17 +143,21 @@ def command(config, controllers, axes, out, plots, scenarios):
     results = [r for a in picked for r in linear_comparison(design, a, controllers=chosen)]
     text = (f"# vdva against the usual controllers: design `{design.name}` "
             f"(fingerprint `{resolved.fingerprint}`)\n\n" + comparison_table(results))
-    docs = []
+    docs, adaptive = [], []
     for scenario in flown:
-        lines, found = simulated_sections(resolve_scenario(scenario, resolved).design, scenario,
-                                          chosen)
+        sdesign = resolve_scenario(scenario, resolved).design
+        lines, found = simulated_sections(sdesign, scenario, chosen)
+        if is_moving(scenario):      # issue 13: fixed, rotor-driven, estimated, dynamic notch
+            comp = adaptive_comparison(sdesign, scenario)
+            lines += ["", *adaptive_lines(comp, heading="##")]
+            adaptive.append(adaptive_json(comp))
         text += "\n" + "\n".join(lines).rstrip() + "\n"
         docs += found
     out = Path(out) if out else Path("vdva-out", "compare")
     with atomic_dir(out) as stage:
         (stage / "compare.md").write_text(text, encoding="utf-8", newline="\n")
         (stage / "compare.json").write_text(
-            comparison_json(results, design.name, resolved.fingerprint, docs), encoding="utf-8",
+            comparison_json(results, design.name, resolved.fingerprint, docs, adaptive), encoding="utf-8",
             newline="\n")
         if plots:
             save_comparison_figure(design, picked, stage / "compare.png", chosen)
