@@ -177,18 +177,22 @@ def test_the_notch_hides_the_force_instead_of_rejecting_it():
             assert abs(ef) > abs(1.0 / (M * s * s + np.polyval(num, s))), (a, lam)
 
 
-def test_the_section_renders_three_rows_and_the_json_is_stable(comparison):
+def test_the_section_renders_every_row_and_the_json_is_stable(comparison):
     lines = adaptive_lines(comparison)
     text = "\n".join(lines)
     for label in ("| fixed absorbers |", "| rotor-driven absorbers |", "| PD + dynamic notch |",
                   "| PD alone (absorbers off) |"):
         assert label in text
-    assert text.count("| fixed absorbers |") == 2          # the attenuation and the margin tables
+    # the attenuation tables (ideal and rigid-body plants) and the margin table
+    assert text.count("| fixed absorbers |") == 3 and "on the rigid-body plant" in text
     assert "continuous" in text and "dB" in text and "degrees" in text
     doc = adaptive_json(comparison)
     once, twice = (json.dumps(adaptive_json(comparison), sort_keys=True) for _ in range(2))
     assert once == twice and list(doc["attenuation"]) == list(CONTROLLERS)
     assert set(doc["phase_margin"]["psi"]) == {"pd", "fixed", "rotor", "pd-notch"}
+    rigid = doc["rigid_body"]
+    assert rigid["scenario"].startswith("paper-1-moving-yaw-")          # within the yaw authority
+    assert set(rigid["attenuation"]) | set(rigid["errors"]) == set(CONTROLLERS)
 
 
 def test_the_build_section_runs_on_a_moving_scenario_only(tmp_path):

@@ -47,14 +47,16 @@ import numpy as np
 from vdva_design.analysis.notch_margins import LOOPS, FrozenMargin, frozen_margins
 from vdva_design.design import AXES, Design
 from vdva_design.model.dynamic_notch import NOTCH_Q, notch_controller
+from vdva_design.pipeline.simulated_comparison import within_yaw_authority
 from vdva_design.scenarios.moving import frequency_bounds
+from vdva_design.scenarios.plant import PlantSpec
 from vdva_design.scenarios.scenario import Scenario
 from vdva_design.sim.moving_metrics import BELOW_DB, moving_metrics
 from vdva_design.sim.simulate import SimulationError, simulate
 
 __all__ = ["CONTROLLERS", "AdaptiveComparison", "AxisAttenuation", "adaptive_comparison",
            "adaptive_json", "adaptive_lines", "estimated_variant", "fixed_variant", "is_moving",
-           "moving_span", "rotor_driven_variant"]
+           "moving_span", "on_rigid_body", "rotor_driven_variant"]
 
 #: The controllers flown, in the report's order.
 CONTROLLERS = ("fixed", "rotor", "estimate", "pd-notch")
@@ -145,6 +147,9 @@ class AdaptiveComparison:
         Controller → why its run (or the absorbers-off run, key ``off``) did not complete.
     margins : dict
         Axis → :class:`~vdva_design.analysis.notch_margins.FrozenMargin` per loop.
+    rigid_scenario : str
+        The same flights on the rigid-body plant (:func:`on_rigid_body`): its scenario's name,
+        "" when not flown; ``rigid_attenuation``, ``rigid_errors`` as above.
     """
 
     scenario: str
@@ -154,6 +159,9 @@ class AdaptiveComparison:
     attenuation: dict = field(default_factory=dict)
     errors: dict = field(default_factory=dict)
     margins: dict = field(default_factory=dict)
+    rigid_scenario: str = ""
+    rigid_attenuation: dict = field(default_factory=dict)
+    rigid_errors: dict = field(default_factory=dict)
 
     @property
     def axes(self) -> list[str]:
@@ -161,8 +169,40 @@ class AdaptiveComparison:
         return list(self.margins)
 
 
-def adaptive_comparison(design: Design, scenario: Scenario) -> AdaptiveComparison:
-    """Fly the three controllers of ``design`` on ``scenario`` (sampled) and take the margins.
+def on_rigid_body(design: Design, scenario: Scenario) -> Scenario:
+    """``scenario`` on the rigid-body plant, its yaw disturbance scaled within the rotors'
+    authority when beyond it (:func:`~vdva_design.pipeline.simulated_comparison.within_yaw_authority`)."""
+    scenario = within_yaw_authority(design, scenario) or scenario
+    return replace(scenario, plant=replace(scenario.plant or PlantSpec(), model="rigid-body"))
+
+
+def _fly(flights: dict, scenario: Scenario, axes) -> tuple[dict, dict]:
+    """(attenuation, errors) of every controller of ``flights`` (name → (design, controller),
+    ``off`` the absorbers-off run) on ``scenario``."""
+    attenuation, errors = {}, {}
+    try:
+        off = simulate(flights["off"][0], scenario, "sampled")
+    except SimulationError as exc:
+        return {}, {"off": f"diverged at {exc.time:.4g} s ({exc.reason})"}
+    for name in CONTROLLERS:
+        d, ctrl = flights[name]
+        try:
+            run = simulate(d, scenario, "sampled", controller=ctrl)
+        except SimulationError as exc:
+            errors[name] = f"diverged at {exc.time:.4g} s ({exc.reason})"
+            continue
+        attenuation[name] = {
+            m.axis: AxisAttenuation(m.axis, float(np.min(m.attenuation_db)),
+                                    float(np.median(m.attenuation_db)),
+                                    float(np.mean(m.attenuation_db < BELOW_DB)))
+            for m in moving_metrics(run, off) if m.axis in axes}
+    return attenuation, errors
+
+
+def adaptive_comparison(design: Design, scenario: Scenario, *, rigid_body: bool = True
+                        ) -> AdaptiveComparison:
+    """Fly the controllers of ``design`` on ``scenario`` (sampled) and take the margins; with
+    ``rigid_body`` (and a scenario on the ideal plant) also on the rigid body (:func:`on_rigid_body`).
 
     ``design``: fixed or rotor-driven absorbers (the other variant is derived); ``scenario``
     must move (:func:`is_moving`).
@@ -186,25 +226,13 @@ def adaptive_comparison(design: Design, scenario: Scenario) -> AdaptiveCompariso
     axes = [a for a in AXES if design.axes[a].absorbers]
     comp.margins = {a: frozen_margins(rotor, a, span) for a in axes}
     pd = fixed.without_absorbers()
-    try:
-        off = simulate(pd, scenario, "sampled")
-    except SimulationError as exc:
-        comp.errors["off"] = f"diverged at {exc.time:.4g} s ({exc.reason})"
-        return comp
-    flights = {"fixed": (fixed, None), "rotor": (rotor, None), "estimate": (estimated, None),
-               "pd-notch": (pd, notch_controller(rotor))}
-    for name in CONTROLLERS:
-        d, ctrl = flights[name]
-        try:
-            run = simulate(d, scenario, "sampled", controller=ctrl)
-        except SimulationError as exc:
-            comp.errors[name] = f"diverged at {exc.time:.4g} s ({exc.reason})"
-            continue
-        comp.attenuation[name] = {
-            m.axis: AxisAttenuation(m.axis, float(np.min(m.attenuation_db)),
-                                    float(np.median(m.attenuation_db)),
-                                    float(np.mean(m.attenuation_db < BELOW_DB)))
-            for m in moving_metrics(run, off) if m.axis in axes}
+    flights = {"off": (pd, None), "fixed": (fixed, None), "rotor": (rotor, None),
+               "estimate": (estimated, None), "pd-notch": (pd, notch_controller(rotor))}
+    comp.attenuation, comp.errors = _fly(flights, scenario, axes)
+    if rigid_body and (scenario.plant is None or scenario.plant.model == "ideal"):
+        rigid = on_rigid_body(design, scenario)
+        comp.rigid_scenario = rigid.name
+        comp.rigid_attenuation, comp.rigid_errors = _fly(flights, rigid, axes)
     return comp
 
 
@@ -231,19 +259,13 @@ def adaptive_lines(comp: AdaptiveComparison, heading: str = "###") -> list[str]:
              "Attenuation during the change, dB, against the absorbers-off run (the PD alone): "
              "minimum over the window / share of the window below "
              f"{BELOW_DB:g} dB (%).", "",
-             f"| controller | {head} |", rule]
-    for name in CONTROLLERS:
-        if name in comp.errors or "off" in comp.errors:
-            why = comp.errors.get(name, comp.errors.get("off"))
-            lines.append(f"| {_LABELS[name]} | " + " | ".join([why] + ["—"] * (len(axes) - 1)) + " |")
-            continue
-        cells = []
-        for a in axes:
-            m = comp.attenuation[name].get(a)
-            cells.append("—" if m is None else
-                         f"{_num(m.minimum_db)} / {_num(100.0 * m.below_fraction, 0)} %")
-        lines.append(f"| {_LABELS[name]} | " + " | ".join(cells) + " |")
+             *_attenuation_table(axes, comp.attenuation, comp.errors)]
     lines += ["", *_attenuation_summary(comp)]
+    if comp.rigid_scenario:
+        lines += ["", f"The same flights on the rigid-body plant (`{comp.rigid_scenario}`: the "
+                  "controller's model is Eq. 3, the plant the quaternion rigid body with four "
+                  "rotors; a yaw disturbance beyond the rotors' authority scaled within it):", "",
+                  *_attenuation_table(axes, comp.rigid_attenuation, comp.rigid_errors)]
     lines += ["", f"Phase margin each loop leaves, degrees: the worst over the frozen frequencies "
               f"Ω' ∈ Ω(1 ± {comp.span:g}) (at Ω', rad/s); then, over the same range, the largest "
               "real part of a closed-loop pole (1/s) and the largest spectral radius of the "
@@ -266,6 +288,20 @@ def adaptive_lines(comp: AdaptiveComparison, heading: str = "###") -> list[str]:
               "notch hides it from the feedback, so the vehicle moves as the open-loop axis does "
               "at ω (negative attenuation: more than the PD alone), and below the crossover its "
               "phase lag takes the margin and can make the frozen loop unstable (max Re > 0).", ""]
+    return lines
+
+
+def _attenuation_table(axes, attenuation: dict, errors: dict) -> list[str]:
+    """The attenuation table's header and rows (a run that did not complete: why)."""
+    lines = [f"| controller | {' | '.join(_SYMBOLS[a] for a in axes)} |", "|---" * (len(axes) + 1) + "|"]
+    for name in CONTROLLERS:
+        if name in errors or "off" in errors:
+            why = errors.get(name, errors.get("off"))
+            lines.append(f"| {_LABELS[name]} | " + " | ".join([why] + ["—"] * (len(axes) - 1)) + " |")
+            continue
+        cells = ["—" if (m := attenuation[name].get(a)) is None else
+                 f"{_num(m.minimum_db)} / {_num(100.0 * m.below_fraction, 0)} %" for a in axes]
+        lines.append(f"| {_LABELS[name]} | " + " | ".join(cells) + " |")
     return lines
 
 
@@ -305,12 +341,18 @@ def adaptive_json(comp: AdaptiveComparison) -> dict:
     def num(v):
         return float(v) if math.isfinite(v) else None
 
-    return {"scenario": comp.scenario, "design": comp.design, "variant": comp.variant,
+    def table(attenuation):
+        return {name: {a: {"minimum_db": num(m.minimum_db), "median_db": num(m.median_db),
+                           "below_6_db_fraction": num(m.below_fraction)}
+                       for a, m in attenuation[name].items()}
+                for name in CONTROLLERS if name in attenuation}
+
+    rigid = ({"rigid_body": {"scenario": comp.rigid_scenario, "attenuation": table(comp.rigid_attenuation),
+                             "errors": dict(sorted(comp.rigid_errors.items()))}}
+             if comp.rigid_scenario else {})
+    return {**rigid, "scenario": comp.scenario, "design": comp.design, "variant": comp.variant,
             "span": num(comp.span), "notch_q": NOTCH_Q, "errors": dict(sorted(comp.errors.items())),
-            "attenuation": {name: {a: {"minimum_db": num(m.minimum_db), "median_db": num(m.median_db),
-                                       "below_6_db_fraction": num(m.below_fraction)}
-                                   for a, m in comp.attenuation[name].items()}
-                            for name in CONTROLLERS if name in comp.attenuation},
+            "attenuation": table(comp.attenuation),
             "phase_margin": {a: {r.name: {"phase_margin_deg": num(r.phase_margin),
                                           "at_omega_rad_s": num(r.omega),
                                           "crossover_rad_s": num(r.crossover),
