@@ -11,6 +11,10 @@ through the host build of the same folder (:mod:`vdva_design.codegen.ctypes_step
 flight are :func:`vdva_design.sim.pil_recording.record_pil_vectors` (the simulator is a
 later stage than the code generator).
 
+A design with moving absorbers (``source = "rotor"``): its step takes the rotor speed
+before the output, so each record carries it (:attr:`PilVectors.rotor_speed`, rad/s, the
+speed the sampled loop fed its step), the harness passes it, and the host replay too.
+
 Why a binary file read through semihosting rather than a C header of arrays: the image
 does not depend on the vectors (one build serves any recording, no 240,000-literal
 header to compile), the float32 values reach the target bit for bit, and the host
@@ -46,15 +50,15 @@ import numpy as np
 from vdva_design.codegen.ctypes_step import CompiledStep, build_shared, make
 from vdva_design.codegen.firmware_files import (
     EXIT_CODES,
-    HEADER_FIELDS,
-    MAGIC,
-    MAX_STEPS,
     QEMU_ARGS,
     firmware_gitignore,
     firmware_makefile,
     harness_source,
     linker_script,
+    reads_rotor_speed,
+    record_reals,
 )
+from vdva_design.codegen.pil_io import check_rotor_speed, decode_outputs, encode_records
 from vdva_design.design import ConfigError
 from vdva_design.model.rotors import embedded_parameter_names, embedded_parameters
 
@@ -108,6 +112,9 @@ class PilVectors:
         (u, τ_φ, τ_θ, τ_ψ) the recording's own controller applied (N, N·m), when recorded.
     source : str
         Where the vectors come from (scenario, mode, design fingerprint).
+    rotor_speed : ndarray (n,) or None
+        The ``rotor_speed`` argument of a step with moving absorbers (rad/s); None for a
+        step without it.
     """
 
     measurement: np.ndarray
@@ -115,6 +122,7 @@ class PilVectors:
     t: np.ndarray | None = None
     wrench: np.ndarray | None = None
     source: str = ""
+    rotor_speed: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.measurement)
@@ -191,24 +199,16 @@ def require_float(precision: str) -> None:
 
 
 def encode_inputs(vectors: PilVectors) -> bytes:
-    """``inputs.bin``: per row the 12 measurements then the 12 setpoints, little-endian float32."""
-    y = np.asarray(vectors.measurement, float)
-    r = np.asarray(vectors.setpoint, float)
-    if y.ndim != 2 or y.shape[1] != 12 or r.shape != y.shape:
-        raise ValueError(f"needs (n, 12) measurement and setpoint arrays, got {y.shape}, {r.shape}")
-    if not 0 < len(y) <= MAX_STEPS:
-        raise ValueError(f"needs 1 to {MAX_STEPS} rows (the firmware's buffers), got {len(y)}")
-    return np.hstack([y, r]).astype("<f4").tobytes()
+    """``inputs.bin`` of ``vectors`` (:func:`~vdva_design.codegen.pil_io.encode_records`)."""
+    return encode_records(vectors.measurement, vectors.setpoint, vectors.rotor_speed)
 
 
 def firmware_files(code) -> dict:
     """File name → text of ``firmware/`` for ``code`` (a float :class:`GeneratedCode`)."""
-    require_float(code.interface.precision)
-    if getattr(code.interface, "rotor_speed", False):
-        raise ConfigError("--pil", "not for a design with moving absorbers (source = 'rotor') "
-                          "yet: the harness does not pass the rotor speed")
-    p = code.interface.prefix
-    return {"main.c": harness_source(p, code.interface.specialised), "link.ld": linker_script(),
+    it = code.interface
+    require_float(it.precision)
+    p = it.prefix
+    return {"main.c": harness_source(p, it.specialised, it.rotor_speed), "link.ld": linker_script(),
             "Makefile": firmware_makefile(p),
             ".gitignore": firmware_gitignore()}
 
@@ -223,15 +223,20 @@ def write_firmware(folder: str | os.PathLike, code, vectors: PilVectors | None =
     code : GeneratedCode
         Float precision (:func:`require_float`).
     vectors : PilVectors, optional
-        Written as ``inputs.bin`` (so ``make -C folder/firmware qemu`` runs as is).
+        Written as ``inputs.bin`` (so ``make -C folder/firmware qemu`` runs as is); with
+        their rotor speeds exactly when the step takes one.
 
     Raises
     ------
     ConfigError
         ``code`` is not float (field ``--precision``).
+    ValueError
+        ``vectors`` carry a rotor speed the step does not take, or lack one it does.
     """
     out = Path(folder) / FIRMWARE_DIR
     files = firmware_files(code)
+    if vectors is not None:
+        check_rotor_speed(code.interface.rotor_speed, vectors.rotor_speed)
     out.mkdir(parents=True, exist_ok=True)
     paths = []
     for name in sorted(files):
@@ -262,7 +267,8 @@ def run_pil(folder: str | os.PathLike, vectors: PilVectors | None = None, *, tim
     folder : path
         The generated C folder holding ``firmware/`` (:func:`write_firmware`).
     vectors : PilVectors, optional
-        Written to ``inputs.bin`` first; default: the ``inputs.bin`` already there.
+        Written to ``inputs.bin`` first (a rotor speed exactly when the step takes one, else
+        ValueError); default: the ``inputs.bin`` already there.
     timeout : float
         Seconds of QEMU's run before it is killed.
     cc, qemu : str
@@ -284,7 +290,9 @@ def run_pil(folder: str | os.PathLike, vectors: PilVectors | None = None, *, tim
     for tool in (cc, qemu, "make"):
         if shutil.which(tool) is None:
             raise PilError(f"{tool} not found on PATH (needed to build and emulate the firmware)")
+    rotor_speed = reads_rotor_speed((fw / "main.c").read_text(encoding="utf-8"))
     if vectors is not None:
+        check_rotor_speed(rotor_speed, vectors.rotor_speed)
         (fw / INPUT_FILE).write_bytes(encode_inputs(vectors))
     if not (fw / INPUT_FILE).is_file():
         raise PilError(f"{fw / INPUT_FILE} is missing: pass vectors or write them with write_firmware")
@@ -307,28 +315,20 @@ def run_pil(folder: str | os.PathLike, vectors: PilVectors | None = None, *, tim
         why = EXIT_CODES.get(proc.returncode, "QEMU failed")
         raise PilError(f"the firmware exited with {proc.returncode} ({why}): {' '.join(command)}\n"
                        f"{console.strip()}")
-    return _read_outputs(fw / OUTPUT_FILE, (fw / INPUT_FILE).stat().st_size // 96,
-                         tuple(command), console)
+    n_records = (fw / INPUT_FILE).stat().st_size // (4 * record_reals(rotor_speed))
+    return _read_outputs(fw / OUTPUT_FILE, n_records, tuple(command), console)
 
 
 def _read_outputs(path: Path, n_expected: int, command: tuple, console: str) -> PilResult:
     if not path.is_file():
         raise PilError(f"the firmware wrote no {path.name}\n{console.strip()}")
-    blob = path.read_bytes()
-    nh = len(HEADER_FIELDS)
-    if len(blob) < 4 * nh:
-        raise PilError(f"{path} is too short ({len(blob)} bytes)")
-    head = dict(zip(HEADER_FIELDS, np.frombuffer(blob[:4 * nh], "<u4").tolist(), strict=True))
-    n, n_out, nxs = head["n_records"], head["n_output"], head["n_state"]
-    size = 4 * nh + n * ((n_out + nxs) * head["real_size"] + 4)
-    if head["magic"] != MAGIC or head["version"] != 1 or head["real_size"] != 4 or len(blob) != size:
-        raise PilError(f"{path}: unexpected header {head} or size {len(blob)} (expected {size})")
+    try:
+        head, outputs, status, states = decode_outputs(path.read_bytes())
+    except ValueError as exc:
+        raise PilError(f"{path}: {exc}") from None
+    n = head["n_records"]
     if n != n_expected:
         raise PilError(f"{path}: the firmware read {n} records, {n_expected} were written")
-    body = 4 * nh + 4 * n * n_out
-    outputs = np.frombuffer(blob[4 * nh:body], "<f4").reshape(n, n_out).astype(np.float64)
-    status = np.frombuffer(blob[body:body + 4 * n], "<u4").astype(np.int64)
-    states = np.frombuffer(blob[body + 4 * n:], "<f4").reshape(n, nxs).astype(np.float64)
     per_tick = head["calib_instructions"] / head["calib_ticks"]
     ips = (head["ticks_step"] - head["ticks_empty"]) * per_tick / max(n, 1)
     return PilResult(outputs=outputs, status=status, states=states, steps=head["n_done"],
@@ -345,7 +345,8 @@ def host_outputs(folder: str | os.PathLike, iface, vectors: PilVectors, *,
     on every row in order, the state carried. With ``states`` (the emulated run's
     :attr:`PilResult.states`), step k starts from the emulated state after step k − 1 (rest
     for k = 0): each step is compared alone, however the two runs' states have drifted.
-    The inputs are rounded to float32 as ``inputs.bin`` holds them.
+    The inputs (with the rotor speed of a step that takes it) are rounded to float32 as
+    ``inputs.bin`` holds them.
 
     Returns
     -------
@@ -355,10 +356,12 @@ def host_outputs(folder: str | os.PathLike, iface, vectors: PilVectors, *,
     states : ndarray (n, n_state)
         The state after every step.
     """
+    check_rotor_speed(iface.rotor_speed, vectors.rotor_speed)
     step = CompiledStep(build_shared(folder, build), iface)
     n, nxi = len(vectors), len(iface.state_names)
     y = np.asarray(vectors.measurement).astype(np.float32)
     r = np.asarray(vectors.setpoint).astype(np.float32)
+    w = np.full(n, None) if vectors.rotor_speed is None else np.asarray(vectors.rotor_speed, np.float32)
     xi = np.zeros(nxi)
     outputs = np.zeros((n, iface.n_output))
     status = np.zeros(n, np.int64)
@@ -366,7 +369,7 @@ def host_outputs(folder: str | os.PathLike, iface, vectors: PilVectors, *,
     for k in range(n):
         if states is not None:
             xi = states[k - 1, :nxi] if k else np.zeros(nxi)
-        out, xi, status[k], forces = step(y[k], r[k], xi)
+        out, xi, status[k], forces = step(y[k], r[k], xi, rotor_speed=w[k])
         outputs[k] = np.concatenate([out, forces])
         after[k, :nxi] = xi
     return outputs, status, after

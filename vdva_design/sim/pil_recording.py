@@ -7,17 +7,26 @@ the sampled closed loop (:func:`vdva_design.sim.simulate.simulate`, mode ``"samp
 by default the paper's disturbed hover (preset ``paper-1-disturbed``) for 10 s at the
 design's rate (10⁴ pairs at 1 kHz). Its disturbances start at 20 s; ``start=20`` records
 the disturbed window instead (the step then starts from rest mid-flight).
+
+A design with moving absorbers (``source = "rotor"``) also gets, per pair, the rotor speed
+the sampled loop fed its step: the one it prescribes
+(:func:`vdva_design.sim.loop_controller.rotor_speed_function`, as mode ``c`` feeds the
+compiled step), at the start of each period.
 """
 
 from __future__ import annotations
 
 from dataclasses import replace
 
+import numpy as np
+
 from vdva_design.codegen.c_sources import SETPOINT_NAMES
 from vdva_design.codegen.firmware import PilVectors
 from vdva_design.design import ConfigError, Design
 from vdva_design.scenarios.parse import get_scenario
 from vdva_design.scenarios.scenario import Scenario
+from vdva_design.sim.disturbance_signals import disturbance_parameters
+from vdva_design.sim.loop_controller import rotor_speed_function
 from vdva_design.sim.loop_functions import AUX_NAMES
 from vdva_design.sim.simulate import scenario_design, simulate
 from vdva_design.tuning.resolve import design_fingerprint
@@ -51,7 +60,8 @@ def record_pil_vectors(design: Design | None = None, scenario: str | Scenario = 
         ``measurement``: the state the step measured (the true state, the scenario's
         pose noise added, if any); ``setpoint``: the reference
         (:attr:`~vdva_design.sim.simulate.SimulationResult.reference`, the step's r order);
-        ``wrench``: the (u, τ) the sampled controller applied (N, N·m).
+        ``wrench``: the (u, τ) the sampled controller applied (N, N·m); ``rotor_speed``:
+        with moving absorbers, the rotor speed its step was fed (rad/s), else None.
 
     Raises
     ------
@@ -77,7 +87,12 @@ def record_pil_vectors(design: Design | None = None, scenario: str | Scenario = 
     rows = slice(first, first + n)
     y = result.state[rows].copy()
     y[:, :6] += result.noise[rows]
-    return PilVectors(measurement=y, setpoint=result.reference[rows].copy(), t=result.t[rows].copy(),
-                      wrench=result.inputs[rows].copy(),
+    t = result.t[rows].copy()
+    speed = rotor_speed_function(design, sc)
+    w = None
+    if speed is not None:     # the function of mode c, evaluated at every period's start
+        w = np.asarray(speed.map(len(t))(t[None, :], disturbance_parameters(sc))).ravel()
+    return PilVectors(measurement=y, setpoint=result.reference[rows].copy(), t=t,
+                      wrench=result.inputs[rows].copy(), rotor_speed=w,
                       source=f"{sc.name}, sampled, t = {result.t[first]:g} s + {n} periods; "
                              f"design {design_fingerprint(design)}")
