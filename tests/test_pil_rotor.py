@@ -189,5 +189,8 @@ def test_cli_writes_a_rotor_firmware_folder_that_builds(tmp_path):
     fw = out / "firmware"
     assert reads_rotor_speed((fw / "main.c").read_text())
     assert (fw / "inputs.bin").stat().st_size == STEPS * 25 * 4
+    assert "paper-1-moving, sampled, t = 20 s" in res.output      # the ramp: a moving speed
+    speeds = np.frombuffer((fw / "inputs.bin").read_bytes(), "<f4").reshape(STEPS, 25)[:, 24]
+    assert speeds.min() < 0.95 * speeds.max()
     make(fw, "firmware", cc=cc)
     assert (fw / "build" / "vdva_firmware.elf").stat().st_size > 0

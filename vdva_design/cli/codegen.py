@@ -5,7 +5,8 @@ writes it anyway and the header says so); 2 bad input (nothing written).
 
 ``--target cortex-m4f`` also writes ``firmware/`` (:mod:`vdva_design.codegen.firmware`):
 the bare-metal harness, the mps2-an386 linker script and a Makefile, with the inputs of
-the recorded disturbed hover (:func:`vdva_design.sim.pil_recording.record_pil_vectors`),
+the recorded disturbed hover (:func:`vdva_design.sim.pil_recording.record_pil_vectors`; for a
+design with moving absorbers 20–30 s of ``paper-1-moving``, the rotor speed ramping from 25 s),
 so ``make -C OUT/firmware qemu`` runs the step under QEMU as it is.
 """
 
@@ -18,6 +19,9 @@ from vdva_design.codegen.firmware import FIRMWARE_DIR, require_float, write_firm
 from vdva_design.codegen.generate import DesignRejected, generate, write_code
 from vdva_design.fileio import atomic_dir
 from vdva_design.sim.pil_recording import PIL_SCENARIO, record_pil_vectors
+
+#: What a design with moving absorbers records for the harness: the ramp of issue 13.
+_MOVING_RECORDING = "paper-1-moving"
 
 __all__ = ["command"]
 
@@ -63,7 +67,12 @@ def command(config, precision, rate, prefix, rotor_forces, out, force, target, s
             click.echo(f"  - {line}", err=True)
         click.echo("(use --force to generate it anyway)", err=True)
         raise SystemExit(1) from None
-    vectors = record_pil_vectors(code.design, PIL_SCENARIO) if target == "cortex-m4f" else None
+    # moving absorbers: the recording is the ramp (from 20 s: the disturbances on, the ramp
+    # from 25 s), so the emulated step sees its frequency input or its estimators move
+    scenario, start = ((_MOVING_RECORDING, 20.0) if code.design.adaptive_absorbers()
+                       else (PIL_SCENARIO, 0.0))
+    vectors = (record_pil_vectors(code.design, scenario, start=start) if target == "cortex-m4f"
+               else None)
     with atomic_dir(out) as stage:
         write_code(code, stage)
         if vectors is not None:

@@ -83,7 +83,9 @@ def record_pil_vectors(design: Design | None = None, scenario: str | Scenario = 
     design = scenario_design(sc, design)
     period = 1.0 / design.controller.rate
     first, n = round(start / period), round(duration / period)
-    result = simulate(design, replace(sc, duration=(first + n) * period), "sampled")
+    # cut at the recording's end (its metrics window with it: none is computed here)
+    result = simulate(design, replace(sc, duration=(first + n) * period, metrics_window=None),
+                      "sampled")
     rows = slice(first, first + n)
     y = result.state[rows].copy()
     y[:, :6] += result.noise[rows]
