@@ -31,11 +31,11 @@ has vanished: ω' is *held* (no FLL update) and ``holding`` is set. That alone w
 late: when the signal stops, the SOGI rings down over about 2/(kω') s, and the FLL, fed
 ε = −v' with the normalisation 1/|v'|², would move ω' by roughly Γk/4 rad/s meanwhile. So
 a locked estimator whose residual jumps above ``loss_ratio`` of the amplitude freezes ω'
-at once for ``hold_periods`` periods; if the amplitude halves meanwhile (a ring-down) it
-holds until the signal returns, else it resumes (a frequency change, not a loss). While
-frozen the power filter holds the amplitude² of the moment of the residual, so a slow
-ring-down (the closed loop's own modes, once the disturbance has gone) halves against it
-too, where against a power still filtering it would not.
+at once for ``hold_periods`` periods. While frozen the power filter holds the amplitude² of
+that moment: if the amplitude halves against it (a ring-down, however slow: the closed
+loop's own modes once the disturbance has gone) the estimator holds, and stays holding
+while the amplitude is not rising (the signal's return); if the amplitude is back at that
+level first, it resumes at once (a frequency change, not a loss).
 
 Examples
 --------
