@@ -93,8 +93,8 @@ _FIXED = {
 
 def describe_parameter(name: str) -> str:
     """A one-line meaning and unit of step parameter ``name`` (for the C comments)."""
-    if name in _FIXED or describe_estimator_name(name):
-        return _FIXED.get(name) or describe_estimator_name(name)
+    if (text := _FIXED.get(name) or describe_estimator_name(name)) is not None:
+        return text
     if name == "period":
         return "controller period T = 1/rate of the moving absorbers' cos, sin of Omega_k T, s"
     if name.startswith(("omega_min_", "omega_max_")):
@@ -121,8 +121,8 @@ def _describe_state(name: str) -> str:
         return f"command filter output {name[:-2]}_c, rad"
     if name in ("dphi_c", "dtheta_c"):
         return f"command filter rate {name[1:-2]}_c', rad/s"
-    if describe_estimator_name(name):
-        return describe_estimator_name(name)
+    if (text := describe_estimator_name(name)) is not None:
+        return text
     kind, axis, k = name.split("_")
     unit = "m" if axis in POSITION_AXES else "rad"
     if kind == "chi":       # a moving absorber: deta/dt over its current Omega_k

@@ -34,11 +34,12 @@ from vdva_design.model.estimating_absorbers import (
     HELD_STATUS_BIT,
     UNLOCKED_STATUS_BIT,
     estimate_omega,
+    estimator_state_names,
     estimator_update,
 )
 from vdva_design.model.linearising_frame import linearising_frame, model_mapping
 
-__all__ = ["FLAG_BITS", "Law", "absorber_state_size", "controller_law"]
+__all__ = ["FLAG_BITS", "Law", "absorber_state_names", "controller_law"]
 
 #: The status bits the law itself sets (on a good step): attitude reference limited (3),
 #: measured tilt guarded (4), thrust (5) and torque (6) saturated, thrust floor (8); with
@@ -98,7 +99,10 @@ def controller_law(design: Design, y, r, xi, par: dict, rotor_speed=None) -> Law
 
     gains = {a: axis_symbols(a, n) for a, n in zip(AXES, counts, strict=True)}
     tuned = {}      # (axis, k) → (Ω, cos ΩT, sin ΩT, k_a) of this step
-    estimators = _estimator_states(design, xi)
+    names = absorber_state_names(design)
+    index = {name: i for i, name in enumerate(names)}
+    estimators = {(a, k): [xi[index[f"{n}_{a}_{k}"]] for n in ESTIMATOR_STATE]
+                  for a, k, _ in design.estimated_absorbers()}
     for a, n in zip(AXES, counts, strict=True):
         g = gains[a]
         mapping[g.beta0] = par[f"beta0_{a}"]
@@ -112,9 +116,10 @@ def controller_law(design: Design, y, r, xi, par: dict, rotor_speed=None) -> Law
             # m_a only enters as k_a/m_a = Ω² in η̈, which the ZOH map replaces.
             mapping[g.ma[k]] = ka_k / omega_k ** 2
 
-    eta = {(a, k): (xi[i], xi[i + 1]) for (a, k), i in _absorber_offsets(design).items()}
-    eta = {a: [eta[a, k] for k in range(n)] for a, n in zip(AXES, counts, strict=True)}
-    offset = absorber_state_size(design)
+    # each absorber's (η, η̇ or χ): η's entry and the next
+    eta = {a: [(xi[index[f"eta_{a}_{k}"]], xi[index[f"eta_{a}_{k}"] + 1]) for k in range(n)]
+           for a, n in zip(AXES, counts, strict=True)}
+    offset = len(names)
 
     e_sym, de_sym = sp.symbols("e_sym de_sym", real=True)
 
@@ -155,28 +160,19 @@ def controller_law(design: Design, y, r, xi, par: dict, rotor_speed=None) -> Law
                attitude_ref=frame.attitude_ref)
 
 
-def _absorber_offsets(design: Design) -> dict:
-    """(axis, k) → the index of absorber k's η in the state: (η, η̇ or χ), then, for an
-    estimated absorber, its estimator's entries (:data:`ESTIMATOR_STATE`)."""
-    offsets, i = {}, 0
+def absorber_state_names(design: Design) -> list[str]:
+    """The names of the controller state's first entries, the absorbers': per absorber in
+    :data:`AXES` order η and η̇ (a moving absorber: χ = η̇/Ω_k, the unit of η), then for an
+    estimated absorber its estimator's (:func:`estimator_state_names`). The one layout of
+    them: the law reads its state by it, and
+    :func:`~vdva_design.model.discrete_controller.state_names` starts with it."""
+    names = []
     for a in AXES:
         for k, ab in enumerate(design.axes[a].absorbers):
-            offsets[a, k] = i
-            i += 2 + (len(ESTIMATOR_STATE) if ab.estimated else 0)
-    return offsets
-
-
-def absorber_state_size(design: Design) -> int:
-    """Entries of the controller state the absorbers (and their estimators) take, first."""
-    return sum(2 + (len(ESTIMATOR_STATE) if ab.estimated else 0)
-               for a in AXES for ab in design.axes[a].absorbers)
-
-
-def _estimator_states(design: Design, xi) -> dict:
-    """(axis, k) → the estimator entries of each estimated absorber in ``xi``."""
-    n = len(ESTIMATOR_STATE)
-    return {(a, k): [xi[i + 2 + j] for j in range(n)]
-            for (a, k), i in _absorber_offsets(design).items() if design.axes[a].absorbers[k].estimated}
+            names += [f"eta_{a}_{k}", f"{'chi' if ab.adaptive else 'deta'}_{a}_{k}"]
+            if ab.estimated:
+                names += estimator_state_names(a, k)
+    return names
 
 
 def _any(values):

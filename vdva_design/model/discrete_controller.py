@@ -50,7 +50,7 @@ from vdva_design.model.adaptive_absorbers import (
     absorber_parameter_names,
     has_rotor_input,
 )
-from vdva_design.model.controller_law import controller_law
+from vdva_design.model.controller_law import absorber_state_names, controller_law
 from vdva_design.model.equations import (
     command_filter,
 )
@@ -58,7 +58,6 @@ from vdva_design.model.estimating_absorbers import (
     POSITIVE_PARAMETERS,
     estimator_numbers,
     estimator_parameter_names,
-    estimator_state_names,
 )
 from vdva_design.model.numbers import axis_numbers
 
@@ -138,15 +137,7 @@ def positive_parameters(names) -> list[str]:
 
 def state_names(design: Design) -> list[str]:
     """Names of the controller state entries (``xi``), in order."""
-    names = []
-    for a, n in zip(AXES, _counts(design), strict=True):
-        for k in range(n):
-            # a moving absorber keeps η̇/Ω_k (rad/s·s = the unit of η): adaptive_absorbers
-            ab = design.axes[a].absorbers[k]
-            second = "chi" if ab.adaptive else "deta"
-            names += [f"eta_{a}_{k}", f"{second}_{a}_{k}"]
-            if ab.estimated:      # its SOGI-FLL: estimating_absorbers
-                names += estimator_state_names(a, k)
+    names = absorber_state_names(design)     # the law's layout (controller_law)
     if design.controller.attitude_reference == "filter":
         names += ["phi_c", "dphi_c", "theta_c", "dtheta_c"]
     return names

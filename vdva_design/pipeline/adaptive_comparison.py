@@ -176,6 +176,10 @@ def on_rigid_body(design: Design, scenario: Scenario) -> Scenario:
     return replace(scenario, plant=replace(scenario.plant or PlantSpec(), model="rigid-body"))
 
 
+def _diverged(exc: SimulationError) -> str:
+    return f"diverged at {exc.time:.4g} s ({exc.reason})"
+
+
 def _fly(flights: dict, scenario: Scenario, axes) -> tuple[dict, dict]:
     """(attenuation, errors) of every controller of ``flights`` (name → (design, controller),
     ``off`` the absorbers-off run) on ``scenario``."""
@@ -183,13 +187,13 @@ def _fly(flights: dict, scenario: Scenario, axes) -> tuple[dict, dict]:
     try:
         off = simulate(flights["off"][0], scenario, "sampled")
     except SimulationError as exc:
-        return {}, {"off": f"diverged at {exc.time:.4g} s ({exc.reason})"}
+        return {}, {"off": _diverged(exc)}
     for name in CONTROLLERS:
         d, ctrl = flights[name]
         try:
             run = simulate(d, scenario, "sampled", controller=ctrl)
         except SimulationError as exc:
-            errors[name] = f"diverged at {exc.time:.4g} s ({exc.reason})"
+            errors[name] = _diverged(exc)
             continue
         attenuation[name] = {
             m.axis: AxisAttenuation(m.axis, float(np.min(m.attenuation_db)),

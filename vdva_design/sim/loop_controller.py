@@ -32,15 +32,16 @@ __all__ = ["controller_inputs", "controller_sizes", "controller_step", "prescrib
            "rotor_speed_function"]
 
 
-def controller_sizes(model, controller, design: Design) -> tuple[int, int]:
+def controller_sizes(model, controller, design: Design, mode: str) -> tuple[int, int]:
     """(controller states, entries of the loop's ``p`` it takes) of the loop's controller.
 
-    ``model``: the SymPy controller of ``design`` (vdva's continuous states); ``controller``:
-    None for vdva's step, else the other controller. The discrete step of a design with
-    estimated absorbers carries their estimators too (:func:`state_names`).
+    ``model``: the SymPy controller of ``design``, whose states the continuous loop
+    integrates; ``controller``: None for vdva's step, else the other controller; ``mode``: the
+    loop's. Every discrete mode runs the discrete step, whose state is :func:`state_names`
+    (with an estimated absorber's estimator, which the continuous law does not have).
     """
     if controller is None:
-        return (len(state_names(design)) if design.estimated_absorbers() else len(model.xi)), 0
+        return (len(model.xi) if mode == "continuous" else len(state_names(design))), 0
     return int(np.size(controller.initial_state)), int(np.size(controller.parameters))
 
 

@@ -333,7 +333,7 @@ def plant_step_function(design: Design, scenario: Scenario, mode: str,
         raise ValueError("another controller step runs in sampled mode only")
     model, consts, _ = _loop_parts(design)
     npl, nb = plant.nx, plant.n_buffer
-    nxi, nc = controller_sizes(model, controller, design)
+    nxi, nc = controller_sizes(model, controller, design, mode)
     X, T, N = ca.SX.sym("x", npl + nb + nxi), ca.SX.sym("t"), ca.SX.sym("n", 6)
     deltas = loop_deltas(design, scenario, mode)
     nd, nq = disturbance_parameter_count(scenario, deltas), plant.n_q
