@@ -185,6 +185,10 @@ def test_c_step_with_estimators_matches_the_python_step(tmp_path, precision, spe
             cols = [names.index(f"{c}_{axis}_{k}") for c in ("sogiv", "sogiqv", "sogilast")]
             scale[:, j] = np.maximum(scale[:, j], 2.0 * np.nanmax(np.abs(np.column_stack(
                 [XI[:, cols], want[:, cols]])), axis=1, initial=0.0))
+    # the frozen count is ceil(fllhold/ω'): in float the quotient may round across an integer
+    for j in (names.index(nm) for nm in names if nm.startswith("fllfrozen_")):
+        near = np.abs(xi_next[:, j] - want[:, j]) <= 1.0
+        xi_next[near, j] = want[near, j]
     assert np.nanmax(np.abs(xi_next - want) / scale) <= TOL[precision]
     ref_status = ref[2].ravel().astype(np.int64)
     assert np.count_nonzero(status != ref_status) <= (0 if precision == "double" else n // 1000)
@@ -215,23 +219,18 @@ def optimal():
     return tune(paper_design(), "optimal").design
 
 
-@pytest.mark.parametrize("axes", [("z", "psi"), pytest.param(AXES, marks=pytest.mark.slow)])
-def test_estimators_lock_from_30_percent_within_the_stated_time(optimal, axes):
+@pytest.mark.parametrize("axes", [("x", "psi"), pytest.param(AXES, marks=pytest.mark.slow)])
+def test_estimators_lock_from_30_percent_and_hold_when_the_disturbance_vanishes(optimal, axes):
     """From ±30 % initial error, in the closed loop, every estimator is locked for good within
-    LOCK_TIME_BOUND (the report's bound), at the disturbance's frequency to 0.5 %, and the
-    hold is flagged (status bit 12 for it) once the disturbance vanishes."""
+    LOCK_TIME_BOUND (the report's bound), at the disturbance's frequency to 0.5 %; once the
+    disturbance vanishes it moves by less than HOLD_DRIFT and the hold is flagged (status
+    bit 12 for it) within 0.5 s. x (Γ = 2.5 1/s, the slowest) is in the quick run: on the
+    absorber's force, the input of an earlier version, it followed the loop's ring-down."""
     runs = estimator_lock_runs(estimated(optimal, axes=axes, law="constant-ka"))
     assert len(runs) == 2 * len(axes)
     for r in runs:
         assert r.lock_time is not None and r.lock_time <= LOCK_TIME_BOUND, r
         assert r.error_at_loss < 5e-3, r
-        assert r.flagged_after is not None or r.axis in ("x", "y"), r
-
-
-def test_fast_estimators_hold_their_frequency_when_the_disturbance_vanishes(optimal):
-    """z and ψ (Γ ≈ 10 and 15 1/s): the estimate moves by less than HOLD_DRIFT after the loss
-    and the hold is flagged within 0.5 s."""
-    for r in estimator_lock_runs(estimated(optimal, axes=("z", "psi"), law="constant-ka")):
         assert r.drift < HOLD_DRIFT and r.flagged_after is not None and r.flagged_after < 0.5, r
 
 

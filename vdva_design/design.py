@@ -134,10 +134,11 @@ class EstimatorSettings:
     """The frequency estimator of a ``source = "estimate"`` absorber: a SOGI-FLL
     (:mod:`vdva_design.model.frequency_estimator`, whose notes give the algorithm).
 
-    Its input is the absorber's force k_a(η − e) on the axis (N on x, y, z; N·m on φ, θ, ψ),
-    the disturbance's force at its own frequency whatever the absorber's tuning
-    (:mod:`vdva_design.model.estimating_absorbers`). Its range is the absorber's
-    [``omega_min``, ``omega_max``]; its start, the absorber's ``omega``.
+    Its input is the disturbance force on the axis (N on x, y, z; N·m on φ, θ, ψ) that an
+    observer on Eq. 3 sees: the measured rate against the one the model predicts under the
+    step's inputs (:mod:`vdva_design.model.estimating_absorbers`), independent of the loop.
+    Its range is the absorber's [``omega_min``, ``omega_max``]; its start, the absorber's
+    ``omega``.
 
     Attributes
     ----------

@@ -28,14 +28,19 @@ from vdva_design.model.casadi_bridge import to_casadi
 from vdva_design.model.equations import (
     axis_law,
     axis_symbols,
+    plant_accelerations,
+    state_symbols,
+    vehicle_symbols,
 )
 from vdva_design.model.estimating_absorbers import (
     ESTIMATOR_STATE,
     HELD_STATUS_BIT,
+    OBSERVER_STATE,
     UNLOCKED_STATUS_BIT,
     estimate_omega,
     estimator_state_names,
     estimator_update,
+    observer_update,
 )
 from vdva_design.model.linearising_frame import linearising_frame, model_mapping
 
@@ -103,6 +108,8 @@ def controller_law(design: Design, y, r, xi, par: dict, rotor_speed=None) -> Law
     index = {name: i for i, name in enumerate(names)}
     estimators = {(a, k): [xi[index[f"{n}_{a}_{k}"]] for n in ESTIMATOR_STATE]
                   for a, k, _ in design.estimated_absorbers()}
+    observers = {(a, k): [xi[index[f"{n}_{a}_{k}"]] for n in OBSERVER_STATE]
+                 for a, k, _ in design.estimated_absorbers()}
     for a, n in zip(AXES, counts, strict=True):
         g = gains[a]
         mapping[g.beta0] = par[f"beta0_{a}"]
@@ -134,6 +141,11 @@ def controller_law(design: Design, y, r, xi, par: dict, rotor_speed=None) -> Law
     frame = linearising_frame(design, y, r, xi[offset:], par, cas, axis_v)
     xi_next = []
     held, unlocked = [], []
+    if estimators:  # Eq. 3's q̈ at the measured state with this step's (u, τ): the observers'
+        u_syms = sp.symbols("u_obs tphi_obs ttheta_obs tpsi_obs", real=True)
+        sym = state_symbols()
+        accel = [cas(e, {s: frame.out[j] for j, s in enumerate(u_syms)}) for e in plant_accelerations(
+            sym[:6], sym[6:], u_syms, (0,) * 6, vehicle_symbols())]
     # Absorbers: the model's exact ZOH map with the error e held over the step.
     for a in AXES:
         for k, (h, dh) in enumerate(eta[a]):
@@ -142,10 +154,11 @@ def controller_law(design: Design, y, r, xi, par: dict, rotor_speed=None) -> Law
             if ab.adaptive:   # the state (η, χ = η̇/Ω_k): Ω = 1 in the map
                 omega_k = 1.0
             xi_next += absorber_zoh_map(h, dh, frame.errors[a], omega_k, cos_k, sin_k)
-            if ab.estimated:  # its estimator on the absorber's force k_a(η − e) of Eq. 14
-                _, nxt, hold, unlock = estimator_update(par, a, k, estimators[a, k],
-                                                        ka_k * (h - frame.errors[a]))
-                xi_next += nxt
+            if ab.estimated:  # its estimator on the observed disturbance force
+                i = AXES.index(a)
+                force, obs_next = observer_update(par, a, k, observers[a, k], y[6 + i], accel[i])
+                _, nxt, hold, unlock = estimator_update(par, a, k, estimators[a, k], force)
+                xi_next += nxt + obs_next
                 held.append(hold)
                 unlocked.append(unlock)
     xi_next += frame.filter_next

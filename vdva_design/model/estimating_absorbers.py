@@ -8,38 +8,56 @@ step:
    Ω_k = clamp(Ω + δω, omega_min, omega_max), with cos Ω_kT, sin Ω_kT and its stiffness
    law's k_a computed in the step, exactly as a ``"rotor"`` absorber's
    (:mod:`vdva_design.model.adaptive_absorbers`: the state (η, η̇/Ω_k), the same proofs);
-2. the estimator is advanced by one period on the absorber's force
+2. the estimator is advanced by one period on the disturbance force the axis's observer
+   sees (N, or N·m).
 
-   .. math:: v = k_a (η_k − e)
+**The observer.** With M the axis's mass or inertia and a_k the acceleration Eq. 3
+(:func:`~vdva_design.model.equations.plant_accelerations`) gives the axis at the measured
+state under the step's saturated (u, τ) and no disturbance, a disturbance force d over the
+period changes the measured rate by T d/M beyond the model's prediction:
 
-   on the axis (N, or N·m), the force Eq. 14 adds to the virtual control.
+.. math:: \hat d_k = \frac{M \dot q_k - M(\dot q_{k-1} + T a_{k-1})}{T},
 
-**Why the absorber's force and not the axis error.** The internal-model principle the
-paper's absorber rests on: at lock the error has *no* component at the disturbance's
-frequency (that is the rejection), so an estimator on e would lose its signal exactly when
-it is right, and could not tell a lock from a disturbance that has vanished. The force
-k_a(η − e) is e through the absorber's own resonator; in steady state it is the
-disturbance's force at the disturbance's frequency, whatever the absorber's tuning (the
-closed loop is linear in it), and it is zero only when the disturbance is. So its amplitude
-is the disturbance's, in N or N·m, and ``amplitude_min`` is the smallest force tracked.
+low-passed at :data:`OBSERVER_BANDWIDTH` × omega_max (first order, exact for a held input:
+α = 1 − e^{−ω_q T}), which takes the noise of the difference and leaves the range's phase
+within about 15°. On the model plant d̂ is the disturbance, delayed by about T/2 + 1/ω_q
+and independent of the loop: the estimator sees neither the loop's own modes nor the
+absorber's. The measured tilt is limited before Eq. 3 as in the law.
 
-**The state** of each estimated absorber, after its (η, χ): eight reals, chosen so that
-the zero state is the estimator at rest at the nominal Ω (the guards reset a non-finite
-state to zero, :mod:`vdva_design.model.discrete_controller`):
+**Why the observer, and not the axis error or the absorber's force.** At lock the error has
+*no* component at the disturbance's frequency (that is the rejection), so an estimator on e
+would lose its signal exactly when it is right. The absorber's force k_a(η − e) (the input
+of an earlier version) is the disturbance's at lock, but when the disturbance vanishes it
+rings down with the closed loop's own modes, at their frequencies: a slow estimator (x, y
+of the paper's vehicle, Γ = 2.5 1/s) followed that ring-down by up to 46 % before it
+faded. d̂ drops to zero within a few samples, so the residual |d̂ − v'| jumps to the
+amplitude, the estimate freezes in one step and the hold is flagged once the SOGI has rung
+down (measured: every axis holds within 0.5 %, flagged within 0.4 s,
+:mod:`vdva_design.sim.estimator_lock`). What d̂ also holds: on a plant other than Eq. 3 (the
+rigid body) the model's mismatch (cross-coupling of the axes' disturbances, tens of %
+of a small disturbance's amplitude on φ, θ, ψ); the motor lag (a_k takes the commanded
+inputs, after saturation, as applied at once).
 
-========== ===================================================== ============
-sogiv       SOGI output v'                                         N or N·m
-sogiqv      SOGI quadrature output q v'                            N or N·m
-flldomega   δω = ω' − Ω, the estimate's offset from nominal        rad/s
-fllfit      1 − the filtered normalised error (locked: > 1 − thr)  —
-fllpower    low-passed amplitude² of (v', qv')                      (N or N·m)²
-sogilast    the previous input sample (the SOGI's extrapolation)   N or N·m
-fllfrozen   steps left with ω' frozen after a sudden residual       steps
-flltrack    1 while tracking, 0 while holding (no signal)           —
-========== ===================================================== ============
+**The state** of each estimated absorber, after its (η, χ): ten reals, chosen so that
+the zero state is the estimator at rest at the nominal Ω and the observer at rest (the
+guards reset a non-finite state to zero, :mod:`vdva_design.model.discrete_controller`):
+
+=========== ===================================================== ============
+sogiv       SOGI output v'                                        N or N·m
+sogiqv      SOGI quadrature output q v'                           N or N·m
+flldomega   δω = ω' − Ω, the estimate's offset from nominal       rad/s
+fllfit      1 − the filtered normalised error (locked: > 1 − thr) —
+fllpower    low-passed amplitude² of (v', qv')                    (N or N·m)²
+sogilast    the previous input sample (the SOGI's extrapolation)  N or N·m
+fllfrozen   steps left with ω' frozen after a sudden residual     steps
+flltrack    1 while tracking, 0 while holding (no signal)         —
+obsmomentum M(q̇ + T a): the momentum Eq. 3 predicts next step    N·s or N·m·s
+obsforce    the low-passed disturbance estimate d̂                N or N·m
+=========== ===================================================== ============
 
 **Status bits** (set by the law on a good step): 12 — an estimated absorber holds its
-frequency (its force below ``amplitude_min``: the disturbance vanished, or not yet there);
+frequency (the observed force below ``amplitude_min``, or fading since a sudden loss: the
+disturbance vanished, or is not yet there);
 13 — an estimated absorber is not locked.
 
 Parameters per estimated absorber, after its k_a, Ω, cos ΩT, sin ΩT: omega_min, omega_max
@@ -57,10 +75,13 @@ import numpy as np
 from vdva_design.design import POSITION_AXES, Absorber
 
 __all__ = [
+    "AXIS_INERTIA",
     "ESTIMATOR_PARAMETERS",
     "ESTIMATOR_STATE",
     "ESTIMATOR_STATUS_BITS",
     "HELD_STATUS_BIT",
+    "OBSERVER_BANDWIDTH",
+    "OBSERVER_STATE",
     "POSITIVE_PARAMETERS",
     "UNLOCKED_STATUS_BIT",
     "describe_estimator_name",
@@ -70,11 +91,18 @@ __all__ = [
     "estimator_parameter_names",
     "estimator_state_names",
     "estimator_update",
+    "observer_update",
 ]
 
 #: The estimator's state entries (module notes), in order.
 ESTIMATOR_STATE = ("sogiv", "sogiqv", "flldomega", "fllfit", "fllpower", "sogilast",
                    "fllfrozen", "flltrack")
+#: The disturbance observer's state entries (module notes), after the estimator's.
+OBSERVER_STATE = ("obsmomentum", "obsforce")
+#: The step's parameter of each axis's mass or inertia M (Eq. 14's loop M ë = v + d).
+AXIS_INERTIA = {"x": "m", "y": "m", "z": "m", "phi": "Jx", "theta": "Jy", "psi": "Jz"}
+#: The observer's low-pass bandwidth over the absorber's omega_max (module notes).
+OBSERVER_BANDWIDTH = 4.0
 #: The estimator's parameters beyond the range, in order, with their meaning and unit.
 ESTIMATOR_PARAMETERS = {
     "fllgain": "FLL rate Gamma near lock, 1/s",
@@ -85,13 +113,14 @@ ESTIMATOR_PARAMETERS = {
     "fllalpha": "period / lock_time of the lock and power filters, -",
     "fllloss": "residual over amplitude that freezes the estimate at once, -",
     "fllhold": "hold_periods * 2 pi / period: frozen steps = ceil(this / omega'), rad/s",
+    "obsalpha": "1 - exp(-OBSERVER_BANDWIDTH omega_max period) of the observer's low-pass, -",
 }
 #: Parameters that must be > 0 (the step divides by them).
 POSITIVE_PARAMETERS = ("sogib", "fllampmin")
 HELD_STATUS_BIT = 12
 UNLOCKED_STATUS_BIT = 13
 ESTIMATOR_STATUS_BITS = {
-    HELD_STATUS_BIT: "an estimated absorber holds its frequency (its force below amplitude_min)",
+    HELD_STATUS_BIT: "an estimated absorber holds its frequency (the observed force below amplitude_min)",
     UNLOCKED_STATUS_BIT: "an estimated absorber's frequency estimator is not locked",
 }
 
@@ -103,12 +132,14 @@ _STATE_TEXT = {
     "sogilast": ("previous estimator input", "force"),
     "fllfrozen": ("steps left with the estimate frozen", "steps"),
     "flltrack": ("1 tracking, 0 holding", "-"),
+    "obsmomentum": ("observer: M (dq + T a), the momentum Eq. 3 predicts", "momentum"),
+    "obsforce": ("observer: low-passed disturbance estimate", "force"),
 }
 
 
 def estimator_state_names(axis: str, k: int) -> list[str]:
     """The state entries of the estimator of absorber ``k`` of ``axis`` (after its η, χ)."""
-    return [f"{n}_{axis}_{k}" for n in ESTIMATOR_STATE]
+    return [f"{n}_{axis}_{k}" for n in (*ESTIMATOR_STATE, *OBSERVER_STATE)]
 
 
 def estimator_parameter_names(axis: str, k: int) -> list[str]:
@@ -137,7 +168,7 @@ def describe_estimator_name(name: str) -> str | None:
     elif kind in ESTIMATOR_PARAMETERS:
         what, unit = ESTIMATOR_PARAMETERS[kind].rsplit(", ", 1)
         unit = force if unit == "N or N m" else unit
-    unit = unit.replace("force", force)
+    unit = unit.replace("momentum", f"{force} s").replace("force", force)
     return f"axis {axis} absorber {int(k) + 1} estimator: {what}, {unit}"
 
 
@@ -146,7 +177,8 @@ def estimator_numbers(ab: Absorber, period: float) -> list[float]:
     s = ab.estimator_settings()
     return [ab.omega_min, ab.omega_max, s.rate(ab.omega_min), s.k, math.sqrt(1.0 - 0.25 * s.k * s.k),
             s.amplitude_min, s.lock_threshold, period / s.lock_time, s.loss(ab.omega_min),
-            s.hold_periods * 2.0 * math.pi / period]
+            s.hold_periods * 2.0 * math.pi / period,
+            -math.expm1(-OBSERVER_BANDWIDTH * ab.omega_max * period)]
 
 
 def _sogi(k, b, tau, x, v, last):
@@ -176,7 +208,8 @@ def estimator_update(par: dict, axis: str, k: int, state, v):
     """One period of the estimator of absorber ``k`` of ``axis`` in the step (CasADi).
 
     ``par``: the step's parameters by name; ``state``: its eight entries
-    (:data:`ESTIMATOR_STATE`); ``v``: the absorber's force (N or N·m). Returns (Ω_k the
+    (:data:`ESTIMATOR_STATE`); ``v``: the observed disturbance force (N or N·m,
+    :func:`observer_update`). Returns (Ω_k the
     absorber uses this step, the next eight entries, held, unlocked) — the last two 0/1,
     for status bits 12 and 13. The branches of
     :func:`~vdva_design.model.frequency_estimator.estimator_step`, as selects.
@@ -216,11 +249,30 @@ def estimator_update(par: dict, axis: str, k: int, state, v):
     return omega, nxt, holding, ca.logic_not(locked)
 
 
+def observer_update(par: dict, axis: str, k: int, state, rate, accel):
+    """One period of the disturbance observer of estimated absorber ``k`` of ``axis`` (CasADi).
+
+    ``state``: its two entries (:data:`OBSERVER_STATE`); ``rate``: the axis's measured rate
+    q̇_k this step (m/s or rad/s); ``accel``: the acceleration a_k Eq. 3 gives the axis at the
+    measured state under this step's (u, τ) without disturbance (m/s² or rad/s²). Returns
+    (the low-passed estimate d̂ of the disturbance force, the estimator's input, N or N·m;
+    the next two entries). With M the axis's mass or inertia, over one period
+    d̂ = (M q̇_k − M (q̇_{k−1} + T a_{k−1}))/T (module notes).
+    """
+    momentum, force = state
+    period = par["period"]
+    inertia = par[AXIS_INERTIA[axis]]
+    raw = (inertia * rate - momentum) / period
+    force_n = force + par[f"obsalpha_{axis}_{k}"] * (raw - force)
+    return force_n, [inertia * (rate + period * accel), force_n]
+
+
 def estimator_cases(names, xi: np.ndarray, forces: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     """Test states (rows of ``xi``, entries ``names``) whose estimators are where a flying
-    one is: the SOGI outputs and the last input at the scale of the absorber's force of
-    that row (``forces``: the next state of the same inputs, whose ``sogilast`` entries are
-    the forces, N or N·m), the power about its square, the estimate across the range, the
+    one is: the SOGI outputs, the last input and the observer's estimate at the scale of the
+    observed force of that row (``forces``: the next state of the same inputs, whose
+    ``sogilast`` entries are the forces, N or N·m), the observer's momentum near the one
+    predicted for the row, the power about its square, the estimate across the range, the
     lock quality on either side of its threshold, frozen counts, tracking and holding.
     The law is checked where its branches are taken and its float rounding is that of a
     flight (a force of 400 N beside a SOGI state of 0.5 would test only the cancellation of
@@ -228,6 +280,9 @@ def estimator_cases(names, xi: np.ndarray, forces: np.ndarray, rng: np.random.Ge
     xi = np.array(xi, dtype=float)
     n = len(xi)
     index = {name: j for j, name in enumerate(names)}
+    # the observers' entries from a generator of their own (seeded by n): ``rng``'s stream,
+    # and so every other case a caller draws after, is that of the estimator alone
+    obs_rng = np.random.default_rng(n)
     for j, name in enumerate(names):
         kind, axis, k = [*name.split("_"), "", ""][:3]
         if kind != "sogiv":
@@ -244,4 +299,10 @@ def estimator_cases(names, xi: np.ndarray, forces: np.ndarray, rng: np.random.Ge
         xi[:, index[f"fllfit_{axis}_{k}"]] = rng.uniform(0.8, 1.0, n)
         xi[:, index[f"fllfrozen_{axis}_{k}"]] = rng.choice([0.0, 1.0, 2.0, 50.0], n)
         xi[:, index[f"flltrack_{axis}_{k}"]] = rng.choice([0.0, 1.0], n)
+        # the observer's momentum within about a period (1e-3 s) of force of the one this
+        # step predicts: d̂ at the scale of the row's forces, not a random state over T
+        momentum = forces[:, index[f"obsmomentum_{axis}_{k}"]]
+        jitter = 1e-3 * np.maximum(np.abs(v), 1.0) * obs_rng.normal(size=n)
+        xi[:, index[f"obsmomentum_{axis}_{k}"]] = momentum + jitter
+        xi[:, index[f"obsforce_{axis}_{k}"]] = v * obs_rng.uniform(0.9, 1.1, n)
     return xi

@@ -22,9 +22,10 @@ LOCK_TIME_BOUND = 4.0
 #: The drift after a loss (fraction of W) the section calls holding.
 HOLD_DRIFT = 0.02
 #: The smallest ratio of the loop's worst decay over the range to an estimator's rate Γ below
-#: which the section warns: the estimator then follows the loop's own slow modes in the
-#: absorber's force (measured on paper-1-moving: the `optimal` tuning, 0.38 on every axis,
-#: keeps ≥ 20 dB; the paper's, 0.002–0.13, loses the ramp on every axis).
+#: which the section warns: each change of the frequency then excites absorber modes that
+#: outlast many estimator time constants, and the absorber lags its own frequency (measured
+#: on paper-1-moving: the `optimal` tuning, 0.38 on every axis, keeps ≥ 20 dB estimated; the
+#: paper's, 0.002–0.13, loses θ and ψ even rotor-driven, with the frequency known).
 ESTIMATOR_SEPARATION = 0.25
 
 
@@ -77,7 +78,7 @@ def moving_section(design: Design, ranges, runs: Sequence[LockRun]) -> list[str]
         return []
     lines = ["## Absorbers that follow the disturbance", "",
              "Each moving absorber's frequency Ω′ follows the rotor speed (`source = \"rotor\"`) or "
-             "its own SOGI-FLL on the absorber's force k_a(η − e) (`source = \"estimate\"`), clamped "
+             "its own SOGI-FLL on the axis's observed disturbance force (`source = \"estimate\"`), clamped "
              "to its declared range. At every frozen Ω′ of the range the loop is the paper's with "
              "that absorber; the Routh–Hurwitz determinants as polynomials in (Ω′/Ω)² are checked "
              "by Sturm counts over the range. The rate bound is the slowly-varying argument "
@@ -87,10 +88,11 @@ def moving_section(design: Design, ranges, runs: Sequence[LockRun]) -> list[str]
     close = [m.axis for m in ranges if (_separation(design, m) or 1.0) < ESTIMATOR_SEPARATION]
     if close:
         lines += [f"**On {', '.join(close)} the loop's slowest decay is below "
-                  f"{ESTIMATOR_SEPARATION:g} of the estimator's rate Γ** (last column): the loop's "
-                  "own slow modes stay in the absorber's force for many estimator time constants "
-                  "after every change, and the estimator can follow them instead of the "
-                  "disturbance. A tuning with faster absorber modes (`[tuning] method = "
+                  f"{ESTIMATOR_SEPARATION:g} of the estimator's rate Γ** (last column): every "
+                  "change of the frequency excites the loop's own slow absorber modes, which "
+                  "outlast many estimator time constants, and the absorber lags its own "
+                  "frequency: the rejection is lost on a ramp even when the frequency is known "
+                  "(rotor-driven). A tuning with faster absorber modes (`[tuning] method = "
                   "\"optimal\"`) separates them.", ""]
     fast = [(m.axis, rate, bound) for m in ranges if m.analysed
             for ab, bound in zip(design.axes[m.axis].absorbers, m.omega_rate_bounds(), strict=True)
@@ -126,10 +128,9 @@ def _hold_summary(design: Design, runs: Sequence[LockRun]) -> list[str]:
     rates = ", ".join(f"{a} {ab.estimator_settings().rate(ab.omega_min):.3g}" for a, ab in absorbers)
     loose = [a for a, _ in loose]
     return [f"**The estimators of {', '.join(loose)} drift by more than {HOLD_DRIFT:.0%} after "
-            f"the loss** (Γ: {rates} 1/s): a locked estimator freezes when its residual jumps "
-            "above `loss_ratio` of the amplitude, but after the disturbance goes the absorber's "
-            "force rings down with the loop's own modes, and a slow estimator loses its lock "
-            "(the filtered error above `lock_threshold`) before that residual jumps; it then "
-            "follows the ring-down until the force falls below `amplitude_min`, when the hold is "
-            "flagged. A tighter `loss_ratio` or a larger `lock_threshold` hold them, at the cost "
-            "of freezes while they follow a ramp with a lag."]
+            f"the loss** (Γ: {rates} 1/s): a locked estimator freezes when the residual of its "
+            "observed force jumps above `loss_ratio` of the amplitude, and holds once the SOGI "
+            "has rung down; these went on tracking a component of the observed force that "
+            "outlasts the disturbance (the observer's model, Eq. 3, against the plant: the "
+            "attitude loop's own error for x, y on a slow attitude loop), above "
+            "`amplitude_min`. A larger `amplitude_min` holds them."]
