@@ -142,6 +142,21 @@ def test_the_rotor_driven_absorber_keeps_the_rejection_the_fixed_one_loses(compa
             assert rotor[a].minimum_db > BELOW_DB + 10.0, a
 
 
+
+def test_on_the_rigid_body_too_the_rotor_driven_absorber_keeps_20_db_where_fixed_loses_it(comparison):
+    """The issue's acceptance on the plant that is not the controller's model: ≥ 20 dB on every
+    axis where the fixed absorbers fall below 6 dB. The rigid body's own coupling is in the
+    error (φ·θ products on ψ, the attitude loop tracking the x/y loop's command on φ and θ),
+    so this holds only if the demodulation keeps that coupling out of the disturbance's
+    component (:mod:`vdva_design.sim.moving_metrics`: with a flat three-period window it read
+    14–15 dB on φ, θ, ψ for a disturbance rejected by 67 dB)."""
+    assert "fixed" not in comparison.rigid_errors and "rotor" not in comparison.rigid_errors
+    fixed, rotor = comparison.rigid_attenuation["fixed"], comparison.rigid_attenuation["rotor"]
+    lost = [a for a in AXES if fixed[a].below_fraction > 0.0]
+    assert len(lost) >= 4                                      # z, φ, θ, ψ fall below 6 dB
+    for a in lost:
+        assert rotor[a].minimum_db >= 20.0, a
+
 def test_the_notch_run_completes_and_its_margin_is_below_the_pd_loops(comparison):
     """The notch flight completes the ramp (no divergence in its 45 s); linearly, its frozen
     loop is weakly unstable below the PD's crossover (the report says so: max Re > 0, ρ > 1)."""

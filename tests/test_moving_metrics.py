@@ -14,7 +14,7 @@ from vdva_design.scenarios.moving import FrequencyStep, Ramp, phase_values
 from vdva_design.scenarios.parse import get_scenario
 from vdva_design.scenarios.scenario import Disturbance
 from vdva_design.sim.metrics import compute_metrics
-from vdva_design.sim.moving_metrics import demodulated_amplitude, moving_metrics
+from vdva_design.sim.moving_metrics import WINDOW_PERIODS, demodulated_amplitude, moving_metrics
 from vdva_design.sim.simulate import scenario_design, simulate
 from vdva_design.tuning.resolve import resolve_scenario
 
@@ -36,6 +36,36 @@ def test_demodulation_follows_the_phase_and_rejects_the_rest():
     far = demodulated_amplitude(t, 0.02 * np.sin(8.0 * t), theta, 3 * 2 * np.pi / 5.0)
     assert np.nanmedian(far) < 0.25 * 0.02
 
+
+
+#: The flight's tones beside a rejected disturbance (paper-1-moving, rotor-driven absorbers),
+#: as (ratio to the disturbance's phase, amplitude over the absorbers-off component's):
+#: φ on either plant (the attitude loop tracking the x/y loop's command at 5, 15, 25 rad/s
+#: against 100 rad/s) and ψ on the rigid body (φ·θ products at 10 and 20 rad/s against 30).
+_FLIGHT_TONES = {"phi": (100.0, ((1 / 20, 1.0), (3 / 20, 0.15), (5 / 20, 0.26))),
+                 "psi": (30.0, ((1 / 3, 0.38), (2 / 3, 0.14)))}
+
+
+@pytest.mark.parametrize("axis", sorted(_FLIGHT_TONES))
+def test_a_rejected_component_is_not_buried_by_the_rest_of_the_error(axis):
+    """The disturbance's component 30 dB below its absorbers-off level, beside the tones the
+    flight's error carries that move with the ramp at a fixed ratio to it: the attenuation
+    read is not under-read past the acceptance (≥ 24 dB on ψ, within 2 dB on φ). A flat
+    three-period window read 19 dB on φ and 15 dB on ψ here, as it read 14–20 dB on the flight
+    for a disturbance rejected by 67 dB (the run minus the same run without it)."""
+    omega, tones = _FLIGHT_TONES[axis]
+    t = np.arange(0.0, 20.0, 1e-3)
+    theta = phase_values(Ramp(2.0, 0.2, 0.3, bounce=True, stop=18.0), omega, 0.0, t)
+    e = 10 ** (-30 / 20) * np.sin(theta + 0.4) + 0.01
+    for k, (ratio, amp) in enumerate(tones):
+        e += amp * np.sin(ratio * theta + k)
+    got = demodulated_amplitude(t, e, theta, WINDOW_PERIODS * 2 * np.pi / omega)
+    ok = np.isfinite(got)
+    assert ok.sum() > 0.85 * t.size
+    read = -20 * np.log10(got[ok])                      # dB against the off component's 1
+    assert read.min() > (28.0 if axis == "phi" else 24.0)
+    if axis == "phi":
+        assert read.max() < 32.0
 
 def _step_scenario():
     base = replace(get_scenario("paper-1"), name="st", duration=20.0, metrics_window=(12.0, 20.0))
@@ -61,17 +91,18 @@ def test_after_a_step_the_attenuation_is_the_fixed_frequency_one():
 
 def test_metrics_json_has_moving_only_for_moving_scenarios(tmp_path):
     moving, fixed = _step_scenario()
-    moving, fixed = replace(moving, duration=8.0, metrics_window=(3.0, 8.0)), replace(
-        fixed, duration=8.0, metrics_window=(3.0, 8.0))
+    moving, fixed = replace(moving, duration=12.5, metrics_window=(3.0, 12.5)), replace(
+        fixed, duration=12.5, metrics_window=(3.0, 12.5))
     resolved = resolve_scenario(moving)
     out = run_scenario(resolved, moving, failures=[])
     data = metrics_json(out)
     (entry,) = data["moving"]
     assert entry["axis"] == "x" and entry["disturbance"] == 0
-    assert entry["omega_range_rad_s"] == [5.0, 5.5] and entry["window_periods"] == 3.0
+    assert entry["omega_range_rad_s"] == [5.0, 5.5] and entry["window_periods"] == WINDOW_PERIODS
     assert 0.0 <= entry["fraction_below_6_db"] <= 1.0 and entry["attenuation_db_min"] is not None
     series = entry["series"]
-    assert len(series["t_s"]) == len(series["attenuation_db"]) == 5     # [4.9, 6.1] s
+    # [3 + W/2, 12.5 − W/2] = [6.8, 8.7] s, W = 6 periods of 5 rad/s
+    assert len(series["t_s"]) == len(series["attenuation_db"]) == 8
     assert np.allclose(np.diff(series["t_s"]), 0.25)
     for key in (*data, *entry):             # documented in the metrics.json schema
         assert f"``{key}``" in scenario_run.__doc__ or f"``{key}." in scenario_run.__doc__, key
@@ -86,8 +117,8 @@ def test_cli_reports_the_change_not_the_nominal_frequency(tmp_path):
     from vdva_design.cli import main
 
     cfg = tmp_path / "c.toml"
-    cfg.write_text('preset = "paper"\n[scenarios.st]\nbase = "paper-1"\nduration = 8.0\n'
-                   'metrics_window = [3.0, 8.0]\ndisturbances = [{axis = "x", amplitude = 1.0, '
+    cfg.write_text('preset = "paper"\n[scenarios.st]\nbase = "paper-1"\nduration = 12.0\n'
+                   'metrics_window = [3.0, 12.0]\ndisturbances = [{axis = "x", amplitude = 1.0, '
                    'omega = 5.0, start = 0.1, frequency = {kind = "step", time = 0.5, final = 5.5}}, '
                    '{axis = "phi", amplitude = 0.3, omega = 100.0, start = 0.1}]\n')
     res = CliRunner().invoke(main, ["simulate", str(cfg), "-s", "st", "--no-plots",

@@ -310,20 +310,26 @@ def _attenuation_table(axes, attenuation: dict, errors: dict) -> list[str]:
 
 
 def _attenuation_summary(comp: AdaptiveComparison) -> list[str]:
-    """One sentence on what the attenuation table shows (empty when a run is missing)."""
+    """One sentence on what the attenuation table shows (empty when a run is missing), over
+    the axes measured (an axis whose demodulation window is longer than the metrics window has
+    no entry: "—" in the table)."""
     if any(n not in comp.attenuation for n in CONTROLLERS):
         return []
     fixed, rotor, est, notch = (comp.attenuation[n] for n in CONTROLLERS)
-    lost = [a for a in comp.axes if fixed[a].below_fraction > 0.0]
+    axes = [a for a in comp.axes if all(a in comp.attenuation[n] for n in CONTROLLERS)]
+    if not axes:
+        return []
+    every = "every axis" if axes == comp.axes else "every axis measured"
+    lost = [a for a in axes if fixed[a].below_fraction > 0.0]
     where = (f"fall below {BELOW_DB:g} dB on {', '.join(_SYMBOLS[a] for a in lost)} (up to "
              f"{100.0 * max(fixed[a].below_fraction for a in lost):.0f} % of the window)") if lost \
         else f"stay above {BELOW_DB:g} dB"
     return [f"What it shows: the fixed absorbers {where}; the rotor-driven ones keep at least "
-            f"{_num(min(rotor[a].minimum_db for a in comp.axes))} dB on every axis, the estimated "
-            f"ones (locked before the window) {_num(min(est[a].minimum_db for a in comp.axes))} dB;"
+            f"{_num(min(rotor[a].minimum_db for a in axes))} dB on {every}, the estimated "
+            f"ones (locked before the window) {_num(min(est[a].minimum_db for a in axes))} dB;"
             " the notch "
-            f"gives between {_num(min(notch[a].minimum_db for a in comp.axes))} and "
-            f"{_num(max(notch[a].median_db for a in comp.axes))} dB (minimum and largest median; "
+            f"gives between {_num(min(notch[a].minimum_db for a in axes))} and "
+            f"{_num(max(notch[a].median_db for a in axes))} dB (minimum and largest median; "
             "negative: more error at ω than the PD alone)."]
 
 

@@ -3,16 +3,34 @@ r"""Attenuation *during* a frequency change: the error at the disturbance's inst
 For a disturbance A·sin θ(t) whose frequency ω = dθ/dt moves
 (:mod:`vdva_design.scenarios.moving`), the error e(t) of its axis is demodulated against the
 disturbance's own phase θ(t) (known exactly from the scenario): over a window of
-``periods`` nominal periods, W = periods·2π/Ω, centred at every sample t_i, the least-squares
-fit
+``periods`` nominal periods, W = periods·2π/Ω, centred at every sample t_i, the weighted
+least-squares fit
 
 .. math:: e(t) ≈ a_i \cos θ(t) + b_i \sin θ(t) + c_i + d_i (t − t_i), \qquad t ∈ [t_i − W/2,\ t_i + W/2],
 
-gives the amplitude at the instantaneous frequency, E(t_i) = √(a_i² + b_i²) (unit of the
-axis); the constant c_i takes the slow part of the error. Since the fit follows θ, not a
-fixed Ω, it needs no integer number of periods and no filter tuning; it averages over
-what ω sweeps within W (at ±20 %/s and three periods of 5 rad/s, ±0.75 rad/s about ω(t_i)).
-The sums of the normal equations are running sums, so a run costs O(n).
+with the Hann weight h(τ) = cos²(πτ/W), τ = t − t_i, gives the amplitude at the instantaneous
+frequency, E(t_i) = √(a_i² + b_i²) (unit of the axis); the constant c_i and the trend d_i take
+the slow part of the error. Since the fit follows θ, not a fixed Ω, it needs no integer
+number of periods; it averages over what ω sweeps within W (at ±20 %/s and six periods of
+5 rad/s, ±1.5 rad/s about ω(t_i)).
+
+**Why the taper and six periods.** E must be the disturbance's own component, not the rest
+of the axis' error leaking into the window: with absorbers that reject the disturbance the
+rest dominates. On ``paper-1-moving`` the attitude errors carry the attitude loop's
+tracking of the position loop's command at the x/y disturbance's frequency and its
+harmonics (5, 15, 25 rad/s, ≈ 5e-4 rad, about the absorbers-off error at 100 rad/s), and
+on the rigid body ψ also the products of φ and θ at 10 and 20 rad/s (2× and 4× the x/y
+frequency); all move with the ramp at a fixed ratio to the disturbance. A flat window of
+three periods leaks a tone Δ away at the sinc's sidelobes (−13 dB, falling 6 dB per octave):
+it read 20 dB on φ/θ of the ideal plant and 14–15 dB on φ/θ/ψ of the rigid body where the
+error caused by the disturbance (the run minus the same run without it) is rejected by
+67 dB. The Hann weight's sidelobes start at −31 dB and fall 18 dB per octave; its main lobe
+reaches 2 bins (2·2π/W), so six periods put a tone a third of Ω away (ψ's 10 and 20 rad/s
+against 30 rad/s) at its edge. Its equivalent noise bandwidth is 1.5 bins: six tapered
+periods average about as long as four flat ones.
+
+The weighted sums of the normal equations are correlations of the samples with h, hτ and
+hτ² (overlap-add FFT), so a run costs O(n log m) for a window of m samples.
 
 The attenuation at each instant is 20·log10(E_baseline(t)/E(t)), dB, against the
 absorbers-off run of the same scenario (the same θ(t)). Its summary is taken over the
@@ -37,6 +55,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.signal import oaconvolve
 
 from vdva_design.analysis.thresholds import THRESHOLDS
 from vdva_design.design import AXES
@@ -54,8 +73,8 @@ __all__ = [
     "moving_metrics_json",
 ]
 
-#: Demodulation window, nominal periods 2π/Ω.
-WINDOW_PERIODS = 3.0
+#: Demodulation window, nominal periods 2π/Ω (Hann-weighted; see the module notes).
+WINDOW_PERIODS = 6.0
 #: "Keeps rejection": the check's rejection limit, dB.
 ABOVE_DB = THRESHOLDS.rejection_min_db
 #: "Lost": below 6 dB the error is more than half the absorbers-off error, dB.
@@ -76,33 +95,36 @@ def demodulated_amplitude(t, e, theta, window: float) -> np.ndarray:
     theta : array (n,)
         The disturbance's phase at ``t``, rad.
     window : float
-        W, s.
+        W, s: the length of the Hann weight.
 
     Returns
     -------
     ndarray (n,)
-        √(a² + b²) of the fit over the window centred at each sample; NaN where the window
-        does not fit in ``t``.
+        √(a² + b²) of the weighted fit over the window centred at each sample; NaN where the
+        window does not fit in ``t``.
     """
     t, e, theta = (np.asarray(v, dtype=float) for v in (t, e, theta))
     n = t.size
-    half = round(0.5 * window / (t[1] - t[0])) if n > 1 else 0
+    dt = t[1] - t[0] if n > 1 else 1.0
+    half = round(0.5 * window / dt) if n > 1 else 0
     out = np.full(n, np.nan)
     if n < 2 * half + 1 or half < 1:
         return out
-    c, s, u = np.cos(theta), np.sin(theta), t - t[0]
-    cols = (c * c, c * s, s * s, c, s, u * c, u * s, u, u * u, e * c, e * s, e, e * u)
-    sums = [np.concatenate([[0.0], np.cumsum(v)]) for v in cols]
-    lo, hi = np.arange(0, n - 2 * half), np.arange(2 * half + 1, n + 1)
-    cc, cs, ss, c1, s1, uc, us, u1, uu, ec, es, e1, eu = (z[hi] - z[lo] for z in sums)
-    m = np.full(cc.size, 2 * half + 1, dtype=float)
-    # basis cos θ, sin θ, 1, τ = t − t_i: move the running sums of u = t − t_0 to τ
-    tc = u[half:n - half]
-    tc_, ts_, t1_ = uc - tc * c1, us - tc * s1, u1 - tc * m
-    tt_, et_ = uu - 2.0 * tc * u1 + tc * tc * m, eu - tc * e1
-    a = np.stack([np.stack([cc, cs, c1, tc_], -1), np.stack([cs, ss, s1, ts_], -1),
-                  np.stack([c1, s1, m, t1_], -1), np.stack([tc_, ts_, t1_, tt_], -1)], -2)
-    coef = np.linalg.solve(a, np.stack([ec, es, e1, et_], -1)[..., None])[..., 0]
+    tau = dt * np.arange(-half, half + 1)                  # s, τ = t − t_i over the window
+    h = np.cos(np.pi * tau / (2 * half * dt)) ** 2         # Hann: 1 at the centre, 0 at ±W/2
+
+    def corr(v, kernel):
+        """Σ_τ kernel(τ)·v(t_i + τ) at every centre t_i whose window fits."""
+        return oaconvolve(v, kernel[::-1], mode="valid")
+
+    c, s, one = np.cos(theta), np.sin(theta), np.ones(n)
+    cc, cs, ss, c0, s0, m0, ec, es, e0 = (corr(v, h) for v in (c * c, c * s, s * s, c, s, one,
+                                                               e * c, e * s, e))
+    c1, s1, m1, e1 = (corr(v, h * tau) for v in (c, s, one, e))
+    m2 = corr(one, h * tau * tau)
+    a = np.stack([np.stack([cc, cs, c0, c1], -1), np.stack([cs, ss, s0, s1], -1),
+                  np.stack([c0, s0, m0, m1], -1), np.stack([c1, s1, m1, m2], -1)], -2)
+    coef = np.linalg.solve(a, np.stack([ec, es, e0, e1], -1)[..., None])[..., 0]
     out[half:n - half] = np.hypot(coef[:, 0], coef[:, 1])
     return out
 
