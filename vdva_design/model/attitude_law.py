@@ -37,6 +37,12 @@ body gives the same J_i ë_i = v_i + d_i as the paper's law on Eq. 3 (checked in
 ``tests/test_attitude_model.py`` against the independent plant of
 :mod:`vdva_design.sim.rigid_body`). So every per-axis proof holds as stated, with f_i
 the equivalent disturbance d_i; only the plant the linearisation is exact on changes.
+
+What they do not cover: d mixes the axes. A body-x harmonic τ_φd (a rotor imbalance) gives
+d_ψ = (J_z/J_x) tan θ cos ψ τ_φd and d_θ = −(J_y/J_x) sin ψ τ_φd, at a frequency ψ and θ have
+no absorber for; a soft ψ loop answers d_ψ with yaw torque, which the rotors give only up to
+c·u (drag ratio × thrust). The build flies the rigid body for that
+(:mod:`vdva_design.pipeline.plant_comparison`).
 """
 
 from __future__ import annotations

@@ -59,6 +59,7 @@ from vdva_design.fileio import atomic_dir
 from vdva_design.pipeline.baseline_stage import build_adaptive_section, build_baseline_section
 from vdva_design.pipeline.plant_comparison import (
     DEFAULT_PLANT_COMPARE_ON,
+    PlantComparison,
     plant_comparison,
     plant_comparison_lines,
 )
@@ -137,7 +138,7 @@ class BuildOptions:
     robust_runs : int
         Runs of the Monte Carlo study in the report (0: none).
     plant_compare_on : str
-        The scenario flown on Eq. 3 and on the rigid body for the report ("" : none).
+        The scenario flown on Eq. 3 and on the rigid body, which must fly it ("" : none).
     """
 
     scenarios: list[str]
@@ -186,7 +187,8 @@ def build_options(raw: dict, config_given: bool) -> BuildOptions:
     if given and compare_on not in names:
         raise ConfigError("build.compare_on", f"{compare_on!r} is not among the build's scenarios "
                           f"({', '.join(names)})")
-    plant_on = table.get("plant_compare_on", DEFAULT_PLANT_COMPARE_ON)
+    plant_on = table.get("plant_compare_on", DEFAULT_PLANT_COMPARE_ON if DEFAULT_PLANT_COMPARE_ON in names
+                         else compare_on)       # default: paper-1, else the comparisons' one
     if not isinstance(plant_on, str):
         raise ConfigError("build.plant_compare_on", "must be a scenario name (\"\": none)")
     if "plant_compare_on" in table and plant_on and plant_on not in names:
@@ -201,7 +203,7 @@ def build_options(raw: dict, config_given: bool) -> BuildOptions:
 
 def _simulate_stage(resolved: ResolvedDesign, check_failures: list[str], scenarios: list,
                     options: BuildOptions, stage: Path, *, write_data: bool,
-                    progress) -> tuple[list[ScenarioRun], list, list[str], list[str] | None]:
+                    progress) -> tuple[list[ScenarioRun], list, list[str], PlantComparison | None]:
     runs, failures, comparisons, plants = [], [], [], None
     checked = {resolved.fingerprint: check_failures}            # the design stage's
     fig_root = stage / "reports" / "figures"
@@ -235,9 +237,9 @@ def _simulate_stage(resolved: ResolvedDesign, check_failures: list[str], scenari
         run.figures = [(f"{scenario.name}: {_FIGURE_CAPTIONS[p.name]}", f"figures/{scenario.name}/{p.name}")
                        for p in paths if p.name in _FIGURE_CAPTIONS]
         progress(f"  {scenario.name}: {time.perf_counter() - t0:.1f} s")
-        if scenario.name == options.plant_compare_on:
-            plants = plant_comparison_lines(plant_comparison(sresolved.design, scenario, mode,
-                                                             ideal=outcome.result))
+        if scenario.name == options.plant_compare_on:        # a design the rigid body cannot fly fails
+            plants = plant_comparison(sresolved.design, scenario, mode, ideal=outcome.result)
+            failures += plants.failures()
         if scenario.name == options.compare_on and outcome.baseline is not None:
             found, why = _comparisons(outcome, options.comparisons)
             comparisons += found
@@ -252,12 +254,8 @@ _FIGURE_CAPTIONS = {"tracking.png": "Tracking", "attitude.png": "Attitude and to
 
 
 def _comparisons(outcome: ScenarioOutcome, kinds: tuple[str, ...]) -> tuple[list, list[str]]:
-    """The report's comparisons of ``kinds`` on the run ``outcome`` (continuous, with a baseline).
-
-    ``feed-forward``: the paper is silent on φ̇*, θ̇* (Eq. 13): the command filter against
-    zero feed-forward. ``sampled``: the continuous controller against the sampled one the
-    C implements.
-    """
+    """The report's comparisons of ``kinds`` (:data:`COMPARISONS`) on the run ``outcome``
+    (continuous, with a baseline)."""
     scenario, sresolved = outcome.scenario, outcome.resolved
     sdesign = sresolved.design
     found, failures = [], []
@@ -404,7 +402,9 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
             shutil.rmtree(stage / "codegen")
         inputs = ReportInputs(design=design, proofs=proofs, check=check, tuning=tuning, runs=runs,
                               comparisons=comparisons, code=code, robust=robust,
-                              plant_comparison=plants, baseline_comparison=baselines,
+                              plant_comparison=plants and plant_comparison_lines(plants),
+                              flight_failures=plants.failures() if plants else [],
+                              baseline_comparison=baselines,
                               design_figures={p.name: f"figures/{p.name}" for p in figs},
                               derivations_link="derivations/README.md" if report_only
                               else "../derivations/README.md")

@@ -109,6 +109,9 @@ class ReportInputs:
     robust: object | None = None
     #: Markdown lines of the ideal-against-rigid-body comparison, or None.
     plant_comparison: list[str] | None = None
+    #: Failures of the build's flights beyond its scenario runs, one line each: the rigid
+    #: body diverging in that comparison. They fail the verdict.
+    flight_failures: list[str] = field(default_factory=list)
     #: Markdown lines of the comparison with the usual controllers (issue 14;
     #: :func:`vdva_design.pipeline.baseline_stage.baseline_section`), or None.
     baseline_comparison: list[str] | None = None

@@ -94,11 +94,12 @@ def _image(caption: str, path: str) -> str:
 def _verdict(inp: ReportInputs) -> list[str]:
     chk = inp.check
     runs_ok = all(not r.error for r in inp.runs)
-    overall = inp.proofs.verified and chk.passed and runs_ok
+    overall = inp.proofs.verified and chk.passed and runs_ok and not inp.flight_failures
     lines = [f"**Verdict: {'every proof and check holds' if overall else 'NOT READY — see the failures below'}.** "
              f"Proofs: {sum(p.verified for p in inp.proofs.proofs)}/{len(inp.proofs.proofs)} hold; "
              f"design checks: {'pass' if chk.passed else 'FAIL'}; "
-             f"simulations: {sum(not r.error for r in inp.runs)}/{len(inp.runs)} complete.", "",
+             f"simulations: {sum(not r.error for r in inp.runs)}/{len(inp.runs)} complete"
+             + ("; the rigid-body plant: **diverges**." if inp.flight_failures else "."), "",
              "| axis | stable | slowest decay (1/s) | ceiling (1/s) | gain margin | phase margin | "
              "stability margin | rejection at Ω (dB) | ≥ 20 dB band (rad/s) | sampled loop | "
              "largest τ_m (ms): absorbers / PD |",
@@ -126,7 +127,7 @@ def _verdict(inp: ReportInputs) -> list[str]:
     lines += ["", *_ceiling_lines(chk)]
     fails = chk.failures() + [f"{p.title}" + (f" [{p.axis}]" if p.axis else "") + f": {p.reason}"
                               for p in inp.proofs.failures()]
-    fails += [f"scenario {r.name}: {r.error}" for r in inp.runs if r.error]
+    fails += [f"scenario {r.name}: {r.error}" for r in inp.runs if r.error] + inp.flight_failures
     if fails:
         lines += ["", "Failures:", ""] + [f"- {f}" for f in fails]
     warns = chk.warnings()
