@@ -318,5 +318,5 @@ def test_the_report_section_warns_where_the_loop_is_slow_for_the_estimator(optim
     assert "**1 run(s) did not lock within 4 s.**" in bad and "**The estimators of psi drift" in bad
     fine = "\n".join(moving_section(good, check_design(good).moving, runs[1:]))
     assert "slowest decay is below" not in fine and "Every estimator locked within 4 s." in fine
-    assert "Every estimator held its frequency within 2%" in fine and "| psi | 14.8 |" in fine
+    assert "Every estimator held its frequency within 2%" in fine and "| psi | 10 |" in fine
     assert moving_section(optimal, (), []) == []

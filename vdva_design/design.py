@@ -32,7 +32,6 @@ __all__ = [
     "AXES",
     "POSITION_AXES",
     "PRESETS",
-    "RAMP_RATE",
     "STIFFNESS_LAWS",
     "TUNING_METHODS",
     "Absorber",
@@ -51,8 +50,8 @@ POSITION_AXES: tuple[str, ...] = AXES[:3]
 ANGLE_AXES: tuple[str, ...] = AXES[3:]
 
 #: Where an absorber's frequency comes from: ``"fixed"`` (Ω, the paper's), ``"rotor"`` (a
-#: harmonic of the measured rotor speed) or ``"estimate"`` (a SOGI-FLL on the absorber's own
-#: force), clamped to the declared range (issue 13).
+#: harmonic of the measured rotor speed) or ``"estimate"`` (a SOGI-FLL on the axis's observed
+#: disturbance force), clamped to the declared range (issue 13).
 ABSORBER_SOURCES = ("fixed", "rotor", "estimate")
 #: How a moving absorber's stiffness follows its frequency: ``"constant-ma"`` (m_a fixed,
 #: k_a = m_a Ω_k²: the paper's tuning m_a = M/2 at every frequency, the default) or
@@ -124,30 +123,27 @@ class Vehicle:
         return self.inertia[ANGLE_AXES.index(axis)]
 
 
-#: The relative rate of frequency change (1/s) the default loss ratio of an estimator is set
-#: not to mistake for a loss: 20 %/s, the ramps of the moving scenarios (issue 13).
-RAMP_RATE = 0.2
-
-
 @dataclass(frozen=True)
 class EstimatorSettings:
     """The frequency estimator of a ``source = "estimate"`` absorber: a SOGI-FLL
-    (:mod:`vdva_design.model.frequency_estimator`, whose notes give the algorithm).
-
-    Its input is the disturbance force on the axis (N on x, y, z; N·m on φ, θ, ψ) that an
-    observer on Eq. 3 sees: the measured rate against the one the model predicts under the
-    step's inputs (:mod:`vdva_design.model.estimating_absorbers`), independent of the loop.
-    Its range is the absorber's [``omega_min``, ``omega_max``]; its start, the absorber's
-    ``omega``.
+    (:mod:`vdva_design.model.frequency_estimator`) on the disturbance force of the axis (N on
+    x, y, z; N·m on φ, θ, ψ) an observer on Eq. 3 sees
+    (:mod:`vdva_design.model.estimating_absorbers`), clamped to the absorber's
+    [``omega_min``, ``omega_max``], started at its ``omega``.
 
     Attributes
     ----------
     gain : float or None
-        Γ, 1/s: the frequency loop's rate near lock, ω' − Ω ≈ e^{−Γt}(ω'_0 − Ω); a ramp of
-        rate ω̇ is followed ω̇/Γ behind. 0 < Γ ≤ k·omega_min/2 (below the SOGI's bandwidth
-        at the bottom of the range); None: that bound, the fastest tracking allowed.
-    k : float
-        SOGI damping, 0 < k < 2 (√2, the usual choice: bandwidth k ω').
+        Γ, 1/s: the frequency loop's rate near lock, ω' − Ω ≈ e^{−Γt}(ω'_0 − Ω); a ramp ω̇ is
+        followed ω̇/Γ behind. 0 < Γ ≤ k·omega_min/2 (below the SOGI's bandwidth). None:
+        10 1/s, or that bound with k = √2 when lower
+        (:func:`~vdva_design.model.frequency_estimator.absorber_estimator` resolves the
+        defaults).
+    k : float or None
+        SOGI damping, 0 < k < 2 (bandwidth k ω'). None: the narrowest the rate allows,
+        2Γ/omega_min, within [1.6/Γ, √2]: a narrow SOGI keeps the
+        FLL off the other tones of its input (on the rigid body, the x/y loops' tilt couples
+        5–25 rad/s into φ, θ and ψ).
     amplitude_min : float
         Below this amplitude of the force the disturbance is taken as vanished: ω' is held
         and the hold is flagged. N or N·m.
@@ -157,38 +153,19 @@ class EstimatorSettings:
         Time constant of that filter and of the amplitude filter, s (≥ the period).
     loss_ratio : float or None
         While locked, a residual above this fraction of the amplitude freezes ω' at once
-        (a sudden loss), (0, 1). None: twice that of a RAMP_RATE ramp, ≥ 0.1 (:meth:`loss`).
+        (a sudden loss), (0, 1). None: twice that of a 20 %/s ramp, ≥ 0.1.
     hold_periods : float
-        How long ω' stays frozen after such a residual, periods 2π/ω' (> 0).
+        How long ω' stays frozen after such a residual, periods 2π/ω' (> 0; at least twice
+        the SOGI's ring-down).
     """
 
     gain: float | None = None
-    k: float = math.sqrt(2.0)
+    k: float | None = None
     amplitude_min: float = 1e-3
     lock_threshold: float = 0.05
     lock_time: float = 0.2
     loss_ratio: float | None = None
     hold_periods: float = 2.0
-
-    def rate(self, omega_min: float) -> float:
-        """Γ, 1/s: ``gain``, or k·ω_min/2 when it is None (``omega_min`` rad/s)."""
-        return 0.5 * self.k * omega_min if self.gain is None else self.gain
-
-    def ramp_residual(self, omega_min: float) -> float:
-        """2·RAMP_RATE/(k Γ): the SOGI's residual over the amplitude on a RAMP_RATE ramp,
-        followed RAMP_RATE/Γ behind (a lag δ leaves about 2δ/k)."""
-        return 2.0 * RAMP_RATE / (self.k * self.rate(omega_min))
-
-    def loss(self, omega_min: float) -> float:
-        """The loss ratio: ``loss_ratio``, or max(0.1, 2·:meth:`ramp_residual`) when it is None
-        (a RAMP_RATE ramp is not mistaken for a loss; 0.1: the floor for fast estimators).
-
-        >>> round(EstimatorSettings().loss(3.5), 3), EstimatorSettings().loss(14.0)
-        (0.229, 0.1)
-        """
-        if self.loss_ratio is not None:
-            return self.loss_ratio
-        return max(0.1, 2.0 * self.ramp_residual(omega_min))
 
 
 @dataclass(frozen=True)
@@ -207,8 +184,8 @@ class Absorber:
         :data:`ABSORBER_SOURCES`: ``"fixed"`` (the default, the paper's); ``"rotor"``:
         Ω_k = ``harmonic`` × the measured rotor speed, clamped to [``omega_min``,
         ``omega_max``], at every step (:mod:`vdva_design.model.adaptive_absorbers`);
-        ``"estimate"``: Ω_k is the estimate of a frequency-locked loop on the absorber's
-        force, in that range (:mod:`vdva_design.model.estimating_absorbers`).
+        ``"estimate"``: Ω_k is the estimate of a frequency-locked loop on the axis's
+        observed disturbance force, in that range (:mod:`vdva_design.model.estimating_absorbers`).
     harmonic : float or None
         k of a ``"rotor"`` absorber (1: imbalance, 2: blade pass; any positive real, so
         one rotor speed can drive absorbers at unrelated nominal frequencies). None when

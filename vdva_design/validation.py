@@ -375,7 +375,9 @@ def validate_estimator_settings(where: str, s: EstimatorSettings, omega_min: flo
     (s); a :class:`ConfigError` names the field and its allowed range."""
     if not isinstance(s, EstimatorSettings):
         raise ConfigError(where, "must be a table of estimator settings")
-    bound = 0.5 * _check_number(f"{where}.k", s.k, high=2.0) * omega_min
+    if s.k is not None:
+        _check_number(f"{where}.k", s.k, high=2.0)
+    bound = 0.5 * (math.sqrt(2.0) if s.k is None else s.k) * omega_min
     if s.gain is not None:
         _check_number(f"{where}.gain", s.gain, high=bound, high_strict=False, unit="1/s")
     _check_number(f"{where}.amplitude_min", s.amplitude_min, low=AMPLITUDE_MIN, strict=False,

@@ -33,10 +33,18 @@ of the paper's vehicle, Γ = 2.5 1/s) followed that ring-down by up to 46 % befo
 faded. d̂ drops to zero within a few samples, so the residual |d̂ − v'| jumps to the
 amplitude, the estimate freezes in one step and the hold is flagged once the SOGI has rung
 down (measured: every axis holds within 0.5 %, flagged within 0.4 s,
-:mod:`vdva_design.sim.estimator_lock`). What d̂ also holds: on a plant other than Eq. 3 (the
-rigid body) the model's mismatch (cross-coupling of the axes' disturbances, tens of %
-of a small disturbance's amplitude on φ, θ, ψ); the motor lag (a_k takes the commanded
-inputs, after saturation, as applied at once).
+:mod:`vdva_design.sim.estimator_lock`). What d̂ also holds: on a plant other than Eq. 3 the
+model's mismatch, and the motor lag (a_k takes the commanded inputs, after saturation, as
+applied at once). On the rigid body the tilt the x and y loops command to reject their
+disturbances (5 rad/s) puts tones of 5–25 rad/s into φ and θ (about 5 % of their
+disturbance) and products of φ and θ at 10 and 20 rad/s into ψ (13 % of its disturbance,
+scaled within the rotors' yaw authority): a wide SOGI (k = √2 at the rate bound) lets the
+FLL wander with them, hence the defaults' narrow SOGI at a moderate rate
+(:class:`~vdva_design.design.EstimatorSettings`). Measured on ``paper-1-moving``
+(:mod:`vdva_design.pipeline.adaptive_comparison`, `optimal` tuning): at least 24 dB on z, φ,
+θ, ψ on the model plant and on φ, θ of the rigid body, but 16.5 dB on the rigid body's ψ,
+whose coupled tones at 2/3 and 1/3 of its frequency one SOGI-FLL cannot tell from it at the
+ramp's speed (a multiresonant FLL, one SOGI per known tone, would).
 
 **The state** of each estimated absorber, after its (η, χ): ten reals, chosen so that
 the zero state is the estimator at rest at the nominal Ω and the observer at rest (the
@@ -73,6 +81,7 @@ import casadi as ca
 import numpy as np
 
 from vdva_design.design import POSITION_AXES, Absorber
+from vdva_design.model.frequency_estimator import absorber_estimator
 
 __all__ = [
     "AXIS_INERTIA",
@@ -112,7 +121,7 @@ ESTIMATOR_PARAMETERS = {
     "flllock": "lock threshold of the filtered normalised error, -",
     "fllalpha": "period / lock_time of the lock and power filters, -",
     "fllloss": "residual over amplitude that freezes the estimate at once, -",
-    "fllhold": "hold_periods * 2 pi / period: frozen steps = ceil(this / omega'), rad/s",
+    "fllhold": "freeze periods * 2 pi / period: frozen steps = ceil(this / omega'), rad/s",
     "obsalpha": "1 - exp(-OBSERVER_BANDWIDTH omega_max period) of the observer's low-pass, -",
 }
 #: Parameters that must be > 0 (the step divides by them).
@@ -174,10 +183,10 @@ def describe_estimator_name(name: str) -> str | None:
 
 def estimator_numbers(ab: Absorber, period: float) -> list[float]:
     """The parameter values of :func:`estimator_parameter_names` for ``ab`` at period T (s)."""
-    s = ab.estimator_settings()
-    return [ab.omega_min, ab.omega_max, s.rate(ab.omega_min), s.k, math.sqrt(1.0 - 0.25 * s.k * s.k),
-            s.amplitude_min, s.lock_threshold, period / s.lock_time, s.loss(ab.omega_min),
-            s.hold_periods * 2.0 * math.pi / period,
+    est = absorber_estimator(ab, period)
+    return [ab.omega_min, ab.omega_max, est.gain, est.k, math.sqrt(1.0 - 0.25 * est.k * est.k),
+            est.amplitude_min, est.lock_threshold, period / est.lock_time, est.loss_ratio,
+            est.hold_periods * 2.0 * math.pi / period,
             -math.expm1(-OBSERVER_BANDWIDTH * ab.omega_max * period)]
 
 

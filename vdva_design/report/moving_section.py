@@ -12,6 +12,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from vdva_design.design import Design
+from vdva_design.model.frequency_estimator import estimator_rate
 from vdva_design.sim.estimator_lock import LockRun
 
 __all__ = ["ESTIMATOR_SEPARATION", "HOLD_DRIFT", "LOCK_TIME_BOUND", "moving_section"]
@@ -29,6 +30,11 @@ HOLD_DRIFT = 0.02
 ESTIMATOR_SEPARATION = 0.25
 
 
+def _rate(ab) -> float:
+    """Γ of estimated absorber ``ab``, 1/s."""
+    return estimator_rate(ab.estimator_settings(), ab.omega_min)
+
+
 def _g(v, fmt: str = ".3g") -> str:
     return "—" if v is None else format(v, fmt)
 
@@ -36,7 +42,7 @@ def _g(v, fmt: str = ".3g") -> str:
 def _separation(design: Design, m) -> float | None:
     """The worst decay over the range over the smallest Γ of the axis's estimators (None
     without an estimated absorber on the axis, or when the range was not analysed)."""
-    rates = [ab.estimator_settings().rate(ab.omega_min) for ab in design.axes[m.axis].absorbers
+    rates = [_rate(ab) for ab in design.axes[m.axis].absorbers
              if ab.estimated]
     return m.worst_decay / max(rates) if rates and m.analysed else None
 
@@ -64,7 +70,7 @@ def _lock_rows(design: Design, runs: Sequence[LockRun]) -> list[str]:
             "|---|---|---|---|---|---|---|---|---|"]
     for r in runs:
         ab = design.axes[r.axis].absorbers[r.k]
-        rows.append(f"| {r.axis} | {ab.estimator_settings().rate(ab.omega_min):.3g} | {r.omega:.4g} | "
+        rows.append(f"| {r.axis} | {_rate(ab):.3g} | {r.omega:.4g} | "
                     f"{r.disturbance:.4g} | {r.initial_error:+.0%} | {_g(r.lock_time, '.2f')} | "
                     f"{r.error_at_loss:.2%} | {r.drift:.2%} | {_g(r.flagged_after, '.2f')} |")
     return rows
@@ -96,7 +102,7 @@ def moving_section(design: Design, ranges, runs: Sequence[LockRun]) -> list[str]
                   "\"optimal\"`) separates them.", ""]
     fast = [(m.axis, rate, bound) for m in ranges if m.analysed
             for ab, bound in zip(design.axes[m.axis].absorbers, m.omega_rate_bounds(), strict=True)
-            if ab.estimated and (rate := ab.estimator_settings().rate(ab.omega_min) * 0.3 * ab.omega) > bound]
+            if ab.estimated and (rate := _rate(ab) * 0.3 * ab.omega) > bound]
     if fast:
         lines += ["While an estimator locks from a 30 % error it moves at about Γ·0.3·Ω, above the "
                   "rate bound on " + ", ".join(f"{a} ({r:.3g} > {b:.3g} rad/s²)" for a, r, b in fast)
@@ -125,7 +131,7 @@ def _hold_summary(design: Design, runs: Sequence[LockRun]) -> list[str]:
     if not loose:
         return [f"Every estimator held its frequency within {HOLD_DRIFT:.0%} after the loss."]
     absorbers = [(a, design.axes[a].absorbers[k]) for a, k in loose]
-    rates = ", ".join(f"{a} {ab.estimator_settings().rate(ab.omega_min):.3g}" for a, ab in absorbers)
+    rates = ", ".join(f"{a} {_rate(ab):.3g}" for a, ab in absorbers)
     loose = [a for a, _ in loose]
     return [f"**The estimators of {', '.join(loose)} drift by more than {HOLD_DRIFT:.0%} after "
             f"the loss** (Γ: {rates} 1/s): a locked estimator freezes when the residual of its "
