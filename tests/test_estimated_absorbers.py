@@ -307,8 +307,8 @@ def test_processor_in_the_loop_runs_the_estimators(tmp_path):
 
 
 def test_the_report_section_warns_where_the_loop_is_slow_for_the_estimator(optimal):
-    """The paper's tuning leaves ψ's slowest decay at 0.002 of Γ: the section warns there and
-    not for the `optimal` tuning (0.38); a run that did not lock or hold is said in bold."""
+    """The paper's tuning leaves ψ's slowest decay at 0.003 of Γ: the section warns there and
+    not for the `optimal` tuning (0.57); a run that did not lock or hold is said in bold."""
     paper = estimated(paper_design(), axes=("psi",), law="constant-ka")
     good = estimated(optimal, axes=("psi",), law="constant-ka")
     runs = [LockRun("psi", 0, 30.0, 21.0, None, 0.0, 0.1, None),

@@ -25,8 +25,9 @@ HOLD_DRIFT = 0.02
 #: The smallest ratio of the loop's worst decay over the range to an estimator's rate Γ below
 #: which the section warns: each change of the frequency then excites absorber modes that
 #: outlast many estimator time constants, and the absorber lags its own frequency (measured
-#: on paper-1-moving: the `optimal` tuning, 0.38 on every axis, keeps ≥ 20 dB estimated; the
-#: paper's, 0.002–0.13, loses θ and ψ even rotor-driven, with the frequency known).
+#: on paper-1-moving with the default estimators: the `optimal` tuning, 0.38–1.9, keeps
+#: ≥ 24 dB estimated on z, φ, θ, ψ; the paper's, 0.003–0.13, loses φ, θ and ψ estimated, and
+#: θ (9.9 dB) and ψ (4.4 dB) even rotor-driven, with the frequency known).
 ESTIMATOR_SEPARATION = 0.25
 
 
