@@ -41,6 +41,7 @@ from vdva_design.model.frequency_estimator import (
 from vdva_design.model.rotors import embedded_parameters
 from vdva_design.report.moving_section import HOLD_DRIFT, LOCK_TIME_BOUND, moving_section
 from vdva_design.scenarios.parse import get_scenario
+from vdva_design.scenarios.plant import PlantSpec
 from vdva_design.scenarios.scenario import Disturbance, Scenario
 from vdva_design.sim.estimator_lock import LockRun, estimator_lock_runs
 from vdva_design.sim.moving_metrics import BELOW_DB, moving_metrics
@@ -232,6 +233,25 @@ def test_estimators_lock_from_30_percent_and_hold_when_the_disturbance_vanishes(
         assert r.lock_time is not None and r.lock_time <= LOCK_TIME_BOUND, r
         assert r.error_at_loss < 5e-3, r
         assert r.drift < HOLD_DRIFT and r.flagged_after is not None and r.flagged_after < 0.5, r
+
+
+@pytest.mark.slow
+def test_estimators_lock_and_hold_on_the_rigid_body_with_motor_lag():
+    """Beyond the observer's own model: on the rigid body with a 10 ms motor lag (which Eq. 3,
+    the observer's model, does not have), a design tuned for that lag locks from ±30 %
+    within LOCK_TIME_BOUND on x (the slowest estimator) and φ (the fastest axis, where the
+    lag is 1.2 rad), holds within HOLD_DRIFT and flags the hold within 1 s (x's slowest: 0.67 s,
+    a fifth of its period)."""
+    base = paper_design()
+    base = replace(base, vehicle=replace(base.vehicle, motor_time_constant=0.01))
+    design = estimated(tune(base, "optimal").design, axes=("x", "phi"), law="constant-ka")
+    runs = estimator_lock_runs(design, amplitude=0.3, off=7.0, end=10.0,
+                               plant=PlantSpec(model="rigid-body", motor_time_constant=0.01))
+    assert len(runs) == 4
+    for r in runs:
+        assert r.lock_time is not None and r.lock_time <= LOCK_TIME_BOUND, r
+        assert r.error_at_loss < 5e-3, r
+        assert r.drift < HOLD_DRIFT and r.flagged_after is not None and r.flagged_after < 1.0, r
 
 
 def test_the_status_word_flags_the_hold_in_the_loop(optimal):

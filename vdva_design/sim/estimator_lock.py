@@ -28,6 +28,7 @@ import numpy as np
 
 from vdva_design.design import Design
 from vdva_design.model.discrete_controller import state_names
+from vdva_design.scenarios.plant import PlantSpec
 from vdva_design.scenarios.scenario import Disturbance, Scenario
 from vdva_design.sim.simulate import simulate
 
@@ -85,14 +86,16 @@ def _stays_from(flag: np.ndarray, t: np.ndarray, t0: float) -> float | None:
 
 
 def lock_run(design: Design, axis: str, k: int, error: float, *, amplitude: float = 1.0,
-             on: float = 1.0, off: float = 11.0, end: float = 15.0) -> LockRun:
+             on: float = 1.0, off: float = 11.0, end: float = 15.0,
+             plant: PlantSpec | None = None) -> LockRun:
     """The :class:`LockRun` of estimated absorber ``k`` of ``axis`` with the disturbance at
-    Ω(1 + ``error``) (clipped to the declared range), of ``amplitude`` N or N·m."""
+    Ω(1 + ``error``) (clipped to the declared range), of ``amplitude`` N or N·m, on ``plant``
+    (None: the design's own, Eq. 3)."""
     ab = design.axes[axis].absorbers[k]
     if not ab.estimated:
         raise ValueError(f"absorber {k} of axis {axis} is not estimated (source = {ab.source!r})")
     w = min(max(ab.omega * (1.0 + error), ab.omega_min), ab.omega_max)
-    scenario = Scenario(name=f"lock-{axis}-{k}", duration=end, disturbances=(
+    scenario = Scenario(name=f"lock-{axis}-{k}", duration=end, plant=plant, disturbances=(
         Disturbance(axis, amplitude, w, start=on), Disturbance(axis, amplitude, w, start=off, phase=math.pi)))
     run = simulate(design, scenario, "sampled")
     names = state_names(design)
