@@ -44,7 +44,10 @@ FLL wander with them, hence the defaults' narrow SOGI at a moderate rate
 (:mod:`vdva_design.pipeline.adaptive_comparison`, `optimal` tuning): at least 24 dB on z, φ,
 θ, ψ on the model plant and on φ, θ of the rigid body, but 16.5 dB on the rigid body's ψ,
 whose coupled tones at 2/3 and 1/3 of its frequency one SOGI-FLL cannot tell from it at the
-ramp's speed (a multiresonant FLL, one SOGI per known tone, would).
+ramp's speed (a multiresonant FLL, one SOGI per known tone, would). With a 10 ms motor lag on
+the rigid body the estimators still lock and hold (``tests/test_estimated_absorbers.py``):
+the lag's error is at the frequency of the force the step commands. The observer's model
+is Eq. 3 also under ``attitude_model = "rigid-body"``.
 
 **The state** of each estimated absorber, after its (η, χ): ten reals, chosen so that
 the zero state is the estimator at rest at the nominal Ω and the observer at rest (the
