@@ -13,7 +13,7 @@ from scipy import signal
 
 from vdva_design.analysis.baseline_compare import VdvaAxis
 from vdva_design.cli import main
-from vdva_design.design import AXES, paper_design
+from vdva_design.design import AXES, EstimatorSettings, paper_design
 from vdva_design.model.adaptive_absorbers import ADAPTIVE_STATUS_BIT
 from vdva_design.model.dynamic_notch import (
     NOTCH_Q,
@@ -28,6 +28,7 @@ from vdva_design.pipeline.adaptive_comparison import (
     adaptive_comparison,
     adaptive_json,
     adaptive_lines,
+    estimated_flight,
     fixed_variant,
     moving_span,
     rotor_driven_variant,
@@ -242,3 +243,22 @@ def test_vdva_build_reports_the_comparison_on_a_moving_scenario(tmp_path):
     assert "made rotor-driven" in report and "| PD + dynamic notch |" in report
     doc = json.loads((out / "simulations" / "paper-1-moving" / "adaptive_comparison.json").read_text())
     assert sorted(doc["attenuation"]) == sorted(CONTROLLERS) and not doc["errors"]
+
+
+def test_the_estimated_row_estimates_every_axis_keeping_the_designs_own_estimators():
+    """A design with its own estimator on z only: the comparison's estimated flight keeps z's
+    (its settings) and estimates every other absorber with the defaults (before, the row flew
+    the design as given, its fixed absorbers on the other axes included in the row's summary)."""
+    base = paper_design()
+    own = replace(base.axes["z"].absorbers[0], source="estimate", omega_min=15.0, omega_max=25.0,
+                  estimator=EstimatorSettings(gain=4.0))
+    design = base.with_axes({**base.axes, "z": replace(base.axes["z"], absorbers=(own,))})
+    flight = estimated_flight(design, 0.3)
+    assert flight.axes["z"].absorbers[0] == own
+    for a in AXES:
+        for ab, nominal in zip(flight.axes[a].absorbers, base.axes[a].absorbers, strict=True):
+            assert ab.source == "estimate"
+            if a != "z":
+                want = (0.7 * nominal.omega, 1.3 * nominal.omega)
+                assert (ab.omega_min, ab.omega_max) == pytest.approx(want)
+                assert ab.estimator is None

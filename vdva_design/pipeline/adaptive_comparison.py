@@ -8,8 +8,8 @@ disturbance frequency ramping ±20 %/s over ±30 %) in the sampled loop, on the 
   design's own when it has them, else :func:`rotor_driven_variant` (constant k_a, the
   matched law for a disturbance of constant amplitude, over the scenario's own range);
 * ``estimate``: the same absorbers tuned by their own SOGI-FLL (``source = "estimate"``), the
-  design's own when it has them, else :func:`estimated_variant` (the same range and law, the
-  default estimator): they start at Ω and must find the frequency;
+  design's own where it has them, :func:`estimated_variant` elsewhere (the same range and
+  law, the default estimator): they start at Ω and must find the frequency;
 * ``pd-notch``: vdva's PD (absorbers removed) behind an RBJ biquad notch on every measured
   position/angle and rate of an axis with an absorber, recomputed each step at the same
   harmonic of the same prescribed rotor speed
@@ -55,8 +55,8 @@ from vdva_design.sim.moving_metrics import BELOW_DB, moving_metrics
 from vdva_design.sim.simulate import SimulationError, simulate
 
 __all__ = ["CONTROLLERS", "AdaptiveComparison", "AxisAttenuation", "adaptive_comparison",
-           "adaptive_json", "adaptive_lines", "estimated_variant", "fixed_variant", "is_moving",
-           "moving_span", "on_rigid_body", "rotor_driven_variant"]
+           "adaptive_json", "adaptive_lines", "estimated_flight", "estimated_variant", "fixed_variant",
+           "is_moving", "moving_span", "on_rigid_body", "rotor_driven_variant"]
 
 #: The controllers flown, in the report's order.
 CONTROLLERS = ("fixed", "rotor", "estimate", "pd-notch")
@@ -98,6 +98,22 @@ def estimated_variant(design: Design, span: float, law: str = "constant-ka") -> 
         replace(ab, source="estimate", harmonic=None, omega_min=(1.0 - span) * ab.omega,
                 omega_max=(1.0 + span) * ab.omega, stiffness_law=law, estimator=None)
         for ab in design.axes[a].absorbers)) for a in AXES})
+
+
+def estimated_flight(design: Design, span: float) -> Design:
+    """The comparison's estimated absorbers: ``design``'s own ``"estimate"`` absorbers where
+    it has them, every other absorber as :func:`estimated_variant` makes it (so every axis of
+    the row is estimated, not only the design's own).
+
+    >>> from vdva_design.design import paper_design
+    >>> d = estimated_flight(paper_design(), 0.3)
+    >>> [ab.source for a in AXES for ab in d.axes[a].absorbers] == ["estimate"] * 6
+    True
+    """
+    default = estimated_variant(fixed_variant(design) if design.adaptive_absorbers() else design, span)
+    return design.with_axes({a: replace(design.axes[a], absorbers=tuple(
+        ab if ab.estimated else other for ab, other in zip(
+            design.axes[a].absorbers, default.axes[a].absorbers, strict=True))) for a in AXES})
 
 
 def fixed_variant(design: Design) -> Design:
@@ -216,14 +232,16 @@ def adaptive_comparison(design: Design, scenario: Scenario, *, rigid_body: bool 
     span = moving_span(scenario)
     fixed = fixed_variant(design) if design.adaptive_absorbers() else design
     own_rotor = bool(design.rotor_absorbers()) and not design.estimated_absorbers()
-    own_estimate = bool(design.estimated_absorbers()) and not design.rotor_absorbers()
+    own_estimate = [a for a, _, _ in design.estimated_absorbers()] if not design.rotor_absorbers() else []
     rotor = design if own_rotor else rotor_driven_variant(fixed, span)
-    estimated = design if own_estimate else estimated_variant(fixed, span)
+    estimated = estimated_flight(design, span)
     variant = ("the design's own rotor-driven absorbers (its harmonics, ranges and stiffness law)"
                if own_rotor else f"the design's absorbers made rotor-driven: harmonic Ω/Ω_first, "
                f"range Ω(1 ± {span:g}), constant k_a (the matched law for the ramp's constant "
                "amplitude)")
-    variant += ("; estimated: the design's own" if own_estimate else
+    own = ", ".join(_SYMBOLS[a] for a in dict.fromkeys(own_estimate))
+    variant += (f"; estimated: the design's own on {own}, elsewhere the same range and law, the "
+                "default SOGI-FLL" if own_estimate else
                 "; estimated: the same range and law, the default SOGI-FLL")
     comp = AdaptiveComparison(scenario=scenario.name, design=design.name, variant=variant,
                               span=span)
