@@ -25,6 +25,8 @@ from vdva_design.model.dynamic_notch import (
 )
 from vdva_design.pipeline.adaptive_comparison import (
     CONTROLLERS,
+    AxisAttenuation,
+    _where_lost,
     adaptive_comparison,
     adaptive_json,
     adaptive_lines,
@@ -262,3 +264,22 @@ def test_the_estimated_row_estimates_every_axis_keeping_the_designs_own_estimato
                 want = (0.7 * nominal.omega, 1.3 * nominal.omega)
                 assert (ab.omega_min, ab.omega_max) == pytest.approx(want)
                 assert ab.estimator is None
+
+
+def test_the_section_states_the_acceptance_on_each_plant_in_bold_when_it_fails():
+    """Where the fixed absorbers lose the ramp, the least the rotor-driven and the estimated
+    ones keep, per plant; below 20 dB in bold (a plant where they do not is said, not hidden
+    in the table). A notch that diverged does not suppress it."""
+    def att(fixed_below, rotor, est):
+        return {"fixed": {"psi": AxisAttenuation("psi", 4.8, 9.0, fixed_below)},
+                "rotor": {"psi": AxisAttenuation("psi", rotor, 60.0, 0.0)},
+                "estimate": {"psi": AxisAttenuation("psi", est, 30.0, 0.0)},
+                "pd-notch": {}}
+    bad = _where_lost(["psi"], att(0.1, 35.4, 16.5), {"pd-notch": "diverged at 5 s"})
+    assert bad[-1] == ("Where the fixed absorbers fall below 6 dB (ψ) the least kept: rotor-driven "
+                       "absorbers 35.4 dB (on ψ); **estimated absorbers (SOGI-FLL) 16.5 dB (on ψ), "
+                       "below 20 dB**.")
+    good = _where_lost(["psi"], att(0.1, 35.4, 26.7), {})
+    assert "**" not in good[-1] and "26.7 dB (on ψ)" in good[-1]
+    assert _where_lost(["psi"], att(0.0, 35.4, 16.5), {}) == []       # fixed never lost it
+    assert _where_lost(["psi"], att(0.1, 35.4, 16.5), {"estimate": "diverged"}) == []

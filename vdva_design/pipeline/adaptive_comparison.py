@@ -51,7 +51,7 @@ from vdva_design.pipeline.simulated_comparison import within_yaw_authority
 from vdva_design.scenarios.moving import frequency_bounds
 from vdva_design.scenarios.plant import PlantSpec
 from vdva_design.scenarios.scenario import Scenario
-from vdva_design.sim.moving_metrics import BELOW_DB, moving_metrics
+from vdva_design.sim.moving_metrics import ABOVE_DB, BELOW_DB, moving_metrics
 from vdva_design.sim.simulate import SimulationError, simulate
 
 __all__ = ["CONTROLLERS", "AdaptiveComparison", "AxisAttenuation", "adaptive_comparison",
@@ -282,12 +282,13 @@ def adaptive_lines(comp: AdaptiveComparison, heading: str = "###") -> list[str]:
              "minimum over the window / share of the window below "
              f"{BELOW_DB:g} dB (%).", "",
              *_attenuation_table(axes, comp.attenuation, comp.errors)]
-    lines += ["", *_attenuation_summary(comp)]
+    lines += ["", *_attenuation_summary(comp), *_where_lost(axes, comp.attenuation, comp.errors)]
     if comp.rigid_scenario:
         lines += ["", f"The same flights on the rigid-body plant (`{comp.rigid_scenario}`: the "
                   "controller's model is Eq. 3, the plant the quaternion rigid body with four "
                   "rotors; a yaw disturbance beyond the rotors' authority scaled within it):", "",
-                  *_attenuation_table(axes, comp.rigid_attenuation, comp.rigid_errors)]
+                  *_attenuation_table(axes, comp.rigid_attenuation, comp.rigid_errors),
+                  *_where_lost(axes, comp.rigid_attenuation, comp.rigid_errors)]
     lines += ["", f"Phase margin each loop leaves, degrees: the worst over the frozen frequencies "
               f"Ω' ∈ Ω(1 ± {comp.span:g}) (at Ω', rad/s); then, over the same range, the largest "
               "real part of a closed-loop pole (1/s) and the largest spectral radius of the "
@@ -325,6 +326,26 @@ def _attenuation_table(axes, attenuation: dict, errors: dict) -> list[str]:
                  f"{_num(m.minimum_db)} / {_num(100.0 * m.below_fraction, 0)} %" for a in axes]
         lines.append(f"| {_LABELS[name]} | " + " | ".join(cells) + " |")
     return lines
+
+
+def _where_lost(axes, attenuation: dict, errors: dict) -> list[str]:
+    """Issue 13's acceptance on one plant: where the fixed absorbers fall below BELOW_DB, the
+    least the rotor-driven and the estimated ones keep, in bold below ABOVE_DB."""
+    flown = ("fixed", "rotor", "estimate")
+    if "off" in errors or any(n in errors or n not in attenuation for n in flown):
+        return []
+    lost = [a for a in axes if all(a in attenuation[n] for n in flown)
+            and attenuation["fixed"][a].below_fraction > 0]
+    if not lost:
+        return []
+    parts = []
+    for name in ("rotor", "estimate"):
+        worst = min(lost, key=lambda a: attenuation[name][a].minimum_db)
+        least = attenuation[name][worst].minimum_db
+        text = f"{_LABELS[name]} {_num(least)} dB (on {_SYMBOLS[worst]})"
+        parts.append(text if least >= ABOVE_DB else f"**{text}, below {ABOVE_DB:g} dB**")
+    return ["", f"Where the fixed absorbers fall below {BELOW_DB:g} dB "
+            f"({', '.join(_SYMBOLS[a] for a in lost)}) the least kept: " + "; ".join(parts) + "."]
 
 
 def _attenuation_summary(comp: AdaptiveComparison) -> list[str]:
