@@ -13,6 +13,12 @@ import pytest
 #: the wrench with factors up to 1/(4d) ≈ 16, |ref| is the sum of the magnitudes of its
 #: terms (see :func:`force_scale`), the scale of a floating-point sum.
 TOL = {"double": 1e-12, "float": 1e-4}
+#: PIL, the run with the state carried, as in flight: both builds start from rest and feed their
+#: own state back, so the last-bit differences of the two libm's (newlib's, the host's) are
+#: integrated by the absorbers (undamped oscillators: the internal model) and the command
+#: filter, with no plant to close the loop on the replayed inputs. Measured: identical for
+#: the first 7,436 steps, then 1.7e-5 of full scale (8e-5 N·m on τ_θ).
+CARRIED_RTOL = 1e-3
 
 
 def in_ci() -> bool:

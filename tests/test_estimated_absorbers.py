@@ -9,7 +9,7 @@ from dataclasses import replace
 import casadi as ca
 import numpy as np
 import pytest
-from codegen_support import TOL, envelope_inputs, rel_err, require_tool
+from codegen_support import CARRIED_RTOL, TOL, envelope_inputs, rel_err, require_tool
 
 from vdva_design.analysis.checks import check_design
 from vdva_design.codegen.ctypes_step import CompiledStep, build_shared, make
@@ -322,8 +322,8 @@ def test_processor_in_the_loop_runs_the_estimators(tmp_path):
     step = compare_outputs(result, host_outputs(folder, code.interface, vectors, states=result.states),
                            scale)
     assert step.passed and step.status_mismatches == 0, step
-    carried = compare_outputs(result, host_outputs(folder, code.interface, vectors), scale, rtol=1e-3)
-    assert carried.status_mismatches == 0 and carried.max_rel_error <= 1e-3, carried
+    carried = compare_outputs(result, host_outputs(folder, code.interface, vectors), scale, rtol=CARRIED_RTOL)
+    assert carried.status_mismatches == 0 and carried.max_rel_error <= CARRIED_RTOL, carried
 
 
 def test_the_report_section_warns_where_the_loop_is_slow_for_the_estimator(optimal):

@@ -14,7 +14,7 @@ import shutil
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from codegen_support import require_tool
+from codegen_support import CARRIED_RTOL, require_tool
 
 from vdva_design.cli import main
 from vdva_design.codegen.ctypes_step import make
@@ -35,12 +35,6 @@ from vdva_design.sim.simulate import scenario_design
 pytestmark = pytest.mark.tools
 
 STEPS = 10_000
-#: The run with the state carried, as in flight: both builds start from rest and feed their
-#: own state back, so the last-bit differences of the two libm's (newlib's, the host's) are
-#: integrated by the absorbers (undamped oscillators: the internal model) and the command
-#: filter, with no plant to close the loop on the replayed inputs. Measured: identical for
-#: the first 7,436 steps, then 1.7e-5 of full scale (8e-5 N·m on τ_θ).
-CARRIED_RTOL = 1e-3
 
 
 @pytest.fixture(scope="module")

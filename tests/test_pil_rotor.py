@@ -17,7 +17,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from codegen_support import require_tool
+from codegen_support import CARRIED_RTOL, require_tool
 
 from vdva_design.cli import main
 from vdva_design.codegen.ctypes_step import CompiledStep, build_shared, make
@@ -42,8 +42,6 @@ from vdva_design.sim.pil_recording import record_pil_vectors
 pytestmark = pytest.mark.tools
 
 STEPS = 10_000
-#: As tests/test_pil.py: both builds carry their own state over 10⁴ steps.
-CARRIED_RTOL = 1e-3
 
 
 def _design():

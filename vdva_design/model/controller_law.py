@@ -150,7 +150,7 @@ def controller_law(design: Design, y, r, xi, par: dict, rotor_speed=None) -> Law
     for a in AXES:
         for k, (h, dh) in enumerate(eta[a]):
             ab = design.axes[a].absorbers[k]
-            omega_k, cos_k, sin_k, ka_k = tuned[a, k]
+            omega_k, cos_k, sin_k, _ = tuned[a, k]
             if ab.adaptive:   # the state (η, χ = η̇/Ω_k): Ω = 1 in the map
                 omega_k = 1.0
             xi_next += absorber_zoh_map(h, dh, frame.errors[a], omega_k, cos_k, sin_k)

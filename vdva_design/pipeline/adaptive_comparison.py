@@ -110,7 +110,7 @@ def estimated_flight(design: Design, span: float) -> Design:
     >>> [ab.source for a in AXES for ab in d.axes[a].absorbers] == ["estimate"] * 6
     True
     """
-    default = estimated_variant(fixed_variant(design) if design.adaptive_absorbers() else design, span)
+    default = estimated_variant(fixed_variant(design), span)
     return design.with_axes({a: replace(design.axes[a], absorbers=tuple(
         ab if ab.estimated else other for ab, other in zip(
             design.axes[a].absorbers, default.axes[a].absorbers, strict=True))) for a in AXES})
@@ -328,14 +328,20 @@ def _attenuation_table(axes, attenuation: dict, errors: dict) -> list[str]:
     return lines
 
 
+def _lost(axes, attenuation: dict, names) -> list[str]:
+    """The axes measured for every controller of ``names`` where the fixed absorbers fall
+    below BELOW_DB for part of the window."""
+    return [a for a in axes if all(a in attenuation[n] for n in names)
+            and attenuation["fixed"][a].below_fraction > 0.0]
+
+
 def _where_lost(axes, attenuation: dict, errors: dict) -> list[str]:
     """Issue 13's acceptance on one plant: where the fixed absorbers fall below BELOW_DB, the
     least the rotor-driven and the estimated ones keep, in bold below ABOVE_DB."""
     flown = ("fixed", "rotor", "estimate")
     if "off" in errors or any(n in errors or n not in attenuation for n in flown):
         return []
-    lost = [a for a in axes if all(a in attenuation[n] for n in flown)
-            and attenuation["fixed"][a].below_fraction > 0]
+    lost = _lost(axes, attenuation, flown)
     if not lost:
         return []
     parts = []
@@ -359,7 +365,7 @@ def _attenuation_summary(comp: AdaptiveComparison) -> list[str]:
     if not axes:
         return []
     every = "every axis" if axes == comp.axes else "every axis measured"
-    lost = [a for a in axes if fixed[a].below_fraction > 0.0]
+    lost = _lost(axes, comp.attenuation, CONTROLLERS)
     where = (f"fall below {BELOW_DB:g} dB on {', '.join(_SYMBOLS[a] for a in lost)} (up to "
              f"{100.0 * max(fixed[a].below_fraction for a in lost):.0f} % of the window)") if lost \
         else f"stay above {BELOW_DB:g} dB"

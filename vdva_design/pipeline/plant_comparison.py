@@ -102,8 +102,7 @@ def plant_comparison(design: Design, scenario: Scenario, mode: str = "continuous
     flown = within_yaw_authority(design, scenario) or scenario
     if ideal is None or flown is not scenario:
         ideal = simulate(design, flown, mode, plant=PlantSpec("ideal"))
-    v = design.vehicle
-    forces = np.array(rotor_forces(*ideal.inputs.T, v.arm_length, v.drag_coefficient))
+    forces = _rotor_forces(design, ideal)
     try:
         rigid, error = simulate(design, flown, mode, plant=PlantSpec("rigid-body")), ""
     except SimulationError as exc:
@@ -120,13 +119,20 @@ def plant_comparison(design: Design, scenario: Scenario, mode: str = "continuous
                            negative_force=_first_negative_force(design, rigid))
 
 
+def _rotor_forces(design: Design, run: SimulationResult) -> np.ndarray:
+    """Eq. 1's rotor forces for ``run``'s wrench, N: one row per step, one column per rotor."""
+    v = design.vehicle
+    wrench = np.asarray(run.inputs, dtype=float).reshape(-1, 4)
+    return np.array(rotor_forces(*wrench.T, v.arm_length, v.drag_coefficient)).T.reshape(-1, 4)
+
+
 def _first_negative_force(design: Design, run: SimulationResult) -> tuple | None:
     """(t, rotor, F, wrench, c·u) at the first step where Eq. 1 asks a rotor for F < 0."""
     v = design.vehicle
     wrench = np.asarray(run.inputs, dtype=float)
     if wrench.size == 0:
         return None
-    forces = np.array(rotor_forces(*wrench.T, v.arm_length, v.drag_coefficient)).T
+    forces = _rotor_forces(design, run)
     below = np.flatnonzero(forces.min(axis=1) < 0.0)
     if below.size == 0:
         return None
