@@ -229,8 +229,12 @@ def test_the_report_section(tmp_path):
     simulated comparison on both plants with the acceptance and its reasons (~20 s)."""
     design = paper_design()
     s = replace(get_scenario("paper-1-disturbed"), duration=17.0, metrics_window=(15.0, 16.0))
-    lines = baseline_section(design, s, tmp_path / "figures")
+    lines, findings = baseline_section(design, s, tmp_path / "figures")
     text = "\n".join(lines)
+    # vdva stops only where the 1 N·m yaw torque (from 16 s) exceeds what the rotors can answer:
+    # an expected failure of the verdict, with that reason
+    assert all(f.expected and "yaw authority" in f.expected and "rigid-body" in f.source
+               for f in findings)
     assert (tmp_path / "figures" / "compare.png").read_bytes()[:4] == b"\x89PNG"
     assert "## vdva against the usual controllers" in text and "Fairness rule: Same bandwidth" in text
     for heading in ("### Linear, per axis", "### Simulated: `paper-1-disturbed`",
@@ -238,7 +242,7 @@ def test_the_report_section(tmp_path):
                     "### Simulated: `paper-1-disturbed-yaw-0.0513`", "Tustin prewarped"):
         assert heading in text, heading
     assert "- `ideal`, pid: ≥ 40 dB on" in text and "yaw authority" in text
-    assert baseline_section(design.without_absorbers(), s, tmp_path) == []   # nothing to compare at
+    assert baseline_section(design.without_absorbers(), s, tmp_path) == ([], [])   # nothing to compare at
     report = render_report(ReportInputs(design=design, proofs=prove_design(design),
                                         check=check_design(design), baseline_comparison=lines))
     assert "## vdva against the usual controllers" in report

@@ -57,6 +57,23 @@ def test_build_exit_0_and_summary(built):
     assert (out / "simulations" / "paper-1-disturbed" / "trajectory.csv").is_file()
 
 
+def test_build_verdict_names_what_its_sections_show(built):
+    """The top line, the console and the exit code carry every failure the sections show:
+    paper-2's separation and the rigid body's divergence under a yaw torque beyond the rotors'
+    authority, each as a declared expected failure with its reason (so the exit code is 0)."""
+    result, out = built
+    assert "expected failure" in result.output
+    assert re.search(r"EXPECTED design `paper-2` .*time-scale separation .* — expected: the paper's "
+                     r"Section 4\.2 gains", result.output)
+    assert re.search(r"EXPECTED comparison `paper-1-disturbed` on the rigid-body plant: vdva stops .* "
+                     r"expected: the yaw torque disturbance, 1 N·m from 16 s, is 6\.5 times the rotors' "
+                     r"yaw authority", result.output)
+    head = (out / "reports" / "README.md").read_text().split("| axis |")[0]   # the first screen
+    assert "expected failure" in head and "time-scale separation" in head and "rigid-body" in head
+    design = json.loads((out / "design" / "design.json").read_text())
+    assert design["verdict"]["ok"] and design["verdict"]["failures"] == []
+
+
 def test_report_figures_all_exist(built):
     _, out = built
     report = (out / "reports" / "README.md").read_text()

@@ -6,7 +6,7 @@ import tomllib
 from pathlib import Path
 
 from vdva_design.config import design_from_dict
-from vdva_design.pipeline.build import configured_scenarios
+from vdva_design.pipeline.build_options import configured_scenarios
 from vdva_design.pipeline.robust_spec import robust_spec_from_dict
 from vdva_design.scenarios.parse import get_scenario
 

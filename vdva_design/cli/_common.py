@@ -9,7 +9,7 @@ import click
 from vdva_design.design import ConfigError
 from vdva_design.tuning.resolve import ResolvedDesign, resolve
 
-__all__ = ["config_argument", "fail_on_config_error", "load"]
+__all__ = ["config_argument", "fail_on_config_error", "finish", "load"]
 
 config_argument = click.argument("config", required=False, metavar="[CONFIG]")
 
@@ -35,3 +35,15 @@ def fail_on_config_error(func):
             raise SystemExit(2) from None
 
     return wrapper
+
+
+def finish(verdict, prefix: str = "") -> None:
+    """Print ``verdict`` (:class:`vdva_design.analysis.verdict.Verdict`) to stderr — the
+    headline, then one ``FAIL``/``EXPECTED`` line per finding — and exit with its code.
+
+    Every command ends here, so its console summary and exit code are the same object's.
+    """
+    click.echo(f"{prefix}{verdict.headline()}", err=True)
+    for line in verdict.lines():
+        click.echo(f"  {line}", err=True)
+    raise SystemExit(verdict.exit_code)

@@ -6,7 +6,7 @@ import time
 
 import click
 
-from vdva_design.cli._common import config_argument, fail_on_config_error, load
+from vdva_design.cli._common import config_argument, fail_on_config_error, finish, load
 from vdva_design.pipeline.build import build
 
 __all__ = ["command"]
@@ -27,14 +27,14 @@ def command(config, out, reference):
     (symbolic proofs), codegen (embedded C), simulate (the configured scenarios,
     [build] scenarios = [...]; without CONFIG the paper's), report (Markdown).
     Nothing appears in --out until every stage has finished; an interrupted build
-    leaves no half-written file. Exit 0 only when every proof and check holds.
+    leaves no half-written file. Exit 0 only when the verdict holds: every proof
+    and check, or failures a scenario declares expected (listed with their reasons).
     """
     resolved = load(config)
     t0 = time.perf_counter()
     result = build(resolved, out, reference=reference, progress=lambda msg: click.echo(msg, err=True))
     seconds = time.perf_counter() - t0
-    click.echo(f"\nvdva build finished in {seconds:.0f} s: "
-               f"{'every proof and check holds' if result.ok else 'FAILURES (see below)'}", err=True)
+    click.echo(f"\nvdva build finished in {seconds:.0f} s", err=True)
     click.echo(f"  design fingerprint {resolved.fingerprint} (method {resolved.method})", err=True)
     click.echo(f"  {out}/reports/README.md    the stability report (start here)", err=True)
     click.echo(f"  {out}/derivations/         the symbolic proofs", err=True)
@@ -42,7 +42,4 @@ def command(config, out, reference):
     if not reference:
         click.echo(f"  {out}/design/              design.toml (a valid CONFIG), design.json", err=True)
         click.echo(f"  {out}/simulations/         trajectory.csv and metrics.json per scenario", err=True)
-    for f in result.failures:
-        click.echo(f"FAILED: {f}", err=True)
-    if not result.ok:
-        raise SystemExit(1)
+    finish(result.verdict, prefix="verdict: ")

@@ -19,13 +19,15 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import click
 
 from vdva_design.analysis.baseline_compare import comparison_table, linear_comparison
 from vdva_design.analysis.baseline_designs import BASELINES, FAIRNESS
-from vdva_design.cli._common import config_argument, fail_on_config_error, load
+from vdva_design.analysis.checks import check_design
+from vdva_design.cli._common import config_argument, fail_on_config_error, finish, load
 from vdva_design.design import AXES, ConfigError
 from vdva_design.fileio import atomic_dir
 from vdva_design.pipeline.adaptive_comparison import (
@@ -35,6 +37,7 @@ from vdva_design.pipeline.adaptive_comparison import (
     is_moving,
 )
 from vdva_design.pipeline.baseline_stage import simulated_sections
+from vdva_design.pipeline.verdicts import design_verdict
 from vdva_design.report.compare_figures import save_comparison_figure
 from vdva_design.scenarios.parse import get_scenario, list_scenarios
 from vdva_design.tuning.resolve import resolve_scenario
@@ -122,7 +125,10 @@ def command(config, controllers, axes, out, plots, scenarios):
     fly that scenario in the nonlinear loop (sampled, both plants): error amplitude at each
     disturbance frequency, RMS and peak errors, peak inputs, settling; a diverged run is
     reported. On a moving scenario also the design's absorbers fixed, rotor-driven and
-    estimated, and a dynamic notch, on the same ramp. Exit 0, or 2 on bad input (nothing written).
+    estimated, and a dynamic notch, on the same ramp. Exit 0 when the design passes its checks
+    and vdva completes every flight (or stops only where the scenario's disturbance is beyond
+    the rotors' authority: listed as expected, with the reason), 1 otherwise (everything is still
+    written), 2 on bad input (nothing written).
     """
     chosen = _names(controllers, BASELINES, "--controllers")
     resolved = load(config)
@@ -143,10 +149,11 @@ def command(config, controllers, axes, out, plots, scenarios):
     results = [r for a in picked for r in linear_comparison(design, a, controllers=chosen)]
     text = (f"# vdva against the usual controllers: design `{design.name}` "
             f"(fingerprint `{resolved.fingerprint}`)\n\n" + comparison_table(results))
-    docs, adaptive = [], []
+    docs, adaptive, findings = [], [], []
     for scenario in flown:
         sdesign = resolve_scenario(scenario, resolved).design
-        lines, found = simulated_sections(sdesign, scenario, chosen)
+        lines, found, flown_findings = simulated_sections(sdesign, scenario, chosen)
+        findings += flown_findings
         if is_moving(scenario):      # issue 13: fixed, rotor-driven, estimated, dynamic notch
             comp = adaptive_comparison(sdesign, scenario)
             lines += ["", *adaptive_lines(comp, heading="##")]
@@ -164,3 +171,6 @@ def command(config, controllers, axes, out, plots, scenarios):
     click.echo(text)
     click.echo(f"wrote {out}: compare.md, compare.json{', compare.png' if plots else ''} "
                f"(design fingerprint {resolved.fingerprint})")
+    verdict = design_verdict(resolved, check_design(design),
+                             scope="every check holds" + (" and vdva flies every scenario" if flown else ""))
+    finish(replace(verdict, findings=verdict.findings + tuple(findings)), prefix="verdict: ")

@@ -10,7 +10,8 @@ the method comes from ``--method``, else the config's ``[tuning] method``, else
 :func:`vdva_design.tuning.options.tuning_options`). TOML output is a valid CONFIG for every
 other command (with the fingerprint and the checks as comments); JSON output follows
 :func:`vdva_design.analysis.check_json.design_json` plus ``fingerprint`` (see
-:mod:`vdva_design.report.design_files`). Exit 0 when every check passes, 1 when one fails
+:mod:`vdva_design.report.design_files`). Exit 0 when every check passes and the tuner met
+every constraint (:func:`vdva_design.pipeline.verdicts.design_verdict`), 1 when one fails
 (the design is still printed, marked as failing), 2 on bad input (nothing written).
 """
 
@@ -19,9 +20,10 @@ from __future__ import annotations
 import click
 
 from vdva_design.analysis.checks import check_design
-from vdva_design.cli._common import config_argument, fail_on_config_error, load
+from vdva_design.cli._common import config_argument, fail_on_config_error, finish, load
 from vdva_design.design import ConfigError
 from vdva_design.fileio import atomic_write
+from vdva_design.pipeline.verdicts import design_verdict
 from vdva_design.report.design_files import FORMATS, render_design
 
 __all__ = ["command"]
@@ -42,7 +44,8 @@ def command(config, method, fmt, out):
         raise ConfigError("--format", f"unknown format {fmt!r}; allowed: {', '.join(FORMATS)}")
     resolved = load(config, method=method)
     check = check_design(resolved.design)
-    text = render_design(resolved, check, fmt)
+    verdict = design_verdict(resolved, check)
+    text = render_design(resolved, check, fmt, verdict)
     for axis, t in resolved.tuning.axes.items():
         if t.reachable is False:        # place: say so when the request was not reachable
             click.echo(f"note: {axis}: {t.note}", err=True)
@@ -50,4 +53,4 @@ def command(config, method, fmt, out):
         atomic_write(out, text)
     else:
         click.echo(text, nl=False)
-    raise SystemExit(0 if check.passed else 1)
+    finish(verdict, prefix="verdict: ")

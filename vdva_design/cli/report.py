@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from vdva_design.cli._common import config_argument, fail_on_config_error, load
+from vdva_design.cli._common import config_argument, fail_on_config_error, finish, load
 from vdva_design.pipeline.build import build
 
 __all__ = ["command"]
@@ -23,13 +23,10 @@ def command(config, out):
     band, sampled loop), then the design, proofs, poles and Routh–Hurwitz
     conditions, frequency-response figures, simulations (absorbers on vs off),
     the choices where the paper is silent, and the generated code's size.
-    Exit 0 when every proof and check holds, 1 otherwise, 2 on bad input.
+    Exit 0 when the verdict holds (as ``vdva build``'s), 1 otherwise, 2 on bad input.
     """
     resolved = load(config)
     result = build(resolved, out, report_only=True, progress=lambda msg: click.echo(msg, err=True))
     click.echo(f"report written to {out}/README.md (design fingerprint {resolved.fingerprint})",
                err=True)
-    for f in result.failures:
-        click.echo(f"FAILED: {f}", err=True)
-    if not result.ok:
-        raise SystemExit(1)
+    finish(result.verdict, prefix="verdict: ")

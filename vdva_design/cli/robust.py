@@ -15,12 +15,14 @@ from pathlib import Path
 
 import click
 
-from vdva_design.cli._common import config_argument, fail_on_config_error, load
+from vdva_design.analysis.checks import check_design
+from vdva_design.cli._common import config_argument, fail_on_config_error, finish, load
 from vdva_design.design import ConfigError
 from vdva_design.fileio import atomic_dir
 from vdva_design.pipeline.robust import robust_study
 from vdva_design.pipeline.robust_results import robust_markdown, write_robust
 from vdva_design.pipeline.robust_study import EXECUTORS
+from vdva_design.pipeline.verdicts import design_verdict, study_findings
 
 __all__ = ["command"]
 
@@ -93,8 +95,9 @@ def command(config, scenario_name, runs, seed, mode, plant, duration, out, sched
     Reports per axis the fraction of bounded runs and the 5th / 50th / 95th percentiles of the
     RMS error (m or rad) and of the attenuation at the disturbance frequency (dB), as a table
     (printed, robust.md), robust.json and robust.png in --out. The results are the same,
-    bit for bit, whatever --workers, --executor or --scheduler. Exit 0 when the study ran,
-    2 on bad input (nothing written).
+    bit for bit, whatever --workers, --executor or --scheduler. Exit 0 when the design passes
+    its checks and every run stays bounded, 1 when not (the study is still written), 2 on bad
+    input (nothing written).
     """
     if workers is not None and workers < 1:
         raise ConfigError("--workers", f"must be ≥ 1, got {workers}")
@@ -110,3 +113,7 @@ def command(config, scenario_name, runs, seed, mode, plant, duration, out, sched
     click.echo(robust_markdown(result))
     click.echo(f"{name}: {result.bounded_fraction:.1%} of {len(result.records)} runs bounded on "
                f"every axis; wrote {out} (design fingerprint {result.fingerprint})")
+    verdict = design_verdict(resolved, check_design(resolved.design),
+                             scope="every check holds and every run stays bounded")
+    finish(verdict.add("study", study_findings(result.bounded_fraction, len(result.records)),
+                       result.context.scenario.expected_failures), prefix="verdict: ")

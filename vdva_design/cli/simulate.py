@@ -7,7 +7,8 @@ Writes into ``--out``: ``trajectory.csv`` (columns
 :mod:`vdva_design.sim.plots`. The run is :func:`vdva_design.pipeline.scenario_run.run_scenario`
 on the design resolved as by every command (:func:`vdva_design.tuning.resolve.resolve`:
 CONFIG tuned by its ``[tuning]`` table); this module only parses the options and
-prints. Exit 0 when the design passes its checks and the run completes; 1 when the
+prints. Exit 0 when the design passes its checks and the run completes (failures the
+scenario declares expected are listed with their reasons and do not count); 1 when the
 design fails a check (said on stderr before the run; the run still happens and is
 written) or the trajectory diverged (what was computed is still written,
 ``metrics.json`` says where and why); 2 on bad input (nothing written).
@@ -22,10 +23,11 @@ import click
 import numpy as np
 
 from vdva_design.analysis.checks import check_design
-from vdva_design.cli._common import config_argument, fail_on_config_error, load
+from vdva_design.cli._common import config_argument, fail_on_config_error, finish, load
 from vdva_design.design import ConfigError
 from vdva_design.fileio import atomic_dir
 from vdva_design.pipeline.scenario_run import run_scenario, write_run
+from vdva_design.pipeline.verdicts import design_verdict
 from vdva_design.scenarios.parse import get_scenario, list_scenarios
 from vdva_design.scenarios.plant import PLANT_MODELS, PlantSpec
 from vdva_design.sim.plots import save_figures
@@ -87,7 +89,8 @@ def command(config, scenario_name, mode, plant_model, out, duration, step, basel
     Without CONFIG a scenario runs on the design it names (scenario 2: the
     paper-2 design, absorbers at its disturbance frequencies); with CONFIG, on
     CONFIG's design, tuned by its [tuning] table. Exit 0: the design passes its
-    checks and the run completed; 1: the design fails a check (said first; the
+    checks and the run completed (or a failure the scenario declares expected,
+    listed with its reason); 1: the design fails a check (said first; the
     run is still done and written) or the trajectory diverged (what was computed
     is written, metrics.json says when and why); 2: bad input (nothing written).
     """
@@ -108,13 +111,16 @@ def command(config, scenario_name, mode, plant_model, out, duration, step, basel
         click.echo(f"note: scenario {scenario.name} names design {scenario.design!r}; "
                    f"running CONFIG's design {design.name!r}", err=True)
     out = Path(out) if out else Path("vdva-out", "simulate", f"{scenario.name}-{mode}")
-    design_failures = check_design(design).failures()
+    check = check_design(design)
+    design_failures = check.failures()
+    verdict = design_verdict(sresolved, check, scope="every check holds and the run completes").expecting(
+        scenario.expected_failures)
     if design_failures:
-        click.echo("error: design fails its checks:", err=True)
+        click.echo(f"{'error' if verdict.failures() else 'note'}: design fails its checks:", err=True)
         for line in design_failures:
             click.echo(f"  - {line}", err=True)
         click.echo(f"(design {design.name!r}, fingerprint {sresolved.fingerprint}: simulated "
-                   "anyway, results written, exit 1)", err=True)
+                   "anyway, results written)", err=True)
 
     outcome = run_scenario(sresolved, scenario, mode, baseline=baseline, backend=backend,
                            failures=design_failures)
@@ -126,7 +132,8 @@ def command(config, scenario_name, mode, plant_model, out, duration, step, basel
     if not outcome.completed:
         click.echo(f"error: {outcome.error}", err=True)
         click.echo(f"partial results written to {out}", err=True)
-        raise SystemExit(1)
+        finish(verdict.add(f"scenario {scenario.name}", [str(outcome.error)], scenario.expected_failures),
+               prefix="verdict: ")
     plant_note = "" if result.plant.model == "ideal" else f", plant {result.plant.model}"
     click.echo(f"{scenario.name} ({mode}, {result.backend}{plant_note}): wrote {out} "
                f"(design fingerprint {sresolved.fingerprint})")
@@ -152,6 +159,4 @@ def command(config, scenario_name, mode, plant_model, out, duration, step, basel
                        f"{100 * sm['fraction_below_6_db']:.0f} %")
     for msg in outcome.controller_status:
         click.echo(f"  controller status: {msg}")
-    if design_failures:
-        click.echo(f"FAILED: design {design.name!r} fails its checks (see above); exit 1", err=True)
-        raise SystemExit(1)
+    finish(verdict, prefix="verdict: ")

@@ -14,12 +14,15 @@ rotor-driven absorbers, a sensor-side dynamic notch: :mod:`vdva_design.pipeline.
 from __future__ import annotations
 
 import json
+import math
 import time
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 from pathlib import Path
 
 from vdva_design.analysis.baseline_compare import comparison_table, linear_comparison
 from vdva_design.analysis.baseline_designs import BASELINES
+from vdva_design.analysis.verdict import Finding
 from vdva_design.design import AXES, Design
 from vdva_design.pipeline.adaptive_comparison import (
     adaptive_comparison,
@@ -37,6 +40,7 @@ from vdva_design.pipeline.simulated_comparison import (
     late_window,
     simulated_comparison,
     within_yaw_authority,
+    yaw_authority,
 )
 from vdva_design.report.compare_figures import save_comparison_figure
 from vdva_design.report.moving_section import moving_section
@@ -45,19 +49,22 @@ from vdva_design.sim.estimator_lock import estimator_lock_runs
 from vdva_design.tuning.resolve import ResolvedDesign, resolve_scenario
 
 __all__ = ["baseline_section", "build_adaptive_section", "build_baseline_section",
-           "simulated_sections"]
+           "divergence_findings", "simulated_sections"]
 
 #: The baselines the acceptance of issue 14 names.
 _ACCEPTANCE = ("pid", "pid-notch")
 
 
 def simulated_sections(design: Design, scenario: Scenario, controllers: Sequence[str] = BASELINES,
-                       *, heading: str = "##") -> tuple[list[str], list[dict]]:
-    """(Markdown lines, JSON documents) of the simulated comparison on ``scenario``.
+                       *, heading: str = "##") -> tuple[list[str], list[dict], list[Finding]]:
+    """(Markdown lines, JSON documents, findings) of the simulated comparison on ``scenario``.
 
     The scenario on both plants; if its yaw disturbance exceeds the rotors' authority, the same
     with it scaled to a third of that on the rigid body; and, for the acceptance (PID and
     PID + notch among ``controllers``), the window moved later on the plants where vdva completes.
+    The findings (:mod:`vdva_design.analysis.verdict`): every plant on which vdva itself stops,
+    expected (with the reason) when it stops after a disturbance beyond the rotors' authority
+    has started (:func:`divergence_findings`).
     """
     comps = [simulated_comparison(design, scenario, controllers=controllers)]
     variant = within_yaw_authority(design, scenario)
@@ -77,16 +84,46 @@ def simulated_sections(design: Design, scenario: Scenario, controllers: Sequence
             lines += [f"At the tuned frequency: vdva's error amplitude at least {MARGIN_DB:g} dB below "
                       f"{' and '.join(against)}'s (issue 14's acceptance)?", "",
                       *acceptance_lines(comp, tuple(against), late=late), ""]
-    return lines, [simulated_json(c) for c in comps]
+    return lines, [simulated_json(c) for c in comps], [f for c in comps for f in divergence_findings(c)]
+
+
+def divergence_findings(comp) -> list[Finding]:
+    """A finding per plant of ``comp`` on which vdva's run stops.
+
+    Expected, with its reason, when the plant is the rigid body, a yaw disturbance of the
+    scenario exceeds the rotors' yaw authority (:func:`yaw_authority`: no controller holds it
+    on rotors that cannot push back) and the run stops after that disturbance starts.
+    """
+    out = []
+    have = yaw_authority(comp.design)
+    beyond = [d for d in comp.scenario.disturbances if d.axis == "psi" and abs(d.amplitude) > have]
+    for plant in comp.plants:
+        run = comp.run("vdva", plant)
+        if run.completed:
+            continue
+        when = math.inf if run.stop_time is None else run.stop_time
+        finding = Finding(f"comparison `{comp.scenario.name}` on the {plant} plant",
+                          f"vdva stops at {when:.4g} s ({run.error})")
+        late = [d for d in beyond if d.start <= when]
+        if plant == "rigid-body" and late:
+            d = max(late, key=lambda d: abs(d.amplitude))
+            finding = replace(finding, expected=(
+                f"the yaw torque disturbance, {abs(d.amplitude):.3g} N·m from {d.start:g} s, is "
+                f"{abs(d.amplitude) / have:.2g} times the rotors' yaw authority at hover thrust "
+                f"({have:.3g} N·m): no controller holds it on rotors that cannot push back "
+                "(the same scenario with it scaled within that authority is flown too)"))
+        out.append(finding)
+    return out
 
 
 def baseline_section(design: Design, scenario: Scenario | None, figures: Path,
-                     link: str = "figures/compare.png") -> list[str]:
+                     link: str = "figures/compare.png") -> tuple[list[str], list[Finding]]:
     """The report's section: linear table, figure (written to ``figures``/compare.png),
-    fairness rule and, on ``scenario`` (None: none), the simulated comparison."""
+    fairness rule and, on ``scenario`` (None: none), the simulated comparison; with the
+    findings of the simulated part (:func:`simulated_sections`)."""
     axes = [a for a in AXES if design.axes[a].absorbers]
     if not axes:
-        return []
+        return [], []
     results = [r for a in axes for r in linear_comparison(design, a)]
     figures.mkdir(parents=True, exist_ok=True)
     save_comparison_figure(design, axes, figures / "compare.png")
@@ -98,18 +135,20 @@ def baseline_section(design: Design, scenario: Scenario | None, figures: Path,
              "writes the same tables with JSON.", "",
              "### Linear, per axis", "", comparison_table(results).rstrip(), "",
              "![|E/F(jω)| of vdva and every baseline](" + link + ")", ""]
+    findings = []
     if scenario is not None:
-        lines += simulated_sections(design, scenario, heading="###")[0]
+        flown, _docs, findings = simulated_sections(design, scenario, heading="###")
+        lines += flown
         lines += ["Discretisation (every baseline alike): the part c₁ s of an improper C(s) on the "
                   "measured rate, a pole at s = 0 split off as an integrator (held while the axis's "
                   "command saturates: conditional integration), the rest by Tustin prewarped at the "
                   "axis's Ω, at the design's controller period; vdva flies its own step (the one the "
                   "C runs). ρ: spectral radius of the sampled linear loop of the axis."]
-    return lines
+    return lines, findings
 
 
 def build_baseline_section(resolved: ResolvedDesign, scenarios: Sequence[Scenario], compare_on: str,
-                           figures: Path, progress: Callable[[str], None]) -> list[str]:
+                           figures: Path, progress: Callable[[str], None]) -> tuple[list[str], list[Finding]]:
     """:func:`baseline_section` for ``vdva build``: the simulated part on the build's
     ``compare_on`` scenario when it is among ``scenarios`` (its design as the scenario resolves
     it), else the linear part alone; reports its time to ``progress``. For a design whose
@@ -121,7 +160,7 @@ def build_baseline_section(resolved: ResolvedDesign, scenarios: Sequence[Scenari
     moving = bool(design.adaptive_absorbers())
     if moving:      # the simulated comparison flies vdva's four-input step: not with a rotor speed
         scenario = None
-    lines = baseline_section(design, scenario, figures)
+    lines, findings = baseline_section(design, scenario, figures)
     if moving and lines:
         lines += ["The simulated comparison with these baselines is not run for a design whose "
                   "absorbers follow the rotor speed (they fly the four-input step); the comparison "
@@ -129,7 +168,7 @@ def build_baseline_section(resolved: ResolvedDesign, scenarios: Sequence[Scenari
                   "the moving scenario.", ""]
     progress(f"  baselines{'' if scenario is None else ' on ' + scenario.name}: "
              f"{time.perf_counter() - t0:.1f} s")
-    return lines
+    return lines, findings
 
 
 def build_adaptive_section(resolved: ResolvedDesign, scenarios: Sequence[Scenario], compare_on: str,

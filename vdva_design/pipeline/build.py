@@ -18,18 +18,14 @@ Each scenario is one :func:`vdva_design.pipeline.scenario_run.run_scenario` (con
 with its absorbers-off baseline), written by :func:`vdva_design.pipeline.scenario_run.write_run`
 — the same files, in the same ``metrics.json`` schema, as ``vdva simulate`` writes.
 
-The ``[build]`` table of a CONFIG (:func:`build_options`)::
+The ``[build]`` table of a CONFIG (which scenarios, comparisons and study a build runs) is
+read by :func:`vdva_design.pipeline.build_options.build_options`.
 
-    [build]
-    scenarios = ["paper-1-disturbed", "gusty"]   # default: the CONFIG's own, else paper-1-disturbed
-    comparisons = ["feed-forward", "sampled"]    # default: both (COMPARISONS); [] for none
-    compare_on = "paper-1-disturbed"             # the scenario they run on (the default)
-
-The report's comparisons (:data:`COMPARISONS`) run on the ``compare_on`` scenario
-when it is among the build's scenarios and its run has an absorbers-off baseline.
-By default that is ``paper-1-disturbed`` when the build runs it (the paper's
-build does); a ``compare_on`` given must be among the scenarios and have a baseline.
-The comparison with PID, notch, PR, ADRC and DOB (:mod:`~vdva_design.pipeline.baseline_stage`) flies it too.
+The build's verdict (:class:`vdva_design.analysis.verdict.Verdict`) is the conjunction of
+every stage's findings: the design check and the tuner's constraints, the proofs, the C, the
+checks of every design a scenario flies, every scenario run, the rigid-body flights, the
+comparisons and the study. Failures a scenario declares expected are listed with their
+reasons and do not fail the exit code; nothing else is left out.
 
 Every artifact names its design by :func:`vdva_design.tuning.resolve.design_fingerprint`:
 ``codegen/vdva.h`` (``design fingerprint: …``), ``design.json`` (``fingerprint``),
@@ -50,21 +46,22 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from vdva_design.analysis.checks import check_design
+from vdva_design.analysis.verdict import Verdict
 from vdva_design.codegen.build_costs import build_costs
 from vdva_design.codegen.code_metrics import measure
 from vdva_design.codegen.generate import DesignRejected, generate, write_code
-from vdva_design.config import reject_unknown_keys
 from vdva_design.design import ConfigError, Design
 from vdva_design.fileio import atomic_dir
 from vdva_design.pipeline.baseline_stage import build_adaptive_section, build_baseline_section
+from vdva_design.pipeline.build_options import BuildOptions, build_options
 from vdva_design.pipeline.plant_comparison import (
-    DEFAULT_PLANT_COMPARE_ON,
     PlantComparison,
     plant_comparison,
     plant_comparison_lines,
 )
-from vdva_design.pipeline.robust_stage import BUILD_STUDY_RUNS, build_study_runs, robust_stage
+from vdva_design.pipeline.robust_stage import robust_stage
 from vdva_design.pipeline.scenario_run import ScenarioOutcome, needs_baseline, run_scenario, write_run
+from vdva_design.pipeline.verdicts import design_verdict, proof_findings, study_findings
 from vdva_design.proofs.design_proofs import prove_design
 from vdva_design.proofs.markdown import render_derivations
 from vdva_design.report.code_section import round2
@@ -76,19 +73,7 @@ from vdva_design.scenarios.parse import get_scenario
 from vdva_design.sim.plots import save_figures
 from vdva_design.tuning.resolve import ResolvedDesign, design_fingerprint, resolve_scenario
 
-__all__ = ["COMPARISONS", "DEFAULT_COMPARE_ON", "PAPER_SCENARIOS", "REFERENCE_COMMAND",
-           "BuildOptions", "BuildResult", "build", "build_options", "configured_scenarios"]
-
-#: The paper's scenarios run by a build without CONFIG (2.2 is 2.3's absorbers-off baseline).
-PAPER_SCENARIOS = ("paper-1", "paper-1-disturbed", "paper-2.1", "paper-2.3", "paper-2.4")
-
-#: Comparisons the report can show, each on one scenario: ``feed-forward`` (the φ̇*, θ̇*
-#: command filter of Eq. 13 against zero feed-forward) and ``sampled`` (the continuous
-#: controller against the sampled one the C implements). ``[build] comparisons`` picks them.
-COMPARISONS = ("feed-forward", "sampled")
-
-#: The scenario the comparisons run on unless ``[build] compare_on`` names another.
-DEFAULT_COMPARE_ON = "paper-1-disturbed"
+__all__ = ["REFERENCE_COMMAND", "BuildResult", "build"]
 
 #: The one command that regenerates the committed reference artifacts.
 REFERENCE_COMMAND = "vdva build --reference --out ."
@@ -96,122 +81,48 @@ REFERENCE_COMMAND = "vdva build --reference --out ."
 
 @dataclass
 class BuildResult:
-    """What a build produced and whether everything holds."""
-
-    out: Path
-    proofs_ok: bool
-    checks_ok: bool
-    codegen_ok: bool
-    simulations_ok: bool
-    files: list[str] = field(default_factory=list)
-    failures: list[str] = field(default_factory=list)
-
-    @property
-    def ok(self) -> bool:
-        """True iff every proof and check holds (exit code 0)."""
-        return self.proofs_ok and self.checks_ok and self.codegen_ok and self.simulations_ok
-
-
-def configured_scenarios(raw: dict, config_given: bool) -> list[str]:
-    """Scenario names a build runs: ``[build] scenarios``, else the CONFIG's own, else the paper's.
-
-    With a CONFIG that names none, the disturbed hover ``paper-1-disturbed`` runs on it.
-    """
-    return build_options(raw, config_given).scenarios
-
-
-@dataclass(frozen=True)
-class BuildOptions:
-    """The ``[build]`` table of a CONFIG, validated.
+    """What a build produced and its verdict.
 
     Attributes
     ----------
-    scenarios : list of str
-        Scenario names to run (see :func:`configured_scenarios`).
-    comparisons : tuple of str
-        Comparisons of :data:`COMPARISONS` to run, in this order.
-    compare_on : str
-        The scenario they run on (it needs an absorbers-off baseline).
-    compare_on_given : bool
-        ``compare_on`` was set: then it must be among ``scenarios`` and have a baseline;
-        by default the comparisons run only when :data:`DEFAULT_COMPARE_ON` is among them.
-    robust_runs : int
-        Runs of the Monte Carlo study in the report (0: none).
-    plant_compare_on : str
-        The scenario flown on Eq. 3 and on the rigid body, which must fly it ("" : none).
+    out : Path
+    verdict : Verdict
+        Everything the build found (:mod:`vdva_design.analysis.verdict`): the exit code, the
+        console summary and the report's first lines are read from it.
+    files : list of str
+        The files written, relative to ``out``.
     """
 
-    scenarios: list[str]
-    comparisons: tuple[str, ...] = ()
-    compare_on: str = ""
-    compare_on_given: bool = False
-    robust_runs: int = BUILD_STUDY_RUNS
-    plant_compare_on: str = ""
+    out: Path
+    verdict: Verdict
+    files: list[str] = field(default_factory=list)
 
+    @property
+    def ok(self) -> bool:
+        """True iff the verdict holds (every failure, if any, declared expected): exit code 0."""
+        return self.verdict.ok
 
-def build_options(raw: dict, config_given: bool) -> BuildOptions:
-    """Validate the ``[build]`` table of ``raw`` (keys ``scenarios``, ``comparisons``, ``compare_on``).
-
-    Raises
-    ------
-    ConfigError
-        Not a table, an unknown key, a value of the wrong type, an unknown comparison
-        or a ``compare_on`` that is not among the scenarios.
-    """
-    table = raw.get("build", {}) if isinstance(raw, dict) else {}
-    if not isinstance(table, dict):
-        raise ConfigError("build", "must be a table")
-    reject_unknown_keys(table, {"scenarios", "comparisons", "compare_on", "robust_runs",
-                                "plant_compare_on"}, "build")
-    if "scenarios" in table:
-        names = table["scenarios"]
-        if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
-            raise ConfigError("build.scenarios", "must be a list of scenario names")
-        names = list(names)
-    else:
-        own = list(raw.get("scenarios", {})) if isinstance(raw.get("scenarios", {}), dict) else []
-        names = own or (list(PAPER_SCENARIOS) if not config_given else ["paper-1-disturbed"])
-    comparisons = table.get("comparisons", list(COMPARISONS))
-    if not isinstance(comparisons, list) or not all(isinstance(c, str) for c in comparisons):
-        raise ConfigError("build.comparisons", f"must be a list of {', '.join(COMPARISONS)}")
-    for c in comparisons:
-        if c not in COMPARISONS:
-            raise ConfigError("build.comparisons",
-                              f"unknown comparison {c!r}; allowed: {', '.join(COMPARISONS)}")
-    if len(set(comparisons)) != len(comparisons):
-        raise ConfigError("build.comparisons", "names a comparison twice")
-    compare_on = table.get("compare_on", DEFAULT_COMPARE_ON)
-    if not isinstance(compare_on, str):
-        raise ConfigError("build.compare_on", "must be a scenario name")
-    given = "compare_on" in table
-    if given and compare_on not in names:
-        raise ConfigError("build.compare_on", f"{compare_on!r} is not among the build's scenarios "
-                          f"({', '.join(names)})")
-    plant_on = table.get("plant_compare_on", DEFAULT_PLANT_COMPARE_ON if DEFAULT_PLANT_COMPARE_ON in names
-                         else compare_on)       # default: paper-1, else the comparisons' one
-    if not isinstance(plant_on, str):
-        raise ConfigError("build.plant_compare_on", "must be a scenario name (\"\": none)")
-    if "plant_compare_on" in table and plant_on and plant_on not in names:
-        raise ConfigError("build.plant_compare_on", f"{plant_on!r} is not among the build's "
-                          f"scenarios ({', '.join(names)})")
-    return BuildOptions(scenarios=names, comparisons=tuple(comparisons), compare_on=compare_on,
-                        compare_on_given=given, robust_runs=build_study_runs(table),
-                        plant_compare_on=plant_on if plant_on in names else "")
+    @property
+    def failures(self) -> list[str]:
+        """One line per finding, failures first (``FAIL …``), then ``EXPECTED …``."""
+        return self.verdict.lines()
 
 
 # --------------------------------------------------------------------------- stages
 
 def _simulate_stage(resolved: ResolvedDesign, check_failures: list[str], scenarios: list,
-                    options: BuildOptions, stage: Path, *, write_data: bool,
-                    progress) -> tuple[list[ScenarioRun], list, list[str], PlantComparison | None]:
-    runs, failures, comparisons, plants = [], [], [], None
+                    options: BuildOptions, stage: Path, verdict: Verdict, *, write_data: bool,
+                    progress) -> tuple[list[ScenarioRun], list, Verdict, PlantComparison | None]:
+    runs, comparisons, plants = [], [], None
     checked = {resolved.fingerprint: check_failures}            # the design stage's
+    flown: dict[str, list] = {}                                 # fingerprint → (design, scenarios)
     fig_root = stage / "reports" / "figures"
     for scenario in scenarios:
         t0 = time.perf_counter()
         sresolved = resolve_scenario(scenario, resolved)
         if sresolved.fingerprint not in checked:
             checked[sresolved.fingerprint] = check_design(sresolved.design).failures()
+        flown.setdefault(sresolved.fingerprint, [sresolved.design.name, []])[1].append(scenario)
         # moving absorbers (source = "rotor") fly the discrete step: the continuous law has fixed Ω
         mode = "sampled" if sresolved.design.adaptive_absorbers() else "continuous"
         outcome = run_scenario(sresolved, scenario, mode, failures=checked[sresolved.fingerprint])
@@ -225,7 +136,8 @@ def _simulate_stage(resolved: ResolvedDesign, check_failures: list[str], scenari
         runs.append(run)
         if not outcome.completed:
             run.error = str(outcome.error)
-            failures.append(f"scenario {scenario.name}: {outcome.error}")
+            verdict = verdict.add(f"scenario {scenario.name}", [str(outcome.error)],
+                                  scenario.expected_failures)
             continue
         if outcome.baseline is not None:
             run.note = "Attenuation against the same run with every absorber removed."
@@ -239,12 +151,27 @@ def _simulate_stage(resolved: ResolvedDesign, check_failures: list[str], scenari
         progress(f"  {scenario.name}: {time.perf_counter() - t0:.1f} s")
         if scenario.name == options.plant_compare_on:        # a design the rigid body cannot fly fails
             plants = plant_comparison(sresolved.design, scenario, mode, ideal=outcome.result)
-            failures += plants.failures()
+            verdict = verdict.add(f"rigid body {scenario.name}", plants.failures(),
+                                  scenario.expected_failures)
         if scenario.name == options.compare_on and outcome.baseline is not None:
             found, why = _comparisons(outcome, options.comparisons)
             comparisons += found
-            failures += why
-    return runs, comparisons, failures, plants
+            verdict = verdict.add(f"comparison on {scenario.name}", why, scenario.expected_failures)
+    return runs, comparisons, _flown_designs(verdict, resolved, checked, flown), plants
+
+
+def _flown_designs(verdict: Verdict, resolved: ResolvedDesign, checked: dict, flown: dict) -> Verdict:
+    """``verdict`` with the failed checks of every design a scenario flew besides the build's
+    own (the paper's scenario 2 flies the ``paper-2`` design): expected only where every
+    scenario that flew it declares so."""
+    for fingerprint, (name, scenarios) in flown.items():
+        if fingerprint == resolved.fingerprint:
+            continue
+        rules = [r for r in scenarios[0].expected_failures
+                 if all(any(q == r for q in s.expected_failures) for s in scenarios)]
+        names = ", ".join(s.name for s in scenarios)
+        verdict = verdict.add(f"design `{name}` (flown by {names})", checked[fingerprint], rules)
+    return verdict
 
 
 #: Captions of the figures of a run that the report shows.
@@ -342,16 +269,15 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
                 and options.comparisons and not needs_baseline(sdesign, scenario):
             raise ConfigError("build.compare_on", f"scenario {scenario.name!r} has no absorbers-off "
                               "baseline (it needs disturbances and a design with absorbers)")
-    failures: list[str] = []
     with atomic_dir(out) as stage:
         t0 = time.perf_counter()
         progress(f"[1/5] design: checks (method {resolved.method}, "
                  f"fingerprint {resolved.fingerprint})")
         check = check_design(design)
-        failures += check.failures()
+        verdict = design_verdict(resolved, check, scope="every proof and check holds")
         if not (reference or report_only):
-            write_design(resolved, check, stage / "design")
-        progress(f"      {'pass' if check.passed else 'FAIL'} ({time.perf_counter() - t0:.1f} s)")
+            write_design(resolved, check, stage / "design", verdict=verdict)
+        progress(f"      {'pass' if verdict.ok else 'FAIL'} ({time.perf_counter() - t0:.1f} s)")
 
         t0 = time.perf_counter()
         progress("[2/5] derive: symbolic proofs")
@@ -359,24 +285,23 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
         (stage / "derivations").mkdir()
         for name, text in render_derivations(proofs).items():
             (stage / "derivations" / name).write_text(text)
-        failures += [f"proof {p.key}" + (f" [{p.axis}]" if p.axis else "") + f": {p.reason}"
-                     for p in proofs.failures()]
+        verdict = verdict.add("proof", proof_findings(proofs))
         progress(f"      {sum(p.verified for p in proofs.proofs)}/{len(proofs.proofs)} hold "
                  f"({time.perf_counter() - t0:.1f} s)")
 
         t0 = time.perf_counter()
         progress("[3/5] codegen: embedded C")
         code, code_failures = _codegen_stage(design, stage)
-        failures += code_failures
+        verdict = verdict.add("codegen", code_failures)
         progress(f"      {'written' if code else 'refused'} ({time.perf_counter() - t0:.1f} s)")
 
         t0 = time.perf_counter()
         progress(f"[4/5] simulate: {', '.join(names)}")
-        runs, comparisons, sim_failures, plants = _simulate_stage(resolved, check.failures(), scenarios,
-                                                          options, stage,
-                                                          write_data=not (reference or report_only),
-                                                          progress=progress)
-        failures += sim_failures
+        runs, comparisons, verdict, plants = _simulate_stage(resolved, check.failures(), scenarios,
+                                                             options, stage, verdict,
+                                                             write_data=not (reference or report_only),
+                                                             progress=progress)
+        robust = None
         if options.robust_runs:
             t1 = time.perf_counter()
             robust = robust_stage(resolved, options.robust_runs, stage, scenarios,
@@ -384,10 +309,10 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
             if robust is not None:
                 progress(f"  Monte Carlo, {options.robust_runs} runs: "
                          f"{robust.bounded_fraction:.0%} bounded ({time.perf_counter() - t1:.1f} s)")
-        else:
-            robust = None
-        baselines = build_baseline_section(resolved, scenarios, options.compare_on,
-                                           stage / "reports" / "figures", progress)
+                verdict = verdict.add("study", study_findings(robust.bounded_fraction, options.robust_runs))
+        baselines, found = build_baseline_section(resolved, scenarios, options.compare_on,
+                                                  stage / "reports" / "figures", progress)
+        verdict = replace(verdict, findings=verdict.findings + tuple(found))
         baselines += build_adaptive_section(resolved, scenarios, options.compare_on, progress,
                                             None if reference or report_only else stage / "simulations",
                                             check.moving)
@@ -401,7 +326,7 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
                                                  "`vdva codegen --out DIR` writes the C."])
             shutil.rmtree(stage / "codegen")
         inputs = ReportInputs(design=design, proofs=proofs, check=check, tuning=tuning, runs=runs,
-                              comparisons=comparisons, code=code, robust=robust,
+                              comparisons=comparisons, code=code, robust=robust, verdict=verdict,
                               plant_comparison=plants and plant_comparison_lines(plants),
                               flight_failures=plants.failures() if plants else [],
                               baseline_comparison=baselines,
@@ -415,6 +340,4 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
             (stage / "reports").rmdir()
         progress(f"      written ({time.perf_counter() - t0:.1f} s)")
         files = sorted(str(p.relative_to(stage)) for p in stage.rglob("*") if p.is_file())
-    return BuildResult(out=Path(out), proofs_ok=proofs.verified, checks_ok=check.passed,
-                       codegen_ok=code is not None, simulations_ok=not sim_failures,
-                       files=files, failures=failures)
+    return BuildResult(out=Path(out), verdict=verdict, files=files)

@@ -18,6 +18,7 @@ import tomli_w
 
 from vdva_design.analysis.check_json import design_json
 from vdva_design.analysis.checks import DesignCheck
+from vdva_design.analysis.verdict import Verdict
 from vdva_design.config import design_to_dict
 from vdva_design.design import AXES, ConfigError
 from vdva_design.tuning.resolve import ResolvedDesign, design_gains
@@ -30,8 +31,12 @@ FORMATS = ("toml", "json")
 _PASS_THROUGH = ("scenarios", "build")
 
 
-def render_design(resolved: ResolvedDesign, check: DesignCheck, fmt: str = "toml") -> str:
+def render_design(resolved: ResolvedDesign, check: DesignCheck, fmt: str = "toml",
+                  verdict: Verdict | None = None) -> str:
     """The text of ``resolved`` with its ``check`` in format ``fmt`` (``toml`` or ``json``).
+
+    ``verdict`` (:mod:`vdva_design.analysis.verdict`; default: the check's failures alone) gives
+    the header's top line and its ``FAIL``/``EXPECTED`` lines, and the JSON key ``verdict``.
 
     Raises
     ------
@@ -41,8 +46,11 @@ def render_design(resolved: ResolvedDesign, check: DesignCheck, fmt: str = "toml
     if fmt not in FORMATS:
         raise ConfigError("--format", f"unknown format {fmt!r}; allowed: {', '.join(FORMATS)}")
     result, raw = resolved.tuning, resolved.raw
+    if verdict is None:
+        verdict = Verdict(f"design `{resolved.design.name}`").add("design check", check.failures())
     if fmt == "json":
-        data = {"fingerprint": resolved.fingerprint, **design_json(resolved.design, check, result)}
+        data = {"fingerprint": resolved.fingerprint, **design_json(resolved.design, check, result),
+                "verdict": verdict.to_dict()}
         return json.dumps(data, indent=2, ensure_ascii=False, allow_nan=False) + "\n"
     data = design_to_dict(resolved.design)
     table = dict(raw.get("tuning") or {})
@@ -51,11 +59,13 @@ def render_design(resolved: ResolvedDesign, check: DesignCheck, fmt: str = "toml
     for key in _PASS_THROUGH:
         if key in raw:
             data[key] = raw[key]
-    return _toml_header(resolved, check) + tomli_w.dumps(data)
+    return _toml_header(resolved, check, verdict) + tomli_w.dumps(data)
 
 
-def write_design(resolved: ResolvedDesign, check: DesignCheck, folder: str | Path) -> list[Path]:
-    """Write ``design.toml`` and ``design.json`` of ``resolved`` into ``folder`` (created).
+def write_design(resolved: ResolvedDesign, check: DesignCheck, folder: str | Path,
+                 verdict: Verdict | None = None) -> list[Path]:
+    """Write ``design.toml`` and ``design.json`` of ``resolved`` into ``folder`` (created),
+    headed by ``verdict`` (see :func:`render_design`).
 
     Returns
     -------
@@ -67,15 +77,14 @@ def write_design(resolved: ResolvedDesign, check: DesignCheck, folder: str | Pat
     paths = []
     for fmt in FORMATS:
         path = folder / f"design.{fmt}"
-        path.write_text(render_design(resolved, check, fmt), encoding="utf-8", newline="\n")
+        path.write_text(render_design(resolved, check, fmt, verdict), encoding="utf-8", newline="\n")
         paths.append(path)
     return paths
 
 
-def _toml_header(resolved: ResolvedDesign, check: DesignCheck) -> str:
+def _toml_header(resolved: ResolvedDesign, check: DesignCheck, verdict: Verdict) -> str:
     result = resolved.tuning
-    verdict = "every check passes" if check.passed else "UNSTABLE or FAILING — see below"
-    lines = [f"# vdva design: method {result.method}; {verdict}",
+    lines = [f"# vdva design: method {result.method}; {verdict.headline()}",
              f"# design fingerprint: {resolved.fingerprint}",
              f"# time-scale separation (attitude/position pole magnitudes): "
              f"{check.separation:.3g} (≥ {check.separation_min:g} required)"]
@@ -92,7 +101,7 @@ def _toml_header(resolved: ResolvedDesign, check: DesignCheck) -> str:
         for a in AXES:
             used = ", ".join(f"{k} = {v:.6g}" for k, v in result.axes[a].bounds.as_dict().items())
             lines.append(f"# bounds {a}: {used or 'none'}")
-    lines += [f"# FAIL {f}" for f in check.failures()]
+    lines += [f"# {line}" for line in verdict.lines()]
     lines += [f"# warning {w}" for w in check.warnings()]
     lines += [f"# note {n}" for n in result.notes()]
     return "\n".join(lines) + "\n\n"

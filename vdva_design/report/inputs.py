@@ -115,3 +115,6 @@ class ReportInputs:
     #: Markdown lines of the comparison with the usual controllers (issue 14;
     #: :func:`vdva_design.pipeline.baseline_stage.baseline_section`), or None.
     baseline_comparison: list[str] | None = None
+    #: The run's verdict (:class:`vdva_design.analysis.verdict.Verdict`): the report's first
+    #: lines; None: the design check and the proofs alone.
+    verdict: object | None = None

@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 
 from vdva_design.analysis.robustness import MODEL
+from vdva_design.analysis.verdict import Verdict
 from vdva_design.design import AXES, POSITION_AXES
 from vdva_design.proofs.markdown import PROOF_FILES, proof_cells
 from vdva_design.proofs.two_absorber_ceiling import prove_two_absorber_ceiling
@@ -93,13 +94,21 @@ def _image(caption: str, path: str) -> str:
 
 def _verdict(inp: ReportInputs) -> list[str]:
     chk = inp.check
-    runs_ok = all(not r.error for r in inp.runs)
-    overall = inp.proofs.verified and chk.passed and runs_ok and not inp.flight_failures
-    lines = [f"**Verdict: {'every proof and check holds' if overall else 'NOT READY — see the failures below'}.** "
+    verdict = inp.verdict if inp.verdict is not None else _default_verdict(inp)
+    lines = [f"**Verdict: {verdict.headline()}.** "
              f"Proofs: {sum(p.verified for p in inp.proofs.proofs)}/{len(inp.proofs.proofs)} hold; "
              f"design checks: {'pass' if chk.passed else 'FAIL'}; "
              f"simulations: {sum(not r.error for r in inp.runs)}/{len(inp.runs)} complete"
-             + ("; the rigid-body plant: **diverges**." if inp.flight_failures else "."), "",
+             + ("; the rigid-body plant: **diverges**." if inp.flight_failures else "."), ""]
+    if verdict.failures():
+        lines += ["Failures (each fails the verdict and the exit code):", "",
+                  *[f"- **{f.source}**: {f.message}" for f in verdict.failures()], ""]
+    if verdict.expected():
+        lines += ["Expected failures (declared by the scenario that shows them, with the reason; "
+                  "listed, not counted as passes):", "",
+                  *[f"- **{f.source}**: {f.message} — *expected*: {f.expected}" for f in verdict.expected()],
+                  ""]
+    lines += [
              "| axis | stable | slowest decay (1/s) | ceiling (1/s) | gain margin | phase margin | "
              "stability margin | rejection at Ω (dB) | ≥ 20 dB band (rad/s) | sampled loop | "
              "largest τ_m (ms): absorbers / PD |",
@@ -125,16 +134,21 @@ def _verdict(inp: ReportInputs) -> list[str]:
               "evaluation is at round-off, shown as ≥ 200).",
               "", _lag_sentence(chk)]
     lines += ["", *_ceiling_lines(chk)]
-    fails = chk.failures() + [f"{p.title}" + (f" [{p.axis}]" if p.axis else "") + f": {p.reason}"
-                              for p in inp.proofs.failures()]
-    fails += [f"scenario {r.name}: {r.error}" for r in inp.runs if r.error] + inp.flight_failures
-    if fails:
-        lines += ["", "Failures:", ""] + [f"- {f}" for f in fails]
     warns = chk.warnings()
     if warns:
         lines += ["", "<details><summary>Quality notes (do not fail the check)</summary>", ""]
         lines += [f"- {w}" for w in warns] + ["", "</details>"]
     return lines
+
+
+def _default_verdict(inp: ReportInputs) -> Verdict:
+    """The verdict a report given none shows: the check, the proofs, the runs and flights."""
+    v = Verdict(f"design `{inp.design.name}`").add("design check", inp.check.failures())
+    v = v.add("proof", [f"{p.title}" + (f" [{p.axis}]" if p.axis else "") + f": {p.reason}"
+                        for p in inp.proofs.failures()])
+    for r in inp.runs:
+        v = v.add(f"scenario {r.name}", [r.error] if r.error else [])
+    return v.add("rigid body", inp.flight_failures)
 
 
 def _lag_cell(c) -> str:

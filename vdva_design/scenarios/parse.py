@@ -69,7 +69,7 @@ from vdva_design.scenarios.moving import frequency_from_dict, validate_frequency
 from vdva_design.scenarios.plant import PlantSpec, plant_from_dict, validate_plant
 from vdva_design.scenarios.presets import PRESETS
 from vdva_design.scenarios.references import SEGMENT_KINDS, AxisReference, Bezier, Lissajous
-from vdva_design.scenarios.scenario import REFERENCE_AXES, Disturbance, Noise, Scenario
+from vdva_design.scenarios.scenario import REFERENCE_AXES, Disturbance, ExpectedFailure, Noise, Scenario
 
 __all__ = [
     "config_plant",
@@ -306,11 +306,32 @@ def scenario_from_dict(name: str, data: Mapping[str, Any], *,
             if not isinstance(data[key], list):
                 raise ConfigError(f"{w}.{key}", "must be a list of numbers")
             changes[key] = tuple(data[key])
+    # a preset's expected failures are its own: a table built on it declares its own
+    changes["expected_failures"] = _expected_failures(data.get("expected_failures", []),
+                                                      f"{w}.expected_failures")
     plant = plant if plant is not None else base.plant
     if "plant" in data:
         plant = plant_from_dict(data["plant"], base=plant, where=f"{w}.plant")
     changes["plant"] = plant
     return validate_scenario(replace(base, **changes), w)
+
+
+def _expected_failures(raw: Any, where: str) -> tuple[ExpectedFailure, ...]:
+    """``expected_failures = [{match = "...", reason = "..."}]``: failures the scenario
+    exists to show, each a non-empty text its message contains and a non-empty reason."""
+    if not isinstance(raw, list):
+        raise ConfigError(where, "must be a list of tables {match, reason}")
+    out = []
+    for k, item in enumerate(raw):
+        iw = f"{where}[{k}]"
+        if not isinstance(item, Mapping):
+            raise ConfigError(iw, "must be a table {match, reason}")
+        reject_unknown_keys(item, {"match", "reason"}, iw)
+        for key in ("match", "reason"):
+            if not (isinstance(item.get(key), str) and item[key].strip()):
+                raise ConfigError(f"{iw}.{key}", "must be a non-empty string")
+        out.append(ExpectedFailure(item["match"], item["reason"]))
+    return tuple(out)
 
 
 def config_plant(raw: Mapping[str, Any] | None) -> PlantSpec | None:

@@ -11,7 +11,7 @@ from dataclasses import replace
 
 from vdva_design.scenarios.moving import Ramp
 from vdva_design.scenarios.references import AxisReference, Bezier, Constant, Cosine, Lissajous
-from vdva_design.scenarios.scenario import Disturbance, Noise, Scenario
+from vdva_design.scenarios.scenario import Disturbance, ExpectedFailure, Noise, Scenario
 
 __all__ = [
     "PRESETS",
@@ -53,6 +53,14 @@ _S2_DISTURBANCES = (   # Section 4.2.2
 )
 
 
+#: Section 4.2's gains, flown as published, fall short of the separation the check requires.
+_S2_SEPARATION = ExpectedFailure(
+    match="time-scale separation of attitude over position loops",
+    reason="the paper's Section 4.2 gains, flown as published to reproduce Figs. 8–19: their "
+           "attitude loops are not 5 times faster than the position loops; `vdva design "
+           "paper-2 --method optimal` gives a design that meets it")
+
+
 def _scenario_2(case: int) -> Scenario:
     refs = (
         AxisReference("x", (Constant(0.0), Lissajous(component="cos"))),
@@ -68,7 +76,7 @@ def _scenario_2(case: int) -> Scenario:
                                 f"case 2.{case}: {text}",
                     design="paper-2", absorbers=case != 2, references=refs,
                     disturbances=() if case == 1 else _S2_DISTURBANCES,
-                    noise=Noise() if case == 4 else None)
+                    noise=Noise() if case == 4 else None, expected_failures=(_S2_SEPARATION,))
 
 
 #: The moving-frequency hover (issue 13): from 25 s every disturbance frequency of Scenario 1

@@ -22,6 +22,7 @@ from vdva_design.scenarios.references import TIME, AxisReference, segment_text
 __all__ = [
     "REFERENCE_AXES",
     "Disturbance",
+    "ExpectedFailure",
     "Noise",
     "Scenario",
     "describe_plant",
@@ -67,6 +68,31 @@ class Disturbance:
     start: float = 0.0
     phase: float = 0.0
     frequency: Ramp | FrequencyStep | Sweep | None = None
+
+
+@dataclass(frozen=True)
+class ExpectedFailure:
+    """A failure a scenario declares expected, with its reason (the verdict lists it apart).
+
+    A scenario that exists to show a failure — the paper's published gains short of a
+    check, a disturbance beyond what the rotors can answer — declares it so the run's
+    verdict (:mod:`vdva_design.analysis.verdict`) lists it as expected, never hidden and
+    never counted as a pass.
+
+    Attributes
+    ----------
+    match : str
+        A failure is expected when this text occurs in its message (case-sensitive).
+    reason : str
+        One sentence: why the failure is expected, and what the run still shows.
+    """
+
+    match: str
+    reason: str
+
+    def covers(self, message: str) -> bool:
+        """True iff :attr:`match` occurs in ``message``."""
+        return self.match in message
 
 
 @dataclass(frozen=True)
@@ -123,6 +149,8 @@ class Scenario:
         The plant it flies (:mod:`vdva_design.scenarios.plant`); ``None``: the CONFIG's
         ``[plant]`` table when run from a CONFIG, else the ideal plant (Eq. 3 with the
         design's parameters).
+    expected_failures : tuple of ExpectedFailure
+        Failures this scenario exists to show, each with its reason (none by default).
     """
 
     name: str
@@ -138,6 +166,7 @@ class Scenario:
     initial_rates: tuple[float, ...] = (0.0,) * 6
     metrics_window: tuple[float, float] | None = None
     plant: PlantSpec | None = None
+    expected_failures: tuple[ExpectedFailure, ...] = ()
 
     def reference(self, axis: str) -> AxisReference:
         """The :class:`AxisReference` of ``axis`` (held at 0 when not given)."""

@@ -1,0 +1,75 @@
+"""One verdict for every command: findings, expected failures, exit codes."""
+
+import pytest
+from click.testing import CliRunner
+
+from vdva_design.analysis.verdict import Finding, Verdict
+from vdva_design.cli import main
+from vdva_design.design import ConfigError
+from vdva_design.scenarios.parse import get_scenario, scenario_from_dict
+from vdva_design.scenarios.scenario import ExpectedFailure
+
+
+def test_a_failure_fails_and_an_expected_one_is_listed_apart():
+    rule = ExpectedFailure("separation", "published gains")
+    v = Verdict("design `d`").add("design check", ["time-scale separation 4.2 (< 5)", "x: unstable"], [rule])
+    assert not v.ok and v.exit_code == 1
+    assert [f.message for f in v.failures()] == ["x: unstable"]
+    assert [f.expected for f in v.expected()] == ["published gains"]
+    assert v.headline().startswith("NOT READY: 1 failure — design check: x: unstable")
+    assert v.lines() == ["FAIL design check: x: unstable",
+                         "EXPECTED design check: time-scale separation 4.2 (< 5) — expected: published gains"]
+    only = Verdict("design `d`").add("design check", ["time-scale separation 4.2 (< 5)"], [rule])
+    assert only.ok and only.exit_code == 0 and "except 1 expected failure" in only.headline()
+    assert Verdict("design `d`").headline() == "every proof and check holds"
+
+
+def test_findings_are_kept_once_in_order():
+    v = Verdict("d", (Finding("a", "1"), Finding("b", "2"), Finding("a", "1")))
+    assert [(f.source, f.message) for f in v.findings] == [("a", "1"), ("b", "2")]
+    assert v.to_dict()["failures"] == [{"source": "a", "message": "1", "expected": None},
+                                       {"source": "b", "message": "2", "expected": None}]
+
+
+def test_the_paper_2_scenarios_declare_their_separation_expected():
+    for name in ("paper-2.1", "paper-2.2", "paper-2.3", "paper-2.4"):
+        rules = get_scenario(name).expected_failures
+        assert [r.match for r in rules] == ["time-scale separation of attitude over position loops"], name
+        assert "Section 4.2" in rules[0].reason
+    assert get_scenario("paper-1-disturbed").expected_failures == ()
+
+
+def test_a_config_scenario_declares_its_own_and_does_not_inherit_the_presets():
+    based = scenario_from_dict("mine", {"base": "paper-2.3", "design": "config"})
+    assert based.expected_failures == ()       # the preset's reason is about the paper's gains
+    own = scenario_from_dict("mine", {"base": "paper-2.3", "expected_failures": [
+        {"match": "rejection", "reason": "shows the loss"}]})
+    assert own.expected_failures == (ExpectedFailure("rejection", "shows the loss"),)
+
+
+@pytest.mark.parametrize("value, field", [
+    ("x", "scenarios.s.expected_failures"),
+    ([{"match": "a"}], "scenarios.s.expected_failures[0].reason"),
+    ([{"match": "", "reason": "r"}], "scenarios.s.expected_failures[0].match"),
+    ([{"match": "a", "reason": "r", "why": 1}], "scenarios.s.expected_failures[0].why"),
+])
+def test_bad_expected_failures_name_the_field(value, field):
+    with pytest.raises(ConfigError) as exc:
+        scenario_from_dict("s", {"expected_failures": value})
+    assert exc.value.field == field
+
+
+def test_design_exit_code_follows_the_verdict():
+    res = CliRunner().invoke(main, ["design", "paper-2"])
+    assert res.exit_code == 1
+    assert "NOT READY: 1 failure — design check: time-scale separation" in res.output
+    ok = CliRunner().invoke(main, ["design"])
+    assert ok.exit_code == 0 and "verdict: every check holds" in ok.output
+
+
+def test_simulate_lists_a_declared_failure_and_exits_0(tmp_path):
+    res = CliRunner().invoke(main, ["simulate", "--scenario", "paper-2.1", "--duration", "0.5",
+                                    "--no-plots", "--no-baseline", "--out", str(tmp_path / "s")])
+    assert res.exit_code == 0, res.output
+    assert "EXPECTED design check: time-scale separation" in res.output
+    assert "except 1 expected failure" in res.output

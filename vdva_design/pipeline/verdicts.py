@@ -1,0 +1,40 @@
+"""The verdicts the commands share: what a design, its proofs and a study contribute.
+
+Every command assembles its :class:`~vdva_design.analysis.verdict.Verdict` from these, so
+``vdva design`` and ``vdva build`` judge the same design by the same findings: the design
+check (:func:`vdva_design.analysis.checks.check_design`) and the tuner's own constraints
+(:meth:`vdva_design.tuning.result.TuningResult.failures`) in :func:`design_verdict`, the
+proofs in :func:`proof_findings`, a Monte Carlo study in :func:`study_findings`.
+"""
+
+from __future__ import annotations
+
+from vdva_design.analysis.checks import DesignCheck
+from vdva_design.analysis.verdict import Verdict
+from vdva_design.tuning.resolve import ResolvedDesign
+
+__all__ = ["design_verdict", "proof_findings", "study_findings"]
+
+
+def design_verdict(resolved: ResolvedDesign, check: DesignCheck, scope: str = "every check holds") -> Verdict:
+    """The verdict on ``resolved``'s design before anything flies: every failed check and
+    every constraint the tuner could not meet (each with the binding constraint named);
+    ``scope`` names what holds when nothing fails (a build widens it to its proofs)."""
+    verdict = Verdict(f"design `{resolved.design.name}`", scope=scope).add("design check", check.failures())
+    return verdict.add("tuning", getattr(resolved.tuning, "failures", list)())   # TODO-LEAD
+
+
+def proof_findings(proofs) -> list[str]:
+    """One line per proof of ``proofs`` (:func:`vdva_design.proofs.design_proofs.prove_design`)
+    that did not verify."""
+    return [f"{p.key}" + (f" [{p.axis}]" if p.axis else "") + f": {p.reason}" for p in proofs.failures()]
+
+
+def study_findings(bounded_fraction: float | None, runs: int) -> list[str]:
+    """One line when some of the ``runs`` of a Monte Carlo study (:mod:`vdva_design.pipeline.robust_study`)
+    did not stay bounded (``bounded_fraction`` < 1); none when every run did, or there is no
+    study (None)."""
+    if bounded_fraction is None or not bounded_fraction < 1.0:
+        return []
+    return [f"{1.0 - bounded_fraction:.0%} of the {runs} Monte Carlo runs on the uncertain plant "
+            "did not stay bounded"]
