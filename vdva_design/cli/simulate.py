@@ -26,7 +26,7 @@ from vdva_design.analysis.checks import check_design
 from vdva_design.cli._common import config_argument, fail_on_config_error, finish, load
 from vdva_design.design import ConfigError
 from vdva_design.fileio import atomic_dir
-from vdva_design.pipeline.scenario_run import run_scenario, write_run
+from vdva_design.pipeline.scenario_run import run_scenario, status_findings, write_run
 from vdva_design.pipeline.verdicts import design_verdict
 from vdva_design.scenarios.parse import get_scenario, list_scenarios
 from vdva_design.scenarios.plant import PLANT_MODELS, PlantSpec
@@ -159,4 +159,5 @@ def command(config, scenario_name, mode, plant_model, out, duration, step, basel
                        f"{100 * sm['fraction_below_6_db']:.0f} %")
     for msg in outcome.controller_status:
         click.echo(f"  controller status: {msg}")
-    finish(verdict, prefix="verdict: ")
+    finish(verdict.add(f"scenario {scenario.name}", status_findings(result.status),
+                       scenario.expected_failures), prefix="verdict: ")

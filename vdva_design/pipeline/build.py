@@ -60,7 +60,13 @@ from vdva_design.pipeline.plant_comparison import (
     plant_comparison_lines,
 )
 from vdva_design.pipeline.robust_stage import robust_stage
-from vdva_design.pipeline.scenario_run import ScenarioOutcome, needs_baseline, run_scenario, write_run
+from vdva_design.pipeline.scenario_run import (
+    ScenarioOutcome,
+    needs_baseline,
+    run_scenario,
+    status_findings,
+    write_run,
+)
 from vdva_design.pipeline.verdicts import design_verdict, proof_findings, study_findings
 from vdva_design.proofs.design_proofs import prove_design
 from vdva_design.proofs.markdown import render_derivations
@@ -145,6 +151,8 @@ def _simulate_stage(resolved: ResolvedDesign, check_failures: list[str], scenari
             run.note = (f"The absorbers-off baseline diverged ({outcome.baseline_error}), "
                         "so no attenuation is given.")
         run.metrics = outcome.metrics
+        verdict = verdict.add(f"scenario {scenario.name}", status_findings(outcome.result.status),
+                              scenario.expected_failures)
         paths = save_figures(outcome.result, fig_root / scenario.name, baseline=outcome.baseline)
         run.figures = [(f"{scenario.name}: {_FIGURE_CAPTIONS[p.name]}", f"figures/{scenario.name}/{p.name}")
                        for p in paths if p.name in _FIGURE_CAPTIONS]
