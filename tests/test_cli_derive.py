@@ -82,6 +82,22 @@ def test_missing_config_file_exit_2(tmp_path):
     assert "no such file or preset" in result.output
 
 
+@pytest.mark.parametrize("command", ["derive", "design", "build", "simulate"])
+@pytest.mark.parametrize("kind, words", [("directory", "is a directory"), ("binary", "is not a text file")])
+def test_directory_or_binary_config_exit_2_in_one_line(tmp_path, command, kind, words):
+    if kind == "directory":
+        config = tmp_path / "configs"
+        config.mkdir()
+    else:
+        config = tmp_path / "vehicle.toml"
+        config.write_bytes(bytes(range(256)))
+    out = tmp_path / "o"
+    result = CliRunner().invoke(main, [command, str(config), "--out", str(out)])
+    assert result.exit_code == 2, result.output
+    assert result.output.startswith("error: CONFIG: ") and words in result.output
+    assert result.output.count("\n") == 1 and not out.exists()
+
+
 def test_preset_name_is_a_config(tmp_path):
     result = CliRunner().invoke(main, ["derive", "paper-2", "--out", str(tmp_path / "o")])
     assert result.exit_code == 0, result.output

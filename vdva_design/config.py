@@ -311,7 +311,8 @@ def design_to_toml(design: Design) -> str:
 
 
 def load_config(path: str | Path) -> dict[str, Any]:
-    """Parse a TOML config file; a syntax error is a :class:`ConfigError` on the file."""
+    """Parse a TOML config file; a syntax error, a directory, a binary or unreadable file is a
+    :class:`ConfigError` on the file (one line, exit 2 from the command line)."""
     path = Path(path)
     try:
         with path.open("rb") as fh:
@@ -319,6 +320,13 @@ def load_config(path: str | Path) -> dict[str, Any]:
     except FileNotFoundError:
         raise ConfigError("CONFIG", f"no such file or preset: {str(path)!r} "
                           f"(presets: {', '.join(PRESETS)})") from None
+    except IsADirectoryError:
+        raise ConfigError("CONFIG", f"{str(path)!r} is a directory, not a TOML file") from None
+    except PermissionError:
+        raise ConfigError("CONFIG", f"{str(path)!r} cannot be read (permission denied)") from None
+    except UnicodeDecodeError:
+        raise ConfigError("CONFIG", f"{str(path)!r} is not a text file (not UTF-8): a CONFIG is "
+                          "a TOML file") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(str(path), f"not valid TOML: {exc}") from None
 
