@@ -1,5 +1,6 @@
 """The README stays true: its config example is valid and its verdict excerpt is the report's."""
 
+import doctest
 import re
 import textwrap
 import tomllib
@@ -48,3 +49,18 @@ def test_quick_start_commands():
     block = re.search(r"## Quick start\n\n```sh\n(.*?)```", README, re.S).group(1).splitlines()
     assert block == ["python3 -m pip install -e '.[test]' && vdva build", "python3 -m pytest"]
     assert "python3 -m pytest\n" in (ROOT / ".ci" / "run").read_text()
+
+
+def test_python_example_runs():
+    """The README's Python section is a doctest of the public API."""
+    block = re.search(r"## From Python\n.*?```python\n(.*?)```", README, re.S).group(1)
+    test = doctest.DocTestParser().get_doctest(block, {}, "README", "README.md", 0)
+    runner = doctest.DocTestRunner(optionflags=doctest.ELLIPSIS)
+    runner.run(test)
+    assert runner.failures == 0 and runner.tries >= 8
+
+
+def test_expected_failures_example_is_a_valid_scenario():
+    block = next(b for b in _toml_blocks() if "expected_failures" in b)
+    scenario = get_scenario("my-case", tomllib.loads(block))
+    assert scenario.expected_failures[0].match == "time-scale separation"
