@@ -52,6 +52,8 @@ __all__ = ["PERCENTILES", "AxisSummary", "RobustResult", "robust_figure", "robus
 PERCENTILES = (5, 50, 95)
 
 _DIGITS = 10
+#: The axes as the paper names them, for the figure.
+_SYMBOL = {"x": "x", "y": "y", "z": "z", "phi": "φ", "theta": "θ", "psi": "ψ"}
 
 
 @dataclass(frozen=True)
@@ -197,20 +199,21 @@ def robust_figure(result: RobustResult) -> Figure:
             if p is not None:
                 ax.plot([i - 0.35, i + 0.35], [p[1]] * 2, color="k", lw=1.5)
                 ax.vlines(i, p[0], p[2], color="k", lw=1.0)
-    labels = [f"{a}\n{result.axes[a].fraction_bounded:.0%}" for a in AXES]
+    labels = [f"{_SYMBOL[a]}\n{result.axes[a].fraction_bounded:.0%}" for a in AXES]
     for ax in (ax_att, ax_rms):
         ax.set_xticks(range(len(AXES)), labels)
         ax.set_xlabel("axis (fraction bounded)")
         ax.grid(True, alpha=0.3)
-    ax_att.set_ylabel("attenuation (dB)")
-    ax_att.set_title("Attenuation at the disturbance frequency")
+    ax_att.set_ylabel("attenuation at the disturbance frequency (dB)")
+    ax_att.set_title("Attenuation against the absorbers removed "
+                     f"({result.context.spec.attenuation} baseline)", fontsize=11)
     if any(r.axes[a].bounded and (r.axes[a].rms or 0.0) > 0 for r in result.records for a in AXES):
         ax_rms.set_yscale("log")                 # (no positive value: no bounded run to show)
-    ax_rms.set_ylabel("RMS error (m or rad)")
-    ax_rms.set_title("RMS error in the metrics window")
+    ax_rms.set_ylabel("RMS error (m on x, y, z; rad on φ, θ, ψ)")
+    ax_rms.set_title("RMS tracking error in the metrics window", fontsize=11)
     ctx = result.context
-    fig.suptitle(f"{ctx.scenario.name}: {ctx.spec.runs} runs, seed {ctx.spec.seed}, "
-                 f"plant {ctx.spec.plant} — median bar, 5–95 % line")
+    fig.suptitle(f"Monte Carlo on {ctx.scenario.name}: {ctx.spec.runs} runs, seed {ctx.spec.seed}, "
+                 f"plant {ctx.spec.plant}; a dot per bounded run, median bar, 5–95 % line")
     return fig
 
 

@@ -43,6 +43,14 @@ __all__ = [
 _LABEL = {"x": "x", "y": "y", "z": "z", "phi": "φ", "theta": "θ", "psi": "ψ"}
 #: Attenuation drawn in the mistuning figure is clipped here, dB (an exact notch is infinite).
 _MISTUNING_CLIP_DB = 120.0
+#: Line looks of the mistuning curves: the Okabe–Ito colours (distinct to colour-blind eyes)
+#: each with its own dash pattern (distinct in grayscale).
+_STYLES = ({"color": "#0072B2", "ls": "-", "lw": 1.8},
+           {"color": "#D55E00", "ls": "--", "lw": 1.6},
+           {"color": "#009E73", "ls": "-.", "lw": 1.6},
+           {"color": "#CC79A7", "ls": (0, (5, 1, 1, 1, 1, 1)), "lw": 1.6},
+           {"color": "#E69F00", "ls": (0, (8, 2)), "lw": 1.6},
+           {"color": "#56B4E9", "ls": (0, (3, 1)), "lw": 1.6})
 
 
 def _unit(axis: str) -> str:
@@ -69,25 +77,45 @@ def plot_disturbance_bode(responses: DesignResponses) -> Figure:
     return fig
 
 
-def plot_mistuning(responses: DesignResponses) -> Figure:
-    """Attenuation vs the mistuning Ω_d/ω_a of the disturbance, per axis with absorbers."""
-    fig = Figure(figsize=(8.0, 4.8), layout="constrained")
-    ax = fig.subplots()
-    plotted = False
-    for k, a in enumerate(AXES):
+def _mistuning_groups(responses: DesignResponses) -> list[tuple[list[str], np.ndarray, float]]:
+    """(axes, clipped curve in dB, ω_a in rad/s) of each distinct mistuning curve, the axes in
+    :data:`AXES` order: axes whose curves and ω_a are the same (x and y of a symmetric design)
+    share one entry, so no curve hides another."""
+    groups: list[tuple[list[str], np.ndarray, float]] = []
+    for a in AXES:
         r = responses.axes[a]
         if r.mistuning_db is None:
             continue
-        ax.plot(responses.ratios, np.minimum(r.mistuning_db, _MISTUNING_CLIP_DB), color=f"C{k}",
-                label=f"{_LABEL[a]} (ω_a = {r.omegas[0]:g} rad/s)")
-        plotted = True
+        curve, omega = np.minimum(r.mistuning_db, _MISTUNING_CLIP_DB), float(r.omegas[0])
+        same = next((g for g in groups if g[2] == omega and np.allclose(g[1], curve, rtol=1e-9,
+                                                                          atol=1e-9)), None)
+        if same is None:
+            groups.append(([a], curve, omega))
+        else:
+            same[0].append(a)
+    return groups
+
+
+def plot_mistuning(responses: DesignResponses) -> Figure:
+    """Attenuation vs the mistuning Ω_d/ω_a of the disturbance, per axis with absorbers.
+
+    Axes with the same curve are drawn once, labelled together ("x, y"); each curve has its
+    own colour and line style (:data:`_STYLES`), so they stay apart in grayscale too.
+    """
+    fig = Figure(figsize=(8.0, 4.8), layout="constrained")
+    ax = fig.subplots()
+    groups = _mistuning_groups(responses)
+    for k, (axes, curve, omega) in enumerate(groups):
+        ax.plot(responses.ratios, curve, **_STYLES[k % len(_STYLES)],
+                label=f"{', '.join(_LABEL[a] for a in axes)} (ω_a = {omega:g} rad/s)")
     level = responses.rejection_min_db                    # the check's required depth
-    ax.axhline(level, color="k", lw=0.8, ls="--", label=f"{level:g} dB")
+    ax.axhline(level, color="0.4", lw=0.8, ls=(0, (1, 2)), label=f"required {level:g} dB")
     ax.set_xlabel("disturbance frequency / absorber tuning, Ω_d/ω_a (–)")
     ax.set_ylabel(f"attenuation vs PD baseline (dB, clipped at {_MISTUNING_CLIP_DB:g})")
-    ax.set_title("Tolerance to mistuning (first absorber of each axis)")
+    ax.set_title("Tolerance to mistuning: attenuation of a disturbance at Ω_d by the "
+                 "first absorber of each axis", fontsize=10)
     ax.grid(True, lw=0.3)
-    if plotted:
+    if groups:
         ax.legend(fontsize=8)
     return fig
 

@@ -8,8 +8,10 @@ inputs, φ*, θ* and virtual controls) and derives nothing from the design. Plai
 backend switch, safe in notebooks and headless CI.
 
 Each ``plot_*`` function returns a :class:`matplotlib.figure.Figure`; :func:`save_figures`
-writes them all as PNG. The PNGs are reproducible byte for byte (no software or date
-metadata). Panels have axis labels with units and legends.
+writes them (all, or the ``names`` asked for) as PNG. The PNGs are reproducible byte for
+byte (no software or date metadata). Panels have axis labels with units and legends; the
+axes are named as the paper names them (x, y, z, φ, θ, ψ); tick labels of small values
+carry a common ×10ⁿ factor, so every label fits the panel.
 
 =================== ===========================================================
 file                 content (paper figure)
@@ -56,6 +58,7 @@ __all__ = [
     "save_figures",
 ]
 
+_SYMBOL = {"x": "x", "y": "y", "z": "z", "phi": "φ", "theta": "θ", "psi": "ψ"}
 _LABEL = {"x": "x (m)", "y": "y (m)", "z": "z (m)", "phi": "φ (rad)", "theta": "θ (rad)",
           "psi": "ψ (rad)"}
 _REF_LABEL = {"x": "x*", "y": "y*", "z": "z*", "phi": "φ_ref", "theta": "θ_ref", "psi": "ψ*"}
@@ -108,6 +111,17 @@ def _figure(rows: int, cols: int, title: str, size=(10.0, 7.0)) -> tuple[Figure,
     return fig, axs
 
 
+def _finish(ax, ylabel: str) -> None:
+    """Time axis, ``ylabel``, legend and grid of a time-series panel; tick labels of values
+    below 10⁻² or from 10⁴ get a common ×10ⁿ factor (so a label of 0.00010 cannot push the
+    axis label off the figure)."""
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel(ylabel)
+    ax.ticklabel_format(axis="y", style="sci", scilimits=(-2, 4), useMathText=True)
+    ax.legend(loc="best", fontsize="small")
+    ax.grid(True, alpha=0.3)
+
+
 def _title(result: SimulationResult) -> str:
     return f"{result.scenario.name} ({result.mode}, design {result.design.name})"
 
@@ -115,23 +129,17 @@ def _title(result: SimulationResult) -> str:
 def _track(ax, result: SimulationResult, axis: str) -> None:
     k = AXES.index(axis)
     _tplot(ax, result.t, result.pose_ref[:, k], "--", color="tab:orange", label=_REF_LABEL[axis])
-    _tplot(ax, result.t, result.pose[:, k], color="tab:blue", lw=1.0, label=axis)
+    _tplot(ax, result.t, result.pose[:, k], color="tab:blue", lw=1.0, label=_SYMBOL[axis])
     if axis in ("phi", "theta"):
         star = result.attitude_star[:, 1 if axis == "phi" else 0]
         _tplot(ax, result.t, star, ":", color="tab:green", lw=0.8,
-                label=f"{'φ' if axis == 'phi' else 'θ'}* (Eqs. 15–16)")
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel(_LABEL[axis])
-    ax.legend(loc="best", fontsize="small")
-    ax.grid(True, alpha=0.3)
+                label=f"{_SYMBOL[axis]}* (Eqs. 15–16)")
+    _finish(ax, _LABEL[axis])
 
 
 def _input(ax, result: SimulationResult, k: int) -> None:
     _tplot(ax, result.t, result.inputs[:, k], color="tab:red", lw=0.8, label=_INPUT_NAME[k])
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel(_INPUT_LABEL[k])
-    ax.legend(loc="best", fontsize="small")
-    ax.grid(True, alpha=0.3)
+    _finish(ax, _INPUT_LABEL[k])
 
 
 def plot_tracking(result: SimulationResult) -> Figure:
@@ -167,16 +175,13 @@ def plot_virtual_controls(result: SimulationResult) -> Figure:
         ax = axs[2 * row + 1]
         _tplot(ax, result.t, result.virtual_control[:, row], color="tab:purple", lw=0.8,
                 label=f"v_{axis}")
-        ax.set_xlabel("t (s)")
-        ax.set_ylabel(f"v_{axis} (N)")
-        ax.legend(loc="best", fontsize="small")
-        ax.grid(True, alpha=0.3)
+        _finish(ax, f"v_{axis} (N)")
     return fig
 
 
 def plot_errors(result: SimulationResult, baseline: SimulationResult | None = None) -> Figure:
-    """Tracking error of every axis; with ``baseline`` (absorbers off) overlaid."""
-    fig, axs = _figure(3, 2, f"Tracking errors — {_title(result)}", size=(10.0, 9.0))
+    """Tracking error (state − reference) of every axis; with ``baseline`` (absorbers off) overlaid."""
+    fig, axs = _figure(3, 2, f"Tracking errors (state − reference) — {_title(result)}", size=(10.0, 9.0))
     for ax, axis in zip(axs, AXES, strict=True):
         if baseline is not None:
             _tplot(ax, baseline.t, baseline.error(axis), color="tab:gray", lw=0.6,
@@ -184,10 +189,7 @@ def plot_errors(result: SimulationResult, baseline: SimulationResult | None = No
         _tplot(ax, result.t, result.error(axis), color="tab:blue", lw=0.8,
                 label="absorbers on" if result.design.absorber_counts() != (0,) * 6
                 else "no absorbers")
-        ax.set_xlabel("t (s)")
-        ax.set_ylabel("e_" + _LABEL[axis])
-        ax.legend(loc="best", fontsize="small")
-        ax.grid(True, alpha=0.3)
+        _finish(ax, "e_" + _LABEL[axis])
     return fig
 
 
@@ -234,12 +236,33 @@ FIGURES = {
 
 
 def save_figures(result: SimulationResult, folder, *, baseline: SimulationResult | None = None,
-                 dpi: int = 100) -> list[Path]:
-    """Write every figure of :data:`FIGURES` into ``folder`` as PNG; the paths written."""
+                 names=None, dpi: int = 100) -> list[Path]:
+    """Write the figures of :data:`FIGURES` into ``folder`` as PNG; the paths written.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The run drawn.
+    folder : path-like
+        Created if missing.
+    baseline : SimulationResult, optional
+        The absorbers-off run, overlaid on ``errors.png``.
+    names : iterable of str, optional
+        File names of :data:`FIGURES` to write (e.g. the ones a report links), in
+        :data:`FIGURES` order; default every one. An unknown name is a ``ValueError``.
+    dpi : int
+        Resolution, dots per inch.
+    """
+    wanted = set(FIGURES) if names is None else set(names)
+    unknown = sorted(wanted - set(FIGURES))
+    if unknown:
+        raise ValueError(f"no figure named {', '.join(unknown)} (known: {', '.join(FIGURES)})")
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     paths = []
     for name, func in FIGURES.items():
+        if name not in wanted:
+            continue
         fig = func(result, baseline) if func is plot_errors else func(result)
         path = folder / name
         FigureCanvasAgg(fig).print_figure(path, dpi=dpi, metadata={"Software": None})
