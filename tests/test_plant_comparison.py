@@ -44,14 +44,18 @@ def test_rigid_body_divergence_is_a_failure_with_its_cause(optimal):
     c = plant_comparison(_attitude(optimal, "rigid-body"), SHORT)
     assert not c.completed and c.scaled
     assert c.scenario.startswith("paper-1-disturbed-yaw-")
-    t, rotor, force, wrench, authority = c.negative_force
+    lim = c.negative_force
     stop = float(c.error.split("t = ")[1].split(" s")[0])
-    assert 7.2 < t < stop < 11.0
-    assert force < 0 and rotor in (1, 2, 3, 4) and len(wrench) == 4
-    assert authority == pytest.approx(optimal.vehicle.drag_coefficient * wrench[0])
+    assert 7.2 < lim.time < stop < 11.0
+    assert lim.kind == "negative" and lim.force < 0 and lim.rotor in (1, 2, 3, 4) and len(lim.wrench) == 4
+    assert lim.yaw_authority == pytest.approx(optimal.vehicle.drag_coefficient * lim.wrench[0])
     [line] = c.failures()
-    assert "rigid-body plant" in line and f"rotor {rotor} for a negative force" in line
-    assert "yaw authority" in line
+    assert "rigid-body plant" in line and f"rotor {lim.rotor} for a negative force" in line
+    assert "yaw authority" in line and "the vehicle flips" in line
+    assert "Eq. 3 and the thrust of Eq. 13 are singular" not in line     # the cause, not Eq. 3's
+    symbol = {"z": "u/4", "phi": "τ_φ", "theta": "τ_θ", "psi": "τ_ψ"}[lim.channel]
+    assert f"its {symbol} term" in line
+    assert " acts." in line or " act." in line                          # the disturbances then
     assert "**The design fails the build on the rigid body.**" in "\n".join(plant_comparison_lines(c))
 
 

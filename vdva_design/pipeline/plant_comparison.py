@@ -3,18 +3,23 @@
 The controller inverts Eq. 3 (or, with ``controller.attitude_model = "rigid-body"``, the
 rigid body's rotational dynamics). :func:`plant_comparison` flies the same design on the
 same scenario twice, on the ``ideal`` plant (Eq. 3 with the design's parameters) and on the
-``rigid-body`` plant with the design's own parameters and ideal motors (no lag, no drag):
+``rigid-body`` plant with the design's own parameters and the vehicle's motors (its
+``motor_time_constant``; the paper's is 0: no lag) and no drag:
 what remains is the model's departure from a rigid body. It has two parts. One is the
 rotational rows, which treat Euler rates as body rates (they matter once the yaw is
 not 0). The other is the rotors: Eq. 1 may ask a rotor for a negative force, which a
 rotor cannot give. The report states both, per axis, in the scenario's own units.
 
-A yaw torque disturbance beyond the rotors' authority is scaled within it first
-(:func:`~vdva_design.pipeline.simulated_comparison.within_yaw_authority`, as the comparison
-with the baselines does): no controller holds the yaw there, so that run would tell nothing
+A disturbance beyond the actuators' authority (the yaw torque of ``paper-1-disturbed``) is
+scaled within it first (:func:`~vdva_design.analysis.authority.within_authority`, as the
+comparison with the baselines does): no controller holds it, so that run would tell nothing
 about the design. What is left is a verdict: a design that diverges on the rigid body fails
-the build (:meth:`PlantComparison.failures`), with the first negative rotor force and the
-wrench asked for there. For example the ``optimal`` tuning with the rigid-body attitude law
+the build (:meth:`PlantComparison.failures`), with its cause: the first negative rotor force
+(Eq. 1), the wrench asked for there, its term that pushed the force below 0, and the
+disturbances acting then (:class:`~vdva_design.pipeline.rotor_limits.RotorLimit`), not only
+the tilt where the simulator stops. :mod:`~vdva_design.pipeline.rigid_check` goes further
+for the verdict (every disturbed scenario, the config's own rigid body, counterfactual
+flights). For example the ``optimal`` tuning with the rigid-body attitude law
 on ``paper-1-disturbed``: at tilt the law's exact inversion carries the body-x harmonic
 torque τ_φd into the ψ channel, (J_z/J_x) tan θ cos ψ τ_φd, which the soft ψ loop answers
 with a yaw torque beyond the rotors' c·u; a rotor clips at zero thrust and the loop diverges.
@@ -26,11 +31,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from vdva_design.analysis.authority import within_authority
 from vdva_design.design import AXES, Design
-from vdva_design.model.rotors import rotor_forces
-from vdva_design.pipeline.simulated_comparison import within_yaw_authority
+from vdva_design.pipeline.rotor_limits import RotorLimit, first_rotor_limit, rotor_force_history
 from vdva_design.scenarios.plant import PlantSpec
 from vdva_design.scenarios.scenario import Scenario
+from vdva_design.sim.plant_functions import rigid_body_parameters
 from vdva_design.sim.simulate import SimulationError, SimulationResult, simulate
 
 __all__ = ["DEFAULT_PLANT_COMPARE_ON", "PlantComparison", "plant_comparison",
@@ -67,10 +73,14 @@ class PlantComparison:
         The scenario's duration, s.
     scaled : bool
         The yaw disturbance was scaled within the rotors' authority.
-    negative_force : tuple or None
-        On the rigid-body run, the first step where Eq. 1 asks a rotor for a negative force:
-        (t (s), rotor number 1–4, its force (N), the wrench (u (N), τ_φ, τ_θ, τ_ψ (N·m)),
-        the yaw authority c·u there (N·m)); None if none does.
+    negative_force : RotorLimit or None
+        On the rigid-body run, the first step where Eq. 1 asks a rotor for a negative force
+        (:class:`~vdva_design.pipeline.rotor_limits.RotorLimit`: time, rotor, force, wrench,
+        the term that pushed it, c·u there); None if none does.
+    cause : str
+        That step in one line, with the disturbances acting then ("" if none).
+    motor_time_constant : float
+        The rigid body's motor lag τ_m (the vehicle's), s.
     """
 
     scenario: str
@@ -82,14 +92,17 @@ class PlantComparison:
     min_rotor_force: float
     duration: float
     scaled: bool = False
-    negative_force: tuple | None = None
+    negative_force: RotorLimit | None = None
+    cause: str = ""
+    motor_time_constant: float = 0.0
 
     def failures(self) -> list[str]:
         """The build's failure, one line with its cause, when the rigid body diverges; else none."""
         if self.completed:
             return []
         return [f"scenario {self.scenario} on the rigid-body plant (the design's parameters, "
-                f"ideal motors): {self.error}. {_force_reason(self.negative_force)}"]
+                f"τ_m = {1e3 * self.motor_time_constant:.3g} ms): {_stop(self.error)}. "
+                f"{_force_reason(self.cause)}"]
 
 
 def plant_comparison(design: Design, scenario: Scenario, mode: str = "continuous", *,
@@ -99,10 +112,10 @@ def plant_comparison(design: Design, scenario: Scenario, mode: str = "continuous
     ``ideal``: the run on the ideal plant when the caller has it (it is not flown again),
     unless the scenario's yaw disturbance has to be scaled within the rotors' authority.
     """
-    flown = within_yaw_authority(design, scenario) or scenario
+    flown = within_authority(design, scenario) or scenario
     if ideal is None or flown is not scenario:
         ideal = simulate(design, flown, mode, plant=PlantSpec("ideal"))
-    forces = _rotor_forces(design, ideal)
+    forces = rotor_force_history(design, ideal.inputs)
     try:
         rigid, error = simulate(design, flown, mode, plant=PlantSpec("rigid-body")), ""
     except SimulationError as exc:
@@ -110,63 +123,46 @@ def plant_comparison(design: Design, scenario: Scenario, mode: str = "continuous
     n = rigid.t.size
     diff = np.abs(rigid.pose[:n] - ideal.pose[:n])
     visible = np.flatnonzero(diff.max(axis=1) > _VISIBLE)
+    negative = first_rotor_limit(design, rigid.t, rigid.inputs)      # Eq. 1 against F ≥ 0 only
     return PlantComparison(scenario=flown.name, mode=mode, completed=not error, error=error,
                            max_diff={a: float(diff[:, k].max()) if n else float("nan")
                                      for k, a in enumerate(AXES)},
                            first_visible=float(rigid.t[visible[0]]) if visible.size else None,
                            min_rotor_force=float(forces.min()), duration=scenario.duration,
                            scaled=flown is not scenario,
-                           negative_force=_first_negative_force(design, rigid))
+                           negative_force=negative,
+                           cause="" if negative is None else negative.text(design, flown),
+                           motor_time_constant=rigid_body_parameters(
+                               design, PlantSpec("rigid-body")).motor_time_constant)
 
 
-def _rotor_forces(design: Design, run: SimulationResult) -> np.ndarray:
-    """Eq. 1's rotor forces for ``run``'s wrench, N: one row per step, one column per rotor."""
-    v = design.vehicle
-    wrench = np.asarray(run.inputs, dtype=float).reshape(-1, 4)
-    return np.array(rotor_forces(*wrench.T, v.arm_length, v.drag_coefficient)).T.reshape(-1, 4)
+def _stop(error: str) -> str:
+    """The simulator's stop without Eq. 3's singularity text: on the rigid body the vehicle flips."""
+    if "tilt past" in error:
+        return error.split(": tilt past")[0] + ": the vehicle flips (tilt past ±π/2)"
+    return error
 
 
-def _first_negative_force(design: Design, run: SimulationResult) -> tuple | None:
-    """(t, rotor, F, wrench, c·u) at the first step where Eq. 1 asks a rotor for F < 0."""
-    v = design.vehicle
-    wrench = np.asarray(run.inputs, dtype=float)
-    if wrench.size == 0:
-        return None
-    forces = _rotor_forces(design, run)
-    below = np.flatnonzero(forces.min(axis=1) < 0.0)
-    if below.size == 0:
-        return None
-    k = int(below[0])
-    rotor = int(np.argmin(forces[k]))
-    return (float(run.t[k]), rotor + 1, float(forces[k, rotor]), tuple(float(w) for w in wrench[k]),
-            float(v.drag_coefficient * wrench[k, 0]))
-
-
-def _force_reason(negative: tuple | None) -> str:
-    if negative is None:
-        return ("Eq. 1 never asked a rotor for a negative force before: not the rotors' "
-                "authority.")
-    t, rotor, force, (u, tp, tt, ty), authority = negative
-    return (f"From t = {t:.4g} s Eq. 1 asks rotor {rotor} for a negative force ({force:.3g} N; "
-            f"u = {u:.3g} N, τ = ({tp:.3g}, {tt:.3g}, {ty:.3g}) N·m; the rotors' yaw authority "
-            f"c·u = {authority:.3g} N·m, less what τ_φ, τ_θ take): the rotor gives 0, so the "
-            "wrench applied is not the one the law inverts.")
+def _force_reason(cause: str) -> str:
+    return cause or ("Eq. 1 never asked a rotor for a negative force before: not the rotors' "
+                     "authority.")
 
 
 def plant_comparison_lines(c: PlantComparison) -> list[str]:
     """The report's section: what differs, where, and why."""
     names = {"x": "x (m)", "y": "y (m)", "z": "z (m)", "phi": "φ (rad)", "theta": "θ (rad)",
              "psi": "ψ (rad)"}
-    scaled = ("; its yaw torque disturbance scaled within the rotors' yaw authority: beyond it "
-              "no controller holds the yaw") if c.scaled else ""
+    scaled = ("; its disturbances beyond the actuators' authority scaled within it: beyond it "
+              "no controller holds them") if c.scaled else ""
     lines = ["## The paper's model against a rigid body", "",
              f"Scenario `{c.scenario}` ({c.mode}{scaled}) flown on Eq. 3 with the design's parameters and on "
-             "the independent rigid-body plant with the same parameters and ideal motors (no lag, "
-             "no drag; `[plant] model = \"rigid-body\"`). Largest |rigid body − Eq. 3| over the run:", "",
+             "the independent rigid-body plant with the same parameters and the vehicle's motors "
+             f"(τ_m = {1e3 * c.motor_time_constant:.3g} ms, no drag; `[plant] model = \"rigid-body\"`). "
+             "Largest |rigid body − Eq. 3| over the run:", "",
              "| " + " | ".join(names[a] for a in AXES) + " |", "|" + "---|" * len(AXES),
              "| " + " | ".join(f"{c.max_diff[a]:.3g}" for a in AXES) + " |", ""]
     lines.append("The rigid-body run " + ("completes." if c.completed else
-                                          f"stops: {c.error}. {_force_reason(c.negative_force)} "
+                                          f"stops: {_stop(c.error)}. {_force_reason(c.cause)} "
                                           "**The design fails the build on the rigid body.**")
                  + (f" Differences first exceed {_VISIBLE:g} at t = {c.first_visible:.4g} s."
                     if c.first_visible is not None else
