@@ -155,16 +155,25 @@ def test_rejection_depth_and_band(paper_check, optimal_check):
 
 
 def test_margins_match_a_direct_frequency_sweep(paper_check):
+    """The check's margins are the vehicle's loop: the model's L with the hold's e^{−jωT/2}
+    (the paper states no motor lag), swept directly here."""
+    half = 0.5 / PAPER.controller.rate
     L = open_loop_transfer(PAPER, "x")
     w = np.geomspace(0.1, 1e3, 200_001)
-    resp = L(1j * w)
+    resp = L(1j * w) * np.exp(-1j * w * half)
     k = int(np.argmin(np.abs(np.abs(resp) - 1.0)))
     pm = 180.0 + math.degrees(np.angle(resp[k]))
     m = paper_check.axes["x"].margins
+    assert m.delay == half
     assert m.phase_margin == pytest.approx(pm, abs=0.05)
     assert m.crossover == pytest.approx(w[k], rel=1e-3)
     assert m.stability_margin == pytest.approx(float(np.min(np.abs(1 + resp))), rel=1e-4)
-    assert math.isinf(m.gain_margin)
+    # the delay turns the phase through −180° at high frequency: a finite upper gain margin,
+    # and L·e^{−jωT/2} is real and negative at every reported phase crossover
+    assert 1.0 < m.gain_margin < math.inf and 0.0 < m.gain_margin_lower < 1.0
+    for x in m.phase_crossovers[:5]:
+        v = complex(L(1j * x) * np.exp(-1j * x * half))
+        assert abs(v.imag) <= 1e-9 * abs(v) and v.real < 0
 
 
 def test_lti_exports_agree():
@@ -192,7 +201,12 @@ def test_design_json_schema(optimal_check):
         assert set(ab) == {"omega", "mass", "stiffness"}
         assert ab["stiffness"] == pytest.approx(ab["mass"] * ab["omega"] ** 2)
         assert all(len(p) == 2 for p in a["poles"]) and len(a["poles"]) == 4
-        assert a["margins"]["gain_margin"] is None          # infinite → null
+        m = a["margins"]                                   # the vehicle's loop: the hold's T/2
+        assert m["delay"] == 0.5 / optimal_check.rate and m["gain_margin"] > 1.0
+        assert m["phase_margin_deg"] == optimal_check.axes[axis].margins.phase_margin
+        assert set(m["disk"]) == {"alpha", "gain_lower", "gain_upper", "phase_deg", "frequency",
+                                  "stable"}
+        assert m["disk"]["stable"] is True and 0.0 < m["disk"]["alpha"] <= 2.0
         assert a["ceiling_proved"] is True and a["ceiling"] == ab["omega"]
     assert design_from_json(back) == optimal_check.design          # scripts can read it back
 
@@ -207,12 +221,17 @@ def test_paper_design_fails_a_5ms_motor_on_the_attitude_axes(paper_check):
     assert paper_check.axes["theta"].tau_limit == pytest.approx(2.07e-3, abs=1e-5)
     chk = check_design(_with_tau(paper_design(), 0.005))
     assert not chk.passed
-    lag = [f for f in chk.failures() if "motor lag" in f]
+    lag = [f for f in chk.failures() if "unstable with the motor lag" in f]
     assert [f.split(":")[0] for f in lag] == ["phi", "theta", "psi"]
     assert "τ_m = 5 ms" in lag[0] and "up to 4.32 ms" in lag[0]
     assert "PD baseline" in lag[0] and "sample-and-hold" in lag[0]
     assert all(chk.axes[a].lag_covered for a in ("x", "y", "z"))
-    assert len(chk.failures()) == 3                          # nothing else changes
+    # the margins are of that loop too: it has none left on the same three axes
+    margin = [f for f in chk.failures() if "no stability margin with the motor lag" in f]
+    assert [f.split(":")[0] for f in margin] == ["phi", "theta", "psi"]
+    assert all(chk.axes[a].margins.phase_margin < 0 and not chk.axes[a].disk.stable
+               for a in ("phi", "theta", "psi"))
+    assert len(chk.failures()) == 6                          # nothing else changes
 
 
 def test_paper_design_passes_without_a_motor_time_constant_with_a_note(paper_check):

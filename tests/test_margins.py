@@ -38,9 +38,11 @@ import control as ct
 import numpy as np
 import pytest
 
+from vdva_design.analysis.baseline_compare import VdvaAxis
 from vdva_design.analysis.checks import check_design
 from vdva_design.analysis.linear_loop import axis_statespace, characteristic_coefficients, loop_matrices
 from vdva_design.analysis.margins import LoopPolynomials, loop_margins, loop_polynomials, polynomial_margins
+from vdva_design.analysis.vehicle_loop import lagged_margins, vehicle_loop
 from vdva_design.design import AXES, Absorber, paper_design
 from vdva_design.tuning.tune import tune
 
@@ -186,7 +188,9 @@ def test_regression_three_absorbers_passes_the_check():
     for axis in ("phi", "theta"):
         c = chk.axes[axis]
         assert c.hurwitz_numeric and c.sampled_stable
-        assert c.margins == loop_margins(design, axis)
+        assert c.margins == lagged_margins(VdvaAxis(design, axis), design.vehicle.axis_inertia(axis),
+                                           vehicle_loop(design))
+        assert c.margins.phase_margin > 0 and c.margins.stability_margin > 0
         assert not any(f.startswith(f"{axis}:") and "stability margin" in f
                        for f in chk.failures())
 

@@ -5,12 +5,14 @@ optionally through the actuator lag 1/(τ_m s + 1). With C = n_C/d_C and q = d_C
 
     L(s) = n_C / (M s² q),   E/F(s) = q / (M s² q + n_C)   (m/N or rad/(N·m)),
 
-and the closed-loop poles are the roots of M s² q + n_C. The margins are those of
-:func:`vdva_design.analysis.margins.polynomial_margins` (the project's crossover and
-‖S‖∞ search, robust to poles on the jω axis), applied to L written as
-N(s) D(−s) / (D(s) D(−s)), whose denominator is even as that function requires. The
-delay margin is min_i (PM_i mod 360°)/ω_i over the gain crossovers ω_i, as
-:func:`vdva_design.analysis.delay_margin.delay_margin` defines it (0 if unstable).
+and the closed-loop poles are the roots of M s² q + n_C. The margins are those of the
+loop the vehicle has, L(s) e^{−sT/2} with the controller's sample-and-hold (T = 1/rate):
+:func:`vdva_design.analysis.vehicle_loop.lagged_margins`, the one function behind the design
+check's margins too, so vdva's row and the check agree exactly. The delay margin is the
+further delay that loop tolerates, min_i ((PM_i + ω_i T/2) mod 360°)/ω_i − T/2 over the
+gain crossovers ω_i (:attr:`~vdva_design.analysis.margins.Margins.delay_left`; 0 if the
+loop is unstable with the lag, or with the hold's delay). The poles, ``stable`` and the
+attenuations are of the continuous loop with the lag (no hold).
 The attenuation at ω is 20 log10(|E/F(jω)| / |E/F_PD(jω)|), dB, against vdva's
 absorbers-off PD on the same lag; below −200 dB (the residue of rounding at a
 transmission zero, e.g. the internal model of an absorber) it is reported as −∞.
@@ -36,7 +38,7 @@ import numpy as np
 from vdva_design.analysis.baseline_designs import BASELINES, FAIRNESS
 from vdva_design.analysis.baseline_retune import RETUNE_RULE, closed_polynomials, stable_baselines
 from vdva_design.analysis.linear_loop import open_loop_transfer
-from vdva_design.analysis.margins import LoopPolynomials, polynomial_margins
+from vdva_design.analysis.vehicle_loop import VehicleLoop, lagged_margins, vehicle_loop
 from vdva_design.design import POSITION_AXES, Design
 
 __all__ = ["BAND", "BAND_POINTS", "LinearResult", "VdvaAxis", "comparison_table",
@@ -91,6 +93,9 @@ class LinearResult:
         The disturbance frequency Ω, rad/s.
     tau_m : float
         Actuator lag in the loop, s (0: none).
+    delay : float
+        The pure delay in the loop the margins are of, s: the sample-and-hold's T/2
+        (0: a continuous controller, ``hold=False``).
     poles : tuple of complex
         Closed-loop poles, 1/s.
     max_real : float
@@ -116,7 +121,7 @@ class LinearResult:
     gain_margin_lower : float
         Lower gain margin (factor, 0 if none: a conditionally stable loop has one).
     delay_margin : float
-        s (0 if unstable).
+        The further delay the loop tolerates beyond :attr:`delay`, s (0 if unstable).
     retune : str
         Why the fairness rule's tuning was not flown and which one was
         (:func:`~vdva_design.analysis.baseline_retune.stable_baselines`; '' when it was).
@@ -140,11 +145,12 @@ class LinearResult:
     gain_margin_lower: float
     delay_margin: float
     retune: str = ""
+    delay: float = 0.0
 
 
 def linear_comparison(design: Design, axis: str, *, controllers: Sequence | None = None,
-                      omega: float | None = None, tau_m: float | None = None
-                      ) -> tuple[LinearResult, ...]:
+                      omega: float | None = None, tau_m: float | None = None,
+                      hold: bool = True) -> tuple[LinearResult, ...]:
     """vdva (PD + absorbers), vdva absorbers-off (PD) and the baselines on ``axis``.
 
     Parameters
@@ -153,12 +159,16 @@ def linear_comparison(design: Design, axis: str, *, controllers: Sequence | None
     axis : str
     controllers : sequence, optional
         Names of :data:`BASELINES` or controller objects (with ``name``,
-        ``polynomials()`` and ``jw_frequencies``); default every baseline.
+        ``polynomials()`` and ``jw_frequencies``); default (None) every baseline; empty:
+        vdva's two rows only.
     omega : float, optional
         The disturbance frequency Ω, rad/s; default every absorber of the axis (the
         baselines' notch and resonant term are placed at each in turn).
     tau_m : float, optional
         Actuator lag, s; default the vehicle's ``motor_time_constant`` (0: none).
+    hold : bool
+        Whether the margins include the sample-and-hold's T/2 delay at ``controller.rate``
+        (:func:`~vdva_design.analysis.vehicle_loop.vehicle_loop`; default: yes).
 
     Returns
     -------
@@ -169,19 +179,17 @@ def linear_comparison(design: Design, axis: str, *, controllers: Sequence | None
         [float(a.omega) for a in design.axes[axis].absorbers]
     if not omegas:
         raise ValueError(f"axis {axis} has no absorber: give omega")
-    tau = float(design.vehicle.motor_time_constant if tau_m is None else tau_m)
+    loop = vehicle_loop(design, motor_time_constant=tau_m, hold=hold)
     M = design.vehicle.axis_inertia(axis)
-    wc = float(max(polynomial_margins(_loop(VdvaAxis(design, axis, True), M, tau, 1.0))
-                   .crossovers or (1.0,)))
     out = []
     for w in omegas:
-        retuned = stable_baselines(design, axis, w)
-        chosen = [retuned[c].controller if isinstance(c, str) else c
-                  for c in (controllers or BASELINES)]
+        names = BASELINES if controllers is None else controllers
+        retuned = stable_baselines(design, axis, w) if any(isinstance(c, str) for c in names) else {}
+        chosen = [retuned[c].controller if isinstance(c, str) else c for c in names]
         pd = VdvaAxis(design, axis, True)
         for c in (VdvaAxis(design, axis), pd, *chosen):
             note = retuned[c.name].reason if c.name in retuned else ""
-            out.append(replace(_result(c, pd, axis, M, w, tau, wc), retune=note))
+            out.append(replace(_result(c, pd, axis, M, w, loop), retune=note))
     return tuple(out)
 
 
@@ -210,11 +218,12 @@ def error_responses(design: Design, axis: str, w, *, controllers: Sequence | Non
 def comparison_table(results: Sequence[LinearResult]) -> str:
     """A Markdown table (one per axis and Ω) of ``results``, the fairness rule under it."""
     blocks = []
-    keys = list(dict.fromkeys((r.axis, r.omega, r.tau_m) for r in results))
-    for axis, w, tau in keys:
-        rows = [r for r in results if (r.axis, r.omega, r.tau_m) == (axis, w, tau)]
+    keys = list(dict.fromkeys((r.axis, r.omega, r.tau_m, r.delay) for r in results))
+    for axis, w, tau, delay in keys:
+        rows = [r for r in results if (r.axis, r.omega, r.tau_m, r.delay) == (axis, w, tau, delay)]
         unit = "m/N" if axis in POSITION_AXES else "rad/(N·m)"
-        lines = [f"Axis {axis}, Ω = {_num(w)} rad/s, actuator lag τ_m = {_num(tau)} s",
+        lines = [f"Axis {axis}, Ω = {_num(w)} rad/s, actuator lag τ_m = {_num(tau)} s, "
+                 f"sample-and-hold T/2 = {_num(1e3 * delay)} ms in the margins",
                  "",
                  f"| controller | stable | max Re(pole) (1/s) | \\|E/F(jΩ)\\| ({unit}) | "
                  "attenuation at Ω vs PD (dB) | worst over Ω ± 10 % (dB) | M_s (–) | "
@@ -241,7 +250,12 @@ def comparison_table(results: Sequence[LinearResult]) -> str:
              "the loop tolerates gains between a and b times its own. Phase margin: the "
              "smallest (∠L mod 360°) − 180° over the gain crossovers (python-control's "
              "convention; with several crossovers a negative one need not mean instability: "
-             "see the stable column); delay margin: min (PM mod 360°)/ω over them.")
+             "see the stable column). The margins (M_s, phase, gain, delay) are of the loop "
+             "the vehicle has: the actuator lag and the controller's sample-and-hold, its "
+             "zero-order hold as the exact delay T/2 (the design states no measurement delay), "
+             "the same computation as the design check's verdict; the delay margin is the "
+             "further delay it tolerates, min ((PM + ωT/2) mod 360°)/ω − T/2 over the "
+             "crossovers. Poles, stable and the attenuations: the continuous loop with the lag.")
     return "\n\n".join(blocks) + f"\n\n{notes}\n\nFairness rule: {FAIRNESS} {RETUNE_RULE}\n"
 
 
@@ -254,32 +268,14 @@ def _error_gain(c, M: float, tau: float, w: np.ndarray) -> np.ndarray:
     return np.abs(np.polyval(q, s) / np.polyval(char, s))
 
 
-def _loop(c, M: float, tau: float, w0: float) -> LoopPolynomials:
-    """L = n_C/(M s² q) as :class:`LoopPolynomials` in ζ = s/ω0, made even by D(−ζ)."""
-    num, q, _char = closed_polynomials(c, M, tau)
-    den = np.polymul([M, 0.0, 0.0], q)
-    low_n = np.asarray(num, dtype=float)[::-1] * w0 ** np.arange(len(num))   # ζ, lowest first
-    low_d = den[::-1] * w0 ** np.arange(len(den))
-    mirror = low_d * (-1.0) ** np.arange(len(low_d))                         # D(−ζ)
-    n_e, d_e = np.polynomial.polynomial.polymul(low_n, mirror), \
-        np.polynomial.polynomial.polymul(low_d, mirror)
-    n_e = np.concatenate([n_e, np.zeros(len(d_e) - len(n_e))])
-    d_e[1::2] = 0.0                                    # exactly even (odd terms cancel)
-    norm = float(np.max(np.abs(d_e)))
-    roots = np.concatenate([np.roots(num), np.roots(den)]) if len(num) > 1 else np.roots(den)
-    feats = {float(abs(r)) for r in roots if abs(r) > 0} | set(c.jw_frequencies) | {w0}
-    return LoopPolynomials(num=n_e / norm, den=d_e / norm, scale=w0,
-                           omegas=tuple(c.jw_frequencies),
-                           features=tuple(sorted(f for f in feats if math.isfinite(f))))
-
-
 def _db(ratio: float) -> float:
     """20 log10(ratio), dB; −∞ below :data:`_ZERO_RATIO`."""
     return -math.inf if ratio < _ZERO_RATIO else 20.0 * math.log10(ratio)
 
 
-def _result(c, pd, axis: str, M: float, w: float, tau: float, wc: float) -> LinearResult:
+def _result(c, pd, axis: str, M: float, w: float, loop: VehicleLoop) -> LinearResult:
     """The metrics of controller ``c`` (see :class:`LinearResult`)."""
+    tau = loop.motor_time_constant
     _num, _q, char = closed_polynomials(c, M, tau)
     poles = np.roots(char)
     poles = tuple(sorted((complex(p) for p in poles), key=lambda p: (p.real, p.imag)))
@@ -289,12 +285,10 @@ def _result(c, pd, axis: str, M: float, w: float, tau: float, wc: float) -> Line
     gain = float(_error_gain(c, M, tau, np.array([w]))[0])
     ratio_w = gain / float(_error_gain(pd, M, tau, np.array([w]))[0])
     gain = 0.0 if ratio_w < _ZERO_RATIO else gain      # a transmission zero: report it exact
-    m = polynomial_margins(_loop(c, M, tau, wc))
+    m = lagged_margins(c, M, loop)
     stable = max_real < 0.0
-    delays = [math.radians(pm % 360.0) / x for pm, x in zip(m.phase_margins, m.crossovers,
-                                                             strict=True)]
-    delay = (min(delays) if delays else math.inf) if stable else 0.0
-    return LinearResult(name=c.name, axis=axis, omega=w, tau_m=tau, poles=poles,
+    delay = max(m.delay_left, 0.0) if stable else 0.0
+    return LinearResult(name=c.name, axis=axis, omega=w, tau_m=tau, delay=loop.delay, poles=poles,
                         max_real=float(max_real), stable=bool(stable), gain=gain,
                         attenuation_db=_db(ratio_w), band_attenuation_db=_db(float(ratio.max())),
                         sensitivity_peak=m.sensitivity_peak, phase_margin=m.phase_margin,

@@ -25,7 +25,12 @@ def design_json(design: Design, check: DesignCheck, tuning=None) -> dict:
     ``axes.<x|y|z|phi|theta|psi>`` with ``beta0``, ``beta1``,
     ``absorbers`` [{``omega``, ``mass``, ``stiffness``}], ``poles`` [[re, im] …],
     ``decay_rate``, ``damping``, ``ceiling``, ``ceiling_proved``, ``hurwitz`` {``symbolic``, ``numeric``},
-    ``margins`` {…}, ``rejection_db`` […], ``band_20db`` [[lo, hi] …],
+    ``margins`` {``gain_margin``, ``gain_margin_lower`` (factors), ``phase_margin_deg``,
+    ``crossover`` (rad/s), ``stability_margin``, ``motor_time_constant``, ``delay`` (the
+    hold's T/2 plus a stated measurement delay, s), ``delay_left`` (s), ``disk`` {``alpha``,
+    ``gain_lower``, ``gain_upper``, ``phase_deg``, ``frequency`` (rad/s), ``stable``}}: the
+    margins of the vehicle's loop (the motor lag and the hold,
+    :mod:`vdva_design.analysis.vehicle_loop`), ``rejection_db`` […], ``band_20db`` [[lo, hi] …],
     ``sampled`` {``stable``, ``spectral_radius``, ``rate``}, ``effort``,
     ``robustness`` {``motor_time_constant``, ``delay_margin``, ``delay_margin_left``,
     ``delay_margin_pd``, ``tau_limit``, ``tau_limit_pd`` (all s), ``covered``}: the
@@ -52,7 +57,12 @@ def design_json(design: Design, check: DesignCheck, tuning=None) -> dict:
             "hurwitz": {"symbolic": c.hurwitz_symbolic, "numeric": c.hurwitz_numeric},
             "margins": {"gain_margin": m.gain_margin, "gain_margin_lower": m.gain_margin_lower,
                         "phase_margin_deg": m.phase_margin, "crossover": m.crossover,
-                        "stability_margin": m.stability_margin},
+                        "stability_margin": m.stability_margin,
+                        "motor_time_constant": check.loop.motor_time_constant,
+                        "delay": m.delay, "delay_left": m.delay_left,
+                        "disk": {"alpha": c.disk.alpha, "gain_lower": c.disk.gain_lower,
+                                 "gain_upper": c.disk.gain_upper, "phase_deg": c.disk.phase,
+                                 "frequency": c.disk.frequency, "stable": c.disk.stable}},
             "rejection_db": list(c.rejection_db),
             "band_20db": [list(b) for b in c.band_20db],
             "sampled": {"stable": c.sampled_stable, "spectral_radius": c.sampled_radius,

@@ -9,8 +9,10 @@ Per axis (the linear error loop M ë = v + f of Eq. 14, polynomial Eq. 17):
 * the Hurwitz verdict twice (:mod:`vdva_design.analysis.hurwitz_verdicts`): from the symbolic
   Routh–Hurwitz determinants of the model's characteristic polynomial evaluated in
   exact rationals, and from the numeric poles — they must agree;
-* gain, phase and stability margins of the loop broken at the plant input, over
-  every crossover, for any N (:func:`vdva_design.analysis.margins.loop_margins`);
+* gain, phase, stability and disk margins of the loop the vehicle has, broken at the plant
+  input: the model's C(s)/(M s²) with the stated motor lag 1/(τ_m s + 1) and the
+  sample-and-hold's exact delay T/2 (:func:`vdva_design.analysis.vehicle_loop.lagged_margins`,
+  the computation of ``vdva compare`` too), over every crossover, for any N;
 * rejection depth at each Ω_k — the attenuation |G_PD(jΩ)|/|G(jΩ)| of
   disturbance-to-error against the same loop without absorbers — and the band
   around Ω_k where that attenuation is ≥ 20 dB (the mistuning a design tolerates);
@@ -22,19 +24,16 @@ the position loops (x, y) that Eqs. 15–16 rely on: the smallest pole magnitude
 φ, θ over the largest of x, y.
 
 Hard checks (``failures``): Hurwitz (both verdicts), verdict agreement, positive
-phase and stability margins, rejection ≥ 20 dB at every Ω_k, sampled-loop
-stability, separation ≥ 5. Quality notes (``warnings``): phase margin < 30°,
-stability margin < 0.5, damping < 0.1, decay < 10 % of the ceiling.
+phase and stability margins (of the vehicle's loop), rejection ≥ 20 dB at every Ω_k,
+sampled-loop stability, separation ≥ 5. Quality notes (``warnings``): phase margin < 30°,
+stability margin < 0.5 (the vehicle's loop), damping < 0.1, decay < 10 % of the ceiling.
 
-And per axis the robustness to the actuators (:mod:`vdva_design.analysis.robustness`):
-the delay margin with the vehicle's motor lag τ_m (``vehicle.motor_time_constant``),
-what the sample-and-hold's T/2 leaves of it, and the largest motor time constant the
-loop tolerates (``tau_limit``), with absorbers and for the PD baseline. When τ_m is
-stated (> 0) an axis with ``tau_limit`` ≤ τ_m fails; with τ_m = 0 (not stated) a note
-names the weakest axis' limit. Those numbers
-are the fields of :class:`vdva_design.analysis.thresholds.Thresholds` (units and the reason
-for each value there); :func:`check_design` applies the default table
-:data:`~vdva_design.analysis.thresholds.THRESHOLDS` unless given another.
+And per axis the robustness to the actuators (:mod:`vdva_design.analysis.robustness`): the
+delay margin with τ_m (``vehicle.motor_time_constant``), what the hold's T/2 leaves of it,
+and the largest τ_m the loop tolerates (``tau_limit``), with absorbers and for the PD
+baseline. A stated τ_m (> 0) ≥ ``tau_limit`` fails; with τ_m = 0 a note names the weakest
+axis' limit. The limits are :class:`vdva_design.analysis.thresholds.Thresholds` (units and
+reasons there); :func:`check_design` applies :data:`~vdva_design.analysis.thresholds.THRESHOLDS`.
 
 Examples
 --------
@@ -56,12 +55,15 @@ from scipy.linalg import expm
 from scipy.optimize import brentq
 
 from vdva_design.analysis.adaptive_range import moving_failures, moving_ranges
+from vdva_design.analysis.baseline_compare import VdvaAxis
+from vdva_design.analysis.disk_margins import NO_DISK, DiskMargins
 from vdva_design.analysis.hurwitz_verdicts import axis_verdicts
 from vdva_design.analysis.linear_loop import axis_transfer, loop_matrices
-from vdva_design.analysis.margins import Margins, loop_margins
+from vdva_design.analysis.margins import Margins
 from vdva_design.analysis.peak_effort import peak_effort
 from vdva_design.analysis.robustness import MODEL, axis_robustness, lag_failure, lag_note, ms
 from vdva_design.analysis.thresholds import THRESHOLDS, Thresholds
+from vdva_design.analysis.vehicle_loop import VehicleLoop, lagged_disk_margins, lagged_margins, vehicle_loop
 from vdva_design.design import AXES, Design
 from vdva_design.model.absorber_zoh import absorber_zoh_matrix
 from vdva_design.proofs.two_absorber_ceiling import ceiling_proved, decay_ceiling
@@ -90,10 +92,9 @@ class AxisCheck:
     poles : ndarray of complex
         Closed-loop poles of the axis' error loop (eigenvalues of its state matrix),
         1/s, sorted by real then imaginary part; 2 + 2N of them for N absorbers.
-    decay_rate : float
-        Slowest decay rate α = −max Re p, 1/s (e-fold time 1/α s); negative if unstable.
-    damping : float
-        Smallest damping ratio −Re p/|p| over the poles, dimensionless.
+    decay_rate, damping : float
+        Slowest decay rate −max Re p, 1/s (negative if unstable); smallest damping ratio
+        −Re p/|p| over the poles, dimensionless.
     natural_frequencies : ndarray of float
         |p| of each pole, rad/s, in the order of ``poles``.
     ceiling : float or None
@@ -103,31 +104,31 @@ class AxisCheck:
         Whether the SymPy proof behind ``ceiling`` verified; None when there is no ceiling.
     omegas : tuple of float
         The absorber frequencies Ω_k of the axis, rad/s.
-    hurwitz_symbolic : bool
-        Routh–Hurwitz verdict: every symbolic determinant, evaluated in exact
-        rationals at the design's numbers, is positive.
-    hurwitz_numeric : bool
-        Numeric verdict: every pole in ``poles`` has Re p < 0.
+    hurwitz_symbolic, hurwitz_numeric : bool
+        Every symbolic Routh–Hurwitz determinant, in exact rationals at the design's
+        numbers, is positive; every pole in ``poles`` has Re p < 0.
     hurwitz_determinants : tuple of float
-        The Routh–Hurwitz determinants Δ_1 … Δ_n of the characteristic polynomial,
-        evaluated (units: products of its coefficients).
+        Those determinants Δ_1 … Δ_n, evaluated (units: products of the coefficients).
     margins : Margins
         Gain (dimensionless factor), phase (degrees) and stability (dimensionless)
-        margins of the loop broken at the plant input, crossovers in rad/s.
+        margins of the vehicle's loop broken at the plant input (the motor lag τ_m and the
+        hold's delay T/2: :attr:`DesignCheck.loop`), crossovers in rad/s.
     rejection_db : tuple of float
         Attenuation of disturbance-to-error at each Ω_k against the same loop without
         absorbers, dB, capped at :data:`NOTCH_CAP_DB` (an exact notch is infinite).
     band_20db : tuple of (float, float)
-        Per Ω_k, the interval (lo, hi), rad/s, around it where the attenuation is at
-        least ``Thresholds.rejection_min_db`` (20 dB by default); (Ω_k, Ω_k) when
-        Ω_k itself falls short.
-    sampled_stable : bool
-        ``sampled_radius < 1``: the loop sampled at the controller rate is stable.
-    sampled_radius : float
-        Spectral radius of that sampled loop (:func:`sampled_radius`), dimensionless.
+        Per Ω_k, the interval (lo, hi), rad/s, where the attenuation is at least
+        ``Thresholds.rejection_min_db`` (20 dB); (Ω_k, Ω_k) when Ω_k itself falls short.
+    sampled_stable, sampled_radius : bool, float
+        The loop sampled at the controller rate is stable: its spectral radius
+        (:func:`sampled_radius`, dimensionless) is below 1.
     effort : float
         Peak |v| in the paper's disturbed hover, N on x, y, z and N·m on φ, θ, ψ
         (:func:`vdva_design.analysis.peak_effort.peak_effort`); ``inf`` when the loop is unstable.
+    disk : DiskMargins
+        Symmetric disk margin α and its gain (factors) and phase (degrees) margins of the
+        same loop as ``margins`` (:mod:`vdva_design.analysis.disk_margins`);
+        :data:`~vdva_design.analysis.disk_margins.NO_DISK` (α = 0) when it is unstable.
     """
 
     axis: str
@@ -153,6 +154,7 @@ class AxisCheck:
     delay_margin_pd: float = math.nan
     tau_limit: float = math.nan
     tau_limit_pd: float = math.nan
+    disk: DiskMargins = NO_DISK
 
     @property
     def lag_covered(self) -> bool:
@@ -179,8 +181,8 @@ class AxisCheck:
                        "(a pole within rounding of the imaginary axis)")
         m = self.margins
         if not (m.phase_margin > 0 and m.stability_margin > 0):
-            out.append(f"{a}: no stability margin (phase margin {m.phase_margin:.3g}°, "
-                       f"|1 + L| ≥ {m.stability_margin:.3g})")
+            out.append(f"{a}: no stability margin with the motor lag and the sample-and-hold "
+                       f"(phase margin {m.phase_margin:.3g}°, |1 + L| ≥ {m.stability_margin:.3g})")
         for w, depth in zip(self.omegas, self.rejection_db, strict=True):
             if not depth >= rejection_min_db:
                 out.append(f"{a}: rejection at Ω = {w:g} rad/s only {depth:.3g} dB "
@@ -225,7 +227,6 @@ class DesignCheck:
     ----------
     design : Design
     axes : dict of AxisCheck
-    axes : dict of AxisCheck
         Per axis name.
     separation : float
         min |pole| of φ, θ divided by max |pole| of x, y, dimensionless.
@@ -246,6 +247,11 @@ class DesignCheck:
     moving: tuple = ()
 
     @property
+    def loop(self) -> VehicleLoop:
+        """What the margins include beside the model: the motor lag and the hold's T/2."""
+        return vehicle_loop(self.design)
+
+    @property
     def separation_min(self) -> float:
         """Required :attr:`separation` (``thresholds.separation_min``), dimensionless."""
         return self.thresholds.separation_min
@@ -264,15 +270,11 @@ class DesignCheck:
         return out
 
     def warnings(self) -> list[str]:
-        """Quality notes, one line each.
-
-        With the motor time constant not stated (τ_m = 0) the last note names the
-        weakest axis' largest tolerated τ_m, so a user sees what the actuators must do.
-        """
+        """Quality notes, one line each; with τ_m not stated (0) the last names the weakest
+        axis' largest tolerated τ_m, so a user sees what the actuators must do."""
         out = [w for a in AXES for w in self.axes[a].warnings(self.thresholds)]
         if not self.design.vehicle.motor_time_constant > 0:
-            weak = self.weakest_axis
-            c = self.axes[weak]
+            weak, c = self.weakest_axis, self.axes[self.weakest_axis]
             out.append(f"vehicle.motor_time_constant is not stated (0: ideal actuators); the "
                        f"weakest axis, {weak}, stays stable only for a motor time constant below "
                        f"{ms(c.tau_limit)} (PD baseline {ms(c.tau_limit_pd)}; {MODEL})")
@@ -330,18 +332,19 @@ def _check_axis(design: Design, axis: str, rejection_min_db: float) -> AxisCheck
     ceiling = decay_ceiling(design, axis)
     tau_m = float(design.vehicle.motor_time_constant)
     rob = axis_robustness(design, axis, motor_time_constant=tau_m)
-    check = AxisCheck(
+    vdva, M, loop_v = VdvaAxis(design, axis), design.vehicle.axis_inertia(axis), vehicle_loop(design)
+    stable = numeric and tau_m < rob.tau_max          # with τ_m and the exact T/2 (robustness)
+    return AxisCheck(
         axis=axis, poles=poles, decay_rate=decay, damping=damping, natural_frequencies=mags,
-        ceiling=ceiling, ceiling_proved=ceiling_proved(design, axis),
-        omegas=omegas, hurwitz_symbolic=symbolic,
-        hurwitz_numeric=numeric,
-        hurwitz_determinants=dets, margins=loop_margins(design, axis),
+        ceiling=ceiling, ceiling_proved=ceiling_proved(design, axis), omegas=omegas,
+        hurwitz_symbolic=symbolic, hurwitz_numeric=numeric, hurwitz_determinants=dets,
+        margins=lagged_margins(vdva, M, loop_v),
         rejection_db=depth, band_20db=bands, sampled_stable=bool(radius < 1.0),
         sampled_radius=radius, effort=peak_effort(design, axis) if numeric else math.inf,
         motor_time_constant=tau_m, delay_margin=rob.delay_margin,
         delay_margin_left=rob.delay_margin_left, delay_margin_pd=rob.delay_margin_pd,
-        tau_limit=rob.tau_limit, tau_limit_pd=rob.tau_limit_pd)
-    return check
+        tau_limit=rob.tau_limit, tau_limit_pd=rob.tau_limit_pd,
+        disk=lagged_disk_margins(vdva, M, loop_v) if stable else NO_DISK)
 
 
 def attenuation_db(design: Design, axis: str, *, cap: float | None = NOTCH_CAP_DB):

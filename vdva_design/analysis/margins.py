@@ -35,6 +35,13 @@ Sign convention (python-control's): phase margin = (∠L(jω_c) mod 360°) − 1
 it is positive for the usual stable loop; the reported one is the smallest over all
 gain crossovers.
 
+**A pure delay** T_d in the loop (the sample-and-hold's T/2, a measurement delay:
+:mod:`vdva_design.analysis.vehicle_loop`) is evaluated exactly, not by a Padé
+approximation: L(jω) e^{−jωT_d}, i.e. N(jω) rotated by −ωT_d, on the same grid. It leaves
+|L| and so the gain crossovers unchanged; each phase margin loses ω_c T_d; the phase
+crossovers are the roots of Im(N(jω) e^{−jωT_d}) (with D(jω) real as before), and
+|1 + L| is evaluated with the rotated N.
+
 Examples
 --------
 >>> from vdva_design.design import paper_design
@@ -63,8 +70,11 @@ __all__ = [
     "LoopPolynomials",
     "Margins",
     "bracketed_roots",
+    "delayed_parts",
+    "grid_minimum",
     "loop_margins",
     "loop_polynomials",
+    "margin_grid",
     "polynomial_margins",
 ]
 
@@ -107,6 +117,8 @@ class Margins:
         The phase margin at each of :attr:`crossovers`, degrees.
     phase_crossovers : tuple of float
         Every phase-crossover frequency (L(jω) real and negative, ω > 0, ω ≠ Ω_k), rad/s.
+    delay : float
+        The pure delay T_d in the loop these margins are of, s (0: none; module notes).
     """
 
     gain_margin: float
@@ -118,6 +130,17 @@ class Margins:
     crossovers: tuple[float, ...] = ()
     phase_margins: tuple[float, ...] = ()
     phase_crossovers: tuple[float, ...] = ()
+    delay: float = 0.0
+
+    @property
+    def delay_left(self) -> float:
+        """The further pure delay the loop tolerates, s: min_i ((PM_i + ω_i T_d) mod 360°)/ω_i
+        − T_d over the gain crossovers ω_i (the delay margin of the loop without
+        :attr:`delay`, less it); ≤ 0: the delay already in the loop destabilises it.
+        Meaningful for a loop stable without its delay; ``inf`` without crossover."""
+        dms = [math.radians((pm + math.degrees(w * self.delay)) % 360.0) / w
+               for pm, w in zip(self.phase_margins, self.crossovers, strict=True)]
+        return min(dms) - self.delay if dms else math.inf
 
     @property
     def sensitivity_peak(self) -> float:
@@ -223,15 +246,18 @@ def loop_margins(design: Design, axis: str) -> Margins:
     return polynomial_margins(loop_polynomials(design, axis))
 
 
-def polynomial_margins(lp: LoopPolynomials) -> Margins:
-    """The margins of any strictly proper loop N(jω)/D(jω) with D even (real on the jω axis).
+def polynomial_margins(lp: LoopPolynomials, delay: float = 0.0) -> Margins:
+    """The margins of any strictly proper loop N(jω)/D(jω)·e^{−jωT_d}, D even (real on jω).
 
     The method of :func:`loop_margins`, for loops given directly as
-    :class:`LoopPolynomials` (e.g. a test loop with genuine phase crossovers).
+    :class:`LoopPolynomials` (e.g. a test loop with genuine phase crossovers, a loop with
+    the motor lag: :func:`vdva_design.analysis.vehicle_loop.lagged_margins`).
 
     Parameters
     ----------
     lp : LoopPolynomials
+    delay : float
+        A pure delay T_d in series, s (≥ 0), evaluated exactly (module notes).
 
     Returns
     -------
@@ -239,8 +265,10 @@ def polynomial_margins(lp: LoopPolynomials) -> Margins:
     """
     if np.any(lp.den[1::2]):
         raise ValueError("D must be even: its odd coefficients must vanish")
-    w = _grid(lp)
-    re, im, d = lp.parts(w)
+    if not (math.isfinite(delay) and delay >= 0.0):
+        raise ValueError(f"delay must be a finite number ≥ 0 s, got {delay!r}")
+    w = margin_grid(lp)
+    re, im, d = delayed_parts(lp, w, delay)
     mag_n = np.hypot(re, im)
 
     def gain_fn(x):
@@ -249,7 +277,7 @@ def polynomial_margins(lp: LoopPolynomials) -> Margins:
         return (n - abs(float(c))) / (n + abs(float(c)))
 
     def odd_fn(x):
-        a, b, _c = lp.parts(x)
+        a, b, _c = delayed_parts(lp, x, delay)
         n = math.hypot(float(a), float(b))
         return float(b) / n if n > 0 else 0.0
 
@@ -259,13 +287,13 @@ def polynomial_margins(lp: LoopPolynomials) -> Margins:
     crossings = bracketed_roots(gain_fn, w, g)
     pms = []
     for x in crossings:
-        value = complex(lp(x))
+        value = complex(lp(x)) * complex(math.cos(x * delay), -math.sin(x * delay))
         pms.append(float(np.remainder(math.degrees(math.atan2(value.imag, value.real)), 360.0))
                    - 180.0)
     gms = []
     phase_cross = []
     for x in bracketed_roots(odd_fn, w, h):
-        a, _b, c = (float(v) for v in lp.parts(x))
+        a, _b, c = (float(v) for v in delayed_parts(lp, x, delay))
         if a * c < 0 and not any(abs(x - o) <= 1e-9 * o for o in lp.omegas):
             phase_cross.append(x)
             gms.append(abs(c) / abs(a))
@@ -276,16 +304,33 @@ def polynomial_margins(lp: LoopPolynomials) -> Margins:
         phase, cross = pms[k], crossings[k]
     else:
         phase, cross = math.inf, math.nan
-    sm, w_sm = _min_distance(lp, w, re, im, d)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        dist = np.hypot(re + d, im) / np.abs(d)
+
+    def at(x):
+        a, b, c = (float(v) for v in delayed_parts(lp, x, delay))
+        return math.hypot(a + c, b) / abs(c) if c != 0 else math.inf
+
+    sm, w_sm = grid_minimum(w, dist, at, limit=1.0)
     return Margins(gain_margin=float(upper), gain_margin_lower=float(lower),
                    phase_margin=float(phase), crossover=float(cross), stability_margin=sm,
                    stability_frequency=w_sm, crossovers=tuple(crossings),
-                   phase_margins=tuple(pms), phase_crossovers=tuple(phase_cross))
+                   phase_margins=tuple(pms), phase_crossovers=tuple(phase_cross),
+                   delay=float(delay))
 
 
-# --------------------------------------------------------------------------- internals
+def delayed_parts(lp: LoopPolynomials, w, delay: float):
+    """(Re, Im) of N(jω) e^{−jωT_d} and the real D(jω) at ω (rad/s), T_d = ``delay`` (s)."""
+    re, im, d = lp.parts(w)
+    if delay == 0.0:
+        return re, im, d
+    c, s = np.cos(np.asarray(w, dtype=float) * delay), np.sin(np.asarray(w, dtype=float) * delay)
+    return re * c + im * s, im * c - re * s, d
 
-def _grid(lp: LoopPolynomials) -> np.ndarray:
+
+# --------------------------------------------------------------------------- grid and search
+
+def margin_grid(lp: LoopPolynomials) -> np.ndarray:
     """Log grid over the features ×/÷ :data:`_SPAN`, refined around each feature (rad/s)."""
     lo, hi = lp.features[0] / _SPAN, lp.features[-1] * _SPAN
     decades = math.log10(hi / lo)
@@ -315,19 +360,20 @@ def bracketed_roots(fn, w: np.ndarray, vals: np.ndarray) -> list[float]:
     return sorted(set(out))
 
 
-def _min_distance(lp: LoopPolynomials, w, re, im, d) -> tuple[float, float]:
-    """inf_ω |1 + L(jω)| and where it is reached (``inf`` for the limit 1 at ω → ∞)."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        dist = np.hypot(re + d, im) / np.abs(d)
-    dist = np.where(np.isfinite(dist), dist, np.inf)
-
-    def at(x):
-        a, b, c = (float(v) for v in lp.parts(x))
-        return math.hypot(a + c, b) / abs(c) if c != 0 else math.inf
-
-    best, where = 1.0, math.inf                        # the limit at ω → ∞
+def grid_minimum(w: np.ndarray, values: np.ndarray, at, limit: float) -> tuple[float, float]:
+    """inf_ω of a function on the grid ``w`` (rad/s), its ``values`` there and ``at(ω)``
+    pointwise, whose limit at ω → ∞ is ``limit``; and where it is reached (``inf`` for the
+    limit). Every local minimum of the grid below 1.001·``limit`` is refined by a bounded
+    scalar minimisation between its neighbours (e.g. |1 + L| with limit 1), unless it is
+    both shallow (its neighbours within 5 % of it) and 5 % above the grid's least value:
+    such a minimum cannot become the least one (the many shallow minima of a loop with
+    a delay, where |L| ≪ 1 turns with the delay's phase, are skipped so)."""
+    dist = np.where(np.isfinite(values), values, np.inf)
+    best, where = limit, math.inf                      # the limit at ω → ∞
     interior = np.flatnonzero((dist[1:-1] <= dist[:-2]) & (dist[1:-1] <= dist[2:])) + 1
-    candidates = [int(i) for i in interior if dist[i] < 1.0 + 1e-3]
+    low = 1.05 * float(np.min(dist)) if dist.size else math.inf
+    candidates = [int(i) for i in interior if dist[i] < limit * (1.0 + 1e-3)
+                  and (dist[i] < low or min(dist[i - 1], dist[i + 1]) > 1.05 * dist[i])]
     if dist.size and int(np.argmin(dist)) not in candidates:
         candidates.append(int(np.argmin(dist)))
     for i in candidates:

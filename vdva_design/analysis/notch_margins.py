@@ -14,17 +14,18 @@ Four loops of one axis, each frozen at a disturbance frequency Ω' = λΩ of the
   biquad maps exactly (bilinear, prewarped at Ω': :mod:`vdva_design.model.dynamic_notch`).
 
 **How the margin is computed: continuous, with the sample lag.** Each loop is
-L(s) = C(s) / (M s² (τ_m s + 1) (T s/2 + 1)): the axis M ë = v, the vehicle's motor lag τ_m
-and the controller's zero-order hold as its first-order equivalent delay T/2 (T = 1/rate, the
-step applies its output within the period it measures). The margins are those of the linear
-comparison (:mod:`vdva_design.analysis.baseline_compare`:
-:func:`~vdva_design.analysis.margins.polynomial_margins`, python-control's sign convention,
-the smallest phase margin over all gain crossovers); the worst is the smallest over
-``points`` frozen frequencies uniformly on the range. A loop is ``stable`` when every frozen
-loop's closed-loop poles have negative real parts. The notch's cost is visible in the
-numbers: below Ω' a notch lags by up to 90°, and where the PD's gain at Ω' exceeds 1 the
-notch's dip makes two extra gain crossovers around Ω', in that lag. There the notch's own
-lightly damped poles, pulled by the PD's high gain towards the notch's zeros ±jΩ', can cross
+L(s) = C(s) e^{−sT/2} / (M s² (τ_m s + 1)): the axis M ë = v, the vehicle's motor lag τ_m
+and the controller's zero-order hold as its exact delay T/2 (T = 1/rate, the step applies
+its output within the period it measures): the loop the vehicle has,
+:func:`~vdva_design.analysis.vehicle_loop.lagged_margins`, as in the design check and the
+linear comparison (python-control's sign convention, the smallest phase margin over all
+gain crossovers); the worst is the smallest over ``points`` frozen frequencies uniformly on
+the range. A loop is ``stable`` when every frozen loop's closed-loop poles have negative
+real parts, the poles with the lag and the hold as its rational equivalent 1/(T s/2 + 1)
+(a pure delay has no finite set of poles). The notch's cost is visible in the numbers:
+below Ω' a notch lags by up to 90°, and where the PD's gain at Ω' exceeds 1 the notch's dip
+makes two extra gain crossovers around Ω', in that lag. There the notch's own lightly damped
+poles, pulled by the PD's high gain towards the notch's zeros ±jΩ', can cross
 into the right half plane (``max_real`` > 0): a measurement notch belongs above the
 crossover, where PX4's and Betaflight's vibration notches sit, not below it.
 
@@ -34,7 +35,7 @@ exact ZOH of the axis and the absorbers' exact map), the PD + notch loop by
 :func:`vdva_design.model.baseline_law.sampled_radius` of
 :func:`~vdva_design.model.baseline_law.discrete_axis_law` of its C(s) (the rate part on ė,
 the rest by Tustin prewarped at Ω', the notch's map). ρ ≥ 1 where ``max_real`` > 0 tells
-that the instability is the loop's, not the T/2 approximation's.
+that the instability is the loop's, not the continuous model's.
 
 Examples
 --------
@@ -53,11 +54,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vdva_design.analysis.baseline_compare import VdvaAxis, _loop
+from vdva_design.analysis.baseline_compare import VdvaAxis
 from vdva_design.analysis.baseline_retune import closed_polynomials
 from vdva_design.analysis.checks import sampled_radius
 from vdva_design.analysis.frequency_range import scaled_design
-from vdva_design.analysis.margins import polynomial_margins
+from vdva_design.analysis.vehicle_loop import VehicleLoop, lagged_margins, vehicle_loop
 from vdva_design.design import Design
 from vdva_design.model.baseline_law import discrete_axis_law
 from vdva_design.model.baseline_law import sampled_radius as law_radius
@@ -120,17 +121,13 @@ class _Loop:
         return np.array(self.num), np.array(self.den)
 
 
-def _lagged(name: str, num, den, jw, half_period: float) -> _Loop:
-    """C(s)/(T s/2 + 1): the controller with the hold's equivalent delay."""
-    return _Loop(name, tuple(map(float, num)), tuple(map(float, np.polymul(den, [half_period, 1.0]))),
-                 tuple(jw))
-
-
-def _margin(c: _Loop, M: float, tau: float, scale: float) -> tuple[float, float, float]:
-    """(phase margin °, its crossover rad/s, max Re of the closed-loop poles 1/s)."""
-    m = polynomial_margins(_loop(c, M, tau, scale))
-    return (float(m.phase_margin), float(m.crossover),
-            float(np.max(np.roots(closed_polynomials(c, M, tau)[2]).real)))
+def _margin(c: _Loop, M: float, loop: VehicleLoop) -> tuple[float, float, float]:
+    """(phase margin °, its crossover rad/s, max Re of the closed-loop poles 1/s): the margin
+    with the exact delay, the poles with the hold's rational equivalent (module notes)."""
+    m = lagged_margins(c, M, loop)
+    held = _Loop(c.name, c.num, tuple(np.polymul(c.den, [loop.delay, 1.0])), c.jw_frequencies)
+    worst = float(np.max(np.roots(closed_polynomials(held, M, loop.motor_time_constant)[2]).real))
+    return float(m.phase_margin), float(m.crossover), worst
 
 
 def frozen_margins(design: Design, axis: str, span: float, *, points: int = MARGIN_POINTS,
@@ -155,21 +152,22 @@ def frozen_margins(design: Design, axis: str, span: float, *, points: int = MARG
     if not absorbers:
         raise ValueError(f"axis {axis!r} has no absorber")
     law = _LAWS[absorbers[0].stiffness_law if absorbers[0].adaptive else "constant-ka"]
-    half = 0.5 / design.controller.rate
-    tau = float(design.vehicle.motor_time_constant)
+    loop = vehicle_loop(design)
+    half = loop.hold_delay
     M = design.vehicle.axis_inertia(axis)
     omega = float(absorbers[0].omega)
     pd_num, pd_den = VdvaAxis(design, axis, True).polynomials()
-    pd = _lagged("pd", pd_num, pd_den, (), half)
-    scale = float(max(polynomial_margins(_loop(pd, M, tau, 1.0)).crossovers or (1.0,)))
+    pd = _Loop("pd", tuple(map(float, pd_num)), tuple(map(float, pd_den)))
 
     def absorber_loop(d: Design, name: str) -> _Loop:
         v = VdvaAxis(d, axis)
-        return _lagged(name, *v.polynomials(), v.jw_frequencies, half)
+        n, dd = v.polynomials()
+        return _Loop(name, tuple(map(float, n)), tuple(map(float, dd)), v.jw_frequencies)
 
     def notch_loop(w: float) -> _Loop:
         nn, nd = analog_notch(w, q)
-        return _lagged("pd-notch", np.polymul(pd_num, nn), np.polymul(pd_den, nd), (w,), half)
+        return _Loop("pd-notch", tuple(map(float, np.polymul(pd_num, nn))),
+                     tuple(map(float, np.polymul(pd_den, nd))), (w,))
 
     def notch_radius(w: float) -> float:
         nn, nd = analog_notch(w, q)
@@ -189,7 +187,7 @@ def frozen_margins(design: Design, axis: str, span: float, *, points: int = MARG
                      for lam, d in zip(lams, scaled, strict=True)]
         else:
             loops = [(lam * omega, notch_loop(lam * omega), notch_radius(lam * omega)) for lam in lams]
-        found = [(w, *_margin(c, M, tau, scale), rho) for w, c, rho in loops]
+        found = [(w, *_margin(c, M, loop), rho) for w, c, rho in loops]
         w, pm, wc, _, _ = min(found, key=lambda f: f[1] if math.isfinite(f[1]) else math.inf)
         worst = max(f[3] for f in found)
         out.append(FrozenMargin(name=name, axis=axis, phase_margin=pm, omega=float(w),

@@ -94,9 +94,20 @@ def _toml_header(resolved: ResolvedDesign, check: DesignCheck, verdict: Verdict)
         ceiling = f" of ceiling {c.ceiling:g}" if c.ceiling else ""
         bands = ", ".join(f"{lo:.4g}–{hi:.4g}" for lo, hi in c.band_20db) or "none"
         lines.append(f"# {a}: poles [{poles}]")
+        m, k = c.margins, c.disk
+        gm = f"{m.gain_margin:.3g}" if m.gain_margin_lower == 0 else \
+            f"{m.gain_margin_lower:.3g}–{m.gain_margin:.3g}"
+        disk = f"{k.alpha:.3g} ({k.gain_lower:.3g}–{k.gain_upper:.3g}, {k.phase:.3g}°)" if k.stable \
+            else "none (unstable)"
         lines.append(f"#   decay {c.decay_rate:.4g} 1/s{ceiling}, damping {c.damping:.3g}, "
-                     f"phase margin {c.margins.phase_margin:.3g}°, ≥20 dB band {bands} rad/s, "
-                     f"sampled radius {c.sampled_radius:.6g}")
+                     f"≥20 dB band {bands} rad/s, sampled radius {c.sampled_radius:.6g}")
+        loop = check.loop
+        meas = (f"measurement delay {1e3 * loop.measurement_delay:.3g} ms" if loop.measurement_delay > 0
+                else "no measurement delay stated")
+        lines.append(f"#   margins (motor lag τ_m = {1e3 * loop.motor_time_constant:.3g} ms, hold "
+                     f"T/2 = {1e3 * loop.hold_delay:.3g} ms, {meas}): "
+                     f"phase {m.phase_margin:.3g}°, "
+                     f"gain {gm}, |1 + L| ≥ {m.stability_margin:.3g}, disk {disk}")
     if result.method == "optimal":
         for a in AXES:
             used = ", ".join(f"{k} = {v:.6g}" for k, v in result.axes[a].bounds.as_dict().items())
