@@ -110,26 +110,35 @@ def _verdict(inp: ReportInputs) -> list[str]:
                   ""]
     lines += [
              "| axis | stable | slowest decay (1/s) | ceiling (1/s) | gain margin | phase margin | "
-             "stability margin | rejection at Ω (dB) | ≥ 20 dB band (rad/s) | sampled loop | "
-             "largest τ_m (ms): absorbers / PD |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "stability margin | disk margin α (gains; phase) | rejection at Ω (dB) | "
+             "≥ 20 dB band (rad/s) | sampled loop | largest τ_m (ms): absorbers / PD |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for a in AXES:
         c = chk.axes[a]
         stable = c.hurwitz_symbolic and c.hurwitz_numeric
         m = c.margins
         rej = ", ".join(f"{_db(d)} at {_g(w)}" for w, d in zip(c.omegas, c.rejection_db, strict=True)) or "—"
         band = ", ".join(f"{_g(hi - lo)} ({_g(lo, 4)}–{_g(hi, 4)})" for lo, hi in c.band_20db) or "—"
-        gm = "∞" if math.isinf(m.gain_margin) else _g(m.gain_margin)
+        gm = _g(m.gain_margin) if m.gain_margin_lower == 0 else f"{_g(m.gain_margin_lower)}–{_g(m.gain_margin)}"
+        k = c.disk
+        disk = (f"{_g(k.alpha)} ({_g(k.gain_lower)}–{_g(k.gain_upper)}; {_g(k.phase)}°)" if k.stable
+                else "— (unstable)")
         ceiling = "—" if c.ceiling is None else f"{_g(c.ceiling)} ({'proved' if c.ceiling_proved else 'computed'})"
         lines.append(f"| {_NAME[a]} | {_ok(stable)} | {_g(c.decay_rate)} | {ceiling} | {gm} | "
-                     f"{_g(m.phase_margin)}° | {_g(m.stability_margin)} | {rej} | {band} | "
+                     f"{_g(m.phase_margin)}° | {_g(m.stability_margin)} | {disk} | {rej} | {band} | "
                      f"{'stable' if c.sampled_stable else '**UNSTABLE**'} (ρ = {c.sampled_radius:.6f}) | "
                      f"{_lag_cell(c)} |")
     lines += ["", f"Sampled loop at {_g(chk.rate)} Hz: spectral radius ρ of the discrete loop (plant with "
               "zero-order hold, absorbers stepped exactly); stable iff ρ < 1. Time-scale separation of the "
               f"attitude over the position loops: {_g(chk.separation)} (required ≥ {_g(chk.separation_min)}). "
-              "Margins are of the loop broken at the plant input, $L(s) = C(s)/(Ms^2)$; stability margin "
-              "$= \\min_\\omega|1 + L(j\\omega)|$. Rejection is $|G_{PD}(j\\Omega)|/|G(j\\Omega)|$ against "
+              "Margins are of the loop the vehicle has, broken at the plant input: "
+              "$L(s) = C(s)\\,e^{-sT/2}/(Ms^2(\\tau_m s + 1))$, with "
+              f"{chk.loop.describe()}, the hold's delay evaluated exactly (the computation of "
+              "`vdva compare`'s margins); stability margin $= \\min_\\omega|1 + L(j\\omega)|$; gain margin "
+              "a–b: the loop tolerates gains between a and b times its own; disk margin "
+              "$\\alpha = 1/\\max_\\omega|S - 1/2|$, $S = 1/(1 + L)$ (symmetric): the gain factors and the "
+              "phase it tolerates at once, the absorbers' poles on the $j\\omega$ axis included "
+              "($S = 0$ there). Rejection is $|G_{PD}(j\\Omega)|/|G(j\\Omega)|$ against "
               "the same gains without absorbers (an exact notch is infinite; beyond 200 dB the floating-point "
               "evaluation is at round-off, shown as ≥ 200).",
               "", _lag_sentence(chk)]
