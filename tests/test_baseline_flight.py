@@ -239,9 +239,10 @@ def test_the_report_section(tmp_path):
     assert "## vdva against the usual controllers" in text and "Fairness rule: Same bandwidth" in text
     for heading in ("### Linear, per axis", "### Simulated: `paper-1-disturbed`",
                     "Plant `ideal`", "Plant `rigid-body`", "issue 14's acceptance",
-                    "### Simulated: `paper-1-disturbed-yaw-0.0513`", "Tustin prewarped"):
+                    "yaw torque disturbance scaled to 0.0513 N·m", "Tustin prewarped"):
         assert heading in text, heading
     assert "- `ideal`, pid: ≥ 40 dB on" in text and "yaw authority" in text
+    assert "-yaw-" not in text and "-late" not in text     # only names `vdva simulate` runs
     assert baseline_section(design.without_absorbers(), s, tmp_path) == ([], [])   # nothing to compare at
     report = render_report(ReportInputs(design=design, proofs=prove_design(design),
                                         check=check_design(design), baseline_comparison=lines))

@@ -8,7 +8,10 @@ numbers: a controller that diverged (with its linear stability), vdva's own slow
 against the time the disturbance has acted when the window opens (a transient not yet
 decayed), and a disturbance beyond the rotors' authority
 (:func:`~vdva_design.pipeline.simulated_comparison.yaw_authority`).
-:func:`simulated_json` is the same in SI units for ``compare.json``.
+:func:`simulated_json` is the same in SI units for ``compare.json``. :func:`cite_scenario`
+names a scenario as the report cites it: the name a user runs (``vdva simulate --scenario``),
+and in words what a variant of it flown here changes (the yaw torque scaled within the rotors'
+authority, the window moved later).
 """
 
 from __future__ import annotations
@@ -18,8 +21,9 @@ import math
 from vdva_design.design import AXES, POSITION_AXES
 from vdva_design.pipeline.simulated_comparison import SimulatedComparison, SimulatedRun, yaw_authority
 from vdva_design.report.code_section import round2
+from vdva_design.scenarios.scenario import Scenario
 
-__all__ = ["MARGIN_DB", "acceptance_lines", "simulated_json", "simulated_lines"]
+__all__ = ["MARGIN_DB", "acceptance_lines", "cite_scenario", "simulated_json", "simulated_lines"]
 
 #: The acceptance margin of issue 14: vdva's error at Ω this far below PID's and PID + notch's, dB.
 MARGIN_DB = 40.0
@@ -36,6 +40,40 @@ def _n(x, digits: int = 3) -> str:
 
 def _unit(axis: str) -> str:
     return "m" if axis in POSITION_AXES else "rad"
+
+
+def _variant_words(scenario: Scenario, base: Scenario) -> list[str]:
+    """What ``scenario`` changes of ``base`` (the same name), in words, from the numbers."""
+    words = []
+    yaw = [abs(d.amplitude) for d in scenario.disturbances if d.axis == "psi"]
+    if yaw and yaw != [abs(d.amplitude) for d in base.disturbances if d.axis == "psi"]:
+        words.append(f"with the yaw torque disturbance scaled to {_n(max(yaw))} N·m")
+    if scenario.duration != base.duration:
+        words.append(f"run {_n(scenario.duration - base.duration)} s longer")
+    if scenario.window() != base.window():
+        w0, w1 = scenario.window()
+        words.append(f"metrics window {_n(w0, 4)}–{_n(w1, 4)} s")
+    return words
+
+
+def cite_scenario(scenario: Scenario, base: Scenario | None = None) -> str:
+    """``scenario`` as the report cites it: its name in backticks (a scenario ``vdva simulate
+    --scenario`` runs), then, when ``base`` is given and ``scenario`` is a variant of it
+    (:func:`~vdva_design.pipeline.simulated_comparison.within_yaw_authority`,
+    :func:`~vdva_design.pipeline.simulated_comparison.late_window`: the same name), what it
+    changes in words.
+
+    Examples
+    --------
+    >>> from vdva_design.design import paper_design
+    >>> from vdva_design.pipeline.simulated_comparison import within_yaw_authority
+    >>> from vdva_design.scenarios.parse import get_scenario
+    >>> s = get_scenario("paper-1-disturbed")
+    >>> cite_scenario(within_yaw_authority(paper_design(), s), s)
+    '`paper-1-disturbed` with the yaw torque disturbance scaled to 0.0513 N·m'
+    """
+    words = [] if base is None else _variant_words(scenario, base)
+    return f"`{scenario.name}`" + (" " + ", ".join(words) if words else "")
 
 
 def _status(c: SimulatedComparison, r: SimulatedRun) -> str:
@@ -142,7 +180,8 @@ def acceptance_lines(c: SimulatedComparison, against=("pid", "pid-notch"), *,
                     for a in short)
             if short and late is not None and plant in late.plants and name in late.controllers:
                 w0, w1 = late.scenario.window()
-                text += (f". With the window at {_n(w0, 4)}–{_n(w1, 4)} s (`{late.scenario.name}`): "
+                text += (f". With the window at {_n(w0, 4)}–{_n(w1, 4)} s (the same run "
+                         f"{_n(late.scenario.duration - c.scenario.duration)} s longer): "
                          + ", ".join(_late_text(c, late, name, plant, a) for a in short))
             if any(c.linear_stable.get((name, a)) is False or c.sampled_radius.get((name, a), 0) >= 1
                    for a in AXES):
@@ -210,7 +249,8 @@ def simulated_json(c: SimulatedComparison) -> dict:
                      "settling_s": {a: (t if math.isfinite(t) else None) for a, t in r.settling.items()},
                      "against_vdva_db": {a: c.against_vdva_db(r.controller, r.plant, a)
                                          for a in AXES if c.omega(a) is not None}})
-    return {"scenario": c.scenario.name, "mode": "sampled", "rate_hz": c.design.controller.rate,
+    return {"scenario": c.scenario.name, "description": c.scenario.description,
+            "mode": "sampled", "rate_hz": c.design.controller.rate,
             "window_s": list(c.scenario.window()), "plants": c.plants,
             "linear_stable": {f"{k[0]}/{k[1]}": v for k, v in sorted(c.linear_stable.items())},
             "vdva_slowest_pole_1_s": c.slowest_pole, "step_sx_operations": c.operations,

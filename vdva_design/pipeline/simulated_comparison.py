@@ -304,7 +304,10 @@ def yaw_authority(design: Design) -> float:
 def within_yaw_authority(design: Design, scenario: Scenario,
                          fraction: float = YAW_FRACTION) -> Scenario | None:
     """``scenario`` with every yaw disturbance's amplitude scaled to ``fraction`` ×
-    :func:`yaw_authority` when the largest exceeds the authority (named so); None if none does.
+    :func:`yaw_authority` when the largest exceeds the authority; None if none does.
+
+    The variant keeps the scenario's name (the one a user runs) and says the change in its
+    description, so a report citing it names a scenario that exists.
     """
     have = yaw_authority(design)
     yaw = [abs(d.amplitude) for d in scenario.disturbances if d.axis == "psi"]
@@ -313,16 +316,17 @@ def within_yaw_authority(design: Design, scenario: Scenario,
     scale = fraction * have / max(yaw)
     dist = tuple(replace(d, amplitude=d.amplitude * scale) if d.axis == "psi" else d
                  for d in scenario.disturbances)
-    return replace(scenario, name=f"{scenario.name}-yaw-{fraction * have:.3g}", disturbances=dist,
+    return replace(scenario, disturbances=dist,
                    description=f"{scenario.description}; yaw torque disturbance scaled to "
                    f"{fraction * have:.3g} N·m, {fraction:.2g} of the rotors' yaw authority")
 
 
 def late_window(scenario: Scenario, shift: float = LATE_SHIFT) -> Scenario:
-    """``scenario`` run ``shift`` s longer, its metrics window moved by as much (named so):
-    what remains of a slowly decaying transient there, against what the window showed."""
+    """``scenario`` run ``shift`` s longer, its metrics window moved by as much: what remains
+    of a slowly decaying transient there, against what the window showed. The name is the
+    scenario's; the description says the change."""
     t0, t1 = scenario.window()
-    return replace(scenario, name=f"{scenario.name}-late", duration=scenario.duration + shift,
+    return replace(scenario, duration=scenario.duration + shift,
                    metrics_window=(t0 + shift, t1 + shift),
                    description=f"{scenario.description}; {shift:g} s longer, window {t0 + shift:g}–"
                    f"{t1 + shift:g} s")
