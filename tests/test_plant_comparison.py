@@ -99,4 +99,4 @@ def test_build_of_a_design_the_rigid_body_cannot_fly_fails_loudly(tmp_path):
     verdict = text[text.index("## Verdict"):text.index("## The design")]
     assert "NOT READY" in verdict and "design checks: pass" in verdict
     assert "the rigid-body plant: **diverges**" in verdict
-    assert "- scenario short-yaw-" in verdict and "negative force" in verdict
+    assert "scenario short-yaw-" in verdict and "negative force" in verdict
