@@ -227,7 +227,8 @@ def test_paper_design_fails_a_5ms_motor_on_the_attitude_axes(paper_check):
     assert "PD baseline" in lag[0] and "sample-and-hold" in lag[0]
     assert all(chk.axes[a].lag_covered for a in ("x", "y", "z"))
     # the margins are of that loop too: it has none left on the same three axes
-    margin = [f for f in chk.failures() if "no stability margin with the motor lag" in f]
+    named = "no stability margin with the motor lag τ_m = 5 ms and the hold's T/2 = 0.5 ms"
+    margin = [f for f in chk.failures() if named in f]
     assert [f.split(":")[0] for f in margin] == ["phi", "theta", "psi"]
     assert all(chk.axes[a].margins.phase_margin < 0 and not chk.axes[a].disk.stable
                for a in ("phi", "theta", "psi"))

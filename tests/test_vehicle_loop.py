@@ -142,7 +142,7 @@ def test_an_unstable_vehicle_loop_has_no_disk_margin_and_fails_the_margin_check(
     c = chk.axes["phi"]
     assert not c.lag_covered and c.disk == NO_DISK and not c.disk.stable
     assert c.margins.phase_margin < 0
-    assert any(f.startswith("phi: no stability margin with the motor lag") for f in chk.failures())
+    assert any(f.startswith("phi: no stability margin with the motor lag τ_m = 5 ms") for f in chk.failures())
 
 
 def test_the_loop_is_named():

@@ -169,8 +169,7 @@ class AxisCheck:
 
     def failures(self, thresholds: Thresholds = THRESHOLDS) -> list[str]:
         """Human-readable failed hard checks of this axis, against ``thresholds``."""
-        a, out = self.axis, []
-        rejection_min_db = thresholds.rejection_min_db
+        a, out, rejection_min_db = self.axis, [], thresholds.rejection_min_db
         if not self.hurwitz_symbolic:
             out.append(f"{a}: not Hurwitz (Routh–Hurwitz determinants "
                        f"{', '.join(f'{d:.3g}' for d in self.hurwitz_determinants)})")
@@ -181,8 +180,9 @@ class AxisCheck:
                        "(a pole within rounding of the imaginary axis)")
         m = self.margins
         if not (m.phase_margin > 0 and m.stability_margin > 0):
-            out.append(f"{a}: no stability margin with the motor lag and the sample-and-hold "
-                       f"(phase margin {m.phase_margin:.3g}°, |1 + L| ≥ {m.stability_margin:.3g})")
+            out.append(f"{a}: no stability margin with the motor lag τ_m = {ms(self.motor_time_constant)} "
+                       f"and the hold's T/2 = {ms(m.delay)} (phase margin {m.phase_margin:.3g}°, "
+                       f"|1 + L| ≥ {m.stability_margin:.3g})")
         for w, depth in zip(self.omegas, self.rejection_db, strict=True):
             if not depth >= rejection_min_db:
                 out.append(f"{a}: rejection at Ω = {w:g} rad/s only {depth:.3g} dB "
@@ -199,14 +199,14 @@ class AxisCheck:
 
     def warnings(self, thresholds: Thresholds = THRESHOLDS) -> list[str]:
         """Quality notes that do not fail the check (the soft ``thresholds``)."""
-        a, out, t = self.axis, [], thresholds
-        m = self.margins
+        a, out, t, m = self.axis, [], thresholds, self.margins
+        loop = f" (with τ_m = {ms(self.motor_time_constant)} and the hold's T/2 = {ms(m.delay)})"
         if self.hurwitz_numeric:
             if m.phase_margin < t.phase_margin_min_deg:
-                out.append(f"{a}: phase margin {m.phase_margin:.3g}° < {t.phase_margin_min_deg:g}°")
+                out.append(f"{a}: phase margin {m.phase_margin:.3g}° < {t.phase_margin_min_deg:g}°{loop}")
             if m.stability_margin < t.stability_margin_min:
                 out.append(f"{a}: stability margin |1 + L| ≥ {m.stability_margin:.3g} "
-                           f"< {t.stability_margin_min:g}")
+                           f"< {t.stability_margin_min:g}{loop}")
             if self.damping < t.damping_min:
                 out.append(f"{a}: damping ratio {self.damping:.3g} < {t.damping_min:g}")
             if self.ceiling and self.decay_rate < t.decay_fraction_min * self.ceiling:
