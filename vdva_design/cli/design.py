@@ -12,7 +12,9 @@ other command (with the fingerprint and the checks as comments); JSON output fol
 :func:`vdva_design.analysis.check_json.design_json` plus ``fingerprint`` (see
 :mod:`vdva_design.report.design_files`). Exit 0 when every check passes and the tuner met
 every constraint (:func:`vdva_design.pipeline.verdicts.design_verdict`), 1 when one fails
-(the design is still printed, marked as failing), 2 on bad input (nothing written).
+(the design is still printed, marked as failing), 2 on bad input (nothing written). When the
+CONFIG declares a rigid-body plant, the build's disturbed scenarios are flown on it and a
+divergence fails the design, with its cause (:func:`vdva_design.pipeline.verdicts.declared_rigid_flights`).
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ from vdva_design.analysis.checks import check_design
 from vdva_design.cli._common import config_argument, fail_on_config_error, finish, load
 from vdva_design.design import ConfigError
 from vdva_design.fileio import atomic_write
-from vdva_design.pipeline.verdicts import design_verdict
+from vdva_design.pipeline.verdicts import declared_rigid_flights, design_verdict, rigid_findings
 from vdva_design.report.design_files import FORMATS, render_design
 
 __all__ = ["command"]
@@ -45,6 +47,9 @@ def command(config, method, fmt, out):
     resolved = load(config, method=method)
     check = check_design(resolved.design)
     verdict = design_verdict(resolved, check)
+    rigid = declared_rigid_flights(resolved)        # a declared rigid body is flown, not assumed
+    if rigid is not None:
+        verdict = rigid_findings(verdict, rigid)
     text = render_design(resolved, check, fmt, verdict)
     for axis, t in resolved.tuning.axes.items():
         if t.reachable is False:        # place: say so when the request was not reachable

@@ -59,6 +59,7 @@ from vdva_design.pipeline.plant_comparison import (
     plant_comparison,
     plant_comparison_lines,
 )
+from vdva_design.pipeline.rigid_check import rigid_body_flights
 from vdva_design.pipeline.robust_stage import robust_stage
 from vdva_design.pipeline.scenario_run import (
     ScenarioOutcome,
@@ -67,7 +68,7 @@ from vdva_design.pipeline.scenario_run import (
     status_findings,
     write_run,
 )
-from vdva_design.pipeline.verdicts import design_verdict, proof_findings, study_findings
+from vdva_design.pipeline.verdicts import design_verdict, proof_findings, rigid_findings, study_findings
 from vdva_design.proofs.design_proofs import prove_design
 from vdva_design.proofs.markdown import render_derivations
 from vdva_design.report.code_section import round2
@@ -119,7 +120,7 @@ class BuildResult:
 def _simulate_stage(resolved: ResolvedDesign, check_failures: list[str], scenarios: list,
                     options: BuildOptions, stage: Path, verdict: Verdict, *, write_data: bool,
                     progress) -> tuple[list[ScenarioRun], list, Verdict, PlantComparison | None]:
-    runs, comparisons, plants = [], [], None
+    runs, comparisons, plants, outcomes = [], [], None, {}
     checked = {resolved.fingerprint: check_failures}            # the design stage's
     flown: dict[str, list] = {}                                 # fingerprint → (design, scenarios)
     fig_root = stage / "reports" / "figures"
@@ -131,7 +132,8 @@ def _simulate_stage(resolved: ResolvedDesign, check_failures: list[str], scenari
         flown.setdefault(sresolved.fingerprint, [sresolved.design.name, []])[1].append(scenario)
         # moving absorbers (source = "rotor") fly the discrete step: the continuous law has fixed Ω
         mode = "sampled" if sresolved.design.adaptive_absorbers() else "continuous"
-        outcome = run_scenario(sresolved, scenario, mode, failures=checked[sresolved.fingerprint])
+        outcome = outcomes[scenario.name] = run_scenario(sresolved, scenario, mode,
+                                                         failures=checked[sresolved.fingerprint])
         if write_data:
             write_run(outcome, stage / "simulations" / scenario.name)
         run = ScenarioRun(name=scenario.name, description=scenario.description, mode=mode,
@@ -165,7 +167,9 @@ def _simulate_stage(resolved: ResolvedDesign, check_failures: list[str], scenari
             found, why = _comparisons(outcome, options.comparisons)
             comparisons += found
             verdict = verdict.add(f"comparison on {scenario.name}", why, scenario.expected_failures)
-    return runs, comparisons, _flown_designs(verdict, resolved, checked, flown), plants
+    # every disturbed scenario on the rigid body too: the verdict does not rest on Eq. 3 alone
+    rigid = rigid_body_flights(resolved, scenarios, outcomes=outcomes, progress=progress)
+    return runs, comparisons, rigid_findings(_flown_designs(verdict, resolved, checked, flown), rigid), plants
 
 
 def _flown_designs(verdict: Verdict, resolved: ResolvedDesign, checked: dict, flown: dict) -> Verdict:

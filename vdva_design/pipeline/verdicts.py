@@ -10,10 +10,14 @@ proofs in :func:`proof_findings`, a Monte Carlo study in :func:`study_findings`.
 from __future__ import annotations
 
 from vdva_design.analysis.checks import DesignCheck
-from vdva_design.analysis.verdict import Verdict
+from vdva_design.analysis.verdict import Finding, Verdict
+from vdva_design.pipeline.build_options import build_options
+from vdva_design.pipeline.rigid_check import RigidCheck, rigid_body_flights
+from vdva_design.scenarios.parse import get_scenario
 from vdva_design.tuning.resolve import ResolvedDesign
 
-__all__ = ["design_verdict", "proof_findings", "study_findings"]
+__all__ = ["declared_rigid_flights", "design_verdict", "proof_findings", "rigid_findings",
+           "study_findings"]
 
 
 def design_verdict(resolved: ResolvedDesign, check: DesignCheck, scope: str = "every check holds") -> Verdict:
@@ -38,3 +42,30 @@ def study_findings(bounded_fraction: float | None, runs: int) -> list[str]:
         return []
     return [f"{1.0 - bounded_fraction:.0%} of the {runs} Monte Carlo runs on the uncertain plant "
             "did not stay bounded"]
+
+
+def rigid_findings(verdict: Verdict, rigid: RigidCheck) -> Verdict:
+    """``verdict`` with the rigid-body flights (:func:`vdva_design.pipeline.rigid_check.rigid_body_flights`):
+    a flight that diverges fails, with its cause; a disturbance beyond the actuators' authority is
+    expected, with the reason no controller holds it (the flight then tests the design with it
+    scaled within that authority)."""
+    found = []
+    for f in rigid.flights:
+        for e in f.authority.beyond():
+            found.append(Finding(f"rigid body {f.scenario}",
+                                 f"{e.describe()} is beyond the actuators' authority", expected=e.reason))
+        if not f.completed:
+            found.append(Finding(f"rigid body {f.scenario}", f.failure()))
+    return Verdict(verdict.subject, verdict.findings + tuple(found), verdict.scope)
+
+
+def declared_rigid_flights(resolved: ResolvedDesign) -> RigidCheck | None:
+    """The rigid-body flights ``vdva design`` adds to its verdict: the build's disturbed
+    scenarios (:func:`~vdva_design.pipeline.build_options.build_options`) flown on the rigid
+    body, when the CONFIG declares one (``[plant] model = "rigid-body"``, or a scenario's own
+    ``plant``); None when it declares none (``vdva build`` flies them in any case)."""
+    names = build_options(resolved.raw, resolved.config_given).scenarios
+    scenarios = [get_scenario(n, resolved.raw) for n in names]
+    if not any(s.plant is not None and s.plant.model == "rigid-body" for s in scenarios):
+        return None
+    return rigid_body_flights(resolved, scenarios)
