@@ -7,11 +7,13 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from click.testing import CliRunner
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 
 from vdva_design.analysis.baseline_designs import BASELINES
 from vdva_design.analysis.checks import check_design
 from vdva_design.analysis.responses import design_responses
+from vdva_design.cli import main
 from vdva_design.design import paper_design
 from vdva_design.pipeline.comparison_section import cite_scenario
 from vdva_design.pipeline.simulated_comparison import late_window, within_yaw_authority
@@ -109,3 +111,20 @@ def test_variants_keep_the_name_a_user_runs_and_say_the_change_in_words():
     assert "yaw torque disturbance scaled to 0.0513 N·m" in yaw.description
     both = late_window(replace(yaw), 5.0)
     assert cite_scenario(both, s).count(",") == 2
+
+
+@pytest.mark.slow
+def test_every_figure_the_build_writes_is_linked_from_the_report(tmp_path):
+    """`vdva build` on one short scenario: each PNG under reports/ is a link of its README (~40 s)."""
+    cfg = tmp_path / "c.toml"
+    cfg.write_text('[scenarios.short]\nbase = "paper-1"\nduration = 3.0\nmetrics_window = [2.0, 3.0]\n'
+                   '[build]\nscenarios = ["short"]\ncomparisons = []\nrobust_runs = 0\n'
+                   'plant_compare_on = ""\n')
+    out = tmp_path / "o"
+    result = CliRunner().invoke(main, ["build", str(cfg), "--out", str(out)])
+    assert result.exit_code in (0, 1), result.output
+    reports = out / "reports"
+    text = (reports / "README.md").read_text()
+    linked = set(re.findall(r"\]\(([^)]+\.png)\)", text))
+    written = {p.relative_to(reports).as_posix() for p in reports.rglob("*.png")}
+    assert written and written == linked, (written - linked, linked - written)
