@@ -28,6 +28,8 @@ __all__ = ["MARGIN_DB", "acceptance_lines", "cite_scenario", "simulated_json", "
 #: The acceptance margin of issue 14: vdva's error at Ω this far below PID's and PID + notch's, dB.
 MARGIN_DB = 40.0
 _NAME = {"x": "x", "y": "y", "z": "z", "phi": "φ", "theta": "θ", "psi": "ψ"}
+_KIND = {"x": "force f_x", "y": "force f_y", "z": "force f_z", "phi": "roll torque",
+         "theta": "pitch torque", "psi": "yaw torque"}
 
 
 def _n(x, digits: int = 3) -> str:
@@ -44,10 +46,13 @@ def _unit(axis: str) -> str:
 
 def _variant_words(scenario: Scenario, base: Scenario) -> list[str]:
     """What ``scenario`` changes of ``base`` (the same name), in words, from the numbers."""
-    words = []
-    yaw = [abs(d.amplitude) for d in scenario.disturbances if d.axis == "psi"]
-    if yaw and yaw != [abs(d.amplitude) for d in base.disturbances if d.axis == "psi"]:
-        words.append(f"with the yaw torque disturbance scaled to {_n(max(yaw))} N·m")
+    scaled = []
+    for a in AXES:
+        amp = [abs(d.amplitude) for d in scenario.disturbances if d.axis == a]
+        if amp and amp != [abs(d.amplitude) for d in base.disturbances if d.axis == a]:
+            scaled.append(f"{_KIND[a]} disturbance scaled to {_n(max(amp))} "
+                          f"{'N' if a in POSITION_AXES else 'N·m'}")
+    words = ["with the " + " and the ".join(scaled)] if scaled else []
     if scenario.duration != base.duration:
         words.append(f"run {_n(scenario.duration - base.duration)} s longer")
     if scenario.window() != base.window():
@@ -61,7 +66,7 @@ def cite_scenario(scenario: Scenario, base: Scenario | None = None) -> str:
     --scenario`` runs), then, when ``base`` is given and ``scenario`` is a variant of it
     (:func:`~vdva_design.pipeline.simulated_comparison.within_yaw_authority`,
     :func:`~vdva_design.pipeline.simulated_comparison.late_window`: the same name), what it
-    changes in words.
+    changes in words: each axis's disturbance amplitude scaled, the duration, the window.
 
     Examples
     --------
