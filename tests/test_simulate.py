@@ -4,8 +4,10 @@ Tolerances (stated once, used below):
 
 * RHS vs a hand-typed NumPy Eq. 3 / Eq. 13: 1e-9 relative (seeded random states).
 * RK4 at 1 ms vs SciPy DOP853 (rtol 1e-10, atol 1e-12) on paper-2.1, t ∈ [25, 30] s
-  (Lissajous tracking, attitude swinging ±0.7 rad, no switch or onset inside):
-  ≤ 1e-6 on every state, in SI units.
+  (Lissajous tracking, attitude swinging ±0.7 rad, no switch, onset or limit inside):
+  ≤ 1e-6 + 2e-5 × the state's largest |value| over the stretch, in SI units (the θ
+  absorber rings at 50 rad/s since the torque limit acted at 9.42 s: RK4's phase error
+  on it is ~1.1e-5 of its amplitude; every other state ≤ 1.5e-6).
 * Sampled mode at 1 kHz vs continuous mode on paper-1 up to 18 s (smooth: before
   the ψ̇* jump of Eq. 21 at 6π s, no saturation): pose within 2e-3 m / rad, and
   the gap shrinks ~10× at 10 kHz (the ZOH error is O(T)).
@@ -72,7 +74,8 @@ def test_plant_matches_hand_typed_eq_3():
 
 
 def test_closed_loop_rhs_thrust_and_absorber_match_hand_typed_law():
-    """u of Eq. 13 with v_z of Eq. 14, and η̈_z, at seeded random states (paper design)."""
+    """u of Eq. 13 with v_z of Eq. 14, saturated to [0, max_thrust], and η̈_z, at seeded
+    random states (paper design), some within the thrust limit and some beyond it."""
     d = paper_design()
     s = get_scenario("paper-1")
     f = continuous_rhs(d, s)
@@ -83,10 +86,11 @@ def test_closed_loop_rhs_thrust_and_absorber_match_hand_typed_law():
     lz = d.axes["z"]
     ab = lz.absorbers[0]
     rng = np.random.default_rng(7)
-    for t in (0.5, 3.0, 5.5):
+    raw = []
+    for t, scale in ((0.5, 0.2), (3.0, 0.01), (5.5, 0.2), (5.5, 0.01)):
         x = np.zeros(f.size1_in(0))
-        x[:12] = rng.normal(size=12) * 0.2
-        x[12:] = rng.normal(size=x.size - 12) * 0.05
+        x[:12] = rng.normal(size=12) * scale
+        x[12:] = rng.normal(size=x.size - 12) * scale / 4
         r = np.asarray(step(x, t, np.zeros(6), p, refs(t))[2]).ravel()[:12]   # aux: the references
         z_ref, dz_ref, ddz_ref = r[6:9]
         e, de = x[2] - z_ref, x[8] - dz_ref
@@ -94,9 +98,11 @@ def test_closed_loop_rhs_thrust_and_absorber_match_hand_typed_law():
         vz = -lz.beta0 * e - lz.beta1 * de + ab.stiffness * (eta_z - e)
         u = (m * ddz_ref + vz + m * g) / (math.cos(x[3]) * math.cos(x[4]))
         out = np.asarray(step(x, t, np.zeros(6), p, refs(t))[1]).ravel()
-        assert out[0] == pytest.approx(u, rel=1e-10)
+        raw.append(u)
+        assert out[0] == pytest.approx(min(max(u, 0.0), d.controller.max_thrust), rel=1e-10)
         xdot = np.asarray(f(x, t, np.zeros(6))).ravel()
         assert xdot[12 + 5] == pytest.approx(-(ab.stiffness / ab.mass) * (eta_z - e), rel=1e-10)
+    assert min(raw) > 0.0 and min(raw) < d.controller.max_thrust < max(raw)   # both cases
 
 
 def test_rk4_agrees_with_dop853():
@@ -109,8 +115,10 @@ def test_rk4_agrees_with_dop853():
     sol = solve_ivp(numpy_rhs(d, s), (res.t[i0], res.t[i1]), x[i0],
                     method="DOP853", rtol=1e-10, atol=1e-12, t_eval=res.t[i0:i1 + 1])
     assert sol.success
+    assert not res.status[i0:i1 + 1].any()           # no limit acts in the stretch
     err = np.abs(sol.y.T - x[i0:i1 + 1])
-    assert err.max() <= 1e-6, err.max(axis=0)
+    bound = 1e-6 + 2e-5 * np.abs(x[i0:i1 + 1]).max(axis=0)
+    assert np.all(err.max(axis=0) <= bound), err.max(axis=0) / bound
     assert np.abs(x[i0:i1 + 1, 3]).max() > 0.3     # the stretch is not trivial: φ swings
 
 
@@ -174,10 +182,14 @@ def test_paper_2_3_beats_paper_2_2():
     for axis in ("x", "y", "z", "psi"):
         assert m.attenuation(axis) > 20.0, (axis, m.attenuation(axis))
     # φ, θ: the paper's gains leave the absorber modes at 29.9 and 49.9 rad/s decaying
-    # at only 0.018 and 0.030 1/s (Eq. 17 roots), so the onset transient at 5 s / 20 s
-    # is still ringing by 35–40 s: better than without absorbers, by a few dB only.
-    for axis in ("phi", "theta"):
-        assert 2.0 < m.attenuation(axis) < 20.0, (axis, m.attenuation(axis))
+    # at only 0.018 and 0.030 1/s (Eq. 17 roots), so what excites them still rings by
+    # 35–40 s: the onsets at 5 s / 20 s, and the Lissajous start at 9.42 s, where the
+    # 5 N·m torque limit acts for 0.1 s (Eq. 13 asks for 45 N·m). φ: a few dB better than
+    # without absorbers; θ: no better (−2 dB; 4.8 dB without the limit, which the paper's
+    # run does not have).
+    assert m.limits["reached"] == ["torque"] and 9.4 < m.limits["first_s"]["torque"] < 9.5
+    assert 2.0 < m.attenuation("phi") < 20.0, m.attenuation("phi")
+    assert -6.0 < m.attenuation("theta") < 2.0, m.attenuation("theta")
     assert np.abs(r3.error("x")[r3.window(35, 40)]).max() < 0.05
 
 
@@ -207,17 +219,22 @@ def test_sampled_agrees_with_continuous_on_a_smooth_scenario():
 
 
 @pytest.mark.slow
-def test_sampled_gap_shrinks_with_the_period():
-    s = get_scenario("paper-1", duration=12.0, step=1e-4)
+@pytest.mark.parametrize(("name", "duration"), [("paper-1", 12.0), ("paper-2.1", 10.5)])
+def test_sampled_gap_shrinks_with_the_period(name, duration):
+    """paper-1: no limit acts; paper-2.1: the torque limit acts at 9.42 s in both modes (the
+    same law's saturation: the gap through it is O(T), ≤ 5e-3 at 10 kHz, tests/test_saturation.py)."""
+    s = get_scenario(name, duration=duration, step=1e-4)
     d = scenario_design(s)
     cont = simulate(d, s)
     gaps = []
     for rate in (1000.0, 10000.0):
         dr = replace(d, controller=replace(d.controller, rate=rate))
         samp = simulate(dr, s, "sampled")
+        assert samp.status.any() == cont.status.any() == (name == "paper-2.1")
         k = round(samp.t[1] / s.step)
         gaps.append(np.abs(cont.pose[::k] - samp.pose).max())
     assert 5.0 < gaps[0] / gaps[1] < 20.0, gaps     # O(T)
+    assert gaps[1] <= 5e-3, gaps
 
 
 def test_sampled_substeps_and_grid():
@@ -445,12 +462,16 @@ def test_one_loop_flies_every_draw_of_the_disturbances_and_the_vehicle(monkeypat
     monkeypatch.setattr(closedloop, "_MEMO", {})
     s = get_scenario("paper-1-disturbed", duration=1.0)
     d = scenario_design(s)
-    moved = tuple(replace(x, amplitude=1.3 * x.amplitude, omega=1.02 * x.omega, phase=0.3,
-                          start=0.2) for x in s.disturbances)
-    s2 = replace(s, disturbances=moved)
     rigid = PlantSpec("rigid-body", mass_error=0.05)    # (the paper's gains diverge sampled)
     plants = (None, rigid) if mode == "continuous" else (None,)
     for plant in plants:
+        # the rigid body under all six disturbances at once from 0.2 s, at 0.3× or more,
+        # diverges in both modes with its thrust and torques at their limits (unlimited,
+        # the continuous law asked for 1.9 kN): its draw is 0.1×
+        scale = 1.3 if plant is None else 0.1
+        moved = tuple(replace(x, amplitude=scale * x.amplitude, omega=1.02 * x.omega, phase=0.3,
+                              start=0.2) for x in s.disturbances)
+        s2 = replace(s, disturbances=moved)
         first = simulate(d, s, mode, plant=plant)
         second = simulate(d, s2, mode, plant=plant and replace(plant, mass_error=-0.05))
         # the recorded disturbances are the drawn ones (angle addition vs sin: ≤ 1e-12 N)

@@ -44,7 +44,23 @@ baseline was run.
 ``baseline_error``                     null, or why the absorbers-off baseline diverged
                                        (then no attenuation is given)
 ``controller_status``                  the status bits the controller raised at any step,
-                                       decoded (``[]`` in continuous mode)
+                                       decoded (continuous mode too: its law raises the
+                                       limit bits 3-6 and 8, at any RK4 stage of a step)
+``limits``                             the controller's limits in this run
+                                       (:func:`vdva_design.sim.metrics.limit_summary`):
+                                       ``applied`` and ``not_applied`` (the names
+                                       ``attitude_reference_tilt``, ``measured_tilt``,
+                                       ``thrust``, ``torque``, ``vertical_force_floor``; every
+                                       mode applies all five to the inputs that reach the
+                                       plant, so ``not_applied`` is ``[]``), the values
+                                       ``tilt_limit_rad``, ``thrust_N`` [0, max],
+                                       ``max_torque_Nm`` (φ, θ, ψ), ``vertical_force_floor_N``
+                                       (0.1 m g); ``reached`` (the limits that acted at some
+                                       step), ``fraction`` (of the recorded steps where each
+                                       acted), ``first_s`` (when each first acted, s, or
+                                       null). The inputs in ``trajectory.csv`` and
+                                       ``peak_inputs`` are the applied, saturated ones. Also
+                                       for a run that diverged (its steps until the stop)
 ``moving``                             present only for a scenario with a moving frequency
                                        (:mod:`vdva_design.scenarios.moving`): one object per
                                        moving disturbance, its error demodulated against its
@@ -102,7 +118,7 @@ from vdva_design.model.rotors import EMBEDDED_STATUS_BITS
 from vdva_design.report.design_files import design_summary
 from vdva_design.scenarios.plant import PlantSpec
 from vdva_design.scenarios.scenario import Scenario
-from vdva_design.sim.metrics import Metrics, compute_metrics
+from vdva_design.sim.metrics import Metrics, compute_metrics, limit_summary
 from vdva_design.sim.moving_metrics import MovingMetrics, moving_metrics, moving_metrics_json
 from vdva_design.sim.simulate import SimulationError, SimulationResult, simulate
 from vdva_design.tuning.resolve import ResolvedDesign
@@ -307,6 +323,7 @@ def metrics_json(outcome: ScenarioOutcome) -> dict:
     data.update({
         "baseline_error": None if outcome.baseline_error is None else str(outcome.baseline_error),
         "controller_status": list(outcome.controller_status),
+        "limits": outcome.metrics.limits if outcome.metrics is not None else limit_summary(result),
         "plant": plant_json(result.plant),
         "run": {"design": result.design.name, "backend": result.backend,
                 "duration_s": scenario.duration, "step_s": scenario.step,

@@ -10,7 +10,12 @@ Two modes:
 ``"continuous"``
     The controller of :func:`vdva_design.model.equations.build_controller` and the plant
     integrated together by classical RK4 at the scenario's step (1 ms, as the
-    paper's Section 4). State: plant (12) then controller (absorbers, filter).
+    paper's Section 4). State: plant (12) then controller (absorbers, filter). The
+    controller is in the discrete step's frame
+    (:mod:`vdva_design.model.continuous_law`): its inputs are saturated (thrust in
+    [0, max_thrust], |τ_i| ≤ max_torque_i) and its attitude references, measured tilt and
+    vertical force limited as the sampled law's, at every RK4 stage; the status word of a
+    step holds the limits that acted at any of its stages.
 ``"sampled"``
     :func:`vdva_design.model.discrete_controller.discrete_controller` — the step the generated C
     runs — evaluated every controller period T = 1/rate, its outputs held

@@ -11,6 +11,7 @@ import sympy as sp
 
 from vdva_design.design import AXES, Design
 from vdva_design.model.casadi_bridge import to_casadi
+from vdva_design.model.continuous_law import LIMIT_BITS, continuous_law
 from vdva_design.model.equations import (
     build_controller,
     disturbance_symbols,
@@ -94,46 +95,60 @@ def plant_function(design: Design) -> ca.Function:
     return ca.Function("vdva_plant", [X, U, D], [xdot], ["x", "u", "d"], ["xdot"])
 
 
-def _controller_parts(model, consts, y, r, xi):
-    """Controller outputs, ξ̇ and auxiliaries of the SymPy model at CasADi values."""
-    mapping = dict(consts)
-    mapping.update({s: y[i] for i, s in enumerate(model.y)})
-    mapping.update({s: r[i] for i, s in enumerate(model.r)})
-    mapping.update({s: xi[i] for i, s in enumerate(model.xi)})
-    memo: dict = {}
+def _controller_parts(model, design: Design, y, r, xi, *, with_flags: bool = False):
+    """(u, τ) applied, ξ̇ and the auxiliaries of the continuous law at CasADi values.
 
-    def cas(e):
-        return to_casadi(sp.sympify(e), mapping, _memo=memo)
-
-    outs = ca.vertcat(*[cas(o) for o in model.outputs])
-    xi_dot = ca.vertcat(*[cas(e) for e in model.xi_dot]) if model.xi_dot else ca.SX(0, 1)
-    theta_star, phi_star = (cas(e) for e in model.attitude_star)
-    if model.filter_params:   # command-filter states φ_c, θ_c are the last four of ξ
-        n = len(model.xi)
-        phi_ref, theta_ref = xi[n - 4], xi[n - 2]
-    else:
-        phi_ref, theta_ref = phi_star, theta_star
-    v = [cas(model.v[a]) for a in AXES]
-    return outs, xi_dot, ca.vertcat(*v, theta_star, phi_star, phi_ref, theta_ref)
+    The law is :func:`~vdva_design.model.continuous_law.continuous_law`: Eqs. 13–16 in the
+    discrete step's frame, so the inputs are saturated, and the attitude references and the
+    measured tilt limited, as the sampled loop's are. ``model``: the SymPy controller of
+    ``design`` (its state layout, ``model.xi``, is the law's). ``with_flags``: also return
+    the law's status flags (bits 3–6 and 8 of
+    :data:`~vdva_design.model.discrete_controller.STATUS_BITS`).
+    """
+    law = continuous_law(design, y, r, xi)
+    frame = law.frame
+    aux = ca.vertcat(*[frame.v[a] for a in AXES], frame.star, frame.attitude_ref)  # v, θ*, φ*, φ_ref, θ_ref
+    if with_flags:
+        return frame.out, law.xi_dot, aux, frame.flags
+    return frame.out, law.xi_dot, aux
 
 
 def _loop_parts(design: Design):
+    """(the SymPy controller, ``design``, Eq. 3): what :func:`_controller_parts` and the plant take."""
     model = build_controller(design.absorber_counts(),
                              attitude_reference=design.controller.attitude_reference,
                              attitude_model=design.controller.attitude_model)
-    return model, design_substitutions(model, design), plant_function(design)
+    return model, design, plant_function(design)
 
 
-def _xdot(parts, x, r, d, n):
-    """ẋ of the continuous closed loop at state ``x``, references ``r``, disturbances ``d``."""
-    model, consts, plant = parts
-    u, xi_dot, _ = _controller_parts(model, consts, x[:12] + ca.vertcat(n, ca.SX.zeros(6)), r,
-                                     x[12:])
-    return ca.vertcat(plant(x[:12], u, d), xi_dot)
+def _xdot(parts, x, r, d, n, *, with_flags: bool = False):
+    """ẋ of the continuous closed loop at state ``x``, references ``r``, disturbances ``d``
+    (and the law's limit flags there, ``with_flags``)."""
+    model, design, plant = parts
+    u, xi_dot, _, flags = _controller_parts(model, design, x[:12] + ca.vertcat(n, ca.SX.zeros(6)),
+                                            r, x[12:], with_flags=True)
+    xdot = ca.vertcat(plant(x[:12], u, d), xi_dot)
+    return (xdot, flags) if with_flags else xdot
+
+
+def _any_flags(flags: list):
+    """The bitwise OR of status words ``flags`` (SX, sums of the bits of :data:`LIMIT_BITS`)."""
+    bits = sorted(set(LIMIT_BITS.values()), reverse=True)
+    held = {b: [] for b in bits}
+    for f in flags:      # the bits of a sum of distinct powers of two, highest first
+        for b in bits:
+            on = f >= (1 << b)
+            held[b].append(on)
+            f = f - on * (1 << b)
+    out = ca.SX(0.0)
+    for b in bits:
+        out = out + (1 << b) * ca.mmax(ca.vertcat(*held[b]))
+    return out
 
 
 def continuous_rhs(design: Design, scenario: Scenario) -> ca.Function:
-    """The continuous closed loop ẋ = f(x, t, n) (plant Eq. 3 + controller Eqs. 13–16).
+    """The continuous closed loop ẋ = f(x, t, n) (plant Eq. 3 + controller Eqs. 13–16 with the
+    discrete step's limits: :mod:`vdva_design.model.continuous_law`).
 
     ``x``: plant state (12) then controller state; ``t``: time, s; ``n``: noise on
     the measured pose (6). What :func:`step_function` integrates in continuous mode.
@@ -307,8 +322,11 @@ def step_function(design: Design, scenario: Scenario, mode: str = "continuous", 
         added to the measured pose (6); ``p``: the disturbances' parameters,
         ``disturbance_parameters(scenario, loop_deltas(design, scenario, mode))``; ``r``:
         the references at the step's stage times, ``reference_function(design, scenario,
-        mode)(t)``. ``out``: (u, τ_φ, τ_θ, τ_ψ) applied over the step; ``aux``: :data:`AUX_NAMES`
-        at ``t``; ``status``: the controller's status word (0 in continuous mode).
+        mode)(t)``. ``out``: (u, τ_φ, τ_θ, τ_ψ) applied over the step (saturated; in
+        continuous mode the law at ``t``, each RK4 stage applying its own saturated
+        inputs); ``aux``: :data:`AUX_NAMES` at ``t``; ``status``: the controller's status
+        word (in continuous mode the limits that acted at any RK4 stage of the step, bits 3–6
+        and 8 of :data:`~vdva_design.model.discrete_controller.STATUS_BITS`).
 
     ``controller``: another controller step in sampled mode, see
     :func:`vdva_design.sim.loop_controller.controller_step`.
@@ -318,7 +336,7 @@ def step_function(design: Design, scenario: Scenario, mode: str = "continuous", 
     if controller is not None and mode != "sampled":
         raise ValueError("another controller step runs in sampled mode only")
     parts = _loop_parts(design)
-    model, consts, plant = parts
+    model, _, plant = parts
     deltas = loop_deltas(design, scenario, mode)
     nxi, nc = controller_sizes(model, controller, design, mode)
     X, T, N = ca.SX.sym("x", 12 + nxi), ca.SX.sym("t"), ca.SX.sym("n", 6)
@@ -334,13 +352,15 @@ def step_function(design: Design, scenario: Scenario, mode: str = "continuous", 
     if mode == "continuous":    # classical RK4, references and disturbances at t, t + h/2, t + h
         r_half, r_end = R[12:24], R[24:36]
         d_half, d_end = dist.at(0.5 * h), dist.at(h)
-        k1 = _xdot(parts, X, r0, d0, N_used)
-        k2 = _xdot(parts, X + 0.5 * h * k1, r_half, d_half, N_used)
-        k3 = _xdot(parts, X + 0.5 * h * k2, r_half, d_half, N_used)
-        k4 = _xdot(parts, X + h * k3, r_end, d_end, N_used)
+        k1, f1 = _xdot(parts, X, r0, d0, N_used, with_flags=True)
+        k2, f2 = _xdot(parts, X + 0.5 * h * k1, r_half, d_half, N_used, with_flags=True)
+        k3, f3 = _xdot(parts, X + 0.5 * h * k2, r_half, d_half, N_used, with_flags=True)
+        k4, f4 = _xdot(parts, X + h * k3, r_end, d_end, N_used, with_flags=True)
         x_next = X + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        status = ca.SX(0.0)
-        outs, _, aux_c = _controller_parts(model, consts, y, r0, X[12:])
+        # recorded: the law at the step's start (k1's inputs); the status word, the limits
+        # that acted at any of the step's four RK4 stages
+        outs, _, aux_c = _controller_parts(model, design, y, r0, X[12:])
+        status = _any_flags([f1, f2, f3, f4])
         aux = ca.vertcat(r0, d0, aux_c)
     else:   # the discrete controller's own outputs and signals, then the held-input plant
         ctrl, pc = controller_step(design, controller, P[nd:])

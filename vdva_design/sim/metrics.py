@@ -23,18 +23,29 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from vdva_design.design import AXES, POSITION_AXES
+from vdva_design.model.continuous_law import LIMIT_BITS
 from vdva_design.scenarios.scenario import Scenario
-from vdva_design.sim.simulate import SimulationResult
+from vdva_design.sim.simulate import SIMULATION_MODES, SimulationResult
 
 __all__ = [
+    "LIMITS_APPLIED",
     "AxisMetrics",
     "Metrics",
     "attenuation_db",
     "compute_metrics",
     "disturbance_frequencies",
     "harmonic_amplitudes",
+    "limit_summary",
     "window_frequencies",
 ]
+
+#: The controller's limits (the names of :data:`~vdva_design.model.continuous_law.LIMIT_BITS`)
+#: each mode applies to the inputs that reach the plant. Every mode applies every one:
+#: ``continuous`` flies the continuous law inside the discrete step's frame
+#: (:mod:`vdva_design.model.continuous_law`), ``sampled`` the discrete step, ``c`` the generated
+#: C of the same law. A mode that could not apply one would leave it out here, and
+#: ``limits.not_applied`` of ``metrics.json`` would name it.
+LIMITS_APPLIED = {mode: tuple(LIMIT_BITS) for mode in SIMULATION_MODES}
 
 
 def harmonic_amplitudes(t, signal, omegas) -> np.ndarray:
@@ -152,6 +163,9 @@ class Metrics:
         Largest angle between the thrust axis and the vertical, arccos(cos φ cos θ), rad.
     peak_phi, peak_theta : float
         Largest |φ|, |θ| over the run, rad.
+    limits : dict
+        The controller's limits, which the run applied and how often each acted
+        (:func:`limit_summary`).
     """
 
     scenario: str
@@ -164,6 +178,7 @@ class Metrics:
     peak_phi: float
     peak_theta: float
     has_baseline: bool = False
+    limits: dict = field(default_factory=dict)
 
     def attenuation(self, axis: str) -> float | None:
         """Attenuation (dB) of ``axis`` at its own disturbance frequencies (worst one)."""
@@ -190,7 +205,7 @@ class Metrics:
                                 "tau_theta_Nm": self.peak_inputs["tau_theta"],
                                 "tau_psi_Nm": self.peak_inputs["tau_psi"]},
                 "peak_tilt_rad": self.peak_tilt, "peak_phi_rad": self.peak_phi,
-                "peak_theta_rad": self.peak_theta,
+                "peak_theta_rad": self.peak_theta, "limits": self.limits,
                 "baseline": "same scenario, absorbers removed" if self.has_baseline else None}
 
 
@@ -241,7 +256,52 @@ def compute_metrics(result: SimulationResult, *, window: tuple[float, float] | N
                    peak_inputs=dict(zip(("u", "tau_phi", "tau_theta", "tau_psi"),
                                         map(float, peaks), strict=True)),
                    peak_tilt=float(tilt.max()), peak_phi=float(np.abs(phi).max()),
-                   peak_theta=float(np.abs(theta).max()), has_baseline=baseline is not None)
+                   peak_theta=float(np.abs(theta).max()), has_baseline=baseline is not None,
+                   limits=limit_summary(result))
+
+
+def limit_summary(result: SimulationResult) -> dict:
+    """The controller's limits in ``result``: which its mode applied, their values, how often
+    each acted.
+
+    Read from the status word of every recorded step (bits
+    :data:`~vdva_design.model.continuous_law.LIMIT_BITS`; in continuous mode a step's word
+    holds the limits that acted at any of its RK4 stages). A run that stopped early counts
+    the steps it made.
+
+    Returns
+    -------
+    dict
+        JSON-ready: ``applied`` and ``not_applied`` (limit names, :data:`LIMITS_APPLIED`);
+        ``tilt_limit_rad``; ``thrust_N`` [0, max_thrust]; ``max_torque_Nm`` (φ, θ, ψ);
+        ``vertical_force_floor_N`` (0.1 m g, the floor of Eqs. 15–16's denominator);
+        ``reached`` (the names of the limits that acted at some step); ``fraction`` (name →
+        the fraction of recorded steps where it acted); ``first_s`` (name → the time of the
+        first such step, s, or null).
+
+    Examples
+    --------
+    >>> from vdva_design.scenarios.parse import get_scenario
+    >>> from vdva_design.sim.simulate import scenario_design, simulate
+    >>> s = get_scenario("paper-2.4", duration=0.5)
+    >>> lim = limit_summary(simulate(scenario_design(s), s))
+    >>> lim["not_applied"], lim["max_torque_Nm"], "torque" in lim["reached"]
+    ([], [5.0, 5.0, 5.0], True)
+    """
+    c, v = result.design.controller, result.design.vehicle
+    applied = LIMITS_APPLIED.get(result.mode, ())
+    status = np.asarray(result.status, dtype=np.int64)
+    fraction, first = {}, {}
+    for name, bit in LIMIT_BITS.items():
+        acted = (status >> bit & 1).astype(bool)
+        fraction[name] = float(acted.mean()) if acted.size else 0.0
+        first[name] = float(result.t[np.argmax(acted)]) if acted.any() else None
+    return {"applied": list(applied), "not_applied": [n for n in LIMIT_BITS if n not in applied],
+            "tilt_limit_rad": float(c.tilt_limit), "thrust_N": [0.0, float(c.max_thrust)],
+            "max_torque_Nm": [float(x) for x in c.max_torque],
+            "vertical_force_floor_N": 0.1 * v.mass * v.g,
+            "reached": [n for n in LIMIT_BITS if fraction[n] > 0.0],
+            "fraction": fraction, "first_s": first}
 
 
 def _errors(result: SimulationResult, mask: np.ndarray) -> np.ndarray:

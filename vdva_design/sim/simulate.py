@@ -79,7 +79,8 @@ class SimulationResult:
         Absorber states (η_k, η̇_k in :data:`~vdva_design.design.AXES` order), then the
         command filter (φ_c, φ̇_c, θ_c, θ̇_c) when used.
     inputs : ndarray (n, 4)
-        (u, τ_φ, τ_θ, τ_ψ) applied from each time on: N, N·m.
+        (u, τ_φ, τ_θ, τ_ψ) applied from each time on, after the controller's saturation
+        (u in [0, max_thrust], |τ_i| ≤ max_torque_i) in every mode: N, N·m.
     reference : ndarray (n, 12)
         The planned references (x*, ẋ*, ẍ*, …, ψ̈*) the controller sees.
     pose_ref : ndarray (n, 6)
@@ -94,7 +95,10 @@ class SimulationResult:
     noise : ndarray (n, 6)
         Noise added to the measured pose (Eq. 23), m and rad.
     status : ndarray (n,) of int
-        Controller status word (sampled and c modes; 0 in continuous mode).
+        Controller status word (:data:`~vdva_design.model.discrete_controller.STATUS_BITS`);
+        in continuous mode the law's limit bits 3–6 and 8
+        (:data:`~vdva_design.model.continuous_law.LIMIT_BITS`) that acted at any RK4 stage of
+        the step from that time.
     design : Design
         The design actually simulated (absorbers removed if the scenario says so).
     scenario : Scenario
@@ -209,7 +213,8 @@ def simulate(design: Design, scenario: Scenario, mode: str = "continuous", *,
     scenario : Scenario
     mode : {"continuous", "sampled", "c"}
         ``"continuous"``: plant and the continuous controller by RK4 at
-        ``scenario.step``. ``"sampled"``: the discrete controller step at
+        ``scenario.step``, with the sampled law's limits
+        (:mod:`vdva_design.model.continuous_law`). ``"sampled"``: the discrete controller step at
         ``design.controller.rate`` with zero-order hold, the plant sub-stepped by
         RK4 at ≤ ``scenario.step``; one row per controller period. ``"c"``: as
         ``"sampled"``, the step being the generated C (compiled at the design's
