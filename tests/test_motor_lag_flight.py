@@ -5,7 +5,9 @@ A 0.5 kg vehicle (``tests/vehicles/quad-500g.toml``: absorbers on x at 5 rad/s, 
 motor lag τ_m:
 
 * the linear analysis's largest τ_m (:func:`~vdva_design.analysis.robustness.axis_robustness`)
-  and the simulated onset of divergence agree within 20 %;
+  and the simulated onset of divergence agree within 20 %, on the safe side; the flight
+  hovers at the yaw the check assumes (``THRESHOLDS.lag_yaw_max``: with the paper's
+  attitude law the rigid body mixes φ and θ by ψ, :mod:`vdva_design.analysis.hover_lag`);
 * for τ_m = 5, 10, 20, 50 ms the design check fails exactly the designs that diverge;
 * the tuner, given τ_m, returns a design that flies at that τ_m with ≥ 40 dB at every tuned
   frequency; where no design exists (50 ms: a 5 rad/s absorber on x needs attitude loops
@@ -25,9 +27,11 @@ import tomli_w
 
 from vdva_design.analysis.checks import check_design
 from vdva_design.analysis.robustness import axis_robustness
+from vdva_design.analysis.thresholds import THRESHOLDS
 from vdva_design.design import AXES
 from vdva_design.pipeline.scenario_run import run_scenario
 from vdva_design.scenarios.plant import PlantSpec
+from vdva_design.scenarios.references import AxisReference, Constant
 from vdva_design.scenarios.scenario import Disturbance, Scenario
 from vdva_design.sim.simulate import SimulationError, simulate
 from vdva_design.tuning.resolve import resolve
@@ -48,8 +52,11 @@ def _config(tmp_path: Path, tau_m: float) -> str:
 
 
 def _growth(design, tau_m: float) -> float:
-    """max |φ| over [2.5, 3] s / over [0.5, 1] s from a 1e-5 rad φ offset (linear regime)."""
-    s = Scenario(name="hover", duration=3.0, initial_pose=(0.0, 0.0, 0.0, 1e-5, 0.0, 0.0))
+    """max |φ| over [2.5, 3] s / over [0.5, 1] s from a 1e-5 rad φ offset (linear regime),
+    hovering at ψ = ψ* = ``THRESHOLDS.lag_yaw_max``."""
+    yaw = THRESHOLDS.lag_yaw_max
+    s = Scenario(name="hover", duration=3.0, initial_pose=(0.0, 0.0, 0.0, 1e-5, 0.0, yaw),
+                 references=(AxisReference("psi", (Constant(yaw),)),))
     try:
         r = simulate(design, s, "sampled", plant=PlantSpec("rigid-body", motor_time_constant=tau_m))
     except SimulationError:
@@ -75,7 +82,7 @@ def test_predicted_limit_matches_the_simulated_onset(unaware):
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if _growth(unaware, mid) < 1.0 else (lo, mid)
     onset = 0.5 * (lo + hi)
-    assert abs(onset - predicted) / predicted < 0.2, (weakest, predicted, onset)
+    assert 0.8 * onset <= predicted <= onset, (weakest, predicted, onset)
 
 
 def test_the_check_fails_every_design_that_diverges(unaware):

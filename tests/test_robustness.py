@@ -186,7 +186,8 @@ def test_absorbers_cost_motor_lag_on_the_small_vehicle():
     assert r.tau_max_pd == pytest.approx(58.2e-3, rel=0.01)
     assert r.covers(0.005) and not r.covers(0.020) and r.tau_max_pd > 0.020
     assert r.tau_cost == pytest.approx(r.tau_max_pd - r.tau_max)
-    assert r.tau_limit == min(r.tau_max, r.tau_max_sampled)
+    assert r.tau_limit == min(r.tau_max, r.tau_max_sampled, 0.93 * r.tau_max_vehicle)
+    assert r.tau_limit < r.tau_max_sampled     # the hover loop binds: cascade and yaw
     assert r.tau_max_sampled == pytest.approx(9.756e-3, rel=0.01)   # exact sampled loop
     assert r.tau_max_pd_sampled > 0.020
     for a in ("x", "z"):                       # the other absorbers cost lag tolerance too

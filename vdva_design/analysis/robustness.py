@@ -45,6 +45,23 @@ Per axis this module reports
     it. On the designs tested the two agree within 2 %, except the paper's ψ (crossing
     at 556 rad/s, ωT = 0.56: 4.92 ms by T/2, 5.16 ms sampled).
 
+``tau_max_vehicle``
+    For φ and θ: the limit of the whole vehicle's hover loop
+    (:func:`vdva_design.analysis.hover_lag.hover_lag_limit`): the discrete step linearised
+    at hover, x and y acting through the lagged attitude loops (Eqs. 15–16), φ and θ mixed
+    by the yaw on the rigid body with the paper's attitude law (up to |ψ| =
+    :attr:`~vdva_design.analysis.thresholds.Thresholds.lag_yaw_max`), the hold exact.
+    It is what sets the rigid body's onset of divergence (``tests/test_lag_onset.py``:
+    the single-axis limits were 1.3–5 times the onset in the vehicles' own scenarios).
+    The loop couples x, y, φ and θ; its limit is reported on the attitude axes, whose
+    loops carry the rotors' lag (x and y keep their own limit, which it lies below).
+    ``inf`` for the other axes (z and ψ the hover loop leaves decoupled).
+
+``tau_limit``, the number the design check compares τ_m with, is the least of the three,
+``tau_max_vehicle`` taken at
+:attr:`~vdva_design.analysis.thresholds.Thresholds.hover_lag_factor` (0.93: the hover
+linearisation does not see a manoeuvre's tilt, which cost up to 6 % on the vehicles measured).
+
 and the same numbers for the PD baseline (the same gains, absorbers removed:
 :meth:`vdva_design.design.Design.without_absorbers`). On the jω axis an absorber adds
 the real term k_a ω²/(ω² − Ω_k²) to C: positive above Ω_k, tending to k_a, so at a
@@ -67,7 +84,9 @@ Examples
 (4.32, 4.68)
 >>> round(r.tau_max_sampled * 1e3, 2)         # the exact sampled loop, ms
 4.33
->>> r.covers(0.004), r.covers(0.005)          # the paper's φ does not tolerate a 5 ms motor
+>>> round(r.tau_max_vehicle * 1e3, 2)         # the hover loop, |ψ| ≤ 0.5 rad: yaw mixes φ, θ
+0.95
+>>> r.covers(0.00085), r.covers(0.0009)       # 0.93 of it: the paper's φ and a 0.9 ms motor
 (True, False)
 >>> lp = loop_polynomials(paper_design().without_absorbers(), "phi")
 >>> from vdva_design.analysis.delay_margin import lag_limit
@@ -82,11 +101,14 @@ import math
 from dataclasses import dataclass
 
 from vdva_design.analysis.delay_margin import delay_margin, lag_limit
+from vdva_design.analysis.hover_lag import hover_lag_limit
 from vdva_design.analysis.margins import loop_polynomials
 from vdva_design.analysis.sampled_lag import sampled_lag_limit
+from vdva_design.analysis.thresholds import THRESHOLDS
 from vdva_design.design import AXES, ConfigError, Design
 
 __all__ = [
+    "LAG_AXES",
     "MODEL",
     "AxisRobustness",
     "axis_robustness",
@@ -98,7 +120,12 @@ __all__ = [
 
 
 #: The model the motor-lag limits are computed for, in words (failure lines, the report).
-MODEL = "linear loop + first-order motor lag + sample-and-hold"
+MODEL = ("linear loop + first-order motor lag + sample-and-hold; φ, θ: the vehicle's hover "
+         f"loop, x and y through them and the yaw to |ψ| = {THRESHOLDS.lag_yaw_max:g} rad")
+
+#: The axes that carry the hover loop's limit (``tau_max_vehicle``): the attitude loops,
+#: through which the cascade closes and which the yaw mixes.
+LAG_AXES = ("phi", "theta")
 
 
 @dataclass(frozen=True)
@@ -131,6 +158,10 @@ class AxisRobustness:
     tau_max_sampled, tau_max_pd_sampled : float
         s: ``tau_max`` and ``tau_max_pd`` of the exact sampled-data loop
         (:func:`sampled_lag_limit`), no half-sample approximation.
+    tau_max_vehicle, tau_max_pd_vehicle : float
+        s: the limit of the vehicle's hover loop
+        (:func:`~vdva_design.analysis.hover_lag.hover_lag_limit`) with and without
+        absorbers, on :data:`LAG_AXES`; ``inf`` on the others.
     """
 
     axis: str
@@ -146,11 +177,15 @@ class AxisRobustness:
     tau_max_pd: float
     tau_max_sampled: float
     tau_max_pd_sampled: float
+    tau_max_vehicle: float = math.inf
+    tau_max_pd_vehicle: float = math.inf
 
     @property
     def tau_limit(self) -> float:
-        """min(``tau_max``, ``tau_max_sampled``), s: the smaller of the two estimates."""
-        return min(self.tau_max, self.tau_max_sampled)
+        """s: the least of ``tau_max``, ``tau_max_sampled`` and
+        :attr:`~vdva_design.analysis.thresholds.Thresholds.hover_lag_factor` × ``tau_max_vehicle``."""
+        return min(self.tau_max, self.tau_max_sampled,
+                   THRESHOLDS.hover_lag_factor * self.tau_max_vehicle)
 
     def covers(self, tau_m: float) -> bool:
         """True iff the loop with absorbers is stable at motor time constant ``tau_m`` (s)
@@ -159,8 +194,9 @@ class AxisRobustness:
 
     @property
     def tau_limit_pd(self) -> float:
-        """min(``tau_max_pd``, ``tau_max_pd_sampled``), s: :attr:`tau_limit` of the PD baseline."""
-        return min(self.tau_max_pd, self.tau_max_pd_sampled)
+        """:attr:`tau_limit` of the PD baseline, s."""
+        return min(self.tau_max_pd, self.tau_max_pd_sampled,
+                   THRESHOLDS.hover_lag_factor * self.tau_max_pd_vehicle)
 
     def covers_pd(self, tau_m: float) -> bool:
         """True iff the PD baseline (absorbers removed) is stable at ``tau_m`` (s): < :attr:`tau_limit_pd`."""
@@ -172,7 +208,8 @@ class AxisRobustness:
         return self.tau_max_pd - self.tau_max
 
 
-def axis_robustness(design: Design, axis: str, *, motor_time_constant: float = 0.0) -> AxisRobustness:
+def axis_robustness(design: Design, axis: str, *, motor_time_constant: float = 0.0,
+                    yaw_max: float | None = None) -> AxisRobustness:
     """Delay margin and largest motor time constant of ``axis``, with and without absorbers.
 
     Parameters
@@ -182,6 +219,9 @@ def axis_robustness(design: Design, axis: str, *, motor_time_constant: float = 0
         One of :data:`~vdva_design.design.AXES`.
     motor_time_constant : float
         τ_m, s, the motor lag included in the delay margins (≥ 0).
+    yaw_max : float, optional
+        Largest |ψ| the vehicle flies at, rad, for ``tau_max_vehicle`` (default
+        :attr:`~vdva_design.analysis.thresholds.Thresholds.lag_yaw_max`).
 
     Returns
     -------
@@ -205,17 +245,25 @@ def axis_robustness(design: Design, axis: str, *, motor_time_constant: float = 0
     tau, w_tau = lag_limit(lp, half)
     tau_pd, _ = lag_limit(lp_pd, half)
     pd = design.without_absorbers()
+    sampled = sampled_lag_limit(design, axis, estimate=tau)
+    sampled_pd = sampled_lag_limit(pd, axis, estimate=tau_pd)
+    vehicle = vehicle_pd = math.inf
+    if axis in LAG_AXES:
+        vehicle = hover_lag_limit(design, yaw_max=yaw_max)
+        vehicle_pd = hover_lag_limit(pd, yaw_max=yaw_max)
     return AxisRobustness(axis=axis, sample_delay=half, motor_time_constant=tau_m,
                           delay_margin=dm, delay_margin_left=dm - half, crossover=wc,
                           tau_max=tau, tau_frequency=w_tau, delay_margin_pd=dm_pd,
                           delay_margin_pd_left=dm_pd - half, tau_max_pd=tau_pd,
-                          tau_max_sampled=sampled_lag_limit(design, axis, estimate=tau),
-                          tau_max_pd_sampled=sampled_lag_limit(pd, axis, estimate=tau_pd))
+                          tau_max_sampled=sampled, tau_max_pd_sampled=sampled_pd,
+                          tau_max_vehicle=vehicle, tau_max_pd_vehicle=vehicle_pd)
 
 
-def design_robustness(design: Design, motor_time_constant: float = 0.0) -> dict[str, AxisRobustness]:
+def design_robustness(design: Design, motor_time_constant: float = 0.0, *,
+                      yaw_max: float | None = None) -> dict[str, AxisRobustness]:
     """:func:`axis_robustness` of every axis, in :data:`~vdva_design.design.AXES` order."""
-    return {a: axis_robustness(design, a, motor_time_constant=motor_time_constant) for a in AXES}
+    return {a: axis_robustness(design, a, motor_time_constant=motor_time_constant,
+                               yaw_max=yaw_max) for a in AXES}
 
 
 def ms(seconds: float) -> str:
@@ -253,10 +301,10 @@ def lag_failure(axis: str, tau_m: float, tau_limit: float, tau_limit_pd: float) 
     >>> r = axis_robustness(paper_design(), "phi")
     >>> line = lag_failure("phi", 0.005, r.tau_limit, r.tau_limit_pd)
     >>> line.split(" (")[0]
-    'phi: unstable with the motor lag τ_m = 5 ms: the loop tolerates up to 4.32 ms'
-    >>> line.split("; ")[1]
-    'the PD baseline (absorbers removed) would not either (4.68 ms): the gains are too fast for this motor'
-    >>> lag_failure("phi", 0.004, r.tau_limit, r.tau_limit_pd) is None
+    'phi: unstable with the motor lag τ_m = 5 ms: the loop tolerates up to 0.881 ms'
+    >>> line.split("); ")[1]
+    'the PD baseline (absorbers removed) would not either (0.908 ms): the gains are too fast for this motor'
+    >>> lag_failure("phi", 0.00085, r.tau_limit, r.tau_limit_pd) is None
     True
     """
     if not tau_m > 0 or tau_m < tau_limit:

@@ -15,6 +15,7 @@ from vdva_design.design import Design
 from vdva_design.model.absorber_zoh import absorber_zoh_matrix
 
 __all__ = [
+    "first_instability",
     "sampled_lag_limit",
     "sampled_lag_radius",
 ]
@@ -69,10 +70,20 @@ def sampled_lag_limit(design: Design, axis: str, *, estimate: float | None = Non
         return float(estimate) if estimate == math.inf else 0.0
 
     radius = _sampled_map(design, axis)
+    return first_instability(lambda t: radius(t) < 1.0, estimate)
 
-    def stable(t):
-        return radius(t) < 1.0
 
+def first_instability(stable, estimate: float, *, rel: float = 1e-7) -> float:
+    """The first lag τ, s, at which ``stable(τ)`` turns false, searched near ``estimate`` (s).
+
+    The bracket [estimate/1.25, 1.25·estimate] is widened by factors of 2 until ``stable``
+    holds at its low end and fails at its high end, then bisected to relative width ``rel``.
+
+    Returns
+    -------
+    float
+        s; 0 when still unstable below estimate/1e3, ``inf`` when stable above 1e3 × it.
+    """
     lo, hi = estimate / 1.25, estimate * 1.25
     while not stable(lo):
         lo, hi = lo / 2.0, lo
@@ -82,7 +93,7 @@ def sampled_lag_limit(design: Design, axis: str, *, estimate: float | None = Non
         lo, hi = hi, hi * 2.0
         if hi > estimate * 1e3:
             return math.inf
-    while hi - lo > 1e-7 * hi:
+    while hi - lo > rel * hi:
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if stable(mid) else (lo, mid)
     return lo

@@ -19,6 +19,8 @@ field                    value   kind  unit, meaning
 ``tuner_radius_max``     0.999   tuner –: spectral radius the tuners allow, sampled loop
 ``motor_lag_factor_min`` 1.25    soft  –: largest tolerated τ_m over the vehicle's τ_m
 ``tuner_lag_factor``     1.3     tuner –: the motor lag the tuners hold, over τ_m
+``lag_yaw_max``          0.5     model rad: the largest |ψ| the hover lag limit assumes
+``hover_lag_factor``     0.93    model –: the share of the hover loop's lag limit allowed
 ======================== ======= ===== ===============================================
 
 *Hard* thresholds fail the check (``DesignCheck.failures``); *soft* ones are quality
@@ -101,6 +103,31 @@ class Thresholds:
         loop's spectral radius ≤ ``tuner_radius_max`` at that lag): a little above
         ``motor_lag_factor_min``, so a tuned design carries no note, the T/2 and exact
         sampled estimates (within 2 % on the designs tested) both clearing it.
+    lag_yaw_max : float
+        rad, an assumption of the model behind the motor-lag limit
+        (:func:`vdva_design.analysis.hover_lag.hover_lag_limit`), not a limit. With
+        ``controller.attitude_model = "paper"`` the rigid body mixes the φ and θ loops by
+        the yaw ψ (a rotation by ψ: each loop loses up to ψ of phase), so the largest lag
+        a vehicle tolerates depends on the yaw it flies at; the limit is the least over
+        |ψ| ≤ ``lag_yaw_max``. 0.5 rad is the yaw of Scenario 1 (ψ* from 0.5 to 0, then
+        0.5 cos 0.25t), the base of every vehicle's build scenario; the measured rigid-body
+        onsets of ``tests/test_lag_onset.py`` are at that yaw. A vehicle that flies at
+        larger yaws needs the limit at its own (``hover_lag_limit(design, yaw_max=...)``);
+        ``attitude_model = "rigid-body"`` removes the dependence.
+    hover_lag_factor : float
+        Dimensionless, a stated margin of the motor-lag model. The hover loop's limit
+        (``tau_max_vehicle``) is exact for small motions about level hover: on the rigid
+        body the onset in a gentle flight is that limit within 1 %. A manoeuvre's tilt
+        (up to 0.56 rad in the vehicles' build scenarios) lowers the onset further, which
+        a level linearisation does not see; so the check allows this share of it. Measured
+        (``tests/test_lag_onset.py``; hover limit at |ψ| ≤ 0.5 rad over the onset in the
+        vehicle's own build scenario, sampled mode, rigid body): whoop-25g 0.91,
+        quad-500g 0.97 (1.06 with an earlier tuning of the same vehicle: the largest cost
+        of a manoeuvre seen, 6 %), heavy-5kg 1.00; with 0.93 the predicted limits are
+        0.85, 0.90 and 0.93 of the onsets, all on the safe side within 20 %. Validated on
+        those three; quad-1500g's build scenario is not covered: it diverges by rotor
+        saturation (its yaw disturbance needs nearly all of the rotors' yaw authority
+        c·u) and by its manoeuvre (0.48 rad of tilt), at 0.43 of the hover limit.
     """
 
     rejection_min_db: float = 20.0
@@ -112,6 +139,8 @@ class Thresholds:
     tuner_radius_max: float = 0.999
     motor_lag_factor_min: float = 1.25
     tuner_lag_factor: float = 1.3
+    lag_yaw_max: float = 0.5
+    hover_lag_factor: float = 0.93
 
 
 #: The thresholds every stage applies (the check, the cascade, the decay search).
