@@ -11,15 +11,20 @@ from dataclasses import replace
 import numpy as np
 from scipy.optimize import linear_sum_assignment, minimize
 
-from vdva_design.analysis.checks import sampled_radius
 from vdva_design.analysis.peak_effort import peak_effort
-from vdva_design.analysis.robustness import axis_robustness, ms
-from vdva_design.analysis.sampled_lag import sampled_lag_radius
-from vdva_design.analysis.thresholds import THRESHOLDS
+from vdva_design.analysis.robustness import ms
 from vdva_design.design import AxisLoop, Design
 from vdva_design.model.coefficient_map import CoefficientMap, coefficient_map
 from vdva_design.proofs.two_absorber_ceiling import decay_ceiling, two_absorber_ceiling
-from vdva_design.tuning.cascade import SEPARATION_MIN, cluster_centroids, pd_loop
+from vdva_design.tuning.cascade import (
+    DECAY_KEPT_MIN,
+    SEPARATION_MIN,
+    cluster_centroids,
+    keeps_decay,
+    lag_bandwidth,
+    pd_loop,
+    sampled_decay,
+)
 from vdva_design.tuning.options import AxisBounds
 from vdva_design.tuning.result import AxisTuning, _summary, pole_summary
 from vdva_design.tuning.search import decay_floor, maximise_decay, nearest_reachable
@@ -35,16 +40,18 @@ def _pd_axis(design: Design, axis: str, omega: float, bounds: AxisBounds, role: 
              lag: float | None = None) -> AxisTuning:
     """An axis without absorbers: the double pole at −ω (:func:`vdva_design.tuning.cascade.pd_loop`).
 
-    ω is clipped to what the bounds allow: β0 = Mω² ≥ β0_min, β1 = 2Mω ≤ β1_max; and,
-    with a motor ``lag`` (s), to a bandwidth whose sampled loop tolerates it
-    (:func:`_lag_bandwidth`).
+    ω is clipped to what the bounds allow: β0 = Mω² ≥ β0_min, β1 = 2Mω ≤ β1_max; and to
+    the largest bandwidth that keeps the kept-decay rule sampled at the controller rate,
+    with the motor ``lag`` (s) when given (:func:`vdva_design.tuning.cascade.lag_bandwidth`).
+    A β0 floor above that bandwidth wins and the axis fails (:attr:`AxisTuning.failure`).
     """
     M = design.vehicle.axis_inertia(axis)
     wanted = omega
     if bounds.beta1_max is not None:
         omega = min(omega, bounds.beta1_max / (2.0 * M))
-    if lag is not None:
-        omega = _lag_bandwidth(design, axis, omega, lag)
+    bounded = omega
+    omega = lag_bandwidth(design, axis, omega, lag)
+    clipped = omega
     if bounds.beta0_min is not None:
         omega = max(omega, math.sqrt(bounds.beta0_min / M))
     cmap = coefficient_map(design, axis)
@@ -54,32 +61,33 @@ def _pd_axis(design: Design, axis: str, omega: float, bounds: AxisBounds, role: 
     note = (f"no absorber: critically damped double pole at −{omega:.4g} 1/s, the cascade's "
             f"{role} bandwidth")
     if omega != wanted:
-        by = "the motor lag" if lag is not None and omega < wanted and (
-            bounds.beta1_max is None or omega < bounds.beta1_max / (2.0 * M)) else "the bounds"
+        if clipped < bounded and omega < bounded:
+            by = ("the motor lag" if lag is not None and lag_bandwidth(design, axis, bounded, None)
+                  > clipped * (1 + 1e-6) else "the sampled loop")
+            by += f" (kept-decay rule, fraction {DECAY_KEPT_MIN:g})"
+        else:
+            by = "the bounds"
         note += f" ({wanted:.4g} 1/s wanted; clipped by {by})"
+    failure = ""
     if violated:
+        lead = (f"the {_lag_words(design, lag)} allows no {role} bandwidth above "
+                f"{clipped:.4g} 1/s (kept-decay rule), β0_min = {bounds.beta0_min:.4g} forces "
+                f"{omega:.4g} 1/s" if {"sampled_stability", "motor_lag"} & set(violated)
+                and bounds.beta0_min is not None else None)
+        failure = _failure_text(design, axis, loop, cmap, bounds, violated, pole_max=pole_max,
+                                lag=lag, lead=lead)
         note += f"; FAILS {', '.join(violated)}"
     return _summary(design, axis, loop, cmap, method=method, bounds=bounds,
-                    binding=tuple(violated), note=note)
+                    binding=tuple(violated), violated=tuple(violated), failure=failure,
+                    bandwidth=wanted, note=note)
 
 
-def _lag_bandwidth(design: Design, axis: str, omega: float, lag: float) -> float:
-    """The largest ω ≤ ``omega`` (rad/s) of the PD double pole whose loop sampled at the
-    controller rate tolerates the motor ``lag`` (s): spectral radius ≤ ``tuner_radius_max``.
-
-    Without the sample-and-hold, M(τs + 1)s² + 2Mωs + Mω² is Hurwitz iff τ < 2/ω; the
-    search starts at ω = 2/(τ + 2T) (the T/2 delay counted as a lag 4× its size) and
-    steps down by 2 % until the sampled loop is stable with the lag.
-    """
-    M = design.vehicle.axis_inertia(axis)
-    T = 1.0 / design.controller.rate
-    omega = min(omega, 2.0 / (lag + 2.0 * T))
-    for _ in range(200):
-        trial = design.with_axes({**design.axes, axis: pd_loop(M, omega)})
-        if sampled_lag_radius(trial, axis, lag) <= THRESHOLDS.tuner_radius_max:
-            break
-        omega *= 0.98
-    return omega
+def _lag_words(design: Design, lag: float | None) -> str:
+    """'motor lag 39 ms (1.3 × τ_m = 30 ms)', or 'sampled loop at 1000 Hz' without a lag."""
+    if lag is None:
+        return f"sampled loop at {design.controller.rate:g} Hz"
+    tau_m = float(design.vehicle.motor_time_constant)
+    return f"motor lag {ms(lag)} ({lag / tau_m:.3g} × τ_m = {ms(tau_m)})"
 
 
 def _paper_axis(design: Design, axis: str) -> AxisTuning:
@@ -188,18 +196,22 @@ def _optimal_axis(design: Design, axis: str, bounds: AxisBounds, weight: float,
                   starts: int, seed: int, *, pole_max: float | None = None,
                   pole_min: float | None = None, lag: float | None = None,
                   method: str = "optimal") -> AxisTuning:
+    """``optimal`` on one axis, its result verified against every constraint the search held
+    (:func:`_violations`); a violated one is named in :attr:`AxisTuning.violated` with its
+    numbers in :attr:`AxisTuning.failure` (the check's own lag limit is verified on the
+    tuned vehicle, :func:`vdva_design.tuning.tune._verified`)."""
     result = _optimal_search(design, axis, bounds, weight, starts, seed, pole_max=pole_max,
                              pole_min=pole_min, lag=lag, method=method)
-    if lag is None:
+    cmap = coefficient_map(design, axis)
+    violated = _violations(design, axis, result.loop, cmap, bounds, pole_max=pole_max,
+                           pole_min=pole_min, lag=lag)
+    if not violated:
         return result
-    tau_m = float(design.vehicle.motor_time_constant)
-    rob = axis_robustness(design.with_axes({**design.axes, axis: result.loop}), axis)
-    if rob.covers(tau_m):
-        return result
-    return replace(result, binding=tuple(dict.fromkeys((*result.binding, "motor_lag"))),
-                   note=result.note + f"; no design found that tolerates the motor time constant "
-                        f"τ_m = {ms(tau_m)} (this one: up to {ms(rob.tau_limit)}, PD baseline "
-                        f"{ms(rob.tau_limit_pd)}): lower Ω or use faster motors")
+    failure = _failure_text(design, axis, result.loop, cmap, bounds, violated,
+                            pole_max=pole_max, pole_min=pole_min, lag=lag)
+    return replace(result, binding=tuple(dict.fromkeys((*result.binding, *violated))),
+                   violated=tuple(violated), failure=failure,
+                   note=result.note + f"; FAILS {', '.join(violated)}")
 
 
 def _optimal_search(design: Design, axis: str, bounds: AxisBounds, weight: float,
@@ -244,48 +256,71 @@ def _optimal_search(design: Design, axis: str, bounds: AxisBounds, weight: float
                            damping_min=bounds.damping_min, **limits,
                            damping_weight=weight, starts=starts, seed=seed)
     loop = cmap.loop_of(found.theta)
-    binding = found.binding
-    n_starts = found.starts
-    result = _summary(design, axis, loop, cmap, binding=binding, starts=n_starts,
+    result = _summary(design, axis, loop, cmap, binding=found.binding, starts=found.starts,
                       evaluations=found.evaluations, **common)
     gap = (f", {100 * result.decay_rate / ceiling:.1f} % of the ceiling {ceiling:g} 1/s"
            if ceiling else "")
-    note = (f"global search ({n_starts} starts): decay rate {result.decay_rate:.4g} 1/s{gap}; "
-            f"binding: {', '.join(binding) or 'none'}")
-    radius = sampled_radius(design.with_axes({**design.axes, axis: loop}), axis)
-    if not radius < 1.0:
-        note += (f"; WARNING: no design found that is stable when sampled at "
-                 f"{design.controller.rate:g} Hz (spectral radius {radius:.4g}): raise the "
-                 "controller rate")
-    if pole_max is not None and np.max(np.abs(result.poles)) > pole_max * (1 + 1e-6):
-        note += (f"; no design found inside the time-scale separation (largest pole "
-                 f"{np.max(np.abs(result.poles)):.4g} rad/s > {pole_max:.4g} rad/s = "
-                 f"ω_att/{SEPARATION_MIN:g})")
-        result = replace(result, binding=tuple(dict.fromkeys((*result.binding, "separation"))))
-    return replace(result, note=note)
+    return replace(result, note=f"global search ({found.starts} starts): decay rate "
+                                f"{result.decay_rate:.4g} 1/s{gap}; binding: "
+                                f"{', '.join(found.binding) or 'none'}")
 
 
 def _violations(design, axis, loop: AxisLoop, cmap: CoefficientMap, b: AxisBounds, *,
                 pole_max: float | None = None, pole_min: float | None = None,
                 lag: float | None = None) -> list[str]:
+    """The constraints ``loop`` breaks, by bound name: the bounds ``b``, the separation
+    (``pole_max``, ``pole_min``, rad/s) and the kept-decay rule sampled at the controller
+    rate, without (``sampled_stability``) and with the motor ``lag`` (s; ``motor_lag``):
+    :func:`vdva_design.tuning.cascade.keeps_decay` against the continuous decay rate."""
     out = []
-    mags = np.abs(cluster_centroids(cmap.poles(cmap.theta_of(loop))))
-    if pole_max is not None and np.max(mags) > pole_max * (1 + 1e-9):
+    poles = cmap.poles(cmap.theta_of(loop))
+    mags = np.abs(cluster_centroids(poles))
+    alpha, zeta = pole_summary(poles)
+    # the search's own tolerances (search_problem._Problem.feasible), so what it accepts passes
+    if pole_max is not None and np.max(mags) > pole_max * (1 + 1e-6):
         out.append("separation")
-    if pole_min is not None and np.min(mags) < pole_min * (1 - 1e-9):
+    if pole_min is not None and np.min(mags) < pole_min * (1 - 1e-6):
         out.append("pole_floor")
     if b.beta0_min is not None and loop.beta0 < b.beta0_min * (1 - 1e-12):
         out.append("beta0_min")
     if b.beta1_max is not None and loop.beta1 > b.beta1_max * (1 + 1e-12):
         out.append("beta1_max")
-    if b.damping_min is not None and pole_summary(cmap.poles(cmap.theta_of(loop)))[1] < \
-            b.damping_min - 1e-9:
+    if b.damping_min is not None and zeta < b.damping_min - 1e-9:
         out.append("damping_min")
     trial = design.with_axes({**design.axes, axis: loop})
     if b.effort_max is not None and peak_effort(trial, axis) > b.effort_max:
         out.append("effort_max")
-    if sampled_radius(trial, axis) > THRESHOLDS.tuner_radius_max:
+    if not (alpha > 0 and keeps_decay(trial, axis, alpha)):
         out.append("sampled_stability")
-    if lag is not None and sampled_lag_radius(trial, axis, lag) > THRESHOLDS.tuner_radius_max:
+    if lag is not None and not (alpha > 0 and keeps_decay(trial, axis, alpha, lag)):
         out.append("motor_lag")
     return out
+
+
+def _failure_text(design, axis, loop: AxisLoop, cmap: CoefficientMap, b: AxisBounds,
+                  violated, *, pole_max: float | None = None, pole_min: float | None = None,
+                  lag: float | None = None, lead: str | None = None) -> str:
+    """One line (no axis prefix) with the numbers of every constraint in ``violated``."""
+    poles = cmap.poles(cmap.theta_of(loop))
+    mags = np.abs(cluster_centroids(poles))
+    alpha, zeta = pole_summary(poles)
+    trial = design.with_axes({**design.axes, axis: loop})
+    kept = f"less than {DECAY_KEPT_MIN:g} × its decay rate {alpha:.4g} 1/s"
+    say = {
+        "separation": lambda: f"largest pole {np.max(mags):.4g} rad/s above the {pole_max:.4g} "
+                              f"rad/s the attitude loops allow (ω_att/{SEPARATION_MIN:g})",
+        "pole_floor": lambda: f"smallest pole {np.min(mags):.4g} rad/s below the {pole_min:.4g} "
+                              "rad/s the x, y absorbers need of the attitude loops",
+        "beta0_min": lambda: f"β0 = {loop.beta0:.4g} below β0_min = {b.beta0_min:.4g}",
+        "beta1_max": lambda: f"β1 = {loop.beta1:.4g} above β1_max = {b.beta1_max:.4g}",
+        "damping_min": lambda: f"damping {zeta:.3g} below damping_min = {b.damping_min:g}",
+        "effort_max": lambda: f"peak effort {peak_effort(trial, axis):.4g} above effort_max = "
+                              f"{b.effort_max:.4g}",
+        "sampled_stability": lambda: f"sampled at {design.controller.rate:g} Hz the loop decays "
+                                     f"at {sampled_decay(trial, axis):.4g} 1/s, {kept}",
+        "motor_lag": lambda: f"with the {_lag_words(design, lag)} the sampled loop decays at "
+                             f"{sampled_decay(trial, axis, lag):.4g} 1/s, {kept}",
+    }
+    parts = [lead] if lead else []
+    parts += [say[v]() for v in violated if v in say and (v != "motor_lag" or lag is not None)]
+    return f"{'; '.join(parts)}; binding: {', '.join(violated)}"

@@ -24,14 +24,26 @@ the search and not a check after it:
    β0 = Mω², β1 = 2Mω, :func:`pd_loop`) at its bandwidth — ω_att on φ, θ, ψ and
    ω_pos = ω_att/(``CASCADE_MARGIN``·s_min) on x, y, z — clipped to the user's bounds.
 
-With a stated motor time constant τ_m (``vehicle.motor_time_constant`` > 0) every loop
-must also stay stable, sampled at the controller rate, with the lag
-``tuner_lag_factor``·τ_m (:func:`motor_lag`; the check fails at τ_m): a constraint of the
-absorber axes' search, a bandwidth cap of the PD axes, and on φ, θ a floor on the pole
-magnitudes (:func:`attitude_pole_floor`) so the slowed attitude loops still leave the
-x, y absorbers their separation. Each tuned axis is verified afterwards with
-:func:`vdva_design.analysis.robustness.axis_robustness`; one that does not cover τ_m
-says so in its note (bound ``motor_lag``) and the design check fails.
+Every tuned loop, sampled at the controller rate, must keep a fraction of the decay rate
+it is designed for (the *kept-decay rule*, :func:`keeps_decay`): with α the slowest decay
+rate of the continuous loop and ρ the spectral radius of the sampled loop,
+
+    −ln ρ / T  ≥  ``DECAY_KEPT_MIN``·α,  i.e.  ρ ≤ exp(−``DECAY_KEPT_MIN``·α·T),
+
+T = 1/rate: sampled, the loop still decays at least a quarter as fast as designed (bound
+``sampled_stability``). With a stated motor time constant τ_m
+(``vehicle.motor_time_constant`` > 0) the same rule holds for the sampled loop with the
+first-order motor lag ``tuner_lag_factor``·τ_m (:func:`motor_lag`; the check fails at τ_m;
+bound ``motor_lag``). The rule is relative: a slow loop is not failed for being slow
+(ρ = e^{−αT} → 1 as α → 0 whatever the lag), a fast one not passed for being fast. It is a
+constraint of the absorber axes' search, a bandwidth cap of the PD axes
+(:func:`lag_bandwidth`), and with the lag on φ, θ a floor on the pole magnitudes
+(:func:`attitude_pole_floor`) so the slowed attitude loops still leave the x, y absorbers
+their separation. Each tuned axis is verified afterwards against every constraint it was tuned under, and
+with :func:`vdva_design.analysis.robustness.axis_robustness` against τ_m itself; one that
+breaks a constraint says so in its note ("FAILS …") and in
+:meth:`vdva_design.tuning.result.TuningResult.failures` (one line per axis, the numbers
+and the binding constraint), and one that does not cover τ_m also fails the design check.
 
 A PD axis is not pushed to its β1 ceiling: maximising its decay rate has no finite
 optimum (α = β1/(2M) grows with β1), and a position loop that fast breaks the cascade.
@@ -51,21 +63,27 @@ import math
 
 import numpy as np
 
+from vdva_design.analysis.checks import sampled_radius
+from vdva_design.analysis.sampled_lag import sampled_lag_radius
 from vdva_design.analysis.thresholds import THRESHOLDS
 from vdva_design.design import AxisLoop
 
 __all__ = [
     "CASCADE_MARGIN",
+    "DECAY_KEPT_MIN",
     "LAG_FLOOR_MARGIN",
     "SEPARATION_MIN",
     "attitude_bandwidth",
     "attitude_pole_floor",
     "cluster_centroids",
     "default_attitude_bandwidth",
+    "keeps_decay",
+    "lag_bandwidth",
     "motor_lag",
     "pd_loop",
     "position_bandwidth",
     "position_pole_max",
+    "sampled_decay",
 ]
 
 #: Required ratio of attitude to position pole magnitudes: the design check's threshold
@@ -76,6 +94,9 @@ CASCADE_MARGIN = 2.0
 #: With a motor lag the attitude loops are held this factor above the slowest pole the
 #: position absorbers force (:func:`attitude_pole_floor`).
 LAG_FLOOR_MARGIN = 1.2
+#: Least fraction of its continuous decay rate α a tuned loop keeps when sampled at the
+#: controller rate, with and without the motor lag the tuners hold (:func:`keeps_decay`).
+DECAY_KEPT_MIN = 0.25
 #: The search keeps position poles this fraction inside ω_att/s_min (the check is "≥ s_min").
 _POLE_MAX_SLACK = 0.99
 
@@ -179,3 +200,49 @@ def attitude_pole_floor(design) -> float | None:
     if not omegas:
         return None
     return LAG_FLOOR_MARGIN * SEPARATION_MIN * max(omegas) / _POLE_MAX_SLACK
+
+
+def sampled_decay(design, axis: str, lag: float | None = None) -> float:
+    """Decay rate of ``axis``'s loop sampled at the controller rate, −ln ρ · rate, 1/s.
+
+    ρ is the spectral radius of the one-period map: without ``lag``
+    :func:`vdva_design.analysis.checks.sampled_radius`, with a first-order motor lag
+    ``lag`` (s) :func:`vdva_design.analysis.sampled_lag.sampled_lag_radius`. ≤ 0: unstable;
+    ``inf`` when ρ = 0.
+    """
+    rho = sampled_radius(design, axis) if lag is None else sampled_lag_radius(design, axis, lag)
+    return math.inf if rho <= 0.0 else -math.log(rho) * float(design.controller.rate)
+
+
+def keeps_decay(design, axis: str, alpha: float, lag: float | None = None, *,
+                slack: float = 1e-6) -> bool:
+    """The kept-decay rule (module notes): sampled (with ``lag``, s, if given), ``axis``'s
+    loop decays at least at ``DECAY_KEPT_MIN``·``alpha`` (α in 1/s, the continuous loop's),
+    to ``slack`` relative (the search's own tolerance, so what it accepts is not failed)."""
+    return bool(sampled_decay(design, axis, lag) >= DECAY_KEPT_MIN * alpha * (1.0 - slack))
+
+
+def lag_bandwidth(design, axis: str, omega: float, lag: float | None) -> float:
+    """The largest ω ≤ ``omega`` (rad/s) whose PD double pole (:func:`pd_loop`) keeps its decay.
+
+    The kept-decay rule (:func:`keeps_decay`, α = ω) sampled at the controller rate, and
+    with the motor ``lag`` (s) when given. The kept fraction falls as ω grows (ωT and ωλ
+    grow) and tends to 1 as ω → 0, so the answer is the rule's boundary, found by halving
+    ω until the rule holds and bisecting (relative width 1e-6); ``omega`` itself when it
+    holds there. No speed floor: a slow loop keeps its decay whatever the lag.
+    """
+    M = design.vehicle.axis_inertia(axis)
+
+    def ok(w: float) -> bool:
+        trial = design.with_axes({**design.axes, axis: pd_loop(M, w)})
+        return keeps_decay(trial, axis, w) and (lag is None or keeps_decay(trial, axis, w, lag))
+
+    if ok(omega):
+        return omega
+    lo, hi = omega / 2.0, omega
+    while not ok(lo):
+        lo, hi = lo / 2.0, lo
+    while hi - lo > 1e-6 * hi:
+        mid = math.sqrt(lo * hi)
+        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
+    return lo

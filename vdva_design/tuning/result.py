@@ -57,6 +57,18 @@ class AxisTuning:
         ``optimal`` search effort (0 when the ceiling design was feasible).
     note : str
         One line for the user.
+    violated : tuple of str
+        The constraints the tuned design breaks, by bound name (``separation``,
+        ``pole_floor``, ``beta0_min``, ``beta1_max``, ``damping_min``, ``effort_max``,
+        ``sampled_stability``, ``motor_lag``): empty when the tuner met every constraint
+        it holds on this axis (and always for ``paper`` and a requested placement, which
+        the tuner does not choose; the design check judges those).
+    bandwidth : float or None
+        An axis without absorbers: the bandwidth the cascade asked for, rad/s (the double
+        pole sits there unless a bound or the kept-decay rule clipped it); None otherwise.
+    failure : str
+        When ``violated`` is not empty, one line (no axis prefix) with the numbers of each
+        broken constraint, ending "binding: …"; empty otherwise.
     """
 
     axis: str
@@ -77,6 +89,9 @@ class AxisTuning:
     starts: int = 0
     evaluations: int = 0
     note: str = ""
+    violated: tuple[str, ...] = ()
+    failure: str = ""
+    bandwidth: float | None = None
 
 
 @dataclass(frozen=True)
@@ -100,6 +115,18 @@ class TuningResult:
     def notes(self) -> list[str]:
         """One line per axis, prefixed by the axis name."""
         return [f"{a}: {t.note}" for a, t in self.axes.items() if t.note]
+
+    def failures(self) -> list[str]:
+        """One line per axis whose tuned design breaks a constraint the tuner holds.
+
+        Each line names the axis, the numbers and the binding constraint
+        (:attr:`AxisTuning.failure`), e.g. ``"x: the motor lag … allows no position
+        bandwidth above …; binding: motor_lag"``. Empty iff every tuned axis meets its
+        constraints; a design with a failure line is not a passing design, whatever the
+        design check says (the tuner holds the lag at ``tuner_lag_factor``·τ_m, the check
+        at τ_m).
+        """
+        return [f"{a}: {t.failure}" for a, t in self.axes.items() if t.violated]
 
 
 # --------------------------------------------------------------------------- public

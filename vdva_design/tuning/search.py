@@ -11,10 +11,11 @@ All roots decay at rate ≥ α iff every shifted factor has non-negative
 coefficients: a_i ≥ α and c_i − 2 a_i α + α² ≥ 0 — polynomial, smooth. The
 reachable set (:mod:`vdva_design.model.coefficient_map`) adds N equalities Im p(jΩ_k) = 0 and
 positive gains; the bounds are β0 = M·p(0)/Q(0) ≥ β0_min, β1 = M·Σ 2a_i ≤ β1_max,
-a damping floor a_i² ≥ ζ_min² c_i, the peak effort, and — when looser bounds
-would allow otherwise — stability of the loop sampled at the controller rate
-(spectral radius ≤ 0.999, :func:`vdva_design.analysis.checks.sampled_radius`; the bound is
-``THRESHOLDS.tuner_radius_max`` of :mod:`vdva_design.analysis.thresholds`). Maximising α is then a
+a damping floor a_i² ≥ ζ_min² c_i, the peak effort, and — when the optimum would
+break it — the kept-decay rule of :mod:`vdva_design.tuning.cascade`: the loop sampled at the
+controller rate decays at −ln ρ/T ≥ ``DECAY_KEPT_MIN``·α (ρ its spectral radius,
+:func:`vdva_design.analysis.checks.sampled_radius`; bound ``sampled_stability``), and with a
+motor lag the same for the lagged sampled loop (bound ``motor_lag``). Maximising α is then a
 smooth nonlinear programme, solved by SLSQP from Sobol starts (seeded) and
 heuristic ones; the best point is mapped back to gains by the exact
 least-squares solve of the affine map and polished by a bounded Nelder–Mead in
@@ -105,10 +106,10 @@ def maximise_decay(design: Design, axis: str, cmap: CoefficientMap, *,
         factor have |s| ≥ r iff c ≥ r² and c − 2ar + r² ≥ 0); bound ``pole_floor``.
     lag : float, optional
         A motor time constant, s, the loop must tolerate: when the optimum does not,
-        the search is re-solved with the spectral radius of the loop sampled at the
+        the search is re-solved with the kept-decay rule on the loop sampled at the
         controller rate *with* that first-order lag
-        (:func:`vdva_design.analysis.sampled_lag.sampled_lag_radius`) ≤ 0.999, bound
-        ``motor_lag``.
+        (:func:`vdva_design.analysis.sampled_lag.sampled_lag_radius`): its decay rate
+        −ln ρ/T ≥ ``DECAY_KEPT_MIN``·α, bound ``motor_lag``.
     damping_weight : float
         w in [0, 1).
     starts : int

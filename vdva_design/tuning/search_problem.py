@@ -11,17 +11,16 @@ import numpy as np
 from scipy.optimize import minimize
 from scipy.stats import qmc
 
-from vdva_design.analysis.checks import sampled_radius
 from vdva_design.analysis.peak_effort import peak_effort
-from vdva_design.analysis.sampled_lag import sampled_lag_radius
-from vdva_design.analysis.thresholds import THRESHOLDS
+from vdva_design.tuning.cascade import DECAY_KEPT_MIN, sampled_decay
 
 __all__ = [
 ]
 
-#: Largest spectral radius accepted for the loop sampled at the controller rate: the tuner
-#: constraint :attr:`vdva_design.analysis.thresholds.Thresholds.tuner_radius_max` (why 0.999 there).
-_RHO_MAX = THRESHOLDS.tuner_radius_max
+#: The kept-decay rule of :mod:`vdva_design.tuning.cascade` (:func:`~vdva_design.tuning.cascade.
+#: keeps_decay`): sampled at the controller rate, without and with the motor lag, a loop keeps
+#: at least this fraction of its continuous decay rate α.
+_KEPT = DECAY_KEPT_MIN
 
 
 class _Problem:
@@ -115,10 +114,12 @@ class _Problem:
                 out.append(a**2 - x[-1] ** 2 * c)
             if self.use_effort and self.e_max is not None:
                 out.append(np.atleast_1d(1.0 - self.effort(self.theta(x)) / self.e_max))
+            # the kept-decay rule on the SLSQP variable α (= x[0]·ref at the optimum)
             if self.use_sampling:
-                out.append(np.atleast_1d(_RHO_MAX - self.radius(self.theta(x))))
+                out.append(np.atleast_1d(self.kept(self.theta(x)) / self.ref - _KEPT * alpha))
             if self.use_lag:
-                out.append(np.atleast_1d(_RHO_MAX - self.lag_radius(self.theta(x))))
+                out.append(np.atleast_1d(self.kept(self.theta(x), self.lag) / self.ref
+                                         - _KEPT * alpha))
             return np.concatenate(out)
 
         cons = [{"type": "ineq", "fun": ineq}]
@@ -127,17 +128,20 @@ class _Problem:
                 [np.polyval(self.poly(x), 1j * o).imag / o for o in self.om])})
         return cons
 
-    def radius(self, theta) -> float:
-        """Spectral radius of the loop sampled at the controller rate."""
+    def kept(self, theta, lag: float | None = None) -> float:
+        """Decay rate (1/s) of the loop sampled at the controller rate, with the motor
+        ``lag`` (s) if given (:func:`vdva_design.tuning.cascade.sampled_decay`)."""
         trial = self.design.with_axes({**self.design.axes,
                                        self.axis: self.cmap.loop_of(np.maximum(theta, 1e-300))})
-        return sampled_radius(trial, self.axis)
+        return sampled_decay(trial, self.axis, lag)
 
-    def lag_radius(self, theta) -> float:
-        """Spectral radius of the sampled loop with the motor lag :attr:`lag` (< 1: stable)."""
-        trial = self.design.with_axes({**self.design.axes,
-                                       self.axis: self.cmap.loop_of(np.maximum(theta, 1e-300))})
-        return sampled_lag_radius(trial, self.axis, self.lag)
+    def keeps(self, theta, lag: float | None = None, slack: float = 1e-6) -> bool:
+        """The kept-decay rule: :meth:`kept` ≥ ``DECAY_KEPT_MIN``·α(θ), to ``slack`` relative."""
+        return self.kept(theta, lag) >= _KEPT * self.summary(theta)[0] * (1.0 - slack)
+
+    def kept_active(self, theta, lag: float | None = None) -> bool:
+        """The kept-decay rule holds with equality (to 1e-3 relative): it binds."""
+        return self.kept(theta, lag) <= _KEPT * self.summary(theta)[0] * (1.0 + 1e-3)
 
     def effort(self, theta) -> float:
         trial = self.design.with_axes({**self.design.axes,
@@ -212,16 +216,17 @@ class _Problem:
             self.use_effort = True
             best = self._run([best, pts[-2]])
             n += 2
-        if self.radius(self.theta(best)) > _RHO_MAX:
-            # The sampled loop would be unstable (bounds looser than the defaults):
-            # re-solve with ρ ≤ ρ_max, from the optimum so far and the starting design.
+        if not self.keeps(self.theta(best), slack=0.0):
+            # Sampled, the loop would lose more than the kept-decay rule allows (bounds
+            # looser than the defaults): re-solve with the rule, from the optimum so far
+            # and the starting design.
             self.use_sampling = True
             best = self._run([best, pts[-2], *pts[:2]])
             n += 4
-        if self.lag is not None and self.lag_radius(self.theta(best)) > _RHO_MAX:
-            # The loop would not tolerate the vehicle's motor lag: re-solve with the lagged
-            # sampled loop's ρ ≤ ρ_max, from the optimum so far, the starting design and
-            # the first two Sobol points.
+        if self.lag is not None and not self.keeps(self.theta(best), self.lag, slack=0.0):
+            # The loop would not keep its decay with the vehicle's motor lag: re-solve with
+            # the kept-decay rule on the lagged sampled loop, from the optimum so far, the
+            # starting design and the first two Sobol points.
             self.use_lag = True
             best = self._run([best, pts[-2], *pts[:2]])
             n += 4
@@ -263,12 +268,12 @@ class _Problem:
             return False
         if self.r_max is not None and self.pole_magnitude(theta) > self.r_max * self.ref * (1 + 1e-6):
             return False
-        if self.use_sampling and self.radius(theta) > _RHO_MAX + 1e-6:
+        if self.use_sampling and not self.keeps(theta):
             return False
         if self.r_min is not None and self.pole_magnitude(theta, smallest=True) < \
                 self.r_min * self.ref * (1 - 1e-6):
             return False
-        if self.use_lag and self.lag_radius(theta) > _RHO_MAX + 1e-6:
+        if self.use_lag and not self.keeps(theta, self.lag):
             return False
         return not (self.use_effort and self.e_max is not None
                     and self.effort(theta) > self.e_max * (1 + 1e-3))
@@ -314,13 +319,13 @@ class _Problem:
             trial = self.design.with_axes({**self.design.axes, self.axis: self.cmap.loop_of(theta)})
             if peak_effort(trial, self.axis) >= self.e_max * (1 - 1e-2):
                 out.append("effort_max")
-        if self.use_sampling and _RHO_MAX - 1e-4 <= self.radius(theta) < 1.0:
+        if self.use_sampling and self.kept_active(theta):
             out.append("sampled_stability")
         if self.r_max is not None and self.pole_magnitude(theta) >= self.r_max * self.ref * (1 - 1e-4):
             out.append("separation")
         if self.r_min is not None and self.pole_magnitude(theta, smallest=True) <= \
                 self.r_min * self.ref * (1 + 1e-4):
             out.append("pole_floor")
-        if self.use_lag and self.lag_radius(theta) >= _RHO_MAX - 1e-4:
+        if self.use_lag and self.kept_active(theta, self.lag):
             out.append("motor_lag")
         return tuple(out)

@@ -35,10 +35,17 @@ at Ω ≥ ω_n (z: 100 → 392 N/m) and falls on the angle axes (φ 900 → 124.
 Give ``beta0_min`` to keep the paper's stiffness; the decay rate then falls below
 the ceiling: with β0 ≥ the paper's on every axis, x, y 4.26, z 20 (not binding),
 φ 11.3, θ 2.52, ψ 1.10 1/s, and every check passes. Raising ``beta1_max`` above the
-default buys decay until the loop sampled at the controller rate nears instability,
-which the search then holds at spectral radius 0.999 (ψ with β1 ≤ 100: 3.49 1/s at
-β1 = 49.5, bound ``sampled_stability``; without that constraint 7.06 1/s, unstable
-when sampled at 1 kHz).
+default buys decay until the loop sampled at the controller rate loses it: the search
+holds the kept-decay rule of :mod:`vdva_design.tuning.cascade` (sampled, the loop decays
+at least at ``DECAY_KEPT_MIN`` = 1/4 of its continuous decay rate α; ψ with β1 ≤ 100:
+3.49 1/s at β1 = 49.5, the sampled loop at 0.873 1/s, bound ``sampled_stability``;
+without that constraint 7.06 1/s, unstable when sampled at 1 kHz). With a motor lag the
+same rule holds for the lagged sampled loop (bound ``motor_lag``).
+
+A tuned axis that breaks a constraint the tuner holds says so: its
+:attr:`~vdva_design.tuning.result.AxisTuning.violated` names the constraints and
+:meth:`~vdva_design.tuning.result.TuningResult.failures` gives one line per such axis
+with the numbers; the note ends "FAILS …".
 
 Examples
 --------
@@ -52,13 +59,13 @@ True
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import replace
 
 import numpy as np
 
-from vdva_design.analysis.sampled_lag import sampled_lag_radius
-from vdva_design.analysis.thresholds import THRESHOLDS
+from vdva_design.analysis.robustness import MODEL, axis_robustness, ms
 from vdva_design.design import ANGLE_AXES, AXES, POSITION_AXES, AxisLoop, Design
 from vdva_design.tuning.axis_methods import _optimal_axis, _paper_axis, _pd_axis, _place_axis
 from vdva_design.tuning.cascade import (
@@ -66,6 +73,7 @@ from vdva_design.tuning.cascade import (
     attitude_pole_floor,
     cluster_centroids,
     default_attitude_bandwidth,
+    keeps_decay,
     motor_lag,
     position_bandwidth,
     position_pole_max,
@@ -119,17 +127,60 @@ def tune(design: Design, method: str | None = None, *, bounds: Mapping | None = 
                                                           damping_weight, starts, seed)
     requests = validate_requests(design, poles or {}, spec or {}) if method == "place" else {}
     lag = motor_lag(design)
+    given = set(poles or {}) | set(spec or {})
     if method == "paper":
         results = {axis: _paper_axis(design, axis) for axis in AXES}
     elif method == "place":
-        given = set(poles or {}) | set(spec or {})
         results = _place_vehicle(design, requests, given, axis_bounds, lag, weight, starts, seed)
     else:
         results = _optimal_vehicle(design, axis_bounds, weight, starts, seed, lag)
     results = {a: results[a] for a in AXES}
-    tuned = design.with_axes({a: _keep_sources(design.axes[a], r.loop) for a, r in results.items()},
-                             tuning=method)
-    return TuningResult(design=validate_design(tuned), method=method, axes=results)
+    tuned = validate_design(design.with_axes(
+        {a: _keep_sources(design.axes[a], r.loop) for a, r in results.items()}, tuning=method))
+    chosen = () if method == "paper" else [a for a in AXES if method != "place" or a not in given]
+    return TuningResult(design=tuned, method=method, axes=_verified(tuned, results, chosen))
+
+
+def _verified(design: Design, results: dict[str, AxisTuning],
+              chosen) -> dict[str, AxisTuning]:
+    """``results`` with each ``chosen`` axis checked on the tuned vehicle against τ_m itself.
+
+    The tuners hold each axis alone (the kept-decay rule at ``tuner_lag_factor``·τ_m); the
+    design check's limit (:meth:`vdva_design.analysis.robustness.AxisRobustness.covers`) may
+    see more (the whole vehicle's hover loop). An axis it fails gets ``motor_lag`` in
+    :attr:`AxisTuning.violated` and the numbers in its failure line and note, so
+    :meth:`TuningResult.failures` never calls a design passing that the check fails on τ_m.
+    """
+    tau_m = float(design.vehicle.motor_time_constant)
+    if not tau_m > 0:
+        return results
+    out = dict(results)
+    for axis in chosen:
+        rob = axis_robustness(design, axis)
+        if rob.covers(tau_m):
+            continue
+        alone = min(rob.tau_max, rob.tau_max_sampled)
+        vehicle = getattr(rob, "tau_max_vehicle", math.inf)   # the check's hover loop, if any
+        if alone > tau_m:                # the axis alone tolerates τ_m, the vehicle does not
+            why = (f"unstable with the motor time constant τ_m = {ms(tau_m)}: the vehicle's "
+                   f"hover loop tolerates up to {ms(vehicle)}, the axis alone {ms(alone)} "
+                   f"({MODEL}); the tuner holds each axis alone")
+        else:
+            why = (f"no design found that tolerates the motor time constant τ_m = {ms(tau_m)} "
+                   f"(this one: up to {ms(rob.tau_limit)}, PD baseline {ms(rob.tau_limit_pd)}): "
+                   "lower Ω or use faster motors")
+        out[axis] = _fails(results[axis], "motor_lag", why)
+    return out
+
+
+def _fails(t: AxisTuning, name: str, why: str) -> AxisTuning:
+    """``t`` with the constraint ``name`` broken for the reason ``why`` (failure line, note)."""
+    violated = tuple(dict.fromkeys((*t.violated, name)))
+    said = t.failure.rsplit("; binding: ", 1)[0] if t.failure else ""
+    note = t.note.rsplit("; FAILS ", 1)[0] if t.violated else t.note
+    return replace(t, violated=violated, binding=tuple(dict.fromkeys((*t.binding, name))),
+                   failure=f"{said + '; ' if said else ''}{why}; binding: {', '.join(violated)}",
+                   note=f"{note}; {why}; FAILS {', '.join(violated)}")
 
 
 def _keep_sources(given: AxisLoop, tuned: AxisLoop) -> AxisLoop:
@@ -194,7 +245,8 @@ def _place_vehicle(design: Design, requests, given: set[str], bounds: Mapping[st
         if lag is None or a in given:
             continue
         trial = design.with_axes({**design.axes, a: out[a].loop})
-        if sampled_lag_radius(trial, a, lag) > THRESHOLDS.tuner_radius_max:
+        alpha = out[a].decay_rate
+        if not (keeps_decay(trial, a, alpha) and keeps_decay(trial, a, alpha, lag)):
             res = _optimal_axis(design, a, bounds[a], weight, starts, seed, lag=lag,
                                 pole_min=floor if a in ("phi", "theta") else None, method="place")
             out[a] = replace(res, note="the default placement (Ω_1, ζ = 1) does not tolerate "
