@@ -209,7 +209,7 @@ def test_the_section_renders_every_row_and_the_json_is_stable(comparison):
     assert once == twice and list(doc["attenuation"]) == list(CONTROLLERS)
     assert set(doc["phase_margin"]["psi"]) == {"pd", "fixed", "rotor", "pd-notch"}
     rigid = doc["rigid_body"]
-    assert rigid["scenario"].startswith("paper-1-moving-yaw-")          # within the yaw authority
+    assert rigid["scenario"] == "paper-1-moving"          # flown within the yaw authority, name kept
     assert set(rigid["attenuation"]) | set(rigid["errors"]) == set(CONTROLLERS)
 
 

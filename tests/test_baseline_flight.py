@@ -10,6 +10,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from vdva_design.analysis.authority import yaw_authority
 from vdva_design.analysis.baseline_compare import linear_comparison
 from vdva_design.analysis.baseline_designs import BASELINES, tune_adrc
 from vdva_design.analysis.baseline_retune import stable_baselines
@@ -34,7 +35,6 @@ from vdva_design.pipeline.simulated_comparison import (
     settling_times,
     simulated_comparison,
     within_yaw_authority,
-    yaw_authority,
 )
 from vdva_design.proofs.design_proofs import prove_design
 from vdva_design.report.inputs import ReportInputs

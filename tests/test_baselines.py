@@ -25,7 +25,7 @@ from vdva_design.analysis.baseline_designs import (
     tune_pid_notch,
 )
 from vdva_design.analysis.delay_margin import delay_margin
-from vdva_design.analysis.margins import loop_margins, loop_polynomials
+from vdva_design.analysis.margins import loop_margins, loop_polynomials, polynomial_margins
 from vdva_design.design import AXES, paper_design
 
 #: Measured, not wished: the baselines that are NOT stable on the paper design, and why.
@@ -199,13 +199,18 @@ def test_dob_equivalent_controller_matches_its_block_diagram():
 
 @pytest.mark.parametrize("axis", AXES)
 def test_vdva_rows_reproduce_the_projects_margins(axis):
+    """The comparison's vdva rows are the check's loop: the model's L(s) with the controller's
+    sample-and-hold T/2 as an exact delay, its delay margin what is left beyond T/2."""
     d = paper_design()
+    half = 0.5 / d.controller.rate
     for design, name in ((d, "vdva"), (d.without_absorbers(), "vdva-pd")):
-        m, r = loop_margins(design, axis), _row(axis, name)
+        m, r = polynomial_margins(loop_polynomials(design, axis), half), _row(axis, name)
         assert r.phase_margin == pytest.approx(m.phase_margin, rel=1e-6)
         assert r.sensitivity_peak == pytest.approx(m.sensitivity_peak, rel=1e-6)
-        assert r.delay_margin == pytest.approx(delay_margin(loop_polynomials(design, axis))[0],
+        assert r.delay_margin == pytest.approx(delay_margin(loop_polynomials(design, axis))[0] - half,
                                                rel=1e-6)
+        # and the model's loop without the hold has more phase: T/2 costs ω_c·T/2
+        assert r.phase_margin < loop_margins(design, axis).phase_margin
 
 
 def test_actuator_lag_is_in_the_loop():
@@ -214,7 +219,7 @@ def test_actuator_lag_is_in_the_loop():
     lagged = {r.name: r for r in _rows("x", tau)}
     assert all(r.tau_m == tau for r in lagged.values())
     dm = delay_margin(loop_polynomials(d, "x"), tau)[0]
-    assert lagged["vdva"].delay_margin == pytest.approx(dm, rel=1e-6)
+    assert lagged["vdva"].delay_margin == pytest.approx(dm - 0.5 / d.controller.rate, rel=1e-6)
     assert lagged["pid"].phase_margin < _row("x", "pid").phase_margin
     assert lagged["vdva"].attenuation_db == -math.inf   # the internal model survives the lag
 

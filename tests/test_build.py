@@ -98,7 +98,7 @@ def test_verdict_table_matches_design_check(built):
         assert cells[1] == ("yes" if c.hurwitz_numeric and c.hurwitz_symbolic else "**NO**")
         assert cells[2] == _g(c.decay_rate)
         assert cells[5] == f"{_g(c.margins.phase_margin)}°"
-        assert cells[9].startswith("stable" if c.sampled_stable else "**UNSTABLE**")
+        assert cells[10].startswith("stable" if c.sampled_stable else "**UNSTABLE**")
 
 
 def _without_metrics(text: bytes) -> bytes:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -67,9 +68,10 @@ def test_compare_scenario_adds_the_simulated_comparison(tmp_path):
     assert res.exit_code == 0, res.output
     text = (out / "compare.md").read_text()
     assert "## Simulated: `short`" in text and "Plant `ideal`" in text and "Plant `rigid-body`" in text
-    assert "## Simulated: `short-yaw-0.0513`" in text        # the yaw disturbance scaled within
+    assert "## Simulated: `short` with the yaw torque disturbance scaled to 0.0513 N·m" in text
     sims = json.loads((out / "compare.json").read_text())["simulated"]
-    assert [d["scenario"] for d in sims] == ["short", "short-yaw-0.0513"]
+    assert [d["scenario"] for d in sims] == ["short", "short"]
+    assert "yaw torque disturbance scaled to 0.0513 N·m" in sims[1]["description"]
     runs = {(r["controller"], r["plant"]): r for r in sims[0]["runs"]}
     assert set(runs) == {(c, p) for c in ("vdva", "vdva-pd", "pid", "pid-notch")
                          for p in ("ideal", "rigid-body")}
@@ -87,7 +89,11 @@ def test_compare_on_a_moving_scenario_adds_fixed_adaptive_and_notch(tmp_path):
     out = tmp_path / "cmp"
     res = CliRunner().invoke(main, ["compare", str(config), "-c", "pid", "--axes", "z",
                                     "--no-plots", "-s", "ramp", "--out", str(out)])
-    assert res.exit_code == 0, res.output
+    # the paper's fixed absorbers, the yaw torque scaled within the rotors' authority, still lose
+    # the rigid body once the frequencies ramp (from 25 s): the verdict says so, everything is written
+    assert res.exit_code == 1, res.output
+    assert re.search(r"FAIL comparison `ramp` on the rigid-body plant: vdva stops at 2[5-7]\.", res.output)
+    assert "EXPECTED comparison `ramp` on the rigid-body plant" in res.output   # the 1 N·m yaw torque
     text = (out / "compare.md").read_text()
     assert "## Fixed, adaptive and a sensor-side notch on `ramp` (issue 13)" in text
     assert "| estimated absorbers (SOGI-FLL) |" in text and "| PD + dynamic notch |" in text

@@ -43,7 +43,7 @@ def test_rigid_body_divergence_is_a_failure_with_its_cause(optimal):
     there; the yaw disturbance (1 N·m, beyond c·m g) was scaled within the authority first."""
     c = plant_comparison(_attitude(optimal, "rigid-body"), SHORT)
     assert not c.completed and c.scaled
-    assert c.scenario.startswith("paper-1-disturbed-yaw-")
+    assert c.scenario == "paper-1-disturbed"          # the name kept: a scenario a user can run
     lim = c.negative_force
     stop = float(c.error.split("t = ")[1].split(" s")[0])
     assert 7.2 < lim.time < stop < 11.0
@@ -99,4 +99,4 @@ def test_build_of_a_design_the_rigid_body_cannot_fly_fails_loudly(tmp_path):
     verdict = text[text.index("## Verdict"):text.index("## The design")]
     assert "NOT READY" in verdict and "design checks: pass" in verdict
     assert "the rigid-body plant: **diverges**" in verdict
-    assert "scenario short-yaw-" in verdict and "negative force" in verdict
+    assert "scenario short on the rigid-body plant" in verdict and "negative force" in verdict

@@ -101,7 +101,7 @@ def test_within_authority_scales_only_what_is_beyond():
     others at a third of theirs; scaling it again changes nothing."""
     d, s = paper_design(), get_scenario("paper-1-disturbed")
     scaled = within_authority(d, s)
-    assert scaled.name.startswith("paper-1-disturbed-yaw-")
+    assert scaled.name == "paper-1-disturbed" and "scaled to 0.0513" in scaled.description
     for a, b in zip(s.disturbances, scaled.disturbances, strict=True):
         if a.axis == "psi":
             assert b.amplitude == pytest.approx(yaw_authority(d) / 3)
@@ -166,7 +166,7 @@ def test_a_disturbance_beyond_authority_is_expected_not_the_designs():
     s = replace(get_scenario("paper-1-disturbed"), duration=22.0, metrics_window=(21.0, 22.0))
     check = rigid_body_flights(resolved, [s])
     [f] = check.flights
-    assert f.flown.startswith("paper-1-disturbed-yaw-")
+    assert f.flown == "`paper-1-disturbed` with the yaw torque disturbance scaled to 0.0513 N·m"
     [line] = check.expected_failures()
     assert "yaw authority" in line and "no controller can hold" in line
     assert all("flown as paper-1-disturbed-yaw-" in x for x in check.failures())

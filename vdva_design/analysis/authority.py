@@ -235,7 +235,7 @@ def _combined(design: Design, disturbances) -> float:
 def within_authority(design: Design, scenario: Scenario,
                      fraction: float = AUTHORITY_FRACTION) -> Scenario | None:
     """``scenario`` with each disturbance beyond its authority scaled to ``fraction`` of it
-    (named so, e.g. ``paper-1-disturbed-yaw-0.0513``); None when every one is within.
+    (its name kept, the change said in its description); None when every one is within.
 
     What is left tests the design; what was cut is an expected failure
     (:meth:`AuthorityCheck.expected_failures`).
@@ -246,9 +246,8 @@ def within_authority(design: Design, scenario: Scenario,
     cut = {e.index: e for e in check.beyond()}
     dist = tuple(replace(d, amplitude=math.copysign(fraction * cut[k].authority, d.amplitude))
                  if k in cut else d for k, d in enumerate(scenario.disturbances))
-    tags = "-".join(f"{_NAME[e.disturbance.axis]}-{fraction * e.authority:.3g}" for e in cut.values())
     what = "; ".join(f"{_KIND[e.disturbance.axis]} scaled to {fraction * e.authority:.3g} "
                      f"{_UNIT[e.disturbance.axis]}, {fraction:.2g} of its authority"
                      for e in cut.values())
-    return replace(scenario, name=f"{scenario.name}-{tags}", disturbances=dist,
+    return replace(scenario, disturbances=dist,
                    description=f"{scenario.description}; {what}")

@@ -18,7 +18,8 @@ fails, retuned along its own family, with every fixed ratio of the rule kept:
   by the factors 1, 1/r, r, 1/r², r², … (r = :data:`RETUNE_RATIO`) up to
   :data:`RETUNE_RANGE` either way, and the first stable one is taken: the nearest stable
   member of the family, in the ratio of its scale to the fair one, that is stable with a
-  peak sensitivity M_s ≤ :data:`RETUNE_MS` (a usable loop, not one at the edge of
+  peak sensitivity M_s ≤ :data:`RETUNE_MS` of the loop with the controller's sample-and-hold
+  delay T/2, as the comparison reports it (a usable loop, not one at the edge of
   instability; when none is, the nearest stable one). Its crossover is what the comparison
   reports; the factor and the reason are stated beside it.
 * a baseline with no stable member in that range is kept at the fair tuning and reported
@@ -126,14 +127,16 @@ _MEMO: dict = {}        # (repr(design), axis, omega) → the result (the search
 _MEMO_SIZE = 64
 
 
-def sensitivity_peak(c, M: float, tau: float, omega: float) -> float:
-    """M_s = max |1/(1 + L(jω))| of ``c``'s loop L = n_C/(M s² q), on 4,001 log-spaced
-    points from 10⁻³ to 10³ times ``omega`` (rad/s) and the jω-axis zeros of q excluded:
-    the search's criterion (the comparison reports the exact value), dimensionless."""
-    _num, q, char = closed_polynomials(c, M, tau)
+def sensitivity_peak(c, M: float, tau: float, omega: float, delay: float = 0.0) -> float:
+    """M_s = max |1/(1 + L(jω))| of ``c``'s loop L = n_C e^{−jω·delay}/(M s² q), on 4,001
+    log-spaced points from 10⁻³ to 10³ times ``omega`` (rad/s) and the jω-axis zeros of q
+    excluded: the search's criterion (the comparison reports the exact value), dimensionless.
+    ``delay`` (s) is the controller's sample-and-hold T/2, as the vehicle's loop has it
+    (:func:`vdva_design.analysis.vehicle_loop.vehicle_loop`)."""
+    num, q, _char = closed_polynomials(c, M, tau)
     s = 1j * np.geomspace(omega * 1e-3, omega * 1e3, 4001)
-    qs = np.polyval(q, s)
-    return float(np.max(np.abs(M * s * s * qs / np.polyval(char, s))))
+    plant = M * s * s * np.polyval(q, s)
+    return float(np.max(np.abs(plant / (plant + np.polyval(num, s) * np.exp(-s * delay)))))
 
 
 def stable_baselines(design: Design, axis: str, omega: float) -> dict[str, Retuned]:
@@ -167,7 +170,7 @@ def _search(design: Design, axis: str, omega: float) -> dict[str, Retuned]:
             if not is_stable(c, M, tau, period, omega)[0]:
                 continue
             nearest = nearest or (c, f)
-            if sensitivity_peak(c, M, tau, omega) <= RETUNE_MS:
+            if sensitivity_peak(c, M, tau, omega, 0.5 * period) <= RETUNE_MS:
                 out[name] = Retuned(c, f, True, f"the fair tuning is {why}; flown: its scale ×{f:.3g}, "
                                                 f"the nearest stable one with M_s ≤ {RETUNE_MS:g}")
                 break

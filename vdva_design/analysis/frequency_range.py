@@ -4,8 +4,9 @@ The absorbers of one axis move together, Ω_k' = λ Ω_k with λ ∈ Λ = [1 −
 gains fixed and a stiffness law (:data:`~vdva_design.proofs.frozen_range.LAWS`: constant m_a
 or constant k_a). :func:`range_analysis` gives, on a grid of Λ, the decay rate
 α(λ) = −max Re eig A(λ) of the error loop (state e, ė, η_k, η̇_k; :mod:`vdva_design.analysis.linear_loop`)
-and the margins of :func:`~vdva_design.analysis.margins.loop_margins`; the exact Hurwitz
-verdict over all of Λ is :func:`~vdva_design.proofs.frozen_range.frozen_range_proof`.
+and the margins of the vehicle's loop (:func:`~vdva_design.analysis.vehicle_loop.lagged_margins`,
+as the check has them); the exact Hurwitz verdict over all of Λ is
+:func:`~vdva_design.proofs.frozen_range.frozen_range_proof`.
 
 The rate bound (slowly varying systems)
 ---------------------------------------
@@ -52,8 +53,10 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.optimize as so
 
+from vdva_design.analysis.baseline_compare import VdvaAxis
 from vdva_design.analysis.linear_loop import loop_matrices
-from vdva_design.analysis.margins import loop_margins
+from vdva_design.analysis.margins import Margins
+from vdva_design.analysis.vehicle_loop import lagged_margins, vehicle_loop
 from vdva_design.design import Absorber, Design
 from vdva_design.proofs.frozen_range import LAWS
 
@@ -186,7 +189,7 @@ def range_analysis(design: Design, axis: str, spread: float, law: str = "mass", 
     lo, hi = (1.0 - spread, 1.0 + spread) if bounds is None else bounds
     lams = np.linspace(lo, hi, n_grid)
     decay = np.array([-np.linalg.eigvals(_a(design, axis, lam, law)).real.max() for lam in lams])
-    margins = [loop_margins(scaled_design(design, axis, lam, law), axis)
+    margins = [_vehicle_margins(scaled_design(design, axis, lam, law), axis)   # the check's loop
                for lam in np.linspace(lo, hi, n_margin)]
     n = _a(design, axis, 1.0, law).shape[0]
     base = np.diag(sla.matrix_balance(_a(design, axis, 1.0, law, realisation), permute=False)[1])
@@ -298,3 +301,8 @@ def critical_triangle_rate(design: Design, axis: str, spread: float, law: str = 
             return hi
         prev = float(rate)
     return None
+
+
+def _vehicle_margins(design: Design, axis: str) -> Margins:
+    """The margins the design check reports: the vehicle's loop (motor lag, the hold's T/2)."""
+    return lagged_margins(VdvaAxis(design, axis), design.vehicle.axis_inertia(axis), vehicle_loop(design))

@@ -90,6 +90,7 @@ def comparison_json(results, design_name: str, fingerprint: str, simulated=(), a
                      "gain_margin": _number(r.gain_margin),
                      "gain_margin_lower": _number(r.gain_margin_lower),
                      "delay_margin_s": _number(r.delay_margin),
+                     "delay_s": _number(r.delay),
                      "zero_at_omega": r.gain == 0.0})
     doc = {"design": design_name, "design_fingerprint": fingerprint, "fairness": FAIRNESS,
            "kind": "linear, per axis (the feedback-linearised axis M s^2)", "results": rows}

@@ -302,8 +302,8 @@ def adaptive_lines(comp: AdaptiveComparison, heading: str = "###") -> list[str]:
                          f"{m.sampled_radius:.6f}")
         lines.append(f"| {_LABELS[name]} | " + " | ".join(cells) + " |")
     lines += ["", *_margin_summary(comp)]
-    lines += ["", "Margins: continuous, the loop L = C(s)/(M s² (τ_m s + 1)(T s/2 + 1)) with the "
-              "vehicle's motor lag and the hold's half-period delay as a first-order lag, the "
+    lines += ["", "Margins: continuous, the loop L = C(s) e^{−sT/2}/(M s² (τ_m s + 1)) with the "
+              "vehicle's motor lag and the hold's half-period delay exact (as the design check has it), the "
               "smallest phase margin over all gain crossovers (an estimated absorber's frozen loop "
               "is the rotor-driven one's: the same range and law); the notch loop is the PD times the "
               "analog notch the biquad maps exactly (bilinear, prewarped at Ω'). The absorbers "

@@ -20,6 +20,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import replace
 from pathlib import Path
 
+from vdva_design.analysis.authority import yaw_authority
 from vdva_design.analysis.baseline_compare import comparison_table, linear_comparison
 from vdva_design.analysis.baseline_designs import BASELINES
 from vdva_design.analysis.verdict import Finding
@@ -33,6 +34,7 @@ from vdva_design.pipeline.adaptive_comparison import (
 from vdva_design.pipeline.comparison_section import (
     MARGIN_DB,
     acceptance_lines,
+    cite_scenario,
     simulated_json,
     simulated_lines,
 )
@@ -40,7 +42,6 @@ from vdva_design.pipeline.simulated_comparison import (
     late_window,
     simulated_comparison,
     within_yaw_authority,
-    yaw_authority,
 )
 from vdva_design.report.compare_figures import save_comparison_figure
 from vdva_design.report.moving_section import moving_section
@@ -79,7 +80,8 @@ def simulated_sections(design: Design, scenario: Scenario, controllers: Sequence
         if against and flying:
             late = simulated_comparison(design, late_window(comp.scenario), controllers=against,
                                         plants=flying)
-        lines += [f"{heading} Simulated: `{comp.scenario.name}`", "", *simulated_lines(comp), ""]
+        lines += [f"{heading} Simulated: {cite_scenario(comp.scenario, scenario)}", "",
+                  *simulated_lines(comp), ""]
         if against:
             lines += [f"At the tuned frequency: vdva's error amplitude at least {MARGIN_DB:g} dB below "
                       f"{' and '.join(against)}'s (issue 14's acceptance)?", "",

@@ -155,7 +155,8 @@ def _simulate_stage(resolved: ResolvedDesign, check_failures: list[str], scenari
         run.metrics = outcome.metrics
         verdict = verdict.add(f"scenario {scenario.name}", status_findings(outcome.result.status),
                               scenario.expected_failures)
-        paths = save_figures(outcome.result, fig_root / scenario.name, baseline=outcome.baseline)
+        paths = save_figures(outcome.result, fig_root / scenario.name, baseline=outcome.baseline,
+                             names=_FIGURE_CAPTIONS)
         run.figures = [(f"{scenario.name}: {_FIGURE_CAPTIONS[p.name]}", f"figures/{scenario.name}/{p.name}")
                        for p in paths if p.name in _FIGURE_CAPTIONS]
         progress(f"  {scenario.name}: {time.perf_counter() - t0:.1f} s")

@@ -18,8 +18,9 @@ from __future__ import annotations
 
 import math
 
+from vdva_design.analysis.authority import yaw_authority
 from vdva_design.design import AXES, POSITION_AXES
-from vdva_design.pipeline.simulated_comparison import SimulatedComparison, SimulatedRun, yaw_authority
+from vdva_design.pipeline.simulated_comparison import SimulatedComparison, SimulatedRun
 from vdva_design.report.code_section import round2
 from vdva_design.scenarios.scenario import Scenario
 

@@ -38,6 +38,7 @@ from dataclasses import dataclass, field, replace
 
 from vdva_design.analysis.authority import AuthorityCheck, authority_check, within_authority
 from vdva_design.design import AXES, Design
+from vdva_design.pipeline.comparison_section import cite_scenario
 from vdva_design.pipeline.rotor_limits import RotorLimit, first_rotor_limit
 from vdva_design.pipeline.scenario_run import ScenarioOutcome, run_scenario
 from vdva_design.scenarios.plant import PlantSpec
@@ -75,7 +76,8 @@ class RigidFlight:
     scenario : str
         The scenario given.
     flown : str
-        The scenario flown (its disturbances beyond authority scaled: another name).
+        The scenario flown, as the report cites it (its disturbances beyond authority scaled,
+        said in words: :func:`~vdva_design.pipeline.comparison_section.cite_scenario`).
     mode : str
     plant : PlantSpec
     plant_source : str
@@ -137,7 +139,7 @@ class RigidFlight:
 
     def where(self) -> str:
         """``scenario X on the rigid-body plant (its [plant] table, τ_m = 10 ms, continuous)``."""
-        scaled = "" if self.flown == self.scenario else f", flown as {self.flown}"
+        scaled = "" if self.flown == f"`{self.scenario}`" else f", flown as {self.flown}"
         return (f"scenario {self.scenario} on the rigid-body plant ({self.plant_source}, "
                 f"τ_m = {1e3 * self.motor_time_constant:.3g} ms, {self.mode}{scaled})")
 
@@ -248,12 +250,12 @@ def _fly(sresolved: ResolvedDesign, scenario: Scenario, mode: str,
     f_max = params.thrust_coefficient * params.rotor_speed_max**2
     authority = authority_check(design, scenario)
     flown = replace(within_authority(design, scenario) or scenario, plant=spec)
-    if not (outcome is not None and outcome.mode == mode and flown.name == scenario.name
+    if not (outcome is not None and outcome.mode == mode and flown.disturbances == scenario.disturbances
             and outcome.result.plant == spec):
         outcome = run_scenario(sresolved, flown, mode, failures=[])
     run = outcome.result
     limit = first_rotor_limit(design, run.t, run.inputs, f_max)
-    common = {"scenario": scenario.name, "flown": flown.name, "mode": mode, "plant": spec,
+    common = {"scenario": scenario.name, "flown": cite_scenario(flown, scenario), "mode": mode, "plant": spec,
               "plant_source": source, "motor_time_constant": params.motor_time_constant,
               "authority": authority, "limit": limit,
               "limit_text": "" if limit is None else limit.text(design, flown)}

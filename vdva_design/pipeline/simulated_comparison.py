@@ -37,6 +37,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from vdva_design.analysis.authority import yaw_authority
 from vdva_design.analysis.baseline_compare import linear_comparison
 from vdva_design.analysis.baseline_designs import BASELINES
 from vdva_design.codegen.law_cost import law_instructions, tools_present
@@ -52,8 +53,7 @@ from vdva_design.sim.metrics import Metrics, compute_metrics
 from vdva_design.sim.simulate import SimulationError, SimulationResult, simulate
 
 __all__ = ["LATE_SHIFT", "PLANTS", "SETTLING_BAND", "YAW_FRACTION", "SimulatedComparison", "SimulatedRun",
-           "late_window", "settling_times", "simulated_comparison", "within_yaw_authority",
-           "yaw_authority"]
+           "late_window", "settling_times", "simulated_comparison", "within_yaw_authority"]
 
 #: The plants every comparison flies.
 PLANTS = ("ideal", "rigid-body")
@@ -289,16 +289,6 @@ def settling_times(result: SimulationResult, band: float = SETTLING_BAND) -> dic
             out[ref.axis] = (0.0 if outside.size == 0 else
                              math.inf if outside[-1] == t.size - 1 else float(t[outside[-1] + 1] - seg.t2))
     return out
-
-
-def yaw_authority(design: Design) -> float:
-    """The largest |τ_ψ| the rotors give at hover thrust, N·m: drag ratio × m g.
-
-    Eq. 1 with no roll or pitch torque gives F_i = u/4 ± τ_ψ/(4 c) (c the drag ratio, m), so
-    every rotor force is ≥ 0 iff |τ_ψ| ≤ c u, and u = m g at hover.
-    """
-    v = design.vehicle
-    return float(v.drag_coefficient * v.mass * v.g)
 
 
 def within_yaw_authority(design: Design, scenario: Scenario,
