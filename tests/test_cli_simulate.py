@@ -52,7 +52,8 @@ def test_writes_trajectory_metrics_and_figures(tmp_path):
     assert metrics["run"]["backend"] in ("c", "vm")
     assert metrics["error"] is None and metrics["time_s"] is None
     assert metrics["baseline_error"] is None and metrics["absorbers_removed"] is False
-    assert metrics["controller_status"] == []               # continuous mode raises none
+    assert metrics["controller_status"] == []       # no limit acts in its first 12 s
+    assert metrics["limits"]["reached"] == [] and metrics["limits"]["not_applied"] == []
     assert "compiled_cache_hit" not in metrics["run"]        # nothing cache-dependent
     _assert_documented(metrics)
     for name in FIGURES:

@@ -266,8 +266,9 @@ def limit_summary(result: SimulationResult) -> dict:
 
     Read from the status word of every recorded step (bits
     :data:`~vdva_design.model.continuous_law.LIMIT_BITS`; in continuous mode a step's word
-    holds the limits that acted at any of its RK4 stages). A run that stopped early counts
-    the steps it made.
+    holds the limits that acted at any of its RK4 stages), and for the thrust and torque
+    limits also from the recorded inputs (a step whose input is at its limit). A run that
+    stopped early counts the steps it made.
 
     Returns
     -------
@@ -291,9 +292,14 @@ def limit_summary(result: SimulationResult) -> dict:
     c, v = result.design.controller, result.design.vehicle
     applied = LIMITS_APPLIED.get(result.mode, ())
     status = np.asarray(result.status, dtype=np.int64)
+    # the recorded inputs at a limit count too (a saturated value is the limit exactly)
+    at_limit = {"thrust": (result.inputs[:, 0] <= 0.0) | (result.inputs[:, 0] >= c.max_thrust),
+                "torque": np.any(np.abs(result.inputs[:, 1:]) >= np.asarray(c.max_torque), axis=1)}
     fraction, first = {}, {}
     for name, bit in LIMIT_BITS.items():
         acted = (status >> bit & 1).astype(bool)
+        if name in at_limit:
+            acted = acted | at_limit[name][:acted.size]
         fraction[name] = float(acted.mean()) if acted.size else 0.0
         first[name] = float(result.t[np.argmax(acted)]) if acted.any() else None
     return {"applied": list(applied), "not_applied": [n for n in LIMIT_BITS if n not in applied],
