@@ -59,7 +59,6 @@ True
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import replace
 
@@ -156,15 +155,14 @@ def _verified(design: Design, results: dict[str, AxisTuning],
         return results
     out = dict(results)
     for axis in chosen:
-        rob = axis_robustness(design, axis)
+        rob = axis_robustness(design, axis, motor_time_constant=tau_m)   # as the check
         if rob.covers(tau_m):
             continue
         alone = min(rob.tau_max, rob.tau_max_sampled)
-        vehicle = getattr(rob, "tau_max_vehicle", math.inf)   # the check's hover loop, if any
         if alone > tau_m:                # the axis alone tolerates τ_m, the vehicle does not
-            why = (f"unstable with the motor time constant τ_m = {ms(tau_m)}: the vehicle's "
-                   f"hover loop tolerates up to {ms(vehicle)}, the axis alone {ms(alone)} "
-                   f"({MODEL}); the tuner holds each axis alone")
+            why = (f"unstable with the motor time constant τ_m = {ms(tau_m)}: the check allows "
+                   f"up to {ms(rob.tau_limit)} by the vehicle's hover loop, the axis alone "
+                   f"{ms(alone)} ({MODEL}); the tuner holds each axis alone")
         else:
             why = (f"no design found that tolerates the motor time constant τ_m = {ms(tau_m)} "
                    f"(this one: up to {ms(rob.tau_limit)}, PD baseline {ms(rob.tau_limit_pd)}): "
