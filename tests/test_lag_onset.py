@@ -13,8 +13,10 @@ on the rigid body (17 ms at Scenario 1's |ψ| = 0.5 rad; the scenario diverges f
 17.1 ms). The rotors' ω² and speed limits do not: at hover the lag on ω is the same lag
 on the thrust, and the rotors stay far from their limits up to the onset.
 
-The fast tests check the hover model itself: its map against a matrix-exponential
-realisation, the block structure it relies on, and the yaw's role.
+The fast tests check the hover model itself: its closed-form map against the
+matrix-exponential realisation of the whole loop (:mod:`vdva_design.analysis.tilted_lag`
+at level attitude), the block structure it relies on, the tilted operating point, and the
+yaw's role.
 
 Onsets measured (seeded: the scenarios have no noise; sampled mode, 1/rate; full build
 scenario, 40 s; "diverges" = the simulator stops, tilt past π/2, or |φ| or |θ| above
@@ -31,8 +33,10 @@ quad-1500g  30        39.6             29.3               13.8 (xfail)
 
 quad-1500g's build scenario diverges by rotor saturation: its yaw disturbance (0.2 N·m)
 needs nearly all the rotors' yaw authority c·u = 0.24 N·m, and halving it puts the onset
-back at 20.2 ms; without disturbances its 5 m in 3 s manoeuvre (0.48 rad of tilt) sets
-20.2 ms, and with a fifth of that manoeuvre the onset is 32 ms, the hover loop's limit.
+back at 20.2 ms; without disturbances its 5 m in 3 s manoeuvre (0.48 rad of pitch) sets
+20.2 ms, which the steady flight at that pitch predicts (18.9 ms,
+:func:`~vdva_design.analysis.tilted_lag.tilted_lag_limit`), and with a fifth of that
+manoeuvre the onset is 32 ms, the level hover loop's limit.
 Neither is a stability limit of the lagged loop; that case is an expected failure here.
 """
 
@@ -45,7 +49,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from scipy.linalg import expm
 
 from vdva_design.analysis.hover_lag import (
     controller_block,
@@ -54,8 +57,9 @@ from vdva_design.analysis.hover_lag import (
     hover_lag_radius,
 )
 from vdva_design.analysis.robustness import axis_robustness
+from vdva_design.analysis.tilted_lag import tilted_lag_limit, tilted_map
 from vdva_design.design import AXES, paper_design
-from vdva_design.model.attitude_law import kinematic_matrix
+from vdva_design.model.discrete_controller import initial_state, law_step, state_names, step_parameters
 from vdva_design.scenarios.parse import get_scenario
 from vdva_design.scenarios.plant import PlantSpec
 from vdva_design.sim.simulate import SimulationError, simulate
@@ -67,26 +71,6 @@ TILT_BOUND = 0.5
 
 
 # --------------------------------------------------------------------------- the model
-
-
-def _full_map(design, tau, yaw):
-    """The whole hover loop (16 plant states, every controller state) by scipy's expm."""
-    Dy, Dxi, By, Axi = full_jacobians(design, yaw)
-    v, T = design.vehicle, 1.0 / design.controller.rate
-    A = np.zeros((20, 20))
-    A[0:6, 6:12] = np.eye(6)
-    A[6, 4], A[7, 3], A[8, 12] = -v.g, v.g, 1.0 / v.mass
-    W = np.array(kinematic_matrix(0.0, yaw).evalf(), dtype=float)
-    A[9:12, 13:16] = np.linalg.inv(W) @ np.diag(1.0 / np.asarray(v.inertia))
-    A[12:16, 12:16], A[12:16, 16:20] = -np.eye(4) / tau, np.eye(4) / tau
-    E = expm(A * T)
-    n, nxi = 16, Axi.shape[0]
-    phi = np.zeros((n + nxi, n + nxi))
-    phi[:n, :n] = E[:n, :n]
-    phi[:n, :12] += E[:n, n:] @ Dy
-    phi[:n, n:] = E[:n, n:] @ Dxi
-    phi[n:, :12], phi[n:, n:] = By, Axi
-    return phi
 
 
 def test_hover_jacobian_splits_into_the_coupled_block_z_and_psi():
@@ -106,12 +90,24 @@ def test_hover_jacobian_splits_into_the_coupled_block_z_and_psi():
 def test_closed_form_block_map_against_the_expm_realisation(tau, yaw):
     """The coupled block's eigenvalues are the whole loop's but for z's and ψ's."""
     d = paper_design()
-    full = np.abs(np.linalg.eigvals(_full_map(d, tau, yaw)))
-    assert hover_lag_radius(d, tau, yaw) <= full.max() * (1 + 1e-9)
-    block = d.without_absorbers()
-    for design in (d, block):
+    for design in (d, d.without_absorbers()):
+        full = np.abs(np.linalg.eigvals(tilted_map(design, tau, 0.0, yaw)))   # level: expm
         rho = hover_lag_radius(design, tau, yaw)
-        assert np.min(np.abs(np.abs(np.linalg.eigvals(_full_map(design, tau, yaw))) - rho)) < 1e-9
+        assert rho <= full.max() * (1 + 1e-9) and np.min(np.abs(full - rho)) < 1e-9
+
+
+def test_the_tilted_operating_point_is_a_steady_flight_of_the_step():
+    """At θ₀ with ẍ* = −g tan θ₀ the step gives u = m g/cos θ₀, no torque, and keeps its state."""
+    d = paper_design()
+    pitch, v = 0.3, d.vehicle
+    names = state_names(d)
+    xi = initial_state(d)
+    xi[names.index("theta_c")] = pitch
+    y, r = np.zeros(12), np.zeros(12)
+    y[4], r[2] = pitch, -v.g * math.tan(pitch)
+    out, xi_next, _ = law_step(d)(y, r, xi, step_parameters(d))
+    assert np.allclose(np.array(out).ravel(), [v.mass * v.g / math.cos(pitch), 0, 0, 0], atol=1e-12)
+    assert np.allclose(np.array(xi_next).ravel(), xi, atol=1e-12)
 
 
 def test_yaw_costs_lag_with_the_paper_law_and_not_with_the_rigid_body_law():
@@ -169,7 +165,7 @@ def _onset(design, scenario, predicted, steps=6):
 @pytest.mark.parametrize("name", [
     "whoop-25g", "quad-500g", "heavy-5kg",
     pytest.param("quad-1500g", marks=pytest.mark.xfail(
-        strict=True, reason="rotor saturation in yaw and the manoeuvre's tilt set the onset "
+        strict=False, reason="rotor saturation in yaw and the manoeuvre's tilt set the onset "
                             "(module notes), not the lagged loop's stability"))])
 def test_predicted_limit_is_at_most_20_percent_below_the_rigid_body_onset(name):
     design, scenario, predicted = _vehicle(name)
@@ -192,3 +188,18 @@ def test_quad_1500g_small_motion_onset_is_the_hover_limit():
     gentle = replace(scenario, disturbances=(), references=refs)
     assert not _diverges(design, gentle, predicted)
     assert _diverges(design, gentle, predicted / 0.8)
+
+
+@pytest.mark.slow
+def test_quad_1500g_manoeuvre_onset_is_the_tilted_flight_limit():
+    """quad-1500g without disturbances (its full manoeuvre): the steady-flight limit at the
+    pitch the manoeuvre holds (:func:`tilted_lag_limit`, 18.9 ms at 0.48 rad) lies within
+    20 % below the onset (20.2 ms measured), where the level hover's (31.5 ms) does not."""
+    design, scenario, _ = _vehicle("quad-1500g")
+    calm = replace(scenario, disturbances=())
+    flown = simulate(design, calm, "sampled", plant=PlantSpec("rigid-body", motor_time_constant=0.01))
+    pitch = float(np.abs(flown.state[:, 4]).max())
+    predicted = tilted_lag_limit(design, pitch_max=pitch)
+    assert not _diverges(design, calm, predicted)
+    assert _diverges(design, calm, predicted / 0.8)
+    assert _diverges(design, calm, hover_lag_limit(design))

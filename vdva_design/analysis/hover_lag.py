@@ -209,18 +209,23 @@ def _controller_jacobians(design: Design, yaw: float) -> tuple[np.ndarray, ...]:
     return _JACOBIANS[key]
 
 
-def full_jacobians(design: Design, yaw: float) -> tuple[np.ndarray, ...]:
+def full_jacobians(design: Design, yaw: float, pitch: float = 0.0) -> tuple[np.ndarray, ...]:
     """∂out/∂y, ∂out/∂ξ, ∂ξ⁺/∂y, ∂ξ⁺/∂ξ of the whole law step at hover at yaw ``yaw``.
 
     ``out`` = (u, τ_φ, τ_θ, τ_ψ), y the 12 measurements, ξ every controller state; the step is
     :func:`~vdva_design.model.discrete_controller.law_step` (a design with rotor-driven
-    absorbers is given the vehicle's rotor speed), linearised by CasADi.
+    absorbers is given the vehicle's rotor speed), linearised by CasADi. ``pitch`` (rad) ≠ 0:
+    along the steady flight that holds θ = ``pitch`` (ẍ* = −g tan θ, the command filter at θ,
+    Eq. 3: ẍ = −u sin θ/m with u = m g/cos θ), an equilibrium of the step's errors.
     """
     step = law_step(design)
     xi0 = initial_state(design)
+    if "theta_c" in state_names(design):
+        xi0[state_names(design).index("theta_c")] = pitch
     Y, XI = ca.SX.sym("y", 12), ca.SX.sym("xi", xi0.size)
     y0, r0 = np.zeros(12), np.zeros(12)
     y0[5] = r0[9] = yaw
+    y0[4], r0[2] = pitch, -design.vehicle.g * math.tan(pitch)
     extra = [design.vehicle.rotor_speed] if len(step.name_in()) > 4 else []
     out, xi_next, _ = step(Y, r0, XI, step_parameters(design), *extra)
     jac = ca.Function("hover_jacobians", [Y, XI],
