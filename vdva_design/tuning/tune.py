@@ -162,7 +162,9 @@ def _verified(design: Design, results: dict[str, AxisTuning],
         if alone > tau_m:                # the axis alone tolerates τ_m, the vehicle does not
             why = (f"unstable with the motor time constant τ_m = {ms(tau_m)}: the check allows "
                    f"up to {ms(rob.tau_limit)} by the vehicle's hover loop, the axis alone "
-                   f"{ms(alone)} ({MODEL}); the tuner holds each axis alone")
+                   f"{ms(alone)} ({MODEL}); the tuner holds each axis alone"
+                   + ("; with controller.attitude_model = \"rigid-body\" the yaw does not mix "
+                      "φ and θ" if design.controller.attitude_model == "paper" else ""))
         else:
             why = (f"no design found that tolerates the motor time constant τ_m = {ms(tau_m)} "
                    f"(this one: up to {ms(rob.tau_limit)}, PD baseline {ms(rob.tau_limit_pd)}): "
