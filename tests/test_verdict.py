@@ -31,11 +31,17 @@ def test_findings_are_kept_once_in_order():
                                        {"source": "b", "message": "2", "expected": None}]
 
 
-def test_the_paper_2_scenarios_declare_their_separation_expected():
+def test_the_paper_2_scenarios_declare_what_they_exist_to_show():
+    """The published gains' separation on every case; on the disturbed, absorbers-on cases the
+    rigid body's divergence when it diverges even undisturbed (the trajectory's own demand, and
+    Eq. 23's noise), never a divergence the disturbances cause."""
     for name in ("paper-2.1", "paper-2.2", "paper-2.3", "paper-2.4"):
         rules = get_scenario(name).expected_failures
-        assert [r.match for r in rules] == ["time-scale separation of attitude over position loops"], name
+        assert rules[0].match == "time-scale separation of attitude over position loops", name
         assert "Section 4.2" in rules[0].reason
+        rigid = [r.match for r in rules[1:]]
+        assert rigid == (["Without any disturbance the same flight diverges too"]
+                         if name in ("paper-2.3", "paper-2.4") else []), name
     assert get_scenario("paper-1-disturbed").expected_failures == ()
 
 

@@ -47,9 +47,9 @@ def command(config, method, fmt, out):
     resolved = load(config, method=method)
     check = check_design(resolved.design)
     verdict = design_verdict(resolved, check)
-    rigid = declared_rigid_flights(resolved)        # a declared rigid body is flown, not assumed
+    rigid, scenarios = declared_rigid_flights(resolved)     # a declared rigid body is flown, not assumed
     if rigid is not None:
-        verdict = rigid_findings(verdict, rigid)
+        verdict = rigid_findings(verdict, rigid, scenarios)
     text = render_design(resolved, check, fmt, verdict)
     for axis, t in resolved.tuning.axes.items():
         if t.reachable is False:        # place: say so when the request was not reachable

@@ -170,7 +170,8 @@ def _simulate_stage(resolved: ResolvedDesign, check_failures: list[str], scenari
             verdict = verdict.add(f"comparison on {scenario.name}", why, scenario.expected_failures)
     # every disturbed scenario on the rigid body too: the verdict does not rest on Eq. 3 alone
     rigid = rigid_body_flights(resolved, scenarios, outcomes=outcomes, progress=progress)
-    return runs, comparisons, rigid_findings(_flown_designs(verdict, resolved, checked, flown), rigid), plants
+    verdict = rigid_findings(_flown_designs(verdict, resolved, checked, flown), rigid, scenarios)
+    return runs, comparisons, verdict, plants
 
 
 def _flown_designs(verdict: Verdict, resolved: ResolvedDesign, checked: dict, flown: dict) -> Verdict:

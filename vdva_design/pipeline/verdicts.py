@@ -9,11 +9,15 @@ proofs in :func:`proof_findings`, a Monte Carlo study in :func:`study_findings`.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from dataclasses import replace
+
 from vdva_design.analysis.checks import DesignCheck
 from vdva_design.analysis.verdict import Finding, Verdict
 from vdva_design.pipeline.build_options import build_options
 from vdva_design.pipeline.rigid_check import RigidCheck, rigid_body_flights
 from vdva_design.scenarios.parse import get_scenario
+from vdva_design.scenarios.scenario import Scenario
 from vdva_design.tuning.resolve import ResolvedDesign
 
 __all__ = ["declared_rigid_flights", "design_verdict", "proof_findings", "rigid_findings",
@@ -44,28 +48,32 @@ def study_findings(bounded_fraction: float | None, runs: int) -> list[str]:
             "did not stay bounded"]
 
 
-def rigid_findings(verdict: Verdict, rigid: RigidCheck) -> Verdict:
+def rigid_findings(verdict: Verdict, rigid: RigidCheck, scenarios: Sequence[Scenario] = ()) -> Verdict:
     """``verdict`` with the rigid-body flights (:func:`vdva_design.pipeline.rigid_check.rigid_body_flights`):
-    a flight that diverges fails, with its cause; a disturbance beyond the actuators' authority is
-    expected, with the reason no controller holds it (the flight then tests the design with it
-    scaled within that authority)."""
-    found = []
+    a flight that diverges fails, with its cause, unless its scenario (one of ``scenarios``)
+    declares it expected; a disturbance beyond the actuators' authority is expected, with the
+    reason no controller holds it (the flight then tests the design with it scaled within that
+    authority)."""
+    rules = {s.name: s.expected_failures for s in scenarios}
+    out = verdict
     for f in rigid.flights:
+        source = f"rigid body {f.scenario}"
         for e in f.authority.beyond():
-            found.append(Finding(f"rigid body {f.scenario}",
-                                 f"{e.describe()} is beyond the actuators' authority", expected=e.reason))
+            found = Finding(source, f"{e.describe()} is beyond the actuators' authority", expected=e.reason)
+            out = replace(out, findings=(*out.findings, found))
         if not f.completed:
-            found.append(Finding(f"rigid body {f.scenario}", f.failure()))
-    return Verdict(verdict.subject, verdict.findings + tuple(found), verdict.scope)
+            out = out.add(source, [f.failure()], rules.get(f.scenario, ()))
+    return out
 
 
-def declared_rigid_flights(resolved: ResolvedDesign) -> RigidCheck | None:
+def declared_rigid_flights(resolved: ResolvedDesign) -> tuple[RigidCheck | None, list[Scenario]]:
     """The rigid-body flights ``vdva design`` adds to its verdict: the build's disturbed
     scenarios (:func:`~vdva_design.pipeline.build_options.build_options`) flown on the rigid
     body, when the CONFIG declares one (``[plant] model = "rigid-body"``, or a scenario's own
-    ``plant``); None when it declares none (``vdva build`` flies them in any case)."""
+    ``plant``), with the scenarios; None when it declares none (``vdva build`` flies them in
+    any case)."""
     names = build_options(resolved.raw, resolved.config_given).scenarios
     scenarios = [get_scenario(n, resolved.raw) for n in names]
     if not any(s.plant is not None and s.plant.model == "rigid-body" for s in scenarios):
-        return None
-    return rigid_body_flights(resolved, scenarios)
+        return None, scenarios
+    return rigid_body_flights(resolved, scenarios), scenarios

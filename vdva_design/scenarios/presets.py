@@ -61,6 +61,25 @@ _S2_SEPARATION = ExpectedFailure(
            "paper-2 --method optimal` gives a design that meets it")
 
 
+#: The rigid-body flight of a disturbed scenario-2 case diverges even undisturbed (the rigid
+#: body's counterfactual flight): the published gains and trajectory, not the disturbances.
+_S2_RIGID = {
+    3: ExpectedFailure(
+        match="Without any disturbance the same flight diverges too",
+        reason="the paper's Lissajous trajectory as published: at its start (t = 3π s) the reference "
+               "velocity jumps and the attitude loops ask for about 46 N·m, beyond the stated 5 N·m "
+               "limit and far beyond the ≈ 1.2 N·m the rotors give (l·m g/2); the rigid body flips "
+               "even undisturbed, with the paper's gains as with `--method optimal` (the paper flew "
+               "Eq. 3, whose torques have no limit)"),
+    4: ExpectedFailure(
+        match="Without any disturbance the same flight diverges too",
+        reason="the paper's Eq. 23 angle noise as published (Γ = 0.25 rad): it drives every torque to "
+               "the stated 5 N·m limit from the first step, far beyond what the rotors give (≈ 1.2 N·m "
+               "of roll and pitch, 0.15 N·m of yaw), and the rigid body flips within 0.2 s even "
+               "undisturbed (the paper flew Eq. 3, whose torques have no limit)"),
+}
+
+
 def _scenario_2(case: int) -> Scenario:
     refs = (
         AxisReference("x", (Constant(0.0), Lissajous(component="cos"))),
@@ -76,7 +95,8 @@ def _scenario_2(case: int) -> Scenario:
                                 f"case 2.{case}: {text}",
                     design="paper-2", absorbers=case != 2, references=refs,
                     disturbances=() if case == 1 else _S2_DISTURBANCES,
-                    noise=Noise() if case == 4 else None, expected_failures=(_S2_SEPARATION,))
+                    noise=Noise() if case == 4 else None,
+                    expected_failures=(_S2_SEPARATION, *([_S2_RIGID[case]] if case in _S2_RIGID else [])))
 
 
 #: The moving-frequency hover (issue 13): from 25 s every disturbance frequency of Scenario 1

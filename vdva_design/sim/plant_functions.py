@@ -72,6 +72,7 @@ from vdva_design.sim.disturbance_signals import (
 from vdva_design.sim.loop_controller import controller_inputs, controller_sizes, controller_step
 from vdva_design.sim.loop_functions import (
     MODES,
+    _any_flags,
     _controller_parts,
     _loop_parts,
     _period,
@@ -355,19 +356,19 @@ def plant_step_function(design: Design, scenario: Scenario, mode: str,
         if nb:
             raise ValueError("a measurement delay needs a controller period (mode sampled or c)")
 
-        def xdot(x, r, d):
-            u, xi_dot, _ = _controller_parts(model, consts, sample(x), r, x[npl:])
-            return ca.vertcat(dynamics(x[:npl], u, d), xi_dot)
+        def xdot(x, r, d):      # the law's limit flags too: the status word says which acted
+            u, xi_dot, _, flags = _controller_parts(model, consts, sample(x), r, x[npl:], with_flags=True)
+            return ca.vertcat(dynamics(x[:npl], u, d), xi_dot), flags
 
         r_half, r_end = R[12:24], R[24:36]
         d_half, d_end = dist.at(0.5 * h), dist.at(h)
-        k1 = xdot(X, r0, d0)
-        k2 = xdot(X + 0.5 * h * k1, r_half, d_half)
-        k3 = xdot(X + 0.5 * h * k2, r_half, d_half)
-        k4 = xdot(X + h * k3, r_end, d_end)
+        k1, f1 = xdot(X, r0, d0)
+        k2, f2 = xdot(X + 0.5 * h * k1, r_half, d_half)
+        k3, f3 = xdot(X + 0.5 * h * k2, r_half, d_half)
+        k4, f4 = xdot(X + h * k3, r_end, d_end)
         x_next = X + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         outs, _, aux_c = _controller_parts(model, consts, sample(X), r0, X[npl:])
-        status, aux = ca.SX(0.0), ca.vertcat(r0, d0, aux_c)
+        status, aux = _any_flags([f1, f2, f3, f4]), ca.vertcat(r0, d0, aux_c)
     else:
         ctrl, pc = controller_step(design, controller, P[nd + nq + 6:])
         y, buffer = delayed_measurement(plant, sample(X), X[npl:npl + nb])
