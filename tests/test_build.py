@@ -16,7 +16,7 @@ from codegen_support import require_tool
 from vdva_design.analysis.checks import check_design
 from vdva_design.cli import main
 from vdva_design.design import AXES, paper_design
-from vdva_design.report.markdown import _g
+from vdva_design.report.text_format import number as _g
 
 ROOT = Path(__file__).resolve().parents[1]
 REFERENCE = ("derivations", "codegen", "reports")

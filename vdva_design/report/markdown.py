@@ -20,75 +20,17 @@ from vdva_design.proofs.markdown import PROOF_FILES, proof_cells
 from vdva_design.proofs.two_absorber_ceiling import prove_two_absorber_ceiling
 from vdva_design.report.code_section import code_section
 from vdva_design.report.inputs import ReportInputs, ScenarioRun
+from vdva_design.report.text_format import AXIS_NAMES as _NAME
+from vdva_design.report.text_format import db_text as _db
+from vdva_design.report.text_format import error_text as _err
+from vdva_design.report.text_format import image as _image
+from vdva_design.report.text_format import number as _g
+from vdva_design.report.text_format import ok_text as _ok
 from vdva_design.tuning.resolve import design_fingerprint
 
 __all__ = [
     "render_report",
 ]
-
-_NAME = {"x": "x", "y": "y", "z": "z", "phi": "φ", "theta": "θ", "psi": "ψ"}
-
-
-# --------------------------------------------------------------------------- formatting
-
-def _g(x, digits: int = 3) -> str:
-    """A number for reading: ``digits`` significant figures, ∞ and — for missing."""
-    if x is None:
-        return "—"
-    x = float(x)
-    if math.isnan(x):
-        return "—"
-    if math.isinf(x):
-        return "∞" if x > 0 else "−∞"
-    if x == 0:
-        return "0"
-    if 1e-3 <= abs(x) < 1e5:
-        text = f"{x:.{digits}g}"
-        if "e" in text:                      # e.g. 1e+03 for 1000 with 1 digit
-            text = f"{x:.0f}"
-        return text.replace("-", "−")
-    text = f"{x:.{digits}g}"
-    if "e" in text:
-        mant, exp = text.split("e")
-        text = f"{mant}·10{_superscript(int(exp))}"
-    return text.replace("-", "−")
-
-
-_SUPERSCRIPT = str.maketrans("0123456789-", "⁰¹²³⁴⁵⁶⁷⁸⁹⁻")
-
-
-def _superscript(n: int) -> str:
-    """``-9`` → ``⁻⁹``."""
-    return str(n).translate(_SUPERSCRIPT)
-
-
-def _err(x, unit: str) -> str:
-    """An error magnitude; below 10⁻⁹ it is integration round-off, shown as such."""
-    if x is not None and abs(float(x)) < 1e-9:
-        return f"< 10⁻⁹ {unit}"
-    return f"{_g(x)} {unit}"
-
-
-#: Depths beyond this are an exact notch evaluated in floating point (|G(jΩ)| at round-off):
-#: their digits depend on the machine's libm, so they print as "≥ 200".
-EXACT_NOTCH_DB = 200.0
-
-
-def _db(x) -> str:
-    if x is None or (isinstance(x, float) and math.isnan(x)):
-        return "—"
-    if x >= EXACT_NOTCH_DB:
-        return f"≥ {EXACT_NOTCH_DB:.0f}"
-    return f"{x:.1f}"
-
-
-def _ok(flag: bool) -> str:
-    return "yes" if flag else "**NO**"
-
-
-def _image(caption: str, path: str) -> str:
-    return f"![{caption}]({path})"
-
 
 # --------------------------------------------------------------------------- sections
 
@@ -301,8 +243,28 @@ def _run_rows(run: ScenarioRun) -> list[str]:
     pk = m.peak_inputs
     lines += ["", f"Window {_g(m.window[0])}–{_g(m.window[1])} s. Peak inputs over the run: "
               f"u {_g(pk['u'])} N, τ_φ {_g(pk['tau_phi'])} N·m, τ_θ {_g(pk['tau_theta'])} N·m, "
-              f"τ_ψ {_g(pk['tau_psi'])} N·m; peak tilt {_g(m.peak_tilt)} rad."]
+              f"τ_ψ {_g(pk['tau_psi'])} N·m; peak tilt {_g(m.peak_tilt)} rad. {_limits_sentence(m.limits)}"]
     return lines
+
+
+#: The controller's limits in words (the names of ``metrics.json``'s ``limits``).
+_LIMIT_WORDS = {"attitude_reference_tilt": "the tilt limit on θ*, φ*", "measured_tilt": "the measured-tilt guard",
+                "thrust": "the thrust limits", "torque": "the torque limits",
+                "vertical_force_floor": "the 0.1 m g floor of Eqs. 15–16"}
+
+
+def _limits_sentence(limits: dict) -> str:
+    """Which of the controller's stated limits acted in a run, from when and how often."""
+    if not limits:
+        return ""
+    skipped = [_LIMIT_WORDS.get(n, n) for n in limits.get("not_applied", [])]
+    text = "Not applied in this mode: " + ", ".join(skipped) + ". " if skipped else ""
+    reached = limits.get("reached", [])
+    if not reached:
+        return text + "No limit of the controller acted."
+    return text + "Limits that acted: " + "; ".join(
+        f"{_LIMIT_WORDS.get(n, n)} from {_g(limits['first_s'][n])} s "
+        f"({_g(100 * limits['fraction'][n], 2)} % of the steps)" for n in reached) + "."
 
 
 def _simulation_section(inp: ReportInputs) -> list[str]:
