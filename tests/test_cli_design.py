@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import tomllib
 
 import numpy as np
@@ -68,7 +69,7 @@ def test_toml_output_is_a_config(tmp_path):
     result = _run("--method", "optimal", "--out", str(out))
     assert result.exit_code == 0 and result.stdout == ""
     text = out.read_text()
-    assert text.startswith("# vdva design: method optimal; every check passes")
+    assert text.startswith("# vdva design: method optimal; every check holds")
     assert "# bounds x: beta1_max = 615.752" in text          # the default: M·2π·rate/10
     design = load_design(out)
     again, _raw = resolve_design(str(out))
@@ -94,7 +95,7 @@ def test_toml_output_keeps_other_tables(tmp_path):
 def test_user_bounds_looser_than_the_sampling_allows(tmp_path):
     # β1 ≤ 100 overrides the default ceiling J·2π·rate/10 = 15.6; unconstrained, the optimum
     # would put a pole near −β1/J ≈ −4000 1/s, beyond what a 1 kHz controller can sample.
-    # The search holds the sampled loop at spectral radius 0.999 instead.
+    # The search holds the sampled loop to a quarter of its continuous decay rate instead.
     cfg = tmp_path / "in.toml"
     cfg.write_text("[tuning]\nmethod = \"optimal\"\n[tuning.bounds.psi]\nbeta0_min = 1600.0\n"
                    "beta1_max = 100.0\n")
@@ -102,7 +103,8 @@ def test_user_bounds_looser_than_the_sampling_allows(tmp_path):
     out = json.loads(result.stdout)
     assert result.exit_code == 0 and out["passed"] is True
     psi = out["axes"]["psi"]
-    assert psi["sampled"]["spectral_radius"] == pytest.approx(0.999, abs=1e-5)
+    kept = -math.log(psi["sampled"]["spectral_radius"]) * 1000.0       # 1/s, at the 1 kHz rate
+    assert kept == pytest.approx(0.25 * psi["decay_rate"], rel=1e-3)     # the bound binds
     assert "sampled_stability" in psi["tuning"]["binding"]
     assert psi["decay_rate"] == pytest.approx(3.491, abs=2e-3)
 
@@ -134,7 +136,7 @@ def test_failing_design_is_printed_and_exits_1(tmp_path):
     result = _run(str(cfg), "--out", str(out))
     assert result.exit_code == 1
     text = out.read_text()
-    assert "UNSTABLE or FAILING" in text and "# FAIL theta: sampled loop unstable" in text
+    assert "NOT READY" in text and "# FAIL design check: theta: sampled loop unstable" in text
     js = json.loads(_run(str(cfg), "--format", "json").stdout)
     assert js["passed"] is False and js["axes"]["theta"]["sampled"]["stable"] is False
 

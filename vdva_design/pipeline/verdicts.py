@@ -16,7 +16,7 @@ from vdva_design.analysis.checks import DesignCheck
 from vdva_design.analysis.verdict import Finding, Verdict
 from vdva_design.pipeline.build_options import build_options
 from vdva_design.pipeline.rigid_check import RigidCheck, rigid_body_flights
-from vdva_design.scenarios.parse import get_scenario
+from vdva_design.scenarios.parse import config_plant, get_scenario, scenarios_from_config
 from vdva_design.scenarios.scenario import Scenario
 from vdva_design.tuning.resolve import ResolvedDesign
 
@@ -72,8 +72,9 @@ def declared_rigid_flights(resolved: ResolvedDesign) -> tuple[RigidCheck | None,
     body, when the CONFIG declares one (``[plant] model = "rigid-body"``, or a scenario's own
     ``plant``), with the scenarios; None when it declares none (``vdva build`` flies them in
     any case)."""
-    names = build_options(resolved.raw, resolved.config_given).scenarios
-    scenarios = [get_scenario(n, resolved.raw) for n in names]
-    if not any(s.plant is not None and s.plant.model == "rigid-body" for s in scenarios):
-        return None, scenarios
+    raw = resolved.raw
+    declared = [config_plant(raw), *(s.plant for s in scenarios_from_config(raw).values())]
+    if not any(p is not None and p.model == "rigid-body" for p in declared):
+        return None, []          # the other stages' tables are theirs to judge
+    scenarios = [get_scenario(n, raw) for n in build_options(raw, resolved.config_given).scenarios]
     return rigid_body_flights(resolved, scenarios), scenarios
