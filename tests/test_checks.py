@@ -216,14 +216,17 @@ def _with_tau(design, tau_m):
 
 
 def test_paper_design_fails_a_5ms_motor_on_the_attitude_axes(paper_check):
-    # robustness.py: the paper's φ tolerates 4.32 ms, θ 2.07 ms, ψ 4.92 ms (± 0.01 ms)
-    assert paper_check.axes["phi"].tau_limit == pytest.approx(4.32e-3, abs=1e-5)
-    assert paper_check.axes["theta"].tau_limit == pytest.approx(2.07e-3, abs=1e-5)
+    # robustness.py: alone, the paper's φ tolerates 4.32 ms and θ 2.07 ms; in the vehicle's hover
+    # loop (x, y through them, φ and θ mixed by the yaw to 0.5 rad under the paper's attitude
+    # law) both 0.881 ms at the check's factor 0.93; ψ 4.92 ms (± 0.01 ms)
+    assert paper_check.axes["phi"].tau_limit == pytest.approx(0.881e-3, abs=1e-5)
+    assert paper_check.axes["theta"].tau_limit == pytest.approx(0.881e-3, abs=1e-5)
+    assert paper_check.axes["psi"].tau_limit == pytest.approx(4.92e-3, abs=1e-5)
     chk = check_design(_with_tau(paper_design(), 0.005))
     assert not chk.passed
     lag = [f for f in chk.failures() if "unstable with the motor lag" in f]
     assert [f.split(":")[0] for f in lag] == ["phi", "theta", "psi"]
-    assert "τ_m = 5 ms" in lag[0] and "up to 4.32 ms" in lag[0]
+    assert "τ_m = 5 ms" in lag[0] and "up to 0.881 ms" in lag[0] and "hover loop" in lag[0]
     assert "PD baseline" in lag[0] and "sample-and-hold" in lag[0]
     assert all(chk.axes[a].lag_covered for a in ("x", "y", "z"))
     # the margins are of that loop too: it has none left on the same three axes
@@ -239,14 +242,14 @@ def test_paper_design_passes_without_a_motor_time_constant_with_a_note(paper_che
     assert paper_check.passed
     note = paper_check.warnings()[-1]
     assert note.startswith("vehicle.motor_time_constant is not stated")
-    assert "theta" in note and "2.07 ms" in note            # the weakest axis
-    assert paper_check.weakest_axis == "theta"
+    assert "phi" in note and "0.881 ms" in note            # the weakest axis (φ, θ tie: the first)
+    assert paper_check.weakest_axis == "phi"
 
 
 def test_a_covered_motor_lag_near_the_limit_is_a_note_not_a_failure():
-    chk = check_design(_with_tau(paper_design(), 0.0018))   # θ: 2.07 ms < 1.25 × 1.8 ms
+    chk = check_design(_with_tau(paper_design(), 0.0008))   # φ, θ: 0.881 ms < 1.25 × 0.8 ms
     assert chk.passed
-    assert any(w.startswith("theta: largest tolerated motor time constant 2.07 ms") for w in chk.warnings())
+    assert any(w.startswith("phi: largest tolerated motor time constant 0.881 ms") for w in chk.warnings())
     assert not any("not stated" in w for w in chk.warnings())
 
 
