@@ -2,6 +2,7 @@
 
 import pytest
 from click.testing import CliRunner
+from test_rigid_check import DEFECT_CONFIG
 
 from vdva_design.analysis.verdict import Finding, Verdict
 from vdva_design.cli import main
@@ -79,3 +80,33 @@ def test_simulate_lists_a_declared_failure_and_exits_0(tmp_path):
     assert res.exit_code == 0, res.output
     assert "EXPECTED design check: time-scale separation" in res.output
     assert "except 1 expected failure" in res.output
+
+
+@pytest.mark.slow
+def test_design_of_a_declared_rigid_body_it_cannot_fly_exits_1_with_the_cause(tmp_path):
+    """The paper vehicle, optimal, τ_m = 10 ms, ``[plant] model = "rigid-body"``, the disturbed hover
+    with its yaw torque inside the rotors' authority: ``vdva design`` flies it and exits 1 with the
+    cause (a negative rotor force of Eq. 1, the wrench, the disturbance acting), not "passes"."""
+    cfg = tmp_path / "defect.toml"
+    cfg.write_text(DEFECT_CONFIG)
+    res = CliRunner().invoke(main, ["design", str(cfg), "--out", str(tmp_path / "d.toml")])
+    assert res.exit_code == 1, res.output
+    line = next(x for x in res.output.splitlines() if x.strip().startswith("FAIL rigid body hover-yaw-005"))
+    assert "negative force" in line and "τ = (" in line and "sin(" in line
+    assert "every check holds" not in res.output
+
+
+@pytest.mark.slow
+def test_a_build_without_paper_1_flies_its_disturbed_scenario_on_the_rigid_body(tmp_path):
+    """A CONFIG whose build flies only its own disturbed scenario: the rigid body flies it too, and
+    the verdict says what it found there (the yaw torque beyond the rotors' authority, expected)."""
+    cfg = tmp_path / "c.toml"
+    cfg.write_text('[scenarios.short]\nbase = "paper-1-disturbed"\nduration = 17.0\n'
+                   'metrics_window = [16.0, 17.0]\n'
+                   '[build]\nscenarios = ["short"]\ncomparisons = []\nrobust_runs = 0\n')
+    out = tmp_path / "o"
+    res = CliRunner().invoke(main, ["build", str(cfg), "--out", str(out)])
+    assert "short on the rigid body" in res.output                          # the progress line
+    assert "EXPECTED rigid body short: τ_ψd = 1 sin(30 t) N·m from 16 s" in res.output
+    head = (out / "reports" / "README.md").read_text().split("| axis |")[0]
+    assert "**rigid body short**" in head
