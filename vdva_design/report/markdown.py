@@ -66,10 +66,14 @@ def _verdict(inp: ReportInputs) -> list[str]:
         disk = (f"{_g(k.alpha)} ({_g(k.gain_lower)}–{_g(k.gain_upper)}; {_g(k.phase)}°)" if k.stable
                 else "— (unstable)")
         ceiling = "—" if c.ceiling is None else f"{_g(c.ceiling)} ({'proved' if c.ceiling_proved else 'computed'})"
-        lines.append(f"| {_NAME[a]} | {_ok(stable)} | {_g(c.decay_rate)} | {ceiling} | {gm} | "
-                     f"{_g(m.phase_margin)}° | {_g(m.stability_margin)} | {disk} | {rej} | {band} | "
-                     f"{'stable' if c.sampled_stable else '**UNSTABLE**'} (ρ = {c.sampled_radius:.6f}) | "
-                     f"{_lag_cell(c)} |")
+        row = (f" | {_ok(stable)} | {_g(c.decay_rate)} | {ceiling} | {gm} | "
+               f"{_g(m.phase_margin)}° | {_g(m.stability_margin)} | {disk} | {rej} | {band} | "
+               f"{'stable' if c.sampled_stable else '**UNSTABLE**'} (ρ = {c.sampled_radius:.6f}) | "
+               f"{_lag_cell(c)} |")
+        if a == "y" and lines[-1] == f"| {_NAME['x']}{row}":     # identical x and y: one row
+            lines[-1] = f"| x, y{row}"
+        else:
+            lines.append(f"| {_NAME[a]}{row}")
     lines += ["", f"Sampled loop at {_g(chk.rate)} Hz: spectral radius ρ of the discrete loop (plant with "
               "zero-order hold, absorbers stepped exactly); stable iff ρ < 1. Time-scale separation of the "
               f"attitude over the position loops: {_g(chk.separation)} (required ≥ {_g(chk.separation_min)}). "
