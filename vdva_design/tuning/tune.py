@@ -40,7 +40,12 @@ holds the kept-decay rule of :mod:`vdva_design.tuning.cascade` (sampled, the loo
 at least at ``DECAY_KEPT_MIN`` = 1/4 of its continuous decay rate α; ψ with β1 ≤ 100:
 3.49 1/s at β1 = 49.5, the sampled loop at 0.873 1/s, bound ``sampled_stability``;
 without that constraint 7.06 1/s, unstable when sampled at 1 kHz). With a motor lag the
-same rule holds for the lagged sampled loop (bound ``motor_lag``).
+same rule holds for the lagged sampled loop (bound ``motor_lag``), and when the per-axis
+designs leave the whole vehicle's hover loop (:mod:`vdva_design.analysis.hover_lag`: x, y
+through φ, θ, the yaw mixing φ and θ under the paper's attitude law) unstable at the lag the
+design check requires, φ and θ are searched again with that loop a constraint
+(:mod:`vdva_design.tuning.hover_retune`; ``hover_lag`` among the binding bounds), the
+position axes without absorbers following the new attitude bandwidth.
 
 A tuned axis that breaks a constraint the tuner holds says so: its
 :attr:`~vdva_design.tuning.result.AxisTuning.violated` names the constraints and
@@ -65,9 +70,18 @@ from dataclasses import replace
 import numpy as np
 
 from vdva_design.analysis.robustness import MODEL, axis_robustness, ms
+from vdva_design.analysis.thresholds import THRESHOLDS
 from vdva_design.design import ANGLE_AXES, AXES, POSITION_AXES, AxisLoop, Design
-from vdva_design.tuning.axis_methods import _optimal_axis, _paper_axis, _pd_axis, _place_axis
+from vdva_design.model.coefficient_map import coefficient_map
+from vdva_design.tuning.axis_methods import (
+    _optimal_axis,
+    _paper_axis,
+    _pd_axis,
+    _place_axis,
+    _violations,
+)
 from vdva_design.tuning.cascade import (
+    LAG_FLOOR_MARGIN,
     attitude_bandwidth,
     attitude_pole_floor,
     cluster_centroids,
@@ -77,8 +91,9 @@ from vdva_design.tuning.cascade import (
     position_bandwidth,
     position_pole_max,
 )
+from vdva_design.tuning.hover_retune import hover_covers, hover_retune
 from vdva_design.tuning.options import AxisBounds, validate_options, validate_requests
-from vdva_design.tuning.result import AxisTuning, TuningResult
+from vdva_design.tuning.result import AxisTuning, TuningResult, _summary
 from vdva_design.validation import validate_design
 
 __all__ = [
@@ -134,6 +149,8 @@ def tune(design: Design, method: str | None = None, *, bounds: Mapping | None = 
     else:
         results = _optimal_vehicle(design, axis_bounds, weight, starts, seed, lag)
     results = {a: results[a] for a in AXES}
+    if lag is not None and method != "paper":
+        results = _hover_vehicle(design, results, axis_bounds, lag, given, method, seed)
     tuned = validate_design(design.with_axes(
         {a: _keep_sources(design.axes[a], r.loop) for a, r in results.items()}, tuning=method))
     chosen = () if method == "paper" else [a for a in AXES if method != "place" or a not in given]
@@ -144,9 +161,10 @@ def _verified(design: Design, results: dict[str, AxisTuning],
               chosen) -> dict[str, AxisTuning]:
     """``results`` with each ``chosen`` axis checked on the tuned vehicle against τ_m itself.
 
-    The tuners hold each axis alone (the kept-decay rule at ``tuner_lag_factor``·τ_m); the
-    design check's limit (:meth:`vdva_design.analysis.robustness.AxisRobustness.covers`) may
-    see more (the whole vehicle's hover loop). An axis it fails gets ``motor_lag`` in
+    The tuners hold each axis alone (the kept-decay rule at ``tuner_lag_factor``·τ_m) and
+    search φ, θ again against the whole vehicle's hover loop (:func:`_hover_vehicle`); the
+    design check's limit (:meth:`vdva_design.analysis.robustness.AxisRobustness.covers`) is
+    verified here all the same. An axis it fails gets ``motor_lag`` in
     :attr:`AxisTuning.violated` and the numbers in its failure line and note, so
     :meth:`TuningResult.failures` never calls a design passing that the check fails on τ_m.
     """
@@ -162,7 +180,8 @@ def _verified(design: Design, results: dict[str, AxisTuning],
         if alone > tau_m:                # the axis alone tolerates τ_m, the vehicle does not
             why = (f"unstable with the motor time constant τ_m = {ms(tau_m)}: the check allows "
                    f"up to {ms(rob.tau_limit)} by the vehicle's hover loop, the axis alone "
-                   f"{ms(alone)} ({MODEL}); the tuner holds each axis alone"
+                   f"{ms(alone)} ({MODEL}); the tuner's search of φ and θ against the hover "
+                   "loop found no design that holds it" + _floor_words(design, axis)
                    + ("; with controller.attitude_model = \"rigid-body\" the yaw does not mix "
                       "φ and θ" if design.controller.attitude_model == "paper" else ""))
         else:
@@ -170,6 +189,68 @@ def _verified(design: Design, results: dict[str, AxisTuning],
                    f"(this one: up to {ms(rob.tau_limit)}, PD baseline {ms(rob.tau_limit_pd)}): "
                    "lower Ω or use faster motors")
         out[axis] = _fails(results[axis], "motor_lag", why)
+    return out
+
+
+def _floor_words(design: Design, axis: str) -> str:
+    """', above the pole floor …' when the x, y absorbers hold φ, θ's poles up (binding)."""
+    floor = attitude_pole_floor(design)
+    if floor is None or axis not in ("phi", "theta"):
+        return ""
+    return (f" with φ, θ's poles above the {floor / LAG_FLOOR_MARGIN:.4g} rad/s the x, y "
+            f"absorbers need (s_min × their Ω; binding: pole_floor)")
+
+
+def _hover_vehicle(design: Design, results: dict[str, AxisTuning], bounds, lag: float,
+                   given: set[str], method: str, seed: int) -> dict[str, AxisTuning]:
+    """``results`` with φ, θ retuned for the vehicle's hover loop when it does not cover τ_m
+    (:func:`vdva_design.tuning.hover_retune.hover_retune`), the position PD axes following the
+    new attitude bandwidth; unchanged when it covers τ_m or no design found holds it."""
+    loops = {a: results[a].loop for a in AXES}
+    if hover_covers(design.with_axes(loops)):
+        return results
+    axes = tuple(a for a in ("phi", "theta") if a not in given)
+    tuner_floor = attitude_pole_floor(design)
+    # the tuner's floor, else the separation's own (the x, y absorbers' poles at ω_att/s_min)
+    floors = (None,) if tuner_floor is None else (tuner_floor, tuner_floor / LAG_FLOOR_MARGIN)
+    for floor in floors:
+        new = hover_retune(design, loops, dict(bounds), lag=lag, floor=floor, axes=axes,
+                           seed=seed)
+        if new is not None:
+            break
+    if new is None:
+        return results
+    out = dict(results)
+    why = (f"retuned for the vehicle's hover loop (x, y through φ, θ, the yaw mixing them): "
+           f"stable at τ_m/{THRESHOLDS.hover_lag_factor:g}")
+    if floor is not None and floor < tuner_floor:
+        why += (f", the pole floor lowered to the separation's own {floor:.4g} rad/s "
+                f"(s_min × the x, y absorbers' Ω)")
+    for axis in axes:
+        loop = new[axis]
+        if loop == loops[axis]:
+            continue
+        if not loop.absorbers:
+            M = design.vehicle.axis_inertia(axis)
+            t = _pd_axis(design, axis, (loop.beta0 / M) ** 0.5, bounds[axis], "attitude",
+                         method=method, lag=lag)
+            out[axis] = replace(t, note=f"{t.note}; {why}",
+                                binding=tuple(dict.fromkeys((*t.binding, "motor_lag", "hover_lag"))))
+            continue
+        cmap = coefficient_map(design, axis)
+        violated = _violations(design, axis, loop, cmap, bounds[axis],
+                               pole_min=floor, lag=lag)
+        t = _summary(design, axis, loop, cmap, method=method, bounds=bounds[axis],
+                     binding=tuple(dict.fromkeys(("motor_lag", "hover_lag", *violated))),
+                     violated=tuple(violated))
+        out[axis] = replace(t, note=f"{why}: decay rate {t.decay_rate:.4g} 1/s (the axis alone: "
+                                    f"{results[axis].decay_rate:.4g} 1/s)")
+    omega_att = attitude_bandwidth({a: out[a].poles for a in ("phi", "theta")})
+    for axis in ("x", "y"):
+        if not design.axes[axis].absorbers and axis not in given:
+            out[axis] = _pd_axis(design, axis, position_bandwidth(omega_att), bounds[axis],
+                                 "position", pole_max=position_pole_max(omega_att),
+                                 method=method, lag=lag)
     return out
 
 
@@ -194,15 +275,20 @@ def _keep_sources(given: AxisLoop, tuned: AxisLoop) -> AxisLoop:
 # --------------------------------------------------------------------------- the vehicle
 
 def _optimal_vehicle(design: Design, bounds: Mapping[str, AxisBounds], weight: float,
-                     starts: int, seed: int, lag: float | None) -> dict[str, AxisTuning]:
-    """``optimal`` in the cascade's order (:mod:`vdva_design.tuning.cascade`)."""
+                     starts: int, seed: int, lag: float | None,
+                     att_lag: Mapping[str, float] | None = None) -> dict[str, AxisTuning]:
+    """``optimal`` in the cascade's order (:mod:`vdva_design.tuning.cascade`); ``att_lag``
+    (axis → s) the lag φ and θ are tuned for instead of ``lag`` (the hover loop's retune)."""
     n = {a: len(design.axes[a].absorbers) for a in AXES}
     out: dict[str, AxisTuning] = {}
     floor = attitude_pole_floor(design) if lag is not None else None
 
+    def lag_of(axis):
+        return (att_lag or {}).get(axis, lag)
+
     def optimal(axis, pole_max=None, pole_min=None):
         return _optimal_axis(design, axis, bounds[axis], weight, starts, seed, pole_max=pole_max,
-                             pole_min=pole_min, lag=lag)
+                             pole_min=pole_min, lag=lag_of(axis))
 
     for axis in ("phi", "theta", "psi", "z"):            # 1. loops with absorbers, inner first
         if n[axis]:
@@ -216,7 +302,8 @@ def _optimal_vehicle(design: Design, bounds: Mapping[str, AxisBounds], weight: f
         omega_att = default_attitude_bandwidth(design.controller.rate, max(tuned, default=None))
     for axis in ANGLE_AXES:                              # 4. PD attitude axes at ω_att
         if not n[axis]:
-            out[axis] = _pd_axis(design, axis, omega_att, bounds[axis], "attitude", lag=lag)
+            out[axis] = _pd_axis(design, axis, omega_att, bounds[axis], "attitude",
+                                 lag=lag_of(axis))
     omega_att = attitude_bandwidth({a: out[a].poles for a in ("phi", "theta")})
     pole_max = position_pole_max(omega_att)
     for axis in ("x", "y"):                              # 3. position loops inside the cascade
