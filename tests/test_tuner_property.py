@@ -192,8 +192,9 @@ method = "optimal"
 
 def test_a_slow_position_loop_is_not_failed_for_being_slow(tmp_path):
     """1.2 kg, τ_m = 30 ms, absorbers on z and φ, θ only: the position loops get the cascade's
-    bandwidth ω_att/10 (the motor lag shapes φ, θ, not x, y); the check passes, or the
-    tuner's failure lines name every axis it fails on.
+    bandwidth ω_att/10 (the motor lag shapes φ, θ, not x, y). Under the paper's attitude law
+    the per-axis optimum leaves the vehicle's hover loop (the yaw mixing φ and θ) unstable at
+    τ_m; the tuner searches φ, θ again against it, and the whole check passes.
 
     Before the kept-decay rule the lag test was an absolute radius ρ ≤ 0.999, a speed floor
     of about 1 1/s at 1 kHz: x, y were stepped down to 0.0101 1/s and called failing."""
@@ -208,7 +209,10 @@ def test_a_slow_position_loop_is_not_failed_for_being_slow(tmp_path):
         # the kept-decay rule holds; the check may still see the whole vehicle's hover loop
         assert "motor_lag" not in t.violated or "hover loop" in t.failure
     assert "motor_lag" in tuning.axes["phi"].binding
-    _agrees(tuning, check_design(resolved.design))
+    assert any("hover_lag" in tuning.axes[a].binding for a in ("phi", "theta"))
+    chk = check_design(resolved.design)
+    _agrees(tuning, chk)
+    assert tuning.failures() == [] and chk.passed, (tuning.failures(), chk.failures())
 
 
 def test_the_slow_position_loops_pass_every_check_with_the_rigid_body_attitude_law(tmp_path):

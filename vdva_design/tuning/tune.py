@@ -193,12 +193,13 @@ def _verified(design: Design, results: dict[str, AxisTuning],
 
 
 def _floor_words(design: Design, axis: str) -> str:
-    """', above the pole floor …' when the x, y absorbers hold φ, θ's poles up (binding)."""
+    """' while keeping φ, θ's poles above …' when the x, y absorbers hold them up (the
+    separation's own floor, which the hover retune tries last)."""
     floor = attitude_pole_floor(design)
     if floor is None or axis not in ("phi", "theta"):
         return ""
-    return (f" with φ, θ's poles above the {floor / LAG_FLOOR_MARGIN:.4g} rad/s the x, y "
-            f"absorbers need (s_min × their Ω; binding: pole_floor)")
+    return (f" while keeping φ, θ's poles above the {floor / LAG_FLOOR_MARGIN:.4g} rad/s the "
+            "x, y absorbers need (s_min × their Ω, the time-scale separation)")
 
 
 def _hover_vehicle(design: Design, results: dict[str, AxisTuning], bounds, lag: float,
