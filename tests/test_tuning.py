@@ -225,7 +225,9 @@ def test_optimal_at_a_slow_controller_rate():
     check = check_design(res.design)
     assert check.axes["psi"].sampled_stable and check.axes["x"].sampled_stable
     # Ω = 100 rad/s at 40 Hz (ΩT = 2.5 rad): nothing stable found, and the note says so
-    assert "no design found that is stable when sampled at 40 Hz" in res.axes["phi"].note
+    phi = res.axes["phi"]
+    assert "sampled_stability" in phi.violated and "FAILS sampled_stability" in phi.note
+    assert "sampled at 40 Hz" in phi.failure and phi.failure.endswith("binding: sampled_stability")
     assert not check.axes["phi"].sampled_stable and not check.passed
 
 

@@ -73,8 +73,7 @@ def hover_covers(design: Design) -> bool:
     tau_m = float(design.vehicle.motor_time_constant)
     if not tau_m > 0:
         return True
-    return bool(THRESHOLDS.hover_lag_factor * hover_lag_limit(design, estimate=_required(design))
-                > tau_m)
+    return bool(THRESHOLDS.hover_lag_factor * hover_lag_limit(design) > tau_m)   # as the check
 
 
 def hover_retune(design: Design, loops: dict[str, AxisLoop], bounds: dict[str, AxisBounds], *,

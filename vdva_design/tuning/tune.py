@@ -199,7 +199,8 @@ def _floor_words(design: Design, axis: str) -> str:
     if floor is None or axis not in ("phi", "theta"):
         return ""
     return (f" while keeping φ, θ's poles above the {floor / LAG_FLOOR_MARGIN:.4g} rad/s the "
-            "x, y absorbers need (s_min × their Ω, the time-scale separation)")
+            "x, y absorbers need (s_min × their Ω, the time-scale separation): lower their Ω "
+            "or use faster motors")
 
 
 def _hover_vehicle(design: Design, results: dict[str, AxisTuning], bounds, lag: float,
