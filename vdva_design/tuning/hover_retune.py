@@ -51,14 +51,18 @@ __all__ = [
 
 #: Draws of an absorber axis spread log-uniformly over ×/÷ this factor around its design.
 _SPREAD = 30.0
-#: Draws per absorber axis and pass.
-_DRAWS = 400
+#: Draws per absorber axis and pass (the region that holds can be small: on the 1.5 kg test
+#: vehicle 400 draws find none, 1000 do).
+_DRAWS = 1000
 #: At most this many draws are tried on the hover loop per axis and pass (fastest first).
-_TRIES = 120
+_TRIES = 1000
 #: Grid ratio of a PD axis's bandwidth, and its least fraction of the starting bandwidth.
 _PD_RATIO, _PD_LEAST = 0.9, 1e-3
 #: Pattern-search steps on the logarithms of the gains.
 _STEPS = (0.3, 0.1, 0.03, 0.01, 0.003)
+#: Memo of the kept-decay rule by (vehicle, controller, axis, loop, lag): the draws repeat
+#: over the passes and the two pole floors.
+_KEPT: dict[tuple, bool] = {}
 #: Yaws tried, as fractions of ``lag_yaw_max`` (those of the check, largest first).
 _YAW_FRACTIONS = (1.0, 0.75, 0.5, 0.25, 0.0)
 
@@ -105,13 +109,13 @@ def hover_retune(design: Design, loops: dict[str, AxisLoop], bounds: dict[str, A
     """
     current = dict(loops)
     for _ in range(2):
+        changed = False
         for i, axis in enumerate(axes):
             found = _best_axis(design, current, axis, bounds[axis], lag, floor, seed + i)
             if found is not None:
-                current[axis] = found
-        trial = _cascaded(design, current)
-        if _holds(trial, None):
-            break
+                current[axis], changed = found, True
+        if not changed or _holds(_cascaded(design, current), None):
+            break           # a second pass from the same loops would find the same
     trial = _cascaded(design, current)
     if not (_holds(trial, None) and hover_covers(trial)):
         return None
@@ -151,8 +155,13 @@ def _holds(trial: Design, axis: str | None, *, bounds: AxisBounds | None = None,
             return False
         if floor is not None and float(np.min(np.abs(poles))) < floor * (1 - 1e-6):
             return False
-        if not (keeps_decay(trial, axis, alpha) and (lag is None
-                                                     or keeps_decay(trial, axis, alpha, lag))):
+        key = (repr(trial.vehicle), repr(trial.controller), axis, repr(loop), lag)
+        if key not in _KEPT:             # the axis's own loop: the same for every other axis
+            if len(_KEPT) > 8192:
+                _KEPT.clear()
+            _KEPT[key] = bool((lag is None or keeps_decay(trial, axis, alpha, lag))
+                              and keeps_decay(trial, axis, alpha))
+        if not _KEPT[key]:
             return False
     tau = _required(trial) * (1.0 + 1e-3)
     yaw_max = THRESHOLDS.lag_yaw_max if trial.controller.attitude_model == "paper" else 0.0
