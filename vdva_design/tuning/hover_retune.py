@@ -8,7 +8,8 @@ through the lagged attitude loops, Eqs. 15–16; φ and θ mixed by the yaw up t
 law, Eq. 13), at the share
 :attr:`~vdva_design.analysis.thresholds.Thresholds.hover_lag_factor` of its limit. When the
 per-axis optimum does not cover τ_m there, :func:`hover_retune` searches φ and θ again with
-that loop in the constraints, one axis at a time with the other kept (two passes):
+that loop in the constraints, one axis at a time with the other kept (two passes, φ first
+and θ first; the result whose slower attitude loop decays faster is kept):
 
 * an axis without absorbers keeps the critically damped double pole (:func:`pd_loop`, the
   fastest decay for its largest pole) and lowers its bandwidth ω: the largest ω on a
@@ -107,19 +108,32 @@ def hover_retune(design: Design, loops: dict[str, AxisLoop], bounds: dict[str, A
         Axis → loop for every axis (position PD axes at the new ω_att) when a design holds
         and the check's own limit covers τ_m; None otherwise.
     """
+    found = [r for r in (_passes(design, loops, bounds, lag, floor, order, seed)
+                         for order in dict.fromkeys((tuple(axes), tuple(reversed(axes)))))
+             if r is not None]
+    if not found:
+        return None
+    # either axis first: keep the one whose slower attitude loop is faster, then ω_att
+    best = max(found, key=lambda t: (min(_decay(t, a, t.axes[a]) for a in ("phi", "theta")),
+                                     attitude_bandwidth({a: _poles(t, a) for a in ("phi", "theta")})))
+    return dict(best.axes)
+
+
+def _passes(design, loops, bounds, lag, floor, order, seed) -> Design | None:
+    """Up to two passes over ``order``, each axis searched with the others kept (module
+    notes); the cascaded design when it holds and the check's own limit covers τ_m."""
     current = dict(loops)
     for _ in range(2):
         changed = False
-        for i, axis in enumerate(axes):
-            found = _best_axis(design, current, axis, bounds[axis], lag, floor, seed + i)
-            if found is not None:
-                current[axis], changed = found, True
+        for axis in order:
+            new = _best_axis(design, current, axis, bounds[axis], lag, floor,
+                             seed + ("phi", "theta").index(axis))
+            if new is not None:
+                current[axis], changed = new, True
         if not changed or _holds(_cascaded(design, current), None):
             break           # a second pass from the same loops would find the same
     trial = _cascaded(design, current)
-    if not (_holds(trial, None) and hover_covers(trial)):
-        return None
-    return dict(trial.axes)
+    return trial if _holds(trial, None) and hover_covers(trial) else None
 
 
 def _cascaded(design: Design, loops: dict[str, AxisLoop]) -> Design:
