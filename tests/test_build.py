@@ -89,7 +89,8 @@ def test_verdict_table_matches_design_check(built):
     _, out = built
     report = (out / "reports" / "README.md").read_text()
     chk = check_design(paper_design())
-    rows = {name.strip(): line for line in report.splitlines() if line.startswith("| ") and "stable (ρ" in line
+    table = [line for line in report.splitlines() if line.startswith("| ") and "stable (ρ" in line]
+    rows = {name.strip(): line for line in table
             for name in line.split("|")[1].split(",")}          # identical x and y rows print once: "x, y"
     assert "| x, y |" in report
     names = {"x": "x", "y": "y", "z": "z", "phi": "φ", "theta": "θ", "psi": "ψ"}

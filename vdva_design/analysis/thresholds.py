@@ -16,7 +16,7 @@ field                    value   kind  unit, meaning
 ``stability_margin_min`` 0.5     soft  –: inf_ω |1 + L(jω)| = 1/‖S‖∞
 ``damping_min``          0.1     soft  –: smallest damping ratio −Re p/|p| of a pole
 ``decay_fraction_min``   0.1     soft  –: slowest decay rate over the proved ceiling
-``tuner_radius_max``     0.999   tuner –: spectral radius the tuners allow, sampled loop
+``tuner_decay_kept_min`` 0.25    tuner –: share of its decay rate a tuned loop keeps sampled
 ``motor_lag_factor_min`` 1.25    soft  –: largest tolerated τ_m over the vehicle's τ_m
 ``tuner_lag_factor``     1.3     tuner –: the motor lag the tuners hold, over τ_m
 ``lag_yaw_max``          0.5     model rad: the largest |ψ| the hover lag limit assumes
@@ -81,13 +81,15 @@ class Thresholds:
         Dimensionless, soft. Slowest decay rate α = −max Re p over the proved decay
         ceiling of the axis (Ω for one absorber): below a tenth the tuning leaves more
         than a factor 10 of convergence speed unused (the paper's x, y: 0.17 of 5 1/s).
-    tuner_radius_max : float
-        Dimensionless, a constraint of the tuners (:mod:`vdva_design.tuning.search`), not a
-        check. Largest spectral radius of the loop sampled at the controller rate that
-        a tuned design may have, when looser bounds would allow more. The check's hard
-        limit is ρ < 1; 0.999 keeps the optimum a margin inside it, so rounding and the
-        polishing step cannot put it on the unit circle. At 1 kHz it is a discrete
-        decay of −ln(0.999)·rate ≈ 1.0 1/s.
+    tuner_decay_kept_min : float
+        Dimensionless, a constraint of the tuners (:mod:`vdva_design.tuning.cascade`), not a
+        check. Sampled at the controller rate, with and without the motor lag the tuners hold
+        (``tuner_lag_factor``·τ_m), a tuned loop must decay at −ln ρ/T ≥ this share of its
+        continuous decay rate α (ρ the spectral radius, T the period). The check's hard limit
+        is ρ < 1; a share of α, not an absolute radius, keeps the rule about the sampling and
+        the lag and not the loop's speed (an absolute ρ ≤ 0.999 was a floor of ≈ 1 1/s at
+        1 kHz, which clipped slow position loops to 0.01 1/s). 1/4: 1/2 slowed φ enough to
+        drop a 1.2 kg vehicle's position loops below its cascade's target.
     motor_lag_factor_min : float
         Dimensionless, soft. When the vehicle states τ_m, an axis whose largest
         tolerated motor time constant (``tau_limit``, s) is below this factor times τ_m
@@ -99,8 +101,8 @@ class Thresholds:
     tuner_lag_factor : float
         Dimensionless, a constraint of the tuners (:mod:`vdva_design.tuning.search`,
         :mod:`vdva_design.tuning.axis_methods`), not a check. The tuners require every
-        loop to stay stable with a motor lag of this factor times τ_m (the sampled
-        loop's spectral radius ≤ ``tuner_radius_max`` at that lag): a little above
+        loop to stay stable with a motor lag of this factor times τ_m (the sampled loop
+        keeping ``tuner_decay_kept_min`` of its decay rate at that lag): a little above
         ``motor_lag_factor_min``, so a tuned design carries no note, the T/2 and exact
         sampled estimates (within 2 % on the designs tested) both clearing it.
     lag_yaw_max : float
@@ -136,7 +138,7 @@ class Thresholds:
     stability_margin_min: float = 0.5
     damping_min: float = 0.1
     decay_fraction_min: float = 0.1
-    tuner_radius_max: float = 0.999
+    tuner_decay_kept_min: float = 0.25
     motor_lag_factor_min: float = 1.25
     tuner_lag_factor: float = 1.3
     lag_yaw_max: float = 0.5

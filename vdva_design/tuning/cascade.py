@@ -95,8 +95,9 @@ CASCADE_MARGIN = 2.0
 #: position absorbers force (:func:`attitude_pole_floor`).
 LAG_FLOOR_MARGIN = 1.2
 #: Least fraction of its continuous decay rate α a tuned loop keeps when sampled at the
-#: controller rate, with and without the motor lag the tuners hold (:func:`keeps_decay`).
-DECAY_KEPT_MIN = 0.25
+#: controller rate, with and without the motor lag the tuners hold (:func:`keeps_decay`):
+#: :attr:`vdva_design.analysis.thresholds.Thresholds.tuner_decay_kept_min` (reason there).
+DECAY_KEPT_MIN = THRESHOLDS.tuner_decay_kept_min
 #: The search keeps position poles this fraction inside ω_att/s_min (the check is "≥ s_min").
 _POLE_MAX_SLACK = 0.99
 
