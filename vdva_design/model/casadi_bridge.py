@@ -21,7 +21,7 @@ from collections.abc import Mapping, Sequence
 import casadi as ca
 import sympy as sp
 
-__all__ = ["casadi_function", "to_casadi"]
+__all__ = ["CasadiEvaluator", "casadi_function", "to_casadi"]
 
 _UNARY = {
     sp.sin: ca.sin, sp.cos: ca.cos, sp.tan: ca.tan, sp.atan: ca.atan, sp.asin: ca.asin,
@@ -133,6 +133,31 @@ def _condition(cond, rec):
     if cond == sp.false:
         return 0.0
     raise TypeError(f"no CasADi translation for condition {cond}")
+
+
+class CasadiEvaluator:
+    """SymPy expressions evaluated on CasADi values through one memoised ``mapping``.
+
+    ``evaluate(expr)`` is :func:`to_casadi` of ``sympify(expr)`` on :attr:`mapping`, sharing one
+    memo across calls (a subexpression common to two laws' terms is built once). ``extra``
+    binds further symbols first and clears the memo, since values already built may depend
+    on them; binding into :attr:`mapping` directly is for symbols not yet evaluated.
+
+    >>> x, y = sp.symbols("x y")
+    >>> ev = CasadiEvaluator({x: ca.SX.sym("a")})
+    >>> str(ev(2 * x)), str(ev(x + y, {y: 1.0}))
+    ('(2.*a)', '(a+1)')
+    """
+
+    def __init__(self, mapping: dict):
+        self.mapping = mapping
+        self._memo: dict = {}
+
+    def __call__(self, expr, extra: Mapping | None = None):
+        if extra:
+            self.mapping.update(extra)
+            self._memo.clear()
+        return to_casadi(sp.sympify(expr), self.mapping, _memo=self._memo)
 
 
 def casadi_function(name: str, inputs: Sequence[tuple[str, Sequence[sp.Symbol]]],

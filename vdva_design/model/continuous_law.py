@@ -46,7 +46,7 @@ import casadi as ca
 import sympy as sp
 
 from vdva_design.design import AXES, Design
-from vdva_design.model.casadi_bridge import to_casadi
+from vdva_design.model.casadi_bridge import CasadiEvaluator
 from vdva_design.model.discrete_controller import parameter_names, step_parameters
 from vdva_design.model.equations import axis_law, axis_symbols, command_filter
 from vdva_design.model.linearising_frame import Frame, linearising_frame, model_mapping
@@ -96,14 +96,8 @@ def continuous_law(design: Design, y, r, xi) -> ContinuousLaw:
     if design.adaptive_absorbers():
         raise ValueError("moving absorbers (source 'rotor' or 'estimate') have no continuous law")
     par = dict(zip(parameter_names(design), map(float, step_parameters(design)), strict=True))
-    mapping = model_mapping(y, r, par)
-    memo: dict = {}
-
-    def cas(expr, extra=None):
-        if extra:
-            mapping.update(extra)
-            memo.clear()
-        return to_casadi(sp.sympify(expr), mapping, _memo=memo)
+    cas = CasadiEvaluator(model_mapping(y, r, par))
+    mapping = cas.mapping
 
     gains, eta, k = {}, {}, 0
     for a, n in zip(AXES, design.absorber_counts(), strict=True):

@@ -24,7 +24,7 @@ from vdva_design.model.adaptive_absorbers import (
     has_rotor_input,
     rotor_speed_guard,
 )
-from vdva_design.model.casadi_bridge import to_casadi
+from vdva_design.model.casadi_bridge import CasadiEvaluator
 from vdva_design.model.equations import (
     axis_law,
     axis_symbols,
@@ -93,14 +93,8 @@ def controller_law(design: Design, y, r, xi, par: dict, rotor_speed=None) -> Law
     adaptive = has_rotor_input(design)
     w_s, w_ok = rotor_speed_guard(rotor_speed) if adaptive else (None, None)
     # --- the SymPy law, evaluated on CasADi values through the bridge ---------------
-    mapping = model_mapping(y, r, par)
-    memo: dict = {}
-
-    def cas(expr, extra=None):
-        if extra:
-            mapping.update(extra)
-            memo.clear()
-        return to_casadi(sp.sympify(expr), mapping, _memo=memo)
+    cas = CasadiEvaluator(model_mapping(y, r, par))
+    mapping = cas.mapping
 
     gains = {a: axis_symbols(a, n) for a, n in zip(AXES, counts, strict=True)}
     tuned = {}      # (axis, k) → (Ω, cos ΩT, sin ΩT, k_a) of this step
