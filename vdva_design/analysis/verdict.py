@@ -103,8 +103,11 @@ class Verdict:
     def add(self, source: str, messages: Iterable[str],
             expected: Sequence[ExpectedFailure] = ()) -> Verdict:
         """This verdict with a finding per message of ``source``, marked by ``expected``."""
-        new = tuple(_mark(Finding(source, m), expected) for m in messages)
-        return replace(self, findings=self.findings + new)
+        return self.extend(_mark(Finding(source, m), expected) for m in messages)
+
+    def extend(self, findings: Iterable[Finding]) -> Verdict:
+        """This verdict with ``findings`` (already marked expected or not) added."""
+        return replace(self, findings=(*self.findings, *findings))
 
     def expecting(self, expected: Sequence[ExpectedFailure]) -> Verdict:
         """This verdict with every finding that a rule of ``expected`` covers marked expected."""

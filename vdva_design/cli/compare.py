@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import replace
 from pathlib import Path
 
 import click
@@ -174,4 +173,4 @@ def command(config, controllers, axes, out, plots, scenarios):
                f"(design fingerprint {resolved.fingerprint})")
     verdict = design_verdict(resolved, check_design(design),
                              scope="every check holds" + (" and vdva flies every scenario" if flown else ""))
-    finish(replace(verdict, findings=verdict.findings + tuple(findings)), prefix="verdict: ")
+    finish(verdict.extend(findings), prefix="verdict: ")

@@ -326,7 +326,7 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
                 verdict = verdict.add("study", study_findings(robust.bounded_fraction, options.robust_runs))
         baselines, found = build_baseline_section(resolved, scenarios, options.compare_on,
                                                   stage / "reports" / "figures", progress)
-        verdict = replace(verdict, findings=verdict.findings + tuple(found))
+        verdict = verdict.extend(found)
         baselines += build_adaptive_section(resolved, scenarios, options.compare_on, progress,
                                             None if reference or report_only else stage / "simulations",
                                             check.moving)

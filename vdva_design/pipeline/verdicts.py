@@ -10,7 +10,6 @@ proofs in :func:`proof_findings`, a Monte Carlo study in :func:`study_findings`.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import replace
 
 from vdva_design.analysis.checks import DesignCheck
 from vdva_design.analysis.verdict import Finding, Verdict
@@ -29,7 +28,7 @@ def design_verdict(resolved: ResolvedDesign, check: DesignCheck, scope: str = "e
     every constraint the tuner could not meet (each with the binding constraint named);
     ``scope`` names what holds when nothing fails (a build widens it to its proofs)."""
     verdict = Verdict(f"design `{resolved.design.name}`", scope=scope).add("design check", check.failures())
-    return verdict.add("tuning", getattr(resolved.tuning, "failures", list)())   # TODO-LEAD
+    return verdict.add("tuning", resolved.tuning.failures())
 
 
 def proof_findings(proofs) -> list[str]:
@@ -59,8 +58,8 @@ def rigid_findings(verdict: Verdict, rigid: RigidCheck, scenarios: Sequence[Scen
     for f in rigid.flights:
         source = f"rigid body {f.scenario}"
         for e in f.authority.beyond():
-            found = Finding(source, f"{e.describe()} is beyond the actuators' authority", expected=e.reason)
-            out = replace(out, findings=(*out.findings, found))
+            out = out.extend([Finding(source, f"{e.describe()} is beyond the actuators' authority",
+                                      expected=e.reason)])
         if not f.completed:
             out = out.add(source, [f.failure()], rules.get(f.scenario, ()))
     return out
