@@ -89,7 +89,8 @@ def _equivalence(folder: Path, code, tmp: Path) -> tuple[float, int]:
     return err, int(np.count_nonzero(got[2] != ref[2]))
 
 
-ANCHOR = HERE.parent.parent / "shared" / "anchors" / "cstep"
+#: The hand-written anchor step's folder: ``$VDVA_ANCHOR_DIR``, else the sibling checkout's.
+ANCHOR = Path(os.environ.get("VDVA_ANCHOR_DIR", HERE.parent.parent / "shared" / "anchors" / "cstep"))
 _CALLS = 100_000
 
 

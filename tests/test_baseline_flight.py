@@ -238,7 +238,7 @@ def test_the_report_section(tmp_path):
     assert (tmp_path / "figures" / "compare.png").read_bytes()[:4] == b"\x89PNG"
     assert "## vdva against the usual controllers" in text and "Fairness rule: Same bandwidth" in text
     for heading in ("### Linear, per axis", "### Simulated: `paper-1-disturbed`",
-                    "Plant `ideal`", "Plant `rigid-body`", "issue 14's acceptance",
+                    "Plant `ideal`", "Plant `rigid-body`", "(the comparison's acceptance)",
                     "yaw torque disturbance scaled to 0.0513 N·m", "Tustin prewarped"):
         assert heading in text, heading
     assert "- `ideal`, pid: ≥ 40 dB on" in text and "yaw authority" in text

@@ -95,7 +95,7 @@ def test_compare_on_a_moving_scenario_adds_fixed_adaptive_and_notch(tmp_path):
     assert re.search(r"FAIL comparison `ramp` on the rigid-body plant: vdva stops at 2[5-7]\.", res.output)
     assert "EXPECTED comparison `ramp` on the rigid-body plant" in res.output   # the 1 N·m yaw torque
     text = (out / "compare.md").read_text()
-    assert "## Fixed, adaptive and a sensor-side notch on `ramp` (issue 13)" in text
+    assert "## Fixed, adaptive and a sensor-side notch on `ramp`\n" in text
     assert "| estimated absorbers (SOGI-FLL) |" in text and "| PD + dynamic notch |" in text
     adaptive = json.loads((out / "compare.json").read_text())["adaptive"]
     assert [d["scenario"] for d in adaptive] == ["ramp"]

@@ -271,7 +271,7 @@ def adaptive_lines(comp: AdaptiveComparison, heading: str = "###") -> list[str]:
     axes = comp.axes
     head = " | ".join(_SYMBOLS[a] for a in axes)
     rule = "|---" * (len(axes) + 1) + "|"
-    lines = [f"{heading} Fixed, adaptive and a sensor-side notch on `{comp.scenario}` (issue 13)", "",
+    lines = [f"{heading} Fixed, adaptive and a sensor-side notch on `{comp.scenario}`", "",
              f"Design `{comp.design}` flown four ways in the sampled loop on the same ramp: its "
              f"absorbers fixed at Ω; following the disturbance ({comp.variant}), fed the rotor "
              "speed or estimating the frequency from Ω on; and its PD with the absorbers "

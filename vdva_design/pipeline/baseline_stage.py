@@ -84,7 +84,7 @@ def simulated_sections(design: Design, scenario: Scenario, controllers: Sequence
                   *simulated_lines(comp), ""]
         if against:
             lines += [f"At the tuned frequency: vdva's error amplitude at least {MARGIN_DB:g} dB below "
-                      f"{' and '.join(against)}'s (issue 14's acceptance)?", "",
+                      f"{' and '.join(against)}'s (the comparison's acceptance)?", "",
                       *acceptance_lines(comp, tuple(against), late=late), ""]
     return lines, [simulated_json(c) for c in comps], [f for c in comps for f in divergence_findings(c)]
 

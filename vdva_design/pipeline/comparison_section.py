@@ -204,7 +204,7 @@ def _transient_reason(c: SimulatedComparison, axis: str, t0: float, margin) -> s
     starts = [d.start for d in c.scenario.disturbances if d.axis == axis]
     if any(d.frequency is not None for d in c.scenario.disturbances if d.axis == axis):
         return (": the disturbance's frequency moves away from the absorber's Ω (a fixed "
-                "absorber rejects at Ω only; issue 13), and the amplitude here is at the nominal Ω, "
+                "absorber rejects at Ω only), and the amplitude here is at the nominal Ω, "
                 "not at the instantaneous frequency (metrics.json's `moving` entry of `vdva "
                 "simulate` gives that)")
     if sigma is None or not starts or sigma >= 0:

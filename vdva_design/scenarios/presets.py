@@ -109,7 +109,7 @@ def _scenario_1_moving() -> Scenario:
     dist = tuple(replace(d, frequency=_MOVING_RAMP) for d in base.disturbances)
     return replace(base, disturbances=dist, duration=45.0, metrics_window=(25.0, 45.0),
                    description="Scenario 1 disturbed (Section 4.1), every disturbance "
-                   "frequency ramping ±20 %/s over ±30 % from 25 s (issue 13)")
+                   "frequency ramping ±20 %/s over ±30 % from 25 s")
 
 
 #: Built-in scenarios by name.
