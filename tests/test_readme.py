@@ -6,7 +6,10 @@ import textwrap
 import tomllib
 from pathlib import Path
 
+import pytest
+
 from vdva_design.config import design_from_dict
+from vdva_design.design import AXES, ConfigError, paper_design
 from vdva_design.pipeline.build_options import configured_scenarios
 from vdva_design.pipeline.robust_spec import robust_spec_from_dict
 from vdva_design.scenarios.parse import get_scenario
@@ -64,3 +67,20 @@ def test_expected_failures_example_is_a_valid_scenario():
     block = next(b for b in _toml_blocks() if "expected_failures" in b)
     scenario = get_scenario("my-case", tomllib.loads(block))
     assert scenario.expected_failures[0].match == "time-scale separation"
+
+
+def test_defaults_promise_holds():
+    """"Vehicle and controller fields, whole axes and an axis's gains not given keep the paper's
+    values; … with method = "paper" [an absorber's mass] is required": each clause, as read."""
+    text = " ".join(README.split())
+    assert ("Vehicle and controller fields, whole axes and an axis's gains (β0, β1) not given keep "
+            "the paper's values") in text
+    paper = paper_design()
+    d = design_from_dict({"vehicle": {"mass": 1.2}, "controller": {"rate": 500.0},
+                          "axes": {"z": {"absorbers": [{"omega": 12.0, "mass": 0.1}]}}})
+    assert d.vehicle.inertia == paper.vehicle.inertia and d.vehicle.mass == 1.2
+    assert d.controller.tilt_limit == paper.controller.tilt_limit
+    assert (d.axes["z"].beta0, d.axes["z"].beta1) == (paper.axes["z"].beta0, paper.axes["z"].beta1)
+    assert all(d.axes[a] == paper.axes[a] for a in AXES if a != "z")
+    with pytest.raises(ConfigError, match=r"axes\.z\.absorbers\[0\]\.mass: is required"):
+        design_from_dict({"axes": {"z": {"absorbers": [{"omega": 12.0}]}}})

@@ -246,3 +246,15 @@ def test_describe_scenario_states_every_open_choice():
     text2 = describe_scenario(PRESETS["paper-2.4"])
     assert "from 9.425 s: Lissajous (Table 2)" in text2 and "seed 23" in text2
     assert describe_scenario(PRESETS["paper-2.2"]).count("| absorbers | removed |") == 1
+
+
+def test_a_table_on_a_preset_says_what_it_replaced_and_flies_the_configs_design():
+    """A scenario based on a preset keeps the preset's description only while it keeps what
+    the description speaks of, and runs the CONFIG's design (no "names design" note)."""
+    kept = scenario_from_dict("slow", {"base": "paper-1-disturbed", "duration": 30.0})
+    assert kept.description.startswith("based on paper-1-disturbed: ")
+    swapped = scenario_from_dict("mine", {"base": "paper-1-disturbed", "disturbances": [
+        {"axis": "z", "amplitude": 0.1, "omega": 7.0, "start": 5.0}]})
+    base = get_scenario("paper-1-disturbed").description
+    assert base not in swapped.description and "its own disturbances" in swapped.description
+    assert kept.design is None and swapped.design is None

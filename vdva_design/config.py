@@ -108,10 +108,12 @@ def _axis_from_dict(axis: str, data: dict, *, placeholder: AxisLoop, M: float, m
                     placeholders: set[str]) -> AxisLoop:
     """The :class:`AxisLoop` of table ``[axes.AXIS]``.
 
-    With ``method`` ``"place"`` or ``"optimal"`` the tuner chooses β0, β1 and every
-    m_a, so they may be omitted: the gains of ``placeholder`` and m_a = M/2 stand in
-    (their field names are added to ``placeholders``). With ``"paper"`` they are
-    required.
+    β0 and β1 not given are ``placeholder``'s (the base design's gains, Eq. 22; with
+    ``method`` ``"place"`` or ``"optimal"`` the tuner's starting point, which it
+    overwrites). With ``"place"`` or ``"optimal"`` the tuner also chooses every m_a, so
+    it may be omitted (m_a = M/2 stands in); with ``"paper"`` an absorber's mass is
+    required: no design has a value for a frequency the config chooses. The names of the
+    fields not given are added to ``placeholders``.
     """
     where = f"axes.{axis}"
     reject_unknown_keys(data, {"beta0", "beta1", "omega_n", "zeta", "absorbers"}, where)
@@ -157,15 +159,14 @@ def _axis_from_dict(axis: str, data: dict, *, placeholder: AxisLoop, M: float, m
                                 unit="rad/s")
         zeta = _check_number(f"{where}.zeta", data["zeta"], high=1e3, high_strict=False)
         return AxisLoop.from_natural(omega_n, zeta, absorbers)
-    if not has_beta and chosen:
+    if not has_beta:
+        # not given: the base design's gains (the paper's, Eq. 22), or the tuner's placeholders
         placeholders.update({f"{where}.beta0", f"{where}.beta1"})
         return AxisLoop(beta0=placeholder.beta0, beta1=placeholder.beta1,
                         absorbers=tuple(absorbers))
     for key, other in (("beta0", "beta1"), ("beta1", "beta0")):
         if key not in data:
-            if other in data:
-                raise ConfigError(f"{where}.{key}", f"is required with {other}")
-            raise ConfigError(f"{where}.{key}", f"is {why} (or give omega_n and zeta)")
+            raise ConfigError(f"{where}.{key}", f"is required with {other}")
     return AxisLoop(beta0=_check_number(f"{where}.beta0", data["beta0"], low=None),
                     beta1=_check_number(f"{where}.beta1", data["beta1"], low=None),
                     absorbers=tuple(absorbers))
@@ -187,8 +188,8 @@ def design_from_dict(data: Mapping[str, Any], *, base: Design | None = None,
     the tuner overwrites: ``base``'s gains scaled by M/M_base (the same loop
     frequencies β0/M, β1/M on this vehicle; ``base``'s gains themselves on the
     paper's vehicle) and m_a = M/2. Axes not given at all get ``base``'s loop,
-    scaled likewise. With ``"paper"`` (the default) gains and masses are
-    required, and axes not given keep ``base``'s gains as they are (Eq. 22).
+    scaled likewise. With ``"paper"`` (the default) absorber masses are required;
+    axes, and an axis's gains, not given keep ``base``'s as they are (Eq. 22).
 
     Examples
     --------

@@ -245,7 +245,13 @@ def scenario_from_dict(name: str, data: Mapping[str, Any], *,
         base = PRESETS[data["base"]]
     changes: dict[str, Any] = {"name": name}
     if "base" in data:
-        changes["description"] = f"based on {data['base']}: {base.description}"
+        # the config's own design flies it unless it names one; the base's description holds
+        # only for what the table keeps
+        replaced = [k for k in ("references", "disturbances") if k in data]
+        changes["design"] = None
+        changes["description"] = (f"based on {data['base']}: {base.description}" if not replaced
+                                  else f"based on {data['base']} (its timing and what this table "
+                                       f"keeps), with its own {' and '.join(replaced)}")
     base = base or Scenario(name=name, design=None)
     for key in ("description", "design", "absorbers", "duration", "step"):
         if key in data:
