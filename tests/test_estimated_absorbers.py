@@ -1,5 +1,5 @@
 """Absorbers tuned by their own SOGI-FLL (issue 13, ``source = "estimate"``): the law's estimator
-against the standalone one, the config, the C, and the closed loop's lock and hold."""
+is the standalone one, the config, the C, and the closed loop's lock and hold."""
 
 from __future__ import annotations
 
@@ -25,7 +25,6 @@ from vdva_design.config import design_from_dict, design_to_dict
 from vdva_design.design import AXES, ConfigError, EstimatorSettings, paper_design
 from vdva_design.model.discrete_controller import discrete_controller, state_names
 from vdva_design.model.estimating_absorbers import (
-    ESTIMATOR_STATE,
     HELD_STATUS_BIT,
     UNLOCKED_STATUS_BIT,
     estimator_cases,
@@ -33,11 +32,7 @@ from vdva_design.model.estimating_absorbers import (
     estimator_parameter_names,
     estimator_update,
 )
-from vdva_design.model.frequency_estimator import (
-    EstimatorState,
-    absorber_estimator,
-    estimator_step,
-)
+from vdva_design.model.frequency_estimator import ESTIMATOR_STATE, absorber_estimator, estimate
 from vdva_design.model.rotors import embedded_parameters
 from vdva_design.report.moving_section import HOLD_DRIFT, LOCK_TIME_BOUND, moving_section
 from vdva_design.scenarios.parse import get_scenario
@@ -64,44 +59,41 @@ def estimated(design, span=0.3, axes=AXES, law="constant-ma", **settings):
 
 
 def _update_function(ab):
-    """The law's estimator of absorber ``ab`` (axis z, k 0) as a function (state, v) → next."""
+    """The law's estimator of absorber ``ab`` (axis z, k 0), built as the controller step builds
+    it, on the step's parameter names and values: a function (state, v) → its outputs."""
     names = ["omega_z_0", *estimator_parameter_names("z", 0), "period"]
     values = [ab.omega, *estimator_numbers(ab, T), T]
-    par = {n: ca.DM(v) for n, v in zip(names, values, strict=True)}
+    par = {n: ca.SX.sym(n) for n in names}
     S, V = ca.SX.sym("s", len(ESTIMATOR_STATE)), ca.SX.sym("v")
     omega, nxt, held, unlocked = estimator_update(par, "z", 0, [S[i] for i in range(S.numel())], V)
-    return ca.Function("est", [S, V], [omega, ca.vertcat(*nxt), held, unlocked])
+    fn = ca.Function("est", [S, V, ca.vertcat(*par.values())],
+                     [omega, ca.vertcat(*nxt), held, unlocked])
+    return lambda state, v: fn(state, v, values)
 
 
-def _as_law_state(s: EstimatorState, omega: float, hold: float) -> list[float]:
-    return [s.v, s.qv, s.omega - omega, 1.0 - s.error, s.power, s.last, float(s.frozen),
-            0.0 if s.holding else 1.0]
-
-
-def test_the_laws_estimator_is_the_standalone_one_step_by_step():
-    """From each state of the standalone SOGI-FLL (a 30 % start, noise, a frequency step, a
-    loss and a return), the law's map gives the standalone's next state to 1e-12, and the
-    same hold and lock decisions."""
+def test_the_reference_is_the_laws_estimator_over_a_ramped_tone():
+    """The standalone reference (:func:`estimate`) and the controller step's estimator, stepped
+    one sample at a time, give the same trajectory to 1e-12 (one function, evaluated twice),
+    with the same hold and lock decisions, over a tone ramped ±20 %/s with noise, a loss and
+    its return (every branch: lock, freeze, hold, resume)."""
     ab = estimated(paper_design(), axes=("z",)).axes["z"].absorbers[0]
-    est = absorber_estimator(ab, T)
-    fn = _update_function(ab)
     t = np.arange(0.0, 8.0, T)
+    w = ab.omega * (1.0 + 0.2 * np.clip(t - 1.0, 0.0, 1.5))          # 20 %/s up to +30 %
     rng = np.random.default_rng(7)
-    sig = np.where(t < 3.0, np.sin(14.0 * t), np.sin(23.0 * t)) + 0.02 * rng.standard_normal(t.size)
+    sig = np.sin(np.cumsum(w) * T) + 0.02 * rng.standard_normal(t.size)
     sig = np.where((t > 5.0) & (t < 6.0), 0.0, sig)
-    state = EstimatorState(0.0, 0.0, ab.omega)
-    hold = 0.0
-    decisions = 0
-    for v in sig:
-        law_state = _as_law_state(state, ab.omega, hold)
-        omega, nxt, held, unlocked = (np.array(x).ravel() for x in fn(law_state, v))
-        assert omega[0] == pytest.approx(state.omega, rel=1e-15)
-        state = estimator_step(est, state, float(v))
-        want = np.array(_as_law_state(state, ab.omega, hold))
-        assert np.allclose(nxt, want, rtol=1e-12, atol=1e-12)
-        assert bool(held[0]) == state.holding and bool(unlocked[0]) == (not state.locked)
-        decisions += state.locked
-    assert decisions > 2000        # it did lock, so the lock branches were compared
+    run = estimate(absorber_estimator(ab, T), sig, omega0=ab.omega)
+    step = _update_function(ab)
+    state = np.zeros(len(ESTIMATOR_STATE))
+    for i, v in enumerate(sig):
+        omega, nxt, held, unlocked = (np.array(x).ravel() for x in step(state, v))
+        assert i == 0 or abs(omega[0] - run.omega[i - 1]) <= 1e-12 * omega[0]
+        assert np.allclose(nxt, run.state[i], rtol=1e-12, atol=1e-12)
+        assert bool(held[0]) == run.holding[i] and bool(unlocked[0]) == (not run.locked[i])
+        state = nxt
+    assert run.locked.sum() > 2000 and run.holding[(t > 5.5) & (t < 6.0)].all()
+    assert (np.diff(run.state[:, ESTIMATOR_STATE.index("fllfrozen")]) > 0).any()     # froze
+    assert abs(run.omega[t < 5.0][-1] - w[-1]) < 0.01 * w[-1]                        # followed
 
 
 def test_the_config_round_trips_and_names_bad_fields():

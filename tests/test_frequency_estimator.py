@@ -1,4 +1,8 @@
-"""The SOGI-FLL frequency estimator (issue 13): exact SOGI map, lock from 30 %, hold and flag."""
+"""The SOGI-FLL frequency estimator (issue 13): exact SOGI map, lock from 30 %, hold and flag.
+
+The estimator is :func:`sogi_fll_step` (the law the generated C runs) evaluated by
+:func:`estimate`; that the controller step's estimator is the same function is in
+tests/test_estimated_absorbers.py."""
 
 from __future__ import annotations
 
@@ -11,12 +15,13 @@ import scipy.linalg as sla
 
 from vdva_design.design import ConfigError
 from vdva_design.model.frequency_estimator import (
+    ESTIMATOR_STATE,
     SogiFll,
     estimate,
-    estimator_step,
-    initial_state,
-    sogi_map,
-    validate_estimator,
+    fll_inputs,
+    lock_readout,
+    sogi_advance,
+    sogi_fll_function,
 )
 
 T = 1e-3
@@ -24,17 +29,17 @@ T = 1e-3
 CASES = [(30.0, 5.0, 1.5), (100.0, 10.0, 1.5), (5.0, 1.0, 4.0)]
 
 
-def test_sogi_map_is_the_exact_solution_for_a_linear_input():
-    k, tau = math.sqrt(2.0), 0.13
-    phi, g0, g1 = sogi_map(k, tau)
+@pytest.mark.parametrize("k", [0.16, math.sqrt(2.0), 1.9])
+@pytest.mark.parametrize("tau", [1e-3, 0.13, 1.5])
+def test_the_sogi_map_is_the_exact_solution_for_a_linear_input(k, tau):
     m = np.array([[-k, -1.0], [1.0, 0.0]])
-    assert np.allclose(phi, sla.expm(m * tau), atol=1e-14)
     # augmented system [x; v; dv]: v̇ = dv/τ, the input ramp from v_k by (v_k − v_{k−1}) over τ
     aug = np.zeros((4, 4))
     aug[:2, :2], aug[:2, 2], aug[2, 3] = m, [k, 0.0], 1.0 / tau
     x0, vk, dv = np.array([0.3, -0.2]), 0.7, -0.25
     want = (sla.expm(aug * tau) @ np.array([*x0, vk, dv]))[:2]
-    assert np.allclose(phi @ x0 + g0 * vk + g1 * dv, want, atol=1e-14)
+    got = sogi_advance(k, math.sqrt(1.0 - 0.25 * k * k), tau, tuple(x0), vk, vk - dv)
+    assert np.allclose(np.array(got, dtype=float), want, rtol=0.0, atol=1e-14)
 
 
 @pytest.mark.parametrize(("omega", "gain", "bound"), CASES)
@@ -76,29 +81,38 @@ def test_the_estimate_stays_inside_its_clamp():
     assert run.omega[-1] == 35.0 and not run.locked[-1]
 
 
-def test_initial_state_is_clamped_and_holding():
+def test_the_state_at_rest_is_clamped_and_holding():
     est = SogiFll(period=T, gain=5.0, omega_min=25.0, omega_max=35.0)
-    s = initial_state(est, 100.0)
-    assert s.omega == 35.0 and s.holding and not s.locked
-    s2 = estimator_step(est, s, 0.0)
-    assert s2.omega == 35.0 and s2.holding                               # no signal: held
+    omega, locked, holding = lock_readout(est, 100.0, np.zeros(len(ESTIMATOR_STATE)))
+    assert omega[0] == 35.0 and holding[0] and not locked[0]
+    run = estimate(est, np.zeros(3), omega0=100.0)
+    assert np.all(run.omega == 35.0) and run.holding.all()               # no signal: held
+    assert not run.state[:, :2].any() and np.isfinite(run.state).all()
+
+
+def test_the_fll_step_is_finite_without_a_signal():
+    """At rest (amplitude and power 0) the FLL's rate and the normalised error, whose branch
+    is not taken, divide by the amplitude_min floor: every output finite, the estimate held."""
+    est = SogiFll(period=T, gain=5.0, omega_min=25.0, omega_max=35.0)
+    out = [np.array(a).ravel() for a in sogi_fll_function()(np.zeros(8), 0.0, fll_inputs(est, 30.0))]
+    assert all(np.isfinite(a).all() for a in out)
+    assert out[1][0] == 30.0 and out[2][0] == 1.0 and out[3][0] == 1.0  # held, not locked
 
 
 @pytest.mark.parametrize(("field", "value", "text"), [
-    ("period", 0.0, "(0, ∞) s"),
-    ("k", 2.0, "(0, 2)"),
-    ("omega_max", 4000.0, "π/period = 3141.59"),
-    ("omega_min", 50.0, "(omega_min = 50"),
-    ("gain", 50.0, "k·omega_min/2"),
-    ("lock_threshold", 1.0, "(0, 1)"),
-    ("lock_time", 1e-4, "[period = 0.001"),
-    ("amplitude_min", float("nan"), "finite"),
+    ("k", 2.0, "2"),
+    ("gain", 50.0, "10.6066"),                     # the bound k·omega_min/2
+    ("lock_threshold", 1.0, "1"),
+    ("lock_time", 1e-4, "0.001"),                  # the period
+    ("loss_ratio", 0.0, "0"),
+    ("amplitude_min", float("nan"), "nan"),
 ])
 def test_bad_settings_name_the_field_and_the_range(field, value, text):
+    """The settings go through the config's validator (validation.validate_estimator_settings)."""
     est = replace(SogiFll(period=T, gain=5.0, omega_min=15.0, omega_max=45.0), **{field: value})
     with pytest.raises(ConfigError) as info:
-        validate_estimator(est)
-    assert info.value.field.startswith("estimator.") and text in info.value.message
+        estimate(est, np.zeros(3), omega0=30.0)
+    assert info.value.field == f"estimator.{field}" and text in info.value.message
 
 
 def test_follows_the_preset_ramp_locked():

@@ -1,8 +1,9 @@
 r"""Absorbers tuned by an online frequency estimator (``source = "estimate"``): the SOGI-FLL in the step.
 
 Each such absorber carries a SOGI-FLL (:mod:`vdva_design.model.frequency_estimator`, whose
-notes give the algorithm and its lock and hold logic) in the controller state. At every
-step:
+notes give the algorithm and its lock and hold logic, and whose
+:func:`~vdva_design.model.frequency_estimator.sogi_fll_step` is its one definition, built
+here on the step's parameters) in the controller state. At every step:
 
 1. the absorber's frequency is the estimate at the step's start,
    Ω_k = clamp(Ω + δω, omega_min, omega_max), with cos Ω_kT, sin Ω_kT and its stiffness
@@ -80,16 +81,21 @@ from __future__ import annotations
 
 import math
 
-import casadi as ca
 import numpy as np
 
 from vdva_design.design import POSITION_AXES, Absorber
-from vdva_design.model.frequency_estimator import absorber_estimator
+from vdva_design.model.frequency_estimator import (
+    ESTIMATOR_STATE,
+    FLL_PARAMETERS,
+    absorber_estimator,
+    fll_numbers,
+    sogi_fll_estimate,
+    sogi_fll_step,
+)
 
 __all__ = [
     "AXIS_INERTIA",
     "ESTIMATOR_PARAMETERS",
-    "ESTIMATOR_STATE",
     "ESTIMATOR_STATUS_BITS",
     "HELD_STATUS_BIT",
     "OBSERVER_BANDWIDTH",
@@ -106,25 +112,17 @@ __all__ = [
     "observer_update",
 ]
 
-#: The estimator's state entries (module notes), in order.
-ESTIMATOR_STATE = ("sogiv", "sogiqv", "flldomega", "fllfit", "fllpower", "sogilast",
-                   "fllfrozen", "flltrack")
-#: The disturbance observer's state entries (module notes), after the estimator's.
+#: The disturbance observer's state entries (module notes), after the estimator's
+#: (:data:`~vdva_design.model.frequency_estimator.ESTIMATOR_STATE`).
 OBSERVER_STATE = ("obsmomentum", "obsforce")
 #: The step's parameter of each axis's mass or inertia M (Eq. 14's loop M ë = v + d).
 AXIS_INERTIA = {"x": "m", "y": "m", "z": "m", "phi": "Jx", "theta": "Jy", "psi": "Jz"}
 #: The observer's low-pass bandwidth over the absorber's omega_max (module notes).
 OBSERVER_BANDWIDTH = 4.0
-#: The estimator's parameters beyond the range, in order, with their meaning and unit.
+#: The estimator's parameters beyond the range, in order, with their meaning and unit: the
+#: SOGI-FLL's, then the observer's.
 ESTIMATOR_PARAMETERS = {
-    "fllgain": "FLL rate Gamma near lock, 1/s",
-    "sogik": "SOGI damping k, -",
-    "sogib": "sqrt(1 - k^2/4) of the SOGI map, -",
-    "fllampmin": "smallest force amplitude tracked (below: hold), N or N m",
-    "flllock": "lock threshold of the filtered normalised error, -",
-    "fllalpha": "period / lock_time of the lock and power filters, -",
-    "fllloss": "residual over amplitude that freezes the estimate at once, -",
-    "fllhold": "freeze periods * 2 pi / period: frozen steps = ceil(this / omega'), rad/s",
+    **FLL_PARAMETERS,
     "obsalpha": "1 - exp(-OBSERVER_BANDWIDTH omega_max period) of the observer's low-pass, -",
 }
 #: Parameters that must be > 0 (the step divides by them).
@@ -186,79 +184,35 @@ def describe_estimator_name(name: str) -> str | None:
 
 def estimator_numbers(ab: Absorber, period: float) -> list[float]:
     """The parameter values of :func:`estimator_parameter_names` for ``ab`` at period T (s)."""
-    est = absorber_estimator(ab, period)
-    return [ab.omega_min, ab.omega_max, est.gain, est.k, math.sqrt(1.0 - 0.25 * est.k * est.k),
-            est.amplitude_min, est.lock_threshold, period / est.lock_time, est.loss_ratio,
-            est.hold_periods * 2.0 * math.pi / period,
+    return [ab.omega_min, ab.omega_max, *fll_numbers(absorber_estimator(ab, period)),
             -math.expm1(-OBSERVER_BANDWIDTH * ab.omega_max * period)]
 
 
-def _sogi(k, b, tau, x, v, last):
-    """The exact SOGI map over τ = ω'T for the input extrapolated from (last, v), in the
-    float-robust grouping of :func:`vdva_design.model.frequency_estimator.sogi_advance`."""
-    a = -0.5 * k
-    em1 = ca.expm1(a * tau)
-    ea = 1.0 + em1
-    sh, ch = ca.sin(0.5 * b * tau), ca.cos(0.5 * b * tau)
-    cb, sb = 1.0 - 2.0 * sh * sh, 2.0 * sh * ch / b          # cos bτ, sin bτ / b
-    h = -em1 + 2.0 * ea * sh * sh + a * ea * sb              # 1 − Φ₂₂, ≈ τ²/2 without cancelling
-    dv = v - last
-    y0, y1 = x[0], x[1] - k * v                              # x − (0, k v_k)
-    psi1, psi2 = -h / tau, (ea * sb + k * h) / tau           # φ₁(Mτ)(0, 1)
-    return (ea * (cb + a * sb) * y0 - ea * sb * y1 - psi1 * k * dv,
-            ea * sb * y0 + ea * (cb - a * sb) * y1 + k * (v + dv) - psi2 * k * dv)
+def _fll_inputs(par: dict, axis: str, k: int) -> dict:
+    """The :data:`~vdva_design.model.frequency_estimator.FLL_INPUTS` of absorber ``k`` of
+    ``axis`` from the step's parameters ``par`` (by name)."""
+    p = {"omega": par[f"omega_{axis}_{k}"], "omega_min": par[f"omega_min_{axis}_{k}"],
+         "omega_max": par[f"omega_max_{axis}_{k}"], "period": par["period"]}
+    return {**p, **{n: par[f"{n}_{axis}_{k}"] for n in FLL_PARAMETERS}}
 
 
 def estimate_omega(par: dict, axis: str, k: int, state):
     """Ω_k = clamp(Ω + δω, omega_min, omega_max): the estimate at the step's start (CasADi;
     ``state``: the estimator's entries)."""
-    low, high = par[f"omega_min_{axis}_{k}"], par[f"omega_max_{axis}_{k}"]
-    return ca.fmin(ca.fmax(par[f"omega_{axis}_{k}"] + state[2], low), high)
+    return sogi_fll_estimate(_fll_inputs(par, axis, k), state)
 
 
 def estimator_update(par: dict, axis: str, k: int, state, v):
-    """One period of the estimator of absorber ``k`` of ``axis`` in the step (CasADi).
+    """One period of the estimator of absorber ``k`` of ``axis`` in the step (CasADi):
+    :func:`~vdva_design.model.frequency_estimator.sogi_fll_step` on the step's parameters.
 
     ``par``: the step's parameters by name; ``state``: its eight entries
-    (:data:`ESTIMATOR_STATE`); ``v``: the observed disturbance force (N or N·m,
-    :func:`observer_update`). Returns (Ω_k the
-    absorber uses this step, the next eight entries, held, unlocked) — the last two 0/1,
-    for status bits 12 and 13. The branches of
-    :func:`~vdva_design.model.frequency_estimator.estimator_step`, as selects.
+    (:data:`~vdva_design.model.frequency_estimator.ESTIMATOR_STATE`); ``v``: the observed
+    disturbance force (N or N·m, :func:`observer_update`). Returns (Ω_k the absorber uses
+    this step, the next eight entries, held, unlocked) — the last two 0/1, for status bits
+    12 and 13.
     """
-    g = {n: par[f"{n}_{axis}_{k}"] for n in ESTIMATOR_PARAMETERS}
-    low, high = par[f"omega_min_{axis}_{k}"], par[f"omega_max_{axis}_{k}"]
-    sv, sqv, _domega, fit, power, last, frozen, track = state
-    omega = estimate_omega(par, axis, k, state)
-    error = 1.0 - fit
-    holding_prev = 1.0 - track
-    locked_prev = ca.logic_and(ca.logic_and(track > 0.5, frozen < 0.5), error < g["flllock"])
-    amp2 = sv * sv + sqv * sqv
-    amp = ca.sqrt(amp2)
-    err = v - sv
-    power_n = ca.if_else(frozen > 0.5, power, power + g["fllalpha"] * (amp2 - power))
-    frozen0 = ca.fmax(frozen - 1.0, 0.0)
-    fading = amp2 < 0.25 * power_n
-    c1 = ca.logic_or(amp < g["fllampmin"], ca.logic_and(holding_prev > 0.5, amp2 <= power_n))
-    c2 = ca.logic_and(locked_prev, ca.fabs(err) > g["fllloss"] * amp)
-    c3 = ca.logic_and(frozen0 > 0.5, fading)
-    c4 = ca.logic_and(frozen0 > 0.5, amp2 >= power_n)       # back at its level: not a loss
-    holding = ca.if_else(c1, 1.0, ca.if_else(c2, 0.0, ca.if_else(c3, 1.0, 0.0)))
-    frozen_n = ca.if_else(c1, frozen0, ca.if_else(c2, ca.ceil(g["fllhold"] / omega),
-                                                 ca.if_else(ca.logic_or(c3, c4), 0.0, frozen0)))
-    moving = ca.logic_and(holding < 0.5, frozen_n < 0.5)
-    # normalised by the larger of |v'|² and its low-passed value (frequency_estimator):
-    # a fading force slows it; > 0 when tracking (amp ≥ amplitude_min > 0)
-    rate = -g["fllgain"] * g["sogik"] * omega * err * sqv / ca.fmax(
-        ca.fmax(amp2, power_n), g["fllampmin"] ** 2)
-    omega_n = ca.if_else(moving, ca.fmin(ca.fmax(omega + par["period"] * rate, low), high), omega)
-    x0, x1 = _sogi(g["sogik"], g["sogib"], omega * par["period"], (sv, sqv), v, last)
-    measure = ca.if_else(holding > 0.5, 1.0,
-                         ca.fmin(ca.fabs(err) / ca.fmax(amp, g["fllampmin"]), 1.0))
-    error_n = error + g["fllalpha"] * (measure - error)
-    locked = ca.logic_and(moving, error_n < g["flllock"])
-    nxt = [x0, x1, omega_n - par[f"omega_{axis}_{k}"], 1.0 - error_n, power_n, v, frozen_n, 1.0 - holding]
-    return omega, nxt, holding, ca.logic_not(locked)
+    return sogi_fll_step(_fll_inputs(par, axis, k), state, v)
 
 
 def observer_update(par: dict, axis: str, k: int, state, rate, accel):

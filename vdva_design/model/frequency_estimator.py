@@ -16,26 +16,37 @@ The normalisation takes the larger of |v'|² and its low-passed value (``power``
 constant ``lock_time``), so a *fading* signal slows the FLL in proportion to its fall: the
 ring-down of a loop's own modes after the disturbance stops cannot drag ω' away.
 
-The discrete update (:func:`estimator_step`, period T): the SOGI state (v', qv') is advanced
-by the exact map of its linear dynamics at the current ω' for the input extrapolated
-linearly from the last two samples (:func:`sogi_map`, evaluated as :func:`sogi_advance`) — with
-M = [[−k, −1], [1, 0]] and τ = ω'T, Φ = e^{−kτ/2}[cos(bτ) I + sin(bτ)/b (M + (k/2) I)],
-b = √(1 − k²/4) (0 < k < 2), M⁻¹ = [[0, 1], [−1, −k]] — so the SOGI has no
-discretisation error of its own at any ω'T, then ω' by one explicit step of the FLL, clamped to
-[ω_min, ω_max] (ω_max below the Nyquist limit π/T).
+**Defined once.** :func:`sogi_fll_step` is the one definition of a period of the estimator,
+as CasADi expressions: the controller step (:mod:`vdva_design.model.estimating_absorbers`),
+and so the generated C and the simulator, build it on the step's parameters, and the
+numeric reference :func:`estimate` evaluates the same expressions as a
+``casadi.Function`` (:func:`sogi_fll_function`) over a whole signal. Its state is the
+eight reals of :data:`ESTIMATOR_STATE` (zero: at rest at the nominal Ω, holding), its
+parameters :data:`FLL_INPUTS`.
 
-Lock and hold (:class:`EstimatorState`): the normalised error |v − v'|/amplitude is
-low-pass filtered with time constant ``lock_time``; ``locked`` is set while it is below
-``lock_threshold``. The amplitude √(v'² + (qv')²) below ``amplitude_min`` means the signal
-has vanished: ω' is *held* (no FLL update) and ``holding`` is set. That alone would be too
-late: when the signal stops, the SOGI rings down over about 2/(kω') s, and the FLL, fed
-ε = −v' with the normalisation 1/|v'|², would move ω' by roughly Γk/4 rad/s meanwhile. So
-a locked estimator whose residual jumps above ``loss_ratio`` of the amplitude freezes ω'
-at once for ``hold_periods`` periods. While frozen the power filter holds the amplitude² of
-that moment: if the amplitude halves against it (a ring-down, however slow: the closed
-loop's own modes once the disturbance has gone) the estimator holds, and stays holding
-while the amplitude is not rising (the signal's return); if the amplitude is back at that
-level first, it resumes at once (a frequency change, not a loss).
+The discrete update (period T): the SOGI state (v', qv') is advanced by the exact map of its
+linear dynamics at the current ω' for the input extrapolated linearly from the last two
+samples (:func:`sogi_advance`) — with M = [[−k, −1], [1, 0]] and τ = ω'T,
+Φ = e^{−kτ/2}[cos(bτ) I + sin(bτ)/b (M + (k/2) I)], b = √(1 − k²/4) (0 < k < 2) — so the SOGI
+has no discretisation error of its own at any ω'T, then ω' by one explicit step of the FLL,
+clamped to [ω_min, ω_max] (ω_max below the Nyquist limit π/T). The FLL's denominator and the
+error's normalisation are floored at ``amplitude_min`` (its square for the denominator):
+inactive whenever the FLL moves (the amplitude is then at least ``amplitude_min``), it keeps
+the branch not taken finite.
+
+Lock and hold: the normalised error |v − v'|/amplitude is low-passed with time constant
+``lock_time``; the estimator is *locked* while it is tracking, not frozen, and that error is
+below ``lock_threshold`` (:func:`sogi_fll_flags`). The amplitude √(v'² + (qv')²) below
+``amplitude_min`` means the signal has vanished: ω' is *held* (no FLL update) and
+``holding`` is set. That alone would be too late: when the signal stops, the SOGI rings down
+over about 2/(kω') s, and the FLL, fed ε = −v' with the normalisation 1/|v'|², would move ω'
+by roughly Γk/4 rad/s meanwhile. So a locked estimator whose residual jumps above
+``loss_ratio`` of the amplitude freezes ω' at once for ``hold_periods`` periods. While
+frozen the power filter holds the amplitude² of that moment: if the amplitude halves
+against it (a ring-down, however slow: the closed loop's own modes once the disturbance has
+gone) the estimator holds, and stays holding while the amplitude is not rising (the
+signal's return); if the amplitude is back at that level first, it resumes at once (a
+frequency change, not a loss).
 
 Examples
 --------
@@ -49,27 +60,58 @@ True
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from functools import cache
 
+import casadi as ca
 import numpy as np
 
-from vdva_design.design import Absorber, ConfigError, EstimatorSettings
+from vdva_design.design import Absorber, EstimatorSettings
+from vdva_design.validation import validate_estimator_settings
 
 __all__ = [
+    "ESTIMATOR_STATE",
+    "FLL_INPUTS",
+    "FLL_PARAMETERS",
     "FLL_RATE",
     "RAMP_RATE",
     "EstimatorRun",
-    "EstimatorState",
     "SogiFll",
     "absorber_estimator",
     "estimate",
     "estimator_damping",
     "estimator_rate",
-    "estimator_step",
-    "initial_state",
-    "sogi_map",
-    "validate_estimator",
+    "fll_inputs",
+    "fll_numbers",
+    "lock_readout",
+    "sogi_advance",
+    "sogi_fll_estimate",
+    "sogi_fll_flags",
+    "sogi_fll_function",
+    "sogi_fll_step",
 ]
+
+#: The estimator's state entries, in order (in the step suffixed ``_<axis>_<k>``; meanings:
+#: :mod:`vdva_design.model.estimating_absorbers`): v', qv', δω = ω' − Ω, 1 − the filtered
+#: error, the low-passed amplitude², the last input, the frozen steps, 1 tracking / 0 holding.
+ESTIMATOR_STATE = ("sogiv", "sogiqv", "flldomega", "fllfit", "fllpower", "sogilast",
+                   "fllfrozen", "flltrack")
+#: The SOGI-FLL's parameters beyond the range, in order, with their meaning and unit
+#: (:func:`fll_numbers` gives their values).
+FLL_PARAMETERS = {
+    "fllgain": "FLL rate Gamma near lock, 1/s",
+    "sogik": "SOGI damping k, -",
+    "sogib": "sqrt(1 - k^2/4) of the SOGI map, -",
+    "fllampmin": "smallest force amplitude tracked (below: hold), N or N m",
+    "flllock": "lock threshold of the filtered normalised error, -",
+    "fllalpha": "period / lock_time of the lock and power filters, -",
+    "fllloss": "residual over amplitude that freezes the estimate at once, -",
+    "fllhold": "freeze periods * 2 pi / period: frozen steps = ceil(this / omega'), rad/s",
+}
+#: Every input of :func:`sogi_fll_step` but the state and the signal: the nominal Ω (where
+#: δω = 0), the clamp [omega_min, omega_max] (rad/s), the period T (s), :data:`FLL_PARAMETERS`.
+FLL_INPUTS = ("omega", "omega_min", "omega_max", "period", *FLL_PARAMETERS)
 
 
 @dataclass(frozen=True)
@@ -168,158 +210,177 @@ def absorber_estimator(ab: Absorber, period: float) -> SogiFll:
                    hold_periods=max(s.hold_periods, math.log(4.0) / (math.pi * k)))
 
 
-def validate_estimator(est: SogiFll, where: str = "estimator") -> SogiFll:
-    """Check every field; :class:`ConfigError` naming the field and its allowed range."""
-    for f in fields(SogiFll):
-        v = getattr(est, f.name)
-        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-            raise ConfigError(f"{where}.{f.name}", f"must be a finite number, got {v!r}")
-    if not est.period > 0.0:
-        raise ConfigError(f"{where}.period", f"must be in (0, ∞) s, got {est.period:g}")
-    checks = [
-        ("k", 0.0 < est.k < 2.0, "(0, 2)"),
-        ("omega_min", est.omega_min > 0.0, "(0, omega_max) rad/s"),
-        ("omega_max", est.omega_min < est.omega_max < math.pi / est.period,
-         f"(omega_min = {est.omega_min:g}, π/period = {math.pi / est.period:g}) rad/s"),
-        ("gain", 0.0 < est.gain <= 0.5 * est.k * est.omega_min,
-         f"(0, k·omega_min/2 = {0.5 * est.k * est.omega_min:g}] 1/s"),
-        ("amplitude_min", est.amplitude_min > 0.0, "(0, ∞)"),
-        ("lock_threshold", 0.0 < est.lock_threshold < 1.0, "(0, 1)"),
-        ("lock_time", est.lock_time >= est.period, f"[period = {est.period:g}, ∞) s"),
-        ("loss_ratio", 0.0 < est.loss_ratio < 1.0, "(0, 1)"),
-        ("hold_periods", est.hold_periods > 0.0, "(0, ∞) periods"),
-    ]
-    for name, ok, allowed in checks:
-        if not ok:
-            raise ConfigError(f"{where}.{name}", f"must be in {allowed}, got {getattr(est, name):g}")
-    return est
+def fll_numbers(est: SogiFll) -> list[float]:
+    """The values of :data:`FLL_PARAMETERS` for ``est``, in order.
 
-
-@dataclass(frozen=True)
-class EstimatorState:
-    """The estimator's state between steps.
-
-    Attributes
-    ----------
-    v, qv : float
-        SOGI outputs v' and q v' (unit of the input).
-    omega : float
-        ω', rad/s.
-    error : float
-        The filtered normalised error (dimensionless).
-    locked, holding : bool
-    last : float
-        The previous input sample (the extrapolation of :func:`sogi_map`).
-    power : float
-        The low-passed amplitude² (time constant ``lock_time``).
-    frozen : int
-        Steps left with the FLL frozen after a sudden residual (0: tracking).
+    >>> fll_numbers(SogiFll(period=1e-3, gain=5.0, omega_min=15.0, omega_max=45.0))[:3]
+    [5.0, 1.4142135623730951, 0.7071067811865475]
     """
-
-    v: float
-    qv: float
-    omega: float
-    error: float = 1.0
-    locked: bool = False
-    holding: bool = True
-    last: float = 0.0
-    power: float = 0.0
-    frozen: int = 0
+    return [est.gain, est.k, math.sqrt(1.0 - 0.25 * est.k * est.k), est.amplitude_min,
+            est.lock_threshold, est.period / est.lock_time, est.loss_ratio,
+            est.hold_periods * 2.0 * math.pi / est.period]
 
 
-def initial_state(est: SogiFll, omega0: float) -> EstimatorState:
-    """SOGI at rest, ω' = ``omega0`` clamped to the range, not locked, holding (no signal yet)."""
-    return EstimatorState(0.0, 0.0, min(max(float(omega0), est.omega_min), est.omega_max))
+def fll_inputs(est: SogiFll, omega: float) -> np.ndarray:
+    """The :data:`FLL_INPUTS` of ``est`` with nominal Ω = ``omega`` (rad/s), as a vector."""
+    return np.array([omega, est.omega_min, est.omega_max, est.period, *fll_numbers(est)])
 
 
-def sogi_map(k: float, tau: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(Φ, Γ_0, Γ_1): the exact map of the SOGI over τ = ω'T for an input linear in the step.
+def sogi_advance(k, b, tau, x, v, last):
+    """The SOGI state after τ = ω'T for the input extrapolated from (``last``, ``v``), CasADi
+    or float; ``b`` = √(1 − k²/4).
 
-    x⁺ = Φ x + Γ_0 v_k + Γ_1 (v_k − v_{k−1}): the input extrapolated from the last two
-    samples, v(t_k + sT) = v_k + s (v_k − v_{k−1}), 0 ≤ s ≤ 1 (a held input, Γ_1 = 0, would
-    delay it by T/2 and bias ω' by about ω'T/3). In the scaled time u = ω't,
-    Γ_0 = M⁻¹(Φ − I)b, Γ_1 = (M⁻²(Φ − I)/τ − M⁻¹) b with b = (k, 0).
+    The exact map for the input linear over the step, v(t_k + sT) = v_k + s (v_k − v_{k−1}),
+    0 ≤ s ≤ 1 (a held input would delay it by T/2 and bias ω' by about ω'T/3), grouped so
+    that it keeps its accuracy in float at small τ. With w = (0, k v) the SOGI is
+    ẋ = M(x − w) (M(0, 1) = (−1, 0)), so x⁺ = w⁺ + Φ(x − w) − φ₁(Mτ)(0, k)(v − last),
+    φ₁(Mτ) = M⁻¹(Φ − I)/τ ≈ I: no term O(1) or O(τ) cancels to an O(τ²) one (the textbook
+    Φ x + Γ₀ v + Γ₁ (v − last) does, and loses every digit of float at τ ≈ 1e-3).
+    1 − Φ₂₂ = −expm1(aτ) + 2e^{aτ}sin²(bτ/2) + a e^{aτ} sin(bτ)/b.
+
+    >>> x = sogi_advance(math.sqrt(2.0), math.sqrt(0.5), 0.05, (0.3, -0.2), 0.7, 0.6)
+    >>> [round(float(c), 12) for c in x]
+    [0.340033365464, -0.184013502093]
     """
-    a, b = -0.5 * k, math.sqrt(1.0 - 0.25 * k * k)
-    m = np.array([[-k, -1.0], [1.0, 0.0]])
-    phi = math.exp(a * tau) * (math.cos(b * tau) * np.eye(2)
-                               + math.sin(b * tau) / b * (m - a * np.eye(2)))
-    m_inv = np.array([[0.0, 1.0], [-1.0, -k]])
-    bv = np.array([k, 0.0])
-    g0 = m_inv @ (phi - np.eye(2)) @ bv
-    g1 = (m_inv @ m_inv @ (phi - np.eye(2)) / tau - m_inv) @ bv
-    return phi, g0, g1
-
-
-def sogi_advance(k: float, tau: float, x: tuple[float, float], v: float, last: float
-                 ) -> tuple[float, float]:
-    """The SOGI state after τ = ω'T for the input extrapolated from (``last``, ``v``): the
-    map of :func:`sogi_map`, grouped so that it keeps its accuracy in float at small τ.
-
-    With w = (0, k v) the SOGI is ẋ = M(x − w) (M(0, 1) = (−1, 0)), so for the input linear
-    over the step x⁺ = w⁺ + Φ(x − w) − φ₁(Mτ)(0, k)(v − last), φ₁(Mτ) = M⁻¹(Φ − I)/τ ≈ I:
-    no term O(1) or O(τ) cancels to an O(τ²) one (the Γ's of :func:`sogi_map` do, and lose
-    every digit of float at τ ≈ 1e-3). 1 − Φ₂₂ = −expm1(aτ) + 2e^{aτ}sin²(bτ/2) + a e^{aτ}
-    sin(bτ)/b.
-
-    >>> phi, g0, g1 = sogi_map(math.sqrt(2.0), 0.05)
-    >>> want = phi @ np.array([0.3, -0.2]) + g0 * 0.7 + g1 * (0.7 - 0.6)
-    >>> bool(np.allclose(sogi_advance(math.sqrt(2.0), 0.05, (0.3, -0.2), 0.7, 0.6), want))
-    True
-    """
-    a, b = -0.5 * k, math.sqrt(1.0 - 0.25 * k * k)
-    em1 = math.expm1(a * tau)
+    a = -0.5 * k
+    em1 = ca.expm1(a * tau)
     ea = 1.0 + em1
-    sh, ch = math.sin(0.5 * b * tau), math.cos(0.5 * b * tau)
-    cb, sb = 1.0 - 2.0 * sh * sh, 2.0 * sh * ch / b
-    h = -em1 + 2.0 * ea * sh * sh + a * ea * sb
+    sh, ch = ca.sin(0.5 * b * tau), ca.cos(0.5 * b * tau)
+    cb, sb = 1.0 - 2.0 * sh * sh, 2.0 * sh * ch / b          # cos bτ, sin bτ / b
+    h = -em1 + 2.0 * ea * sh * sh + a * ea * sb              # 1 − Φ₂₂, ≈ τ²/2 without cancelling
     dv = v - last
-    y0, y1 = x[0], x[1] - k * v
-    psi1, psi2 = -h / tau, (ea * sb + k * h) / tau
+    y0, y1 = x[0], x[1] - k * v                              # x − (0, k v_k)
+    psi1, psi2 = -h / tau, (ea * sb + k * h) / tau           # φ₁(Mτ)(0, 1)
     return (ea * (cb + a * sb) * y0 - ea * sb * y1 - psi1 * k * dv,
             ea * sb * y0 + ea * (cb - a * sb) * y1 + k * (v + dv) - psi2 * k * dv)
 
 
-def estimator_step(est: SogiFll, state: EstimatorState, v: float) -> EstimatorState:
-    """One period T with input ``v``: the lock/hold logic, the FLL step, the exact SOGI map."""
-    amp2 = state.v * state.v + state.qv * state.qv
-    amp = math.sqrt(amp2)
-    err = v - state.v
-    alpha = est.period / est.lock_time
+def sogi_fll_estimate(p: Mapping, state: Sequence):
+    """ω' = clamp(Ω + δω, omega_min, omega_max) of ``state`` (rad/s, CasADi): the estimate
+    the step uses. ``p``: :data:`FLL_INPUTS` by name."""
+    return ca.fmin(ca.fmax(p["omega"] + state[2], p["omega_min"]), p["omega_max"])
+
+
+def sogi_fll_flags(p: Mapping, state: Sequence):
+    """(holding, locked) of ``state`` as the step reads them (CasADi 0/1): holding while not
+    tracking; locked while tracking, not frozen, with the filtered error below ``flllock``."""
+    return _read(p, state)[1:]
+
+
+def _read(p: Mapping, state: Sequence):
+    """(the filtered error, holding, locked) of ``state``: one expression of each, which the
+    step shares with its update."""
+    _sv, _sqv, _domega, fit, _power, _last, frozen, track = state
+    error = 1.0 - fit
+    locked = ca.logic_and(ca.logic_and(track > 0.5, frozen < 0.5), error < p["flllock"])
+    return error, 1.0 - track, locked
+
+
+def sogi_fll_step(p: Mapping, state: Sequence, v):
+    """One period T of the estimator with input ``v`` (CasADi): the lock/hold logic, the FLL
+    step, the exact SOGI map (module notes), its branches as selects.
+
+    Parameters
+    ----------
+    p : mapping
+        :data:`FLL_INPUTS` by name (CasADi symbols or numbers).
+    state : sequence
+        Its eight entries, :data:`ESTIMATOR_STATE`.
+    v : CasADi
+        The input sample (N or N·m in the controller).
+
+    Returns
+    -------
+    (ω' used this step, the next eight entries, holding, unlocked): the last two 0/1 (the
+    controller's status bits 12 and 13).
+    """
+    low, high = p["omega_min"], p["omega_max"]
+    sv, sqv, _domega, _fit, power, last, frozen, _track = state
+    omega = sogi_fll_estimate(p, state)
+    error, holding_prev, locked_prev = _read(p, state)
+    amp2 = sv * sv + sqv * sqv
+    amp = ca.sqrt(amp2)
+    err = v - sv
     # frozen after a sudden residual: the power holds the amplitude at that moment, so a
     # ring-down however slow is seen to halve against it
-    power = state.power if state.frozen else state.power + alpha * (amp2 - state.power)
-    frozen = max(state.frozen - 1, 0)
-    if amp < est.amplitude_min or (state.holding and amp2 <= power):
-        holding = True                   # vanished, or not rising since: hold
-    elif state.locked and abs(err) > est.loss_ratio * amp:
-        hold = est.hold_periods * 2.0 * math.pi / est.period    # the step's parameter fllhold
-        holding, frozen = False, math.ceil(hold / state.omega)
-    elif frozen and amp2 < 0.25 * power:
-        holding, frozen = True, 0        # the amplitude halved while frozen: a loss
-    elif frozen and amp2 >= power:
-        holding, frozen = False, 0       # back at its level before the residual: not a loss
-    else:
-        holding = False
-    omega = state.omega
-    if not holding and not frozen:
-        rate = -est.gain * est.k * omega * err * state.qv / max(amp2, power)
-        omega = min(max(omega + est.period * rate, est.omega_min), est.omega_max)
-    x = sogi_advance(est.k, state.omega * est.period, (state.v, state.qv), v, state.last)
-    error = state.error + alpha * ((1.0 if holding else min(abs(err) / amp, 1.0)) - state.error)
-    return EstimatorState(float(x[0]), float(x[1]), omega, error,
-                          locked=not holding and not frozen and error < est.lock_threshold,
-                          holding=holding, last=float(v), power=power, frozen=frozen)
+    power_n = ca.if_else(frozen > 0.5, power, power + p["fllalpha"] * (amp2 - power))
+    frozen0 = ca.fmax(frozen - 1.0, 0.0)
+    fading = amp2 < 0.25 * power_n
+    # c1 vanished, or not rising since: hold; c2 a sudden residual while locked: freeze;
+    # c3 the amplitude halved while frozen: a loss; c4 back at its level: not a loss
+    c1 = ca.logic_or(amp < p["fllampmin"], ca.logic_and(holding_prev > 0.5, amp2 <= power_n))
+    c2 = ca.logic_and(locked_prev, ca.fabs(err) > p["fllloss"] * amp)
+    c3 = ca.logic_and(frozen0 > 0.5, fading)
+    c4 = ca.logic_and(frozen0 > 0.5, amp2 >= power_n)
+    holding = ca.if_else(c1, 1.0, ca.if_else(c2, 0.0, ca.if_else(c3, 1.0, 0.0)))
+    frozen_n = ca.if_else(c1, frozen0, ca.if_else(c2, ca.ceil(p["fllhold"] / omega),
+                                                 ca.if_else(ca.logic_or(c3, c4), 0.0, frozen0)))
+    moving = ca.logic_and(holding < 0.5, frozen_n < 0.5)
+    # normalised by the larger of |v'|² and its low-passed value: a fading force slows it;
+    # the floor amplitude_min² is inactive when moving (amp ≥ amplitude_min > 0)
+    rate = -p["fllgain"] * p["sogik"] * omega * err * sqv / ca.fmax(
+        ca.fmax(amp2, power_n), p["fllampmin"] ** 2)
+    omega_n = ca.if_else(moving, ca.fmin(ca.fmax(omega + p["period"] * rate, low), high), omega)
+    x0, x1 = sogi_advance(p["sogik"], p["sogib"], omega * p["period"], (sv, sqv), v, last)
+    measure = ca.if_else(holding > 0.5, 1.0,
+                         ca.fmin(ca.fabs(err) / ca.fmax(amp, p["fllampmin"]), 1.0))
+    error_n = error + p["fllalpha"] * (measure - error)
+    locked = ca.logic_and(moving, error_n < p["flllock"])
+    nxt = [x0, x1, omega_n - p["omega"], 1.0 - error_n, power_n, v, frozen_n, 1.0 - holding]
+    return omega, nxt, holding, ca.logic_not(locked)
+
+
+@cache
+def sogi_fll_function() -> ca.Function:
+    """:func:`sogi_fll_step` as a ``casadi.Function`` (state[8], v, p[12]) → (the next state,
+    its estimate ω' (rad/s), holding, unlocked); ``p``: :data:`FLL_INPUTS` in order."""
+    S, V, P = ca.SX.sym("state", len(ESTIMATOR_STATE)), ca.SX.sym("v"), ca.SX.sym("p", len(FLL_INPUTS))
+    p = {n: P[i] for i, n in enumerate(FLL_INPUTS)}
+    _, nxt, holding, unlocked = sogi_fll_step(p, [S[i] for i in range(S.numel())], V)
+    return ca.Function("sogi_fll", [S, V, P],
+                       [ca.vertcat(*nxt), sogi_fll_estimate(p, nxt), holding, unlocked],
+                       ["state", "v", "p"], ["next", "omega", "holding", "unlocked"])
+
+
+@cache
+def _readout_function() -> ca.Function:
+    """(state[8], p[12]) → (ω', locked, holding): :func:`sogi_fll_estimate`, :func:`sogi_fll_flags`."""
+    S, P = ca.SX.sym("state", len(ESTIMATOR_STATE)), ca.SX.sym("p", len(FLL_INPUTS))
+    p, s = {n: P[i] for i, n in enumerate(FLL_INPUTS)}, [S[i] for i in range(S.numel())]
+    holding, locked = sogi_fll_flags(p, s)
+    return ca.Function("sogi_fll_readout", [S, P], [sogi_fll_estimate(p, s), locked, holding])
+
+
+def lock_readout(est: SogiFll, omega: float, states: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(ω' rad/s, locked, holding) of each row of ``states`` (entries :data:`ESTIMATOR_STATE`)
+    of an estimator ``est`` of nominal Ω = ``omega``, as the step reads its state."""
+    states = np.atleast_2d(np.asarray(states, dtype=float))
+    fn = _readout_function().map(states.shape[0])
+    w, locked, holding = (np.array(a).ravel() for a in fn(states.T, fll_inputs(est, omega)))
+    return w, locked > 0.5, holding > 0.5
 
 
 @dataclass
 class EstimatorRun:
-    """:func:`estimate` over a signal: one entry per sample (the state after it)."""
+    """:func:`estimate` over a signal: one entry per sample (the state after it).
+
+    Attributes
+    ----------
+    omega : ndarray
+        ω', rad/s.
+    amplitude : ndarray
+        √(v'² + (qv')²), unit of the input.
+    locked, holding : ndarray of bool
+    state : ndarray
+        The estimator's state, one row per sample (:data:`ESTIMATOR_STATE`).
+    """
 
     omega: np.ndarray
     amplitude: np.ndarray
     locked: np.ndarray
     holding: np.ndarray
+    state: np.ndarray
 
     def lock_time(self, period: float) -> float | None:
         """First time (s) from which the run stays locked to the end; None if it never does."""
@@ -330,14 +391,18 @@ class EstimatorRun:
 
 
 def estimate(est: SogiFll, signal, omega0: float) -> EstimatorRun:
-    """Run the estimator over ``signal`` (samples every T) from ω' = ``omega0`` (rad/s)."""
-    validate_estimator(est)
-    state = initial_state(est, omega0)
-    n = len(signal)
-    omega, amp = np.empty(n), np.empty(n)
-    locked, holding = np.empty(n, dtype=bool), np.empty(n, dtype=bool)
-    for i, v in enumerate(np.asarray(signal, dtype=float)):
-        state = estimator_step(est, state, float(v))
-        omega[i], amp[i] = state.omega, math.hypot(state.v, state.qv)
-        locked[i], holding[i] = state.locked, state.holding
-    return EstimatorRun(omega, amp, locked, holding)
+    """Run the estimator (:func:`sogi_fll_step`) over ``signal`` (samples every T) from rest
+    at ω' = ``omega0`` (rad/s, clamped to the range): the nominal Ω of the state is
+    ``omega0``. The settings are checked by
+    :func:`~vdva_design.validation.validate_estimator_settings` (a :class:`ConfigError`
+    names the field of ``estimator``)."""
+    validate_estimator_settings("estimator", EstimatorSettings(
+        gain=est.gain, k=est.k, amplitude_min=est.amplitude_min, lock_threshold=est.lock_threshold,
+        lock_time=est.lock_time, loss_ratio=est.loss_ratio, hold_periods=est.hold_periods),
+        est.omega_min, est.omega_max, est.period)
+    signal = np.asarray(signal, dtype=float).ravel()
+    fn = sogi_fll_function().mapaccum("sogi_fll_run", signal.size)
+    states, omega, holding, unlocked = (np.array(a) for a in fn(
+        np.zeros(len(ESTIMATOR_STATE)), signal[None, :], fll_inputs(est, float(omega0))))
+    return EstimatorRun(omega.ravel(), np.hypot(states[0], states[1]), unlocked.ravel() < 0.5,
+                        holding.ravel() > 0.5, states.T)

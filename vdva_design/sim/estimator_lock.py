@@ -8,7 +8,8 @@ initial error (W − Ω)/Ω = e (W kept inside the declared range [omega_min, om
 The disturbance vanishes exactly: a second one of the same A and W in antiphase starts at
 ``off``.
 
-Read from the estimator's own state (:mod:`vdva_design.model.estimating_absorbers`):
+Read from the estimator's own state (:mod:`vdva_design.model.estimating_absorbers`) as the
+step reads it (:func:`~vdva_design.model.frequency_estimator.lock_readout`):
 
 * **lock time**: from ``on``, the first time from which the estimator stays locked until
   ``off`` (tracking, not frozen, its filtered normalised error below ``lock_threshold``);
@@ -28,6 +29,7 @@ import numpy as np
 
 from vdva_design.design import Design
 from vdva_design.model.discrete_controller import state_names
+from vdva_design.model.frequency_estimator import ESTIMATOR_STATE, absorber_estimator, lock_readout
 from vdva_design.scenarios.plant import PlantSpec
 from vdva_design.scenarios.scenario import Disturbance, Scenario
 from vdva_design.sim.simulate import simulate
@@ -99,11 +101,9 @@ def lock_run(design: Design, axis: str, k: int, error: float, *, amplitude: floa
         Disturbance(axis, amplitude, w, start=on), Disturbance(axis, amplitude, w, start=off, phase=math.pi)))
     run = simulate(design, scenario, "sampled")
     names = state_names(design)
-    x = {n: run.controller_state[:, names.index(f"{n}_{axis}_{k}")]
-         for n in ("flldomega", "fllfit", "fllfrozen", "flltrack")}
-    threshold = ab.estimator_settings().lock_threshold
-    locked = (x["flltrack"] > 0.5) & (x["fllfrozen"] < 0.5) & (1.0 - x["fllfit"] < threshold)
-    estimate = np.clip(ab.omega + x["flldomega"], ab.omega_min, ab.omega_max)
+    states = run.controller_state[:, [names.index(f"{n}_{axis}_{k}") for n in ESTIMATOR_STATE]]
+    estimate, locked, holding = lock_readout(absorber_estimator(ab, 1.0 / design.controller.rate),
+                                             ab.omega, states)
     t = run.t
     during = (t >= on) & (t < off)
     after = t >= off
@@ -112,7 +112,7 @@ def lock_run(design: Design, axis: str, k: int, error: float, *, amplitude: floa
     return LockRun(axis=axis, k=k, omega=ab.omega, disturbance=w, lock_time=lock,
                    error_at_loss=float(abs(estimate[i_off] - w) / w),
                    drift=float(np.abs(estimate[after] - estimate[i_off]).max() / w),
-                   flagged_after=_stays_from(x["flltrack"][after] < 0.5, t[after], off))
+                   flagged_after=_stays_from(holding[after], t[after], off))
 
 
 def estimator_lock_runs(design: Design, errors: Sequence[float] = START_ERRORS,
