@@ -16,7 +16,7 @@ PACKAGE = Path(__file__).resolve().parent.parent / "vdva_design"
 #: ``design``/``validation``/``config``/``fileio``/``scenarios`` are the inputs; then the model,
 #: its proofs, the numeric analysis, tuning, the C, simulation, the report, the pipeline
 #: and the command line (ARCHITECTURE.md).
-STAGES = ("design", "validation", "config", "fileio", "scenarios", "model", "proofs",
+STAGES = ("design", "config_schema", "validation", "config", "fileio", "scenarios", "model", "proofs",
           "analysis", "tuning", "codegen", "sim", "report", "pipeline", "cli")
 
 #: Largest module, lines (the issue's "about 400").

@@ -1,7 +1,10 @@
 """Validation of a :class:`~vdva_design.design.Design`: every field in its physical range.
 
-Each range is a named constant in SI units; an out-of-range field raises
-:class:`~vdva_design.design.ConfigError` naming the field and the allowed range.
+The ranges and units are the CONFIG schema's (:mod:`vdva_design.config_schema`), read by
+one checker, :func:`check_value`; an out-of-range field raises
+:class:`~vdva_design.design.ConfigError` naming the field and the allowed range. The
+constraints between fields (the weight against the thrust, the loop frequencies against
+the rate, distinct absorbers) are :func:`validate_design`'s.
 """
 
 from __future__ import annotations
@@ -10,8 +13,10 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
+# FREQUENCY_MIN/MAX (rad/s) are the schema's; later stages still import them from here
+from vdva_design.config_schema.keys import FREQUENCY_MAX, FREQUENCY_MIN
+from vdva_design.config_schema.schema import schema_key
 from vdva_design.design import (
-    ABSORBER_SOURCES,
     ANGLE_AXES,
     AXES,
     POSITION_AXES,
@@ -23,17 +28,14 @@ from vdva_design.design import (
     EstimatorSettings,
 )
 
-#: The smallest ``estimator.amplitude_min``, N or N·m (its square stays a normal float).
-AMPLITUDE_MIN = 1e-15
-
 __all__ = [
     "ADAPTIVE_NYQUIST_FRACTION",
     "AMPLITUDE_MIN",
     "ATTITUDE_MODELS",
-    "FREQUENCY_MAX",
-    "FREQUENCY_MIN",
     "HARMONIC_MAX",
+    "MAX_ABSORBERS",
     "adaptive_frequency_limit",
+    "check_value",
     "frequency_limits",
     "validate_design",
     "validate_estimator_settings",
@@ -42,34 +44,24 @@ __all__ = [
 
 # --------------------------------------------------------------------------- validation
 
-#: Ranges of :func:`validate_design` (SI units; see its docstring for the reasons).
-MASS_RANGE = (1e-3, 1e4)                 # kg
-INERTIA_RANGE = (1e-9, 1e3)              # kg·m²
-ARM_RANGE = (1e-3, 100.0)                # m
-G_RANGE = (1e-2, 100.0)                  # m/s²
-ROTOR_SPEED_MAX = 1e5                    # rad/s
-DRAG_RANGE = (1e-6, 10.0)                # m
-MOTOR_TIME_CONSTANT_RANGE = (0.0, 1.0)   # s (0: not stated, ideal actuators)
-FORCE_MAX = 1e7                          # N
-TORQUE_RANGE = (1e-9, 1e6)               # N·m
-RATE_RANGE = (1.0, 1e6)                  # Hz
-FREQUENCY_MIN = 1e-3                     # rad/s: slowest meaningful loop or absorber frequency
-FREQUENCY_MAX = 1e5                      # rad/s (16 kHz): fastest loop, absorber or filter frequency
-LOOP_FREQUENCY_FACTOR = 10.0             # loop frequencies ≤ this × the sampling frequency 2π·rate
-FILTER_ZETA_RANGE = (1e-2, 100.0)
-TILT_RANGE = (1e-2, 1.5)                 # rad
-ABSORBER_MASS_RATIO = (1e-12, 1e6)       # m_a / M (the tuner may make an absorber vanish)
-ABSORBER_SEPARATION = 1e-3               # smallest relative gap between two Ω of one axis
+#: The smallest ``estimator.amplitude_min``, N or N·m (its square stays a normal float).
+AMPLITUDE_MIN = schema_key("axes.AXIS.absorbers[].estimator.amplitude_min").low
 #: Allowed ``controller.attitude_model`` values: which rotational dynamics Eq. 13's torques
 #: invert (``"paper"``: Eq. 3's rows; ``"rigid-body"``: the exact rigid body, model.attitude_law).
-ATTITUDE_MODELS = ("paper", "rigid-body")
-MAX_ABSORBERS = 4                        # per axis (the symbolic loop of N = 6 takes minutes)
+ATTITUDE_MODELS = schema_key("controller.attitude_model").choices
+#: Largest harmonic k of a rotor absorber.
+HARMONIC_MAX = schema_key("axes.AXIS.absorbers[].harmonic").high
+#: Most absorbers per axis (the symbolic loop of N = 6 takes minutes).
+MAX_ABSORBERS = schema_key("axes.AXIS.absorbers").max_items
+LOOP_FREQUENCY_FACTOR = 10.0             # loop frequencies ≤ this × the sampling frequency 2π·rate
+ABSORBER_MASS_RATIO = (1e-12, 1e6)       # m_a / M (the tuner may make an absorber vanish)
+ABSORBER_SEPARATION = 1e-3               # smallest relative gap between two Ω of one axis
 #: A moving absorber's omega_max ≤ this × Nyquist (π·rate): at least four samples per period
 #: of the disturbance it follows, so cos Ω_kT stays ≥ 0 away from −1, where the discrete
 #: resonator's pole pair would merge and a small error in the rotor speed would move the
 #: notch most (dΩ/d cos ΩT = −1/(T sin ΩT)).
 ADAPTIVE_NYQUIST_FRACTION = 0.5
-HARMONIC_MAX = 64.0                      # largest harmonic k of a rotor absorber
+_ESTIMATOR = "axes.AXIS.absorbers[].estimator"     # the schema's path of an estimator table
 
 
 def frequency_limits(rate: float) -> tuple[float, float]:
@@ -96,10 +88,60 @@ def adaptive_frequency_limit(rate: float) -> float:
     return ADAPTIVE_NYQUIST_FRACTION * frequency_limits(rate)[1]
 
 
+def check_value(path: str, value: Any, *, low: float | None = None, high: float | None = None,
+                ranged: bool = True, key: str | None = None) -> Any:
+    """Check ``value`` of the CONFIG key at the concrete ``path`` against the schema; return it.
+
+    The type, the unit and the range are the key's
+    (:func:`~vdva_design.config_schema.schema.schema_key`); ``low`` or ``high`` replace a bound
+    that depends on other keys (Nyquist at the controller's rate), keeping whether it is
+    included. A string key is checked against its choices. ``ranged=False`` checks only that
+    a number is finite (the caller states the range). ``key``: the schema's path of the key
+    when the message names the field otherwise.
+
+    Messages: ``must be in LOW..HIGH UNIT`` when both bounds are included, else the bound that
+    fails (``must be > 0``, ``must be < 3141.59 rad/s``), ``must be finite``, ``must be a
+    number in UNIT``; a choice: ``must be one of 'a', 'b'``.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``path``.
+
+    Examples
+    --------
+    >>> check_value("vehicle.mass", -1)
+    Traceback (most recent call last):
+    ...
+    vdva_design.design.ConfigError: vehicle.mass: must be in 0.001..10000 kg, got -1
+    >>> check_value("axes.phi.absorbers[0].omega", 4000.0, high=3141.59)
+    Traceback (most recent call last):
+    ...
+    vdva_design.design.ConfigError: axes.phi.absorbers[0].omega: must be < 3141.59 rad/s, got 4000
+    >>> check_value("controller.precision", "half")
+    Traceback (most recent call last):
+    ...
+    vdva_design.design.ConfigError: controller.precision: must be one of 'float', 'double', got 'half'
+    """
+    k = schema_key(path if key is None else key)
+    if k.choices:
+        if not isinstance(value, str) or value not in k.choices:
+            allowed = ", ".join(repr(c) for c in k.choices)
+            raise ConfigError(path, f"must be one of {allowed}, got {value!r}")
+        return value
+    unit = k.unit_at(path)
+    if not ranged:
+        return _check_number(path, value, low=None, unit=unit)
+    return _check_number(path, value, low=k.low if low is None else low, strict=k.low_open,
+                         high=k.high if high is None else high, high_strict=k.high_open,
+                         unit=unit, allow_inf=k.inf_ok)
+
+
 def _check_number(name: str, value: Any, *, low: float | None = 0.0, strict: bool = True,
                   high: float | None = None, unit: str = "", allow_inf: bool = False,
                   high_strict: bool = True) -> float:
-    """Check ``value`` is a finite real in the stated range; return it as float."""
+    """Check ``value`` is a finite real in the stated range (``strict``: the bound excluded);
+    return it as float. Both bounds included: ``must be in LOW..HIGH``."""
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise ConfigError(name, f"must be a number{unit and ' in ' + unit}, got {value!r}")
     value = float(value)
@@ -108,21 +150,16 @@ def _check_number(name: str, value: Any, *, low: float | None = 0.0, strict: boo
     if allow_inf and math.isinf(value):
         return value
     u = unit and " " + unit
+    if low is not None and high is not None and not strict and not high_strict:
+        if not low <= value <= high:
+            raise ConfigError(name, f"must be in {low:g}..{high:g}{u}, got {value:g}")
+        return value
     if low is not None and (value <= low if strict else value < low):
         op = ">" if strict else "≥"
         raise ConfigError(name, f"must be {op} {low:g}{u}, got {value:g}")
     if high is not None and (value >= high if high_strict else value > high):
         op = "<" if high_strict else "≤"
         raise ConfigError(name, f"must be {op} {high:g}{u}, got {value:g}")
-    return value
-
-
-def _check_range(name: str, value: Any, bounds: tuple[float, float], unit: str = "") -> float:
-    """Check ``bounds[0] ≤ value ≤ bounds[1]``; the message states the range and unit."""
-    value = _check_number(name, value, low=None, unit=unit)
-    low, high = bounds
-    if not low <= value <= high:
-        raise ConfigError(name, f"must be in {low:g}..{high:g}{unit and ' ' + unit}, got {value:g}")
     return value
 
 
@@ -209,52 +246,43 @@ def validate_design(design: Design) -> Design:
     vdva_design.design.ConfigError: vehicle.mass: must be in 0.001..10000 kg, got 1e+308
     """
     v = design.vehicle
-    mass = _check_range("vehicle.mass", v.mass, MASS_RANGE, "kg")
+    mass = check_value("vehicle.mass", v.mass)
     if not isinstance(v.inertia, tuple | list) or len(v.inertia) != 3:
         raise ConfigError("vehicle.inertia", "must be three numbers [Jx, Jy, Jz] in kg·m²")
     for name, j in zip(("Jx", "Jy", "Jz"), v.inertia, strict=True):
-        _check_range(f"vehicle.inertia.{name}", j, INERTIA_RANGE, "kg·m²")
-    _check_range("vehicle.arm_length", v.arm_length, ARM_RANGE, "m")
-    g = _check_range("vehicle.g", v.g, G_RANGE, "m/s²")
+        check_value(f"vehicle.inertia.{name}", j)
+    check_value("vehicle.arm_length", v.arm_length)
+    g = check_value("vehicle.g", v.g)
     weight = mass * g
-    jr = _check_number("vehicle.rotor_inertia", v.rotor_inertia, strict=False, unit="kg·m²")
+    jr = check_value("vehicle.rotor_inertia", v.rotor_inertia)
     if jr > v.inertia[2]:
         raise ConfigError("vehicle.rotor_inertia", f"must be ≤ J_z = {v.inertia[2]:g} kg·m² "
                           f"(the rotors are part of the vehicle), got {jr:g}")
-    _check_range("vehicle.rotor_speed", v.rotor_speed, (-ROTOR_SPEED_MAX, ROTOR_SPEED_MAX), "rad/s")
-    _check_range("vehicle.drag_coefficient", v.drag_coefficient, DRAG_RANGE, "m")
-    f_max = _check_number("vehicle.max_rotor_force", v.max_rotor_force, high=FORCE_MAX,
-                          high_strict=False, unit="N", allow_inf=True)
+    check_value("vehicle.rotor_speed", v.rotor_speed)
+    check_value("vehicle.drag_coefficient", v.drag_coefficient)
+    f_max = check_value("vehicle.max_rotor_force", v.max_rotor_force)
     if 4.0 * f_max <= weight:
         raise ConfigError("vehicle.max_rotor_force", f"four rotors must lift the weight "
                           f"m·g = {weight:g} N: needs > {weight / 4.0:g} N, got {f_max:g}")
-    _check_range("vehicle.motor_time_constant", v.motor_time_constant, MOTOR_TIME_CONSTANT_RANGE, "s")
+    check_value("vehicle.motor_time_constant", v.motor_time_constant)
 
     c = design.controller
-    rate = _check_range("controller.rate", c.rate, RATE_RANGE, "Hz")
-    if c.precision not in ("float", "double"):
-        raise ConfigError("controller.precision", f"must be 'float' or 'double', got {c.precision!r}")
-    if c.attitude_reference not in ("filter", "none"):
-        raise ConfigError("controller.attitude_reference",
-                          f"must be 'filter' or 'none', got {c.attitude_reference!r}")
+    rate = check_value("controller.rate", c.rate)
+    check_value("controller.precision", c.precision)
+    check_value("controller.attitude_reference", c.attitude_reference)
     omega_max, nyquist = frequency_limits(rate)
-    _check_number("controller.filter_omega", c.filter_omega, low=FREQUENCY_MIN, strict=False,
-                  high=nyquist, unit="rad/s")
-    _check_range("controller.filter_zeta", c.filter_zeta, FILTER_ZETA_RANGE)
-    _check_range("controller.tilt_limit", c.tilt_limit, TILT_RANGE, "rad")
-    thrust = _check_number("controller.max_thrust", c.max_thrust, high=FORCE_MAX,
-                           high_strict=False, unit="N")
+    check_value("controller.filter_omega", c.filter_omega, high=nyquist)
+    check_value("controller.filter_zeta", c.filter_zeta)
+    check_value("controller.tilt_limit", c.tilt_limit)
+    thrust = check_value("controller.max_thrust", c.max_thrust)
     if thrust <= weight:
         raise ConfigError("controller.max_thrust", f"must exceed the weight m·g = {weight:g} N "
                           f"(the vehicle cannot hover otherwise), got {thrust:g}")
     if not isinstance(c.max_torque, tuple | list) or len(c.max_torque) != 3:
         raise ConfigError("controller.max_torque", "must be three numbers [phi, theta, psi] in N·m")
     for name, lim in zip(ANGLE_AXES, c.max_torque, strict=True):
-        _check_range(f"controller.max_torque.{name}", lim, TORQUE_RANGE, "N·m")
-    if c.attitude_model not in ATTITUDE_MODELS:
-        raise ConfigError("controller.attitude_model",
-                          f"must be one of {', '.join(repr(m) for m in ATTITUDE_MODELS)}, "
-                          f"got {c.attitude_model!r}")
+        check_value(f"controller.max_torque.{name}", lim)
+    check_value("controller.attitude_model", c.attitude_model)
 
     if not isinstance(design.axes, Mapping):
         raise ConfigError("axes", "must be a table of axes")
@@ -276,10 +304,9 @@ def _validate_axis(axis: str, loop: AxisLoop, M: float, nyquist: float, omega_ma
                    band: str, adaptive_max: float) -> None:
     """The ranges of :func:`validate_design` for one axis' gains and absorbers."""
     position = axis in POSITION_AXES
-    unit0 = "N/m" if position else "N·m/rad"
     sym = "M" if position else "J"
-    beta0 = _check_number(f"axes.{axis}.beta0", loop.beta0, unit=unit0)
-    beta1 = _check_number(f"axes.{axis}.beta1", loop.beta1, unit=unit0.replace("/", "·s/"))
+    beta0 = check_value(f"axes.{axis}.beta0", loop.beta0)
+    beta1 = check_value(f"axes.{axis}.beta1", loop.beta1)
     _check_frequency(f"axes.{axis}.beta0", f"√(β0/{sym})", math.sqrt(beta0 / M), omega_max, band)
     _check_frequency(f"axes.{axis}.beta1", f"β1/{sym}", beta1 / M, omega_max, band)
     if not isinstance(loop.absorbers, tuple | list):
@@ -293,10 +320,8 @@ def _validate_axis(axis: str, loop: AxisLoop, M: float, nyquist: float, omega_ma
         where = f"axes.{axis}.absorbers[{k}]"
         if not isinstance(ab, Absorber):
             raise ConfigError(where, "must be a table {omega, mass}")
-        omega = _check_number(f"{where}.omega", ab.omega, high=nyquist, unit="rad/s")
-        if omega < FREQUENCY_MIN:
-            raise ConfigError(f"{where}.omega", f"must be ≥ {FREQUENCY_MIN:g} rad/s, got {omega:g}")
-        mass = _check_number(f"{where}.mass", ab.mass, unit="kg" if position else "kg·m²")
+        omega = check_value(f"{where}.omega", ab.omega, high=nyquist)
+        mass = check_value(f"{where}.mass", ab.mass)
         if not lo <= mass <= hi:
             raise ConfigError(f"{where}.mass", f"must be in {lo:.4g}..{hi:.4g} "
                               f"{'kg' if position else 'kg·m²'} (1e-12..1e6 × {sym} = {M:g}), "
@@ -324,12 +349,8 @@ def _validate_axis(axis: str, loop: AxisLoop, M: float, nyquist: float, omega_ma
 def _validate_source(where: str, ab: Absorber, omega: float, adaptive_max: float) -> tuple[float, float]:
     """Check the frequency source of absorber ``ab`` (nominal Ω = ``omega``, rad/s); return the
     range its frequency covers, rad/s ((Ω, Ω) when fixed)."""
-    if ab.source not in ABSORBER_SOURCES:
-        raise ConfigError(f"{where}.source", f"must be one of "
-                          f"{', '.join(repr(s) for s in ABSORBER_SOURCES)}, got {ab.source!r}")
-    if ab.stiffness_law not in STIFFNESS_LAWS:
-        raise ConfigError(f"{where}.stiffness_law", f"must be one of "
-                          f"{', '.join(repr(s) for s in STIFFNESS_LAWS)}, got {ab.stiffness_law!r}")
+    check_value(f"{where}.source", ab.source)
+    check_value(f"{where}.stiffness_law", ab.stiffness_law)
     if ab.estimator is not None and not ab.estimated:
         raise ConfigError(f"{where}.estimator", "is only for source = 'estimate'; this one is "
                           f"{ab.source!r}")
@@ -350,13 +371,13 @@ def _validate_source(where: str, ab: Absorber, omega: float, adaptive_max: float
         raise ConfigError(f"{where}.harmonic", "is only for source = 'rotor'; an 'estimate' "
                           "absorber follows its own estimate")
     if not ab.estimated:
-        _check_number(f"{where}.harmonic", ab.harmonic, high=HARMONIC_MAX, high_strict=False)
+        check_value(f"{where}.harmonic", ab.harmonic)
     text = f"{FREQUENCY_MIN:g} ≤ omega_min ≤ omega = {omega:g} ≤ omega_max ≤ {adaptive_max:g} rad/s"
-    low = _check_number(f"{where}.omega_min", ab.omega_min, low=None, unit="rad/s")
+    low = check_value(f"{where}.omega_min", ab.omega_min, ranged=False)
     if not FREQUENCY_MIN <= low <= omega:
         raise ConfigError(f"{where}.omega_min", f"must satisfy {text} (half of Nyquist π·rate), "
                           f"got {low:g}")
-    high = _check_number(f"{where}.omega_max", ab.omega_max, low=None, unit="rad/s")
+    high = check_value(f"{where}.omega_max", ab.omega_max, ranged=False)
     if not omega <= high <= adaptive_max:
         raise ConfigError(f"{where}.omega_max", f"must satisfy {text} (half of Nyquist π·rate), "
                           f"got {high:g}")
@@ -376,15 +397,14 @@ def validate_estimator_settings(where: str, s: EstimatorSettings, omega_min: flo
     if not isinstance(s, EstimatorSettings):
         raise ConfigError(where, "must be a table of estimator settings")
     if s.k is not None:
-        _check_number(f"{where}.k", s.k, high=2.0)
+        check_value(f"{where}.k", s.k, key=f"{_ESTIMATOR}.k")
     bound = 0.5 * (math.sqrt(2.0) if s.k is None else s.k) * omega_min
     if s.gain is not None:
-        _check_number(f"{where}.gain", s.gain, high=bound, high_strict=False, unit="1/s")
-    _check_number(f"{where}.amplitude_min", s.amplitude_min, low=AMPLITUDE_MIN, strict=False,
-                  high=1e6, unit="N or N·m")
-    _check_number(f"{where}.lock_threshold", s.lock_threshold, high=1.0)
-    _check_number(f"{where}.lock_time", s.lock_time, low=period, strict=False, high=1e4, unit="s")
+        check_value(f"{where}.gain", s.gain, key=f"{_ESTIMATOR}.gain", high=bound)
+    check_value(f"{where}.amplitude_min", s.amplitude_min, key=f"{_ESTIMATOR}.amplitude_min")
+    check_value(f"{where}.lock_threshold", s.lock_threshold, key=f"{_ESTIMATOR}.lock_threshold")
+    check_value(f"{where}.lock_time", s.lock_time, key=f"{_ESTIMATOR}.lock_time", low=period)
     if s.loss_ratio is not None:
-        _check_number(f"{where}.loss_ratio", s.loss_ratio, high=1.0)
-    _check_number(f"{where}.hold_periods", s.hold_periods, high=1e4, unit="periods")
+        check_value(f"{where}.loss_ratio", s.loss_ratio, key=f"{_ESTIMATOR}.loss_ratio")
+    check_value(f"{where}.hold_periods", s.hold_periods, key=f"{_ESTIMATOR}.hold_periods")
     return s
