@@ -58,6 +58,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.polynomial import polynomial as P
@@ -178,11 +179,35 @@ class LoopPolynomials:
         return (P.polyval(u, self.num[0::2]), z * P.polyval(u, self.num[1::2]),
                 P.polyval(u, self.den[0::2]))
 
+    @cached_property
+    def _coefficients(self) -> tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]]:
+        return (tuple(self.num[0::2].tolist()), tuple(self.num[1::2].tolist()),
+                tuple(self.den[0::2].tolist()))
+
+    def scalar_parts(self, x: float) -> tuple[float, float, float]:
+        """:meth:`parts` at one ω (rad/s) in Python floats: the same Horner steps in the same
+        order as NumPy's ``polyval``, so the same numbers, at a tenth of the cost per call
+        (the root polishing calls it hundreds of thousands of times per build)."""
+        z = float(x) / self.scale
+        u = -z * z
+        even, odd, den = self._coefficients
+        return _horner(even, u), z * _horner(odd, u), _horner(den, u)
+
     def __call__(self, w):
         """L(jω) at ω (rad/s, array), complex; ``inf`` at the poles."""
         re, im, d = self.parts(w)
         with np.errstate(divide="ignore", invalid="ignore"):
             return (re + 1j * im) / d
+
+
+def _horner(c: tuple[float, ...], u: float) -> float:
+    """Σ c_i u^i by Horner's rule, as ``numpy.polynomial.polynomial.polyval`` forms it."""
+    if not c:
+        return 0.0
+    r = c[-1] + u * 0.0
+    for a in reversed(c[:-1]):
+        r = a + r * u
+    return r
 
 
 def loop_polynomials(design: Design, axis: str) -> LoopPolynomials:
@@ -272,14 +297,14 @@ def polynomial_margins(lp: LoopPolynomials, delay: float = 0.0) -> Margins:
     mag_n = np.hypot(re, im)
 
     def gain_fn(x):
-        a, b, c = lp.parts(x)
-        n = math.hypot(float(a), float(b))
-        return (n - abs(float(c))) / (n + abs(float(c)))
+        a, b, c = lp.scalar_parts(x)
+        n = math.hypot(a, b)
+        return (n - abs(c)) / (n + abs(c))
 
     def odd_fn(x):
-        a, b, _c = delayed_parts(lp, x, delay)
-        n = math.hypot(float(a), float(b))
-        return float(b) / n if n > 0 else 0.0
+        a, b, _c = _delayed_scalar(lp, x, delay)
+        n = math.hypot(a, b)
+        return b / n if n > 0 else 0.0
 
     with np.errstate(invalid="ignore"):
         g = (mag_n - np.abs(d)) / (mag_n + np.abs(d))
@@ -293,7 +318,7 @@ def polynomial_margins(lp: LoopPolynomials, delay: float = 0.0) -> Margins:
     gms = []
     phase_cross = []
     for x in bracketed_roots(odd_fn, w, h):
-        a, _b, c = (float(v) for v in delayed_parts(lp, x, delay))
+        a, _b, c = _delayed_scalar(lp, x, delay)
         if a * c < 0 and not any(abs(x - o) <= 1e-9 * o for o in lp.omegas):
             phase_cross.append(x)
             gms.append(abs(c) / abs(a))
@@ -308,7 +333,7 @@ def polynomial_margins(lp: LoopPolynomials, delay: float = 0.0) -> Margins:
         dist = np.hypot(re + d, im) / np.abs(d)
 
     def at(x):
-        a, b, c = (float(v) for v in delayed_parts(lp, x, delay))
+        a, b, c = _delayed_scalar(lp, x, delay)
         return math.hypot(a + c, b) / abs(c) if c != 0 else math.inf
 
     sm, w_sm = grid_minimum(w, dist, at, limit=1.0)
@@ -325,6 +350,15 @@ def delayed_parts(lp: LoopPolynomials, w, delay: float):
     if delay == 0.0:
         return re, im, d
     c, s = np.cos(np.asarray(w, dtype=float) * delay), np.sin(np.asarray(w, dtype=float) * delay)
+    return re * c + im * s, im * c - re * s, d
+
+
+def _delayed_scalar(lp: LoopPolynomials, x: float, delay: float) -> tuple[float, float, float]:
+    """:func:`delayed_parts` at one ω (rad/s), in Python floats."""
+    re, im, d = lp.scalar_parts(x)
+    if delay == 0.0:
+        return re, im, d
+    c, s = math.cos(x * delay), math.sin(x * delay)
     return re * c + im * s, im * c - re * s, d
 
 
