@@ -393,9 +393,10 @@ class EstimatorRun:
 def estimate(est: SogiFll, signal, omega0: float) -> EstimatorRun:
     """Run the estimator (:func:`sogi_fll_step`) over ``signal`` (samples every T) from rest
     at ω' = ``omega0`` (rad/s, clamped to the range): the nominal Ω of the state is
-    ``omega0``. The settings are checked by
-    :func:`~vdva_design.validation.validate_estimator_settings` (a :class:`ConfigError`
-    names the field of ``estimator``)."""
+    ``omega0``. The settings are checked by the config's own validator,
+    :func:`~vdva_design.validation.validate_estimator_settings` (a
+    :class:`~vdva_design.design.ConfigError` names the field of ``estimator``); the range
+    and the period are the absorber's, checked with it."""
     validate_estimator_settings("estimator", EstimatorSettings(
         gain=est.gain, k=est.k, amplitude_min=est.amplitude_min, lock_threshold=est.lock_threshold,
         lock_time=est.lock_time, loss_ratio=est.loss_ratio, hold_periods=est.hold_periods),
