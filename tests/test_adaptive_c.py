@@ -11,8 +11,8 @@ from codegen_support import TOL, envelope_inputs, rel_err, require_tool
 from vdva_design.codegen.ctypes_step import CompiledStep, build_shared, make
 from vdva_design.codegen.generate import generate, write_code
 from vdva_design.design import AXES, paper_design
-from vdva_design.model.adaptive_absorbers import ADAPTIVE_STATUS_BIT
 from vdva_design.model.rotors import embedded_parameters
+from vdva_design.model.status_word import ADAPTIVE_STATUS_BIT
 
 #: Nominal rotor speed of the test design, rad/s (harmonics Ω / W0).
 W0 = 5.0

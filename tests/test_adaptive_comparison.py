@@ -14,7 +14,6 @@ from scipy import signal
 from vdva_design.analysis.baseline_compare import VdvaAxis
 from vdva_design.cli import main
 from vdva_design.design import AXES, EstimatorSettings, paper_design
-from vdva_design.model.adaptive_absorbers import ADAPTIVE_STATUS_BIT
 from vdva_design.model.dynamic_notch import (
     NOTCH_Q,
     analog_notch,
@@ -23,6 +22,7 @@ from vdva_design.model.dynamic_notch import (
     notch_controller,
     notch_response,
 )
+from vdva_design.model.status_word import ADAPTIVE_STATUS_BIT
 from vdva_design.pipeline.adaptive_comparison import (
     CONTROLLERS,
     AxisAttenuation,

@@ -10,9 +10,10 @@ import pytest
 from vdva_design.config import design_from_dict
 from vdva_design.design import AXES, paper_design
 from vdva_design.model.absorber_zoh import absorber_zoh_map
-from vdva_design.model.adaptive_absorbers import ADAPTIVE_STATUS_BIT, frequency_numbers
+from vdva_design.model.adaptive_absorbers import frequency_numbers
 from vdva_design.model.discrete_controller import discrete_controller, parameter_names, state_names
 from vdva_design.model.numbers import axis_numbers
+from vdva_design.model.status_word import ADAPTIVE_STATUS_BIT
 
 ROTOR = {"source": "rotor", "harmonic": 2.0}
 

@@ -12,13 +12,13 @@ from vdva_design.model.discrete_controller import (
     SIGNAL_NAMES,
     discrete_controller,
     discrete_step,
-    filter_zoh,
     initial_state,
     parameter_names,
     state_names,
     step_parameters,
 )
 from vdva_design.model.equations import build_controller
+from vdva_design.model.layout import filter_zoh
 from vdva_design.model.numbers import design_substitutions
 
 

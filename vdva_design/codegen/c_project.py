@@ -9,6 +9,7 @@ import math
 import numpy as np
 
 from vdva_design.codegen.c_sources import Context, _literal
+from vdva_design.codegen.c_step import status_macros
 
 __all__ = [
     "c_test_program",
@@ -35,6 +36,7 @@ def _literal_any(v: float, precision: str) -> str:
 def c_test_program(ctx: Context) -> str:
     """``<prefix>_test.c``: the C step against reference vectors of the CasADi step."""
     p, P, it, cs = ctx.p, ctx.P, ctx.iface, ctx.cases
+    m = status_macros(P)
     n = cs["y"].shape[0]
     tol = "1e-4" if it.precision == "float" else "1e-12"
     nxi = len(it.state_names)
@@ -125,8 +127,8 @@ int main(void) {{
   }}
   /* NaN in each input group: finite output and the group's flag set */
   for (g = 0; g < 3; ++g) {{
-    uint32_t status, flag = g == 0 ? {P}_STATUS_MEASUREMENT_NONFINITE
-                          : g == 1 ? {P}_STATUS_SETPOINT_NONFINITE : {P}_STATUS_STATE_NONFINITE;
+    uint32_t status, flag = g == 0 ? {m['measurement_nonfinite']}
+                          : g == 1 ? {m['setpoint_nonfinite']} : {m['state_nonfinite']};
     {it.init_call('0', '&s')};
     memset(&m, 0, sizeof m);
     memset(&sp, 0, sizeof sp);
@@ -142,7 +144,7 @@ int main(void) {{
     }}
     ++checks;
   }}
-  if ({null_call} != {P}_STATUS_NULL_ARGUMENT) ++fails;
+  if ({null_call} != {m['null_argument']}) ++fails;
   ++checks;
   for (k = 0; k < {n_att}; ++k) {{   /* the attitude conversion */
     {real} att[6];

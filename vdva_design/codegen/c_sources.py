@@ -17,13 +17,18 @@ from vdva_design.codegen.c_attitude import (
     attitude_definitions,
     convention_comment,
 )
-from vdva_design.codegen.c_step import step_definition
-from vdva_design.design import POSITION_AXES, Design
-from vdva_design.model.estimating_absorbers import describe_estimator_name
+from vdva_design.codegen.c_step import status_macro, step_definition
+from vdva_design.design import Design
+from vdva_design.model.status_word import (
+    ADAPTIVE_STATUS_BIT,
+    NULL_ARGUMENT_STATUS_BIT,
+    PARAMETER_STATUS_BIT,
+    ROTOR_PARAMETER_STATUS_BIT,
+    STATUS_MEANINGS,
+)
 
 __all__ = [
     "Context",
-    "describe_parameter",
     "header",
     "source",
 ]
@@ -72,65 +77,6 @@ _OUT_DOC = {"u": "total thrust, N (Eq. 13), along +z_B",
             "tau_theta": "pitch torque, N m; body moment about y_B is -tau_theta",
             "tau_psi": "yaw torque, N m; body moment about z_B is -tau_psi"}
 
-_FIXED = {
-    "m": "vehicle mass, kg", "g": "gravitational acceleration, m/s^2",
-    "Jx": "inertia about x, kg m^2", "Jy": "inertia about y, kg m^2", "Jz": "inertia about z, kg m^2",
-    "Jr": "rotor inertia of the gyroscopic term of Eq. 3, kg m^2",
-    "Omega_n": "residual rotor speed of Eq. 3, rad/s",
-    "filter_a11": "command filter ZOH map A_d[0][0], -", "filter_a12": "command filter A_d[0][1], s",
-    "filter_a21": "command filter A_d[1][0], 1/s", "filter_a22": "command filter A_d[1][1], -",
-    "filter_b1": "command filter B_d[0], -", "filter_b2": "command filter B_d[1], 1/s",
-    "filter_w2": "command filter omega^2, 1/s^2", "filter_2zw": "command filter 2 zeta omega, 1/s",
-    "tilt_limit": "largest |phi|, |theta| commanded and assumed by the thrust guard, rad",
-    "max_thrust": "thrust saturation (u in [0, max]), N",
-    "max_torque_phi": "|tau_phi| saturation, N m", "max_torque_theta": "|tau_theta| saturation, N m",
-    "max_torque_psi": "|tau_psi| saturation, N m",
-    "arm_length": "arm length l of Eq. 1, m",
-    "drag_coefficient": "rotor drag-to-thrust ratio d of Eq. 1, m",
-    "max_rotor_force": "per-rotor thrust limit, N (INFINITY: none)",
-}
-
-
-def describe_parameter(name: str) -> str:
-    """A one-line meaning and unit of step parameter ``name`` (for the C comments)."""
-    if (text := _FIXED.get(name) or describe_estimator_name(name)) is not None:
-        return text
-    if name == "period":
-        return "controller period T = 1/rate of the moving absorbers' cos, sin of Omega_k T, s"
-    if name.startswith(("omega_min_", "omega_max_")):
-        _, bound, axis, k = name.split("_")
-        return (f"axis {axis} absorber {int(k) + 1} {'lowest' if bound == 'min' else 'highest'} "
-                "frequency Omega_k (the clamp of its moving frequency), rad/s")
-    kind, axis, *rest = name.split("_")
-    if kind == "harmonic":
-        return f"axis {axis} absorber {int(rest[0]) + 1} harmonic k: Omega_k = k * rotor_speed, -"
-    pos = axis in POSITION_AXES
-    k = f" {int(rest[0]) + 1}" if rest else ""
-    return {
-        "beta0": f"axis {axis} proportional gain beta0 (Eq. 14), " + ("N/m" if pos else "N m/rad"),
-        "beta1": f"axis {axis} derivative gain beta1, " + ("N s/m" if pos else "N m s/rad"),
-        "ka": f"axis {axis} absorber{k} stiffness k_a = m_a Omega^2, " + ("N/m" if pos else "N m/rad"),
-        "omega": f"axis {axis} absorber{k} frequency Omega, rad/s",
-        "cos": f"axis {axis} absorber{k} cos(Omega T) of its ZOH map, -",
-        "sin": f"axis {axis} absorber{k} sin(Omega T) of its ZOH map, -",
-    }[kind]
-
-
-def _describe_state(name: str) -> str:
-    if name in ("phi_c", "theta_c"):
-        return f"command filter output {name[:-2]}_c, rad"
-    if name in ("dphi_c", "dtheta_c"):
-        return f"command filter rate {name[1:-2]}_c', rad/s"
-    if (text := describe_estimator_name(name)) is not None:
-        return text
-    kind, axis, k = name.split("_")
-    unit = "m" if axis in POSITION_AXES else "rad"
-    if kind == "chi":       # a moving absorber: deta/dt over its current Omega_k
-        return f"axis {axis} absorber {int(k) + 1} rate over frequency (deta/dt)/Omega_k, {unit}"
-    what = "displacement eta" if kind == "eta" else "rate deta/dt"
-    return f"axis {axis} absorber {int(k) + 1} {what}, {unit}" + ("" if kind == "eta" else "/s")
-
-
 def _literal(value: float, precision: str) -> str:
     """A C literal of ``value``, exact in ``precision`` (INFINITY for +inf)."""
     value = float(value)
@@ -166,9 +112,12 @@ def header(ctx: Context) -> str:
     else:
         check = (" * FORCED: this design FAILS its checks and was generated with --force:\n" +
                  "".join(f" *   - {_comment(f)}\n" for f in ctx.check.failures))
-    status = "\n".join(f"#define {P}_STATUS_{_status_macro(b)} (1u << {b}) /* {_comment(t)} */"
-                       for b, t in sorted(it.status_bits.items()))
-    state_members = (_members(it.state_names, _describe_state) if it.state_names else
+    # the bits the step can set, then the C's own (a NULL argument)
+    bits = {**dict(sorted(it.status_bits.items())),
+            NULL_ARGUMENT_STATUS_BIT: STATUS_MEANINGS[NULL_ARGUMENT_STATUS_BIT]}
+    status = "\n".join(f"#define {status_macro(P, b)} (1u << {b}) /* {_comment(t)} */"
+                       for b, t in bits.items())
+    state_members = (_members(it.state_names, it.state.describe) if it.state_names else
                      "    @REAL@ reserved; /* the design has no controller state */")
     forces = ("\n    @REAL@ rotor_force[4]; /* F_1..F_4 of Eq. 1, each in [0, max_rotor_force], N */"
               if it.rotors else "")
@@ -225,7 +174,6 @@ typedef {it.real} {p}_real;
 
 /* Bits of the status word returned by {p}_step(). */
 {status}
-#define {P}_STATUS_NULL_ARGUMENT (1u << 15) /* a NULL pointer was passed: nothing done */
 
 /** Measured state (Eq. 3 order). */
 typedef struct {{
@@ -263,9 +211,10 @@ def _signature_note(ctx: Context) -> str:
     if not it.specialised:
         return (f" * The function signatures are stable; the members of {p}_params and {p}_state\n"
                 " * follow the design (absorbers per axis, command filter).\n")
-    values = "".join(f" *   {n} = {_literal(v, it.precision)}  ({_comment(describe_parameter(n))})\n"
+    values = "".join(f" *   {n} = {_literal(v, it.precision)}  ({_comment(it.parameters.describe(n))})\n"
                      for n, v in zip(it.parameter_names, ctx.parameter_values, strict=True))
-    bits = ", ".join(f"{ctx.P}_STATUS_{_status_macro(b)}" for b in (7, 10) if b in it.status_bits)
+    bits = ", ".join(status_macro(ctx.P, b) for b in (PARAMETER_STATUS_BIT, ROTOR_PARAMETER_STATUS_BIT)
+                     if b in it.status_bits)
     return (" * SPECIALISED (vdva codegen --specialise): the design's parameters are compiled in;\n"
             f" * regenerate to change one. The step never sets {bits}. The values:\n"
             + values +
@@ -293,7 +242,7 @@ uint32_t {p}_step({p}_state *state, const {p}_measurement *meas, const {p}_setpo
 /** Step parameters: the design's values from {p}_init(); derived entries
  *  (cos, sin of Omega T, the filter map) must stay consistent with the rate. */
 typedef struct {{
-{_members(it.parameter_names, describe_parameter)}
+{_members(it.parameter_names, it.parameters.describe)}
 }} {p}_params;
 
 /** Fill *params with the design's values and set *state to rest (zero).
@@ -326,20 +275,7 @@ def _rotor_speed_doc(ctx: Context) -> str:
  *  tuned to Omega_k = harmonic * rotor_speed clamped to [omega_min, omega_max] of
  *  {ctx.p}_params, with cos, sin of Omega_k T computed in the step; its state holds
  *  (eta, deta/Omega_k). A non-finite rotor_speed puts those absorbers at their nominal
- *  omega (the cos, sin members) and sets {ctx.P}_STATUS_ROTOR_SPEED_NONFINITE."""
-
-
-_STATUS_MACROS = {0: "MEASUREMENT_NONFINITE", 1: "SETPOINT_NONFINITE", 2: "STATE_NONFINITE",
-                  3: "ATTITUDE_LIMITED", 4: "TILT_GUARDED", 5: "THRUST_SATURATED",
-                  6: "TORQUE_SATURATED", 7: "PARAMS_NONFINITE", 8: "THRUST_FLOOR",
-                  9: "ROTOR_CLIPPED", 10: "ROTOR_PARAMS_INVALID", 11: "ROTOR_SPEED_NONFINITE",
-                  12: "FREQUENCY_HELD", 13: "FREQUENCY_UNLOCKED"}
-
-
-def _status_macro(bit: int) -> str:
-    return _STATUS_MACROS.get(bit, f"BIT{bit}")
-
-
+ *  omega (the cos, sin members) and sets {status_macro(ctx.P, ADAPTIVE_STATUS_BIT)}."""
 
 
 # --------------------------------------------------------------------------- source
@@ -412,8 +348,7 @@ void {p}_init({p}_params *params, {p}_state *state) {{
 def _safe_thrust(ctx: Context) -> str:
     """The C literal of the design's m g (N) as the default build computes it from its
     parameters (in float, the float product of the float m and g)."""
-    names = list(ctx.iface.parameter_names)
-    m, g = (ctx.parameter_values[names.index(n)] for n in ("m", "g"))
+    m, g = (ctx.parameter_values[ctx.iface.parameters.index(n)] for n in ("m", "g"))
     if ctx.iface.precision == "float":
         return _literal(np.float32(m) * np.float32(g), "float")
     return _literal(float(m) * float(g), "double")

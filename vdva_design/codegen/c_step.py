@@ -29,9 +29,20 @@ from __future__ import annotations
 
 from typing import Any
 
-from vdva_design.model.discrete_controller import positive_parameters
+from vdva_design.model.status_word import STATUS_WORD
 
-__all__ = ["step_definition"]
+__all__ = ["status_macro", "status_macros", "step_definition"]
+
+
+def status_macro(P: str, bit: int) -> str:
+    """The C macro ``<P>_STATUS_<macro>`` of status bit ``bit``
+    (:data:`~vdva_design.model.status_word.STATUS_WORD`)."""
+    return f"{P}_STATUS_{next(b.macro for b in STATUS_WORD if b.bit == bit)}"
+
+
+def status_macros(P: str) -> dict[str, str]:
+    """Short name → C macro of every status bit, for prefix ``P`` (upper case)."""
+    return {b.name: status_macro(P, b.bit) for b in STATUS_WORD}
 
 
 def _finite_helpers(p: str, precision: str, sizes) -> str:
@@ -72,9 +83,10 @@ def step_definition(p: str, P: str, iface: Any, n_core: int, in_place: bool = Fa
     """
     if iface.specialised:
         return _specialised_definition(p, P, iface, in_place, safe_thrust)
+    m = status_macros(P)
     nxi = len(iface.state_names)
-    valid = " &&\n         ".join(f"params->{n} > 0"
-                                   for n in positive_parameters(iface.parameter_names[:n_core]))
+    valid = " &&\n         ".join(f"params->{n} > 0" for n in iface.parameters.positive_names()
+                                   if iface.parameters.index(n) < n_core)
     decl_xi, state_check, law_state, copy_state = _state_parts(p, P, nxi, in_place)
     rotors = ""
     decl_rotors = ""
@@ -87,12 +99,12 @@ def step_definition(p: str, P: str, iface: Any, n_core: int, in_place: bool = Fa
              params->max_rotor_force > 0;
   /* the last three members, (arm_length, drag_coefficient, max_rotor_force): the mixer's input */
   arg[1] = (const {p}_real *)(const void *)(ok_rotor ? params : &{p}_design_params) + {n_core};
-  if (!ok_rotor) status |= {P}_STATUS_ROTOR_PARAMS_INVALID;
+  if (!ok_rotor) status |= {m['rotor_parameters_invalid']};
   arg[0] = wrench;
   res[0] = out->rotor_force;
   res[1] = &clipped;
   casadi_f2(arg, res, 0, 0, 0);
-  if (clipped != 0) status |= {P}_STATUS_ROTOR_CLIPPED;
+  if (clipped != 0) status |= {m['rotor_clipped']};
 """
     sizes = [12, n_core, *([nxi] if nxi else [])]
     safe = (f"    const {p}_params *q = ok_p ? params : &{p}_design_params;\n"
@@ -113,15 +125,15 @@ uint32_t {p}_step(const {p}_params *params, {p}_state *state, const {p}_measurem
   {p}_real flags = 0;
 {decl_xi}{decl_rotors}  uint32_t status = 0;
   int ok_y, ok_r, ok_p;
-  if (!params || !state || !meas || !setp || !out) return {P}_STATUS_NULL_ARGUMENT;
+  if (!params || !state || !meas || !setp || !out) return {m['null_argument']};
   wrench = ({p}_real *)(void *)out;     /* u, tau_phi, tau_theta, tau_psi */
   ok_y = {p}_finite12((const {p}_real *)(const void *)meas);
   ok_r = {p}_finite12((const {p}_real *)(const void *)setp);
   ok_p = {p}_finite{n_core}((const {p}_real *)(const void *)params) &&
          {valid};
-  if (!ok_y) status |= {P}_STATUS_MEASUREMENT_NONFINITE;
-  if (!ok_r) status |= {P}_STATUS_SETPOINT_NONFINITE;
-  if (!ok_p) status |= {P}_STATUS_PARAMS_NONFINITE;
+  if (!ok_y) status |= {m['measurement_nonfinite']};
+  if (!ok_r) status |= {m['setpoint_nonfinite']};
+  if (!ok_p) status |= {m['parameters_nonfinite']};
 {state_check}{law}{rotors}  return status;
 }}
 """
@@ -130,12 +142,13 @@ uint32_t {p}_step(const {p}_params *params, {p}_state *state, const {p}_measurem
 def _state_parts(p: str, P: str, nxi: int, in_place: bool) -> tuple[str, str, str, str]:
     """The step's state handling: its declarations, the reset of a non-finite state (bit 2),
     the law's state output and the copy after the law (empty when updated in place)."""
+    m = status_macros(P)
     decl_xi = f"  {p}_real xi_next[{nxi}];\n  int i;\n" if nxi and not in_place else ""
     state_check = (f"""\
   if (!{p}_finite{nxi}((const {p}_real *)(const void *)state)) {{   /* reset to zero */
     static const {p}_state rest;
     *state = rest;
-    status |= {P}_STATUS_STATE_NONFINITE;
+    status |= {m['state_nonfinite']};
   }}
 """ if nxi else "")
     if not nxi:
@@ -170,6 +183,7 @@ def _law_block(p: str, cond: str, note: str, args, law_state: str, copy_state: s
 def _specialised_definition(p: str, P: str, iface: Any, in_place: bool, safe_thrust: str) -> str:
     """``<p>_step(state, meas, setp, out)`` of a specialised ``iface``: the parameters are
     literals of the law and the mixer, so only the measurement, setpoint and state are tested."""
+    m = status_macros(P)
     nxi = len(iface.state_names)
     decl_xi, state_check, law_state, copy_state = _state_parts(p, P, nxi, in_place)
     decl_rotors, rotors = "", ""
@@ -181,7 +195,7 @@ def _specialised_definition(p: str, P: str, iface: Any, in_place: bool, safe_thr
   res[0] = out->rotor_force;
   res[1] = &clipped;
   casadi_f2(arg, res, 0, 0, 0);
-  if (clipped != 0) status |= {P}_STATUS_ROTOR_CLIPPED;
+  if (clipped != 0) status |= {m['rotor_clipped']};
 """
     moving = iface.rotor_speed
     law = _law_block(p, "ok_y && ok_r", "the law (Eqs. 13-16), the design's numbers compiled in",
@@ -197,12 +211,12 @@ uint32_t {p}_step({p}_state *state, const {p}_measurement *meas, const {p}_setpo
   {p}_real flags = 0;
 {decl_xi}{decl_rotors}  uint32_t status = 0;
   int ok_y, ok_r;
-  if (!state || !meas || !setp || !out) return {P}_STATUS_NULL_ARGUMENT;
+  if (!state || !meas || !setp || !out) return {m['null_argument']};
   wrench = ({p}_real *)(void *)out;     /* u, tau_phi, tau_theta, tau_psi */
   ok_y = {p}_finite12((const {p}_real *)(const void *)meas);
   ok_r = {p}_finite12((const {p}_real *)(const void *)setp);
-  if (!ok_y) status |= {P}_STATUS_MEASUREMENT_NONFINITE;
-  if (!ok_r) status |= {P}_STATUS_SETPOINT_NONFINITE;
+  if (!ok_y) status |= {m['measurement_nonfinite']};
+  if (!ok_r) status |= {m['setpoint_nonfinite']};
 {state_check}{law}{rotors}  return status;
 }}
 """

@@ -51,17 +51,13 @@ from vdva_design.codegen.c_sources import (
 )
 from vdva_design.codegen.casadi_c import casadi_section, compiled_in, updates_in_place
 from vdva_design.design import ConfigError, Design
-from vdva_design.model.adaptive_absorbers import ADAPTIVE_STATUS_BITS, has_rotor_input
+from vdva_design.model.adaptive_absorbers import has_rotor_input
 from vdva_design.model.attitude import measurement_function, quaternion_from_angles
-from vdva_design.model.discrete_controller import law_step, parameter_names, state_names
-from vdva_design.model.estimating_absorbers import ESTIMATOR_STATUS_BITS, estimator_cases
-from vdva_design.model.rotors import (
-    EMBEDDED_STATUS_BITS,
-    embedded_parameter_names,
-    embedded_parameters,
-    embedded_step,
-    rotor_mixer,
-)
+from vdva_design.model.discrete_controller import law_step
+from vdva_design.model.estimating_absorbers import estimator_cases
+from vdva_design.model.layout import Layout, embedded_layout, state_layout, step_layout
+from vdva_design.model.rotors import embedded_parameters, embedded_step, rotor_mixer
+from vdva_design.model.status_word import step_status_bits
 from vdva_design.tuning.resolve import design_fingerprint
 from vdva_design.validation import validate_design
 
@@ -108,16 +104,30 @@ class CInterface:
 
     Every struct holds ``<prefix>_real`` members only, in these orders, so its
     memory is the step's input vector (the generated source checks the sizes).
+    ``parameters`` and ``state`` are the vectors' layouts
+    (:mod:`~vdva_design.model.layout`: each member's name, unit and meaning);
+    ``status_bits`` the bits the step can set, bit → meaning
+    (:func:`~vdva_design.model.status_word.step_status_bits`).
     """
 
     prefix: str
     precision: str
     rotors: bool
-    parameter_names: tuple[str, ...]
-    state_names: tuple[str, ...]
+    parameters: Layout
+    state: Layout
     status_bits: dict = field(default_factory=dict)
     specialised: bool = False
     rotor_speed: bool = False
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        """The members of ``<prefix>_params``, in order."""
+        return self.parameters.names
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        """The members of ``<prefix>_state``, in order."""
+        return self.state.names
 
     def step_call(self, params: str, rest: str, rotor_speed: str = "rotor_speed") -> str:
         """C call of ``<prefix>_step``: ``params`` (an expression) is passed unless the step
@@ -217,16 +227,12 @@ def interface(design: Design, *, prefix: str = "vdva", rotors: bool = True,
     A specialised step keeps every status bit of the default build (the same user code
     compiles against both) but never sets the parameter bits 7 and 10: its parameters
     are the design's, validated when it was generated."""
-    bits = EMBEDDED_STATUS_BITS if rotors else {
-        k: v for k, v in EMBEDDED_STATUS_BITS.items() if k < 9}
     moving = has_rotor_input(design)
-    if moving:
-        bits = {**bits, **ADAPTIVE_STATUS_BITS}
-    if design.estimated_absorbers():
-        bits = {**bits, **ESTIMATOR_STATUS_BITS}
+    bits = step_status_bits(rotors=rotors, rotor_speed=moving,
+                            estimators=bool(design.estimated_absorbers()))
     return CInterface(prefix=validate_prefix(prefix), precision=design.controller.precision,
-                      rotors=rotors, parameter_names=tuple(embedded_parameter_names(design, rotors=rotors)),
-                      state_names=tuple(state_names(design)), status_bits=dict(bits),
+                      rotors=rotors, parameters=embedded_layout(design, rotors=rotors),
+                      state=state_layout(design), status_bits=bits,
                       specialised=specialised, rotor_speed=moving)
 
 
@@ -354,7 +360,7 @@ def generate(design: Design, *, prefix: str = "vdva", precision: str | None = No
     measurement = measurement_function(name=f"{prefix}_cg_measurement")
     law = law_step(design, name=f"{prefix}_cg_law")
     mixer = [rotor_mixer(name=f"{prefix}_cg_mixer")] if rotors else []
-    n_core = len(parameter_names(design))
+    n_core = len(step_layout(design))
     if specialise:
         values = embedded_parameters(design, rotors=rotors)
         if iface.precision == "float":      # the numbers a float build holds

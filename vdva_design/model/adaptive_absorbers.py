@@ -39,7 +39,8 @@ speeds, so the simulator prescribes w (:mod:`vdva_design.sim.loop_functions`).
 
 **The guard (status bit 11).** A non-finite w (NaN, ±Inf) puts every moving absorber at
 its nominal Ω, with the nominal cos ΩT, sin ΩT and k_a of the parameters (the step a fixed
-absorber would take), and sets bit 11 of the status word; the step is otherwise normal
+absorber would take), and sets bit 11 of the status word
+(:data:`~vdva_design.model.status_word.ADAPTIVE_STATUS_BIT`); the step is otherwise normal
 (the measurement and the state are good, so the output is the law's). A finite w is never
 refused: the clamp keeps Ω_k in the declared range that the frozen-frequency proofs cover.
 
@@ -58,8 +59,6 @@ import casadi as ca
 from vdva_design.design import Absorber, Design
 
 __all__ = [
-    "ADAPTIVE_STATUS_BIT",
-    "ADAPTIVE_STATUS_BITS",
     "ROTOR_SPEED_INPUT",
     "absorber_frequency",
     "absorber_parameter_names",
@@ -71,11 +70,6 @@ __all__ = [
 
 #: Name of the step's frequency input: the measured mean rotor speed w, rad/s (1 entry).
 ROTOR_SPEED_INPUT = "rotor_speed"
-#: The status bit of a non-finite rotor speed (bits 9 and 10 belong to the embedded step).
-ADAPTIVE_STATUS_BIT = 11
-ADAPTIVE_STATUS_BITS = {
-    ADAPTIVE_STATUS_BIT: "rotor speed input not finite: moving absorbers at their nominal Ω",
-}
 
 
 def has_rotor_input(design: Design) -> bool:

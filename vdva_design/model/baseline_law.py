@@ -33,7 +33,11 @@ under saturation, so the linear analysis does not see it.
 
 Guards: as the vdva step (non-finite measurement, setpoint or parameters: safe output
 u = m g, τ = 0, state held; a non-finite state is reset to zero), with the status bits of
-:data:`~vdva_design.model.discrete_controller.STATUS_BITS`.
+:data:`~vdva_design.model.status_word.STATUS_WORD`.
+
+The step's parameters are the vdva step's vehicle, filter and limit fields
+(:mod:`~vdva_design.model.layout`), then per axis the numbers of its law
+(:func:`law_layout`, read from the axis → :class:`AxisStateSpace` map).
 
 Examples
 --------
@@ -57,15 +61,16 @@ import numpy as np
 import sympy as sp
 from scipy import signal
 
-from vdva_design.design import AXES, Design
+from vdva_design.design import AXES, POSITION_AXES, Design
 from vdva_design.model.casadi_bridge import to_casadi
 from vdva_design.model.controller_law import Law
-from vdva_design.model.discrete_controller import filter_zoh
+from vdva_design.model.discrete_controller import guard_status
+from vdva_design.model.layout import LIMITS, VEHICLE, Field, Layout, filter_fields
 from vdva_design.model.linearising_frame import linearising_frame, model_mapping
 
 __all__ = ["ORDER", "AxisStateSpace", "BaselineController", "baseline_controller",
            "baseline_law_step", "baseline_parameter_names", "baseline_parameters",
-           "discrete_axis_law", "sampled_radius"]
+           "discrete_axis_law", "law_layout", "sampled_radius"]
 
 #: States per axis of the baseline step (the largest order of a baseline: PID + notch).
 ORDER = 4
@@ -171,33 +176,47 @@ def _block_diag(blocks) -> np.ndarray:
     return out
 
 
+def _padded(a: str, i: int):
+    """Entry ``i`` of :meth:`AxisStateSpace.padded` of axis ``a``'s law (v = 0 when it has none)."""
+    return lambda laws: laws.get(a, AxisStateSpace()).padded()[i]
+
+
+def _law_fields(a: str) -> list[Field]:
+    """The entries of axis ``a``'s law, in the order of :meth:`AxisStateSpace.padded`."""
+    per = "1/m" if a in POSITION_AXES else "1/rad"
+    force = "N" if a in POSITION_AXES else "N m"
+    kinds = [(f"A_{a}_{i}{j}", "-", f"A[{i}][{j}]", f"axis {a} law state matrix A[{i}][{j}]")
+             for i in range(ORDER) for j in range(ORDER)]
+    kinds += [(f"b_{a}_{i}", per, f"b[{i}]", f"axis {a} law input gain b[{i}]") for i in range(ORDER)]
+    kinds += [(f"c_{a}_{i}", f"{force} per state unit", f"c[{i}]", f"axis {a} law output gain c[{i}]")
+              for i in range(ORDER)]
+    kinds += [(f"hold_{a}_{i}", "-", f"hold[{i}]", f"axis {a} law state {i} held on saturation (1/0)")
+              for i in range(ORDER)]
+    kinds += [(f"d_{a}", f"{force}/{per[2:]}", "d", f"axis {a} law feedthrough of e"),
+              (f"drate_{a}", f"{force} s/{per[2:]}", "d_rate", f"axis {a} law gain on the rate")]
+    return [Field(n, unit, sym, meaning, _padded(a, i)) for i, (n, unit, sym, meaning) in enumerate(kinds)]
+
+
+def law_layout() -> Layout:
+    """The baseline step's per-axis parameters: per axis A (ORDER², row-major), b, c, hold
+    (ORDER each), d, d_rate, read from an axis → :class:`AxisStateSpace` map."""
+    return Layout(tuple(f for a in AXES for f in _law_fields(a)))
+
+
+def _frame_layout(design: Design) -> Layout:
+    """The vehicle, filter (if used) and limit fields, read from ``design``."""
+    return VEHICLE + filter_fields(design) + LIMITS
+
+
 def baseline_parameter_names(design: Design) -> list[str]:
     """Names of the step's parameters ``p``: vehicle, filter map (if used), limits, then per
     axis A (ORDER², row-major), b, c, hold (ORDER each), d, d_rate."""
-    names = ["m", "g", "Jx", "Jy", "Jz", "Jr", "Omega_n"]
-    if design.controller.attitude_reference == "filter":
-        names += ["filter_a11", "filter_a12", "filter_a21", "filter_a22", "filter_b1",
-                  "filter_b2", "filter_w2", "filter_2zw"]
-    names += ["tilt_limit", "max_thrust", "max_torque_phi", "max_torque_theta", "max_torque_psi"]
-    for a in AXES:
-        names += [f"A_{a}_{i}{j}" for i in range(ORDER) for j in range(ORDER)]
-        names += [f"{k}_{a}_{i}" for k in ("b", "c", "hold") for i in range(ORDER)]
-        names += [f"d_{a}", f"drate_{a}"]
-    return names
+    return list((_frame_layout(design) + law_layout()).names)
 
 
 def baseline_parameters(design: Design, laws: Mapping[str, AxisStateSpace]) -> np.ndarray:
     """``p`` of the step for ``laws`` (axis → law; an axis left out has v = 0)."""
-    v, c = design.vehicle, design.controller
-    p = [v.mass, v.g, *v.inertia, v.rotor_inertia, v.rotor_speed]
-    if c.attitude_reference == "filter":
-        Ad, Bd = filter_zoh(c.filter_omega, c.filter_zeta, 1.0 / c.rate)
-        p += [Ad[0, 0], Ad[0, 1], Ad[1, 0], Ad[1, 1], Bd[0], Bd[1], c.filter_omega**2,
-              2.0 * c.filter_zeta * c.filter_omega]
-    p += [c.tilt_limit, c.max_thrust, *c.max_torque]
-    for a in AXES:
-        p += laws.get(a, AxisStateSpace()).padded()
-    return np.array(p, dtype=float)
+    return np.concatenate([_frame_layout(design).values(design), law_layout().values(laws)])
 
 
 @dataclass(frozen=True)
@@ -237,10 +256,10 @@ def baseline_law_step(design: Design, *, name: str = "vdva_baseline_law") -> ca.
     computes on a good step, its status bits 3–6 and 8 in ``flags`` (as
     :func:`vdva_design.model.discrete_controller.law_step` is vdva's); ``p`` the numbers of
     :func:`baseline_parameters`."""
-    pnames = baseline_parameter_names(design)
+    layout = _frame_layout(design) + law_layout()
     nxi = ORDER * len(AXES) + (4 if design.controller.attitude_reference == "filter" else 0)
-    Y, R, XI, P = ca.SX.sym("y", 12), ca.SX.sym("r", 12), ca.SX.sym("xi", nxi), ca.SX.sym("p", len(pnames))
-    law = _law(design, Y, R, XI, {n: P[i] for i, n in enumerate(pnames)})
+    Y, R, XI, P = ca.SX.sym("y", 12), ca.SX.sym("r", 12), ca.SX.sym("xi", nxi), ca.SX.sym("p", len(layout))
+    law = _law(design, Y, R, XI, layout.entries(P))
     return ca.Function(name, [Y, R, XI, P], [law.out, ca.vertcat(*law.xi_next), law.flags],
                        ["y", "r", "xi", "p"], ["out", "xi_next", "flags"], {"cse": True})
 
@@ -248,23 +267,22 @@ def baseline_law_step(design: Design, *, name: str = "vdva_baseline_law") -> ca.
 def baseline_controller(design: Design, laws: Mapping[str, AxisStateSpace], *,
                         name: str = "vdva_baseline") -> BaselineController:
     """The guarded baseline step of ``design`` with the per-axis ``laws`` (see the module notes)."""
-    pnames = baseline_parameter_names(design)
+    layout = _frame_layout(design) + law_layout()
     nxi = ORDER * len(AXES) + (4 if design.controller.attitude_reference == "filter" else 0)
-    Y, R, XI, P = ca.SX.sym("y", 12), ca.SX.sym("r", 12), ca.SX.sym("xi", nxi), ca.SX.sym("p", len(pnames))
+    Y, R, XI, P = ca.SX.sym("y", 12), ca.SX.sym("r", 12), ca.SX.sym("xi", nxi), ca.SX.sym("p", len(layout))
     ok_y, ok_r, ok_xi = (ca.fabs(ca.sum1(s)) < ca.inf for s in (Y, R, XI))
     ok_p = ca.logic_and(ca.fabs(ca.sum1(P)) < ca.inf,
-                        ca.fmin(P[pnames.index("m")], P[pnames.index("g")]) > 0)
+                        ca.fmin(P[layout.index("m")], P[layout.index("g")]) > 0)
     safe_p = baseline_parameters(design, {})
-    p_s = ca.vertcat(*[ca.if_else(ok_p, P[i], safe_p[i]) for i in range(len(pnames))])
-    par = {n: p_s[i] for i, n in enumerate(pnames)}
+    p_s = ca.vertcat(*[ca.if_else(ok_p, P[i], safe_p[i]) for i in range(len(layout))])
+    par = layout.entries(p_s)
     law = _law(design, ca.if_else(ok_y, Y, ca.SX.zeros(12)), ca.if_else(ok_r, R, ca.SX.zeros(12)),
                ca.if_else(ok_xi, XI, ca.SX.zeros(nxi)), par)
     xi_s = ca.if_else(ok_xi, XI, ca.SX.zeros(nxi))
     good = ca.logic_and(ca.logic_and(ok_y, ok_r), ok_p)
     out = ca.if_else(good, law.out, ca.vertcat(par["m"] * par["g"], 0.0, 0.0, 0.0))
     xi_next = ca.if_else(good, ca.vertcat(*law.xi_next), xi_s)
-    status = (ca.logic_not(ok_y) * 1 + ca.logic_not(ok_r) * 2 + ca.logic_not(ok_xi) * 4
-              + ca.logic_not(ok_p) * 128 + good * law.flags)
+    status = guard_status(ok_y, ok_r, ok_xi, ok_p) + good * law.flags
     ins, names_in = [Y, R, XI, P], ["y", "r", "xi", "p"]
     step = ca.Function(name, ins, [out, xi_next, status], names_in, ["out", "xi_next", "status"])
     signals = ca.Function(f"{name}_signals", ins, [out, xi_next, status, law.v, law.star,

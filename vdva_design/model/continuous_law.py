@@ -17,7 +17,7 @@ to what reaches the plant, and raises the same status bits:
   error e of the frame (so of the tilt-limited φ*, θ* on the attitude axes);
 * the command filter's state (φ_c, φ̇_c, θ_c, θ̇_c) has the derivative (φ̇_c, φ̈_c, …), φ̈_c
   the model's :func:`~vdva_design.model.equations.command_filter` of the limited φ*;
-* the numbers are the discrete step's (:func:`~vdva_design.model.discrete_controller.step_parameters`:
+* the numbers are the discrete step's (:func:`~vdva_design.model.layout.step_layout`:
   vehicle, limits, filter) and the continuous gains of
   :func:`~vdva_design.model.numbers.axis_numbers` (β0, β1, k_a, m_a).
 
@@ -47,18 +47,13 @@ import sympy as sp
 
 from vdva_design.design import AXES, Design
 from vdva_design.model.casadi_bridge import CasadiEvaluator
-from vdva_design.model.discrete_controller import parameter_names, step_parameters
 from vdva_design.model.equations import axis_law, axis_symbols, command_filter
+from vdva_design.model.layout import step_layout
 from vdva_design.model.linearising_frame import Frame, linearising_frame, model_mapping
 from vdva_design.model.numbers import axis_numbers
+from vdva_design.model.status_word import LIMIT_BITS  # noqa: F401  (its old home; read it from status_word)
 
-__all__ = ["LIMIT_BITS", "ContinuousLaw", "continuous_law", "continuous_law_function",
-           "continuous_state_size"]
-
-#: The limits of the frame, each with the status bit it raises (the discrete step's
-#: :data:`~vdva_design.model.discrete_controller.STATUS_BITS`): what every mode applies.
-LIMIT_BITS = {"attitude_reference_tilt": 3, "measured_tilt": 4, "thrust": 5, "torque": 6,
-              "vertical_force_floor": 8}
+__all__ = ["ContinuousLaw", "continuous_law", "continuous_law_function", "continuous_state_size"]
 
 
 @dataclass(frozen=True)
@@ -70,7 +65,7 @@ class ContinuousLaw:
     frame : Frame
         The discrete step's frame around Eq. 14 (:class:`~vdva_design.model.linearising_frame.Frame`):
         its ``out`` (u, τ_φ, τ_θ, τ_ψ) after saturation is what reaches the plant, its
-        ``flags`` the :data:`LIMIT_BITS` that hold, its ``v``, ``star`` and
+        ``flags`` the :data:`~vdva_design.model.status_word.LIMIT_BITS` that hold, its ``v``, ``star`` and
         ``attitude_ref`` the virtual controls, θ*, φ* after the tilt limit and the references
         the attitude loops track.
     xi_dot : ca.SX
@@ -95,7 +90,7 @@ def continuous_law(design: Design, y, r, xi) -> ContinuousLaw:
     moves with a sampled rotor speed or estimate): ``ValueError``."""
     if design.adaptive_absorbers():
         raise ValueError("moving absorbers (source 'rotor' or 'estimate') have no continuous law")
-    par = dict(zip(parameter_names(design), map(float, step_parameters(design)), strict=True))
+    par = step_layout(design).numbers(design)
     cas = CasadiEvaluator(model_mapping(y, r, par))
     mapping = cas.mapping
 

@@ -18,12 +18,7 @@ import sympy as sp
 
 from vdva_design.design import AXES, Design
 from vdva_design.model.absorber_zoh import absorber_zoh_map
-from vdva_design.model.adaptive_absorbers import (
-    ADAPTIVE_STATUS_BIT,
-    absorber_frequency,
-    has_rotor_input,
-    rotor_speed_guard,
-)
+from vdva_design.model.adaptive_absorbers import absorber_frequency, has_rotor_input, rotor_speed_guard
 from vdva_design.model.casadi_bridge import CasadiEvaluator
 from vdva_design.model.equations import (
     axis_law,
@@ -34,22 +29,16 @@ from vdva_design.model.equations import (
 )
 from vdva_design.model.estimating_absorbers import (
     ESTIMATOR_STATE,
-    HELD_STATUS_BIT,
     OBSERVER_STATE,
-    UNLOCKED_STATUS_BIT,
     estimate_omega,
-    estimator_state_names,
     estimator_update,
     observer_update,
 )
+from vdva_design.model.layout import state_layout
 from vdva_design.model.linearising_frame import linearising_frame, model_mapping
+from vdva_design.model.status_word import ADAPTIVE_STATUS_BIT, HELD_STATUS_BIT, UNLOCKED_STATUS_BIT
 
-__all__ = ["FLAG_BITS", "Law", "absorber_state_names", "controller_law"]
-
-#: The status bits the law itself sets (on a good step): attitude reference limited (3),
-#: measured tilt guarded (4), thrust (5) and torque (6) saturated, thrust floor (8); with
-#: moving absorbers also 11, a non-finite rotor speed (``ADAPTIVE_STATUS_BIT``).
-FLAG_BITS = (3, 4, 5, 6, 8)
+__all__ = ["Law", "controller_law"]
 
 
 @dataclass(frozen=True)
@@ -63,7 +52,10 @@ class Law:
     xi_next : list of ca.SX
         The controller state after the step (absorbers, then the command filter).
     flags : ca.SX
-        Σ 2^bit over the :data:`FLAG_BITS` that hold.
+        Σ 2^bit over the status bits the law sets that hold
+        (:mod:`~vdva_design.model.status_word`): the frame's limits (3–6, 8), with moving
+        absorbers a non-finite rotor speed (11), with estimated ones held (12) and not
+        locked (13).
     v : ca.SX (6,)
         Virtual controls v_x … v_ψ of Eq. 14 (N, N·m).
     star : ca.SX (2,)
@@ -98,11 +90,12 @@ def controller_law(design: Design, y, r, xi, par: dict, rotor_speed=None) -> Law
 
     gains = {a: axis_symbols(a, n) for a, n in zip(AXES, counts, strict=True)}
     tuned = {}      # (axis, k) → (Ω, cos ΩT, sin ΩT, k_a) of this step
-    names = absorber_state_names(design)
-    index = {name: i for i, name in enumerate(names)}
-    estimators = {(a, k): [xi[index[f"{n}_{a}_{k}"]] for n in ESTIMATOR_STATE]
+    state = state_layout(design)        # the one layout of xi
+    blocks = {(a, k): state.block(xi, (a, k)) for a, n in zip(AXES, counts, strict=True)
+              for k in range(n)}
+    estimators = {(a, k): [blocks[a, k][n] for n in ESTIMATOR_STATE]
                   for a, k, _ in design.estimated_absorbers()}
-    observers = {(a, k): [xi[index[f"{n}_{a}_{k}"]] for n in OBSERVER_STATE]
+    observers = {(a, k): [blocks[a, k][n] for n in OBSERVER_STATE]
                  for a, k, _ in design.estimated_absorbers()}
     for a, n in zip(AXES, counts, strict=True):
         g = gains[a]
@@ -117,10 +110,9 @@ def controller_law(design: Design, y, r, xi, par: dict, rotor_speed=None) -> Law
             # m_a only enters as k_a/m_a = Ω² in η̈, which the ZOH map replaces.
             mapping[g.ma[k]] = ka_k / omega_k ** 2
 
-    # each absorber's (η, η̇ or χ): η's entry and the next
-    eta = {a: [(xi[index[f"eta_{a}_{k}"]], xi[index[f"eta_{a}_{k}"] + 1]) for k in range(n)]
+    # each absorber's (η, η̇ or χ)
+    eta = {a: [(blocks[a, k]["eta"], blocks[a, k]["rate"]) for k in range(n)]
            for a, n in zip(AXES, counts, strict=True)}
-    offset = len(names)
 
     e_sym, de_sym = sp.symbols("e_sym de_sym", real=True)
 
@@ -132,7 +124,7 @@ def controller_law(design: Design, y, r, xi, par: dict, rotor_speed=None) -> Law
         v_expr, _ = axis_law(e_sym, de_sym, eta_syms, gains[a])
         return cas(v_expr, extra)
 
-    frame = linearising_frame(design, y, r, xi[offset:], par, cas, axis_v)
+    frame = linearising_frame(design, y, r, list(state.block(xi, ("filter",)).values()), par, cas, axis_v)
     xi_next = []
     held, unlocked = [], []
     if estimators:  # Eq. 3's q̈ at the measured state with this step's (u, τ): the observers'
@@ -165,21 +157,6 @@ def controller_law(design: Design, y, r, xi, par: dict, rotor_speed=None) -> Law
     return Law(out=frame.out, xi_next=xi_next, flags=flags,
                v=ca.vertcat(*[frame.v[a] for a in AXES]), star=frame.star,
                attitude_ref=frame.attitude_ref)
-
-
-def absorber_state_names(design: Design) -> list[str]:
-    """The names of the controller state's first entries, the absorbers': per absorber in
-    :data:`AXES` order η and η̇ (a moving absorber: χ = η̇/Ω_k, the unit of η), then for an
-    estimated absorber its estimator's (:func:`estimator_state_names`). The one layout of
-    them: the law reads its state by it, and
-    :func:`~vdva_design.model.discrete_controller.state_names` starts with it."""
-    names = []
-    for a in AXES:
-        for k, ab in enumerate(design.axes[a].absorbers):
-            names += [f"eta_{a}_{k}", f"{'chi' if ab.adaptive else 'deta'}_{a}_{k}"]
-            if ab.estimated:
-                names += estimator_state_names(a, k)
-    return names
 
 
 def _any(values):

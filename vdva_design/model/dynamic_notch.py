@@ -53,15 +53,13 @@ import casadi as ca
 import numpy as np
 
 from vdva_design.design import AXES, Design
-from vdva_design.model.adaptive_absorbers import (
-    ADAPTIVE_STATUS_BIT,
-    ROTOR_SPEED_INPUT,
-    rotor_speed_guard,
-)
+from vdva_design.model.adaptive_absorbers import ROTOR_SPEED_INPUT, rotor_speed_guard
 from vdva_design.model.discrete_controller import discrete_controller
+from vdva_design.model.layout import Field, Layout
+from vdva_design.model.status_word import ADAPTIVE_STATUS_BIT
 
 __all__ = ["NOTCH_Q", "NotchController", "analog_notch", "biquad_step", "notch_coefficients",
-           "notch_controller", "notch_response"]
+           "notch_controller", "notch_layout", "notch_response"]
 
 #: Quality factor of the dynamic notch (dimensionless): Betaflight's RPM filter default
 #: (``rpm_filter_q = 500``, i.e. Q = 5.00), the same Q as the ``pid-notch`` baseline's fixed notch.
@@ -120,8 +118,9 @@ class NotchController:
         (y, r, xi, p, rotor_speed) → (out, xi_next, status) and the same with v,
         attitude_star, attitude_ref (without ``rotor_speed`` when :attr:`rotor_input` is False).
     parameters : ndarray
-        ``p``: the PD step's parameters, then per notched axis (Ω, harmonic, omega_min,
-        omega_max) in rad/s (harmonic dimensionless; 0 for a fixed absorber), then T (s), Q.
+        ``p``: the PD step's parameters, then :func:`notch_layout`'s: per notched axis (Ω,
+        harmonic, omega_min, omega_max) in rad/s (harmonic dimensionless; 0 for a fixed
+        absorber), then T (s), Q.
     initial_state : ndarray
         ``xi`` at rest: the PD step's, then four notch states per notched axis.
     structure : tuple
@@ -141,23 +140,42 @@ class NotchController:
     rotor_input: bool = True
 
 
-def _notch_numbers(design: Design, axes) -> list[float]:
-    out = []
-    for a in axes:
-        ab = design.axes[a].absorbers[0]
-        if ab.adaptive:
-            out += [ab.omega, ab.harmonic, ab.omega_min, ab.omega_max]
-        else:
-            out += [ab.omega, 0.0, ab.omega, ab.omega]
-    return [*out, 1.0 / design.controller.rate, NOTCH_Q]
+def _absorber(design: Design, a: str):
+    return design.axes[a].absorbers[0]
+
+
+def _notch_fields(a: str) -> list[Field]:
+    """The entries of axis ``a``'s notch: its absorber's Ω, harmonic and range (a fixed
+    absorber: harmonic 0 and the range [Ω, Ω], a notch that does not move)."""
+    def moving(attr, fixed):
+        return lambda d: getattr(_absorber(d, a), attr) if _absorber(d, a).adaptive else fixed(d)
+    return [
+        Field(f"notch_omega_{a}", "rad/s", "Ω", f"axis {a} notch nominal centre",
+              lambda d: _absorber(d, a).omega),
+        Field(f"notch_harmonic_{a}", "-", "k", f"axis {a} notch harmonic of the rotor speed (0: fixed)",
+              moving("harmonic", lambda d: 0.0)),
+        Field(f"notch_omega_min_{a}", "rad/s", "Ω_min", f"axis {a} notch lowest centre",
+              moving("omega_min", lambda d: _absorber(d, a).omega)),
+        Field(f"notch_omega_max_{a}", "rad/s", "Ω_max", f"axis {a} notch highest centre",
+              moving("omega_max", lambda d: _absorber(d, a).omega)),
+    ]
+
+
+def notch_layout(axes) -> Layout:
+    """The notch's parameters after the PD step's: per notched axis (:func:`_notch_fields`),
+    then the period T (s) and Q (dimensionless)."""
+    return Layout((*(f for a in axes for f in _notch_fields(a)),
+                   Field("notch_period", "s", "T", "controller period", lambda d: 1.0 / d.controller.rate),
+                   Field("notch_q", "-", "Q", "notch quality factor", lambda d: NOTCH_Q)))
 
 
 def notch_controller(design: Design, *, name: str = "vdva_pd_notch") -> NotchController:
     """The PD + dynamic notch step of ``design`` (see the module notes)."""
     pd = discrete_controller(design.without_absorbers(), name=f"{name}_pd")
     axes = tuple(a for a in AXES if design.axes[a].absorbers)
+    notches = notch_layout(axes)
     n_pd, n_ppd = int(np.size(pd.initial_state)), int(np.size(pd.parameters))
-    n_xi, n_p = n_pd + 4 * len(axes), n_ppd + 4 * len(axes) + 2
+    n_xi, n_p = n_pd + 4 * len(axes), n_ppd + len(notches)
     Y, R = ca.SX.sym("y", 12), ca.SX.sym("r", 12)
     XI, P, W = ca.SX.sym("xi", n_xi), ca.SX.sym("p", n_p), ca.SX.sym(ROTOR_SPEED_INPUT)
     rotor = bool(design.adaptive_absorbers())     # else every notch is fixed: no rotor speed
@@ -165,12 +183,13 @@ def notch_controller(design: Design, *, name: str = "vdva_pd_notch") -> NotchCon
     ok_xi = ca.fabs(ca.sum1(XI[n_pd:])) < ca.inf if axes else 1
     notch = ca.if_else(ok_xi, XI[n_pd:], ca.SX.zeros(n_xi - n_pd)) if axes else XI[n_pd:]
     w, ok_w = rotor_speed_guard(W) if rotor else (ca.SX(0.0), ca.SX(1.0))
-    period, q = P[n_p - 2], P[n_p - 1]
+    par = notches.entries(P[n_ppd:])
+    period, q = par["notch_period"], par["notch_q"]
     y_f = [Y[i] for i in range(12)]
     y_s = ca.if_else(ok_y, Y, ca.SX.zeros(12))
     nxt = []
     for j, a in enumerate(axes):
-        omega, harmonic, low, high = (P[n_ppd + 4 * j + i] for i in range(4))
+        omega, harmonic, low, high = (par[f.name] for f in _notch_fields(a))
         moving = ca.fmin(ca.fmax(harmonic * w, low), high)
         coeffs = notch_coefficients(ca.if_else(ok_w, moving, omega), period, q)
         k = AXES.index(a)
@@ -187,7 +206,7 @@ def notch_controller(design: Design, *, name: str = "vdva_pd_notch") -> NotchCon
     step = ca.Function(name, ins, [out, xi_next, status], names, ["out", "xi_next", "status"])
     signals = ca.Function(f"{name}_signals", ins, [out, xi_next, status, v, star, att], names,
                           ["out", "xi_next", "status", "v", "attitude_star", "attitude_ref"])
-    params = np.concatenate([pd.parameters, _notch_numbers(design, axes)])
+    params = np.concatenate([pd.parameters, notches.values(design)])
     return NotchController(design=design, axes=axes, step=step, signals=signals,
                            parameters=params,
                            initial_state=np.concatenate([pd.initial_state, np.zeros(4 * len(axes))]),

@@ -35,11 +35,11 @@ import casadi as ca
 import numpy as np
 
 from vdva_design.design import Design
-from vdva_design.model.discrete_controller import STATUS_BITS, discrete_step, parameter_names, step_parameters
+from vdva_design.model.discrete_controller import discrete_step
+from vdva_design.model.layout import ROTORS, embedded_layout, step_layout
+from vdva_design.model.status_word import ROTOR_CLIPPED_STATUS_BIT, ROTOR_PARAMETER_STATUS_BIT
 
 __all__ = [
-    "EMBEDDED_STATUS_BITS",
-    "ROTOR_PARAMETER_NAMES",
     "embedded_parameter_names",
     "embedded_parameters",
     "embedded_step",
@@ -47,18 +47,6 @@ __all__ = [
     "rotor_forces",
     "rotor_mixer",
 ]
-
-#: Parameters appended to the step's ``p`` when rotor forces are generated.
-ROTOR_PARAMETER_NAMES = ("arm_length", "drag_coefficient", "max_rotor_force")
-
-#: Status bits of the embedded step: those of the discrete step, then the rotor bits.
-EMBEDDED_STATUS_BITS = {
-    **STATUS_BITS,
-    9: "a rotor force clipped to [0, max_rotor_force]",
-    10: "rotor parameters invalid (arm length, drag ratio not in (0, inf), max force not > 0): "
-        "design values used",
-}
-
 
 def rotor_allocation(arm_length, drag_coefficient):
     """The 4×4 matrix M of Eq. 1: (u, τ_φ, τ_θ, τ_ψ) = M (F_1, F_2, F_3, F_4)."""
@@ -83,17 +71,14 @@ def rotor_forces(u, tau_phi, tau_theta, tau_psi, arm_length, drag_coefficient):
 
 
 def embedded_parameter_names(design: Design, *, rotors: bool = True) -> list[str]:
-    """Names of the entries of the embedded step's ``p``: the step's, then the rotor ones."""
-    return parameter_names(design) + (list(ROTOR_PARAMETER_NAMES) if rotors else [])
+    """Names of the entries of the embedded step's ``p``: the step's, then the rotor ones
+    (:func:`~vdva_design.model.layout.embedded_layout`)."""
+    return list(embedded_layout(design, rotors=rotors).names)
 
 
 def embedded_parameters(design: Design, *, rotors: bool = True) -> np.ndarray:
     """The embedded step's parameter vector for ``design`` (``inf`` = no per-rotor limit)."""
-    p = step_parameters(design)
-    if not rotors:
-        return p
-    v = design.vehicle
-    return np.concatenate([p, [v.arm_length, v.drag_coefficient, v.max_rotor_force]])
+    return embedded_layout(design, rotors=rotors).values(design)
 
 
 def _mix(out, l_s, d_s, f_s):
@@ -125,16 +110,16 @@ def embedded_step(design: Design, *, rotors: bool = True, name: str = "vdva_embe
     codegen`` compiles (``rotor_speed`` with moving absorbers).
 
     Without ``rotors`` this is :func:`~vdva_design.model.discrete_controller.discrete_step` itself.
-    With them, ``p`` gains :data:`ROTOR_PARAMETER_NAMES` and a fourth output holds
+    With them, ``p`` gains :data:`~vdva_design.model.layout.ROTORS` and a fourth output holds
     F_1..F_4 (N) from Eq. 1, each clipped to [0, max_rotor_force]; status bits 9 and
-    10 of :data:`EMBEDDED_STATUS_BITS` report clipping and invalid rotor parameters.
+    10 (:mod:`~vdva_design.model.status_word`) report clipping and invalid rotor parameters.
     """
     if not rotors:
         return discrete_step(design, name=name)
     step = discrete_step(design, name=f"{name}_core")
-    n_core = len(parameter_names(design))
+    n_core = len(step_layout(design))
     args = [ca.SX.sym(n, step.size1_in(i)) for i, n in enumerate(step.name_in())]
-    P = ca.SX.sym("p", n_core + len(ROTOR_PARAMETER_NAMES))
+    P = ca.SX.sym("p", n_core + len(ROTORS))
     args[3] = P
     out, xi_next, status = step(args[0], args[1], args[2], P[:n_core], *args[4:])
     l, d, fmax = P[n_core], P[n_core + 1], P[n_core + 2]
@@ -146,7 +131,8 @@ def embedded_step(design: Design, *, rotors: bool = True, name: str = "vdva_embe
     d_s = ca.if_else(ok, d, v.drag_coefficient)
     f_s = ca.if_else(ok, fmax, v.max_rotor_force if math.isfinite(v.max_rotor_force) else ca.inf)
     clipped, limited = _mix(out, l_s, d_s, f_s)
-    status = status + limited * (1 << 9) + ca.logic_not(ok) * (1 << 10)
+    status = (status + limited * (1 << ROTOR_CLIPPED_STATUS_BIT)
+              + ca.logic_not(ok) * (1 << ROTOR_PARAMETER_STATUS_BIT))
     # calling an SX function on SX symbols inlines it: one flat graph to generate
     # a design with moving absorbers keeps its fifth input, the rotor speed
     return ca.Function(name, [*args[:3], P, *args[4:]], [out, xi_next, status, ca.vertcat(*clipped)],

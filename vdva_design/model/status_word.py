@@ -22,6 +22,7 @@ rotors     9, 10  the embedded step's Eq. 1 mixer
 rotor      11     a non-finite rotor speed input (absorbers with ``source = "rotor"``, the
                   dynamic notch)
 estimator  12, 13 the estimated absorbers' frequency estimators (``source = "estimate"``)
+c          15     the generated C alone: a NULL argument (the word is then this bit alone)
 ========== ====== ==========================================================================
 
 Examples
@@ -30,7 +31,7 @@ Examples
 True
 >>> [b.macro for b in STATUS_WORD if b.fault]
 ['MEASUREMENT_NONFINITE', 'SETPOINT_NONFINITE', 'STATE_NONFINITE', 'PARAMS_NONFINITE', \
-'ROTOR_PARAMS_INVALID', 'ROTOR_SPEED_NONFINITE']
+'ROTOR_PARAMS_INVALID', 'ROTOR_SPEED_NONFINITE', 'NULL_ARGUMENT']
 >>> sorted(step_status_bits(rotors=False))
 [0, 1, 2, 3, 4, 5, 6, 7, 8]
 """
@@ -46,6 +47,7 @@ __all__ = [
     "HELD_STATUS_BIT",
     "LIMIT_BITS",
     "MEASUREMENT_STATUS_BIT",
+    "NULL_ARGUMENT_STATUS_BIT",
     "PARAMETER_STATUS_BIT",
     "ROTOR_CLIPPED_STATUS_BIT",
     "ROTOR_PARAMETER_STATUS_BIT",
@@ -79,7 +81,8 @@ class StatusBit:
         Its C macro, ``<PREFIX>_STATUS_<macro>``.
     part : str
         Which part of a step sets it: ``"guard"``, ``"limit"``, ``"rotors"``, ``"rotor"``
-        (the rotor speed input) or ``"estimator"`` (see the module notes).
+        (the rotor speed input), ``"estimator"`` or ``"c"`` (the generated C's argument
+        check; see the module notes).
     """
 
     bit: int
@@ -128,6 +131,7 @@ STATUS_WORD = (
               False, "FREQUENCY_HELD", "estimator"),
     StatusBit(13, "frequency_unlocked", "an estimated absorber's frequency estimator is not locked",
               False, "FREQUENCY_UNLOCKED", "estimator"),
+    StatusBit(15, "null_argument", "a NULL pointer was passed: nothing done", True, "NULL_ARGUMENT", "c"),
 )
 
 
@@ -162,15 +166,18 @@ ADAPTIVE_STATUS_BIT = status_bit("rotor_speed_nonfinite").bit
 HELD_STATUS_BIT = status_bit("frequency_held").bit
 #: An estimated absorber's estimator is not locked.
 UNLOCKED_STATUS_BIT = status_bit("frequency_unlocked").bit
+#: A NULL argument to the generated C's step (the word is then this bit alone).
+NULL_ARGUMENT_STATUS_BIT = status_bit("null_argument").bit
 #: The estimators' bits with their meanings.
 ESTIMATOR_STATUS_BITS = {b.bit: b.meaning for b in STATUS_WORD if b.part == "estimator"}
 
 
 def step_status_bits(*, rotors: bool = True, rotor_speed: bool = False,
                      estimators: bool = False) -> dict[int, str]:
-    """Bit → meaning of the bits a step can set: the guards' and the limits' always, the
-    mixer's with ``rotors``, the rotor speed input's with ``rotor_speed``, the estimators'
-    with ``estimators``."""
+    """Bit → meaning of the bits a step can set on valid arguments: the guards' and the
+    limits' always, the mixer's with ``rotors``, the rotor speed input's with
+    ``rotor_speed``, the estimators' with ``estimators`` (the generated C's part ``"c"``,
+    a NULL argument, is declared after them in its header)."""
     parts = {"guard", "limit", *(("rotors",) if rotors else ()),
              *(("rotor",) if rotor_speed else ()), *(("estimator",) if estimators else ())}
     return {b.bit: b.meaning for b in STATUS_WORD if b.part in parts}

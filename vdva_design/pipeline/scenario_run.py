@@ -4,7 +4,7 @@
 stage of ``vdva build``: it simulates a resolved design on a scenario, adds the
 baseline when the scenario asks for one (:func:`needs_baseline`), computes the
 metrics (:func:`vdva_design.sim.metrics.compute_metrics`), decodes the controller
-status bits (:data:`vdva_design.model.discrete_controller.STATUS_BITS`) and keeps a divergence
+status bits (:data:`vdva_design.model.status_word.STATUS_WORD`) and keeps a divergence
 as data. :func:`write_run` is the one writer of a run's ``trajectory.csv``
 (columns :data:`vdva_design.sim.simulate.TRAJECTORY_COLUMNS`) and ``metrics.json``
 (:func:`metrics_json`).
@@ -111,10 +111,7 @@ import numpy as np
 
 from vdva_design.analysis.checks import check_design
 from vdva_design.design import Design
-from vdva_design.model.adaptive_absorbers import ADAPTIVE_STATUS_BITS
-from vdva_design.model.discrete_controller import STATUS_BITS
-from vdva_design.model.estimating_absorbers import ESTIMATOR_STATUS_BITS, UNLOCKED_STATUS_BIT
-from vdva_design.model.rotors import EMBEDDED_STATUS_BITS
+from vdva_design.model.status_word import FAULT_BITS, STATUS_MEANINGS, UNLOCKED_STATUS_BIT
 from vdva_design.report.design_files import design_summary
 from vdva_design.scenarios.plant import PlantSpec
 from vdva_design.scenarios.scenario import Scenario
@@ -123,7 +120,7 @@ from vdva_design.sim.moving_metrics import MovingMetrics, moving_metrics, moving
 from vdva_design.sim.simulate import SimulationError, SimulationResult, simulate
 from vdva_design.tuning.resolve import ResolvedDesign
 
-__all__ = ["ALL_STATUS_BITS", "FAULT_STATUS_BITS", "ScenarioOutcome", "decode_status", "metrics_json",
+__all__ = ["ScenarioOutcome", "decode_status", "metrics_json",
            "needs_baseline", "plant_json", "run_scenario", "status_findings", "write_run"]
 
 
@@ -152,7 +149,8 @@ class ScenarioOutcome:
     baseline_error : SimulationError or None
         Why the baseline stopped early (no attenuation then).
     controller_status : list of str
-        Messages of :data:`~vdva_design.model.discrete_controller.STATUS_BITS` raised at any step.
+        Messages of the status bits (:data:`~vdva_design.model.status_word.STATUS_WORD`)
+        raised at any step.
     moving : list of MovingMetrics or None
         The attenuation during the change of every moving disturbance
         (:func:`~vdva_design.sim.moving_metrics.moving_metrics`); None for a scenario without
@@ -191,18 +189,10 @@ def needs_baseline(design: Design, scenario: Scenario) -> bool:
     return bool(scenario.disturbances) and scenario.absorbers and any(design.absorber_counts())
 
 
-#: Every bit a step can set: the discrete step's, the embedded step's rotor bits, the rotor
-#: speed input's and the estimators'.
-ALL_STATUS_BITS = dict(sorted({**STATUS_BITS, **EMBEDDED_STATUS_BITS, **ADAPTIVE_STATUS_BITS,
-                               **ESTIMATOR_STATUS_BITS}.items()))
-#: Bits that mean the controller could not do its job at that step (a non-finite input, state
-#: or parameter: safe output; the rotor speed input lost): each fails a run's verdict.
-FAULT_STATUS_BITS = (0, 1, 2, 7, 10, 11)
-
-
 def status_findings(status: np.ndarray) -> list[str]:
-    """The verdict's lines of a run's status words: each fault bit (:data:`FAULT_STATUS_BITS`)
-    raised at any step, and an estimator still not locked at the run's last step.
+    """The verdict's lines of a run's status words: each fault bit
+    (:data:`~vdva_design.model.status_word.FAULT_BITS`: the controller could not do its job
+    at that step) raised at any step, and an estimator still not locked at the run's last step.
 
     >>> status_findings(np.array([1 << 13, 0]))
     []
@@ -212,28 +202,28 @@ def status_findings(status: np.ndarray) -> list[str]:
     if not status.size:
         return []
     seen = int(np.bitwise_or.reduce(status))
-    out = [f"the controller status at some step: {ALL_STATUS_BITS[b]}" for b in FAULT_STATUS_BITS
+    out = [f"the controller status at some step: {STATUS_MEANINGS[b]}" for b in FAULT_BITS
            if seen >> b & 1]
     if int(status[-1]) >> UNLOCKED_STATUS_BIT & 1:
-        out.append(f"the controller status at the run's end: {ALL_STATUS_BITS[UNLOCKED_STATUS_BIT]}")
+        out.append(f"the controller status at the run's end: {STATUS_MEANINGS[UNLOCKED_STATUS_BIT]}")
     return out
 
 
 def decode_status(status: np.ndarray) -> list[str]:
     """The messages of the status bits set in any word of ``status``.
 
-    The bits are :data:`ALL_STATUS_BITS` (those of the discrete step, the rotors, the rotor
-    speed input and the estimators).
+    The bits are those of :data:`~vdva_design.model.status_word.STATUS_WORD` (the discrete
+    step's, the rotors', the rotor speed input's and the estimators').
 
     Examples
     --------
     >>> decode_status(np.zeros(4, dtype=np.int64))
     []
-    >>> [STATUS_BITS[5], STATUS_BITS[3]] == decode_status(np.array([0, 1 << 5, 1 << 3, 1 << 5]))[::-1]
+    >>> [STATUS_MEANINGS[5], STATUS_MEANINGS[3]] == decode_status(np.array([0, 1 << 5, 1 << 3, 1 << 5]))[::-1]
     True
     """
     seen = int(np.bitwise_or.reduce(status)) if status.size else 0
-    return [msg for bit, msg in ALL_STATUS_BITS.items() if seen >> bit & 1]
+    return [msg for bit, msg in STATUS_MEANINGS.items() if seen >> bit & 1]
 
 
 def run_scenario(resolved: ResolvedDesign, scenario: Scenario, mode: str = "continuous", *,

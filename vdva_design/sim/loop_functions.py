@@ -11,7 +11,7 @@ import sympy as sp
 
 from vdva_design.design import AXES, Design
 from vdva_design.model.casadi_bridge import to_casadi
-from vdva_design.model.continuous_law import LIMIT_BITS, continuous_law
+from vdva_design.model.continuous_law import continuous_law
 from vdva_design.model.equations import (
     build_controller,
     disturbance_symbols,
@@ -19,6 +19,7 @@ from vdva_design.model.equations import (
     plant_accelerations,
 )
 from vdva_design.model.numbers import design_substitutions
+from vdva_design.model.status_word import LIMIT_BITS
 from vdva_design.scenarios.references import TIME
 from vdva_design.scenarios.scenario import Scenario, reference_expressions
 from vdva_design.sim.disturbance_signals import (
@@ -103,7 +104,7 @@ def _controller_parts(model, design: Design, y, r, xi, *, with_flags: bool = Fal
     measured tilt limited, as the sampled loop's are. ``model``: the SymPy controller of
     ``design`` (its state layout, ``model.xi``, is the law's). ``with_flags``: also return
     the law's status flags (bits 3–6 and 8 of
-    :data:`~vdva_design.model.discrete_controller.STATUS_BITS`).
+    :data:`~vdva_design.model.status_word.LIMIT_BITS`).
     """
     law = continuous_law(design, y, r, xi)
     frame = law.frame
@@ -132,7 +133,8 @@ def _xdot(parts, x, r, d, n, *, with_flags: bool = False):
 
 
 def _any_flags(flags: list):
-    """The bitwise OR of status words ``flags`` (SX, sums of the bits of :data:`LIMIT_BITS`)."""
+    """The bitwise OR of status words ``flags`` (SX, sums of the bits of
+    :data:`~vdva_design.model.status_word.LIMIT_BITS`)."""
     bits = sorted(set(LIMIT_BITS.values()), reverse=True)
     held = {b: [] for b in bits}
     for f in flags:      # the bits of a sum of distinct powers of two, highest first
@@ -326,7 +328,7 @@ def step_function(design: Design, scenario: Scenario, mode: str = "continuous", 
         continuous mode the law at ``t``, each RK4 stage applying its own saturated
         inputs); ``aux``: :data:`AUX_NAMES` at ``t``; ``status``: the controller's status
         word (in continuous mode the limits that acted at any RK4 stage of the step, bits 3–6
-        and 8 of :data:`~vdva_design.model.discrete_controller.STATUS_BITS`).
+        and 8 of :data:`~vdva_design.model.status_word.LIMIT_BITS`).
 
     ``controller``: another controller step in sampled mode, see
     :func:`vdva_design.sim.loop_controller.controller_step`.

@@ -95,9 +95,9 @@ class SimulationResult:
     noise : ndarray (n, 6)
         Noise added to the measured pose (Eq. 23), m and rad.
     status : ndarray (n,) of int
-        Controller status word (:data:`~vdva_design.model.discrete_controller.STATUS_BITS`);
+        Controller status word (:data:`~vdva_design.model.status_word.STATUS_WORD`);
         in continuous mode the law's limit bits 3–6 and 8
-        (:data:`~vdva_design.model.continuous_law.LIMIT_BITS`) that acted at any RK4 stage of
+        (:data:`~vdva_design.model.status_word.LIMIT_BITS`) that acted at any RK4 stage of
         the step from that time.
     design : Design
         The design actually simulated (absorbers removed if the scenario says so).
