@@ -65,9 +65,11 @@ def test_optimal_json_reaches_ceiling(optimal_json):
 
 
 def test_toml_output_is_a_config(tmp_path):
-    out = tmp_path / "tuned.toml"
-    result = _run("--method", "optimal", "--out", str(out))
+    folder = tmp_path / "tuned"
+    result = _run("--method", "optimal", "--out", str(folder))
     assert result.exit_code == 0 and result.stdout == ""
+    assert sorted(p.name for p in folder.iterdir()) == ["design.json", "design.toml"]   # the build's
+    out = folder / "design.toml"
     text = out.read_text()
     assert text.startswith("# vdva design: method optimal; every check holds")
     assert "# bounds x: beta1_max = 615.752" in text          # the default: M·2π·rate/10
@@ -84,12 +86,22 @@ def test_toml_output_keeps_other_tables(tmp_path):
     cfg = tmp_path / "in.toml"
     cfg.write_text("[tuning]\nmethod = \"optimal\"\n[tuning.bounds.psi]\nbeta0_min = 1600.0\n"
                    "[build]\nanything = 1\n")
-    out = tmp_path / "out.toml"
-    assert _run(str(cfg), "--out", str(out)).exit_code == 0
-    data = tomllib.loads(out.read_text())
+    out = tmp_path / "out"
+    assert _run(str(cfg), "-o", str(out)).exit_code == 0
+    data = tomllib.loads((out / "design.toml").read_text())
     assert data["build"] == {"anything": 1}
     assert data["tuning"]["bounds"]["psi"] == {"beta0_min": 1600.0}
     assert data["axes"]["psi"]["beta0"] == pytest.approx(1600.0)
+
+
+def test_out_file_is_deprecated_but_still_written(tmp_path):
+    """``--out FILE.json`` (the option's former meaning): that one file in ``--format``, a note."""
+    out = tmp_path / "d.json"
+    result = _run("--format", "json", "--out", str(out))
+    assert result.exit_code == 0 and result.stdout == ""
+    assert "deprecated" in result.stderr and "--out DIR" in result.stderr
+    assert json.loads(out.read_text())["passed"] is True
+    assert list(tmp_path.iterdir()) == [out]
 
 
 def test_user_bounds_looser_than_the_sampling_allows(tmp_path):
@@ -132,10 +144,11 @@ def test_place_from_config(tmp_path):
 def test_failing_design_is_printed_and_exits_1(tmp_path):
     cfg = tmp_path / "slow.toml"
     cfg.write_text("[controller]\nrate = 40.0\nfilter_omega = 100.0\n")
-    out = tmp_path / "slow-out.toml"
+    out = tmp_path / "slow-out"
     result = _run(str(cfg), "--out", str(out))
     assert result.exit_code == 1
-    text = out.read_text()
+    assert json.loads((out / "design.json").read_text())["passed"] is False
+    text = (out / "design.toml").read_text()
     assert "NOT READY" in text and "# FAIL design check: theta: sampled loop unstable" in text
     js = json.loads(_run(str(cfg), "--format", "json").stdout)
     assert js["passed"] is False and js["axes"]["theta"]["sampled"]["stable"] is False
@@ -156,7 +169,7 @@ def test_failing_design_is_printed_and_exits_1(tmp_path):
     ([], "[tuning]\nmetod = \"optimal\"\n", "tuning.metod"),
 ])
 def test_bad_input_exits_2_and_writes_nothing(tmp_path, args, toml, field):
-    out = tmp_path / "out.toml"
+    out = tmp_path / "out"
     cli_args = [*args, "--out", str(out)]
     if toml is not None:
         cfg = tmp_path / "bad.toml"

@@ -65,7 +65,7 @@ from vdva_design.scenarios.plant import PlantSpec
 from vdva_design.sim.simulate import SimulationError, simulate
 from vdva_design.tuning.resolve import resolve
 
-VEHICLES = Path(__file__).parent / "vehicles"
+VEHICLES = Path(__file__).resolve().parents[1] / "examples"
 #: |φ| or |θ| in the last 5 s above this counts as diverging, rad.
 TILT_BOUND = 0.5
 

@@ -66,7 +66,7 @@ def _loguniform(rng, lo, hi):
 
 def vehicle(seed: int) -> dict:
     """A plausible seeded vehicle: mass 25 g–5 kg log-uniform, arm ∝ m^0.4, J_xy = r·m·l²
-    (r 0.12–0.26, the range of the vehicles in tests/vehicles), J_z 1.5–1.9 × J_xy, τ_m
+    (r 0.12–0.26, the range of the example vehicles in examples/), J_z 1.5–1.9 × J_xy, τ_m
     0–40 ms, rate 500 Hz or 1 kHz, one of :data:`LAYOUTS`."""
     rng = np.random.default_rng(seed)
     m = _loguniform(rng, 0.025, 5.0)

@@ -1,4 +1,4 @@
-"""The vehicle-level tuner on four vehicles from 25 g to 5 kg (tests/vehicles/*.toml).
+"""The vehicle-level tuner on the four example vehicles, 25 g to 5 kg (examples/*.toml).
 
 Each config gives only the vehicle, the controller limits and the absorber frequencies
 (several axes, two absorbers on one axis, an attitude absorber below 50 rad/s); the
@@ -6,8 +6,8 @@ Each config gives only the vehicle, the controller limits and the absorber frequ
 cascade's time-scale separation, and not depend on round-off: perturbing every input
 by 1e-12 (relative) gives the same design to 1e-6 — or, where no design meets the
 check (:data:`NO_DESIGN`), the tuner must say so. The slow test runs ``vdva build``
-on each: its exit code is the verdict, and where it flies, the attenuation at every tuned
-frequency is read from ``metrics.json``.
+on each example: its exit code is the verdict (:data:`EXPECTED_EXIT`, with the reason), and
+where it flies, the attenuation at every tuned frequency is read from ``metrics.json``.
 """
 
 from __future__ import annotations
@@ -22,12 +22,14 @@ from click.testing import CliRunner
 
 from vdva_design.analysis.checks import check_design
 from vdva_design.cli import main
+from vdva_design.cli._common import LAYOUT
 from vdva_design.config import resolve_design
 from vdva_design.design import AXES, Absorber
 from vdva_design.tuning.cascade import SEPARATION_MIN
 from vdva_design.tuning.resolve import resolve
 
-VEHICLES = sorted(Path(__file__).with_name("vehicles").glob("*.toml"))
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+VEHICLES = sorted(EXAMPLES.glob("*.toml"))
 NAMES = [p.stem for p in VEHICLES]
 
 #: Vehicles no design of ``optimal`` flies, and why: their x, y absorbers need φ, θ poles at or
@@ -41,11 +43,28 @@ NO_DESIGN = {"quad-500g": "hover loop at τ_m = 20 ms: 15.5 ms allowed",
 #: (about 0.24 N·m), which the check's lag limit does not model. The build's rigid-body flight
 #: finds it, so the build fails with the cause.
 RIGID_FAILS = {"quad-1500g"}
+#: ``vdva build``'s exit code on each example, and why.
+EXPECTED_EXIT = {
+    "whoop-25g": (0, "the design passes every check and the rigid body flies its scenario"),
+    "quad-500g": (1, f"no design: {NO_DESIGN['quad-500g']}"),
+    "heavy-5kg": (1, f"no design: {NO_DESIGN['heavy-5kg']}"),
+    "quad-1500g": (1, "the rigid body diverges: the yaw disturbance (0.2 N·m) nearly exhausts the "
+                      "rotors' yaw authority (about 0.24 N·m)"),
+}
 
 
 @pytest.fixture(scope="module", params=VEHICLES, ids=NAMES)
 def resolved(request):
     return resolve(str(request.param))
+
+
+def test_every_example_is_described():
+    """examples/README.md names every example, and the build's exit code is known for each."""
+    readme = (EXAMPLES / "README.md").read_text()
+    assert set(EXPECTED_EXIT) == set(NAMES)
+    assert {n for n, (code, _) in EXPECTED_EXIT.items() if code} == set(NO_DESIGN) | RIGID_FAILS
+    for name in NAMES:
+        assert f"`{name}.toml`" in readme, name
 
 
 def test_the_vehicles_span_the_range():
@@ -122,20 +141,26 @@ def test_the_design_does_not_depend_on_round_off(resolved):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("path", VEHICLES, ids=NAMES)
-def test_build_flies_every_vehicle(path, tmp_path):
-    """The build's verdict is the vehicle's: exit 0 with ≥ 40 dB at every tuned frequency where
-    the design passes and the rigid body flies it; else exit 1 naming why."""
-    out = tmp_path / "out"
+def test_build_flies_every_example(path, tmp_path, monkeypatch):
+    """``vdva build EXAMPLE --out tmp``: the exit code of :data:`EXPECTED_EXIT`, with its reason;
+    ≥ 40 dB at every tuned frequency where it is 0; nothing written outside ``tmp``.
+
+    A full build (``--reference`` computes the same and writes less: no ``metrics.json``)."""
+    monkeypatch.chdir(tmp_path)
+    out = tmp_path / "tmp"
     result = CliRunner().invoke(main, ["build", str(path), "--out", str(out)])
+    code, why = EXPECTED_EXIT[path.stem]
+    assert result.exit_code == code, (why, result.output)
+    assert [p.name for p in tmp_path.iterdir()] == ["tmp"]
     if path.stem in NO_DESIGN:
-        assert result.exit_code == 1 and "FAIL tuning: " in result.output, result.output
+        assert "FAIL tuning: " in result.output, result.output
         return
     if path.stem in RIGID_FAILS:
-        assert result.exit_code == 1, result.output
         assert "FAIL rigid body hover-disturbed" in result.output and "negative force" in result.output
         assert "FAIL design check" not in result.output and "FAIL tuning" not in result.output
         return
-    assert result.exit_code == 0, result.output
+    # the build's folders are the commands' default folders (vdva_design.cli._common.LAYOUT)
+    assert {p.name for p in out.iterdir()} == set(LAYOUT.values()) - {"compare"}
     design = resolve(str(path)).design
     tuned = {a: [ab.omega for ab in design.axes[a].absorbers] for a in AXES}
     runs = sorted((out / "simulations").iterdir())

@@ -1,17 +1,59 @@
-"""Helpers shared by the subcommands: CONFIG argument, error handling, atomic output."""
+"""Helpers shared by the subcommands: CONFIG argument, ``-o, --out DIR``, error handling.
+
+The output convention of every command that writes: ``-o, --out DIR`` is always a folder,
+and by default the command's folder of ``vdva build``'s layout inside :data:`OUT_ROOT`
+(:data:`LAYOUT`), so the commands run one by one with their defaults leave what the build
+leaves:
+
+>>> default_out("derive"), default_out("report"), default_out("simulate", "paper-1")
+('vdva-out/derivations', 'vdva-out/reports', 'vdva-out/simulations/paper-1')
+"""
 
 from __future__ import annotations
 
 import functools
+from pathlib import PurePosixPath
 
 import click
 
 from vdva_design.design import ConfigError
 from vdva_design.tuning.resolve import ResolvedDesign, resolve
 
-__all__ = ["config_argument", "fail_on_config_error", "finish", "load"]
+__all__ = ["LAYOUT", "OUT_ROOT", "config_argument", "default_out", "fail_on_config_error", "finish",
+           "load", "out_option"]
 
 config_argument = click.argument("config", required=False, metavar="[CONFIG]")
+
+#: The folder every command writes under by default: ``vdva build``'s ``--out``.
+OUT_ROOT = "vdva-out"
+#: Each writing command's folder inside :data:`OUT_ROOT`: the sub-folder the build writes the
+#: same files to (:mod:`vdva_design.pipeline.build`; ``simulations/<scenario>/`` per scenario).
+#: ``compare`` has no folder of its own in the build (the report carries the comparison).
+LAYOUT = {"derive": "derivations", "design": "design", "codegen": "codegen", "report": "reports",
+          "simulate": "simulations", "robust": "robust", "compare": "compare"}
+
+
+def default_out(command: str, *parts: str) -> str:
+    """The default ``--out`` of ``command`` (a key of :data:`LAYOUT`): ``vdva-out/<folder>``,
+    then ``parts`` (``simulate``: the scenario's name)."""
+    return str(PurePosixPath(OUT_ROOT, LAYOUT[command], *parts))
+
+
+def out_option(help: str, default: str | None = None, *, file_okay: bool = False):
+    """The ``-o, --out DIR`` option of every command that writes: a folder (created; the files
+    written in it are replaced, others are left alone).
+
+    Parameters
+    ----------
+    help : str
+        What the command writes there, and its default when that is not ``default``.
+    default : str, optional
+        The default folder (shown in ``--help``); None: the command computes it.
+    file_okay : bool
+        Let an existing file through (``vdva design``'s deprecated ``--out FILE.toml``).
+    """
+    return click.option("--out", "-o", "out", default=default, show_default=default is not None,
+                        metavar="DIR", type=click.Path(file_okay=file_okay), help=help)
 
 
 def load(config, *, method: str | None = None) -> ResolvedDesign:

@@ -6,7 +6,7 @@ import time
 
 import click
 
-from vdva_design.cli._common import config_argument, fail_on_config_error, finish, load
+from vdva_design.cli._common import OUT_ROOT, config_argument, fail_on_config_error, finish, load, out_option
 from vdva_design.pipeline.build import build
 
 __all__ = ["command"]
@@ -14,8 +14,8 @@ __all__ = ["command"]
 
 @click.command("build")
 @config_argument
-@click.option("--out", "out", default="vdva-out", show_default=True, type=click.Path(file_okay=False),
-              help="Output folder (derivations/, design/, codegen/, simulations/, reports/).")
+@out_option("Output folder (derivations/, design/, codegen/, simulations/, robust/, reports/).",
+            OUT_ROOT)
 @click.option("--reference", is_flag=True,
               help="Write only derivations/, codegen/ and reports/ — the repository's committed "
                    "reference artifacts (`vdva build --reference --out .`).")
@@ -42,4 +42,6 @@ def command(config, out, reference):
     if not reference:
         click.echo(f"  {out}/design/              design.toml (a valid CONFIG), design.json", err=True)
         click.echo(f"  {out}/simulations/         trajectory.csv and metrics.json per scenario", err=True)
+    if any(f.startswith("robust/") for f in result.files):
+        click.echo(f"  {out}/robust/              the Monte Carlo study: robust.md, robust.json", err=True)
     finish(result.verdict, prefix="verdict: ")

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import click
 
-from vdva_design.cli._common import config_argument, fail_on_config_error, load
+from vdva_design.cli._common import config_argument, default_out, fail_on_config_error, load, out_option
 from vdva_design.codegen.firmware import FIRMWARE_DIR, require_float, write_firmware
 from vdva_design.codegen.generate import DesignRejected, generate, write_code
 from vdva_design.fileio import atomic_dir
@@ -36,8 +36,7 @@ __all__ = ["command"]
               help="Prefix of the files and of every exported C symbol.")
 @click.option("--rotor-forces/--no-rotor-forces", default=True, show_default=True,
               help="Also output the rotor forces of Eq. 1, clipped to [0, max_rotor_force].")
-@click.option("--out", "out", required=True, type=click.Path(file_okay=False),
-              help="Folder to write (created; files in it are replaced).")
+@out_option("Folder for the C files (the build's codegen/).", default_out("codegen"))
 @click.option("--force", is_flag=True, help="Generate even if a design check fails.")
 @click.option("--specialise", is_flag=True,
               help="Compile the design's parameters in (no parameter struct: "

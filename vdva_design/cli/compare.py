@@ -19,14 +19,20 @@ from __future__ import annotations
 
 import json
 import math
-from pathlib import Path
 
 import click
 
 from vdva_design.analysis.baseline_compare import comparison_table, linear_comparison
 from vdva_design.analysis.baseline_designs import BASELINES, FAIRNESS
 from vdva_design.analysis.checks import check_design
-from vdva_design.cli._common import config_argument, fail_on_config_error, finish, load
+from vdva_design.cli._common import (
+    config_argument,
+    default_out,
+    fail_on_config_error,
+    finish,
+    load,
+    out_option,
+)
 from vdva_design.design import AXES, ConfigError
 from vdva_design.fileio import atomic_dir
 from vdva_design.pipeline.adaptive_comparison import (
@@ -106,8 +112,8 @@ def comparison_json(results, design_name: str, fingerprint: str, simulated=(), a
               help=f"Baselines to compare, comma-separated [default: {','.join(BASELINES)}].")
 @click.option("--axes", default=None, metavar="LIST",
               help="Axes, comma-separated [default: every axis with an absorber].")
-@click.option("--out", "-o", type=click.Path(file_okay=False), default=None,
-              help="Output folder [default: vdva-out/compare].")
+@out_option("Output folder (the build has none: its report carries the comparison).",
+            default_out("compare"))
 @click.option("--plots/--no-plots", default=True, show_default=True,
               help="Write compare.png (|E/F(jω)| of every controller, one panel per axis).")
 @click.option("--scenario", "-s", "scenarios", multiple=True, metavar="NAME",
@@ -160,7 +166,6 @@ def command(config, controllers, axes, out, plots, scenarios):
             adaptive.append(adaptive_json(comp))
         text += "\n" + "\n".join(lines).rstrip() + "\n"
         docs += found
-    out = Path(out) if out else Path("vdva-out", "compare")
     with atomic_dir(out) as stage:
         (stage / "compare.md").write_text(text, encoding="utf-8", newline="\n")
         (stage / "compare.json").write_text(

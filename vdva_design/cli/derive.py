@@ -6,7 +6,7 @@ import time
 
 import click
 
-from vdva_design.cli._common import config_argument, fail_on_config_error, load
+from vdva_design.cli._common import config_argument, default_out, fail_on_config_error, load, out_option
 from vdva_design.fileio import atomic_dir
 from vdva_design.proofs.design_proofs import prove_design
 from vdva_design.proofs.markdown import render_derivations
@@ -16,8 +16,7 @@ __all__ = ["command"]
 
 @click.command("derive")
 @config_argument
-@click.option("--out", "out", default="vdva-out/derivations", show_default=True,
-              type=click.Path(file_okay=False), help="Folder for the Markdown proofs.")
+@out_option("Folder for the Markdown proofs (the build's derivations/).", default_out("derive"))
 @click.option("--flip-coupling", is_flag=True, hidden=True,
               help="Self-test: prove a controller with the absorber coupling's sign flipped (must fail).")
 @fail_on_config_error

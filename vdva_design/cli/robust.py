@@ -11,12 +11,18 @@ from __future__ import annotations
 
 import sys
 import time
-from pathlib import Path
 
 import click
 
 from vdva_design.analysis.checks import check_design
-from vdva_design.cli._common import config_argument, fail_on_config_error, finish, load
+from vdva_design.cli._common import (
+    config_argument,
+    default_out,
+    fail_on_config_error,
+    finish,
+    load,
+    out_option,
+)
 from vdva_design.design import ConfigError
 from vdva_design.fileio import atomic_dir
 from vdva_design.pipeline.robust import robust_study
@@ -68,8 +74,7 @@ class _Bar:
               help="Plant model every run flies [default: [robust] plant, else [plant] model, "
                    "else ideal].")
 @click.option("--duration", type=float, default=None, help="Override the scenario duration, s.")
-@click.option("--out", "-o", type=click.Path(file_okay=False), default=None,
-              help="Output folder [default: vdva-out/robust/NAME].")
+@out_option("Output folder (the build's robust/).", default_out("robust"))
 @click.option("--scheduler", default=None, metavar="ADDRESS",
               help="Send the runs to a Dask distributed scheduler (tcp://host:port), or "
                    "'local:N' to start a local cluster of N worker processes.")
@@ -107,7 +112,6 @@ def command(config, scenario_name, runs, seed, mode, plant, duration, out, sched
                           runs=runs, seed=seed, scenario=scenario_name, mode=mode, plant=plant,
                           duration=duration)
     name = result.context.scenario.name
-    out = Path(out) if out else Path("vdva-out", "robust", name)
     with atomic_dir(out) as stage:
         write_robust(result, stage, figure=plots)
     click.echo(robust_markdown(result))

@@ -23,7 +23,14 @@ import click
 import numpy as np
 
 from vdva_design.analysis.checks import check_design
-from vdva_design.cli._common import config_argument, fail_on_config_error, finish, load
+from vdva_design.cli._common import (
+    config_argument,
+    default_out,
+    fail_on_config_error,
+    finish,
+    load,
+    out_option,
+)
 from vdva_design.design import ConfigError
 from vdva_design.fileio import atomic_dir
 from vdva_design.pipeline.scenario_run import run_scenario, status_findings, write_run
@@ -62,8 +69,8 @@ def _list(raw) -> None:
                    "paper's runs; the default); rigid-body = the 6-DoF rigid body, rotors "
                    "through Eq. 1 with thrust k_f ω², motor lag and speed limits, the "
                    "measurement derived from the true attitude.")
-@click.option("--out", "-o", type=click.Path(file_okay=False), default=None,
-              help="Output folder [default: vdva-out/simulate/NAME-MODE].")
+@out_option("Output folder; metrics.json names the mode [default: the build's folder of "
+            f"scenario NAME, {default_out('simulate', 'NAME')}].")
 @click.option("--duration", type=float, default=None, help="Override the duration, s.")
 @click.option("--step", type=float, default=None, help="Override the integration step, s.")
 @click.option("--baseline/--no-baseline", default=True, show_default=True,
@@ -110,7 +117,7 @@ def command(config, scenario_name, mode, plant_model, out, duration, step, basel
     if config is not None and scenario.design not in (None, design.name):
         click.echo(f"note: scenario {scenario.name} names design {scenario.design!r}; "
                    f"running CONFIG's design {design.name!r}", err=True)
-    out = Path(out) if out else Path("vdva-out", "simulate", f"{scenario.name}-{mode}")
+    out = Path(out or default_out("simulate", scenario.name))
     check = check_design(design)
     design_failures = check.failures()
     verdict = design_verdict(sresolved, check, scope="every check holds and the run completes").expecting(
