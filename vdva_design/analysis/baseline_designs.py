@@ -36,7 +36,8 @@ import control as ct
 import numpy as np
 from scipy.optimize import brentq
 
-from vdva_design.analysis.margins import bracketed_roots, loop_margins
+from vdva_design.analysis.grid_search import bracketed_roots
+from vdva_design.analysis.margins import loop_margins
 from vdva_design.design import Design
 
 __all__ = ["ADRC_OBSERVER_RATIO", "BASELINES", "DOB_FILTER_RATIO", "FAIRNESS", "NOTCH_Q",

@@ -13,7 +13,8 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
-from vdva_design.analysis.margins import LoopPolynomials, bracketed_roots
+from vdva_design.analysis.grid_search import bracketed_roots
+from vdva_design.analysis.margins import LoopPolynomials
 from vdva_design.proofs.routh_hurwitz import is_hurwitz_exact
 
 __all__ = ["delay_margin", "lag_limit"]

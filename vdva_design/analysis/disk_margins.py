@@ -49,7 +49,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vdva_design.analysis.margins import LoopPolynomials, delayed_parts, grid_minimum, margin_grid
+from vdva_design.analysis.grid_search import grid_minimum
+from vdva_design.analysis.margins import LoopPolynomials, delayed_parts, margin_grid
 
 __all__ = ["NO_DISK", "DiskMargins", "disk_gains", "disk_phase", "polynomial_disk_margins"]
 

@@ -28,7 +28,7 @@ parts, each evaluated by Horner's rule in u). Hence, without any pole on the way
 Roots are bracketed on a logarithmic grid refined around every feature frequency
 (each Ω_k, each closed-loop pole magnitude from the model's state matrix, each
 zero magnitude of C(s), and the gain scales √(β0/M), β1/M) and polished by
-:func:`scipy.optimize.brentq`; the minimum of |1 + L| is found on the same grid and
+:func:`scipy.optimize.brentq` (:mod:`~vdva_design.analysis.grid_search`); the minimum of |1 + L| is found on the same grid and
 refined by a bounded scalar minimisation around every local minimum.
 
 Sign convention (python-control's): phase margin = (∠L(jω_c) mod 360°) − 180°, so
@@ -62,17 +62,15 @@ from functools import cached_property
 
 import numpy as np
 from numpy.polynomial import polynomial as P
-from scipy.optimize import brentq, minimize_scalar
 
+from vdva_design.analysis.grid_search import bracketed_roots, grid_minimum
 from vdva_design.analysis.linear_loop import loop_matrices
 from vdva_design.design import Design
 
 __all__ = [
     "LoopPolynomials",
     "Margins",
-    "bracketed_roots",
     "delayed_parts",
-    "grid_minimum",
     "loop_margins",
     "loop_polynomials",
     "margin_grid",
@@ -379,47 +377,3 @@ def margin_grid(lp: LoopPolynomials) -> np.ndarray:
     for o in lp.omegas:
         keep &= np.abs(w - o) > 1e-12 * o
     return w[keep & (w > 0)]
-
-
-def bracketed_roots(fn, w: np.ndarray, vals: np.ndarray) -> list[float]:
-    """Roots of ``fn`` bracketed by sign changes of ``vals`` on ``w``, polished by brentq."""
-    s = np.sign(vals)
-    out = []
-    for i in np.flatnonzero(s[:-1] * s[1:] < 0):
-        a, b = float(w[i]), float(w[i + 1])
-        out.append(float(brentq(fn, a, b, xtol=1e-15 * b, rtol=4 * np.finfo(float).eps)))
-    for i in np.flatnonzero(s[1:-1] == 0) + 1:         # a grid point on an isolated root
-        if s[i - 1] * s[i + 1] < 0:
-            out.append(float(w[i]))
-    return sorted(set(out))
-
-
-def grid_minimum(w: np.ndarray, values: np.ndarray, at, limit: float) -> tuple[float, float]:
-    """inf_ω of a function on the grid ``w`` (rad/s), its ``values`` there and ``at(ω)``
-    pointwise, whose limit at ω → ∞ is ``limit``; and where it is reached (``inf`` for the
-    limit). Every local minimum of the grid below 1.001·``limit`` is refined by a bounded
-    scalar minimisation between its neighbours (e.g. |1 + L| with limit 1), unless it is
-    both shallow (its neighbours within 5 % of it) and 5 % above the grid's least value:
-    such a minimum cannot become the least one (the many shallow minima of a loop with
-    a delay, where |L| ≪ 1 turns with the delay's phase, are skipped so)."""
-    dist = np.where(np.isfinite(values), values, np.inf)
-    best, where = limit, math.inf                      # the limit at ω → ∞
-    interior = np.flatnonzero((dist[1:-1] <= dist[:-2]) & (dist[1:-1] <= dist[2:])) + 1
-    low = 1.05 * float(np.min(dist)) if dist.size else math.inf
-    candidates = [int(i) for i in interior if dist[i] < limit * (1.0 + 1e-3)
-                  and (dist[i] < low or min(dist[i - 1], dist[i + 1]) > 1.05 * dist[i])]
-    if dist.size and int(np.argmin(dist)) not in candidates:
-        candidates.append(int(np.argmin(dist)))
-    for i in candidates:
-        if dist[i] < best:
-            best, where = float(dist[i]), float(w[i])
-        # minimise over the offset t from w[i], so that Brent's relative tolerance
-        # √eps·|t| resolves minima far narrower than √eps·ω
-        c = float(w[i])
-        a, b = float(w[max(i - 1, 0)]) - c, float(w[min(i + 1, len(w) - 1)]) - c
-        if b > a:
-            res = minimize_scalar(lambda t, c=c: at(c + t), bounds=(a, b), method="bounded",
-                                  options={"xatol": 1e-15 * c})
-            if res.fun < best:
-                best, where = float(res.fun), c + float(res.x)
-    return best, where
