@@ -17,12 +17,10 @@ constant ``lock_time``), so a *fading* signal slows the FLL in proportion to its
 ring-down of a loop's own modes after the disturbance stops cannot drag ω' away.
 
 **Defined once.** :func:`sogi_fll_step` is the one definition of a period of the estimator,
-as CasADi expressions: the controller step (:mod:`vdva_design.model.estimating_absorbers`),
-and so the generated C and the simulator, build it on the step's parameters, and the
-numeric reference :func:`estimate` evaluates the same expressions as a
-``casadi.Function`` (:func:`sogi_fll_function`) over a whole signal. Its state is the
-eight reals of :data:`ESTIMATOR_STATE` (zero: at rest at the nominal Ω, holding), its
-parameters :data:`FLL_INPUTS`.
+in CasADi: the controller step (:mod:`vdva_design.model.estimating_absorbers`), so the C and
+the simulator, build it on the step's parameters; the reference :func:`estimate` evaluates
+it (:func:`sogi_fll_function`) over a signal. State: :data:`ESTIMATOR_STATE` (zero: at rest
+at the nominal Ω, holding); parameters: :data:`FLL_INPUTS`.
 
 The discrete update (period T): the SOGI state (v', qv') is advanced by the exact map of its
 linear dynamics at the current ω' for the input extrapolated linearly from the last two
@@ -92,9 +90,8 @@ __all__ = [
     "sogi_fll_step",
 ]
 
-#: The estimator's state entries, in order (in the step suffixed ``_<axis>_<k>``; meanings:
-#: :mod:`vdva_design.model.estimating_absorbers`): v', qv', δω = ω' − Ω, 1 − the filtered
-#: error, the low-passed amplitude², the last input, the frozen steps, 1 tracking / 0 holding.
+#: The estimator's state entries, in order (in the step suffixed ``_<axis>_<k>``; their
+#: meanings and units: :mod:`vdva_design.model.estimating_absorbers`).
 ESTIMATOR_STATE = ("sogiv", "sogiqv", "flldomega", "fllfit", "fllpower", "sogilast",
                    "fllfrozen", "flltrack")
 #: The SOGI-FLL's parameters beyond the range, in order, with their meaning and unit
@@ -262,14 +259,9 @@ def sogi_fll_estimate(p: Mapping, state: Sequence):
 
 
 def sogi_fll_flags(p: Mapping, state: Sequence):
-    """(holding, locked) of ``state`` as the step reads them (CasADi 0/1): holding while not
-    tracking; locked while tracking, not frozen, with the filtered error below ``flllock``."""
-    return _read(p, state)[1:]
-
-
-def _read(p: Mapping, state: Sequence):
-    """(the filtered error, holding, locked) of ``state``: one expression of each, which the
-    step shares with its update."""
+    """(the filtered error, holding, locked) of ``state`` as the step reads them (CasADi; the
+    flags 0/1): holding while not tracking; locked while tracking, not frozen, with that
+    error below ``flllock``."""
     _sv, _sqv, _domega, fit, _power, _last, frozen, track = state
     error = 1.0 - fit
     locked = ca.logic_and(ca.logic_and(track > 0.5, frozen < 0.5), error < p["flllock"])
@@ -297,7 +289,7 @@ def sogi_fll_step(p: Mapping, state: Sequence, v):
     low, high = p["omega_min"], p["omega_max"]
     sv, sqv, _domega, _fit, power, last, frozen, _track = state
     omega = sogi_fll_estimate(p, state)
-    error, holding_prev, locked_prev = _read(p, state)
+    error, holding_prev, locked_prev = sogi_fll_flags(p, state)
     amp2 = sv * sv + sqv * sqv
     amp = ca.sqrt(amp2)
     err = v - sv
@@ -330,24 +322,38 @@ def sogi_fll_step(p: Mapping, state: Sequence, v):
     return omega, nxt, holding, ca.logic_not(locked)
 
 
+def _symbols():
+    """(state, p) SX vectors, and their entries as the list and the mapping the law takes."""
+    S, P = ca.SX.sym("state", len(ESTIMATOR_STATE)), ca.SX.sym("p", len(FLL_INPUTS))
+    return S, P, [S[i] for i in range(S.numel())], {n: P[i] for i, n in enumerate(FLL_INPUTS)}
+
+
 @cache
 def sogi_fll_function() -> ca.Function:
     """:func:`sogi_fll_step` as a ``casadi.Function`` (state[8], v, p[12]) → (the next state,
     its estimate ω' (rad/s), holding, unlocked); ``p``: :data:`FLL_INPUTS` in order."""
-    S, V, P = ca.SX.sym("state", len(ESTIMATOR_STATE)), ca.SX.sym("v"), ca.SX.sym("p", len(FLL_INPUTS))
-    p = {n: P[i] for i, n in enumerate(FLL_INPUTS)}
-    _, nxt, holding, unlocked = sogi_fll_step(p, [S[i] for i in range(S.numel())], V)
+    (S, P, s, p), V = _symbols(), ca.SX.sym("v")
+    _, nxt, holding, unlocked = sogi_fll_step(p, s, V)
     return ca.Function("sogi_fll", [S, V, P],
                        [ca.vertcat(*nxt), sogi_fll_estimate(p, nxt), holding, unlocked],
                        ["state", "v", "p"], ["next", "omega", "holding", "unlocked"])
 
 
+#: Samples per evaluation of the estimator in :func:`estimate` (its mapaccum, built once).
+_CHUNK = 1000
+
+
+@cache
+def _run_function() -> ca.Function:
+    """:func:`sogi_fll_function` over :data:`_CHUNK` samples, the state carried."""
+    return sogi_fll_function().mapaccum("sogi_fll_run", _CHUNK)
+
+
 @cache
 def _readout_function() -> ca.Function:
     """(state[8], p[12]) → (ω', locked, holding): :func:`sogi_fll_estimate`, :func:`sogi_fll_flags`."""
-    S, P = ca.SX.sym("state", len(ESTIMATOR_STATE)), ca.SX.sym("p", len(FLL_INPUTS))
-    p, s = {n: P[i] for i, n in enumerate(FLL_INPUTS)}, [S[i] for i in range(S.numel())]
-    holding, locked = sogi_fll_flags(p, s)
+    S, P, s, p = _symbols()
+    _, holding, locked = sogi_fll_flags(p, s)
     return ca.Function("sogi_fll_readout", [S, P], [sogi_fll_estimate(p, s), locked, holding])
 
 
@@ -402,8 +408,13 @@ def estimate(est: SogiFll, signal, omega0: float) -> EstimatorRun:
         lock_time=est.lock_time, loss_ratio=est.loss_ratio, hold_periods=est.hold_periods),
         est.omega_min, est.omega_max, est.period)
     signal = np.asarray(signal, dtype=float).ravel()
-    fn = sogi_fll_function().mapaccum("sogi_fll_run", signal.size)
-    states, omega, holding, unlocked = (np.array(a) for a in fn(
-        np.zeros(len(ESTIMATOR_STATE)), signal[None, :], fll_inputs(est, float(omega0))))
+    n = signal.size
+    padded = np.zeros(max(1, -(-n // _CHUNK)) * _CHUNK)     # zeros after the end: causal
+    padded[:n] = signal
+    p, state, parts = fll_inputs(est, float(omega0)), np.zeros(len(ESTIMATOR_STATE)), []
+    for i in range(0, padded.size, _CHUNK):
+        parts.append([np.array(a) for a in _run_function()(state, padded[None, i:i + _CHUNK], p)])
+        state = parts[-1][0][:, -1]
+    states, omega, holding, unlocked = (np.hstack([o[j] for o in parts])[:, :n] for j in range(4))
     return EstimatorRun(omega.ravel(), np.hypot(states[0], states[1]), unlocked.ravel() < 0.5,
                         holding.ravel() > 0.5, states.T)
