@@ -25,8 +25,6 @@ from vdva_design.config import design_from_dict, design_to_dict
 from vdva_design.design import AXES, ConfigError, EstimatorSettings, paper_design
 from vdva_design.model.discrete_controller import discrete_controller, state_names
 from vdva_design.model.estimating_absorbers import (
-    HELD_STATUS_BIT,
-    UNLOCKED_STATUS_BIT,
     estimator_cases,
     estimator_numbers,
     estimator_parameter_names,
@@ -34,6 +32,7 @@ from vdva_design.model.estimating_absorbers import (
 )
 from vdva_design.model.frequency_estimator import ESTIMATOR_STATE, absorber_estimator, estimate
 from vdva_design.model.rotors import embedded_parameters
+from vdva_design.model.status_word import HELD_STATUS_BIT, UNLOCKED_STATUS_BIT
 from vdva_design.report.moving_section import HOLD_DRIFT, LOCK_TIME_BOUND, moving_section
 from vdva_design.scenarios.parse import get_scenario
 from vdva_design.scenarios.plant import PlantSpec

@@ -67,10 +67,11 @@ obsmomentum M(q̇ + T a): the momentum Eq. 3 predicts next step    N·s or N·m�
 obsforce    the low-passed disturbance estimate d̂                N or N·m
 =========== ===================================================== ============
 
-**Status bits** (set by the law on a good step): 12 — an estimated absorber holds its
-frequency (the observed force below ``amplitude_min``, or fading since a sudden loss: the
-disturbance vanished, or is not yet there);
-13 — an estimated absorber is not locked.
+**Status bits** (set by the law on a good step; declared, with their meanings, in
+:mod:`vdva_design.model.status_word`): 12, ``HELD_STATUS_BIT`` — an estimated absorber
+holds its frequency (the observed force below ``amplitude_min``, or fading since a sudden
+loss: the disturbance vanished, or is not yet there); 13, ``UNLOCKED_STATUS_BIT`` — an
+estimated absorber is not locked.
 
 Parameters per estimated absorber, after its k_a, Ω, cos ΩT, sin ΩT: omega_min, omega_max
 (rad/s), then :data:`ESTIMATOR_PARAMETERS` (suffixed ``_<axis>_<k>``); the design's
@@ -96,12 +97,9 @@ from vdva_design.model.frequency_estimator import (
 __all__ = [
     "AXIS_INERTIA",
     "ESTIMATOR_PARAMETERS",
-    "ESTIMATOR_STATUS_BITS",
-    "HELD_STATUS_BIT",
     "OBSERVER_BANDWIDTH",
     "OBSERVER_STATE",
     "POSITIVE_PARAMETERS",
-    "UNLOCKED_STATUS_BIT",
     "describe_estimator_name",
     "estimate_omega",
     "estimator_cases",
@@ -127,12 +125,6 @@ ESTIMATOR_PARAMETERS = {
 }
 #: Parameters that must be > 0 (the step divides by them).
 POSITIVE_PARAMETERS = ("sogib", "fllampmin")
-HELD_STATUS_BIT = 12
-UNLOCKED_STATUS_BIT = 13
-ESTIMATOR_STATUS_BITS = {
-    HELD_STATUS_BIT: "an estimated absorber holds its frequency (the observed force below amplitude_min)",
-    UNLOCKED_STATUS_BIT: "an estimated absorber's frequency estimator is not locked",
-}
 
 _STATE_TEXT = {
     "sogiv": ("SOGI output v'", "force"), "sogiqv": ("SOGI quadrature output qv'", "force"),
