@@ -15,12 +15,13 @@ Examples
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from vdva_design.design import ANGLE_AXES
+from vdva_design.design import ANGLE_AXES, AXES
 
 __all__ = ["FREQUENCY_MAX", "FREQUENCY_MIN", "TYPES", "Key", "format_value", "split_path"]
 
@@ -117,19 +118,26 @@ class Key:
             return self.angle_unit
         return self.unit
 
+    @property
+    def per_axis(self) -> bool:
+        """The default (or the example) differs per axis: a mapping axis → value."""
+        return _by_axis(self.default) or (self.default is None and _by_axis(self.example))
+
     def default_at(self, placeholder: str | None = None) -> Any:
         """The default, at one value of the path's placeholder when it differs per axis."""
-        if isinstance(self.default, Mapping) and placeholder is not None:
-            return self.default.get(placeholder)
+        if _by_axis(self.default):
+            return None if placeholder is None else self.default.get(placeholder)
         return self.default
 
     def value(self, placeholder: str | None = None) -> Any:
-        """The default, else the example: a valid value of this key."""
+        """A valid value of this key: the default, else the example, else the first choice."""
         default = self.default_at(placeholder)
-        if default is not None and not isinstance(default, Mapping):
+        if default is not None:
             return default
-        if isinstance(self.example, Mapping) and placeholder is not None:
-            return self.example.get(placeholder)
+        if _by_axis(self.example):
+            return None if placeholder is None else self.example.get(placeholder)
+        if self.example is None and self.choices:
+            return self.choices[0]
         return self.example
 
     def range_text(self) -> str:
@@ -148,6 +156,10 @@ class Key:
         return "; ".join(t for t in (text, self.bound) if t)
 
 
+def _by_axis(value: Any) -> bool:
+    return isinstance(value, Mapping) and bool(value) and set(value) <= set(AXES)
+
+
 def _interval(low, high, low_open: bool, high_open: bool) -> str:
     if low is not None and high is not None:
         return (f"{'(' if low_open else '['}{format_value(low)}, {format_value(high)}"
@@ -159,11 +171,14 @@ def _interval(low, high, low_open: bool, high_open: bool) -> str:
     return ""
 
 
-def format_value(value: Any) -> str:
-    """A value as TOML writes it (``inf``, ``"text"``, ``[1, 2]``, ``true``), numbers by ``g``.
+def format_value(value: Any, point: bool = False) -> str:
+    """A value as TOML writes it (``inf``, ``"text"``, ``[1, 2]``, ``true``), numbers by ``g``;
+    with ``point`` a float keeps its point (``1000.0``: TOML reads it back as a float).
 
     >>> format_value(0.01245), format_value(1e-15), format_value([5.0, 5.0]), format_value(math.inf)
     ('0.01245', '1e-15', '[5, 5]', 'inf')
+    >>> format_value(1e7), format_value(-1e5), format_value(2.5e-4), format_value([1000.0, 2], point=True)
+    ('1e7', '-1e5', '2.5e-4', '[1000.0, 2]')
     """
     if isinstance(value, bool):
         return "true" if value else "false"
@@ -172,13 +187,17 @@ def format_value(value: Any) -> str:
     if isinstance(value, float):
         if math.isinf(value):
             return "inf" if value > 0 else "-inf"
-        return f"{value:.12g}"
+        if value != 0.0 and not 1e-3 <= abs(value) < 1e5:        # 1e7, not 10000000
+            mantissa, exponent = f"{value:.11e}".split("e")
+            return f"{mantissa.rstrip('0').rstrip('.')}e{int(exponent)}"
+        text = f"{value:.12g}"
+        return text + ".0" if point and text.lstrip("-").isdigit() else text
     if isinstance(value, str):
-        return f'"{value}"'
+        return json.dumps(value, ensure_ascii=False)          # a TOML basic string
     if isinstance(value, list | tuple):
-        return "[" + ", ".join(format_value(v) for v in value) + "]"
+        return "[" + ", ".join(format_value(v, point) for v in value) + "]"
     if isinstance(value, Mapping):
-        return "{" + ", ".join(f"{k} = {format_value(v)}" for k, v in value.items()) + "}"
+        return "{" + ", ".join(f"{k} = {format_value(v, point)}" for k, v in value.items()) + "}"
     return str(value)
 
 

@@ -84,7 +84,7 @@ PLANT_KEYS = (
         meaning="Centre of mass from the geometric centre, body frame (rigid body)."),
     Key("plant.motor_time_constant", "float", "s", None, 0.0, 1.0, example=0.02,
         meaning="True motor lag τ_m (absent: vehicle.motor_time_constant; rigid body)."),
-    Key("plant.rotor_speed_max", "float", "rad/s", math.inf, 1.0, math.inf, inf_ok=True,
+    Key("plant.rotor_speed_max", "float", "rad/s", math.inf, 1.0, inf_ok=True,
         meaning="Rotor speed limit (inf: none; rigid body)."),
     Key("plant.linear_drag", "float[3]", "N/(m/s)", [0.0] * 3, 0.0, 1e3,
         meaning="Parasitic drag on the world velocity (rigid body)."),
@@ -149,20 +149,23 @@ _ROBUST = (
     *(Key(f"robust.{name}", f"{kind} or table", unit, None, low, high,
           example={"dist": "integers", "low": 0, "high": 1} if kind == "integer"
           else {"dist": "uniform", "low": round(low / 9.0, 2), "high": round(high / 9.0, 2)},
-          meaning=f"A value, or a distribution table, of the {what} (none named: the plant's default set).")
+          meaning=f"{what[0].upper()}{what[1:]}: a value, or a distribution table (no parameter "
+                  "named: the plant's default set).")
       for name, (kind, unit, low, high, what) in ROBUST_PARAMETERS.items()),
     Key("robust.PARAM.dist", "string", choices=("fixed", "uniform", "normal", "integers"),
         required=True, meaning="The distribution (integers: integer parameters only, which take no "
         "uniform or normal)."),
-    Key("robust.PARAM.value", "float", kinds=("fixed",), required=True, bound="the parameter's range",
+    Key("robust.PARAM.value", "float", example=0.0, kinds=("fixed",), required=True,
+        bound="the parameter's range",
         meaning="The value of every run."),
-    Key("robust.PARAM.low", "float", kinds=("uniform", "integers"), required=True,
+    Key("robust.PARAM.low", "float", example=0.0, kinds=("uniform", "integers"), required=True,
         bound="the parameter's range; ≤ high", meaning="Lower end (included)."),
-    Key("robust.PARAM.high", "float", kinds=("uniform", "integers"), required=True,
+    Key("robust.PARAM.high", "float", example=0.0, kinds=("uniform", "integers"), required=True,
         bound="the parameter's range", meaning="Upper end (included)."),
-    Key("robust.PARAM.mean", "float", kinds=("normal",), required=True, bound="the parameter's range",
+    Key("robust.PARAM.mean", "float", example=0.0, kinds=("normal",), required=True,
+        bound="the parameter's range",
         meaning="Mean (a draw is clipped to the parameter's range)."),
-    Key("robust.PARAM.std", "float", kinds=("normal",), required=True, low=0.0,
+    Key("robust.PARAM.std", "float", example=0.05, kinds=("normal",), required=True, low=0.0,
         bound="≤ the range's width", meaning="Standard deviation."),
 )
 
