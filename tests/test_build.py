@@ -41,8 +41,18 @@ def _text_files(folder: Path) -> dict[str, bytes]:
 
 @pytest.fixture(scope="module")
 def built(tmp_path_factory):
+    """The default build, its independent stages in two worker processes (VDVA_JOBS=2, as on
+    any machine with two cores): the committed artifacts, built in one process, must equal it."""
     out = tmp_path_factory.mktemp("build") / "vdva-out"
-    result = CliRunner().invoke(main, ["build", "--out", str(out)])
+    saved = os.environ.get("VDVA_JOBS")
+    os.environ["VDVA_JOBS"] = "2"
+    try:
+        result = CliRunner().invoke(main, ["build", "--out", str(out)])
+    finally:
+        if saved is None:
+            del os.environ["VDVA_JOBS"]
+        else:
+            os.environ["VDVA_JOBS"] = saved
     return result, out
 
 
@@ -249,4 +259,14 @@ def test_bad_build_options_exit_2_nothing_written(tmp_path, build, message):
     result = CliRunner().invoke(main, ["build", str(cfg), "--out", str(tmp_path / "o")])
     assert result.exit_code == 2, result.output
     assert message in result.output
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("jobs", ["two", "-1", "65"])
+def test_bad_jobs_exit_2_nothing_written(tmp_path, monkeypatch, jobs):
+    """The build's worker processes (``VDVA_JOBS``): a bad value is named, exit 2, nothing written."""
+    monkeypatch.setenv("VDVA_JOBS", jobs)
+    result = CliRunner().invoke(main, ["build", "--out", str(tmp_path / "o")])
+    assert result.exit_code == 2, result.output
+    assert "VDVA_JOBS: must be an integer in 0..64" in result.output
     assert not (tmp_path / "o").exists()

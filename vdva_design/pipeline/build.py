@@ -4,7 +4,10 @@ Each stage is a function that takes the resolved design (:class:`vdva_design.tun
 ResolvedDesign`: the CONFIG tuned once, by its ``[tuning]`` table, as every command resolves
 it) and returns plain results; :func:`build` runs them in order, writing into a staging folder
 that is moved into place only at the end (an interrupted build leaves no half-written file).
-Progress goes to a callback, never to stdout.
+Progress goes to a callback, never to stdout. The proofs, the C and the baselines' section
+need no run: they go to worker processes first and the scenarios fly here meanwhile
+(:mod:`vdva_design.pipeline.build_jobs`; ``VDVA_JOBS=0`` runs everything in this process,
+with the same artifacts).
 
 Output layout (``--out``, default ``vdva-out``)::
 
@@ -53,6 +56,7 @@ from vdva_design.codegen.generate import DesignRejected, generate, write_code
 from vdva_design.design import ConfigError, Design
 from vdva_design.fileio import atomic_dir
 from vdva_design.pipeline.baseline_stage import build_adaptive_section, build_baseline_section
+from vdva_design.pipeline.build_jobs import StagePool, build_jobs
 from vdva_design.pipeline.build_options import BuildOptions, build_options
 from vdva_design.pipeline.plant_comparison import (
     PlantComparison,
@@ -251,6 +255,14 @@ def _codegen_stage(design: Design, stage: Path) -> tuple[CodeSummary | None, lis
                        forced=code.forced, builds=builds, notes=notes), []
 
 
+def _baseline_job(resolved: ResolvedDesign, scenarios: list, compare_on: str,
+                  figures: Path) -> tuple[list[str], list, list[str]]:
+    """:func:`build_baseline_section` as a worker's job: (lines, findings, progress lines)."""
+    said: list[str] = []
+    lines, found = build_baseline_section(resolved, scenarios, compare_on, figures, said.append)
+    return lines, found, said
+
+
 def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
           report_only: bool = False, progress: Callable[[str], None] = lambda msg: None) -> BuildResult:
     """Run every stage for ``resolved`` into ``out`` (see the module notes for the layout).
@@ -283,7 +295,14 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
                 and options.comparisons and not needs_baseline(sdesign, scenario):
             raise ConfigError("build.compare_on", f"scenario {scenario.name!r} has no absorbers-off "
                               "baseline (it needs disturbances and a design with absorbers)")
-    with atomic_dir(out) as stage:
+    jobs = build_jobs()
+    with atomic_dir(out) as stage, StagePool(jobs) as pool:
+        # the proofs, the C and the baselines need no run: they go to the workers first
+        t_jobs = time.perf_counter()
+        proving = pool.submit(prove_design, design)
+        coding = pool.submit(_codegen_stage, design, stage)
+        comparing = pool.submit(_baseline_job, resolved, scenarios, options.compare_on,
+                                stage / "reports" / "figures")
         t0 = time.perf_counter()
         progress(f"[1/5] design: checks (method {resolved.method}, "
                  f"fingerprint {resolved.fingerprint})")
@@ -294,20 +313,22 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
         progress(f"      {'pass' if verdict.ok else 'FAIL'} ({time.perf_counter() - t0:.1f} s)")
 
         t0 = time.perf_counter()
-        progress("[2/5] derive: symbolic proofs")
-        proofs = prove_design(design)
+        where = f"in {jobs} worker processes" if jobs else "here"
+        progress(f"[2/5] derive: symbolic proofs ({where})")
+        proofs = proving.result()
         (stage / "derivations").mkdir()
         for name, text in render_derivations(proofs).items():
             (stage / "derivations" / name).write_text(text)
         verdict = verdict.add("proof", proof_findings(proofs))
         progress(f"      {sum(p.verified for p in proofs.proofs)}/{len(proofs.proofs)} hold "
-                 f"({time.perf_counter() - t0:.1f} s)")
+                 f"({time.perf_counter() - (t_jobs if jobs else t0):.1f} s)")
 
         t0 = time.perf_counter()
-        progress("[3/5] codegen: embedded C")
-        code, code_failures = _codegen_stage(design, stage)
+        progress(f"[3/5] codegen: embedded C ({where})")
+        code, code_failures = coding.result()
         verdict = verdict.add("codegen", code_failures)
-        progress(f"      {'written' if code else 'refused'} ({time.perf_counter() - t0:.1f} s)")
+        progress(f"      {'written' if code else 'refused'} "
+                 f"({time.perf_counter() - (t_jobs if jobs else t0):.1f} s)")
 
         t0 = time.perf_counter()
         progress(f"[4/5] simulate: {', '.join(names)}")
@@ -324,12 +345,14 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
                 progress(f"  Monte Carlo, {options.robust_runs} runs: "
                          f"{robust.bounded_fraction:.0%} bounded ({time.perf_counter() - t1:.1f} s)")
                 verdict = verdict.add("study", study_findings(robust.bounded_fraction, options.robust_runs))
-        baselines, found = build_baseline_section(resolved, scenarios, options.compare_on,
-                                                  stage / "reports" / "figures", progress)
+        adaptive = build_adaptive_section(resolved, scenarios, options.compare_on, progress,
+                                          None if reference or report_only else stage / "simulations",
+                                          check.moving)
+        baselines, found, said = comparing.result()
+        for line in said:
+            progress(line)
         verdict = verdict.extend(found)
-        baselines += build_adaptive_section(resolved, scenarios, options.compare_on, progress,
-                                            None if reference or report_only else stage / "simulations",
-                                            check.moving)
+        baselines += adaptive
         progress(f"      done ({time.perf_counter() - t0:.1f} s)")
 
         t0 = time.perf_counter()

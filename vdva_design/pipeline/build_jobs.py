@@ -1,0 +1,93 @@
+"""The build's independent stages beside its simulations, in worker processes.
+
+The proofs (SymPy), the generated C with its measurements (CasADi, the compilers, valgrind)
+and the baselines' section depend on the resolved design and the scenarios only, not on the
+runs; each is one call whose result is a plain, picklable object. :class:`StagePool` runs
+them in ``jobs`` worker processes (``fork`` where there is one: a worker starts with the
+parent's modules loaded and imports nothing again), while the build flies its scenarios
+here; ``jobs = 0`` calls each in this process when its result is asked for, in the build's
+own order. Either way every result, and so every artifact, is the same: the workers run
+the same deterministic code on the same inputs (the reference artifacts are compared with a
+parallel build by the tests).
+
+``jobs`` is ``$VDVA_JOBS`` when set (0: no worker processes), else 2 on a machine with at
+least two cores, else 0.
+
+Examples
+--------
+>>> with StagePool(0) as pool:
+...     job = pool.submit(sum, [1, 2, 3])
+...     job.result()
+6
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import multiprocessing
+import os
+from collections.abc import Callable
+from typing import Any
+
+from vdva_design.design import ConfigError
+
+__all__ = ["JOBS_ENV", "StagePool", "build_jobs"]
+
+#: The environment variable that sets the build's worker processes.
+JOBS_ENV = "VDVA_JOBS"
+
+
+def build_jobs() -> int:
+    """Worker processes for the build's independent stages (module notes): ``$VDVA_JOBS``,
+    else 2 with at least two cores, else 0.
+
+    Raises
+    ------
+    ConfigError
+        ``$VDVA_JOBS`` is not an integer in 0..64 (the CLI exits 2, nothing written).
+    """
+    given = os.environ.get(JOBS_ENV, "").strip()
+    if given:
+        if not given.isdigit() or int(given) > 64:
+            raise ConfigError(JOBS_ENV, f"must be an integer in 0..64, got {given!r}")
+        return int(given)
+    return 2 if (os.cpu_count() or 1) >= 2 else 0
+
+
+class _Deferred:
+    """A call made when its result is first asked for (``jobs = 0``)."""
+
+    def __init__(self, fn: Callable, args: tuple) -> None:
+        self._fn, self._args, self._done, self._value = fn, args, False, None
+
+    def result(self) -> Any:
+        if not self._done:
+            self._value, self._done = self._fn(*self._args), True
+        return self._value
+
+
+class StagePool:
+    """Run stage calls in ``jobs`` worker processes, or deferred in this one (``jobs = 0``).
+
+    A context manager: on leaving it normally the workers are joined; on an exception (an
+    interrupt) pending calls are cancelled and the workers are not waited for.
+    """
+
+    def __init__(self, jobs: int) -> None:
+        self._pool = None
+        if jobs > 0:
+            method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
+            self._pool = cf.ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context(method))
+
+    def submit(self, fn: Callable, *args):
+        """``fn(*args)`` as a job with a ``result()`` method (a top-level function: it is pickled)."""
+        if self._pool is None:
+            return _Deferred(fn, args)
+        return self._pool.submit(fn, *args)
+
+    def __enter__(self) -> StagePool:
+        return self
+
+    def __exit__(self, kind, _value, _tb) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=kind is None, cancel_futures=kind is not None)
