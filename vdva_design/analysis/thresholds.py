@@ -21,10 +21,18 @@ field                    value   kind  unit, meaning
 ``tuner_lag_factor``     1.3     tuner –: the motor lag the tuners hold, over τ_m
 ``lag_yaw_max``          0.5     model rad: the largest |ψ| the hover lag limit assumes
 ``hover_lag_factor``     0.93    model –: the share of the hover loop's lag limit allowed
+``lock_time_max``        4       run   s: an estimator locked for good within it
+``hold_drift_max``       0.02    run   –: drift after a loss (of Ω) still called holding
+``rejection_lost_db``    6       run   dB: below it a moving absorber's rejection is lost
+``comparison_margin_db`` 40      run   dB: vdva's lead over PID the comparison asks for
+``estimator_separation`` 0.25    soft  –: least worst decay over the range, over Γ
 ======================== ======= ===== ===============================================
 
 *Hard* thresholds fail the check (``DesignCheck.failures``); *soft* ones are quality
-notes (``DesignCheck.warnings``). The hard checks that are definitions, not choices,
+notes (``DesignCheck.warnings``); *run* ones judge flights, not the design: the
+estimators' lock and hold (:mod:`vdva_design.report.moving_section`), rejection during a
+frequency change (:mod:`vdva_design.sim.moving_metrics`) and the baselines' comparison
+(:mod:`vdva_design.pipeline.comparison_section`). The hard checks that are definitions, not choices,
 have no entry: both Hurwitz verdicts, phase and stability margin > 0 (Nyquist),
 the sampled loop's spectral radius < 1, and — when the vehicle states its motor time
 constant τ_m — every axis stable with that lag: τ_m below the axis' ``tau_limit``
@@ -130,6 +138,23 @@ class Thresholds:
         those three; quad-1500g's build scenario is not covered: it diverges by rotor
         saturation (its yaw disturbance needs nearly all of the rotors' yaw authority
         c·u) and by its manoeuvre (0.48 rad of tilt), at 0.43 of the hover limit.
+    lock_time_max : float
+        s, run. The time every estimator must lock within, for good, from a ±30 % initial
+        frequency error; the report and the tests hold every estimator to it.
+    hold_drift_max : float
+        Dimensionless, run. The largest drift of an estimate (a fraction of its frequency)
+        after the tone is lost that the report still calls holding.
+    rejection_lost_db : float
+        dB, run. A moving absorber whose attenuation falls below this has lost its
+        rejection: the error is more than half the absorbers-off error (6 dB).
+    comparison_margin_db : float
+        dB, run. How far below PID's error at Ω vdva's must be for the comparison to call
+        it a win (a factor 100).
+    estimator_separation : float
+        Dimensionless, soft (a note of the moving absorbers' section). The least ratio of
+        the loop's worst decay over an estimated absorber's range to its estimator's rate
+        Γ: below it each change of the frequency excites absorber modes that outlast many
+        estimator time constants (measurements: :mod:`vdva_design.report.moving_section`).
     """
 
     rejection_min_db: float = 20.0
@@ -143,6 +168,11 @@ class Thresholds:
     tuner_lag_factor: float = 1.3
     lag_yaw_max: float = 0.5
     hover_lag_factor: float = 0.93
+    lock_time_max: float = 4.0
+    hold_drift_max: float = 0.02
+    rejection_lost_db: float = 6.0
+    comparison_margin_db: float = 40.0
+    estimator_separation: float = 0.25
 
 
 #: The thresholds every stage applies (the check, the cascade, the decay search).

@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 
 from vdva_design.analysis.authority import yaw_authority
+from vdva_design.analysis.thresholds import THRESHOLDS
 from vdva_design.design import AXES, POSITION_AXES
 from vdva_design.pipeline.simulated_comparison import SimulatedComparison, SimulatedRun
 from vdva_design.report.code_section import round2
@@ -26,8 +27,8 @@ from vdva_design.scenarios.scenario import Scenario
 
 __all__ = ["MARGIN_DB", "acceptance_lines", "cite_scenario", "simulated_json", "simulated_lines"]
 
-#: The acceptance margin of issue 14: vdva's error at Ω this far below PID's and PID + notch's, dB.
-MARGIN_DB = 40.0
+#: vdva's error at Ω this far below PID's and PID + notch's makes a win, dB (the thresholds table).
+MARGIN_DB = THRESHOLDS.comparison_margin_db
 _NAME = {"x": "x", "y": "y", "z": "z", "phi": "φ", "theta": "θ", "psi": "ψ"}
 _KIND = {"x": "force f_x", "y": "force f_y", "z": "force f_z", "phi": "roll torque",
          "theta": "pitch torque", "psi": "yaw torque"}

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from vdva_design.analysis.thresholds import THRESHOLDS
 from vdva_design.design import Design
 from vdva_design.model.frequency_estimator import estimator_rate
 from vdva_design.sim.estimator_lock import LockRun
@@ -19,16 +20,16 @@ __all__ = ["ESTIMATOR_SEPARATION", "HOLD_DRIFT", "LOCK_TIME_BOUND", "moving_sect
 
 #: The lock time the report and the tests hold every estimator to, s: from a ±30 % initial
 #: error, locked for good within it.
-LOCK_TIME_BOUND = 4.0
+LOCK_TIME_BOUND = THRESHOLDS.lock_time_max
 #: The drift after a loss (fraction of W) the section calls holding.
-HOLD_DRIFT = 0.02
+HOLD_DRIFT = THRESHOLDS.hold_drift_max
 #: The smallest ratio of the loop's worst decay over the range to an estimator's rate Γ below
 #: which the section warns: each change of the frequency then excites absorber modes that
 #: outlast many estimator time constants, and the absorber lags its own frequency (measured
 #: on paper-1-moving with the default estimators: the `optimal` tuning, 0.38–1.9, keeps
 #: ≥ 24 dB estimated on z, φ, θ, ψ; the paper's, 0.003–0.13, loses φ, θ and ψ estimated, and
 #: θ (9.9 dB) and ψ (4.4 dB) even rotor-driven, with the frequency known).
-ESTIMATOR_SEPARATION = 0.25
+ESTIMATOR_SEPARATION = THRESHOLDS.estimator_separation
 
 
 def _rate(ab) -> float:

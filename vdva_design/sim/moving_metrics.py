@@ -78,7 +78,7 @@ WINDOW_PERIODS = 6.0
 #: "Keeps rejection": the check's rejection limit, dB.
 ABOVE_DB = THRESHOLDS.rejection_min_db
 #: "Lost": below 6 dB the error is more than half the absorbers-off error, dB.
-BELOW_DB = 6.0
+BELOW_DB = THRESHOLDS.rejection_lost_db
 #: Spacing of the series written to metrics.json, s.
 SERIES_STEP = 0.25
 
