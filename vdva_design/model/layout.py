@@ -40,7 +40,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 from typing import Any
 
 import numpy as np
@@ -228,10 +228,17 @@ def filter_zoh(omega: float, zeta: float, period: float) -> tuple[np.ndarray, np
     return E[:2, :2], E[:2, 2]
 
 
+@lru_cache(maxsize=64)
+def _filter_map(omega: float, zeta: float, period: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """:func:`filter_zoh` as tuples, memoised: the six filter fields read one map."""
+    Ad, Bd = filter_zoh(omega, zeta, period)
+    return tuple(map(tuple, Ad)), tuple(Bd)
+
+
 def _zoh(design: Design, i: int, j: int | None = None) -> float:
     c = design.controller
-    Ad, Bd = filter_zoh(c.filter_omega, c.filter_zeta, 1.0 / c.rate)
-    return Bd[i] if j is None else Ad[i, j]
+    Ad, Bd = _filter_map(c.filter_omega, c.filter_zeta, 1.0 / c.rate)
+    return Bd[i] if j is None else Ad[i][j]
 
 
 def filter_fields(design: Design) -> Layout:
@@ -260,6 +267,12 @@ def _period(design: Design) -> float:
     return 1.0 / design.controller.rate
 
 
+@lru_cache(maxsize=64)
+def _estimator_numbers(ab, period: float) -> tuple[float, ...]:
+    """:func:`estimator_numbers`, memoised: an estimator's fields read one call."""
+    return tuple(estimator_numbers(ab, period))
+
+
 def _foreign(name: str, text: str, value, group: tuple, positive: bool = False) -> Field:
     """A :class:`Field` of an entry named and described by another module (the estimators')."""
     meaning, unit = text.rsplit(", ", 1)
@@ -275,7 +288,7 @@ def _moving_fields(design: Design, a: str, k: int) -> list[Field]:
         names = estimator_parameter_names(a, k)
         return [_range_field(nm, g) if nm.startswith("omega_m") else _foreign(
             nm, describe_estimator_name(nm),
-            lambda d, i=i: estimator_numbers(_absorber(d, a, k), _period(d))[i], g,
+            lambda d, i=i: _estimator_numbers(_absorber(d, a, k), _period(d))[i], g,
             positive=nm.split("_")[0] in POSITIVE_PARAMETERS) for i, nm in enumerate(names)]
     if not ab.adaptive:
         return []
