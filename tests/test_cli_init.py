@@ -74,6 +74,8 @@ def test_an_existing_file_is_not_overwritten_without_force(tmp_path):
     forced = _run("init", "q", "--force", cwd=tmp_path)
     assert forced.exit_code == 0, forced.output
     assert tomllib.loads(target.read_text(encoding="utf-8"))["name"] == "q"
+    (tmp_path / "folder").mkdir()
+    assert _run("init", "q", "-o", "folder", "--force", cwd=tmp_path).exit_code == 2
 
 
 def test_a_bad_value_is_exit_2_naming_the_key(tmp_path):

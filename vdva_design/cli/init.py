@@ -72,6 +72,8 @@ def command(name, out, force, **values):
         click.echo(text, nl=False)
         return
     path = Path(out if out is not None else f"{name}.toml")
+    if path.is_dir():
+        raise ConfigError("--out", f"{str(path)!r} is a folder; give the CONFIG file to write")
     if path.exists() and not force:
         raise ConfigError("--out", f"{str(path)!r} exists; give --force to overwrite it")
     atomic_write(path, text)

@@ -214,7 +214,8 @@ def _object(table: str, at: str | None, limits: tuple | None = None) -> dict:
         for kind in tag.choices:
             members = [k for k in keys if not k.kinds or kind in k.kinds]
             branch = _plain_object([k for k in members if k is not tag], at, limits)
-            branch["properties"] = {tag.name: {"const": kind}, **branch["properties"]}
+            branch["properties"] = {tag.name: {"description": describe(tag), "const": kind},
+                                    **branch["properties"]}
             branch["required"] = [tag.name, *branch.get("required", [])]
             branches.append(branch)
         return {"type": "object", "oneOf": branches}
