@@ -12,6 +12,7 @@ from vdva_design.cli import main
 from vdva_design.config_schema.render import describe
 from vdva_design.config_schema.schema import KEYS, TABLES, children
 from vdva_design.design import paper_design
+from vdva_design.tuning.resolve import design_fingerprint, resolve
 
 
 def _run(*args, cwd):
@@ -31,6 +32,14 @@ def test_the_starter_passes_vdva_design(tmp_path):
     assert raw["name"] == "demo" and raw["vehicle"]["mass"] == paper_design().vehicle.mass
     design = _run("design", "demo.toml", cwd=tmp_path)
     assert design.exit_code == 0, design.output
+
+
+def test_the_starter_is_the_papers_design_through_resolve(tmp_path):
+    """Every key it sets, at the paper's values, resolves to the paper's design (Table 1, Eq. 22)."""
+    assert _run("init", "paper", "-o", "paper.toml", cwd=tmp_path).exit_code == 0
+    resolved = resolve(tmp_path / "paper.toml")
+    assert resolved.design == paper_design()
+    assert resolved.fingerprint == design_fingerprint(paper_design())
 
 
 def test_every_key_is_written_with_its_unit_and_meaning(tmp_path):
