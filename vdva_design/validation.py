@@ -176,7 +176,9 @@ def validate_design(design: Design) -> Design:
     Every number must be finite and in a range a control engineer finds
     meaningful, so that no later stage overflows, divides by zero or runs for
     ever. M is the axis' m (kg) or J (kg·m²); ω_s = 2π·rate is the sampling
-    frequency (rad/s).
+    frequency (rad/s). Each key's own range and unit are its declaration in the CONFIG
+    schema (:mod:`vdva_design.config_schema`, ``docs/config.md``), checked by
+    :func:`check_value`; this table adds the reasons and the limits between fields.
 
     ================================  ===============================  ==========================
     field                             allowed                          why
