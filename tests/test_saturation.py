@@ -34,9 +34,10 @@ from click.testing import CliRunner
 from vdva_design.cli import main
 from vdva_design.design import paper_design
 from vdva_design.model.casadi_bridge import to_casadi
-from vdva_design.model.continuous_law import LIMIT_BITS, continuous_law_function
+from vdva_design.model.continuous_law import continuous_law_function
 from vdva_design.model.equations import build_controller
 from vdva_design.model.numbers import design_substitutions
+from vdva_design.model.status_word import LIMIT_BITS
 from vdva_design.pipeline.scenario_run import run_scenario, write_run
 from vdva_design.scenarios.parse import get_scenario
 from vdva_design.sim.metrics import LIMITS_APPLIED, compute_metrics

@@ -60,6 +60,7 @@ from vdva_design.analysis.thresholds import THRESHOLDS
 from vdva_design.design import Design
 from vdva_design.model.attitude_law import kinematic_matrix
 from vdva_design.model.discrete_controller import initial_state, law_step, state_names, step_parameters
+from vdva_design.model.layout import state_layout
 
 __all__ = ["COUPLED_AXES", "controller_block", "full_jacobians", "hover_lag_limit",
            "hover_lag_radius", "hover_map"]
@@ -220,8 +221,9 @@ def full_jacobians(design: Design, yaw: float, pitch: float = 0.0) -> tuple[np.n
     """
     step = law_step(design)
     xi0 = initial_state(design)
-    if "theta_c" in state_names(design):
-        xi0[state_names(design).index("theta_c")] = pitch
+    state = state_layout(design)
+    if "theta_c" in state.names:
+        xi0[state.index("theta_c")] = pitch
     Y, XI = ca.SX.sym("y", 12), ca.SX.sym("xi", xi0.size)
     y0, r0 = np.zeros(12), np.zeros(12)
     y0[5] = r0[9] = yaw

@@ -28,8 +28,9 @@ parts, each evaluated by Horner's rule in u). Hence, without any pole on the way
 Roots are bracketed on a logarithmic grid refined around every feature frequency
 (each Ω_k, each closed-loop pole magnitude from the model's state matrix, each
 zero magnitude of C(s), and the gain scales √(β0/M), β1/M) and polished by
-:func:`scipy.optimize.brentq` (:mod:`~vdva_design.analysis.grid_search`); the minimum of |1 + L| is found on the same grid and
-refined by a bounded scalar minimisation around every local minimum.
+:func:`scipy.optimize.brentq` (:mod:`~vdva_design.analysis.grid_search`); the minimum of
+|1 + L| is found on the same grid and refined by a bounded scalar minimisation around every
+local minimum.
 
 Sign convention (python-control's): phase margin = (∠L(jω_c) mod 360°) − 180°, so
 it is positive for the usual stable loop; the reported one is the smallest over all

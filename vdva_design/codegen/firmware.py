@@ -60,7 +60,7 @@ from vdva_design.codegen.firmware_files import (
 )
 from vdva_design.codegen.pil_io import check_rotor_speed, decode_outputs, encode_records
 from vdva_design.design import ConfigError
-from vdva_design.model.rotors import embedded_parameter_names, embedded_parameters
+from vdva_design.model.layout import embedded_layout
 
 __all__ = [
     "FIRMWARE_DIR",
@@ -381,7 +381,7 @@ def output_full_scale(design) -> np.ndarray:
     max_thrust (N) for u, max_torque_φ/θ/ψ (N·m) for τ, and for each rotor force
     max_rotor_force, or max_thrust where that is unlimited (N).
     """
-    p = dict(zip(embedded_parameter_names(design), embedded_parameters(design), strict=True))
+    p = embedded_layout(design).numbers(design)
     rotor = p["max_rotor_force"] if np.isfinite(p["max_rotor_force"]) else p["max_thrust"]
     return np.array([p["max_thrust"], p["max_torque_phi"], p["max_torque_theta"],
                      p["max_torque_psi"], *[rotor] * 4])

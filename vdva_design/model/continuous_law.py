@@ -51,7 +51,6 @@ from vdva_design.model.equations import axis_law, axis_symbols, command_filter
 from vdva_design.model.layout import step_layout
 from vdva_design.model.linearising_frame import Frame, linearising_frame, model_mapping
 from vdva_design.model.numbers import axis_numbers
-from vdva_design.model.status_word import LIMIT_BITS  # noqa: F401  (its old home; read it from status_word)
 
 __all__ = ["ContinuousLaw", "continuous_law", "continuous_law_function", "continuous_state_size"]
 

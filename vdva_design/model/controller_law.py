@@ -28,12 +28,12 @@ from vdva_design.model.equations import (
     vehicle_symbols,
 )
 from vdva_design.model.estimating_absorbers import (
-    ESTIMATOR_STATE,
     OBSERVER_STATE,
     estimate_omega,
     estimator_update,
     observer_update,
 )
+from vdva_design.model.frequency_estimator import ESTIMATOR_STATE
 from vdva_design.model.layout import state_layout
 from vdva_design.model.linearising_frame import linearising_frame, model_mapping
 from vdva_design.model.status_word import ADAPTIVE_STATUS_BIT, HELD_STATUS_BIT, UNLOCKED_STATUS_BIT

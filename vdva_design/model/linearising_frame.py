@@ -30,6 +30,7 @@ from vdva_design.model.equations import (
     state_symbols,
     vehicle_symbols,
 )
+from vdva_design.model.status_word import LIMIT_BITS
 
 __all__ = ["Frame", "linearising_frame", "model_mapping"]
 
@@ -155,8 +156,10 @@ def linearising_frame(design: Design, y, r, xi_filter, par: dict,
     limited = {"x": ca.fabs(theta_raw) > tilt, "y": ca.fabs(phi_raw) > tilt,
                "z": ca.logic_or(thrust_sat, den_guarded),
                **{a: x > 0.0 for a, x in zip(ANGLE_AXES, excess, strict=True)}}
-    flags = (star_limited * 8 + tilt_guarded * 16 + thrust_sat * 32 + torque_sat * 64
-             + den_guarded * 256)
+    bit = {name: 1 << b for name, b in LIMIT_BITS.items()}        # the status word's limit bits
+    flags = (star_limited * bit["attitude_reference_tilt"] + tilt_guarded * bit["measured_tilt"]
+             + thrust_sat * bit["thrust"] + torque_sat * bit["torque"]
+             + den_guarded * bit["vertical_force_floor"])
     return Frame(out=ca.vertcat(u_sat, *tau_sat), flags=flags, v=v, errors=errors,
                  star=ca.vertcat(theta_star, phi_star),
                  attitude_ref=ca.vertcat(att["phi"][0], att["theta"][0]),

@@ -45,6 +45,7 @@ from vdva_design.design import AXES, Design
 from vdva_design.model.baseline_law import baseline_law_step, baseline_parameters, sampled_radius
 from vdva_design.model.discrete_controller import discrete_controller, law_step
 from vdva_design.model.rotors import embedded_parameters
+from vdva_design.model.status_word import LIMIT_BITS
 from vdva_design.scenarios.plant import PlantSpec
 from vdva_design.scenarios.references import Bezier
 from vdva_design.scenarios.scenario import Scenario
@@ -62,7 +63,7 @@ SETTLING_BAND = 0.02
 #: How much later :func:`late_window` puts the window, s.
 LATE_SHIFT = 80.0
 #: Status bits of a limit acting: attitude reference tilt-limited (3), thrust (5), torque (6).
-_LIMIT_BITS = (1 << 3) | (1 << 5) | (1 << 6)
+_LIMIT_BITS = sum(1 << LIMIT_BITS[n] for n in ("attitude_reference_tilt", "thrust", "torque"))
 #: A yaw disturbance beyond the rotors' authority is scaled to this fraction of it
 #: (:func:`within_yaw_authority`).
 YAW_FRACTION = 1.0 / 3.0

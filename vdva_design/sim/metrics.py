@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from vdva_design.design import AXES, POSITION_AXES
-from vdva_design.model.continuous_law import LIMIT_BITS
+from vdva_design.model.status_word import LIMIT_BITS
 from vdva_design.scenarios.scenario import Scenario
 from vdva_design.sim.simulate import SIMULATION_MODES, SimulationResult
 
@@ -39,7 +39,7 @@ __all__ = [
     "window_frequencies",
 ]
 
-#: The controller's limits (the names of :data:`~vdva_design.model.continuous_law.LIMIT_BITS`)
+#: The controller's limits (the names of :data:`~vdva_design.model.status_word.LIMIT_BITS`)
 #: each mode applies to the inputs that reach the plant. Every mode applies every one:
 #: ``continuous`` flies the continuous law inside the discrete step's frame
 #: (:mod:`vdva_design.model.continuous_law`), ``sampled`` the discrete step, ``c`` the generated
@@ -265,7 +265,7 @@ def limit_summary(result: SimulationResult) -> dict:
     each acted.
 
     Read from the status word of every recorded step (bits
-    :data:`~vdva_design.model.continuous_law.LIMIT_BITS`; in continuous mode a step's word
+    :data:`~vdva_design.model.status_word.LIMIT_BITS`; in continuous mode a step's word
     holds the limits that acted at any of its RK4 stages), and for the thrust and torque
     limits also from the recorded inputs (a step whose input is at its limit). A run that
     stopped early counts the steps it made.
