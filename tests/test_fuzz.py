@@ -223,10 +223,12 @@ def test_gains_left_to_the_tuner():
         design_from_dict({"axes": {"x": table}})
     assert err.value.field == "axes.x.absorbers[0].mass"
     assert "required with [tuning] method = 'paper'" in err.value.message
+    # with "paper", gains not given keep the paper's (the README's promise on defaults)
+    d = design_from_dict({"axes": {"x": {"absorbers": [{"omega": 7.0, "mass": 0.5}]}}})
+    assert (d.axes["x"].beta0, d.axes["x"].beta1) == (paper.beta0, paper.beta1)
     with pytest.raises(ConfigError) as err:
-        design_from_dict({"axes": {"x": {"absorbers": [{"omega": 7.0, "mass": 0.5}]}}})
-    assert err.value.field == "axes.x.beta0"
-    assert "'place' and 'optimal' choose it" in err.value.message
+        design_from_dict({"axes": {"x": {"beta0": 1.0, "absorbers": []}}})
+    assert err.value.field == "axes.x.beta1" and err.value.message == "is required with beta0"
 
 
 def _run_cli(tmp_path: Path, k: int, raw: dict):
