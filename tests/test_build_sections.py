@@ -27,7 +27,7 @@ def test_report_command_writes_report_with_its_derivations(tmp_path):
                   'comparisons = ["sampled"]\ncompare_on = "paper-1-disturbed"\n', "rep")
     text = (out / "README.md").read_text()
     assert text.startswith("# Stability report")
-    assert "(derivations/README.md)" in text and (out / "derivations" / "README.md").is_file()
+    assert "(../derivations/README.md)" in text and not (out / "derivations").exists()
     for link in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text):
         assert (out / link).is_file(), link
     assert not (out / "codegen").exists()

@@ -26,7 +26,7 @@ def _run(*args, cwd):
 
 
 def test_the_starter_passes_vdva_design(tmp_path):
-    result = _run("init", "demo", "--out", "demo.toml", cwd=tmp_path)
+    result = _run("init", "demo", cwd=tmp_path)
     assert result.exit_code == 0, result.output
     raw = tomllib.loads((tmp_path / "demo.toml").read_text(encoding="utf-8"))
     assert raw["name"] == "demo" and raw["vehicle"]["mass"] == paper_design().vehicle.mass
@@ -36,7 +36,7 @@ def test_the_starter_passes_vdva_design(tmp_path):
 
 def test_the_starter_is_the_papers_design_through_resolve(tmp_path):
     """Every key it sets, at the paper's values, resolves to the paper's design (Table 1, Eq. 22)."""
-    assert _run("init", "paper", "-o", "paper.toml", cwd=tmp_path).exit_code == 0
+    assert _run("init", "paper", "-o", ".", cwd=tmp_path).exit_code == 0
     resolved = resolve(tmp_path / "paper.toml")
     assert resolved.design == paper_design()
     assert resolved.fingerprint == design_fingerprint(paper_design())
@@ -60,7 +60,7 @@ def test_the_options_are_the_schemas_keys_and_scale_the_paper_loop(tmp_path):
     for k in (*children("vehicle"), *children("controller")):
         assert "--" + k.name.replace("_", "-") in helptext, k.path
     result = _run("init", "big", "--mass", "1.96", "--rate", "500", "--precision", "float",
-                  "-o", "big.toml", cwd=tmp_path)
+                  cwd=tmp_path)
     assert result.exit_code == 0, result.output
     raw = tomllib.loads((tmp_path / "big.toml").read_text(encoding="utf-8"))
     assert (raw["vehicle"]["mass"], raw["controller"]["rate"], raw["controller"]["precision"]) == \
@@ -83,8 +83,10 @@ def test_an_existing_file_is_not_overwritten_without_force(tmp_path):
     forced = _run("init", "q", "--force", cwd=tmp_path)
     assert forced.exit_code == 0, forced.output
     assert tomllib.loads(target.read_text(encoding="utf-8"))["name"] == "q"
-    (tmp_path / "folder").mkdir()
-    assert _run("init", "q", "-o", "folder", "--force", cwd=tmp_path).exit_code == 2
+    (tmp_path / "sub" / "q.toml").mkdir(parents=True)          # NAME.toml is a folder there
+    assert _run("init", "q", "-o", "sub", "--force", cwd=tmp_path).exit_code == 2
+    assert _run("init", "r", "-o", "sub", cwd=tmp_path).exit_code == 0
+    assert (tmp_path / "sub" / "r.toml").is_file()
 
 
 def test_a_bad_value_is_exit_2_naming_the_key(tmp_path):
@@ -99,7 +101,7 @@ def test_a_bad_value_is_exit_2_naming_the_key(tmp_path):
 @pytest.mark.slow
 def test_the_starter_builds(tmp_path):
     """The one end-to-end run (a build takes one to three minutes)."""
-    assert _run("init", "demo", "-o", "demo.toml", cwd=tmp_path).exit_code == 0
+    assert _run("init", "demo", cwd=tmp_path).exit_code == 0
     result = _run("build", "demo.toml", "--out", "out", cwd=tmp_path)
     assert result.exit_code == 0, result.output
     assert (tmp_path / "out" / "reports" / "README.md").is_file()

@@ -1,6 +1,6 @@
 """The verdict predicts the vehicle: motor lag on the rigid-body plant (issue 11 acceptance).
 
-A 0.5 kg vehicle (``tests/vehicles/quad-500g.toml``: absorbers on x at 5 rad/s, z at
+A 0.5 kg vehicle (``examples/quad-500g.toml``: absorbers on x at 5 rad/s, z at
 12 rad/s, φ at 60 rad/s), flown on the independent rigid-body plant with a first-order
 motor lag τ_m:
 
@@ -37,7 +37,7 @@ from vdva_design.scenarios.scenario import Disturbance, Scenario
 from vdva_design.sim.simulate import SimulationError, simulate
 from vdva_design.tuning.resolve import resolve
 
-QUAD = Path(__file__).parent / "vehicles" / "quad-500g.toml"
+QUAD = Path(__file__).resolve().parents[1] / "examples" / "quad-500g.toml"
 TAUS = (0.005, 0.010, 0.020, 0.050)           # s
 
 pytestmark = pytest.mark.slow

@@ -22,7 +22,7 @@ from vdva_design.tuning.resolve import resolve
 
 DESIGN = paper_design()
 RIGID = PlantSpec("rigid-body")        # the design's own parameters, no lag, no drag
-QUAD = "tests/vehicles/quad-500g.toml"
+QUAD = "examples/quad-500g.toml"
 
 
 @pytest.fixture(scope="module")

@@ -29,7 +29,7 @@ from vdva_design.scenarios.parse import get_scenario
 from vdva_design.scenarios.plant import PlantSpec
 from vdva_design.tuning.resolve import resolve, resolve_preset
 
-VEHICLES = Path(__file__).resolve().parent / "vehicles"
+VEHICLES = Path(__file__).resolve().parents[1] / "examples"
 
 #: The defect's CONFIG: the paper's vehicle with a 10 ms motor lag, tuned ``optimal``, flown on
 #: the rigid body, the disturbed hover with its yaw torque cut to 0.05 N·m (inside the authority).

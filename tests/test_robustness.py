@@ -32,7 +32,7 @@ from vdva_design.sim.rigid_body import ideal_state, rigid_body_function, rigid_b
 from vdva_design.sim.rigid_body_parameters import RigidBodyParameters
 from vdva_design.tuning.tune import tune
 
-#: The 0.5 kg vehicle of issue 11 (tests/vehicles/quad-500g.toml).
+#: The 0.5 kg sample vehicle (examples/quad-500g.toml).
 SMALL_INERTIA = (2.3e-3, 2.3e-3, 4.0e-3)
 #: Absorber frequencies of that design, rad/s (None: a PD axis).
 SMALL_OMEGAS = {"x": 5.0, "y": None, "z": 12.0, "phi": 60.0, "theta": None, "psi": None}

@@ -155,7 +155,7 @@ def test_the_loop_is_named():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("config", ["v12", "tests/vehicles/quad-500g.toml"])
+@pytest.mark.parametrize("config", ["v12", "examples/quad-500g.toml"])
 def test_tuned_lagged_vehicles_check_equals_compare(config):
     """The acceptance: on tuned vehicles with a stated motor lag the verdict's phase margins
     are ``vdva compare``'s, to 0.1° (exactly: one function), on every axis."""

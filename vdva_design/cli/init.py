@@ -3,15 +3,15 @@
 Usage::
 
     vdva init [NAME] [--mass KG] [--inertia JX JY JZ] [--rate HZ] ... [--method METHOD]
-              [-o, --out FILE] [--force]
+              [-o, --out DIR] [--force]
 
 Every key of the CONFIG is written with its unit, range and meaning in a comment
 (:func:`vdva_design.config_schema.starter.starter_config`); the options are the keys of
 ``[vehicle]`` and ``[controller]`` and ``[tuning] method``, generated from the schema, and
 every value not given is the paper's (carried over to this vehicle's mass and inertia). The
-file is checked as every command reads it before it is written. ``--out`` (default
-``NAME.toml``; ``-`` for standard output) is never overwritten unless ``--force``. Exit 0
-written, 2 bad input or an existing file (nothing written).
+file is checked as every command reads it before it is written, as ``NAME.toml`` in the
+folder ``--out`` (default: here; ``-`` for standard output), never over an existing file
+unless ``--force``. Exit 0 written, 2 bad input or an existing file (nothing written).
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from pathlib import Path
 
 import click
 
-from vdva_design.cli._common import fail_on_config_error
+from vdva_design.cli._common import fail_on_config_error, out_option
 from vdva_design.config import design_from_dict
 from vdva_design.config_schema.starter import init_options, starter_config
 from vdva_design.design import ConfigError
@@ -57,9 +57,8 @@ def _with_options(func):
 @click.command(name="init")
 @click.argument("name", required=False, default="my-quad")
 @_with_options
-@click.option("-o", "--out", "out", default=None, metavar="FILE",
-              help="Write to FILE (default: NAME.toml; - for standard output).")
-@click.option("--force", is_flag=True, help="Overwrite FILE if it exists.")
+@out_option("Folder to write NAME.toml into (- for standard output).", ".")
+@click.option("--force", is_flag=True, help="Overwrite NAME.toml if it exists.")
 @fail_on_config_error
 def command(name, out, force, **values):
     """Write a commented starter CONFIG: every key with its unit and meaning, the paper's values
@@ -71,10 +70,11 @@ def command(name, out, force, **values):
     if out == "-":
         click.echo(text, nl=False)
         return
-    path = Path(out if out is not None else f"{name}.toml")
+    path = Path(out, f"{name}.toml")
     if path.is_dir():
-        raise ConfigError("--out", f"{str(path)!r} is a folder; give the CONFIG file to write")
+        raise ConfigError("--out", f"{str(path)!r} is a folder; give another NAME")
     if path.exists() and not force:
         raise ConfigError("--out", f"{str(path)!r} exists; give --force to overwrite it")
+    path.parent.mkdir(parents=True, exist_ok=True)
     atomic_write(path, text)
     click.echo(f"wrote {path}: check it with `vdva design {path}`", err=True)

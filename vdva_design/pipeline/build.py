@@ -15,7 +15,8 @@ Output layout (``--out``, default ``vdva-out``)::
     codegen/       the generated C, Makefile, CMakeLists.txt  [reference]
     reports/       README.md, the stability report, + figures [reference]
     design/        design.toml (a valid CONFIG), design.json
-    simulations/   <scenario>/trajectory.csv, metrics.json (adaptive_comparison.json: issue 13)
+    simulations/   <scenario>/trajectory.csv, metrics.json (adaptive_comparison.json on a moving one)
+    robust/        robust.json, robust.md: the Monte Carlo study (none with [build] robust_runs = 0)
 
 Each scenario is one :func:`vdva_design.pipeline.scenario_run.run_scenario` (continuous mode,
 with its absorbers-off baseline), written by :func:`vdva_design.pipeline.scenario_run.write_run`
@@ -278,9 +279,10 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
     reference : bool
         Write only ``derivations/``, ``codegen/`` and ``reports/``.
     report_only : bool
-        ``vdva report``: write the report itself (``README.md``, ``figures/``) at the top of
-        ``out`` with the proofs it links to in ``derivations/``; the C is generated only to
-        be measured.
+        ``vdva report``: write what a build writes in ``reports/`` (``README.md``,
+        ``figures/``) at the top of ``out``, linking to the proofs in ``../derivations/``
+        (where ``vdva derive`` writes them) without writing them; the C is generated only
+        to be measured.
     progress : callable
         Receives one line per stage.
     """
@@ -316,9 +318,10 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
         where = f"in {jobs} worker processes" if jobs else "here"
         progress(f"[2/5] derive: symbolic proofs ({where})")
         proofs = proving.result()
-        (stage / "derivations").mkdir()
-        for name, text in render_derivations(proofs).items():
-            (stage / "derivations" / name).write_text(text)
+        if not report_only:     # vdva report links to them where vdva derive writes them
+            (stage / "derivations").mkdir()
+            for name, text in render_derivations(proofs).items():
+                (stage / "derivations" / name).write_text(text)
         verdict = verdict.add("proof", proof_findings(proofs))
         progress(f"      {sum(p.verified for p in proofs.proofs)}/{len(proofs.proofs)} hold "
                  f"({time.perf_counter() - (t_jobs if jobs else t0):.1f} s)")
@@ -368,8 +371,7 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
                               flight_failures=plants.failures() if plants else [],
                               baseline_comparison=baselines,
                               design_figures={p.name: f"figures/{p.name}" for p in figs},
-                              derivations_link="derivations/README.md" if report_only
-                              else "../derivations/README.md")
+                              derivations_link="../derivations/README.md")
         (stage / "reports" / "README.md").write_text(render_report(inputs))
         if report_only:
             for item in (stage / "reports").iterdir():
