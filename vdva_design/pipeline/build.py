@@ -358,6 +358,7 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
         baselines += adaptive
         progress(f"      done ({time.perf_counter() - t0:.1f} s)")
 
+        pool.checkpoint()
         t0 = time.perf_counter()
         progress("[5/5] report")
         figs = save_design_figures(design, check, stage / "reports" / "figures")
@@ -379,4 +380,5 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
             (stage / "reports").rmdir()
         progress(f"      written ({time.perf_counter() - t0:.1f} s)")
         files = sorted(str(p.relative_to(stage)) for p in stage.rglob("*") if p.is_file())
+        pool.checkpoint()           # an interrupt lost inside a library call still stops here
     return BuildResult(out=Path(out), verdict=verdict, files=files)

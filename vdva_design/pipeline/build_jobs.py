@@ -26,6 +26,8 @@ from __future__ import annotations
 import concurrent.futures as cf
 import multiprocessing
 import os
+import signal
+import threading
 from collections.abc import Callable
 from typing import Any
 
@@ -54,6 +56,11 @@ def build_jobs() -> int:
     return 2 if (os.cpu_count() or 1) >= 2 else 0
 
 
+def _ignore_sigint() -> None:
+    """A worker's initializer: Ctrl-C is the parent's to handle (:class:`StagePool`)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 class _Deferred:
     """A call made when its result is first asked for (``jobs = 0``)."""
 
@@ -70,14 +77,22 @@ class StagePool:
     """Run stage calls in ``jobs`` worker processes, or deferred in this one (``jobs = 0``).
 
     A context manager: on leaving it normally the workers are joined; on an exception (an
-    interrupt) pending calls are cancelled and the workers are not waited for.
+    interrupt) pending calls are cancelled and the workers are stopped and joined at once,
+    before the build's staging folder is removed (the pool is the inner context), so none is
+    left writing into it. The workers ignore SIGINT: Ctrl-C (sent to the whole process
+    group) interrupts this process, which stops them. While the pool is open a SIGINT is
+    also remembered, and :meth:`checkpoint` raises it again: a library that swallows the
+    KeyboardInterrupt raised inside its own call (CasADi can lose it, or turn it into a
+    ``SystemError``, which leaves the pool as the KeyboardInterrupt it was) cannot let an
+    interrupted build finish or end in a traceback.
     """
 
     def __init__(self, jobs: int) -> None:
-        self._pool = None
+        self._pool, self._previous, self.interrupted = None, None, False
         if jobs > 0:
             method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
-            self._pool = cf.ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context(method))
+            self._pool = cf.ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context(method),
+                                                initializer=_ignore_sigint)
 
     def submit(self, fn: Callable, *args):
         """``fn(*args)`` as a job with a ``result()`` method (a top-level function: it is pickled)."""
@@ -85,9 +100,27 @@ class StagePool:
             return _Deferred(fn, args)
         return self._pool.submit(fn, *args)
 
+    def _on_sigint(self, signum, frame) -> None:
+        self.interrupted = True
+        raise KeyboardInterrupt
+
+    def checkpoint(self) -> None:
+        """Raise KeyboardInterrupt if a SIGINT came while the pool was open (class notes)."""
+        if self.interrupted:
+            raise KeyboardInterrupt
+
     def __enter__(self) -> StagePool:
+        if threading.current_thread() is threading.main_thread():
+            self._previous = signal.signal(signal.SIGINT, self._on_sigint)
         return self
 
-    def __exit__(self, kind, _value, _tb) -> None:
+    def __exit__(self, kind, value, _tb) -> None:
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)
         if self._pool is not None:
-            self._pool.shutdown(wait=kind is None, cancel_futures=kind is not None)
+            if kind is not None:
+                for process in list((getattr(self._pool, "_processes", None) or {}).values()):
+                    process.terminate()
+            self._pool.shutdown(wait=True, cancel_futures=kind is not None)
+        if kind is not None and self.interrupted and not issubclass(kind, KeyboardInterrupt):
+            raise KeyboardInterrupt from value      # Ctrl-C, whatever a library made of it
