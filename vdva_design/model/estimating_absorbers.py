@@ -175,9 +175,11 @@ def describe_estimator_name(name: str) -> str | None:
 
 
 def estimator_numbers(ab: Absorber, period: float) -> list[float]:
-    """The parameter values of :func:`estimator_parameter_names` for ``ab`` at period T (s)."""
-    return [ab.omega_min, ab.omega_max, *fll_numbers(absorber_estimator(ab, period)),
-            -math.expm1(-OBSERVER_BANDWIDTH * ab.omega_max * period)]
+    """The parameter values of :func:`estimator_parameter_names` for ``ab`` at period T (s),
+    in that order (the FLL's by :func:`fll_numbers`, in :data:`ESTIMATOR_PARAMETERS`'s)."""
+    fll = dict(zip(FLL_PARAMETERS, fll_numbers(absorber_estimator(ab, period)), strict=True))
+    value = {**fll, "obsalpha": -math.expm1(-OBSERVER_BANDWIDTH * ab.omega_max * period)}
+    return [ab.omega_min, ab.omega_max, *(value[n] for n in ESTIMATOR_PARAMETERS)]
 
 
 def _fll_inputs(par: dict, axis: str, k: int) -> dict:

@@ -208,14 +208,19 @@ def absorber_estimator(ab: Absorber, period: float) -> SogiFll:
 
 
 def fll_numbers(est: SogiFll) -> list[float]:
-    """The values of :data:`FLL_PARAMETERS` for ``est``, in order.
+    """The values of :data:`FLL_PARAMETERS` for ``est``, in that declaration's order (each
+    value is given by its name, so the order is written once).
 
     >>> fll_numbers(SogiFll(period=1e-3, gain=5.0, omega_min=15.0, omega_max=45.0))[:3]
     [5.0, 1.4142135623730951, 0.7071067811865475]
     """
-    return [est.gain, est.k, math.sqrt(1.0 - 0.25 * est.k * est.k), est.amplitude_min,
-            est.lock_threshold, est.period / est.lock_time, est.loss_ratio,
-            est.hold_periods * 2.0 * math.pi / est.period]
+    value = {"fllgain": est.gain, "sogik": est.k, "sogib": math.sqrt(1.0 - 0.25 * est.k * est.k),
+             "fllampmin": est.amplitude_min, "flllock": est.lock_threshold,
+             "fllalpha": est.period / est.lock_time, "fllloss": est.loss_ratio,
+             "fllhold": est.hold_periods * 2.0 * math.pi / est.period}
+    if value.keys() != FLL_PARAMETERS.keys():
+        raise AssertionError("fll_numbers and FLL_PARAMETERS name different parameters")
+    return [value[n] for n in FLL_PARAMETERS]
 
 
 def fll_inputs(est: SogiFll, omega: float) -> np.ndarray:
