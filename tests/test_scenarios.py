@@ -258,3 +258,14 @@ def test_a_table_on_a_preset_says_what_it_replaced_and_flies_the_configs_design(
     base = get_scenario("paper-1-disturbed").description
     assert base not in swapped.description and "its own disturbances" in swapped.description
     assert kept.design is None and swapped.design is None
+
+
+@pytest.mark.parametrize(("table", "field", "message"), [
+    ({"name": "other"}, "scenarios.mine.name", "unknown key"),
+    ({"design": "papr"}, "scenarios.mine.design", "must be 'config', '' or a design preset"),
+])
+def test_a_scenario_table_names_no_other_scenario_or_design(table, field, message):
+    """The table's own name is the scenario's, and ``design`` is a preset (or the CONFIG's)."""
+    with pytest.raises(ConfigError) as err:
+        scenario_from_dict("mine", {"base": "paper-1", **table})
+    assert err.value.field.startswith(field) and message in str(err.value)

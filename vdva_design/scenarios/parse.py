@@ -65,6 +65,7 @@ from typing import Any
 
 from vdva_design.config import reject_unknown_keys
 from vdva_design.design import AXES, ConfigError
+from vdva_design.design import PRESETS as DESIGN_PRESETS
 from vdva_design.scenarios.moving import frequency_from_dict, validate_frequency
 from vdva_design.scenarios.plant import PlantSpec, plant_from_dict, validate_plant
 from vdva_design.scenarios.presets import PRESETS
@@ -116,8 +117,9 @@ def validate_scenario(s: Scenario, where: str | None = None) -> Scenario:
     step = _finite(f"{w}.step", s.step, positive=True)
     if step > duration:
         raise ConfigError(f"{w}.step", f"{step:g} s is larger than the duration {duration:g} s")
-    if s.design is not None and not isinstance(s.design, str):
-        raise ConfigError(f"{w}.design", f"must be a design preset name, got {s.design!r}")
+    if s.design is not None and (not isinstance(s.design, str) or s.design not in DESIGN_PRESETS):
+        raise ConfigError(f"{w}.design", f"must be 'config', '' or a design preset "
+                          f"({', '.join(DESIGN_PRESETS)}), got {s.design!r}")
     seen = set()
     for ref in s.references:
         if ref.axis not in REFERENCE_AXES:
@@ -189,7 +191,8 @@ def validate_scenario(s: Scenario, where: str | None = None) -> Scenario:
 
 # --------------------------------------------------------------------------- TOML
 
-_SCENARIO_KEYS = {f.name for f in fields(Scenario)} | {"base"}
+# the table's own name is the scenario's: a ``name`` key would be silently overridden
+_SCENARIO_KEYS = ({f.name for f in fields(Scenario)} - {"name"}) | {"base"}
 
 
 def _segment_from_dict(data: Any, where: str):
