@@ -71,6 +71,7 @@ from typing import Any
 import numpy as np
 
 from vdva_design.config import reject_unknown_keys
+from vdva_design.config_schema.schema import schema_key
 from vdva_design.design import ConfigError
 from vdva_design.scenarios.plant import DELAY_SAMPLES_MAX, PLANT_MODELS, RELATIVE_ERROR_MAX
 
@@ -84,7 +85,7 @@ DISTRIBUTIONS = ("fixed", "uniform", "normal", "integers")
 ATTENUATION_BASELINES = ("linear", "simulated")
 
 _MODES = ("continuous", "sampled", "c")
-_RUNS_MAX = 1_000_000
+_RUNS_MAX = int(schema_key("robust.runs").high)
 
 
 @dataclass(frozen=True)

@@ -51,6 +51,7 @@ from typing import Any
 import numpy as np
 
 from vdva_design.config import reject_unknown_keys
+from vdva_design.config_schema.schema import schema_key
 from vdva_design.design import ConfigError
 
 __all__ = [
@@ -74,9 +75,9 @@ __all__ = [
 ]
 
 #: Largest |rate| of a ramp, fraction of Ω per s.
-MAX_RATE = 10.0
+MAX_RATE = schema_key("scenarios.NAME.disturbances[].frequency.rate").high
 #: Largest range of a ramp, fraction of Ω (ω stays ≥ 0.1 Ω > 0).
-MAX_RANGE = 0.9
+MAX_RANGE = schema_key("scenarios.NAME.disturbances[].frequency.range").high
 #: Most segments of one profile (each is four runtime parameters and a select per stage).
 MAX_SEGMENTS = 256
 

@@ -35,6 +35,7 @@ from dataclasses import dataclass, fields
 from typing import Any
 
 from vdva_design.config import reject_unknown_keys
+from vdva_design.config_schema.schema import schema_key
 from vdva_design.design import ConfigError
 
 __all__ = ["DELAY_SAMPLES_MAX", "PLANT_MODELS", "RELATIVE_ERROR_MAX", "PlantSpec", "plant_from_dict",
@@ -45,10 +46,10 @@ PLANT_MODELS = ("ideal", "rigid-body")
 
 #: Largest relative parameter error (|error| < this): a mass or inertia error of −100 %
 #: would leave no vehicle.
-RELATIVE_ERROR_MAX = 0.9
+RELATIVE_ERROR_MAX = schema_key("plant.mass_error").high
 
 #: Largest measurement delay, controller periods.
-DELAY_SAMPLES_MAX = 100
+DELAY_SAMPLES_MAX = int(schema_key("plant.delay_samples").high)
 
 
 @dataclass(frozen=True)

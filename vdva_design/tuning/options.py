@@ -23,6 +23,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from vdva_design.config import reject_unknown_keys
+from vdva_design.config_schema.schema import schema_key
 from vdva_design.design import AXES, ConfigError, Design
 from vdva_design.validation import FREQUENCY_MIN, MAX_ABSORBERS, frequency_limits
 
@@ -36,12 +37,14 @@ METHODS = ("paper", "place", "optimal")
 #: Bounds of the ``optimal`` method.
 BOUND_KEYS = ("beta0_min", "beta1_max", "effort_max", "damping_min")
 
-#: Ranges of the ``[tuning]`` options (see :func:`tuning_options`).
-STARTS_MAX = 256
-SEED_MAX = 2**63 - 1
-EFFORT_RANGE = (1e-9, 1e9)               # N or N·m
-ZETA_RANGE = (1e-2, 100.0)
-SEPARATION_RANGE = (1e-3, 1e3)
+#: Ranges of the ``[tuning]`` options (see :func:`tuning_options`), as the schema declares them.
+STARTS_MAX = int(schema_key("tuning.starts").high)
+SEED_MAX = int(schema_key("tuning.seed").high)
+EFFORT_RANGE = (schema_key("tuning.bounds.effort_max").low,
+                schema_key("tuning.bounds.effort_max").high)          # N or N·m
+ZETA_RANGE = (schema_key("tuning.place.AXIS.zeta").low, schema_key("tuning.place.AXIS.zeta").high)
+SEPARATION_RANGE = (schema_key("tuning.place.AXIS.separation").low,
+                    schema_key("tuning.place.AXIS.separation").high)
 
 
 @dataclass(frozen=True)
