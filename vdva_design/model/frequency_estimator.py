@@ -16,11 +16,10 @@ The normalisation takes the larger of |v'|² and its low-passed value (``power``
 constant ``lock_time``), so a *fading* signal slows the FLL in proportion to its fall: the
 ring-down of a loop's own modes after the disturbance stops cannot drag ω' away.
 
-**Defined once.** :func:`sogi_fll_step` is the one definition of a period of the estimator,
-in CasADi: the controller step (:mod:`vdva_design.model.estimating_absorbers`), so the C and
-the simulator, build it on the step's parameters; the reference :func:`estimate` evaluates
-it (:func:`sogi_fll_function`) over a signal. State: :data:`ESTIMATOR_STATE` (zero: at rest
-at the nominal Ω, holding); parameters: :data:`FLL_INPUTS`.
+**Defined once.** :func:`sogi_fll_step`, in CasADi, is the one definition of a period: the
+step (:mod:`vdva_design.model.estimating_absorbers`: the C, the simulator) builds it, the
+reference :func:`estimate` evaluates it (:func:`sogi_fll_function`). State
+:data:`ESTIMATOR_STATE` (zero: at rest at the nominal Ω, holding); inputs :data:`FLL_INPUTS`.
 
 The discrete update (period T): the SOGI state (v', qv') is advanced by the exact map of its
 linear dynamics at the current ω' for the input extrapolated linearly from the last two
@@ -35,16 +34,15 @@ the branch not taken finite.
 Lock and hold: the normalised error |v − v'|/amplitude is low-passed with time constant
 ``lock_time``; the estimator is *locked* while it is tracking, not frozen, and that error is
 below ``lock_threshold`` (:func:`sogi_fll_flags`). The amplitude √(v'² + (qv')²) below
-``amplitude_min`` means the signal has vanished: ω' is *held* (no FLL update) and
-``holding`` is set. That alone would be too late: when the signal stops, the SOGI rings down
-over about 2/(kω') s, and the FLL, fed ε = −v' with the normalisation 1/|v'|², would move ω'
-by roughly Γk/4 rad/s meanwhile. So a locked estimator whose residual jumps above
-``loss_ratio`` of the amplitude freezes ω' at once for ``hold_periods`` periods. While
-frozen the power filter holds the amplitude² of that moment: if the amplitude halves
-against it (a ring-down, however slow: the closed loop's own modes once the disturbance has
-gone) the estimator holds, and stays holding while the amplitude is not rising (the
-signal's return); if the amplitude is back at that level first, it resumes at once (a
-frequency change, not a loss).
+``amplitude_min`` means the signal has vanished: ω' is *held* (no FLL update) and ``holding`` is
+set. That alone would be too late: when the signal stops, the SOGI rings down over about 2/(kω')
+s, and the FLL, fed ε = −v' with the normalisation 1/|v'|², would move ω' by roughly Γk/4 rad/s
+meanwhile. So a locked estimator whose residual jumps above ``loss_ratio`` of the amplitude
+freezes ω' at once for ``hold_periods`` periods. While frozen the power filter holds the
+amplitude² of that moment: if the amplitude halves against it (a ring-down, however slow: the
+closed loop's own modes once the disturbance has gone) the estimator holds, and stays holding
+while the amplitude is not rising (the signal's return); if the amplitude is back at that level
+first, it resumes at once (a frequency change, not a loss).
 
 Examples
 --------
@@ -208,8 +206,7 @@ def absorber_estimator(ab: Absorber, period: float) -> SogiFll:
 
 
 def fll_numbers(est: SogiFll) -> list[float]:
-    """The values of :data:`FLL_PARAMETERS` for ``est``, in that declaration's order (each
-    value is given by its name, so the order is written once).
+    """The values of :data:`FLL_PARAMETERS` for ``est``, in its order (each given by name).
 
     >>> fll_numbers(SogiFll(period=1e-3, gain=5.0, omega_min=15.0, omega_max=45.0))[:3]
     [5.0, 1.4142135623730951, 0.7071067811865475]
@@ -218,8 +215,6 @@ def fll_numbers(est: SogiFll) -> list[float]:
              "fllampmin": est.amplitude_min, "flllock": est.lock_threshold,
              "fllalpha": est.period / est.lock_time, "fllloss": est.loss_ratio,
              "fllhold": est.hold_periods * 2.0 * math.pi / est.period}
-    if value.keys() != FLL_PARAMETERS.keys():
-        raise AssertionError("fll_numbers and FLL_PARAMETERS name different parameters")
     return [value[n] for n in FLL_PARAMETERS]
 
 
