@@ -1,4 +1,5 @@
-"""Writing output without ever leaving a half-written file (Ctrl-C, a failing stage).
+"""Writing output without ever leaving a half-written file (Ctrl-C, a failing stage), and
+numbers in the form every JSON file of vdva holds them (a non-finite number is ``null``).
 
 Examples
 --------
@@ -8,18 +9,24 @@ Examples
 ...     _ = (stage / "a.txt").write_text("done")
 >>> sorted(p.name for p in (root / "out").iterdir())
 ['a.txt']
+>>> json_number(float("inf")), json_number(2), json_ready({"a": (1.5, float("nan"))})
+(None, 2.0, {'a': [1.5, None]})
 """
 
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import shutil
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
-__all__ = ["atomic_dir", "atomic_write"]
+import numpy as np
+
+__all__ = ["atomic_dir", "atomic_write", "json_number", "json_ready"]
 
 
 @contextlib.contextmanager
@@ -59,3 +66,22 @@ def atomic_write(path: str | os.PathLike, text: str) -> None:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
+
+
+def json_number(value) -> float | None:
+    """``value`` as a JSON number: a float, or None (``null``) when it is None, NaN or ±∞."""
+    return float(value) if value is not None and math.isfinite(value) else None
+
+
+def json_ready(obj: Any) -> Any:
+    """``obj`` (nested dicts, lists, tuples, numbers) as ``json.dumps`` takes it: every
+    non-finite float ``null``, tuples as lists, NumPy booleans as bools, keys as strings."""
+    if isinstance(obj, dict):
+        return {str(k): json_ready(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [json_ready(v) for v in obj]
+    if isinstance(obj, float | np.floating):
+        return json_number(obj)
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    return obj

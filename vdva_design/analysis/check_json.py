@@ -3,13 +3,10 @@
 
 from __future__ import annotations
 
-import math
-
-import numpy as np
-
 from vdva_design.analysis.checks import DesignCheck
 from vdva_design.config import design_from_dict, design_to_dict
 from vdva_design.design import AXES, ConfigError, Design
+from vdva_design.fileio import json_ready
 
 __all__ = [
     "design_from_json",
@@ -96,7 +93,7 @@ def design_json(design: Design, check: DesignCheck, tuning=None) -> dict:
             "phase_margin_min_deg": m.phase_margin_min,
             "stability_margin_min": m.stability_margin_min,
             "rate_bound_per_s": m.rate_bound, "omega_rate_bounds": list(m.omega_rate_bounds())}
-    return _finite(out)
+    return json_ready(out)
 
 
 def design_from_json(data: dict) -> Design:
@@ -123,13 +120,4 @@ def design_from_json(data: dict) -> Design:
     return design_from_dict(table)
 
 
-def _finite(obj):
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_finite(v) for v in obj]
-    if isinstance(obj, float | np.floating):
-        return float(obj) if math.isfinite(obj) else None
-    if isinstance(obj, np.bool_):
-        return bool(obj)
-    return obj
+

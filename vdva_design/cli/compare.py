@@ -18,7 +18,6 @@ Exit 0 when it ran, 2 on bad input (nothing written).
 from __future__ import annotations
 
 import json
-import math
 
 import click
 
@@ -34,7 +33,7 @@ from vdva_design.cli._common import (
     out_option,
 )
 from vdva_design.design import AXES, ConfigError
-from vdva_design.fileio import atomic_dir
+from vdva_design.fileio import atomic_dir, json_number, json_ready
 from vdva_design.pipeline.adaptive_comparison import (
     adaptive_comparison,
     adaptive_json,
@@ -61,21 +60,6 @@ def _names(text: str | None, allowed, field: str) -> tuple[str, ...]:
     return names
 
 
-def _number(x: float):
-    return float(x) if math.isfinite(x) else None
-
-
-def _finite(x):
-    """``x`` (nested dicts, lists, numbers) with every non-finite float as None."""
-    if isinstance(x, dict):
-        return {str(k): _finite(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_finite(v) for v in x]
-    if isinstance(x, float):
-        return _number(x)
-    return x
-
-
 def comparison_json(results, design_name: str, fingerprint: str, simulated=(), adaptive=()) -> str:
     """``compare.json``: every result's numbers (SI units; non-finite as null), sorted keys;
     ``simulated``: the documents of the simulated comparisons (key ``simulated``, if any);
@@ -84,25 +68,25 @@ def comparison_json(results, design_name: str, fingerprint: str, simulated=(), a
     for r in results:
         rows.append({"controller": r.name, "axis": r.axis, "omega_rad_s": r.omega,
                      "motor_time_constant_s": r.tau_m, "stable": bool(r.stable),
-                     "max_real_pole_1_s": _number(r.max_real),
+                     "max_real_pole_1_s": json_number(r.max_real),
                      "poles": [[float(p.real), float(p.imag)] for p in r.poles],
-                     "error_gain_at_omega": _number(r.gain),
-                     "attenuation_db": _number(r.attenuation_db),
-                     "worst_attenuation_db_band": _number(r.band_attenuation_db),
-                     "sensitivity_peak": _number(r.sensitivity_peak),
-                     "phase_margin_deg": _number(r.phase_margin),
-                     "crossover_rad_s": _number(r.crossover),
-                     "gain_margin": _number(r.gain_margin),
-                     "gain_margin_lower": _number(r.gain_margin_lower),
-                     "delay_margin_s": _number(r.delay_margin),
-                     "delay_s": _number(r.delay),
+                     "error_gain_at_omega": json_number(r.gain),
+                     "attenuation_db": json_number(r.attenuation_db),
+                     "worst_attenuation_db_band": json_number(r.band_attenuation_db),
+                     "sensitivity_peak": json_number(r.sensitivity_peak),
+                     "phase_margin_deg": json_number(r.phase_margin),
+                     "crossover_rad_s": json_number(r.crossover),
+                     "gain_margin": json_number(r.gain_margin),
+                     "gain_margin_lower": json_number(r.gain_margin_lower),
+                     "delay_margin_s": json_number(r.delay_margin),
+                     "delay_s": json_number(r.delay),
                      "zero_at_omega": r.gain == 0.0})
     doc = {"design": design_name, "design_fingerprint": fingerprint, "fairness": FAIRNESS,
            "kind": "linear, per axis (the feedback-linearised axis M s^2)", "results": rows}
     if simulated:
-        doc["simulated"] = _finite(list(simulated))
+        doc["simulated"] = json_ready(list(simulated))
     if adaptive:
-        doc["adaptive"] = _finite(list(adaptive))
+        doc["adaptive"] = json_ready(list(adaptive))
     return json.dumps(doc, indent=2, sort_keys=True, allow_nan=False) + "\n"
 
 

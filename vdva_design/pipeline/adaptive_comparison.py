@@ -46,6 +46,7 @@ import numpy as np
 
 from vdva_design.analysis.notch_margins import LOOPS, FrozenMargin, frozen_margins
 from vdva_design.design import AXES, Design
+from vdva_design.fileio import json_number
 from vdva_design.model.dynamic_notch import NOTCH_Q, notch_controller
 from vdva_design.pipeline.simulated_comparison import within_yaw_authority
 from vdva_design.scenarios.moving import frequency_bounds
@@ -393,12 +394,9 @@ def _margin_summary(comp: AdaptiveComparison) -> list[str]:
 
 def adaptive_json(comp: AdaptiveComparison) -> dict:
     """``comp`` as JSON (sorted keys when dumped; non-finite numbers as null)."""
-    def num(v):
-        return float(v) if math.isfinite(v) else None
-
     def table(attenuation):
-        return {name: {a: {"minimum_db": num(m.minimum_db), "median_db": num(m.median_db),
-                           "below_6_db_fraction": num(m.below_fraction)}
+        return {name: {a: {"minimum_db": json_number(m.minimum_db), "median_db": json_number(m.median_db),
+                           "below_6_db_fraction": json_number(m.below_fraction)}
                        for a, m in attenuation[name].items()}
                 for name in CONTROLLERS if name in attenuation}
 
@@ -406,11 +404,11 @@ def adaptive_json(comp: AdaptiveComparison) -> dict:
                              "errors": dict(sorted(comp.rigid_errors.items()))}}
              if comp.rigid_scenario else {})
     return {**rigid, "scenario": comp.scenario, "design": comp.design, "variant": comp.variant,
-            "span": num(comp.span), "notch_q": NOTCH_Q, "errors": dict(sorted(comp.errors.items())),
+            "span": json_number(comp.span), "notch_q": NOTCH_Q, "errors": dict(sorted(comp.errors.items())),
             "attenuation": table(comp.attenuation),
-            "phase_margin": {a: {r.name: {"phase_margin_deg": num(r.phase_margin),
-                                          "at_omega_rad_s": num(r.omega),
-                                          "crossover_rad_s": num(r.crossover),
-                                          "stable": r.stable, "max_real_1_s": num(r.max_real),
-                                          "sampled_radius": num(r.sampled_radius)}
+            "phase_margin": {a: {r.name: {"phase_margin_deg": json_number(r.phase_margin),
+                                          "at_omega_rad_s": json_number(r.omega),
+                                          "crossover_rad_s": json_number(r.crossover),
+                                          "stable": r.stable, "max_real_1_s": json_number(r.max_real),
+                                          "sampled_radius": json_number(r.sampled_radius)}
                                  for r in comp.margins[a]} for a in comp.axes}}

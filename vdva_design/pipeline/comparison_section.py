@@ -21,6 +21,7 @@ import math
 from vdva_design.analysis.authority import yaw_authority
 from vdva_design.analysis.thresholds import THRESHOLDS
 from vdva_design.design import AXES, POSITION_AXES
+from vdva_design.fileio import json_number
 from vdva_design.pipeline.simulated_comparison import SimulatedComparison, SimulatedRun
 from vdva_design.report.code_section import round2
 from vdva_design.scenarios.scenario import Scenario
@@ -253,7 +254,7 @@ def simulated_json(c: SimulatedComparison) -> dict:
         rows.append({"controller": r.controller, "plant": r.plant, "completed": r.completed,
                      "error": r.error or None, "stop_time_s": r.stop_time,
                      "metrics": None if r.metrics is None else r.metrics.to_dict(),
-                     "settling_s": {a: (t if math.isfinite(t) else None) for a, t in r.settling.items()},
+                     "settling_s": {a: json_number(t) for a, t in r.settling.items()},
                      "against_vdva_db": {a: c.against_vdva_db(r.controller, r.plant, a)
                                          for a in AXES if c.omega(a) is not None}})
     return {"scenario": c.scenario.name, "description": c.scenario.description,

@@ -38,6 +38,7 @@ from dataclasses import dataclass, field, replace
 
 from vdva_design.analysis.authority import AuthorityCheck, authority_check, within_authority
 from vdva_design.design import AXES, Design
+from vdva_design.fileio import json_number
 from vdva_design.pipeline.comparison_section import cite_scenario
 from vdva_design.pipeline.rotor_limits import RotorLimit, first_rotor_limit
 from vdva_design.pipeline.scenario_run import ScenarioOutcome, run_scenario
@@ -273,7 +274,7 @@ def _fly(sresolved: ResolvedDesign, scenario: Scenario, mode: str,
             baseline = None
     metrics = compute_metrics(run, baseline=baseline) if baseline is not None else None
     attenuation = {a: {float(ab.omega): (None if metrics is None else
-                                         _finite(metrics.axes[a].attenuation_db.get(float(ab.omega))))
+                                         json_number(metrics.axes[a].attenuation_db.get(float(ab.omega))))
                        for ab in design.axes[a].absorbers} for a in AXES if design.axes[a].absorbers}
     return RigidFlight(completed=True, attenuation=attenuation,
                        baseline_plant=None if baseline is None else plant_of,
@@ -281,8 +282,7 @@ def _fly(sresolved: ResolvedDesign, scenario: Scenario, mode: str,
                        else outcome.baseline_error.reason, **common)
 
 
-def _finite(x: float | None) -> float | None:
-    return x if x is not None and math.isfinite(x) else None
+
 
 
 def _counterfactuals(design: Design, flown: Scenario, mode: str,

@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from vdva_design.design import AXES, POSITION_AXES
+from vdva_design.fileio import json_number
 from vdva_design.model.status_word import LIMIT_BITS
 from vdva_design.scenarios.scenario import Scenario
 from vdva_design.sim.simulate import SIMULATION_MODES, SimulationResult
@@ -187,7 +188,7 @@ class Metrics:
     def to_dict(self) -> dict:
         """A JSON-ready mapping (frequencies as strings, units in the keys)."""
         def freq_map(d):
-            return {f"{w:g}": _json_float(v) for w, v in d.items()}
+            return {f"{w:g}": json_number(v) for w, v in d.items()}
 
         axes = {}
         for a, m in self.axes.items():
@@ -196,7 +197,7 @@ class Metrics:
                      "disturbance_rad_s": self.own_frequencies[a]}
             if self.has_baseline:
                 entry["attenuation_db_at_rad_s"] = freq_map(m.attenuation_db)
-                entry["attenuation_db"] = _json_float(self.attenuation(a))
+                entry["attenuation_db"] = json_number(self.attenuation(a))
             axes[a] = entry
         return {"scenario": self.scenario, "mode": self.mode,
                 "window_s": list(self.window), "axes": axes,
@@ -330,6 +331,3 @@ def _db(baseline_amp: float, amp: float) -> float:
         return math.nan
     return float(20.0 * math.log10(baseline_amp / amp))
 
-
-def _json_float(v):
-    return float(v) if v is not None and math.isfinite(v) else None

@@ -59,6 +59,7 @@ from scipy.signal import oaconvolve
 
 from vdva_design.analysis.thresholds import THRESHOLDS
 from vdva_design.design import AXES
+from vdva_design.fileio import json_number
 from vdva_design.scenarios.moving import frequency_bounds, frequency_values, phase_values
 from vdva_design.sim.simulate import SimulationResult
 
@@ -234,22 +235,19 @@ def moving_metrics_json(items: list[MovingMetrics]) -> list[dict]:
     ``omega_rad_s``, ``amplitude`` and (with a baseline) ``attenuation_db`` every
     :data:`SERIES_STEP` s. Non-finite numbers are null.
     """
-    def num(v):
-        return float(v) if math.isfinite(v) else None
-
     out = []
     for m in items:
         dt = float(m.t[1] - m.t[0]) if m.t.size > 1 else SERIES_STEP
         pick = slice(None, None, max(1, round(SERIES_STEP / dt)))
-        series = {"t_s": [num(v) for v in m.t[pick]],
-                  "omega_rad_s": [num(v) for v in m.omega[pick]],
-                  "amplitude": [num(v) for v in m.amplitude[pick]]}
+        series = {"t_s": [json_number(v) for v in m.t[pick]],
+                  "omega_rad_s": [json_number(v) for v in m.omega[pick]],
+                  "amplitude": [json_number(v) for v in m.amplitude[pick]]}
         if m.attenuation_db is not None:
-            series["attenuation_db"] = [num(v) for v in m.attenuation_db[pick]]
+            series["attenuation_db"] = [json_number(v) for v in m.attenuation_db[pick]]
         entry = {"axis": m.axis, "disturbance": m.index,
-                 "omega_range_rad_s": [num(v) for v in m.omega_bounds],
-                 "window_s": num(m.window), "window_periods": num(m.periods)}
-        entry.update({k: num(v) for k, v in m.summary().items()})
+                 "omega_range_rad_s": [json_number(v) for v in m.omega_bounds],
+                 "window_s": json_number(m.window), "window_periods": json_number(m.periods)}
+        entry.update({k: json_number(v) for k, v in m.summary().items()})
         entry["series"] = series
         out.append(entry)
     return out
