@@ -10,6 +10,7 @@ from vdva_design.cli._common import config_argument, default_out, fail_on_config
 from vdva_design.fileio import atomic_dir
 from vdva_design.proofs.design_proofs import prove_design
 from vdva_design.proofs.markdown import render_derivations
+from vdva_design.report.derivation_files import write_derivations
 
 __all__ = ["command"]
 
@@ -30,10 +31,8 @@ def command(config, out, flip_coupling):
     design = load(config).design
     t0 = time.perf_counter()
     result = prove_design(design, coupling_sign=-1 if flip_coupling else 1)
-    files = render_derivations(result)
     with atomic_dir(out) as stage:
-        for name, text in files.items():
-            (stage / name).write_text(text, encoding="utf-8")
+        write_derivations(render_derivations(result), stage)
     seconds = time.perf_counter() - t0
     n_ok = sum(p.verified for p in result.proofs)
     click.echo(f"{n_ok}/{len(result.proofs)} proofs hold for design '{design.name}' "

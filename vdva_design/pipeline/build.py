@@ -77,6 +77,7 @@ from vdva_design.pipeline.verdicts import design_verdict, proof_findings, rigid_
 from vdva_design.proofs.design_proofs import prove_design
 from vdva_design.proofs.markdown import render_derivations
 from vdva_design.report.code_section import round2
+from vdva_design.report.derivation_files import write_derivations
 from vdva_design.report.design_files import write_design
 from vdva_design.report.figures import save_design_figures
 from vdva_design.report.inputs import CodeSummary, ReportInputs, ScenarioRun
@@ -319,9 +320,7 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
         progress(f"[2/5] derive: symbolic proofs ({where})")
         proofs = proving.result()
         if not report_only:     # vdva report links to them where vdva derive writes them
-            (stage / "derivations").mkdir()
-            for name, text in render_derivations(proofs).items():
-                (stage / "derivations" / name).write_text(text)
+            write_derivations(render_derivations(proofs), stage / "derivations")
         verdict = verdict.add("proof", proof_findings(proofs))
         progress(f"      {sum(p.verified for p in proofs.proofs)}/{len(proofs.proofs)} hold "
                  f"({time.perf_counter() - (t_jobs if jobs else t0):.1f} s)")
