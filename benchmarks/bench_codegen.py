@@ -20,10 +20,10 @@ this repository against the generated ``vdva.h`` types, for the paper's design l
 and first checked against the CasADi reference step. Its ratio says what the generator
 costs over hand-typing the same computation; it is not independent of vdva (it shares
 the step's structure, the header and the parameter layout). The independent anchor is
-``../shared/anchors/cstep/`` (a controller step written outside the project, with its
-own measurement scripts and headline figures; see ``../shared/anchors/README.md``); when
+``$VDVA_ANCHOR_DIR`` (a controller step written outside the project, with its own
+measurement scripts and headline figures); when
 it is there, :func:`anchor_figures` measures it in the same run, with its own driver and
-inputs, and the last table puts the generated step beside it with issue 12's targets.
+inputs, and the last table puts the generated step beside it with the targets set for it.
 Since the generated step does its guards in plain C (``codegen/c_step.py``) and no longer
 selects every input as the reference does, the hand step, which types that reference by
 hand, is the slower of the two.
@@ -97,7 +97,7 @@ _CALLS = 100_000
 def anchor_figures(tmp: Path) -> dict | None:
     """The anchor's figures measured here with its own driver (``bench/bench.c``, its ``traj``
     inputs, ``(step − empty) / calls``) and the same Cortex-M4F flags as the generated step;
-    None when ``../shared/anchors/cstep/`` is absent. Its files are compiled where they are."""
+    None when the anchor's folder (:data:`ANCHOR`) is absent. Its files are compiled where they are."""
     if not (ANCHOR / "vdva_step_d.c").is_file():
         return None
     cc = ["gcc", "-std=c99", "-O2", f"-I{ANCHOR}"]
@@ -162,7 +162,7 @@ def main() -> int:
         emulated_lean = _emulated(tmp / "lean", lean)
     print("vdva controller step: CasADi-generated vs hand-written C (paper's design)")
     print("hand = a deliberate baseline of the same structure (benchmarks/hand_step.c), "
-          "not the anchor; the independent anchor is ../shared/anchors/cstep/")
+          "not the anchor; the independent anchor is the hand-written step in $VDVA_ANCHOR_DIR")
     print(f"hand-written step vs CasADi reference: max rel. error {err:.2e}, "
           f"status mismatches {mism} / 20000")
     print(f"CasADi SX instructions of the step: {gen.sx_instructions}")
@@ -188,9 +188,9 @@ def main() -> int:
     if anchor is None:
         print(f"anchor not found at {ANCHOR}: no comparison with it")
         return 0
-    print("beside the anchor (../shared/anchors/cstep/, measured now with its own driver and "
+    print(f"beside the anchor ({ANCHOR}, measured now with its own driver and "
           "traj inputs;\nthe generated steps with the near-hover driver of code_metrics, one "
-          "column per build; issue 12's targets in the last column)")
+          "column per build; the targets in the last column)")
     print("the anchor is a wrench-only step with its numbers compiled in: the build like it is "
           "'specialised, wrench only'")
     side = [

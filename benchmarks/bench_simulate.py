@@ -19,9 +19,9 @@ The plain C loop is a **deliberate baseline of the same structure**, not an anch
 it retypes vdva's own closed loop (same equations, same RK4, same design numbers) to
 measure what the generated and compiled CasADi loop costs over a plain loop of the
 same work. It is not independent of vdva — an error in the model would be in both.
-The independent reference is the anchor ``../shared/anchors/cstep/`` (a controller
-step written outside the project, with its own measurement scripts; see
-``../shared/anchors/README.md``).
+The independent reference is the anchor: a controller step written outside the project,
+with its own measurement scripts, whose folder ``benchmarks/bench_codegen.py`` takes from
+``VDVA_ANCHOR_DIR``.
 
 Run: ``python benchmarks/bench_simulate.py [--quick]`` (``--quick`` skips the two
 slow Python integrators).
@@ -55,7 +55,7 @@ PLAIN_C = r"""
    by hand (Eq. 3 plant, Eqs. 13-16 controller, one absorber per axis, second-order
    command filter on phi*, theta*), paper-1-disturbed references and disturbances,
    classical RK4. p[] holds the design's numbers. The independent anchor is
-   ../shared/anchors/cstep/. */
+   the hand-written step in $VDVA_ANCHOR_DIR. */
 enum { NX = 28 };
 static double P[64];
 #define M P[0]
@@ -217,7 +217,7 @@ def main(argv=None) -> int:
     n = round(scenario.duration / scenario.step)
     h = scenario.step
     print("plain C = a deliberate baseline of the same structure (vdva's loop retyped in C), "
-          "not the anchor; the independent anchor is ../shared/anchors/cstep/")
+          "not the anchor; the independent anchor is the hand-written step in $VDVA_ANCHOR_DIR")
     print(f"closed loop: {design.name} on {scenario.name}, {scenario.duration:g} s, RK4 at "
           f"{h * 1e3:g} ms, {n + 1} points, CasADi {closedloop.ca.__version__}, "
           f"compiler {find_compiler()}")
