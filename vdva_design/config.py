@@ -45,7 +45,7 @@ from vdva_design.design import (
     Vehicle,
     paper_design,
 )
-from vdva_design.validation import MAX_ABSORBERS, _check_number, validate_design
+from vdva_design.validation import MAX_ABSORBERS, _check_number, check_value, validate_design
 
 __all__ = [
     "design_from_dict",
@@ -153,11 +153,10 @@ def _axis_from_dict(axis: str, data: dict, *, placeholder: AxisLoop, M: float, m
             if key not in data:
                 raise ConfigError(f"{where}.{key}", "is required with " +
                                   ("zeta" if key == "omega_n" else "omega_n"))
-        # Eq. 22 is raw (β0 = ω_n², not M·ω_n²): the ranges only keep the squares finite;
-        # validate_design bounds the loop frequencies √(β0/M), β1/M.
-        omega_n = _check_number(f"{where}.omega_n", data["omega_n"], high=1e8, high_strict=False,
-                                unit="rad/s")
-        zeta = _check_number(f"{where}.zeta", data["zeta"], high=1e3, high_strict=False)
+        # Eq. 22 is raw (β0 = ω_n², not M·ω_n²): the schema's ranges only keep the squares
+        # finite; validate_design bounds the loop frequencies √(β0/M), β1/M.
+        omega_n = check_value(f"{where}.omega_n", data["omega_n"])
+        zeta = check_value(f"{where}.zeta", data["zeta"])
         return AxisLoop.from_natural(omega_n, zeta, absorbers)
     if not has_beta:
         # not given: the base design's gains (the paper's, Eq. 22), or the tuner's placeholders
