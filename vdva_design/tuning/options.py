@@ -40,11 +40,16 @@ BOUND_KEYS = ("beta0_min", "beta1_max", "effort_max", "damping_min")
 #: Ranges of the ``[tuning]`` options (see :func:`tuning_options`), as the schema declares them.
 STARTS_MAX = int(schema_key("tuning.starts").high)
 SEED_MAX = int(schema_key("tuning.seed").high)
-EFFORT_RANGE = (schema_key("tuning.bounds.effort_max").low,
-                schema_key("tuning.bounds.effort_max").high)          # N or N·m
-ZETA_RANGE = (schema_key("tuning.place.AXIS.zeta").low, schema_key("tuning.place.AXIS.zeta").high)
-SEPARATION_RANGE = (schema_key("tuning.place.AXIS.separation").low,
-                    schema_key("tuning.place.AXIS.separation").high)
+
+
+def _bounds(path: str) -> tuple[float, float]:
+    key = schema_key(path)
+    return key.low, key.high
+
+
+EFFORT_RANGE = _bounds("tuning.bounds.effort_max")        # N or N·m
+ZETA_RANGE = _bounds("tuning.place.AXIS.zeta")
+SEPARATION_RANGE = _bounds("tuning.place.AXIS.separation")
 
 
 @dataclass(frozen=True)
