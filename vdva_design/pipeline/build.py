@@ -370,8 +370,7 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
                               plant_comparison=plants and plant_comparison_lines(plants),
                               flight_failures=plants.failures() if plants else [],
                               baseline_comparison=baselines,
-                              design_figures={p.name: f"figures/{p.name}" for p in figs},
-                              derivations_link="../derivations/README.md")
+                              design_figures={p.name: f"figures/{p.name}" for p in figs})
         (stage / "reports" / "README.md").write_text(render_report(inputs))
         if report_only:
             for item in (stage / "reports").iterdir():

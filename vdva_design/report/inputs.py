@@ -103,7 +103,6 @@ class ReportInputs:
     comparisons: list[tuple[str, tuple[str, object], tuple[str, object]]] = field(default_factory=list)
     code: CodeSummary | None = None
     design_figures: dict[str, str] = field(default_factory=dict)
-    derivations_link: str = "../derivations/README.md"
     #: The Monte Carlo study (``lines``: Markdown naming its plant and uncertainty;
     #: ``figure``: a relative link), or None.
     robust: object | None = None

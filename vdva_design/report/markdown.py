@@ -173,19 +173,23 @@ _CLAIMS = {
 }
 
 
+#: Where the report (``reports/README.md``) finds the proofs: the build's, and ``vdva derive``'s,
+#: ``derivations/`` beside it.
+_DERIVATIONS = "../derivations"
+
+
 def _proofs_section(inp: ReportInputs) -> list[str]:
     lines = ["## Proofs", "",
-             f"Derived by SymPy from the one model; full derivations in [derivations]({inp.derivations_link}).",
+             f"Derived by SymPy from the one model; full derivations in [derivations]({_DERIVATIONS}/README.md).",
              "", "| proof | claim | " + " | ".join(_NAME[a] for a in AXES) + " |",
              "|---|---|" + "---|" * len(AXES)]
-    base = inp.derivations_link.rsplit("/", 1)[0]
     for key, (fname, heading) in PROOF_FILES.items():
         proofs = inp.proofs.by_key(key)
         if not proofs:
             continue
         claim = _CLAIMS.get(key, proofs[0].statement).replace("|", "\\|")
         cells = proof_cells(proofs, mark="¹")
-        lines.append(f"| [{heading}]({base}/{fname}) | {claim} | " + " | ".join(cells) + " |")
+        lines.append(f"| [{heading}]({_DERIVATIONS}/{fname}) | {claim} | " + " | ".join(cells) + " |")
     if any(p.scope != "symbolic" for p in inp.proofs.proofs):
         lines += ["", "¹ for this design's numbers in exact arithmetic (symbolic determinants too large)."]
     return lines
