@@ -33,11 +33,8 @@ def _signature(obj) -> str:
         sig = str(inspect.signature(obj))
     except (TypeError, ValueError):
         return ""
-    sig = re.sub(r"(: |-> )'([^']*)'", r"\1\2", sig)      # postponed annotations, unquoted
-    # the CONFIG alias reads better than its expansion
-    return re.sub(r"ResolvedDesign \| str \| pathlib\.Path \| None|"
-                  r"vdva_design\.tuning\.resolve\.ResolvedDesign \| str \| pathlib\.Path \| None",
-                  "Config", sig)
+    # postponed annotations, unquoted (``Config`` stays the alias it is written as)
+    return re.sub(r"(: |-> )'([^']*)'", r"\1\2", sig)
 
 
 def _section(name: str, obj) -> list[str]:
