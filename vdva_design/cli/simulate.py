@@ -12,6 +12,8 @@ scenario declares expected are listed with their reasons and do not count); 1 wh
 design fails a check (said on stderr before the run; the run still happens and is
 written) or the trajectory diverged (what was computed is still written,
 ``metrics.json`` says where and why); 2 on bad input (nothing written).
+With ``--ulog`` it also writes ``run.ulg``, the run as a PX4 ULog
+(:func:`vdva_design.sim.ulog_run.write_run_ulog`: PX4's topic and field names and frames).
 """
 
 from __future__ import annotations
@@ -38,6 +40,7 @@ from vdva_design.pipeline.verdicts import design_verdict
 from vdva_design.scenarios.parse import get_scenario, list_scenarios
 from vdva_design.scenarios.plant import PLANT_MODELS, PlantSpec
 from vdva_design.sim.plots import save_figures
+from vdva_design.sim.ulog_run import write_run_ulog
 from vdva_design.tuning.resolve import resolve_scenario
 
 __all__ = ["command"]
@@ -78,10 +81,15 @@ def _list(raw) -> None:
 @click.option("--plots/--no-plots", default=True, show_default=True, help="Write the PNG figures.")
 @click.option("--backend", type=click.Choice(["auto", "c", "vm"]), default="auto",
               show_default=True, help="Compiled C (cached) or CasADi's virtual machine.")
+@click.option("--ulog", "ulog", is_flag=True,
+              help="Also write run.ulg: the run as a PX4 ULog (vehicle_attitude, "
+                   "vehicle_angular_velocity, vehicle_local_position, vehicle_torque_setpoint, "
+                   "vehicle_thrust_setpoint, actuator_motors; esc_status with the rigid body's "
+                   "rotors), NED/FRD frames, setpoints normalised as PX4's.")
 @click.option("--list", "list_only", is_flag=True, help="List the scenarios and exit.")
 @fail_on_config_error
 def command(config, scenario_name, mode, plant_model, out, duration, step, baseline, plots,
-            backend, list_only):
+            backend, ulog, list_only):
     """Simulate the nonlinear closed loop (Eq. 3 + Eqs. 13–16) on a scenario.
 
     Writes trajectory.csv, metrics.json (errors, amplitudes at the disturbance
@@ -136,6 +144,8 @@ def command(config, scenario_name, mode, plant_model, out, duration, step, basel
         write_run(outcome, stage)
         if plots and result.t.size > 1:
             save_figures(result, stage, baseline=outcome.baseline)
+        if ulog and result.t.size > 0:
+            write_run_ulog(result, stage / "run.ulg")
     if not outcome.completed:
         click.echo(f"error: {outcome.error}", err=True)
         click.echo(f"partial results written to {out}", err=True)
