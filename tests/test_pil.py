@@ -28,9 +28,11 @@ from vdva_design.codegen.firmware import (
     write_firmware,
 )
 from vdva_design.codegen.generate import generate, write_code
+from vdva_design.design import paper_design
 from vdva_design.scenarios.parse import get_scenario
 from vdva_design.sim.pil_recording import PIL_SCENARIO, record_pil_vectors
 from vdva_design.sim.simulate import scenario_design
+from vdva_design.tuning.resolve import design_fingerprint
 
 pytestmark = pytest.mark.tools
 
@@ -99,6 +101,13 @@ def test_cli_writes_a_firmware_folder_that_builds(tmp_path):
     res = CliRunner().invoke(main, ["codegen", "--target", "cortex-m4f", "--out", str(out)])
     assert res.exit_code == 0, res.output
     assert "float" in res.output
+    # the target forces float on the (double) paper design: said, with both fingerprints
+    double = design_fingerprint(paper_design())
+    floated = design_fingerprint(generate(paper_design(), precision="float", check=False).design)
+    assert double != floated
+    assert ("generates float reals (the design's precision is double" in res.output
+            and f"design fingerprint is {floated}, not {double}" in res.output)
+    assert (out / "firmware" / "check.c").is_file() and "PASS or FAIL" in res.output
     fw = out / "firmware"
     assert {p.name for p in fw.iterdir()} >= {"main.c", "link.ld", "Makefile", "inputs.bin"}
     assert (fw / "inputs.bin").stat().st_size == STEPS * 24 * 4

@@ -7,7 +7,9 @@ writes it anyway and the header says so); 2 bad input (nothing written).
 the bare-metal harness, the mps2-an386 linker script and a Makefile, with the inputs of
 the recorded disturbed hover (:func:`vdva_design.sim.pil_recording.record_pil_vectors`; for a
 design with moving absorbers 20–30 s of ``paper-1-moving``, the rotor speed ramping from 25 s),
-so ``make -C OUT/firmware qemu`` runs the step under QEMU as it is.
+so ``make -C OUT/firmware qemu`` runs the step under QEMU as it is and judges the run against
+the host build (PASS or FAIL, with the exit status). The Cortex-M4F forces float reals: when
+the design's precision is double, a note says so and gives both design fingerprints.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from vdva_design.codegen.firmware import FIRMWARE_DIR, require_float, write_firm
 from vdva_design.codegen.generate import DesignRejected, generate, write_code
 from vdva_design.fileio import atomic_dir
 from vdva_design.sim.pil_recording import PIL_SCENARIO, record_pil_vectors
+from vdva_design.tuning.resolve import design_fingerprint
 
 #: What a design with moving absorbers records for the harness: the ramp of issue 13.
 _MOVING_RECORDING = "paper-1-moving"
@@ -85,6 +88,12 @@ def command(config, precision, rate, prefix, rotor_forces, out, force, target, s
     click.echo(f"wrote {len(code.files)} files to {out}: {it.prefix}.h, {it.prefix}.c "
                f"({it.precision}, {code.design.controller.rate:g} Hz{compiled_in}; "
                f"design fingerprint {code.fingerprint})")
+    if target == "cortex-m4f" and resolved.design.controller.precision != it.precision:
+        click.echo(f"note: --target cortex-m4f generates {it.precision} reals (the design's precision "
+                   f"is {resolved.design.controller.precision}: the M4F's FPU is single precision), "
+                   f"so the design fingerprint is {code.fingerprint}, not "
+                   f"{design_fingerprint(resolved.design)}")
     if vectors is not None:
         click.echo(f"wrote {out}/{FIRMWARE_DIR}/: Cortex-M4F harness with {len(vectors)} recorded steps "
-                   f"({vectors.source}); run it with make -C {out}/{FIRMWARE_DIR} qemu")
+                   f"({vectors.source}); run and judge it (PASS or FAIL) with "
+                   f"make -C {out}/{FIRMWARE_DIR} qemu")

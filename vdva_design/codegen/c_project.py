@@ -171,6 +171,8 @@ def makefile(ctx: Context) -> str:
 #   make lib        the static library only (e.g. a cross build:
 #                   make lib CC=arm-none-eabi-gcc AR=arm-none-eabi-ar CFLAGS="-mcpu=cortex-m4 ...")
 #   make shared     $(BUILD)/lib{p}.so, e.g. to load the step with ctypes
+#   make firmware   the Cortex-M4F firmware in firmware/ (written by vdva codegen --target cortex-m4f)
+#   make qemu       run it under QEMU and judge it against the host build: PASS or FAIL
 #   make clean
 #
 # CC, AR, CFLAGS, CPPFLAGS, LDFLAGS, LDLIBS and BUILD may be set on the command line.
@@ -179,7 +181,7 @@ CFLAGS ?= -std=c99 -pedantic -Wall -Wextra -Werror -O2
 LDLIBS ?= -lm
 BUILD ?= build
 
-.PHONY: all lib shared check clean
+.PHONY: all lib shared check clean firmware qemu
 
 all: $(BUILD)/lib{p}.a $(BUILD)/{p}_test
 
@@ -205,6 +207,11 @@ $(BUILD)/lib{p}.so: {p}.c {p}.h | $(BUILD)
 
 check: $(BUILD)/{p}_test
 \t$(BUILD)/{p}_test
+
+firmware qemu:
+\t@test -f firmware/Makefile || {{ echo "no firmware/ here: generate it with" \\
+\t  "vdva codegen --target cortex-m4f" >&2; exit 2; }}
+\t$(MAKE) -C firmware $@
 
 clean:
 \trm -rf $(BUILD)
@@ -265,11 +272,25 @@ and every `metrics.json` of this design).
 | `{p}.c` | CasADi's C for the step (all static) and the API around it |
 | `{p}_test.c` | checks the C against reference vectors of the CasADi step and conversion |
 | `Makefile`, `CMakeLists.txt` | static library `lib{p}.a` and the test program |
+| `firmware/` | only with `vdva codegen --target cortex-m4f` (float): the processor-in-the-loop run, below |
 
 Build and test: `make check` (or `cmake -S . -B build && cmake --build build && (cd build && ctest)`).
 Cross build for a Cortex-M4F: `make lib CC=arm-none-eabi-gcc AR=arm-none-eabi-ar
 CFLAGS="-std=c99 -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard -Os"` (float precision
 recommended there: `vdva codegen --precision float`).
+
+Processor in the loop (`firmware/`, written by `vdva codegen --target cortex-m4f`): `main.c` is a
+bare-metal harness for QEMU's Cortex-M4F board `mps2-an386` (`link.ld` its memory map) that feeds
+`{p}_step` the recorded flight in `inputs.bin` (float32 measurement, setpoint per step) and
+writes every output, status word and state to `outputs.bin`; `check.c` is a host program that runs
+the same records through this folder's `{p}.c` on the host, each step from the emulated state
+before it, and judges the emulated run: every output within 1e-5 of its full scale, every state
+within 1e-5 of its peak, identical status words. `make qemu` (here or in `firmware/`; it needs
+arm-none-eabi-gcc with newlib, qemu-system-arm and a host C compiler) builds both, runs the
+firmware under `qemu-system-arm -icount shift=0` and prints `{p} PIL: PASS` or `{p} PIL: FAIL`
+with its exit status (0 PASS, 1 FAIL, 2 a file missing or malformed), and the emulated
+instructions per step; `make firmware` builds the image only, `make -C firmware compare` judges
+an `outputs.bin` again.
 
 Angles: φ, θ, ψ are the ZYX Euler angles of the world-to-body rotation (the attitude
 quaternion (w, x, y, z) is body-to-world); the measurement holds their rates, not the body

@@ -2,11 +2,13 @@
 
 :func:`write_firmware` writes a ``firmware/`` subfolder into a generated C folder (the
 files of :func:`vdva_design.codegen.generate.write_code`, float precision): the
-bare-metal harness, the linker script of QEMU's ``mps2-an386`` and a Makefile with the
-targets ``firmware`` and ``qemu`` (:mod:`vdva_design.codegen.firmware_files`), plus the
-input vectors ``inputs.bin``. :func:`run_pil` builds the image with ``make`` and runs it
-under ``qemu-system-arm -icount shift=0``; :func:`host_outputs` runs the same vectors
-through the host build of the same folder (:mod:`vdva_design.codegen.ctypes_step`);
+bare-metal harness, the linker script of QEMU's ``mps2-an386``, the host program that judges
+a run (``check.c``, :mod:`vdva_design.codegen.pil_check`: :func:`compare_outputs` in C) and a
+Makefile with the targets ``firmware``, ``qemu`` (run, then judge: PASS or FAIL and its exit
+code) and ``compare`` (:mod:`vdva_design.codegen.firmware_files`), plus ``inputs.bin``.
+:func:`run_pil` builds the image with ``make`` and runs it under ``qemu-system-arm -icount
+shift=0``; :func:`host_outputs` runs the same vectors through the host build of the same
+folder (:mod:`vdva_design.codegen.ctypes_step`);
 :func:`compare_outputs` states the agreement. The recorded vectors of a closed-loop
 flight are :func:`vdva_design.sim.pil_recording.record_pil_vectors` (the simulator is a
 later stage than the code generator).
@@ -58,28 +60,15 @@ from vdva_design.codegen.firmware_files import (
     reads_rotor_speed,
     record_reals,
 )
+from vdva_design.codegen.pil_check import check_source
 from vdva_design.codegen.pil_io import check_rotor_speed, decode_outputs, encode_records
 from vdva_design.design import ConfigError
 from vdva_design.model.layout import embedded_layout
 
 __all__ = [
-    "FIRMWARE_DIR",
-    "INPUT_FILE",
-    "OUTPUT_FILE",
-    "PIL_RTOL",
-    "PilComparison",
-    "PilError",
-    "PilResult",
-    "PilVectors",
-    "compare_outputs",
-    "encode_inputs",
-    "firmware_files",
-    "host_outputs",
-    "output_full_scale",
-    "qemu_command",
-    "require_float",
-    "run_pil",
-    "write_firmware",
+    "FIRMWARE_DIR", "INPUT_FILE", "OUTPUT_FILE", "PIL_RTOL", "PilComparison", "PilError",
+    "PilResult", "PilVectors", "compare_outputs", "encode_inputs", "firmware_files", "host_outputs",
+    "output_full_scale", "qemu_command", "require_float", "run_pil", "write_firmware",
 ]
 
 #: Subfolder of the generated C folder that holds the firmware.
@@ -151,8 +140,7 @@ class PilResult:
     command : tuple of str
         The QEMU command run (in ``firmware/``).
     console : str
-        What the firmware printed through semihosting.
-    """
+        What the firmware printed through semihosting."""
 
     outputs: np.ndarray
     status: np.ndarray
@@ -180,8 +168,7 @@ class PilComparison:
         Steps whose status words differ.
     rtol : float
     passed : bool
-        Both errors ``<= rtol`` and no status mismatch.
-    """
+        Both errors ``<= rtol`` and no status mismatch."""
 
     max_rel_error: float
     state_rel_error: float
@@ -209,8 +196,9 @@ def firmware_files(code) -> dict:
     require_float(it.precision)
     p = it.prefix
     return {"main.c": harness_source(p, it.specialised, it.rotor_speed), "link.ld": linker_script(),
-            "Makefile": firmware_makefile(p),
-            ".gitignore": firmware_gitignore()}
+            "check.c": check_source(p, output_full_scale(code.design)[:it.n_output], it.specialised,
+                                    it.rotor_speed, PIL_RTOL),
+            "Makefile": firmware_makefile(p), ".gitignore": firmware_gitignore()}
 
 
 def write_firmware(folder: str | os.PathLike, code, vectors: PilVectors | None = None) -> list[Path]:
