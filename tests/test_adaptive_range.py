@@ -66,6 +66,7 @@ def test_absorbers_that_do_not_move_together_are_reported_not_analysed():
     beside = replace(rotor_x, absorbers=(*rotor_x.absorbers, Absorber(omega=8.0, mass=0.49)))
     (m,) = moving_ranges(d.with_axes({**d.axes, "x": beside}))
     assert not m.analysed and "fixed absorber beside a moving one" in m.reason
-    assert moving_failures((m,)) == []
+    (line,) = moving_failures((m,))                      # nothing proved is not a pass
+    assert line.startswith("x: the moving absorbers' declared range") and m.reason in line
     failed = replace(m, analysed=True, proved=False)
     assert moving_failures((failed,))[0].startswith("x: the moving absorbers' declared range")

@@ -17,8 +17,14 @@ declared stiffness law.
   in the discrete step's realisation (η, η̇/Ω'): the loop stays exponentially stable while
   |dΩ'/dt| < ρ*·Ω (rad/s²), a sufficient condition (Khalil §9.6), estimated on the grid.
 
-A design check failure when the proof fails (:func:`moving_failures`); the rate bound is
-reported, not judged (the step does not know how fast the rotor speed will move).
+A design check failure when the proof fails, and when the range is not analysed
+(:func:`moving_failures`): a range nothing proved is not a pass. In particular an axis with
+more than one ``source = "estimate"`` absorber (a 1× and a 2× harmonic) is refused: each
+SOGI-FLL adapts on its own (:mod:`vdva_design.model.estimating_absorbers`), so nothing keeps
+them moving together and neither the proof nor the lock logic covers them apart (measured on
+``paper-1-moving`` with 1× and 2× estimated on x: the 2× estimate on its clamp, 0.1 dB). The
+rate bound is reported, not judged here (the step does not know how fast the rotor speed
+will move); a scenario that moves faster is named by the run.
 """
 
 from __future__ import annotations
@@ -95,14 +101,19 @@ def _axis_range(design: Design, axis: str, n_grid: int) -> MovingRange:
     # what moves them: a rotor speed (its nominal value), or each estimate on its own
     speeds = {None if not a.adaptive else ("estimate", k) if a.estimated
               else round(a.omega / a.harmonic, 12) for k, a in enumerate(absorbers)}
+    estimated = sum(a.estimated for a in absorbers)
     why = ("a fixed absorber beside a moving one" if None in speeds else
-           "absorbers driven at different nominal rotor speeds, or estimated apart"
-           if len(speeds) > 1 else
+           f"{estimated} estimated absorbers on one axis, each with its own estimator"
+           if estimated > 1 else
+           "absorbers driven at different nominal rotor speeds, or an estimated one beside a "
+           "driven one" if len(speeds) > 1 else
            "different relative ranges" if len(rel) > 1 else
            "different stiffness laws" if len(laws) > 1 else "")
     if why:
         return MovingRange(axis, lam, spans, omegas, law, analysed=False,
-                           reason=f"not analysed: {why} (they do not move together)")
+                           reason=f"not analysed: {why} (they do not move together)" + (
+                               "; estimate one per axis, or drive them all from the rotor speed "
+                               "(source = \"rotor\", harmonic = k)" if estimated > 1 else ""))
     r = max(1.0 - lam[0], lam[1] - 1.0)
     proof = frozen_range_proof(design, axis, min(r, 0.999) if r > 0 else 1e-6, _LAWS[law])
     proved = proof.holds_for_all_positive if r >= 1.0 else proof.holds
@@ -121,7 +132,9 @@ def moving_ranges(design: Design, *, n_grid: int = 101) -> tuple[MovingRange, ..
 
 
 def moving_failures(ranges) -> list[str]:
-    """The design check's failure lines of ``ranges``: a range not proved Hurwitz."""
+    """The design check's failure lines of ``ranges``: a range not proved Hurwitz, or not
+    analysed (nothing proved: a failure, with the reason)."""
     return [f"{m.axis}: the moving absorbers' declared range λ ∈ [{m.lambda_range[0]:.4g}, "
             f"{m.lambda_range[1]:.4g}] is not proved Hurwitz at every frozen frequency "
-            f"({m.law})" for m in ranges if m.analysed and not m.proved]
+            + (f"({m.law})" if m.analysed else f"({m.reason})")
+            for m in ranges if not (m.analysed and m.proved)]
