@@ -24,12 +24,13 @@ import numpy as np
 
 from vdva_design.design import AXES, POSITION_AXES
 from vdva_design.fileio import json_number
-from vdva_design.model.status_word import LIMIT_BITS
+from vdva_design.model.status_word import LIMIT_BITS, STATUS_WORD, UNLOCKED_STATUS_BIT
 from vdva_design.scenarios.scenario import Scenario
 from vdva_design.sim.simulate import SIMULATION_MODES, SimulationResult
 
 __all__ = [
     "LIMITS_APPLIED",
+    "UNLOCKED_WINDOW_MAX",
     "AxisMetrics",
     "Metrics",
     "attenuation_db",
@@ -37,6 +38,8 @@ __all__ = [
     "disturbance_frequencies",
     "harmonic_amplitudes",
     "limit_summary",
+    "status_summary",
+    "status_window_findings",
     "window_frequencies",
 ]
 
@@ -47,6 +50,9 @@ __all__ = [
 #: C of the same law. A mode that could not apply one would leave it out here, and
 #: ``limits.not_applied`` of ``metrics.json`` would name it.
 LIMITS_APPLIED = {mode: tuple(LIMIT_BITS) for mode in SIMULATION_MODES}
+#: The largest fraction of the metrics window an estimated absorber may spend not locked
+#: (status bit 13) before the run fails: its rejection there is that of a detuned absorber.
+UNLOCKED_WINDOW_MAX = 0.1
 
 
 def harmonic_amplitudes(t, signal, omegas) -> np.ndarray:
@@ -167,6 +173,8 @@ class Metrics:
     limits : dict
         The controller's limits, which the run applied and how often each acted
         (:func:`limit_summary`).
+    status_bits : dict
+        Every status bit the controller raised, how often and when (:func:`status_summary`).
     """
 
     scenario: str
@@ -180,6 +188,7 @@ class Metrics:
     peak_theta: float
     has_baseline: bool = False
     limits: dict = field(default_factory=dict)
+    status_bits: dict = field(default_factory=dict)
 
     def attenuation(self, axis: str) -> float | None:
         """Attenuation (dB) of ``axis`` at its own disturbance frequencies (worst one)."""
@@ -207,6 +216,7 @@ class Metrics:
                                 "tau_psi_Nm": self.peak_inputs["tau_psi"]},
                 "peak_tilt_rad": self.peak_tilt, "peak_phi_rad": self.peak_phi,
                 "peak_theta_rad": self.peak_theta, "limits": self.limits,
+                "status_bits": self.status_bits,
                 "baseline": "same scenario, absorbers removed" if self.has_baseline else None}
 
 
@@ -258,7 +268,61 @@ def compute_metrics(result: SimulationResult, *, window: tuple[float, float] | N
                                         map(float, peaks), strict=True)),
                    peak_tilt=float(tilt.max()), peak_phi=float(np.abs(phi).max()),
                    peak_theta=float(np.abs(theta).max()), has_baseline=baseline is not None,
-                   limits=limit_summary(result))
+                   limits=limit_summary(result), status_bits=status_summary(result, (t0, t1)))
+
+
+def status_summary(result: SimulationResult, window: tuple[float, float]) -> dict:
+    """Every status bit (:data:`~vdva_design.model.status_word.STATUS_WORD`) set at some
+    recorded step of ``result``: how often, when, and over the metrics ``window`` (s).
+
+    Returns
+    -------
+    dict
+        JSON-ready, by the bit's short name: ``bit``, ``meaning``, ``fault``; ``fraction``
+        (of the recorded steps), ``window_fraction`` (of the steps in ``window``),
+        ``first_s``, ``last_s`` (s) and ``at_end`` (set at the last recorded step). Bits
+        never set are left out.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> run = SimpleNamespace(t=np.arange(4.0), status=np.array([0, 1 << 13, 1 << 13, 0]))
+    >>> s = status_summary(run, (2.0, 3.0))["frequency_unlocked"]
+    >>> s["fraction"], s["window_fraction"], s["first_s"], s["at_end"]
+    (0.5, 0.5, 1.0, False)
+    """
+    status = np.asarray(result.status, dtype=np.int64)
+    t = np.asarray(result.t, dtype=float)[:status.size]
+    inside = (t >= window[0]) & (t <= window[1])
+    out = {}
+    for b in STATUS_WORD:
+        on = (status >> b.bit & 1).astype(bool)
+        if not on.any():
+            continue
+        out[b.name] = {"bit": b.bit, "meaning": b.meaning, "fault": b.fault,
+                       "fraction": float(on.mean()),
+                       "window_fraction": float(on[inside].mean()) if inside.any() else 0.0,
+                       "first_s": float(t[on][0]), "last_s": float(t[on][-1]),
+                       "at_end": bool(on[-1])}
+    return out
+
+
+def status_window_findings(summary: dict) -> list[str]:
+    """The verdict's lines of a :func:`status_summary`: an estimator not locked over more
+    than :data:`UNLOCKED_WINDOW_MAX` of the metrics window (the run's end alone misses one
+    that locks only at the end, or never while the disturbance acts).
+
+    >>> status_window_findings({"frequency_unlocked": {"window_fraction": 1.0}})[0][-43:]
+    'not locked 100 % of the time (at most 10 %)'
+
+    """
+    name = next(b.name for b in STATUS_WORD if b.bit == UNLOCKED_STATUS_BIT)
+    share = summary.get(name, {}).get("window_fraction", 0.0)
+    if share <= UNLOCKED_WINDOW_MAX:
+        return []
+    meaning = next(b.meaning for b in STATUS_WORD if b.bit == UNLOCKED_STATUS_BIT)
+    return [f"the controller status over the metrics window: {meaning} {100 * share:.0f} % of the "
+            f"time (at most {100 * UNLOCKED_WINDOW_MAX:.0f} %)"]
 
 
 def limit_summary(result: SimulationResult) -> dict:

@@ -1,0 +1,44 @@
+"""Every status bit of a run reaches ``metrics.json`` and the verdict (issue 24): how often and
+when each bit was set, and an estimator unlocked over the metrics window fails the run."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+from vdva_design.design import paper_design
+from vdva_design.model.status_word import HELD_STATUS_BIT, UNLOCKED_STATUS_BIT
+from vdva_design.scenarios.scenario import Disturbance, Scenario
+from vdva_design.sim.metrics import UNLOCKED_WINDOW_MAX, compute_metrics, status_window_findings
+from vdva_design.sim.simulate import simulate
+
+
+def _z_estimated():
+    d = paper_design()
+    z = d.axes["z"]
+    return d.with_axes({**d.axes, "z": replace(z, absorbers=tuple(
+        replace(ab, source="estimate", omega_min=0.7 * ab.omega, omega_max=1.3 * ab.omega)
+        for ab in z.absorbers))})
+
+
+def test_metrics_json_carries_every_status_bit_with_its_share_of_the_window():
+    """On main ``metrics.json`` had only the bits' messages (``controller_status``): nothing
+    said that the not-locked bit was set during the whole metrics window."""
+    design = _z_estimated()
+    # the disturbance at the edge of the range, starting inside the window: unlocked at first
+    s = Scenario(name="z-late", duration=3.0, metrics_window=(1.0, 3.0),
+                 disturbances=(Disturbance("z", 1.0, 26.0, start=2.0),))
+    m = compute_metrics(simulate(design, s, "sampled")).to_dict()
+    bits = m["status_bits"]
+    held, unlocked = bits["frequency_held"], bits["frequency_unlocked"]
+    assert held["bit"] == HELD_STATUS_BIT and unlocked["bit"] == UNLOCKED_STATUS_BIT
+    assert not unlocked["fault"] and unlocked["first_s"] == 0.0
+    # held (no force) until the disturbance at 2 s: half the window at least
+    assert 0.45 <= held["window_fraction"] <= 1.0 and held["last_s"] >= 2.0
+    assert unlocked["window_fraction"] > UNLOCKED_WINDOW_MAX
+    (line,) = status_window_findings(bits)
+    assert "not locked" in line and "of the time" in line
+
+
+def test_a_window_mostly_locked_is_not_a_finding():
+    assert status_window_findings({"frequency_unlocked": {"window_fraction": UNLOCKED_WINDOW_MAX}}) == []
+    assert status_window_findings({}) == []
