@@ -10,6 +10,7 @@ import numpy as np
 
 from vdva_design.codegen.c_sources import Context, _literal
 from vdva_design.codegen.c_step import status_macros
+from vdva_design.codegen.misra import deviation_table
 
 __all__ = [
     "c_test_program",
@@ -292,6 +293,11 @@ with its exit status (0 PASS, 1 FAIL, 2 a file missing or malformed), and the em
 instructions per step; `make firmware` builds the image only, `make -C firmware compare` judges
 an `outputs.bin` again.
 
+MISRA C:2012, checked with cppcheck's MISRA addon (`cppcheck --addon=misra --std=c99 {p}.c`, by
+rule number: the rule texts are MISRA's): the findings are of these rules only, each a
+documented deviation.
+
+{deviation_table(p)}
 Angles: φ, θ, ψ are the ZYX Euler angles of the world-to-body rotation (the attitude
 quaternion (w, x, y, z) is body-to-world); the measurement holds their rates, not the body
 rates; the applied body moment is M_B = −(τ_φ, τ_θ, τ_ψ). `{p}_measurement_from_quaternion`
