@@ -73,6 +73,13 @@ def path_matches(declared: str, concrete: str) -> bool:
     return True
 
 
+@functools.cache
+def _keys_of_length(parts: int) -> tuple[Key, ...]:
+    """The keys whose declared path has ``parts`` parts, in :data:`KEYS` order (a path only
+    matches one of its own length)."""
+    return tuple(k for k in KEYS if len(split_path(k.path)) == parts)
+
+
 @functools.lru_cache(maxsize=1024)
 def schema_key(path: str, kind: str | None = None) -> Key:
     """The :class:`Key` a concrete ``path`` is (of ``kind`` in a table with kinds).
@@ -86,7 +93,8 @@ def schema_key(path: str, kind: str | None = None) -> Key:
     if len(parts) > 3 and parts[0] == "scenarios" and parts[2] == "plant":
         path = ".".join(parts[2:])             # a scenario's plant table has [plant]'s keys
     for candidate in (path, ".".join(split_path(path)[:-1]), _INDEX.sub("", path)):
-        found = [k for k in KEYS if candidate and path_matches(k.path, candidate)
+        found = [k for k in _keys_of_length(len(split_path(candidate)) if candidate else 0)
+                 if candidate and path_matches(k.path, candidate)
                  and (kind is None or not k.kinds or kind in k.kinds)]
         if found and (candidate == path or found[0].type.endswith("]")):
             return found[0]

@@ -68,7 +68,14 @@ from vdva_design.design import Design
 from vdva_design.scenarios.moving import frequency_structure
 from vdva_design.scenarios.plant import PlantSpec
 from vdva_design.scenarios.scenario import Disturbance, Noise, Scenario
-from vdva_design.sim.compiler import c_source, compile_cached, find_compiler, load_driver
+from vdva_design.sim.compiler import (
+    c_source,
+    compile_cached,
+    find_compiler,
+    load_driver,
+    load_reference_table,
+)
+from vdva_design.sim.loop_cache import cached_functions
 from vdva_design.sim.loop_functions import (
     AUX_NAMES,
     _period,
@@ -152,6 +159,7 @@ class ClosedLoop:
     note: str = ""
     plant: LoopPlant | None = None
     _run_c: object = field(default=None, repr=False)
+    _table_c: object = field(default=None, repr=False)
     _vm: dict = field(default_factory=dict, repr=False)
 
     @property
@@ -173,8 +181,12 @@ class ClosedLoop:
         hit = _TABLES.pop(key, None)      # (function, table): the function keeps its id unique
         if hit is None:
             fun = self.references
-            table = (np.ascontiguousarray(np.asarray(fun.map(t.size)(t[None, :])).T) if t.size
-                     else np.zeros((0, fun.size1_out(0))))
+            if not t.size:
+                table = np.zeros((0, fun.size1_out(0)))
+            elif self._table_c is not None:     # the same expressions, compiled with the step
+                table = self._table_c(t)
+            else:
+                table = np.ascontiguousarray(np.asarray(fun.map(t.size)(t[None, :])).T)
             table.flags.writeable = False
             hit = (fun, table)
             if len(_TABLES) >= _TABLES_SIZE:
@@ -318,10 +330,15 @@ def closed_loop(design: Design, scenario: Scenario, mode: str = "continuous", *,
         return _MEMO[key]
     structure = _scenario_structure(scenario)
     lp = None if plain else loop_plant(design, plant)
-    step = step_function(design, structure, mode, controller=controller) if plain else \
-        plant_step_function(design, structure, mode, lp, controller=controller)
+
+    def build():    # SymPy → CasADi: what the disk cache of functions saves a fresh process
+        step = step_function(design, structure, mode, controller=controller) if plain else \
+            plant_step_function(design, structure, mode, lp, controller=controller)
+        return step, reference_function(design, structure, mode)
+
+    step, references = cached_functions(key, build)
     period, nsub = _period(design, scenario, mode)
-    loop = ClosedLoop(step=step, references=reference_function(design, structure, mode),
+    loop = ClosedLoop(step=step, references=references,
                       period=period, substeps=nsub, mode=mode, backend="vm", plant=lp)
     if backend != "vm":
         compiler = find_compiler()
@@ -331,15 +348,16 @@ def closed_loop(design: Design, scenario: Scenario, mode: str = "continuous", *,
             loop.note = "no C compiler found ($CC, cc, gcc, clang): CasADi virtual machine"
         else:
             try:
-                lib, hit = compile_cached(c_source(step, tilt_check_c(lp)), compiler)
+                lib, hit = compile_cached(c_source(step, tilt_check_c(lp), references), compiler)
                 run_c = load_driver(lib)
+                table_c = load_reference_table(lib, references.size1_out(0))
             except (OSError, RuntimeError) as exc:   # unwritable cache, broken toolchain
                 if backend == "c":
                     raise
                 loop.note = f"C backend unavailable ({exc}): CasADi virtual machine"
             else:
                 loop.backend, loop.library, loop.cache_hit = "c", lib, hit
-                loop._run_c = run_c
+                loop._run_c, loop._table_c = run_c, table_c
     if len(_MEMO) >= _MEMO_SIZE:
         _MEMO.pop(next(iter(_MEMO)))
     _MEMO[key] = loop

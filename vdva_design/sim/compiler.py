@@ -29,9 +29,10 @@ import tempfile
 from pathlib import Path
 
 import casadi as ca
+import numpy as np
 
 __all__ = ["CFLAGS", "TILT_CHECK", "c_source", "cache_dir", "compile_cached", "find_compiler",
-           "load_driver"]
+           "load_driver", "load_reference_table"]
 
 
 def cache_dir() -> Path:
@@ -99,24 +100,56 @@ CASADI_SYMBOL_EXPORT long long vdva_run(long long n, const casadi_real* t,
 TILT_CHECK = "!(fabs(xn[3]) < half_pi) || !(fabs(xn[4]) < half_pi)"
 
 
-def c_source(step: ca.Function, check: str | None = None) -> str:
+_TABLE_DRIVER = r"""
+/* ---- vdva reference table (hand-written, around the CasADi-generated references) ---- */
+/* The references of n times t[k] (s): row k of R (NR entries) is vdva_references(t[k]).
+   Returns 0, or -(k+1) when the function fails at t[k]. */
+CASADI_SYMBOL_EXPORT long long vdva_reference_table(long long n, const casadi_real* t,
+    casadi_real* R) {{
+  const casadi_real* arg[{sz_arg}];
+  casadi_real* res[{sz_res}];
+  casadi_int iw[{sz_iw} + 1];
+  casadi_real w[{sz_w} + 1];
+  long long k;
+  for (k = 0; k < n; ++k) {{
+    arg[0] = t + k;
+    res[0] = R + {nr} * k;
+    if (vdva_references(arg, res, iw, w, 0)) return -(k + 1);
+  }}
+  return 0;
+}}
+"""
+
+
+def c_source(step: ca.Function, check: str | None = None,
+             references: ca.Function | None = None) -> str:
     """The C text of ``step`` (CasADi codegen) followed by the ``vdva_run`` driver.
 
     ``check``: a C condition on the new state ``xn`` that stops the run (true: out of the
-    model's domain); default :data:`TILT_CHECK`.
+    model's domain); default :data:`TILT_CHECK`. ``references``: the loop's reference function
+    (:func:`~vdva_design.sim.loop_functions.reference_function`, named ``vdva_references``),
+    generated beside the step with the ``vdva_reference_table`` driver
+    (:func:`load_reference_table`).
     """
     with tempfile.TemporaryDirectory() as tmp:
         cg = ca.CodeGenerator("vdva_loop.c", {"with_header": False, "casadi_real": "double",
                                               "casadi_int": "long long"})
         cg.add(step)
+        if references is not None:
+            cg.add(references)
         cg.generate(tmp + os.sep)
         text = Path(tmp, "vdva_loop.c").read_text()
     if "#include <math.h>" not in text:
         text = "#include <math.h>\n" + text
-    return text + _DRIVER.format(nx=step.size1_in(0), na=step.size1_out(2), nr=step.size1_in(4),
-                                 check=check or TILT_CHECK,
-                                 sz_arg=max(step.sz_arg(), 5), sz_res=max(step.sz_res(), 4),
-                                 sz_iw=step.sz_iw(), sz_w=step.sz_w())
+    text += _DRIVER.format(nx=step.size1_in(0), na=step.size1_out(2), nr=step.size1_in(4),
+                           check=check or TILT_CHECK,
+                           sz_arg=max(step.sz_arg(), 5), sz_res=max(step.sz_res(), 4),
+                           sz_iw=step.sz_iw(), sz_w=step.sz_w())
+    if references is not None:
+        text += _TABLE_DRIVER.format(nr=references.size1_out(0), sz_arg=max(references.sz_arg(), 1),
+                                     sz_res=max(references.sz_res(), 1), sz_iw=references.sz_iw(),
+                                     sz_w=references.sz_w())
+    return text
 
 
 def compile_cached(source: str, compiler: str) -> tuple[Path, bool]:
@@ -167,3 +200,26 @@ def load_driver(lib: Path):
 
     run.dll = dll    # keep the library loaded
     return run
+
+
+def load_reference_table(lib: Path, nr: int):
+    """``table(t) -> (t.size, nr)`` calling ``vdva_reference_table`` of ``lib``, or None when
+    the library has no such driver (a step generated without its references)."""
+    dll = ctypes.CDLL(str(lib))
+    try:
+        fn = dll.vdva_reference_table
+    except AttributeError:
+        return None
+    fn.argtypes = [ctypes.c_longlong, ctypes.c_void_p, ctypes.c_void_p]
+    fn.restype = ctypes.c_longlong
+
+    def table(t):
+        t = np.ascontiguousarray(t, dtype=float)
+        out = np.empty((t.size, nr))
+        code = fn(t.size, t.__array_interface__["data"][0], out.__array_interface__["data"][0])
+        if code < 0:
+            raise RuntimeError(f"the compiled references failed at t = {t[-code - 1]:g} s")
+        return out
+
+    table.dll = dll
+    return table

@@ -26,7 +26,7 @@ from vdva_design.scenarios.parse import validate_scenario
 from vdva_design.scenarios.plant import PlantSpec, validate_plant
 from vdva_design.scenarios.scenario import Scenario, noise_samples
 from vdva_design.sim.c_in_the_loop import c_loop
-from vdva_design.sim.closed_loop import closed_loop
+from vdva_design.sim.closed_loop import ClosedLoop, closed_loop
 from vdva_design.sim.loop_functions import AUX_NAMES, OUTPUT_NAMES
 from vdva_design.sim.plant_functions import (
     initial_plant_state,
@@ -285,7 +285,7 @@ def simulate(design: Design, scenario: Scenario, mode: str = "continuous", *,
     n = round(scenario.duration / period)
     t = np.arange(n + 1) * period
     noise = noise_samples(scenario, n + 1).T if scenario.noise is not None else None
-    state0 = _initial_state(scenario)
+    state0 = _initial_state(scenario, loop, t)
     x0p = state0 if lp is None else initial_plant_state(lp, state0)
     xi0 = np.zeros(loop.nx - x0p.size) if mode == "continuous" else initial_state(design)
     p = None if mode == "c" else loop_parameters(design, scenario, mode, lp)
@@ -314,12 +314,17 @@ def simulate(design: Design, scenario: Scenario, mode: str = "continuous", *,
     return result
 
 
-def _initial_state(scenario: Scenario) -> np.ndarray:
-    """``scenario.initial_state()`` through a scenario of only what it depends on.
+def _initial_state(scenario: Scenario, loop, t: np.ndarray) -> np.ndarray:
+    """``scenario.initial_state()``: the pose the references start at, then the initial rates.
 
-    Its SymPy references are memoised by the whole scenario; the runs of a study differ in
-    their disturbances only, so this shares one evaluation between them.
+    The references at t = 0 are read from the loop's own table (the CasADi expressions its
+    step reads, :meth:`~vdva_design.sim.closed_loop.ClosedLoop.reference_table`), so a loop
+    from the disk cache needs no SymPy; other loops go through a scenario of only what the
+    state depends on (its SymPy references memoised: a study's runs share one evaluation).
     """
+    if scenario.initial_pose is None and isinstance(loop, ClosedLoop) and t.size:
+        r = loop.reference_table(t)[0]
+        return np.array([r[0], r[3], r[6], 0.0, 0.0, r[9], *scenario.initial_rates], dtype=float)
     return Scenario(name="", references=scenario.references, initial_pose=scenario.initial_pose,
                     initial_rates=scenario.initial_rates).initial_state()
 
