@@ -111,10 +111,10 @@ def test_the_discrete_law_is_c_of_s(name):
             assert abs(H(w) - C) <= 1e-2 * abs(C), (a, w)
         if name == "pid-notch":           # the notch's zeros at e^{±jΩT}: |H(Ω)| ≪ the PID's
             assert abs(H(omega)) < 1e-6 * abs(np.polyval(num, 2j * omega) / np.polyval(den, 2j * omega))
-        if name in ("pr", "pr-pc"):       # the resonant poles exactly at e^{±jΩT}
+        if name == "pr":                  # the resonant poles exactly at e^{±jΩT}
             eig = np.linalg.eigvals(A)
             assert np.min(np.abs(eig - np.exp(1j * omega * T))) < 1e-9
-        assert law.hold == tuple(i == 0 and name not in ("pr", "pr-pc") for i in range(law.order))
+        assert law.hold == tuple(i == 0 and name != "pr" for i in range(law.order))
 
 
 def test_an_improper_c_puts_its_s_on_the_rate():

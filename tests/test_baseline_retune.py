@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from vdva_design.analysis.baseline_compare import comparison_table, linear_comparison
-from vdva_design.analysis.baseline_designs import BASELINES, tune_pid_notch, tune_pr
+from vdva_design.analysis.baseline_designs import BASELINES, tune_pid_notch
 from vdva_design.analysis.baseline_retune import (
     RETUNE_MS,
     RETUNE_RATIO,
@@ -39,21 +39,24 @@ def test_every_flown_baseline_is_stable_continuous_and_sampled(axis):
 
 
 def test_the_fair_tuning_is_kept_when_it_works_and_the_nearest_stable_one_otherwise():
-    """PID is kept everywhere (factor 1); the plain PR on x is unstable at the fair scale (Ω
-    above its base loop's resonance) and the flown scale is the nearest stable one with
-    M_s ≤ RETUNE_MS: one step nearer the fair scale is unstable or has a larger M_s."""
+    """PID is kept everywhere (factor 1); the measurement notch on φ is unstable at the fair
+    scale and the flown scale is the nearest stable one with M_s ≤ RETUNE_MS: one step nearer
+    the fair scale is unstable or has a larger M_s."""
     design = paper_design()
-    M, T = design.vehicle.mass, 1.0 / design.controller.rate
+    M, T = design.vehicle.axis_inertia("phi"), 1.0 / design.controller.rate
     for axis in AXES:
         r = stable_baselines(design, axis, design.axes[axis].absorbers[0].omega)
         assert r["pid"].factor == 1.0 and r["pid"].reason == ""
-    pr = stable_baselines(design, "x", 5.0)["pr"]
-    assert pr.factor > 1.0 and "unstable in continuous time" in pr.reason
-    assert not is_stable(tune_pr(design, "x", 5.0), M, 0.0, T, 5.0)[0]
-    nearer = tune_pr(design, "x", 5.0, factor=pr.factor / RETUNE_RATIO)
-    assert not is_stable(nearer, M, 0.0, T, 5.0)[0] or sensitivity_peak(nearer, M, 0.0, 5.0) > RETUNE_MS
-    flown = tune_pr(design, "x", 5.0, factor=pr.factor)
-    assert is_stable(flown, M, 0.0, T, 5.0)[0] and sensitivity_peak(flown, M, 0.0, 5.0) <= RETUNE_MS
+        assert r["pr"].factor == 1.0 and r["pid-peak"].factor == 1.0
+    notch = stable_baselines(design, "phi", 100.0)["pid-notch"]
+    assert notch.factor < 1.0 and "unstable in continuous time" in notch.reason
+    assert not is_stable(tune_pid_notch(design, "phi", 100.0), M, 0.0, T, 100.0)[0]
+    nearer = tune_pid_notch(design, "phi", 100.0, factor=notch.factor * RETUNE_RATIO)
+    assert (not is_stable(nearer, M, 0.0, T, 100.0)[0]
+            or sensitivity_peak(nearer, M, 0.0, 100.0, 0.5 * T) > RETUNE_MS)
+    flown = tune_pid_notch(design, "phi", 100.0, factor=notch.factor)
+    assert is_stable(flown, M, 0.0, T, 100.0)[0]
+    assert sensitivity_peak(flown, M, 0.0, 100.0, 0.5 * T) <= RETUNE_MS
 
 
 def test_a_notch_far_below_the_crossover_forces_a_much_slower_pid():
@@ -69,10 +72,11 @@ def test_a_notch_far_below_the_crossover_forces_a_much_slower_pid():
 
 def test_the_flown_laws_are_the_retuned_ones_and_the_table_says_so():
     design = paper_design()
-    law = flight_controller(design, "pr").laws["x"]
-    want = discrete_axis_law(*stable_baselines(design, "x", 5.0)["pr"].controller.polynomials(),
-                             1e-3, 5.0)
+    law = flight_controller(design, "pid-notch").laws["phi"]
+    want = discrete_axis_law(*stable_baselines(design, "phi", 100.0)["pid-notch"].controller.polynomials(),
+                             1e-3, 100.0)
     assert law == want
-    table = comparison_table(linear_comparison(design, "x"))
-    assert "pr ¹" in table and "nearest stable" in table
+    table = comparison_table(linear_comparison(design, "phi"))
+    assert "pid-notch ¹" in table and "nearest stable" in table
+    assert "no: base crossover ×0.157 of ωc" in table          # and it breaks the equal crossover
     assert set(stable_baselines(design, "x", 5.0)) == set(BASELINES)

@@ -1,4 +1,4 @@
-"""The linear comparison of vdva with PID, PID + notch, PR, ADRC and DOB (issue 14, linear part)."""
+"""The linear comparison of vdva with PID, PID + notch, PID + peak, PR, ADRC and DOB (linear part)."""
 
 from __future__ import annotations
 
@@ -17,13 +17,13 @@ from vdva_design.analysis.baseline_compare import (
 from vdva_design.analysis.baseline_designs import (
     BASELINES,
     FAIRNESS,
-    baseline_controllers,
     fair_crossover,
     tune_adrc,
     tune_dob,
     tune_pid,
     tune_pid_notch,
 )
+from vdva_design.analysis.baseline_retune import fair_controllers
 from vdva_design.analysis.delay_margin import delay_margin
 from vdva_design.analysis.margins import loop_margins, loop_polynomials, polynomial_margins
 from vdva_design.design import AXES, paper_design
@@ -33,11 +33,8 @@ from vdva_design.design import AXES, paper_design
 #: crossover there (Ω/ωc = 0.20, 0.095, 0.019), so |L| drops through 1 twice around Ω
 #: with the notch's ±90° phase swing: new crossovers with negative phase margin, for
 #: every Q tried (0.5 … 30); only a finite depth ≤ 10–20 dB keeps those loops stable.
-#: pr on x, y, z: the plain resonant term moves its poles from ±jΩ by
-#: δ = −(kr/2) G0(jΩ), and Re G0(jΩ) < 0 there (Ω at or above the base loop's
-#: resonance): the phase-compensated pr-pc is stable on every axis.
-UNSTABLE = {("pid-notch", "phi"), ("pid-notch", "theta"), ("pid-notch", "psi"),
-            ("pr", "x"), ("pr", "y"), ("pr", "z")}
+#: pr (its poles placed) and pid-peak are stable at the fair tuning on every axis.
+UNSTABLE = {("pid-notch", "phi"), ("pid-notch", "theta"), ("pid-notch", "psi")}
 
 
 @functools.cache
@@ -50,7 +47,7 @@ def _rows(axis: str, tau_m: float = 0.0) -> tuple[LinearResult, ...]:
 def _fair_rows(axis: str) -> tuple[LinearResult, ...]:
     """The fairness rule's own tunings, unstable ones included."""
     design = paper_design()
-    pool = baseline_controllers(design, axis, design.axes[axis].absorbers[0].omega)
+    pool = fair_controllers(design, axis, design.axes[axis].absorbers[0].omega)
     return linear_comparison(design, axis, controllers=list(pool.values()))
 
 
@@ -131,15 +128,15 @@ def test_over_the_band_vdva_does_not_always_win():
 
 
 @pytest.mark.parametrize("axis", AXES)
-def test_ideal_pr_is_an_internal_model_too_so_compare_margins(axis):
-    vdva, pr, pc = (_row(axis, n) for n in ("vdva", "pr", "pr-pc"))
-    for r in (vdva, pr, pc):
+def test_pr_is_an_internal_model_too_so_compare_margins(axis):
+    vdva, pr = (_row(axis, n) for n in ("vdva", "pr"))
+    for r in (vdva, pr):
         assert r.gain == 0.0 and r.attenuation_db == -math.inf
     # with equal (infinite) attenuation at Ω the comparison is the margins': on x, y the
-    # compensated PR has M_s 1.085 against vdva's 6.96 and 10× the delay margin
+    # placed PR has M_s 1.002 against vdva's 7.14 and 9× the delay margin
     if axis in ("x", "y"):
-        assert pc.sensitivity_peak < 1.2 < 6.0 < vdva.sensitivity_peak
-        assert pc.delay_margin > 5.0 * vdva.delay_margin
+        assert pr.sensitivity_peak < 1.2 < 6.0 < vdva.sensitivity_peak
+        assert pr.delay_margin > 5.0 * vdva.delay_margin
 
 
 def _adrc_loop(adrc, M):
@@ -232,7 +229,7 @@ def test_results_and_table_are_deterministic():
     table = comparison_table(a)
     assert table == comparison_table(b)
     assert "Fairness rule: " + FAIRNESS in table
-    assert table.count("| vdva |") == 2 and "| pr-pc |" in table
+    assert table.count("| vdva |") == 2 and "| pid-peak |" in table
 
 
 def test_controllers_accept_objects_and_check_inputs():

@@ -35,9 +35,22 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from vdva_design.analysis.baseline_designs import BASELINES, FAIRNESS
-from vdva_design.analysis.baseline_retune import RETUNE_RULE, closed_polynomials, stable_baselines
+from vdva_design.analysis.baseline_designs import (
+    BAND_SPAN,
+    BASELINES,
+    FAIRNESS,
+    Pid,
+    fair_crossover,
+    loop_crossover,
+)
+from vdva_design.analysis.baseline_retune import (
+    RETUNE_MS,
+    RETUNE_RULE,
+    closed_polynomials,
+    stable_baselines,
+)
 from vdva_design.analysis.linear_loop import open_loop_transfer
+from vdva_design.analysis.resonant_designs import ProportionalResonant
 from vdva_design.analysis.vehicle_loop import VehicleLoop, lagged_margins, vehicle_loop
 from vdva_design.design import POSITION_AXES, Design
 
@@ -45,7 +58,7 @@ __all__ = ["BAND", "BAND_POINTS", "LinearResult", "VdvaAxis", "comparison_table"
            "error_responses", "linear_comparison"]
 
 #: The band around Ω where the worst attenuation is taken: [0.9 Ω, 1.1 Ω].
-BAND = (0.9, 1.1)
+BAND = BAND_SPAN
 #: Points of the uniform grid over :data:`BAND` (odd: Ω itself is on it).
 BAND_POINTS = 2001
 _SUPERSCRIPT = "¹²³⁴⁵⁶⁷⁸⁹"
@@ -125,6 +138,12 @@ class LinearResult:
     retune : str
         Why the fairness rule's tuning was not flown and which one was
         (:func:`~vdva_design.analysis.baseline_retune.stable_baselines`; '' when it was).
+    base_crossover : float
+        Gain crossover of the base loop (no frequency-selective term, no lag), rad/s: the
+        fairness rule's ωc when the row keeps equal bandwidth.
+    rule : str
+        The parts of the one rule the row breaks ('' within it): unstable, M_s above
+        :data:`~vdva_design.analysis.baseline_retune.RETUNE_MS`, a base crossover other than ωc.
     """
 
     name: str
@@ -146,6 +165,13 @@ class LinearResult:
     delay_margin: float
     retune: str = ""
     delay: float = 0.0
+    base_crossover: float = math.nan
+    rule: str = ""
+
+    @property
+    def within_rule(self) -> bool:
+        """True iff the row meets the one fairness rule (:attr:`rule` empty)."""
+        return not self.rule
 
 
 def linear_comparison(design: Design, axis: str, *, controllers: Sequence | None = None,
@@ -181,6 +207,7 @@ def linear_comparison(design: Design, axis: str, *, controllers: Sequence | None
         raise ValueError(f"axis {axis} has no absorber: give omega")
     loop = vehicle_loop(design, motor_time_constant=tau_m, hold=hold)
     M = design.vehicle.axis_inertia(axis)
+    wc = fair_crossover(design, axis)
     out = []
     for w in omegas:
         names = BASELINES if controllers is None else controllers
@@ -189,8 +216,31 @@ def linear_comparison(design: Design, axis: str, *, controllers: Sequence | None
         pd = VdvaAxis(design, axis, True)
         for c in (VdvaAxis(design, axis), pd, *chosen):
             note = retuned[c.name].reason if c.name in retuned else ""
-            out.append(replace(_result(c, pd, axis, M, w, loop), retune=note))
+            r = _result(c, pd, axis, M, w, loop)
+            base = loop_crossover(_base(c, design, axis), M, wc)
+            out.append(replace(r, retune=note, base_crossover=base, rule=_rule(r, base, wc)))
     return tuple(out)
+
+
+def _base(c, design: Design, axis: str):
+    """``c`` without its frequency-selective term: the loop the fairness rule's ωc is of."""
+    if isinstance(c, VdvaAxis):
+        return VdvaAxis(design, axis, True)
+    if hasattr(c, "pid"):                               # pid-notch, pid-peak
+        return c.pid
+    if isinstance(c, ProportionalResonant):
+        return Pid(kp=c.kp, ki=0.0, kd=c.kd, n=c.n, omega_c=c.omega_c)
+    return c
+
+
+def _rule(r: LinearResult, base: float, wc: float) -> str:
+    """The parts of the one rule ``r`` breaks, '' when none (see :attr:`LinearResult.rule`)."""
+    broken = [] if r.stable else ["unstable"]
+    if r.stable and not r.sensitivity_peak <= RETUNE_MS:
+        broken.append(f"M_s {r.sensitivity_peak:.3g} > {RETUNE_MS:g}")
+    if not abs(base / wc - 1.0) <= 1e-6:
+        broken.append(f"base crossover ×{base / wc:.3g} of ωc")
+    return "; ".join(broken)
 
 
 def error_responses(design: Design, axis: str, w, *, controllers: Sequence | None = None,
@@ -227,8 +277,9 @@ def comparison_table(results: Sequence[LinearResult]) -> str:
                  "",
                  f"| controller | stable | max Re(pole) (1/s) | \\|E/F(jΩ)\\| ({unit}) | "
                  "attenuation at Ω vs PD (dB) | worst over Ω ± 10 % (dB) | M_s (–) | "
-                 "phase margin (°) | crossover (rad/s) | gain margin (–) | delay margin (ms) |",
-                 "|---|---|---|---|---|---|---|---|---|---|---|"]
+                 "phase margin (°) | crossover (rad/s) | gain margin (–) | delay margin (ms) | "
+                 "within the rule |",
+                 "|---|---|---|---|---|---|---|---|---|---|---|---|"]
         marks = {}
         for r in rows:
             gm = _num(r.gain_margin) if r.gain_margin_lower == 0.0 else \
@@ -241,7 +292,7 @@ def comparison_table(results: Sequence[LinearResult]) -> str:
                 f"{_num(r.gain)} | {_num(r.attenuation_db, 1)} | "
                 f"{_num(r.band_attenuation_db, 1)} | {_num(r.sensitivity_peak)} | "
                 f"{_num(r.phase_margin, 1)} | {_num(r.crossover)} | {gm} | "
-                f"{_num(1e3 * r.delay_margin)} |")
+                f"{_num(1e3 * r.delay_margin)} | {'yes' if r.within_rule else 'no: ' + r.rule} |")
         lines += ["", *(f"{m} {n}: {why}." for n, (m, why) in marks.items())] if marks else []
         blocks.append("\n".join(lines))
     notes = (f"Attenuation: 20 log10 |E/F| against vdva's absorbers-off PD (vdva-pd) at the "

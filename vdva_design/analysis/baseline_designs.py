@@ -9,7 +9,10 @@ other C(s) on the same plant, with the same sign convention v = −C(s) E(s):
 
 * ``pid``: C = kp + ki/s + kd s/(1 + s/(N ωc)) (filtered derivative);
 * ``pid-notch``: the same PID behind a biquad notch at Ω on the measurement;
-* ``pr``: the PID's PD part with its integrator moved to Ω (proportional-resonant);
+* ``pid-peak``: the same PID times the inverse notch on the control path
+  (:mod:`~vdva_design.analysis.resonant_designs`);
+* ``pr``: proportional-resonant, its poles placed as vdva's are
+  (:mod:`~vdva_design.analysis.resonant_designs`);
 * ``adrc``: linear ADRC, an extended-state observer of bandwidth ωo (Gao);
 * ``dob``: a PD with a disturbance observer, Q(s) = 1/(τ s + 1)^k.
 
@@ -30,7 +33,7 @@ Examples
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import control as ct
 import numpy as np
@@ -40,12 +43,12 @@ from vdva_design.analysis.grid_search import bracketed_roots
 from vdva_design.analysis.margins import loop_margins
 from vdva_design.design import Design
 
-__all__ = ["ADRC_OBSERVER_RATIO", "BASELINES", "DOB_FILTER_RATIO", "FAIRNESS", "NOTCH_Q",
-           "PID_FILTER_N",
-           "Adrc", "DisturbanceObserver", "Pid", "PidNotch", "ProportionalResonant",
-           "baseline_controllers", "fair_crossover", "tune_adrc", "tune_dob", "tune_pid",
-           "tune_pid_notch", "tune_pr"]
+__all__ = ["ADRC_OBSERVER_RATIO", "BAND_SPAN", "BASELINES", "DOB_FILTER_RATIO", "FAIRNESS", "NOTCH_Q",
+           "PID_FILTER_N", "Adrc", "Controller", "DisturbanceObserver", "Pid", "PidNotch",
+           "fair_crossover", "loop_crossover", "tune_adrc", "tune_dob", "tune_pid", "tune_pid_notch"]
 
+#: The band around Ω where the worst attenuation is taken, as multiples of Ω.
+BAND_SPAN = (0.9, 1.1)
 #: Derivative-filter ratio N of the PID: the filter pole is at N·ωc.
 PID_FILTER_N = 10.0
 #: Quality factor of the measurement notch (−3 dB width Ω/Q).
@@ -57,22 +60,28 @@ DOB_FILTER_RATIO = 4.0
 
 #: The fairness rule, stated once and used by every tuner of this module.
 FAIRNESS = (
-    "Same bandwidth: every baseline's base loop L(s) = C(s)/(M s^2), broken at the plant "
-    "input, without actuator lag and without its frequency-selective term (notch, resonant "
-    "term; vdva's absorbers), crosses |L(jw)| = 1 at the same frequency wc as vdva's "
-    "absorbers-off loop (beta0 + beta1 s)/(M s^2) of the same axis (its one gain crossover). "
-    "Each baseline has one free frequency scale, solved to 1e-12 for that crossover; its other "
-    "ratios are fixed and stated (PID: three closed-loop poles at -a with an ideal "
-    "derivative, derivative filter at 10 wc; notch: the PID, ideal biquad notch, Q = 5; PR: "
-    "the PID's kp and kd, kr = ki, plain or phase-compensated (pr-pc); ADRC: "
-    "kp = wa^2, kd = 2 wa, wo = 4 wa, b0 = 1/M; DOB: PD with a double pole at -a, "
-    "Q = 1/(tau s + 1)^2, tau = 1/(4 a)). The frequency-selective terms are then added at "
-    "the axis's absorber frequency Omega, as vdva adds its absorbers to its PD. Equal "
-    "crossover means equal speed of response and equal exposure to sensor noise and "
-    "unmodelled dynamics above wc, so the comparison is of how each spends the same bandwidth.")
+    "One rule for every controller, vdva included. (1) Same bandwidth: the base loop "
+    "L(s) = C(s)/(M s^2), broken at the plant input, without actuator lag and without its "
+    "frequency-selective term (notch, peak, resonant term; vdva's absorbers), crosses |L(jw)| = 1 "
+    "at the same frequency wc as vdva's absorbers-off loop (beta0 + beta1 s)/(M s^2) of the same "
+    "axis. Each baseline has one free frequency scale, solved to 1e-12 for that crossover; its other "
+    "ratios are fixed and stated (PID: three closed-loop poles at -a with an ideal derivative, "
+    "derivative filter at 10 wc; pid-notch: that PID behind an ideal biquad notch, Q = 5, on the "
+    "measurement, where flight stacks put it; pid-peak: that PID times the inverse notch, Q = 5, "
+    "40 dB, on the control path; PR: tuned as vdva is, by pole placement with vdva's ideal "
+    "derivative, a PD double pole at -a and the resonant pair at |p| = Omega, its damping optimised "
+    "for the worst attenuation over Omega +- 10 % with M_s <= 2; ADRC: kp = wa^2, kd = 2 wa, "
+    "wo = 4 wa, b0 = 1/M; DOB: PD with a double pole at -a, Q = 1/(tau s + 1)^2, tau = 1/(4 a)). "
+    "The frequency-selective terms are added at the axis's absorber frequency Omega, as vdva adds "
+    "its absorbers to its PD. (2) One robustness bound: the loop the vehicle has (actuator lag, "
+    "the hold's T/2) is stable, continuous and sampled, with M_s <= 2. A row that meets both is "
+    "within the rule; one that does not says which part it breaks, vdva's rows included (vdva's "
+    "design is not changed to meet it). Equal crossover means equal speed of response and equal "
+    "exposure to sensor noise and unmodelled dynamics above wc, so the comparison is of how each "
+    "spends the same bandwidth.")
 
 
-class _Controller:
+class Controller:
     """What every baseline shares: C(s) as a python-control transfer function."""
 
     def transfer(self) -> ct.TransferFunction:
@@ -81,7 +90,7 @@ class _Controller:
 
 
 @dataclass(frozen=True)
-class Pid(_Controller):
+class Pid(Controller):
     """PID on the axis: C(s) = kp + ki/s + kd s/(1 + s/(N ωc)).
 
     Attributes
@@ -122,7 +131,7 @@ class Pid(_Controller):
 
 
 @dataclass(frozen=True)
-class PidNotch(_Controller):
+class PidNotch(Controller):
     """The PID of :class:`Pid` behind a biquad notch at Ω on the measurement path.
 
     N(s) = (s² + (d/Q) Ω s + Ω²)/(s² + (Ω/Q) s + Ω²): |N(jΩ)| = d (the depth,
@@ -163,63 +172,7 @@ class PidNotch(_Controller):
 
 
 @dataclass(frozen=True)
-class ProportionalResonant(_Controller):
-    """PD + resonant term at Ω, on the feedback-linearised axis.
-
-    C(s) = kp + kd s/(1 + s/(N ωc)) + R(s); ideal R = kr (s cos φ − Ω sin φ)/(s² + Ω²)
-    (poles on the jω axis: the internal model of a sinusoid at Ω), damped
-    R = kr·2ωr (s cos φ − Ω sin φ)/(s² + 2ωr s + Ω²) (``omega_r`` > 0, rad/s). φ = 0 is the
-    plain PR term; φ ≠ 0 is the phase-compensated resonant term (Yepes et al., IEEE TPEL
-    2010). Near s = jΩ the ideal R ≈ (kr/2) e^{jφ}/(s − jΩ), so a small kr moves the
-    closed-loop pole from jΩ by δ = −(kr/2) e^{jφ} G0(jΩ), G0 = 1/(M s² + C_PD) the
-    base loop's E/F: the plain term (φ = 0) is stable iff Re G0(jΩ) > 0, i.e. Ω below the
-    base loop's resonance; φ = −arg G0(jΩ) moves the pole straight left at any Ω.
-    (vdva's absorber k s²/(s² + Ω²) = k − kΩ²/(s² + Ω²) is the case φ = 90°, kr = kΩ:
-    δ = −(kΩ/2) j G0, stable since Im G0(jΩ) < 0 for any PD with β1 > 0.)
-
-    Attributes
-    ----------
-    kp, kd, n, omega_c : float
-        As :class:`Pid` (kd filtered at N ωc).
-    kr : float
-        Resonant gain, N/(m·s) or N·m/(rad·s) for the ideal term (as ki), N/m for the damped.
-    omega : float
-        Ω, rad/s.
-    omega_r : float
-        Damping bandwidth ωr of the resonant term, rad/s (0: ideal).
-    phase : float
-        Phase compensation φ, rad (0: the plain PR term).
-    """
-
-    kp: float
-    kd: float
-    n: float
-    omega_c: float
-    kr: float
-    omega: float
-    omega_r: float = 0.0
-    phase: float = 0.0
-    name: str = "pr"
-
-    @property
-    def jw_frequencies(self) -> tuple[float, ...]:
-        """Frequencies of C's poles or zeros on the jω axis, rad/s (Ω for the ideal term)."""
-        return (self.omega,) if self.omega_r == 0.0 else ()
-
-    def polynomials(self) -> tuple[np.ndarray, np.ndarray]:
-        """(numerator, denominator) of C(s), highest power first."""
-        wf, w = self.n * self.omega_c, self.omega
-        res_den = np.array([1.0, 2.0 * self.omega_r, w * w])
-        gain = self.kr if self.omega_r == 0.0 else self.kr * 2.0 * self.omega_r
-        res_num = gain * np.array([math.cos(self.phase), -w * math.sin(self.phase)])
-        pd_num = np.polyadd(np.polymul([self.kp], [1 / wf, 1.0]), [self.kd, 0.0])
-        pd_den = np.array([1 / wf, 1.0])
-        num = np.polyadd(np.polymul(pd_num, res_den), np.polymul(res_num, pd_den))
-        return num, np.polymul(pd_den, res_den)
-
-
-@dataclass(frozen=True)
-class Adrc(_Controller):
+class Adrc(Controller):
     """Linear ADRC: an extended-state observer of (e, ė, f/M) and a PD on its estimates.
 
     ESO (Gao's bandwidth parameterisation, observer poles at −ωo): with ë = b0 v + f/M,
@@ -269,7 +222,7 @@ class Adrc(_Controller):
 
 
 @dataclass(frozen=True)
-class DisturbanceObserver(_Controller):
+class DisturbanceObserver(Controller):
     """PD + disturbance observer on the nominal plant Pn = 1/(M s²).
 
     f̂ = Q(s)[M s² e − v], v = −(kp + kd s) e − f̂, Q = 1/(τ s + 1)^k (k ≥ 2, so that
@@ -315,9 +268,15 @@ class DisturbanceObserver(_Controller):
 
 # --------------------------------------------------------------------------- tuning
 
+_MEMO: dict = {}         # memoised crossovers and scales (the retune asks for them hundreds of times)
+
+
 def fair_crossover(design: Design, axis: str) -> float:
     """ωc: the gain crossover of vdva's absorbers-off loop (β0 + β1 s)/(M s²), rad/s."""
-    return float(max(loop_margins(design.without_absorbers(), axis).crossovers))
+    key = ("wc", repr(design), axis)
+    if key not in _MEMO:
+        _MEMO[key] = float(max(loop_margins(design.without_absorbers(), axis).crossovers))
+    return _MEMO[key]
 
 
 def tune_pid(design: Design, axis: str, *, n: float = PID_FILTER_N, factor: float = 1.0) -> Pid:
@@ -332,7 +291,7 @@ def tune_pid(design: Design, axis: str, *, n: float = PID_FILTER_N, factor: floa
 
     def make(a):
         return Pid(kp=3 * M * a * a, ki=M * a**3, kd=3 * M * a, n=n, omega_c=wc)
-    return make(factor * _solve_scale(make, M, wc))
+    return make(factor * _solve_scale(make, M, wc, ("pid", n)))
 
 
 def tune_pid_notch(design: Design, axis: str, omega: float, *, q: float = NOTCH_Q,
@@ -342,29 +301,6 @@ def tune_pid_notch(design: Design, axis: str, omega: float, *, q: float = NOTCH_
                     depth_db=depth_db)
 
 
-def tune_pr(design: Design, axis: str, omega: float, *, omega_r: float = 0.0,
-            compensate: bool = False, factor: float = 1.0) -> ProportionalResonant:
-    """PR: the PID of :func:`tune_pid` with its integral moved to Ω, kr = ki.
-
-    With ``compensate``, the phase φ = −arg G0(jΩ) of the resonant term (see
-    :class:`ProportionalResonant`; G0 with the PR's own filtered PD, no lag), named ``pr-pc``.
-
-    kr s/(s² + Ω²) = (kr/2)[1/(s − jΩ) + 1/(s + jΩ)] is the integrator ki/s shifted to
-    ±jΩ; kr = ki keeps its high-frequency asymptote kr/s = ki/s, so far from Ω it costs
-    the crossover what the PID's integral costs. (For the damped term, kr·2ωr is its
-    asymptote: the same rule gives kr = ki/(2ωr).)
-    """
-    pid = tune_pid(design, axis, factor=factor)
-    kr = pid.ki if omega_r == 0.0 else pid.ki / (2.0 * omega_r)
-    base = ProportionalResonant(kp=pid.kp, kd=pid.kd, n=pid.n, omega_c=pid.omega_c, kr=kr,
-                                omega=float(omega), omega_r=float(omega_r))
-    if not compensate:
-        return base
-    s, wf = 1j * float(omega), pid.n * pid.omega_c
-    g0 = 1.0 / (design.vehicle.axis_inertia(axis) * s * s + pid.kp + pid.kd * s / (1 + s / wf))
-    return replace(base, phase=-math.atan2(g0.imag, g0.real), name="pr-pc")
-
-
 def tune_adrc(design: Design, axis: str, *, ratio: float = ADRC_OBSERVER_RATIO,
               factor: float = 1.0) -> Adrc:
     """ADRC with b0 = 1/M, ωo = ratio·ωa, ωa solved so that the loop crosses at ωc."""
@@ -372,7 +308,7 @@ def tune_adrc(design: Design, axis: str, *, ratio: float = ADRC_OBSERVER_RATIO,
 
     def make(a):
         return Adrc(omega_a=a, omega_o=ratio * a, b0=1.0 / M)
-    return make(factor * _solve_scale(make, M, wc))
+    return make(factor * _solve_scale(make, M, wc, ("adrc", ratio)))
 
 
 def tune_dob(design: Design, axis: str, *, k: int = 2, ratio: float = DOB_FILTER_RATIO,
@@ -387,19 +323,12 @@ def tune_dob(design: Design, axis: str, *, k: int = 2, ratio: float = DOB_FILTER
 
     def make(a):
         return DisturbanceObserver(kp=M * a * a, kd=2 * M * a, tau=1.0 / (ratio * a), k=k, mass=M)
-    return make(factor * _solve_scale(make, M, wc))
+    return make(factor * _solve_scale(make, M, wc, ("dob", k, ratio)))
 
 
-#: Names of the baselines, in table order.
-BASELINES = ("pid", "pid-notch", "pr", "pr-pc", "adrc", "dob")
-
-
-def baseline_controllers(design: Design, axis: str, omega: float) -> dict:
-    """Every baseline of :data:`BASELINES` for ``axis``, frequency-selective terms at ``omega``."""
-    return {"pid": tune_pid(design, axis), "pid-notch": tune_pid_notch(design, axis, omega),
-            "pr": tune_pr(design, axis, omega),
-            "pr-pc": tune_pr(design, axis, omega, compensate=True), "adrc": tune_adrc(design, axis),
-            "dob": tune_dob(design, axis)}
+#: Names of the baselines, in table order (``pid-peak`` and ``pr`` are tuned in
+#: :mod:`~vdva_design.analysis.resonant_designs`).
+BASELINES = ("pid", "pid-notch", "pid-peak", "pr", "adrc", "dob")
 
 
 def _crossover(num: np.ndarray, den: np.ndarray, M: float, wc: float) -> float:
@@ -413,8 +342,20 @@ def _crossover(num: np.ndarray, den: np.ndarray, M: float, wc: float) -> float:
     return max(roots) if roots else math.nan
 
 
-def _solve_scale(make, M: float, wc: float) -> float:
-    """The scale a (rad/s) for which ``make(a)``'s loop crosses at ωc (brentq, 1e-12)."""
+def loop_crossover(c, M: float, wc: float) -> float:
+    """Highest gain crossover of ``c``'s loop C/(M s²) within 10⁻³..10³ × ``wc``, rad/s."""
+    return _crossover(*c.polynomials(), M, wc)
+
+
+def _solve_scale(make, M: float, wc: float, family: tuple) -> float:
+    """The scale a (rad/s) for which ``make(a)``'s loop crosses at ωc (brentq, 1e-12),
+    memoised by (``family``: the tuner and its fixed ratios, M, ωc)."""
     def err(log_a):
         return math.log(_crossover(*make(math.exp(log_a)).polynomials(), M, wc) / wc)
-    return math.exp(brentq(err, math.log(wc / 30.0), math.log(wc * 3.0), xtol=1e-13, rtol=1e-12))
+    key = ("scale", family, M, wc)
+    if key not in _MEMO:
+        if len(_MEMO) > 4096:
+            _MEMO.clear()
+        _MEMO[key] = math.exp(brentq(err, math.log(wc / 30.0), math.log(wc * 3.0), xtol=1e-13,
+                                     rtol=1e-12))
+    return _MEMO[key]

@@ -3,8 +3,7 @@
 The fairness rule (:data:`~vdva_design.analysis.baseline_designs.FAIRNESS`) gives each
 baseline the crossover of vdva's PD. For some it is not a working controller: a measurement
 notch at an Ω near that crossover takes its phase margin (``pid-notch`` on φ, θ, ψ of the
-paper's design), the plain resonant term is unstable for Ω above the base loop's resonance
-(``pr`` on x, y, z), and an observer tuned in continuous time can lose its stability to
+paper's design), and an observer tuned in continuous time can lose its stability to
 the sampling (``adrc`` on ψ at 1 kHz). Nobody would fly those, and comparing vdva with them
 would be comparing it with a broken controller. So each baseline is checked and, where it
 fails, retuned along its own family, with every fixed ratio of the rule kept:
@@ -31,7 +30,8 @@ Examples
 >>> r = stable_baselines(paper_design(), "x", 5.0)
 >>> r["pid"].factor, r["pid"].reason
 (1.0, '')
->>> r["pr"].factor > 1.0 and "unstable" in r["pr"].reason
+>>> notch = stable_baselines(paper_design(), "phi", 100.0)["pid-notch"]
+>>> notch.factor < 1.0 and "unstable" in notch.reason
 True
 """
 
@@ -48,13 +48,13 @@ from vdva_design.analysis.baseline_designs import (
     tune_dob,
     tune_pid,
     tune_pid_notch,
-    tune_pr,
 )
+from vdva_design.analysis.resonant_designs import tune_pid_peak, tune_pr
 from vdva_design.design import Design
 from vdva_design.model.baseline_law import discrete_axis_law, sampled_radius
 
 __all__ = ["RETUNE_MS", "RETUNE_RANGE", "RETUNE_RATIO", "RETUNE_RULE", "Retuned", "closed_polynomials",
-           "is_stable", "sensitivity_peak", "stable_baselines"]
+           "fair_controllers", "is_stable", "sensitivity_peak", "stable_baselines"]
 
 #: Ratio between two scales tried (3 % steps).
 RETUNE_RATIO = 1.03
@@ -65,17 +65,18 @@ RETUNE_MS = 2.0
 
 #: The rule, stated once (the comparison prints it under the fairness rule).
 RETUNE_RULE = (
-    "Every baseline flown is stable: a fair tuning that is not (in continuous time with the "
-    "actuator lag, or sampled at the controller rate with the law as it flies) is replaced by "
-    f"the nearest member of its own family (its one frequency scale times {RETUNE_RATIO:g}^k, k = ±1, ±2, "
-    f"…, up to ×{RETUNE_RANGE:g}) that is stable with M_s ≤ {RETUNE_MS:g}; the table marks it and "
-    "gives the factor.")
+    "A baseline whose fair tuning is not stable (in continuous time with the actuator lag, or "
+    "sampled at the controller rate with the law as it flies) cannot be flown, so it is replaced "
+    f"by the nearest member of its own family (its one frequency scale times {RETUNE_RATIO:g}^k, "
+    f"k = ±1, ±2, …, up to ×{RETUNE_RANGE:g}) that is stable with M_s ≤ {RETUNE_MS:g}; the table "
+    "marks it and gives the factor, and its rule cell says that it no longer has the equal "
+    "crossover.")
 
 _TUNERS = {
     "pid": lambda d, a, w, f: tune_pid(d, a, factor=f),
     "pid-notch": lambda d, a, w, f: tune_pid_notch(d, a, w, factor=f),
+    "pid-peak": lambda d, a, w, f: tune_pid_peak(d, a, w, factor=f),
     "pr": lambda d, a, w, f: tune_pr(d, a, w, factor=f),
-    "pr-pc": lambda d, a, w, f: tune_pr(d, a, w, compensate=True, factor=f),
     "adrc": lambda d, a, w, f: tune_adrc(d, a, factor=f),
     "dob": lambda d, a, w, f: tune_dob(d, a, factor=f),
 }
@@ -101,6 +102,12 @@ class Retuned:
     factor: float
     stable: bool
     reason: str = ""
+
+
+def fair_controllers(design: Design, axis: str, omega: float) -> dict:
+    """Every baseline of :data:`BASELINES` at the fairness rule's own tuning (scale factor 1),
+    its frequency-selective term at ``omega`` (rad/s)."""
+    return {name: _TUNERS[name](design, axis, float(omega), 1.0) for name in BASELINES}
 
 
 def closed_polynomials(c, M: float, tau: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -24,6 +24,12 @@ import click
 from vdva_design.analysis.baseline_compare import comparison_table, linear_comparison
 from vdva_design.analysis.baseline_designs import BASELINES, FAIRNESS
 from vdva_design.analysis.checks import check_design
+from vdva_design.analysis.comparison_summary import (
+    EQUIVALENCE,
+    extra_sections,
+    headline_section,
+    summary_json,
+)
 from vdva_design.cli._common import (
     config_argument,
     default_out,
@@ -60,10 +66,15 @@ def _names(text: str | None, allowed, field: str) -> tuple[str, ...]:
     return names
 
 
-def comparison_json(results, design_name: str, fingerprint: str, simulated=(), adaptive=()) -> str:
+def comparison_json(results, design_name: str, fingerprint: str, simulated=(), adaptive=(),
+                    extra: dict | None = None) -> str:
     """``compare.json``: every result's numbers (SI units; non-finite as null), sorted keys;
-    ``simulated``: the documents of the simulated comparisons (key ``simulated``, if any);
-    ``adaptive``: those of the moving scenarios' fixed/adaptive/notch comparison (key ``adaptive``)."""
+    ``headline``: where vdva wins, ties and loses (:func:`~vdva_design.analysis.
+    comparison_summary.summary_json`), ``equivalence`` its statement; ``extra``: the
+    frequency-adaptive PR and the flight-stack banks (keys ``adaptive_pr``,
+    ``flight_stack_banks``); ``simulated``: the documents of the simulated comparisons (key
+    ``simulated``, if any); ``adaptive``: those of the moving scenarios' fixed/adaptive/notch
+    comparison (key ``adaptive``)."""
     rows = []
     for r in results:
         rows.append({"controller": r.name, "axis": r.axis, "omega_rad_s": r.omega,
@@ -80,9 +91,12 @@ def comparison_json(results, design_name: str, fingerprint: str, simulated=(), a
                      "gain_margin_lower": json_number(r.gain_margin_lower),
                      "delay_margin_s": json_number(r.delay_margin),
                      "delay_s": json_number(r.delay),
+                     "base_crossover_rad_s": json_number(r.base_crossover),
+                     "within_rule": r.within_rule, "rule_broken": r.rule,
                      "zero_at_omega": r.gain == 0.0})
     doc = {"design": design_name, "design_fingerprint": fingerprint, "fairness": FAIRNESS,
-           "kind": "linear, per axis (the feedback-linearised axis M s^2)", "results": rows}
+           "kind": "linear, per axis (the feedback-linearised axis M s^2)", "results": rows,
+           "headline": summary_json(results), "equivalence": EQUIVALENCE, **(extra or {})}
     if simulated:
         doc["simulated"] = json_ready(list(simulated))
     if adaptive:
@@ -105,12 +119,14 @@ def comparison_json(results, design_name: str, fingerprint: str, simulated=(), a
                    "(repeatable).")
 @fail_on_config_error
 def command(config, controllers, axes, out, plots, scenarios):
-    """Compare the design with PID, PID + notch, PR, ADRC and a disturbance observer.
+    """Compare the design with PID, PID + notch, PID + peak, PR, ADRC and a DOB.
 
     Linear, per axis: stability, |E/F(jΩ)| at each absorber frequency, the attenuation
     against vdva's absorbers-off PD at Ω and the worst over Ω ± 10 % (dB), the peak
-    sensitivity, the phase, gain and delay margins, with the vehicle's motor lag. Every
-    baseline is tuned to the same crossover as vdva's PD (the fairness rule, printed).
+    sensitivity, the phase, gain and delay margins, with the vehicle's motor lag. One rule
+    for every controller, vdva included (the same crossover as vdva's PD, M_s <= 2), each
+    row saying whether it meets it; a headline of where vdva wins, ties and loses; the
+    frequency-adaptive PR; the PX4, ArduPilot and Betaflight notch banks.
     Writes compare.md, compare.json and compare.png. With --scenario, the same controllers
     fly that scenario in the nonlinear loop (sampled, both plants): error amplitude at each
     disturbance frequency, RMS and peak errors, peak inputs, settling; a diverged run is
@@ -137,8 +153,10 @@ def command(config, controllers, axes, out, plots, scenarios):
         raise ConfigError("--scenario", f"unknown scenario {bad[0]!r}; allowed: {', '.join(available)}")
     flown = [get_scenario(n, resolved.raw) for n in dict.fromkeys(scenarios)]
     results = [r for a in picked for r in linear_comparison(design, a, controllers=chosen)]
+    extra_lines, extra = extra_sections(design, picked)
     text = (f"# vdva against the usual controllers: design `{design.name}` "
-            f"(fingerprint `{resolved.fingerprint}`)\n\n" + comparison_table(results))
+            f"(fingerprint `{resolved.fingerprint}`)\n\n" + "\n".join(headline_section(results))
+            + "\n## Linear, per axis\n\n" + comparison_table(results) + "\n" + "\n".join(extra_lines) + "\n")
     docs, adaptive, findings = [], [], []
     for scenario in flown:
         sdesign = resolve_scenario(scenario, resolved).design
@@ -153,7 +171,8 @@ def command(config, controllers, axes, out, plots, scenarios):
     with atomic_dir(out) as stage:
         (stage / "compare.md").write_text(text, encoding="utf-8", newline="\n")
         (stage / "compare.json").write_text(
-            comparison_json(results, design.name, resolved.fingerprint, docs, adaptive), encoding="utf-8",
+            comparison_json(results, design.name, resolved.fingerprint, docs, adaptive, extra),
+            encoding="utf-8",
             newline="\n")
         if plots:
             save_comparison_figure(design, picked, stage / "compare.png", chosen)

@@ -23,6 +23,7 @@ from pathlib import Path
 from vdva_design.analysis.authority import yaw_authority
 from vdva_design.analysis.baseline_compare import comparison_table, linear_comparison
 from vdva_design.analysis.baseline_designs import BASELINES
+from vdva_design.analysis.comparison_summary import extra_sections, headline_section
 from vdva_design.analysis.verdict import Finding
 from vdva_design.design import AXES, Design
 from vdva_design.pipeline.adaptive_comparison import (
@@ -130,13 +131,15 @@ def baseline_section(design: Design, scenario: Scenario | None, figures: Path,
     figures.mkdir(parents=True, exist_ok=True)
     save_comparison_figure(design, axes, figures / "compare.png")
     lines = ["## vdva against the usual controllers", "",
-             "PID, PID + measurement notch, proportional-resonant (plain and phase-compensated), "
-             "linear ADRC and a disturbance observer, each the same feedback-linearising structure "
-             "as vdva (Eq. 13, Eqs. 15–16) with its own per-axis linear law v = −C(s) e in place "
-             "of Eq. 14's PD + absorbers, tuned by one fairness rule (below). `vdva compare` "
-             "writes the same tables with JSON.", "",
+             "PID, PID + measurement notch (where flight stacks put it), PID + the notch's inverse "
+             "on the control path, proportional-resonant with its poles placed as vdva's, linear "
+             "ADRC and a disturbance observer, each the same feedback-linearising structure as vdva "
+             "(Eq. 13, Eqs. 15–16) with its own per-axis linear law v = −C(s) e in place of Eq. 14's "
+             "PD + absorbers, held to one rule with vdva (below). `vdva compare` writes the same "
+             "tables with JSON.", "", *headline_section(results, heading="###"),
              "### Linear, per axis", "", comparison_table(results).rstrip(), "",
-             "![|E/F(jω)| of vdva and every baseline](" + link + ")", ""]
+             "![|E/F(jω)| of vdva and every baseline](" + link + ")", "",
+             *extra_sections(design, axes, heading="###")[0], ""]
     findings = []
     if scenario is not None:
         flown, _docs, findings = simulated_sections(design, scenario, heading="###")

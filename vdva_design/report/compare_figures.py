@@ -35,7 +35,7 @@ STYLES = {
     "pid": {"color": "#D55E00", "ls": "-", "marker": "o"},
     "pid-notch": {"color": "#E69F00", "ls": "-.", "marker": "s"},
     "pr": {"color": "#009E73", "ls": (0, (5, 1.5)), "marker": "^"},
-    "pr-pc": {"color": "#CC79A7", "ls": (0, (3, 1, 1, 1, 1, 1)), "marker": "v"},
+    "pid-peak": {"color": "#CC79A7", "ls": (0, (3, 1, 1, 1, 1, 1)), "marker": "v"},
     "adrc": {"color": "#56B4E9", "ls": (0, (1, 1)), "marker": "D"},
     "dob": {"color": "0.45", "ls": (0, (8, 2)), "marker": "x"},
 }

@@ -2,10 +2,10 @@
 
 Each baseline is tuned on every axis exactly as the linear comparison tunes it (the fairness
 rule :data:`~vdva_design.analysis.baseline_designs.FAIRNESS`), its frequency-selective term
-(notch, resonant term) at the axis's first absorber frequency Ω, and its C(s) discretised at
+(notch, peak, resonant term) at the axis's first absorber frequency Ω, and its C(s) discretised at
 the design's controller period by :func:`vdva_design.model.baseline_law.discrete_axis_law`
 (the rate part on ė, the rest by Tustin prewarped at Ω). An axis without an absorber has no Ω:
-there ``pid-notch``, ``pr`` and ``pr-pc`` fly the PID they are built on (``pid``, ``adrc``,
+there ``pid-notch``, ``pid-peak`` and ``pr`` fly the PID they are built on (``pid``, ``adrc``,
 ``dob`` need none). The step is :func:`vdva_design.model.baseline_law.baseline_controller`:
 vdva's feedback-linearising step with the baseline's law in place of Eq. 14's PD + absorbers.
 
@@ -37,7 +37,7 @@ from vdva_design.model.baseline_law import (
 __all__ = ["axis_frequency", "baseline_laws", "flight_controller", "step_operations"]
 
 #: Baselines whose frequency-selective term needs an Ω (the others are the same on every axis).
-_NEED_OMEGA = ("pid-notch", "pr", "pr-pc")
+_NEED_OMEGA = ("pid-notch", "pid-peak", "pr")
 
 
 def axis_frequency(design: Design, axis: str) -> float | None:
