@@ -280,11 +280,14 @@ def _rotor_speed_doc(ctx: Context) -> str:
 
 # --------------------------------------------------------------------------- source
 
-def source(ctx: Context, casadi_code: str, n_core: int, *, state_in_place: bool = False) -> str:
+def source(ctx: Context, casadi_code: str, n_core: int, *, state_in_place: bool = False,
+           flag_bits=None) -> str:
     """``<prefix>.c``: CasADi's law, mixer and conversion (all static) and the API of
     ``<prefix>.h`` around them: the guards of ``<prefix>_step`` in plain C
     (:mod:`vdva_design.codegen.c_step`); ``n_core`` parameters are the law's;
-    ``state_in_place``: the law may write the next state over the state it reads."""
+    ``state_in_place``: the law may write the next state over the state it reads;
+    ``flag_bits``: the status bit of each condition the law outputs
+    (:func:`vdva_design.codegen.law_order.ordered_law`; None: one real, its flags)."""
     p, P, it = ctx.p, ctx.P, ctx.iface
     nout = it.n_output
     parts = "law, rotor mixer and attitude conversion" if it.rotors else "law and attitude conversion"
@@ -315,7 +318,7 @@ typedef char {p}_check_setpoint[sizeof({p}_setpoint) == 12 * sizeof({p}_real) ? 
 typedef char {p}_check_output[sizeof({p}_output) == {nout} * sizeof({p}_real) ? 1 : -1];
 typedef char {p}_check_state[sizeof({p}_state) == {it.n_state_storage} * sizeof({p}_real) ? 1 : -1];
 {_init_definition(ctx)}
-{step_definition(p, P, it, n_core, state_in_place, _safe_thrust(ctx))}
+{step_definition(p, P, it, n_core, state_in_place, _safe_thrust(ctx), flag_bits)}
 {attitude_definitions(p)}"""
 
 

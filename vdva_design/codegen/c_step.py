@@ -72,7 +72,7 @@ def _finite_helpers(p: str, precision: str, sizes) -> str:
 
 
 def step_definition(p: str, P: str, iface: Any, n_core: int, in_place: bool = False,
-                    safe_thrust: str = "") -> str:
+                    safe_thrust: str = "", flag_bits=None) -> str:
     """The definition of ``<p>_step`` for the C interface ``iface``, after the finite tests
     it calls.
 
@@ -80,9 +80,12 @@ def step_definition(p: str, P: str, iface: Any, n_core: int, in_place: bool = Fa
     the law writes the next state over the state (each entry read before it is written,
     :func:`vdva_design.codegen.casadi_c.updates_in_place`), else into a buffer copied after.
     ``safe_thrust``: the C literal of the design's m g, N, for a specialised ``iface``.
+    ``flag_bits``: the status bit of each condition (0 or 1) the law outputs, turned into
+    the status word with integer operations; None: the law's flags are one real, bits summed.
     """
+    decl_flags, law_flags = _flag_parts(p, flag_bits)
     if iface.specialised:
-        return _specialised_definition(p, P, iface, in_place, safe_thrust)
+        return _specialised_definition(p, P, iface, in_place, safe_thrust, decl_flags, law_flags)
     m = status_macros(P)
     nxi = len(iface.state_names)
     valid = " &&\n         ".join(f"params->{n} > 0" for n in iface.parameters.positive_names()
@@ -114,7 +117,7 @@ def step_definition(p: str, P: str, iface: Any, n_core: int, in_place: bool = Fa
     moving = iface.rotor_speed
     law = _law_block(p, "ok_y && ok_r && ok_p", "the law (Eqs. 13-16, absorbers' exact ZOH map)",
                      ("meas", "setp", "state", "params", *(["&rotor_speed"] if moving else [])),
-                     law_state, copy_state, "safe output, state held", safe)
+                     law_state, copy_state, "safe output, state held", safe, law_flags)
     rotor_arg = f"{p}_real rotor_speed, " if moving else ""
     return _finite_helpers(p, iface.precision, sizes) + f"""
 uint32_t {p}_step(const {p}_params *params, {p}_state *state, const {p}_measurement *meas,
@@ -122,8 +125,7 @@ uint32_t {p}_step(const {p}_params *params, {p}_state *state, const {p}_measurem
   const {p}_real *arg[{5 if moving else 4}];
   {p}_real *res[3];
   {p}_real *wrench;
-  {p}_real flags = 0;
-{decl_xi}{decl_rotors}  uint32_t status = 0;
+{decl_flags}{decl_xi}{decl_rotors}  uint32_t status = 0;
   int ok_y, ok_r, ok_p;
   if (!params || !state || !meas || !setp || !out) return {m['null_argument']};
   wrench = ({p}_real *)(void *)out;     /* u, tau_phi, tau_theta, tau_psi */
@@ -161,18 +163,36 @@ def _state_parts(p: str, P: str, nxi: int, in_place: bool) -> tuple[str, str, st
     return decl_xi, state_check, law_state, copy_state
 
 
+def _flag_parts(p: str, flag_bits) -> tuple[str, tuple[str, str]]:
+    """The declaration of the law's status output and (its ``res[2]``, the status update)."""
+    if flag_bits is None:
+        return (f"  {p}_real flags = 0;\n",
+                ("&flags", "    status |= (uint32_t)flags;\n"))
+    terms = [f"(conds[{k}] != 0 ? {bit}u : 0u)" for k, bit in enumerate(flag_bits)]
+    lines, line = [], "    status |= "
+    for k, term in enumerate(terms):
+        piece = term + (" |" if k < len(terms) - 1 else ";")
+        if len(line) + len(piece) > 96:
+            lines.append(line.rstrip())
+            line = "              "
+        line += piece + " "
+    lines.append(line.rstrip())
+    return (f"  {p}_real conds[{len(flag_bits)}];   /* the law's status conditions, 0 or 1 */\n",
+            ("conds", "\n".join(lines) + "\n"))
+
+
 def _law_block(p: str, cond: str, note: str, args, law_state: str, copy_state: str,
-               safe_note: str, safe_thrust: str) -> str:
+               safe_note: str, safe_thrust: str, law_flags: tuple[str, str]) -> str:
     """``if (cond) {{ the law on args }} else {{ the safe output }}``: the law's inputs are
-    the structs ``args`` (arrays of reals), its outputs the wrench, the next state and the flags."""
+    the structs ``args`` (arrays of reals), its outputs the wrench, the next state and the
+    status conditions (``law_flags``: the output's C and the status update, :func:`_flag_parts`)."""
     inputs = "".join(f"    arg[{i}] = (const {p}_real *)(const void *)%s;\n" % a for i, a in enumerate(args))
     return f"""\
   if ({cond}) {{   /* {note} */
 {inputs}    res[0] = wrench;
-{law_state}    res[2] = &flags;
+{law_state}    res[2] = {law_flags[0]};
     casadi_f0(arg, res, 0, 0, 0);
-{copy_state}    status |= (uint32_t)flags;
-  }} else {{       /* {safe_note} */
+{copy_state}{law_flags[1]}  }} else {{       /* {safe_note} */
 {safe_thrust}    out->tau_phi = 0;
     out->tau_theta = 0;
     out->tau_psi = 0;
@@ -180,7 +200,8 @@ def _law_block(p: str, cond: str, note: str, args, law_state: str, copy_state: s
 """
 
 
-def _specialised_definition(p: str, P: str, iface: Any, in_place: bool, safe_thrust: str) -> str:
+def _specialised_definition(p: str, P: str, iface: Any, in_place: bool, safe_thrust: str,
+                            decl_flags: str, law_flags) -> str:
     """``<p>_step(state, meas, setp, out)`` of a specialised ``iface``: the parameters are
     literals of the law and the mixer, so only the measurement, setpoint and state are tested."""
     m = status_macros(P)
@@ -200,7 +221,8 @@ def _specialised_definition(p: str, P: str, iface: Any, in_place: bool, safe_thr
     moving = iface.rotor_speed
     law = _law_block(p, "ok_y && ok_r", "the law (Eqs. 13-16), the design's numbers compiled in",
                      ("meas", "setp", "state", *(["&rotor_speed"] if moving else [])), law_state,
-                     copy_state, "safe output u = m g, state held", f"    out->u = {safe_thrust};\n")
+                     copy_state, "safe output u = m g, state held", f"    out->u = {safe_thrust};\n",
+                     law_flags)
     rotor_arg = f"{p}_real rotor_speed, " if moving else ""
     return _finite_helpers(p, iface.precision, [12, *([nxi] if nxi else [])]) + f"""
 uint32_t {p}_step({p}_state *state, const {p}_measurement *meas, const {p}_setpoint *setp,
@@ -208,8 +230,7 @@ uint32_t {p}_step({p}_state *state, const {p}_measurement *meas, const {p}_setpo
   const {p}_real *arg[{4 if moving else 3}];
   {p}_real *res[3];
   {p}_real *wrench;
-  {p}_real flags = 0;
-{decl_xi}{decl_rotors}  uint32_t status = 0;
+{decl_flags}{decl_xi}{decl_rotors}  uint32_t status = 0;
   int ok_y, ok_r;
   if (!state || !meas || !setp || !out) return {m['null_argument']};
   wrench = ({p}_real *)(void *)out;     /* u, tau_phi, tau_theta, tau_psi */
