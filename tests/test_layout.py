@@ -17,7 +17,7 @@ PACKAGE = Path(__file__).resolve().parent.parent / "vdva_design"
 #: its proofs, the numeric analysis, tuning, the C, simulation, the report, the pipeline
 #: and the command line (ARCHITECTURE.md).
 STAGES = ("design", "config_schema", "validation", "config", "fileio", "scenarios", "model", "proofs",
-          "analysis", "tuning", "codegen", "sim", "report", "pipeline", "cli")
+          "analysis", "tuning", "codegen", "sim", "identify", "report", "pipeline", "cli")
 
 #: Largest module, lines (the issue's "about 400").
 MAX_LINES = 420

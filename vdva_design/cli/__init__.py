@@ -26,6 +26,7 @@ _COMMANDS = {
     "robust": ("vdva_design.cli.robust", "Monte Carlo robustness: bounded fraction, RMS, attenuation."),
     "compare": ("vdva_design.cli.compare", "Compare with PID, PID + notch, PR, ADRC and DOB (linear)."),
     "build": ("vdva_design.cli.build", "Derive, design, codegen, simulate and report into one folder."),
+    "identify": ("vdva_design.cli.identify", "Disturbances of a PX4 flight log; a CONFIG for them."),
     "init": ("vdva_design.cli.init", "Write a commented starter CONFIG: every key, the paper's values."),
 }
 
