@@ -33,6 +33,18 @@ def test_compare_writes_markdown_and_json(tmp_path):
                                                              rel=0.02)   # the fairness rule
     assert "| vdva | yes |" in res.output
     assert (out / "compare.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # one rule applied to vdva too, the headline, the equivalence and the flight stacks' banks
+    x = {r["controller"]: r for r in rows if r["axis"] == "x"}
+    assert x["vdva"]["within_rule"] is False and x["vdva"]["rule_broken"].startswith("M_s 7.14")
+    assert x["pid"]["within_rule"] is True
+    assert "## Where vdva wins, ties and loses" in res.output and "phase-compensated" in res.output
+    totals = doc["headline"]["totals"]
+    assert sum(totals.values()) == len(doc["headline"]["verdicts"]) and totals["loses"] > 0
+    stacks = {(b["stack"], b["axis"]) for b in doc["flight_stack_banks"]}
+    assert stacks == {(s, a) for s in ("px4", "ardupilot", "betaflight") for a in AXES}
+    for stack in ("| px4 |", "| ardupilot |", "| betaflight |"):
+        assert stack in res.output
+    assert {a["axis"] for a in doc["adaptive_pr"]} == set(AXES)
 
 
 def test_error_responses_are_the_tables_gains():

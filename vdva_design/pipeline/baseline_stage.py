@@ -34,10 +34,12 @@ from vdva_design.pipeline.adaptive_comparison import (
 )
 from vdva_design.pipeline.comparison_section import (
     MARGIN_DB,
+    TIE_DB,
     acceptance_lines,
     cite_scenario,
     simulated_json,
     simulated_lines,
+    standing_lines,
 )
 from vdva_design.pipeline.simulated_comparison import (
     late_window,
@@ -83,9 +85,13 @@ def simulated_sections(design: Design, scenario: Scenario, controllers: Sequence
                                         plants=flying)
         lines += [f"{heading} Simulated: {cite_scenario(comp.scenario, scenario)}", "",
                   *simulated_lines(comp), ""]
+        lines += [f"Against every controller flown, at each axis's Ω (the amplitudes above; within "
+                  f"{TIE_DB:g} dB a tie, a baseline that diverged a win):", "",
+                  *standing_lines(comp), ""]
         if against:
             lines += [f"At the tuned frequency: vdva's error amplitude at least {MARGIN_DB:g} dB below "
-                      f"{' and '.join(against)}'s (the comparison's acceptance)?", "",
+                      f"{' and '.join(against)}'s (the acceptance of the first comparison; against "
+                      "the others, the lines above)?", "",
                       *acceptance_lines(comp, tuple(against), late=late), ""]
     return lines, [simulated_json(c) for c in comps], [f for c in comps for f in divergence_findings(c)]
 

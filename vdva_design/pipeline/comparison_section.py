@@ -26,7 +26,11 @@ from vdva_design.pipeline.simulated_comparison import SimulatedComparison, Simul
 from vdva_design.report.code_section import round2
 from vdva_design.scenarios.scenario import Scenario
 
-__all__ = ["MARGIN_DB", "acceptance_lines", "cite_scenario", "simulated_json", "simulated_lines"]
+__all__ = ["MARGIN_DB", "TIE_DB", "acceptance_lines", "cite_scenario", "simulated_json", "simulated_lines",
+           "standing_lines"]
+
+#: Flown amplitudes within this many dB of vdva's are a tie.
+TIE_DB = 1.0
 
 #: vdva's error at Ω this far below PID's and PID + notch's makes a win, dB (the thresholds table).
 MARGIN_DB = THRESHOLDS.comparison_margin_db
@@ -196,6 +200,34 @@ def acceptance_lines(c: SimulatedComparison, against=("pid", "pid-notch"), *,
                 text += (f". Its loop is unstable ({_status(c, r)}): it completes only in a limit "
                          "cycle that the limits hold")
             out.append(text + ".")
+    return out
+
+
+def standing_lines(c: SimulatedComparison) -> list[str]:
+    """Where vdva's flown error at each axis's Ω is smaller than every baseline's (by more
+    than :data:`TIE_DB`: wins), within it (ties) or larger (loses), per plant, from
+    :meth:`~vdva_design.pipeline.simulated_comparison.SimulatedComparison.against_vdva_db`;
+    a baseline that diverged is a win, one vdva diverges beside is not judged."""
+    out = []
+    for plant in c.plants:
+        if not c.run("vdva", plant).completed:
+            continue
+        groups: dict = {"wins": [], "ties": [], "loses": []}
+        for name in c.controllers:
+            if name in ("vdva", "vdva-pd"):
+                continue
+            r = c.run(name, plant)
+            for a in AXES:
+                if c.omega(a) is None:
+                    continue
+                db = c.against_vdva_db(name, plant, a) if r.completed else math.inf
+                if db is None:
+                    continue
+                word = "ties" if abs(db) <= TIE_DB else ("wins" if db > 0 else "loses")
+                groups[word].append(f"{name} on {_NAME[a]} ({_n(db)} dB)")
+        words = [f"{k} {'against' if k == 'wins' else 'with' if k == 'ties' else 'to'} "
+                 + ", ".join(v) for k, v in groups.items() if v]
+        out.append(f"- `{plant}`: vdva " + "; ".join(words) + ".")
     return out
 
 
