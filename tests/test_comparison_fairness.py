@@ -218,3 +218,17 @@ def test_the_headline_states_wins_ties_and_losses_from_the_numbers():
     assert "wins" in text and "ties" in text and "loses" in text
     n = sum(1 for w in table.values() if w == "loses")
     assert f"loses {n} of these {len(table)} comparisons" in text
+
+
+def test_the_readme_summary_of_the_comparison_holds():
+    """README, 'What the comparison finds': each clause from the paper design's numbers."""
+    rows = [r for a in AXES for r in _rows(a)]
+    table = verdicts(rows)
+    for a in AXES:
+        assert table[(a, "pr", "at Ω")] == "ties" and table[(a, "pr", "over Ω ± 10 %")] == "loses"
+        for name in ("pid", "pid-notch", "adrc", "dob"):
+            assert table[(a, name, "at Ω")] == "wins", (a, name)
+    for a in ("x", "y", "z"):
+        assert table[(a, "pr", "M_s")] == "loses" and table[(a, "pr", "delay margin")] == "loses"
+    for a in ("x", "y"):
+        assert round(_row(a, "vdva").sensitivity_peak, 2) == 7.14
