@@ -26,7 +26,14 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["atomic_dir", "atomic_write", "json_number", "json_ready"]
+__all__ = ["LAYOUT", "atomic_dir", "atomic_write", "json_number", "json_ready"]
+
+#: The folders of a build's output (``vdva build --out DIR``), by the command that writes each
+#: alone: every writing command's default ``--out`` is its folder here inside ``vdva-out``
+#: (``simulations/<scenario>/`` per scenario), so the commands run one by one leave what the
+#: build leaves. ``compare`` has no folder in the build (the report carries the comparison).
+LAYOUT = {"derive": "derivations", "design": "design", "codegen": "codegen", "report": "reports",
+          "simulate": "simulations", "robust": "robust", "compare": "compare"}
 
 
 @contextlib.contextmanager

@@ -2,7 +2,7 @@
 
 The output convention of every command that writes: ``-o, --out DIR`` is always a folder,
 and by default the command's folder of ``vdva build``'s layout inside :data:`OUT_ROOT`
-(:data:`LAYOUT`), so the commands run one by one with their defaults leave what the build
+(:data:`vdva_design.fileio.LAYOUT`), so the commands run one by one with their defaults leave what the build
 leaves:
 
 >>> default_out("derive"), default_out("report"), default_out("simulate", "paper-1")
@@ -17,20 +17,16 @@ from pathlib import PurePosixPath
 import click
 
 from vdva_design.design import ConfigError
+from vdva_design.fileio import LAYOUT
 from vdva_design.tuning.resolve import ResolvedDesign, resolve
 
-__all__ = ["LAYOUT", "OUT_ROOT", "config_argument", "default_out", "fail_on_config_error", "finish",
+__all__ = ["OUT_ROOT", "config_argument", "default_out", "fail_on_config_error", "finish",
            "load", "out_option"]
 
 config_argument = click.argument("config", required=False, metavar="[CONFIG]")
 
 #: The folder every command writes under by default: ``vdva build``'s ``--out``.
 OUT_ROOT = "vdva-out"
-#: Each writing command's folder inside :data:`OUT_ROOT`: the sub-folder the build writes the
-#: same files to (:mod:`vdva_design.pipeline.build`; ``simulations/<scenario>/`` per scenario).
-#: ``compare`` has no folder of its own in the build (the report carries the comparison).
-LAYOUT = {"derive": "derivations", "design": "design", "codegen": "codegen", "report": "reports",
-          "simulate": "simulations", "robust": "robust", "compare": "compare"}
 
 
 def default_out(command: str, *parts: str) -> str:

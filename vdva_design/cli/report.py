@@ -13,7 +13,6 @@ from pathlib import Path
 import click
 
 from vdva_design.cli._common import (
-    LAYOUT,
     config_argument,
     default_out,
     fail_on_config_error,
@@ -21,6 +20,7 @@ from vdva_design.cli._common import (
     load,
     out_option,
 )
+from vdva_design.fileio import LAYOUT
 from vdva_design.pipeline.build import build
 
 __all__ = ["command"]

@@ -55,7 +55,7 @@ from vdva_design.codegen.build_costs import build_costs
 from vdva_design.codegen.code_metrics import measure
 from vdva_design.codegen.generate import DesignRejected, generate, write_code
 from vdva_design.design import ConfigError, Design
-from vdva_design.fileio import atomic_dir
+from vdva_design.fileio import LAYOUT, atomic_dir
 from vdva_design.pipeline.baseline_stage import build_adaptive_section, build_baseline_section
 from vdva_design.pipeline.build_jobs import StagePool, build_jobs
 from vdva_design.pipeline.build_options import BuildOptions, build_options
@@ -123,13 +123,23 @@ class BuildResult:
 
 # --------------------------------------------------------------------------- stages
 
+def _figure_job(result, folder: Path, baseline) -> list[Path]:
+    """The figures of one run the report links (:data:`_FIGURE_CAPTIONS`), as a worker's job."""
+    return save_figures(result, folder, baseline=baseline, names=_FIGURE_CAPTIONS)
+
+
 def _simulate_stage(resolved: ResolvedDesign, check_failures: list[str], scenarios: list,
-                    options: BuildOptions, stage: Path, verdict: Verdict, *, write_data: bool,
-                    progress) -> tuple[list[ScenarioRun], list, Verdict, PlantComparison | None]:
-    runs, comparisons, plants, outcomes = [], [], None, {}
+                    options: BuildOptions, stage: Path, verdict: Verdict, pool: StagePool, *,
+                    write_data: bool, progress
+                    ) -> tuple[list[ScenarioRun], list, Verdict, PlantComparison | None, list]:
+    """Fly every scenario; (runs, comparisons, verdict, rigid-body comparison, figure jobs).
+
+    Each run's figures are drawn by a worker while the next scenario flies: the last item
+    is (run, job) pairs whose results are the figures' paths (:func:`_collect_figures`)."""
+    runs, comparisons, plants, outcomes, drawing = [], [], None, {}, []
     checked = {resolved.fingerprint: check_failures}            # the design stage's
     flown: dict[str, list] = {}                                 # fingerprint → (design, scenarios)
-    fig_root = stage / "reports" / "figures"
+    fig_root = stage / LAYOUT["report"] / "figures"
     for scenario in scenarios:
         t0 = time.perf_counter()
         sresolved = resolve_scenario(scenario, resolved)
@@ -141,7 +151,7 @@ def _simulate_stage(resolved: ResolvedDesign, check_failures: list[str], scenari
         outcome = outcomes[scenario.name] = run_scenario(sresolved, scenario, mode,
                                                          failures=checked[sresolved.fingerprint])
         if write_data:
-            write_run(outcome, stage / "simulations" / scenario.name)
+            write_run(outcome, stage / LAYOUT["simulate"] / scenario.name)
         run = ScenarioRun(name=scenario.name, description=scenario.description, mode=mode,
                           design_name=sresolved.design.name
                           + ("" if scenario.absorbers else " without absorbers"),
@@ -161,10 +171,8 @@ def _simulate_stage(resolved: ResolvedDesign, check_failures: list[str], scenari
         run.metrics = outcome.metrics
         verdict = verdict.add(f"scenario {scenario.name}", status_findings(outcome.result.status),
                               scenario.expected_failures)
-        paths = save_figures(outcome.result, fig_root / scenario.name, baseline=outcome.baseline,
-                             names=_FIGURE_CAPTIONS)
-        run.figures = [(f"{scenario.name}: {_FIGURE_CAPTIONS[p.name]}", f"figures/{scenario.name}/{p.name}")
-                       for p in paths if p.name in _FIGURE_CAPTIONS]
+        drawing.append((run, pool.submit(_figure_job, outcome.result, fig_root / scenario.name,
+                                         outcome.baseline)))
         progress(f"  {scenario.name}: {time.perf_counter() - t0:.1f} s")
         if scenario.name == options.plant_compare_on:        # a design the rigid body cannot fly fails
             plants = plant_comparison(sresolved.design, scenario, mode, ideal=outcome.result)
@@ -177,7 +185,14 @@ def _simulate_stage(resolved: ResolvedDesign, check_failures: list[str], scenari
     # every disturbed scenario on the rigid body too: the verdict does not rest on Eq. 3 alone
     rigid = rigid_body_flights(resolved, scenarios, outcomes=outcomes, progress=progress)
     verdict = rigid_findings(_flown_designs(verdict, resolved, checked, flown), rigid, scenarios)
-    return runs, comparisons, verdict, plants
+    return runs, comparisons, verdict, plants, drawing
+
+
+def _collect_figures(drawing: list) -> None:
+    """Set each run's ``figures`` (caption, link) from its figure job (:func:`_simulate_stage`)."""
+    for run, job in drawing:
+        run.figures = [(f"{run.name}: {_FIGURE_CAPTIONS[p.name]}", f"figures/{run.name}/{p.name}")
+                       for p in job.result() if p.name in _FIGURE_CAPTIONS]
 
 
 def _flown_designs(verdict: Verdict, resolved: ResolvedDesign, checked: dict, flown: dict) -> Verdict:
@@ -237,7 +252,7 @@ def _codegen_stage(design: Design, stage: Path) -> tuple[CodeSummary | None, lis
         code = generate(design)
     except DesignRejected as exc:
         return None, [f"codegen refused: {exc}"]
-    folder = stage / "codegen"
+    folder = stage / LAYOUT["codegen"]
     write_code(code, folder)
     prefix = code.interface.prefix
     with tempfile.TemporaryDirectory(prefix="vdva-m4f-") as tmp:
@@ -305,14 +320,16 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
         proving = pool.submit(prove_design, design)
         coding = pool.submit(_codegen_stage, design, stage)
         comparing = pool.submit(_baseline_job, resolved, scenarios, options.compare_on,
-                                stage / "reports" / "figures")
+                                stage / LAYOUT["report"] / "figures")
         t0 = time.perf_counter()
         progress(f"[1/5] design: checks (method {resolved.method}, "
                  f"fingerprint {resolved.fingerprint})")
         check = check_design(design)
+        design_figures = pool.submit(save_design_figures, design, check,
+                                     stage / LAYOUT["report"] / "figures")
         verdict = design_verdict(resolved, check, scope="every proof and check holds")
         if not (reference or report_only):
-            write_design(resolved, check, stage / "design", verdict=verdict)
+            write_design(resolved, check, stage / LAYOUT["design"], verdict=verdict)
         progress(f"      {'pass' if verdict.ok else 'FAIL'} ({time.perf_counter() - t0:.1f} s)")
 
         t0 = time.perf_counter()
@@ -320,7 +337,7 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
         progress(f"[2/5] derive: symbolic proofs ({where})")
         proofs = proving.result()
         if not report_only:     # vdva report links to them where vdva derive writes them
-            write_derivations(render_derivations(proofs), stage / "derivations")
+            write_derivations(render_derivations(proofs), stage / LAYOUT["derive"])
         verdict = verdict.add("proof", proof_findings(proofs))
         progress(f"      {sum(p.verified for p in proofs.proofs)}/{len(proofs.proofs)} hold "
                  f"({time.perf_counter() - (t_jobs if jobs else t0):.1f} s)")
@@ -334,10 +351,9 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
 
         t0 = time.perf_counter()
         progress(f"[4/5] simulate: {', '.join(names)}")
-        runs, comparisons, verdict, plants = _simulate_stage(resolved, check.failures(), scenarios,
-                                                             options, stage, verdict,
-                                                             write_data=not (reference or report_only),
-                                                             progress=progress)
+        runs, comparisons, verdict, plants, drawing = _simulate_stage(
+            resolved, check.failures(), scenarios, options, stage, verdict, pool,
+            write_data=not (reference or report_only), progress=progress)
         robust = None
         if options.robust_runs:
             t1 = time.perf_counter()
@@ -348,7 +364,7 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
                          f"{robust.bounded_fraction:.0%} bounded ({time.perf_counter() - t1:.1f} s)")
                 verdict = verdict.add("study", study_findings(robust.bounded_fraction, options.robust_runs))
         adaptive = build_adaptive_section(resolved, scenarios, options.compare_on, progress,
-                                          None if reference or report_only else stage / "simulations",
+                                          None if reference or report_only else stage / LAYOUT["simulate"],
                                           check.moving)
         baselines, found, said = comparing.result()
         for line in said:
@@ -360,22 +376,23 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
         pool.checkpoint()
         t0 = time.perf_counter()
         progress("[5/5] report")
-        figs = save_design_figures(design, check, stage / "reports" / "figures")
+        figs = design_figures.result()
+        _collect_figures(drawing)
         if report_only and code is not None:
             code = replace(code, link="", notes=[*code.notes, "Measured on a temporary copy; "
                                                  "`vdva codegen --out DIR` writes the C."])
-            shutil.rmtree(stage / "codegen")
+            shutil.rmtree(stage / LAYOUT["codegen"])
         inputs = ReportInputs(design=design, proofs=proofs, check=check, tuning=tuning, runs=runs,
                               comparisons=comparisons, code=code, robust=robust, verdict=verdict,
                               plant_comparison=plants and plant_comparison_lines(plants),
                               flight_failures=plants.failures() if plants else [],
                               baseline_comparison=baselines,
                               design_figures={p.name: f"figures/{p.name}" for p in figs})
-        (stage / "reports" / "README.md").write_text(render_report(inputs))
+        (stage / LAYOUT["report"] / "README.md").write_text(render_report(inputs))
         if report_only:
-            for item in (stage / "reports").iterdir():
+            for item in (stage / LAYOUT["report"]).iterdir():
                 item.rename(stage / item.name)
-            (stage / "reports").rmdir()
+            (stage / LAYOUT["report"]).rmdir()
         progress(f"      written ({time.perf_counter() - t0:.1f} s)")
         files = sorted(str(p.relative_to(stage)) for p in stage.rglob("*") if p.is_file())
         pool.checkpoint()           # an interrupt lost inside a library call still stops here

@@ -19,6 +19,10 @@ Examples
 ...     job = pool.submit(sum, [1, 2, 3])
 ...     job.result()
 6
+>>> with StagePool(1) as pool:
+...     jobs = [pool.submit(sum, [k, 1]) for k in range(4)]   # the last may run here
+...     [j.result() for j in jobs]
+[1, 2, 3, 4]
 """
 
 from __future__ import annotations
@@ -73,6 +77,23 @@ class _Deferred:
         return self._value
 
 
+class _Job:
+    """A call sent to the workers; asked for before a worker has taken it, it runs here.
+
+    The build asks for its results in its own order while it works too: a job still waiting
+    in the queue then costs this process the call instead of an idle wait (the same call on
+    the same inputs, so the same result).
+    """
+
+    def __init__(self, future: cf.Future, fn: Callable, args: tuple) -> None:
+        self._future, self._fn, self._args = future, fn, args
+
+    def result(self) -> Any:
+        if self._future.cancel():
+            return self._fn(*self._args)
+        return self._future.result()
+
+
 class StagePool:
     """Run stage calls in ``jobs`` worker processes, or deferred in this one (``jobs = 0``).
 
@@ -95,10 +116,11 @@ class StagePool:
                                                 initializer=_ignore_sigint)
 
     def submit(self, fn: Callable, *args):
-        """``fn(*args)`` as a job with a ``result()`` method (a top-level function: it is pickled)."""
+        """``fn(*args)`` as a job with a ``result()`` method (a top-level function: it is
+        pickled); a job no worker has taken when its result is asked for runs here."""
         if self._pool is None:
             return _Deferred(fn, args)
-        return self._pool.submit(fn, *args)
+        return _Job(self._pool.submit(fn, *args), fn, args)
 
     def _on_sigint(self, signum, frame) -> None:
         self.interrupted = True

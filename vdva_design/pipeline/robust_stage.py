@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from vdva_design.design import ConfigError
+from vdva_design.fileio import LAYOUT
 from vdva_design.pipeline.robust import robust_study
 from vdva_design.pipeline.robust_results import (
     robust_markdown,
@@ -58,11 +59,11 @@ def robust_stage(resolved: ResolvedDesign, runs: int, stage: Path, scenarios: li
     if runs == 0 or not (named or disturbed):
         return None
     result = robust_study(resolved, None, runs=runs, scenario=None if named else disturbed[0])
-    figures = stage / "reports" / "figures"
+    figures = stage / LAYOUT["report"] / "figures"
     figures.mkdir(parents=True, exist_ok=True)
     save_robust_figure(result, figures / "robust.png")      # the report carries the table
     if write_data:
-        write_robust(result, stage / "robust", figure=False)
+        write_robust(result, stage / LAYOUT["robust"], figure=False)
     md = robust_markdown(result).splitlines()
     md[0] = "#" + md[0]                       # the study's title becomes a report section
     return RobustSection(lines=md, figure="figures/robust.png",

@@ -16,6 +16,7 @@ import math
 from vdva_design.analysis.robustness import MODEL
 from vdva_design.analysis.verdict import Verdict
 from vdva_design.design import AXES, POSITION_AXES
+from vdva_design.fileio import LAYOUT
 from vdva_design.proofs.markdown import PROOF_FILES, proof_cells
 from vdva_design.proofs.two_absorber_ceiling import prove_two_absorber_ceiling
 from vdva_design.report.code_section import code_section
@@ -175,7 +176,7 @@ _CLAIMS = {
 
 #: Where the report (``reports/README.md``) finds the proofs: the build's, and ``vdva derive``'s,
 #: ``derivations/`` beside it.
-_DERIVATIONS = "../derivations"
+_DERIVATIONS = f"../{LAYOUT['derive']}"
 
 
 def _proofs_section(inp: ReportInputs) -> list[str]:
