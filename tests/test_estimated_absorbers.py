@@ -30,7 +30,8 @@ from vdva_design.model.estimating_absorbers import (
     estimator_parameter_names,
     estimator_update,
 )
-from vdva_design.model.frequency_estimator import ESTIMATOR_STATE, absorber_estimator, estimate
+from vdva_design.model.estimator_defaults import absorber_estimator
+from vdva_design.model.frequency_estimator import ESTIMATOR_STATE, estimate
 from vdva_design.model.rotors import embedded_parameters
 from vdva_design.model.status_word import HELD_STATUS_BIT, UNLOCKED_STATUS_BIT
 from vdva_design.report.moving_section import HOLD_DRIFT, LOCK_TIME_BOUND, moving_section

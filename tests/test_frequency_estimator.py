@@ -94,7 +94,8 @@ def test_the_fll_step_is_finite_without_a_signal():
     """At rest (amplitude and power 0) the FLL's rate and the normalised error, whose branch
     is not taken, divide by the amplitude_min floor: every output finite, the estimate held."""
     est = SogiFll(period=T, gain=5.0, omega_min=25.0, omega_max=35.0)
-    out = [np.array(a).ravel() for a in sogi_fll_function()(np.zeros(8), 0.0, fll_inputs(est, 30.0))]
+    rest = np.zeros(len(ESTIMATOR_STATE))
+    out = [np.array(a).ravel() for a in sogi_fll_function()(rest, 0.0, fll_inputs(est, 30.0))]
     assert all(np.isfinite(a).all() for a in out)
     assert out[1][0] == 30.0 and out[2][0] == 1.0 and out[3][0] == 1.0  # held, not locked
 

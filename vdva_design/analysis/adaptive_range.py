@@ -15,7 +15,11 @@ declared stiffness law.
 * **Computed on a grid**: the worst decay rate and margins over the declared range, and the
   slowly-varying rate bound ρ* (:func:`~vdva_design.analysis.frequency_range.range_analysis`)
   in the discrete step's realisation (η, η̇/Ω'): the loop stays exponentially stable while
-  |dΩ'/dt| < ρ*·Ω (rad/s²), a sufficient condition (Khalil §9.6), estimated on the grid.
+  |dΩ'/dt| < ρ*·Ω (rad/s²) under any schedule, a sufficient condition (Khalil §9.6),
+  estimated on the grid, and conservative (11 %/s on the paper's x over ±30 %).
+* **Floquet**: the triangle the scenarios fly (a bouncing ramp over the declared range),
+  stable by its monodromy at every scanned rate up to ``floquet_rate``
+  (:mod:`vdva_design.analysis.rate_bound`: ≥ 1000 %/s on every axis of the paper's design).
 
 A design check failure when the proof fails, and when the range is not analysed
 (:func:`moving_failures`): a range nothing proved is not a pass. In particular an axis with
@@ -33,6 +37,7 @@ import math
 from dataclasses import dataclass
 
 from vdva_design.analysis.frequency_range import range_analysis
+from vdva_design.analysis.rate_bound import floquet_rate
 from vdva_design.design import AXES, Design
 from vdva_design.proofs.frozen_range import frozen_range_proof
 
@@ -69,7 +74,15 @@ class MovingRange:
     stability_margin_min : float
         Distance to −1 (grid).
     rate_bound : float
-        ρ*, fraction of Ω per s: |dΩ'/dt| < ρ*·Ω keeps the loop stable (grid estimate).
+        ρ*, fraction of Ω per s: |dΩ'/dt| < ρ*·Ω keeps the loop stable under any schedule
+        (grid estimate).
+    floquet_rate : float
+        The largest triangle rate |dλ/dt| (fraction of Ω per s) up to which every scanned
+        triangle over the declared range is stable, by its monodromy
+        (:func:`~vdva_design.analysis.rate_bound.floquet_rate`); the scan's top
+        (10 /s) when none is unstable.
+    floquet_unstable : float or None
+        The first scanned triangle rate found unstable, 1/s; None: none up to the top.
     """
 
     axis: str
@@ -84,6 +97,8 @@ class MovingRange:
     phase_margin_min: float = math.nan
     stability_margin_min: float = math.nan
     rate_bound: float = math.nan
+    floquet_rate: float = math.nan
+    floquet_unstable: float | None = None
 
     def omega_rate_bounds(self) -> tuple[float, ...]:
         """ρ*·Ω_k of each absorber: the |dΩ_k'/dt| below which the loop stays stable, rad/s²."""
@@ -119,9 +134,11 @@ def _axis_range(design: Design, axis: str, n_grid: int) -> MovingRange:
     proved = proof.holds_for_all_positive if r >= 1.0 else proof.holds
     ra = range_analysis(design, axis, r, _LAWS[law], n_grid=n_grid, n_margin=11, optimise=False,
                         realisation="normalised", bounds=lam)
+    floquet, unstable = floquet_rate(design, axis, lam, _LAWS[law]) if proved else (0.0, None)
     return MovingRange(axis, lam, spans, omegas, law, proved=bool(proved), worst_decay=ra.worst_decay,
                        phase_margin_min=ra.phase_margin_min,
-                       stability_margin_min=ra.stability_margin_min, rate_bound=ra.rate_bound)
+                       stability_margin_min=ra.stability_margin_min, rate_bound=ra.rate_bound,
+                       floquet_rate=floquet, floquet_unstable=unstable)
 
 
 def moving_ranges(design: Design, *, n_grid: int = 101) -> tuple[MovingRange, ...]:

@@ -50,7 +50,7 @@ the rigid body the estimators still lock and hold (``tests/test_estimated_absorb
 the lag's error is at the frequency of the force the step commands. The observer's model
 is Eq. 3 also under ``attitude_model = "rigid-body"``.
 
-**The state** of each estimated absorber, after its (η, χ): ten reals, chosen so that
+**The state** of each estimated absorber, after its (η, χ): eleven reals, chosen so that
 the zero state is the estimator at rest at the nominal Ω and the observer at rest (the
 guards reset a non-finite state to zero, :mod:`vdva_design.model.discrete_controller`):
 
@@ -63,14 +63,16 @@ fllpower    low-passed amplitude² of (v', qv')                    (N or N·m)²
 sogilast    the previous input sample (the SOGI's extrapolation)  N or N·m
 fllfrozen   steps left with ω' frozen after a sudden residual     steps
 flltrack    1 while tracking, 0 while holding (no signal)         —
+fllevidence periods a force above amplitude_min has lasted (the gate) periods
 obsmomentum M(q̇ + T a): the momentum Eq. 3 predicts next step    N·s or N·m·s
 obsforce    the low-passed disturbance estimate d̂                N or N·m
 =========== ===================================================== ============
 
 **Status bits** (set by the law on a good step; declared, with their meanings, in
 :mod:`vdva_design.model.status_word`): 12, ``HELD_STATUS_BIT`` — an estimated absorber
-holds its frequency (the observed force below ``amplitude_min``, or fading since a sudden
-loss: the disturbance vanished, or is not yet there); 13, ``UNLOCKED_STATUS_BIT`` — an
+holds its frequency (no evidence of a tone: the observed force below ``amplitude_min``, or
+above it for less than the gate's periods; or fading since a sudden loss: the disturbance
+vanished, or is not yet there); 13, ``UNLOCKED_STATUS_BIT`` — an
 estimated absorber is not locked.
 
 Parameters per estimated absorber, after its k_a, Ω, cos ΩT, sin ΩT: omega_min, omega_max
@@ -85,10 +87,10 @@ import math
 import numpy as np
 
 from vdva_design.design import POSITION_AXES, Absorber
+from vdva_design.model.estimator_defaults import absorber_estimator
 from vdva_design.model.frequency_estimator import (
     ESTIMATOR_STATE,
     FLL_PARAMETERS,
-    absorber_estimator,
     fll_numbers,
     sogi_fll_estimate,
     sogi_fll_step,
@@ -134,6 +136,7 @@ _STATE_TEXT = {
     "sogilast": ("previous estimator input", "force"),
     "fllfrozen": ("steps left with the estimate frozen", "steps"),
     "flltrack": ("1 tracking, 0 holding", "-"),
+    "fllevidence": ("periods a force above amplitude_min has lasted (the tone gate)", "-"),
     "obsmomentum": ("observer: M (dq + T a), the momentum Eq. 3 predicts", "momentum"),
     "obsforce": ("observer: low-passed disturbance estimate", "force"),
 }
@@ -200,10 +203,10 @@ def estimator_update(par: dict, axis: str, k: int, state, v):
     """One period of the estimator of absorber ``k`` of ``axis`` in the step (CasADi):
     :func:`~vdva_design.model.frequency_estimator.sogi_fll_step` on the step's parameters.
 
-    ``par``: the step's parameters by name; ``state``: its eight entries
+    ``par``: the step's parameters by name; ``state``: its nine entries
     (:data:`~vdva_design.model.frequency_estimator.ESTIMATOR_STATE`); ``v``: the observed
     disturbance force (N or N·m, :func:`observer_update`). Returns (Ω_k the absorber uses
-    this step, the next eight entries, held, unlocked) — the last two 0/1, for status bits
+    this step, the next nine entries, held, unlocked) — the last two 0/1, for status bits
     12 and 13.
     """
     return sogi_fll_step(_fll_inputs(par, axis, k), state, v)
@@ -265,4 +268,6 @@ def estimator_cases(names, xi: np.ndarray, forces: np.ndarray, rng: np.random.Ge
         jitter = 1e-3 * np.maximum(np.abs(v), 1.0) * obs_rng.normal(size=n)
         xi[:, index[f"obsmomentum_{axis}_{k}"]] = momentum + jitter
         xi[:, index[f"obsforce_{axis}_{k}"]] = v * obs_rng.uniform(0.9, 1.1, n)
+        # the gate's count: none, part of it, the full count (:class:`SogiFll`'s gate_periods)
+        xi[:, index[f"fllevidence_{axis}_{k}"]] = obs_rng.choice([0.0, 2.5, 5.0], n)
     return xi

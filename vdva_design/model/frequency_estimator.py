@@ -18,7 +18,8 @@ ring-down of a loop's own modes after the disturbance stops cannot drag ω' away
 
 **Defined once.** :func:`sogi_fll_step`, in CasADi, is the one definition of a period: the
 step (:mod:`vdva_design.model.estimating_absorbers`: the C, the simulator) builds it, the
-reference :func:`estimate` evaluates it (:func:`sogi_fll_function`). State
+reference :func:`estimate` evaluates it (:func:`sogi_fll_function`). An absorber's settings,
+its defaults resolved: :func:`~vdva_design.model.estimator_defaults.absorber_estimator`. State
 :data:`ESTIMATOR_STATE` (zero: at rest at the nominal Ω, holding); inputs :data:`FLL_INPUTS`.
 
 The discrete update (period T): the SOGI state (v', qv') is advanced by the exact map of its
@@ -30,6 +31,14 @@ clamped to [ω_min, ω_max] (ω_max below the Nyquist limit π/T). The FLL's den
 error's normalisation are floored at ``amplitude_min`` (its square for the denominator):
 inactive whenever the FLL moves (the amplitude is then at least ``amplitude_min``), it keeps
 the branch not taken finite.
+
+The gate: the FLL adapts only on evidence of a tone. The amplitude √(v'² + (qv')²) at
+least ``gate_amplitude`` (by default :data:`GATE_RATIO` × ``amplitude_min``) is evidence at
+once; an amplitude between ``amplitude_min`` and it must last ``gate_periods`` periods 2π/ω'
+(``fllevidence`` counts them; it restarts from zero whenever the amplitude falls below
+``amplitude_min``). Short of that ω' is held and ``holding`` is set, so the transients a
+manoeuvre puts into the observer (a few cycles of a few thousandths of a newton on the
+paper's vehicle) cannot walk the estimate to its clamp before any disturbance acts.
 
 Lock and hold: the normalised error |v − v'|/amplitude is low-passed with time constant
 ``lock_time``; the estimator is *locked* while it is tracking, not frozen, and that error is
@@ -63,21 +72,17 @@ from functools import cache
 import casadi as ca
 import numpy as np
 
-from vdva_design.design import Absorber, EstimatorSettings
+from vdva_design.design import EstimatorSettings
 from vdva_design.validation import validate_estimator_settings
 
 __all__ = [
     "ESTIMATOR_STATE",
     "FLL_INPUTS",
     "FLL_PARAMETERS",
-    "FLL_RATE",
-    "RAMP_RATE",
+    "GATE_RATIO",
     "EstimatorRun",
     "SogiFll",
-    "absorber_estimator",
     "estimate",
-    "estimator_damping",
-    "estimator_rate",
     "fll_inputs",
     "fll_numbers",
     "lock_readout",
@@ -91,7 +96,7 @@ __all__ = [
 #: The estimator's state entries, in order (in the step suffixed ``_<axis>_<k>``; their
 #: meanings and units: :mod:`vdva_design.model.estimating_absorbers`).
 ESTIMATOR_STATE = ("sogiv", "sogiqv", "flldomega", "fllfit", "fllpower", "sogilast",
-                   "fllfrozen", "flltrack")
+                   "fllfrozen", "flltrack", "fllevidence")
 #: The SOGI-FLL's parameters beyond the range, in order, with their meaning and unit
 #: (:func:`fll_numbers` gives their values).
 FLL_PARAMETERS = {
@@ -103,6 +108,8 @@ FLL_PARAMETERS = {
     "fllalpha": "period / lock_time of the lock and power filters, -",
     "fllloss": "residual over amplitude that freezes the estimate at once, -",
     "fllhold": "freeze periods * 2 pi / period: frozen steps = ceil(this / omega'), rad/s",
+    "fllgateamp": "amplitude that is evidence of a tone at once, N or N m",
+    "fllgate": "periods 2 pi/omega' a smaller amplitude above fllampmin must last to be evidence, -",
 }
 #: Every input of :func:`sogi_fll_step` but the state and the signal: the nominal Ω (where
 #: δω = 0), the clamp [omega_min, omega_max] (rad/s), the period T (s), :data:`FLL_PARAMETERS`.
@@ -135,6 +142,12 @@ class SogiFll:
     hold_periods : float
         How long ω' stays frozen after such a residual, periods 2π/ω'; the FLL resumes
         after it unless the amplitude has halved meanwhile (then the signal is lost: hold).
+    gate_amplitude : float or None
+        The amplitude that is evidence of a tone at once (the gate, module notes); None:
+        :data:`GATE_RATIO` × ``amplitude_min``.
+    gate_periods : float
+        How long, in periods 2π/ω', an amplitude between ``amplitude_min`` and the gate
+        amplitude must last to be evidence of a tone.
     """
 
     period: float
@@ -147,62 +160,21 @@ class SogiFll:
     lock_time: float = 0.2
     loss_ratio: float = 0.3
     hold_periods: float = 2.0
+    gate_amplitude: float | None = None
+    gate_periods: float = 5.0
+
+    def gate(self) -> float:
+        """The amplitude that is evidence of a tone at once (unit of the input)."""
+        return GATE_RATIO * self.amplitude_min if self.gate_amplitude is None else self.gate_amplitude
 
 
-#: The relative rate of frequency change (1/s) an absorber's estimator defaults are set for:
-#: 20 %/s, the ramps of the moving scenarios (issue 13).
-RAMP_RATE = 0.2
-#: An absorber estimator's default FLL rate Γ, 1/s (RAMP_RATE followed 2 % behind). On
-#: paper-1-moving (`optimal` tuning) the least of φ, θ over the model plant and the rigid
-#: body: 20.9 dB at Γ = 6.7, 23.8 at 10; 11.9 (rigid body) at the bound k = √2 (Γ = 50 on φ).
-FLL_RATE = 10.0
-
-
-def estimator_rate(s: EstimatorSettings, omega_min: float) -> float:
-    """Γ (1/s) of settings ``s`` on a range from ``omega_min`` (rad/s): ``gain``, or
-    :data:`FLL_RATE` capped at the bound k·ω_min/2 (k = √2 when ``k`` is None).
-
-    >>> estimator_rate(EstimatorSettings(), 3.5), estimator_rate(EstimatorSettings(), 70.0)
-    (2.4748737341529163, 10.0)
-    """
-    if s.gain is not None:
-        return s.gain
-    return min(FLL_RATE, 0.5 * (math.sqrt(2.0) if s.k is None else s.k) * omega_min)
-
-
-def estimator_damping(s: EstimatorSettings, omega_min: float) -> float:
-    """k of settings ``s``: ``k``, or the narrowest SOGI the rate Γ allows, 2Γ/ω_min, yet at
-    least 8·RAMP_RATE/Γ (a RAMP_RATE ramp followed RAMP_RATE/Γ behind leaves a residual of
-    about 2·RAMP_RATE/(kΓ), at most a quarter of the amplitude), and at most √2.
-
-    >>> [round(estimator_damping(EstimatorSettings(), w), 4) for w in (3.5, 70.0, 1000.0)]
-    [1.4142, 0.2857, 0.16]
-    """
-    if s.k is not None:
-        return s.k
-    rate = estimator_rate(s, omega_min)
-    return min(math.sqrt(2.0), max(2.0 * rate / omega_min, 8.0 * RAMP_RATE / rate))
-
-
-def absorber_estimator(ab: Absorber, period: float) -> SogiFll:
-    """The :class:`SogiFll` of a ``source = "estimate"`` absorber ``ab`` at period T (s): its
-    :class:`~vdva_design.design.EstimatorSettings` on its declared range, the defaults
-    resolved. Γ and k: :func:`estimator_rate`, :func:`estimator_damping`. The loss ratio:
-    ``loss_ratio``, or twice the residual 2·RAMP_RATE/(kΓ) of a RAMP_RATE ramp and at least
-    0.1. The freeze: ``hold_periods``, and at least ln 4/(π k) periods, twice the time
-    ln 4/(k ω') the SOGI's amplitude² takes to fall to a quarter once its input has gone.
-
-    >>> est = absorber_estimator(Absorber(5.0, 1.0, "estimate", omega_min=3.5, omega_max=6.5), 1e-3)
-    >>> round(est.gain, 3), round(est.k, 3), round(est.loss_ratio, 3), est.hold_periods
-    (2.475, 1.414, 0.229, 2.0)
-    """
-    s = ab.estimator_settings()
-    gain, k = estimator_rate(s, ab.omega_min), estimator_damping(s, ab.omega_min)
-    loss = s.loss_ratio if s.loss_ratio is not None else max(0.1, 4.0 * RAMP_RATE / (k * gain))
-    return SogiFll(period=period, gain=gain, omega_min=ab.omega_min, omega_max=ab.omega_max, k=k,
-                   amplitude_min=s.amplitude_min, lock_threshold=s.lock_threshold,
-                   lock_time=s.lock_time, loss_ratio=loss,
-                   hold_periods=max(s.hold_periods, math.log(4.0) / (math.pi * k)))
+#: The gate's amplitude over ``amplitude_min`` (:attr:`SogiFll.gate_amplitude`'s default): on
+#: ``paper-1-moving`` the hover manoeuvre puts up to 10.7 amplitude_min into x's observer
+#: (0.0107 N, 3.1 s above amplitude_min: 2.5 periods at 5 rad/s) and 3.6 into z's (3.1
+#: periods at 20 rad/s) before any disturbance; 15 and 5 periods keep both out (margins 1.4
+#: and 2 on x, 4.2 and 1.6 on z), while a tone of 20 amplitude_min seen 30 % off through the
+#: widest SOGI (k = √2, gain 0.94) is evidence at once.
+GATE_RATIO = 15.0
 
 
 def fll_numbers(est: SogiFll) -> list[float]:
@@ -214,7 +186,8 @@ def fll_numbers(est: SogiFll) -> list[float]:
     value = {"fllgain": est.gain, "sogik": est.k, "sogib": math.sqrt(1.0 - 0.25 * est.k * est.k),
              "fllampmin": est.amplitude_min, "flllock": est.lock_threshold,
              "fllalpha": est.period / est.lock_time, "fllloss": est.loss_ratio,
-             "fllhold": est.hold_periods * 2.0 * math.pi / est.period}
+             "fllhold": est.hold_periods * 2.0 * math.pi / est.period,
+             "fllgateamp": est.gate(), "fllgate": est.gate_periods}
     return [value[n] for n in FLL_PARAMETERS]
 
 
@@ -262,7 +235,7 @@ def sogi_fll_flags(p: Mapping, state: Sequence):
     """(the filtered error, holding, locked) of ``state`` as the step reads them (CasADi; the
     flags 0/1): holding while not tracking; locked while tracking, not frozen, with that
     error below ``flllock``."""
-    _sv, _sqv, _domega, fit, _power, _last, frozen, track = state
+    _sv, _sqv, _domega, fit, _power, _last, frozen, track, _evidence = state
     error = 1.0 - fit
     locked = ca.logic_and(ca.logic_and(track > 0.5, frozen < 0.5), error < p["flllock"])
     return error, 1.0 - track, locked
@@ -277,17 +250,17 @@ def sogi_fll_step(p: Mapping, state: Sequence, v):
     p : mapping
         :data:`FLL_INPUTS` by name (CasADi symbols or numbers).
     state : sequence
-        Its eight entries, :data:`ESTIMATOR_STATE`.
+        Its nine entries, :data:`ESTIMATOR_STATE`.
     v : CasADi
         The input sample (N or N·m in the controller).
 
     Returns
     -------
-    (ω' used this step, the next eight entries, holding, unlocked): the last two 0/1 (the
+    (ω' used this step, the next nine entries, holding, unlocked): the last two 0/1 (the
     controller's status bits 12 and 13).
     """
     low, high = p["omega_min"], p["omega_max"]
-    sv, sqv, _domega, _fit, power, last, frozen, _track = state
+    sv, sqv, _domega, _fit, power, last, frozen, _track, evidence = state
     omega = sogi_fll_estimate(p, state)
     error, holding_prev, locked_prev = sogi_fll_flags(p, state)
     amp2 = sv * sv + sqv * sqv
@@ -298,9 +271,18 @@ def sogi_fll_step(p: Mapping, state: Sequence, v):
     power_n = ca.if_else(frozen > 0.5, power, power + p["fllalpha"] * (amp2 - power))
     frozen0 = ca.fmax(frozen - 1.0, 0.0)
     fading = amp2 < 0.25 * power_n
-    # c1 vanished, or not rising since: hold; c2 a sudden residual while locked: freeze;
+    # the gate: the periods the amplitude has lasted above amplitude_min (at the gate
+    # amplitude, the full count at once); short of the count, no evidence of a tone: hold.
+    # The count reached this step (``opened``) ends a hold at once: the tone may be steady.
+    present = amp >= p["fllampmin"]
+    evidence_n = ca.if_else(present, ca.if_else(amp >= p["fllgateamp"], p["fllgate"], ca.fmin(
+        evidence + omega * p["period"] / (2.0 * math.pi), p["fllgate"])), 0.0)
+    tone = ca.logic_and(present, evidence_n >= p["fllgate"])
+    opened = ca.logic_and(tone, evidence < p["fllgate"])
+    # c1 no tone, or not rising since a hold: hold; c2 a sudden residual while locked: freeze;
     # c3 the amplitude halved while frozen: a loss; c4 back at its level: not a loss
-    c1 = ca.logic_or(amp < p["fllampmin"], ca.logic_and(holding_prev > 0.5, amp2 <= power_n))
+    still = ca.logic_and(ca.logic_and(holding_prev > 0.5, amp2 <= power_n), ca.logic_not(opened))
+    c1 = ca.logic_or(ca.logic_not(tone), still)
     c2 = ca.logic_and(locked_prev, ca.fabs(err) > p["fllloss"] * amp)
     c3 = ca.logic_and(frozen0 > 0.5, fading)
     c4 = ca.logic_and(frozen0 > 0.5, amp2 >= power_n)
@@ -318,7 +300,7 @@ def sogi_fll_step(p: Mapping, state: Sequence, v):
                          ca.fmin(ca.fabs(err) / ca.fmax(amp, p["fllampmin"]), 1.0))
     error_n = error + p["fllalpha"] * (measure - error)
     locked = ca.logic_and(moving, error_n < p["flllock"])
-    nxt = [x0, x1, omega_n - p["omega"], 1.0 - error_n, power_n, v, frozen_n, 1.0 - holding]
+    nxt = [x0, x1, omega_n - p["omega"], 1.0 - error_n, power_n, v, frozen_n, 1.0 - holding, evidence_n]
     return omega, nxt, holding, ca.logic_not(locked)
 
 
@@ -330,7 +312,7 @@ def _symbols():
 
 @cache
 def sogi_fll_function() -> ca.Function:
-    """:func:`sogi_fll_step` as a ``casadi.Function`` (state[8], v, p[12]) → (the next state,
+    """:func:`sogi_fll_step` as a ``casadi.Function`` (state[9], v, p[14]) → (the next state,
     its estimate ω' (rad/s), holding, unlocked); ``p``: :data:`FLL_INPUTS` in order."""
     (S, P, s, p), V = _symbols(), ca.SX.sym("v")
     _, nxt, holding, unlocked = sogi_fll_step(p, s, V)
@@ -351,7 +333,7 @@ def _run_function() -> ca.Function:
 
 @cache
 def _readout_function() -> ca.Function:
-    """(state[8], p[12]) → (ω', locked, holding): :func:`sogi_fll_estimate`, :func:`sogi_fll_flags`."""
+    """(state[9], p[14]) → (ω', locked, holding): :func:`sogi_fll_estimate`, :func:`sogi_fll_flags`."""
     S, P, s, p = _symbols()
     _, holding, locked = sogi_fll_flags(p, s)
     return ca.Function("sogi_fll_readout", [S, P], [sogi_fll_estimate(p, s), locked, holding])

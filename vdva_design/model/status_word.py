@@ -127,7 +127,8 @@ STATUS_WORD = (
               "rotor speed input not finite: moving absorbers at their nominal Ω",
               True, "ROTOR_SPEED_NONFINITE", "rotor"),
     StatusBit(12, "frequency_held",
-              "an estimated absorber holds its frequency (the observed force below amplitude_min)",
+              "an estimated absorber holds its frequency (no evidence of a tone: the observed force "
+              "below amplitude_min, not yet lasting, or fading)",
               False, "FREQUENCY_HELD", "estimator"),
     StatusBit(13, "frequency_unlocked", "an estimated absorber's frequency estimator is not locked",
               False, "FREQUENCY_UNLOCKED", "estimator"),

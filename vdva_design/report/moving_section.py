@@ -13,7 +13,7 @@ from collections.abc import Sequence
 
 from vdva_design.analysis.thresholds import THRESHOLDS
 from vdva_design.design import Design
-from vdva_design.model.frequency_estimator import estimator_rate
+from vdva_design.model.estimator_defaults import estimator_rate
 from vdva_design.sim.estimator_lock import LockRun
 
 __all__ = ["ESTIMATOR_SEPARATION", "HOLD_DRIFT", "LOCK_TIME_BOUND", "moving_section"]
@@ -51,18 +51,22 @@ def _separation(design: Design, m) -> float | None:
 
 def _range_rows(design: Design, ranges) -> list[str]:
     rows = ["| axis | range Ω′ (rad/s) | stiffness law | frozen loop Hurwitz over it | worst decay (1/s) | "
-            "worst phase margin (°) | rate bound |dΩ′/dt| (rad/s²) | worst decay / Γ |",
-            "|---|---|---|---|---|---|---|---|"]
+            "worst phase margin (°) | rate bound |dΩ′/dt| (rad/s²) | triangle stable up to (Floquet) | "
+            "worst decay / Γ |",
+            "|---|---|---|---|---|---|---|---|---|"]
     for m in ranges:
         span = ", ".join(f"{lo:.4g}–{hi:.4g}" for lo, hi in m.omega_range)
         if not m.analysed:
-            rows.append(f"| {m.axis} | {span} | {m.law} | {m.reason} | — | — | — | — |")
+            rows.append(f"| {m.axis} | {span} | {m.law} | {m.reason} | — | — | — | — | — |")
             continue
         bounds = ", ".join(f"{b:.3g}" for b in m.omega_rate_bounds())
         sep = _separation(design, m)
         cell = "—" if sep is None else f"**{sep:.2g}**" if sep < ESTIMATOR_SEPARATION else f"{sep:.2g}"
+        floquet = ("—" if not m.floquet_rate > 0 else f"≥ {100 * m.floquet_rate:.3g} %/s"
+                   if m.floquet_unstable is None else f"{100 * m.floquet_rate:.3g} %/s "
+                   f"(**unstable at {100 * m.floquet_unstable:.3g} %/s**)")
         rows.append(f"| {m.axis} | {span} | {m.law} | {'proved' if m.proved else '**not proved**'} | "
-                    f"{m.worst_decay:.3g} | {m.phase_margin_min:.1f} | {bounds} | {cell} |")
+                    f"{m.worst_decay:.3g} | {m.phase_margin_min:.1f} | {bounds} | {floquet} | {cell} |")
     return rows
 
 
@@ -91,8 +95,13 @@ def moving_section(design: Design, ranges, runs: Sequence[LockRun]) -> list[str]
              "that absorber; the Routh–Hurwitz determinants as polynomials in (Ω′/Ω)² are checked "
              "by Sturm counts over the range. The rate bound is the slowly-varying argument "
              "(Khalil §9.6): |dλ/dt| < 1/sup‖dP/dλ‖, λ = Ω′/Ω, from a grid of the range (an "
-             "estimate of the sup, not an enclosure); it is the sufficient condition proved, "
-             "not a limit observed.", "", *_range_rows(design, ranges), ""]
+             "estimate of the sup, not an enclosure); it holds for any schedule, and is "
+             "conservative. The Floquet column is the schedule the moving scenarios fly, a "
+             "triangle between the range's ends (a bouncing ramp): the largest rate |dλ/dt| up "
+             "to which every scanned triangle's monodromy has spectral radius below 1 (a scan "
+             "from 1 %/s to 1000 %/s, exact for each rate scanned, nothing claimed between them "
+             "or for other schedules). A run whose frequency moves faster than what is proved "
+             "for its schedule, or steps, says so in its verdict.", "", *_range_rows(design, ranges), ""]
     close = [m.axis for m in ranges if (_separation(design, m) or 1.0) < ESTIMATOR_SEPARATION]
     if close:
         lines += [f"**On {', '.join(close)} the loop's slowest decay is below "

@@ -29,7 +29,8 @@ import numpy as np
 
 from vdva_design.design import Design
 from vdva_design.model.discrete_controller import state_names
-from vdva_design.model.frequency_estimator import ESTIMATOR_STATE, absorber_estimator, lock_readout
+from vdva_design.model.estimator_defaults import absorber_estimator
+from vdva_design.model.frequency_estimator import ESTIMATOR_STATE, lock_readout
 from vdva_design.scenarios.plant import PlantSpec
 from vdva_design.scenarios.scenario import Disturbance, Scenario
 from vdva_design.sim.simulate import simulate
