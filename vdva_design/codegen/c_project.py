@@ -246,6 +246,30 @@ endif()
 """
 
 
+def _guards(ctx: Context) -> str:
+    """The README's paragraph on the step's guards and the table of its status bits."""
+    p, it = ctx.p, ctx.iface
+    # a specialised step has no parameter struct to test (bits 7 and 10)
+    bits = {b: m for b, m in it.status_bits.items() if not (it.specialised and b in (7, 10))}
+    rows = "".join(f"| {b} | {m} |\n" for b, m in sorted({**bits, 15: _NULL_MEANING}.items()))
+    tested = "the measurement and the setpoint" if it.specialised else \
+        "the measurement, the setpoint and the parameters (and m, g, every Ω > 0)"
+    return f"""\
+Guards of `{p}_step`, in the order it runs them: a NULL argument returns bit 15 and does
+nothing; then {tested}
+are tested finite before the law runs, each struct by one sum, `|v_0 + ... + v_(n-1)| < inf`
+(the reference step's test), and a state that fails it is reset to zero; the law itself
+clamps and reports. The status bits this build can set:
+
+| bit | meaning |
+| --- | --- |
+{rows}"""
+
+
+#: The meaning of status bit 15 (set by the C API, not the law).
+_NULL_MEANING = "a NULL pointer was passed: nothing done"
+
+
 def readme(ctx: Context) -> str:
     """``README.md`` of the generated folder."""
     p, d = ctx.p, ctx.design
@@ -293,6 +317,7 @@ with its exit status (0 PASS, 1 FAIL, 2 a file missing or malformed), and the em
 instructions per step; `make firmware` builds the image only, `make -C firmware compare` judges
 an `outputs.bin` again.
 
+{_guards(ctx)}
 MISRA C:2012, checked with cppcheck's MISRA addon (`cppcheck --addon=misra --std=c99 {p}.c`, by
 rule number: the rule texts are MISRA's): the findings are of these rules only, each a
 documented deviation.

@@ -50,7 +50,7 @@ from vdva_design.codegen.c_sources import (
     source,
 )
 from vdva_design.codegen.casadi_c import casadi_section, compiled_in, updates_in_place
-from vdva_design.codegen.law_order import drop_output, ordered_law
+from vdva_design.codegen.law_order import ordered_law, place_outputs
 from vdva_design.design import ConfigError, Design
 from vdva_design.model.adaptive_absorbers import has_rotor_input
 from vdva_design.model.attitude import measurement_function, quaternion_from_angles
@@ -368,10 +368,10 @@ def generate(design: Design, *, prefix: str = "vdva", precision: str | None = No
             values = values.astype(np.float32).astype(np.float64)
         law = compiled_in(law, values[:n_core], law.name())
         mixer = [compiled_in(m, values[n_core:], m.name()) for m in mixer]
-    ordered, flag_bits = ordered_law(law)         # libm calls first, status conditions apart
-    casadi_code = casadi_section([ordered, measurement, *mixer], f"{prefix}_cg", iface.precision,
-                                  trusted=(0, 2) if rotors else (0,))
-    casadi_code = drop_output(casadi_code, 0, ordered.n_out() - 1)
+    ordered = ordered_law(law)         # libm calls first, status conditions apart
+    casadi_code = casadi_section([ordered.function, measurement, *mixer], f"{prefix}_cg",
+                                  iface.precision, trusted=(0, 2) if rotors else (0,))
+    casadi_code = place_outputs(casadi_code, 0, ordered.placement)
     fingerprint = design_fingerprint(design)
     ctx = Context(design=design, iface=iface, check=result, forced=forced,
                              casadi_version=ca.__version__, fingerprint=fingerprint,
@@ -380,7 +380,7 @@ def generate(design: Design, *, prefix: str = "vdva", precision: str | None = No
                                     **_attitude_cases(measurement, iface)})
     files = {
         f"{prefix}.h": header(ctx),
-        f"{prefix}.c": source(ctx, casadi_code, n_core, flag_bits=flag_bits,
+        f"{prefix}.c": source(ctx, casadi_code, n_core, flag_bits=ordered.flag_bits,
                               state_in_place=updates_in_place(casadi_code, 0, arg=2, res=1)),
         f"{prefix}_test.c": c_test_program(ctx),
         "Makefile": makefile(ctx),

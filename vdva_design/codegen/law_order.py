@@ -10,17 +10,22 @@ turned into a real, multiplied and added. :func:`ordered_law` builds the same ex
 as a function whose outputs are, in order,
 
 0. ``calls``: the results of the law's libm calls (cos, atan, …), never stored (the C drops
-   the stores, :func:`drop_output`): only there so that CasADi computes them first, with
+   the stores, :func:`place_outputs`): only there so that CasADi computes them first, with
    little else live across them;
-1. ``conds``: condition_k of each status bit, 0 or 1 (:func:`flag_terms`), computed where its
-   operands are, and turned into the status word with integer operations by the step;
-2. ``out`` and ``xi_next`` (and any further output of the law) as the law has them.
+1. the entries of ``xi_next`` that need no libm call (the absorbers' exact ZOH maps), while
+   their operands are in registers;
+2. ``conds``: condition_k of each status bit, 0 or 1 (:func:`flag_terms`), turned into the
+   status word with integer operations by the step;
+3. ``out`` (and any further output of the law), then the rest of ``xi_next`` (the command
+   filter's, which needs the atan of the attitude reference).
 
 The expressions are the law's own (the same SX nodes, CasADi's common subexpressions shared),
 so every output is the same value, bit for bit; only the order of the C and the status word's
-arithmetic change. Measured on the paper's design, specialised, wrench only: 689 → 665 host
-instructions a step (double), 607 → 578 (float); Cortex-M4F step 1,970 → 1,836 B, frame
-184 → 120 B.
+arithmetic change. Measured on the paper's design, specialised, wrench only: 689 → 635 host
+instructions a step (double), 607 → 549 (float); Cortex-M4F step 1,970 → 1,824 B, frame
+184 → 120 B; the default build 941 → 877 (double). The order is a heuristic, measured
+among a few (calls first, conditions before or after the outputs, the free state first or
+last): these figures are sensitive to it (± 30 instructions).
 
 Examples
 --------
@@ -33,10 +38,11 @@ Examples
 from __future__ import annotations
 
 import re
+from dataclasses import dataclass
 
 import casadi as ca
 
-__all__ = ["CALL_OPS", "drop_output", "flag_terms", "libm_calls", "ordered_law"]
+__all__ = ["CALL_OPS", "OrderedLaw", "flag_terms", "libm_calls", "ordered_law", "place_outputs"]
 
 #: CasADi operations that the C computes with a libm call.
 CALL_OPS = frozenset({ca.OP_COS, ca.OP_SIN, ca.OP_TAN, ca.OP_ATAN, ca.OP_ASIN, ca.OP_ACOS,
@@ -87,12 +93,48 @@ def libm_calls(exprs) -> list[ca.SX]:
     return found
 
 
-def ordered_law(law: ca.Function, name: str | None = None) -> tuple[ca.Function, list[int] | None]:
-    """``law`` (outputs ``out``, ``xi_next``, ``flags``, …) as (calls, conds, out, xi_next, …)
-    (see the module) and the status bit of each entry of ``conds``.
+def _depends_on(e, targets: set) -> bool:
+    """Whether the SX element ``e`` is or depends on a node whose hash is in ``targets``."""
+    seen, stack = set(), [e]
+    while stack:
+        x = stack.pop()
+        h = x.element_hash()
+        if h in seen or x.is_leaf():
+            continue
+        if h in targets:
+            return True
+        seen.add(h)
+        stack += [x.dep(i) for i in range(x.n_dep())]
+    return False
 
-    When ``flags`` is not a sum of bits times conditions (:func:`flag_terms`), ``conds`` is
-    ``flags`` itself and the bits are None (the step converts it as before).
+
+@dataclass(frozen=True)
+class OrderedLaw:
+    """The law rearranged (:func:`ordered_law`).
+
+    Attributes
+    ----------
+    function : casadi.Function
+        Outputs: the libm calls, the next-state entries that need none, the status
+        conditions, the law's other outputs, the rest of the next state.
+    flag_bits : list of int or None
+        The status bit of each condition; None: the conditions are the law's flags, one real.
+    placement : tuple
+        For each output of ``function``: None (not stored) or (the ``res`` index the step
+        passes, the element each entry is stored at).
+    """
+
+    function: ca.Function
+    flag_bits: list[int] | None
+    placement: tuple
+
+
+def ordered_law(law: ca.Function, name: str | None = None) -> OrderedLaw:
+    """``law`` (outputs ``out``, ``xi_next``, ``flags``, …) rearranged for the C (the module):
+    the step still passes ``res[0]`` = out, ``res[1]`` = xi_next, … and the conditions last.
+
+    When ``flags`` is not a sum of bits times conditions (:func:`flag_terms`), the conditions
+    are ``flags`` itself and :attr:`OrderedLaw.flag_bits` is None (the step converts it).
     """
     names = law.name_out()
     ins = law.sx_in()
@@ -101,29 +143,46 @@ def ordered_law(law: ca.Function, name: str | None = None) -> tuple[ca.Function,
     conds = ca.vertcat(*[c for _, c in terms]) if terms else outs["flags"]
     rest = [n for n in names if n != "flags"]
     calls = libm_calls([outs[n] for n in names])
-    fn = ca.Function(name or law.name(), ins, [ca.vertcat(*calls[::-1]) if calls else ca.SX(0, 1),
-                                               conds, *[outs[n] for n in rest]],
-                     law.name_in(), ["calls", "conds", *rest], {"cse": True})
-    return fn, ([b for b, _ in terms] if terms else None)
+    hashes = {c.nz[0].element_hash() for c in calls}
+    xi = outs["xi_next"]
+    free = [k for k in range(xi.numel()) if not _depends_on(xi.nz[k], hashes)]
+    later = [k for k in range(xi.numel()) if k not in free]
+    at = {n: j for j, n in enumerate(rest)}
+
+    def pick(idx):
+        return ca.vertcat(*[xi.nz[k] for k in idx]) if idx else ca.SX(0, 1)
+
+    plan = [("calls", ca.vertcat(*calls[::-1]) if calls else ca.SX(0, 1), None),
+            ("xi_free", pick(free), (at["xi_next"], tuple(free))),
+            ("conds", conds, (len(rest), tuple(range(conds.numel())))),
+            *((n, outs[n], (at[n], tuple(range(outs[n].numel())))) for n in rest if n != "xi_next"),
+            ("xi_later", pick(later), (at["xi_next"], tuple(later)))]
+    fn = ca.Function(name or law.name(), ins, [e for _, e, _ in plan], law.name_in(),
+                     [n for n, _, _ in plan], {"cse": True})
+    return OrderedLaw(fn, [b for b, _ in terms] if terms else None, tuple(q for *_, q in plan))
 
 
-def drop_output(section: str, k: int, n_out: int) -> str:
-    """``section`` (CasADi's C) with the stores of output 0 of ``casadi_f<k>`` removed and its
-    outputs 1, 2, 3, … renumbered: ``conds`` (output 1) becomes ``res[n_out - 1]``, the
-    law's outputs (2, 3, …) ``res[0]``, ``res[1]``, …, as the step passes them.
+_STORE_RE = re.compile(r"^  res\[(\d+)\]\[(\d+)\]=(a\d+);\n", re.M)
+
+
+def place_outputs(section: str, k: int, placement) -> str:
+    """``section`` (CasADi's C) with the stores of ``casadi_f<k>`` placed as ``placement``
+    says (:attr:`OrderedLaw.placement`): dropped, or to ``res[index][element]``.
 
     Raises
     ------
     RuntimeError
-        The function or a store of output 0 is not where CasADi writes them.
+        The function reads or tests an output, or stores one in another form.
     """
     start = section.index(f"static int casadi_f{k}(")
     end = section.index("\n}\n", start)
     body = section[start:end]
-    body, n = re.subn(r"\n  res\[0\]\[\d+\]=a\d+;", "", body)
-    if re.search(r"res\[0\]", body):
-        raise RuntimeError("unexpected CasADi output: output 0 (calls) read or tested")
-    mapping = {1: n_out - 1, **{j: j - 2 for j in range(2, n_out + 1)}}
-    body = re.sub(r"res\[(\d+)\]", lambda m: f"res[{mapping[int(m.group(1))]}]", body)
-    del n
-    return section[:start] + body + section[end:]
+
+    def place(m: re.Match) -> str:
+        where = placement[int(m.group(1))]
+        return "" if where is None else f"  res[{where[0]}][{where[1][int(m.group(2))]}]={m.group(3)};\n"
+
+    placed = _STORE_RE.sub(place, body)
+    if len(re.findall(r"res\[", body)) != len(_STORE_RE.findall(body)):
+        raise RuntimeError("unexpected CasADi output: an output read or tested in the law")
+    return section[:start] + placed + section[end:]
