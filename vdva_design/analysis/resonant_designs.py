@@ -18,7 +18,9 @@ damping ζ: (s + α)²(s² + 2ζΩ s + Ω²). α is solved so that the base PD l
 crosses at vdva's PD crossover ωc (the fairness rule), and ζ is optimised on a grid
 (:data:`PR_ZETAS`) for the smallest worst attenuation over Ω ± 10 % among the tunings whose
 loop (actuator lag, hold T/2) keeps M_s ≤ :data:`~vdva_design.analysis.baseline_retune.RETUNE_MS`
-(2); when none does, the smallest M_s. The internal model (the poles ±jΩ of C) is kept at
+(2); when none does, the smallest M_s; when none is stable with the lag, the least unstable
+(the retune of :mod:`~vdva_design.analysis.baseline_retune` then moves α, as for every
+baseline). The internal model (the poles ±jΩ of C) is kept at
 every ζ, so the attenuation at Ω is exact for every member.
 
 ``pr-adaptive`` (:func:`adaptive_pr_frozen`) is ``pr`` with its resonant term moved to the
@@ -218,18 +220,18 @@ def _placed(M: float, omega: float, wc: float, zeta: float,
     return make(factor * math.exp(brentq(err, lo, hi, xtol=1e-13, rtol=1e-12)))
 
 
-def _loop_metrics(c, M: float, tau: float, delay: float, omega: float) -> tuple[bool, float, float]:
-    """(stable with the lag, M_s with lag and delay, worst band attenuation ratio vs nothing)."""
+def _loop_metrics(c, M: float, tau: float, delay: float, omega: float) -> tuple[float, float, float]:
+    """(max Re(pole) with the lag, M_s with lag and delay, worst band |E/F|)."""
     num, den = c.polynomials()
     q = np.trim_zeros(np.polymul(den, [tau, 1.0]) if tau > 0 else np.asarray(den, float), "f")
     char = np.polyadd(np.polymul([M, 0.0, 0.0], q), num)
-    stable = bool(np.max(np.roots(char).real) < 0.0)
+    max_real = float(np.max(np.roots(char).real))
     s = 1j * np.geomspace(omega * 1e-3, omega * 1e3, _GRID)
     plant = M * s * s * np.polyval(q, s)
     ms = float(np.max(np.abs(plant / (plant + np.polyval(num, s) * np.exp(-s * delay)))))
     band = 1j * omega * np.linspace(BAND_SPAN[0], BAND_SPAN[1], 201)
     worst = float(np.max(np.abs(np.polyval(q, band) / np.polyval(char, band))))
-    return stable, ms, worst
+    return max_real, ms, worst
 
 
 _MEMO: dict = {}
@@ -246,12 +248,14 @@ def _best_zeta(design: Design, axis: str, omega: float) -> float:
             c = _placed(M, omega, wc, z, 1.0)
             if c is None:
                 continue
-            stable, ms, worst = _loop_metrics(c, M, tau, delay, omega)
-            if stable:
-                scored.append((ms > PR_MS_BOUND, worst if ms <= PR_MS_BOUND else ms, z))
+            max_real, ms, worst = _loop_metrics(c, M, tau, delay, omega)
+            if max_real >= 0.0:         # unstable with the lag: ranked last, least unstable first
+                scored.append((2, max_real, z))
+            else:
+                scored.append((int(ms > PR_MS_BOUND), worst if ms <= PR_MS_BOUND else ms, z))
         if not scored:
-            raise ValueError(f"axis {axis}: no resonant damping in PR_ZETAS gives a stable PR "
-                             f"crossing at {wc:.4g} rad/s with Ω = {omega:.4g} rad/s")
+            raise ValueError(f"axis {axis}: no resonant damping in PR_ZETAS places a PR crossing "
+                             f"at {wc:.4g} rad/s with Ω = {omega:.4g} rad/s")
         _MEMO[key] = min(scored)[2]
     return _MEMO[key]
 
@@ -321,8 +325,8 @@ def adaptive_pr_frozen(design: Design, axis: str, omega: float, *, points: int =
         if c is None:
             stable = False
             continue
-        ok, ms, _ = _loop_metrics(c, M, tau, delay, float(w))
-        stable, ms_worst = stable and ok, max(ms_worst, ms)
+        max_real, ms, _ = _loop_metrics(c, M, tau, delay, float(w))
+        stable, ms_worst = stable and max_real < 0.0, max(ms_worst, ms)
         num, den = c.polynomials()
         s = 1j * w
         q = np.polymul(den, [tau, 1.0]) if tau > 0 else den

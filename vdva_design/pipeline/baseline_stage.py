@@ -91,7 +91,8 @@ def simulated_sections(design: Design, scenario: Scenario, controllers: Sequence
         if against:
             lines += [f"At the tuned frequency: vdva's error amplitude at least {MARGIN_DB:g} dB below "
                       f"{' and '.join(against)}'s (the acceptance of the first comparison; against "
-                      "the others, the lines above)?", "",
+                      "the others, the lines above; PID + notch's error at Ω is the open plant's by "
+                      "construction, its notch being on the measurement)?", "",
                       *acceptance_lines(comp, tuple(against), late=late), ""]
     return lines, [simulated_json(c) for c in comps], [f for c in comps for f in divergence_findings(c)]
 
