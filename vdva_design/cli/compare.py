@@ -3,11 +3,15 @@
 The linear comparison of :func:`vdva_design.analysis.baseline_compare.linear_comparison`, per
 axis with an absorber, at each absorber's Ω: vdva (PD + absorbers), vdva absorbers-off (PD)
 and the baselines of :data:`vdva_design.analysis.baseline_designs.BASELINES`, each tuned by the
-fairness rule (:data:`~vdva_design.analysis.baseline_designs.FAIRNESS`), with the vehicle's
-motor time constant as actuator lag. Writes ``compare.md``, ``compare.json`` and the figure
-``compare.png`` (:mod:`vdva_design.report.compare_figures`) into
-``--out`` atomically and prints the Markdown. ``--scenario NAME`` (repeatable) adds the
-simulated comparison on that scenario, both plants
+fairness rule (:data:`~vdva_design.analysis.baseline_designs.FAIRNESS`: one rule for every
+controller, vdva included, each row saying whether it meets it), with the vehicle's motor time
+constant as actuator lag; above them the headline of where vdva wins, ties and loses and the
+statement of what vdva is (:mod:`vdva_design.analysis.comparison_summary`, proof 7 of
+:mod:`vdva_design.proofs.resonant_equivalence`), below them the frequency-adaptive PR and the
+PX4, ArduPilot and Betaflight notch banks (:mod:`vdva_design.analysis.flight_stack_filters`).
+Writes ``compare.md``, ``compare.json`` and the figure ``compare.png``
+(:mod:`vdva_design.report.compare_figures`) into ``--out`` atomically and prints the Markdown.
+``--scenario NAME`` (repeatable) adds the simulated comparison on that scenario, both plants
 (:func:`vdva_design.pipeline.baseline_stage.simulated_sections`: every controller in the same
 nonlinear loop, mode sampled) to ``compare.md`` and ``compare.json`` (key ``simulated``); on a
 moving scenario also fixed, rotor-driven and estimated absorbers and a dynamic notch
