@@ -3,8 +3,9 @@
 **Fixed or rotor-locked.** With the rotor speed logged, a residual is analysed twice: its
 spectrum in Hz and its order spectrum (resampled uniformly in rotor revolutions,
 :func:`~vdva_design.identify.spectra.order_resample`). A rotor-locked tone is sharp in orders
-and smeared in Hz when the speed moves, a fixed tone the reverse; the domain whose peak holds
-more amplitude (by :data:`SHARPER`) names the class, the other peak is dropped. An order within
+and smeared in Hz when the speed moves, a fixed tone the reverse; the domain whose peak bin is
+higher (its :attr:`~vdva_design.identify.spectra.Peak.sharpness`, by :data:`SHARPER`) names the
+class, the other peak is dropped. An order within
 :data:`ORDER_TOLERANCE` of a whole number k ≥ 1 is ``rotor-locked`` with harmonic k, another
 order is ``other``. When the rotor speed moved by less than three frequency bins at the peak's
 order, the two cannot be told apart: a whole order is reported ``rotor-locked`` with that said,
@@ -32,7 +33,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from vdva_design.identify.spectra import Peak, alias_candidates, find_peaks, order_resample
+from vdva_design.identify.spectra import Peak, alias_candidates, find_peaks, order_resample, segment_length
 
 __all__ = ["MAX_HARMONIC", "ORDER_TOLERANCE", "SHARPER", "Finding", "alias_status", "classify_peaks",
            "group_harmonics"]
@@ -116,7 +117,8 @@ def classify_peaks(signal: str, t: np.ndarray, x: np.ndarray, rate: float, unit:
         p1, p99 = np.percentile(rotor_hz, [1, 99])
         xo, per_rev = order_resample(t, x, rotor_hz)
         ogain = (lambda k: gain(k * f_med)) if gain else None
-        orders = find_peaks(xo, per_rev, gain=ogain) if per_rev > 8 else []
+        nper = min(xo.size, segment_length(x.size, rate))
+        orders = find_peaks(xo, per_rev, gain=ogain, nperseg=nper) if per_rev > 2 else []
         df = peaks[0].resolution if peaks else rate / max(16, x.size)
         for o in orders:
             k = o.frequency
@@ -133,10 +135,10 @@ def classify_peaks(signal: str, t: np.ndarray, x: np.ndarray, rate: float, unit:
                     continue
                 notes.append("the rotor speed moved by less than three bins here: a fixed tone at this "
                              "frequency is not excluded")
-            elif fp is not None and fp.amplitude > SHARPER * o.amplitude:
+            elif fp is not None and fp.sharpness > SHARPER * o.sharpness:
                 continue                                   # sharper in Hz: a fixed tone
-            elif fp is not None and o.amplitude <= SHARPER * fp.amplitude:
-                notes.append(f"as sharp in Hz ({fp.amplitude:.3g}) as in orders ({o.amplitude:.3g})")
+            elif fp is not None and o.sharpness <= SHARPER * fp.sharpness:
+                notes.append(f"as sharp in Hz ({fp.sharpness:.3g}) as in orders ({o.sharpness:.3g})")
                 out.append(Finding(signal, "other", fp.frequency, fp.amplitude, unit, fp.confidence,
                                    fp.snr_db, fp.resolution, rate, harmonic=k, notes=tuple(notes)))
                 used.add(match)

@@ -18,9 +18,11 @@ reason:
 :func:`identified_config` writes those absorbers into the CONFIG (the one given, else the
 paper's design): ``source = "fixed"`` at Ω = 2πf, or ``source = "rotor"`` with the harmonic k
 and the declared range k × the rotor speed's 1st–99th percentiles widened by
-:data:`RANGE_MARGIN`; each with the paper's mass m_a = M/2 (Section 4.1). An axis whose
-residual was analysed and shows no such peak gets no absorber. The result is validated by
-:func:`~vdva_design.config.design_from_dict`.
+:data:`RANGE_MARGIN`; each with the paper's mass m_a = M/2 (Section 4.1) as a start. An axis
+whose residual was analysed and shows no such peak gets no absorber. The gains the CONFIG
+gives were chosen for other absorbers, so a ``[tuning] method = "paper"`` (the default)
+becomes ``"place"`` (each axis' poles placed at −Ω_1, the decay ceiling of one absorber;
+``"optimal"`` is kept). The result is validated by :func:`~vdva_design.config.design_from_dict`.
 """
 
 from __future__ import annotations
@@ -140,6 +142,9 @@ def identified_config(decisions: list[Decision], design: Design, raw: dict | Non
     """
     data = copy.deepcopy(dict(raw or {}))
     data["name"] = name
+    tuning = data.setdefault("tuning", {})
+    if tuning.get("method", "paper") == "paper":
+        tuning["method"] = "place"          # the given gains were chosen for other absorbers
     axes = data.setdefault("axes", {})
     for axis in analysed:
         mass = design.vehicle.axis_inertia(axis) / 2.0

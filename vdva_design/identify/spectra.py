@@ -68,6 +68,9 @@ LOBE_BINS = 3
 #: At most this many peaks per signal, the strongest (ArduPilot's filter review tracks 8 harmonics).
 MAX_PEAKS = 8
 
+#: Upsampling of :func:`order_resample` before its linear interpolation.
+_UPSAMPLE = 4
+
 #: Equivalent degrees of freedom per Hann segment at 50 % overlap (Welch 1967): 2/1.056.
 _DOF_PER_SEGMENT = 2.0 / 1.056
 
@@ -104,6 +107,11 @@ class Peak:
         1 − the false-alarm probability over the spectrum's bins (0..1).
     resolution : float
         The spectrum's bin spacing, Hz (or orders).
+    sharpness : float
+        The amplitude a tone centred on the peak's bin would have for that bin's height alone,
+        √(2·1.5·(PSD − floor)·Δf) (1.5: the Hann window's noise bandwidth in bins): equal to
+        ``amplitude`` for a tone (within the window's 1.4 dB scalloping), smaller for a
+        tone whose frequency moved over the segment (its power spread over bins).
     """
 
     frequency: float
@@ -111,6 +119,7 @@ class Peak:
     snr_db: float
     confidence: float
     resolution: float
+    sharpness: float = float("nan")
 
 
 def segment_length(n: int, fs: float) -> int:
@@ -143,7 +152,7 @@ def _measure(spec: Spectrum, i: int, gain: Callable[[float], float]) -> tuple[fl
 
 
 def find_peaks(x: np.ndarray, fs: float, *, f_min: float | None = None, gain=None,
-               spectrum: Spectrum | None = None) -> list[Peak]:
+               spectrum: Spectrum | None = None, nperseg: int | None = None) -> list[Peak]:
     """The :class:`Peak` s of ``x`` (sampled at ``fs``), strongest first, at most :data:`MAX_PEAKS`.
 
     Parameters
@@ -157,8 +166,11 @@ def find_peaks(x: np.ndarray, fs: float, *, f_min: float | None = None, gain=Non
         f → the signal chain's gain at f, divided out of the amplitude (default 1).
     spectrum : Spectrum, optional
         A spectrum already computed by :func:`welch` for ``x``.
+    nperseg : int, optional
+        Welch segment length (default :func:`segment_length`; an order spectrum takes the
+        time-domain signal's, so both resolve the same span of data).
     """
-    spec = spectrum or welch(x, fs)
+    spec = spectrum or welch(x, fs, nperseg)
     gain = gain or (lambda f: 1.0)
     if spec.f.size < 8:
         return []
@@ -174,7 +186,10 @@ def find_peaks(x: np.ndarray, fs: float, *, f_min: float | None = None, gain=Non
         p_one = float(stats.chi2.sf(nu * ratio[i], nu))
         conf = float(np.clip(1.0 - (-np.expm1(bins * np.log1p(-min(p_one, 1 - 1e-16)))), 0.0, 1.0))
         f, amp = _measure(spec, int(i), gain)
-        out.append(Peak(f, amp, float(10 * np.log10(ratio[i])), conf, spec.resolution))
+        g = gain(f)
+        height = max(spec.psd[i] - spec.floor[i], 0.0)
+        sharp = float(np.sqrt(3.0 * height * spec.resolution)) / (g if g > 0 else 1.0)
+        out.append(Peak(f, amp, float(10 * np.log10(ratio[i])), conf, spec.resolution, sharp))
     out.sort(key=lambda p: -p.amplitude)
     return out[:MAX_PEAKS]
 
@@ -182,16 +197,20 @@ def find_peaks(x: np.ndarray, fs: float, *, f_min: float | None = None, gain=Non
 def order_resample(t: np.ndarray, x: np.ndarray, rotor_hz: np.ndarray) -> tuple[np.ndarray, float]:
     """``x`` resampled uniformly in rotor revolutions: (samples, samples per revolution).
 
-    The rotor phase is the trapezoidal integral of ``rotor_hz`` (rev/s, on ``t``); the step
-    in revolutions keeps the record's sample count (median rotor speed / mean rate), and
-    ``x`` is interpolated linearly at those phases.
+    The rotor phase is the trapezoidal integral of ``rotor_hz`` (rev/s, on ``t``, uniform);
+    the step in revolutions keeps the record's sample count (mean rate / mean rotor speed).
+    ``x`` is first upsampled :data:`_UPSAMPLE` times by a polyphase low-pass (band-limited,
+    scipy.signal.resample_poly), then interpolated linearly at those phases, so a tone near
+    the record's Nyquist frequency keeps its amplitude.
     """
     rev = np.concatenate([[0.0], np.cumsum(0.5 * (rotor_hz[1:] + rotor_hz[:-1]) * np.diff(t))])
     per_rev = (t.size - 1) / rev[-1] if rev[-1] > 0 else 0.0
     if per_rev <= 0:
         return np.zeros(0), 0.0
+    fine = signal.resample_poly(np.asarray(x, float), _UPSAMPLE, 1)[:(t.size - 1) * _UPSAMPLE + 1]
+    rev_fine = np.interp(np.arange(fine.size) / _UPSAMPLE, np.arange(t.size), rev)
     grid = np.arange(0.0, rev[-1], 1.0 / per_rev)
-    return np.interp(grid, rev, x), float(per_rev)
+    return np.interp(grid, rev_fine, fine), float(per_rev)
 
 
 def alias_candidates(f: float, fs: float, folds: int = 3) -> list[float]:
