@@ -30,6 +30,7 @@ from vdva_design.pipeline.comparison_section import (
     acceptance_lines,
     simulated_json,
     simulated_lines,
+    standing_lines,
 )
 from vdva_design.pipeline.simulated_comparison import (
     settling_times,
@@ -193,6 +194,12 @@ def test_the_comparison_reports_a_diverged_run_and_is_deterministic():
     assert "| pid-notch | " in text and "linear loop unstable" not in text   # flown retuned: stable
     pid, vdva = first.run("pid", "ideal").amplitude("phi"), first.run("vdva", "ideal").amplitude("phi")
     assert first.against_vdva_db("pid", "ideal", "phi") == pytest.approx(20 * math.log10(pid / vdva))
+    # where vdva wins, ties, loses against every baseline flown: one line per plant vdva completes
+    standing = standing_lines(first)
+    assert len(standing) == 1 and standing[0].startswith("- `ideal`: vdva ")
+    db = first.against_vdva_db("pid", "ideal", "phi")
+    word = "wins against" if db > 1.0 else "loses to" if db < -1.0 else "ties with"
+    assert f"pid on φ ({db:.3g} dB)".replace("-", "−") in standing[0].split(word, 1)[1].split(";")[0]
 
 
 def test_yaw_authority():
@@ -236,9 +243,12 @@ def test_the_report_section(tmp_path):
     assert all(f.expected and "yaw authority" in f.expected and "rigid-body" in f.source
                for f in findings)
     assert (tmp_path / "figures" / "compare.png").read_bytes()[:4] == b"\x89PNG"
-    assert "## vdva against the usual controllers" in text and "Fairness rule: Same bandwidth" in text
-    for heading in ("### Linear, per axis", "### Simulated: `paper-1-disturbed`",
-                    "Plant `ideal`", "Plant `rigid-body`", "(the comparison's acceptance)",
+    assert "## vdva against the usual controllers" in text
+    assert "Fairness rule: One rule for every controller, vdva included" in text
+    for heading in ("### Where vdva wins, ties and loses", "### Linear, per axis",
+                    "### Flight-stack notch banks, on the measurement", "| betaflight |",
+                    "### Simulated: `paper-1-disturbed`", "Against every controller flown",
+                    "Plant `ideal`", "Plant `rigid-body`", "(the acceptance of the first comparison",
                     "yaw torque disturbance scaled to 0.0513 N·m", "Tustin prewarped"):
         assert heading in text, heading
     assert "- `ideal`, pid: ≥ 40 dB on" in text and "yaw authority" in text
