@@ -218,7 +218,8 @@ def linear_comparison(design: Design, axis: str, *, controllers: Sequence | None
             note = retuned[c.name].reason if c.name in retuned else ""
             r = _result(c, pd, axis, M, w, loop)
             base = loop_crossover(_base(c, design, axis), M, wc)
-            out.append(replace(r, retune=note, base_crossover=base, rule=_rule(r, base, wc)))
+            sampled = retuned[c.name].stable if c.name in retuned else True   # checked by the retune
+            out.append(replace(r, retune=note, base_crossover=base, rule=_rule(r, base, wc, sampled)))
     return tuple(out)
 
 
@@ -233,9 +234,13 @@ def _base(c, design: Design, axis: str):
     return c
 
 
-def _rule(r: LinearResult, base: float, wc: float) -> str:
-    """The parts of the one rule ``r`` breaks, '' when none (see :attr:`LinearResult.rule`)."""
+def _rule(r: LinearResult, base: float, wc: float, sampled: bool = True) -> str:
+    """The parts of the one rule ``r`` breaks, '' when none (see :attr:`LinearResult.rule`);
+    ``sampled``: the retune found the flown law stable when sampled (vdva's own sampled loop is
+    the design check's)."""
     broken = [] if r.stable else ["unstable"]
+    if r.stable and not sampled:
+        broken.append("unstable when sampled")
     if r.stable and not r.sensitivity_peak <= RETUNE_MS:
         broken.append(f"M_s {r.sensitivity_peak:.3g} > {RETUNE_MS:g}")
     if not abs(base / wc - 1.0) <= 1e-6:
