@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import functools
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -151,6 +152,14 @@ def test_the_equivalence_is_proved_symbolically_and_numerically(axis):
     assert proof.verified and proof.key == "resonant-equivalence"
     assert "cancels to 0: yes" in proof.steps[2] and "): yes." in proof.steps[3]
     assert "not a different one" in proof.steps[4]
+
+
+def test_the_equivalence_holds_with_two_absorbers_on_an_axis():
+    design = paper_design()
+    x = design.axes["x"]
+    two = replace(x, absorbers=(x.absorbers[0], replace(x.absorbers[0], omega=10.0)))
+    proof = prove_resonant_equivalence(replace(design, axes={**design.axes, "x": two}), "x")
+    assert proof.verified and "for 2 absorber(s)" in proof.steps[2]
 
 
 def test_the_identity_would_fail_at_another_phase():
