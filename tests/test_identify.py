@@ -24,8 +24,10 @@ _PARAMS = {"VDVA_MASS": 1.0, "VDVA_JX": 0.01, "VDVA_JY": 0.01, "VDVA_JZ": 0.02, 
            "VDVA_MAX_TQ_R": 1.0, "VDVA_MAX_TQ_P": 1.0, "VDVA_MAX_TQ_Y": 1.0, "VDVA_G": 9.81}
 
 
-def _tone_log(path: Path, f_tone: float, rate: float, seconds: float = 40.0) -> Path:
-    """A log whose roll rate carries a torque tone at ``f_tone`` Hz, sampled at ``rate`` Hz."""
+def _tone_log(path: Path, f_tone: float, rate: float, seconds: float = 40.0,
+              fft_peak: float | None = None) -> Path:
+    """A log whose roll rate carries a torque tone at ``f_tone`` Hz, sampled at ``rate`` Hz (and,
+    with ``fft_peak``, an onboard sensor_gyro_fft topic reporting a peak there, Hz)."""
     rng = np.random.default_rng(3)
     t = np.arange(0.0, seconds, 1.0 / rate)
     stamps = np.round(t * 1e6).astype(np.uint64)
@@ -36,6 +38,12 @@ def _tone_log(path: Path, f_tone: float, rate: float, seconds: float = 40.0) -> 
     topics = [UlogTopic("vehicle_angular_velocity", fields, {"timestamp": stamps, "xyz": w}),
               UlogTopic("vehicle_torque_setpoint", fields,
                         {"timestamp": stamps, "xyz": np.zeros((t.size, 3))})]
+    if fft_peak is not None:
+        n = 40
+        fft = (("uint64_t", "timestamp", 1), ("float", "peak_frequencies_x", 3))
+        topics.append(UlogTopic("sensor_gyro_fft", fft,
+                                {"timestamp": stamps[:: t.size // n][:n],
+                                 "peak_frequencies_x": np.tile([fft_peak, np.nan, np.nan], (n, 1))}))
     write_ulog(path, topics, info={"sys_name": "test"}, parameters=_PARAMS)
     return path
 
@@ -62,6 +70,15 @@ def test_a_130_hz_tone_logged_at_220_hz_is_a_possible_alias_not_a_90_hz_vibratio
     assert "possible alias" in res.output
     page = (tmp_path / "out" / "identify.md").read_text()
     assert "| 110 |" in page                                 # the topic's Nyquist frequency
+
+
+def test_the_onboard_fft_names_the_true_frequency(tmp_path):
+    _res, data = _identify(_tone_log(tmp_path / "fft.ulg", 130.0, 220.0, fft_peak=130.0), tmp_path / "out")
+    seen = next(p for p in data["peaks"] if p["signal"] == "phi")
+    assert seen["frequency"] == pytest.approx(90.0, abs=0.5)
+    assert seen["alias"] == "alias"
+    assert any("sensor_gyro_fft" in n and "130" in n for n in seen["notes"])
+    assert seen["target"] == "sensor-side filter"
 
 
 def test_the_same_tone_well_inside_the_band_gets_an_absorber(tmp_path):

@@ -81,3 +81,16 @@ def test_esc_rpm_and_nested_formats_read_back():
 def test_a_format_must_start_with_the_timestamp():
     with pytest.raises(ValueError, match="timestamp"):
         UlogTopic("bad", (("float", "x", 1),), {"x": np.zeros(2)})
+
+
+def test_the_rigid_body_logs_its_rotor_speeds(tmp_path):
+    res = CliRunner().invoke(main, ["simulate", "-s", "paper-1", "--plant", "rigid-body", "--mode", "sampled",
+                                    "--duration", "0.5", "--no-baseline", "--no-plots", "--ulog",
+                                    "--out", str(tmp_path)])
+    assert res.exit_code == 0, res.output
+    log = ULog(str(tmp_path / "run.ulg"))
+    esc = log.get_dataset("esc_status").data
+    rpm = np.column_stack([esc[f"esc[{i}].esc_rpm"] for i in range(4)])
+    assert np.all(rpm > 0)
+    # hover: four rotors sharing m g through k_f ω² (the rigid body's own parameters)
+    assert np.ptp(rpm[0]) <= 1

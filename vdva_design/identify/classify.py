@@ -176,15 +176,16 @@ def alias_status(f: Finding, cross: list[tuple[float, list[float], float]]) -> F
         def seen(c, rate=rate, freqs=freqs, tol=tol):
             folded = c if not np.isfinite(rate) else abs(c - rate * round(c / rate))
             return any(abs(folded - g) <= tol + tol_own for g in freqs)
+        what = "sensor_gyro_fft (onboard, at the gyro's rate)" if not np.isfinite(rate) else \
+            f"a signal of the same axis at {rate:.4g} Hz"
         if seen(f.frequency):
-            what = "sensor_gyro_fft" if not np.isfinite(rate) else f"a signal at {rate:.4g} Hz"
             return replace(f, alias="in band", candidates=cands,
                            notes=(*f.notes, f"also seen at {f.frequency:.4g} Hz by {what}"))
         other = [c for c in cands if c != round(f.frequency, 9) and c < rate / 2 and seen(c)]
         if other:
             return replace(f, alias="alias", candidates=cands,
-                           notes=(*f.notes, f"not seen at {f.frequency:.4g} Hz by a signal at {rate:.4g} Hz, "
-                                            f"which sees a peak at {other[0]:.4g} Hz: an alias of it"))
+                           notes=(*f.notes, f"not seen at {f.frequency:.4g} Hz by {what}, which sees "
+                                            f"a peak at {other[0]:.4g} Hz: an alias of it"))
     upper = f.frequency > f.rate / 4
     return replace(f, alias="possible alias" if upper else "in band (assumed)", candidates=cands)
 
