@@ -60,7 +60,7 @@ from pathlib import Path
 
 import numpy as np
 
-from vdva_design.codegen.build_costs import build_costs
+from vdva_design.codegen.build_costs import build_costs, microseconds
 from vdva_design.codegen.code_metrics import ARM_CFLAGS, callgrind_total, measure
 from vdva_design.codegen.ctypes_step import STRICT_CFLAGS, CompiledStep
 from vdva_design.codegen.firmware import run_pil, write_firmware
@@ -138,11 +138,54 @@ def _emulated(folder: Path, code) -> float | None:
     return run_pil(folder, vectors).instructions_per_step
 
 
+def _verdict(value: float | None, bound: float) -> str:
+    if value is None:
+        return "—"
+    return "met" if value <= bound else f"MISSED by {value - bound:,.0f}"
+
+
+def _anchor_table(costs, anchor: dict) -> None:
+    """The builds beside the anchor, with the targets: like-for-like ≤ the anchor on all four
+    figures, the default ≤ 1.2 × the anchor's instructions."""
+    default, lean = costs[0], costs[-1]
+    heads = ["default", "specialised", "spec. wrench"]
+    print(f"{'':52s} " + " ".join(f"{h:>12s}" for h in heads) + f" {'anchor':>8s}  targets")
+    side = [("host instructions per step, double (libm included)", "host_double",
+             anchor["host_instructions_double"], True),
+            ("host instructions per step, float (libm included)", "host_float",
+             anchor["host_instructions_float"], True),
+            ("Cortex-M4F .text of the step, bytes (float, -Os)", "arm_text_step", anchor["arm_text"], False),
+            ("stack frame of the step, bytes", "arm_stack_step", anchor["arm_stack_step"], False)]
+    for label, key, a, instructions in side:
+        values = [getattr(c, key) for c in costs]
+        target = f"like-for-like ≤ {a:,.0f}: {_verdict(getattr(lean, key), a)}"
+        if instructions:
+            target += f"; default ≤ 1.2 × = {1.2 * a:,.0f}: {_verdict(getattr(default, key), 1.2 * a)}"
+        print(f"{label:52s} " + " ".join(f"{v:12,.0f}" for v in values) + f" {a:8,.0f}  {target}")
+    print(f"{'CasADi operations the step runs':52s} " + " ".join(f"{c.operations:12d}" for c in costs))
+
+
+def _emulated_table(costs) -> None:
+    """Every build's float step under QEMU -icount, with µs at 168 MHz (the cycle model stated)."""
+    if all(c.emulated is None for c in costs):
+        print("no emulated figures (qemu-system-arm or arm-none-eabi-gcc missing)")
+        return
+    print(f"{'emulated Cortex-M4F instructions per step (float, -O2)':52s} "
+          + " ".join(f"{c.emulated:12,.0f}" for c in costs))
+    print(f"{'  µs per step at 168 MHz, 1 cycle per instruction':52s} "
+          + " ".join(f"{microseconds(c.emulated):12.2f}" for c in costs))
+    print("  (QEMU mps2-an386, -icount shift=0, newlib's libm, the host driver's near-hover inputs; "
+          "cycle model: one cycle an instruction, a lower bound: loads 2, taken branches 2-4, "
+          "VDIV 14 cycles and flash wait states are not modelled)")
+
+
 def main() -> int:
     missing = [t for t in TOOLS if shutil.which(t) is None]
     if missing:
         print(f"missing tools: {', '.join(missing)}", file=sys.stderr)
         return 2
+    load = os.getloadavg()
+    print(f"machine load (1, 5, 15 min) at the start: {load[0]:.2f}, {load[1]:.2f}, {load[2]:.2f}")
     with tempfile.TemporaryDirectory() as tmp_name:
         tmp = Path(tmp_name)
         code_d = generate(paper_design(), check=False)
@@ -157,9 +200,6 @@ def main() -> int:
         anchor = anchor_figures(tmp)
         emulated = _emulated(tmp / "float", code_f)
         costs = build_costs(paper_design())
-        lean = generate(paper_design(), check=False, precision="float", rotors=False, specialise=True)
-        write_code(lean, tmp / "lean")
-        emulated_lean = _emulated(tmp / "lean", lean)
     print("vdva controller step: CasADi-generated vs hand-written C (paper's design)")
     print("hand = a deliberate baseline of the same structure (benchmarks/hand_step.c), "
           "not the anchor; the independent anchor is the hand-written step in $VDVA_ANCHOR_DIR")
@@ -185,34 +225,19 @@ def main() -> int:
         print(f"emulated Cortex-M4F (QEMU mps2-an386, -icount, float, -O2, newlib libm): "
               f"{emulated:.0f} instructions per step over 10,000 recorded steps")
     print()
+    print("one column per build: " + "; ".join(f"{c.build.name} ({c.build.options})" for c in costs))
+    _emulated_table(costs)
     if anchor is None:
         print(f"anchor not found at {ANCHOR}: no comparison with it")
         return 0
-    print(f"beside the anchor ({ANCHOR}, measured now with its own driver and "
-          "traj inputs;\nthe generated steps with the near-hover driver of code_metrics, one "
-          "column per build; the targets in the last column)")
-    print("the anchor is a wrench-only step with its numbers compiled in: the build like it is "
-          "'specialised, wrench only'")
-    side = [
-        ("host instructions per step, double (libm included)", "host_double",
-         anchor["host_instructions_double"], "≤ 730"),
-        ("host instructions per step, float (libm included)", "host_float",
-         anchor["host_instructions_float"], "≤ 620"),
-        ("Cortex-M4F .text of the step, bytes (float, -Os)", "arm_text_step",
-         anchor["arm_text"], "≤ 2,048"),
-        ("stack frame of the step, bytes", "arm_stack_step", anchor["arm_stack_step"], "≤ 256"),
-    ]
-    heads = ["default", "specialised", "spec. wrench"]
-    print(f"{'':52s} " + " ".join(f"{h:>12s}" for h in heads)
-          + f" {'anchor':>8s} {'ratio':>6s} {'target':>8s}")
-    for label, key, a, target in side:
-        values = [getattr(c, key) for c in costs]
-        print(f"{label:52s} " + " ".join(f"{v:12.0f}" for v in values)
-              + f" {a:8.0f} {values[-1] / a:6.2f} {target:>8s}")
-    print(f"{'CasADi operations the step runs':52s} " + " ".join(f"{c.operations:12d}" for c in costs))
-    if emulated_lean is not None:
-        print(f"emulated Cortex-M4F, specialised wrench-only float step: {emulated_lean:.0f} "
-              "instructions per step")
+    print(f"beside the anchor ({ANCHOR}, measured now with its own driver and traj inputs;\n"
+          "the generated steps with the near-hover driver of code_metrics; the anchor is a "
+          "wrench-only step with its numbers compiled in, so the like-for-like build is "
+          "'spec. wrench' (--specialise --no-rotor-forces))")
+    _anchor_table(costs, anchor)
+    load = os.getloadavg()
+    print(f"machine load (1, 5, 15 min) at the end: {load[0]:.2f}, {load[1]:.2f}, {load[2]:.2f} "
+          f"on {os.cpu_count()} cores (instruction counts do not depend on it)")
     return 0
 
 

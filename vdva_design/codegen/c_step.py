@@ -88,7 +88,7 @@ def step_definition(p: str, P: str, iface: Any, n_core: int, in_place: bool = Fa
         return _specialised_definition(p, P, iface, in_place, safe_thrust, decl_flags, law_flags)
     m = status_macros(P)
     nxi = len(iface.state_names)
-    valid = " &&\n         ".join(f"params->{n} > 0" for n in iface.parameters.positive_names()
+    valid = " &&\n        ".join(f"params->{n} > 0" for n in iface.parameters.positive_names()
                                    if iface.parameters.index(n) < n_core)
     decl_xi, state_check, law_state, copy_state = _state_parts(p, P, nxi, in_place)
     rotors = ""
@@ -110,12 +110,15 @@ def step_definition(p: str, P: str, iface: Any, n_core: int, in_place: bool = Fa
   if (clipped != 0) status |= {m['rotor_clipped']};
 """
     sizes = [12, n_core, *([nxi] if nxi else [])]
-    safe = (f"    const {p}_params *q = ok_p ? params : &{p}_design_params;\n"
+    safe = (f"    const {p}_params *q =\n        (status & {m['parameters_nonfinite']}) != 0u ? "
+            f"&{p}_design_params : params;\n"
             "    out->u = q->m * q->g;\n")
     # with moving absorbers the law's fifth input is the rotor speed; it guards it itself
     # (a non-finite one: the nominal Ω and bit 11 in its flags)
     moving = iface.rotor_speed
-    law = _law_block(p, "ok_y && ok_r && ok_p", "the law (Eqs. 13-16, absorbers' exact ZOH map)",
+    bad = (f"({m['measurement_nonfinite']} | {m['setpoint_nonfinite']} |\n"
+           f"                {m['parameters_nonfinite']})")
+    law = _law_block(p, f"(status & {bad}) == 0u", "the law (Eqs. 13-16, absorbers' exact ZOH map)",
                      ("meas", "setp", "state", "params", *(["&rotor_speed"] if moving else [])),
                      law_state, copy_state, "safe output, state held", safe, law_flags)
     rotor_arg = f"{p}_real rotor_speed, " if moving else ""
@@ -126,16 +129,16 @@ uint32_t {p}_step(const {p}_params *params, {p}_state *state, const {p}_measurem
   {p}_real *res[3];
   {p}_real *wrench;
 {decl_flags}{decl_xi}{decl_rotors}  uint32_t status = 0;
-  int ok_y, ok_r, ok_p;
   if (!params || !state || !meas || !setp || !out) return {m['null_argument']};
   wrench = ({p}_real *)(void *)out;     /* u, tau_phi, tau_theta, tau_psi */
-  ok_y = {p}_finite12((const {p}_real *)(const void *)meas);
-  ok_r = {p}_finite12((const {p}_real *)(const void *)setp);
-  ok_p = {p}_finite{n_core}((const {p}_real *)(const void *)params) &&
-         {valid};
-  if (!ok_y) status |= {m['measurement_nonfinite']};
-  if (!ok_r) status |= {m['setpoint_nonfinite']};
-  if (!ok_p) status |= {m['parameters_nonfinite']};
+  /* the guards' results are kept in the status word only (fewer registers live) */
+  if (!{p}_finite12((const {p}_real *)(const void *)meas))
+    status |= {m['measurement_nonfinite']};
+  if (!{p}_finite12((const {p}_real *)(const void *)setp))
+    status |= {m['setpoint_nonfinite']};
+  if (!({p}_finite{n_core}((const {p}_real *)(const void *)params) &&
+        {valid}))
+    status |= {m['parameters_nonfinite']};
 {state_check}{law}{rotors}  return status;
 }}
 """
@@ -163,36 +166,28 @@ def _state_parts(p: str, P: str, nxi: int, in_place: bool) -> tuple[str, str, st
     return decl_xi, state_check, law_state, copy_state
 
 
-def _flag_parts(p: str, flag_bits) -> tuple[str, tuple[str, str]]:
-    """The declaration of the law's status output and (its ``res[2]``, the status update)."""
+def _flag_parts(p: str, flag_bits) -> tuple[str, tuple[str, str, str]]:
+    """The declaration of the law's status output and (its ``res[2]`` line, the call, the
+    status update): with ``flag_bits`` the law returns its status bits
+    (:func:`vdva_design.codegen.law_order.place_outputs`), else it stores one real."""
     if flag_bits is None:
         return (f"  {p}_real flags = 0;\n",
-                ("&flags", "    status |= (uint32_t)flags;\n"))
-    terms = [f"(conds[{k}] != 0 ? {bit}u : 0u)" for k, bit in enumerate(flag_bits)]
-    lines, line = [], "    status |= "
-    for k, term in enumerate(terms):
-        piece = term + (" |" if k < len(terms) - 1 else ";")
-        if len(line) + len(piece) > 96:
-            lines.append(line.rstrip())
-            line = "              "
-        line += piece + " "
-    lines.append(line.rstrip())
-    return (f"  {p}_real conds[{len(flag_bits)}];   /* the law's status conditions, 0 or 1 */\n",
-            ("conds", "\n".join(lines) + "\n"))
+                ("    res[2] = &flags;\n", "    casadi_f0(arg, res, 0, 0, 0);\n",
+                 "    status |= (uint32_t)flags;\n"))
+    return ("", ("", "    status |= (uint32_t)casadi_f0(arg, res, 0, 0, 0);   /* bits 3-6, 8 */\n", ""))
 
 
 def _law_block(p: str, cond: str, note: str, args, law_state: str, copy_state: str,
-               safe_note: str, safe_thrust: str, law_flags: tuple[str, str]) -> str:
+               safe_note: str, safe_thrust: str, law_flags: tuple[str, str, str]) -> str:
     """``if (cond) {{ the law on args }} else {{ the safe output }}``: the law's inputs are
     the structs ``args`` (arrays of reals), its outputs the wrench, the next state and the
     status conditions (``law_flags``: the output's C and the status update, :func:`_flag_parts`)."""
     inputs = "".join(f"    arg[{i}] = (const {p}_real *)(const void *)%s;\n" % a for i, a in enumerate(args))
     return f"""\
-  if ({cond}) {{   /* {note} */
+  /* {note} */
+  if ({cond}) {{
 {inputs}    res[0] = wrench;
-{law_state}    res[2] = {law_flags[0]};
-    casadi_f0(arg, res, 0, 0, 0);
-{copy_state}{law_flags[1]}  }} else {{       /* {safe_note} */
+{law_state}{law_flags[0]}{law_flags[1]}{copy_state}{law_flags[2]}  }} else {{       /* {safe_note} */
 {safe_thrust}    out->tau_phi = 0;
     out->tau_theta = 0;
     out->tau_psi = 0;
@@ -219,7 +214,8 @@ def _specialised_definition(p: str, P: str, iface: Any, in_place: bool, safe_thr
   if (clipped != 0) status |= {m['rotor_clipped']};
 """
     moving = iface.rotor_speed
-    law = _law_block(p, "ok_y && ok_r", "the law (Eqs. 13-16), the design's numbers compiled in",
+    bad = f"({m['measurement_nonfinite']} | {m['setpoint_nonfinite']})"
+    law = _law_block(p, f"(status & {bad}) == 0u", "the law (Eqs. 13-16), the design's numbers compiled in",
                      ("meas", "setp", "state", *(["&rotor_speed"] if moving else [])), law_state,
                      copy_state, "safe output u = m g, state held", f"    out->u = {safe_thrust};\n",
                      law_flags)
@@ -231,13 +227,13 @@ uint32_t {p}_step({p}_state *state, const {p}_measurement *meas, const {p}_setpo
   {p}_real *res[3];
   {p}_real *wrench;
 {decl_flags}{decl_xi}{decl_rotors}  uint32_t status = 0;
-  int ok_y, ok_r;
   if (!state || !meas || !setp || !out) return {m['null_argument']};
   wrench = ({p}_real *)(void *)out;     /* u, tau_phi, tau_theta, tau_psi */
-  ok_y = {p}_finite12((const {p}_real *)(const void *)meas);
-  ok_r = {p}_finite12((const {p}_real *)(const void *)setp);
-  if (!ok_y) status |= {m['measurement_nonfinite']};
-  if (!ok_r) status |= {m['setpoint_nonfinite']};
+  /* the guards' results are kept in the status word only (fewer registers live) */
+  if (!{p}_finite12((const {p}_real *)(const void *)meas))
+    status |= {m['measurement_nonfinite']};
+  if (!{p}_finite12((const {p}_real *)(const void *)setp))
+    status |= {m['setpoint_nonfinite']};
 {state_check}{law}{rotors}  return status;
 }}
 """

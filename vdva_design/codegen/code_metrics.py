@@ -14,6 +14,7 @@ True
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 import subprocess
@@ -202,7 +203,8 @@ def _host(folder: Path, prefix: str, sources, fn: str, tmp: Path, steps: int) ->
     exe = tmp / "driver"
     _run("gcc", *_STRICT, "-O2", "-g", f"-I{folder}", drv, *sources, "-lm", "-o", exe)
     log = tmp / "callgrind.out"
-    total = callgrind_total(exe, steps, collect=fn, out=log)
+    # LD_BIND_NOW: libm's symbols bound at start, not on the first call (as the anchor measures)
+    total = callgrind_total(exe, steps, collect=fn, out=log, env={**os.environ, "LD_BIND_NOW": "1"})
     annotated = _run("callgrind_annotate", "--inclusive=no", log).stdout
     stems = "|".join(re.escape(Path(s).name) for s in sources)
     own = sum(int(m.group(1).replace(",", "")) for m in

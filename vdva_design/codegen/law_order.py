@@ -14,8 +14,8 @@ as a function whose outputs are, in order,
    little else live across them;
 1. the entries of ``xi_next`` that need no libm call (the absorbers' exact ZOH maps), while
    their operands are in registers;
-2. ``conds``: condition_k of each status bit, 0 or 1 (:func:`flag_terms`), turned into the
-   status word with integer operations by the step;
+2. ``conds``: condition_k of each status bit, 0 or 1 (:func:`flag_terms`), ORed into the
+   status bits as integers, which the function returns (CasADi's functions return 0);
 3. ``out`` (and any further output of the law), then the rest of ``xi_next`` (the command
    filter's, which needs the atan of the attitude reference).
 
@@ -120,8 +120,9 @@ class OrderedLaw:
     flag_bits : list of int or None
         The status bit of each condition; None: the conditions are the law's flags, one real.
     placement : tuple
-        For each output of ``function``: None (not stored) or (the ``res`` index the step
-        passes, the element each entry is stored at).
+        For each output of ``function``: None (not stored), ("bits", the status bit of each
+        entry: ORed into the function's return value) or (the ``res`` index the step passes,
+        the element each entry is stored at).
     """
 
     function: ca.Function
@@ -154,7 +155,8 @@ def ordered_law(law: ca.Function, name: str | None = None) -> OrderedLaw:
 
     plan = [("calls", ca.vertcat(*calls[::-1]) if calls else ca.SX(0, 1), None),
             ("xi_free", pick(free), (at["xi_next"], tuple(free))),
-            ("conds", conds, (len(rest), tuple(range(conds.numel())))),
+            ("conds", conds, ("bits", tuple(b for b, _ in terms)) if terms
+             else (len(rest), tuple(range(conds.numel())))),
             *((n, outs[n], (at[n], tuple(range(outs[n].numel())))) for n in rest if n != "xi_next"),
             ("xi_later", pick(later), (at["xi_next"], tuple(later)))]
     fn = ca.Function(name or law.name(), ins, [e for _, e, _ in plan], law.name_in(),
@@ -167,22 +169,34 @@ _STORE_RE = re.compile(r"^  res\[(\d+)\]\[(\d+)\]=(a\d+);\n", re.M)
 
 def place_outputs(section: str, k: int, placement) -> str:
     """``section`` (CasADi's C) with the stores of ``casadi_f<k>`` placed as ``placement``
-    says (:attr:`OrderedLaw.placement`): dropped, or to ``res[index][element]``.
+    says (:attr:`OrderedLaw.placement`): dropped, to ``res[index][element]``, or ORed as
+    status bits into an ``unsigned int`` the function returns (instead of CasADi's 0).
 
     Raises
     ------
     RuntimeError
-        The function reads or tests an output, or stores one in another form.
+        The function reads or tests an output, stores one in another form, or does not
+        declare and return as CasADi does.
     """
     start = section.index(f"static int casadi_f{k}(")
     end = section.index("\n}\n", start)
     body = section[start:end]
 
     def place(m: re.Match) -> str:
-        where = placement[int(m.group(1))]
-        return "" if where is None else f"  res[{where[0]}][{where[1][int(m.group(2))]}]={m.group(3)};\n"
+        where, i, value = placement[int(m.group(1))], int(m.group(2)), m.group(3)
+        if where is None:
+            return ""
+        if where[0] == "bits":
+            return f"  bits |= {value}!=0 ? {where[1][i]}u : 0u;\n"
+        return f"  res[{where[0]}][{where[1][i]}]={value};\n"
 
     placed = _STORE_RE.sub(place, body)
     if len(re.findall(r"res\[", body)) != len(_STORE_RE.findall(body)):
         raise RuntimeError("unexpected CasADi output: an output read or tested in the law")
+    if any(w is not None and w[0] == "bits" for w in placement):
+        voided = "  (void)iw; (void)w; (void)mem;\n"
+        if voided not in placed or not placed.endswith("  return 0;"):
+            raise RuntimeError("unexpected CasADi output: no (void)iw line or return 0 in the law")
+        placed = placed.replace(voided, "  unsigned int bits = 0u;   /* the status bits */\n" + voided, 1)
+        placed = placed[:-len("  return 0;")] + "  return (int)bits;"
     return section[:start] + placed + section[end:]

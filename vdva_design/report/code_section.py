@@ -1,5 +1,7 @@
 """The report's section on the generated C: its files, its size and stack, and the cost of one
-step in each build (runtime parameters, specialised, wrench only).
+step in each build (runtime parameters, specialised, wrench only): host instructions, Cortex-M4F
+size and stack, and the emulated Cortex-M4F instructions with the µs they take at 168 MHz
+(:func:`vdva_design.codegen.build_costs.microseconds`, its cycle model stated in the text).
 
 Host instruction counts are rounded to two significant figures by the build, so the text
 does not change with the last digits of a machine's libm.
@@ -7,6 +9,7 @@ does not change with the last digits of a machine's libm.
 
 from __future__ import annotations
 
+from vdva_design.codegen.build_costs import CLOCK_HZ, microseconds
 from vdva_design.report.inputs import CodeSummary
 
 __all__ = ["code_section", "round2"]
@@ -49,6 +52,13 @@ def _builds_rows(code: CodeSummary) -> list[str]:
     if all(c.arm_stack_step is not None for c in b):
         rows.append(f"| stack frame of the step, by build: {names} | "
                     + " / ".join(f"{c.arm_stack_step:,}" for c in b) + " bytes |")
+    if all(getattr(c, "emulated", None) is not None for c in b):
+        rows.append(f"| emulated Cortex-M4F instructions per step (QEMU `-icount`, float, -O2, "
+                    f"newlib's libm), by build: {names} | "
+                    + " / ".join(_approx(c.emulated) for c in b) + " |")
+        rows.append(f"| µs per step at {CLOCK_HZ / 1e6:g} MHz (one cycle an instruction), by build: "
+                    f"{names} | " + " / ".join(f"{microseconds(round2(c.emulated)):.1f}" for c in b)
+                    + " µs |")
     return rows
 
 
@@ -56,6 +66,11 @@ _BUILDS_NOTE = ("Builds: the same law, tested against the same reference. `--spe
                 "the design's numbers in, so the step loads and checks no parameter struct and the "
                 "products of parameters are folded; `--no-rotor-forces` stops at the wrench (u, τ), "
                 "the outputs of a hand-written step of the law.")
+_CYCLE_NOTE = ("Emulated counts: QEMU's Cortex-M4F board mps2-an386 under `-icount shift=0`, fed "
+               "the near-hover inputs of the host count. The time assumes one cycle an "
+               "instruction, a lower bound on a Cortex-M4F: a load takes 2 cycles (1 when "
+               "pipelined), a taken branch 2–4, a divide 14, and flash wait states at 168 MHz "
+               "are not modelled.")
 
 
 def code_section(code: CodeSummary | None) -> list[str]:
@@ -80,5 +95,7 @@ def code_section(code: CodeSummary | None) -> list[str]:
                      f"≈ {code.instructions:,} / ≈ {code.instructions_own:,} |")
     if code.builds:
         lines += [*_builds_rows(code), "", _BUILDS_NOTE]
+        if all(getattr(c, "emulated", None) is not None for c in code.builds):
+            lines += ["", _CYCLE_NOTE]
     lines += [""] + [f"- {n}" for n in code.notes] if code.notes else []
     return lines
