@@ -45,7 +45,7 @@ from vdva_design.design import (
     Vehicle,
     paper_design,
 )
-from vdva_design.validation import MAX_ABSORBERS, _check_number, check_value, validate_design
+from vdva_design.validation import MAX_ABSORBERS, check_value, validate_design
 
 __all__ = [
     "design_from_dict",
@@ -138,9 +138,9 @@ def _axis_from_dict(axis: str, data: dict, *, placeholder: AxisLoop, M: float, m
             raise ConfigError(f"{at}.omega", "is required")
         if "mass" not in ab and not chosen:
             raise ConfigError(f"{at}.mass", f"is {why}")
-        omega = _check_number(f"{at}.omega", ab["omega"], low=None, unit="rad/s")
+        omega = check_value(f"{at}.omega", ab["omega"], ranged=False)
         if "mass" in ab:
-            mass = _check_number(f"{at}.mass", ab["mass"], low=None)
+            mass = check_value(f"{at}.mass", ab["mass"], ranged=False)
         else:
             mass = M / 2.0
             placeholders.add(f"{at}.mass")
@@ -166,8 +166,9 @@ def _axis_from_dict(axis: str, data: dict, *, placeholder: AxisLoop, M: float, m
     for key, other in (("beta0", "beta1"), ("beta1", "beta0")):
         if key not in data:
             raise ConfigError(f"{where}.{key}", f"is required with {other}")
-    return AxisLoop(beta0=_check_number(f"{where}.beta0", data["beta0"], low=None),
-                    beta1=_check_number(f"{where}.beta1", data["beta1"], low=None),
+    # finite numbers here; validate_design bounds them (the loop frequencies √(β0/M), β1/M)
+    return AxisLoop(beta0=check_value(f"{where}.beta0", data["beta0"], ranged=False),
+                    beta1=check_value(f"{where}.beta1", data["beta1"], ranged=False),
                     absorbers=tuple(absorbers))
 
 
