@@ -20,12 +20,33 @@ import math
 from vdva_design.config_schema.keys import Key
 from vdva_design.design import AXES
 
-__all__ = ["SCENARIO_KEYS"]
+__all__ = ["SCENARIO_KEYS", "SPEED_SENSOR_KEYS"]
 
 _S = "scenarios.NAME"
 _SEG = f"{_S}.references.REF_AXIS[]"
 _DIST = f"{_S}.disturbances[]"
 _FREQ = f"{_DIST}.frequency"
+
+#: The rotor speed sensor of the ``[plant]`` table (:class:`~vdva_design.scenarios.plant.SpeedSensor`,
+#: :mod:`vdva_design.sim.speed_sensor`): what a design with rotor-driven absorbers is fed.
+SPEED_SENSOR_KEYS = (
+    Key("plant.speed_sensor_rate", "float", "Hz", math.inf, 0.0, low_open=True, inf_ok=True,
+        meaning="Rotor speed telemetry rate (inf: every controller step; rotor-driven absorbers)."),
+    Key("plant.speed_sensor_delay", "float", "s", 0.0, 0.0, 1.0, bound="< one telemetry period",
+        meaning="Age of each rotor speed sample when it arrives."),
+    Key("plant.speed_sensor_noise", "float", "", 0.0, 0.0, 0.5,
+        meaning="Standard deviation of each sample's relative error (uniform; 0.01: 1 %)."),
+    Key("plant.speed_sensor_dropout", "float", "s", 0.0, 0.0, 10.0,
+        bound="< speed_sensor_dropout_interval",
+        meaning="Length of each telemetry gap (0: none): samples due in it are lost, the last is held."),
+    Key("plant.speed_sensor_dropout_interval", "float", "s", 1.0, 0.0, 1e3, low_open=True,
+        meaning="One gap, at a seeded offset, in every slot of this length."),
+    Key("plant.speed_sensor_seed", "integer", "", 0, 0,
+        meaning="Seed of the sensor's noise and gap offsets (a run is reproducible)."),
+    Key("plant.speed_sensor_extrapolate", "boolean", default=False,
+        meaning="Feed the last sample extrapolated along the last two to the present (first-order "
+                "hold), not held."),
+)
 
 _SEGMENTS = (
     Key(f"{_SEG}.kind", "string", choices=("constant", "bezier", "cosine", "lissajous"), required=True,
@@ -124,6 +145,7 @@ SCENARIO_KEYS: tuple[Key, ...] = (
         bound="0 ≤ t0 < t1 ≤ duration", meaning="[t0, t1] of the metrics (absent: the last 5 s)."),
     Key(f"{_S}.plant", "table", meaning="A [plant] table (same keys), read key by key over the "
         "CONFIG's."),
+    *SPEED_SENSOR_KEYS,
     Key(f"{_S}.expected_failures", "table[]",
         meaning="Failures this scenario exists to show: listed apart, never hidden, never a pass."),
     Key(f"{_S}.expected_failures[].match", "string", required=True, low=1, example="rotor force",

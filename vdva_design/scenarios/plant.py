@@ -16,6 +16,12 @@ A CONFIG's ``[plant]`` table applies to every scenario of the run; a scenario's 
 ``plant`` table overrides it; ``vdva simulate --plant MODEL`` overrides the model. Units:
 s, m, kg·m² (through relative errors), rad/s, N/(m/s).
 
+The rotor speed a design with rotor-driven absorbers is fed is a sensor of the plant: the
+``speed_sensor_*`` keys (telemetry rate, delay, noise, dropouts, hold) give its
+:class:`SpeedSensor` (:meth:`PlantSpec.speed_sensor`), which
+:mod:`vdva_design.sim.speed_sensor` puts in front of the step; the defaults are the ideal
+sensor (the true speed at every step).
+
 Examples
 --------
 >>> p = plant_from_dict({"model": "rigid-body", "mass_error": 0.1, "motor_time_constant": 0.02})
@@ -38,8 +44,8 @@ from vdva_design.config import reject_unknown_keys
 from vdva_design.config_schema.schema import schema_key
 from vdva_design.design import ConfigError
 
-__all__ = ["DELAY_SAMPLES_MAX", "PLANT_MODELS", "RELATIVE_ERROR_MAX", "PlantSpec", "plant_from_dict",
-           "validate_plant"]
+__all__ = ["DELAY_SAMPLES_MAX", "PLANT_MODELS", "RELATIVE_ERROR_MAX", "PlantSpec", "SpeedSensor",
+           "plant_from_dict", "validate_plant"]
 
 #: The plant models.
 PLANT_MODELS = ("ideal", "rigid-body")
@@ -50,6 +56,66 @@ RELATIVE_ERROR_MAX = schema_key("plant.mass_error").high
 
 #: Largest measurement delay, controller periods.
 DELAY_SAMPLES_MAX = int(schema_key("plant.delay_samples").high)
+
+
+@dataclass(frozen=True)
+class SpeedSensor:
+    """A rotor speed sensor (module notes).
+
+    Attributes
+    ----------
+    rate : float
+        Telemetry rate, Hz (``inf``: every controller step).
+    delay : float
+        Age of each sample when it arrives, s (less than one telemetry period).
+    noise : float
+        Standard deviation of the relative error of each sample (0.01: 1 %).
+    dropout : float
+        Length of each gap, s (0: none).
+    dropout_interval : float
+        One gap in every slot of this length, s (> ``dropout``).
+    seed : int
+        Of the hash behind the noise and the gaps' offsets.
+    extrapolate : bool
+        Feed the held sample extrapolated to the present (first-order hold) instead of as
+        it is.
+    """
+
+    rate: float = math.inf
+    delay: float = 0.0
+    noise: float = 0.0
+    dropout: float = 0.0
+    dropout_interval: float = 1.0
+    seed: int = 0
+    extrapolate: bool = False
+
+    @property
+    def active(self) -> bool:
+        """False for the ideal sensor (every step, no delay, noise or gap)."""
+        return not (math.isinf(self.rate) and self.delay == 0.0 and self.noise == 0.0
+                    and self.dropout == 0.0)
+
+    def period_steps(self, period: float) -> int:
+        """N: controller steps per telemetry sample (at least 1)."""
+        return 1 if math.isinf(self.rate) else max(1, round(1.0 / (self.rate * period)))
+
+    def delay_steps(self, period: float) -> int:
+        """D: controller steps between a sample's measurement and its arrival."""
+        return round(self.delay / period)
+
+    def check(self, period: float, where: str = "plant") -> SpeedSensor:
+        """This sensor, if it can run at controller period ``period`` (s); else a
+        :class:`~vdva_design.design.ConfigError` naming the field and the range."""
+        n = self.period_steps(period)
+        if not self.delay_steps(period) < n:
+            raise ConfigError(f"{where}.speed_sensor_delay",
+                              f"must be less than one telemetry period ({(n - 1) * period:g} s at "
+                              f"{self.rate:g} Hz), got {self.delay:g}")
+        if self.dropout and not self.dropout < self.dropout_interval:
+            raise ConfigError(f"{where}.speed_sensor_dropout",
+                              f"must be less than speed_sensor_dropout_interval = "
+                              f"{self.dropout_interval:g} s, got {self.dropout:g}")
+        return self
 
 
 @dataclass(frozen=True)
@@ -79,6 +145,9 @@ class PlantSpec:
         Measurement delay, whole controller periods (0: none).
     bias : tuple of 6 float
         Constant measurement bias on (x, y, z, φ, θ, ψ): m and rad.
+    speed_sensor_rate, speed_sensor_delay, speed_sensor_noise, speed_sensor_dropout, \
+speed_sensor_dropout_interval, speed_sensor_seed, speed_sensor_extrapolate
+        The rotor speed sensor's :class:`SpeedSensor` fields (Hz, s, fraction, s, s, -, bool).
 
     Only ``model`` (and the measurement ``delay_samples``, ``bias``) matter for ``"ideal"``;
     the true-vehicle fields need ``"rigid-body"``.
@@ -95,6 +164,17 @@ class PlantSpec:
     geometry: str = "plus"
     delay_samples: int = 0
     bias: tuple[float, ...] = (0.0,) * 6
+    speed_sensor_rate: float = math.inf
+    speed_sensor_delay: float = 0.0
+    speed_sensor_noise: float = 0.0
+    speed_sensor_dropout: float = 0.0
+    speed_sensor_dropout_interval: float = 1.0
+    speed_sensor_seed: int = 0
+    speed_sensor_extrapolate: bool = False
+
+    def speed_sensor(self) -> SpeedSensor:
+        """The rotor speed sensor of the ``speed_sensor_*`` fields."""
+        return SpeedSensor(**{f.name: getattr(self, f"speed_sensor_{f.name}") for f in fields(SpeedSensor)})
 
 
 _VECTORS = {"inertia_error": 3, "com_offset": 3, "linear_drag": 3, "bias": 6}
@@ -137,6 +217,20 @@ def validate_plant(plant: PlantSpec, where: str = "plant") -> PlantSpec:
             inf_ok=True)
     if plant.geometry not in ("plus", "x"):
         raise ConfigError(f"{where}.geometry", f"must be 'plus' or 'x', got {plant.geometry!r}")
+    for name in ("rate", "delay", "noise", "dropout", "dropout_interval"):
+        key = schema_key(f"plant.speed_sensor_{name}")
+        x = _number(f"{where}.speed_sensor_{name}", getattr(plant, f"speed_sensor_{name}"),
+                    inf_ok=key.inf_ok)
+        high = math.inf if key.high is None else key.high
+        if x < key.low or (key.low_open and x == key.low) or x > high:
+            raise ConfigError(f"{where}.speed_sensor_{name}", f"must be in {'(' if key.low_open else '['}"
+                              f"{key.low:g}, {high:g}{')' if math.isinf(high) else ']'}, got {x:g}")
+    seed = plant.speed_sensor_seed
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ConfigError(f"{where}.speed_sensor_seed", f"must be an integer ≥ 0, got {seed!r}")
+    if not isinstance(plant.speed_sensor_extrapolate, bool):
+        raise ConfigError(f"{where}.speed_sensor_extrapolate",
+                          f"must be true or false, got {plant.speed_sensor_extrapolate!r}")
     d = plant.delay_samples
     if isinstance(d, bool) or not isinstance(d, int) or not 0 <= d <= DELAY_SAMPLES_MAX:
         raise ConfigError(f"{where}.delay_samples",

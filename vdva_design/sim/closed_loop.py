@@ -64,7 +64,8 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from vdva_design.design import Design
+from vdva_design.design import ConfigError, Design
+from vdva_design.model.adaptive_absorbers import has_rotor_input
 from vdva_design.scenarios.moving import frequency_structure
 from vdva_design.scenarios.plant import PlantSpec
 from vdva_design.scenarios.scenario import Disturbance, Noise, Scenario
@@ -91,6 +92,7 @@ from vdva_design.sim.plant_functions import (
     states_ok,
     tilt_check_c,
 )
+from vdva_design.sim.speed_sensor import SensedController
 
 __all__ = [
     "ClosedLoop",
@@ -324,6 +326,12 @@ def closed_loop(design: Design, scenario: Scenario, mode: str = "continuous", *,
     """
     if backend not in ("auto", "c", "vm"):
         raise ValueError(f"backend must be 'auto', 'c' or 'vm', got {backend!r}")
+    if (plant is not None and plant.speed_sensor().active and has_rotor_input(design)
+            and not isinstance(controller, SensedController)):
+        # never flown silently with the true speed: the sensor is a controller of its own
+        raise ConfigError("plant.speed_sensor_rate", "a rotor speed sensor is flown in mode "
+                          "'sampled' by its step, sim.speed_sensor.sensed_controller "
+                          "(simulate(..., controller=sensed_controller(design, plant.speed_sensor())))")
     plain = is_plain_ideal(plant)
     key = loop_key(design, scenario, mode, plant, backend, controller)
     if key in _MEMO:       # frozen dataclasses: exact reprs
