@@ -94,3 +94,16 @@ def test_the_rigid_body_logs_its_rotor_speeds(tmp_path):
     assert np.all(rpm > 0)
     # hover: four rotors sharing m g through k_f ω² (the rigid body's own parameters)
     assert np.ptp(rpm[0]) <= 1
+
+
+def test_rotor_driven_absorbers_log_the_rotor_speed_they_are_fed(tmp_path):
+    config = tmp_path / "rotor.toml"
+    config.write_text('preset = "paper"\n[[axes.phi.absorbers]]\nomega = 100.0\nmass = 0.006225\n'
+                      'source = "rotor"\nharmonic = 2.0\nomega_min = 70.0\nomega_max = 130.0\n')
+    res = CliRunner().invoke(main, ["simulate", str(config), "-s", "paper-1-disturbed", "--mode", "sampled",
+                                    "--duration", "0.5", "--no-baseline", "--no-plots", "--ulog",
+                                    "--out", str(tmp_path / "out")])
+    assert res.exit_code in (0, 1), res.output
+    esc = ULog(str(tmp_path / "out" / "run.ulg")).get_dataset("esc_status").data
+    # the roll disturbance, 100 rad/s, over the harmonic 2: 50 rad/s
+    assert np.all(np.abs(esc["esc[0].esc_rpm"] - 50.0 * RPM_PER_RAD_S) <= 0.5)

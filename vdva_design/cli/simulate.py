@@ -85,7 +85,8 @@ def _list(raw) -> None:
               help="Also write run.ulg: the run as a PX4 ULog (vehicle_attitude, "
                    "vehicle_angular_velocity, vehicle_local_position, vehicle_torque_setpoint, "
                    "vehicle_thrust_setpoint, actuator_motors; esc_status with the rigid body's "
-                   "rotors), NED/FRD frames, setpoints normalised as PX4's.")
+                   "rotors or the speed rotor-driven absorbers are fed), NED/FRD frames, "
+                   "setpoints normalised as PX4's.")
 @click.option("--list", "list_only", is_flag=True, help="List the scenarios and exit.")
 @fail_on_config_error
 def command(config, scenario_name, mode, plant_model, out, duration, step, baseline, plots,
@@ -145,7 +146,7 @@ def command(config, scenario_name, mode, plant_model, out, duration, step, basel
         if plots and result.t.size > 1:
             save_figures(result, stage, baseline=outcome.baseline)
         if ulog and result.t.size > 0:
-            write_run_ulog(result, stage / "run.ulg")
+            write_run_ulog(result, stage / "run.ulg", rotor_design=design)
     if not outcome.completed:
         click.echo(f"error: {outcome.error}", err=True)
         click.echo(f"partial results written to {out}", err=True)

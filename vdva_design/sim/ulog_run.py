@@ -19,8 +19,10 @@ true rates and velocities, in PX4's frames:
   vehicle's ``VDVA_MASS``, ``VDVA_JX/JY/JZ``, ``VDVA_ARM``, ``VDVA_DRAG`` and ``VDVA_TAU_M``:
   what ``vdva identify`` reads when no CONFIG is given.
 * **Rotor speed.** ``esc_status.esc[i].esc_rpm``: the rigid-body plant's rotor speeds, or
-  the ``rotor_speed`` given (rad/s, one value per row, the same for the four ESCs), else the
-  topic is not written (Eq. 3's ideal plant has no rotors).
+  the ``rotor_speed`` given (rad/s, one value per row, the same for the four ESCs), or, for a
+  design with absorbers that follow the rotor speed (``rotor_design``, default the run's), the
+  speed the loop prescribes them (:func:`scenario_rotor_speed`); else the topic is not written
+  (Eq. 3's ideal plant has no rotors).
 * **Rate.** Every row of the result, or every k-th for ``rate`` = 1/(k·step) Hz; optional
   white sensor noise (``noise_std``, seeded) on the logged rates and velocities only.
 """
@@ -33,10 +35,12 @@ import numpy as np
 
 from vdva_design.model.attitude import body_rates_from_euler_rates, quaternion_from_angles
 from vdva_design.model.rotors import rotor_forces
+from vdva_design.sim.disturbance_signals import disturbance_parameters
+from vdva_design.sim.loop_controller import rotor_speed_function
 from vdva_design.sim.rigid_body import STATE_NAMES
 from vdva_design.sim.ulog_writer import UlogTopic, write_ulog
 
-__all__ = ["FLIP", "RPM_PER_RAD_S", "log_parameters", "run_topics", "write_run_ulog"]
+__all__ = ["FLIP", "RPM_PER_RAD_S", "log_parameters", "run_topics", "scenario_rotor_speed", "write_run_ulog"]
 
 #: vdva's frames (z up) to PX4's (NED, FRD): a turn by π about x.
 FLIP = np.array([1.0, -1.0, -1.0])
@@ -62,6 +66,17 @@ def log_parameters(design) -> dict[str, float]:
             "VDVA_G": float(v.g), "VDVA_MAX_THR": float(c.max_thrust),
             "VDVA_MAX_TQ_R": float(c.max_torque[0]), "VDVA_MAX_TQ_P": float(c.max_torque[1]),
             "VDVA_MAX_TQ_Y": float(c.max_torque[2]), "VDVA_F_REF": float(f_ref)}
+
+
+def scenario_rotor_speed(design, scenario, t: np.ndarray) -> np.ndarray | None:
+    """The rotor speed (rad/s) the loop feeds ``design``'s rotor-driven absorbers at times ``t`` on
+    ``scenario`` (:func:`~vdva_design.sim.loop_controller.rotor_speed_function`), or None when it
+    has none."""
+    speed = rotor_speed_function(design, scenario)
+    if speed is None or t.size == 0:
+        return None
+    t = np.asarray(t, dtype=float)
+    return np.asarray(speed.map(t.size)(t[None, :], disturbance_parameters(scenario))).ravel()
 
 
 def _rows(t: np.ndarray, rate: float | None) -> np.ndarray:
@@ -153,10 +168,16 @@ def run_topics(result, *, rate: float | None = None, rotor_speed=None, noise_std
 
 
 def write_run_ulog(result, path: str | Path, *, rate: float | None = None, rotor_speed=None,
-                   noise_std: float = 0.0, seed: int = 0) -> Path:
+                   noise_std: float = 0.0, seed: int = 0, rotor_design=None) -> Path:
     """Write ``result`` as a ULog at ``path`` (:func:`run_topics`; info ``sys_name = "vdva"``,
-    the design's name, the scenario's name and the mode; :func:`log_parameters`)."""
+    the design's name, the scenario's name and the mode; :func:`log_parameters`).
+
+    ``rotor_design``: the design whose rotor-driven absorbers name the rotor speed logged when
+    the plant has no rotors and ``rotor_speed`` is not given (default: the run's design; the
+    CLI passes the design before a scenario's ``absorbers = false`` removed them)."""
     path = Path(path)
+    if rotor_speed is None:
+        rotor_speed = scenario_rotor_speed(rotor_design or result.design, result.scenario, result.t)
     info = {"sys_name": "vdva", "ver_hw": "SIM", "vdva_design": result.design.name,
             "vdva_scenario": result.scenario.name, "vdva_mode": result.mode,
             "vdva_plant": result.plant.model,
