@@ -24,21 +24,22 @@ def test_metrics_json_carries_every_status_bit_with_its_share_of_the_window():
     """On main ``metrics.json`` had only the bits' messages (``controller_status``): nothing
     said that the not-locked bit was set during the whole metrics window."""
     design = _z_estimated()
-    # the disturbance at the edge of the range, starting inside the window: unlocked at first
-    s = Scenario(name="z-late", duration=3.0, metrics_window=(1.0, 3.0),
-                 disturbances=(Disturbance("z", 1.0, 26.0, start=2.0),))
+    # held (no force) until 2 s, then a force beyond the declared range [14, 26] rad/s: the
+    # estimate goes to its clamp and never locks (the 2x estimate of issue 24's run)
+    s = Scenario(name="z-out", duration=3.0, metrics_window=(1.0, 3.0),
+                 disturbances=(Disturbance("z", 1.0, 40.0, start=2.0),))
     m = compute_metrics(simulate(design, s, "sampled")).to_dict()
     bits = m["status_bits"]
     held, unlocked = bits["frequency_held"], bits["frequency_unlocked"]
     assert held["bit"] == HELD_STATUS_BIT and unlocked["bit"] == UNLOCKED_STATUS_BIT
-    assert not unlocked["fault"] and unlocked["first_s"] == 0.0
-    # held (no force) until the disturbance at 2 s: half the window at least
-    assert 0.45 <= held["window_fraction"] <= 1.0 and held["last_s"] >= 2.0
+    assert not unlocked["fault"] and unlocked["first_s"] == 0.0 and unlocked["at_end"]
+    assert 0.45 <= held["window_fraction"] < 1.0 and held["last_s"] >= 2.0
     assert unlocked["window_fraction"] > UNLOCKED_WINDOW_MAX
     (line,) = status_window_findings(bits)
     assert "not locked" in line and "of the time" in line
 
 
-def test_a_window_mostly_locked_is_not_a_finding():
-    assert status_window_findings({"frequency_unlocked": {"window_fraction": UNLOCKED_WINDOW_MAX}}) == []
+def test_a_window_locked_at_times_is_not_a_finding():
+    """On a 20 %/s ramp a well-following estimator is off its lock test most of the time."""
+    assert status_window_findings({"frequency_unlocked": {"window_fraction": 0.98}}) == []
     assert status_window_findings({}) == []
