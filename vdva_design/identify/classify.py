@@ -122,6 +122,8 @@ def classify_peaks(signal: str, t: np.ndarray, x: np.ndarray, rate: float, unit:
         df = peaks[0].resolution if peaks else rate / max(16, x.size)
         for o in orders:
             k = o.frequency
+            if k * p99 >= 0.95 * rate / 2:
+                continue                                   # at or beyond the record's Nyquist
             f_eq = k * f_med
             tol = max(0.5 * k * (p95 - p5), 2 * df)
             match = next((i for i, p in enumerate(peaks) if i not in used and abs(p.frequency - f_eq) <= tol),

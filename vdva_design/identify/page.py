@@ -4,8 +4,9 @@
 their rates and Nyquist frequencies, the residuals, the rotor speed, the warnings, the peak
 table with each peak's class, alias status and target with its reason), ``spectra.png``
 (each residual's Welch spectrum, its local floor and peaks), ``spectrogram.png`` (the
-strongest residual's spectrogram, the rotor orders 1–4 overlaid when the rotor speed is
-logged), ``identify.json`` (the same numbers) and the CONFIG ``identified.toml``.
+spectrogram of the residual with the strongest rotor-locked peak, else the strongest peak,
+the rotor orders 1–4 overlaid when the rotor speed is logged), ``identify.json`` (the same
+numbers) and the CONFIG ``identified.toml``.
 """
 
 from __future__ import annotations
@@ -57,7 +58,8 @@ def _spectra_figure(ident: Identification) -> Figure:
 
 def _spectrogram_figure(ident: Identification) -> Figure | None:
     found = [f for f in ident.findings if any(r.axis == f.signal for r in ident.residuals)]
-    pick = max(found, key=lambda f: f.snr_db).signal if found else None
+    locked = [f for f in found if f.kind == "rotor-locked"]
+    pick = max(locked or found, key=lambda f: f.snr_db).signal if found else None
     r = next((r for r in ident.residuals if r.axis == pick), ident.residuals[0] if ident.residuals else None)
     if r is None or r.t.size < 64:
         return None

@@ -198,13 +198,15 @@ def order_resample(t: np.ndarray, x: np.ndarray, rotor_hz: np.ndarray) -> tuple[
     """``x`` resampled uniformly in rotor revolutions: (samples, samples per revolution).
 
     The rotor phase is the trapezoidal integral of ``rotor_hz`` (rev/s, on ``t``, uniform);
-    the step in revolutions keeps the record's sample count (mean rate / mean rotor speed).
+    the step in revolutions is the record's sample interval at the lowest rotor speed (so no
+    stretch of the record is sampled more sparsely than it was logged: no new aliasing).
     ``x`` is first upsampled :data:`_UPSAMPLE` times by a polyphase low-pass (band-limited,
     scipy.signal.resample_poly), then interpolated linearly at those phases, so a tone near
     the record's Nyquist frequency keeps its amplitude.
     """
     rev = np.concatenate([[0.0], np.cumsum(0.5 * (rotor_hz[1:] + rotor_hz[:-1]) * np.diff(t))])
-    per_rev = (t.size - 1) / rev[-1] if rev[-1] > 0 else 0.0
+    slowest = float(np.min(rotor_hz))
+    per_rev = (t.size - 1) / (t[-1] - t[0]) / slowest if slowest > 0 and t[-1] > t[0] else 0.0
     if per_rev <= 0:
         return np.zeros(0), 0.0
     fine = signal.resample_poly(np.asarray(x, float), _UPSAMPLE, 1)[:(t.size - 1) * _UPSAMPLE + 1]
