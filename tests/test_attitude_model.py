@@ -186,13 +186,13 @@ def test_rigid_body_law_symbolically():
 
 @pytest.mark.slow
 def test_proofs_do_not_depend_on_the_attitude_model():
-    """prove_design gives the same 31 proofs, statements, steps and verdicts for both attitude
+    """prove_design gives the same 37 proofs, statements, steps and verdicts for both attitude
     models: the proofs are per axis on Eq. 17, which both laws produce on their plant
     (model.attitude_law, module docstring)."""
     paper = prove_design(DESIGN)
     rigid = prove_design(replace(DESIGN, controller=replace(DESIGN.controller,
                                                             attitude_model="rigid-body")))
-    assert len(paper.proofs) == len(rigid.proofs) == 31
+    assert len(paper.proofs) == len(rigid.proofs) == 37
     for a, b in zip(paper.proofs, rigid.proofs, strict=True):
         assert (a.key, a.axis, a.statement, a.steps, a.verified) == \
             (b.key, b.axis, b.statement, b.steps, b.verified)

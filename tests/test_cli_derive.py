@@ -22,7 +22,8 @@ def test_derive_paper_design_exit_0(derived):
     assert result.exit_code == 0, result.output
     names = sorted(p.name for p in out.iterdir())
     assert names == ["01-feedback-linearisation.md", "02-error-polynomial.md", "03-hurwitz.md",
-                     "04-lyapunov.md", "05-rejection.md", "06-internal-model.md", "README.md"]
+                     "04-lyapunov.md", "05-rejection.md", "06-internal-model.md",
+                     "07-resonant-equivalence.md", "README.md"]
     index = (out / "README.md").read_text()
     assert "every proof holds" in index and "FAILED" not in index
     assert "$$" in (out / "02-error-polynomial.md").read_text()

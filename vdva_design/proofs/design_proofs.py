@@ -14,6 +14,7 @@ from vdva_design.proofs.error_dynamics import (
     prove_rejection,
 )
 from vdva_design.proofs.proof import Proof
+from vdva_design.proofs.resonant_equivalence import prove_resonant_equivalence
 from vdva_design.proofs.stability import prove_hurwitz, prove_lyapunov
 
 __all__ = [
@@ -46,7 +47,7 @@ class DesignProofs:
 # --------------------------------------------------------------------------- all
 
 def prove_design(design: Design, *, coupling_sign: int = 1) -> DesignProofs:
-    """Run every proof for ``design``: proof 1 once, proofs 2–6 on every axis.
+    """Run every proof for ``design``: proof 1 once, proofs 2–7 on every axis.
 
     Axes with the same (M kind, N) share their symbolic work only in being fast;
     each axis is proved with its own symbols and checked with its own numbers.
@@ -59,5 +60,6 @@ def prove_design(design: Design, *, coupling_sign: int = 1) -> DesignProofs:
         loop = cached_axis_loop(a, n, coupling_sign)
         hur = prove_hurwitz(loop, design)
         proofs += [prove_error_polynomial(loop), hur, prove_lyapunov(loop, design),
-                   prove_rejection(loop, hur), prove_internal_model(loop)]
+                   prove_rejection(loop, hur), prove_internal_model(loop),
+                   prove_resonant_equivalence(design, a)]
     return DesignProofs(design=design, proofs=proofs)

@@ -22,6 +22,8 @@ PROOF_FILES = {
     "lyapunov": ("04-lyapunov.md", "4. Lyapunov function and LaSalle's argument (Eqs. 9–12)"),
     "rejection": ("05-rejection.md", "5. Harmonic rejection"),
     "internal-model": ("06-internal-model.md", "6. Internal-model equivalence"),
+    "resonant-equivalence": ("07-resonant-equivalence.md",
+                             "7. Equivalence to a phase-compensated resonant controller"),
 }
 
 _AXIS_NAME = {"x": "x", "y": "y", "z": "z", "phi": "φ (roll)", "theta": "θ (pitch)", "psi": "ψ (yaw)"}
