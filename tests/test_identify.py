@@ -67,9 +67,13 @@ def test_a_130_hz_tone_logged_at_220_hz_is_a_possible_alias_not_a_90_hz_vibratio
     assert "possible-alias" in {w["name"] for w in data["warnings"]}
     config = tomllib.loads((tmp_path / "out" / "identified.toml").read_text())
     assert config["axes"]["phi"]["absorbers"] == []          # no absorber at 90 Hz
-    assert "possible alias" in res.output
+    line = next(ln for ln in res.output.splitlines() if ln.strip().startswith("phi") and "Hz" in ln
+                and "residual" not in ln)
+    assert "seen at 90" in line and "possible alias" in line and "130" in line
+    assert "fixed" not in line                               # never "a 90 Hz (fixed) vibration"
     page = (tmp_path / "out" / "identify.md").read_text()
     assert "| 110 |" in page                                 # the topic's Nyquist frequency
+    assert "| phi | possible alias (seen as fixed) | seen at 90" in page
 
 
 def test_the_onboard_fft_names_the_true_frequency(tmp_path):

@@ -69,6 +69,11 @@ def command(log, config, out):
     for d in decisions:
         f = d.finding
         order = f" order {f.harmonic:g}" if f.kind == "rotor-locked" else ""
+        if f.alias in ("possible alias", "alias"):      # never stated as a vibration at the seen frequency
+            where = ", ".join(f"{c:.4g}" for c in f.candidates[:4])
+            click.echo(f"  {f.signal:6s} seen at {f.frequency:.4g} Hz: {f.alias} (from {where} Hz?), "
+                       f"{f.snr_db:.0f} dB over the floor -> {d.target}")
+            continue
         click.echo(f"  {f.signal:6s} {f.frequency:8.4g} Hz {f.kind}{order}, {f.amplitude:.3g} {f.unit}, "
                    f"{f.snr_db:.0f} dB over the floor, {f.alias} -> {d.target}")
     for name, text in ident.warnings:

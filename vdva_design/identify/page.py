@@ -90,7 +90,10 @@ def _peak_row(d) -> str:
     order = "" if f.harmonic is None else f"{f.harmonic:.3g}"
     rng = "" if f.frequency_range is None else f" ({f.frequency_range[0]:.4g}–{f.frequency_range[1]:.4g})"
     cands = ", ".join(f"{c:.4g}" for c in f.candidates[:4])
-    return (f"| {f.signal} | {f.kind} | {f.frequency:.4g}{rng} | {order} | {f.amplitude:.3g} {f.unit} | "
+    folded = f.alias in ("possible alias", "alias")
+    kind = f"{f.alias} (seen as {f.kind})" if folded else f.kind
+    freq = f"seen at {f.frequency:.4g}" if folded else f"{f.frequency:.4g}{rng}"
+    return (f"| {f.signal} | {kind} | {freq} | {order} | {f.amplitude:.3g} {f.unit} | "
             f"{f.snr_db:.1f} | {f.confidence:.3f} | {f.alias} | {cands} | {f.group or '—'} | "
             f"{d.target}: {d.reason} |")
 
