@@ -28,25 +28,36 @@ Since the generated step does its guards in plain C (``codegen/c_step.py``) and 
 selects every input as the reference does, the hand step, which types that reference by
 hand, is the slower of the two.
 
-Measured (2 shared cores, this machine, gcc 12.2, arm-none-eabi-gcc 12.2), one column per
-build (:data:`vdva_design.codegen.build_costs.BUILDS`); the anchor is a wrench-only step with
-its numbers compiled in, so the like-for-like column is the last one:
+Measured in one run (2 shared cores, load 4.5–5.8, gcc 12.2, arm-none-eabi-gcc 12.2, glibc
+2.36, QEMU 7.2), one column per build (:data:`vdva_design.codegen.build_costs.BUILDS`); the
+anchor is a wrench-only step with its numbers compiled in, so the like-for-like column is the
+last one; the targets: like-for-like ≤ the anchor on all four, the default ≤ 1.2 × its
+instructions:
 
-=================================================  =======  ===========  ============  ======  ========
-                                                   default  specialised  spec. wrench  anchor  target
-=================================================  =======  ===========  ============  ======  ========
-host instructions per step, double (libm incl.)        941          748           690     604  ≤ 730
-host instructions per step, float (libm incl.)         857          671           608     513  ≤ 620
-Cortex-M4F .text of the step, bytes (float, -Os)     2,652        2,270         2,022   1,660  ≤ 2,048
-stack frame of the step, bytes                         208          184           184      88  ≤ 256
+=================================================  =======  ===========  ============  ======
+                                                   default  specialised  spec. wrench  anchor
+=================================================  =======  ===========  ============  ======
+host instructions per step, double (libm incl.)        866          684           630     604
+host instructions per step, float (libm incl.)         783          598           544     513
+Cortex-M4F .text of the step, bytes (float, -Os)     2,396        2,128         1,874   1,660
+stack frame of the step, bytes                         112          120           120      88
+emulated Cortex-M4F instructions per step              889          676           610       —
+  µs per step at 168 MHz (1 cycle an instruction)     5.29         4.02          3.63       —
 CasADi operations the step runs                        401          347           307       —
-=================================================  =======  ===========  ============  ======  ========
+=================================================  =======  ===========  ============  ======
 
-On QEMU's Cortex-M4F (``-icount``, float, -O2, newlib's libm, 10,000 recorded steps,
-:mod:`vdva_design.codegen.firmware`) the default step costs 948 instructions, the specialised
-wrench-only one 657 (3,117 before the law went behind plain-C guards). Before that the
-generated step took 2,136 host instructions (double), 10,040 bytes of M4F ``.text`` and a
-480-byte frame.
+So the targets are missed: like-for-like by 26 / 31 instructions, 214 B and 32 B; the default
+by 141 / 168 instructions. Before the law was rearranged
+(:mod:`vdva_design.codegen.law_order`: libm calls first, the call-free next state next, the
+status conditions ORed as integers) the figures were 941 / 748 / 690 (double), 857 / 671 /
+608 (float), 2,652 / 2,270 / 2,022 B and 208 / 184 / 184 B; the emulated default step 948.
+The anchor's own explicit-input-check build (a quiet pre-check of its 24 inputs, the nearest
+to the generated step's guards, which test the measurement, the setpoint and the state before
+the law) costs 710–714 / 616–620 by its README. Where the rest is: the generated step's
+guards (three finiteness sums over 40 reals before the law, the NULL tests, ~55 instructions
+against the anchor's 21-term sum after it), the law's clamps and status conditions (21
+fmin/fmax, 7 fabs, ~65 instructions), and on the Cortex-M4F nine callee-saved core registers
+(36 B) where the anchor saves six.
 """
 
 from __future__ import annotations

@@ -12,6 +12,7 @@ qemu-system-arm and gcc (skipped without them, failed when ``CI`` is set).
 from __future__ import annotations
 
 import shutil
+import subprocess
 from dataclasses import replace
 
 import numpy as np
@@ -192,3 +193,13 @@ def test_cli_writes_a_rotor_firmware_folder_that_builds(tmp_path):
     assert speeds.min() < 0.95 * speeds.max()
     make(fw, "firmware", cc=cc)
     assert (fw / "build" / "vdva_firmware.elf").stat().st_size > 0
+
+
+@pytest.mark.parametrize("which", ["pil", "pil_specialised"])
+def test_make_compare_judges_the_rotor_driven_run(which, request):
+    """The firmware folder's own judge (check.c, records with the rotor speed; with and without
+    the parameter struct) passes the run that run_pil made, as compare_outputs does."""
+    _, folder, _ = request.getfixturevalue(which)
+    run = subprocess.run(["make", "-s", "-C", str(folder / "firmware"), "compare"],
+                         capture_output=True, text=True, check=False)
+    assert run.returncode == 0 and "vdva PIL: PASS (exit status 0)" in run.stdout, run.stdout + run.stderr
