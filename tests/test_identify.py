@@ -119,6 +119,34 @@ def test_rotor_locked_and_fixed_tones_are_told_apart():
     assert all(f.kind == "fixed" for f in blind)
 
 
+def test_without_esc_status_the_motor_commands_say_a_tone_moves_but_name_no_harmonic(tmp_path):
+    rate, seconds = 250.0, 40.0
+    t = np.arange(0.0, seconds, 1.0 / rate)
+    stamps = np.round(t * 1e6).astype(np.uint64)
+    command = 0.3 + 0.1 * np.abs(((t / 10.0) % 2.0) - 1.0)               # slow, 0.3..0.4
+    speed = 60.0 * np.sqrt(command / 0.35)                                # rev/s ∝ √thrust
+    phase = 2 * np.pi * np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) / rate)])
+    w = np.zeros((t.size, 3))
+    w[:, 0] = 2e-3 * np.sin(phase) + 2e-3 * np.sin(2 * np.pi * 20.0 * t)  # moving ~60 Hz and fixed 20 Hz
+    fields = (("uint64_t", "timestamp", 1), ("float", "xyz", 3))
+    topics = [UlogTopic("vehicle_angular_velocity", fields, {"timestamp": stamps, "xyz": w}),
+              UlogTopic("vehicle_torque_setpoint", fields,
+                        {"timestamp": stamps, "xyz": np.zeros((t.size, 3))}),
+              UlogTopic("actuator_motors", (fields[0], ("float", "control", 4)),
+                        {"timestamp": stamps, "control": np.repeat(command[:, None], 4, axis=1)})]
+    write_ulog(tmp_path / "motors.ulg", topics, parameters=_PARAMS)
+    res, data = _identify(tmp_path / "motors.ulg", tmp_path / "out")
+    assert res.exit_code == 1, res.output
+    assert any("actuator_motors" in w["text"] for w in data["warnings"] if w["name"] == "no-rotor-speed")
+    phi = [p for p in data["peaks"] if p["signal"] == "phi"]
+    moving = [p for p in phi if p["kind"] == "other"]
+    assert moving and moving[0]["harmonic"] is None and moving[0]["target"] == "none"
+    assert 55.0 < moving[0]["frequency"] < 65.0
+    assert "esc_status" in moving[0]["reason"]
+    fixed = [p for p in phi if p["kind"] == "fixed"]
+    assert fixed and fixed[0]["frequency"] == pytest.approx(20.0, rel=0.01)
+
+
 @pytest.mark.parametrize("name", REAL_LOGS)
 def test_real_logs_are_read_honestly(tmp_path, name):
     res, data = _identify(DATA / name, tmp_path / "out")

@@ -68,7 +68,7 @@ def command(log, config, out):
         click.echo(f"  residuals: {NO_PEAK}")
     for d in decisions:
         f = d.finding
-        order = f" order {f.harmonic:g}" if f.kind == "rotor-locked" else ""
+        order = f" order {f.harmonic:g}" if f.kind == "rotor-locked" and f.harmonic is not None else ""
         if f.alias in ("possible alias", "alias"):      # never stated as a vibration at the seen frequency
             where = ", ".join(f"{c:.4g}" for c in f.candidates[:4])
             click.echo(f"  {f.signal:6s} seen at {f.frequency:.4g} Hz: {f.alias} (from {where} Hz?), "

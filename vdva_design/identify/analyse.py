@@ -8,9 +8,15 @@ topics logged at different rates or instants, interpolated onto one grid), ``no-
 ``no-setpoints`` and ``possible-alias``.
 
 The rotor speed is the median over the ESCs reporting a positive ``esc_rpm`` (the log's
-``esc_status``), interpolated onto each signal's grid. Without ``esc_status`` no order is
-tracked: ``actuator_motors``/``actuator_outputs`` give commands, and the command → speed map
-(the motors' and propellers') is not in a log.
+``esc_status``), interpolated onto each signal's grid. Without ``esc_status`` it is taken,
+relative to the speed at full command, from ``actuator_motors``' normalised commands c through
+the stated map ω/ω_max = √T(c), T(c) = (1 − f)·c + f·c² (PX4's thrust model, f =
+``THR_MDL_FAC``, 0 when not logged; thrust ∝ ω²), the median over the first four motors, the
+samples with T > 1 % only, averaged over :data:`COMMAND_SMOOTHING` (the commands also carry
+the loop's answer to each disturbance; the rotors' speed moves slowly). A peak that moves with
+it is reported, not classified rotor-locked: the commands are not the speed, and ω_max is not
+in a log, so no harmonic is named. ``actuator_outputs`` are not used:
+their units (PWM µs, DShot, …) and limits depend on the output driver.
 """
 
 from __future__ import annotations
@@ -25,29 +31,61 @@ from vdva_design.identify.residuals import Residual, VehicleScales, residuals, v
 from vdva_design.identify.spectra import segment_length
 from vdva_design.sim.ulog_run import FLIP
 
-__all__ = ["Identification", "RotorSpeed", "identify", "rotor_speed"]
+__all__ = ["COMMAND_SMOOTHING", "Identification", "RotorSpeed", "identify", "rotor_speed"]
 
 _GYRO = ("gyro_rad[0]", "gyro_rad[1]", "gyro_rad[2]")
+
+#: The window (s) the motor commands are averaged over when they stand for the rotor speed.
+COMMAND_SMOOTHING = 1.0
 
 
 @dataclass(frozen=True)
 class RotorSpeed:
-    """The logged rotor speed: ``t`` (s), ``hz`` (rev/s), its ``source`` in words."""
+    """The logged rotor speed: ``t`` (s), ``hz`` (rev/s; with ``relative``, ω/ω_max), its
+    ``source`` in words."""
 
     t: np.ndarray
     hz: np.ndarray
     source: str
+    relative: bool = False
 
     def on(self, t: np.ndarray) -> np.ndarray:
         """The speed interpolated at ``t`` (rev/s; held at the ends)."""
         return np.interp(t, self.t, self.hz)
 
 
+def _command_speed(log: FlightLog) -> RotorSpeed | None:
+    data = log.topics.get("actuator_motors")
+    keys = [f"control[{i}]" for i in range(4)]
+    if data is None or data["t"].size < 2 or not all(k in data for k in keys):
+        return None
+    c = np.clip(np.column_stack([np.asarray(data[k], float) for k in keys]), 0.0, 1.0)
+    f = float(log.parameters.get("THR_MDL_FAC", 0.0))
+    thrust = (1.0 - f) * c + f * c * c
+    ok = np.all(np.isfinite(thrust), axis=1) & (np.nanmedian(thrust, axis=1) > 0.01)
+    if np.count_nonzero(ok) < 2:
+        return None
+    rate = log.rates["actuator_motors"].rate
+    t = data["t"][ok]
+    # the rotors' speed moves slowly; the commands also carry the loop's answer to every
+    # disturbance, so they are averaged over COMMAND_SMOOTHING seconds (a centred mean)
+    width = max(1, round(COMMAND_SMOOTHING * rate))
+    raw = np.sqrt(np.median(thrust[ok], axis=1))
+    rel = np.convolve(np.pad(raw, (width // 2, width - 1 - width // 2), mode="edge"),
+                      np.ones(width) / width, mode="valid")
+    return RotorSpeed(t, rel, f"actuator_motors at {rate:.3g} Hz through ω/ω_max = √T(c), "
+                              f"T = (1 − f)·c + f·c², f = THR_MDL_FAC = {f:g}, averaged over "
+                              f"{COMMAND_SMOOTHING:g} s (relative: the speed at full command is not "
+                              "in the log)",
+                      relative=True)
+
+
 def rotor_speed(log: FlightLog) -> RotorSpeed | None:
-    """The rotor speed of ``esc_status`` (median of the ESCs with a positive rpm), or None."""
+    """The rotor speed of ``esc_status`` (median of the ESCs with a positive rpm), else the
+    relative one of ``actuator_motors``' commands (see the module's docstring), or None."""
     data = log.topics.get("esc_status")
     if data is None or data["t"].size < 2:
-        return None
+        return _command_speed(log)
     keys = [k for k in data if k.startswith("esc[") and k.endswith(".esc_rpm")]
     count = int(np.median(data["esc_count"])) if "esc_count" in data else len(keys)
     keys = sorted(keys, key=lambda k: int(k[4:k.index("]")]))[:max(1, count)]
@@ -55,7 +93,7 @@ def rotor_speed(log: FlightLog) -> RotorSpeed | None:
     rpm[rpm <= 0] = np.nan
     ok = np.any(np.isfinite(rpm), axis=1)
     if np.count_nonzero(ok) < 2:
-        return None
+        return _command_speed(log)
     hz = np.nanmedian(rpm[ok], axis=1) / 60.0
     rate = log.rates["esc_status"].rate
     return RotorSpeed(data["t"][ok], hz,
@@ -174,8 +212,11 @@ def identify(path, design=None) -> Identification:
     rotor = rotor_speed(log)
     warnings = []
     if rotor is None:
-        warnings.append(("no-rotor-speed", "no esc_status rpm: orders not tracked, rotor-locked disturbances "
-                                           "cannot be told from fixed ones (motor commands are not speeds)"))
+        warnings.append(("no-rotor-speed", "no esc_status rpm and no actuator_motors: orders not tracked, "
+                                           "rotor-locked disturbances cannot be told from fixed ones"))
+    elif rotor.relative:
+        warnings.append(("no-rotor-speed", f"no esc_status rpm: rotor speed from {rotor.source}; a peak "
+                                           "that moves with it is reported as other, no harmonic named"))
     if not res:
         warnings.append(("no-setpoints", "no torque/thrust setpoint with rates or velocities: no force or "
                                          "torque residual; only the gyro's spectrum is analysed"))
@@ -188,12 +229,14 @@ def identify(path, design=None) -> Identification:
     found: list[Finding] = []
     for r in res:
         hz = rotor.on(r.t) if rotor is not None else None
-        found.extend(classify_peaks(r.axis, r.t, r.value, r.rate, r.unit, rotor_hz=hz, gain=_gain(r.rate)))
+        found.extend(classify_peaks(r.axis, r.t, r.value, r.rate, r.unit, rotor_hz=hz, gain=_gain(r.rate),
+                                    relative=bool(rotor and rotor.relative)))
     if gyro is not None:
         t, w, rate = gyro
         hz = rotor.on(t) if rotor is not None else None
         for k, name in enumerate(("gyro x", "gyro y", "gyro z")):
-            found.extend(classify_peaks(name, t, w[:, k], rate, "rad/s", rotor_hz=hz))
+            found.extend(classify_peaks(name, t, w[:, k], rate, "rad/s", rotor_hz=hz,
+                                        relative=bool(rotor and rotor.relative)))
     checked = [alias_status(f, _cross(f.signal, found, res, gyro, _gyro_fft(log))) for f in found]
     fft = _gyro_fft(log)
     if fft:

@@ -9,8 +9,10 @@ class, the other peak is dropped. An order within
 :data:`ORDER_TOLERANCE` of a whole number k ≥ 1 is ``rotor-locked`` with harmonic k, another
 order is ``other``. When the rotor speed moved by less than three frequency bins at the peak's
 order, the two cannot be told apart: a whole order is reported ``rotor-locked`` with that said,
-else the peak stays ``fixed``. Without a logged rotor speed every peak is ``fixed`` or, when its
-class cannot be told, ``other``.
+else the peak stays ``fixed``. With only the motor commands' relative rotor speed
+(:func:`~vdva_design.identify.analyse.rotor_speed`), a peak sharper in orders is ``other``, said to
+maybe follow the rotors: the commands carry the loop's answer to the disturbances too. Without
+a rotor speed every peak is ``fixed``.
 
 **Harmonics.** Fixed peaks at whole multiples (within 1 %) of a lower fixed peak of the same
 axis (up to :data:`MAX_HARMONIC`) are grouped under it; rotor-locked peaks are grouped by
@@ -104,10 +106,16 @@ def _whole(k: float) -> bool:
     return round(k) >= 1 and abs(k - round(k)) <= ORDER_TOLERANCE * max(1.0, k)
 
 
+def _within(peaks: list[Peak], lo: float, hi: float) -> set[int]:
+    return {i for i, p in enumerate(peaks) if lo <= p.frequency <= hi}
+
+
 def classify_peaks(signal: str, t: np.ndarray, x: np.ndarray, rate: float, unit: str, *,
-                   rotor_hz: np.ndarray | None = None, gain=None) -> list[Finding]:
+                   rotor_hz: np.ndarray | None = None, gain=None, relative: bool = False) -> list[Finding]:
     """The :class:`Finding` s of one uniformly sampled signal ``x`` (``rate`` Hz; ``rotor_hz``
-    the rotor speed on ``t``, rev/s, or None); aliases not yet checked."""
+    the rotor speed on ``t``, rev/s, or None); aliases not yet checked. With ``relative`` the
+    speed is only known up to a factor (ω/ω_max, from the motor commands): a peak sharper in
+    orders than in Hz is ``other`` (it may follow the rotors; no harmonic is named)."""
     peaks = find_peaks(x, rate, gain=gain)
     out: list[Finding] = []
     used: set[int] = set()
@@ -132,6 +140,17 @@ def classify_peaks(signal: str, t: np.ndarray, x: np.ndarray, rate: float, unit:
             moving = k * (p95 - p5) >= 3 * df
             notes = [f"order {k:.3f} of the rotor speed (median {f_med:.3g} Hz, "
                      f"5–95 % {p5:.3g}–{p95:.3g} Hz)"]
+            if relative:
+                if not moving or (fp is not None and o.sharpness <= SHARPER * fp.sharpness):
+                    continue                               # cannot tell, or fixed: the Hz peak stays
+                used.update(_within(peaks, k * p1 - 2 * df, k * p99 + 2 * df))
+                notes = [f"sharper against the rotor speed the motor commands give (5–95 % "
+                         f"{p5 / f_med:.3g}–{p95 / f_med:.3g} of its median) than in Hz: it may follow the "
+                         "rotors; the commands also carry the loop's answer, so only esc_status can confirm "
+                         "it and name its harmonic"]
+                out.append(Finding(signal, "other", f_eq, o.amplitude, unit, o.confidence, o.snr_db,
+                                   o.resolution, rate, frequency_range=(k * p1, k * p99), notes=tuple(notes)))
+                continue
             if not moving:
                 if not _whole(k):
                     continue
@@ -147,6 +166,8 @@ def classify_peaks(signal: str, t: np.ndarray, x: np.ndarray, rate: float, unit:
                 continue
             if match is not None:
                 used.add(match)
+            if moving:                                     # the smeared tone's other local maxima in Hz
+                used.update(_within(peaks, k * p1 - 2 * df, k * p99 + 2 * df))
             kind = "rotor-locked" if _whole(k) else "other"
             harmonic = float(round(k)) if kind == "rotor-locked" else k
             locked = kind == "rotor-locked"

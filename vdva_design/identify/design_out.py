@@ -81,7 +81,10 @@ def _decide_one(f: Finding, strongest: float, design: Design) -> tuple[str, str]
                                       f"{', '.join(f'{c:.4g}' for c in f.candidates[:4])} Hz, so no absorber "
                                       "is tuned to the seen one; log faster or filter on the sensor side")
     if f.kind == "other":
-        return "none", "neither fixed nor at a whole order of the rotor speed"
+        moved = f.harmonic is None and f.frequency_range is not None
+        return "none", ("its frequency moved with the motor commands: log esc_status to place a "
+                        "rotor-driven absorber" if moved else
+                        "neither fixed nor at a whole order of the logged rotor speed")
     weak = f.amplitude < ABSORBER_SHARE * strongest
     if f.snr_db < ABSORBER_SNR_DB or f.confidence < ABSORBER_CONFIDENCE or weak:
         return "none", (f"below the absorber threshold ({f.snr_db:.1f} dB over the floor, confidence "
