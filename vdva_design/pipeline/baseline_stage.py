@@ -52,8 +52,9 @@ from vdva_design.scenarios.scenario import Scenario
 from vdva_design.sim.estimator_lock import estimator_lock_runs
 from vdva_design.tuning.resolve import ResolvedDesign, resolve_scenario
 
-__all__ = ["baseline_section", "build_adaptive_section", "build_baseline_section",
-           "divergence_findings", "simulated_sections"]
+__all__ = ["baseline_lines", "baseline_plan", "baseline_section", "build_adaptive_section",
+           "divergence_findings", "flown_section", "linear_section",
+           "simulated_sections"]
 
 #: The baselines the acceptance of issue 14 names.
 _ACCEPTANCE = ("pid", "pid-notch")
@@ -126,60 +127,78 @@ def divergence_findings(comp) -> list[Finding]:
     return out
 
 
-def baseline_section(design: Design, scenario: Scenario | None, figures: Path,
-                     link: str = "figures/compare.png") -> tuple[list[str], list[Finding]]:
-    """The report's section: linear table, figure (written to ``figures``/compare.png),
-    fairness rule and, on ``scenario`` (None: none), the simulated comparison; with the
-    findings of the simulated part (:func:`simulated_sections`)."""
+def linear_section(design: Design, figures: Path, link: str = "figures/compare.png") -> list[str]:
+    """The report section's linear part: headline, the table of every axis with an absorber
+    (with the fairness rule), the figure (written to ``figures``/compare.png) and the extra
+    tables; [] for a design without absorbers."""
     axes = [a for a in AXES if design.axes[a].absorbers]
     if not axes:
-        return [], []
+        return []
     results = [r for a in axes for r in linear_comparison(design, a)]
     figures.mkdir(parents=True, exist_ok=True)
     save_comparison_figure(design, axes, figures / "compare.png")
-    lines = ["## vdva against the usual controllers", "",
-             "PID, PID + measurement notch (where flight stacks put it), PID + the notch's inverse "
-             "on the control path, proportional-resonant with its poles placed as vdva's, linear "
-             "ADRC and a disturbance observer, each the same feedback-linearising structure as vdva "
-             "(Eq. 13, Eqs. 15–16) with its own per-axis linear law v = −C(s) e in place of Eq. 14's "
-             "PD + absorbers, held to one rule with vdva (below). `vdva compare` writes the same "
-             "tables with JSON.", "", *headline_section(results, heading="###"),
-             "### Linear, per axis", "", comparison_table(results).rstrip(), "",
-             "![|E/F(jω)| of vdva and every baseline](" + link + ")", "",
-             *extra_sections(design, axes, heading="###")[0], ""]
-    findings = []
-    if scenario is not None:
-        flown, _docs, findings = simulated_sections(design, scenario, heading="###")
-        lines += flown
-        lines += ["Discretisation (every baseline alike): the part c₁ s of an improper C(s) on the "
-                  "measured rate, a pole at s = 0 split off as an integrator (held while the axis's "
-                  "command saturates: conditional integration), the rest by Tustin prewarped at the "
-                  "axis's Ω, at the design's controller period; vdva flies its own step (the one the "
-                  "C runs). ρ: spectral radius of the sampled linear loop of the axis."]
-    return lines, findings
+    return ["## vdva against the usual controllers", "",
+            "PID, PID + measurement notch (where flight stacks put it), PID + the notch's inverse "
+            "on the control path, proportional-resonant with its poles placed as vdva's, linear "
+            "ADRC and a disturbance observer, each the same feedback-linearising structure as vdva "
+            "(Eq. 13, Eqs. 15–16) with its own per-axis linear law v = −C(s) e in place of Eq. 14's "
+            "PD + absorbers, held to one rule with vdva (below). `vdva compare` writes the same "
+            "tables with JSON.", "", *headline_section(results, heading="###"),
+            "### Linear, per axis", "", comparison_table(results).rstrip(), "",
+            "![|E/F(jω)| of vdva and every baseline](" + link + ")", "",
+            *extra_sections(design, axes, heading="###")[0], ""]
 
 
-def build_baseline_section(resolved: ResolvedDesign, scenarios: Sequence[Scenario], compare_on: str,
-                           figures: Path, progress: Callable[[str], None]) -> tuple[list[str], list[Finding]]:
-    """:func:`baseline_section` for ``vdva build``: the simulated part on the build's
-    ``compare_on`` scenario when it is among ``scenarios`` (its design as the scenario resolves
-    it), else the linear part alone; reports its time to ``progress``. For a design whose
-    absorbers follow the rotor speed the simulated part is replaced by a note (the baselines
-    fly the four-input step); :func:`build_adaptive_section` compares it on the ramp."""
-    t0 = time.perf_counter()
+def flown_section(design: Design, scenario: Scenario) -> tuple[list[str], list[Finding]]:
+    """The report section's simulated part on ``scenario`` (:func:`simulated_sections`) with the
+    baselines' discretisation; (lines, findings)."""
+    flown, _docs, findings = simulated_sections(design, scenario, heading="###")
+    return [*flown,
+            "Discretisation (every baseline alike): the part c₁ s of an improper C(s) on the "
+            "measured rate, a pole at s = 0 split off as an integrator (held while the axis's "
+            "command saturates: conditional integration), the rest by Tustin prewarped at the "
+            "axis's Ω, at the design's controller period; vdva flies its own step (the one the "
+            "C runs). ρ: spectral radius of the sampled linear loop of the axis."], findings
+
+
+def baseline_section(design: Design, scenario: Scenario | None, figures: Path,
+                     link: str = "figures/compare.png") -> tuple[list[str], list[Finding]]:
+    """The report's section: :func:`linear_section` and, on ``scenario`` (None: none), the
+    simulated comparison (:func:`flown_section`), with the findings of the simulated part."""
+    lines = linear_section(design, figures, link)
+    if not lines or scenario is None:
+        return lines, []
+    flown, findings = flown_section(design, scenario)
+    return lines + flown, findings
+
+
+def baseline_plan(resolved: ResolvedDesign, scenarios: Sequence[Scenario],
+                  compare_on: str) -> tuple[Design, Scenario | None, bool]:
+    """What the build compares: (design, the scenario of the simulated part or None, whether
+    the design's absorbers follow the rotor speed).
+
+    The simulated part flies the build's ``compare_on`` scenario when it is among
+    ``scenarios`` (its design as the scenario resolves it), else none; for a design whose
+    absorbers follow the rotor speed none either (the baselines fly the four-input step;
+    :func:`build_adaptive_section` compares it on the ramp)."""
     scenario = next((s for s in scenarios if s.name == compare_on), None)
     design = resolved.design if scenario is None else resolve_scenario(scenario, resolved).design
     moving = bool(design.adaptive_absorbers())
-    if moving:      # the simulated comparison flies vdva's four-input step: not with a rotor speed
-        scenario = None
-    lines, findings = baseline_section(design, scenario, figures)
-    if moving and lines:
-        lines += ["The simulated comparison with these baselines is not run for a design whose "
-                  "absorbers follow the rotor speed (they fly the four-input step); the comparison "
-                  "below flies it against its fixed absorbers and a sensor-side dynamic notch on "
-                  "the moving scenario.", ""]
-    progress(f"  baselines{'' if scenario is None else ' on ' + scenario.name}: "
-             f"{time.perf_counter() - t0:.1f} s")
+    return design, None if moving else scenario, moving
+
+
+def baseline_lines(linear: list[str], flown: tuple[list[str], list[Finding]] | None,
+                   moving: bool) -> tuple[list[str], list[Finding]]:
+    """The build's section from its parts (:func:`linear_section`, :func:`flown_section` or
+    None), with the note for a design whose absorbers follow the rotor speed."""
+    if not linear:
+        return [], []
+    lines, findings = (linear, []) if flown is None else (linear + flown[0], flown[1])
+    if moving:
+        lines = [*lines, "The simulated comparison with these baselines is not run for a design "
+                 "whose absorbers follow the rotor speed (they fly the four-input step); the "
+                 "comparison below flies it against its fixed absorbers and a sensor-side dynamic "
+                 "notch on the moving scenario.", ""]
     return lines, findings
 
 

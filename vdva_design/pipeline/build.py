@@ -56,7 +56,13 @@ from vdva_design.codegen.code_metrics import measure
 from vdva_design.codegen.generate import DesignRejected, generate, write_code
 from vdva_design.design import ConfigError, Design
 from vdva_design.fileio import LAYOUT, atomic_dir
-from vdva_design.pipeline.baseline_stage import build_adaptive_section, build_baseline_section
+from vdva_design.pipeline.baseline_stage import (
+    baseline_lines,
+    baseline_plan,
+    build_adaptive_section,
+    flown_section,
+    linear_section,
+)
 from vdva_design.pipeline.build_jobs import StagePool, build_jobs
 from vdva_design.pipeline.build_options import BuildOptions, build_options
 from vdva_design.pipeline.plant_comparison import (
@@ -272,12 +278,28 @@ def _codegen_stage(design: Design, stage: Path) -> tuple[CodeSummary | None, lis
                        forced=code.forced, builds=builds, notes=notes), []
 
 
-def _baseline_job(resolved: ResolvedDesign, scenarios: list, compare_on: str,
-                  figures: Path) -> tuple[list[str], list, list[str]]:
-    """:func:`build_baseline_section` as a worker's job: (lines, findings, progress lines)."""
-    said: list[str] = []
-    lines, found = build_baseline_section(resolved, scenarios, compare_on, figures, said.append)
-    return lines, found, said
+def _timed_job(fn: Callable, *args) -> tuple[object, float]:
+    """``fn(*args)`` as a worker's job: (its value, its own seconds)."""
+    t0 = time.perf_counter()
+    return fn(*args), time.perf_counter() - t0
+
+
+def _submit_baselines(pool: StagePool, resolved: ResolvedDesign, scenarios: list, compare_on: str,
+                      figures: Path) -> Callable[[], tuple[list[str], list, str]]:
+    """The baselines' section (:mod:`vdva_design.pipeline.baseline_stage`) as two jobs, its
+    simulated part and its linear part, each about half of it; returns the call that collects
+    them: (lines, findings, progress line)."""
+    design, scenario, moving = baseline_plan(resolved, scenarios, compare_on)
+    flown = pool.submit(_timed_job, flown_section, design, scenario) \
+        if scenario is not None and any(ax.absorbers for ax in design.axes.values()) else None
+    linear = pool.submit(_timed_job, linear_section, design, figures)
+
+    def collect():
+        (lin, t_lin), (fl, t_fl) = linear.result(), flown.result() if flown else (None, 0.0)
+        lines, found = baseline_lines(lin, fl, moving)
+        where = "" if scenario is None else " on " + scenario.name
+        return lines, found, f"  baselines{where}: {t_lin + t_fl:.1f} s of work in two jobs"
+    return collect
 
 
 def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
@@ -317,10 +339,10 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
     with atomic_dir(out) as stage, StagePool(jobs) as pool:
         # the proofs, the C and the baselines need no run: they go to the workers first
         t_jobs = time.perf_counter()
+        comparing = _submit_baselines(pool, resolved, scenarios, options.compare_on,
+                                      stage / LAYOUT["report"] / "figures")
         proving = pool.submit(prove_design, design)
         coding = pool.submit(_codegen_stage, design, stage)
-        comparing = pool.submit(_baseline_job, resolved, scenarios, options.compare_on,
-                                stage / LAYOUT["report"] / "figures")
         t0 = time.perf_counter()
         progress(f"[1/5] design: checks (method {resolved.method}, "
                  f"fingerprint {resolved.fingerprint})")
@@ -332,29 +354,17 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
             write_design(resolved, check, stage / LAYOUT["design"], verdict=verdict)
         progress(f"      {'pass' if verdict.ok else 'FAIL'} ({time.perf_counter() - t0:.1f} s)")
 
-        t0 = time.perf_counter()
-        where = f"in {jobs} worker processes" if jobs else "here"
+        # the simulations fly while the workers prove and generate: their results are taken after
+        where = f"in {jobs} worker processes, beside the simulations" if jobs else "after the simulations"
         progress(f"[2/5] derive: symbolic proofs ({where})")
-        proofs = proving.result()
-        if not report_only:     # vdva report links to them where vdva derive writes them
-            write_derivations(render_derivations(proofs), stage / LAYOUT["derive"])
-        verdict = verdict.add("proof", proof_findings(proofs))
-        progress(f"      {sum(p.verified for p in proofs.proofs)}/{len(proofs.proofs)} hold "
-                 f"({time.perf_counter() - (t_jobs if jobs else t0):.1f} s)")
-
-        t0 = time.perf_counter()
         progress(f"[3/5] codegen: embedded C ({where})")
-        code, code_failures = coding.result()
-        verdict = verdict.add("codegen", code_failures)
-        progress(f"      {'written' if code else 'refused'} "
-                 f"({time.perf_counter() - (t_jobs if jobs else t0):.1f} s)")
-
         t0 = time.perf_counter()
         progress(f"[4/5] simulate: {', '.join(names)}")
-        runs, comparisons, verdict, plants, drawing = _simulate_stage(
+        designed = verdict
+        runs, comparisons, flown, plants, drawing = _simulate_stage(
             resolved, check.failures(), scenarios, options, stage, verdict, pool,
             write_data=not (reference or report_only), progress=progress)
-        robust = None
+        robust, studied = None, []
         if options.robust_runs:
             t1 = time.perf_counter()
             robust = robust_stage(resolved, options.robust_runs, stage, scenarios,
@@ -362,15 +372,26 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
             if robust is not None:
                 progress(f"  Monte Carlo, {options.robust_runs} runs: "
                          f"{robust.bounded_fraction:.0%} bounded ({time.perf_counter() - t1:.1f} s)")
-                verdict = verdict.add("study", study_findings(robust.bounded_fraction, options.robust_runs))
+                studied = study_findings(robust.bounded_fraction, options.robust_runs)
         adaptive = build_adaptive_section(resolved, scenarios, options.compare_on, progress,
                                           None if reference or report_only else stage / LAYOUT["simulate"],
                                           check.moving)
-        baselines, found, said = comparing.result()
-        for line in said:
-            progress(line)
-        verdict = verdict.extend(found)
+        baselines, found, said = comparing()
+        progress(said)
         baselines += adaptive
+        t1 = time.perf_counter()
+        proofs = proving.result()
+        if not report_only:     # vdva report links to them where vdva derive writes them
+            write_derivations(render_derivations(proofs), stage / LAYOUT["derive"])
+        progress(f"      derive: {sum(p.verified for p in proofs.proofs)}/{len(proofs.proofs)} hold "
+                 f"({time.perf_counter() - (t_jobs if jobs else t1):.1f} s)")
+        t1 = time.perf_counter()
+        code, code_failures = coding.result()
+        progress(f"      codegen: {'written' if code else 'refused'} "
+                 f"({time.perf_counter() - (t_jobs if jobs else t1):.1f} s)")
+        # the verdict in the stages' order: design, proofs, C, flights, study, baselines
+        verdict = designed.add("proof", proof_findings(proofs)).add("codegen", code_failures) \
+            .extend(flown.findings[len(designed.findings):]).add("study", studied).extend(found)
         progress(f"      done ({time.perf_counter() - t0:.1f} s)")
 
         pool.checkpoint()
