@@ -149,7 +149,7 @@ def counterexamples(seed: int, draws: int = DRAWS) -> list[str]:
     return out
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize("seed", [0, pytest.param(1, marks=pytest.mark.slow), 2])   # 1: ~15 s
 def test_no_random_draw_beats_optimal(seed):
     assert counterexamples(seed, draws=100) == []
 
@@ -190,6 +190,7 @@ method = "optimal"
 """
 
 
+@pytest.mark.slow        # about 10 s: a whole optimal vehicle
 def test_a_slow_position_loop_is_not_failed_for_being_slow(tmp_path):
     """1.2 kg, τ_m = 30 ms, absorbers on z and φ, θ only: the position loops get the cascade's
     bandwidth ω_att/10 (the motor lag shapes φ, θ, not x, y). Under the paper's attitude law

@@ -181,6 +181,7 @@ def _de_optimum(M, w, beta0_min, beta1_max):
     return -differential_evolution(negdecay, bnds, seed=1, tol=1e-10, maxiter=200).fun
 
 
+@pytest.mark.slow        # about 10 s of SLSQP and differential evolution
 def test_optimal_with_binding_bounds():
     res = tune(PAPER, "optimal", bounds={"psi": {"beta0_min": 1600.0, "beta1_max": 100.0}},
                starts=4)
@@ -359,6 +360,7 @@ def test_a_tuned_design_tolerates_the_stated_motor_lag(method):
     assert not axis_robustness(ideal.design, "phi").covers(0.02)
 
 
+@pytest.mark.slow        # about 15 s: the tuner exhausts every start before it says so
 def test_an_infeasible_motor_lag_is_said_and_fails_the_check():
     """A 1 s motor (the largest accepted) on the paper's vehicle: no loop tolerates it."""
     from vdva_design.config import design_from_dict

@@ -53,7 +53,12 @@ EXPECTED_EXIT = {
 }
 
 
-@pytest.fixture(scope="module", params=VEHICLES, ids=NAMES)
+#: The examples whose optimal tuning takes 10–15 s each: their design tests are slow ones.
+_HEAVY = ("heavy-5kg", "quad-1500g")
+
+
+@pytest.fixture(scope="module", ids=NAMES, params=[
+    pytest.param(p, marks=pytest.mark.slow) if p.stem in _HEAVY else p for p in VEHICLES])
 def resolved(request):
     return resolve(str(request.param))
 
