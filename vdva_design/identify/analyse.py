@@ -116,6 +116,9 @@ class Identification:
     notes : list of str
     sensor_rate : float or None
         The gyro's rate, Hz (sensor_combined), when logged.
+    gyro : tuple or None
+        (t s, body rates (n, 3) rad/s on vdva's axes, rate Hz) of sensor_combined's gyro on a
+        uniform grid, when logged.
     """
 
     log: FlightLog
@@ -237,8 +240,8 @@ def identify(path, design=None) -> Identification:
         for k, name in enumerate(("gyro x", "gyro y", "gyro z")):
             found.extend(classify_peaks(name, t, w[:, k], rate, "rad/s", rotor_hz=hz,
                                         relative=bool(rotor and rotor.relative)))
-    checked = [alias_status(f, _cross(f.signal, found, res, gyro, _gyro_fft(log))) for f in found]
     fft = _gyro_fft(log)
+    checked = [alias_status(f, _cross(f.signal, found, res, gyro, fft)) for f in found]
     if fft:
         listed = ", ".join(f"{v:g}" for v in fft)
         notes.append(f"sensor_gyro_fft peaks (onboard, full gyro rate): {listed} Hz")
