@@ -298,7 +298,10 @@ def source(ctx: Context, casadi_code: str, n_core: int, *, state_in_place: bool 
  * casadi_real = {it.real}), post-processed by vdva: every CasADi symbol made static, CasADi's
  * external-function API (checkout, sparsity, names) dropped, unused parameters voided, the
  * law's and mixer's tests for NULL inputs dropped (the step passes its structs){
-        ', single-precision <math.h> functions' if it.precision == 'float' else ''}.
+        ', single-precision <math.h> functions' if it.precision == 'float' else ''}; the law's
+ * operations ordered libm calls first, then the next state that needs none (fewer values live
+ * across the calls), {'its status bits ORed as integers and returned' if flag_bits is not None
+                           else 'its status bits summed in one real'}.
  * Part 2 is the API: {p}_init, {p}_step (the guards, in plain C) and the attitude conversion.
  */
 #include "{p}.h"

@@ -9,9 +9,10 @@ floating-point register is caller-saved, on the Cortex-M4F s0–s15), and each c
 turned into a real, multiplied and added. :func:`ordered_law` builds the same expressions
 as a function whose outputs are, in order,
 
-0. ``calls``: the results of the law's libm calls (cos, atan, …), never stored (the C drops
-   the stores, :func:`place_outputs`): only there so that CasADi computes them first, with
-   little else live across them;
+0. ``calls``: the results of the law's libm calls (cos, atan, …; none when there are more
+   than :data:`MAX_HOISTED_CALLS`), never stored (the C drops the stores,
+   :func:`place_outputs`): only there so that CasADi computes them first, with little else
+   live across them;
 1. the entries of ``xi_next`` that need no libm call (the absorbers' exact ZOH maps), while
    their operands are in registers;
 2. ``conds``: condition_k of each status bit, 0 or 1 (:func:`flag_terms`), ORed into the
@@ -42,12 +43,20 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-__all__ = ["CALL_OPS", "OrderedLaw", "flag_terms", "libm_calls", "ordered_law", "place_outputs"]
+__all__ = ["CALL_OPS", "MAX_HOISTED_CALLS", "OrderedLaw", "flag_terms", "libm_calls", "ordered_law",
+           "place_outputs"]
 
 #: CasADi operations that the C computes with a libm call.
 CALL_OPS = frozenset({ca.OP_COS, ca.OP_SIN, ca.OP_TAN, ca.OP_ATAN, ca.OP_ASIN, ca.OP_ACOS,
                       ca.OP_EXP, ca.OP_LOG, ca.OP_SQRT, ca.OP_ATAN2, ca.OP_SINH, ca.OP_COSH,
                       ca.OP_TANH, ca.OP_EXPM1, ca.OP_POW, ca.OP_FMOD})
+#: Most libm calls hoisted to the front (none when the law has more): with more (the estimated
+#: absorbers' five each), their results stay live across each other's calls. Measured on the
+#: specialised wrench-only build (host double / float instructions, Cortex-M4F frame): the
+#: paper's design (4 calls) 687 / 603, 144 B not hoisted, 630 / 544, 120 B hoisted; all six
+#: absorbers estimated 4,110 / 3,668, 248 B not hoisted, 4,294 / 3,842, 1,104 B hoisted; one
+#: estimated 1,307 / 1,140, 152 B not hoisted, 1,280 / 1,102, 320 B hoisted.
+MAX_HOISTED_CALLS = 8
 #: The comparison operations a status condition may be.
 _COMPARISONS = frozenset({ca.OP_LT, ca.OP_LE, ca.OP_EQ, ca.OP_NE, ca.OP_OR, ca.OP_AND, ca.OP_NOT})
 
@@ -144,6 +153,8 @@ def ordered_law(law: ca.Function, name: str | None = None) -> OrderedLaw:
     conds = ca.vertcat(*[c for _, c in terms]) if terms else outs["flags"]
     rest = [n for n in names if n != "flags"]
     calls = libm_calls([outs[n] for n in names])
+    if len(calls) > MAX_HOISTED_CALLS:     # their results would be live across each other's
+        calls = []
     hashes = {c.nz[0].element_hash() for c in calls}
     xi = outs["xi_next"]
     free = [k for k in range(xi.numel()) if not _depends_on(xi.nz[k], hashes)]
