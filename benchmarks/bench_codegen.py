@@ -47,7 +47,9 @@ CasADi operations the step runs                        401          347         
 =================================================  =======  ===========  ============  ======
 
 So the targets are missed: like-for-like by 26 / 31 instructions, 214 B and 32 B; the default
-by 141 / 168 instructions. Before the law was rearranged
+by 141 / 168 instructions. The inputs differ, and flatter the generated step: on the near-hover
+driver its libm calls cost 175 / 93 instructions (its own code 455 / 451), on the anchor's
+trajectory the anchor's cost 241 / 130 (its own 367 / 387, by its README). Before the law was rearranged
 (:mod:`vdva_design.codegen.law_order`: libm calls first, the call-free next state next, the
 status conditions ORed as integers) the figures were 941 / 748 / 690 (double), 857 / 671 /
 608 (float), 2,652 / 2,270 / 2,022 B and 208 / 184 / 184 B; the emulated default step 948.
