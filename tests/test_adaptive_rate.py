@@ -13,7 +13,7 @@ import scipy.linalg as sla
 
 from vdva_design.analysis.adaptive_range import moving_ranges
 from vdva_design.analysis.frequency_range import _a, floquet_radius
-from vdva_design.analysis.rate_bound import laurent_loop, rate_findings, triangle_radius
+from vdva_design.analysis.rate_bound import floquet_rate, laurent_loop, rate_findings, triangle_radius
 from vdva_design.design import paper_design
 from vdva_design.scenarios.moving import FrequencyStep, Ramp, Sweep
 from vdva_design.scenarios.parse import get_scenario
@@ -69,3 +69,12 @@ def test_runs_faster_than_what_is_proved_are_named():
     assert "2e+03 %/s" in line and "Floquet" in line
     assert rate_findings(replace(fast, disturbances=tuple(replace(d, axis="y") for d in fast.disturbances)),
                          ranges) == []                             # y's absorbers are fixed
+
+
+def test_the_scan_finds_a_parametric_resonance_where_there_is_one():
+    """±70 % under constant m_a on the paper's x: the triangle turns unstable near 300 %/s."""
+    rates = tuple(np.geomspace(0.01, 100.0, 41))
+    good, bad = floquet_rate(paper_design(), "x", (0.3, 1.7), "mass", rates=rates)
+    assert 2.0 < good < bad < 4.0
+    loop = laurent_loop(paper_design(), "x", "mass")
+    assert triangle_radius(loop, (0.3, 1.7), bad) >= 1.0 > triangle_radius(loop, (0.3, 1.7), good)
