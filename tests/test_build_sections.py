@@ -7,9 +7,13 @@ apart from :mod:`test_build`'s default build and run beside it under a parallel 
 import json
 import re
 
+import numpy as np
+import pytest
 from click.testing import CliRunner
+from pyulog import ULog
 
 from vdva_design.cli import main
+from vdva_design.sim.ulog_run import FLIP
 
 
 def _run(tmp_path, command: str, config: str, out: str):
@@ -67,3 +71,21 @@ def test_build_report_compares_the_papers_model_with_a_rigid_body(tmp_path):
     _, none = _run(tmp_path, "build", '[build]\nscenarios = ["paper-1-disturbed"]\ncomparisons = []\n'
                    'robust_runs = 0\nplant_compare_on = ""\n', "p")
     assert "against a rigid body" not in (none / "reports" / "README.md").read_text()
+
+
+@pytest.mark.slow
+def test_build_writes_each_run_as_a_ulog_at_the_rate_asked(tmp_path):
+    """``[build] ulog_rate = 250``: every scenario's run also as ``run.ulg`` (PX4's topics, as
+    ``vdva simulate --ulog``), logged every 4th row of the 1 kHz run, reading back with pyulog
+    to 1e-6 of ``trajectory.csv`` at those rows; without the key no ULog is written."""
+    base = ('[scenarios.short]\nbase = "paper-1-disturbed"\nduration = 2.0\nmetrics_window = [1.0, 2.0]\n'
+            '[build]\nscenarios = ["short"]\ncomparisons = []\nrobust_runs = 0\nplant_compare_on = ""\n')
+    _, out = _run(tmp_path, "build", base + "ulog_rate = 250.0\n", "u")
+    run = out / "simulations" / "short"
+    csv = np.genfromtxt(run / "trajectory.csv", delimiter=",", names=True)[::4]
+    pos = ULog(str(run / "run.ulg")).get_dataset("vehicle_local_position").data
+    assert np.allclose(pos["timestamp"] * 1e-6, csv["t"], rtol=0, atol=1e-6)
+    for k, axis in enumerate(("x", "y", "z")):
+        assert np.allclose(pos[axis] * FLIP[k], csv[axis], rtol=1e-6, atol=1e-6), axis
+    _, plain = _run(tmp_path, "build", base, "p")
+    assert not (plain / "simulations" / "short" / "run.ulg").exists()

@@ -108,6 +108,9 @@ _BUILD = (
         meaning="The scenario the comparisons run on (absent: paper-1-disturbed when flown)."),
     Key("build.robust_runs", "integer", "", 32, 0, 10_000,
         meaning="Runs of the report's Monte Carlo study (0: none)."),
+    Key("build.ulog_rate", "float", "Hz", 0.0, 0.0, 1e5,
+        meaning="Also write each scenario's run as simulations/<scenario>/run.ulg, a PX4 ULog at this "
+                "rate (as vdva simulate --ulog; the run's own rate when higher than it; 0: none)."),
     Key("build.plant_compare_on", "string", example="paper-1", bound='among build.scenarios; "": none',
         meaning="The scenario flown on Eq. 3 and the rigid body (absent: paper-1 when flown, else "
                 "compare_on)."),

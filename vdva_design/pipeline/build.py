@@ -157,7 +157,8 @@ def _simulate_stage(resolved: ResolvedDesign, check_failures: list[str], scenari
         outcome = outcomes[scenario.name] = run_scenario(sresolved, scenario, mode,
                                                          failures=checked[sresolved.fingerprint])
         if write_data:
-            write_run(outcome, stage / LAYOUT["simulate"] / scenario.name)
+            write_run(outcome, stage / LAYOUT["simulate"] / scenario.name,
+                      ulog_rate=options.ulog_rate, rotor_design=sresolved.design)
         run = ScenarioRun(name=scenario.name, description=scenario.description, mode=mode,
                           design_name=sresolved.design.name
                           + ("" if scenario.absorbers else " without absorbers"),
@@ -296,9 +297,8 @@ def _submit_baselines(pool: StagePool, resolved: ResolvedDesign, scenarios: list
 
     def collect():
         (lin, t_lin), (fl, t_fl) = linear.result(), flown.result() if flown else (None, 0.0)
-        lines, found = baseline_lines(lin, fl, moving)
         where = "" if scenario is None else " on " + scenario.name
-        return lines, found, f"  baselines{where}: {t_lin + t_fl:.1f} s of work in two jobs"
+        return (*baseline_lines(lin, fl, moving), f"  baselines{where}: {t_lin + t_fl:.1f} s in two jobs")
     return collect
 
 

@@ -8,6 +8,7 @@
     compare_on = "paper-1-disturbed"             # the scenario they run on (the default)
     robust_runs = 32                             # the report's Monte Carlo study (0: none)
     plant_compare_on = "paper-1"                 # flown on Eq. 3 and the rigid body ("": none)
+    ulog_rate = 250.0                            # each run also as run.ulg, a PX4 ULog (default 0: none)
 
 Without CONFIG a build flies the paper's scenarios (:data:`PAPER_SCENARIOS`).
 """
@@ -20,6 +21,7 @@ from vdva_design.config import reject_unknown_keys
 from vdva_design.design import ConfigError
 from vdva_design.pipeline.plant_comparison import DEFAULT_PLANT_COMPARE_ON
 from vdva_design.pipeline.robust_stage import BUILD_STUDY_RUNS, build_study_runs
+from vdva_design.validation import check_value
 
 __all__ = ["COMPARISONS", "DEFAULT_COMPARE_ON", "PAPER_SCENARIOS", "BuildOptions", "build_options",
            "configured_scenarios"]
@@ -62,6 +64,8 @@ class BuildOptions:
         Runs of the Monte Carlo study in the report (0: none).
     plant_compare_on : str
         The scenario flown on Eq. 3 and on the rigid body, which must fly it ("" : none).
+    ulog_rate : float
+        Each run also written as a PX4 ULog (``run.ulg``) at this rate, Hz (0: none).
     """
 
     scenarios: list[str]
@@ -70,6 +74,7 @@ class BuildOptions:
     compare_on_given: bool = False
     robust_runs: int = BUILD_STUDY_RUNS
     plant_compare_on: str = ""
+    ulog_rate: float = 0.0
 
 
 def build_options(raw: dict, config_given: bool) -> BuildOptions:
@@ -85,7 +90,7 @@ def build_options(raw: dict, config_given: bool) -> BuildOptions:
     if not isinstance(table, dict):
         raise ConfigError("build", "must be a table")
     reject_unknown_keys(table, {"scenarios", "comparisons", "compare_on", "robust_runs",
-                                "plant_compare_on"}, "build")
+                                "plant_compare_on", "ulog_rate"}, "build")
     if "scenarios" in table:
         names = table["scenarios"]
         if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
@@ -119,4 +124,5 @@ def build_options(raw: dict, config_given: bool) -> BuildOptions:
                           f"scenarios ({', '.join(names)})")
     return BuildOptions(scenarios=names, comparisons=tuple(comparisons), compare_on=compare_on,
                         compare_on_given=given, robust_runs=build_study_runs(table),
-                        plant_compare_on=plant_on if plant_on in names else "")
+                        plant_compare_on=plant_on if plant_on in names else "",
+                        ulog_rate=float(check_value("build.ulog_rate", table.get("ulog_rate", 0.0))))

@@ -118,6 +118,7 @@ from vdva_design.scenarios.scenario import Scenario
 from vdva_design.sim.metrics import Metrics, compute_metrics, limit_summary
 from vdva_design.sim.moving_metrics import MovingMetrics, moving_metrics, moving_metrics_json
 from vdva_design.sim.simulate import SimulationError, SimulationResult, simulate
+from vdva_design.sim.ulog_run import write_run_ulog
 from vdva_design.tuning.resolve import ResolvedDesign
 
 __all__ = ["ScenarioOutcome", "decode_status", "metrics_json",
@@ -323,13 +324,18 @@ def metrics_json(outcome: ScenarioOutcome) -> dict:
     return data
 
 
-def write_run(outcome: ScenarioOutcome, folder: str | Path) -> list[Path]:
+def write_run(outcome: ScenarioOutcome, folder: str | Path, *, ulog_rate: float = 0.0,
+              rotor_design: Design | None = None) -> list[Path]:
     """Write ``trajectory.csv`` and ``metrics.json`` of ``outcome`` into ``folder`` (created).
+
+    ``ulog_rate`` > 0 (Hz): also ``run.ulg``, the run as a PX4 ULog at that rate
+    (:func:`~vdva_design.sim.ulog_run.write_run_ulog`; ``rotor_design``: the design whose
+    rotor-driven absorbers name the rotor speed logged, as ``vdva simulate --ulog`` passes it).
 
     Returns
     -------
     list of Path
-        The two files written.
+        The files written.
     """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
@@ -337,4 +343,7 @@ def write_run(outcome: ScenarioOutcome, folder: str | Path) -> list[Path]:
     csv_path.write_text(outcome.result.to_csv(), encoding="utf-8", newline="\n")
     text = json.dumps(metrics_json(outcome), indent=2, sort_keys=True, allow_nan=False)
     json_path.write_text(text + "\n", encoding="utf-8", newline="\n")
+    if ulog_rate > 0 and outcome.result.t.size:
+        return [csv_path, json_path, write_run_ulog(outcome.result, folder / "run.ulg", rate=ulog_rate,
+                                                    rotor_design=rotor_design)]
     return [csv_path, json_path]
