@@ -84,10 +84,12 @@ def test_the_plant_table_declares_the_sensor_and_the_loop_never_drops_it():
         sensed_controller(_rotor(paper_design()), SpeedSensor(rate=4.0, delay=0.3))
     design = _rotor(paper_design())
     s = replace(get_scenario("paper-1-disturbed"), duration=0.5, metrics_window=(0.0, 0.5), plant=p)
-    with pytest.raises(ConfigError, match=r"plant\.speed_sensor_rate: a rotor speed sensor is flown"):
-        simulate(design, s, "sampled")
+    auto = simulate(design, s, "sampled")         # the plant's sensor flown in front of the step
     run = simulate(design, s, "sampled", controller=sensed_controller(design, p.speed_sensor()))
     assert run.controller_state.shape[1] == len(sensed_controller(design, p.speed_sensor()).initial_state)
+    np.testing.assert_array_equal(auto.state, run.state)
+    with pytest.raises(ConfigError, match=r"mode: a rotor speed sensor .* runs in mode 'sampled'"):
+        simulate(design, s, "c")
 
 
 @pytest.mark.slow

@@ -137,7 +137,7 @@ class EstimatorSettings:
         Γ, 1/s: the frequency loop's rate near lock, ω' − Ω ≈ e^{−Γt}(ω'_0 − Ω); a ramp ω̇ is
         followed ω̇/Γ behind. 0 < Γ ≤ k·omega_min/2 (below the SOGI's bandwidth). None:
         10 1/s, or that bound with k = √2 when lower
-        (:func:`~vdva_design.model.frequency_estimator.absorber_estimator` resolves the
+        (:func:`~vdva_design.model.estimator_defaults.absorber_estimator` resolves the
         defaults).
     k : float or None
         SOGI damping, 0 < k < 2 (bandwidth k ω'). None: the narrowest the rate allows,

@@ -37,7 +37,9 @@ def design_json(design: Design, check: DesignCheck, tuning=None) -> dict:
     follow the rotor speed also has ``moving_range`` {``lambda_range``, ``law``, ``analysed``,
     ``reason``, ``frozen_hurwitz_proved``, ``worst_decay`` (1/s), ``phase_margin_min_deg``,
     ``stability_margin_min``, ``rate_bound_per_s`` (fraction of Ω per s),
-    ``omega_rate_bounds`` (rad/s², per absorber)}: :mod:`vdva_design.analysis.adaptive_range`.
+    ``omega_rate_bounds`` (rad/s², per absorber), ``floquet_rate_per_s`` (the triangle rate up
+    to which the flown schedule is stable, fraction of Ω per s), ``floquet_unstable_per_s``
+    (the first unstable one scanned, or null)}: :mod:`vdva_design.analysis.adaptive_range`.
     """
     base = design_to_dict(design)
     axes = {}
@@ -92,7 +94,8 @@ def design_json(design: Design, check: DesignCheck, tuning=None) -> dict:
             "reason": m.reason, "frozen_hurwitz_proved": m.proved, "worst_decay": m.worst_decay,
             "phase_margin_min_deg": m.phase_margin_min,
             "stability_margin_min": m.stability_margin_min,
-            "rate_bound_per_s": m.rate_bound, "omega_rate_bounds": list(m.omega_rate_bounds())}
+            "rate_bound_per_s": m.rate_bound, "omega_rate_bounds": list(m.omega_rate_bounds()),
+            "floquet_rate_per_s": m.floquet_rate, "floquet_unstable_per_s": m.floquet_unstable}
     return json_ready(out)
 
 

@@ -35,7 +35,7 @@ from vdva_design.cli._common import (
 )
 from vdva_design.design import ConfigError
 from vdva_design.fileio import atomic_dir
-from vdva_design.pipeline.scenario_run import run_scenario, status_findings, write_run
+from vdva_design.pipeline.scenario_run import run_findings, run_scenario, write_run
 from vdva_design.pipeline.verdicts import design_verdict
 from vdva_design.scenarios.parse import get_scenario, list_scenarios
 from vdva_design.scenarios.plant import PLANT_MODELS, PlantSpec
@@ -177,5 +177,5 @@ def command(config, scenario_name, mode, plant_model, out, duration, step, basel
                        f"{100 * sm['fraction_below_6_db']:.0f} %")
     for msg in outcome.controller_status:
         click.echo(f"  controller status: {msg}")
-    finish(verdict.add(f"scenario {scenario.name}", status_findings(result.status),
+    finish(verdict.add(f"scenario {scenario.name}", run_findings(outcome),
                        scenario.expected_failures), prefix="verdict: ")

@@ -75,8 +75,8 @@ from vdva_design.pipeline.robust_stage import robust_stage
 from vdva_design.pipeline.scenario_run import (
     ScenarioOutcome,
     needs_baseline,
+    run_findings,
     run_scenario,
-    status_findings,
     write_run,
 )
 from vdva_design.pipeline.verdicts import design_verdict, proof_findings, rigid_findings, study_findings
@@ -176,7 +176,7 @@ def _simulate_stage(resolved: ResolvedDesign, check_failures: list[str], scenari
             run.note = (f"The absorbers-off baseline diverged ({outcome.baseline_error}), "
                         "so no attenuation is given.")
         run.metrics = outcome.metrics
-        verdict = verdict.add(f"scenario {scenario.name}", status_findings(outcome.result.status),
+        verdict = verdict.add(f"scenario {scenario.name}", run_findings(outcome),
                               scenario.expected_failures)
         drawing.append((run, pool.submit(_figure_job, outcome.result, fig_root / scenario.name,
                                          outcome.baseline)))

@@ -61,6 +61,11 @@ baseline was run.
                                        null). The inputs in ``trajectory.csv`` and
                                        ``peak_inputs`` are the applied, saturated ones. Also
                                        for a run that diverged (its steps until the stop)
+``status_bits``                        every status bit the controller raised, by its name
+                                       (:func:`vdva_design.sim.metrics.status_summary`):
+                                       ``bit``, ``meaning``, ``fault``, ``fraction`` (of the
+                                       recorded steps), ``window_fraction`` (of the metrics
+                                       window's), ``first_s``, ``last_s``, ``at_end`` (*ok*)
 ``moving``                             present only for a scenario with a moving frequency
                                        (:mod:`vdva_design.scenarios.moving`): one object per
                                        moving disturbance, its error demodulated against its
@@ -109,20 +114,24 @@ from pathlib import Path
 
 import numpy as np
 
+from vdva_design.analysis.adaptive_range import moving_ranges
 from vdva_design.analysis.checks import check_design
+from vdva_design.analysis.rate_bound import rate_findings
+from vdva_design.analysis.thresholds import THRESHOLDS
 from vdva_design.design import Design
 from vdva_design.model.status_word import FAULT_BITS, STATUS_MEANINGS, UNLOCKED_STATUS_BIT
 from vdva_design.report.design_files import design_summary
 from vdva_design.scenarios.plant import PlantSpec
 from vdva_design.scenarios.scenario import Scenario
-from vdva_design.sim.metrics import Metrics, compute_metrics, limit_summary
+from vdva_design.sim.metrics import Metrics, compute_metrics, limit_summary, status_window_findings
 from vdva_design.sim.moving_metrics import MovingMetrics, moving_metrics, moving_metrics_json
 from vdva_design.sim.simulate import SimulationError, SimulationResult, simulate
+from vdva_design.sim.speed_sensor import sensor_findings
 from vdva_design.sim.ulog_run import write_run_ulog
 from vdva_design.tuning.resolve import ResolvedDesign
 
 __all__ = ["ScenarioOutcome", "decode_status", "metrics_json",
-           "needs_baseline", "plant_json", "run_scenario", "status_findings", "write_run"]
+           "needs_baseline", "plant_json", "run_findings", "run_scenario", "status_findings", "write_run"]
 
 
 @dataclass
@@ -207,6 +216,25 @@ def status_findings(status: np.ndarray) -> list[str]:
            if seen >> b & 1]
     if int(status[-1]) >> UNLOCKED_STATUS_BIT & 1:
         out.append(f"the controller status at the run's end: {STATUS_MEANINGS[UNLOCKED_STATUS_BIT]}")
+    return out
+
+
+def run_findings(outcome: ScenarioOutcome) -> list[str]:
+    """The verdict's lines of a completed run: :func:`status_findings`, an estimator unlocked
+    over the metrics window (:func:`~vdva_design.sim.metrics.status_window_findings`), a
+    frequency that moves faster than its moving absorbers' proved rate
+    (:func:`~vdva_design.analysis.rate_bound.rate_findings`) and, behind a rotor speed
+    sensor, an attenuation during the change below the rejection threshold with the
+    sensor's reason (:func:`~vdva_design.sim.speed_sensor.sensor_findings`)."""
+    result, design, scenario = outcome.result, outcome.result.design, outcome.scenario
+    out = status_findings(result.status)
+    if outcome.metrics is not None:
+        out += status_window_findings(outcome.metrics.status_bits)
+    if design.adaptive_absorbers() and any(d.frequency is not None for d in scenario.disturbances):
+        out += rate_findings(scenario, moving_ranges(design))
+    if outcome.moving and design.rotor_absorbers():
+        out += sensor_findings(result.plant.speed_sensor(), 1.0 / design.controller.rate,
+                               outcome.moving, THRESHOLDS.rejection_min_db)
     return out
 
 

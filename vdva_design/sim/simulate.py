@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from vdva_design.design import AXES, ConfigError, Design
+from vdva_design.model.adaptive_absorbers import has_rotor_input
 from vdva_design.model.attitude import measurement_from_quaternion
 from vdva_design.model.discrete_controller import initial_state
 from vdva_design.scenarios.parse import validate_scenario
@@ -35,6 +36,7 @@ from vdva_design.sim.plant_functions import (
     true_state,
 )
 from vdva_design.sim.rigid_body import STATE_NAMES
+from vdva_design.sim.speed_sensor import sensed_controller
 from vdva_design.tuning.resolve import resolve_scenario
 from vdva_design.validation import validate_design
 
@@ -270,6 +272,11 @@ def simulate(design: Design, scenario: Scenario, mode: str = "continuous", *,
                           "mode 'sampled' or 'c', not 'continuous': the continuous law of "
                           "Eqs. 13-16 has fixed Ω")
     validate_design(design)
+    if controller is None and spec.speed_sensor().active and has_rotor_input(design):
+        if mode != "sampled":     # the sensor is a controller step of its own: sampled only
+            raise ConfigError("mode", f"a rotor speed sensor (plant.speed_sensor_*) runs in mode "
+                              f"'sampled', not {mode!r}")
+        controller = sensed_controller(design, spec.speed_sensor())
     if mode == "c":
         loop = c_loop(design, scenario, spec)
         lp = loop.plant_model
