@@ -6,13 +6,16 @@ only: the rule texts are MISRA's and not redistributable, so nothing here quotes
 
 :data:`DEVIATIONS` is the documented deviation list: every rule the addon reports on the
 generated C of any build (double or float, with or without ``--specialise``, rotor forces or
-not), with its MISRA category and the reason the generated code departs from it. A finding
-of a rule not in it is a new departure: the tests and CI fail on it
-(:func:`undocumented`). The generated folder's README lists the same rules
-(:func:`deviation_table`).
+not), with its MISRA category and the reason the generated code departs from it. Each
+cppcheck release reports a subset of it (2.10, Debian 12, reports 2.3, 2.5 and 8.7, which
+2.17, Debian 13, does not; 2.17 adds 15.5, 18.4 and 21.1): the list covers both, so the check
+passes on either and fails on a new departure. A finding of a rule not in it is a new
+departure: the tests and CI fail on it (:func:`undocumented`). The generated folder's README
+lists the same rules (:func:`deviation_table`).
 
 The required rules deviated from fall in three groups: CasADi's generated expressions
-(10.3: a comparison's value stored in a real, 11.9: its NULL tests ``res[i]!=0``); the
+(10.3: a comparison's value stored in a real, 11.9: its NULL tests ``res[i]!=0``, 21.1: its
+``_CASADI_NAMESPACE_CONCAT`` macro); the
 real-array view of the interface structs (the step passes its structs to CasADi as arrays
 of reals, which the header guarantees with compile-time size checks); and the guard code's
 compact style (14.4, 15.6, 17.7, 10.4, 12.2, 5.5), kept because the instruction-count and
@@ -63,10 +66,17 @@ DEVIATIONS = {
                          "16 bits), so every shift is defined"),
     "12.3": ("Advisory", "CasADi declares its temporaries several to a line"),
     "14.4": ("Required", "the NULL tests of <prefix>_init use the pointer as the condition"),
+    "15.5": ("Advisory", "the step returns at once, with the NULL-argument status bit, when a pointer "
+                         "argument is NULL (reported by cppcheck 2.17, Debian 13)"),
     "15.6": ("Required", "single-statement if and for bodies of the guard code are written "
                          "without braces"),
     "17.7": ("Required", "CasADi's functions return 0 always; the step ignores it"),
+    "18.4": ("Advisory", "the mixer's three parameters are passed to CasADi as the last members of "
+                         "the parameter struct, its real-array view offset by a constant (reported "
+                         "by cppcheck 2.17, Debian 13)"),
     "20.10": ("Advisory", "CasADi's CASADI_PREFIX macro pastes its prefix with ##"),
+    "21.1": ("Required", "CasADi defines its helper macro _CASADI_NAMESPACE_CONCAT, an identifier "
+                         "reserved to the implementation (reported by cppcheck 2.17, Debian 13)"),
 }
 
 _FINDING_RE = re.compile(r"^(?P<file>[^:\n]+):(?P<line>\d+):\d+: \w+: .*\[misra-c2012-(?P<rule>[\d.]+)\]$",
