@@ -9,8 +9,9 @@ constant as actuator lag; above them the headline of where vdva wins, ties and l
 statement of what vdva is (:mod:`vdva_design.analysis.comparison_summary`, proof 7 of
 :mod:`vdva_design.proofs.resonant_equivalence`), below them the frequency-adaptive PR and the
 PX4, ArduPilot and Betaflight notch banks (:mod:`vdva_design.analysis.flight_stack_filters`).
-Writes ``compare.md``, ``compare.json`` and the figure ``compare.png``
-(:mod:`vdva_design.report.compare_figures`) into ``--out`` atomically and prints the Markdown.
+Writes ``compare.md``, ``compare.json`` (:mod:`vdva_design.report.compare_files`) and the
+figure ``compare.png`` (:mod:`vdva_design.report.compare_figures`) into ``--out`` atomically
+and prints the Markdown.
 ``--scenario NAME`` (repeatable) adds the simulated comparison on that scenario, both plants
 (:func:`vdva_design.pipeline.baseline_stage.simulated_sections`: every controller in the same
 nonlinear loop, mode sampled) to ``compare.md`` and ``compare.json`` (key ``simulated``); on a
@@ -21,19 +22,12 @@ Exit 0 when it ran, 2 on bad input (nothing written).
 
 from __future__ import annotations
 
-import json
-
 import click
 
-from vdva_design.analysis.baseline_compare import comparison_table, linear_comparison
-from vdva_design.analysis.baseline_designs import BASELINES, FAIRNESS
+from vdva_design.analysis.baseline_compare import linear_comparison
+from vdva_design.analysis.baseline_designs import BASELINES
 from vdva_design.analysis.checks import check_design
-from vdva_design.analysis.comparison_summary import (
-    EQUIVALENCE,
-    extra_sections,
-    headline_section,
-    summary_json,
-)
+from vdva_design.analysis.comparison_summary import extra_sections
 from vdva_design.cli._common import (
     config_argument,
     default_out,
@@ -43,7 +37,7 @@ from vdva_design.cli._common import (
     out_option,
 )
 from vdva_design.design import AXES, ConfigError
-from vdva_design.fileio import atomic_dir, json_number, json_ready
+from vdva_design.fileio import atomic_dir
 from vdva_design.pipeline.adaptive_comparison import (
     adaptive_comparison,
     adaptive_json,
@@ -53,10 +47,11 @@ from vdva_design.pipeline.adaptive_comparison import (
 from vdva_design.pipeline.baseline_stage import simulated_sections
 from vdva_design.pipeline.verdicts import design_verdict
 from vdva_design.report.compare_figures import save_comparison_figure
+from vdva_design.report.compare_files import compare_json, compare_markdown, write_compare_files
 from vdva_design.scenarios.parse import get_scenario, list_scenarios
 from vdva_design.tuning.resolve import resolve_scenario
 
-__all__ = ["command", "comparison_json"]
+__all__ = ["command"]
 
 
 def _names(text: str | None, allowed, field: str) -> tuple[str, ...]:
@@ -68,44 +63,6 @@ def _names(text: str | None, allowed, field: str) -> tuple[str, ...]:
         raise ConfigError(field, f"must be a comma-separated list of {', '.join(allowed)}; "
                           f"got {text!r}")
     return names
-
-
-def comparison_json(results, design_name: str, fingerprint: str, simulated=(), adaptive=(),
-                    extra: dict | None = None) -> str:
-    """``compare.json``: every result's numbers (SI units; non-finite as null), sorted keys;
-    ``headline``: where vdva wins, ties and loses (:func:`~vdva_design.analysis.
-    comparison_summary.summary_json`), ``equivalence`` its statement; ``extra``: the
-    frequency-adaptive PR and the flight-stack banks (keys ``adaptive_pr``,
-    ``flight_stack_banks``); ``simulated``: the documents of the simulated comparisons (key
-    ``simulated``, if any); ``adaptive``: those of the moving scenarios' fixed/adaptive/notch
-    comparison (key ``adaptive``)."""
-    rows = []
-    for r in results:
-        rows.append({"controller": r.name, "axis": r.axis, "omega_rad_s": r.omega,
-                     "motor_time_constant_s": r.tau_m, "stable": bool(r.stable),
-                     "max_real_pole_1_s": json_number(r.max_real),
-                     "poles": [[float(p.real), float(p.imag)] for p in r.poles],
-                     "error_gain_at_omega": json_number(r.gain),
-                     "attenuation_db": json_number(r.attenuation_db),
-                     "worst_attenuation_db_band": json_number(r.band_attenuation_db),
-                     "sensitivity_peak": json_number(r.sensitivity_peak),
-                     "phase_margin_deg": json_number(r.phase_margin),
-                     "crossover_rad_s": json_number(r.crossover),
-                     "gain_margin": json_number(r.gain_margin),
-                     "gain_margin_lower": json_number(r.gain_margin_lower),
-                     "delay_margin_s": json_number(r.delay_margin),
-                     "delay_s": json_number(r.delay),
-                     "base_crossover_rad_s": json_number(r.base_crossover),
-                     "within_rule": r.within_rule, "rule_broken": r.rule,
-                     "zero_at_omega": r.gain == 0.0})
-    doc = {"design": design_name, "design_fingerprint": fingerprint, "fairness": FAIRNESS,
-           "kind": "linear, per axis (the feedback-linearised axis M s^2)", "results": rows,
-           "headline": summary_json(results), "equivalence": EQUIVALENCE, **(extra or {})}
-    if simulated:
-        doc["simulated"] = json_ready(list(simulated))
-    if adaptive:
-        doc["adaptive"] = json_ready(list(adaptive))
-    return json.dumps(doc, indent=2, sort_keys=True, allow_nan=False) + "\n"
 
 
 @click.command("compare")
@@ -158,10 +115,7 @@ def command(config, controllers, axes, out, plots, scenarios):
     flown = [get_scenario(n, resolved.raw) for n in dict.fromkeys(scenarios)]
     results = [r for a in picked for r in linear_comparison(design, a, controllers=chosen)]
     extra_lines, extra = extra_sections(design, picked)
-    text = (f"# vdva against the usual controllers: design `{design.name}` "
-            f"(fingerprint `{resolved.fingerprint}`)\n\n" + "\n".join(headline_section(results))
-            + "\n## Linear, per axis\n\n" + comparison_table(results) + "\n" + "\n".join(extra_lines) + "\n")
-    docs, adaptive, findings = [], [], []
+    sections, docs, adaptive, findings = [], [], [], []
     for scenario in flown:
         sdesign = resolve_scenario(scenario, resolved).design
         lines, found, flown_findings = simulated_sections(sdesign, scenario, chosen)
@@ -170,14 +124,12 @@ def command(config, controllers, axes, out, plots, scenarios):
             comp = adaptive_comparison(sdesign, scenario)
             lines += ["", *adaptive_lines(comp, heading="##")]
             adaptive.append(adaptive_json(comp))
-        text += "\n" + "\n".join(lines).rstrip() + "\n"
+        sections.append(lines)
         docs += found
+    text = compare_markdown(results, design.name, resolved.fingerprint, extra_lines, sections)
     with atomic_dir(out) as stage:
-        (stage / "compare.md").write_text(text, encoding="utf-8", newline="\n")
-        (stage / "compare.json").write_text(
-            comparison_json(results, design.name, resolved.fingerprint, docs, adaptive, extra),
-            encoding="utf-8",
-            newline="\n")
+        write_compare_files(stage, text, compare_json(results, design.name, resolved.fingerprint,
+                                                      docs, adaptive, extra))
         if plots:
             save_comparison_figure(design, picked, stage / "compare.png", chosen)
     click.echo(text)
