@@ -23,6 +23,7 @@ from vdva_design.model.frequency_estimator import (
     sogi_advance,
     sogi_fll_function,
 )
+from vdva_design.model.small_angle import AngleSpan
 
 T = 1e-3
 #: (Ω rad/s, Γ 1/s, the lock time the tests hold it to, s): the paper's ψ, φ and x frequencies.
@@ -38,7 +39,7 @@ def test_the_sogi_map_is_the_exact_solution_for_a_linear_input(k, tau):
     aug[:2, :2], aug[:2, 2], aug[2, 3] = m, [k, 0.0], 1.0 / tau
     x0, vk, dv = np.array([0.3, -0.2]), 0.7, -0.25
     want = (sla.expm(aug * tau) @ np.array([*x0, vk, dv]))[:2]
-    got = sogi_advance(k, math.sqrt(1.0 - 0.25 * k * k), tau, tuple(x0), vk, vk - dv)
+    got = sogi_advance(k, tau, tuple(x0), vk, vk - dv, AngleSpan(tau_max=tau))
     assert np.allclose(np.array(got, dtype=float), want, rtol=0.0, atol=1e-14)
 
 

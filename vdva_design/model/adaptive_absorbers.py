@@ -6,8 +6,10 @@ step, to a harmonic of the measured rotor speed w (the step's input ``rotor_spee
     Ω_k = clamp(harmonic · w, omega_min, omega_max)                 (rad/s)
 
 and its exact ZOH map (:func:`~vdva_design.model.absorber_zoh.absorber_zoh_map`) takes
-cos Ω_kT and sin Ω_kT computed in the step (two libm calls per moving absorber), not the
-parameters a fixed absorber's map takes. Its stiffness follows the design's
+cos Ω_kT and sin Ω_kT computed in the step, not the parameters a fixed absorber's map takes:
+by their Taylor polynomials over the declared range Ω_kT ≤ ω_max·T, truncated below half an
+ulp of the step's precision (:mod:`vdva_design.model.small_angle`, :func:`absorber_span`; no
+libm call). Its stiffness follows the design's
 ``stiffness_law``: ``"constant-ma"`` (the paper's m_a = M/2 at every frequency) gives
 k_a = k_a,nominal · (Ω_k/Ω)², ``"constant-ka"`` keeps k_a,nominal. The absorber's state
 carries over from step to step, so a change of Ω_k changes the resonator it is advanced
@@ -57,11 +59,13 @@ import math
 import casadi as ca
 
 from vdva_design.design import Absorber, Design
+from vdva_design.model.small_angle import ANY_RANGE, AngleSpan, cos_sin
 
 __all__ = [
     "ROTOR_SPEED_INPUT",
     "absorber_frequency",
     "absorber_parameter_names",
+    "absorber_span",
     "frequency_numbers",
     "has_rotor_input",
     "moving_numbers",
@@ -88,34 +92,53 @@ def rotor_speed_guard(w):
     return ca.if_else(ok, w, 0.0), ok
 
 
-def absorber_frequency(ab: Absorber, par: dict, axis: str, k: int, w, ok):
+def absorber_span(ab: Absorber, design: Design) -> AngleSpan:
+    """The range of Ω_kT of moving absorber ``ab`` of ``design`` and its precision: the
+    :class:`~vdva_design.model.small_angle.AngleSpan` its series are built for
+    (τ_max = omega_max / rate, rad); a fixed absorber's: the default (it has none).
+
+    >>> ab = Absorber(5.0, 0.49, source="rotor", harmonic=2.0, omega_min=3.5, omega_max=6.5)
+    >>> absorber_span(ab, Design())
+    AngleSpan(tau_max=0.0065, precision='double')
+    """
+    if not ab.adaptive:
+        return AngleSpan()
+    return AngleSpan(tau_max=ab.omega_max / design.controller.rate,
+                     precision=design.controller.precision)
+
+
+def absorber_frequency(ab: Absorber, par: dict, axis: str, k: int, w, ok,
+                       span: AngleSpan = ANY_RANGE):
     """(Ω_k, cos Ω_kT, sin Ω_kT, k_a) of absorber ``k`` of ``axis`` in the step (CasADi).
 
     ``par``: the step's parameters by name; ``w``, ``ok``: :func:`rotor_speed_guard` of the
     rotor speed input. A fixed absorber gets its parameters; a ``"rotor"`` one its clamped
     harmonic of ``w`` (the nominal parameters when ``ok`` is 0); an ``"estimate"`` one
-    takes its estimate as ``w`` (:mod:`vdva_design.model.estimating_absorbers`).
+    takes its estimate as ``w`` (:mod:`vdva_design.model.estimating_absorbers`). ``span``:
+    the range of Ω_kT the cos and sin polynomials are built for (:func:`absorber_span`; the
+    default covers any valid range, at more terms).
     """
     omega, ka = par[f"omega_{axis}_{k}"], par[f"ka_{axis}_{k}"]
     cos_n, sin_n = par[f"cos_{axis}_{k}"], par[f"sin_{axis}_{k}"]
     if not ab.adaptive:
         return omega, cos_n, sin_n, ka
     if ab.estimated:        # w is the estimate Ω_k itself, already in the range
-        return moving_numbers(ab, par, axis, k, w)
+        return moving_numbers(ab, par, axis, k, w, span)
     harmonic, low, high = (par[n] for n in absorber_parameter_names(axis, k))
     moving, cos_m, sin_m, ka_m = moving_numbers(ab, par, axis, k,
-                                                ca.fmin(ca.fmax(harmonic * w, low), high))
+                                                ca.fmin(ca.fmax(harmonic * w, low), high), span)
     return (ca.if_else(ok, moving, omega), ca.if_else(ok, cos_m, cos_n),
             ca.if_else(ok, sin_m, sin_n), ca.if_else(ok, ka_m, ka))
 
 
-def moving_numbers(ab: Absorber, par: dict, axis: str, k: int, moving):
+def moving_numbers(ab: Absorber, par: dict, axis: str, k: int, moving, span: AngleSpan = ANY_RANGE):
     """(Ω_k, cos Ω_kT, sin Ω_kT, k_a) of moving absorber ``k`` of ``axis`` at frequency
-    ``moving`` (rad/s, CasADi), its stiffness law applied to the nominal k_a of ``par``."""
+    ``moving`` (rad/s, CasADi), its stiffness law applied to the nominal k_a of ``par``; cos
+    and sin by :func:`~vdva_design.model.small_angle.cos_sin` over ``span``."""
     omega, ka = par[f"omega_{axis}_{k}"], par[f"ka_{axis}_{k}"]
-    angle = moving * par["period"]
+    cos_m, sin_m = cos_sin(moving * par["period"], span)
     ka_moving = ka * (moving / omega) ** 2 if ab.stiffness_law == "constant-ma" else ka
-    return moving, ca.cos(angle), ca.sin(angle), ka_moving
+    return moving, cos_m, sin_m, ka_moving
 
 
 def frequency_numbers(ab: Absorber, stiffness: float, w: float, period: float

@@ -62,6 +62,7 @@ fllfit      1 − the filtered normalised error (locked: > 1 − thr) —
 fllpower    low-passed amplitude² of (v', qv')                    (N or N·m)²
 sogilast    the previous input sample (the SOGI's extrapolation)  N or N·m
 fllfrozen   steps left with ω' frozen after a sudden residual     steps
+            (real: frozen while > 0)
 flltrack    1 while tracking, 0 while holding (no signal)         —
 fllevidence periods a force above amplitude_min has lasted (the gate) periods
 obsmomentum M(q̇ + T a): the momentum Eq. 3 predicts next step    N·s or N·m·s
@@ -95,6 +96,7 @@ from vdva_design.model.frequency_estimator import (
     sogi_fll_estimate,
     sogi_fll_step,
 )
+from vdva_design.model.small_angle import ANY_RANGE, AngleSpan
 
 __all__ = [
     "AXIS_INERTIA",
@@ -126,7 +128,7 @@ ESTIMATOR_PARAMETERS = {
     "obsalpha": "1 - exp(-OBSERVER_BANDWIDTH omega_max period) of the observer's low-pass, -",
 }
 #: Parameters that must be > 0 (the step divides by them).
-POSITIVE_PARAMETERS = ("sogib", "fllampmin")
+POSITIVE_PARAMETERS = ("fllampmin", "fllgate")
 
 _STATE_TEXT = {
     "sogiv": ("SOGI output v'", "force"), "sogiqv": ("SOGI quadrature output qv'", "force"),
@@ -134,7 +136,7 @@ _STATE_TEXT = {
     "fllfit": ("1 - filtered normalised error", "-"),
     "fllpower": ("low-passed amplitude^2", "force^2"),
     "sogilast": ("previous estimator input", "force"),
-    "fllfrozen": ("steps left with the estimate frozen", "steps"),
+    "fllfrozen": ("steps left with the estimate frozen (frozen while > 0)", "steps"),
     "flltrack": ("1 tracking, 0 holding", "-"),
     "fllevidence": ("periods a force above amplitude_min has lasted (the tone gate)", "-"),
     "obsmomentum": ("observer: M (dq + T a), the momentum Eq. 3 predicts", "momentum"),
@@ -199,17 +201,19 @@ def estimate_omega(par: dict, axis: str, k: int, state):
     return sogi_fll_estimate(_fll_inputs(par, axis, k), state)
 
 
-def estimator_update(par: dict, axis: str, k: int, state, v):
+def estimator_update(par: dict, axis: str, k: int, state, v, span: AngleSpan = ANY_RANGE):
     """One period of the estimator of absorber ``k`` of ``axis`` in the step (CasADi):
     :func:`~vdva_design.model.frequency_estimator.sogi_fll_step` on the step's parameters.
 
     ``par``: the step's parameters by name; ``state``: its nine entries
     (:data:`~vdva_design.model.frequency_estimator.ESTIMATOR_STATE`); ``v``: the observed
-    disturbance force (N or N·m, :func:`observer_update`). Returns (Ω_k the absorber uses
-    this step, the next nine entries, held, unlocked) — the last two 0/1, for status bits
-    12 and 13.
+    disturbance force (N or N·m, :func:`observer_update`); ``span``: the range of ω'T its
+    SOGI's series are built for
+    (:func:`~vdva_design.model.adaptive_absorbers.absorber_span`). Returns (Ω_k the absorber
+    uses this step, the next nine entries, held, unlocked) — the last two 0/1, for status
+    bits 12 and 13.
     """
-    return sogi_fll_step(_fll_inputs(par, axis, k), state, v)
+    return sogi_fll_step(_fll_inputs(par, axis, k), state, v, span)
 
 
 def observer_update(par: dict, axis: str, k: int, state, rate, accel):

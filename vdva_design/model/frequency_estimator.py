@@ -25,12 +25,15 @@ its defaults resolved: :func:`~vdva_design.model.estimator_defaults.absorber_est
 The discrete update (period T): the SOGI state (v', qv') is advanced by the exact map of its
 linear dynamics at the current ω' for the input extrapolated linearly from the last two
 samples (:func:`sogi_advance`) — with M = [[−k, −1], [1, 0]] and τ = ω'T,
-Φ = e^{−kτ/2}[cos(bτ) I + sin(bτ)/b (M + (k/2) I)], b = √(1 − k²/4) (0 < k < 2) — so the SOGI
-has no discretisation error of its own at any ω'T, then ω' by one explicit step of the FLL,
-clamped to [ω_min, ω_max] (ω_max below the Nyquist limit π/T). The FLL's denominator and the
-error's normalisation are floored at ``amplitude_min`` (its square for the denominator):
-inactive whenever the FLL moves (the amplitude is then at least ``amplitude_min``), it keeps
-the branch not taken finite.
+Φ = e^{Mτ} = e^{−kτ/2}[cos(bτ) I + sin(bτ)/b (M + (k/2) I)], b = √(1 − k²/4) (0 < k < 2) — so
+the SOGI has no discretisation error of its own at any ω'T, then ω' by one explicit step of
+the FLL, clamped to [ω_min, ω_max] (ω_max below the Nyquist limit π/T). The map's functions
+of τ are power series truncated where their proved remainder is below half an ulp, over the
+declared range τ ≤ ω_max·T (:mod:`vdva_design.model.small_angle`, the step's
+:class:`~vdva_design.model.small_angle.AngleSpan`): the step calls no libm function for them.
+The FLL's denominator and the error's normalisation are floored at ``amplitude_min`` (its
+square for the denominator): inactive whenever the FLL moves (the amplitude is then at least
+``amplitude_min``), it keeps the branch not taken finite.
 
 The gate: the FLL adapts only on evidence of a tone. The amplitude √(v'² + (qv')²) at
 least ``gate_amplitude`` (by default :data:`GATE_RATIO` × ``amplitude_min``) is evidence at
@@ -73,6 +76,7 @@ import casadi as ca
 import numpy as np
 
 from vdva_design.design import EstimatorSettings
+from vdva_design.model.small_angle import ANY_RANGE, AngleSpan, sogi_series
 from vdva_design.validation import validate_estimator_settings
 
 __all__ = [
@@ -83,6 +87,7 @@ __all__ = [
     "EstimatorRun",
     "SogiFll",
     "estimate",
+    "estimator_span",
     "fll_inputs",
     "fll_numbers",
     "lock_readout",
@@ -102,12 +107,12 @@ ESTIMATOR_STATE = ("sogiv", "sogiqv", "flldomega", "fllfit", "fllpower", "sogila
 FLL_PARAMETERS = {
     "fllgain": "FLL rate Gamma near lock, 1/s",
     "sogik": "SOGI damping k, -",
-    "sogib": "sqrt(1 - k^2/4) of the SOGI map, -",
     "fllampmin": "smallest force amplitude tracked (below: hold), N or N m",
     "flllock": "lock threshold of the filtered normalised error, -",
     "fllalpha": "period / lock_time of the lock and power filters, -",
     "fllloss": "residual over amplitude that freezes the estimate at once, -",
-    "fllhold": "freeze periods * 2 pi / period: frozen steps = ceil(this / omega'), rad/s",
+    "fllhold": "freeze periods * 2 pi / period: the frozen count set to this / omega' (frozen while > 0: "
+               "ceil(this / omega') steps), rad/s",
     "fllgateamp": "amplitude that is evidence of a tone at once, N or N m",
     "fllgate": "periods 2 pi/omega' a smaller amplitude above fllampmin must last to be evidence, -",
 }
@@ -181,11 +186,10 @@ def fll_numbers(est: SogiFll) -> list[float]:
     """The values of :data:`FLL_PARAMETERS` for ``est``, in its order (each given by name).
 
     >>> fll_numbers(SogiFll(period=1e-3, gain=5.0, omega_min=15.0, omega_max=45.0))[:3]
-    [5.0, 1.4142135623730951, 0.7071067811865475]
+    [5.0, 1.4142135623730951, 0.001]
     """
-    value = {"fllgain": est.gain, "sogik": est.k, "sogib": math.sqrt(1.0 - 0.25 * est.k * est.k),
-             "fllampmin": est.amplitude_min, "flllock": est.lock_threshold,
-             "fllalpha": est.period / est.lock_time, "fllloss": est.loss_ratio,
+    value = {"fllgain": est.gain, "sogik": est.k, "fllampmin": est.amplitude_min,
+             "flllock": est.lock_threshold, "fllalpha": est.period / est.lock_time, "fllloss": est.loss_ratio,
              "fllhold": est.hold_periods * 2.0 * math.pi / est.period,
              "fllgateamp": est.gate(), "fllgate": est.gate_periods}
     return [value[n] for n in FLL_PARAMETERS]
@@ -196,9 +200,15 @@ def fll_inputs(est: SogiFll, omega: float) -> np.ndarray:
     return np.array([omega, est.omega_min, est.omega_max, est.period, *fll_numbers(est)])
 
 
-def sogi_advance(k, b, tau, x, v, last):
+def estimator_span(est: SogiFll) -> AngleSpan:
+    """The :class:`~vdva_design.model.small_angle.AngleSpan` of ``est``'s SOGI series: its
+    τ_max = omega_max·period, in double (the reference's precision)."""
+    return AngleSpan(tau_max=est.omega_max * est.period)
+
+
+def sogi_advance(k, tau, x, v, last, span: AngleSpan = ANY_RANGE):
     """The SOGI state after τ = ω'T for the input extrapolated from (``last``, ``v``), CasADi
-    or float; ``b`` = √(1 − k²/4).
+    or float; ``span``: the range of τ the series are built for.
 
     The exact map for the input linear over the step, v(t_k + sT) = v_k + s (v_k − v_{k−1}),
     0 ≤ s ≤ 1 (a held input would delay it by T/2 and bias ω' by about ω'T/3), grouped so
@@ -206,23 +216,21 @@ def sogi_advance(k, b, tau, x, v, last):
     ẋ = M(x − w) (M(0, 1) = (−1, 0)), so x⁺ = w⁺ + Φ(x − w) − φ₁(Mτ)(0, k)(v − last),
     φ₁(Mτ) = M⁻¹(Φ − I)/τ ≈ I: no term O(1) or O(τ) cancels to an O(τ²) one (the textbook
     Φ x + Γ₀ v + Γ₁ (v − last) does, and loses every digit of float at τ ≈ 1e-3).
-    1 − Φ₂₂ = −expm1(aτ) + 2e^{aτ}sin²(bτ/2) + a e^{aτ} sin(bτ)/b.
+    Φ = (1 − h) I + S M and φ₁(Mτ)(0, 1) = (−H₁, S₁ + k H₁) with S = τS₁, h = τH₁ from the
+    series of :func:`~vdva_design.model.small_angle.sogi_series`, within their proved bound
+    of the exact map (no libm call; :func:`~vdva_design.model.small_angle.sogi_map_bound`).
 
-    >>> x = sogi_advance(math.sqrt(2.0), math.sqrt(0.5), 0.05, (0.3, -0.2), 0.7, 0.6)
+    >>> x = sogi_advance(math.sqrt(2.0), 0.05, (0.3, -0.2), 0.7, 0.6, AngleSpan(0.05))
     >>> [round(float(c), 12) for c in x]
     [0.340033365464, -0.184013502093]
     """
-    a = -0.5 * k
-    em1 = ca.expm1(a * tau)
-    ea = 1.0 + em1
-    sh, ch = ca.sin(0.5 * b * tau), ca.cos(0.5 * b * tau)
-    cb, sb = 1.0 - 2.0 * sh * sh, 2.0 * sh * ch / b          # cos bτ, sin bτ / b
-    h = -em1 + 2.0 * ea * sh * sh + a * ea * sb              # 1 − Φ₂₂, ≈ τ²/2 without cancelling
-    dv = v - last
+    s1, h1 = sogi_series(k, tau, span)
+    s, h = tau * s1, tau * h1
+    phi22 = 1.0 - h
+    kdv = k * (v - last)
     y0, y1 = x[0], x[1] - k * v                              # x − (0, k v_k)
-    psi1, psi2 = -h / tau, (ea * sb + k * h) / tau           # φ₁(Mτ)(0, 1)
-    return (ea * (cb + a * sb) * y0 - ea * sb * y1 - psi1 * k * dv,
-            ea * sb * y0 + ea * (cb - a * sb) * y1 + k * (v + dv) - psi2 * k * dv)
+    return ((phi22 - k * s) * y0 - s * y1 + h1 * kdv,
+            s * y0 + phi22 * y1 + (k * v + kdv) - (s1 + k * h1) * kdv)
 
 
 def sogi_fll_estimate(p: Mapping, state: Sequence):
@@ -233,17 +241,17 @@ def sogi_fll_estimate(p: Mapping, state: Sequence):
 
 def sogi_fll_flags(p: Mapping, state: Sequence):
     """(the filtered error, holding, locked) of ``state`` as the step reads them (CasADi; the
-    flags 0/1): holding while not tracking; locked while tracking, not frozen, with that
-    error below ``flllock``."""
+    flags 0/1): holding while not tracking; locked while tracking, not frozen (the count
+    ``fllfrozen`` ≤ 0), with that error below ``flllock``."""
     _sv, _sqv, _domega, fit, _power, _last, frozen, track, _evidence = state
     error = 1.0 - fit
-    locked = ca.logic_and(ca.logic_and(track > 0.5, frozen < 0.5), error < p["flllock"])
+    locked = track * (frozen <= 0.0) * (error < p["flllock"])      # track is 0 or 1
     return error, 1.0 - track, locked
 
 
-def sogi_fll_step(p: Mapping, state: Sequence, v):
+def sogi_fll_step(p: Mapping, state: Sequence, v, span: AngleSpan = ANY_RANGE):
     """One period T of the estimator with input ``v`` (CasADi): the lock/hold logic, the FLL
-    step, the exact SOGI map (module notes), its branches as selects.
+    step, the SOGI's exact map (module notes), its branches as selects.
 
     Parameters
     ----------
@@ -253,55 +261,76 @@ def sogi_fll_step(p: Mapping, state: Sequence, v):
         Its nine entries, :data:`ESTIMATOR_STATE`.
     v : CasADi
         The input sample (N or N·m in the controller).
+    span : AngleSpan
+        The range of τ = ω'T (ω_max·T) and the precision the SOGI's series are built for
+        (:mod:`vdva_design.model.small_angle`); the default covers any valid range.
 
     Returns
     -------
     (ω' used this step, the next nine entries, holding, unlocked): the last two 0/1 (the
     controller's status bits 12 and 13).
+
+    Notes
+    -----
+    The selects and the logic are written in arithmetic, exact on 0/1 conditions and finite
+    values (no branch in the C): and is a product, or the larger, not 1 − c; a select is a
+    condition times a finite value, added (a + c·d is a or a + d exactly), or a clamp that
+    leaves an unchanged estimate unchanged. The frozen count is real, H/ω' (``fllhold``
+    over ω'), decremented each step and frozen while > 0: frozen for ceil(H/ω') steps, as
+    an integer count would be, without a ceil (a libm call on the Cortex-M4F). Amplitudes
+    are compared squared; one sqrt (an instruction: its libm branch only on a negative or
+    NaN argument, which a sum of squares of a guarded state is not) normalises the error.
     """
     low, high = p["omega_min"], p["omega_max"]
     sv, sqv, _domega, _fit, power, last, frozen, _track, evidence = state
     omega = sogi_fll_estimate(p, state)
-    error, holding_prev, locked_prev = sogi_fll_flags(p, state)
+    tau = omega * p["period"]
+    error, _holding_prev, locked_prev = sogi_fll_flags(p, state)
     amp2 = sv * sv + sqv * sqv
-    amp = ca.sqrt(amp2)
     err = v - sv
     # frozen after a sudden residual: the power holds the amplitude at that moment, so a
     # ring-down however slow is seen to halve against it
-    power_n = ca.if_else(frozen > 0.5, power, power + p["fllalpha"] * (amp2 - power))
+    power_n = power + (frozen <= 0.0) * (p["fllalpha"] * (amp2 - power))
     frozen0 = ca.fmax(frozen - 1.0, 0.0)
-    fading = amp2 < 0.25 * power_n
     # the gate: the periods the amplitude has lasted above amplitude_min (at the gate
     # amplitude, the full count at once); short of the count, no evidence of a tone: hold.
     # The count reached this step (``opened``) ends a hold at once: the tone may be steady.
-    present = amp >= p["fllampmin"]
-    evidence_n = ca.if_else(present, ca.if_else(amp >= p["fllgateamp"], p["fllgate"], ca.fmin(
-        evidence + omega * p["period"] / (2.0 * math.pi), p["fllgate"])), 0.0)
-    tone = ca.logic_and(present, evidence_n >= p["fllgate"])
-    opened = ca.logic_and(tone, evidence < p["fllgate"])
+    present = amp2 >= p["fllampmin"] ** 2
+    gate = p["fllgate"]
+    evidence_n = present * ca.fmin(evidence + tau / (2.0 * math.pi)
+                                   + (amp2 >= p["fllgateamp"] ** 2) * gate, gate)
+    tone = evidence_n >= gate                      # fllgate > 0: not without a present amplitude
+    opened = tone * (evidence < gate)
     # c1 no tone, or not rising since a hold: hold; c2 a sudden residual while locked: freeze;
-    # c3 the amplitude halved while frozen: a loss; c4 back at its level: not a loss
-    still = ca.logic_and(ca.logic_and(holding_prev > 0.5, amp2 <= power_n), ca.logic_not(opened))
-    c1 = ca.logic_or(ca.logic_not(tone), still)
-    c2 = ca.logic_and(locked_prev, ca.fabs(err) > p["fllloss"] * amp)
-    c3 = ca.logic_and(frozen0 > 0.5, fading)
-    c4 = ca.logic_and(frozen0 > 0.5, amp2 >= power_n)
-    holding = ca.if_else(c1, 1.0, ca.if_else(c2, 0.0, ca.if_else(c3, 1.0, 0.0)))
-    frozen_n = ca.if_else(c1, frozen0, ca.if_else(c2, ca.ceil(p["fllhold"] / omega),
-                                                 ca.if_else(ca.logic_or(c3, c4), 0.0, frozen0)))
-    moving = ca.logic_and(holding < 0.5, frozen_n < 0.5)
+    # c3 the amplitude halved while frozen: a loss; c4 back above its level: not a loss
+    rising = power_n < amp2
+    still = _not(state[7]) * _not(rising) * _not(opened)
+    c1 = ca.fmax(_not(tone), still)
+    c2 = _not(c1) * locked_prev * (err * err > p["fllloss"] ** 2 * amp2)
+    fading = amp2 < 0.25 * power_n
+    holding = ca.fmax(c1, _not(c2) * (frozen0 > 0.0) * fading)
+    # frozen0 stays unless a loss (c3) or the level's return (c4) ends it (a zero count stays
+    # zero either way); c2 needs locked_prev, so frozen0 = 0 there and the new count is added
+    keep = ca.fmax(c1, _not(ca.fmax(fading, rising)))
+    frozen_n = frozen0 * keep + c2 * (p["fllhold"] / omega)
+    moving = _not(holding) * (frozen_n <= 0.0)
     # normalised by the larger of |v'|² and its low-passed value: a fading force slows it;
     # the floor amplitude_min² is inactive when moving (amp ≥ amplitude_min > 0)
     rate = -p["fllgain"] * p["sogik"] * omega * err * sqv / ca.fmax(
         ca.fmax(amp2, power_n), p["fllampmin"] ** 2)
-    omega_n = ca.if_else(moving, ca.fmin(ca.fmax(omega + p["period"] * rate, low), high), omega)
-    x0, x1 = sogi_advance(p["sogik"], p["sogib"], omega * p["period"], (sv, sqv), v, last)
-    measure = ca.if_else(holding > 0.5, 1.0,
-                         ca.fmin(ca.fabs(err) / ca.fmax(amp, p["fllampmin"]), 1.0))
+    omega_n = ca.fmin(ca.fmax(omega + moving * (p["period"] * rate), low), high)
+    x0, x1 = sogi_advance(p["sogik"], tau, (sv, sqv), v, last, span)
+    # the floor inside the sqrt: its derivative (the linearised step's) is finite at rest
+    measure = ca.fmax(holding, ca.fmin(ca.fabs(err) / ca.sqrt(ca.fmax(amp2, p["fllampmin"] ** 2)), 1.0))
     error_n = error + p["fllalpha"] * (measure - error)
-    locked = ca.logic_and(moving, error_n < p["flllock"])
+    locked = moving * (error_n < p["flllock"])
     nxt = [x0, x1, omega_n - p["omega"], 1.0 - error_n, power_n, v, frozen_n, 1.0 - holding, evidence_n]
-    return omega, nxt, holding, ca.logic_not(locked)
+    return omega, nxt, holding > 0.5, locked < 0.5
+
+
+def _not(c):
+    """1 − c: not, of a 0/1 condition (its and is a product, its or the larger: no branch in C)."""
+    return 1.0 - c
 
 
 def _symbols():
@@ -311,11 +340,12 @@ def _symbols():
 
 
 @cache
-def sogi_fll_function() -> ca.Function:
-    """:func:`sogi_fll_step` as a ``casadi.Function`` (state[9], v, p[14]) → (the next state,
-    its estimate ω' (rad/s), holding, unlocked); ``p``: :data:`FLL_INPUTS` in order."""
+def sogi_fll_function(span: AngleSpan = ANY_RANGE) -> ca.Function:
+    """:func:`sogi_fll_step` as a ``casadi.Function`` (state[9], v, p[13]) → (the next state,
+    its estimate ω' (rad/s), holding, unlocked); ``p``: :data:`FLL_INPUTS` in order; ``span``:
+    the range of τ its series are built for."""
     (S, P, s, p), V = _symbols(), ca.SX.sym("v")
-    _, nxt, holding, unlocked = sogi_fll_step(p, s, V)
+    _, nxt, holding, unlocked = sogi_fll_step(p, s, V, span)
     return ca.Function("sogi_fll", [S, V, P],
                        [ca.vertcat(*nxt), sogi_fll_estimate(p, nxt), holding, unlocked],
                        ["state", "v", "p"], ["next", "omega", "holding", "unlocked"])
@@ -326,9 +356,9 @@ _CHUNK = 1000
 
 
 @cache
-def _run_function() -> ca.Function:
+def _run_function(span: AngleSpan) -> ca.Function:
     """:func:`sogi_fll_function` over :data:`_CHUNK` samples, the state carried."""
-    return sogi_fll_function().mapaccum("sogi_fll_run", _CHUNK)
+    return sogi_fll_function(span).mapaccum("sogi_fll_run", _CHUNK)
 
 
 @cache
@@ -394,8 +424,9 @@ def estimate(est: SogiFll, signal, omega0: float) -> EstimatorRun:
     padded = np.zeros(max(1, -(-n // _CHUNK)) * _CHUNK)     # zeros after the end: causal
     padded[:n] = signal
     p, state, parts = fll_inputs(est, float(omega0)), np.zeros(len(ESTIMATOR_STATE)), []
+    run = _run_function(estimator_span(est))
     for i in range(0, padded.size, _CHUNK):
-        parts.append([np.array(a) for a in _run_function()(state, padded[None, i:i + _CHUNK], p)])
+        parts.append([np.array(a) for a in run(state, padded[None, i:i + _CHUNK], p)])
         state = parts[-1][0][:, -1]
     states, omega, holding, unlocked = (np.hstack([o[j] for o in parts])[:, :n] for j in range(4))
     return EstimatorRun(omega.ravel(), np.hypot(states[0], states[1]), unlocked.ravel() < 0.5,
