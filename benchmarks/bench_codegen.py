@@ -105,6 +105,40 @@ def _equivalence(folder: Path, code, tmp: Path) -> tuple[float, int]:
 #: The hand-written anchor step's folder: ``$VDVA_ANCHOR_DIR``, else the sibling checkout's.
 ANCHOR = Path(os.environ.get("VDVA_ANCHOR_DIR", HERE.parent.parent / "shared" / "anchors" / "cstep"))
 _CALLS = 100_000
+#: The anchor's step on the generated step's near-hover inputs: the loop of
+#: :mod:`vdva_design.codegen.code_metrics`' driver (x, φ and ż as there, zero setpoint), the
+#: anchor's own types and step, counted the same way (callgrind on the step, total / steps).
+_ANCHOR_NEAR_HOVER = """\
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "vdva_step.h"
+#ifdef USE_FLOAT
+#define R float
+#define SFX(x) x##_f
+#else
+#define R double
+#define SFX(x) x##_d
+#endif
+int main(int argc, char **argv) {
+  SFX(vdva_state) s; SFX(vdva_meas) m; SFX(vdva_ref) r; SFX(vdva_out) o;
+  long n = argc > 1 ? atol(argv[1]) : 1, k;
+  unsigned acc = 0;
+  double sum = 0;
+  SFX(vdva_reset)(&s);
+  memset(&m, 0, sizeof m);
+  memset(&r, 0, sizeof r);
+  for (k = 0; k < n; ++k) {
+    m.q[0] = (R)(1e-4 * (double)(k % 7));
+    m.q[3] = (R)(1e-5 * (double)(k % 5));
+    m.qd[2] = (R)(-1e-4 * (double)(k % 3));
+    acc |= SFX(vdva_step)(&s, &m, &r, &o);
+    sum += (double)o.u;
+  }
+  printf("%u %.17g\\n", acc, sum);
+  return 0;
+}
+"""
 
 
 def anchor_figures(tmp: Path) -> dict | None:
@@ -128,6 +162,13 @@ def anchor_figures(tmp: Path) -> dict | None:
         step = callgrind_total(exe, "step", "traj", _CALLS, "count", collect="run", env=env)
         empty = callgrind_total(exe, "empty", "traj", _CALLS, "count", collect="run", env=env)
         figures[f"host_instructions_{prec}"] = (step - empty) / _CALLS
+        near = tmp / f"anchor_near_hover_{prec}"
+        (tmp / "anchor_near_hover.c").write_text(_ANCHOR_NEAR_HOVER)
+        subprocess.run([*cc, *define, str(tmp / "anchor_near_hover.c"), *objs[:2], "-lm", "-o",
+                        str(near)], check=True)
+        steps = 1000
+        total = callgrind_total(near, steps, collect=f"vdva_step_{prec[0]}", env=env)
+        figures[f"near_hover_{prec}"] = total / steps
     obj = tmp / "anchor_arm.o"
     subprocess.run(["arm-none-eabi-gcc", "-std=c99", *ARM_CFLAGS, "-fstack-usage", f"-I{ANCHOR}",
                     "-c", str(ANCHOR / "vdva_step_f.c"), "-o", str(obj)], check=True, cwd=tmp)
@@ -248,6 +289,11 @@ def main() -> int:
           "wrench-only step with its numbers compiled in, so the like-for-like build is "
           "'spec. wrench' (--specialise --no-rotor-forces))")
     _anchor_table(costs, anchor)
+    lean = costs[-1]
+    print(f"like for like on the same inputs (the generated steps' near-hover driver loop through "
+          f"the anchor's step): anchor {anchor['near_hover_double']:,.0f} / "
+          f"{anchor['near_hover_float']:,.0f} host instructions (double / float), "
+          f"spec. wrench {lean.host_double:,.0f} / {lean.host_float:,.0f}")
     load = os.getloadavg()
     print(f"machine load (1, 5, 15 min) at the end: {load[0]:.2f}, {load[1]:.2f}, {load[2]:.2f} "
           f"on {os.cpu_count()} cores (instruction counts do not depend on it)")

@@ -304,6 +304,7 @@ def source(ctx: Context, casadi_code: str, n_core: int, *, state_in_place: bool 
                            else 'its status bits summed in one real'}.
  * Part 2 is the API: {p}_init, {p}_step (the guards, in plain C) and the attitude conversion.
  */
+#include <stddef.h>   /* NULL */
 #include "{p}.h"
 
 #define casadi_real {p}_real
