@@ -25,7 +25,7 @@ from vdva_design.pipeline.robust_spec import (
     robust_spec_from_dict,
     sample_run,
 )
-from vdva_design.pipeline.robust_study import _run_inputs
+from vdva_design.pipeline.robust_study import _run_inputs, run_indices, run_nominal
 from vdva_design.sim import closed_loop as closedloop
 from vdva_design.tuning.resolve import resolve
 
@@ -286,5 +286,8 @@ def test_drawn_runs_share_one_loop(resolved, monkeypatch):
     table = {**TABLE, "runs": 3, "plant": "rigid-body",
              "mass_error": {"dist": "uniform", "low": -0.1, "high": 0.1},
              "motor_time_constant": {"dist": "uniform", "low": 0.0001, "high": 0.0005}}
-    res = robust_study(resolved, table, executor="serial", backend="vm")
-    assert len(closedloop._MEMO) == 1 and len(res.records) == 3
+    ctx, _ = prepare_study(resolved, table, backend="vm")
+    records = run_indices(ctx, executor="serial")
+    assert len(closedloop._MEMO) == 1 and len(records) == 3
+    # the nominal run the summary adds flies the [plant] table's τ_m (none): a loop of its own
+    assert run_nominal(ctx).axes["z"].attenuation_db is not None

@@ -149,6 +149,12 @@ _ROBUST = (
         meaning="A run whose |e| on x, y, z exceeds it is unbounded on that axis."),
     Key("robust.bound_angle", "float", "rad", 0.5, 1e-9, 1e6,
         meaning="The same on φ, θ, ψ."),
+    Key("robust.attenuation_target", "float", "dB", 20.0, 0.0, 400.0,
+        meaning="The 5th-percentile attenuation each disturbed axis should keep; robust.md says "
+                "per axis whether it does and, where not, which drawn parameter drives it."),
+    Key("robust.omega_error", "string", choices=("per-frequency", "common"), example="common",
+        meaning="One Ω error per distinct nominal frequency, or one shared by all (one rotor "
+                "speed; absent: common for a design with rotor-driven absorbers, else per-frequency)."),
     *(Key(f"robust.{name}", f"{kind} or table", unit, None, low, high,
           example={"dist": "integers", "low": 0, "high": 1} if kind == "integer"
           else {"dist": "uniform", "low": round(low / 9.0, 2), "high": round(high / 9.0, 2)},

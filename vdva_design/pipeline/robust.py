@@ -27,9 +27,10 @@ from dataclasses import replace
 from typing import Any
 
 from vdva_design.design import ConfigError
+from vdva_design.pipeline.robust_drivers import attribute
 from vdva_design.pipeline.robust_results import RobustResult, summarize
 from vdva_design.pipeline.robust_spec import RobustSpec, robust_spec_from_dict
-from vdva_design.pipeline.robust_study import StudyContext, make_context, run_indices
+from vdva_design.pipeline.robust_study import StudyContext, make_context, run_indices, run_nominal
 from vdva_design.scenarios.parse import get_scenario
 from vdva_design.scenarios.plant import plant_from_dict
 from vdva_design.tuning.resolve import ResolvedDesign, resolve_scenario
@@ -72,6 +73,9 @@ def prepare_study(resolved: ResolvedDesign, table: Mapping[str, Any] | None = No
                           "measurement delay: use mode 'sampled' or 'c' (or robust.delay_samples)")
     if spec.mode == "continuous" and sresolved.design.adaptive_absorbers():
         spec = replace(spec, mode="sampled")     # moving absorbers: the discrete step only
+    if spec.omega_error is None:     # a rotor's harmonics share its speed's error
+        spec = replace(spec, omega_error="common" if sresolved.design.rotor_absorbers()
+                       else "per-frequency")
     ctx = make_context(sresolved.design, scenario, plant, spec, backend=backend)
     return ctx, sresolved.fingerprint
 
@@ -87,6 +91,11 @@ def robust_study(resolved: ResolvedDesign, table: Mapping[str, Any] | None = Non
     :func:`vdva_design.pipeline.robust_study.run_indices` (``executor``, ``workers``,
     ``scheduler``, ``chunk``, ``progress``). The result does not depend on how it ran.
 
+    A study of a disturbed scenario also flies its nominal run (nothing drawn): the
+    verdicts say whether an axis below the attenuation target misses it before any spread,
+    and the run at such an axis's 5th percentile is flown again with one of its draws at a
+    time (:func:`vdva_design.pipeline.robust_drivers.attribute`) to name the one that costs it.
+
     Returns
     -------
     RobustResult
@@ -95,5 +104,7 @@ def robust_study(resolved: ResolvedDesign, table: Mapping[str, Any] | None = Non
     ctx, fingerprint = prepare_study(resolved, table, backend=backend, **overrides)
     records = run_indices(ctx, executor=executor, workers=workers, scheduler=scheduler,
                           chunk=chunk, progress=progress)
-    return summarize(ctx, records, fingerprint)
+    nominal = run_nominal(ctx) if ctx.scenario.disturbances else None
+    result = summarize(ctx, records, fingerprint, nominal)
+    return replace(result, attributions=attribute(ctx, result.records, result.p5()))
 

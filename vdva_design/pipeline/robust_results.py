@@ -24,6 +24,11 @@ path or host: the same study writes the same bytes whatever the batching or the 
 ``axes.<a>.rms``                 ``{"p5", "p50", "p95"}`` of the window RMS error, ``unit``
 ``axes.<a>.attenuation_db``      ``{"p5", "p50", "p95"}``, dB (null: no disturbance)
 ``axes.<a>.disturbance_rad_s``   the nominal frequencies acting on the axis, rad/s
+``targets.<a>``                  a disturbed axis against ``spec.attenuation_target_db``:
+                                 ``p5_db``, ``target_db``, ``met``, ``runs``, ``below`` and
+                                 ``driver`` (null when met; else the drawn parameter of
+                                 strongest rank correlation, ``robust_drivers.Driver``)
+``divergence_driver``            the same for the runs not bounded (null: too few)
 ``runs``                         one entry per run, by index: ``index``, ``parameters``
                                  (as drawn), ``error``/``time_s`` (null unless it
                                  diverged), ``baseline_error``, ``axes.<a>`` {``bounded``,
@@ -35,7 +40,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -43,6 +48,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from vdva_design.design import AXES, POSITION_AXES
+from vdva_design.pipeline.robust_drivers import AxisVerdict, axis_verdicts, divergence_driver
 from vdva_design.pipeline.robust_study import RunRecord, StudyContext
 
 __all__ = ["PERCENTILES", "AxisSummary", "RobustResult", "robust_figure", "robust_json",
@@ -69,17 +75,46 @@ class AxisSummary:
 
 @dataclass(frozen=True)
 class RobustResult:
-    """A finished study: its context, every run (by index) and the per-axis summary."""
+    """A finished study: its context, every run (by index), the per-axis summary and the
+    nominal run (nothing drawn; None when it was not flown)."""
 
     context: StudyContext
     fingerprint: str
     records: list[RunRecord]
     axes: dict[str, AxisSummary]
+    nominal: RunRecord | None = None
+    attributions: dict = field(default_factory=dict)
 
     @property
     def bounded_fraction(self) -> float:
         """Fraction of the runs bounded on every axis."""
         return sum(r.bounded for r in self.records) / len(self.records)
+
+    def verdicts(self) -> list[AxisVerdict]:
+        """Each disturbed axis's 5th percentile against the study's attenuation target, with
+        the drawn parameter that drives it when below
+        (:func:`vdva_design.pipeline.robust_drivers.axis_verdicts`)."""
+        p5 = self.p5()
+        return axis_verdicts(self.context, self.records, p5, self.nominal, self.attributions)
+
+    def p5(self) -> dict[str, float | None]:
+        """Axis → the 5th percentile of its attenuation, dB (None: undefined)."""
+        return {a: None if s.attenuation_db is None else s.attenuation_db[0]
+                for a, s in self.axes.items()}
+
+    def target_lines(self) -> list[str]:
+        """Markdown bullets: each disturbed axis against the target, then the runs that were
+        not bounded and what goes with them."""
+        lines = [v.line() for v in self.verdicts()]
+        lost = sum(not r.bounded for r in self.records)
+        if lost:
+            head = f"- Not bounded on every axis: {lost} of {len(self.records)} runs"
+            driver = divergence_driver(self.context, self.records)
+            lines.append(head + ("; no drawn parameter separates them from the rest."
+                                 if driver is None else
+                                 ". They go with " + driver.describe("the runs not bounded")
+                                 + "."))
+        return lines
 
 
 def _percentiles(values: list[float]) -> tuple[float, float, float] | None:
@@ -89,8 +124,10 @@ def _percentiles(values: list[float]) -> tuple[float, float, float] | None:
     return tuple(float(v) for v in p)
 
 
-def summarize(context: StudyContext, records: list[RunRecord], fingerprint: str) -> RobustResult:
-    """Aggregate the records (ordered by index) per axis."""
+def summarize(context: StudyContext, records: list[RunRecord], fingerprint: str,
+              nominal: RunRecord | None = None) -> RobustResult:
+    """Aggregate the records (ordered by index) per axis; ``nominal`` is the run with nothing
+    drawn (:func:`vdva_design.pipeline.robust_study.run_nominal`), kept for the verdicts."""
     records = sorted(records, key=lambda r: r.index)
     axes = {}
     for a in AXES:
@@ -104,7 +141,8 @@ def summarize(context: StudyContext, records: list[RunRecord], fingerprint: str)
                                          if x.attenuation_db is not None]),
             disturbance_rad_s=tuple(sorted({float(d.omega) for d in context.scenario.disturbances
                                             if d.axis == a})))
-    return RobustResult(context=context, fingerprint=fingerprint, records=records, axes=axes)
+    return RobustResult(context=context, fingerprint=fingerprint, records=records, axes=axes,
+                        nominal=nominal)
 
 
 def _round(obj):
@@ -129,6 +167,7 @@ def robust_json(result: RobustResult) -> dict:
     axes = {a: {"unit": s.unit, "fraction_bounded": s.fraction_bounded, "rms": _pct(s.rms),
                 "attenuation_db": _pct(s.attenuation_db),
                 "disturbance_rad_s": list(s.disturbance_rad_s)} for a, s in result.axes.items()}
+    driver = divergence_driver(ctx, result.records)
     runs = [{"index": r.index, "parameters": r.parameters, "error": r.error, "time_s": r.time_s,
              "baseline_error": r.baseline_error,
              "axes": {a: {"bounded": x.bounded, "peak": x.peak, "rms": x.rms,
@@ -139,7 +178,9 @@ def robust_json(result: RobustResult) -> dict:
                    "scenario": ctx.scenario.name, "duration_s": ctx.scenario.duration,
                    "window_s": list(ctx.scenario.window()), "spec": ctx.spec.to_dict(),
                    "percentile_method": "linear", "bounded_fraction": result.bounded_fraction,
-                   "axes": axes, "runs": runs})
+                   "axes": axes, "runs": runs,
+                   "targets": {v.axis: v.to_dict() for v in result.verdicts()},
+                   "divergence_driver": None if driver is None else driver.to_dict()})
 
 
 def robust_json_text(result: RobustResult) -> str:
@@ -179,6 +220,14 @@ def robust_markdown(result: RobustResult) -> str:
         omegas = ", ".join(f"{w:g}" for w in s.disturbance_rad_s) or "—"
         lines.append(f"| {a} | {omegas} | {s.fraction_bounded:.1%} | "
                      f"{_fmt(s.rms, 1e3)} {unit} | {_fmt(s.attenuation_db, spec='.1f')} |")
+    targets = result.target_lines()
+    if targets:
+        lines += ["", f"Against the {spec.attenuation_target:g} dB target (the attenuation's 5th "
+                  "percentile; below it, the drawn parameter whose rank correlation with the "
+                  "axis's attenuation is strongest, |ε| the size of a relative error ε, "
+                  "Ω errors " + ("one per nominal frequency" if spec.omega_error != "common"
+                                 else "shared by every frequency, one rotor speed") + "):", "",
+                  *targets]
     return "\n".join(lines) + "\n"
 
 

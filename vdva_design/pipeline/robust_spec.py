@@ -13,6 +13,8 @@ disturbance drawn from the table's distributions (``vdva robust``, issue 11)::
     attenuation = "linear"        # linear | simulated (see robust_study)
     bound_position = 1.0          # m: |e| above it on x, y, z is unbounded
     bound_angle = 0.5             # rad: the same on φ, θ, ψ
+    attenuation_target = 30.0     # dB: the 5th percentile each disturbed axis should keep
+    omega_error = "common"        # per-frequency | common (one rotor speed)
     mass_error = {dist = "uniform", low = -0.1, high = 0.1}
     inertia_error = {dist = "normal", mean = 0.0, std = 0.05}
     motor_time_constant = {dist = "uniform", low = 0.005, high = 0.03}
@@ -70,13 +72,14 @@ from typing import Any
 
 import numpy as np
 
+from vdva_design.analysis.thresholds import THRESHOLDS
 from vdva_design.config import reject_unknown_keys
 from vdva_design.config_schema.schema import schema_key
 from vdva_design.design import ConfigError
 from vdva_design.scenarios.plant import DELAY_SAMPLES_MAX, PLANT_MODELS, RELATIVE_ERROR_MAX
 
-__all__ = ["ATTENUATION_BASELINES", "DISTRIBUTIONS", "PARAMETERS", "Distribution", "Parameter",
-           "RobustSpec", "default_distributions", "robust_spec_from_dict", "sample_run"]
+__all__ = ["ATTENUATION_BASELINES", "DISTRIBUTIONS", "OMEGA_ERRORS", "PARAMETERS", "Distribution",
+           "Parameter", "RobustSpec", "default_distributions", "robust_spec_from_dict", "sample_run"]
 
 #: The distribution kinds.
 DISTRIBUTIONS = ("fixed", "uniform", "normal", "integers")
@@ -85,6 +88,9 @@ DISTRIBUTIONS = ("fixed", "uniform", "normal", "integers")
 ATTENUATION_BASELINES = ("linear", "simulated")
 
 _MODES = ("continuous", "sampled", "c")
+
+#: How the disturbance frequencies' errors are drawn (``robust.omega_error``).
+OMEGA_ERRORS = ("per-frequency", "common")
 _RUNS_MAX = int(schema_key("robust.runs").high)
 
 
@@ -164,6 +170,17 @@ class RobustSpec:
     attenuation : {"linear", "simulated"}
     bound_position, bound_angle : float
         m and rad: a run whose |e| exceeds them on an axis is unbounded on that axis.
+    attenuation_target : float
+        dB: the 5th-percentile attenuation each disturbed axis should keep (default the
+        design check's ``rejection_min_db``); the summary says per axis whether it does and,
+        where not, which drawn parameter drives it
+        (:mod:`vdva_design.pipeline.robust_drivers`).
+    omega_error : {"per-frequency", "common"} or None
+        ``"per-frequency"``: one Ω error per distinct nominal frequency; ``"common"``: the
+        first (the lowest frequency's) scales every frequency, as one rotor speed's error
+        scales all its harmonics. None: chosen by the study,
+        :func:`vdva_design.pipeline.robust.prepare_study` (common for a design with
+        rotor-driven absorbers, whose harmonics follow one speed, else per-frequency).
     distributions : dict
         Parameter name → :class:`Distribution`, in :data:`PARAMETERS` order.
     """
@@ -177,6 +194,8 @@ class RobustSpec:
     attenuation: str = "linear"
     bound_position: float = 1.0
     bound_angle: float = 0.5
+    attenuation_target: float = THRESHOLDS.rejection_min_db
+    omega_error: str | None = None
     distributions: dict[str, Distribution] = field(default_factory=dict)
 
     def to_dict(self) -> dict:
@@ -185,6 +204,7 @@ class RobustSpec:
                 "mode": self.mode, "plant": self.plant, "duration_s": self.duration,
                 "attenuation_baseline": self.attenuation, "bound_position_m": self.bound_position,
                 "bound_angle_rad": self.bound_angle,
+                "attenuation_target_db": self.attenuation_target, "omega_error": self.omega_error,
                 "distributions": {k: d.to_dict() for k, d in self.distributions.items()}}
 
 
@@ -280,7 +300,7 @@ def robust_spec_from_dict(data: Mapping[str, Any] | None, *, plant_model: str | 
     if not isinstance(data, Mapping):
         raise ConfigError("robust", "must be a table")
     simple = ("runs", "seed", "scenario", "mode", "plant", "duration", "attenuation",
-              "bound_position", "bound_angle")
+              "bound_position", "bound_angle", "attenuation_target", "omega_error")
     reject_unknown_keys(data, (*simple, *_BY_NAME), "robust")
     merged = {**dict(data), **{k: v for k, v in overrides.items() if v is not None}}
     unknown = set(overrides) - set(simple)
@@ -309,6 +329,12 @@ def robust_spec_from_dict(data: Mapping[str, Any] | None, *, plant_model: str | 
                           f"got {attenuation!r}")
     bounds = [_number(f"robust.{k}", merged.get(k, getattr(base, k)), 1e-9, 1e6)
               for k in ("bound_position", "bound_angle")]
+    target = _number("robust.attenuation_target",
+                     merged.get("attenuation_target", base.attenuation_target), 0.0, 400.0)
+    omega_error = merged.get("omega_error")
+    if omega_error is not None and omega_error not in OMEGA_ERRORS:
+        raise ConfigError("robust.omega_error", "must be 'per-frequency' or 'common', "
+                          f"got {omega_error!r}")
     named = [p for p in PARAMETERS if p.name in data]
     if named:
         dists = {p.name: _distribution(f"robust.{p.name}", data[p.name], p) for p in named}
@@ -329,7 +355,8 @@ def robust_spec_from_dict(data: Mapping[str, Any] | None, *, plant_model: str | 
                           f"{max(delay.value, delay.high):g} periods: use mode 'sampled' or 'c'")
     return RobustSpec(runs=runs, seed=seed, scenario=scenario, mode=mode, plant=plant,
                       duration=duration, attenuation=attenuation, bound_position=bounds[0],
-                      bound_angle=bounds[1], distributions=dists)
+                      bound_angle=bounds[1], attenuation_target=target,
+                      omega_error=omega_error, distributions=dists)
 
 
 def sample_run(spec: RobustSpec, k: int, *, n_frequencies: int, n_disturbances: int) -> dict:

@@ -2,11 +2,13 @@
 
 Run k (:func:`run_one`) draws its parameters (:func:`vdva_design.pipeline.robust_spec.sample_run`),
 builds its scenario (disturbance Ω and A scaled by the drawn relative errors, with
-:func:`dataclasses.replace`) and its :class:`~vdva_design.scenarios.plant.PlantSpec`, flies the
-design through :func:`vdva_design.sim.simulate.simulate` and reduces the trajectory to
-per-axis numbers (:class:`AxisRun`). It depends on (context, k) only, so a study gives the
-same records, bit for bit, in a loop, a pool of processes or threads, or a Dask cluster, in
-any batching and order.
+:func:`dataclasses.replace`; with ``omega_error = "common"`` the lowest frequency's error
+scales every frequency, as one rotor speed's error scales its harmonics) and its
+:class:`~vdva_design.scenarios.plant.PlantSpec`, flies the design through
+:func:`vdva_design.sim.simulate.simulate` and reduces the trajectory to per-axis numbers
+(:class:`AxisRun`). It depends on (context, k) only, so a study gives the same records, bit
+for bit, in a loop, a pool of processes or threads, or a Dask cluster, in any batching and
+order. :func:`run_parameters` flies any subset of a run's draws (the rest nominal).
 
 Per run and axis
 ----------------
@@ -81,7 +83,7 @@ from vdva_design.sim.metrics import (
 from vdva_design.sim.simulate import SimulationError, simulate
 
 __all__ = ["EXECUTORS", "AxisRun", "RunRecord", "StudyContext", "make_context",
-           "run_chunk", "run_indices", "run_one"]
+           "run_chunk", "run_indices", "run_nominal", "run_one", "run_parameters"]
 
 #: Local executors of :func:`run_indices`.
 EXECUTORS = ("auto", "serial", "threads", "processes")
@@ -164,8 +166,10 @@ def make_context(design: Design, scenario: Scenario, plant: PlantSpec, spec: Rob
 def _run_inputs(ctx: StudyContext, params: dict) -> tuple[Scenario, PlantSpec]:
     """Run's scenario and plant from its drawn parameters."""
     dists = ctx.scenario.disturbances
-    w_err = dict(zip(ctx.frequencies, params.get("disturbance_omega_error",
-                                                 [0.0] * len(ctx.frequencies)), strict=True))
+    drawn = params.get("disturbance_omega_error", [0.0] * len(ctx.frequencies))
+    if ctx.spec.omega_error == "common" and drawn:    # one speed: the lowest frequency's draw
+        drawn = [drawn[0]] * len(drawn)
+    w_err = dict(zip(ctx.frequencies, drawn, strict=True))
     a_err = params.get("disturbance_amplitude_error", [0.0] * len(dists))
     new = tuple(replace(d, omega=d.omega * (1.0 + w_err[float(d.omega)]),
                         amplitude=d.amplitude * (1.0 + e)) for d, e in zip(dists, a_err, strict=True))
@@ -199,11 +203,21 @@ def _linear_attenuation(ctx: StudyContext, scenario: Scenario, axis: str, amplit
     return worst
 
 
+def run_nominal(ctx: StudyContext) -> RunRecord:
+    """The study's run with nothing drawn (index −1): the nominal plant and disturbances."""
+    return run_parameters(ctx, {}, -1)
+
+
 def run_one(ctx: StudyContext, k: int) -> RunRecord:
     """Run ``k`` of the study (0 ≤ k < runs); a divergence is a record, never an exception."""
+    return run_parameters(ctx, sample_run(ctx.spec, k, n_frequencies=len(ctx.frequencies),
+                                          n_disturbances=len(ctx.scenario.disturbances)), k)
+
+
+def run_parameters(ctx: StudyContext, params: dict, k: int) -> RunRecord:
+    """Fly the study's design with the drawn ``params`` (a subset of
+    :func:`~vdva_design.pipeline.robust_spec.sample_run`'s: the others nominal), as run ``k``."""
     spec = ctx.spec
-    params = sample_run(spec, k, n_frequencies=len(ctx.frequencies),
-                        n_disturbances=len(ctx.scenario.disturbances))
     scenario, plant = _run_inputs(ctx, params)
     try:
         result = _simulate(ctx, scenario, plant)
