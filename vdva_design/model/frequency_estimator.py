@@ -245,7 +245,7 @@ def sogi_fll_flags(p: Mapping, state: Sequence):
     ``fllfrozen`` ≤ 0), with that error below ``flllock``."""
     _sv, _sqv, _domega, fit, _power, _last, frozen, track, _evidence = state
     error = 1.0 - fit
-    locked = track * (frozen <= 0.0) * (error < p["flllock"])      # track is 0 or 1
+    locked = track * (frozen <= 0.0) * (fit > 1.0 - p["flllock"])      # track is 0 or 1
     return error, 1.0 - track, locked
 
 
@@ -273,64 +273,59 @@ def sogi_fll_step(p: Mapping, state: Sequence, v, span: AngleSpan = ANY_RANGE):
     Notes
     -----
     The selects and the logic are written in arithmetic, exact on 0/1 conditions and finite
-    values (no branch in the C): and is a product, or the larger, not 1 − c; a select is a
-    condition times a finite value, added (a + c·d is a or a + d exactly), or a clamp that
-    leaves an unchanged estimate unchanged. The frozen count is real, H/ω' (``fllhold``
+    values (no branch in the C): and is a product, or the larger, not 1 − c (the state's
+    ``flltrack`` is 0 or 1); a select is a condition times a finite value, added (a + c·d is
+    a or a + d exactly), or a clamp that leaves an unchanged estimate unchanged. The frozen
+    count is real, H/ω' (``fllhold``
     over ω'), decremented each step and frozen while > 0: frozen for ceil(H/ω') steps, as
     an integer count would be, without a ceil (a libm call on the Cortex-M4F). Amplitudes
     are compared squared; one sqrt (an instruction: its libm branch only on a negative or
     NaN argument, which a sum of squares of a guarded state is not) normalises the error.
     """
     low, high = p["omega_min"], p["omega_max"]
-    sv, sqv, _domega, _fit, power, last, frozen, _track, evidence = state
+    sv, sqv, _domega, fit, power, last, frozen, track, evidence = state
     omega = sogi_fll_estimate(p, state)
     tau = omega * p["period"]
-    error, _holding_prev, locked_prev = sogi_fll_flags(p, state)
     amp2 = sv * sv + sqv * sqv
     err = v - sv
     # frozen after a sudden residual: the power holds the amplitude at that moment, so a
     # ring-down however slow is seen to halve against it
-    power_n = power + (frozen <= 0.0) * (p["fllalpha"] * (amp2 - power))
+    thawed = frozen <= 0.0
+    power_n = power + thawed * (p["fllalpha"] * (amp2 - power))
     frozen0 = ca.fmax(frozen - 1.0, 0.0)
     # the gate: the periods the amplitude has lasted above amplitude_min (at the gate
     # amplitude, the full count at once); short of the count, no evidence of a tone: hold.
-    # The count reached this step (``opened``) ends a hold at once: the tone may be steady.
-    present = amp2 >= p["fllampmin"] ** 2
+    # The count reached this step ends a hold at once: the tone may be steady.
     gate = p["fllgate"]
-    evidence_n = present * ca.fmin(evidence + tau / (2.0 * math.pi)
-                                   + (amp2 >= p["fllgateamp"] ** 2) * gate, gate)
+    evidence_n = (amp2 >= p["fllampmin"] ** 2) * ca.fmin(
+        evidence + tau / (2.0 * math.pi) + (amp2 >= p["fllgateamp"] ** 2) * gate, gate)
     tone = evidence_n >= gate                      # fllgate > 0: not without a present amplitude
-    opened = tone * (evidence < gate)
-    # c1 no tone, or not rising since a hold: hold; c2 a sudden residual while locked: freeze;
-    # c3 the amplitude halved while frozen: a loss; c4 back above its level: not a loss
     rising = power_n < amp2
-    still = _not(state[7]) * _not(rising) * _not(opened)
-    c1 = ca.fmax(_not(tone), still)
-    c2 = _not(c1) * locked_prev * (err * err > p["fllloss"] ** 2 * amp2)
-    fading = amp2 < 0.25 * power_n
-    holding = ca.fmax(c1, _not(c2) * (frozen0 > 0.0) * fading)
-    # frozen0 stays unless a loss (c3) or the level's return (c4) ends it (a zero count stays
-    # zero either way); c2 needs locked_prev, so frozen0 = 0 there and the new count is added
-    keep = ca.fmax(c1, _not(ca.fmax(fading, rising)))
-    frozen_n = frozen0 * keep + c2 * (p["fllhold"] / omega)
-    moving = _not(holding) * (frozen_n <= 0.0)
+    # c1 (hold): no tone, or holding, not rising and the count not reached this step
+    go = tone * ca.fmax(ca.fmax(track, rising), evidence < gate)          # not c1
+    # c2 (freeze): a sudden residual while locked (tracking: not c1 is the tone)
+    locked_prev = track * thawed * (fit > 1.0 - p["flllock"])
+    c2 = tone * locked_prev * (err * err > p["fllloss"] ** 2 * amp2)
+    # c3 (hold): the amplitude halved while frozen, a loss; c4: back above its level, none
+    steady = amp2 >= 0.25 * power_n
+    tracking = go * ca.fmax(c2, ca.fmax(frozen <= 1.0, steady))          # not (c1 or c3 and not c2)
+    # the count stays unless c3 or c4 ends it (a zero count stays zero either way); c2 needs
+    # locked_prev, so the count is 0 there and the new one is added
+    frozen_n = frozen0 * (1.0 - go * ca.fmax(1.0 - steady, rising)) + c2 * (p["fllhold"] / omega)
+    moving = tracking * (frozen_n <= 0.0)
     # normalised by the larger of |v'|² and its low-passed value: a fading force slows it;
     # the floor amplitude_min² is inactive when moving (amp ≥ amplitude_min > 0)
     rate = -p["fllgain"] * p["sogik"] * omega * err * sqv / ca.fmax(
         ca.fmax(amp2, power_n), p["fllampmin"] ** 2)
     omega_n = ca.fmin(ca.fmax(omega + moving * (p["period"] * rate), low), high)
     x0, x1 = sogi_advance(p["sogik"], tau, (sv, sqv), v, last, span)
-    # the floor inside the sqrt: its derivative (the linearised step's) is finite at rest
-    measure = ca.fmax(holding, ca.fmin(ca.fabs(err) / ca.sqrt(ca.fmax(amp2, p["fllampmin"] ** 2)), 1.0))
-    error_n = error + p["fllalpha"] * (measure - error)
-    locked = moving * (error_n < p["flllock"])
-    nxt = [x0, x1, omega_n - p["omega"], 1.0 - error_n, power_n, v, frozen_n, 1.0 - holding, evidence_n]
-    return omega, nxt, holding > 0.5, locked < 0.5
-
-
-def _not(c):
-    """1 − c: not, of a 0/1 condition (its and is a product, its or the larger: no branch in C)."""
-    return 1.0 - c
+    # the fit 1 − min(|v − v'|/amplitude, 1), 0 while holding, low-passed (the floor inside
+    # the sqrt: its derivative, the linearised step's, is finite at rest)
+    ratio = ca.fabs(err) / ca.sqrt(ca.fmax(amp2, p["fllampmin"] ** 2))
+    fit_n = fit + p["fllalpha"] * (ca.fmin(tracking, ca.fmax(1.0 - ratio, 0.0)) - fit)
+    locked = moving * (fit_n > 1.0 - p["flllock"])
+    nxt = [x0, x1, omega_n - p["omega"], fit_n, power_n, v, frozen_n, tracking, evidence_n]
+    return omega, nxt, tracking < 0.5, locked < 0.5
 
 
 def _symbols():
