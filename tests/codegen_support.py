@@ -80,6 +80,31 @@ def reference(fn, Y, R, XI, p):
     return res[0], res[1].reshape(n, -1), res[2].ravel().astype(np.int64), forces
 
 
+def float_input_sensitivity(fn, inputs, p, rng: np.random.Generator, draws: int = 4):
+    """Per row and entry, the largest change of each output of the reference step ``fn`` (its
+    map over the rows) when every input moves by one float ulp (``draws`` random directions):
+    what the float rounding of the inputs alone does to the law there. ``inputs``: the rows
+    (Y, R, XI, …) already rounded to float; ``p``: the parameter vector. Where the law is
+    ill-conditioned (a division by a small denominator, a clamp's edge) a float step may
+    differ from the reference by about this much however exactly it computes, so a float
+    tolerance may add a few times it (the C's own roundings are of the same size)."""
+    n = len(inputs[0])
+    ref_fn = fn.map(n)
+    params = np.tile(np.asarray(p, float)[:, None], (1, n))
+    base = [np.array(a).T for a in ref_fn(*(a.T for a in inputs), params)]
+    worst = [np.zeros_like(b) for b in base]
+    for _ in range(draws):
+        moved = []
+        for a in inputs:
+            f = a.astype(np.float32)
+            up = np.nextafter(f, np.float32(np.inf)).astype(np.float64)
+            down = np.nextafter(f, np.float32(-np.inf)).astype(np.float64)
+            moved.append(np.where(rng.random(a.shape) < 0.5, up, down))
+        got = [np.array(a).T for a in ref_fn(*(a.T for a in moved), params)]
+        worst = [np.fmax(w, np.nan_to_num(np.abs(g - b))) for w, g, b in zip(worst, got, base, strict=True)]
+    return worst
+
+
 def force_scale(wrench, arm_length, drag_coefficient):
     """Σ_j |M⁻¹_ij w_j| for each rotor force F_i = Σ_j M⁻¹_ij w_j of Eq. 1, rows of ``wrench``."""
     w = np.abs(np.atleast_2d(wrench))

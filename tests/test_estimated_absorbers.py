@@ -9,7 +9,13 @@ from dataclasses import replace
 import casadi as ca
 import numpy as np
 import pytest
-from codegen_support import CARRIED_RTOL, TOL, envelope_inputs, rel_err, require_tool
+from codegen_support import (
+    CARRIED_RTOL,
+    TOL,
+    envelope_inputs,
+    float_input_sensitivity,
+    require_tool,
+)
 
 from vdva_design.analysis.checks import check_design
 from vdva_design.codegen.ctypes_step import CompiledStep, build_shared, make
@@ -144,8 +150,10 @@ def test_the_state_at_rest_is_zero_and_holds_the_nominal_frequency():
 def test_c_step_with_estimators_matches_the_python_step(tmp_path, precision, specialise, n):
     """``n`` seeded envelope inputs with the estimators' states across their branches
     (:func:`estimator_cases`), 1 % with
-    a NaN or ±Inf state entry: the C step within TOL of the Python step, the same status word
-    (float: a decision may flip at a threshold), outputs finite."""
+    a NaN or ±Inf state entry: the C step within TOL of the Python step (float: plus twice the
+    change one float ulp of the inputs makes in the reference there,
+    :func:`~codegen_support.float_input_sensitivity`), the same status word (float: a
+    decision may flip at a threshold), outputs finite."""
     require_tool("gcc")
     code = generate(estimated(paper_design()), precision=precision, check=False, specialise=specialise)
     write_code(code, tmp_path)
@@ -167,7 +175,11 @@ def test_c_step_with_estimators_matches_the_python_step(tmp_path, precision, spe
     res = ref_fn(Y.T, R.T, XI.T, np.tile(p[:, None], (1, n)))
     ref = [np.array(a).T for a in res]
     want = ref[1].reshape(n, -1)
-    assert rel_err(out, ref[0]) <= TOL[precision]
+    # float: where the law is ill-conditioned the float rounding of the inputs alone moves the
+    # reference (measured: 7.8e-5 N·m of τ_φ at one row of 1e5); the C may add as much again
+    sens_out, sens_xi = (np.zeros_like(out), np.zeros_like(want)) if precision == "double" else (
+        a.reshape(n, -1) for a in float_input_sensitivity(code.function, (Y, R, XI), p, rng)[:2])
+    assert np.all(np.abs(out - ref[0]) <= TOL[precision] * np.maximum(1.0, np.abs(ref[0])) + 2.0 * sens_out)
     # the SOGI entries are sums of terms at the scale of its state and input (the force):
     # their rounding is relative to that scale, as the rotor forces' (codegen_support)
     scale = np.maximum(1.0, np.abs(want))
@@ -182,7 +194,7 @@ def test_c_step_with_estimators_matches_the_python_step(tmp_path, precision, spe
     for j in (names.index(nm) for nm in names if nm.startswith("fllfrozen_")):
         near = np.abs(xi_next[:, j] - want[:, j]) <= 1.0
         xi_next[near, j] = want[near, j]
-    assert np.nanmax(np.abs(xi_next - want) / scale) <= TOL[precision]
+    assert np.all(np.abs(xi_next - want) <= TOL[precision] * scale + 2.0 * sens_xi)
     ref_status = ref[2].ravel().astype(np.int64)
     assert np.count_nonzero(status != ref_status) <= (0 if precision == "double" else n // 1000)
     assert np.all(status[bad] >> 2 & 1)                       # a non-finite state: reset

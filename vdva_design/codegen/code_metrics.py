@@ -22,7 +22,8 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["ARM_CFLAGS", "CodeMetrics", "callgrind_total", "measure"]
+__all__ = ["ARM_CFLAGS", "LIBM_NAMES", "CodeMetrics", "callgrind_total", "libm_symbols", "measure",
+           "undefined_symbols"]
 
 #: Cortex-M4F with its single-precision FPU, optimised for size.
 ARM_CFLAGS = ("-mcpu=cortex-m4", "-mthumb", "-mfpu=fpv4-sp-d16", "-mfloat-abi=hard", "-Os",
@@ -69,6 +70,35 @@ class CodeMetrics:
     host_instructions: float | None = None
     host_instructions_own: float | None = None
     missing: tuple[str, ...] = ()
+
+
+#: The C library's math functions (C99 <math.h>, double names; the float ones end in ``f``)
+#: that :func:`libm_symbols` picks out of an object's undefined symbols.
+LIBM_NAMES = frozenset({
+    "acos", "asin", "atan", "atan2", "cos", "sin", "tan", "sincos", "cosh", "sinh", "tanh",
+    "exp", "exp2", "expm1", "log", "log10", "log1p", "log2", "pow", "sqrt", "cbrt", "hypot",
+    "ceil", "floor", "round", "trunc", "fmod", "remainder", "fmin", "fmax", "fabs", "lround"})
+
+
+def undefined_symbols(source: str | Path, cflags=("-O2",), cc: str = "gcc", nm: str = "nm",
+                      include: str | Path | None = None) -> set[str]:
+    """The undefined symbols (``nm -u``) of ``source`` compiled alone with ``cc cflags -c``:
+    the functions the object calls outside itself. ``include``: a folder for ``-I``."""
+    with tempfile.TemporaryDirectory() as tmp:
+        obj = Path(tmp, "obj.o")
+        inc = [f"-I{include}"] if include is not None else []
+        _run(cc, "-std=c99", *cflags, *inc, "-c", source, "-o", obj)
+        return {line.split()[-1] for line in _run(nm, "-u", obj).stdout.splitlines() if line.strip()}
+
+
+def libm_symbols(symbols) -> set[str]:
+    """The math-library functions among ``symbols`` (:data:`LIBM_NAMES`, with or without the
+    float suffix ``f``).
+
+    >>> sorted(libm_symbols({"cosf", "memcpy", "sqrt", "expm1f"}))
+    ['cosf', 'expm1f', 'sqrt']
+    """
+    return {s for s in symbols if s in LIBM_NAMES or (s.endswith("f") and s[:-1] in LIBM_NAMES)}
 
 
 def _run(*args, **kw) -> subprocess.CompletedProcess:

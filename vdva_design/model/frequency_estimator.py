@@ -87,7 +87,6 @@ __all__ = [
     "EstimatorRun",
     "SogiFll",
     "estimate",
-    "estimator_span",
     "fll_inputs",
     "fll_numbers",
     "lock_readout",
@@ -111,8 +110,7 @@ FLL_PARAMETERS = {
     "flllock": "lock threshold of the filtered normalised error, -",
     "fllalpha": "period / lock_time of the lock and power filters, -",
     "fllloss": "residual over amplitude that freezes the estimate at once, -",
-    "fllhold": "freeze periods * 2 pi / period: the frozen count set to this / omega' (frozen while > 0: "
-               "ceil(this / omega') steps), rad/s",
+    "fllhold": "freeze periods * 2 pi / period: frozen count = this / omega' (ceil of it steps), rad/s",
     "fllgateamp": "amplitude that is evidence of a tone at once, N or N m",
     "fllgate": "periods 2 pi/omega' a smaller amplitude above fllampmin must last to be evidence, -",
 }
@@ -200,12 +198,6 @@ def fll_inputs(est: SogiFll, omega: float) -> np.ndarray:
     return np.array([omega, est.omega_min, est.omega_max, est.period, *fll_numbers(est)])
 
 
-def estimator_span(est: SogiFll) -> AngleSpan:
-    """The :class:`~vdva_design.model.small_angle.AngleSpan` of ``est``'s SOGI series: its
-    τ_max = omega_max·period, in double (the reference's precision)."""
-    return AngleSpan(tau_max=est.omega_max * est.period)
-
-
 def sogi_advance(k, tau, x, v, last, span: AngleSpan = ANY_RANGE):
     """The SOGI state after τ = ω'T for the input extrapolated from (``last``, ``v``), CasADi
     or float; ``span``: the range of τ the series are built for.
@@ -277,10 +269,10 @@ def sogi_fll_step(p: Mapping, state: Sequence, v, span: AngleSpan = ANY_RANGE):
     ``flltrack`` is 0 or 1); a select is a condition times a finite value, added (a + c·d is
     a or a + d exactly), or a clamp that leaves an unchanged estimate unchanged. The frozen
     count is real, H/ω' (``fllhold``
-    over ω'), decremented each step and frozen while > 0: frozen for ceil(H/ω') steps, as
-    an integer count would be, without a ceil (a libm call on the Cortex-M4F). Amplitudes
-    are compared squared; one sqrt (an instruction: its libm branch only on a negative or
-    NaN argument, which a sum of squares of a guarded state is not) normalises the error.
+    over ω'), decremented each step and frozen while > 0: ceil(H/ω') steps, as an integer
+    count, without a ceil (a libm call on the Cortex-M4F). Amplitudes are compared squared;
+    one sqrt (an instruction; its libm branch only on a negative or NaN argument, which a
+    guarded state's sum of squares is not) normalises the error.
     """
     low, high = p["omega_min"], p["omega_max"]
     sv, sqv, _domega, fit, power, last, frozen, track, evidence = state
@@ -419,7 +411,7 @@ def estimate(est: SogiFll, signal, omega0: float) -> EstimatorRun:
     padded = np.zeros(max(1, -(-n // _CHUNK)) * _CHUNK)     # zeros after the end: causal
     padded[:n] = signal
     p, state, parts = fll_inputs(est, float(omega0)), np.zeros(len(ESTIMATOR_STATE)), []
-    run = _run_function(estimator_span(est))
+    run = _run_function(AngleSpan(tau_max=est.omega_max * est.period))     # its declared range
     for i in range(0, padded.size, _CHUNK):
         parts.append([np.array(a) for a in run(state, padded[None, i:i + _CHUNK], p)])
         state = parts[-1][0][:, -1]
