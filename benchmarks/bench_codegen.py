@@ -28,7 +28,7 @@ Since the generated step does its guards in plain C (``codegen/c_step.py``) and 
 selects every input as the reference does, the hand step, which types that reference by
 hand, is the slower of the two.
 
-Measured in one run (2 shared cores, load 4.5–5.8, gcc 12.2, arm-none-eabi-gcc 12.2, glibc
+Measured in one run (2 shared cores, load 3.5–3.7, gcc 12.2, arm-none-eabi-gcc 12.2, glibc
 2.36, QEMU 7.2), one column per build (:data:`vdva_design.codegen.build_costs.BUILDS`); the
 anchor is a wrench-only step with its numbers compiled in, so the like-for-like column is the
 last one; the targets: like-for-like ≤ the anchor on all four, the default ≤ 1.2 × its
@@ -37,29 +37,37 @@ instructions:
 =================================================  =======  ===========  ============  ======
                                                    default  specialised  spec. wrench  anchor
 =================================================  =======  ===========  ============  ======
-host instructions per step, double (libm incl.)        866          684           630     604
-host instructions per step, float (libm incl.)         783          598           544     513
-Cortex-M4F .text of the step, bytes (float, -Os)     2,396        2,128         1,874   1,660
-stack frame of the step, bytes                         112          120           120      88
-emulated Cortex-M4F instructions per step              889          676           610       —
-  µs per step at 168 MHz (1 cycle an instruction)     5.29         4.02          3.63       —
+host instructions per step, double (libm incl.)        865          684           630     604
+host instructions per step, float (libm incl.)         783          597           544     513
+Cortex-M4F .text of the step, bytes (float, -Os)     2,368        2,120         1,864   1,660
+stack frame of the step, bytes                         104          112           112      88
+emulated Cortex-M4F instructions per step              890          677           611       —
+  µs per step at 168 MHz (1 cycle an instruction)     5.30         4.03          3.63       —
 CasADi operations the step runs                        401          347           307       —
 =================================================  =======  ===========  ============  ======
 
-So the targets are missed: like-for-like by 26 / 31 instructions, 214 B and 32 B; the default
-by 141 / 168 instructions. The inputs differ, and flatter the generated step: on the near-hover
-driver its libm calls cost 175 / 93 instructions (its own code 455 / 451), on the anchor's
-trajectory the anchor's cost 241 / 130 (its own 367 / 387, by its README). Before the law was rearranged
-(:mod:`vdva_design.codegen.law_order`: libm calls first, the call-free next state next, the
-status conditions ORed as integers) the figures were 941 / 748 / 690 (double), 857 / 671 /
-608 (float), 2,652 / 2,270 / 2,022 B and 208 / 184 / 184 B; the emulated default step 948.
-The anchor's own explicit-input-check build (a quiet pre-check of its 24 inputs, the nearest
-to the generated step's guards, which test the measurement, the setpoint and the state before
-the law) costs 710–714 / 616–620 by its README. Where the rest is: the generated step's
-guards (three finiteness sums over 40 reals before the law, the NULL tests, ~55 instructions
-against the anchor's 21-term sum after it), the law's clamps and status conditions (21
-fmin/fmax, 7 fabs, ~65 instructions), and on the Cortex-M4F nine callee-saved core registers
-(36 B) where the anchor saves six.
+So the targets are missed: like-for-like by 26 / 31 instructions, 204 B and 24 B; the default
+by 140 / 168 instructions. The anchor's figures are on its own trajectory (traj); on the same
+inputs as the generated step (the near-hover loop of the host driver run through the anchor's
+step, the last line the benchmark prints) the anchor costs 542 / 480, so like for like on the
+same inputs the generated step is 88 / 64 instructions over it: the near-hover inputs make the
+libm calls cheaper for both (cos, atan near 0), they do not favour the generated step. Before
+the law was rearranged (:mod:`vdva_design.codegen.law_order`: libm calls first, the call-free
+next state next, the status conditions ORed as integers) the figures were 941 / 748 / 690
+(double), 857 / 671 / 608 (float), 2,652 / 2,270 / 2,022 B and 208 / 184 / 184 B; the emulated
+default step 948; the reset of a non-finite state by ``<prefix>_init`` instead of a struct copy
+in the step took 10–28 B and 8 B of stack off each build on the Cortex-M4F. The anchor's own
+explicit-input-check build (a quiet pre-check of its 24 inputs, the nearest to the generated
+step's guards, which test the measurement, the setpoint and the state before the law) costs
+710–714 / 616–620 by its README. Where the rest is, measured by editing the generated C of the
+like-for-like build: without its guards (three finiteness sums over 40 reals, ~55
+instructions: 40 adds, the rest tests) it would be 575 / 488 instructions, 1,692 B, 104 B;
+without the status conditions of bits 3 and 4 (tilt references and measured tilt beyond the
+limit, each a max of two fabs) 603 / 536, 1,740 B. The anchor's scheme (one sum over the
+results after the law, the next state in a buffer copied on success) needs 30 terms here (the
+16 next-state entries and the 14 velocities and accelerations that reach them only through
+atan or a clamp) and the copy: a hand-written trial of it measured 650 / 641, worse. Moving any condition before or after
+the libm calls moves the counts by −8 to +65, not consistently across the builds.
 """
 
 from __future__ import annotations
