@@ -29,32 +29,13 @@ pytestmark = pytest.mark.slow
 TARGET = 30.0
 RUNS = 24
 
-_AXES = """
-[axes.x]
-beta0 = 12.5
-beta1 = 10.0
-absorbers = [{{ omega = 5.0, mass = 2.0{x} }}]
-[axes.y]
-beta0 = 4.591359045023897
-beta1 = 3.030300000007886
-absorbers = []
-[axes.z]
-beta0 = 72.0
-beta1 = 24.0
-absorbers = [{{ omega = 12.0, mass = 2.0{z} }}]
-[axes.phi]
-beta0 = 8.510136368359998
-beta1 = 0.4280871105617864
-absorbers = [{{ omega = 60.0, mass = 0.0032121545636116283{phi} }}]
-[axes.theta]
-beta0 = 2.1120251607109926
-beta1 = 0.13939380000036275
-absorbers = []
-[axes.psi]
-beta0 = 3.673087236019118
-beta1 = 0.24242400000063088
-absorbers = []
-"""
+#: (β0, β1, absorber mass or None): the optimal tuning of the fixed absorbers on this vehicle.
+_GAINS = {"x": (12.5, 10.0, 2.0), "y": (4.591359045023897, 3.030300000007886, None),
+          "z": (72.0, 24.0, 2.0), "phi": (8.510136368359998, 0.4280871105617864,
+                                          0.0032121545636116283),
+          "theta": (2.1120251607109926, 0.13939380000036275, None),
+          "psi": (3.673087236019118, 0.24242400000063088, None)}
+
 
 _REST = """
 [vehicle]
@@ -98,7 +79,11 @@ def _config(tmp_path, source: str, sensor: str = ""):
             'stiffness_law = "constant-ka"' + (f", harmonic = {harmonic:g}" if source == "rotor"
                                                else ""))
     path = tmp_path / f"{source}.toml"
-    path.write_text(f'name = "quad-500g-{source}"\n' + _AXES.format(**extra)
+    axes = "".join(
+        f"[axes.{a}]\nbeta0 = {b0!r}\nbeta1 = {b1!r}\nabsorbers = ["
+        + ("" if m is None else f"{{ omega = {_TUNED[a][0]!r}, mass = {m!r}{extra[a]} }}") + "]\n"
+        for a, (b0, b1, m) in _GAINS.items())
+    path.write_text(f'name = "quad-500g-{source}"\n' + axes
                     + _REST.format(sensor=sensor, runs=RUNS, target=TARGET), encoding="utf-8")
     return resolve(path)
 
