@@ -77,16 +77,23 @@ import shutil
 import subprocess
 import sys
 import tempfile
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
-from vdva_design.codegen.build_costs import build_costs, microseconds
-from vdva_design.codegen.code_metrics import ARM_CFLAGS, callgrind_total, measure
+from vdva_design.codegen.build_costs import BUILDS, build_costs, microseconds
+from vdva_design.codegen.code_metrics import (
+    ARM_CFLAGS,
+    callgrind_total,
+    libm_symbols,
+    measure,
+    undefined_symbols,
+)
 from vdva_design.codegen.ctypes_step import STRICT_CFLAGS, CompiledStep
 from vdva_design.codegen.firmware import run_pil, write_firmware
 from vdva_design.codegen.generate import generate, write_code
-from vdva_design.design import paper_design
+from vdva_design.design import AXES, paper_design
 from vdva_design.sim.pil_recording import record_pil_vectors
 
 HERE = Path(__file__).resolve().parent
@@ -241,6 +248,39 @@ def _emulated_table(costs) -> None:
           "VDIV 14 cycles and flash wait states are not modelled)")
 
 
+def _estimated(design, axes):
+    """``design`` with the absorbers of ``axes`` estimated over Ω ± 30 % (constant m_a)."""
+    return design.with_axes({a: replace(design.axes[a], absorbers=tuple(
+        replace(ab, source="estimate", omega_min=0.7 * ab.omega, omega_max=1.3 * ab.omega)
+        for ab in design.axes[a].absorbers)) if a in axes else design.axes[a] for a in AXES})
+
+
+def _estimated_table() -> None:
+    """What an estimated absorber adds to the like-for-like build (specialised, wrench only):
+    host instructions per step with z's absorber estimated and with all six, beside the fixed
+    absorbers' step, and the math-library symbols of each object (target: ≤ 250 instructions
+    per estimated absorber, no libm call beyond the fixed step's)."""
+    lean = (BUILDS[-1],)
+    rows = [("fixed absorbers", paper_design(), 0), ("z estimated", _estimated(paper_design(), ("z",)), 1),
+            ("all six estimated", _estimated(paper_design(), AXES), 6)]
+    costs = [(name, build_costs(d, lean, emulate=False)[0], n) for name, d, n in rows]
+    base = costs[0][1]
+    print("estimated absorbers, like-for-like build (host instructions per step, double / float):")
+    for name, c, n in costs:
+        extra = ""
+        if n:
+            each = [(c.host_double - base.host_double) / n, (c.host_float - base.host_float) / n]
+            extra = (f"; per estimated absorber {each[0]:,.0f} / {each[1]:,.0f} "
+                     f"(target ≤ 250: {_verdict(max(each), 250)})")
+        print(f"  {name:18s} {c.host_double:7,.0f} / {c.host_float:7,.0f}{extra}")
+    with tempfile.TemporaryDirectory() as tmp_name:
+        for name, d, _n in rows[::2]:
+            folder = Path(tmp_name) / name
+            write_code(generate(d, precision="double", rotors=False, specialise=True, check=False), folder)
+            syms = libm_symbols(undefined_symbols(folder / "vdva.c", include=folder))
+            print(f"  libm symbols of the {name} object (host, -O2): {', '.join(sorted(syms))}")
+
+
 def main() -> int:
     missing = [t for t in TOOLS if shutil.which(t) is None]
     if missing:
@@ -289,6 +329,7 @@ def main() -> int:
     print()
     print("one column per build: " + "; ".join(f"{c.build.name} ({c.build.options})" for c in costs))
     _emulated_table(costs)
+    _estimated_table()
     if anchor is None:
         print(f"anchor not found at {ANCHOR}: no comparison with it")
         return 0
