@@ -15,6 +15,12 @@ from pyulog import ULog
 from vdva_design.cli import main
 from vdva_design.sim.ulog_run import FLIP
 
+#: A four-second disturbed scenario: what each section needs, at a tenth of paper-1-disturbed's
+#: cost (its 40 s, and the baselines flown on it, are the default build's, in test_build).
+SHORT = ('[scenarios.short]\nbase = "paper-1"\nduration = 4.0\nmetrics_window = [2.0, 4.0]\n'
+         'disturbances = [{ axis = "z", amplitude = 1.0, omega = 20.0, start = 0.5 },\n'
+         '                { axis = "phi", amplitude = 0.3, omega = 100.0, start = 0.5 }]\n')
+
 
 def _run(tmp_path, command: str, config: str, out: str):
     """``vdva COMMAND CONFIG --out tmp_path/out`` of the CONFIG text ``config``; (result, out)."""
@@ -27,8 +33,8 @@ def _run(tmp_path, command: str, config: str, out: str):
 
 def test_report_command_writes_report_with_its_derivations(tmp_path):
     # the comparisons are a [build] option: only the sampled one, on this scenario
-    _, out = _run(tmp_path, "report", '[build]\nscenarios = ["paper-1-disturbed"]\n'
-                  'comparisons = ["sampled"]\ncompare_on = "paper-1-disturbed"\n', "rep")
+    _, out = _run(tmp_path, "report", SHORT + '[build]\nscenarios = ["short"]\n'
+                  'comparisons = ["sampled"]\ncompare_on = "short"\nrobust_runs = 0\n', "rep")
     text = (out / "README.md").read_text()
     assert text.startswith("# Stability report")
     assert "(../derivations/README.md)" in text and not (out / "derivations").exists()
@@ -42,7 +48,7 @@ def test_report_command_writes_report_with_its_derivations(tmp_path):
 def test_build_report_carries_the_monte_carlo_study(tmp_path):
     """The build's study: its table names the plant and every distribution, its figure and
     robust/ files exist; ``robust_runs = 0`` leaves it out."""
-    _, out = _run(tmp_path, "build", '[build]\nscenarios = ["paper-1-disturbed"]\ncomparisons = []\n'
+    _, out = _run(tmp_path, "build", SHORT + '[build]\nscenarios = ["short"]\ncomparisons = []\n'
                   'robust_runs = 3\n[robust]\nseed = 5\n', "o")
     text = (out / "reports" / "README.md").read_text()
     section = text[text.index("## Monte Carlo robustness"):]
@@ -51,7 +57,7 @@ def test_build_report_carries_the_monte_carlo_study(tmp_path):
     assert (out / "reports" / "figures" / "robust.png").is_file()
     data = json.loads((out / "robust" / "robust.json").read_text())
     assert len(data["runs"]) == 3
-    _, none = _run(tmp_path, "build", '[build]\nscenarios = ["paper-1-disturbed"]\ncomparisons = []\n'
+    _, none = _run(tmp_path, "build", SHORT + '[build]\nscenarios = ["short"]\ncomparisons = []\n'
                    'robust_runs = 0\n', "p")
     assert "Monte Carlo" not in (none / "reports" / "README.md").read_text()
     assert not (none / "robust").exists()
@@ -68,7 +74,7 @@ def test_build_report_compares_the_papers_model_with_a_rigid_body(tmp_path):
     diffs = [float(v) for v in row.strip("|").split("|")]
     assert len(diffs) == 6 and all(0.0 < d < 0.05 for d in diffs)       # small, not zero
     assert "Euler rates as body rates" in section and "rotor gives no less than 0" in section
-    _, none = _run(tmp_path, "build", '[build]\nscenarios = ["paper-1-disturbed"]\ncomparisons = []\n'
+    _, none = _run(tmp_path, "build", SHORT + '[build]\nscenarios = ["short"]\ncomparisons = []\n'
                    'robust_runs = 0\nplant_compare_on = ""\n', "p")
     assert "against a rigid body" not in (none / "reports" / "README.md").read_text()
 
