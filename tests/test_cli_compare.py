@@ -92,6 +92,7 @@ def test_compare_scenario_adds_the_simulated_comparison(tmp_path):
     assert sims[0]["linear_stable"]["pid-notch/phi"] is True      # retuned to be stable
 
 
+@pytest.mark.slow        # about 10 s: four flights of the 60 s ramp
 def test_compare_on_a_moving_scenario_adds_fixed_adaptive_and_notch(tmp_path):
     """``--scenario`` on a moving scenario also flies the design's absorbers fixed, rotor-driven
     and estimated and the dynamic notch (issue 13): a section and the JSON key ``adaptive``."""

@@ -100,7 +100,7 @@ def test_lyapunov_derivative_solves_the_differentiated_equation():
     assert np.allclose((p2 - p) / h, dp, rtol=1e-4, atol=1e-6 * np.abs(dp).max())
 
 
-@pytest.mark.parametrize("axis", ["x", "z"])
+@pytest.mark.parametrize("axis", [pytest.param("x", marks=pytest.mark.slow), "z"])   # x: ~10 s
 def test_below_the_rate_bound_v_decreases_along_the_time_varying_loop(axis):
     """The theorem's V = zᵀP(λ)z, z in the reported coordinates, decreases along a
     trajectory of ẋ = A(λ(t))x with λ a triangle at 0.9 ρ* (seeded start)."""
@@ -147,6 +147,7 @@ def test_no_common_lyapunov_function_over_the_range():
     assert radius > 1.2 and 0.1 < dwell < 0.5
 
 
+@pytest.mark.slow        # about 10 s of Floquet scans
 def test_the_rate_bound_is_below_every_destabilising_triangle():
     """Cross-check of the theorem: the Floquet radius is < 1 at and below ρ* (and at the
     preset's 0.2 /s) and reaches 1 only at a rate far above ρ* (constant m_a, x axis)."""

@@ -160,7 +160,7 @@ def test_no_random_draw_beats_optimal_on_twenty_vehicles(seed):
     assert counterexamples(seed) == []
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize("seed", [0, pytest.param(1, marks=pytest.mark.slow), 2])   # 1: ~10 s
 def test_a_tuned_design_with_no_failure_passes_the_check(seed):
     """``failures()`` empty ⇒ the design check passes (the tuner never calls a failing design
     passing); and every failure line names its axis and its binding constraint."""

@@ -53,8 +53,9 @@ EXPECTED_EXIT = {
 }
 
 
-#: The examples whose optimal tuning takes 10–15 s each: their design tests are slow ones.
-_HEAVY = ("heavy-5kg", "quad-1500g")
+#: The examples whose optimal tuning takes 10–15 s each: their design tests are slow ones
+#: (quad-500g stays in the quick tier).
+_HEAVY = ("heavy-5kg", "quad-1500g", "whoop-25g")
 
 
 @pytest.fixture(scope="module", ids=NAMES, params=[
