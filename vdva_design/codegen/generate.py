@@ -239,11 +239,11 @@ def interface(design: Design, *, prefix: str = "vdva", rotors: bool = True,
 
 # --------------------------------------------------------------------------- design checks
 
-def check_for_codegen(design: Design) -> CheckResult:
+def check_for_codegen(design: Design, checked=None) -> CheckResult:
     """Run every check of ``design`` (:func:`vdva_design.analysis.checks.check_design`, the sampled
-    loop at the controller rate included) before generating code."""
-
-    result = check_design(design)
+    loop at the controller rate included) before generating code; ``checked``: that check's
+    result already computed for this design (a ``DesignCheck``), not run again."""
+    result = check_design(design) if checked is None else checked
     return CheckResult(passed=bool(result.passed), failures=tuple(result.failures()),
                        source="vdva_design.analysis.checks")
 
@@ -312,7 +312,7 @@ def _attitude_cases(fn: ca.Function, iface: CInterface, count: int = 8):
 
 def generate(design: Design, *, prefix: str = "vdva", precision: str | None = None,
              rate: float | None = None, rotors: bool = True, check: bool = True,
-             force: bool = False, specialise: bool = False) -> GeneratedCode:
+             force: bool = False, specialise: bool = False, checked=None) -> GeneratedCode:
     """Generate the embedded C of the controller step of ``design``.
 
     Parameters
@@ -328,6 +328,9 @@ def generate(design: Design, *, prefix: str = "vdva", precision: str | None = No
         Also output the rotor forces of Eq. 1, clipped to [0, max_rotor_force].
     check : bool
         Run :func:`check_for_codegen` first.
+    checked : DesignCheck, optional
+        ``check_design(design)`` already computed by the caller (the build's design stage):
+        used instead of running it again. Only without ``precision`` or ``rate`` overrides.
     force : bool
         Generate even if a check fails; the header then says so.
     specialise : bool
@@ -349,10 +352,12 @@ def generate(design: Design, *, prefix: str = "vdva", precision: str | None = No
         A check failed and ``force`` is False.
     """
     validate_prefix(prefix)
+    if checked is not None and (precision is not None or rate is not None):
+        raise ValueError("checked is the check of the design as given: not with a precision or rate override")
     if precision is not None and precision not in ("float", "double"):
         raise ConfigError("--precision", f"must be 'float' or 'double', got {precision!r}")
     design = _apply_overrides(design, precision, rate)
-    result = check_for_codegen(design) if check else None
+    result = check_for_codegen(design, checked) if check else None
     forced = bool(result is not None and not result.passed)
     if forced and not force:
         raise DesignRejected(result)

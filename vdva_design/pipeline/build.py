@@ -254,9 +254,9 @@ def _comparisons(outcome: ScenarioOutcome, kinds: tuple[str, ...]) -> tuple[list
     return found, failures
 
 
-def _codegen_stage(design: Design, stage: Path) -> tuple[CodeSummary | None, list[str]]:
+def _codegen_stage(design: Design, stage: Path, checked) -> tuple[CodeSummary | None, list[str]]:
     try:
-        code = generate(design)
+        code = generate(design, checked=checked)      # the design stage's check, not run again
     except DesignRejected as exc:
         return None, [f"codegen refused: {exc}"]
     folder = stage / LAYOUT["codegen"]
@@ -342,11 +342,11 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
         comparing = _submit_baselines(pool, resolved, scenarios, options.compare_on,
                                       stage / LAYOUT["report"] / "figures")
         proving = pool.submit(prove_design, design)
-        coding = pool.submit(_codegen_stage, design, stage)
         t0 = time.perf_counter()
         progress(f"[1/5] design: checks (method {resolved.method}, "
                  f"fingerprint {resolved.fingerprint})")
         check = check_design(design)
+        coding = pool.submit(_codegen_stage, design, stage, check)
         design_figures = pool.submit(save_design_figures, design, check,
                                      stage / LAYOUT["report"] / "figures")
         verdict = design_verdict(resolved, check, scope="every proof and check holds")
