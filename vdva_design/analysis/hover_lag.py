@@ -192,6 +192,12 @@ def controller_block(design: Design) -> list[int]:
     keep = []
     for i, name in enumerate(state_names(design)):
         parts = name.split("_")
+        if name.startswith(("sogi", "fll", "obs")):
+            # an estimator's states (model/estimating_absorbers.py): at hover the absorber's
+            # state is 0, so its frequency has no first-order effect on the loop, and the loop
+            # feeds them one way only: the block's poles are the loop's without them (their
+            # held entries, eigenvalue 1, would otherwise keep the radius at 1)
+            continue
         if name in _FILTER_STATES or not ("z" in parts or "psi" in parts):
             keep.append(i)
     return keep
