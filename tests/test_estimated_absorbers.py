@@ -88,7 +88,13 @@ def test_the_reference_is_the_laws_estimator_over_a_ramped_tone():
     rng = np.random.default_rng(7)
     sig = np.sin(np.cumsum(w) * T) + 0.02 * rng.standard_normal(t.size)
     sig = np.where((t > 5.0) & (t < 6.0), 0.0, sig)
-    run = estimate(absorber_estimator(ab, T), sig, omega0=ab.omega)
+    # the law's estimator low-passes the observer's raw force first (obsalpha, its state the
+    # estimator's last input): the reference runs on that low-passed force, computed alike
+    alpha = estimator_numbers(ab, T)[estimator_parameter_names("z", 0).index("obsalpha_z_0")]
+    seen, last = np.empty_like(sig), 0.0
+    for i, v in enumerate(sig):
+        seen[i] = last = last + alpha * (v - last)
+    run = estimate(absorber_estimator(ab, T), seen, omega0=ab.omega)
     step = _update_function(ab)
     state = np.zeros(len(ESTIMATOR_STATE))
     for i, v in enumerate(sig):

@@ -50,7 +50,7 @@ the rigid body the estimators still lock and hold (``tests/test_estimated_absorb
 the lag's error is at the frequency of the force the step commands. The observer's model
 is Eq. 3 also under ``attitude_model = "rigid-body"``.
 
-**The state** of each estimated absorber, after its (η, χ): eleven reals, chosen so that
+**The state** of each estimated absorber, after its (η, χ): ten reals, chosen so that
 the zero state is the estimator at rest at the nominal Ω and the observer at rest (the
 guards reset a non-finite state to zero, :mod:`vdva_design.model.discrete_controller`):
 
@@ -60,13 +60,13 @@ sogiqv      SOGI quadrature output q v'                           N or N·m
 flldomega   δω = ω' − Ω, the estimate's offset from nominal       rad/s
 fllfit      1 − the filtered normalised error (locked: > 1 − thr) —
 fllpower    low-passed amplitude² of (v', qv')                    (N or N·m)²
-sogilast    the previous input sample (the SOGI's extrapolation)  N or N·m
+sogilast    the previous input sample (the SOGI's extrapolation): N or N·m
+            the observer's low-passed d̂, also its filter's state
 fllfrozen   steps left with ω' frozen after a sudden residual     steps
             (real: frozen while > 0)
 flltrack    1 while tracking, 0 while holding (no signal)         —
 fllevidence periods a force above amplitude_min has lasted (the gate) periods
 obsmomentum M(q̇ + T a): the momentum Eq. 3 predicts next step    N·s or N·m·s
-obsforce    the low-passed disturbance estimate d̂                N or N·m
 =========== ===================================================== ============
 
 **Status bits** (set by the law on a good step; declared, with their meanings, in
@@ -116,7 +116,7 @@ __all__ = [
 
 #: The disturbance observer's state entries (module notes), after the estimator's
 #: (:data:`~vdva_design.model.frequency_estimator.ESTIMATOR_STATE`).
-OBSERVER_STATE = ("obsmomentum", "obsforce")
+OBSERVER_STATE = ("obsmomentum",)
 #: The step's parameter of each axis's mass or inertia M (Eq. 14's loop M ë = v + d).
 AXIS_INERTIA = {"x": "m", "y": "m", "z": "m", "phi": "Jx", "theta": "Jy", "psi": "Jz"}
 #: The observer's low-pass bandwidth over the absorber's omega_max (module notes).
@@ -140,7 +140,6 @@ _STATE_TEXT = {
     "flltrack": ("1 tracking, 0 holding", "-"),
     "fllevidence": ("periods a force above amplitude_min has lasted (the tone gate)", "-"),
     "obsmomentum": ("observer: M (dq + T a), the momentum Eq. 3 predicts", "momentum"),
-    "obsforce": ("observer: low-passed disturbance estimate", "force"),
 }
 
 
@@ -206,37 +205,39 @@ def estimator_update(par: dict, axis: str, k: int, state, v, span: AngleSpan = A
     :func:`~vdva_design.model.frequency_estimator.sogi_fll_step` on the step's parameters.
 
     ``par``: the step's parameters by name; ``state``: its nine entries
-    (:data:`~vdva_design.model.frequency_estimator.ESTIMATOR_STATE`); ``v``: the observed
-    disturbance force (N or N·m, :func:`observer_update`); ``span``: the range of ω'T its
-    SOGI's series are built for
+    (:data:`~vdva_design.model.frequency_estimator.ESTIMATOR_STATE`); ``v``: the observer's
+    raw disturbance force (N or N·m, :func:`observer_update`), low-passed here into the
+    estimator's input d̂ = last + obsalpha (v − last) (the filter's state is the estimator's
+    previous input ``sogilast``: one entry, not two equal ones); ``span``: the range of ω'T
+    its SOGI's series are built for
     (:func:`~vdva_design.model.adaptive_absorbers.absorber_span`). Returns (Ω_k the absorber
     uses this step, the next nine entries, held, unlocked) — the last two 0/1, for status
     bits 12 and 13.
     """
-    return sogi_fll_step(_fll_inputs(par, axis, k), state, v, span)
+    last = state[ESTIMATOR_STATE.index("sogilast")]
+    force = last + par[f"obsalpha_{axis}_{k}"] * (v - last)
+    return sogi_fll_step(_fll_inputs(par, axis, k), state, force, span)
 
 
 def observer_update(par: dict, axis: str, k: int, state, rate, accel):
     """One period of the disturbance observer of estimated absorber ``k`` of ``axis`` (CasADi).
 
-    ``state``: its two entries (:data:`OBSERVER_STATE`); ``rate``: the axis's measured rate
+    ``state``: its one entry (:data:`OBSERVER_STATE`); ``rate``: the axis's measured rate
     q̇_k this step (m/s or rad/s); ``accel``: the acceleration a_k Eq. 3 gives the axis at the
     measured state under this step's (u, τ) without disturbance (m/s² or rad/s²). Returns
-    (the low-passed estimate d̂ of the disturbance force, the estimator's input, N or N·m;
-    the next two entries). With M the axis's mass or inertia, over one period
+    (the raw estimate of the disturbance force, N or N·m, which :func:`estimator_update`
+    low-passes; the next entry). With M the axis's mass or inertia, over one period
     d̂ = (M q̇_k − M (q̇_{k−1} + T a_{k−1}))/T (module notes).
     """
-    momentum, force = state
+    (momentum,) = state
     period = par["period"]
     inertia = par[AXIS_INERTIA[axis]]
-    raw = (inertia * rate - momentum) / period
-    force_n = force + par[f"obsalpha_{axis}_{k}"] * (raw - force)
-    return force_n, [inertia * (rate + period * accel), force_n]
+    return (inertia * rate - momentum) / period, [inertia * (rate + period * accel)]
 
 
 def estimator_cases(names, xi: np.ndarray, forces: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     """Test states (rows of ``xi``, entries ``names``) whose estimators are where a flying
-    one is: the SOGI outputs, the last input and the observer's estimate at the scale of the
+    one is: the SOGI outputs and the last input (the observer's low-passed d̂) at the scale of the
     observed force of that row (``forces``: the next state of the same inputs, whose
     ``sogilast`` entries are the forces, N or N·m), the observer's momentum near the one
     predicted for the row, the power about its square, the estimate across the range, the
@@ -271,7 +272,6 @@ def estimator_cases(names, xi: np.ndarray, forces: np.ndarray, rng: np.random.Ge
         momentum = forces[:, index[f"obsmomentum_{axis}_{k}"]]
         jitter = 1e-3 * np.maximum(np.abs(v), 1.0) * obs_rng.normal(size=n)
         xi[:, index[f"obsmomentum_{axis}_{k}"]] = momentum + jitter
-        xi[:, index[f"obsforce_{axis}_{k}"]] = v * obs_rng.uniform(0.9, 1.1, n)
         # the gate's count: none, part of it, the full count (:class:`SogiFll`'s gate_periods)
         xi[:, index[f"fllevidence_{axis}_{k}"]] = obs_rng.choice([0.0, 2.5, 5.0], n)
     return xi
