@@ -5,6 +5,8 @@
 #   make lib        the static library only (e.g. a cross build:
 #                   make lib CC=arm-none-eabi-gcc AR=arm-none-eabi-ar CFLAGS="-mcpu=cortex-m4 ...")
 #   make shared     $(BUILD)/libvdva.so, e.g. to load the step with ctypes
+#   make firmware   the Cortex-M4F firmware in firmware/ (written by vdva codegen --target cortex-m4f)
+#   make qemu       run it under QEMU and judge it against the host build: PASS or FAIL
 #   make clean
 #
 # CC, AR, CFLAGS, CPPFLAGS, LDFLAGS, LDLIBS and BUILD may be set on the command line.
@@ -13,7 +15,7 @@ CFLAGS ?= -std=c99 -pedantic -Wall -Wextra -Werror -O2
 LDLIBS ?= -lm
 BUILD ?= build
 
-.PHONY: all lib shared check clean
+.PHONY: all lib shared check clean firmware qemu
 
 all: $(BUILD)/libvdva.a $(BUILD)/vdva_test
 
@@ -39,6 +41,11 @@ $(BUILD)/libvdva.so: vdva.c vdva.h | $(BUILD)
 
 check: $(BUILD)/vdva_test
 	$(BUILD)/vdva_test
+
+firmware qemu:
+	@test -f firmware/Makefile || { echo "no firmware/ here: generate it with" \
+	  "vdva codegen --target cortex-m4f" >&2; exit 2; }
+	$(MAKE) -C firmware $@
 
 clean:
 	rm -rf $(BUILD)
