@@ -26,7 +26,8 @@ TEXT_SUFFIXES = {".md", ".c", ".h", ".txt", ".toml", ".json", ".csv", ""}
 #: their versions (GCC, newlib, glibc); and the note a build without them writes instead.
 METRIC_FOLDER, METRIC_PAGE = "reports", "README.md"
 METRIC_REPORT = f"{METRIC_FOLDER}/{METRIC_PAGE}"
-METRIC_ROWS = ("| Cortex-M4F", "| stack frame of ", "| host instructions per step")
+METRIC_ROWS = ("| Cortex-M4F", "| stack frame of ", "| host instructions per step",
+               "| emulated Cortex-M4F instructions", "| µs per step at ")
 METRIC_NOTE = "- not measured: "
 METRIC_TOOLS = ("gcc", "valgrind", "callgrind_annotate", "arm-none-eabi-gcc", "arm-none-eabi-size")
 #: Relative tolerance of a code metric against the committed report: the figures of
@@ -152,8 +153,8 @@ def test_mask_hides_only_the_metrics():
     committed = (ROOT / METRIC_REPORT).read_bytes()
     masked = _without_metrics(committed)
     rows = _metric_rows(committed.decode())
-    assert len(rows) == 8 and all(rows.values())   # the code table's 7 (M4F, stack, host, by build too)
-    #                                                and the law's C cost in the comparison
+    assert len(rows) == 10 and all(rows.values())  # the code table's 9 (M4F, stack, host, by build
+    #                                                too, emulated, µs) and the law's C cost
     assert _metric_rows(masked.decode()) == {}
     measured = [line for line in committed.decode().split("\n") if line.startswith(METRIC_ROWS)]
     assert masked.count(b"\n") == committed.count(b"\n") - len(measured)
@@ -171,7 +172,7 @@ def test_committed_code_metrics_are_current(built):
     fresh_text = (out / METRIC_REPORT).read_text()
     assert METRIC_NOTE not in fresh_text
     fresh, committed = _metric_rows(fresh_text), _metric_rows((ROOT / METRIC_REPORT).read_text())
-    assert sorted(fresh) == sorted(committed) and len(fresh) == 8
+    assert sorted(fresh) == sorted(committed) and len(fresh) == 10
     for label, values in fresh.items():
         assert len(values) == len(committed[label]), label
         for got, want in zip(values, committed[label], strict=True):
