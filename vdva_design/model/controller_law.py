@@ -18,7 +18,12 @@ import sympy as sp
 
 from vdva_design.design import AXES, Design
 from vdva_design.model.absorber_zoh import absorber_zoh_map
-from vdva_design.model.adaptive_absorbers import absorber_frequency, has_rotor_input, rotor_speed_guard
+from vdva_design.model.adaptive_absorbers import (
+    absorber_frequency,
+    absorber_span,
+    has_rotor_input,
+    rotor_speed_guard,
+)
 from vdva_design.model.casadi_bridge import CasadiEvaluator
 from vdva_design.model.equations import (
     axis_law,
@@ -104,7 +109,7 @@ def controller_law(design: Design, y, r, xi, par: dict, rotor_speed=None) -> Law
         for k in range(n):
             ab = design.axes[a].absorbers[k]
             w_k = estimate_omega(par, a, k, estimators[a, k]) if ab.estimated else w_s
-            tuned[a, k] = absorber_frequency(ab, par, a, k, w_k, w_ok)
+            tuned[a, k] = absorber_frequency(ab, par, a, k, w_k, w_ok, absorber_span(ab, design))
             omega_k, _, _, ka_k = tuned[a, k]
             mapping[g.ka[k]] = ka_k
             # m_a only enters as k_a/m_a = Ω² in η̈, which the ZOH map replaces.
@@ -143,7 +148,8 @@ def controller_law(design: Design, y, r, xi, par: dict, rotor_speed=None) -> Law
             if ab.estimated:  # its estimator on the observed disturbance force
                 i = AXES.index(a)
                 force, obs_next = observer_update(par, a, k, observers[a, k], y[6 + i], accel[i])
-                _, nxt, hold, unlock = estimator_update(par, a, k, estimators[a, k], force)
+                _, nxt, hold, unlock = estimator_update(par, a, k, estimators[a, k], force,
+                                                        absorber_span(ab, design))
                 xi_next += nxt + obs_next
                 held.append(hold)
                 unlocked.append(unlock)
