@@ -50,11 +50,12 @@ def row_cells(line: str) -> list[str]:
 
 def source_tables(text: str) -> list[list[tuple[int, str]]]:
     """Each table of the page as its (line number, line) rows: the header, the delimiter
-    row and every line up to the next blank line (GFM continues a table until one)."""
+    row and every line up to the next blank line (GFM continues a table until one); a table
+    indented inside a list item counts too."""
     lines = [*text.splitlines(), ""]
     tables = []
     for k, (a, b) in enumerate(itertools.pairwise(lines)):
-        if a.startswith("|") and re.match(r"\|\s*:?-{3,}", b):
+        if a.lstrip().startswith("|") and re.match(r"\s*\|\s*:?-{3,}", b):
             end = next(j for j in range(k + 2, len(lines)) if not lines[j].strip())
             tables.append([(j + 1, lines[j]) for j in range(k, end)])
     return tables
@@ -72,6 +73,8 @@ def test_row_cells_sees_a_missing_or_an_extra_cell():
     broken = "| a | b | c |\n|---|---|---|\n| 1 | 2 | 3 |\n| 1 | 2 |\n"
     (table,) = source_tables(broken)
     assert [len(row_cells(line)) for _, line in table] == [3, 3, 3, 2]
+    (indented,) = source_tables("- item\n\n  | a | b |\n  |---|---|\n  | 1 | 2 |\n")
+    assert [len(row_cells(line)) for _, line in indented] == [2, 2, 2]
 
 
 def _walk(tokens):
