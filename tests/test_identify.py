@@ -13,8 +13,10 @@ import pytest
 from click.testing import CliRunner
 
 from vdva_design.cli import main
+from vdva_design.cli.identify import _target
 from vdva_design.config import design_from_dict
 from vdva_design.identify.classify import classify_peaks
+from vdva_design.identify.design_out import Decision
 from vdva_design.identify.page import NO_PEAK
 from vdva_design.sim.ulog_writer import UlogTopic, write_ulog
 
@@ -188,3 +190,12 @@ def test_bad_input_exits_2_and_writes_nothing(tmp_path, make, message):
     assert res.exit_code == 2
     assert message in res.output
     assert not (tmp_path / "out").exists()
+
+
+def test_a_peak_given_no_absorber_says_why_on_the_console():
+    """The console line ends with where the peak goes; for none, the reason's first words."""
+    why = "below the absorber threshold (7.7 dB over the floor, confidence 1.000, 55% of the axis' strongest)"
+    assert _target(Decision(None, "none", why)) == "none (below the absorber threshold)"
+    assert _target(Decision(None, "none", "its frequency moved with the motor commands: log esc_status")) \
+        == "none (its frequency moved with the motor commands)"
+    assert _target(Decision(None, "absorber", "Ω = 30 rad/s within ½·π·rate")) == "absorber"

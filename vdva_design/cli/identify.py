@@ -12,6 +12,7 @@ is written and says what it could not show); 2: bad input (nothing written).
 
 from __future__ import annotations
 
+import re
 from pathlib import Path, PurePosixPath
 
 import click
@@ -24,6 +25,14 @@ from vdva_design.identify.design_out import decide, identified_config
 from vdva_design.identify.page import NO_PEAK, write_identification
 
 __all__ = ["command"]
+
+
+def _target(decision) -> str:
+    """Where a peak goes, as the console line ends: no absorber says why in a few words (the
+    whole reason is in identify.md)."""
+    if decision.target != "none":
+        return decision.target
+    return f"none ({re.split(r' [(]|: ', decision.reason, maxsplit=1)[0]})"
 
 
 @click.command("identify")
@@ -72,10 +81,10 @@ def command(log, config, out):
         if f.alias in ("possible alias", "alias"):      # never stated as a vibration at the seen frequency
             where = ", ".join(f"{c:.4g}" for c in f.candidates[:4])
             click.echo(f"  {f.signal:6s} seen at {f.frequency:.4g} Hz: {f.alias} (from {where} Hz?), "
-                       f"{f.snr_db:.0f} dB over the floor -> {d.target}")
+                       f"{f.snr_db:.0f} dB over the floor -> {_target(d)}")
             continue
         click.echo(f"  {f.signal:6s} {f.frequency:8.4g} Hz {f.kind}{order}, {f.amplitude:.3g} {f.unit}, "
-                   f"{f.snr_db:.0f} dB over the floor, {f.alias} -> {d.target}")
+                   f"{f.snr_db:.0f} dB over the floor, {f.alias} -> {_target(d)}")
     for name, text in ident.warnings:
         click.echo(f"warning: {name}: {text}", err=True)
     click.echo(f"wrote {out} (identify.md, identify.json, identified.toml)")
