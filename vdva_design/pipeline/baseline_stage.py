@@ -180,11 +180,13 @@ def baseline_plan(resolved: ResolvedDesign, scenarios: Sequence[Scenario],
     The simulated part flies the build's ``compare_on`` scenario when it is among
     ``scenarios`` (its design as the scenario resolves it), else none; for a design whose
     absorbers follow the rotor speed none either (the baselines fly the four-input step;
-    :func:`build_adaptive_section` compares it on the ramp)."""
+    :func:`build_adaptive_section` compares it on the ramp), nor for one without absorbers
+    (the section is empty: :func:`linear_section`)."""
     scenario = next((s for s in scenarios if s.name == compare_on), None)
     design = resolved.design if scenario is None else resolve_scenario(scenario, resolved).design
     moving = bool(design.adaptive_absorbers())
-    return design, None if moving else scenario, moving
+    flies = not moving and any(design.axes[a].absorbers for a in AXES)
+    return design, scenario if flies else None, moving
 
 
 def baseline_lines(linear: list[str], flown: tuple[list[str], list[Finding]] | None,

@@ -291,8 +291,7 @@ def _submit_baselines(pool: StagePool, resolved: ResolvedDesign, scenarios: list
     simulated part and its linear part, each about half of it; returns the call that collects
     them: (lines, findings, progress line)."""
     design, scenario, moving = baseline_plan(resolved, scenarios, compare_on)
-    flown = pool.submit(_timed_job, flown_section, design, scenario) \
-        if scenario is not None and any(ax.absorbers for ax in design.axes.values()) else None
+    flown = None if scenario is None else pool.submit(_timed_job, flown_section, design, scenario)
     linear = pool.submit(_timed_job, linear_section, design, figures)
 
     def collect():
@@ -337,7 +336,8 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
                               "baseline (it needs disturbances and a design with absorbers)")
     jobs = build_jobs()
     with atomic_dir(out) as stage, StagePool(jobs) as pool:
-        # the proofs, the C and the baselines need no run: they go to the workers first
+        # the baselines and the proofs need no run: they go to the workers first (the C after
+        # the design's check, which it reuses)
         t_jobs = time.perf_counter()
         comparing = _submit_baselines(pool, resolved, scenarios, options.compare_on,
                                       stage / LAYOUT["report"] / "figures")
@@ -360,9 +360,8 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
         progress(f"[3/5] codegen: embedded C ({where})")
         t0 = time.perf_counter()
         progress(f"[4/5] simulate: {', '.join(names)}")
-        designed = verdict
-        runs, comparisons, flown, plants, drawing = _simulate_stage(
-            resolved, check.failures(), scenarios, options, stage, verdict, pool,
+        runs, comparisons, flown, plants, drawing = _simulate_stage(   # the flights' findings alone
+            resolved, check.failures(), scenarios, options, stage, replace(verdict, findings=()), pool,
             write_data=not (reference or report_only), progress=progress)
         robust, studied = None, []
         if options.robust_runs:
@@ -390,8 +389,8 @@ def build(resolved: ResolvedDesign, out: str | Path, *, reference: bool = False,
         progress(f"      codegen: {'written' if code else 'refused'} "
                  f"({time.perf_counter() - (t_jobs if jobs else t1):.1f} s)")
         # the verdict in the stages' order: design, proofs, C, flights, study, baselines
-        verdict = designed.add("proof", proof_findings(proofs)).add("codegen", code_failures) \
-            .extend(flown.findings[len(designed.findings):]).add("study", studied).extend(found)
+        verdict = verdict.add("proof", proof_findings(proofs)).add("codegen", code_failures) \
+            .extend(flown.findings).add("study", studied).extend(found)
         progress(f"      done ({time.perf_counter() - t0:.1f} s)")
 
         pool.checkpoint()
