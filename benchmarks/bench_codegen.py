@@ -66,8 +66,9 @@ without the status conditions of bits 3 and 4 (tilt references and measured tilt
 limit, each a max of two fabs) 603 / 536, 1,740 B. The anchor's scheme (one sum over the
 results after the law, the next state in a buffer copied on success) needs 30 terms here (the
 16 next-state entries and the 14 velocities and accelerations that reach them only through
-atan or a clamp) and the copy: a hand-written trial of it measured 650 / 641, worse. Moving any condition before or after
-the libm calls moves the counts by −8 to +65, not consistently across the builds.
+atan or a clamp) and the copy: a hand-written trial of it measured 650 / 641, worse. Moving
+any condition before or after the libm calls moves the counts by −8 to +65, not consistently
+across the builds.
 """
 
 from __future__ import annotations
